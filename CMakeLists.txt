@@ -1,0 +1,77 @@
+cmake_minimum_required(VERSION 3.22)
+project(ccfm VERSION 0.1.0 LANGUAGES CXX
+        DESCRIPTION "Classical car-following model with reaction delays: analysis and simulation")
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(CCFM_BUILD_TESTS "Build the tests" ON)
+option(CCFM_BUILD_BENCH "Build the benchmarks" ON)
+option(CCFM_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(CCFM_FUZZ "Build the libFuzzer target (needs clang)" OFF)
+
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(tomlplusplus REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(fmt REQUIRED)
+
+set(CCFM_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
+if(CCFM_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+configure_file(cmake/version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/ccfm/version.hpp @ONLY)
+
+add_library(ccfm
+  src/error.cpp
+  src/platoon.cpp
+  src/leader.cpp
+  src/lambert_w.cpp
+  src/linear.cpp
+  src/string_stability.cpp
+  src/design.cpp
+  src/scenario.cpp
+)
+add_library(ccfm::ccfm ALIAS ccfm)
+target_include_directories(ccfm PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(ccfm PUBLIC Eigen3::Eigen PRIVATE tomlplusplus::tomlplusplus)
+target_compile_options(ccfm PRIVATE ${CCFM_WARNINGS})
+set_target_properties(ccfm PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+add_subdirectory(apps/ccfm)
+
+if(CCFM_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(CCFM_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
+if(CCFM_FUZZ)
+  add_subdirectory(fuzz)
+endif()
+
+# The CMake package: find_package(ccfm) then link ccfm::ccfm.
+install(TARGETS ccfm EXPORT ccfmTargets
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY include/ccfm DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/generated/ccfm/version.hpp DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/ccfm)
+install(EXPORT ccfmTargets NAMESPACE ccfm:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/ccfm)
+configure_package_config_file(cmake/ccfmConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/ccfmConfig.cmake
+                              INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/ccfm)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/ccfmConfigVersion.cmake COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/ccfmConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/ccfmConfigVersion.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/ccfm)

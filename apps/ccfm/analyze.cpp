@@ -1,0 +1,105 @@
+// ccfm analyze: the linear results of paper Secs. 3-7 for every follower.
+#include <iostream>
+
+#include <fmt/format.h>
+
+#include "ccfm/linear.hpp"
+#include "common.hpp"
+
+namespace ccfm::cli {
+
+namespace {
+
+std::string opt(std::optional<double> x, const char* spec = "{:.4g}") {
+  return x && std::isfinite(*x) ? fmt::format(fmt::runtime(spec), *x) : std::string("-");
+}
+
+nlohmann::json vehicle_json(const VehicleLinear& v) {
+  return {
+      {"index", v.index},
+      {"beta_star", v.beta_star},
+      {"beta_tau", v.beta_tau},
+      {"regime", describe(v.regime)},
+      {"locally_stable", v.locally_stable},
+      {"on_hopf_boundary", v.on_boundary},
+      {"non_oscillatory", v.non_oscillatory},
+      {"string_stable", v.string_stable},
+      {"small_delay_stable", v.small_delay_stable},
+      {"no_delay_eigenvalue", v.no_delay_eigenvalue},
+      {"small_delay_eigenvalue", to_json(v.small_delay_eigenvalue)},
+      {"kappa_cr", to_json(v.kappa_cr)},
+      {"tau_cr", to_json(v.tau_cr_s)},
+      {"alpha_cr", to_json(v.alpha_cr)},
+      {"omega0", to_json(v.omega0_rad_s)},
+      {"hopf_transversality", to_json(v.hopf_transversality)},
+      {"paper_condition", {{"lhs", v.paper_condition_lhs}, {"rhs", to_json(v.paper_condition_rhs)}}},
+      {"rightmost_root", to_json(v.rightmost_root)},
+      {"convergence_rate", v.convergence_rate},
+      {"tau_star", to_json(v.tau_star_s)},
+      {"peak_gain", to_json(v.peak_gain)},
+      {"peak_frequency", to_json(v.peak_frequency)},
+      {"leader_amplification", to_json(v.leader_amplification)},
+  };
+}
+
+void print_table(const Scenario& s, const PlatoonLinear& r) {
+  const Platoon& p = s.platoon;
+  std::cout << fmt::format("ccfm analyze: {} ({} followers; m = {}, l = {}, kappa = {}; leader final speed U = {} m/s)\n\n",
+                           s.source, p.size(), p.m(), p.l(), p.kappa(), s.leader.final_speed());
+  std::cout << fmt::format("{:>4} {:>6} {:>8} {:>7} {:>9} {:>8} {:>9} {:>8} {:>8} {:>8} {:>7}  {}\n", "veh", "alpha",
+                           "tau[s]", "b[m]", "beta*[1/s]", "k*b*tau", "rate[1/s]", "tau*[s]", "tau_cr[s]", "kappa_cr",
+                           "|H|max", "regime");
+  for (const auto& v : r.vehicles) {
+    const Vehicle& veh = p.follower(v.index);
+    std::cout << fmt::format("{:>4} {:>6.3g} {:>8.4g} {:>7.4g} {:>10.4g} {:>8.4f} {:>9.4f} {:>8.4g} {:>9} {:>8} {:>7}  {}\n",
+                             v.index, veh.alpha, veh.tau, veh.headway, v.beta_star, v.beta_tau, v.convergence_rate,
+                             *v.tau_star_s, opt(v.tau_cr_s), opt(v.kappa_cr, "{:.4f}"), opt(v.peak_gain, "{:.4f}"),
+                             describe(v.regime));
+  }
+  std::cout << fmt::format(
+      "\nThresholds on kappa*beta*tau: non-oscillatory <= 1/e = 0.3679, string stable <= 1/2, locally stable < pi/2 = 1.5708.\n");
+  std::cout << fmt::format("Platoon: critical vehicle {} (first to lose stability), slowest vehicle {}, convergence rate {:.4g} 1/s.\n",
+                           r.critical_vehicle, r.slowest_vehicle, r.convergence_rate);
+  auto yes = [](bool b) { return b ? "yes" : "no"; };
+  std::cout << fmt::format("         locally stable: {}; non-oscillatory: {}; string stable: {}.\n", yes(r.locally_stable),
+                           yes(r.non_oscillatory), yes(r.string_stable));
+  for (const auto& v : r.vehicles)
+    if (v.on_boundary)
+      std::cout << fmt::format("Vehicle {} sits exactly on its Hopf boundary (kappa_cr = {:.6f}): a pair of roots at +-{:.4f}i rad/s; "
+                               "see `ccfm hopf` for what happens just past it.\n",
+                               v.index, *v.kappa_cr, *v.omega0_rad_s);
+}
+
+}  // namespace
+
+void register_analyze(CLI::App& app, int& exit_code) {
+  auto* cmd = app.add_subcommand("analyze", "Linear stability, oscillation, convergence rate and string stability per vehicle");
+  auto args = std::make_shared<ScenarioArgs>();
+  auto json = std::make_shared<bool>(false);
+  args->add_to(*cmd);
+  cmd->add_flag("--json", *json, "Print the results as JSON");
+  cmd->callback([args, json, &exit_code] {
+    const Scenario s = args->load();
+    const PlatoonLinear r = analyze_linear(s.platoon, s.leader.final_speed());
+    if (*json) {
+      nlohmann::json vs = nlohmann::json::array();
+      for (const auto& v : r.vehicles) vs.push_back(vehicle_json(v));
+      nlohmann::json out = {
+          {"vehicles", vs},
+          {"platoon",
+           {{"critical_vehicle", r.critical_vehicle},
+            {"slowest_vehicle", r.slowest_vehicle},
+            {"convergence_rate", r.convergence_rate},
+            {"locally_stable", r.locally_stable},
+            {"non_oscillatory", r.non_oscillatory},
+            {"string_stable", r.string_stable}}},
+      };
+      std::cout << out.dump(2) << "\n";
+    } else {
+      print_table(s, r);
+    }
+    exit_code = kOk;
+  });
+}
+
+}  // namespace ccfm::cli

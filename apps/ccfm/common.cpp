@@ -1,0 +1,26 @@
+#include "common.hpp"
+
+#include <cmath>
+
+namespace ccfm::cli {
+
+void ScenarioArgs::add_to(CLI::App& app) {
+  app.add_option("scenario", path, "Scenario file (TOML); the embedded default when omitted");
+  app.add_option("--set", sets, "Override a scenario value, KEY=VALUE (e.g. vehicle.3.tau=0.5, l=1.05)")
+      ->take_all();
+}
+
+Scenario ScenarioArgs::load() const {
+  std::vector<Override> overrides;
+  for (const auto& s : sets) overrides.push_back(Override::parse(s));
+  return path.empty() ? default_scenario(overrides) : load_scenario(path, overrides);
+}
+
+nlohmann::json to_json(std::optional<double> x) {
+  if (!x || !std::isfinite(*x)) return nullptr;
+  return *x;
+}
+
+nlohmann::json to_json(std::complex<double> z) { return {{"re", z.real()}, {"im", z.imag()}}; }
+
+}  // namespace ccfm::cli

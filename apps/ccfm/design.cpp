@@ -1,0 +1,68 @@
+// ccfm design: the sensitivity ranges of the paper's design guideline.
+#include <iostream>
+
+#include <fmt/format.h>
+
+#include "ccfm/design.hpp"
+#include "common.hpp"
+
+namespace ccfm::cli {
+
+void register_design(CLI::App& app, int& exit_code) {
+  auto* cmd = app.add_subcommand(
+      "design",
+      "Sensitivity (alpha) ranges that are non-oscillatory, string stable and stable, and the fastest one,\n"
+      "for each follower's delay and headway in the scenario (or for the values given by flags)");
+  struct Args {
+    ScenarioArgs scenario;
+    std::optional<double> tau, speed, headway, m, l;
+    bool json = false;
+  };
+  auto a = std::make_shared<Args>();
+  a->scenario.add_to(*cmd);
+  cmd->add_option("--tau", a->tau, "Reaction delay (s); with the other flags, replaces the scenario's vehicles");
+  cmd->add_option("--speed", a->speed, "Leader's final speed U (m/s)");
+  cmd->add_option("--headway", a->headway, "Equilibrium headway b (m)");
+  cmd->add_option("--m", a->m, "Speed exponent m");
+  cmd->add_option("--l", a->l, "Headway exponent l");
+  cmd->add_flag("--json", a->json, "Print the results as JSON");
+  cmd->callback([a, &exit_code] {
+    const Scenario s = a->scenario.load();
+    std::vector<DesignQuery> queries;
+    if (a->tau) {
+      queries.push_back({*a->tau, a->speed.value_or(s.leader.final_speed()),
+                         a->headway.value_or(s.platoon.follower(1).headway), a->m.value_or(s.platoon.m()),
+                         a->l.value_or(s.platoon.l()), s.platoon.kappa()});
+    } else {
+      for (const auto& v : s.platoon.followers())
+        queries.push_back({v.tau, a->speed.value_or(s.leader.final_speed()), a->headway.value_or(v.headway),
+                           a->m.value_or(s.platoon.m()), a->l.value_or(s.platoon.l()), s.platoon.kappa()});
+    }
+    nlohmann::json out = nlohmann::json::array();
+    if (!a->json)
+      std::cout << fmt::format("{:>4} {:>8} {:>8} {:>8} {:>18} {:>16} {:>12} {:>14} {:>10}\n", "row", "tau[s]", "U[m/s]",
+                               "b[m]", "non-osc alpha <=", "string alpha <=", "stable <", "fastest alpha", "rate[1/s]");
+    for (std::size_t j = 0; j < queries.size(); ++j) {
+      const auto& q = queries[j];
+      const SensitivityRanges r = design_sensitivity(q);
+      if (a->json) {
+        out.push_back({{"tau", q.tau}, {"speed", q.speed}, {"headway", q.headway}, {"m", q.m}, {"l", q.l},
+                       {"kappa", q.kappa}, {"non_oscillatory_alpha_max", r.non_oscillatory_max},
+                       {"string_stable_alpha_max", r.string_stable_max}, {"stable_alpha_max", r.stable_max},
+                       {"fastest_alpha", r.fastest_alpha}, {"fastest_rate", r.fastest_rate}});
+      } else {
+        std::cout << fmt::format("{:>4} {:>8.4g} {:>8.4g} {:>8.4g} {:>18.5g} {:>16.5g} {:>12.5g} {:>14.5g} {:>10.4g}\n", j + 1,
+                                 q.tau, q.speed, q.headway, r.non_oscillatory_max, r.string_stable_max, r.stable_max,
+                                 r.fastest_alpha, r.fastest_rate);
+      }
+    }
+    if (a->json) std::cout << out.dump(2) << "\n";
+    else
+      std::cout << "\nalpha in (0, non-osc]: monotone settling; (non-osc, string]: oscillatory but no amplification "
+                   "down the platoon;\n(string, stable): amplifies disturbances; >= stable: unstable. The fastest "
+                   "convergence (rate 1/tau) is at g*tau = 1/e.\n";
+    exit_code = kOk;
+  });
+}
+
+}  // namespace ccfm::cli

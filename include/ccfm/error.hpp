@@ -1,0 +1,35 @@
+#pragma once
+// Errors that reach the user. Every invalid input names the field, the value
+// and what is allowed, so that the CLI can print it verbatim.
+#include <stdexcept>
+#include <string>
+
+namespace ccfm {
+
+/// A parameter outside its allowed range, a malformed scenario, a missing file.
+class InputError : public std::runtime_error {
+ public:
+  explicit InputError(const std::string& what) : std::runtime_error(what) {}
+};
+
+/// A value that fails validation: "<field> = <value>: <allowed>".
+class ValidationError : public InputError {
+ public:
+  ValidationError(std::string field, std::string value, std::string allowed);
+  const std::string& field() const noexcept { return field_; }
+  /// The same error with its field placed under a parent ("vehicle.2." + field).
+  ValidationError under(const std::string& prefix) const;
+
+ private:
+  std::string field_, value_, allowed_;
+};
+
+/// Formats a double the way messages and reports show it (shortest round-trip).
+std::string format_number(double x);
+
+/// Throws ValidationError unless x is finite and lo <(=) x <(=) hi.
+/// Bounds may be +-infinity; `lo_open`/`hi_open` select strict inequalities.
+void require_range(const std::string& field, double x, double lo, bool lo_open, double hi,
+                   bool hi_open);
+
+}  // namespace ccfm

@@ -1,0 +1,46 @@
+#pragma once
+// The lead vehicle's prescribed speed u0(t) (m/s) and position x0(t) (m),
+// with x0(0) = 0. Before t = 0 the leader moves at its initial speed.
+#include <string>
+#include <variant>
+#include <vector>
+
+namespace ccfm {
+
+struct ConstantSpeed { double speed; };
+/// u0 = speed (1 - exp(-rate t)): the paper's 10 (1 - e^{-10 t}).
+struct ExponentialApproach { double speed, rate; };
+/// u0 = initial_speed before `time`, `speed` from then on.
+struct SpeedStep { double speed, initial_speed, time; };
+/// A smooth (raised-cosine) dip of `depth` m/s lasting `duration` s from `time`:
+/// u0 = speed - depth (1 - cos(2 pi (t - time) / duration)) / 2 inside it.
+struct SpeedDip { double speed, depth, time, duration; };
+/// u0 = speed + amplitude sin(2 pi t / period).
+struct SineSpeed { double speed, amplitude, period; };
+/// Piecewise-linear speed through (time, speed) points, constant beyond the ends.
+struct SpeedTable { std::vector<double> time, speed; };
+
+class LeaderProfile {
+ public:
+  using Kind = std::variant<ConstantSpeed, ExponentialApproach, SpeedStep, SpeedDip, SineSpeed,
+                            SpeedTable>;
+  /// Validates the kind's parameters (ValidationError naming "leader.<key>").
+  explicit LeaderProfile(Kind kind);
+
+  double speed(double t) const;
+  double acceleration(double t) const;
+  double position(double t) const;
+  /// The equilibrium speed U the platoon settles to (the paper's x0-dot).
+  double final_speed() const;
+  double initial_speed() const { return speed(0.0); }
+  /// Times at which u0 or its derivative jumps (derivative discontinuities).
+  std::vector<double> breakpoints() const;
+  std::string name() const;
+  const Kind& kind() const noexcept { return kind_; }
+
+ private:
+  Kind kind_;
+  std::vector<double> table_position_;  // x0 at each table time
+};
+
+}  // namespace ccfm

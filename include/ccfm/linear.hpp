@@ -1,0 +1,96 @@
+#pragma once
+// Linear analysis of the CCFM platoon about its equilibrium (paper Secs. 3-7).
+// The linearised relative speeds obey
+//   v_i' = g_{i-1} v_{i-1}(t - tau_{i-1}) - g_i v_i(t - tau_i),  g_i = kappa beta_i*,
+// a lower-triangular system whose spectrum is the union of the roots of the
+// scalar delayed loops  lambda + g_i e^{-lambda tau_i} = 0.
+#include <complex>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Dense>
+
+#include "ccfm/platoon.hpp"
+
+namespace ccfm {
+
+/// The scalar delayed loop lambda + gain e^{-lambda tau} = 0 (gain > 0, tau >= 0).
+struct DelayLoop {
+  double gain;
+  double tau;
+  double gain_tau() const { return gain * tau; }
+};
+
+/// lambda_k = W_k(-gain tau)/tau (for tau = 0 the single root -gain, any k).
+std::complex<double> characteristic_root(const DelayLoop& loop, int branch);
+/// The root of largest real part: the principal branch k = 0.
+std::complex<double> rightmost_root(const DelayLoop& loop);
+/// |lambda + g e^{-lambda tau}| / (|lambda| + g |e^{-lambda tau}|): 0 for an exact root.
+double characteristic_residual(const DelayLoop& loop, std::complex<double> lambda);
+/// -Re(rightmost root), 1/s; negative when the loop is unstable.
+double convergence_rate(const DelayLoop& loop);
+/// The same rate by the paper's route, [FB, Theorem 2]: the sigma that solves
+/// sigma tau e^{-sigma tau} = g tau (g tau < 1/e), sigma tau = 1 (= 1/e), or
+/// mu/sin(mu) e^{-mu cot mu} = g tau with sigma tau = mu cot mu (> 1/e).
+/// (The paper calls the rate the *reciprocal* of the smallest sigma; it is sigma.)
+double convergence_rate_fb(const DelayLoop& loop);
+
+/// Where a product g tau sits: the thresholds 1/e (non-oscillatory), 1/2 (string
+/// stable) and pi/2 (Hopf boundary), compared with a relative tolerance of
+/// kBoundaryTolerance so that a delay typed as pi/7 counts as *on* the boundary.
+enum class Regime {
+  NonOscillatory,             // g tau <= 1/e: real rightmost root, monotone settling
+  OscillatoryStringStable,    // 1/e < g tau <= 1/2
+  OscillatoryStringUnstable,  // 1/2 < g tau < pi/2: stable, amplifies disturbances
+  HopfBoundary,               // g tau = pi/2: a pair of roots on the imaginary axis
+  Unstable,                   // g tau > pi/2
+};
+inline constexpr double kBoundaryTolerance = 1e-12;
+Regime classify(double gain_tau);
+std::string describe(Regime r);
+
+/// Everything the paper's linear sections say about one follower.
+struct VehicleLinear {
+  std::size_t index;          // 1-based
+  double beta_star;           // alpha U^m / b^l, 1/s
+  double gain;                // kappa beta*, 1/s
+  double beta_tau;            // kappa beta* tau, dimensionless
+  Regime regime;
+  bool locally_stable, non_oscillatory, string_stable, small_delay_stable, on_boundary;
+  double no_delay_eigenvalue;                  // -kappa beta*, 1/s (Sec. 3)
+  std::optional<double> small_delay_eigenvalue;  // -g/(1 - g tau), 1/s (Sec. 4); none at g tau = 1
+  std::optional<double> kappa_cr, tau_cr_s, alpha_cr, omega0_rad_s, hopf_transversality;
+  double paper_condition_lhs;  // kappa U^m / b^l   (Sec. 5: stable iff lhs < rhs)
+  std::optional<double> paper_condition_rhs;  // pi / (2 alpha tau); none for tau = 0
+  std::complex<double> rightmost_root;
+  double convergence_rate;                 // 1/s
+  std::optional<double> tau_star_s;        // 1/(e kappa beta*), optimal delay (Sec. 7)
+  std::optional<double> peak_gain;         // sup_w |H(jw)|, none unless locally stable
+  std::optional<double> peak_frequency;    // argmax, rad/s (0 when the sup is the w -> 0 limit)
+  std::optional<double> leader_amplification;  // sup_w prod_{j<=i} |H_j(jw)|
+
+  DelayLoop loop(double tau) const { return {gain, tau}; }
+};
+
+struct PlatoonLinear {
+  std::vector<VehicleLinear> vehicles;
+  std::size_t critical_vehicle;  // largest kappa beta* tau: first to lose stability
+  std::size_t slowest_vehicle;   // smallest convergence rate
+  double convergence_rate;       // of the platoon: min over vehicles, 1/s
+  bool locally_stable, non_oscillatory, string_stable;
+};
+
+/// The full linear analysis of a platoon behind a leader at final speed U (m/s).
+PlatoonLinear analyze_linear(const Platoon& platoon, double U);
+
+/// Sec. 4's Taylor-linearised system B V' = A_s V (with kappa beta* as the gain).
+struct SmallDelaySystem {
+  Eigen::MatrixXd A_s, B;
+  Eigen::MatrixXd dynamics() const;  // B^{-1} A_s
+};
+SmallDelaySystem small_delay_system(const Platoon& platoon, double U);
+/// Sec. 3's no-delay dynamics matrix A (lower bidiagonal).
+Eigen::MatrixXd no_delay_matrix(const Platoon& platoon, double U);
+
+}  // namespace ccfm

@@ -1,0 +1,46 @@
+#pragma once
+// The platoon of the classical (Gazis-Herman-Rothery) car-following model:
+//   a_i(t) = kappa alpha_i u_i(t-tau_i)^m (u_{i-1} - u_i)(t-tau_i) / (x_{i-1} - x_i)(t-tau_i)^l
+// Value types that validate themselves on construction.
+#include <cstddef>
+#include <vector>
+
+namespace ccfm {
+
+/// One follower: sensitivity alpha (s^-1 m^(l-m) ... model units), reaction
+/// delay tau (s) and equilibrium headway b (m).
+struct Vehicle {
+  double alpha;
+  double tau;
+  double headway;
+  /// Throws ValidationError (fields "alpha", "tau", "headway") unless
+  /// alpha > 0, tau >= 0, headway > 0, all finite.
+  Vehicle(double alpha, double tau, double headway);
+};
+
+class Platoon {
+ public:
+  /// m in [-2, 2], l >= 0, kappa > 0, at least one follower. Errors name the
+  /// field ("m", "l", "kappa", "vehicle").
+  Platoon(double m, double l, double kappa, std::vector<Vehicle> followers);
+
+  double m() const noexcept { return m_; }
+  double l() const noexcept { return l_; }
+  double kappa() const noexcept { return kappa_; }
+  std::size_t size() const noexcept { return followers_.size(); }
+  /// Follower i, 1-based as in the paper (vehicle 0 is the leader).
+  const Vehicle& follower(std::size_t i) const;
+  const std::vector<Vehicle>& followers() const noexcept { return followers_; }
+  double max_tau() const noexcept;
+
+  /// beta_i* = alpha_i U^m / b_i^l, the equilibrium coefficient at leader speed U.
+  double beta_star(std::size_t i, double U) const;
+
+  Platoon with_kappa(double kappa) const { return Platoon(m_, l_, kappa, followers_); }
+
+ private:
+  double m_, l_, kappa_;
+  std::vector<Vehicle> followers_;
+};
+
+}  // namespace ccfm

@@ -1,0 +1,26 @@
+#pragma once
+// String stability of the linearised platoon: the speed transfer function from
+// vehicle i-1 to vehicle i is H_i(s) = g e^{-s tau} / (s + g e^{-s tau}).
+// |H_i(jw)| <= 1 for all w iff g tau <= 1/2 (classical result).
+#include <complex>
+#include <vector>
+
+#include "ccfm/linear.hpp"
+
+namespace ccfm {
+
+std::complex<double> speed_transfer(const DelayLoop& loop, std::complex<double> s);
+
+struct GainPeak {
+  double gain;       // sup over w > 0 of the magnitude
+  double frequency;  // rad/s where it is reached (0 for the w -> 0 limit)
+};
+
+/// sup_w |H(jw)| of one loop. Requires a locally stable loop (g tau < pi/2).
+GainPeak peak_gain(const DelayLoop& loop);
+
+/// For each i, sup_w prod_{j<=i} |H_j(jw)|: the worst amplification of a leader
+/// speed oscillation at vehicle i. All loops must be locally stable.
+std::vector<GainPeak> leader_amplification(const std::vector<DelayLoop>& loops);
+
+}  // namespace ccfm

@@ -1,0 +1,31 @@
+#include "ccfm/design.hpp"
+
+#include <cmath>
+#include <limits>
+#include <numbers>
+
+#include "ccfm/error.hpp"
+#include "ccfm/linear.hpp"
+#include "ccfm/platoon.hpp"
+
+namespace ccfm {
+
+SensitivityRanges design_sensitivity(const DesignQuery& q) {
+  constexpr double inf = std::numeric_limits<double>::infinity();
+  require_range("tau", q.tau, 0, true, inf, false);
+  require_range("speed", q.speed, 0, true, inf, false);
+  // Reuse the model's own validation of m, l, kappa and headway.
+  const Platoon p(q.m, q.l, q.kappa, {Vehicle(1.0, q.tau, q.headway)});
+  // alpha giving a product g tau = x.
+  const double per_alpha = p.beta_star(1, q.speed) * q.kappa * q.tau;
+  auto alpha_at = [&](double x) { return x / per_alpha; };
+  SensitivityRanges r{};
+  r.non_oscillatory_max = alpha_at(1.0 / std::numbers::e);
+  r.string_stable_max = alpha_at(0.5);
+  r.stable_max = alpha_at(std::numbers::pi / 2);
+  r.fastest_alpha = r.non_oscillatory_max;
+  r.fastest_rate = convergence_rate(DelayLoop{r.fastest_alpha * per_alpha / q.tau, q.tau});
+  return r;
+}
+
+}  // namespace ccfm

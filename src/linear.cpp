@@ -1,0 +1,176 @@
+#include "ccfm/linear.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include "ccfm/lambert_w.hpp"
+#include "ccfm/string_stability.hpp"
+
+namespace ccfm {
+
+namespace {
+constexpr double kPi = std::numbers::pi;
+constexpr double kE = std::numbers::e;
+
+bool at_most(double x, double threshold) { return x <= threshold * (1.0 + kBoundaryTolerance); }
+bool close_to(double x, double threshold) {
+  return std::abs(x - threshold) <= kBoundaryTolerance * threshold;
+}
+
+// Monotone bisection for f(x) = target on [lo, hi], f increasing.
+template <class F>
+double bisect_increasing(F f, double target, double lo, double hi) {
+  for (int it = 0; it < 200 && hi - lo > 1e-16 * std::max(1.0, std::abs(hi)); ++it) {
+    const double mid = 0.5 * (lo + hi);
+    (f(mid) < target ? lo : hi) = mid;
+  }
+  return 0.5 * (lo + hi);
+}
+}  // namespace
+
+std::complex<double> characteristic_root(const DelayLoop& loop, int branch) {
+  if (loop.tau == 0.0) return {-loop.gain, 0.0};
+  return lambert_w({-loop.gain_tau(), 0.0}, branch) / loop.tau;
+}
+
+std::complex<double> rightmost_root(const DelayLoop& loop) { return characteristic_root(loop, 0); }
+
+double characteristic_residual(const DelayLoop& loop, std::complex<double> lambda) {
+  const std::complex<double> e = std::exp(-lambda * loop.tau);
+  return std::abs(lambda + loop.gain * e) / (std::abs(lambda) + loop.gain * std::abs(e));
+}
+
+double convergence_rate(const DelayLoop& loop) { return -rightmost_root(loop).real(); }
+
+double convergence_rate_fb(const DelayLoop& loop) {
+  if (loop.tau == 0.0) return loop.gain;
+  const double x = loop.gain_tau();
+  if (close_to(x, 1.0 / kE)) return 1.0 / loop.tau;  // sigma tau = 1
+  if (x < 1.0 / kE) {
+    // s e^{-s} = x has its smaller root on (0, 1), where s e^{-s} increases.
+    const double s = bisect_increasing([](double y) { return y * std::exp(-y); }, x, 0.0, 1.0);
+    return s / loop.tau;
+  }
+  // mu/sin(mu) e^{-mu cot mu} increases from 1/e to infinity on (0, pi); work in logs.
+  auto log_f = [](double mu) { return std::log(mu / std::sin(mu)) - mu / std::tan(mu); };
+  const double mu = bisect_increasing(log_f, std::log(x), 1e-9, kPi - 1e-15);
+  return mu / std::tan(mu) / loop.tau;
+}
+
+Regime classify(double gt) {
+  if (close_to(gt, kPi / 2)) return Regime::HopfBoundary;
+  if (gt > kPi / 2) return Regime::Unstable;
+  if (at_most(gt, 1.0 / kE)) return Regime::NonOscillatory;
+  if (at_most(gt, 0.5)) return Regime::OscillatoryStringStable;
+  return Regime::OscillatoryStringUnstable;
+}
+
+std::string describe(Regime r) {
+  switch (r) {
+    case Regime::NonOscillatory: return "stable, non-oscillatory";
+    case Regime::OscillatoryStringStable: return "stable, oscillatory, string stable";
+    case Regime::OscillatoryStringUnstable: return "stable, oscillatory, string unstable";
+    case Regime::HopfBoundary: return "on the Hopf boundary";
+    case Regime::Unstable: return "unstable";
+  }
+  return "?";
+}
+
+PlatoonLinear analyze_linear(const Platoon& platoon, double U) {
+  PlatoonLinear out{};
+  const double kappa = platoon.kappa();
+  std::vector<DelayLoop> loops;
+  for (std::size_t i = 1; i <= platoon.size(); ++i) {
+    const Vehicle& veh = platoon.follower(i);
+    VehicleLinear v{};
+    v.index = i;
+    v.beta_star = platoon.beta_star(i, U);
+    v.gain = kappa * v.beta_star;
+    v.beta_tau = v.gain * veh.tau;
+    v.regime = classify(v.beta_tau);
+    v.locally_stable = v.regime < Regime::HopfBoundary;
+    v.on_boundary = v.regime == Regime::HopfBoundary;
+    v.non_oscillatory = v.regime == Regime::NonOscillatory;
+    v.string_stable = v.regime <= Regime::OscillatoryStringStable;
+    v.small_delay_stable = v.beta_tau < 1.0;
+    v.no_delay_eigenvalue = -v.gain;
+    if (v.beta_tau != 1.0) v.small_delay_eigenvalue = -v.gain / (1.0 - v.beta_tau);
+    v.paper_condition_lhs = kappa * std::pow(U, platoon.m()) / std::pow(veh.headway, platoon.l());
+    if (veh.tau > 0) {
+      v.kappa_cr = kPi / (2.0 * v.beta_star * veh.tau);
+      v.tau_cr_s = kPi / (2.0 * v.gain);
+      v.alpha_cr = veh.alpha * *v.kappa_cr / kappa;  // the alpha that puts this vehicle at kappa_cr = kappa
+      v.omega0_rad_s = kPi / (2.0 * veh.tau);
+      const double w = *v.omega0_rad_s;
+      v.hopf_transversality = w * w * veh.tau / (*v.kappa_cr * (1.0 + w * w * veh.tau * veh.tau));
+      v.paper_condition_rhs = kPi / (2.0 * veh.alpha * veh.tau);
+    }
+    const DelayLoop loop{v.gain, veh.tau};
+    v.rightmost_root = rightmost_root(loop);
+    v.convergence_rate = -v.rightmost_root.real();
+    v.tau_star_s = 1.0 / (kE * v.gain);
+    if (v.locally_stable) {
+      const GainPeak p = peak_gain(loop);
+      v.peak_gain = p.gain;
+      v.peak_frequency = p.frequency;
+    }
+    loops.push_back(loop);
+    out.vehicles.push_back(v);
+  }
+  // Amplification from the leader is defined up to the first locally unstable vehicle.
+  std::size_t stable_prefix = 0;
+  while (stable_prefix < out.vehicles.size() && out.vehicles[stable_prefix].locally_stable)
+    ++stable_prefix;
+  loops.resize(stable_prefix);
+  const auto amp = leader_amplification(loops);
+  for (std::size_t j = 0; j < amp.size(); ++j) out.vehicles[j].leader_amplification = amp[j].gain;
+
+  const auto& vs = out.vehicles;
+  out.critical_vehicle =
+      std::max_element(vs.begin(), vs.end(), [](auto& a, auto& b) { return a.beta_tau < b.beta_tau; })->index;
+  const auto slow = std::min_element(vs.begin(), vs.end(), [](auto& a, auto& b) {
+    return a.convergence_rate < b.convergence_rate;
+  });
+  out.slowest_vehicle = slow->index;
+  out.convergence_rate = slow->convergence_rate;
+  out.locally_stable = std::all_of(vs.begin(), vs.end(), [](auto& v) { return v.locally_stable; });
+  out.non_oscillatory = std::all_of(vs.begin(), vs.end(), [](auto& v) { return v.non_oscillatory; });
+  out.string_stable = std::all_of(vs.begin(), vs.end(), [](auto& v) { return v.string_stable; });
+  return out;
+}
+
+SmallDelaySystem small_delay_system(const Platoon& platoon, double U) {
+  const auto n = static_cast<Eigen::Index>(platoon.size());
+  SmallDelaySystem s{Eigen::MatrixXd::Zero(n, n), Eigen::MatrixXd::Identity(n, n)};
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const auto vi = static_cast<std::size_t>(i) + 1;
+    const double gi = platoon.kappa() * platoon.beta_star(vi, U);
+    const double denom = 1.0 - gi * platoon.follower(vi).tau;
+    s.A_s(i, i) = -gi / denom;
+    if (i > 0) {
+      const double gj = platoon.kappa() * platoon.beta_star(vi - 1, U);
+      s.A_s(i, i - 1) = gj / denom;
+      // The paper prints this entry with a minus sign; the Taylor expansion
+      // v_j(t - tau_j) ~ v_j - tau_j v_j' puts +g_j tau_j v_j' on the left.
+      s.B(i, i - 1) = gj * platoon.follower(vi - 1).tau / denom;
+    }
+  }
+  return s;
+}
+
+Eigen::MatrixXd SmallDelaySystem::dynamics() const {
+  return B.triangularView<Eigen::UnitLower>().solve(A_s);
+}
+
+Eigen::MatrixXd no_delay_matrix(const Platoon& platoon, double U) {
+  const auto n = static_cast<Eigen::Index>(platoon.size());
+  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(n, n);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    A(i, i) = -platoon.kappa() * platoon.beta_star(static_cast<std::size_t>(i) + 1, U);
+    if (i > 0) A(i, i - 1) = -A(i - 1, i - 1);
+  }
+  return A;
+}
+
+}  // namespace ccfm
