@@ -40,7 +40,7 @@ void require_range(const std::string& field, double x, double lo, bool lo_open, 
   } else {
     allowed = "must be finite";
   }
-  if (!std::isfinite(x) && (has_lo || has_hi)) allowed = "must be finite and " + allowed.substr(5);
+  if (!std::isfinite(x) && (has_lo || has_hi)) allowed = "must be finite and " + allowed.substr(8);
   throw ValidationError(field, format_number(x), allowed);
 }
 

@@ -23,11 +23,18 @@ cd initial_guess(cd z, int k) {
   if (near_branch && k == 0) return branch_point_series(p);
   if (near_branch && ((k == -1 && z.imag() >= 0) || (k == 1 && z.imag() < 0)))
     return branch_point_series(-p);
-  if (k == 0 && std::abs(z) < 1.0) return std::log(1.0 + z) * (1.0 - 0.2 * z);  // small |z|
+  // Pade approximant about 0 for W_0, in the region where it is accurate
+  // (the same regions as SciPy's lambertw).
+  if (k == 0 && z.real() > -1.0 && z.real() < 1.5 && std::abs(z.imag()) < 1.0 &&
+      -2.5 * std::abs(z.imag()) - 0.2 < z.real()) {
+    const cd num = 1.0 + z * (12.34042553191489361902 + z * 12.85106382978723404255);
+    const cd den = 1.0 + z * (14.34042553191489361702 + z * 32.53191489361702127660);
+    return z * num / den;
+  }
   // Asymptotic expansion for large |log z + 2 pi i k|.
   const cd L1 = std::log(z) + cd(0.0, kTwoPi * k);
   const cd L2 = std::log(L1);
-  return L1 - L2 + L2 / L1 + L2 * (L2 - 2.0) / (2.0 * L1 * L1);
+  return L1 - L2 + L2 / L1;
 }
 }  // namespace
 

@@ -91,8 +91,12 @@ std::string render(const toml::node& n) {
 }
 
 // Where each field was read, so that a validation error can point at its line.
+using Locations = std::map<std::string, std::string>;  // key -> "file:line:col: " ("" for the table)
+
 struct ParseContext {
   std::map<std::string, std::string> where;
+  std::set<std::string> overridden;          // full keys set by --set
+  std::vector<Locations> vehicle_origin;     // per expanded vehicle: where its table was written
   std::string where_of(const std::string& field) const {
     auto it = where.find(field);
     return it == where.end() ? "" : it->second;
@@ -106,13 +110,14 @@ struct ParseContext {
 // other key is reported as unknown (a typo must never be silently ignored).
 class TableReader {
  public:
-  TableReader(const toml::table& t, std::string prefix, std::string what, ParseContext& ctx)
-      : t_(t), prefix_(std::move(prefix)), what_(std::move(what)), ctx_(ctx) {}
+  TableReader(const toml::table& t, std::string prefix, std::string what, ParseContext& ctx,
+              const Locations* origin = nullptr)
+      : t_(t), prefix_(std::move(prefix)), what_(std::move(what)), ctx_(ctx), origin_(origin) {}
 
   const toml::node* node(const std::string& key) {
     allowed_.insert(key);
     const toml::node* n = t_.get(key);
-    if (n) ctx_.where[prefix_ + key] = location(n->source());
+    if (n) ctx_.where[prefix_ + key] = where(key, *n);
     return n;
   }
 
@@ -121,19 +126,19 @@ class TableReader {
     if (!n) return std::nullopt;
     if (auto v = n->value_exact<double>()) return *v;
     if (auto v = n->value_exact<int64_t>()) return static_cast<double>(*v);
-    throw InputError(location(n->source()) + prefix_ + key + " = " + render(*n) + ": must be a number");
+    throw InputError(where(key, *n) + prefix_ + key + " = " + render(*n) + ": must be a number");
   }
   double number(const std::string& key, double fallback) { return maybe_number(key).value_or(fallback); }
   double required_number(const std::string& key) {
     if (auto v = maybe_number(key)) return *v;
-    throw InputError(location(t_.source()) + prefix_ + key + ": missing (required in " + what_ + ")");
+    throw InputError(table_where() + prefix_ + key + ": missing (required in " + what_ + ")");
   }
   std::optional<int64_t> maybe_integer(const std::string& key, int64_t lo, int64_t hi) {
     const toml::node* n = node(key);
     if (!n) return std::nullopt;
     auto v = n->value_exact<int64_t>();
     if (!v || *v < lo || *v > hi)
-      throw InputError(location(n->source()) + prefix_ + key + " = " + render(*n) +
+      throw InputError(where(key, *n) + prefix_ + key + " = " + render(*n) +
                        ": must be an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
     return *v;
   }
@@ -144,7 +149,7 @@ class TableReader {
     if (!v || std::find(options.begin(), options.end(), *v) == options.end()) {
       std::string list;
       for (auto& o : options) list += (list.empty() ? "\"" : ", \"") + o + "\"";
-      throw InputError(location(n->source()) + prefix_ + key + " = " + render(*n) + ": must be one of " + list);
+      throw InputError(where(key, *n) + prefix_ + key + " = " + render(*n) + ": must be one of " + list);
     }
     return *v;
   }
@@ -161,21 +166,40 @@ class TableReader {
       if (allowed_.count(key)) continue;
       std::string list;
       for (auto& a : allowed_) list += (list.empty() ? "" : ", ") + a;
-      throw InputError(location(v.source()) + prefix_ + key + ": unknown key in " + what_ +
+      throw InputError(where(key, v) + prefix_ + key + ": unknown key in " + what_ +
                        " (allowed here: " + list + ")");
     }
   }
 
  private:
+  // A value's location: "--set: " if overridden, else its place in the file
+  // (looked up in `origin_` when `count` expansion copied the table).
+  std::string where(const std::string& key, const toml::node& n) const {
+    if (ctx_.overridden.count(prefix_ + key)) return "--set: ";
+    if (n.source().begin.line > 0) return location(n.source());
+    if (origin_) {
+      auto it = origin_->find(key);
+      if (it != origin_->end()) return it->second;
+    }
+    return "";
+  }
+  std::string table_where() const {
+    if (t_.source().begin.line > 0) return location(t_.source());
+    if (origin_ && origin_->count("")) return origin_->at("");
+    return "";
+  }
+
   const toml::table& t_;
   std::string prefix_, what_;
   ParseContext& ctx_;
+  const Locations* origin_;
   std::set<std::string> allowed_;
 };
 
 // [[vehicle]] tables with `count = n` become n tables, so that --set can
 // address vehicle.K for the K-th follower.
-void expand_counts(toml::table& root) {
+// (Copies of toml++ nodes drop their source location, so each copy's origin is kept in ctx.)
+void expand_counts(toml::table& root, ParseContext& ctx) {
   toml::node* n = root.get("vehicle");
   if (!n) return;
   toml::array* arr = n->as_array();
@@ -195,9 +219,13 @@ void expand_counts(toml::table& root) {
                          render(*c) + ": must be an integer in [1, 10000000]");
       count = *v;
     }
-    toml::table copy = *t;
-    copy.erase("count");
-    for (int64_t r = 0; r < count; ++r) expanded.push_back(copy);
+    Locations origin{{"", location(t->source())}};
+    for (auto&& [k, v] : *t) origin[std::string(k.str())] = location(v.source());
+    t->erase("count");
+    for (int64_t r = 0; r < count; ++r) {
+      ctx.vehicle_origin.push_back(origin);
+      expanded.push_back(*t);
+    }
   }
   root.insert_or_assign("vehicle", std::move(expanded));
 }
@@ -222,7 +250,8 @@ toml::node* override_parent(toml::table& root, const std::vector<std::string>& p
   return cur;
 }
 
-void apply_override(toml::table& root, const Override& o) {
+void apply_override(toml::table& root, const Override& o, ParseContext& ctx) {
+  ctx.overridden.insert(o.key);
   std::vector<std::string> parts;
   std::stringstream ss(o.key);
   for (std::string p; std::getline(ss, p, '.');) parts.push_back(p);
@@ -317,10 +346,10 @@ Scenario parse_scenario(const std::string& text, const std::string& source,
   } catch (const toml::parse_error& e) {
     throw InputError(location(e.source()) + "TOML syntax error: " + std::string(e.description()));
   }
-  expand_counts(root);
-  for (const auto& o : overrides) apply_override(root, o);
-
   ParseContext ctx;
+  expand_counts(root, ctx);
+  for (const auto& o : overrides) apply_override(root, o, ctx);
+
   TableReader top(root, "", "the scenario's top level", ctx);
   const double m = top.number("m", 2.0), l = top.number("l", 1.0), kappa = top.number("kappa", 1.0);
 
@@ -329,7 +358,8 @@ Scenario parse_scenario(const std::string& text, const std::string& source,
     const toml::array& arr = *vn->as_array();
     for (std::size_t j = 0; j < arr.size(); ++j) {
       const std::string prefix = "vehicle." + std::to_string(j + 1) + ".";
-      TableReader vr(*arr[j].as_table(), prefix, "[[vehicle]] " + std::to_string(j + 1), ctx);
+      TableReader vr(*arr[j].as_table(), prefix, "[[vehicle]] " + std::to_string(j + 1), ctx,
+                     j < ctx.vehicle_origin.size() ? &ctx.vehicle_origin[j] : nullptr);
       const double a = vr.required_number("alpha"), t = vr.required_number("tau"), b = vr.required_number("headway");
       vr.reject_unknown();
       try {

@@ -1,1 +1,18 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
 
+add_executable(ccfm_tests
+  lambert_w_test.cpp
+  linear_test.cpp
+  string_stability_test.cpp
+  design_test.cpp
+  leader_test.cpp
+  scenario_test.cpp
+)
+target_link_libraries(ccfm_tests PRIVATE ccfm::ccfm GTest::gtest_main)
+target_compile_options(ccfm_tests PRIVATE ${CCFM_WARNINGS})
+target_compile_definitions(ccfm_tests PRIVATE CCFM_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples"
+                                              CCFM_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+gtest_discover_tests(ccfm_tests DISCOVERY_TIMEOUT 60)
+
+add_subdirectory(cli)

@@ -1,0 +1,16 @@
+#!/usr/bin/env bash
+# Runs a command and checks its exit code and that its output matches a regex.
+# Usage: expect.sh EXIT_CODE REGEX command args...
+set -u
+want=$1; regex=$2; shift 2
+out=$("$@" 2>&1); got=$?
+if [ "$got" != "$want" ]; then
+  printf 'exit code %s, expected %s\n--- output ---\n%s\n' "$got" "$want" "$out"; exit 1
+fi
+if ! grep -Eq -- "$regex" <<<"$out"; then
+  printf 'output does not match /%s/\n--- output ---\n%s\n' "$regex" "$out"; exit 1
+fi
+if grep -Eq 'terminate called|Segmentation|Aborted|stack trace' <<<"$out"; then
+  printf 'crash in output\n%s\n' "$out"; exit 1
+fi
+exit 0

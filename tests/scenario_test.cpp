@@ -1,0 +1,123 @@
+// Scenario files: the contract's keys, count expansion, --set overrides, and a
+// clear, located error for each kind of bad input.
+#include "ccfm/scenario.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <numbers>
+
+#include "ccfm/error.hpp"
+
+using namespace ccfm;
+
+namespace {
+std::string error_of(const std::string& toml, const std::vector<Override>& o = {}) {
+  try {
+    parse_scenario(toml, "s.toml", o, CCFM_TEST_DATA_DIR);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+const std::string kMinimal = "[leader]\nspeed = 10.0\n[[vehicle]]\nalpha = 0.7\ntau = 0.45\nheadway = 20.0\n";
+}  // namespace
+
+TEST(Scenario, DefaultIsThePapersPlatoon) {
+  const Scenario s = default_scenario();
+  ASSERT_EQ(s.platoon.size(), 4u);
+  EXPECT_EQ(s.platoon.m(), 2.0);
+  EXPECT_EQ(s.platoon.l(), 1.0);
+  EXPECT_EQ(s.leader.final_speed(), 10.0);
+  EXPECT_EQ(s.leader.name(), "exponential");
+  EXPECT_NEAR(s.platoon.follower(3).tau, std::numbers::pi / 7, 1e-15);
+  EXPECT_EQ(s.platoon.follower(4).alpha, 0.8);
+}
+
+TEST(Scenario, ExampleFileEqualsTheEmbeddedDefault) {
+  const Scenario a = default_scenario(), b = load_scenario(CCFM_EXAMPLES_DIR "/paper_platoon.toml");
+  for (std::size_t i = 1; i <= 4; ++i) {
+    EXPECT_EQ(a.platoon.follower(i).alpha, b.platoon.follower(i).alpha);
+    EXPECT_EQ(a.platoon.follower(i).tau, b.platoon.follower(i).tau);
+    EXPECT_EQ(a.platoon.follower(i).headway, b.platoon.follower(i).headway);
+  }
+  EXPECT_EQ(a.simulation.duration, b.simulation.duration);
+  EXPECT_EQ(a.simulation.start, b.simulation.start);
+}
+
+TEST(Scenario, CountRepeatsAVehicleAndSetAddressesTheExpandedList) {
+  const std::string t = "[leader]\nspeed = 10.0\n[[vehicle]]\ncount = 3\nalpha = 0.5\ntau = 0.2\nheadway = 20\n"
+                        "[[vehicle]]\nalpha = 0.9\ntau = 0.1\nheadway = 30\n";
+  const Scenario s = parse_scenario(t, "s.toml", {{"vehicle.3.tau", "0.5"}, {"l", "1.05"}, {"kappa", "1.02"}});
+  ASSERT_EQ(s.platoon.size(), 4u);
+  EXPECT_EQ(s.platoon.follower(2).tau, 0.2);
+  EXPECT_EQ(s.platoon.follower(3).tau, 0.5);
+  EXPECT_EQ(s.platoon.follower(4).alpha, 0.9);
+  EXPECT_EQ(s.platoon.l(), 1.05);
+  EXPECT_EQ(s.platoon.kappa(), 1.02);
+}
+
+TEST(Scenario, SetCanChangeStringsAndCreateTables) {
+  const Scenario s = parse_scenario(kMinimal, "s.toml",
+                                    {{"leader.profile", "sine"}, {"leader.amplitude", "0.5"}, {"leader.period", "20"},
+                                     {"simulation.method", "euler"}, {"simulation.perturbation.speed", "-0.5"}});
+  EXPECT_EQ(s.leader.name(), "sine");
+  EXPECT_EQ(s.simulation.method, Method::Euler);
+  ASSERT_TRUE(s.simulation.perturbation);
+  EXPECT_EQ(s.simulation.perturbation->speed, -0.5);
+  EXPECT_EQ(s.simulation.perturbation->vehicle, 1u);
+}
+
+TEST(Scenario, SpeedTableFromCsv) {
+  const Scenario s = parse_scenario("[leader]\nprofile = \"table\"\nfile = \"leader_ok.csv\"\n" + kMinimal.substr(21),
+                                    "s.toml", {}, CCFM_TEST_DATA_DIR);
+  EXPECT_EQ(s.leader.final_speed(), 10.0);
+  EXPECT_EQ(s.leader.speed(2.5), 9.0);
+}
+
+TEST(Scenario, ErrorsNameFieldValueAndRange) {
+  EXPECT_EQ(error_of(kMinimal, {{"vehicle.1.alpha", "-1"}}), "--set: vehicle.1.alpha = -1: must be > 0");
+  EXPECT_EQ(error_of(kMinimal, {{"m", "2.5"}}), "--set: m = 2.5: must be in [-2, 2]");
+  // Locations survive `count` expansion.
+  EXPECT_EQ(error_of("[leader]\nspeed = 10.0\n[[vehicle]]\ncount = 2\nalpha = 0\ntau = 0.45\nheadway = 20.0\n"),
+            "s.toml:5:9: vehicle.1.alpha = 0: must be > 0");
+  EXPECT_EQ(error_of("m = 2.5\n" + kMinimal), "s.toml:1:5: m = 2.5: must be in [-2, 2]");
+  EXPECT_EQ(error_of("l = nan\n" + kMinimal), "s.toml:1:5: l = nan: must be finite and >= 0");
+  EXPECT_EQ(error_of("kappa = inf\n" + kMinimal), "s.toml:1:9: kappa = inf: must be finite and > 0");
+  EXPECT_EQ(error_of("m = \"two\"\n" + kMinimal), "s.toml:1:5: m = \"two\": must be a number");
+  EXPECT_EQ(error_of(kMinimal + "[simulation]\nstep = 0\n"), "s.toml:8:8: simulation.step = 0: must be > 0");
+  EXPECT_EQ(error_of(kMinimal + "[simulation]\nmethod = \"rk45\"\n"),
+            "s.toml:8:10: simulation.method = \"rk45\": must be one of \"rk4\", \"adaptive\", \"euler\"");
+}
+
+TEST(Scenario, UnknownKeysAreNamed) {
+  EXPECT_EQ(error_of("lambda = 1\n" + kMinimal),
+            "s.toml:1:10: lambda: unknown key in the scenario's top level (allowed here: kappa, l, leader, m, "
+            "simulation, vehicle)");
+  const std::string e = error_of(kMinimal + "hedway = 3\n");
+  EXPECT_NE(e.find("vehicle.1.hedway: unknown key in [[vehicle]] 1"), std::string::npos) << e;
+  // A key of another profile is not silently ignored either.
+  EXPECT_NE(error_of("[leader]\nspeed = 10.0\nrate = 3\n" + kMinimal.substr(21)).find("leader.rate: unknown key"),
+            std::string::npos);
+  EXPECT_NE(error_of(kMinimal, {{"simulation.duratoin", "5"}}).find("simulation.duratoin: unknown key"),
+            std::string::npos);
+}
+
+TEST(Scenario, SyntaxErrorsHaveLineAndColumn) {
+  const std::string e = error_of("m = 2.0\nl = = 1\n");
+  EXPECT_EQ(e.rfind("s.toml:2:", 0), 0u) << e;
+  EXPECT_NE(e.find("TOML syntax error"), std::string::npos) << e;
+}
+
+TEST(Scenario, MissingPiecesAndFiles) {
+  EXPECT_EQ(error_of("[leader]\nspeed = 10.0\n"), "vehicle = []: at least one follower ([[vehicle]] table) is required");
+  EXPECT_NE(error_of("[[vehicle]]\nalpha = 1\ntau = 1\nheadway = 1\n").find("missing [leader]"), std::string::npos);
+  EXPECT_NE(error_of("[leader]\nspeed = 10.0\n[[vehicle]]\nalpha = 1\nheadway = 1\n").find("vehicle.1.tau: missing"),
+            std::string::npos);
+  EXPECT_THROW(load_scenario("/nonexistent/x.toml"), InputError);
+  const std::string bad_csv = error_of("[leader]\nprofile = \"table\"\nfile = \"leader_bad.csv\"\n" + kMinimal.substr(21));
+  EXPECT_NE(bad_csv.find("leader_bad.csv:3: expected two numbers"), std::string::npos) << bad_csv;
+  EXPECT_NE(error_of(kMinimal, {{"vehicle.2.tau", "1"}}).find("index 2 must be in [1, 1]"), std::string::npos);
+  EXPECT_THROW(Override::parse("novalue"), InputError);
+}
