@@ -41,13 +41,20 @@ add_library(ccfm
   src/string_stability.cpp
   src/design.cpp
   src/scenario.cpp
+  src/history.cpp
+  src/simulate.cpp
+  src/stepper_rk.cpp
+  src/stepper_euler.cpp
+  src/metrics.cpp
+  src/output.cpp
 )
 add_library(ccfm::ccfm ALIAS ccfm)
 target_include_directories(ccfm PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(ccfm PUBLIC Eigen3::Eigen PRIVATE tomlplusplus::tomlplusplus)
+target_link_libraries(ccfm PUBLIC Eigen3::Eigen PRIVATE fmt::fmt)
+# toml++ is used header-only (see src/scenario.cpp); the package only provides its headers.
 target_compile_options(ccfm PRIVATE ${CCFM_WARNINGS})
 set_target_properties(ccfm PROPERTIES POSITION_INDEPENDENT_CODE ON)
 

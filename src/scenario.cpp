@@ -8,6 +8,8 @@
 #include <set>
 #include <sstream>
 
+// Header-only toml++: the same parser code in every build, sanitised and fuzzed with ours.
+#define TOML_HEADER_ONLY 1
 #include <toml++/toml.h>
 
 #include "ccfm/error.hpp"

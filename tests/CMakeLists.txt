@@ -16,3 +16,7 @@ target_compile_definitions(ccfm_tests PRIVATE CCFM_EXAMPLES_DIR="${PROJECT_SOURC
 gtest_discover_tests(ccfm_tests DISCOVERY_TIMEOUT 60)
 
 add_subdirectory(cli)
+
+# The CMake package, consumed as a downstream user would.
+add_test(NAME package.find_package COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/package/run.sh ${PROJECT_BINARY_DIR})
+set_tests_properties(package.find_package PROPERTIES PASS_REGULAR_EXPRESSION "critical vehicle 3" TIMEOUT 300)

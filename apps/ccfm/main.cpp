@@ -12,6 +12,7 @@
 namespace ccfm::cli {
 void register_analyze(CLI::App& app, int& exit_code);
 void register_design(CLI::App& app, int& exit_code);
+void register_simulate(CLI::App& app, int& exit_code);
 }  // namespace ccfm::cli
 
 int main(int argc, char** argv) {
@@ -23,6 +24,7 @@ int main(int argc, char** argv) {
   int exit_code = kOk;  // set by the subcommand that ran
   register_analyze(app, exit_code);
   register_design(app, exit_code);
+  register_simulate(app, exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -1,0 +1,165 @@
+// ccfm simulate: integrate the nonlinear platoon and write trajectory.csv and summary.json.
+#include <chrono>
+#include <csignal>
+#include <filesystem>
+#include <iostream>
+
+#include <fmt/format.h>
+
+#include "ccfm/error.hpp"
+#include "ccfm/metrics.hpp"
+#include "ccfm/output.hpp"
+#include "ccfm/simulate.hpp"
+#include "common.hpp"
+
+namespace ccfm::cli {
+
+namespace {
+
+std::atomic<bool> g_cancel{false};
+extern "C" void on_signal(int) { g_cancel.store(true); }
+
+// Progress on stderr, at most every 2 s of wall time, only once a run has taken 2 s.
+class Progress : public Observer {
+ public:
+  Progress(double duration, bool quiet) : duration_(duration), quiet_(quiet), start_(clock::now()), last_(start_) {}
+  void step(const StepData& s) override {
+    if (quiet_ || ++calls_ % 256 != 0) return;
+    const auto now = clock::now();
+    if (now - last_ < std::chrono::seconds(2)) return;
+    last_ = now;
+    std::cerr << fmt::format("simulate: {:5.1f}%  t = {:.6g} / {:.6g} s  ({:.1f} s elapsed)\n", 100 * s.t1 / duration_,
+                             s.t1, duration_, seconds());
+  }
+  double seconds() const { return std::chrono::duration<double>(clock::now() - start_).count(); }
+
+ private:
+  using clock = std::chrono::steady_clock;
+  double duration_;
+  bool quiet_;
+  clock::time_point start_, last_;
+  std::size_t calls_ = 0;
+};
+
+int exit_code_for(StopCause c) {
+  switch (c) {
+    case StopCause::Completed: return kOk;
+    case StopCause::Collision: return kCollision;
+    case StopCause::NegativeSpeed: return kNegativeSpeed;
+    case StopCause::NonFinite: return kNonFinite;
+    case StopCause::Interrupted: return 130;
+  }
+  return kInternal;
+}
+
+nlohmann::json summary_json(const Scenario& s, const SimulationResult& r, const RunMetrics& m,
+                            const std::vector<std::string>& warnings, double wall) {
+  nlohmann::json vs = nlohmann::json::array();
+  for (const auto& v : m.vehicles)
+    vs.push_back({{"index", v.index},
+                  {"settling_time", to_json(v.settling_time)},
+                  {"peak_relative_speed", v.peak_relative_speed},
+                  {"window_amplitude", to_json(v.window_amplitude)},
+                  {"final_headway", v.final_headway},
+                  {"min_headway", v.min_headway},
+                  {"max_headway", v.max_headway},
+                  {"final_relative_speed", v.final_relative_speed}});
+  const auto& sim = s.simulation;
+  nlohmann::json stop = nullptr;
+  if (r.stop.cause != StopCause::Completed)
+    stop = {{"cause", to_string(r.stop.cause)}, {"time", r.stop.time}, {"vehicle", r.stop.vehicle},
+            {"message", r.stop.message}};
+  return {{"scenario", s.source},
+          {"method", to_string(sim.method)},
+          {"step", sim.step},
+          {"tolerance", sim.method == Method::Adaptive ? nlohmann::json(sim.tolerance) : nlohmann::json(nullptr)},
+          {"duration", sim.duration},
+          {"epsilon", sim.epsilon},
+          {"window", sim.window},
+          {"status", to_string(r.stop.cause)},
+          {"stop", stop},
+          {"final_time", r.final_time},
+          {"steps", r.steps},
+          {"rejected_steps", r.rejected_steps},
+          {"history_rows", r.history_rows},
+          {"wall_time_s", wall},
+          {"vehicles", vs},
+          {"platoon", {{"settling_time", to_json(m.platoon_settling_time)}}},
+          {"warnings", warnings}};
+}
+
+}  // namespace
+
+void register_simulate(CLI::App& app, int& exit_code) {
+  auto* cmd = app.add_subcommand("simulate", "Simulate the nonlinear platoon (delay differential equations)");
+  struct Args {
+    ScenarioArgs scenario;
+    std::string out;
+    bool json = false, quiet = false, no_trajectory = false;
+  };
+  auto a = std::make_shared<Args>();
+  a->scenario.add_to(*cmd);
+  cmd->add_option("--out", a->out, "Output directory for trajectory.csv and summary.json")->required();
+  cmd->add_flag("--json", a->json, "Print summary.json to stdout");
+  cmd->add_flag("--quiet,-q", a->quiet, "No progress on stderr");
+  cmd->add_flag("--no-trajectory", a->no_trajectory, "Write only summary.json");
+  cmd->footer(
+      "Exit codes: 0 completed; 2 invalid input; 3 collision (a headway reached zero); 4 a speed went negative\n"
+      "where u^m is undefined; 5 a value stopped being finite; 130 interrupted (nothing written).");
+  cmd->callback([a, &exit_code] {
+    const Scenario s = a->scenario.load();
+    validate_simulation(s);
+    const auto warnings = simulation_warnings(s);
+    for (const auto& w : warnings) std::cerr << "ccfm: warning: " << w << "\n";
+    const std::filesystem::path dir(a->out);
+    std::error_code ec;
+    std::filesystem::create_directories(dir, ec);
+    if (ec || !std::filesystem::is_directory(dir))
+      throw InputError("--out " + a->out + ": cannot create directory" + (ec ? " (" + ec.message() + ")" : ""));
+
+    std::signal(SIGINT, on_signal);
+    std::signal(SIGTERM, on_signal);
+    MetricsObserver metrics(s.platoon.size(), s.simulation.epsilon, s.simulation.duration, s.simulation.window);
+    Progress progress(s.simulation.duration, a->quiet);
+    std::unique_ptr<TrajectoryCsvWriter> csv;
+    if (!a->no_trajectory) csv = std::make_unique<TrajectoryCsvWriter>(dir / "trajectory.csv", s.simulation.sample_every);
+    std::vector<Observer*> obs{&metrics, &progress};
+    if (csv) obs.push_back(csv.get());
+    ObserverList all(obs);
+    const SimulationResult r = simulate(s, all, &g_cancel);
+    std::signal(SIGINT, SIG_DFL);
+    std::signal(SIGTERM, SIG_DFL);
+    if (r.stop.cause == StopCause::Interrupted) {
+      std::cerr << "ccfm: interrupted at t = " << r.final_time << " s; nothing written\n";
+      exit_code = 130;
+      return;  // the AtomicFile destructor removes the temporary file
+    }
+    if (csv) csv->commit();
+    const nlohmann::json summary = summary_json(s, r, metrics.result(), warnings, progress.seconds());
+    write_file_atomically(dir / "summary.json", summary.dump(2) + "\n");
+    if (a->json) {
+      std::cout << summary.dump(2) << "\n";
+    } else {
+      std::cout << fmt::format("ccfm simulate: {} ({} followers, method {}, step {} s, {} steps, {:.2f} s wall)\n",
+                               s.source, s.platoon.size(), to_string(s.simulation.method), s.simulation.step, r.steps,
+                               progress.seconds());
+      std::cout << fmt::format("{:>4} {:>12} {:>14} {:>16} {:>12} {:>12}\n", "veh", "settle[s]", "peak|v|[m/s]",
+                               "window amp[m/s]", "headway[m]", "min hw[m]");
+      for (const auto& v : metrics.result().vehicles)
+        std::cout << fmt::format("{:>4} {:>12} {:>14.6g} {:>16} {:>12.6g} {:>12.6g}\n", v.index,
+                                 v.settling_time ? fmt::format("{:.4g}", *v.settling_time) : "never",
+                                 v.peak_relative_speed,
+                                 v.window_amplitude ? fmt::format("{:.4g}", *v.window_amplitude) : "-", v.final_headway,
+                                 v.min_headway);
+      const auto& te = metrics.result().platoon_settling_time;
+      std::cout << fmt::format("Platoon settling time T_e (|v_i| <= {} m/s): {}\n", s.simulation.epsilon,
+                               te ? fmt::format("{:.4g} s", *te) : "not settled");
+      std::cout << "Wrote " << (csv ? (dir / "trajectory.csv").string() + " and " : "") << (dir / "summary.json").string()
+                << "\n";
+    }
+    if (r.stop.cause != StopCause::Completed) std::cerr << "ccfm: simulation stopped: " << r.stop.message << "\n";
+    exit_code = exit_code_for(r.stop.cause);
+  });
+}
+
+}  // namespace ccfm::cli

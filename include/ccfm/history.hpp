@@ -1,0 +1,50 @@
+#pragma once
+// The stored past of the platoon: rows (t, x[], u[], a[]) of accepted steps in a
+// ring buffer, dropped once no delayed lookup can reach them, so memory is
+// O(vehicles * max tau / step), not O(vehicles * steps).
+#include <cstddef>
+#include <vector>
+
+namespace ccfm {
+
+class History {
+ public:
+  explicit History(std::size_t columns, std::size_t initial_rows = 16);
+
+  /// Appends a row; times must not decrease (a repeated time marks a
+  /// derivative jump: lookups at that time use the later row).
+  void push(double t, const double* x, const double* u, const double* a);
+  /// Drops rows that no lookup at a time >= t_min can need.
+  void drop_before(double t_min);
+
+  std::size_t size() const noexcept { return size_; }
+  std::size_t peak_size() const noexcept { return peak_; }
+  std::size_t columns() const noexcept { return cols_; }
+  double time(std::size_t k) const { return t_[phys(k)]; }  // k-th oldest row
+  const double* x(std::size_t k) const { return &x_[phys(k) * cols_]; }
+  const double* u(std::size_t k) const { return &u_[phys(k) * cols_]; }
+  const double* a(std::size_t k) const { return &a_[phys(k) * cols_]; }
+
+  /// Cubic Hermite weights for a lookup at time s between two stored rows.
+  struct Span {
+    std::size_t lo, hi;        // logical row indices
+    double w00, w10, w01, w11;  // value weights; w10 and w11 include the row spacing
+    double x(const History& h, std::size_t i) const {
+      return w00 * h.x(lo)[i] + w10 * h.u(lo)[i] + w01 * h.x(hi)[i] + w11 * h.u(hi)[i];
+    }
+    double u(const History& h, std::size_t i) const {
+      return w00 * h.u(lo)[i] + w10 * h.a(lo)[i] + w01 * h.u(hi)[i] + w11 * h.a(hi)[i];
+    }
+  };
+  /// s must lie within [time(0), time(size() - 1)].
+  Span locate(double s) const;
+
+ private:
+  std::size_t phys(std::size_t k) const { return (head_ + k) % cap_; }
+  void grow();
+
+  std::size_t cols_, cap_, head_ = 0, size_ = 0, peak_ = 0;
+  std::vector<double> t_, x_, u_, a_;
+};
+
+}  // namespace ccfm

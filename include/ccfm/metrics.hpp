@@ -1,0 +1,45 @@
+#pragma once
+// What a run measured, per follower: settling into the epsilon band (paper
+// Sec. 7), peaks, the residual oscillation over the final window, and headways.
+#include <optional>
+#include <vector>
+
+#include "ccfm/simulate.hpp"
+
+namespace ccfm {
+
+struct VehicleMetrics {
+  std::size_t index;                     // follower, 1-based
+  std::optional<double> settling_time;   // s: last time |v_i| > epsilon; none if outside the band at the end
+  double peak_relative_speed = 0.0;      // max |v_i|, m/s
+  std::optional<double> window_amplitude;  // (max - min)/2 of v_i over the final window, m/s; none if the run stopped early
+  double final_headway = 0.0, min_headway = 0.0, max_headway = 0.0;  // m
+  double final_relative_speed = 0.0;     // m/s
+};
+
+struct RunMetrics {
+  std::vector<VehicleMetrics> vehicles;
+  std::optional<double> platoon_settling_time;  // T_e = max_i t_i^e (none if any vehicle never settles)
+  double final_time = 0.0;
+};
+
+/// An Observer that accumulates RunMetrics at every accepted step.
+class MetricsObserver : public Observer {
+ public:
+  /// epsilon in m/s; the window is [duration - window, duration].
+  MetricsObserver(std::size_t followers, double epsilon, double duration, double window);
+  void start(const StepData& s) override;
+  void step(const StepData& s) override;
+  void finish(const StopEvent& e) override;
+  const RunMetrics& result() const { return out_; }
+
+ private:
+  void record(double t, const double* x, const double* u);
+  double epsilon_, window_start_, duration_;
+  std::vector<double> last_outside_, vmin_, vmax_;
+  std::vector<bool> ever_outside_;
+  RunMetrics out_;
+  bool window_complete_ = false;
+};
+
+}  // namespace ccfm

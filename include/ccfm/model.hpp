@@ -1,0 +1,53 @@
+#pragma once
+// The CCFM right-hand side, written once and generic in its number type so that
+// the simulator evaluates it on doubles and the normal-form engine on dual
+// numbers. With every term delayed by the follower's own tau:
+//   a = kappa alpha u_self^m (u_lead - u_self) / (x_lead - x_self)^l
+#include <cmath>
+
+namespace ccfm {
+
+/// x^e with the exponents the paper uses (integers in [-2, 2]) done by
+/// multiplication: exact, and several times faster than pow in the hot loop.
+class Power {
+ public:
+  explicit Power(double e) : e_(e) {
+    if (e == 0) kind_ = Kind::Zero;
+    else if (e == 1) kind_ = Kind::One;
+    else if (e == 2) kind_ = Kind::Two;
+    else if (e == -1) kind_ = Kind::MinusOne;
+    else if (e == -2) kind_ = Kind::MinusTwo;
+    else kind_ = Kind::General;
+  }
+  double exponent() const { return e_; }
+  bool is_integer() const { return kind_ != Kind::General || std::floor(e_) == e_; }
+
+  template <class T>
+  T operator()(const T& x) const {
+    using std::pow;
+    switch (kind_) {
+      case Kind::Zero: return T(1.0);
+      case Kind::One: return x;
+      case Kind::Two: return x * x;
+      case Kind::MinusOne: return T(1.0) / x;
+      case Kind::MinusTwo: return T(1.0) / (x * x);
+      case Kind::General: break;
+    }
+    return pow(x, e_);
+  }
+
+ private:
+  enum class Kind { Zero, One, Two, MinusOne, MinusTwo, General };
+  double e_;
+  Kind kind_;
+};
+
+/// The follower's acceleration from the (delayed) states of itself and its leader.
+/// `gain` is kappa * alpha.
+template <class T>
+T ccfm_acceleration(double gain, const Power& m, const Power& l, const T& u_self, const T& u_lead, const T& x_self,
+                    const T& x_lead) {
+  return gain * m(u_self) * (u_lead - u_self) / l(x_lead - x_self);
+}
+
+}  // namespace ccfm

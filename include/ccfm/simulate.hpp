@@ -1,0 +1,76 @@
+#pragma once
+// Simulation of the nonlinear CCFM platoon as delay differential equations, in
+// original coordinates (position x_i, speed u_i; vehicle 0 is the leader, which
+// follows its profile exactly). Steppers (rk4, adaptive, euler) feed accepted
+// steps to an Observer, which samples, measures or writes them.
+#include <atomic>
+#include <cstddef>
+#include <string>
+#include <vector>
+
+#include "ccfm/scenario.hpp"
+
+namespace ccfm {
+
+enum class StopCause { Completed, Collision, NegativeSpeed, NonFinite, Interrupted };
+std::string to_string(StopCause c);
+
+struct StopEvent {
+  StopCause cause = StopCause::Completed;
+  double time = 0.0;        // s
+  std::size_t vehicle = 0;  // follower index, 0 when not vehicle-specific
+  std::string message;      // "t = 12.34 s, vehicle 3: headway reached zero (collision)"
+};
+
+/// One accepted step from t0 to t1: positions (m), speeds (m/s) and
+/// accelerations (m/s^2) of every vehicle (index 0 = leader) at both ends.
+struct StepData {
+  double t0, t1;
+  const double *x0, *u0, *a0;
+  const double *x1, *u1, *a1;
+  std::size_t vehicles;  // followers + 1
+
+  struct Point { double x, u, a; };
+  /// Cubic Hermite in x and u (from the states and their derivatives: 4th-order
+  /// accurate), linear in a; t in [t0, t1].
+  Point at(std::size_t i, double t) const;
+};
+
+class Observer {
+ public:
+  virtual ~Observer() = default;
+  /// The initial state at t = 0 (t0 = t1 = 0, both ends the same).
+  virtual void start(const StepData& initial) { (void)initial; }
+  virtual void step(const StepData& s) = 0;
+  virtual void finish(const StopEvent& e) { (void)e; }
+};
+
+/// Forwards to several observers in order.
+class ObserverList : public Observer {
+ public:
+  explicit ObserverList(std::vector<Observer*> list) : list_(std::move(list)) {}
+  void start(const StepData& s) override { for (auto* o : list_) o->start(s); }
+  void step(const StepData& s) override { for (auto* o : list_) o->step(s); }
+  void finish(const StopEvent& e) override { for (auto* o : list_) o->finish(e); }
+ private:
+  std::vector<Observer*> list_;
+};
+
+struct SimulationResult {
+  StopEvent stop;
+  double final_time = 0.0;
+  std::size_t steps = 0, rejected_steps = 0;
+  std::size_t history_rows = 0;  // peak rows of stored history (memory is rows * vehicles * 24 bytes)
+};
+
+/// Throws ValidationError for settings the method cannot run (naming the field).
+void validate_simulation(const Scenario& s);
+/// Non-fatal remarks, e.g. followers at zero speed that never move when m > 0.
+std::vector<std::string> simulation_warnings(const Scenario& s);
+
+/// Runs the scenario's [simulation]. Stops early at a collision, an undefined
+/// power of a negative speed, a non-finite value, or when `cancel` becomes
+/// true; every step up to then has been passed to `obs`.
+SimulationResult simulate(const Scenario& s, Observer& obs, const std::atomic<bool>* cancel = nullptr);
+
+}  // namespace ccfm

@@ -1,0 +1,59 @@
+#include "ccfm/history.hpp"
+
+#include <algorithm>
+#include <stdexcept>
+
+namespace ccfm {
+
+History::History(std::size_t columns, std::size_t initial_rows)
+    : cols_(columns), cap_(std::max<std::size_t>(initial_rows, 4)) {
+  t_.resize(cap_);
+  x_.resize(cap_ * cols_);
+  u_.resize(cap_ * cols_);
+  a_.resize(cap_ * cols_);
+}
+
+void History::grow() {
+  History bigger(cols_, cap_ * 2);
+  for (std::size_t k = 0; k < size_; ++k) bigger.push(time(k), x(k), u(k), a(k));
+  bigger.peak_ = peak_;
+  *this = std::move(bigger);
+}
+
+void History::push(double t, const double* x, const double* u, const double* a) {
+  if (size_ > 0 && t < time(size_ - 1)) throw std::logic_error("History::push: time went backwards");
+  if (size_ == cap_) grow();
+  const std::size_t p = phys(size_);
+  t_[p] = t;
+  std::copy(x, x + cols_, &x_[p * cols_]);
+  std::copy(u, u + cols_, &u_[p * cols_]);
+  std::copy(a, a + cols_, &a_[p * cols_]);
+  ++size_;
+  peak_ = std::max(peak_, size_);
+}
+
+void History::drop_before(double t_min) {
+  // Row 0 is needed while row 1 is later than t_min (it brackets t_min).
+  while (size_ > 2 && time(1) <= t_min) {
+    head_ = (head_ + 1) % cap_;
+    --size_;
+  }
+}
+
+History::Span History::locate(double s) const {
+  // Last row with time <= s (the later of two rows with the same time).
+  std::size_t lo = 0, hi = size_;
+  while (hi - lo > 1) {
+    const std::size_t mid = (lo + hi) / 2;
+    (time(mid) <= s ? lo : hi) = mid;
+  }
+  std::size_t r = lo;
+  if (r + 1 >= size_) r = size_ - 2;  // s at the newest row: use the last interval at theta = 1
+  const double t0 = time(r), dt = time(r + 1) - t0;
+  const double th = dt > 0 ? std::clamp((s - t0) / dt, 0.0, 1.0) : 0.0;
+  const double om = 1.0 - th;
+  Span sp{r, r + 1, (1 + 2 * th) * om * om, th * om * om * dt, th * th * (3 - 2 * th), th * th * (th - 1) * dt};
+  return sp;
+}
+
+}  // namespace ccfm

@@ -1,0 +1,45 @@
+#pragma once
+// Private to the simulator: the model's parameters laid out for the hot loops,
+// the initial state, and the checks that stop a run.
+#include <atomic>
+#include <vector>
+
+#include "ccfm/model.hpp"
+#include "ccfm/simulate.hpp"
+
+namespace ccfm::detail {
+
+struct SimContext {
+  const Scenario& scenario;
+  const LeaderProfile& leader;
+  std::size_t n;               // followers; arrays below have n + 1 entries, [0] = leader
+  std::vector<double> gain;    // kappa * alpha_i
+  std::vector<double> tau;     // s
+  std::vector<int> group;      // index into `taus` for tau_i > 0, -1 for tau_i = 0
+  std::vector<double> taus;    // distinct positive delays
+  double tau_max = 0.0, tau_min_positive = 0.0;  // 0 when there is none
+  Power m, l;
+  bool m_integer;
+  std::vector<double> x_init, u_init;  // state at t = 0; history before is x_init + u_init t
+  double leader_history_speed = 0.0;   // the leader's speed before t = 0 (u_init[0])
+  const std::atomic<bool>* cancel;
+
+  SimContext(const Scenario& s, const std::atomic<bool>* cancel);
+  double accel(std::size_t i, double u_self, double u_lead, double x_self, double x_lead) const {
+    return ccfm_acceleration(gain[i], m, l, u_self, u_lead, x_self, x_lead);
+  }
+  /// The first breakdown in a new row (collision, undefined power, non-finite),
+  /// with the collision time interpolated between t0 and t1.
+  StopEvent check(double t0, const double* x0, double t1, const double* x1, const double* u1, const double* a1) const;
+  // The leader: its profile from t = 0, steady at leader_history_speed before.
+  double lead_x(double t) const { return t < 0 ? leader_history_speed * t : leader.position(t); }
+  double lead_u(double t) const { return t < 0 ? leader_history_speed : leader.speed(t); }
+  double lead_a(double t) const { return t < 0 ? 0.0 : leader.acceleration(t); }
+  bool cancelled() const { return cancel && cancel->load(std::memory_order_relaxed); }
+};
+
+SimulationResult run_euler(const SimContext& c, Observer& obs);
+SimulationResult run_rk4(const SimContext& c, Observer& obs);
+SimulationResult run_adaptive(const SimContext& c, Observer& obs);
+
+}  // namespace ccfm::detail

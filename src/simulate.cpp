@@ -1,0 +1,176 @@
+#include "ccfm/simulate.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include "ccfm/error.hpp"
+#include "sim_internal.hpp"
+
+namespace ccfm {
+
+std::string to_string(StopCause c) {
+  switch (c) {
+    case StopCause::Completed: return "completed";
+    case StopCause::Collision: return "collision";
+    case StopCause::NegativeSpeed: return "negative_speed";
+    case StopCause::NonFinite: return "non_finite";
+    case StopCause::Interrupted: return "interrupted";
+  }
+  return "?";
+}
+
+StepData::Point StepData::at(std::size_t i, double t) const {
+  const double dt = t1 - t0;
+  if (dt <= 0) return {x1[i], u1[i], a1[i]};
+  const double th = std::clamp((t - t0) / dt, 0.0, 1.0), om = 1 - th;
+  const double w00 = (1 + 2 * th) * om * om, w10 = th * om * om * dt, w01 = th * th * (3 - 2 * th),
+               w11 = th * th * (th - 1) * dt;
+  return {w00 * x0[i] + w10 * u0[i] + w01 * x1[i] + w11 * u1[i],
+          w00 * u0[i] + w10 * a0[i] + w01 * u1[i] + w11 * a1[i], om * a0[i] + th * a1[i]};
+}
+
+namespace {
+double start_speed(const Scenario& s) {
+  switch (s.simulation.start) {
+    case Start::Equilibrium: return s.leader.initial_speed();
+    case Start::Cruise: return s.leader.final_speed();
+    case Start::Rest: return 0.0;
+  }
+  return 0.0;
+}
+
+std::string describe_vehicle_time(double t, std::size_t i) {
+  char buf[96];
+  std::snprintf(buf, sizeof buf, "t = %.6g s, vehicle %zu: ", t, i);
+  return buf;
+}
+}  // namespace
+
+void validate_simulation(const Scenario& s) {
+  const SimulationSettings& sim = s.simulation;
+  const Platoon& p = s.platoon;
+  if (sim.method == Method::Rk4) {
+    // The delayed states of a step must already be stored: step <= every positive tau.
+    for (std::size_t i = 1; i <= p.size(); ++i) {
+      const double tau = p.follower(i).tau;
+      if (tau > 0 && sim.step > tau)
+        throw ValidationError("simulation.step", format_number(sim.step),
+                              "must be <= the smallest positive delay (vehicle " + std::to_string(i) + "'s tau = " +
+                                  format_number(tau) + " s) for method \"rk4\"; use a smaller step, or method "
+                                  "\"adaptive\" or \"euler\"");
+    }
+  }
+  const double u = start_speed(s);
+  if (sim.perturbation) {
+    const double up = u + sim.perturbation->speed;
+    if (up < 0 && std::floor(p.m()) != p.m())
+      throw ValidationError("simulation.perturbation.speed", format_number(sim.perturbation->speed),
+                            "would make vehicle " + std::to_string(sim.perturbation->vehicle) +
+                                "'s initial speed negative, where u^m is undefined for m = " + format_number(p.m()));
+    if (p.follower(sim.perturbation->vehicle).headway + sim.perturbation->headway <= 0)
+      throw ValidationError("simulation.perturbation.headway", format_number(sim.perturbation->headway),
+                            "must keep the initial headway > 0 (it is added to headway " +
+                                format_number(p.follower(sim.perturbation->vehicle).headway) + " m)");
+  }
+}
+
+std::vector<std::string> simulation_warnings(const Scenario& s) {
+  std::vector<std::string> w;
+  const double u = start_speed(s);
+  if (s.platoon.m() > 0) {
+    for (std::size_t i = 1; i <= s.platoon.size(); ++i) {
+      const bool perturbed = s.simulation.perturbation && s.simulation.perturbation->vehicle == i;
+      const double ui = u + (perturbed ? s.simulation.perturbation->speed : 0.0);
+      if (ui == 0.0) {
+        w.push_back("followers start at zero speed (start = \"" + to_string(s.simulation.start) + "\", leader's initial "
+                    "speed " + format_number(s.leader.initial_speed()) + " m/s) and m = " + format_number(s.platoon.m()) +
+                    " > 0: a follower at zero speed never accelerates (the u^m factor), so vehicle " +
+                    std::to_string(i) + " and those behind it may never move; consider start = \"cruise\"");
+        break;
+      }
+    }
+  }
+  return w;
+}
+
+namespace detail {
+
+SimContext::SimContext(const Scenario& s, const std::atomic<bool>* c)
+    : scenario(s), leader(s.leader), n(s.platoon.size()), m(s.platoon.m()), l(s.platoon.l()), cancel(c) {
+  m_integer = std::floor(s.platoon.m()) == s.platoon.m();
+  gain.assign(n + 1, 0.0);
+  tau.assign(n + 1, 0.0);
+  group.assign(n + 1, -1);
+  for (std::size_t i = 1; i <= n; ++i) {
+    const Vehicle& v = s.platoon.follower(i);
+    gain[i] = s.platoon.kappa() * v.alpha;
+    tau[i] = v.tau;
+    if (v.tau > 0) {
+      auto it = std::find(taus.begin(), taus.end(), v.tau);
+      group[i] = static_cast<int>(it - taus.begin());
+      if (it == taus.end()) taus.push_back(v.tau);
+    }
+  }
+  if (!taus.empty()) {
+    tau_max = *std::max_element(taus.begin(), taus.end());
+    tau_min_positive = *std::min_element(taus.begin(), taus.end());
+  }
+  const double u0 = start_speed(s);
+  x_init.assign(n + 1, 0.0);
+  u_init.assign(n + 1, u0);
+  // "cruise" and "rest" put the whole platoon, leader included, in that state
+  // before t = 0; "equilibrium" moves everyone at the leader's initial speed.
+  leader_history_speed = u0;
+  u_init[0] = u0;
+  for (std::size_t i = 1; i <= n; ++i) {
+    double b = s.platoon.follower(i).headway;
+    if (s.simulation.perturbation && s.simulation.perturbation->vehicle == i) {
+      b += s.simulation.perturbation->headway;
+      u_init[i] += s.simulation.perturbation->speed;
+    }
+    x_init[i] = x_init[i - 1] - b;
+  }
+}
+
+StopEvent SimContext::check(double t0, const double* x0, double t1, const double* x1, const double* u1,
+                            const double* a1) const {
+  for (std::size_t i = 1; i <= n; ++i) {
+    StopEvent e;
+    e.vehicle = i;
+    e.time = t1;
+    const double gap = x1[i - 1] - x1[i];
+    if (!std::isfinite(x1[i]) || !std::isfinite(u1[i]) || !std::isfinite(a1[i])) {
+      e.cause = StopCause::NonFinite;
+      e.message = describe_vehicle_time(t1, i) + "position, speed or acceleration is no longer finite";
+    } else if (!(gap > 0)) {
+      const double g0 = x0[i - 1] - x0[i];
+      e.cause = StopCause::Collision;
+      e.time = g0 > 0 && t1 > t0 ? t0 + (t1 - t0) * g0 / (g0 - gap) : t1;
+      e.message = describe_vehicle_time(e.time, i) + "headway reached zero (collision: the model breaks down)";
+    } else if (u1[i] < 0 && !m_integer) {
+      e.cause = StopCause::NegativeSpeed;
+      e.message = describe_vehicle_time(t1, i) + "speed became negative, where u^m is undefined for m = " +
+                  format_number(m.exponent());
+    } else {
+      continue;
+    }
+    return e;
+  }
+  return {};
+}
+
+}  // namespace detail
+
+SimulationResult simulate(const Scenario& s, Observer& obs, const std::atomic<bool>* cancel) {
+  validate_simulation(s);
+  const detail::SimContext ctx(s, cancel);
+  switch (s.simulation.method) {
+    case Method::Euler: return detail::run_euler(ctx, obs);
+    case Method::Rk4: return detail::run_rk4(ctx, obs);
+    case Method::Adaptive: return detail::run_adaptive(ctx, obs);
+  }
+  return {};
+}
+
+}  // namespace ccfm

@@ -1,0 +1,341 @@
+// Explicit Runge-Kutta steppers for the platoon DDE: classical RK4 on a fixed
+// step (the default) and Dormand-Prince 5(4) with error control (adaptive).
+// Delayed states come from the History's cubic Hermite interpolant. For a
+// follower with tau > 0 the acceleration depends on delayed states only, so it
+// is evaluated once per distinct stage abscissa c (RK4: c = 1/2 and 1), and
+// its value at c = 1 is the acceleration stored for the new row (FSAL).
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+
+#include "ccfm/history.hpp"
+#include "sim_internal.hpp"
+
+namespace ccfm::detail {
+
+namespace {
+
+struct Rk4Tableau {
+  static constexpr int S = 4;
+  static constexpr bool embedded = false;
+  static constexpr std::array<double, S> c{0.0, 0.5, 0.5, 1.0};
+  static constexpr std::array<std::array<double, S>, S> A{{{0, 0, 0, 0}, {0.5, 0, 0, 0}, {0, 0.5, 0, 0}, {0, 0, 1, 0}}};
+  static constexpr std::array<double, S> b{1.0 / 6, 1.0 / 3, 1.0 / 3, 1.0 / 6};
+  static constexpr std::array<double, S> e{0, 0, 0, 0};
+};
+
+struct Dp5Tableau {
+  static constexpr int S = 7;
+  static constexpr bool embedded = true;
+  static constexpr std::array<double, S> c{0.0, 0.2, 0.3, 0.8, 8.0 / 9, 1.0, 1.0};
+  static constexpr std::array<std::array<double, S>, S> A{{
+      {0, 0, 0, 0, 0, 0, 0},
+      {1.0 / 5, 0, 0, 0, 0, 0, 0},
+      {3.0 / 40, 9.0 / 40, 0, 0, 0, 0, 0},
+      {44.0 / 45, -56.0 / 15, 32.0 / 9, 0, 0, 0, 0},
+      {19372.0 / 6561, -25360.0 / 2187, 64448.0 / 6561, -212.0 / 729, 0, 0, 0},
+      {9017.0 / 3168, -355.0 / 33, 46732.0 / 5247, 49.0 / 176, -5103.0 / 18656, 0, 0},
+      {35.0 / 384, 0, 500.0 / 1113, 125.0 / 192, -2187.0 / 6784, 11.0 / 84, 0},
+  }};
+  static constexpr std::array<double, S> b{35.0 / 384, 0, 500.0 / 1113, 125.0 / 192, -2187.0 / 6784, 11.0 / 84, 0};
+  // b - b* (the embedded 4th-order weights).
+  static constexpr std::array<double, S> e{35.0 / 384 - 5179.0 / 57600,     0, 500.0 / 1113 - 7571.0 / 16695,
+                                           125.0 / 192 - 393.0 / 640,       -2187.0 / 6784 + 92097.0 / 339200,
+                                           11.0 / 84 - 187.0 / 2100,        -1.0 / 40};
+};
+
+template <class T>
+class RkStepper {
+ public:
+  static constexpr int S = T::S;
+
+  explicit RkStepper(const SimContext& ctx, double first_step)
+      : c_(ctx), hist_(ctx.n + 1), xn_(ctx.n + 1), un_(ctx.n + 1), an_(ctx.n + 1) {
+    // Distinct nonzero abscissae: stages with equal c share one evaluation.
+    for (int k = 1; k < S; ++k) {
+      int found = -1;
+      for (int j = 0; j < ncv_; ++j)
+        if (cvals_[j] == T::c[k]) found = j;
+      if (found < 0) cvals_[found = ncv_++] = T::c[k];
+      cidx_[k] = found;
+    }
+    lookups_.resize(static_cast<std::size_t>(ncv_) * std::max<std::size_t>(c_.taus.size(), 1));
+    next_zero_.assign(c_.n + 2, false);
+    for (std::size_t i = 1; i < c_.n; ++i) next_zero_[i] = c_.tau[i + 1] == 0.0;
+    next_zero_[0] = c_.n >= 1 && c_.tau[1] == 0.0;
+    init_history(first_step);
+  }
+
+  History& history() { return hist_; }
+
+  // One step from the newest row at time t with size h into (xn_, un_, an_);
+  // returns the scaled error estimate (0 without an embedded pair).
+  double attempt(double t, double h, double tol) {
+    const std::size_t L = hist_.size() - 1;
+    const double *x = hist_.x(L), *u = hist_.u(L), *a = hist_.a(L);
+    const std::size_t ng = c_.taus.size();
+    for (int cv = 0; cv < ncv_; ++cv)
+      for (std::size_t g = 0; g < ng; ++g) {
+        const double s = t + cvals_[cv] * h - c_.taus[g];
+        lookups_[cv * ng + g] = {hist_.locate(s), c_.lead_x(s), c_.lead_u(s)};
+      }
+    std::array<double, S> prevX{}, prevU{};
+    if (next_zero_[0])
+      for (int k = 0; k < S; ++k) {
+        prevX[k] = c_.lead_x(t + T::c[k] * h);
+        prevU[k] = c_.lead_u(t + T::c[k] * h);
+      }
+    xn_[0] = c_.lead_x(t + h);
+    un_[0] = c_.lead_u(t + h);
+    an_[0] = c_.lead_a(t + h);
+    double err = 0.0;
+    for (std::size_t i = 1; i <= c_.n; ++i) {
+      std::array<double, S> Ak{}, Uk{}, Xk{};
+      Ak[0] = a[i];
+      Uk[0] = u[i];
+      Xk[0] = x[i];
+      const int g = c_.group[i];
+      if (g >= 0) {
+        std::array<double, S> ac{};
+        for (int cv = 0; cv < ncv_; ++cv) {
+          const Lookup& lk = lookups_[cv * ng + static_cast<std::size_t>(g)];
+          const double xs = lk.span.x(hist_, i), us = lk.span.u(hist_, i);
+          const double xl = i == 1 ? lk.x_leader : lk.span.x(hist_, i - 1);
+          const double ul = i == 1 ? lk.u_leader : lk.span.u(hist_, i - 1);
+          ac[cv] = c_.accel(i, us, ul, xs, xl);
+        }
+        for (int k = 1; k < S; ++k) {
+          Ak[k] = ac[cidx_[k]];
+          double su = 0.0;
+          for (int j = 0; j < k; ++j) su += T::A[k][j] * Ak[j];
+          Uk[k] = u[i] + h * su;
+        }
+        if (next_zero_[i])
+          for (int k = 1; k < S; ++k) {
+            double sx = 0.0;
+            for (int j = 0; j < k; ++j) sx += T::A[k][j] * Uk[j];
+            Xk[k] = x[i] + h * sx;
+          }
+      } else {
+        // No delay: the acceleration depends on the stage states of this vehicle and its leader.
+        for (int k = 1; k < S; ++k) {
+          double sx = 0.0, su = 0.0;
+          for (int j = 0; j < k; ++j) {
+            sx += T::A[k][j] * Uk[j];
+            su += T::A[k][j] * Ak[j];
+          }
+          Xk[k] = x[i] + h * sx;
+          Uk[k] = u[i] + h * su;
+          Ak[k] = c_.accel(i, Uk[k], prevU[k], Xk[k], prevX[k]);
+        }
+      }
+      double bx = 0.0, bu = 0.0;
+      for (int k = 0; k < S; ++k) {
+        bx += T::b[k] * Uk[k];
+        bu += T::b[k] * Ak[k];
+      }
+      xn_[i] = x[i] + h * bx;
+      un_[i] = u[i] + h * bu;
+      if constexpr (T::embedded) {
+        double ex = 0.0, eu = 0.0;
+        for (int k = 0; k < S; ++k) {
+          ex += T::e[k] * Uk[k];
+          eu += T::e[k] * Ak[k];
+        }
+        // Positions are scaled by the headway, speeds by max(1, |u|).
+        const double sx = tol * c_.scenario.platoon.follower(i).headway, su = tol * std::max(1.0, std::abs(u[i]));
+        err = std::max({err, std::abs(h * ex) / sx, std::abs(h * eu) / su});
+      }
+      an_[i] = (g >= 0 && T::c[S - 1] == 1.0) ? Ak[S - 1] : c_.accel(i, un_[i], un_[i - 1], xn_[i], xn_[i - 1]);
+      if (next_zero_[i]) {
+        prevX = Xk;
+        prevU = Uk;
+      }
+    }
+    return err;
+  }
+
+  void commit(double t_new) {
+    hist_.push(t_new, xn_.data(), un_.data(), an_.data());
+    // The next step looks no further back than t_new - tau_max.
+    hist_.drop_before(t_new - c_.tau_max);
+  }
+
+  StepData last_step() const {
+    const std::size_t L = hist_.size() - 1;
+    return {hist_.time(L - 1), hist_.time(L), hist_.x(L - 1), hist_.u(L - 1), hist_.a(L - 1),
+            hist_.x(L),        hist_.u(L),    hist_.a(L),     c_.n + 1};
+  }
+  StepData initial() const {
+    const std::size_t L = hist_.size() - 1;
+    return {0.0, 0.0, hist_.x(L), hist_.u(L), hist_.a(L), hist_.x(L), hist_.u(L), hist_.a(L), c_.n + 1};
+  }
+  const double* new_x() const { return xn_.data(); }
+  const double* new_u() const { return un_.data(); }
+  const double* new_a() const { return an_.data(); }
+
+ private:
+  struct Lookup {
+    History::Span span;
+    double x_leader, u_leader;
+  };
+
+  // Rows at -tau_max - h and 0 (left limit, a = 0) hold the linear initial history;
+  // a second row at 0 holds the right limit of the acceleration.
+  void init_history(double h) {
+    const std::size_t n1 = c_.n + 1;
+    std::vector<double> x(n1), u = c_.u_init, a(n1, 0.0);
+    if (c_.tau_max > 0) {
+      const double t0 = -(c_.tau_max + h);
+      for (std::size_t i = 0; i < n1; ++i) x[i] = c_.x_init[i] + c_.u_init[i] * t0;
+      x[0] = c_.lead_x(t0);
+      u[0] = c_.lead_u(t0);
+      hist_.push(t0, x.data(), u.data(), a.data());
+      u[0] = c_.u_init[0];
+    }
+    hist_.push(0.0, c_.x_init.data(), c_.u_init.data(), a.data());
+    a[0] = c_.lead_a(0.0);
+    std::vector<double> u_right = c_.u_init;
+    u_right[0] = c_.lead_u(0.0);
+    for (std::size_t i = 1; i < n1; ++i) {
+      if (c_.tau[i] > 0) {
+        const double s = -c_.tau[i];
+        const History::Span sp = hist_.locate(s);
+        const double xl = i == 1 ? c_.lead_x(s) : sp.x(hist_, i - 1);
+        const double ul = i == 1 ? c_.lead_u(s) : sp.u(hist_, i - 1);
+        a[i] = c_.accel(i, sp.u(hist_, i), ul, sp.x(hist_, i), xl);
+      } else {
+        a[i] = c_.accel(i, c_.u_init[i], i == 1 ? u_right[0] : c_.u_init[i - 1], c_.x_init[i], c_.x_init[i - 1]);
+      }
+    }
+    hist_.push(0.0, c_.x_init.data(), u_right.data(), a.data());
+  }
+
+  const SimContext& c_;
+  History hist_;
+  std::vector<double> xn_, un_, an_;
+  std::array<double, S> cvals_{};
+  std::array<int, S> cidx_{};
+  int ncv_ = 0;
+  std::vector<Lookup> lookups_;
+  std::vector<bool> next_zero_;  // [i]: follower i+1 has no delay and needs i's stage states
+};
+
+// The times where the initial history's jump at t = 0 (and the leader's
+// breakpoints) make the solution non-smooth: b + tau_j1 + ... + tau_jk for
+// k < 5 (beyond that the jumps are in derivatives a 5th-order method ignores).
+std::vector<double> discontinuities(const SimContext& c, double T) {
+  std::vector<double> level{0.0};
+  for (double b : c.leader.breakpoints())
+    if (b > 0 && b <= T) level.push_back(b);
+  std::vector<double> all = level;
+  for (int depth = 1; depth < 5 && !level.empty() && all.size() < 20000; ++depth) {
+    std::vector<double> next;
+    for (double b : level)
+      for (double tau : c.taus)
+        if (b + tau <= T) next.push_back(b + tau);
+    std::sort(next.begin(), next.end());
+    next.erase(std::unique(next.begin(), next.end(), [](double p, double q) { return q - p < 1e-12; }), next.end());
+    all.insert(all.end(), next.begin(), next.end());
+    level = std::move(next);
+  }
+  std::sort(all.begin(), all.end());
+  all.erase(std::unique(all.begin(), all.end(), [](double p, double q) { return q - p < 1e-12; }), all.end());
+  return all;
+}
+
+}  // namespace
+
+SimulationResult run_rk4(const SimContext& c, Observer& obs) {
+  const SimulationSettings& sim = c.scenario.simulation;
+  RkStepper<Rk4Tableau> st(c, sim.step);
+  obs.start(st.initial());
+  SimulationResult res;
+  const auto steps = static_cast<std::size_t>(std::ceil(sim.duration / sim.step - 1e-9));
+  for (std::size_t k = 0; k < steps; ++k) {
+    if (c.cancelled()) {
+      res.stop = {StopCause::Interrupted, res.final_time, 0, "interrupted"};
+      break;
+    }
+    const double t = static_cast<double>(k) * sim.step;
+    const double t1 = std::min(static_cast<double>(k + 1) * sim.step, sim.duration);
+    const History& h = st.history();
+    const std::size_t L = h.size() - 1;
+    st.attempt(t, t1 - t, 0.0);
+    const StopEvent ev = c.check(t, h.x(L), t1, st.new_x(), st.new_u(), st.new_a());
+    if (ev.cause == StopCause::NonFinite) {
+      res.stop = ev;
+      break;
+    }
+    st.commit(t1);
+    obs.step(st.last_step());
+    ++res.steps;
+    res.final_time = t1;
+    if (ev.cause != StopCause::Completed) {
+      res.stop = ev;
+      break;
+    }
+  }
+  res.history_rows = st.history().peak_size();
+  obs.finish(res.stop);
+  return res;
+}
+
+SimulationResult run_adaptive(const SimContext& c, Observer& obs) {
+  const SimulationSettings& sim = c.scenario.simulation;
+  const double T = sim.duration, tol = sim.tolerance;
+  // A step no longer than the smallest delay keeps every delayed state in the past.
+  const double h_max = c.tau_min_positive > 0 ? c.tau_min_positive : T;
+  double h = std::min(sim.step, h_max);
+  RkStepper<Dp5Tableau> st(c, h);
+  const std::vector<double> bps = discontinuities(c, T);
+  std::size_t next_bp = 0;
+  obs.start(st.initial());
+  SimulationResult res;
+  double t = 0.0;
+  while (t < T) {
+    if (c.cancelled()) {
+      res.stop = {StopCause::Interrupted, t, 0, "interrupted"};
+      break;
+    }
+    while (next_bp < bps.size() && bps[next_bp] <= t + 1e-12) ++next_bp;
+    h = std::min({h, h_max, T - t});
+    double t1 = t + h;
+    if (next_bp < bps.size() && bps[next_bp] <= t1 + 1e-12 * std::max(1.0, t1)) t1 = bps[next_bp];  // step onto it
+    if (T - t1 < 1e-12 * std::max(1.0, T)) t1 = T;
+    h = t1 - t;
+    if (!(h > 1e-14 * std::max(1.0, t))) {
+      res.stop = {StopCause::NonFinite, t, 0, "step size underflow at t = " + std::to_string(t) + " s"};
+      break;
+    }
+    const History& hist = st.history();
+    const std::size_t L = hist.size() - 1;
+    const double err = st.attempt(t, h, tol);
+    const double factor = err > 0 ? 0.9 * std::pow(err, -0.2) : 5.0;
+    if (!(err <= 1.0)) {
+      ++res.rejected_steps;
+      h *= std::clamp(std::isfinite(factor) ? factor : 0.2, 0.2, 1.0);
+      continue;
+    }
+    const StopEvent ev = c.check(t, hist.x(L), t1, st.new_x(), st.new_u(), st.new_a());
+    if (ev.cause == StopCause::NonFinite) {
+      res.stop = ev;
+      break;
+    }
+    st.commit(t1);
+    obs.step(st.last_step());
+    ++res.steps;
+    res.final_time = t = t1;
+    if (ev.cause != StopCause::Completed) {
+      res.stop = ev;
+      break;
+    }
+    h *= std::clamp(factor, 0.2, 5.0);
+  }
+  res.history_rows = st.history().peak_size();
+  obs.finish(res.stop);
+  return res;
+}
+
+}  // namespace ccfm::detail
