@@ -5,22 +5,28 @@
 
 namespace ccfm {
 
-History::History(std::size_t columns, std::size_t initial_rows)
-    : cols_(columns), cap_(std::max<std::size_t>(initial_rows, 4)) {
+History::History(std::size_t columns, bool corrections, std::size_t initial_rows)
+    : cols_(columns), corrections_(corrections), cap_(std::max<std::size_t>(initial_rows, 4)) {
   t_.resize(cap_);
   x_.resize(cap_ * cols_);
   u_.resize(cap_ * cols_);
   a_.resize(cap_ * cols_);
+  if (corrections_) {
+    cx_.resize(cap_ * cols_);
+    cu_.resize(cap_ * cols_);
+  }
 }
 
 void History::grow() {
-  History bigger(cols_, cap_ * 2);
-  for (std::size_t k = 0; k < size_; ++k) bigger.push(time(k), x(k), u(k), a(k));
+  History bigger(cols_, corrections_, cap_ * 2);
+  for (std::size_t k = 0; k < size_; ++k)
+    bigger.push(time(k), x(k), u(k), a(k), corrections_ ? cx(k) : nullptr, corrections_ ? cu(k) : nullptr);
   bigger.peak_ = peak_;
   *this = std::move(bigger);
 }
 
-void History::push(double t, const double* x, const double* u, const double* a) {
+void History::push(double t, const double* x, const double* u, const double* a, const double* cx,
+                   const double* cu) {
   if (size_ > 0 && t < time(size_ - 1)) throw std::logic_error("History::push: time went backwards");
   if (size_ == cap_) grow();
   const std::size_t p = phys(size_);
@@ -28,6 +34,12 @@ void History::push(double t, const double* x, const double* u, const double* a) 
   std::copy(x, x + cols_, &x_[p * cols_]);
   std::copy(u, u + cols_, &u_[p * cols_]);
   std::copy(a, a + cols_, &a_[p * cols_]);
+  if (corrections_) {
+    if (cx) std::copy(cx, cx + cols_, &cx_[p * cols_]);
+    else std::fill_n(&cx_[p * cols_], cols_, 0.0);
+    if (cu) std::copy(cu, cu + cols_, &cu_[p * cols_]);
+    else std::fill_n(&cu_[p * cols_], cols_, 0.0);
+  }
   ++size_;
   peak_ = std::max(peak_, size_);
 }
@@ -52,7 +64,8 @@ History::Span History::locate(double s) const {
   const double t0 = time(r), dt = time(r + 1) - t0;
   const double th = dt > 0 ? std::clamp((s - t0) / dt, 0.0, 1.0) : 0.0;
   const double om = 1.0 - th;
-  Span sp{r, r + 1, (1 + 2 * th) * om * om, th * om * om * dt, th * th * (3 - 2 * th), th * th * (th - 1) * dt};
+  Span sp{r, r + 1, (1 + 2 * th) * om * om, th * om * om * dt, th * th * (3 - 2 * th), th * th * (th - 1) * dt,
+          corrections_ ? th * th * om * om : 0.0};
   return sp;
 }
 

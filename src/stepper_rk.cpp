@@ -19,6 +19,7 @@ namespace {
 struct Rk4Tableau {
   static constexpr int S = 4;
   static constexpr bool embedded = false;
+  static constexpr std::array<double, S> d{};  // no continuous extension beyond cubic Hermite
   static constexpr std::array<double, S> c{0.0, 0.5, 0.5, 1.0};
   static constexpr std::array<std::array<double, S>, S> A{{{0, 0, 0, 0}, {0.5, 0, 0, 0}, {0, 0.5, 0, 0}, {0, 0, 1, 0}}};
   static constexpr std::array<double, S> b{1.0 / 6, 1.0 / 3, 1.0 / 3, 1.0 / 6};
@@ -40,6 +41,11 @@ struct Dp5Tableau {
   }};
   static constexpr std::array<double, S> b{35.0 / 384, 0, 500.0 / 1113, 125.0 / 192, -2187.0 / 6784, 11.0 / 84, 0};
   // b - b* (the embedded 4th-order weights).
+  // The 4th-order continuous extension (Hairer's dopri5): over a step,
+  // y(t + theta h) = cubic Hermite + theta^2 (1 - theta)^2 h sum_k d_k K_k.
+  static constexpr std::array<double, S> d{-12715105075.0 / 11282082432, 0, 87487479700.0 / 32700410799,
+                                           -10690763975.0 / 1880347072,  701980252875.0 / 199316789632,
+                                           -1453857185.0 / 822651844,    69997945.0 / 29380423};
   static constexpr std::array<double, S> e{35.0 / 384 - 5179.0 / 57600,     0, 500.0 / 1113 - 7571.0 / 16695,
                                            125.0 / 192 - 393.0 / 640,       -2187.0 / 6784 + 92097.0 / 339200,
                                            11.0 / 84 - 187.0 / 2100,        -1.0 / 40};
@@ -51,7 +57,8 @@ class RkStepper {
   static constexpr int S = T::S;
 
   explicit RkStepper(const SimContext& ctx, double first_step)
-      : c_(ctx), hist_(ctx.n + 1), xn_(ctx.n + 1), un_(ctx.n + 1), an_(ctx.n + 1) {
+      : c_(ctx), hist_(ctx.n + 1, T::embedded), xn_(ctx.n + 1), un_(ctx.n + 1), an_(ctx.n + 1), cx_(ctx.n + 1),
+        cu_(ctx.n + 1) {
     // Distinct nonzero abscissae: stages with equal c share one evaluation.
     for (int k = 1; k < S; ++k) {
       int found = -1;
@@ -146,6 +153,13 @@ class RkStepper {
         // Positions are scaled by the headway, speeds by max(1, |u|).
         const double sx = tol * c_.scenario.platoon.follower(i).headway, su = tol * std::max(1.0, std::abs(u[i]));
         err = std::max({err, std::abs(h * ex) / sx, std::abs(h * eu) / su});
+        double dx = 0.0, du = 0.0;
+        for (int k = 0; k < S; ++k) {
+          dx += T::d[k] * Uk[k];
+          du += T::d[k] * Ak[k];
+        }
+        cx_[i] = h * dx;
+        cu_[i] = h * du;
       }
       an_[i] = (g >= 0 && T::c[S - 1] == 1.0) ? Ak[S - 1] : c_.accel(i, un_[i], un_[i - 1], xn_[i], xn_[i - 1]);
       if (next_zero_[i]) {
@@ -157,7 +171,7 @@ class RkStepper {
   }
 
   void commit(double t_new) {
-    hist_.push(t_new, xn_.data(), un_.data(), an_.data());
+    hist_.push(t_new, xn_.data(), un_.data(), an_.data(), cx_.data(), cu_.data());
     // The next step looks no further back than t_new - tau_max.
     hist_.drop_before(t_new - c_.tau_max);
   }
@@ -214,7 +228,7 @@ class RkStepper {
 
   const SimContext& c_;
   History hist_;
-  std::vector<double> xn_, un_, an_;
+  std::vector<double> xn_, un_, an_, cx_, cu_;  // the new row; cx_, cu_ only for embedded pairs
   std::array<double, S> cvals_{};
   std::array<int, S> cidx_{};
   int ncv_ = 0;

@@ -8,6 +8,8 @@ add_executable(ccfm_tests
   design_test.cpp
   leader_test.cpp
   scenario_test.cpp
+  simulate_test.cpp
+  numeric/order_test.cpp
 )
 target_link_libraries(ccfm_tests PRIVATE ccfm::ccfm GTest::gtest_main)
 target_compile_options(ccfm_tests PRIVATE ${CCFM_WARNINGS})

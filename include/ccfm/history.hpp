@@ -9,11 +9,15 @@ namespace ccfm {
 
 class History {
  public:
-  explicit History(std::size_t columns, std::size_t initial_rows = 16);
+  /// With `corrections`, each row also holds the 4th-order terms of a
+  /// Runge-Kutta continuous extension over the interval that ends at it.
+  explicit History(std::size_t columns, bool corrections = false, std::size_t initial_rows = 16);
 
   /// Appends a row; times must not decrease (a repeated time marks a
-  /// derivative jump: lookups at that time use the later row).
-  void push(double t, const double* x, const double* u, const double* a);
+  /// derivative jump: lookups at that time use the later row). `cx`, `cu`:
+  /// the interval's dense-output corrections (ignored without corrections).
+  void push(double t, const double* x, const double* u, const double* a, const double* cx = nullptr,
+            const double* cu = nullptr);
   /// Drops rows that no lookup at a time >= t_min can need.
   void drop_before(double t_min);
 
@@ -24,16 +28,23 @@ class History {
   const double* x(std::size_t k) const { return &x_[phys(k) * cols_]; }
   const double* u(std::size_t k) const { return &u_[phys(k) * cols_]; }
   const double* a(std::size_t k) const { return &a_[phys(k) * cols_]; }
+  const double* cx(std::size_t k) const { return &cx_[phys(k) * cols_]; }
+  const double* cu(std::size_t k) const { return &cu_[phys(k) * cols_]; }
+  bool has_corrections() const noexcept { return corrections_; }
 
-  /// Cubic Hermite weights for a lookup at time s between two stored rows.
+  /// Cubic Hermite weights for a lookup at time s between two stored rows,
+  /// plus theta^2 (1 - theta)^2 on the corrections when the history has them.
   struct Span {
-    std::size_t lo, hi;        // logical row indices
+    std::size_t lo, hi;         // logical row indices
     double w00, w10, w01, w11;  // value weights; w10 and w11 include the row spacing
+    double wc;                  // correction weight (0 without corrections)
     double x(const History& h, std::size_t i) const {
-      return w00 * h.x(lo)[i] + w10 * h.u(lo)[i] + w01 * h.x(hi)[i] + w11 * h.u(hi)[i];
+      const double v = w00 * h.x(lo)[i] + w10 * h.u(lo)[i] + w01 * h.x(hi)[i] + w11 * h.u(hi)[i];
+      return wc != 0.0 ? v + wc * h.cx(hi)[i] : v;
     }
     double u(const History& h, std::size_t i) const {
-      return w00 * h.u(lo)[i] + w10 * h.a(lo)[i] + w01 * h.u(hi)[i] + w11 * h.a(hi)[i];
+      const double v = w00 * h.u(lo)[i] + w10 * h.a(lo)[i] + w01 * h.u(hi)[i] + w11 * h.a(hi)[i];
+      return wc != 0.0 ? v + wc * h.cu(hi)[i] : v;
     }
   };
   /// s must lie within [time(0), time(size() - 1)].
@@ -43,8 +54,10 @@ class History {
   std::size_t phys(std::size_t k) const { return (head_ + k) % cap_; }
   void grow();
 
-  std::size_t cols_, cap_, head_ = 0, size_ = 0, peak_ = 0;
-  std::vector<double> t_, x_, u_, a_;
+  std::size_t cols_;
+  bool corrections_;
+  std::size_t cap_, head_ = 0, size_ = 0, peak_ = 0;
+  std::vector<double> t_, x_, u_, a_, cx_, cu_;
 };
 
 }  // namespace ccfm
