@@ -1,6 +1,8 @@
 #include "ccfm/history.hpp"
 
 #include <algorithm>
+#include <cmath>
+#include <limits>
 #include <stdexcept>
 
 namespace ccfm {
@@ -44,6 +46,19 @@ void History::push(double t, const double* x, const double* u, const double* a, 
   peak_ = std::max(peak_, size_);
 }
 
+History::Slot History::next_slot() {
+  if (size_ == cap_) grow();
+  const std::size_t p = phys(size_) * cols_;
+  return {&x_[p], &u_[p], &a_[p], corrections_ ? &cx_[p] : nullptr, corrections_ ? &cu_[p] : nullptr};
+}
+
+void History::push_next(double t) {
+  if (size_ > 0 && t < time(size_ - 1)) throw std::logic_error("History::push_next: time went backwards");
+  t_[phys(size_)] = t;
+  ++size_;
+  peak_ = std::max(peak_, size_);
+}
+
 void History::drop_before(double t_min) {
   // Row 0 is needed while row 1 is later than t_min (it brackets t_min).
   while (size_ > 2 && time(1) <= t_min) {
@@ -62,10 +77,17 @@ History::Span History::locate(double s) const {
   std::size_t r = lo;
   if (r + 1 >= size_) r = size_ - 2;  // s at the newest row: use the last interval at theta = 1
   const double t0 = time(r), dt = time(r + 1) - t0;
+  // Within a few ulps of a row: read it (the common case for a fixed step that divides tau).
+  const double tol = 8 * std::numeric_limits<double>::epsilon() * std::max(1.0, std::abs(s));
+  if (std::abs(s - t0) <= tol || std::abs(s - time(r + 1)) <= tol) {
+    const std::size_t k = phys(std::abs(s - t0) <= tol ? r : r + 1) * cols_;
+    return Span{k, k, 1.0, 0.0, 0.0, 0.0, 0.0, true};
+  }
   const double th = dt > 0 ? std::clamp((s - t0) / dt, 0.0, 1.0) : 0.0;
   const double om = 1.0 - th;
-  Span sp{r, r + 1, (1 + 2 * th) * om * om, th * om * om * dt, th * th * (3 - 2 * th), th * th * (th - 1) * dt,
-          corrections_ ? th * th * om * om : 0.0};
+  Span sp{phys(r) * cols_, phys(r + 1) * cols_,
+          (1 + 2 * th) * om * om, th * om * om * dt, th * th * (3 - 2 * th), th * th * (th - 1) * dt,
+          corrections_ ? th * th * om * om : 0.0, false};
   return sp;
 }
 

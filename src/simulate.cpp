@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 
 #include "ccfm/error.hpp"
 #include "sim_internal.hpp"
@@ -96,6 +97,23 @@ std::vector<std::string> simulation_warnings(const Scenario& s) {
 
 namespace detail {
 
+namespace {
+// One vectorisable pass: every gap positive, every value finite, and no negative
+// speed where `check_sign` (comparisons with NaN are false, so NaN fails too).
+bool all_healthy(const double* __restrict x, const double* __restrict u, const double* __restrict a, std::size_t n,
+                 bool check_sign) {
+  constexpr double kMax = std::numeric_limits<double>::max();
+  const double u_floor = check_sign ? 0.0 : -kMax;
+  long bad = 0;
+  for (std::size_t i = 1; i <= n; ++i) {
+    const double gap = x[i - 1] - x[i];
+    bad += (gap > 0 ? 0 : 1) + (std::abs(x[i]) <= kMax ? 0 : 1) + (u[i] >= u_floor && u[i] <= kMax ? 0 : 1) +
+           (std::abs(a[i]) <= kMax ? 0 : 1);
+  }
+  return bad == 0;
+}
+}  // namespace
+
 SimContext::SimContext(const Scenario& s, const std::atomic<bool>* c)
     : scenario(s), leader(s.leader), n(s.platoon.size()), m(s.platoon.m()), l(s.platoon.l()), cancel(c) {
   m_integer = std::floor(s.platoon.m()) == s.platoon.m();
@@ -135,6 +153,10 @@ SimContext::SimContext(const Scenario& s, const std::atomic<bool>* c)
 
 StopEvent SimContext::check(double t0, const double* x0, double t1, const double* x1, const double* u1,
                             const double* a1) const {
+  // Fast path, one branch-free pass (comparisons with NaN are false, so a NaN
+  // anywhere fails it); the detailed pass below runs only when something is off.
+  const bool ok = all_healthy(x1, u1, a1, n, !m_integer);
+  if (ok) return {};
   for (std::size_t i = 1; i <= n; ++i) {
     StopEvent e;
     e.vehicle = i;

@@ -39,12 +39,16 @@ SimulationResult run_euler(const SimContext& c, Observer& obs) {
   auto compute_acc = [&](std::vector<double>& out) {
     for (std::size_t g = 0; g < dval.size(); ++g) rows[g] = ((cur + D - dval[g]) % D) * n1;
     out[0] = 0.0;
-    for (std::size_t i = 1; i < n1; ++i) {
-      const std::size_t r = rows[dgroup[i]];
-      const double* xr = &X[r];
-      const double* vr = &V[r];
-      out[i] = c.accel(i, vr[i], vr[i - 1], xr[i], xr[i - 1]);
-    }
+    with_power(c.m, [&](auto pm) {
+      with_power(c.l, [&](auto pl) {
+        for (std::size_t i = 1; i < n1; ++i) {
+          const std::size_t r = rows[dgroup[i]];
+          const double* xr = &X[r];
+          const double* vr = &V[r];
+          out[i] = ccfm_acceleration(c.gain[i], pm, pl, vr[i], vr[i - 1], xr[i], xr[i - 1]);
+        }
+      });
+    });
   };
   compute_acc(acc);
   {
@@ -83,6 +87,8 @@ SimulationResult run_euler(const SimContext& c, Observer& obs) {
     }
   }
   res.history_rows = D;
+  res.final_position.assign(&X[cur * n1], &X[cur * n1] + n1);
+  res.final_speed.assign(&V[cur * n1], &V[cur * n1] + n1);
   obs.finish(res.stop);
   return res;
 }

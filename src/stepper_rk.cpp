@@ -8,6 +8,7 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <type_traits>
 
 #include "ccfm/history.hpp"
 #include "sim_internal.hpp"
@@ -55,10 +56,13 @@ template <class T>
 class RkStepper {
  public:
   static constexpr int S = T::S;
+  struct Lookup {  // a delayed time's interpolation weights and the leader's exact state there
+    History::Span span;
+    double x_leader, u_leader;
+  };
 
   explicit RkStepper(const SimContext& ctx, double first_step)
-      : c_(ctx), hist_(ctx.n + 1, T::embedded), xn_(ctx.n + 1), un_(ctx.n + 1), an_(ctx.n + 1), cx_(ctx.n + 1),
-        cu_(ctx.n + 1) {
+      : c_(ctx), hist_(ctx.n + 1, T::embedded) {
     // Distinct nonzero abscissae: stages with equal c share one evaluation.
     for (int k = 1; k < S; ++k) {
       int found = -1;
@@ -68,7 +72,7 @@ class RkStepper {
       cidx_[k] = found;
     }
     lookups_.resize(static_cast<std::size_t>(ncv_) * std::max<std::size_t>(c_.taus.size(), 1));
-    next_zero_.assign(c_.n + 2, false);
+    next_zero_.assign(c_.n + 2, 0);
     for (std::size_t i = 1; i < c_.n; ++i) next_zero_[i] = c_.tau[i + 1] == 0.0;
     next_zero_[0] = c_.n >= 1 && c_.tau[1] == 0.0;
     init_history(first_step);
@@ -79,6 +83,20 @@ class RkStepper {
   // One step from the newest row at time t with size h into (xn_, un_, an_);
   // returns the scaled error estimate (0 without an embedded pair).
   double attempt(double t, double h, double tol) {
+    return with_power(c_.m, [&](auto pm) {
+      return with_power(c_.l, [&](auto pl) { return attempt_with(pm, pl, t, h, tol); });
+    });
+  }
+
+  template <class PM, class PL>
+  double attempt_with(const PM& pm, const PL& pl, double t, double h, double tol) {
+    // The new row is written straight into the history's next slot.
+    const History::Slot slot = hist_.next_slot();
+    xn_ = slot.x;
+    un_ = slot.u;
+    an_ = slot.a;
+    cx_ = slot.cx;
+    cu_ = slot.cu;
     const std::size_t L = hist_.size() - 1;
     const double *x = hist_.x(L), *u = hist_.u(L), *a = hist_.a(L);
     const std::size_t ng = c_.taus.size();
@@ -96,22 +114,43 @@ class RkStepper {
     xn_[0] = c_.lead_x(t + h);
     un_[0] = c_.lead_u(t + h);
     an_[0] = c_.lead_a(t + h);
+    if (cx_) cx_[0] = cu_[0] = 0.0;  // the leader is exact, never interpolated
     double err = 0.0;
+    // Restrict-qualified outputs: stores to the new row cannot change the lookups,
+    // so their weights and row addresses stay in registers across vehicles.
+    double* __restrict xo = xn_;
+    double* __restrict uo = un_;
+    double* __restrict ao = an_;
+    const Lookup* __restrict lks = lookups_.data();
+    const History::Base hb = hist_.base();
     for (std::size_t i = 1; i <= c_.n; ++i) {
+      const int g = c_.group[i];
+      std::array<double, S> ac{};
+      if (g >= 0) {
+        for (int cv = 0; cv < ncv_; ++cv) {
+          const Lookup& lk = lks[cv * ng + static_cast<std::size_t>(g)];
+          const double xs = lk.span.x(hb, i), us = lk.span.u(hb, i);
+          const double xl = i == 1 ? lk.x_leader : lk.span.x(hb, i - 1);
+          const double ul = i == 1 ? lk.u_leader : lk.span.u(hb, i - 1);
+          ac[cv] = ccfm_acceleration(c_.gain[i], pm, pl, us, ul, xs, xl);
+        }
+        if constexpr (std::is_same_v<T, Rk4Tableau>) {
+          if (!next_zero_[i]) {
+            // RK4 with accelerations known in advance (a0, a_half twice, a1): Simpson for u,
+            // and x gains h u + h^2/6 (a0 + 2 a_half). Same result, a quarter of the work.
+            const double a0 = a[i], ah = ac[cidx_[1]], a1 = ac[cidx_[3]];
+            xo[i] = x[i] + h * u[i] + h * h / 6.0 * (a0 + 2.0 * ah);
+            uo[i] = u[i] + h / 6.0 * (a0 + 4.0 * ah + a1);
+            ao[i] = a1;
+            continue;
+          }
+        }
+      }
       std::array<double, S> Ak{}, Uk{}, Xk{};
       Ak[0] = a[i];
       Uk[0] = u[i];
       Xk[0] = x[i];
-      const int g = c_.group[i];
       if (g >= 0) {
-        std::array<double, S> ac{};
-        for (int cv = 0; cv < ncv_; ++cv) {
-          const Lookup& lk = lookups_[cv * ng + static_cast<std::size_t>(g)];
-          const double xs = lk.span.x(hist_, i), us = lk.span.u(hist_, i);
-          const double xl = i == 1 ? lk.x_leader : lk.span.x(hist_, i - 1);
-          const double ul = i == 1 ? lk.u_leader : lk.span.u(hist_, i - 1);
-          ac[cv] = c_.accel(i, us, ul, xs, xl);
-        }
         for (int k = 1; k < S; ++k) {
           Ak[k] = ac[cidx_[k]];
           double su = 0.0;
@@ -134,7 +173,7 @@ class RkStepper {
           }
           Xk[k] = x[i] + h * sx;
           Uk[k] = u[i] + h * su;
-          Ak[k] = c_.accel(i, Uk[k], prevU[k], Xk[k], prevX[k]);
+          Ak[k] = ccfm_acceleration(c_.gain[i], pm, pl, Uk[k], prevU[k], Xk[k], prevX[k]);
         }
       }
       double bx = 0.0, bu = 0.0;
@@ -161,7 +200,7 @@ class RkStepper {
         cx_[i] = h * dx;
         cu_[i] = h * du;
       }
-      an_[i] = (g >= 0 && T::c[S - 1] == 1.0) ? Ak[S - 1] : c_.accel(i, un_[i], un_[i - 1], xn_[i], xn_[i - 1]);
+      an_[i] = (g >= 0 && T::c[S - 1] == 1.0) ? Ak[S - 1] : ccfm_acceleration(c_.gain[i], pm, pl, un_[i], un_[i - 1], xn_[i], xn_[i - 1]);
       if (next_zero_[i]) {
         prevX = Xk;
         prevU = Uk;
@@ -171,7 +210,7 @@ class RkStepper {
   }
 
   void commit(double t_new) {
-    hist_.push(t_new, xn_.data(), un_.data(), an_.data(), cx_.data(), cu_.data());
+    hist_.push_next(t_new);
     // The next step looks no further back than t_new - tau_max.
     hist_.drop_before(t_new - c_.tau_max);
   }
@@ -185,15 +224,16 @@ class RkStepper {
     const std::size_t L = hist_.size() - 1;
     return {0.0, 0.0, hist_.x(L), hist_.u(L), hist_.a(L), hist_.x(L), hist_.u(L), hist_.a(L), c_.n + 1};
   }
-  const double* new_x() const { return xn_.data(); }
-  const double* new_u() const { return un_.data(); }
-  const double* new_a() const { return an_.data(); }
+  void final_state(SimulationResult& r) const {
+    const std::size_t L = hist_.size() - 1;
+    r.final_position.assign(hist_.x(L), hist_.x(L) + c_.n + 1);
+    r.final_speed.assign(hist_.u(L), hist_.u(L) + c_.n + 1);
+  }
+  const double* new_x() const { return xn_; }
+  const double* new_u() const { return un_; }
+  const double* new_a() const { return an_; }
 
  private:
-  struct Lookup {
-    History::Span span;
-    double x_leader, u_leader;
-  };
 
   // Rows at -tau_max - h and 0 (left limit, a = 0) hold the linear initial history;
   // a second row at 0 holds the right limit of the acceleration.
@@ -216,9 +256,10 @@ class RkStepper {
       if (c_.tau[i] > 0) {
         const double s = -c_.tau[i];
         const History::Span sp = hist_.locate(s);
-        const double xl = i == 1 ? c_.lead_x(s) : sp.x(hist_, i - 1);
-        const double ul = i == 1 ? c_.lead_u(s) : sp.u(hist_, i - 1);
-        a[i] = c_.accel(i, sp.u(hist_, i), ul, sp.x(hist_, i), xl);
+        const History::Base hb = hist_.base();
+        const double xl = i == 1 ? c_.lead_x(s) : sp.x(hb, i - 1);
+        const double ul = i == 1 ? c_.lead_u(s) : sp.u(hb, i - 1);
+        a[i] = c_.accel(i, sp.u(hb, i), ul, sp.x(hb, i), xl);
       } else {
         a[i] = c_.accel(i, c_.u_init[i], i == 1 ? u_right[0] : c_.u_init[i - 1], c_.x_init[i], c_.x_init[i - 1]);
       }
@@ -228,12 +269,13 @@ class RkStepper {
 
   const SimContext& c_;
   History hist_;
-  std::vector<double> xn_, un_, an_, cx_, cu_;  // the new row; cx_, cu_ only for embedded pairs
+  // The row being computed, inside the history's next slot; cx_, cu_ only for embedded pairs.
+  double *xn_ = nullptr, *un_ = nullptr, *an_ = nullptr, *cx_ = nullptr, *cu_ = nullptr;
   std::array<double, S> cvals_{};
   std::array<int, S> cidx_{};
   int ncv_ = 0;
   std::vector<Lookup> lookups_;
-  std::vector<bool> next_zero_;  // [i]: follower i+1 has no delay and needs i's stage states
+  std::vector<char> next_zero_;  // [i]: follower i+1 has no delay and needs i's stage states
 };
 
 // The times where the initial history's jump at t = 0 (and the leader's
@@ -292,6 +334,7 @@ SimulationResult run_rk4(const SimContext& c, Observer& obs) {
     }
   }
   res.history_rows = st.history().peak_size();
+  st.final_state(res);
   obs.finish(res.stop);
   return res;
 }
@@ -348,6 +391,7 @@ SimulationResult run_adaptive(const SimContext& c, Observer& obs) {
     h *= std::clamp(factor, 0.2, 5.0);
   }
   res.history_rows = st.history().peak_size();
+  st.final_state(res);
   obs.finish(res.stop);
   return res;
 }

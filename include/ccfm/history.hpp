@@ -18,6 +18,11 @@ class History {
   /// the interval's dense-output corrections (ignored without corrections).
   void push(double t, const double* x, const double* u, const double* a, const double* cx = nullptr,
             const double* cu = nullptr);
+  /// The storage of the next row, to be filled in place and then appended by
+  /// push_next(t) (saves a copy per step). Invalidates earlier Spans.
+  struct Slot { double *x, *u, *a, *cx, *cu; };
+  Slot next_slot();
+  void push_next(double t);
   /// Drops rows that no lookup at a time >= t_min can need.
   void drop_before(double t_min);
 
@@ -32,19 +37,30 @@ class History {
   const double* cu(std::size_t k) const { return &cu_[phys(k) * cols_]; }
   bool has_corrections() const noexcept { return corrections_; }
 
+  /// The storage's base addresses (valid until the next push or next_slot).
+  struct Base { const double *x, *u, *a, *cx, *cu; };
+  Base base() const {
+    return {x_.data(), u_.data(), a_.data(), corrections_ ? cx_.data() : nullptr, corrections_ ? cu_.data() : nullptr};
+  }
+
   /// Cubic Hermite weights for a lookup at time s between two stored rows,
   /// plus theta^2 (1 - theta)^2 on the corrections when the history has them.
+  /// Rows are held as offsets into the storage, so a Span is small enough to
+  /// stay in registers in the per-vehicle loops.
   struct Span {
-    std::size_t lo, hi;         // logical row indices
+    std::size_t lo, hi;         // element offsets of the two rows
     double w00, w10, w01, w11;  // value weights; w10 and w11 include the row spacing
     double wc;                  // correction weight (0 without corrections)
-    double x(const History& h, std::size_t i) const {
-      const double v = w00 * h.x(lo)[i] + w10 * h.u(lo)[i] + w01 * h.x(hi)[i] + w11 * h.u(hi)[i];
-      return wc != 0.0 ? v + wc * h.cx(hi)[i] : v;
+    bool on_row;                // s is a stored row's time: values are plain loads at lo
+    double x(const Base& b, std::size_t i) const {
+      if (on_row) return b.x[lo + i];
+      const double v = w00 * b.x[lo + i] + w10 * b.u[lo + i] + w01 * b.x[hi + i] + w11 * b.u[hi + i];
+      return wc != 0.0 ? v + wc * b.cx[hi + i] : v;
     }
-    double u(const History& h, std::size_t i) const {
-      const double v = w00 * h.u(lo)[i] + w10 * h.a(lo)[i] + w01 * h.u(hi)[i] + w11 * h.a(hi)[i];
-      return wc != 0.0 ? v + wc * h.cu(hi)[i] : v;
+    double u(const Base& b, std::size_t i) const {
+      if (on_row) return b.u[lo + i];
+      const double v = w00 * b.u[lo + i] + w10 * b.a[lo + i] + w01 * b.u[hi + i] + w11 * b.a[hi + i];
+      return wc != 0.0 ? v + wc * b.cu[hi + i] : v;
     }
   };
   /// s must lie within [time(0), time(size() - 1)].

@@ -20,6 +20,8 @@ class Power {
     else kind_ = Kind::General;
   }
   double exponent() const { return e_; }
+  enum class Kind { Zero, One, Two, MinusOne, MinusTwo, General };
+  Kind kind() const { return kind_; }
   bool is_integer() const { return kind_ != Kind::General || std::floor(e_) == e_; }
 
   template <class T>
@@ -37,15 +39,36 @@ class Power {
   }
 
  private:
-  enum class Kind { Zero, One, Two, MinusOne, MinusTwo, General };
   double e_;
   Kind kind_;
 };
 
+/// Compile-time exponents for the hot loops: `with_power` calls f with one of
+/// these, so that the power costs nothing in the common cases m, l in {0, 1, 2}.
+namespace powers {
+struct Zero { template <class T> T operator()(const T&) const { return T(1.0); } };
+struct One { template <class T> T operator()(const T& x) const { return x; } };
+struct Two { template <class T> T operator()(const T& x) const { return x * x; } };
+struct Any {
+  Power p;
+  template <class T> T operator()(const T& x) const { return p(x); }
+};
+}  // namespace powers
+
+template <class F>
+decltype(auto) with_power(const Power& p, F&& f) {
+  switch (p.kind()) {
+    case Power::Kind::Zero: return f(powers::Zero{});
+    case Power::Kind::One: return f(powers::One{});
+    case Power::Kind::Two: return f(powers::Two{});
+    default: return f(powers::Any{p});
+  }
+}
+
 /// The follower's acceleration from the (delayed) states of itself and its leader.
 /// `gain` is kappa * alpha.
-template <class T>
-T ccfm_acceleration(double gain, const Power& m, const Power& l, const T& u_self, const T& u_lead, const T& x_self,
+template <class T, class PM = Power, class PL = Power>
+T ccfm_acceleration(double gain, const PM& m, const PL& l, const T& u_self, const T& u_lead, const T& x_self,
                     const T& x_lead) {
   return gain * m(u_self) * (u_lead - u_self) / l(x_lead - x_self);
 }

@@ -61,6 +61,7 @@ struct SimulationResult {
   double final_time = 0.0;
   std::size_t steps = 0, rejected_steps = 0;
   std::size_t history_rows = 0;  // peak rows of stored history (memory is rows * vehicles * 24 bytes)
+  std::vector<double> final_position, final_speed;  // the last accepted state, index 0 = leader
 };
 
 /// Throws ValidationError for settings the method cannot run (naming the field).

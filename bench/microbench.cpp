@@ -1,0 +1,45 @@
+// Google Benchmark: the analyses' costs (run `build/ccfm_microbench`).
+#include <benchmark/benchmark.h>
+
+#include "baseline_platoon.hpp"
+#include "ccfm/lambert_w.hpp"
+#include "ccfm/linear.hpp"
+#include "ccfm/simulate.hpp"
+#include "ccfm/string_stability.hpp"
+
+static void BM_LambertW(benchmark::State& st) {
+  double x = -0.5;
+  for (auto _ : st) {
+    benchmark::DoNotOptimize(ccfm::lambert_w({x, 0.0}, 0));
+    x = x < -3 ? -0.5 : x - 1e-3;
+  }
+}
+BENCHMARK(BM_LambertW);
+
+static void BM_AnalyzeLinear(benchmark::State& st) {
+  const ccfm::Scenario s = ccfm::bench::baseline_scenario(static_cast<std::size_t>(st.range(0)), 1, 0.01, "rk4");
+  for (auto _ : st) benchmark::DoNotOptimize(ccfm::analyze_linear(s.platoon, 10.0));
+}
+BENCHMARK(BM_AnalyzeLinear)->Arg(4)->Arg(100)->Arg(1000)->Unit(benchmark::kMillisecond);
+
+static void BM_PeakGain(benchmark::State& st) {
+  for (auto _ : st) benchmark::DoNotOptimize(ccfm::peak_gain({3.0, 0.4}));
+}
+BENCHMARK(BM_PeakGain);
+
+namespace {
+struct Nothing : ccfm::Observer {
+  void step(const ccfm::StepData&) override {}
+};
+}  // namespace
+
+static void BM_Simulate(benchmark::State& st, const char* method) {
+  const ccfm::Scenario s = ccfm::bench::baseline_scenario(1000, 10, 0.01, method);
+  for (auto _ : st) {
+    Nothing o;
+    benchmark::DoNotOptimize(ccfm::simulate(s, o));
+  }
+  st.counters["vehicle_steps_per_s"] = benchmark::Counter(1000.0 * 1000.0, benchmark::Counter::kIsIterationInvariantRate);
+}
+BENCHMARK_CAPTURE(BM_Simulate, euler, "euler")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Simulate, rk4, "rk4")->Unit(benchmark::kMillisecond);
