@@ -25,6 +25,10 @@ find_package(nlohmann_json 3.10 REQUIRED)
 find_package(fmt REQUIRED)
 
 set(CCFM_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
+if(CCFM_FUZZ)
+  # Coverage instrumentation everywhere; only the fuzz target links the fuzzer's main.
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
 if(CCFM_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=address,undefined)

@@ -9,3 +9,7 @@ find_package(benchmark REQUIRED)
 add_executable(ccfm_microbench microbench.cpp)
 target_link_libraries(ccfm_microbench PRIVATE ccfm::ccfm benchmark::benchmark_main)
 set_target_properties(ccfm_microbench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+
+add_executable(ccfm_accuracy_cost accuracy_cost.cpp)
+target_link_libraries(ccfm_accuracy_cost PRIVATE ccfm::ccfm)
+set_target_properties(ccfm_accuracy_cost PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

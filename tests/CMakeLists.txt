@@ -10,11 +10,13 @@ add_executable(ccfm_tests
   scenario_test.cpp
   simulate_test.cpp
   numeric/order_test.cpp
+  baseline_checksum_test.cpp
 )
 target_link_libraries(ccfm_tests PRIVATE ccfm::ccfm GTest::gtest_main)
 target_compile_options(ccfm_tests PRIVATE ${CCFM_WARNINGS})
 target_compile_definitions(ccfm_tests PRIVATE CCFM_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples"
-                                              CCFM_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+                                              CCFM_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
+                                              CCFM_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
 gtest_discover_tests(ccfm_tests DISCOVERY_TIMEOUT 60)
 
 add_subdirectory(cli)
