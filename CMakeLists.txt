@@ -51,6 +51,8 @@ add_library(ccfm
   src/stepper_euler.cpp
   src/metrics.cpp
   src/output.cpp
+  src/normal_form.cpp
+  src/boundary.cpp
 )
 add_library(ccfm::ccfm ALIAS ccfm)
 target_include_directories(ccfm PUBLIC

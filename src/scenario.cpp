@@ -93,6 +93,8 @@ std::string render(const toml::node& n) {
 }
 
 // Where each field was read, so that a validation error can point at its line.
+void reject_toml_parser_traps(const std::string& text, const std::string& source);
+
 using Locations = std::map<std::string, std::string>;  // key -> "file:line:col: " ("" for the table)
 
 struct ParseContext {
@@ -265,8 +267,12 @@ void apply_override(toml::table& root, const Override& o, ParseContext& ctx) {
   // The value as a TOML value if it is one (number, bool, "string"), else a bare string.
   toml::table parsed;
   try {
-    parsed = toml::parse("v = " + o.value, std::string_view("--set " + o.key));
+    const std::string doc = "v = " + o.value;
+    reject_toml_parser_traps(doc, "--set");
+    parsed = toml::parse(doc, std::string_view("--set " + o.key));
   } catch (const toml::parse_error&) {
+    parsed = toml::table{{"v", o.value}};
+  } catch (const InputError&) {
     parsed = toml::table{{"v", o.value}};
   }
   t->insert_or_assign(parts.back(), *parsed.get("v"));
@@ -331,6 +337,62 @@ SimulationSettings read_simulation(TableReader& r, ParseContext& ctx, std::size_
   return s;
 }
 
+// toml++ 3.3.0 (Debian 12) reaches __builtin_unreachable() in
+// is_non_ascii_horizontal_whitespace for some code points (U+00A1..U+0499 among
+// them) wherever it tests for whitespace: undefined behaviour found by our fuzzer.
+// Such a character is never valid TOML outside a string or a comment, so a
+// located syntax error for it there is what the parser should have said anyway.
+bool trips_toml_whitespace_bug(char32_t c) {
+  if (c < U'\xA0' || c > U'\uFEFF' || c == U'\xA0' || c == U'\u3000' || c == U'\uFEFF') return false;
+  const auto child = (static_cast<uint_least64_t>(c) - 0xA0ull) / 0x3FAull;
+  if ((1ull << child) & 0x7FFFFFFFFFFFF75Eull) return false;
+  return child != 0x05 && child != 0x07;
+}
+
+void reject_toml_parser_traps(const std::string& text, const std::string& source) {
+  enum class In { Code, Comment, Basic, Literal, MultiBasic, MultiLiteral } in = In::Code;
+  std::size_t line = 1, col = 1;
+  for (std::size_t k = 0; k < text.size();) {
+    const auto byte = static_cast<unsigned char>(text[k]);
+    auto starts = [&](const char* s3) { return text.compare(k, 3, s3) == 0; };
+    std::size_t len = 1;
+    char32_t cp = byte;
+    if (byte >= 0xC0 && byte < 0xF8) {  // decode one UTF-8 sequence (invalid ones are toml++'s to report)
+      len = byte < 0xE0 ? 2 : byte < 0xF0 ? 3 : 4;
+      cp = byte & (0x7F >> len);
+      for (std::size_t j = 1; j < len && k + j < text.size(); ++j)
+        cp = (cp << 6) | (static_cast<unsigned char>(text[k + j]) & 0x3F);
+    }
+    if ((in == In::Code || in == In::MultiBasic) && trips_toml_whitespace_bug(cp))
+      throw InputError(source + ":" + std::to_string(line) + ":" + std::to_string(col) +
+                       ": TOML syntax error: unexpected non-ASCII character outside a string or comment");
+    switch (in) {
+      case In::Code:
+        if (byte == '#') in = In::Comment;
+        else if (starts("\"\"\"")) in = In::MultiBasic, len = 3;
+        else if (starts("'''")) in = In::MultiLiteral, len = 3;
+        else if (byte == '"') in = In::Basic;
+        else if (byte == '\'') in = In::Literal;
+        break;
+      case In::Comment: if (byte == '\n') in = In::Code; break;
+      case In::Basic:
+        if (byte == '\\') len = 2;
+        else if (byte == '"' || byte == '\n') in = In::Code;
+        break;
+      case In::Literal: if (byte == '\'' || byte == '\n') in = In::Code; break;
+      case In::MultiBasic:
+        if (byte == '\\' && k + 1 < text.size() && text[k + 1] != '\n') len = 2;
+        else if (starts("\"\"\"")) in = In::Code, len = 3;
+        break;
+      case In::MultiLiteral: if (starts("'''")) in = In::Code, len = 3; break;
+    }
+    for (std::size_t j = 0; j < len && k + j < text.size(); ++j)
+      if (text[k + j] == '\n') ++line, col = 0;
+    ++col;
+    k += len;
+  }
+}
+
 }  // namespace
 
 Override Override::parse(const std::string& text) {
@@ -342,6 +404,7 @@ Override Override::parse(const std::string& text) {
 
 Scenario parse_scenario(const std::string& text, const std::string& source,
                         const std::vector<Override>& overrides, const fs::path& base_dir) {
+  reject_toml_parser_traps(text, source);
   toml::table root;
   try {
     root = toml::parse(text, source);

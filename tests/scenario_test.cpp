@@ -110,6 +110,17 @@ TEST(Scenario, SyntaxErrorsHaveLineAndColumn) {
   EXPECT_NE(e.find("TOML syntax error"), std::string::npos) << e;
 }
 
+TEST(Scenario, NonAsciiOutsideStringsIsASyntaxErrorNotUndefinedBehaviour) {
+  // Found by the fuzzer: toml++ 3.3.0 reaches __builtin_unreachable() on these.
+  EXPECT_EQ(error_of("m\xcf\xa0 "), "s.toml:1:2: TOML syntax error: unexpected non-ASCII character outside a string or comment");
+  EXPECT_NE(error_of("m = 2\nl = \xc3\xa9\n").find("s.toml:2:5: TOML syntax error"), std::string::npos);
+  // In strings and comments they are fine.
+  EXPECT_NE(error_of("# caf\xc3\xa9\n" + kMinimal + "[simulation]\nmethod = \"\xc3\xa9\"\n").find("must be one of"),
+            std::string::npos);
+  EXPECT_NO_THROW(parse_scenario("# na\xc3\xafve \xcf\xa0\n" + kMinimal, "s.toml"));
+  EXPECT_NE(error_of(kMinimal, {{"leader.profile", "\xcf\xa0"}}).find("must be one of"), std::string::npos);
+}
+
 TEST(Scenario, MissingPiecesAndFiles) {
   EXPECT_EQ(error_of("[leader]\nspeed = 10.0\n"), "vehicle = []: at least one follower ([[vehicle]] table) is required");
   EXPECT_NE(error_of("[[vehicle]]\nalpha = 1\ntau = 1\nheadway = 1\n").find("missing [leader]"), std::string::npos);

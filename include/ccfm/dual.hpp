@@ -1,0 +1,80 @@
+#pragma once
+// A truncated multivariate Taylor number with three nilpotent directions
+// (e1^2 = e2^2 = e3^2 = 0): evaluating a function on x + a e1 + b e2 + c e3 gives
+// its value, first derivatives along a, b, c, the mixed second derivatives and
+// the mixed third derivative D^3 f[a, b, c] exactly, with no finite differences.
+#include <array>
+#include <cmath>
+
+namespace ccfm {
+
+class Dual3 {
+ public:
+  // Coefficient of the product of the directions in bitmask k (bit 0 = e1, ...).
+  std::array<double, 8> c{};
+
+  Dual3() = default;
+  Dual3(double x) { c[0] = x; }  // NOLINT: implicit, like a scalar
+  static Dual3 variable(double x, double d1, double d2, double d3) {
+    Dual3 r(x);
+    r.c[1] = d1;
+    r.c[2] = d2;
+    r.c[4] = d3;
+    return r;
+  }
+  double value() const { return c[0]; }
+  double operator[](int k) const { return c[static_cast<std::size_t>(k)]; }
+
+  friend Dual3 operator+(const Dual3& a, const Dual3& b) {
+    Dual3 r;
+    for (int k = 0; k < 8; ++k) r.c[k] = a.c[k] + b.c[k];
+    return r;
+  }
+  friend Dual3 operator-(const Dual3& a, const Dual3& b) {
+    Dual3 r;
+    for (int k = 0; k < 8; ++k) r.c[k] = a.c[k] - b.c[k];
+    return r;
+  }
+  friend Dual3 operator-(const Dual3& a) {
+    Dual3 r;
+    for (int k = 0; k < 8; ++k) r.c[k] = -a.c[k];
+    return r;
+  }
+  friend Dual3 operator*(const Dual3& a, const Dual3& b) {
+    Dual3 r;
+    for (int s = 0; s < 8; ++s)
+      for (int t = s;; t = (t - 1) & s) {  // every subset t of s
+        r.c[s] += a.c[t] * b.c[s ^ t];
+        if (t == 0) break;
+      }
+    return r;
+  }
+  /// g(x) from g and its first three derivatives at x's value.
+  static Dual3 apply(const Dual3& x, double g0, double g1, double g2, double g3) {
+    Dual3 n = x;
+    n.c[0] = 0.0;
+    const Dual3 n2 = n * n, n3 = n2 * n;
+    Dual3 r = g1 * n + (g2 / 2.0) * n2 + (g3 / 6.0) * n3;
+    r.c[0] = g0;
+    return r;
+  }
+  friend Dual3 operator/(const Dual3& a, const Dual3& b) {
+    const double x = b.c[0];
+    return a * apply(b, 1 / x, -1 / (x * x), 2 / (x * x * x), -6 / (x * x * x * x));
+  }
+  Dual3& operator+=(const Dual3& b) { return *this = *this + b; }
+  Dual3& operator-=(const Dual3& b) { return *this = *this - b; }
+  Dual3& operator*=(const Dual3& b) { return *this = *this * b; }
+};
+
+inline Dual3 pow(const Dual3& x, double e) {
+  const double v = x.value();
+  return Dual3::apply(x, std::pow(v, e), e * std::pow(v, e - 1), e * (e - 1) * std::pow(v, e - 2),
+                      e * (e - 1) * (e - 2) * std::pow(v, e - 3));
+}
+inline Dual3 log(const Dual3& x) {
+  const double v = x.value();
+  return Dual3::apply(x, std::log(v), 1 / v, -1 / (v * v), 2 / (v * v * v));
+}
+
+}  // namespace ccfm

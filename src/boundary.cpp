@@ -1,0 +1,198 @@
+#include "ccfm/boundary.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+
+#include "ccfm/linear.hpp"
+#include "ccfm/model.hpp"
+
+namespace ccfm {
+
+namespace {
+constexpr double kPi = std::numbers::pi;
+using cd = std::complex<double>;
+
+// l = 0 (the RCCFM): the relative speed alone, v' = -kappa alpha (U - v(t-tau))^m v(t-tau).
+DdeSystem speed_system(const Vehicle& v, double m, double kappa, double U) {
+  DdeSystem s;
+  s.n = 1;
+  s.delays = {0.0, v.tau};
+  s.equilibrium = {0.0};
+  const double gain = kappa * v.alpha;
+  const Power pm(m), pl(0.0);
+  s.rhs = [=](const std::vector<std::vector<Dual3>>& x, std::vector<Dual3>& out) {
+    const Dual3& vd = x[1][0];
+    out[0] = -ccfm_acceleration<Dual3>(gain, pm, pl, Dual3(U) - vd, Dual3(U), Dual3(0.0), Dual3(1.0));
+  };
+  return s;
+}
+
+// m = 0: u_k = kappa alpha G(h(t - tau)) + const with G' = h^{-l}, so on each
+// invariant level set the headway deviation z obeys z' = kappa alpha (G(b) - G(b + z(t - tau))).
+DdeSystem headway_system(const Vehicle& v, double l, double kappa) {
+  DdeSystem s;
+  s.n = 1;
+  s.delays = {0.0, v.tau};
+  s.equilibrium = {0.0};
+  const double gain = kappa * v.alpha, b = v.headway;
+  auto G = [l](const Dual3& h) { return l == 1.0 ? log(h) : pow(h, 1.0 - l) * Dual3(1.0 / (1.0 - l)); };
+  s.rhs = [=](const std::vector<std::vector<Dual3>>& x, std::vector<Dual3>& out) {
+    out[0] = Dual3(gain) * (G(Dual3(b)) - G(Dual3(b) + x[1][0]));
+  };
+  return s;
+}
+}  // namespace
+
+std::string to_string(BoundaryClass c) {
+  switch (c) {
+    case BoundaryClass::Elliptic: return "elliptic";
+    case BoundaryClass::Hyperbolic: return "hyperbolic";
+    case BoundaryClass::Supercritical: return "supercritical";
+    case BoundaryClass::Subcritical: return "subcritical";
+    case BoundaryClass::Degenerate: return "degenerate";
+  }
+  return "?";
+}
+
+DdeSystem pair_system(const Vehicle& v, double m, double l, double kappa, double U) {
+  DdeSystem s;
+  s.n = 2;  // (v, y)
+  s.delays = {0.0, v.tau};
+  s.equilibrium = {0.0, 0.0};
+  const double gain = kappa * v.alpha, b = v.headway;
+  const Power pm(m), pl(l);
+  s.rhs = [=](const std::vector<std::vector<Dual3>>& x, std::vector<Dual3>& out) {
+    const Dual3 &vd = x[1][0], &yd = x[1][1];
+    // The follower's speed is U - v and its headway b + y; the leader sits at (U, b ahead).
+    out[0] = -ccfm_acceleration<Dual3>(gain, pm, pl, Dual3(U) - vd, Dual3(U), Dual3(0.0) - yd - Dual3(b), Dual3(0.0));
+    out[1] = x[0][0];
+  };
+  return s;
+}
+
+DdeSystem platoon_system(const Platoon& p, double kappa, double U) {
+  DdeSystem s;
+  const std::size_t N = p.size();
+  s.n = 2 * N;
+  s.delays = {0.0};
+  std::vector<std::size_t> dj(N + 1, 0);
+  for (std::size_t i = 1; i <= N; ++i) {
+    const double tau = p.follower(i).tau;
+    auto it = std::find(s.delays.begin(), s.delays.end(), tau);
+    dj[i] = static_cast<std::size_t>(it - s.delays.begin());
+    if (it == s.delays.end()) s.delays.push_back(tau);
+  }
+  s.equilibrium.assign(2 * N, 0.0);
+  const Power pm(p.m()), pl(p.l());
+  std::vector<double> gain(N + 1), b(N + 1);
+  for (std::size_t i = 1; i <= N; ++i) gain[i] = kappa * p.follower(i).alpha, b[i] = p.follower(i).headway;
+  s.rhs = [=](const std::vector<std::vector<Dual3>>& x, std::vector<Dual3>& out) {
+    // a_i from the states at t - tau_i; u_i = U - (v_1 + ... + v_i).
+    auto accel = [&](std::size_t i) {
+      const auto& xs = x[dj[i]];
+      Dual3 u = Dual3(U);
+      for (std::size_t j = 1; j <= i; ++j) u -= xs[2 * (j - 1)];
+      const Dual3& v = xs[2 * (i - 1)];
+      const Dual3 h = Dual3(b[i]) + xs[2 * (i - 1) + 1];
+      return ccfm_acceleration<Dual3>(gain[i], pm, pl, u, u + v, Dual3(0.0), h);
+    };
+    Dual3 prev(0.0);  // the leader does not accelerate
+    for (std::size_t i = 1; i <= N; ++i) {
+      const Dual3 ai = accel(i);
+      out[2 * (i - 1)] = prev - ai;             // v_i' = a_{i-1} - a_i
+      out[2 * (i - 1) + 1] = x[0][2 * (i - 1)];  // y_i' = v_i
+      prev = ai;
+    }
+  };
+  return s;
+}
+
+BoundaryAnalysis analyze_boundary(const Platoon& platoon, double U) {
+  const PlatoonLinear lin = analyze_linear(platoon, U);
+  BoundaryAnalysis r;
+  r.critical_vehicle = lin.critical_vehicle;
+  const VehicleLinear& vl = lin.vehicles[r.critical_vehicle - 1];
+  const Vehicle& veh = platoon.follower(r.critical_vehicle);
+  if (!vl.kappa_cr) throw std::domain_error("no follower has a reaction delay: the platoon never loses stability");
+  const double m = platoon.m(), l = platoon.l(), tau = veh.tau, b = veh.headway;
+  r.kappa_cr = *vl.kappa_cr;
+  r.omega0 = kPi / (2 * tau);
+  r.period = 2 * kPi / r.omega0;
+  const double w = r.omega0, wt2 = w * w * tau * tau;
+  r.alpha_prime = w * w * tau / (r.kappa_cr * (1 + wt2));
+  r.g = l * w * w * tau / (b * (1 + wt2));
+  r.mean_relative_speed_coefficient = m / (2 * U);
+  r.headway_drift_coefficient = m / (2 * U);
+
+  // c1 where it is well defined, in the coordinates where it is.
+  if (l == 0.0) {
+    const DdeForms f(speed_system(veh, m, r.kappa_cr, U));
+    r.c1 = hopf_normal_form(f, w, 0).c1;
+  } else if (m == 0.0) {
+    const DdeForms f(headway_system(veh, l, r.kappa_cr));
+    // q_z = 1 there; the relative speed is z', so q_v = i w: rescale to q_v = 1.
+    r.c1 = hopf_normal_form(f, w, 0).c1 / (w * w);
+  } else {
+    const DdeForms f(pair_system(veh, m, l, r.kappa_cr, U));
+    r.c1 = hopf_normal_form(f, w, 0, {1}).c1;
+    r.c1_convention = true;
+  }
+  r.mu2 = -r.c1.real() / r.alpha_prime;
+  r.beta2 = 2 * r.c1.real();
+
+  // The forced response behind the critical vehicle, from the whole platoon's eigenvector.
+  {
+    const DdeForms f(platoon_system(platoon, r.kappa_cr, U));
+    std::vector<std::size_t> headways;
+    for (std::size_t i = 0; i < platoon.size(); ++i) headways.push_back(2 * i + 1);
+    const HopfNormalForm h = hopf_normal_form(f, w, 2 * (r.critical_vehicle - 1), headways);
+    for (std::size_t i = r.critical_vehicle; i <= platoon.size(); ++i)
+      r.forced_response.push_back(std::abs(h.q[static_cast<Eigen::Index>(2 * (i - 1))]));
+  }
+
+  const double tiny = 1e-12 * std::max(1.0, std::abs(r.c1));
+  const bool c1_zero = std::abs(r.c1.real()) <= tiny;
+  if (m == 0.0 && l == 0.0) {
+    r.classification = BoundaryClass::Degenerate;
+    r.explanation = "m = l = 0: the model is linear (a = kappa alpha (u_{i-1} - u_i)), so there is no nonlinear "
+                    "saturation: past kappa_cr the oscillation grows exponentially without bound.";
+  } else if (m == 0.0 || l == 0.0) {
+    r.headway_drifts = l == 0.0;
+    if (c1_zero) {
+      r.classification = BoundaryClass::Degenerate;
+      r.explanation = "The first Lyapunov coefficient vanishes: the Hopf point is degenerate at this order.";
+    } else {
+      const bool super = r.c1.real() < 0;
+      r.classification = super ? BoundaryClass::Supercritical : BoundaryClass::Subcritical;
+      r.amplitude_coefficient = 2.0 / std::sqrt(std::abs(r.mu2));
+      r.limit_cycle_side = super ? "above" : "below";
+      r.explanation = std::string(super ? "Supercritical Hopf: just past kappa_cr a stable limit cycle appears, "
+                                          "its relative-speed amplitude growing like K sqrt(kappa - kappa_cr)."
+                                        : "Subcritical Hopf: an unstable limit cycle exists below kappa_cr; past it "
+                                          "the oscillation runs away (until the headway reaches zero).") +
+                      (l == 0.0 ? " With l = 0 the speeds decouple from the headway, which drifts for ever at "
+                                  "m A^2/(2U) per unit time while the cycle lasts."
+                                : " With m = 0, v + alpha G(headway) is conserved, so the cycle lives on one "
+                                  "level set and the headway stays bounded.");
+    }
+  } else if (m * l > 0) {
+    r.classification = BoundaryClass::Elliptic;
+    r.headway_drifts = true;
+    r.peak_amplitude_slope = r.alpha_prime * std::sqrt(1.0 / (r.g * r.headway_drift_coefficient));
+    r.headway_shift_slope = 2 * r.alpha_prime / r.g;
+    r.explanation = "No limit cycle (m l > 0): every spacing with equal speeds is an equilibrium. Past kappa_cr the "
+                    "oscillation grows, but its mean relative speed m A^2/(2U) widens the critical headway, which "
+                    "lowers beta* until the pair is stable again: the oscillation peaks (A_peak grows linearly in "
+                    "kappa - kappa_cr) and dies out at a stable equilibrium with a larger headway.";
+  } else {
+    r.classification = BoundaryClass::Hyperbolic;
+    r.headway_drifts = true;
+    r.explanation = "No limit cycle (m l < 0): the oscillation shifts the headway in the direction that makes the "
+                    "pair less stable, so it runs away, usually until the model breaks down (headway -> 0).";
+  }
+  return r;
+}
+
+}  // namespace ccfm
