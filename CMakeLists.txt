@@ -23,6 +23,7 @@ find_package(tomlplusplus REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(fmt REQUIRED)
+find_package(Threads REQUIRED)
 
 set(CCFM_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
 if(CCFM_FUZZ)
@@ -53,13 +54,14 @@ add_library(ccfm
   src/output.cpp
   src/normal_form.cpp
   src/boundary.cpp
+  src/sweep.cpp
 )
 add_library(ccfm::ccfm ALIAS ccfm)
 target_include_directories(ccfm PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(ccfm PUBLIC Eigen3::Eigen PRIVATE fmt::fmt)
+target_link_libraries(ccfm PUBLIC Eigen3::Eigen Threads::Threads PRIVATE fmt::fmt)
 # toml++ is used header-only (see src/scenario.cpp); the package only provides its headers.
 target_compile_options(ccfm PRIVATE ${CCFM_WARNINGS})
 set_target_properties(ccfm PROPERTIES POSITION_INDEPENDENT_CODE ON)

@@ -13,6 +13,8 @@ namespace ccfm::cli {
 void register_analyze(CLI::App& app, int& exit_code);
 void register_design(CLI::App& app, int& exit_code);
 void register_simulate(CLI::App& app, int& exit_code);
+void register_hopf(CLI::App& app, int& exit_code);
+void register_bifurcation(CLI::App& app, int& exit_code);
 }  // namespace ccfm::cli
 
 int main(int argc, char** argv) {
@@ -25,6 +27,8 @@ int main(int argc, char** argv) {
   register_analyze(app, exit_code);
   register_design(app, exit_code);
   register_simulate(app, exit_code);
+  register_hopf(app, exit_code);
+  register_bifurcation(app, exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -1,0 +1,152 @@
+// ccfm hopf: what happens just past the stability boundary, and why.
+// ccfm bifurcation: the same, measured by simulation over a range of kappa.
+#include <iostream>
+
+#include <fmt/format.h>
+
+#include "ccfm/boundary.hpp"
+#include "ccfm/error.hpp"
+#include "ccfm/output.hpp"
+#include "ccfm/sweep.hpp"
+#include "common.hpp"
+
+namespace ccfm::cli {
+
+namespace {
+
+nlohmann::json boundary_json(const BoundaryAnalysis& r) {
+  return {{"critical_vehicle", r.critical_vehicle},
+          {"kappa_cr", r.kappa_cr},
+          {"omega0", r.omega0},
+          {"period", r.period},
+          {"c1", {{"re", r.c1.real()}, {"im", r.c1.imag()}}},
+          {"c1_headway_convention", r.c1_convention},
+          {"alpha_prime", r.alpha_prime},
+          {"mu2", r.mu2},
+          {"beta2", r.beta2},
+          {"classification", to_string(r.classification)},
+          {"headway_drift_coefficient", r.headway_drift_coefficient},
+          {"mean_relative_speed_coefficient", r.mean_relative_speed_coefficient},
+          {"g", r.g},
+          {"headway_drifts", r.headway_drifts},
+          {"amplitude_coefficient", to_json(r.amplitude_coefficient)},
+          {"limit_cycle_side", r.limit_cycle_side.empty() ? nlohmann::json(nullptr) : nlohmann::json(r.limit_cycle_side)},
+          {"peak_amplitude_slope", to_json(r.peak_amplitude_slope)},
+          {"headway_shift_slope", to_json(r.headway_shift_slope)},
+          {"forced_response", r.forced_response},
+          {"explanation", r.explanation}};
+}
+
+void print_report(const Scenario& s, const BoundaryAnalysis& r) {
+  std::cout << fmt::format("ccfm hopf: {} (m = {}, l = {}, U = {} m/s)\n\n", s.source, s.platoon.m(), s.platoon.l(),
+                           s.leader.final_speed());
+  std::cout << fmt::format("Critical vehicle {}: loses stability at kappa_cr = {:.6g} through a pair of roots at "
+                           "+-{:.6g}i rad/s (period {:.4g} s),\ncrossing at Re dlambda/dkappa = {:.6g} 1/s.\n",
+                           r.critical_vehicle, r.kappa_cr, r.omega0, r.period, r.alpha_prime);
+  std::cout << fmt::format("First Lyapunov coefficient c1 = {:.6g} {:+.6g}i{}; mu2 = {:.6g}, beta2 = {:.6g}.\n",
+                           r.c1.real(), r.c1.imag(),
+                           r.c1_convention ? " (at fixed headway: with m, l != 0 it is only the O(A^3) term)" : "",
+                           r.mu2, r.beta2);
+  std::cout << fmt::format("Continuum of equilibria: mean relative speed {:.4g} A^2, headway drift {:.4g} A^2 m/s, "
+                           "g = -dRe(lambda)/d(headway) = {:.4g} 1/(s m).\n",
+                           r.mean_relative_speed_coefficient, r.headway_drift_coefficient, r.g);
+  std::cout << fmt::format("\nClassification: {}.\n{}\n", to_string(r.classification), r.explanation);
+  if (r.amplitude_coefficient)
+    std::cout << fmt::format("Limit cycle ({} kappa_cr): relative-speed amplitude A = {:.4g} sqrt(|kappa - kappa_cr|) m/s.\n",
+                             r.limit_cycle_side, *r.amplitude_coefficient);
+  if (r.peak_amplitude_slope)
+    std::cout << fmt::format("Prediction for kappa = kappa_cr + eps: peak amplitude {:.4g} eps m/s, final headway shift "
+                             "{:.4g} eps m.\n",
+                             *r.peak_amplitude_slope, *r.headway_shift_slope);
+  if (r.forced_response.size() > 1) {
+    std::cout << "Forced response behind it (relative-speed amplitude per unit of the critical one):";
+    for (std::size_t j = 1; j < r.forced_response.size(); ++j)
+      std::cout << fmt::format(" v{} {:.3g}", r.critical_vehicle + j, r.forced_response[j]);
+    std::cout << "\n";
+  }
+}
+
+std::string opt_csv(std::optional<double> x) { return x ? fmt::format("{:.10g}", *x) : std::string(); }
+
+}  // namespace
+
+void register_hopf(CLI::App& app, int& exit_code) {
+  auto* cmd = app.add_subcommand("hopf", "The nonlinear analysis at the stability boundary (Hopf normal form on the "
+                                         "continuum of equilibria)");
+  auto args = std::make_shared<ScenarioArgs>();
+  auto json = std::make_shared<bool>(false);
+  args->add_to(*cmd);
+  cmd->add_flag("--json", *json, "Print the results as JSON");
+  cmd->callback([args, json, &exit_code] {
+    const Scenario s = args->load();
+    const BoundaryAnalysis r = analyze_boundary(s.platoon, s.leader.final_speed());
+    if (*json) std::cout << boundary_json(r).dump(2) << "\n";
+    else print_report(s, r);
+    exit_code = kOk;
+  });
+}
+
+void register_bifurcation(CLI::App& app, int& exit_code) {
+  auto* cmd = app.add_subcommand("bifurcation", "Simulate the platoon over a range of kappa from a small perturbation "
+                                                "of the critical vehicle (a bifurcation diagram)");
+  struct Args {
+    ScenarioArgs scenario;
+    std::string kappa, out;
+    double perturbation = -1e-3;
+    bool paper = false, json = false, quiet = false;
+    unsigned threads = 0;
+  };
+  auto a = std::make_shared<Args>();
+  a->scenario.add_to(*cmd);
+  cmd->add_option("--kappa", a->kappa, "FROM:TO:COUNT")->required();
+  cmd->add_option("--out", a->out, "Directory for bifurcation.csv and bifurcation.json");
+  cmd->add_option("--perturbation", a->perturbation, "m/s added to the critical vehicle's speed over the history")
+      ->capture_default_str();
+  cmd->add_flag("--paper", a->paper, "The paper's procedure: Euler with Ts = 0.01 s, amplitude over the final window");
+  cmd->add_option("--threads", a->threads, "Worker threads (default: every core)");
+  cmd->add_flag("--json", a->json, "Print the points as JSON");
+  cmd->add_flag("--quiet,-q", a->quiet, "No progress on stderr");
+  cmd->footer("Runs use the scenario's [simulation] duration, step, method and window; the leader is held at its "
+              "final speed and\nthe platoon starts at rest relative to it. Columns: see the README.");
+  cmd->callback([a, &exit_code] {
+    const Scenario s = a->scenario.load();
+    const std::vector<double> kappas = parse_range(a->kappa, "--kappa");
+    BifurcationOptions opt{a->perturbation, a->paper, a->threads};
+    require_range("--perturbation", opt.perturbation, -s.leader.final_speed(), false, 1e9, false);
+    const BoundaryAnalysis ba = analyze_boundary(s.platoon, s.leader.final_speed());
+    const auto points = bifurcation_sweep(s, kappas, opt, [&](std::size_t d, std::size_t n) {
+      if (!a->quiet && n >= 8 && (d % std::max<std::size_t>(1, n / 10) == 0 || d == n))
+        std::cerr << fmt::format("bifurcation: {}/{} runs\n", d, n);
+    });
+    std::string csv =
+        "kappa,peak_relative_speed_mps,window_amplitude_mps,final_headway_m,headway_shift_m,settled,status,"
+        "predicted_amplitude_mps,predicted_peak_mps,predicted_shift_m\n";
+    nlohmann::json arr = nlohmann::json::array();
+    for (const auto& p : points) {
+      csv += fmt::format("{:.10g},{:.10g},{},{:.10g},{:.10g},{},{},{},{},{}\n", p.kappa, p.peak_relative_speed,
+                         opt_csv(p.window_amplitude), p.final_headway, p.headway_shift, p.settled ? 1 : 0,
+                         to_string(p.stop), opt_csv(p.predicted_amplitude), opt_csv(p.predicted_peak),
+                         opt_csv(p.predicted_shift));
+      arr.push_back({{"kappa", p.kappa}, {"peak_relative_speed", p.peak_relative_speed},
+                     {"window_amplitude", to_json(p.window_amplitude)}, {"final_headway", p.final_headway},
+                     {"headway_shift", p.headway_shift}, {"settled", p.settled}, {"status", to_string(p.stop)},
+                     {"predicted_amplitude", to_json(p.predicted_amplitude)},
+                     {"predicted_peak", to_json(p.predicted_peak)}, {"predicted_shift", to_json(p.predicted_shift)}});
+    }
+    const nlohmann::json doc = {{"scenario", s.source},         {"critical_vehicle", ba.critical_vehicle},
+                                {"kappa_cr", ba.kappa_cr},       {"classification", to_string(ba.classification)},
+                                {"paper_procedure", opt.paper},  {"perturbation", opt.perturbation},
+                                {"duration", s.simulation.duration}, {"points", arr}};
+    if (!a->out.empty()) {
+      std::error_code ec;
+      std::filesystem::create_directories(a->out, ec);
+      write_file_atomically(std::filesystem::path(a->out) / "bifurcation.csv", csv);
+      write_file_atomically(std::filesystem::path(a->out) / "bifurcation.json", doc.dump(2) + "\n");
+    }
+    if (a->json) std::cout << doc.dump(2) << "\n";
+    else std::cout << csv;
+    exit_code = kOk;
+  });
+}
+
+}  // namespace ccfm::cli

@@ -1,0 +1,46 @@
+#pragma once
+// Bifurcation diagrams by simulation: the platoon at each kappa from a small
+// stated perturbation of the critical vehicle, with the boundary analysis's
+// predictions beside each point. Runs on a thread pool; the results are those
+// of a serial run, in the same order.
+#include <functional>
+#include <optional>
+#include <vector>
+
+#include "ccfm/boundary.hpp"
+#include "ccfm/scenario.hpp"
+#include "ccfm/simulate.hpp"
+
+namespace ccfm {
+
+struct BifurcationOptions {
+  double perturbation = -1e-3;  // m/s added to the critical vehicle's speed over the history
+  bool paper = false;           // the paper's procedure: Euler, Ts = 0.01, amplitude over the final window
+  unsigned threads = 0;         // 0: every core
+};
+
+struct BifurcationPoint {
+  double kappa = 0;
+  double peak_relative_speed = 0;          // max |v_k| over the run, m/s
+  std::optional<double> window_amplitude;  // half peak-to-peak of v_k over the final window, m/s
+  double final_headway = 0, headway_shift = 0;  // m; shift from the equilibrium headway b_k
+  bool settled = false;  // the final window's amplitude is below 1% of the peak
+  StopCause stop = StopCause::Completed;
+  std::optional<double> predicted_amplitude;  // limit cycle: K sqrt(|kappa - kappa_cr|), on its side
+  std::optional<double> predicted_peak;       // elliptic: peak slope (kappa - kappa_cr), kappa > kappa_cr
+  std::optional<double> predicted_shift;      // elliptic: shift slope (kappa - kappa_cr), kappa > kappa_cr
+};
+
+/// `from:to:count` -> count evenly spaced values (ValidationError naming --kappa otherwise).
+std::vector<double> parse_range(const std::string& text, const std::string& field);
+
+/// The scenario as each run uses it: constant leader at U, the platoon at rest
+/// relative to it, the critical vehicle perturbed; kappa set per point (and,
+/// with m = 0, the initial headway adjusted to stay on the level set of b).
+Scenario bifurcation_scenario(const Scenario& s, std::size_t critical_vehicle, double perturbation, bool paper);
+
+std::vector<BifurcationPoint> bifurcation_sweep(const Scenario& s, const std::vector<double>& kappas,
+                                                const BifurcationOptions& opt,
+                                                const std::function<void(std::size_t, std::size_t)>& progress = {});
+
+}  // namespace ccfm

@@ -1,0 +1,123 @@
+#include "ccfm/sweep.hpp"
+
+#include <atomic>
+#include <cmath>
+#include <mutex>
+#include <sstream>
+#include <thread>
+
+#include "ccfm/error.hpp"
+#include "ccfm/metrics.hpp"
+
+namespace ccfm {
+
+std::vector<double> parse_range(const std::string& text, const std::string& field) {
+  std::stringstream ss(text);
+  std::string a, b, c;
+  double from = 0, to = 0;
+  long count = 0;
+  auto bad = [&] {
+    return ValidationError(field, text, "must be FROM:TO:COUNT with finite FROM <= TO and COUNT in [1, 100000]");
+  };
+  if (!std::getline(ss, a, ':') || !std::getline(ss, b, ':') || !std::getline(ss, c) || !ss.eof()) throw bad();
+  try {
+    std::size_t pa = 0, pb = 0, pc = 0;
+    from = std::stod(a, &pa);
+    to = std::stod(b, &pb);
+    count = std::stol(c, &pc);
+    if (pa != a.size() || pb != b.size() || pc != c.size()) throw bad();
+  } catch (const std::logic_error&) {
+    throw bad();
+  }
+  if (!std::isfinite(from) || !std::isfinite(to) || from > to || count < 1 || count > 100000) throw bad();
+  std::vector<double> v;
+  for (long k = 0; k < count; ++k)
+    v.push_back(count == 1 ? from : from + (to - from) * static_cast<double>(k) / static_cast<double>(count - 1));
+  return v;
+}
+
+Scenario bifurcation_scenario(const Scenario& s, std::size_t critical, double perturbation, bool paper) {
+  Scenario r{s.platoon, LeaderProfile(ConstantSpeed{s.leader.final_speed()}), s.simulation, s.source};
+  r.simulation.start = Start::Equilibrium;
+  r.simulation.perturbation = Perturbation{critical, perturbation, 0.0};
+  if (paper) {
+    r.simulation.method = Method::Euler;
+    r.simulation.step = 0.01;
+  }
+  return r;
+}
+
+std::vector<BifurcationPoint> bifurcation_sweep(const Scenario& s, const std::vector<double>& kappas,
+                                                const BifurcationOptions& opt,
+                                                const std::function<void(std::size_t, std::size_t)>& progress) {
+  const BoundaryAnalysis ba = analyze_boundary(s.platoon, s.leader.final_speed());
+  const std::size_t k = ba.critical_vehicle;
+  const Scenario base = bifurcation_scenario(s, k, opt.perturbation, opt.paper);
+  validate_simulation(base);
+  const double b = s.platoon.follower(k).headway;
+
+  std::vector<BifurcationPoint> out(kappas.size());
+  auto run_one = [&](std::size_t j) {
+    Scenario sc{base.platoon.with_kappa(kappas[j]), base.leader, base.simulation, base.source};
+    if (s.platoon.m() == 0.0) {
+      // With m = 0, v + kappa alpha G(headway(t - tau)) is conserved (G' = h^-l): choose the initial
+      // headway so that the perturbed history lies on the level set of headway b exactly, not on
+      // that of a nearby spacing with another kappa_cr.
+      const Vehicle& veh = sc.platoon.follower(k);
+      const double l = s.platoon.l(), v0 = -opt.perturbation;  // the relative speed over the history
+      auto G = [l](double h) { return l == 1.0 ? std::log(h) : std::pow(h, 1 - l) / (1 - l); };
+      auto Ginv = [l](double y) { return l == 1.0 ? std::exp(y) : std::pow((1 - l) * y, 1 / (1 - l)); };
+      const double h_at_minus_tau = Ginv(G(veh.headway) - v0 / (kappas[j] * veh.alpha));
+      if (std::isfinite(h_at_minus_tau) && h_at_minus_tau > 0)
+        sc.simulation.perturbation->headway = h_at_minus_tau + v0 * veh.tau - veh.headway;
+    }
+    MetricsObserver m(sc.platoon.size(), sc.simulation.epsilon, sc.simulation.duration, sc.simulation.window);
+    const SimulationResult res = simulate(sc, m);
+    const VehicleMetrics& v = m.result().vehicles[k - 1];
+    BifurcationPoint p;
+    p.kappa = kappas[j];
+    p.peak_relative_speed = v.peak_relative_speed;
+    p.window_amplitude = v.window_amplitude;
+    p.final_headway = v.final_headway;
+    p.headway_shift = v.final_headway - b;
+    p.settled = v.window_amplitude && *v.window_amplitude <= 0.01 * v.peak_relative_speed;
+    p.stop = res.stop.cause;
+    const double eps = kappas[j] - ba.kappa_cr;
+    if (ba.amplitude_coefficient && ((ba.limit_cycle_side == "above") == (eps > 0)) && eps != 0)
+      p.predicted_amplitude = *ba.amplitude_coefficient * std::sqrt(std::abs(eps));
+    if (ba.peak_amplitude_slope && eps > 0) {
+      p.predicted_peak = *ba.peak_amplitude_slope * eps;
+      p.predicted_shift = *ba.headway_shift_slope * eps;
+    }
+    out[j] = p;
+  };
+
+  unsigned threads = opt.threads ? opt.threads : std::max(1u, std::thread::hardware_concurrency());
+  threads = static_cast<unsigned>(std::min<std::size_t>(threads, kappas.size()));
+  std::atomic<std::size_t> next{0}, done{0};
+  std::mutex progress_mutex;
+  std::exception_ptr failure;
+  auto worker = [&] {
+    for (std::size_t j; (j = next.fetch_add(1)) < kappas.size();) {
+      try {
+        run_one(j);
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(progress_mutex);
+        if (!failure) failure = std::current_exception();
+      }
+      const std::size_t d = ++done;
+      if (progress) {
+        std::lock_guard<std::mutex> lock(progress_mutex);
+        progress(d, kappas.size());
+      }
+    }
+  };
+  std::vector<std::thread> pool;
+  for (unsigned t = 1; t < threads; ++t) pool.emplace_back(worker);
+  worker();
+  for (auto& t : pool) t.join();
+  if (failure) std::rethrow_exception(failure);
+  return out;
+}
+
+}  // namespace ccfm
