@@ -12,6 +12,7 @@ add_executable(ccfm_tests
   numeric/order_test.cpp
   baseline_checksum_test.cpp
   boundary_test.cpp
+  boundary_simulation_test.cpp
 )
 target_link_libraries(ccfm_tests PRIVATE ccfm::ccfm GTest::gtest_main)
 target_compile_options(ccfm_tests PRIVATE ${CCFM_WARNINGS})
