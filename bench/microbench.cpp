@@ -43,3 +43,11 @@ static void BM_Simulate(benchmark::State& st, const char* method) {
 }
 BENCHMARK_CAPTURE(BM_Simulate, euler, "euler")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Simulate, rk4, "rk4")->Unit(benchmark::kMillisecond);
+
+#include "ccfm/boundary.hpp"
+
+static void BM_AnalyzeBoundary(benchmark::State& st) {
+  const ccfm::Scenario s = ccfm::bench::baseline_scenario(static_cast<std::size_t>(st.range(0)), 1, 0.01, "rk4");
+  for (auto _ : st) benchmark::DoNotOptimize(ccfm::analyze_boundary(s.platoon, 10.0));
+}
+BENCHMARK(BM_AnalyzeBoundary)->Arg(4)->Arg(100)->Unit(benchmark::kMillisecond);

@@ -31,3 +31,20 @@ cli_test(bad_profile 2 "leader.profile = \"linear\": must be one of" analyze ${B
 cli_test(no_vehicle 2 "at least one follower" analyze ${BAD}/no_vehicle.toml)
 cli_test(binary 2 "binary.toml:1:1: TOML syntax error" analyze ${BAD}/binary.toml)
 cli_test(vehicle_not_table 2 "vehicle: must be an array of tables" analyze ${BAD}/vehicle_not_table.toml)
+
+# simulate, hopf, bifurcation
+set(OUT ${CMAKE_CURRENT_BINARY_DIR}/out)
+cli_test(simulate_default 0 "Platoon settling time" simulate --out ${OUT}/default -q)
+cli_test(simulate_json 0 "\"status\": \"completed\"" simulate ${PROJECT_SOURCE_DIR}/examples/single_follower.toml --out ${OUT}/one --json -q)
+cli_test(simulate_needs_out 2 "--out is required" simulate)
+cli_test(simulate_bad_step 2 "simulation.step = 0.5: must be <= the smallest positive delay" simulate --set simulation.step=0.5 --out ${OUT}/bad)
+cli_test(simulate_collision 3 "t = [0-9.]+ s, vehicle 1: headway reached zero" simulate ${PROJECT_SOURCE_DIR}/tests/data/collision.toml --out ${OUT}/collision -q)
+cli_test(simulate_warns_zero_speed 0 "never accelerates" simulate --set simulation.start=equilibrium --set simulation.duration=1 --out ${OUT}/zero -q)
+cli_test(hopf_default 0 "Classification: elliptic" hopf)
+cli_test(hopf_json 0 "\"classification\": \"elliptic\"" hopf --json)
+cli_test(hopf_rccfm 0 "supercritical" hopf --set l=0)
+cli_test(bifurcation_default 0 "^kappa,peak_relative_speed_mps" bifurcation --kappa 0.99:1.01:3 -q)
+cli_test(bifurcation_bad_range 2 "--kappa = 1:0:3: must be FROM:TO:COUNT" bifurcation --kappa 1:0:3)
+# The files simulate writes: header exactly, and no temporary left behind.
+add_test(NAME cli.simulate_files COMMAND bash -c
+  "rm -rf '${OUT}/files' && $<TARGET_FILE:ccfm_cli> simulate --out '${OUT}/files' -q --set simulation.duration=2 >/dev/null && head -1 '${OUT}/files/trajectory.csv' | grep -qx 'time_s,vehicle,position_m,speed_mps,acceleration_mps2,headway_m,relative_speed_mps' && test $(ls -A '${OUT}/files' | wc -l) -eq 2 && test $(wc -l < '${OUT}/files/trajectory.csv') -eq $((1 + 21 * 5))")
