@@ -55,13 +55,14 @@ add_library(ccfm
   src/normal_form.cpp
   src/boundary.cpp
   src/sweep.cpp
+  src/report.cpp
 )
 add_library(ccfm::ccfm ALIAS ccfm)
 target_include_directories(ccfm PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(ccfm PUBLIC Eigen3::Eigen Threads::Threads PRIVATE fmt::fmt)
+target_link_libraries(ccfm PUBLIC Eigen3::Eigen Threads::Threads nlohmann_json::nlohmann_json PRIVATE fmt::fmt)
 # toml++ is used header-only (see src/scenario.cpp); the package only provides its headers.
 target_compile_options(ccfm PRIVATE ${CCFM_WARNINGS})
 set_target_properties(ccfm PROPERTIES POSITION_INDEPENDENT_CODE ON)

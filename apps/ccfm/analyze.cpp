@@ -4,6 +4,7 @@
 #include <fmt/format.h>
 
 #include "ccfm/linear.hpp"
+#include "ccfm/report.hpp"
 #include "common.hpp"
 
 namespace ccfm::cli {
@@ -12,34 +13,6 @@ namespace {
 
 std::string opt(std::optional<double> x, const char* spec = "{:.4g}") {
   return x && std::isfinite(*x) ? fmt::format(fmt::runtime(spec), *x) : std::string("-");
-}
-
-nlohmann::json vehicle_json(const VehicleLinear& v) {
-  return {
-      {"index", v.index},
-      {"beta_star", v.beta_star},
-      {"beta_tau", v.beta_tau},
-      {"regime", describe(v.regime)},
-      {"locally_stable", v.locally_stable},
-      {"on_hopf_boundary", v.on_boundary},
-      {"non_oscillatory", v.non_oscillatory},
-      {"string_stable", v.string_stable},
-      {"small_delay_stable", v.small_delay_stable},
-      {"no_delay_eigenvalue", v.no_delay_eigenvalue},
-      {"small_delay_eigenvalue", to_json(v.small_delay_eigenvalue)},
-      {"kappa_cr", to_json(v.kappa_cr)},
-      {"tau_cr", to_json(v.tau_cr_s)},
-      {"alpha_cr", to_json(v.alpha_cr)},
-      {"omega0", to_json(v.omega0_rad_s)},
-      {"hopf_transversality", to_json(v.hopf_transversality)},
-      {"paper_condition", {{"lhs", v.paper_condition_lhs}, {"rhs", to_json(v.paper_condition_rhs)}}},
-      {"rightmost_root", to_json(v.rightmost_root)},
-      {"convergence_rate", v.convergence_rate},
-      {"tau_star", to_json(v.tau_star_s)},
-      {"peak_gain", to_json(v.peak_gain)},
-      {"peak_frequency", to_json(v.peak_frequency)},
-      {"leader_amplification", to_json(v.leader_amplification)},
-  };
 }
 
 void print_table(const Scenario& s, const PlatoonLinear& r) {
@@ -82,19 +55,7 @@ void register_analyze(CLI::App& app, int& exit_code) {
     const Scenario s = args->load();
     const PlatoonLinear r = analyze_linear(s.platoon, s.leader.final_speed());
     if (*json) {
-      nlohmann::json vs = nlohmann::json::array();
-      for (const auto& v : r.vehicles) vs.push_back(vehicle_json(v));
-      nlohmann::json out = {
-          {"vehicles", vs},
-          {"platoon",
-           {{"critical_vehicle", r.critical_vehicle},
-            {"slowest_vehicle", r.slowest_vehicle},
-            {"convergence_rate", r.convergence_rate},
-            {"locally_stable", r.locally_stable},
-            {"non_oscillatory", r.non_oscillatory},
-            {"string_stable", r.string_stable}}},
-      };
-      std::cout << out.dump(2) << "\n";
+      std::cout << linear_json(r).dump(2) << "\n";
     } else {
       print_table(s, r);
     }

@@ -16,11 +16,5 @@ Scenario ScenarioArgs::load() const {
   return path.empty() ? default_scenario(overrides) : load_scenario(path, overrides);
 }
 
-nlohmann::json to_json(std::optional<double> x) {
-  if (!x || !std::isfinite(*x)) return nullptr;
-  return *x;
-}
-
-nlohmann::json to_json(std::complex<double> z) { return {{"re", z.real()}, {"im", z.imag()}}; }
 
 }  // namespace ccfm::cli

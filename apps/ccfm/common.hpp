@@ -31,7 +31,5 @@ struct ScenarioArgs {
   Scenario load() const;
 };
 
-nlohmann::json to_json(std::optional<double> x);  // null when absent or non-finite
-nlohmann::json to_json(std::complex<double> z);
 
 }  // namespace ccfm::cli

@@ -4,6 +4,7 @@
 #include <fmt/format.h>
 
 #include "ccfm/design.hpp"
+#include "ccfm/report.hpp"
 #include "common.hpp"
 
 namespace ccfm::cli {
@@ -46,10 +47,7 @@ void register_design(CLI::App& app, int& exit_code) {
       const auto& q = queries[j];
       const SensitivityRanges r = design_sensitivity(q);
       if (a->json) {
-        out.push_back({{"tau", q.tau}, {"speed", q.speed}, {"headway", q.headway}, {"m", q.m}, {"l", q.l},
-                       {"kappa", q.kappa}, {"non_oscillatory_alpha_max", r.non_oscillatory_max},
-                       {"string_stable_alpha_max", r.string_stable_max}, {"stable_alpha_max", r.stable_max},
-                       {"fastest_alpha", r.fastest_alpha}, {"fastest_rate", r.fastest_rate}});
+        out.push_back(design_json(q, r));
       } else {
         std::cout << fmt::format("{:>4} {:>8.4g} {:>8.4g} {:>8.4g} {:>18.5g} {:>16.5g} {:>12.5g} {:>14.5g} {:>10.4g}\n", j + 1,
                                  q.tau, q.speed, q.headway, r.non_oscillatory_max, r.string_stable_max, r.stable_max,

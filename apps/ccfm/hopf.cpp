@@ -7,35 +7,13 @@
 #include "ccfm/boundary.hpp"
 #include "ccfm/error.hpp"
 #include "ccfm/output.hpp"
+#include "ccfm/report.hpp"
 #include "ccfm/sweep.hpp"
 #include "common.hpp"
 
 namespace ccfm::cli {
 
 namespace {
-
-nlohmann::json boundary_json(const BoundaryAnalysis& r) {
-  return {{"critical_vehicle", r.critical_vehicle},
-          {"kappa_cr", r.kappa_cr},
-          {"omega0", r.omega0},
-          {"period", r.period},
-          {"c1", {{"re", r.c1.real()}, {"im", r.c1.imag()}}},
-          {"c1_headway_convention", r.c1_convention},
-          {"alpha_prime", r.alpha_prime},
-          {"mu2", r.mu2},
-          {"beta2", r.beta2},
-          {"classification", to_string(r.classification)},
-          {"headway_drift_coefficient", r.headway_drift_coefficient},
-          {"mean_relative_speed_coefficient", r.mean_relative_speed_coefficient},
-          {"g", r.g},
-          {"headway_drifts", r.headway_drifts},
-          {"amplitude_coefficient", to_json(r.amplitude_coefficient)},
-          {"limit_cycle_side", r.limit_cycle_side.empty() ? nlohmann::json(nullptr) : nlohmann::json(r.limit_cycle_side)},
-          {"peak_amplitude_slope", to_json(r.peak_amplitude_slope)},
-          {"headway_shift_slope", to_json(r.headway_shift_slope)},
-          {"forced_response", r.forced_response},
-          {"explanation", r.explanation}};
-}
 
 void print_report(const Scenario& s, const BoundaryAnalysis& r) {
   std::cout << fmt::format("ccfm hopf: {} (m = {}, l = {}, U = {} m/s)\n\n", s.source, s.platoon.m(), s.platoon.l(),
@@ -127,11 +105,7 @@ void register_bifurcation(CLI::App& app, int& exit_code) {
                          opt_csv(p.window_amplitude), p.final_headway, p.headway_shift, p.settled ? 1 : 0,
                          to_string(p.stop), opt_csv(p.predicted_amplitude), opt_csv(p.predicted_peak),
                          opt_csv(p.predicted_shift));
-      arr.push_back({{"kappa", p.kappa}, {"peak_relative_speed", p.peak_relative_speed},
-                     {"window_amplitude", to_json(p.window_amplitude)}, {"final_headway", p.final_headway},
-                     {"headway_shift", p.headway_shift}, {"settled", p.settled}, {"status", to_string(p.stop)},
-                     {"predicted_amplitude", to_json(p.predicted_amplitude)},
-                     {"predicted_peak", to_json(p.predicted_peak)}, {"predicted_shift", to_json(p.predicted_shift)}});
+      arr.push_back(bifurcation_point_json(p));
     }
     const nlohmann::json doc = {{"scenario", s.source},         {"critical_vehicle", ba.critical_vehicle},
                                 {"kappa_cr", ba.kappa_cr},       {"classification", to_string(ba.classification)},

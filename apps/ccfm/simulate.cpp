@@ -9,6 +9,7 @@
 #include "ccfm/error.hpp"
 #include "ccfm/metrics.hpp"
 #include "ccfm/output.hpp"
+#include "ccfm/report.hpp"
 #include "ccfm/simulate.hpp"
 #include "common.hpp"
 
@@ -50,42 +51,6 @@ int exit_code_for(StopCause c) {
     case StopCause::Interrupted: return 130;
   }
   return kInternal;
-}
-
-nlohmann::json summary_json(const Scenario& s, const SimulationResult& r, const RunMetrics& m,
-                            const std::vector<std::string>& warnings, double wall) {
-  nlohmann::json vs = nlohmann::json::array();
-  for (const auto& v : m.vehicles)
-    vs.push_back({{"index", v.index},
-                  {"settling_time", to_json(v.settling_time)},
-                  {"peak_relative_speed", v.peak_relative_speed},
-                  {"window_amplitude", to_json(v.window_amplitude)},
-                  {"final_headway", v.final_headway},
-                  {"min_headway", v.min_headway},
-                  {"max_headway", v.max_headway},
-                  {"final_relative_speed", v.final_relative_speed}});
-  const auto& sim = s.simulation;
-  nlohmann::json stop = nullptr;
-  if (r.stop.cause != StopCause::Completed)
-    stop = {{"cause", to_string(r.stop.cause)}, {"time", r.stop.time}, {"vehicle", r.stop.vehicle},
-            {"message", r.stop.message}};
-  return {{"scenario", s.source},
-          {"method", to_string(sim.method)},
-          {"step", sim.step},
-          {"tolerance", sim.method == Method::Adaptive ? nlohmann::json(sim.tolerance) : nlohmann::json(nullptr)},
-          {"duration", sim.duration},
-          {"epsilon", sim.epsilon},
-          {"window", sim.window},
-          {"status", to_string(r.stop.cause)},
-          {"stop", stop},
-          {"final_time", r.final_time},
-          {"steps", r.steps},
-          {"rejected_steps", r.rejected_steps},
-          {"history_rows", r.history_rows},
-          {"wall_time_s", wall},
-          {"vehicles", vs},
-          {"platoon", {{"settling_time", to_json(m.platoon_settling_time)}}},
-          {"warnings", warnings}};
 }
 
 }  // namespace

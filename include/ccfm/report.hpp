@@ -1,0 +1,34 @@
+#pragma once
+// The machine-readable reports (JSON), shared by the CLI's --json output, the
+// files it writes, and the Python package. Keys are documented in the README.
+#include <complex>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "ccfm/boundary.hpp"
+#include "ccfm/design.hpp"
+#include "ccfm/linear.hpp"
+#include "ccfm/metrics.hpp"
+#include "ccfm/scenario.hpp"
+#include "ccfm/simulate.hpp"
+#include "ccfm/sweep.hpp"
+
+namespace ccfm {
+
+nlohmann::json to_json(std::optional<double> x);  // null when absent or non-finite
+nlohmann::json to_json(std::complex<double> z);   // {"re": .., "im": ..}
+
+nlohmann::json vehicle_json(const VehicleLinear& v);
+/// {"vehicles": [...], "platoon": {...}}: the `ccfm analyze --json` document.
+nlohmann::json linear_json(const PlatoonLinear& r);
+nlohmann::json boundary_json(const BoundaryAnalysis& r);
+nlohmann::json design_json(const DesignQuery& q, const SensitivityRanges& r);
+/// summary.json of `ccfm simulate`.
+nlohmann::json summary_json(const Scenario& s, const SimulationResult& r, const RunMetrics& m,
+                            const std::vector<std::string>& warnings, double wall_seconds);
+nlohmann::json bifurcation_point_json(const BifurcationPoint& p);
+
+}  // namespace ccfm

@@ -1,0 +1,131 @@
+#include "ccfm/report.hpp"
+
+#include <cmath>
+
+namespace ccfm {
+
+nlohmann::json to_json(std::optional<double> x) {
+  if (!x || !std::isfinite(*x)) return nullptr;
+  return *x;
+}
+
+nlohmann::json to_json(std::complex<double> z) { return {{"re", z.real()}, {"im", z.imag()}}; }
+
+nlohmann::json vehicle_json(const VehicleLinear& v) {
+  return {
+      {"index", v.index},
+      {"beta_star", v.beta_star},
+      {"beta_tau", v.beta_tau},
+      {"regime", describe(v.regime)},
+      {"locally_stable", v.locally_stable},
+      {"on_hopf_boundary", v.on_boundary},
+      {"non_oscillatory", v.non_oscillatory},
+      {"string_stable", v.string_stable},
+      {"small_delay_stable", v.small_delay_stable},
+      {"no_delay_eigenvalue", v.no_delay_eigenvalue},
+      {"small_delay_eigenvalue", to_json(v.small_delay_eigenvalue)},
+      {"kappa_cr", to_json(v.kappa_cr)},
+      {"tau_cr", to_json(v.tau_cr_s)},
+      {"alpha_cr", to_json(v.alpha_cr)},
+      {"omega0", to_json(v.omega0_rad_s)},
+      {"hopf_transversality", to_json(v.hopf_transversality)},
+      {"paper_condition", {{"lhs", v.paper_condition_lhs}, {"rhs", to_json(v.paper_condition_rhs)}}},
+      {"rightmost_root", to_json(v.rightmost_root)},
+      {"convergence_rate", v.convergence_rate},
+      {"tau_star", to_json(v.tau_star_s)},
+      {"peak_gain", to_json(v.peak_gain)},
+      {"peak_frequency", to_json(v.peak_frequency)},
+      {"leader_amplification", to_json(v.leader_amplification)},
+  };
+}
+
+nlohmann::json linear_json(const PlatoonLinear& r) {
+  nlohmann::json vs = nlohmann::json::array();
+  for (const auto& v : r.vehicles) vs.push_back(vehicle_json(v));
+  return {
+      {"vehicles", vs},
+      {"platoon",
+       {{"critical_vehicle", r.critical_vehicle},
+        {"slowest_vehicle", r.slowest_vehicle},
+        {"convergence_rate", r.convergence_rate},
+        {"locally_stable", r.locally_stable},
+        {"non_oscillatory", r.non_oscillatory},
+        {"string_stable", r.string_stable}}},
+  };
+}
+
+nlohmann::json boundary_json(const BoundaryAnalysis& r) {
+  return {{"critical_vehicle", r.critical_vehicle},
+          {"kappa_cr", r.kappa_cr},
+          {"omega0", r.omega0},
+          {"period", r.period},
+          {"c1", {{"re", r.c1.real()}, {"im", r.c1.imag()}}},
+          {"c1_headway_convention", r.c1_convention},
+          {"alpha_prime", r.alpha_prime},
+          {"mu2", r.mu2},
+          {"beta2", r.beta2},
+          {"classification", to_string(r.classification)},
+          {"headway_drift_coefficient", r.headway_drift_coefficient},
+          {"mean_relative_speed_coefficient", r.mean_relative_speed_coefficient},
+          {"g", r.g},
+          {"headway_drifts", r.headway_drifts},
+          {"amplitude_coefficient", to_json(r.amplitude_coefficient)},
+          {"limit_cycle_side", r.limit_cycle_side.empty() ? nlohmann::json(nullptr) : nlohmann::json(r.limit_cycle_side)},
+          {"peak_amplitude_slope", to_json(r.peak_amplitude_slope)},
+          {"headway_shift_slope", to_json(r.headway_shift_slope)},
+          {"forced_response", r.forced_response},
+          {"explanation", r.explanation}};
+}
+
+nlohmann::json design_json(const DesignQuery& q, const SensitivityRanges& r) {
+  return {{"tau", q.tau}, {"speed", q.speed}, {"headway", q.headway}, {"m", q.m}, {"l", q.l},
+          {"kappa", q.kappa}, {"non_oscillatory_alpha_max", r.non_oscillatory_max},
+          {"string_stable_alpha_max", r.string_stable_max}, {"stable_alpha_max", r.stable_max},
+          {"fastest_alpha", r.fastest_alpha}, {"fastest_rate", r.fastest_rate}};
+}
+
+nlohmann::json summary_json(const Scenario& s, const SimulationResult& r, const RunMetrics& m,
+                            const std::vector<std::string>& warnings, double wall) {
+  nlohmann::json vs = nlohmann::json::array();
+  for (const auto& v : m.vehicles)
+    vs.push_back({{"index", v.index},
+                  {"settling_time", to_json(v.settling_time)},
+                  {"peak_relative_speed", v.peak_relative_speed},
+                  {"window_amplitude", to_json(v.window_amplitude)},
+                  {"final_headway", v.final_headway},
+                  {"min_headway", v.min_headway},
+                  {"max_headway", v.max_headway},
+                  {"final_relative_speed", v.final_relative_speed}});
+  const auto& sim = s.simulation;
+  nlohmann::json stop = nullptr;
+  if (r.stop.cause != StopCause::Completed)
+    stop = {{"cause", to_string(r.stop.cause)}, {"time", r.stop.time}, {"vehicle", r.stop.vehicle},
+            {"message", r.stop.message}};
+  return {{"scenario", s.source},
+          {"method", to_string(sim.method)},
+          {"step", sim.step},
+          {"tolerance", sim.method == Method::Adaptive ? nlohmann::json(sim.tolerance) : nlohmann::json(nullptr)},
+          {"duration", sim.duration},
+          {"epsilon", sim.epsilon},
+          {"window", sim.window},
+          {"status", to_string(r.stop.cause)},
+          {"stop", stop},
+          {"final_time", r.final_time},
+          {"steps", r.steps},
+          {"rejected_steps", r.rejected_steps},
+          {"history_rows", r.history_rows},
+          {"wall_time_s", wall},
+          {"vehicles", vs},
+          {"platoon", {{"settling_time", to_json(m.platoon_settling_time)}}},
+          {"warnings", warnings}};
+}
+
+nlohmann::json bifurcation_point_json(const BifurcationPoint& p) {
+  return {{"kappa", p.kappa}, {"peak_relative_speed", p.peak_relative_speed},
+          {"window_amplitude", to_json(p.window_amplitude)}, {"final_headway", p.final_headway},
+          {"headway_shift", p.headway_shift}, {"settled", p.settled}, {"status", to_string(p.stop)},
+          {"predicted_amplitude", to_json(p.predicted_amplitude)},
+          {"predicted_peak", to_json(p.predicted_peak)}, {"predicted_shift", to_json(p.predicted_shift)}};
+}
+
+}  // namespace ccfm
