@@ -12,7 +12,8 @@ packages=(
   libeigen3-dev libtomlplusplus-dev libcli11-dev nlohmann-json3-dev libfmt-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   clang libclang-rt-14-dev
-  python3 python3-numpy python3-pybind11 pybind11-dev python3-pytest python3-matplotlib
+  python3 python3-dev python3-numpy python3-pybind11 pybind11-dev python3-pytest python3-matplotlib
+  chromium
 )
 missing=()
 for p in "${packages[@]}"; do
@@ -26,5 +27,5 @@ if [ ${#missing[@]} -gt 0 ]; then
   DEBIAN_FRONTEND=noninteractive $sudo_cmd apt-get install -y -qq --no-install-recommends "${missing[@]}" >&2
 fi
 
-cmake -S . -B "$build_dir" -DCMAKE_BUILD_TYPE=Release -DPython3_EXECUTABLE=/usr/bin/python3 "$@" >&2
+cmake -S . -B "$build_dir" -DCMAKE_BUILD_TYPE=Release -DPython_EXECUTABLE=/usr/bin/python3 "$@" >&2
 cmake --build "$build_dir" -j"$(nproc)" >&2

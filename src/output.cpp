@@ -15,7 +15,10 @@ namespace ccfm {
 namespace fs = std::filesystem;
 
 AtomicFile::AtomicFile(fs::path target) : target_(std::move(target)) {
-  tmp_ = target_.parent_path() / ("." + target_.filename().string() + ".tmp." + std::to_string(::getpid()));
+  // Built by appending: GCC 12 warns falsely (-Wrestrict, bug 105329) on "." + std::string.
+  std::string name(1, '.');
+  name.append(target_.filename().string()).append(".tmp.").append(std::to_string(::getpid()));
+  tmp_ = target_.parent_path() / name;
   f_ = std::fopen(tmp_.c_str(), "wb");
   if (!f_) throw InputError(tmp_.string() + ": cannot create (" + std::strerror(errno) + ")");
 }
@@ -51,7 +54,26 @@ void write_file_atomically(const fs::path& path, const std::string& text) {
   f.commit();
 }
 
-TrajectoryCsvWriter::TrajectoryCsvWriter(const fs::path& path, double sample_every) : file_(path), every_(sample_every) {
+void TrajectoryRecorder::record(const StepData& s, double t) {
+  vehicles_ = s.vehicles;
+  time.push_back(t);
+  for (std::size_t i = 0; i < s.vehicles; ++i) {
+    const StepData::Point p = s.at(i, t);
+    position.push_back(p.x);
+    speed.push_back(p.u);
+    acceleration.push_back(p.a);
+  }
+}
+
+void TrajectoryRecorder::start(const StepData& s) {
+  clock_.start(s, [this](const StepData& st, double t) { record(st, t); });
+}
+
+void TrajectoryRecorder::step(const StepData& s) {
+  clock_.step(s, [this](const StepData& st, double t) { record(st, t); });
+}
+
+TrajectoryCsvWriter::TrajectoryCsvWriter(const fs::path& path, double sample_every) : file_(path), clock_(sample_every) {
   file_.write("time_s,vehicle,position_m,speed_mps,acceleration_mps2,headway_m,relative_speed_mps\n");
 }
 
@@ -79,17 +101,12 @@ void TrajectoryCsvWriter::commit() {
 }
 
 void TrajectoryCsvWriter::start(const StepData& s) {
-  write_sample(s, 0.0);
-  next_ = 1;
+  clock_.start(s, [this](const StepData& st, double t) { write_sample(st, t); });
 }
 
 void TrajectoryCsvWriter::step(const StepData& s) {
   // Sample times k * every in (t0, t1], interpolated on the step's dense output.
-  const double eps = 1e-9 * every_;
-  while (static_cast<double>(next_) * every_ <= s.t1 + eps) {
-    write_sample(s, std::min(static_cast<double>(next_) * every_, s.t1));
-    ++next_;
-  }
+  clock_.step(s, [this](const StepData& st, double t) { write_sample(st, t); });
   if (!buf_.empty() && buf_.size() > (1u << 16)) {
     file_.write(buf_);
     buf_.clear();

@@ -15,6 +15,7 @@ void register_design(CLI::App& app, int& exit_code);
 void register_simulate(CLI::App& app, int& exit_code);
 void register_hopf(CLI::App& app, int& exit_code);
 void register_bifurcation(CLI::App& app, int& exit_code);
+void register_reproduce(CLI::App& app, int& exit_code);
 }  // namespace ccfm::cli
 
 int main(int argc, char** argv) {
@@ -29,6 +30,7 @@ int main(int argc, char** argv) {
   register_simulate(app, exit_code);
   register_hopf(app, exit_code);
   register_bifurcation(app, exit_code);
+  register_reproduce(app, exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

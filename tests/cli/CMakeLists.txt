@@ -48,3 +48,9 @@ cli_test(bifurcation_bad_range 2 "--kappa = 1:0:3: must be FROM:TO:COUNT" bifurc
 # The files simulate writes: header exactly, and no temporary left behind.
 add_test(NAME cli.simulate_files COMMAND bash -c
   "rm -rf '${OUT}/files' && $<TARGET_FILE:ccfm_cli> simulate --out '${OUT}/files' -q --set simulation.duration=2 >/dev/null && head -1 '${OUT}/files/trajectory.csv' | grep -qx 'time_s,vehicle,position_m,speed_mps,acceleration_mps2,headway_m,relative_speed_mps' && test $(ls -A '${OUT}/files' | wc -l) -eq 2 && test $(wc -l < '${OUT}/files/trajectory.csv') -eq $((1 + 21 * 5))")
+
+# The main job end to end (the figures' numbers are tested by pytest).
+if(CCFM_BUILD_PYTHON)
+  cli_test(reproduce 0 "done in" reproduce --out ${OUT}/results)
+  set_tests_properties(cli.reproduce PROPERTIES TIMEOUT 600)
+endif()

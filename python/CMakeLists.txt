@@ -1,0 +1,22 @@
+# The Python package: ccfm/_ccfm (pybind11) built next to the package's .py files
+# in ${CMAKE_BINARY_DIR}/python, importable with PYTHONPATH=build/python.
+set(PYBIND11_FINDPYTHON ON)
+find_package(Python COMPONENTS Interpreter Development.Module REQUIRED)
+find_package(pybind11 CONFIG REQUIRED)
+set(CCFM_PYTHON_DIR ${CMAKE_BINARY_DIR}/python CACHE INTERNAL "")
+
+pybind11_add_module(_ccfm _ccfm.cpp)
+target_link_libraries(_ccfm PRIVATE ccfm::ccfm)
+set_target_properties(_ccfm PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CCFM_PYTHON_DIR}/ccfm)
+
+file(GLOB CCFM_PY_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/ccfm/*.py)
+add_custom_target(ccfm_python ALL
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${CCFM_PYTHON_DIR}/ccfm
+  COMMAND ${CMAKE_COMMAND} -E copy_if_different ${CCFM_PY_SOURCES} ${CCFM_PYTHON_DIR}/ccfm/
+  DEPENDS ${CCFM_PY_SOURCES} COMMENT "Copying the ccfm Python package")
+add_dependencies(_ccfm ccfm_python)
+
+if(CCFM_BUILD_TESTS)
+  add_test(NAME python.pytest COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/tests)
+  set_tests_properties(python.pytest PROPERTIES ENVIRONMENT "PYTHONPATH=${CCFM_PYTHON_DIR};MPLBACKEND=Agg" TIMEOUT 900)
+endif()

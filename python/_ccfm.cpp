@@ -1,0 +1,138 @@
+// pybind11 bindings: the C++ core as the ccfm._ccfm module. The Python package
+// (python/ccfm) wraps these into a documented API; reports cross as JSON text
+// (the same documents as the CLI's --json) and trajectories as numpy arrays.
+#include <pybind11/complex.h>
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include "ccfm/boundary.hpp"
+#include "ccfm/design.hpp"
+#include "ccfm/error.hpp"
+#include "ccfm/lambert_w.hpp"
+#include "ccfm/linear.hpp"
+#include "ccfm/metrics.hpp"
+#include "ccfm/output.hpp"
+#include "ccfm/report.hpp"
+#include "ccfm/scenario.hpp"
+#include "ccfm/simulate.hpp"
+#include "ccfm/string_stability.hpp"
+#include "ccfm/sweep.hpp"
+#include "ccfm/version.hpp"
+
+namespace py = pybind11;
+using namespace ccfm;
+
+namespace {
+std::vector<Override> overrides_of(const std::map<std::string, std::string>& o) {
+  std::vector<Override> v;
+  for (const auto& [k, val] : o) v.push_back({k, val});
+  return v;
+}
+
+py::array_t<double> matrix(std::vector<double>&& data, std::size_t rows, std::size_t cols) {
+  auto* heap = new std::vector<double>(std::move(data));
+  py::capsule owner(heap, [](void* p) { delete static_cast<std::vector<double>*>(p); });
+  return py::array_t<double>({rows, cols}, {cols * sizeof(double), sizeof(double)}, heap->data(), owner);
+}
+}  // namespace
+
+PYBIND11_MODULE(_ccfm, m) {
+  m.doc() = "ccfm core (C++): scenarios, linear analysis, simulation, boundary analysis";
+  m.attr("__version__") = ccfm::version;
+  py::register_exception<InputError>(m, "InputError", PyExc_ValueError);
+
+  py::class_<Scenario>(m, "Scenario", "A validated scenario: platoon, leader profile and simulation settings.")
+      .def_static(
+          "from_toml",
+          [](const std::string& text, const std::string& source, const std::map<std::string, std::string>& o,
+             const std::string& base_dir) { return parse_scenario(text, source, overrides_of(o), base_dir); },
+          py::arg("text"), py::arg("source") = "<python>", py::arg("overrides") = std::map<std::string, std::string>{},
+          py::arg("base_dir") = ".", "Parse TOML text; `overrides` maps dotted keys to values, like --set.")
+      .def_static(
+          "from_file",
+          [](const std::string& path, const std::map<std::string, std::string>& o) {
+            return load_scenario(path, overrides_of(o));
+          },
+          py::arg("path"), py::arg("overrides") = std::map<std::string, std::string>{})
+      .def_static(
+          "default", [](const std::map<std::string, std::string>& o) { return default_scenario(overrides_of(o)); },
+          py::arg("overrides") = std::map<std::string, std::string>{},
+          "The paper's four-vehicle platoon, vehicle 3 at its critical delay.")
+      .def_property_readonly("source", [](const Scenario& s) { return s.source; })
+      .def_property_readonly("m", [](const Scenario& s) { return s.platoon.m(); })
+      .def_property_readonly("l", [](const Scenario& s) { return s.platoon.l(); })
+      .def_property_readonly("kappa", [](const Scenario& s) { return s.platoon.kappa(); })
+      .def_property_readonly("speed", [](const Scenario& s) { return s.leader.final_speed(); },
+                             "The leader's final speed U (m/s).")
+      .def_property_readonly("profile", [](const Scenario& s) { return s.leader.name(); })
+      .def_property_readonly("duration", [](const Scenario& s) { return s.simulation.duration; })
+      .def_property_readonly("followers",
+                             [](const Scenario& s) {
+                               py::list out;
+                               for (const auto& v : s.platoon.followers())
+                                 out.append(py::dict(py::arg("alpha") = v.alpha, py::arg("tau") = v.tau,
+                                                     py::arg("headway") = v.headway));
+                               return out;
+                             })
+      .def("__len__", [](const Scenario& s) { return s.platoon.size(); })
+      .def("__repr__", [](const Scenario& s) {
+        return "<ccfm.Scenario " + s.source + ": " + std::to_string(s.platoon.size()) + " followers>";
+      });
+
+  m.def("default_scenario_toml", &default_scenario_toml);
+  m.def("analyze_json", [](const Scenario& s) { return linear_json(analyze_linear(s.platoon, s.leader.final_speed())).dump(); });
+  m.def("hopf_json", [](const Scenario& s) { return boundary_json(analyze_boundary(s.platoon, s.leader.final_speed())).dump(); });
+  m.def("design_json", [](double tau, double speed, double headway, double mm, double l, double kappa) {
+    const DesignQuery q{tau, speed, headway, mm, l, kappa};
+    return design_json(q, design_sensitivity(q)).dump();
+  });
+  m.def(
+      "simulate",
+      [](const Scenario& s) {
+        validate_simulation(s);
+        TrajectoryRecorder rec(s.simulation.sample_every);
+        MetricsObserver metrics(s.platoon.size(), s.simulation.epsilon, s.simulation.duration, s.simulation.window);
+        ObserverList all({&rec, &metrics});
+        SimulationResult r;
+        {
+          py::gil_scoped_release release;
+          r = simulate(s, all);
+        }
+        const std::size_t T = rec.time.size(), V = rec.vehicles();
+        const std::string summary = summary_json(s, r, metrics.result(), simulation_warnings(s), 0.0).dump();
+        py::array_t<double> time(static_cast<py::ssize_t>(T), rec.time.data());
+        return py::make_tuple(time, matrix(std::move(rec.position), T, V), matrix(std::move(rec.speed), T, V),
+                              matrix(std::move(rec.acceleration), T, V), summary);
+      },
+      py::arg("scenario"));
+  m.def(
+      "bifurcation_json",
+      [](const Scenario& s, const std::vector<double>& kappas, double perturbation, bool paper, unsigned threads) {
+        std::vector<BifurcationPoint> pts;
+        {
+          py::gil_scoped_release release;
+          pts = bifurcation_sweep(s, kappas, {perturbation, paper, threads});
+        }
+        nlohmann::json a = nlohmann::json::array();
+        for (const auto& p : pts) a.push_back(bifurcation_point_json(p));
+        return a.dump();
+      },
+      py::arg("scenario"), py::arg("kappas"), py::arg("perturbation") = -1e-3, py::arg("paper") = false,
+      py::arg("threads") = 0u);
+  m.def("lambert_w", &lambert_w, py::arg("z"), py::arg("k") = 0, "W_k(z) on any branch.");
+  m.def(
+      "characteristic_roots",
+      [](double gain, double tau, const std::vector<int>& branches) {
+        std::vector<std::complex<double>> r;
+        for (int k : branches) r.push_back(characteristic_root({gain, tau}, k));
+        return r;
+      },
+      py::arg("gain"), py::arg("tau"), py::arg("branches"), "Roots of lambda + gain e^{-lambda tau} = 0 on the given branches.");
+  m.def("convergence_rate", [](double gain, double tau) { return convergence_rate({gain, tau}); }, py::arg("gain"),
+        py::arg("tau"));
+  m.def("convergence_rate_fb", [](double gain, double tau) { return convergence_rate_fb({gain, tau}); }, py::arg("gain"),
+        py::arg("tau"));
+  m.def("regime", [](double gain_tau) { return describe(classify(gain_tau)); }, py::arg("gain_tau"));
+  m.def("peak_gain", [](double gain, double tau) { return peak_gain({gain, tau}).gain; }, py::arg("gain"), py::arg("tau"));
+}

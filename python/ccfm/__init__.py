@@ -1,0 +1,166 @@
+"""ccfm: the classical car-following model with reaction delays, from Python.
+
+A thin, documented layer over the C++ core (``ccfm._ccfm``). Scenarios come from
+a file, a dict, keyword arguments or the embedded default; analyses return
+plain dicts (the same documents as ``ccfm ... --json``); simulations return
+numpy arrays. Errors from the core arrive as :class:`InputError` (a
+``ValueError``) with the core's message, naming the field, value and range.
+
+>>> import ccfm
+>>> s = ccfm.default()
+>>> ccfm.analyze(s)["platoon"]["critical_vehicle"]
+3
+"""
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from typing import Any, Iterable, Mapping
+
+import numpy as np
+
+from . import _ccfm
+from ._ccfm import InputError, Scenario, lambert_w, characteristic_roots, convergence_rate, \
+    convergence_rate_fb, regime, peak_gain
+
+__version__ = _ccfm.__version__
+__all__ = ["InputError", "Scenario", "load", "from_toml", "from_dict", "build", "default", "analyze",
+           "hopf", "design", "simulate", "bifurcation", "Trajectory", "lambert_w", "characteristic_roots",
+           "convergence_rate", "convergence_rate_fb", "regime", "peak_gain"]
+
+
+def _overrides(overrides: Mapping[str, Any] | None) -> dict[str, str]:
+    out = {}
+    for k, v in (overrides or {}).items():
+        out[k] = _toml_value(v)
+    return out
+
+
+def _toml_value(v: Any) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, (int, float, np.integer, np.floating)):
+        return repr(float(v)) if isinstance(v, (float, np.floating)) else str(int(v))
+    if isinstance(v, str):
+        return json.dumps(v)
+    if isinstance(v, Mapping):
+        return "{ " + ", ".join(f"{k} = {_toml_value(x)}" for k, x in v.items()) + " }"
+    raise InputError(f"cannot write {v!r} as a TOML value")
+
+
+def _to_toml(d: Mapping[str, Any]) -> str:
+    """A scenario dict as TOML: scalars, [leader], [simulation] (with its
+    perturbation table) and a list of [[vehicle]] tables."""
+    lines = []
+    tables = {}
+    for k, v in d.items():
+        if k == "vehicle" or k == "vehicles":
+            continue
+        if isinstance(v, Mapping):
+            tables[k] = v
+        else:
+            lines.append(f"{k} = {_toml_value(v)}")
+    for name, t in tables.items():
+        lines.append(f"[{name}]")
+        for k, v in t.items():
+            lines.append(f"{k} = {_toml_value(v)}")
+    for veh in d.get("vehicle", d.get("vehicles", [])):
+        lines.append("[[vehicle]]")
+        for k, v in veh.items():
+            lines.append(f"{k} = {_toml_value(v)}")
+    return "\n".join(lines) + "\n"
+
+
+def load(path: str, overrides: Mapping[str, Any] | None = None) -> Scenario:
+    """A scenario file (TOML), with optional dotted-key overrides like ``--set``."""
+    return Scenario.from_file(str(path), _overrides(overrides))
+
+
+def from_toml(text: str, overrides: Mapping[str, Any] | None = None, source: str = "<python>") -> Scenario:
+    return Scenario.from_toml(text, source, _overrides(overrides))
+
+
+def from_dict(d: Mapping[str, Any], overrides: Mapping[str, Any] | None = None) -> Scenario:
+    """A scenario from a dict with the file format's keys (``vehicle`` or
+    ``vehicles`` is a list of dicts)."""
+    return Scenario.from_toml(_to_toml(d), "<dict>", _overrides(overrides))
+
+
+def build(*, vehicles: Iterable[Mapping[str, Any]], leader: Mapping[str, Any] | None = None,
+          simulation: Mapping[str, Any] | None = None, **top: Any) -> Scenario:
+    """A scenario from keyword arguments: ``build(m=2, l=1, leader={"speed": 10},
+    vehicles=[{"alpha": 0.7, "tau": 0.45, "headway": 20}])``."""
+    d: dict[str, Any] = dict(top)
+    d["leader"] = dict(leader or {"speed": 10.0})
+    if simulation:
+        d["simulation"] = dict(simulation)
+    d["vehicle"] = [dict(v) for v in vehicles]
+    return from_dict(d)
+
+
+def default(overrides: Mapping[str, Any] | None = None) -> Scenario:
+    """The paper's four-vehicle platoon, vehicle 3 at its critical delay pi/7 s."""
+    return Scenario.default(_overrides(overrides))
+
+
+def analyze(s: Scenario) -> dict:
+    """The linear analysis (paper Secs. 3-7): ``{"vehicles": [...], "platoon": {...}}``."""
+    return json.loads(_ccfm.analyze_json(s))
+
+
+def hopf(s: Scenario) -> dict:
+    """The nonlinear analysis at the stability boundary (see ``ccfm hopf``)."""
+    return json.loads(_ccfm.hopf_json(s))
+
+
+def design(tau: float, speed: float, headway: float, m: float = 2.0, l: float = 1.0, kappa: float = 1.0) -> dict:
+    """Sensitivity ranges: non-oscillatory, string stable, stable, and the fastest alpha."""
+    return json.loads(_ccfm.design_json(tau, speed, headway, m, l, kappa))
+
+
+@dataclass
+class Trajectory:
+    """A simulated run, sampled every ``simulation.sample_every`` s. Arrays are
+    (samples x vehicles) with column 0 the leader; units m, m/s, m/s^2."""
+    time: np.ndarray
+    position: np.ndarray
+    speed: np.ndarray
+    acceleration: np.ndarray
+    summary: dict = field(default_factory=dict)
+
+    @property
+    def headway(self) -> np.ndarray:
+        """x_{i-1} - x_i for followers 1..N (column j is follower j + 1), m."""
+        return self.position[:, :-1] - self.position[:, 1:]
+
+    @property
+    def relative_speed(self) -> np.ndarray:
+        """v_i = u_{i-1} - u_i for followers 1..N, m/s."""
+        return self.speed[:, :-1] - self.speed[:, 1:]
+
+    @property
+    def status(self) -> str:
+        return self.summary["status"]
+
+
+def simulate(s: Scenario) -> Trajectory:
+    """Integrate the nonlinear platoon with the scenario's [simulation] settings.
+    A run stopped by an event (collision, ...) returns what was computed, with
+    ``status`` and ``summary["stop"]`` saying why."""
+    t, x, u, a, summary = _ccfm.simulate(s)
+    return Trajectory(t, x, u, a, json.loads(summary))
+
+
+def bifurcation(s: Scenario, kappas: Iterable[float], perturbation: float = -1e-3, paper: bool = False,
+                threads: int = 0) -> dict[str, np.ndarray]:
+    """Simulate at each kappa (see ``ccfm bifurcation``); columns as numpy arrays
+    (None where a value does not apply becomes NaN)."""
+    pts = json.loads(_ccfm.bifurcation_json(s, [float(k) for k in kappas], perturbation, paper, threads))
+    cols: dict[str, np.ndarray] = {}
+    for key in pts[0] if pts else []:
+        vals = [p[key] for p in pts]
+        if key == "status":
+            cols[key] = np.array(vals)
+        else:
+            cols[key] = np.array([np.nan if v is None else float(v) for v in vals])
+    return cols

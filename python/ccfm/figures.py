@@ -1,0 +1,253 @@
+"""The paper's figures, reproduced and corrected. Each ``*_data`` function is
+pure (it computes the numbers, which the tests check); each ``plot_*``
+draws them with matplotlib; ``write_figure`` saves PNG, SVG and the CSV."""
+from __future__ import annotations
+
+import csv
+import math
+import os
+from typing import Callable
+
+import numpy as np
+
+import ccfm
+
+E = math.e
+
+
+# ---------------------------------------------------------------- 1. stability charts (Sec. 5)
+def stability_chart_data(ls=(0.0, 0.5, 1.0, 1.5), b: float = 2.0, c: float = 1.0) -> dict:
+    """The boundary U^m / b^l = pi/(2c) of the region U^m / b^l < pi/(2c), as U(m),
+    for (a) m in [-2, -0.2] and (b) m in [0.8, 2]. With b > 1 the region grows with l."""
+    out = {"b": b, "c": c, "l": list(ls)}
+    for panel, (lo, hi) in {"neg": (-2.0, -0.2), "pos": (0.8, 2.0)}.items():
+        m = np.linspace(lo, hi, 200)
+        out[panel] = {"m": m, "U": {l: (math.pi / (2 * c) * b ** l) ** (1.0 / m) for l in ls}}
+    return out
+
+
+def plot_stability_chart(d: dict, fig):
+    axes = fig.subplots(1, 2)
+    for ax, panel, title, stable_below in ((axes[0], "neg", "(a) m < 0", False), (axes[1], "pos", "(b) m > 0", True)):
+        m = d[panel]["m"]
+        for l, U in d[panel]["U"].items():
+            line, = ax.plot(m, U, label=f"l = {l:g}")
+            if stable_below:
+                ax.fill_between(m, 1e-3, U, color=line.get_color(), alpha=0.08)
+            else:
+                ax.fill_between(m, U, 1e3, color=line.get_color(), alpha=0.08)
+        ax.set_yscale("log")
+        ax.set_ylim(1e-2 if panel == "neg" else 1.0, 1e2 if panel == "neg" else 30)
+        ax.set_xlabel("m (speed exponent)")
+        ax.set_ylabel("leader speed U (m/s)")
+        ax.set_title(f"{title}: stable {'below' if stable_below else 'above'} the curve, b = {d['b']:g} m, c = 1")
+        ax.legend(fontsize=8)
+
+
+# ---------------------------------------------------------------- 2. rate of convergence (Sec. 7)
+def rate_data(alpha=0.7, U=10.0, b=20.0, m=2.0, ls=(0.8, 1.0, 1.2), n=1200) -> dict:
+    tau = np.linspace(1e-4, 0.6, n)
+    rates = {}
+    for l in ls:
+        beta = alpha * U ** m / b ** l
+        rates[l] = np.array([ccfm.convergence_rate(beta, t) for t in tau])
+    beta1 = alpha * U ** m / b
+    return {"tau": tau, "rate": rates, "tau_star": 1 / (E * beta1), "beta_l1": beta1}
+
+
+def plot_rate(d: dict, fig):
+    ax = fig.subplots()
+    for l, r in d["rate"].items():
+        ax.plot(d["tau"], r, label=f"l = {l:g}")
+    ts = d["tau_star"]
+    ax.axvline(ts, color="k", ls="--", lw=0.8)
+    ax.annotate(f"tau* = 1/(e beta*) = {ts:.4f} s\n(= the non-oscillatory boundary, l = 1)", (ts, 0.5 / ts),
+                xytext=(ts * 1.3, 0.75 / ts), fontsize=8, arrowprops={"arrowstyle": "->"})
+    for k, name in ((1 / 3, "tau*/3"), (3.0, "3 tau*")):
+        ax.plot([ts * k], [ccfm.convergence_rate(d["beta_l1"], ts * k)], "o", color="C1")
+        ax.annotate(name, (ts * k, ccfm.convergence_rate(d["beta_l1"], ts * k)), xytext=(4, 4),
+                    textcoords="offset points", fontsize=8)
+    ax.set_xlabel("reaction delay tau (s)")
+    ax.set_ylabel("rate of convergence (1/s)")
+    ax.set_ylim(0, None)
+    ax.set_title("alpha = 0.7, U = 10 m/s, b = 20 m, m = 2")
+    ax.legend()
+
+
+# ---------------------------------------------------------------- 3. bifurcation diagram (Sec. 8)
+def bifurcation_scenario(l: float, duration: float, window: float, tau: float = 0.45) -> "ccfm.Scenario":
+    return ccfm.build(m=2.0, l=l, leader={"speed": 10.0},
+                      vehicles=[{"alpha": 0.7, "tau": tau, "headway": 20.0}],
+                      simulation={"duration": duration, "step": tau / 8, "window": window})
+
+
+def bifurcation_data(ls=(0.95, 1.0, 1.05), kappas=np.linspace(1.0, 1.05, 11), paper_time=100.0,
+                     accurate_time=3000.0) -> dict:
+    out = {"kappa": np.asarray(kappas), "paper_time": paper_time, "accurate_time": accurate_time, "l": {}}
+    for l in ls:
+        paper = ccfm.bifurcation(bifurcation_scenario(l, paper_time, 10.0), kappas, perturbation=-1e-2, paper=True)
+        accurate = ccfm.bifurcation(bifurcation_scenario(l, accurate_time, 50.0), kappas, perturbation=-1e-2)
+        h = ccfm.hopf(bifurcation_scenario(l, accurate_time, 50.0))
+        out["l"][l] = {"paper": paper, "accurate": accurate, "hopf": h}
+    return out
+
+
+def plot_bifurcation(d: dict, fig):
+    ax1, ax2, ax3 = fig.subplots(1, 3)
+    k = d["kappa"]
+    for j, (l, r) in enumerate(d["l"].items()):
+        col = f"C{j}"
+        ax1.plot(k, r["paper"]["window_amplitude"], "o-", color=col, label=f"l = {l:g}")
+        ax2.plot(k, r["accurate"]["peak_relative_speed"], "o", color=col, label=f"l = {l:g}, peak")
+        ax2.plot(k, r["accurate"]["window_amplitude"], "x", color=col, ms=4)
+        ax3.plot(k, r["accurate"]["headway_shift"], "o", color=col, label=f"l = {l:g}")
+        h = r["hopf"]
+        kk = np.linspace(max(h["kappa_cr"], k.min()), k.max(), 50)
+        if h["peak_amplitude_slope"] and h["kappa_cr"] < k.max():
+            ax2.plot(kk, h["peak_amplitude_slope"] * (kk - h["kappa_cr"]), "-", color=col, lw=1)
+            ax3.plot(kk, h["headway_shift_slope"] * (kk - h["kappa_cr"]), "-", color=col, lw=1)
+    ax1.set_title(f"as the paper made it: Euler, Ts = 0.01 s,\namplitude over {d['paper_time'] - 10:g}-{d['paper_time']:g} s")
+    ax2.set_title(f"as it is: peak (o) and final amplitude (x)\nof {d['accurate_time']:g} s runs; lines: prediction")
+    ax3.set_title("final headway shift (o);\nlines: prediction")
+    for ax in (ax1, ax2):
+        ax.set_xlabel("kappa")
+        ax.set_ylabel("relative speed amplitude (m/s)")
+    ax3.set_xlabel("kappa")
+    ax3.set_ylabel("headway shift (m)")
+    for ax in (ax1, ax2, ax3):
+        ax.legend(fontsize=7)
+
+
+# ---------------------------------------------------------------- 4. simulations (Sec. 9)
+PAPER_INITIAL = ("followers at 10 m/s, 20 m apart; leader (also at 10 m/s before t = 0) "
+                 "follows 10 (1 - e^{-10 t}) from t = 0")
+
+
+def sims_data(duration: float = 400.0) -> dict:
+    s = ccfm.default({"simulation.duration": duration, "simulation.sample_every": 0.05})
+    tr = ccfm.simulate(s)
+    beta3 = 0.7 * 100 / 20
+    pair = {}
+    for name, tau in (("tau1", 1 / (3 * E * beta3)), ("tau2", 3 / (E * beta3))):
+        over = {f"vehicle.{i}.tau": tau for i in range(1, 5)}
+        over.update({"simulation.duration": 40.0, "simulation.sample_every": 0.01, "simulation.step": min(0.01, tau)})
+        t2 = ccfm.simulate(ccfm.default(over))
+        pair[name] = {"tau": tau, "time": t2.time, "v3": t2.relative_speed[:, 2], "h3": t2.headway[:, 2],
+                      "settling": t2.summary["vehicles"][2]["settling_time"]}
+    return {"time": tr.time, "v3": tr.relative_speed[:, 2], "h3": tr.headway[:, 2], "pair": pair,
+            "summary": tr.summary}
+
+
+def plot_sims(d: dict, fig):
+    (a1, a2), (b1, b2) = fig.subplots(2, 2)
+    a1.plot(d["time"], d["h3"], lw=0.8)
+    a1.set_ylabel("vehicle 3 headway (m)")
+    a2.plot(d["time"], d["v3"], lw=0.8, color="C1")
+    a2.set_ylabel("vehicle 3 relative speed (m/s)")
+    for ax in (a1, a2):
+        ax.set_xlabel("time (s)")
+        ax.set_title("paper platoon, tau3 = pi/7: the oscillation dies out", fontsize=9)
+    fig.suptitle("initially: " + PAPER_INITIAL, fontsize=8)
+    for name, p in d["pair"].items():
+        lbl = f"tau = {p['tau']:.4f} s" + (" (tau*/3)" if name == "tau1" else " (3 tau*)")
+        b1.plot(p["time"], p["v3"], label=lbl)
+        b2.plot(p["time"], p["h3"], label=lbl)
+    b1.set_ylabel("vehicle 3 relative speed (m/s)")
+    b2.set_ylabel("vehicle 3 headway (m)")
+    for ax in (b1, b2):
+        ax.set_xlabel("time (s)")
+        ax.legend(fontsize=7)
+        ax.set_title("non-oscillatory vs oscillatory (all tau equal)", fontsize=9)
+
+
+# ---------------------------------------------------------------- 5. beyond the paper
+def timespace_data(n: int = 40, duration: float = 120.0) -> dict:
+    out = {}
+    for name, gt in (("string_unstable", 0.75), ("string_stable", 0.3)):
+        s = ccfm.build(m=0.0, l=0.0, leader={"speed": 10.0, "profile": "dip", "depth": 2.0, "time": 5.0, "duration": 5.0},
+                       vehicles=[{"count": n, "alpha": gt / 0.5, "tau": 0.5, "headway": 25.0}],
+                       simulation={"duration": duration, "sample_every": 0.25, "start": "cruise"})
+        tr = ccfm.simulate(s)
+        out[name] = {"gain_tau": gt, "time": tr.time, "position": tr.position, "speed": tr.speed}
+    return out
+
+
+def plot_timespace(d: dict, fig):
+    from matplotlib.collections import LineCollection
+    axes = fig.subplots(1, 2, sharey=True)
+    for ax, (name, r) in zip(axes, d.items()):
+        t, x, u = r["time"], r["position"], r["speed"]
+        segs, cols = [], []
+        for i in range(x.shape[1]):
+            pts = np.column_stack([t, x[:, i]])
+            segs.extend(np.stack([pts[:-1], pts[1:]], axis=1))
+            cols.extend(u[:-1, i])
+        lc = LineCollection(segs, array=np.asarray(cols), cmap="RdYlGn", linewidths=0.6)
+        lc.set_clim(6, 11)
+        ax.add_collection(lc)
+        ax.set_xlim(t.min(), t.max())
+        ax.set_ylim(x.min(), x.max())
+        ax.set_xlabel("time (s)")
+        ax.set_title(f"{name.replace('_', ' ')} (g tau = {r['gain_tau']})", fontsize=9)
+    axes[0].set_ylabel("position (m)")
+    fig.colorbar(lc, ax=axes, label="speed (m/s)")
+
+
+def regime_map_data(U=10.0, b=20.0, m=2.0, l=1.0, n=240) -> dict:
+    alpha = np.linspace(0.005, 1.2, n)
+    tau = np.linspace(0.005, 1.0, n)
+    A, T = np.meshgrid(alpha, tau)
+    gt = A * U ** m / b ** l * T
+    codes = {"stable, non-oscillatory": 0, "stable, oscillatory, string stable": 1,
+             "stable, oscillatory, string unstable": 2, "on the Hopf boundary": 3, "unstable": 3}
+    region = np.vectorize(lambda x: codes[ccfm.regime(float(x))])(gt)
+    return {"alpha": alpha, "tau": tau, "gain_tau": gt, "region": region, "per_alpha_tau": U ** m / b ** l}
+
+
+def plot_regime_map(d: dict, fig):
+    from matplotlib.colors import ListedColormap
+    ax = fig.subplots()
+    cmap = ListedColormap(["#1a9850", "#a6d96a", "#fdae61", "#d73027"])
+    ax.pcolormesh(d["alpha"], d["tau"], d["region"], cmap=cmap, vmin=-0.5, vmax=3.5, shading="auto")
+    k = d["per_alpha_tau"]
+    a = d["alpha"]
+    for x, name in ((1 / E, "1/e"), (0.5, "1/2"), (math.pi / 2, "pi/2")):
+        ax.plot(a, x / (k * a), "k-", lw=0.8)
+        ax.annotate(f"g tau = {name}", (a[-1], x / (k * a[-1])), xytext=(-60, 4), textcoords="offset points", fontsize=8)
+    ax.set_ylim(d["tau"].min(), d["tau"].max())
+    ax.set_xlabel("sensitivity alpha")
+    ax.set_ylabel("reaction delay tau (s)")
+    ax.set_title("U = 10 m/s, b = 20 m, m = 2, l = 1: non-oscillatory / oscillatory, string stable /\n"
+                 "string unstable / unstable (dark green to red)", fontsize=9)
+
+
+# ---------------------------------------------------------------- output
+def _atomic(path: str, write: Callable[[str], None]) -> None:
+    tmp = os.path.join(os.path.dirname(path), "." + os.path.basename(path) + ".tmp")
+    write(tmp)
+    os.replace(tmp, path)
+
+
+def write_csv(path: str, header: list[str], rows) -> None:
+    def w(tmp):
+        with open(tmp, "w", newline="") as f:
+            cw = csv.writer(f)
+            cw.writerow(header)
+            for r in rows:
+                cw.writerow(["" if (isinstance(v, float) and math.isnan(v)) else v for v in r])
+    _atomic(path, w)
+
+
+def write_figure(out: str, name: str, draw: Callable, data: dict, size=(7.0, 3.6)) -> list[str]:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig = plt.figure(figsize=size, constrained_layout=True)
+    draw(data, fig)
+    paths = []
+    for ext in ("png", "svg"):
+        p = os.path.join(out, f"{name}.{ext}")
+        _atomic(p, lambda tmp, e=ext: fig.savefig(tmp, dpi=150, format=e))
+        paths.append(p)
+    plt.close(fig)
+    return paths

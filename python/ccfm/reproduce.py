@@ -1,0 +1,176 @@
+"""Make every figure of the paper, reproduced and corrected, into one directory
+with an index.html: figures with captions and, per checked claim of the paper,
+what the paper says and what ccfm finds."""
+from __future__ import annotations
+
+import html
+import math
+import os
+import sys
+import time
+
+import numpy as np
+
+import ccfm
+from . import figures as F
+
+
+def _say(progress: bool, msg: str) -> None:
+    if progress:
+        print(f"reproduce: {msg}", file=sys.stderr, flush=True)
+
+
+def reproduce(out: str = "results", progress: bool = True) -> dict:
+    os.makedirs(out, exist_ok=True)
+    t0 = time.time()
+    made = []
+
+    _say(progress, "1/5 stability charts")
+    d1 = F.stability_chart_data()
+    F.write_figure(out, "stability_chart", F.plot_stability_chart, d1, size=(8.0, 3.4))
+    F.write_csv(os.path.join(out, "stability_chart.csv"), ["panel", "l", "m", "U_boundary_mps"],
+                [(p, l, m, u) for p in ("neg", "pos") for l, U in d1[p]["U"].items() for m, u in zip(d1[p]["m"], U)])
+    made.append(("stability_chart", "Stability charts (Sec. 5): the region U^m / b^l < pi/(2c) with c = alpha tau = 1 "
+                 "and b = 2 m, for l = 0, 0.5, 1, 1.5; (a) m < 0, stable above each curve, (b) m in [0.8, 2], stable "
+                 "below. With b > 1 the stable region grows with l, as the paper concludes."))
+
+    _say(progress, "2/5 rate of convergence")
+    d2 = F.rate_data()
+    F.write_figure(out, "rate_of_convergence", F.plot_rate, d2, size=(6.0, 3.8))
+    ls = list(d2["rate"])
+    F.write_csv(os.path.join(out, "rate_of_convergence.csv"), ["tau_s"] + [f"rate_l{l:g}_per_s" for l in ls],
+                [(t, *(d2["rate"][l][j] for l in ls)) for j, t in enumerate(d2["tau"])])
+    made.append(("rate_of_convergence", "Rate of convergence -Re(rightmost root) against the reaction delay (Sec. 7), "
+                 "alpha = 0.7, U = 10 m/s, b = 20 m, m = 2. It peaks at tau* = 1/(e beta*), which is also the "
+                 "non-oscillatory boundary; tau*/3 and 3 tau* (the paper's Sec. 9 pair) are marked for l = 1."))
+
+    _say(progress, "3/5 bifurcation diagrams (66 simulations)")
+    d3 = F.bifurcation_data()
+    F.write_figure(out, "bifurcation", F.plot_bifurcation, d3, size=(11.0, 3.8))
+    rows = []
+    for l, r in d3["l"].items():
+        for j, k in enumerate(d3["kappa"]):
+            a = r["accurate"]
+            rows.append((l, k, r["paper"]["window_amplitude"][j], a["peak_relative_speed"][j], a["window_amplitude"][j],
+                         a["headway_shift"][j], a["predicted_peak"][j], a["predicted_shift"][j]))
+    F.write_csv(os.path.join(out, "bifurcation.csv"),
+                ["l", "kappa", "paper_amplitude_mps", "peak_mps", "final_amplitude_mps", "headway_shift_m",
+                 "predicted_peak_mps", "predicted_shift_m"], rows)
+    made.append(("bifurcation", "The bifurcation diagram of Sec. 8 (one follower, alpha = 0.7, b = 20 m, m = 2, U = 10 "
+                 "m/s, tau = 0.45 s). Left, the paper's procedure: Euler with Ts = 0.01 s and the amplitude read after "
+                 f"{d3['paper_time']:g} s, which shows a transient as if it were a limit cycle. Middle and right, the "
+                 "accurate simulator: the oscillation peaks (o) and dies out (x: final amplitude 0) at a wider headway; "
+                 "the lines are the continuum-of-equilibria predictions, linear in kappa - kappa_cr."))
+
+    _say(progress, "4/5 simulations of Sec. 9")
+    d4 = F.sims_data()
+    F.write_figure(out, "simulations", F.plot_sims, d4, size=(9.0, 6.0))
+    F.write_csv(os.path.join(out, "simulations.csv"), ["time_s", "relative_speed_3_mps", "headway_3_m"],
+                zip(d4["time"], d4["v3"], d4["h3"]))
+    F.write_csv(os.path.join(out, "simulations_pair.csv"), ["case", "tau_s", "time_s", "relative_speed_3_mps", "headway_3_m"],
+                [(n, p["tau"], t, v, h) for n, p in d4["pair"].items() for t, v, h in zip(p["time"], p["v3"], p["h3"])])
+    final_h3 = d4["summary"]["vehicles"][2]["final_headway"]
+    made.append(("simulations", "Sec. 9. Top: the paper's four-vehicle platoon (vehicle 3 at its critical delay pi/7 s), "
+                 f"initially {F.PAPER_INITIAL}; vehicle 3's oscillation dies out and its headway settles near "
+                 f"{final_h3:.1f} m instead of 20 m. Bottom: all delays tau*/3 (non-oscillatory) or 3 tau* "
+                 "(oscillatory, slower) for vehicle 3's beta* = 3.5 1/s."))
+
+    _say(progress, "5/5 time-space diagram and regime map")
+    d5 = F.timespace_data()
+    F.write_figure(out, "timespace", F.plot_timespace, d5, size=(10.0, 4.0))
+    F.write_csv(os.path.join(out, "timespace.csv"), ["case", "time_s", "vehicle", "position_m", "speed_mps"],
+                [(n, t, i, r["position"][k, i], r["speed"][k, i]) for n, r in d5.items()
+                 for k, t in enumerate(r["time"]) for i in range(r["position"].shape[1])])
+    made.append(("timespace", "Beyond the paper: 40 vehicles (m = l = 0, tau = 0.5 s) behind a leader whose speed dips "
+                 "by 2 m/s. Left, g tau = 0.75 > 1/2: the dip grows into a stop-and-go wave down the platoon. Right, "
+                 "g tau = 0.3: it dies out."))
+    d6 = F.regime_map_data()
+    F.write_figure(out, "regime_map", F.plot_regime_map, d6, size=(6.0, 4.4))
+    F.write_csv(os.path.join(out, "regime_map.csv"), ["alpha", "tau_s", "gain_tau", "region"],
+                [(a, t, d6["gain_tau"][j, i], int(d6["region"][j, i])) for j, t in enumerate(d6["tau"][::8])
+                 for i, a in enumerate(d6["alpha"][::8])])
+    made.append(("regime_map", "Beyond the paper: the four regimes over (alpha, tau) for U = 10 m/s, b = 20 m, m = 2, "
+                 "l = 1: non-oscillatory (g tau <= 1/e), oscillatory but string stable (<= 1/2), string unstable "
+                 "(< pi/2), unstable."))
+
+    claims = _claims(d2, d3, d4)
+    _write_index(out, made, claims)
+    _say(progress, f"done in {time.time() - t0:.1f} s: {os.path.join(out, 'index.html')}")
+    return {"figures": [m[0] for m in made], "claims": claims}
+
+
+def _claims(d2, d3, d4) -> list[tuple[str, str, str]]:
+    paper = ccfm.analyze(ccfm.default())
+    v3 = paper["vehicles"][2]
+    at045 = ccfm.analyze(ccfm.default({"vehicle.3.tau": 0.45}))["vehicles"][2]
+    h = ccfm.hopf(ccfm.default())
+    l1 = d2["rate"][1.0]
+    j = int(np.argmax(l1))
+    # m = 0: where Re c1 changes sign (bisection on l).
+    lo, hi = 0.9, 1.2
+    for _ in range(40):
+        mid = 0.5 * (lo + hi)
+        c = ccfm.hopf(ccfm.build(m=0.0, l=mid, vehicles=[{"alpha": 0.7, "tau": 0.3, "headway": 20.0}]))["c1"]["re"]
+        lo, hi = (mid, hi) if c > 0 else (lo, mid)
+    acc = d3["l"][1.0]["accurate"]
+    pap = d3["l"][1.0]["paper"]
+    return [
+        ("Local stability iff beta* tau < pi/2 (Sec. 5)",
+         "Confirmed: the rightmost Lambert-W root crosses exactly there (checked against an argument-principle root "
+         f"count). The paper's tau3 = 0.45 s is past it (kappa_cr = {at045['kappa_cr']:.4f}); the critical delay is "
+         f"pi/7 = {v3['tau_cr']:.4f} s."),
+        ("Non-oscillatory iff beta* tau <= 1/e (Sec. 6)",
+         "Confirmed: the rightmost root is real exactly up to 1/e, and simulations change sign only beyond it."),
+        ("Fastest convergence at tau* = 1/(e beta*) (Sec. 7)",
+         f"Confirmed: the rate curve for l = 1 peaks at tau = {d2['tau'][j]:.4f} s (tau* = {d2['tau_star']:.4f} s) "
+         f"with rate {l1[j]:.3f} 1/s = 1/tau*. The rate is sigma itself, not its reciprocal as the paper writes."),
+        ("Small-delay system (Sec. 4)",
+         "Its eigenvalues -beta*/(1 - beta* tau) are right, but B has +beta_j tau_j/(1 - beta_i tau_i) below the "
+         "diagonal (the paper prints a minus) and the diagonal of B^-1 A_s is negative."),
+        ("Transversality Re dlambda/dkappa > 0 at kappa_cr (Sec. 5)",
+         f"Confirmed: {h['alpha_prime']:.4f} 1/s for vehicle 3 of the paper's platoon (closed form = finite "
+         "difference of the root)."),
+        ("A Hopf bifurcation into stable limit cycles, 'phantom jams' (Sec. 8, m = 2, l = 1)",
+         "Not so: every spacing with equal speeds is an equilibrium. The oscillation's mean relative speed m A^2/(2U) "
+         "widens the headway until the pair is stable again (classification "
+         f"'{h['classification']}'): no limit cycle. At kappa = 1.05 the accurate run peaks at "
+         f"{acc['peak_relative_speed'][-1]:.3f} m/s and ends with amplitude {acc['window_amplitude'][-1]:.1e} m/s; "
+         f"the paper's procedure reads {pap['window_amplitude'][-1]:.3f} m/s after {d3['paper_time']:g} s."),
+        ("Limit cycles in the four-vehicle simulation (Sec. 9)",
+         f"Transient: vehicle 3's oscillation dies out and its headway settles near "
+         f"{d4['summary']['vehicles'][2]['final_headway']:.1f} m."),
+        ("Type of the bifurcation (Sec. 8)",
+         f"Where a cycle exists: l = 0 is supercritical (K = {ccfm.hopf(ccfm.default({'l': 0}))['amplitude_coefficient']:.3g} "
+         f"m/s per sqrt(kappa - kappa_cr) for the paper's platoon); m = 0 changes from subcritical to supercritical at "
+         f"l = {lo:.4f}. Both agree with direct simulation to about 1%."),
+    ]
+
+
+def _write_index(out: str, made, claims) -> None:
+    e = html.escape
+    figs = "\n".join(
+        f'<figure id="{n}"><img src="{n}.png" alt="{e(n)}" width="900"><figcaption>{e(c)} '
+        f'[<a href="{n}.svg">SVG</a>, <a href="{n}.csv">data (CSV)</a>]</figcaption></figure>' for n, c in made)
+    rows = "\n".join(f"<tr><td>{e(a)}</td><td>{e(b)}</td></tr>" for a, b in claims)
+    page = f"""<!doctype html>
+<html lang="en"><head><meta charset="utf-8"><title>ccfm: the paper, reproduced and corrected</title>
+<style>body{{font-family:sans-serif;max-width:960px;margin:2em auto}}figure{{margin:2em 0}}
+img{{max-width:100%;height:auto}}table{{border-collapse:collapse}}td,th{{border:1px solid #bbb;padding:.4em;vertical-align:top}}</style>
+</head><body>
+<h1>The paper, reproduced and corrected</h1>
+<p>Made by <code>ccfm reproduce</code> (ccfm {e(ccfm.__version__)}). Each figure has its data beside it.</p>
+<h2>The paper says / ccfm finds</h2>
+<table><tr><th>the paper says</th><th>ccfm finds</th></tr>
+{rows}
+</table>
+{figs}
+<script>
+window.addEventListener("load", function () {{
+  var imgs = Array.prototype.slice.call(document.images);
+  var ok = imgs.length > 0 && imgs.every(function (i) {{ return i.complete && i.naturalWidth > 0; }});
+  document.body.setAttribute("data-images-ok", ok ? "true" : "false");
+}});
+</script>
+</body></html>
+"""
+    F._atomic(os.path.join(out, "index.html"), lambda tmp: open(tmp, "w").write(page))

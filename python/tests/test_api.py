@@ -1,0 +1,98 @@
+"""The Python API over the C++ core: scenarios from files, dicts and keywords,
+errors with the core's messages, and results checked against independent
+computations (numpy, the characteristic equation, the trajectory itself)."""
+import cmath
+import math
+import os
+
+import numpy as np
+import pytest
+
+import ccfm
+
+EXAMPLES = os.path.join(os.path.dirname(__file__), "..", "..", "examples")
+
+
+def test_default_and_file_agree():
+    a = ccfm.default()
+    b = ccfm.load(os.path.join(EXAMPLES, "paper_platoon.toml"))
+    assert len(a) == len(b) == 4
+    assert a.followers == b.followers
+    assert a.followers[2]["tau"] == pytest.approx(math.pi / 7, rel=1e-15)
+
+
+def test_dict_and_keywords_build_the_same_scenario():
+    d = {"m": 2.0, "l": 1.0, "leader": {"speed": 10.0},
+         "vehicle": [{"alpha": 0.7, "tau": 0.45, "headway": 20.0, "count": 3}]}
+    s1 = ccfm.from_dict(d)
+    s2 = ccfm.build(m=2.0, l=1.0, leader={"speed": 10.0}, vehicles=[{"alpha": 0.7, "tau": 0.45, "headway": 20.0, "count": 3}])
+    assert len(s1) == len(s2) == 3
+    assert s1.followers == s2.followers
+    assert ccfm.from_dict(d, overrides={"vehicle.2.tau": 0.5}).followers[1]["tau"] == 0.5
+
+
+def test_errors_arrive_with_the_cores_message():
+    with pytest.raises(ccfm.InputError, match=r"vehicle\.1\.alpha = -1: must be > 0"):
+        ccfm.build(vehicles=[{"alpha": -1, "tau": 0.45, "headway": 20}])
+    with pytest.raises(ValueError, match="unknown key"):
+        ccfm.from_toml("[leader]\nspeed = 10\nsped = 3\n[[vehicle]]\nalpha = 1\ntau = 1\nheadway = 1\n")
+    with pytest.raises(ccfm.InputError, match="no such scenario file"):
+        ccfm.load("/nonexistent.toml")
+
+
+def test_roots_satisfy_the_characteristic_equation():
+    g, tau = 3.5, 0.4
+    for lam in ccfm.characteristic_roots(g, tau, list(range(-5, 6))):
+        assert abs(lam + g * cmath.exp(-lam * tau)) < 1e-12 * (abs(lam) + g * abs(cmath.exp(-lam * tau)))
+    w = ccfm.lambert_w(-math.pi / 2, 0)
+    assert w == pytest.approx(1j * math.pi / 2, abs=1e-15)
+
+
+def test_analyze_matches_the_closed_forms():
+    r = ccfm.analyze(ccfm.default())
+    for v, alpha, tau in zip(r["vehicles"], (0.5, 0.6, 0.7, 0.8), (0.5, 0.4, math.pi / 7, 0.3)):
+        beta = alpha * 100 / 20
+        assert v["beta_star"] == pytest.approx(beta)
+        assert v["kappa_cr"] == pytest.approx(math.pi / (2 * beta * tau))
+        assert v["tau_star"] == pytest.approx(1 / (math.e * beta))
+    assert r["platoon"]["critical_vehicle"] == 3
+
+
+def test_simulation_arrays_are_consistent():
+    s = ccfm.build(m=2.0, l=1.0, leader={"speed": 10.0}, vehicles=[{"alpha": 0.3, "tau": 0.3, "headway": 20, "count": 2}],
+                   simulation={"duration": 20.0, "sample_every": 0.1, "perturbation": {"vehicle": 1, "speed": -0.5}})
+    tr = ccfm.simulate(s)
+    assert tr.status == "completed"
+    assert tr.position.shape == (201, 3) and tr.speed.shape == (201, 3)
+    assert isinstance(tr.position, np.ndarray) and tr.position.dtype == np.float64
+    # Independent of the solver's own bookkeeping: positions integrate speeds (trapezoid, h = 0.1).
+    dx = np.diff(tr.position, axis=0)
+    trap = 0.05 * (tr.speed[1:] + tr.speed[:-1])
+    assert np.max(np.abs(dx - trap)) < 2e-3
+    assert tr.relative_speed[0, 0] == pytest.approx(0.5)
+    assert tr.headway[-1, 0] > 20.0 - 1e-9
+
+
+def test_collision_keeps_what_was_computed():
+    s = ccfm.from_toml(open(os.path.join(os.path.dirname(__file__), "..", "..", "tests", "data", "collision.toml")).read())
+    tr = ccfm.simulate(s)
+    assert tr.status == "collision"
+    assert tr.summary["stop"]["vehicle"] == 1
+    assert tr.time[-1] <= tr.summary["stop"]["time"] + 1e-9
+    assert len(tr.time) > 10
+
+
+def test_hopf_and_bifurcation():
+    h = ccfm.hopf(ccfm.default())
+    assert h["classification"] == "elliptic"
+    assert h["headway_shift_slope"] == pytest.approx(2 * h["alpha_prime"] / h["g"])
+    s = ccfm.build(m=2.0, l=0.0, vehicles=[{"alpha": 0.7, "tau": math.pi / 140, "headway": 20}],
+                   simulation={"duration": 300.0, "step": math.pi / 1400, "window": 20.0})
+    b = ccfm.bifurcation(s, [1.004], perturbation=-1e-2)
+    assert b["window_amplitude"][0] == pytest.approx(b["predicted_amplitude"][0], rel=0.01)
+
+
+def test_design_edges():
+    d = ccfm.design(0.45, 10.0, 20.0)
+    assert d["non_oscillatory_alpha_max"] * 5 * 0.45 == pytest.approx(1 / math.e)
+    assert d["stable_alpha_max"] * 5 * 0.45 == pytest.approx(math.pi / 2)

@@ -1,0 +1,66 @@
+"""The numbers behind each figure (not the pixels)."""
+import math
+
+import numpy as np
+import pytest
+
+import ccfm
+from ccfm import figures as F
+
+
+def test_stability_chart_boundary_satisfies_the_condition_with_equality():
+    d = F.stability_chart_data()
+    for panel in ("neg", "pos"):
+        m = d[panel]["m"]
+        for l, U in d[panel]["U"].items():
+            np.testing.assert_allclose(U ** m / d["b"] ** l, math.pi / 2, rtol=1e-12)
+    # b > 1: the region grows with l (the boundary rises for m > 0, falls for m < 0).
+    ls = sorted(d["l"])
+    for a, b in zip(ls, ls[1:]):
+        assert np.all(d["pos"]["U"][b] > d["pos"]["U"][a])
+        assert np.all(d["neg"]["U"][b] < d["neg"]["U"][a])
+
+
+def test_rate_curve_peaks_at_tau_star():
+    d = F.rate_data(n=6000)
+    r = d["rate"][1.0]
+    j = int(np.argmax(r))
+    assert d["tau"][j] == pytest.approx(d["tau_star"], abs=d["tau"][1] - d["tau"][0])
+    assert r[j] == pytest.approx(1 / d["tau_star"], rel=5e-3)  # square-root cusp at tau*
+    # A larger l lowers beta*, hence the rate at a given small delay.
+    assert np.all(d["rate"][1.2][:50] < d["rate"][0.8][:50])
+
+
+def test_bifurcation_euler_and_accurate_differ_where_they_should():
+    d = F.bifurcation_data(ls=(1.0,), kappas=np.array([1.02, 1.04]))
+    r = d["l"][1.0]
+    assert np.all(r["paper"]["window_amplitude"] > 0.1)            # the paper's "limit cycle"
+    assert np.all(r["accurate"]["window_amplitude"] < 1e-6)        # gone after 3000 s
+    np.testing.assert_allclose(r["accurate"]["peak_relative_speed"], r["accurate"]["predicted_peak"], rtol=0.15)
+
+
+def test_sims_pair_is_monotone_vs_oscillatory():
+    d = F.sims_data(duration=60.0)
+    p1, p2 = d["pair"]["tau1"], d["pair"]["tau2"]
+    assert p1["tau"] == pytest.approx(1 / (3 * math.e * 3.5))
+    changes = lambda v: int(np.sum(v[1:] * v[:-1] < 0))
+    assert changes(p2["v3"]) > changes(p1["v3"]) + 3
+    assert p1["settling"] < p2["settling"]
+    assert abs(d["h3"][-1] - 30.0) < 1.0  # the note: vehicle 3 settles near 30 m
+
+
+def test_timespace_dip_grows_only_when_string_unstable():
+    d = F.timespace_data(n=20, duration=90.0)
+    deficit = lambda r, i: 10.0 - r["speed"][:, i].min()
+    u, s = d["string_unstable"], d["string_stable"]
+    assert deficit(u, 20) > 1.5 * deficit(u, 0)
+    assert deficit(s, 20) <= deficit(s, 0) + 1e-9
+
+
+def test_regime_map_regions_follow_the_thresholds():
+    d = F.regime_map_data(n=60)
+    gt, reg = d["gain_tau"], d["region"]
+    assert np.all(reg[gt < 1 / math.e * (1 - 1e-9)] == 0)
+    assert np.all(reg[(gt > 1 / math.e * 1.001) & (gt < 0.499)] == 1)
+    assert np.all(reg[(gt > 0.501) & (gt < math.pi / 2 * 0.999)] == 2)
+    assert np.all(reg[gt > math.pi / 2 * 1.001] == 3)

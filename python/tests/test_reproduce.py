@@ -1,0 +1,55 @@
+"""`python3 -m ccfm reproduce` end to end: every file, and the page in headless Chromium."""
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+
+import pytest
+
+from ccfm.reproduce import reproduce
+
+FIGS = ["stability_chart", "rate_of_convergence", "bifurcation", "simulations", "timespace", "regime_map"]
+
+
+@pytest.fixture(scope="module")
+def results():
+    out = tempfile.mkdtemp(prefix="ccfm-results-")
+    info = reproduce(out, progress=False)
+    yield out, info
+    shutil.rmtree(out, ignore_errors=True)
+
+
+def test_every_figure_png_svg_csv(results):
+    out, info = results
+    assert info["figures"] == FIGS
+    for f in FIGS:
+        for ext in ("png", "svg", "csv"):
+            p = os.path.join(out, f"{f}.{ext}")
+            assert os.path.getsize(p) > 100, p
+    assert not [n for n in os.listdir(out) if n.startswith(".")]  # no temporary files left
+    page = open(os.path.join(out, "index.html")).read()
+    assert "the paper says" in page and len(info["claims"]) >= 6
+
+
+def test_page_loads_in_headless_chromium(results):
+    out, _ = results
+    chromium = shutil.which("chromium")
+    if chromium is None:
+        pytest.fail("chromium is not installed (scripts/setup.sh installs it)")
+    profile = tempfile.mkdtemp(prefix="ccfm-chromium-")
+    try:
+        cmd = [chromium, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+               "--disable-background-networking", "--disable-component-update", "--disable-sync",
+               f"--user-data-dir={profile}", "--allow-file-access-from-files", "--virtual-time-budget=10000",
+               "--dump-dom", "file://" + os.path.join(out, "index.html")]
+        dom = subprocess.run(cmd, capture_output=True, text=True, timeout=120).stdout
+    finally:
+        shutil.rmtree(profile, ignore_errors=True)
+    assert "<h1>The paper, reproduced and corrected</h1>" in dom
+    assert 'data-images-ok="true"' in dom, dom[-2000:]
+
+
+def test_module_entry_point_runs(tmp_path):
+    r = subprocess.run([sys.executable, "-m", "ccfm", "--help"], capture_output=True, text=True)
+    assert r.returncode == 0 and "reproduce" in r.stdout
