@@ -93,7 +93,8 @@ std::string render(const toml::node& n) {
 }
 
 // Where each field was read, so that a validation error can point at its line.
-void reject_toml_parser_traps(const std::string& text, const std::string& source);
+std::string defuse_toml_parser_trap(std::string text);
+bool holds_defused(const std::string& v);
 
 using Locations = std::map<std::string, std::string>;  // key -> "file:line:col: " ("" for the table)
 
@@ -267,12 +268,8 @@ void apply_override(toml::table& root, const Override& o, ParseContext& ctx) {
   // The value as a TOML value if it is one (number, bool, "string"), else a bare string.
   toml::table parsed;
   try {
-    const std::string doc = "v = " + o.value;
-    reject_toml_parser_traps(doc, "--set");
-    parsed = toml::parse(doc, std::string_view("--set " + o.key));
+    parsed = toml::parse(defuse_toml_parser_trap("v = " + o.value), std::string_view("--set " + o.key));
   } catch (const toml::parse_error&) {
-    parsed = toml::table{{"v", o.value}};
-  } catch (const InputError&) {
     parsed = toml::table{{"v", o.value}};
   }
   t->insert_or_assign(parts.back(), *parsed.get("v"));
@@ -284,6 +281,9 @@ LeaderProfile read_leader(TableReader& r, const fs::path& base_dir) {
     const toml::node* f = r.node("file");
     auto file = f ? f->value_exact<std::string>() : std::nullopt;
     if (!file) throw InputError("leader.file: required (a CSV of time_s,speed_mps) for profile \"table\"");
+    if (holds_defused(*file))
+      throw InputError("leader.file: this build's TOML parser (toml++ 3.3) cannot read some non-ASCII characters "
+                       "in strings; rename the file or use a path without them");
     fs::path p(*file);
     if (p.is_relative()) p = base_dir / p;
     SpeedTable tab = read_speed_table(p);
@@ -339,9 +339,11 @@ SimulationSettings read_simulation(TableReader& r, ParseContext& ctx, std::size_
 
 // toml++ 3.3.0 (Debian 12) reaches __builtin_unreachable() in
 // is_non_ascii_horizontal_whitespace for some code points (U+00A1..U+0499 among
-// them) wherever it tests for whitespace: undefined behaviour found by our fuzzer.
-// Such a character is never valid TOML outside a string or a comment, so a
-// located syntax error for it there is what the parser should have said anyway.
+// them) wherever it tests for whitespace, including the look-ahead over a bare
+// value: undefined behaviour, found by our fuzzer. The parser treats every other
+// non-ASCII character alike, so replacing each such code point by a harmless one
+// of the same UTF-8 length (U+0080 or U+E000) leaves the parse, and every error's
+// line and column, unchanged; only string values can tell, and we check those.
 bool trips_toml_whitespace_bug(char32_t c) {
   if (c < U'\xA0' || c > U'\uFEFF' || c == U'\xA0' || c == U'\u3000' || c == U'\uFEFF') return false;
   const auto child = (static_cast<uint_least64_t>(c) - 0xA0ull) / 0x3FAull;
@@ -349,48 +351,28 @@ bool trips_toml_whitespace_bug(char32_t c) {
   return child != 0x05 && child != 0x07;
 }
 
-void reject_toml_parser_traps(const std::string& text, const std::string& source) {
-  enum class In { Code, Comment, Basic, Literal, MultiBasic, MultiLiteral } in = In::Code;
-  std::size_t line = 1, col = 1;
+std::string defuse_toml_parser_trap(std::string text) {
   for (std::size_t k = 0; k < text.size();) {
     const auto byte = static_cast<unsigned char>(text[k]);
-    auto starts = [&](const char* s3) { return text.compare(k, 3, s3) == 0; };
-    std::size_t len = 1;
-    char32_t cp = byte;
-    if (byte >= 0xC0 && byte < 0xF8) {  // decode one UTF-8 sequence (invalid ones are toml++'s to report)
-      len = byte < 0xE0 ? 2 : byte < 0xF0 ? 3 : 4;
-      cp = byte & (0x7F >> len);
-      for (std::size_t j = 1; j < len && k + j < text.size(); ++j)
-        cp = (cp << 6) | (static_cast<unsigned char>(text[k + j]) & 0x3F);
+    const std::size_t len = byte < 0xC0 ? 1 : byte < 0xE0 ? 2 : byte < 0xF0 ? 3 : 4;
+    if (len == 2 || len == 3) {
+      char32_t cp = byte & (0x7F >> len);
+      bool whole = k + len <= text.size();
+      for (std::size_t j = 1; j < len && whole; ++j) {
+        const auto cont = static_cast<unsigned char>(text[k + j]);
+        whole = (cont & 0xC0) == 0x80;
+        cp = (cp << 6) | (cont & 0x3F);
+      }
+      if (whole && trips_toml_whitespace_bug(cp)) text.replace(k, len, len == 2 ? "\xc2\x80" : "\xee\x80\x80");
     }
-    if ((in == In::Code || in == In::MultiBasic) && trips_toml_whitespace_bug(cp))
-      throw InputError(source + ":" + std::to_string(line) + ":" + std::to_string(col) +
-                       ": TOML syntax error: unexpected non-ASCII character outside a string or comment");
-    switch (in) {
-      case In::Code:
-        if (byte == '#') in = In::Comment;
-        else if (starts("\"\"\"")) in = In::MultiBasic, len = 3;
-        else if (starts("'''")) in = In::MultiLiteral, len = 3;
-        else if (byte == '"') in = In::Basic;
-        else if (byte == '\'') in = In::Literal;
-        break;
-      case In::Comment: if (byte == '\n') in = In::Code; break;
-      case In::Basic:
-        if (byte == '\\') len = 2;
-        else if (byte == '"' || byte == '\n') in = In::Code;
-        break;
-      case In::Literal: if (byte == '\'' || byte == '\n') in = In::Code; break;
-      case In::MultiBasic:
-        if (byte == '\\' && k + 1 < text.size() && text[k + 1] != '\n') len = 2;
-        else if (starts("\"\"\"")) in = In::Code, len = 3;
-        break;
-      case In::MultiLiteral: if (starts("'''")) in = In::Code, len = 3; break;
-    }
-    for (std::size_t j = 0; j < len && k + j < text.size(); ++j)
-      if (text[k + j] == '\n') ++line, col = 0;
-    ++col;
     k += len;
   }
+  return text;
+}
+
+// A string value that held a defused character cannot be given back faithfully.
+bool holds_defused(const std::string& v) {
+  return v.find("\xc2\x80") != std::string::npos || v.find("\xee\x80\x80") != std::string::npos;
 }
 
 }  // namespace
@@ -404,10 +386,9 @@ Override Override::parse(const std::string& text) {
 
 Scenario parse_scenario(const std::string& text, const std::string& source,
                         const std::vector<Override>& overrides, const fs::path& base_dir) {
-  reject_toml_parser_traps(text, source);
   toml::table root;
   try {
-    root = toml::parse(text, source);
+    root = toml::parse(defuse_toml_parser_trap(text), source);
   } catch (const toml::parse_error& e) {
     throw InputError(location(e.source()) + "TOML syntax error: " + std::string(e.description()));
   }
@@ -420,10 +401,14 @@ Scenario parse_scenario(const std::string& text, const std::string& source,
 
   std::vector<Vehicle> followers;
   if (const toml::node* vn = top.node("vehicle")) {
-    const toml::array& arr = *vn->as_array();
-    for (std::size_t j = 0; j < arr.size(); ++j) {
+    // Checked again here: an override may have replaced what expand_counts saw.
+    const toml::array* arr = vn->as_array();
+    if (!arr) throw InputError(ctx.where_of("vehicle") + "vehicle: must be an array of tables ([[vehicle]])");
+    for (std::size_t j = 0; j < arr->size(); ++j) {
       const std::string prefix = "vehicle." + std::to_string(j + 1) + ".";
-      TableReader vr(*arr[j].as_table(), prefix, "[[vehicle]] " + std::to_string(j + 1), ctx,
+      const toml::table* vt = (*arr)[j].as_table();
+      if (!vt) throw InputError(ctx.where_of(prefix.substr(0, prefix.size() - 1)) + prefix.substr(0, prefix.size() - 1) + ": must be a table");
+      TableReader vr(*vt, prefix, "[[vehicle]] " + std::to_string(j + 1), ctx,
                      j < ctx.vehicle_origin.size() ? &ctx.vehicle_origin[j] : nullptr);
       const double a = vr.required_number("alpha"), t = vr.required_number("tau"), b = vr.required_number("headway");
       vr.reject_unknown();

@@ -301,6 +301,27 @@ std::vector<double> discontinuities(const SimContext& c, double T) {
   return all;
 }
 
+// Checks the new row, commits it and shows it to the observer; false when the
+// run must stop (a non-finite row is not shown, a collision row is).
+template <class Stepper>
+bool accept_step(const SimContext& c, Stepper& st, double t, const double* x_prev, double t1, Observer& obs,
+                 SimulationResult& res) {
+  const StopEvent ev = c.check(t, x_prev, t1, st.new_x(), st.new_u(), st.new_a());
+  if (ev.cause == StopCause::NonFinite) {
+    res.stop = ev;
+    return false;
+  }
+  st.commit(t1);
+  obs.step(st.last_step());
+  ++res.steps;
+  res.final_time = t1;
+  if (ev.cause != StopCause::Completed) {
+    res.stop = ev;
+    return false;
+  }
+  return true;
+}
+
 }  // namespace
 
 SimulationResult run_rk4(const SimContext& c, Observer& obs) {
@@ -317,21 +338,9 @@ SimulationResult run_rk4(const SimContext& c, Observer& obs) {
     const double t = static_cast<double>(k) * sim.step;
     const double t1 = std::min(static_cast<double>(k + 1) * sim.step, sim.duration);
     const History& h = st.history();
-    const std::size_t L = h.size() - 1;
+    const double* x_prev = h.x(h.size() - 1);
     st.attempt(t, t1 - t, 0.0);
-    const StopEvent ev = c.check(t, h.x(L), t1, st.new_x(), st.new_u(), st.new_a());
-    if (ev.cause == StopCause::NonFinite) {
-      res.stop = ev;
-      break;
-    }
-    st.commit(t1);
-    obs.step(st.last_step());
-    ++res.steps;
-    res.final_time = t1;
-    if (ev.cause != StopCause::Completed) {
-      res.stop = ev;
-      break;
-    }
+    if (!accept_step(c, st, t, x_prev, t1, obs, res)) break;
   }
   res.history_rows = st.history().peak_size();
   st.final_state(res);
@@ -367,7 +376,7 @@ SimulationResult run_adaptive(const SimContext& c, Observer& obs) {
       break;
     }
     const History& hist = st.history();
-    const std::size_t L = hist.size() - 1;
+    const double* x_prev = hist.x(hist.size() - 1);
     const double err = st.attempt(t, h, tol);
     const double factor = err > 0 ? 0.9 * std::pow(err, -0.2) : 5.0;
     if (!(err <= 1.0)) {
@@ -375,19 +384,8 @@ SimulationResult run_adaptive(const SimContext& c, Observer& obs) {
       h *= std::clamp(std::isfinite(factor) ? factor : 0.2, 0.2, 1.0);
       continue;
     }
-    const StopEvent ev = c.check(t, hist.x(L), t1, st.new_x(), st.new_u(), st.new_a());
-    if (ev.cause == StopCause::NonFinite) {
-      res.stop = ev;
-      break;
-    }
-    st.commit(t1);
-    obs.step(st.last_step());
-    ++res.steps;
-    res.final_time = t = t1;
-    if (ev.cause != StopCause::Completed) {
-      res.stop = ev;
-      break;
-    }
+    if (!accept_step(c, st, t, x_prev, t1, obs, res)) break;
+    t = t1;
     h *= std::clamp(factor, 0.2, 5.0);
   }
   res.history_rows = st.history().peak_size();

@@ -112,8 +112,10 @@ TEST(Scenario, SyntaxErrorsHaveLineAndColumn) {
 
 TEST(Scenario, NonAsciiOutsideStringsIsASyntaxErrorNotUndefinedBehaviour) {
   // Found by the fuzzer: toml++ 3.3.0 reaches __builtin_unreachable() on these.
-  EXPECT_EQ(error_of("m\xcf\xa0 "), "s.toml:1:2: TOML syntax error: unexpected non-ASCII character outside a string or comment");
-  EXPECT_NE(error_of("m = 2\nl = \xc3\xa9\n").find("s.toml:2:5: TOML syntax error"), std::string::npos);
+  EXPECT_EQ(error_of("m\xcf\xa0 ").rfind("s.toml:1:2: TOML syntax error", 0), 0u) << error_of("m\xcf\xa0 ");
+  EXPECT_EQ(error_of("m = 2\nl = \xc3\xa9\n").rfind("s.toml:2:5: TOML syntax error", 0), 0u);
+  // The look-ahead over a bare value, past quotes (the fuzzer's second find).
+  EXPECT_EQ(error_of("spee=1''[ea\"0\x1d\xc9\xa4e[\x16").rfind("s.toml:1:", 0), 0u);
   // In strings and comments they are fine.
   EXPECT_NE(error_of("# caf\xc3\xa9\n" + kMinimal + "[simulation]\nmethod = \"\xc3\xa9\"\n").find("must be one of"),
             std::string::npos);
@@ -131,4 +133,6 @@ TEST(Scenario, MissingPiecesAndFiles) {
   EXPECT_NE(bad_csv.find("leader_bad.csv:3: expected two numbers"), std::string::npos) << bad_csv;
   EXPECT_NE(error_of(kMinimal, {{"vehicle.2.tau", "1"}}).find("index 2 must be in [1, 1]"), std::string::npos);
   EXPECT_THROW(Override::parse("novalue"), InputError);
+  // Found by the fuzzer: an override that replaces the vehicle array.
+  EXPECT_NE(error_of(kMinimal, {{"vehicle", "3"}}).find("vehicle: must be an array of tables"), std::string::npos);
 }
