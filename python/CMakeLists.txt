@@ -5,7 +5,7 @@ find_package(Python COMPONENTS Interpreter Development.Module REQUIRED)
 find_package(pybind11 CONFIG REQUIRED)
 set(CCFM_PYTHON_DIR ${CMAKE_BINARY_DIR}/python CACHE INTERNAL "")
 
-pybind11_add_module(_ccfm _ccfm.cpp)
+pybind11_add_module(_ccfm NO_EXTRAS _ccfm.cpp)  # NO_EXTRAS: no LTO (its serial-LTRANS notice is noise)
 target_link_libraries(_ccfm PRIVATE ccfm::ccfm)
 set_target_properties(_ccfm PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CCFM_PYTHON_DIR}/ccfm)
 

@@ -84,10 +84,9 @@ LeaderProfile::LeaderProfile(Kind kind) : kind_(std::move(kind)) {
                  },
              },
              kind_);
-  if (auto* tab = std::get_if<SpeedTable>(&kind_)) {
+  if (std::holds_alternative<SpeedTable>(kind_)) {  // anchor the table's positions at x0(0) = 0
     const double x_at_0 = position(0.0);
     for (double& x : table_position_) x -= x_at_0;
-    (void)tab;
   }
 }
 

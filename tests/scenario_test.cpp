@@ -115,7 +115,7 @@ TEST(Scenario, NonAsciiOutsideStringsIsASyntaxErrorNotUndefinedBehaviour) {
   EXPECT_EQ(error_of("m\xcf\xa0 ").rfind("s.toml:1:2: TOML syntax error", 0), 0u) << error_of("m\xcf\xa0 ");
   EXPECT_EQ(error_of("m = 2\nl = \xc3\xa9\n").rfind("s.toml:2:5: TOML syntax error", 0), 0u);
   // The look-ahead over a bare value, past quotes (the fuzzer's second find).
-  EXPECT_EQ(error_of("spee=1''[ea\"0\x1d\xc9\xa4e[\x16").rfind("s.toml:1:", 0), 0u);
+  EXPECT_EQ(error_of("spee=1''[ea\"0\x1d\xc9\xa4" "e[\x16").rfind("s.toml:1:", 0), 0u);
   // In strings and comments they are fine.
   EXPECT_NE(error_of("# caf\xc3\xa9\n" + kMinimal + "[simulation]\nmethod = \"\xc3\xa9\"\n").find("must be one of"),
             std::string::npos);
