@@ -10,13 +10,22 @@ namespace ccfm {
 History::History(std::size_t columns, bool corrections, std::size_t initial_rows)
     : cols_(columns), corrections_(corrections), cap_(std::max<std::size_t>(initial_rows, 4)) {
   t_.resize(cap_);
-  x_.resize(cap_ * cols_);
-  u_.resize(cap_ * cols_);
-  a_.resize(cap_ * cols_);
-  if (corrections_) {
-    cx_.resize(cap_ * cols_);
-    cu_.resize(cap_ * cols_);
-  }
+  for (auto* v : {&x_, &u_, &a_}) v->resize(cap_ * cols_);
+  // Either the dense-output corrections or the midpoints, never both.
+  auto& extra1 = corrections_ ? cx_ : xm_;
+  auto& extra2 = corrections_ ? cu_ : um_;
+  extra1.resize(cap_ * cols_);
+  extra2.resize(cap_ * cols_);
+}
+
+History::Base History::base() const {
+  return {x_.data(),
+          u_.data(),
+          a_.data(),
+          corrections_ ? cx_.data() : nullptr,
+          corrections_ ? cu_.data() : nullptr,
+          corrections_ ? nullptr : xm_.data(),
+          corrections_ ? nullptr : um_.data()};
 }
 
 void History::grow() {
@@ -25,6 +34,18 @@ void History::grow() {
     bigger.push(time(k), x(k), u(k), a(k), corrections_ ? cx(k) : nullptr, corrections_ ? cu(k) : nullptr);
   bigger.peak_ = peak_;
   *this = std::move(bigger);
+}
+
+void History::store_midpoint() {
+  if (corrections_ || size_ < 2) return;
+  const double dt = time(size_ - 1) - time(size_ - 2);
+  const std::size_t p0 = phys(size_ - 2) * cols_, p1 = phys(size_ - 1) * cols_;
+  // Cubic Hermite at theta = 1/2: weights 1/2, dt/8, 1/2, -dt/8.
+  const double w = dt / 8.0;
+  for (std::size_t i = 0; i < cols_; ++i) {
+    xm_[p1 + i] = 0.5 * (x_[p0 + i] + x_[p1 + i]) + w * (u_[p0 + i] - u_[p1 + i]);
+    um_[p1 + i] = 0.5 * (u_[p0 + i] + u_[p1 + i]) + w * (a_[p0 + i] - a_[p1 + i]);
+  }
 }
 
 void History::push(double t, const double* x, const double* u, const double* a, const double* cx,
@@ -44,6 +65,7 @@ void History::push(double t, const double* x, const double* u, const double* a, 
   }
   ++size_;
   peak_ = std::max(peak_, size_);
+  store_midpoint();
 }
 
 History::Slot History::next_slot() {
@@ -57,6 +79,7 @@ void History::push_next(double t) {
   t_[phys(size_)] = t;
   ++size_;
   peak_ = std::max(peak_, size_);
+  store_midpoint();
 }
 
 void History::drop_before(double t_min) {
@@ -76,19 +99,18 @@ History::Span History::locate(double s) const {
   }
   std::size_t r = lo;
   if (r + 1 >= size_) r = size_ - 2;  // s at the newest row: use the last interval at theta = 1
-  const double t0 = time(r), dt = time(r + 1) - t0;
-  // Within a few ulps of a row: read it (the common case for a fixed step that divides tau).
+  const double t0 = time(r), t1 = time(r + 1), dt = t1 - t0;
+  // Within a few ulps of a row or of a midpoint: read it (the common case for a fixed step that divides tau).
   const double tol = 8 * std::numeric_limits<double>::epsilon() * std::max(1.0, std::abs(s));
-  if (std::abs(s - t0) <= tol || std::abs(s - time(r + 1)) <= tol) {
-    const std::size_t k = phys(std::abs(s - t0) <= tol ? r : r + 1) * cols_;
-    return Span{k, k, 1.0, 0.0, 0.0, 0.0, 0.0, true};
-  }
+  const std::size_t off0 = phys(r) * cols_, off1 = phys(r + 1) * cols_;
+  if (std::abs(s - t0) <= tol) return Span{off0, off0, 1, 0, 0, 0, 0, Span::At::Row};
+  if (std::abs(s - t1) <= tol) return Span{off1, off1, 1, 0, 0, 0, 0, Span::At::Row};
+  if (!corrections_ && dt > 0 && std::abs(s - 0.5 * (t0 + t1)) <= tol)
+    return Span{off0, off1, 0.5, dt / 8, 0.5, -dt / 8, 0, Span::At::Midpoint};
   const double th = dt > 0 ? std::clamp((s - t0) / dt, 0.0, 1.0) : 0.0;
   const double om = 1.0 - th;
-  Span sp{phys(r) * cols_, phys(r + 1) * cols_,
-          (1 + 2 * th) * om * om, th * om * om * dt, th * th * (3 - 2 * th), th * th * (th - 1) * dt,
-          corrections_ ? th * th * om * om : 0.0, false};
-  return sp;
+  return Span{off0, off1, (1 + 2 * th) * om * om, th * om * om * dt, th * th * (3 - 2 * th), th * th * (th - 1) * dt,
+              corrections_ ? th * th * om * om : 0.0, Span::At::Between};
 }
 
 }  // namespace ccfm

@@ -96,12 +96,14 @@ std::string render(const toml::node& n) {
 std::string defuse_toml_parser_trap(std::string text);
 bool holds_defused(const std::string& v);
 
-using Locations = std::map<std::string, std::string>;  // key -> "file:line:col: " ("" for the table)
 
 struct ParseContext {
   std::map<std::string, std::string> where;
   std::set<std::string> overridden;          // full keys set by --set
-  std::vector<Locations> vehicle_origin;     // per expanded vehicle: where its table was written
+  // Follower j is read from vehicle_src[j]: its [[vehicle]] table as written
+  // (vehicle_orig[j], shared by the `count` repeats) or a copy made by --set vehicle.K....
+  std::vector<const toml::table*> vehicle_src, vehicle_orig;
+  std::map<std::size_t, toml::table> vehicle_copies;
   std::string where_of(const std::string& field) const {
     auto it = where.find(field);
     return it == where.end() ? "" : it->second;
@@ -116,7 +118,7 @@ struct ParseContext {
 class TableReader {
  public:
   TableReader(const toml::table& t, std::string prefix, std::string what, ParseContext& ctx,
-              const Locations* origin = nullptr)
+              const toml::table* origin = nullptr)
       : t_(t), prefix_(std::move(prefix)), what_(std::move(what)), ctx_(ctx), origin_(origin) {}
 
   const toml::node* node(const std::string& key) {
@@ -178,39 +180,38 @@ class TableReader {
 
  private:
   // A value's location: "--set: " if overridden, else its place in the file
-  // (looked up in `origin_` when `count` expansion copied the table).
+  // (looked up in `origin_` when --set copied the table: copies drop their source).
   std::string where(const std::string& key, const toml::node& n) const {
     if (ctx_.overridden.count(prefix_ + key)) return "--set: ";
     if (n.source().begin.line > 0) return location(n.source());
-    if (origin_) {
-      auto it = origin_->find(key);
-      if (it != origin_->end()) return it->second;
-    }
+    if (origin_)
+      if (const toml::node* o = origin_->get(key)) return location(o->source());
     return "";
   }
   std::string table_where() const {
     if (t_.source().begin.line > 0) return location(t_.source());
-    if (origin_ && origin_->count("")) return origin_->at("");
+    if (origin_) return location(origin_->source());
     return "";
   }
 
   const toml::table& t_;
   std::string prefix_, what_;
   ParseContext& ctx_;
-  const Locations* origin_;
+  const toml::table* origin_;
   std::set<std::string> allowed_;
 };
 
-// [[vehicle]] tables with `count = n` become n tables, so that --set can
-// address vehicle.K for the K-th follower.
-// (Copies of toml++ nodes drop their source location, so each copy's origin is kept in ctx.)
+// [[vehicle]] tables with `count = n` stand for n followers; each is read from
+// the same table (copied only if --set addresses it), so that a platoon of a
+// million followers costs a million small values, not a million tables.
+constexpr int64_t kMaxFollowers = 1'000'000;
+
 void expand_counts(toml::table& root, ParseContext& ctx) {
   toml::node* n = root.get("vehicle");
   if (!n) return;
   toml::array* arr = n->as_array();
   if (!arr)
     throw InputError(location(n->source()) + "vehicle: must be an array of tables ([[vehicle]])");
-  toml::array expanded;
   for (std::size_t j = 0; j < arr->size(); ++j) {
     toml::table* t = (*arr)[j].as_table();
     if (!t)
@@ -219,32 +220,38 @@ void expand_counts(toml::table& root, ParseContext& ctx) {
     int64_t count = 1;
     if (const toml::node* c = t->get("count")) {
       auto v = c->value_exact<int64_t>();
-      if (!v || *v < 1 || *v > 10'000'000)
-        throw InputError(location(c->source()) + "vehicle." + std::to_string(j + 1) + ".count = " +
-                         render(*c) + ": must be an integer in [1, 10000000]");
+      const auto room = kMaxFollowers - static_cast<int64_t>(ctx.vehicle_src.size());
+      if (!v || *v < 1 || *v > room)
+        throw InputError(location(c->source()) + "vehicle." + std::to_string(j + 1) + ".count = " + render(*c) +
+                         ": must be an integer in [1, " + std::to_string(room) + "] (at most " +
+                         std::to_string(kMaxFollowers) + " followers in all)");
       count = *v;
     }
-    Locations origin{{"", location(t->source())}};
-    for (auto&& [k, v] : *t) origin[std::string(k.str())] = location(v.source());
     t->erase("count");
-    for (int64_t r = 0; r < count; ++r) {
-      ctx.vehicle_origin.push_back(origin);
-      expanded.push_back(*t);
-    }
+    if (static_cast<int64_t>(ctx.vehicle_src.size()) + count > kMaxFollowers)
+      throw InputError(location(t->source()) + "vehicle: at most " + std::to_string(kMaxFollowers) +
+                       " followers in all");
+    ctx.vehicle_src.insert(ctx.vehicle_src.end(), static_cast<std::size_t>(count), t);
+    ctx.vehicle_orig.insert(ctx.vehicle_orig.end(), static_cast<std::size_t>(count), t);
   }
-  root.insert_or_assign("vehicle", std::move(expanded));
 }
 
-toml::node* override_parent(toml::table& root, const std::vector<std::string>& parts, const std::string& key) {
-  toml::node* cur = &root;
-  for (std::size_t j = 0; j + 1 < parts.size(); ++j) {
+std::size_t override_index(const std::string& p, std::size_t size, const std::string& key) {
+  std::size_t idx = 0;
+  auto [ptr, ec] = std::from_chars(p.data(), p.data() + p.size(), idx);
+  if (ec != std::errc() || ptr != p.data() + p.size() || idx < 1 || idx > size)
+    throw InputError("--set " + key + ": index " + p + " must be in [1, " + std::to_string(size) + "]");
+  return idx;
+}
+
+// The table that holds the last part of parts[from..], creating tables on the way.
+toml::table& override_parent(toml::table& start, const std::vector<std::string>& parts, std::size_t from,
+                             const std::string& key) {
+  toml::node* cur = &start;
+  for (std::size_t j = from; j + 1 < parts.size(); ++j) {
     const std::string& p = parts[j];
     if (toml::array* arr = cur->as_array()) {
-      std::size_t idx = 0;
-      auto [ptr, ec] = std::from_chars(p.data(), p.data() + p.size(), idx);
-      if (ec != std::errc() || ptr != p.data() + p.size() || idx < 1 || idx > arr->size())
-        throw InputError("--set " + key + ": index " + p + " must be in [1, " + std::to_string(arr->size()) + "]");
-      cur = arr->get(idx - 1);
+      cur = arr->get(override_index(p, arr->size(), key) - 1);
     } else if (toml::table* t = cur->as_table()) {
       if (!t->get(p)) t->insert(p, toml::table{});
       cur = t->get(p);
@@ -252,7 +259,9 @@ toml::node* override_parent(toml::table& root, const std::vector<std::string>& p
       throw InputError("--set " + key + ": '" + p + "' is not a table");
     }
   }
-  return cur;
+  toml::table* t = cur->as_table();
+  if (!t) throw InputError("--set " + key + ": the parent of '" + parts.back() + "' is not a table");
+  return *t;
 }
 
 void apply_override(toml::table& root, const Override& o, ParseContext& ctx) {
@@ -262,9 +271,19 @@ void apply_override(toml::table& root, const Override& o, ParseContext& ctx) {
   for (std::string p; std::getline(ss, p, '.');) parts.push_back(p);
   if (parts.empty() || std::any_of(parts.begin(), parts.end(), [](auto& p) { return p.empty(); }))
     throw InputError("--set " + o.key + ": malformed key (use dotted names like vehicle.3.tau)");
-  toml::node* parent = override_parent(root, parts, o.key);
-  toml::table* t = parent->as_table();
-  if (!t) throw InputError("--set " + o.key + ": the parent of '" + parts.back() + "' is not a table");
+  toml::table* t = nullptr;
+  if (parts[0] == "vehicle") {
+    // vehicle.K.key: the K-th follower (after `count` expansion), in its own copy.
+    if (parts.size() < 3)
+      throw InputError("--set " + o.key + ": address one vehicle's key, like vehicle.3.tau");
+    const std::size_t k = override_index(parts[1], ctx.vehicle_src.size(), o.key) - 1;
+    auto [it, fresh] = ctx.vehicle_copies.try_emplace(k);
+    if (fresh) it->second = *ctx.vehicle_src[k];
+    ctx.vehicle_src[k] = &it->second;
+    t = &override_parent(it->second, parts, 2, o.key);
+  } else {
+    t = &override_parent(root, parts, 0, o.key);
+  }
   // The value as a TOML value if it is one (number, bool, "string"), else a bare string.
   toml::table parsed;
   try {
@@ -400,22 +419,23 @@ Scenario parse_scenario(const std::string& text, const std::string& source,
   const double m = top.number("m", 2.0), l = top.number("l", 1.0), kappa = top.number("kappa", 1.0);
 
   std::vector<Vehicle> followers;
-  if (const toml::node* vn = top.node("vehicle")) {
-    // Checked again here: an override may have replaced what expand_counts saw.
-    const toml::array* arr = vn->as_array();
-    if (!arr) throw InputError(ctx.where_of("vehicle") + "vehicle: must be an array of tables ([[vehicle]])");
-    for (std::size_t j = 0; j < arr->size(); ++j) {
-      const std::string prefix = "vehicle." + std::to_string(j + 1) + ".";
-      const toml::table* vt = (*arr)[j].as_table();
-      if (!vt) throw InputError(ctx.where_of(prefix.substr(0, prefix.size() - 1)) + prefix.substr(0, prefix.size() - 1) + ": must be a table");
-      TableReader vr(*vt, prefix, "[[vehicle]] " + std::to_string(j + 1), ctx,
-                     j < ctx.vehicle_origin.size() ? &ctx.vehicle_origin[j] : nullptr);
-      const double a = vr.required_number("alpha"), t = vr.required_number("tau"), b = vr.required_number("headway");
-      vr.reject_unknown();
-      try {
-        followers.emplace_back(a, t, b);
-      } catch (const ValidationError& e) { ctx.fail(e.under(prefix)); }
+  top.node("vehicle");  // read through ctx.vehicle_src
+  followers.reserve(ctx.vehicle_src.size());
+  const toml::table* last = nullptr;
+  for (std::size_t j = 0; j < ctx.vehicle_src.size(); ++j) {
+    const toml::table* vt = ctx.vehicle_src[j];
+    if (vt == last) {  // a `count` repeat: the same validated vehicle
+      followers.push_back(followers.back());
+      continue;
     }
+    const std::string prefix = "vehicle." + std::to_string(j + 1) + ".";
+    TableReader vr(*vt, prefix, "[[vehicle]] " + std::to_string(j + 1), ctx, ctx.vehicle_orig[j]);
+    const double a = vr.required_number("alpha"), t = vr.required_number("tau"), b = vr.required_number("headway");
+    vr.reject_unknown();
+    try {
+      followers.emplace_back(a, t, b);
+    } catch (const ValidationError& e) { ctx.fail(e.under(prefix)); }
+    last = vt;
   }
   const toml::table* lt = top.subtable("leader");
   if (!lt) throw InputError(source + ": missing [leader] table (with at least `speed`)");

@@ -134,5 +134,15 @@ TEST(Scenario, MissingPiecesAndFiles) {
   EXPECT_NE(error_of(kMinimal, {{"vehicle.2.tau", "1"}}).find("index 2 must be in [1, 1]"), std::string::npos);
   EXPECT_THROW(Override::parse("novalue"), InputError);
   // Found by the fuzzer: an override that replaces the vehicle array.
-  EXPECT_NE(error_of(kMinimal, {{"vehicle", "3"}}).find("vehicle: must be an array of tables"), std::string::npos);
+  EXPECT_NE(error_of(kMinimal, {{"vehicle", "3"}}).find("address one vehicle's key"), std::string::npos);
+  EXPECT_NE(error_of(kMinimal, {{"vehicle.1", "3"}}).find("address one vehicle's key"), std::string::npos);
+  // A million followers at most (and parsed without a table per follower).
+  EXPECT_NE(error_of("[leader]\nspeed = 10.0\n[[vehicle]]\ncount = 1000001\nalpha = 1\ntau = 1\nheadway = 1\n")
+                .find("at most 1000000 followers"),
+            std::string::npos);
+  const Scenario big = parse_scenario("[leader]\nspeed = 10.0\n[[vehicle]]\ncount = 1000000\nalpha = 1\ntau = 1\n"
+                                      "headway = 1\n", "s.toml", {{"vehicle.999999.tau", "2"}});
+  EXPECT_EQ(big.platoon.size(), 1000000u);
+  EXPECT_EQ(big.platoon.follower(999999).tau, 2.0);
+  EXPECT_EQ(big.platoon.follower(1000000).tau, 1.0);
 }

@@ -11,6 +11,8 @@ class History {
  public:
   /// With `corrections`, each row also holds the 4th-order terms of a
   /// Runge-Kutta continuous extension over the interval that ends at it.
+  /// Without, each row holds the cubic Hermite midpoint of that interval:
+  /// a fixed step that divides tau looks up only rows and midpoints.
   explicit History(std::size_t columns, bool corrections = false, std::size_t initial_rows = 16);
 
   /// Appends a row; times must not decrease (a repeated time marks a
@@ -38,27 +40,28 @@ class History {
   bool has_corrections() const noexcept { return corrections_; }
 
   /// The storage's base addresses (valid until the next push or next_slot).
-  struct Base { const double *x, *u, *a, *cx, *cu; };
-  Base base() const {
-    return {x_.data(), u_.data(), a_.data(), corrections_ ? cx_.data() : nullptr, corrections_ ? cu_.data() : nullptr};
-  }
+  struct Base { const double *x, *u, *a, *cx, *cu, *xm, *um; };
+  Base base() const;
 
   /// Cubic Hermite weights for a lookup at time s between two stored rows,
   /// plus theta^2 (1 - theta)^2 on the corrections when the history has them.
   /// Rows are held as offsets into the storage, so a Span is small enough to
   /// stay in registers in the per-vehicle loops.
   struct Span {
+    enum class At : unsigned char { Between, Row, Midpoint };
     std::size_t lo, hi;         // element offsets of the two rows
     double w00, w10, w01, w11;  // value weights; w10 and w11 include the row spacing
     double wc;                  // correction weight (0 without corrections)
-    bool on_row;                // s is a stored row's time: values are plain loads at lo
+    At at;                      // Row: plain loads at lo; Midpoint: the stored midpoint at hi
     double x(const Base& b, std::size_t i) const {
-      if (on_row) return b.x[lo + i];
+      if (at == At::Row) return b.x[lo + i];
+      if (at == At::Midpoint) return b.xm[hi + i];
       const double v = w00 * b.x[lo + i] + w10 * b.u[lo + i] + w01 * b.x[hi + i] + w11 * b.u[hi + i];
       return wc != 0.0 ? v + wc * b.cx[hi + i] : v;
     }
     double u(const Base& b, std::size_t i) const {
-      if (on_row) return b.u[lo + i];
+      if (at == At::Row) return b.u[lo + i];
+      if (at == At::Midpoint) return b.um[hi + i];
       const double v = w00 * b.u[lo + i] + w10 * b.a[lo + i] + w01 * b.u[hi + i] + w11 * b.a[hi + i];
       return wc != 0.0 ? v + wc * b.cu[hi + i] : v;
     }
@@ -69,11 +72,12 @@ class History {
  private:
   std::size_t phys(std::size_t k) const { return (head_ + k) % cap_; }
   void grow();
+  void store_midpoint();  // of the interval ending at the newest row
 
   std::size_t cols_;
   bool corrections_;
   std::size_t cap_, head_ = 0, size_ = 0, peak_ = 0;
-  std::vector<double> t_, x_, u_, a_, cx_, cu_;
+  std::vector<double> t_, x_, u_, a_, cx_, cu_, xm_, um_;
 };
 
 }  // namespace ccfm

@@ -26,7 +26,7 @@ cli_test(syntax_error 2 "syntax.toml:2:[0-9]+: TOML syntax error" analyze ${BAD}
 cli_test(unknown_key 2 "unknown_key.toml:7:[0-9]+: vehicle.1.sensitivity: unknown key" analyze ${BAD}/unknown_key.toml)
 cli_test(negative_speed 2 "negative_speed.toml:2:9: leader.speed = -10: must be > 0" analyze ${BAD}/negative_speed.toml)
 cli_test(nan_tau 2 "vehicle.1.tau = nan: must be finite and >= 0" analyze ${BAD}/nan_tau.toml)
-cli_test(zero_count 2 "vehicle.1.count = 0: must be an integer" analyze ${BAD}/zero_count.toml)
+cli_test(zero_count 2 "zero_count.toml:4:9: vehicle.1.count = 0: must be an integer in \\[1, 1000000\\]" analyze ${BAD}/zero_count.toml)
 cli_test(bad_profile 2 "leader.profile = \"linear\": must be one of" analyze ${BAD}/bad_profile.toml)
 cli_test(no_vehicle 2 "at least one follower" analyze ${BAD}/no_vehicle.toml)
 cli_test(binary 2 "binary.toml:1:1: TOML syntax error" analyze ${BAD}/binary.toml)
