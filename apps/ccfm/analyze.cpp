@@ -31,7 +31,7 @@ void print_table(const Scenario& s, const PlatoonLinear& r) {
   }
   std::cout << fmt::format(
       "\nThresholds on kappa*beta*tau: non-oscillatory <= 1/e = 0.3679, string stable <= 1/2, locally stable < pi/2 = 1.5708.\n");
-  std::cout << fmt::format("Platoon: critical vehicle {} (first to lose stability), slowest vehicle {}, convergence rate {:.4g} 1/s.\n",
+  std::cout << fmt::format("Platoon: critical vehicle {} (first to lose stability), slowest vehicle {}, convergence rate {:.4f} 1/s.\n",
                            r.critical_vehicle, r.slowest_vehicle, r.convergence_rate);
   auto yes = [](bool b) { return b ? "yes" : "no"; };
   std::cout << fmt::format("         locally stable: {}; non-oscillatory: {}; string stable: {}.\n", yes(r.locally_stable),
