@@ -40,7 +40,8 @@ def plot_stability_chart(d: dict, fig):
         ax.set_ylim(1e-2 if panel == "neg" else 1.0, 1e2 if panel == "neg" else 30)
         ax.set_xlabel("m (speed exponent)")
         ax.set_ylabel("leader speed U (m/s)")
-        ax.set_title(f"{title}: stable {'below' if stable_below else 'above'} the curve, b = {d['b']:g} m, c = 1")
+        ax.set_title(f"{title}: stable {'below' if stable_below else 'above'} each curve\n(b = {d['b']:g} m, c = 1)",
+                     fontsize=9)
         ax.legend(fontsize=8)
 
 
