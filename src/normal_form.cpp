@@ -123,8 +123,8 @@ HopfNormalForm hopf_normal_form(const DdeForms& forms, double omega, std::size_t
   const Eigen::VectorXcd b11 = forms.B(phi, phibar);
   const Eigen::MatrixXcd D0 = forms.characteristic_matrix(0.0);
   std::vector<Eigen::Index> keep;
-  for (std::size_t s = 0; s < forms.system().n; ++s)
-    if (std::find(continuum.begin(), continuum.end(), s) == continuum.end()) keep.push_back(static_cast<Eigen::Index>(s));
+  for (std::size_t st = 0; st < forms.system().n; ++st)
+    if (std::find(continuum.begin(), continuum.end(), st) == continuum.end()) keep.push_back(static_cast<Eigen::Index>(st));
   const auto k = static_cast<Eigen::Index>(keep.size());
   Eigen::MatrixXcd D0r(k, k);
   Eigen::VectorXcd br(k);

@@ -164,7 +164,7 @@ TEST(BoundarySimulation, LyapunovFunctionBalance) {
   // The numerical trajectory satisfies the balance up to the integrator's accumulated
   // local error (O(h^4)): 3e-4 relative at tau/16, 1e-9 at tau/64 (measured); tau/64 and 1e-7 here.
   const Scenario s = follower(2, 1, 0.7, 20, 400, 64, 10);
-  const double kappa = 1.01, tau = s.platoon.follower(1).tau, U = 10, b = 20;
+  const double kappa = 1.01, tau = s.platoon.follower(1).tau, U = 10;
   const Scenario run = bifurcation_scenario(s, 1, -0.05, false);
   const Scenario at{run.platoon.with_kappa(kappa), run.leader, run.simulation, run.source};
   test::Trace tr(2);

@@ -69,8 +69,6 @@ struct VehicleLinear {
   std::optional<double> peak_gain;         // sup_w |H(jw)|, none unless locally stable
   std::optional<double> peak_frequency;    // argmax, rad/s (0 when the sup is the w -> 0 limit)
   std::optional<double> leader_amplification;  // sup_w prod_{j<=i} |H_j(jw)|
-
-  DelayLoop loop(double tau) const { return {gain, tau}; }
 };
 
 struct PlatoonLinear {
