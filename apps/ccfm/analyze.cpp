@@ -46,21 +46,9 @@ void print_table(const Scenario& s, const PlatoonLinear& r) {
 }  // namespace
 
 void register_analyze(CLI::App& app, int& exit_code) {
-  auto* cmd = app.add_subcommand("analyze", "Linear stability, oscillation, convergence rate and string stability per vehicle");
-  auto args = std::make_shared<ScenarioArgs>();
-  auto json = std::make_shared<bool>(false);
-  args->add_to(*cmd);
-  cmd->add_flag("--json", *json, "Print the results as JSON");
-  cmd->callback([args, json, &exit_code] {
-    const Scenario s = args->load();
-    const PlatoonLinear r = analyze_linear(s.platoon, s.leader.final_speed());
-    if (*json) {
-      std::cout << linear_json(r).dump(2) << "\n";
-    } else {
-      print_table(s, r);
-    }
-    exit_code = kOk;
-  });
+  add_report_command(
+      app, "analyze", "Linear stability, oscillation, convergence rate and string stability per vehicle", exit_code,
+      [](const Scenario& s) { return analyze_linear(s.platoon, s.leader.final_speed()); }, linear_json, print_table);
 }
 
 }  // namespace ccfm::cli

@@ -2,6 +2,8 @@
 // Pieces every subcommand shares: the scenario argument with --set, JSON
 // helpers, and the exit codes.
 #include <complex>
+#include <iostream>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -31,5 +33,24 @@ struct ScenarioArgs {
   Scenario load() const;
 };
 
+
+/// A subcommand `NAME [SCENARIO] [--set ...] [--json]` that computes one result
+/// from the scenario and prints it as JSON (`to_json`) or for people (`print`).
+template <class Compute, class ToJson, class Print>
+void add_report_command(CLI::App& app, const std::string& name, const std::string& help, int& exit_code,
+                        Compute compute, ToJson to_json_doc, Print print) {
+  auto* cmd = app.add_subcommand(name, help);
+  auto args = std::make_shared<ScenarioArgs>();
+  auto json = std::make_shared<bool>(false);
+  args->add_to(*cmd);
+  cmd->add_flag("--json", *json, "Print the results as JSON");
+  cmd->callback([args, json, &exit_code, compute, to_json_doc, print] {
+    const Scenario s = args->load();
+    const auto r = compute(s);
+    if (*json) std::cout << to_json_doc(r).dump(2) << "\n";
+    else print(s, r);
+    exit_code = kOk;
+  });
+}
 
 }  // namespace ccfm::cli

@@ -49,19 +49,10 @@ std::string opt_csv(std::optional<double> x) { return x ? fmt::format("{:.10g}",
 }  // namespace
 
 void register_hopf(CLI::App& app, int& exit_code) {
-  auto* cmd = app.add_subcommand("hopf", "The nonlinear analysis at the stability boundary (Hopf normal form on the "
-                                         "continuum of equilibria)");
-  auto args = std::make_shared<ScenarioArgs>();
-  auto json = std::make_shared<bool>(false);
-  args->add_to(*cmd);
-  cmd->add_flag("--json", *json, "Print the results as JSON");
-  cmd->callback([args, json, &exit_code] {
-    const Scenario s = args->load();
-    const BoundaryAnalysis r = analyze_boundary(s.platoon, s.leader.final_speed());
-    if (*json) std::cout << boundary_json(r).dump(2) << "\n";
-    else print_report(s, r);
-    exit_code = kOk;
-  });
+  add_report_command(
+      app, "hopf", "The nonlinear analysis at the stability boundary (Hopf normal form on the continuum of equilibria)",
+      exit_code, [](const Scenario& s) { return analyze_boundary(s.platoon, s.leader.final_speed()); }, boundary_json,
+      print_report);
 }
 
 void register_bifurcation(CLI::App& app, int& exit_code) {
