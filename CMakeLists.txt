@@ -47,8 +47,10 @@ add_library(ccfm
   src/string_stability.cpp
   src/design.cpp
   src/scenario.cpp
+  src/speed_table.cpp
   src/history.cpp
   src/simulate.cpp
+  src/resources.cpp
   src/stepper_rk.cpp
   src/stepper_euler.cpp
   src/metrics.cpp

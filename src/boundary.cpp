@@ -3,9 +3,11 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <limits>
 #include <stdexcept>
 
-#include "ccfm/linear.hpp"
+#include "ccfm/error.hpp"
+
 #include "ccfm/model.hpp"
 
 namespace ccfm {
@@ -109,15 +111,65 @@ DdeSystem platoon_system(const Platoon& p, double kappa, double U) {
   return s;
 }
 
+namespace {
+// Every follower with a delay whose kappa_cr = pi/(2 beta* tau) is the smallest
+// within kSharedBoundaryTolerance, front to back.
+std::vector<std::size_t> find_critical_vehicles(const Platoon& p, double U, double& kappa_cr) {
+  kappa_cr = std::numeric_limits<double>::infinity();
+  std::vector<double> kc(p.size() + 1, std::numeric_limits<double>::infinity());
+  for (std::size_t i = 1; i <= p.size(); ++i)
+    if (p.follower(i).tau > 0) kappa_cr = std::min(kappa_cr, kc[i] = kPi / (2.0 * p.beta_star(i, U) * p.follower(i).tau));
+  std::vector<std::size_t> out;
+  for (std::size_t i = 1; i <= p.size(); ++i)
+    if (std::isfinite(kc[i]) && kc[i] <= kappa_cr * (1.0 + kSharedBoundaryTolerance)) out.push_back(i);
+  return out;
+}
+
+// The forced response behind vehicle k at frequency w with the gains at kappa:
+// u_i = H_i u_{i-1} and v_i = (1 - H_i) u_{i-1}, from |u_k| = |v_k| = 1 (nothing
+// ahead of k moves). One pass, O(N).
+void forced_response(const Platoon& p, double U, double kappa, std::size_t k, double w, BoundaryAnalysis& r) {
+  r.forced_response.assign(1, 1.0);
+  double u = 1.0;  // |u_{i-1}| per unit |v_k|
+  bool resonant = false;
+  const cd s(0.0, w);
+  for (std::size_t i = k + 1; i <= p.size(); ++i) {
+    const Vehicle& v = p.follower(i);
+    const double g = kappa * p.beta_star(i, U);
+    const cd ge = g * std::exp(cd(0.0, -w * v.tau));
+    const cd den = s + ge;
+    // i w + g e^{-i w tau} vanishes only where vehicle i has a root at i w: resonance.
+    if (!resonant && std::abs(den) <= kSharedBoundaryTolerance * (w + g)) {
+      resonant = true;
+      r.resonant_vehicles.push_back(i);
+    }
+    if (resonant || !std::isfinite(u)) {
+      r.forced_response.push_back(std::nullopt);
+      continue;
+    }
+    const double rel = u * std::abs(s / den);
+    r.forced_response.push_back(std::isfinite(rel) ? std::optional<double>(rel) : std::nullopt);
+    u *= std::abs(ge / den);
+  }
+}
+
+std::string list_of(const std::vector<std::size_t>& v, std::size_t max_shown = 6) {
+  std::string out;
+  for (std::size_t j = 0; j < v.size() && j < max_shown; ++j) out += (j ? ", " : "") + std::to_string(v[j]);
+  if (v.size() > max_shown) out += ", ... " + std::to_string(v.back()) + " (" + std::to_string(v.size()) + " in all)";
+  return out;
+}
+}  // namespace
+
 BoundaryAnalysis analyze_boundary(const Platoon& platoon, double U) {
-  const PlatoonLinear lin = analyze_linear(platoon, U);
   BoundaryAnalysis r;
-  r.critical_vehicle = lin.critical_vehicle;
-  const VehicleLinear& vl = lin.vehicles[r.critical_vehicle - 1];
+  r.critical_vehicles = find_critical_vehicles(platoon, U, r.kappa_cr);
+  if (r.critical_vehicles.empty())
+    throw InputError("no follower has a reaction delay (every tau = 0): the platoon is stable at every kappa and has "
+                     "no Hopf boundary to analyse");
+  r.critical_vehicle = r.critical_vehicles.front();
   const Vehicle& veh = platoon.follower(r.critical_vehicle);
-  if (!vl.kappa_cr) throw std::domain_error("no follower has a reaction delay: the platoon never loses stability");
   const double m = platoon.m(), l = platoon.l(), tau = veh.tau, b = veh.headway;
-  r.kappa_cr = *vl.kappa_cr;
   r.omega0 = kPi / (2 * tau);
   r.period = 2 * kPi / r.omega0;
   const double w = r.omega0, wt2 = w * w * tau * tau;
@@ -142,15 +194,7 @@ BoundaryAnalysis analyze_boundary(const Platoon& platoon, double U) {
   r.mu2 = -r.c1.real() / r.alpha_prime;
   r.beta2 = 2 * r.c1.real();
 
-  // The forced response behind the critical vehicle, from the whole platoon's eigenvector.
-  {
-    const DdeForms f(platoon_system(platoon, r.kappa_cr, U));
-    std::vector<std::size_t> headways;
-    for (std::size_t i = 0; i < platoon.size(); ++i) headways.push_back(2 * i + 1);
-    const HopfNormalForm h = hopf_normal_form(f, w, 2 * (r.critical_vehicle - 1), headways);
-    for (std::size_t i = r.critical_vehicle; i <= platoon.size(); ++i)
-      r.forced_response.push_back(std::abs(h.q[static_cast<Eigen::Index>(2 * (i - 1))]));
-  }
+  forced_response(platoon, U, r.kappa_cr, r.critical_vehicle, w, r);
 
   const double tiny = 1e-12 * std::max(1.0, std::abs(r.c1));
   const bool c1_zero = std::abs(r.c1.real()) <= tiny;
@@ -191,6 +235,18 @@ BoundaryAnalysis analyze_boundary(const Platoon& platoon, double U) {
     r.headway_drifts = true;
     r.explanation = "No limit cycle (m l < 0): the oscillation shifts the headway in the direction that makes the "
                     "pair less stable, so it runs away, usually until the model breaks down (headway -> 0).";
+  }
+  if (r.critical_vehicles.size() > 1) {
+    r.explanation += " Several followers share this kappa_cr (vehicles " + list_of(r.critical_vehicles) +
+                     "): the platoon's critical roots are repeated. The first critical vehicle's subsystem does "
+                     "not depend on those behind it, so the numbers above (its normal form) hold for it as for a "
+                     "lone pair; each other critical vehicle is at its own Hopf point too";
+    if (!r.resonant_vehicles.empty())
+      r.explanation += ", and from vehicle " + std::to_string(r.resonant_vehicles.front()) +
+                       " on (same frequency) it is driven at resonance by the oscillation ahead: linear theory gives "
+                       "no finite forced response there (null), the oscillation reaching it grows in time before its "
+                       "own nonlinearity limits it";
+    r.explanation += ".";
   }
   return r;
 }

@@ -7,13 +7,14 @@
 #include "ccfm/error.hpp"
 #include "ccfm/linear.hpp"
 #include "ccfm/platoon.hpp"
+#include "ccfm/ranges.hpp"
 
 namespace ccfm {
 
 SensitivityRanges design_sensitivity(const DesignQuery& q) {
-  constexpr double inf = std::numeric_limits<double>::infinity();
-  require_range("tau", q.tau, 0, true, inf, false);
-  require_range("speed", q.speed, 0, true, inf, false);
+  using namespace ranges;
+  require_range("tau", q.tau, kTauMinPositive, false, kTauMax, false);
+  require_range("speed", q.speed, kSpeedMin, false, kSpeedMax, false);
   // Reuse the model's own validation of m, l, kappa and headway.
   const Platoon p(q.m, q.l, q.kappa, {Vehicle(1.0, q.tau, q.headway)});
   // alpha giving a product g tau = x.

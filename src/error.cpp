@@ -1,5 +1,6 @@
 #include "ccfm/error.hpp"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <limits>
@@ -14,6 +15,41 @@ ValidationError::ValidationError(std::string field, std::string value, std::stri
 
 ValidationError ValidationError::under(const std::string& prefix) const {
   return ValidationError(prefix + field_, value_, allowed_);
+}
+
+std::string echo(std::string_view text, std::size_t max_bytes) {
+  std::string out;
+  const std::size_t n = std::min(text.size(), max_bytes);
+  auto hex = [&out](unsigned char c) {
+    static const char* digits = "0123456789ABCDEF";
+    out += "\\x";
+    out += digits[c >> 4];
+    out += digits[c & 15];
+  };
+  for (std::size_t k = 0; k < n;) {
+    const auto c = static_cast<unsigned char>(text[k]);
+    if (c == '\n') { out += "\\n"; ++k; continue; }
+    if (c == '\t') { out += "\\t"; ++k; continue; }
+    if (c < 0x20 || c == 0x7F) { hex(c); ++k; continue; }
+    if (c < 0x80) { out += static_cast<char>(c); ++k; continue; }
+    // A whole, shortest-form UTF-8 sequence is kept; anything else is shown byte by byte.
+    const std::size_t len = c >= 0xC2 && c < 0xE0 ? 2 : c >= 0xE0 && c < 0xF0 ? 3 : c >= 0xF0 && c < 0xF5 ? 4 : 0;
+    bool whole = len > 0 && k + len <= n;
+    for (std::size_t j = 1; whole && j < len; ++j) whole = (static_cast<unsigned char>(text[k + j]) & 0xC0) == 0x80;
+    if (whole && len == 3) {
+      const auto c1 = static_cast<unsigned char>(text[k + 1]);
+      whole = !(c == 0xE0 && c1 < 0xA0) && !(c == 0xED && c1 >= 0xA0);  // overlong, surrogate
+    }
+    if (whole && len == 4) {
+      const auto c1 = static_cast<unsigned char>(text[k + 1]);
+      whole = !(c == 0xF0 && c1 < 0x90) && !(c == 0xF4 && c1 >= 0x90);
+    }
+    if (!whole) { hex(c); ++k; continue; }
+    out.append(text.substr(k, len));
+    k += len;
+  }
+  if (text.size() > n) out += "... (" + std::to_string(text.size()) + " bytes in all)";
+  return out;
 }
 
 std::string format_number(double x) {

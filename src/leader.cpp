@@ -7,11 +7,11 @@
 #include <string>
 
 #include "ccfm/error.hpp"
+#include "ccfm/ranges.hpp"
 
 namespace ccfm {
 
 namespace {
-constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kTwoPi = 2.0 * std::numbers::pi;
 
 template <class... Ts>
@@ -19,8 +19,14 @@ struct overloaded : Ts... { using Ts::operator()...; };
 template <class... Ts>
 overloaded(Ts...) -> overloaded<Ts...>;
 
-void positive(const char* key, double x) { require_range(std::string("leader.") + key, x, 0, true, kInf, false); }
-void nonneg(const char* key, double x) { require_range(std::string("leader.") + key, x, 0, false, kInf, false); }
+using namespace ranges;
+void speed_range(const char* key, double x) {
+  require_range(std::string("leader.") + key, x, kSpeedMin, false, kSpeedMax, false);
+}
+void time_range(const char* key, double x) { require_range(std::string("leader.") + key, x, 0, false, kTimeMax, false); }
+void period_range(const char* key, double x) {
+  require_range(std::string("leader.") + key, x, kPeriodMin, false, kTimeMax, false);
+}
 
 // Index of the table segment containing t (t inside [time[0], time.back()]).
 std::size_t segment(const SpeedTable& tab, double t) {
@@ -37,26 +43,26 @@ double dip_deficit(const SpeedDip& d, double s) {
 
 LeaderProfile::LeaderProfile(Kind kind) : kind_(std::move(kind)) {
   std::visit(overloaded{
-                 [](const ConstantSpeed& k) { positive("speed", k.speed); },
+                 [](const ConstantSpeed& k) { speed_range("speed", k.speed); },
                  [](const ExponentialApproach& k) {
-                   positive("speed", k.speed);
-                   positive("rate", k.rate);
+                   speed_range("speed", k.speed);
+                   require_range("leader.rate", k.rate, 0, true, kRateMax, false);
                  },
                  [](const SpeedStep& k) {
-                   positive("speed", k.speed);
-                   nonneg("initial_speed", k.initial_speed);
-                   nonneg("time", k.time);
+                   speed_range("speed", k.speed);
+                   require_range("leader.initial_speed", k.initial_speed, 0, false, kSpeedMax, false);
+                   time_range("time", k.time);
                  },
                  [](const SpeedDip& k) {
-                   positive("speed", k.speed);
+                   speed_range("speed", k.speed);
                    require_range("leader.depth", k.depth, 0, true, k.speed, false);
-                   nonneg("time", k.time);
-                   positive("duration", k.duration);
+                   time_range("time", k.time);
+                   period_range("duration", k.duration);
                  },
                  [](const SineSpeed& k) {
-                   positive("speed", k.speed);
+                   speed_range("speed", k.speed);
                    require_range("leader.amplitude", k.amplitude, 0, false, k.speed, false);
-                   positive("period", k.period);
+                   period_range("period", k.period);
                  },
                  [this](const SpeedTable& k) {
                    if (k.time.size() < 2 || k.time.size() != k.speed.size())
@@ -64,8 +70,8 @@ LeaderProfile::LeaderProfile(Kind kind) : kind_(std::move(kind)) {
                                            "a speed table needs at least two (time, speed) rows");
                    for (std::size_t j = 0; j < k.time.size(); ++j) {
                      const std::string row = "leader.file row " + std::to_string(j + 1);
-                     require_range(row + " time", k.time[j], -kInf, false, kInf, false);
-                     require_range(row + " speed", k.speed[j], 0, false, kInf, false);
+                     require_range(row + " time", k.time[j], -kTimeMax, false, kTimeMax, false);
+                     require_range(row + " speed", k.speed[j], 0, false, kSpeedMax, false);
                      if (j > 0 && !(k.time[j] > k.time[j - 1]))
                        throw ValidationError(row + " time", format_number(k.time[j]),
                                              "times must increase strictly");
@@ -73,9 +79,9 @@ LeaderProfile::LeaderProfile(Kind kind) : kind_(std::move(kind)) {
                    if (k.time.front() > 0.0)
                      throw ValidationError("leader.file row 1 time", format_number(k.time.front()),
                                            "the table must start at or before t = 0");
-                   if (!(k.speed.back() > 0))
+                   if (!(k.speed.back() >= kSpeedMin))
                      throw ValidationError("leader.file last speed", format_number(k.speed.back()),
-                                           "the final speed must be > 0");
+                                           "the final speed must be >= " + format_number(kSpeedMin) + " m/s");
                    // x0(t) anchored so that x0(0) = 0.
                    table_position_.assign(k.time.size(), 0.0);
                    for (std::size_t j = 1; j < k.time.size(); ++j)

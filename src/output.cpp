@@ -1,6 +1,7 @@
 #include "ccfm/output.hpp"
 
 #include <fcntl.h>
+#include <sys/file.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -20,7 +21,8 @@ AtomicFile::AtomicFile(fs::path target) : target_(std::move(target)) {
   name.append(target_.filename().string()).append(".tmp.").append(std::to_string(::getpid()));
   tmp_ = target_.parent_path() / name;
   f_ = std::fopen(tmp_.c_str(), "wb");
-  if (!f_) throw InputError(tmp_.string() + ": cannot create (" + std::strerror(errno) + ")");
+  // Messages name the file the user asked for, never the temporary one.
+  if (!f_) throw InputError(target_.string() + ": cannot create (" + std::strerror(errno) + ")");
 }
 
 AtomicFile::~AtomicFile() {
@@ -32,17 +34,25 @@ AtomicFile::~AtomicFile() {
 }
 
 void AtomicFile::write(const std::string& s) {
+  if (!f_) throw InputError(target_.string() + ": write after the file was finished");
   if (std::fwrite(s.data(), 1, s.size(), f_) != s.size())
-    throw InputError(tmp_.string() + ": write failed (" + std::strerror(errno) + ")");
+    throw InputError(target_.string() + ": write failed (" + std::strerror(errno) + ")");
+}
+
+void AtomicFile::finish() {
+  if (!f_) return;
+  const bool ok = std::fflush(f_) == 0 && ::fsync(fileno(f_)) == 0;
+  const int err = errno;
+  const int closed = std::fclose(f_);
+  f_ = nullptr;
+  if (!ok || closed != 0) throw InputError(target_.string() + ": write failed (" + std::strerror(ok ? errno : err) + ")");
 }
 
 void AtomicFile::commit() {
   if (committed_) return;
-  const bool ok = std::fflush(f_) == 0 && ::fsync(fileno(f_)) == 0;
-  const int closed = std::fclose(f_);
-  f_ = nullptr;
-  if (!ok || closed != 0) throw InputError(tmp_.string() + ": write failed (" + std::strerror(errno) + ")");
+  finish();
   std::error_code ec;
+  if (fs::is_directory(target_, ec)) throw InputError(target_.string() + ": is a directory; cannot write the file there");
   fs::rename(tmp_, target_, ec);
   if (ec) throw InputError(target_.string() + ": cannot rename into place (" + ec.message() + ")");
   committed_ = true;
@@ -52,6 +62,79 @@ void write_file_atomically(const fs::path& path, const std::string& text) {
   AtomicFile f(path);
   f.write(text);
   f.commit();
+}
+
+OutputSet::OutputSet(fs::path dir, std::string what) : dir_(std::move(dir)), what_(std::move(what)) {
+  const std::string name = what_ + " " + dir_.string();
+  std::error_code ec;
+  fs::create_directories(dir_, ec);
+  if (!fs::is_directory(dir_))
+    throw InputError(name + ": cannot create the directory" + (ec ? " (" + ec.message() + ")" : " (a file is in the way)"));
+  if (::access(dir_.c_str(), W_OK | X_OK) != 0)
+    throw InputError(name + ": the directory is not writable (" + std::strerror(errno) + ")");
+  lock_fd_ = ::open(dir_.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (lock_fd_ < 0) throw InputError(name + ": cannot open the directory (" + std::strerror(errno) + ")");
+  if (::flock(lock_fd_, LOCK_EX | LOCK_NB) != 0) {
+    const int err = errno;
+    ::close(lock_fd_);
+    lock_fd_ = -1;
+    if (err == EWOULDBLOCK)
+      throw InputError(name + ": another ccfm run is writing into this directory; wait for it or choose another one");
+    throw InputError(name + ": cannot lock the directory (" + std::strerror(err) + ")");
+  }
+}
+
+OutputSet::~OutputSet() {
+  if (lock_fd_ >= 0) ::close(lock_fd_);  // releases the lock
+}
+
+void OutputSet::commit() {
+  for (AtomicFile* f : files_) f->finish();
+  for (AtomicFile* f : files_) {
+    std::error_code ec;
+    if (fs::is_directory(f->target(), ec))
+      throw InputError(f->target().string() + ": is a directory; cannot write the file there (nothing was changed)");
+  }
+  // Keep each previous file under a backup name until every rename has succeeded.
+  struct Done { fs::path target, backup; bool had_old; };
+  std::vector<Done> done;
+  auto undo = [&] {
+    for (auto it = done.rbegin(); it != done.rend(); ++it) {
+      std::error_code ec;
+      if (it->had_old) fs::rename(it->backup, it->target, ec);
+      else fs::remove(it->target, ec);
+    }
+  };
+  for (AtomicFile* f : files_) {
+    std::string backup(1, '.');  // appended, not concatenated: see the GCC 12 note above
+    backup.append(f->target().filename().string()).append(".old.").append(std::to_string(::getpid()));
+    Done d{f->target(), f->target().parent_path() / backup, false};
+    std::error_code ec;
+    if (fs::is_regular_file(d.target, ec)) {
+      fs::rename(d.target, d.backup, ec);
+      if (ec) {
+        undo();
+        throw InputError(d.target.string() + ": cannot replace the previous file (" + ec.message() + "; nothing was changed)");
+      }
+      d.had_old = true;
+    }
+    fs::rename(f->temporary(), d.target, ec);
+    if (ec) {
+      if (d.had_old) fs::rename(d.backup, d.target, ec);
+      undo();
+      throw InputError(d.target.string() + ": cannot rename into place (" + ec.message() + "; nothing was changed)");
+    }
+    f->mark_committed();
+    done.push_back(d);
+  }
+  for (const Done& d : done) {
+    std::error_code ec;
+    if (d.had_old) fs::remove(d.backup, ec);
+  }
+  for (const fs::path& p : stale_) {
+    std::error_code ec;
+    if (fs::is_regular_file(p, ec)) fs::remove(p, ec);
+  }
 }
 
 void TrajectoryRecorder::record(const StepData& s, double t) {
@@ -87,16 +170,19 @@ void TrajectoryCsvWriter::write_sample(const StepData& s, double t) {
                    lead.u - p.u);
     lead = p;
   }
-  rows_ += s.vehicles;
   if (buf_.size() > (1u << 20)) {
     file_.write(buf_);
     buf_.clear();
   }
 }
 
-void TrajectoryCsvWriter::commit() {
+void TrajectoryCsvWriter::flush() {
   file_.write(buf_);
   buf_.clear();
+}
+
+void TrajectoryCsvWriter::commit() {
+  flush();
   file_.commit();
 }
 

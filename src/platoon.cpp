@@ -6,25 +6,32 @@
 #include <string>
 
 #include "ccfm/error.hpp"
+#include "ccfm/ranges.hpp"
 
 namespace ccfm {
 
-namespace {
-constexpr double kInf = std::numeric_limits<double>::infinity();
-}
+using namespace ranges;
 
 Vehicle::Vehicle(double alpha_, double tau_, double headway_)
     : alpha(alpha_), tau(tau_), headway(headway_) {
-  require_range("alpha", alpha, 0.0, true, kInf, false);
-  require_range("tau", tau, 0.0, false, kInf, false);
-  require_range("headway", headway, 0.0, true, kInf, false);
+  require_range("alpha", alpha, kAlphaMin, false, kAlphaMax, false);
+  if (tau != 0.0) {
+    try {
+      require_range("tau", tau, kTauMinPositive, false, kTauMax, false);
+    } catch (const ValidationError&) {
+      throw ValidationError("tau", format_number(tau),
+                            "must be 0 (no delay) or in [" + format_number(kTauMinPositive) + ", " +
+                                format_number(kTauMax) + "] s");
+    }
+  }
+  require_range("headway", headway, kHeadwayMin, false, kHeadwayMax, false);
 }
 
 Platoon::Platoon(double m, double l, double kappa, std::vector<Vehicle> followers)
     : m_(m), l_(l), kappa_(kappa), followers_(std::move(followers)) {
-  require_range("m", m_, -2.0, false, 2.0, false);
-  require_range("l", l_, 0.0, false, kInf, false);
-  require_range("kappa", kappa_, 0.0, true, kInf, false);
+  require_range("m", m_, kMMin, false, kMMax, false);
+  require_range("l", l_, kLMin, false, kLMax, false);
+  require_range("kappa", kappa_, 0.0, true, kKappaMax, false);
   if (followers_.empty())
     throw ValidationError("vehicle", "[]", "at least one follower ([[vehicle]] table) is required");
 }

@@ -13,6 +13,7 @@
 #include <toml++/toml.h>
 
 #include "ccfm/error.hpp"
+#include "ccfm/ranges.hpp"
 
 namespace ccfm {
 
@@ -80,26 +81,44 @@ namespace {
 std::string location(const toml::source_region& src) {
   if (src.begin.line == 0) return "";
   std::string file = src.path ? *src.path : std::string("<input>");
-  return file + ":" + std::to_string(src.begin.line) + ":" + std::to_string(src.begin.column) + ": ";
-}
-
-std::string render(const toml::node& n) {
-  std::ostringstream os;
-  if (auto s = n.as_string()) os << '"' << s->get() << '"';
-  else if (n.is_table()) os << "{table}";
-  else if (n.is_array()) os << "[array]";
-  else n.visit([&](auto&& v) { os << v; });
-  return os.str();
+  return echo(file, 200) + ":" + std::to_string(src.begin.line) + ":" + std::to_string(src.begin.column) + ": ";
 }
 
 // Where each field was read, so that a validation error can point at its line.
 std::string defuse_toml_parser_trap(std::string text);
 bool holds_defused(const std::string& v);
 
+// Byte offset of 1-based code-point column `col` in a line (toml++ counts code points).
+std::size_t byte_of_column(std::string_view line, std::size_t col) {
+  std::size_t k = 0;
+  for (std::size_t c = 1; c < col && k < line.size(); ++c) {
+    ++k;
+    while (k < line.size() && (static_cast<unsigned char>(line[k]) & 0xC0) == 0x80) ++k;
+  }
+  return k;
+}
+
+// The edit distance between two keys, for "did you mean".
+std::size_t edit_distance(const std::string& a, const std::string& b) {
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t diag = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t up = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diag + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      diag = up;
+    }
+  }
+  return row[b.size()];
+}
 
 struct ParseContext {
   std::map<std::string, std::string> where;
-  std::set<std::string> overridden;          // full keys set by --set
+  std::set<std::string> overridden;                 // full keys set by --set
+  std::map<std::string, std::string> override_raw;  // full key -> the value as typed
+  std::vector<std::string_view> lines;              // the text as written, for echoing values
   // Follower j is read from vehicle_src[j]: its [[vehicle]] table as written
   // (vehicle_orig[j], shared by the `count` repeats) or a copy made by --set vehicle.K....
   std::vector<const toml::table*> vehicle_src, vehicle_orig;
@@ -110,6 +129,14 @@ struct ParseContext {
   }
   [[noreturn]] void fail(const ValidationError& e) const {
     throw InputError(where_of(e.field()) + e.what());
+  }
+  // The source text of a region on one line, as the user wrote it.
+  std::optional<std::string_view> raw(const toml::source_region& src) const {
+    if (src.begin.line == 0 || src.begin.line > lines.size() || src.end.line != src.begin.line) return std::nullopt;
+    const std::string_view line = lines[src.begin.line - 1];
+    const std::size_t b = byte_of_column(line, src.begin.column), e = byte_of_column(line, src.end.column);
+    if (e <= b) return std::nullopt;
+    return line.substr(b, e - b);
   }
 };
 
@@ -128,12 +155,29 @@ class TableReader {
     return n;
   }
 
+  /// Declares the keys this table may hold and reports any other first, so that a
+  /// misspelt required key reads "unknown key ... did you mean", not "missing".
+  void allow(std::initializer_list<const char*> keys) {
+    for (const char* k : keys) allowed_.insert(k);
+    reject_unknown();
+  }
+
   std::optional<double> maybe_number(const std::string& key) {
     const toml::node* n = node(key);
     if (!n) return std::nullopt;
-    if (auto v = n->value_exact<double>()) return *v;
-    if (auto v = n->value_exact<int64_t>()) return static_cast<double>(*v);
-    throw InputError(where(key, *n) + prefix_ + key + " = " + render(*n) + ": must be a number");
+    std::optional<double> v;
+    if (auto d = n->value_exact<double>()) v = *d;
+    else if (auto i = n->value_exact<int64_t>()) v = static_cast<double>(*i);
+    else throw InputError(where(key, *n) + prefix_ + key + " = " + render(key, *n) + ": must be a number");
+    // The parser reads a value below the smallest double as 0: say so instead of using 0.
+    if (*v == 0.0) {
+      const std::string text = raw_text(key, *n);
+      const std::string mantissa = text.substr(0, text.find_first_of("eE"));
+      if (mantissa.find_first_of("123456789") != std::string::npos)
+        throw InputError(where(key, *n) + prefix_ + key + " = " + echo(text) +
+                         ": too small to represent as a double (it would be read as 0)");
+    }
+    return v;
   }
   double number(const std::string& key, double fallback) { return maybe_number(key).value_or(fallback); }
   double required_number(const std::string& key) {
@@ -145,7 +189,7 @@ class TableReader {
     if (!n) return std::nullopt;
     auto v = n->value_exact<int64_t>();
     if (!v || *v < lo || *v > hi)
-      throw InputError(where(key, *n) + prefix_ + key + " = " + render(*n) +
+      throw InputError(where(key, *n) + prefix_ + key + " = " + render(key, *n) +
                        ": must be an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
     return *v;
   }
@@ -156,9 +200,21 @@ class TableReader {
     if (!v || std::find(options.begin(), options.end(), *v) == options.end()) {
       std::string list;
       for (auto& o : options) list += (list.empty() ? "\"" : ", \"") + o + "\"";
-      throw InputError(where(key, *n) + prefix_ + key + " = " + render(*n) + ": must be one of " + list);
+      throw InputError(where(key, *n) + prefix_ + key + " = " + render(key, *n) + ": must be one of " + list);
     }
     return *v;
+  }
+  /// A string value; absent gives nullopt, any other type an error saying what is expected.
+  std::optional<std::string> maybe_string(const std::string& key, const std::string& expected) {
+    const toml::node* n = node(key);
+    if (!n) return std::nullopt;
+    auto v = n->value_exact<std::string>();
+    if (!v) throw InputError(where(key, *n) + prefix_ + key + " = " + render(key, *n) + ": must be a string (" + expected + ")");
+    return *v;
+  }
+  std::string where_of(const std::string& key) const {
+    const toml::node* n = t_.get(key);
+    return n ? where(key, *n) : table_where();
   }
   const toml::table* subtable(const std::string& key) {
     const toml::node* n = node(key);
@@ -171,10 +227,14 @@ class TableReader {
     for (auto&& [k, v] : t_) {
       const std::string key(k.str());
       if (allowed_.count(key)) continue;
-      std::string list;
-      for (auto& a : allowed_) list += (list.empty() ? "" : ", ") + a;
-      throw InputError(where(key, v) + prefix_ + key + ": unknown key in " + what_ +
-                       " (allowed here: " + list + ")");
+      std::string list, nearest;
+      std::size_t best = std::max<std::size_t>(2, key.size() / 3) + 1;
+      for (auto& a : allowed_) {
+        list += (list.empty() ? "" : ", ") + a;
+        if (const std::size_t d = edit_distance(key, a); d < best) best = d, nearest = a;
+      }
+      throw InputError(where(key, v) + prefix_ + echo(key) + ": unknown key in " + what_ +
+                       (nearest.empty() ? "" : " (did you mean \"" + nearest + "\"?)") + " (allowed here: " + list + ")");
     }
   }
 
@@ -187,6 +247,24 @@ class TableReader {
     if (origin_)
       if (const toml::node* o = origin_->get(key)) return location(o->source());
     return "";
+  }
+  // The value as typed: the --set text, or its slice of the file.
+  std::string raw_text(const std::string& key, const toml::node& n) const {
+    if (auto it = ctx_.override_raw.find(prefix_ + key); it != ctx_.override_raw.end()) return it->second;
+    if (auto r = ctx_.raw(n.source())) return std::string(*r);
+    if (origin_)
+      if (const toml::node* o = origin_->get(key))
+        if (auto r = ctx_.raw(o->source())) return std::string(*r);
+    return {};
+  }
+  std::string render(const std::string& key, const toml::node& n) const {
+    if (std::string text = raw_text(key, n); !text.empty()) return echo(text);
+    std::ostringstream os;
+    if (auto s = n.as_string()) os << '"' << s->get() << '"';
+    else if (n.is_table()) os << "{table}";
+    else if (n.is_array()) os << "[array]";
+    else n.visit([&](auto&& v) { os << v; });
+    return echo(os.str());
   }
   std::string table_where() const {
     if (t_.source().begin.line > 0) return location(t_.source());
@@ -222,7 +300,8 @@ void expand_counts(toml::table& root, ParseContext& ctx) {
       auto v = c->value_exact<int64_t>();
       const auto room = kMaxFollowers - static_cast<int64_t>(ctx.vehicle_src.size());
       if (!v || *v < 1 || *v > room)
-        throw InputError(location(c->source()) + "vehicle." + std::to_string(j + 1) + ".count = " + render(*c) +
+        throw InputError(location(c->source()) + "vehicle." + std::to_string(j + 1) + ".count = " +
+                         echo(std::string(ctx.raw(c->source()).value_or("?"))) +
                          ": must be an integer in [1, " + std::to_string(room) + "] (at most " +
                          std::to_string(kMaxFollowers) + " followers in all)");
       count = *v;
@@ -264,25 +343,58 @@ toml::table& override_parent(toml::table& start, const std::vector<std::string>&
   return *t;
 }
 
+// "a.b.c" -> {"a", "b", "c"}, keeping empty parts so that "m." and "a..b" are refused.
+std::vector<std::string> split_key(const std::string& key) {
+  std::vector<std::string> parts;
+  std::size_t from = 0;
+  for (std::size_t dot; (dot = key.find('.', from)) != std::string::npos; from = dot + 1)
+    parts.push_back(key.substr(from, dot - from));
+  parts.push_back(key.substr(from));
+  return parts;
+}
+
+// A value that reads as a number but is no double (1e999, 1e-400): the parser
+// would take it as text, or as 0. Empty when the text is not such a number.
+std::string unrepresentable_number(const std::string& v) {
+  if (v.empty()) return {};
+  const char* b = v.data();
+  const char* e = b + v.size();
+  if (*b == '+') ++b;
+  double x = 0;
+  const auto [ptr, ec] = std::from_chars(b, e, x);
+  if (ptr != e || ec != std::errc::result_out_of_range) return {};
+  const auto exp_at = v.find_first_of("eE");
+  const bool tiny = exp_at != std::string::npos && v.find('-', exp_at) != std::string::npos;
+  return tiny ? "too small to represent as a double (it would be read as 0)"
+              : "out of range: larger than the largest double";
+}
+
 void apply_override(toml::table& root, const Override& o, ParseContext& ctx) {
   ctx.overridden.insert(o.key);
-  std::vector<std::string> parts;
-  std::stringstream ss(o.key);
-  for (std::string p; std::getline(ss, p, '.');) parts.push_back(p);
-  if (parts.empty() || std::any_of(parts.begin(), parts.end(), [](auto& p) { return p.empty(); }))
-    throw InputError("--set " + o.key + ": malformed key (use dotted names like vehicle.3.tau)");
+  ctx.override_raw[o.key] = o.value;
+  const std::string shown = echo(o.key);
+  const std::vector<std::string> parts = split_key(o.key);
+  if (std::any_of(parts.begin(), parts.end(), [](auto& p) { return p.empty(); }))
+    throw InputError("--set " + shown + ": malformed key (use dotted names like vehicle.3.tau)");
+  if (parts.back() == "count" && parts[0] == "vehicle")
+    throw InputError("--set " + shown + ": count belongs in the scenario file (it expands a [[vehicle]] table into "
+                     "several followers before --set applies; address one of them as vehicle.K.KEY)");
+  if (o.value.find_first_of("\n\r") != std::string::npos)
+    throw InputError("--set " + shown + ": the value holds a line break; give a single value");
+  if (const std::string why = unrepresentable_number(o.value); !why.empty())
+    throw InputError("--set: " + shown + " = " + echo(o.value) + ": " + why);
   toml::table* t = nullptr;
   if (parts[0] == "vehicle") {
     // vehicle.K.key: the K-th follower (after `count` expansion), in its own copy.
     if (parts.size() < 3)
-      throw InputError("--set " + o.key + ": address one vehicle's key, like vehicle.3.tau");
-    const std::size_t k = override_index(parts[1], ctx.vehicle_src.size(), o.key) - 1;
+      throw InputError("--set " + shown + ": address one vehicle's key, like vehicle.3.tau");
+    const std::size_t k = override_index(parts[1], ctx.vehicle_src.size(), shown) - 1;
     auto [it, fresh] = ctx.vehicle_copies.try_emplace(k);
     if (fresh) it->second = *ctx.vehicle_src[k];
     ctx.vehicle_src[k] = &it->second;
-    t = &override_parent(it->second, parts, 2, o.key);
+    t = &override_parent(it->second, parts, 2, shown);
   } else {
-    t = &override_parent(root, parts, 0, o.key);
+    t = &override_parent(root, parts, 0, shown);
   }
   // The value as a TOML value if it is one (number, bool, "string"), else a bare string.
   toml::table parsed;
@@ -294,65 +406,114 @@ void apply_override(toml::table& root, const Override& o, ParseContext& ctx) {
   t->insert_or_assign(parts.back(), *parsed.get("v"));
 }
 
-LeaderProfile read_leader(TableReader& r, const fs::path& base_dir) {
+// Each profile's keys, so that switching the profile with --set drops the old one's.
+const std::map<std::string, std::vector<const char*>>& profile_keys() {
+  static const std::map<std::string, std::vector<const char*>> keys{
+      {"constant", {"profile", "speed"}},
+      {"exponential", {"profile", "speed", "rate"}},
+      {"step", {"profile", "speed", "initial_speed", "time"}},
+      {"dip", {"profile", "speed", "depth", "time", "duration"}},
+      {"sine", {"profile", "speed", "amplitude", "period"}},
+      {"table", {"profile", "speed", "file"}},
+  };
+  return keys;
+}
+
+// After `--set leader.profile=...`: the file's keys of the profile it replaced
+// are dropped (keys given by --set are kept, and checked as usual).
+void drop_replaced_profile_keys(toml::table& root, const ParseContext& ctx) {
+  if (!ctx.overridden.count("leader.profile")) return;
+  toml::table* lt = root.get_as<toml::table>("leader");
+  if (!lt) return;
+  const auto* p = lt->get_as<std::string>("profile");
+  if (!p) return;
+  const auto it = profile_keys().find(p->get());
+  if (it == profile_keys().end()) return;
+  std::vector<std::string> drop;
+  for (auto&& [k, v] : *lt) {
+    const std::string key(k.str());
+    const bool own = std::any_of(it->second.begin(), it->second.end(), [&](const char* a) { return key == a; });
+    const bool of_other = std::any_of(profile_keys().begin(), profile_keys().end(), [&](auto& kv) {
+      return std::any_of(kv.second.begin(), kv.second.end(), [&](const char* a) { return key == a; });
+    });
+    if (!own && of_other && !ctx.overridden.count("leader." + key)) drop.push_back(key);
+  }
+  for (const auto& k : drop) lt->erase(k);
+}
+
+LeaderProfile read_leader(TableReader& r, const fs::path& base_dir, const ParseContext& ctx) {
   const std::string kind = r.choice("profile", {"constant", "exponential", "step", "dip", "sine", "table"});
+  const auto& keys = profile_keys().at(kind);
+  for (const char* k : keys) r.node(k);
+  r.reject_unknown();
+  auto build = [&](LeaderProfile::Kind k) {
+    try {
+      return LeaderProfile(std::move(k));
+    } catch (const ValidationError& e) { ctx.fail(e); }
+  };
   if (kind == "table") {
-    const toml::node* f = r.node("file");
-    auto file = f ? f->value_exact<std::string>() : std::nullopt;
-    if (!file) throw InputError("leader.file: required (a CSV of time_s,speed_mps) for profile \"table\"");
+    const std::string expected = "the path of a CSV of time_s,speed_mps";
+    const auto file = r.maybe_string("file", expected);
+    if (!file) throw InputError(r.where_of("profile") + "leader.file: missing (required for profile \"table\": " + expected + ")");
+    if (file->empty()) throw InputError(r.where_of("file") + "leader.file = \"\": must not be empty (" + expected + ")");
     if (holds_defused(*file))
       throw InputError("leader.file: this build's TOML parser (toml++ 3.3) cannot read some non-ASCII characters "
                        "in strings; rename the file or use a path without them");
     fs::path p(*file);
     if (p.is_relative()) p = base_dir / p;
-    SpeedTable tab = read_speed_table(p);
-    if (auto U = r.maybe_number("speed"); U && *U != tab.speed.back())
-      throw ValidationError("leader.speed", format_number(*U),
-                            "must equal the table's last speed " + format_number(tab.speed.back()) + " (or be omitted)");
-    return LeaderProfile(std::move(tab));
+    LeaderProfile profile = build(read_speed_table(p));
+    const double last = profile.final_speed();
+    if (auto U = r.maybe_number("speed"); U && *U != last)
+      ctx.fail(ValidationError("leader.speed", format_number(*U),
+                               "must equal the table's last speed " + format_number(last) +
+                                   " m/s, or be omitted: a table profile's final speed is its last row (edit the "
+                                   "table to change it)"));
+    return profile;
   }
   const double U = r.required_number("speed");
-  if (kind == "constant") return LeaderProfile(ConstantSpeed{U});
-  if (kind == "exponential") return LeaderProfile(ExponentialApproach{U, r.number("rate", 10.0)});
-  if (kind == "step") return LeaderProfile(SpeedStep{U, r.required_number("initial_speed"), r.number("time", 0.0)});
+  if (kind == "constant") return build(ConstantSpeed{U});
+  if (kind == "exponential") return build(ExponentialApproach{U, r.number("rate", 10.0)});
+  if (kind == "step") return build(SpeedStep{U, r.required_number("initial_speed"), r.number("time", 0.0)});
   if (kind == "dip")
-    return LeaderProfile(SpeedDip{U, r.required_number("depth"), r.number("time", 10.0), r.number("duration", 5.0)});
-  return LeaderProfile(SineSpeed{U, r.required_number("amplitude"), r.required_number("period")});
+    return build(SpeedDip{U, r.required_number("depth"), r.number("time", 10.0), r.number("duration", 5.0)});
+  return build(SineSpeed{U, r.required_number("amplitude"), r.required_number("period")});
 }
 
 SimulationSettings read_simulation(TableReader& r, ParseContext& ctx, std::size_t followers) {
+  using namespace ranges;
   SimulationSettings s;
-  constexpr double inf = std::numeric_limits<double>::infinity();
-  auto positive = [&](const char* key, double& field) {
+  r.allow({"duration", "step", "method", "tolerance", "sample_every", "epsilon", "window", "start", "perturbation"});
+  auto read = [&](const char* key, double& field, double lo, bool lo_open, double hi) {
     field = r.number(key, field);
     try {
-      require_range(std::string("simulation.") + key, field, 0, true, inf, false);
+      require_range(std::string("simulation.") + key, field, lo, lo_open, hi, false);
     } catch (const ValidationError& e) { ctx.fail(e); }
   };
-  positive("duration", s.duration);
-  positive("step", s.step);
-  positive("tolerance", s.tolerance);
-  positive("sample_every", s.sample_every);
-  positive("epsilon", s.epsilon);
-  positive("window", s.window);
+  read("duration", s.duration, 0, true, kTimeMax);
+  read("step", s.step, 0, true, kTimeMax);
+  read("tolerance", s.tolerance, kToleranceMin, false, kToleranceMax);
+  // Unless given, the trajectory is sampled every 0.1 s, or every step if steps are longer.
+  s.sample_every = std::max(s.sample_every, s.step);
+  read("sample_every", s.sample_every, 0, true, kTimeMax);
+  read("epsilon", s.epsilon, 0, true, kSpeedMax);
+  read("window", s.window, 0, true, kTimeMax);
   const std::string m = r.choice("method", {"rk4", "adaptive", "euler"});
   s.method = m == "rk4" ? Method::Rk4 : m == "adaptive" ? Method::Adaptive : Method::Euler;
   const std::string st = r.choice("start", {"equilibrium", "cruise", "rest"});
   s.start = st == "equilibrium" ? Start::Equilibrium : st == "cruise" ? Start::Cruise : Start::Rest;
   if (const toml::table* pt = r.subtable("perturbation")) {
     TableReader pr(*pt, "simulation.perturbation.", "[simulation.perturbation]", ctx);
+    pr.allow({"vehicle", "speed", "headway"});
     Perturbation p;
     p.vehicle = static_cast<std::size_t>(pr.maybe_integer("vehicle", 1, static_cast<int64_t>(followers)).value_or(1));
     p.speed = pr.number("speed", 0.0);
     p.headway = pr.number("headway", 0.0);
     try {
-      require_range("simulation.perturbation.speed", p.speed, -inf, false, inf, false);
-      require_range("simulation.perturbation.headway", p.headway, -inf, false, inf, false);
+      require_range("simulation.perturbation.speed", p.speed, -kSpeedMax, false, kSpeedMax, false);
+      require_range("simulation.perturbation.headway", p.headway, -kHeadwayMax, false, kHeadwayMax, false);
     } catch (const ValidationError& e) { ctx.fail(e); }
-    pr.reject_unknown();
     s.perturbation = p;
   }
-  r.reject_unknown();
   return s;
 }
 
@@ -398,9 +559,13 @@ bool holds_defused(const std::string& v) {
 
 Override Override::parse(const std::string& text) {
   const auto eq = text.find('=');
-  if (eq == std::string::npos || eq == 0)
-    throw InputError("--set " + text + ": expected KEY=VALUE (for example vehicle.3.tau=0.5)");
-  return {text.substr(0, eq), text.substr(eq + 1)};
+  auto trim = [](std::string s) {
+    const auto b = s.find_first_not_of(" \t"), e = s.find_last_not_of(" \t");
+    return b == std::string::npos ? std::string() : s.substr(b, e - b + 1);
+  };
+  if (eq == std::string::npos || trim(text.substr(0, eq)).empty())
+    throw InputError("--set " + echo(text) + ": expected KEY=VALUE (for example vehicle.3.tau=0.5)");
+  return {trim(text.substr(0, eq)), trim(text.substr(eq + 1))};
 }
 
 Scenario parse_scenario(const std::string& text, const std::string& source,
@@ -409,13 +574,22 @@ Scenario parse_scenario(const std::string& text, const std::string& source,
   try {
     root = toml::parse(defuse_toml_parser_trap(text), source);
   } catch (const toml::parse_error& e) {
-    throw InputError(location(e.source()) + "TOML syntax error: " + std::string(e.description()));
+    throw InputError(location(e.source()) + "TOML syntax error: " + echo(e.description(), 200));
   }
   ParseContext ctx;
+  for (std::size_t from = 0; from <= text.size();) {
+    const std::size_t nl = std::min(text.find('\n', from), text.size());
+    std::string_view line(text.data() + from, nl - from);
+    if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+    ctx.lines.push_back(line);
+    from = nl + 1;
+  }
   expand_counts(root, ctx);
   for (const auto& o : overrides) apply_override(root, o, ctx);
+  drop_replaced_profile_keys(root, ctx);
 
   TableReader top(root, "", "the scenario's top level", ctx);
+  top.allow({"m", "l", "kappa", "vehicle", "leader", "simulation"});
   const double m = top.number("m", 2.0), l = top.number("l", 1.0), kappa = top.number("kappa", 1.0);
 
   std::vector<Vehicle> followers;
@@ -430,41 +604,49 @@ Scenario parse_scenario(const std::string& text, const std::string& source,
     }
     const std::string prefix = "vehicle." + std::to_string(j + 1) + ".";
     TableReader vr(*vt, prefix, "[[vehicle]] " + std::to_string(j + 1), ctx, ctx.vehicle_orig[j]);
+    vr.allow({"alpha", "tau", "headway", "count"});
     const double a = vr.required_number("alpha"), t = vr.required_number("tau"), b = vr.required_number("headway");
-    vr.reject_unknown();
     try {
       followers.emplace_back(a, t, b);
     } catch (const ValidationError& e) { ctx.fail(e.under(prefix)); }
     last = vt;
   }
   const toml::table* lt = top.subtable("leader");
-  if (!lt) throw InputError(source + ": missing [leader] table (with at least `speed`)");
+  if (!lt) throw InputError(echo(source, 200) + ": missing [leader] table (with at least `speed`)");
   TableReader lr(*lt, "leader.", "[leader]", ctx);
   const toml::table* st = top.subtable("simulation");
-  top.reject_unknown();
 
   std::optional<Platoon> platoon;
-  std::optional<LeaderProfile> leader;
   try {
     platoon.emplace(m, l, kappa, std::move(followers));
-    leader.emplace(read_leader(lr, base_dir));
   } catch (const ValidationError& e) { ctx.fail(e); }
-  lr.reject_unknown();
+  LeaderProfile leader = read_leader(lr, base_dir, ctx);
 
   SimulationSettings sim;
   if (st) {
     TableReader sr(*st, "simulation.", "[simulation]", ctx);
     sim = read_simulation(sr, ctx, platoon->size());
   }
-  return Scenario{std::move(*platoon), std::move(*leader), sim, source};
+  return Scenario{std::move(*platoon), std::move(leader), sim, source};
+}
+
+namespace {
+constexpr std::uintmax_t kMaxScenarioBytes = 64ull << 20;
 }
 
 Scenario load_scenario(const fs::path& path, const std::vector<Override>& overrides) {
+  const std::string name = echo(path.string(), 200);
   std::error_code ec;
-  if (!fs::is_regular_file(path, ec))
-    throw InputError(path.string() + ": no such scenario file");
+  const fs::file_status st = fs::status(path, ec);
+  if (ec || !fs::exists(st)) throw InputError(name + ": no such scenario file");
+  if (fs::is_directory(st)) throw InputError(name + ": is a directory, not a scenario file");
+  if (!fs::is_regular_file(st)) throw InputError(name + ": not a regular file (a scenario is a TOML file)");
+  const std::uintmax_t size = fs::file_size(path, ec);
+  if (!ec && size > kMaxScenarioBytes)
+    throw InputError(name + ": " + std::to_string(size) + " bytes, more than the " +
+                     std::to_string(kMaxScenarioBytes >> 20) + " MiB a scenario file may have (use `count`)");
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path.string() + ": cannot be read");
+  if (!in) throw InputError(name + ": cannot be read");
   std::ostringstream ss;
   ss << in.rdbuf();
   return parse_scenario(ss.str(), path.string(), overrides, path.parent_path().empty() ? "." : path.parent_path());
@@ -472,35 +654,6 @@ Scenario load_scenario(const fs::path& path, const std::vector<Override>& overri
 
 Scenario default_scenario(const std::vector<Override>& overrides) {
   return parse_scenario(default_scenario_toml(), "<default>", overrides);
-}
-
-SpeedTable read_speed_table(const fs::path& path) {
-  std::ifstream in(path);
-  if (!in) throw InputError(path.string() + ": leader speed table not found");
-  SpeedTable tab;
-  std::string line;
-  for (int lineno = 1; std::getline(in, line); ++lineno) {
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    if (line.find_first_not_of(" \t") == std::string::npos || line[line.find_first_not_of(" \t")] == '#') continue;
-    const auto comma = line.find(',');
-    auto parse = [&](const std::string& cell, double& out) {
-      std::istringstream cs(cell);
-      cs >> out;
-      return !cs.fail() && (cs >> std::ws).eof();
-    };
-    double t = 0, u = 0;
-    const bool ok = comma != std::string::npos && parse(line.substr(0, comma), t) && parse(line.substr(comma + 1), u);
-    if (!ok) {
-      if (tab.time.empty() && lineno == 1) continue;  // a header line
-      throw InputError(path.string() + ":" + std::to_string(lineno) +
-                       ": expected two numbers 'time_s,speed_mps', got '" + line + "'");
-    }
-    if (!std::isfinite(t) || !std::isfinite(u))
-      throw InputError(path.string() + ":" + std::to_string(lineno) + ": non-finite value in '" + line + "'");
-    tab.time.push_back(t);
-    tab.speed.push_back(u);
-  }
-  return tab;
 }
 
 }  // namespace ccfm

@@ -51,6 +51,18 @@ std::string describe_vehicle_time(double t, std::size_t i) {
 void validate_simulation(const Scenario& s) {
   const SimulationSettings& sim = s.simulation;
   const Platoon& p = s.platoon;
+  if (sim.step > sim.duration)
+    throw ValidationError("simulation.step", format_number(sim.step),
+                          "must be <= simulation.duration = " + format_number(sim.duration) + " s");
+  if (sim.method == Method::Euler) {
+    // The paper's scheme has no partial last step: the run must end at the duration.
+    const double steps = sim.duration / sim.step;
+    if (std::abs(steps - std::round(steps)) > 1e-9 * std::max(1.0, steps))
+      throw ValidationError("simulation.step", format_number(sim.step),
+                            "must divide simulation.duration = " + format_number(sim.duration) +
+                                " s for method \"euler\" (it has no partial step; " + format_number(steps) +
+                                " steps would not end at the duration)");
+  }
   if (sim.method == Method::Rk4) {
     // The delayed states of a step must already be stored: step <= every positive tau.
     for (std::size_t i = 1; i <= p.size(); ++i) {
@@ -62,6 +74,15 @@ void validate_simulation(const Scenario& s) {
                                   "\"adaptive\" or \"euler\"");
     }
   }
+  // Sampled at most once per step: a finer sampling only repeats the dense output, and a
+  // vanishing one never ends.
+  if (sim.sample_every < sim.step)
+    throw ValidationError("simulation.sample_every", format_number(sim.sample_every),
+                          "must be >= simulation.step = " + format_number(sim.step) + " s");
+  if (sim.sample_every > sim.duration)
+    throw ValidationError("simulation.sample_every", format_number(sim.sample_every),
+                          "must be <= simulation.duration = " + format_number(sim.duration) +
+                              " s (otherwise only t = 0 is sampled)");
   const double u = start_speed(s);
   if (sim.perturbation) {
     const double up = u + sim.perturbation->speed;
@@ -78,6 +99,20 @@ void validate_simulation(const Scenario& s) {
 
 std::vector<std::string> simulation_warnings(const Scenario& s) {
   std::vector<std::string> w;
+  const SimulationSettings& sim = s.simulation;
+  if (sim.window > sim.duration)
+    w.push_back("simulation.window = " + format_number(sim.window) + " s is longer than simulation.duration = " +
+                format_number(sim.duration) + " s: the window amplitude covers the whole run");
+  if (sim.method == Method::Euler)
+    for (std::size_t i = 1; i <= s.platoon.size(); ++i) {
+      const double tau = s.platoon.follower(i).tau;
+      if (tau > 0 && sim.step > tau) {
+        w.push_back("simulation.step = " + format_number(sim.step) + " s is longer than vehicle " + std::to_string(i) +
+                    "'s tau = " + format_number(tau) + " s: the Euler scheme rounds that delay to " +
+                    format_number(std::round(tau / sim.step) * sim.step) + " s");
+        break;
+      }
+    }
   const double u = start_speed(s);
   if (s.platoon.m() > 0) {
     for (std::size_t i = 1; i <= s.platoon.size(); ++i) {
@@ -155,8 +190,17 @@ StopEvent SimContext::check(double t0, const double* x0, double t1, const double
                             const double* a1) const {
   // Fast path, one branch-free pass (comparisons with NaN are false, so a NaN
   // anywhere fails it); the detailed pass below runs only when something is off.
-  const bool ok = all_healthy(x1, u1, a1, n, !m_integer);
+  const bool ok = all_healthy(x1, u1, a1, n, !m_integer) && std::isfinite(x1[0]) && std::isfinite(u1[0]) &&
+                  std::isfinite(a1[0]);
   if (ok) return {};
+  if (!std::isfinite(x1[0]) || !std::isfinite(u1[0]) || !std::isfinite(a1[0])) {
+    StopEvent e;
+    e.cause = StopCause::NonFinite;
+    e.time = t1;
+    e.message = describe_vehicle_time(t1, 0) + "the leader's position, speed or acceleration is no longer finite "
+                                               "(its profile cannot be evaluated there)";
+    return e;
+  }
   for (std::size_t i = 1; i <= n; ++i) {
     StopEvent e;
     e.vehicle = i;

@@ -151,7 +151,7 @@ TEST(BoundarySimulation, PaperPlatoonCriticalVehicleAndForcedResponse) {
   for (std::size_t k = 0; k < tr.t.size(); ++k)
     if (std::abs(tr.t[k] - tr.t[k3]) < ba.period) peak4_at = std::max(peak4_at, std::abs(tr.v(4, k)));
   EXPECT_LT(rel(peak3, *ba.peak_amplitude_slope * (kappa - ba.kappa_cr)), 0.05);
-  EXPECT_LT(rel(peak4_at / peak3, ba.forced_response[1]), 0.05);
+  EXPECT_LT(rel(peak4_at / peak3, *ba.forced_response[1]), 0.05);
   EXPECT_EQ(peak1, 0.0);  // the vehicles ahead are untouched
   EXPECT_NEAR(tr.headway(3, tr.t.size() - 1) - 20.0, *ba.headway_shift_slope * (kappa - ba.kappa_cr),
               0.05 * *ba.headway_shift_slope * (kappa - ba.kappa_cr));

@@ -1,6 +1,7 @@
 // The normal-form engine against closed forms and outside results (Wright's
 // equation, the RCCFM reduction), and the continuum's coefficients.
 #include "ccfm/boundary.hpp"
+#include "ccfm/error.hpp"
 
 #include <gtest/gtest.h>
 
@@ -99,14 +100,68 @@ TEST(NormalForm, WholePlatoonAgreesWithTheCriticalPair) {
     EXPECT_NEAR(std::abs(h.q[0]), 0.0, 1e-12);  // vehicles ahead are at rest
     EXPECT_NEAR(h.c1.real(), r.c1.real(), 1e-9 * std::abs(r.c1));
     EXPECT_NEAR(h.c1.imag(), r.c1.imag(), 1e-9 * std::abs(r.c1));
-    // Vehicle 4's forced response from the transfer function: u_4 = H_4 u_3 and v_3 = -u_3
-    // (vehicle 2 steady), so v_4 = u_3 - u_4 = -(1 - H_4) v_3 with 1 - H = s / (s + g e^{-s tau}).
-    const double g4 = r.kappa_cr * 0.8 * std::pow(U, 2.0) / std::pow(20.0, l);
-    const std::complex<double> s(0, r.omega0), e = g4 * std::exp(-s * 0.3);
+    // Vehicle 4's forced response (a one-pass transfer-function recurrence) against the
+    // whole platoon's null vector of Delta(i w0), found by SVD: two routes to |v_4 / v_3|.
     ASSERT_EQ(r.forced_response.size(), 2u);
-    EXPECT_NEAR(r.forced_response[0], 1.0, 1e-12);
-    EXPECT_NEAR(r.forced_response[1], std::abs(s / (s + e)), 1e-10);
+    EXPECT_NEAR(*r.forced_response[0], 1.0, 1e-12);
+    EXPECT_NEAR(*r.forced_response[1], std::abs(h.q[6]), 1e-10);
+    EXPECT_EQ(r.critical_vehicles, std::vector<std::size_t>{3});
   }
+}
+
+TEST(NormalForm, ForcedResponseDownALongPlatoonMatchesTheWholeEigenvector) {
+  // Eight different followers behind the critical one (string stable and unstable
+  // ones mixed): the recurrence against the SVD null vector of the 2N x 2N system.
+  std::vector<Vehicle> vs{Vehicle(0.5, 0.5, 20), Vehicle(0.7, kPi / 7, 20)};
+  for (int j = 0; j < 8; ++j) vs.emplace_back(0.3 + 0.07 * j, 0.25 + 0.02 * j, 18 + j);
+  const Platoon p(2.0, 1.0, 1.0, vs);
+  const BoundaryAnalysis r = analyze_boundary(p, 10.0);
+  ASSERT_EQ(r.critical_vehicle, 2u);
+  const DdeForms whole(platoon_system(p, r.kappa_cr, 10.0));
+  std::vector<std::size_t> headways;
+  for (std::size_t i = 0; i < p.size(); ++i) headways.push_back(2 * i + 1);
+  const HopfNormalForm h = hopf_normal_form(whole, r.omega0, 2, headways);
+  ASSERT_EQ(r.forced_response.size(), 9u);
+  for (std::size_t j = 0; j < r.forced_response.size(); ++j)
+    EXPECT_NEAR(*r.forced_response[j], std::abs(h.q[static_cast<Eigen::Index>(2 * (1 + j))]),
+                1e-9 * std::abs(h.q[static_cast<Eigen::Index>(2 * (1 + j))]))
+        << j;
+}
+
+TEST(NormalForm, IdenticalFollowersAreResonantNotHuge) {
+  // Three identical followers at kappa_cr = 1: the old whole-platoon eigenvector gave
+  // 1.6e16 and 2.7e32 here (a Jordan chain, not a simple pair).
+  const Vehicle v(0.7, kPi / 7, 20);
+  const Platoon p(2.0, 1.0, 1.0, {v, v, v});
+  const BoundaryAnalysis r = analyze_boundary(p, 10.0);
+  EXPECT_EQ(r.critical_vehicles, (std::vector<std::size_t>{1, 2, 3}));
+  EXPECT_EQ(r.critical_vehicle, 1u);
+  EXPECT_EQ(r.resonant_vehicles, std::vector<std::size_t>{2});
+  ASSERT_EQ(r.forced_response.size(), 3u);
+  EXPECT_FALSE(r.forced_response[1].has_value());
+  EXPECT_FALSE(r.forced_response[2].has_value());
+  // The first critical vehicle's normal form is the lone pair's.
+  const BoundaryAnalysis lone = analyze_boundary(Platoon(2.0, 1.0, 1.0, {v}), 10.0);
+  EXPECT_EQ(r.c1, lone.c1);
+  EXPECT_NE(r.explanation.find("resonance"), std::string::npos);
+  // Same kappa_cr through another route (a different tau and alpha): critical, not resonant.
+  const Platoon q(2.0, 1.0, 1.0, {v, Vehicle(0.7 * (kPi / 7) / 0.3, 0.3, 20)});
+  const BoundaryAnalysis rq = analyze_boundary(q, 10.0);
+  EXPECT_EQ(rq.critical_vehicles, (std::vector<std::size_t>{1, 2}));
+  EXPECT_TRUE(rq.resonant_vehicles.empty());
+  EXPECT_TRUE(rq.forced_response[1].has_value());
+}
+
+TEST(NormalForm, LongIdenticalPlatoonIsLinearInTime) {
+  // 100000 identical followers: one pass, no 2N x 2N matrix (the old route took 9 GB at 1e4).
+  const Platoon p(0.0, 0.0, 1.0, std::vector<Vehicle>(100000, Vehicle(1.0, 0.5, 20)));
+  const BoundaryAnalysis r = analyze_boundary(p, 10.0);
+  EXPECT_EQ(r.critical_vehicles.size(), 100000u);
+  EXPECT_EQ(r.forced_response.size(), 100000u);
+}
+
+TEST(Boundary, NoDelayIsAUserError) {
+  EXPECT_THROW(analyze_boundary(Platoon(2.0, 1.0, 1.0, {Vehicle(0.7, 0.0, 20)}), 10.0), InputError);
 }
 
 TEST(Boundary, ClosedFormsAgainstTheRoots) {

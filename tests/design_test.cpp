@@ -37,7 +37,7 @@ TEST(Design, RejectsBadInputNamingTheField) {
     FAIL();
   } catch (const ValidationError& e) {
     EXPECT_EQ(e.field(), "tau");
-    EXPECT_STREQ(e.what(), "tau = 0: must be > 0");
+    EXPECT_STREQ(e.what(), "tau = 0: must be in [1e-06, 1000]");
   }
   EXPECT_THROW(design_sensitivity({0.4, 10, 20, 3, 1}), ValidationError);  // m > 2
 }

@@ -181,11 +181,14 @@ TEST(Simulate, NegativeSpeedStopsWhereThePowerIsUndefined) {
 }
 
 TEST(Simulate, NonFiniteStops) {
-  const Scenario s = make_scenario(single_follower(1e308, 0.5, 2, 1, -1.0, 10, 0.01));
+  // m = -2 at rest: u^m is infinite at u = 0, so the first acceleration is 0 * inf.
+  const Scenario s = parse_scenario("m = -2\nl = 1\n[leader]\nspeed = 10\n[[vehicle]]\nalpha = 0.5\ntau = 0.5\n"
+                                    "headway = 20\n[simulation]\nstart = \"rest\"\nduration = 10\n", "<test>");
   Trace tr(2);
   const SimulationResult r = simulate(s, tr);
   EXPECT_EQ(r.stop.cause, StopCause::NonFinite);
   EXPECT_EQ(r.stop.vehicle, 1u);
+  EXPECT_NE(r.stop.message.find("no longer finite"), std::string::npos);
 }
 
 TEST(Simulate, HistoryMemoryIsBoundedByTheLongestDelay) {

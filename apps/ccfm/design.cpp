@@ -39,13 +39,16 @@ void register_design(CLI::App& app, int& exit_code) {
         queries.push_back({v.tau, a->speed.value_or(s.leader.final_speed()), a->headway.value_or(v.headway),
                            a->m.value_or(s.platoon.m()), a->l.value_or(s.platoon.l()), s.platoon.kappa()});
     }
+    // Every query is validated before anything is printed: an error leaves no half table.
+    std::vector<SensitivityRanges> results;
+    for (const auto& q : queries) results.push_back(design_sensitivity(q));
     nlohmann::json out = nlohmann::json::array();
     if (!a->json)
       std::cout << fmt::format("{:>4} {:>8} {:>8} {:>8} {:>18} {:>16} {:>12} {:>14} {:>10}\n", "row", "tau[s]", "U[m/s]",
                                "b[m]", "non-osc alpha <=", "string alpha <=", "stable <", "fastest alpha", "rate[1/s]");
     for (std::size_t j = 0; j < queries.size(); ++j) {
       const auto& q = queries[j];
-      const SensitivityRanges r = design_sensitivity(q);
+      const SensitivityRanges& r = results[j];
       if (a->json) {
         out.push_back(design_json(q, r));
       } else {

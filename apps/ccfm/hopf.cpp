@@ -3,6 +3,7 @@
 #include <iostream>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include "ccfm/boundary.hpp"
 #include "ccfm/error.hpp"
@@ -36,10 +37,22 @@ void print_report(const Scenario& s, const BoundaryAnalysis& r) {
     std::cout << fmt::format("Prediction for kappa = kappa_cr + eps: peak amplitude {:.4g} eps m/s, final headway shift "
                              "{:.4g} eps m.\n",
                              *r.peak_amplitude_slope, *r.headway_shift_slope);
+  if (r.critical_vehicles.size() > 1)
+    std::cout << fmt::format("Critical vehicles (kappa_cr within {:g} relative): {}.\n", kSharedBoundaryTolerance,
+                             fmt::join(r.critical_vehicles, ", "));
   if (r.forced_response.size() > 1) {
-    std::cout << "Forced response behind it (relative-speed amplitude per unit of the critical one):";
-    for (std::size_t j = 1; j < r.forced_response.size(); ++j)
-      std::cout << fmt::format(" v{} {:.3g}", r.critical_vehicle + j, r.forced_response[j]);
+    // Long platoons: the first few and the last, not a line of thousands.
+    std::cout << "Forced response behind it (relative-speed amplitude per unit of the critical one; '-' = resonant, "
+                 "no finite linear response):";
+    const std::size_t n = r.forced_response.size();
+    for (std::size_t j = 1; j < n; ++j) {
+      if (n > 12 && j == 7) {
+        std::cout << " ...";
+        j = n - 3;
+      }
+      const auto& f = r.forced_response[j];
+      std::cout << fmt::format(" v{} {}", r.critical_vehicle + j, f ? fmt::format("{:.3g}", *f) : "-");
+    }
     std::cout << "\n";
   }
 }

@@ -3,6 +3,7 @@
 #include <csignal>
 #include <filesystem>
 #include <iostream>
+#include <limits>
 
 #include <fmt/format.h>
 
@@ -10,6 +11,7 @@
 #include "ccfm/metrics.hpp"
 #include "ccfm/output.hpp"
 #include "ccfm/report.hpp"
+#include "ccfm/resources.hpp"
 #include "ccfm/simulate.hpp"
 #include "common.hpp"
 
@@ -21,11 +23,15 @@ std::atomic<bool> g_cancel{false};
 extern "C" void on_signal(int) { g_cancel.store(true); }
 
 // Progress on stderr, at most every 2 s of wall time, only once a run has taken 2 s.
+// The clock is read every `stride` steps, chosen so that a check covers about
+// 1e5 vehicle-steps: often enough for a million followers, cheap for one.
 class Progress : public Observer {
  public:
-  Progress(double duration, bool quiet) : duration_(duration), quiet_(quiet), start_(clock::now()), last_(start_) {}
+  Progress(double duration, std::size_t vehicles, bool quiet)
+      : duration_(duration), quiet_(quiet), stride_(std::max<std::size_t>(1, 100000 / std::max<std::size_t>(1, vehicles))),
+        start_(clock::now()), last_(start_) {}
   void step(const StepData& s) override {
-    if (quiet_ || ++calls_ % 256 != 0) return;
+    if (quiet_ || ++calls_ % stride_ != 0) return;
     const auto now = clock::now();
     if (now - last_ < std::chrono::seconds(2)) return;
     last_ = now;
@@ -38,6 +44,7 @@ class Progress : public Observer {
   using clock = std::chrono::steady_clock;
   double duration_;
   bool quiet_;
+  std::size_t stride_;
   clock::time_point start_, last_;
   std::size_t calls_ = 0;
 };
@@ -60,48 +67,64 @@ void register_simulate(CLI::App& app, int& exit_code) {
   struct Args {
     ScenarioArgs scenario;
     std::string out;
-    bool json = false, quiet = false, no_trajectory = false;
+    bool json = false, quiet = false, no_trajectory = false, force = false;
   };
   auto a = std::make_shared<Args>();
   a->scenario.add_to(*cmd);
   cmd->add_option("--out", a->out, "Output directory for trajectory.csv and summary.json")->required();
   cmd->add_flag("--json", a->json, "Print summary.json to stdout");
   cmd->add_flag("--quiet,-q", a->quiet, "No progress on stderr");
-  cmd->add_flag("--no-trajectory", a->no_trajectory, "Write only summary.json");
+  cmd->add_flag("--no-trajectory", a->no_trajectory, "Write only summary.json (an earlier trajectory.csv is removed)");
+  cmd->add_flag("--force", a->force, "Run even when the estimated time, memory or disk exceeds this machine's");
   cmd->footer(
-      "Exit codes: 0 completed; 2 invalid input; 3 collision (a headway reached zero); 4 a speed went negative\n"
-      "where u^m is undefined; 5 a value stopped being finite; 130 interrupted (nothing written).");
+      "Exit codes: 0 completed; 2 invalid input (or a run too large for the machine); 3 collision (a headway reached\n"
+      "zero); 4 a speed went negative where u^m is undefined; 5 a value stopped being finite; 130 interrupted\n"
+      "(nothing written).");
   cmd->callback([a, &exit_code] {
     const Scenario s = a->scenario.load();
     validate_simulation(s);
     const auto warnings = simulation_warnings(s);
+    OutputSet out(a->out);
+    if (!a->force)
+      check_resources(s, estimate_resources(s),
+                      {available_memory_bytes(), a->no_trajectory ? std::numeric_limits<double>::infinity()
+                                                                 : free_disk_bytes(a->out)},
+                      false, !a->no_trajectory);
     for (const auto& w : warnings) std::cerr << "ccfm: warning: " << w << "\n";
-    const std::filesystem::path dir(a->out);
-    std::error_code ec;
-    std::filesystem::create_directories(dir, ec);
-    if (ec || !std::filesystem::is_directory(dir))
-      throw InputError("--out " + a->out + ": cannot create directory" + (ec ? " (" + ec.message() + ")" : ""));
 
     std::signal(SIGINT, on_signal);
     std::signal(SIGTERM, on_signal);
     MetricsObserver metrics(s.platoon.size(), s.simulation.epsilon, s.simulation.duration, s.simulation.window);
-    Progress progress(s.simulation.duration, a->quiet);
+    Progress progress(s.simulation.duration, s.platoon.size(), a->quiet);
     std::unique_ptr<TrajectoryCsvWriter> csv;
-    if (!a->no_trajectory) csv = std::make_unique<TrajectoryCsvWriter>(dir / "trajectory.csv", s.simulation.sample_every);
+    if (!a->no_trajectory) csv = std::make_unique<TrajectoryCsvWriter>(out.dir() / "trajectory.csv", s.simulation.sample_every);
     std::vector<Observer*> obs{&metrics, &progress};
     if (csv) obs.push_back(csv.get());
     ObserverList all(obs);
     const SimulationResult r = simulate(s, all, &g_cancel);
-    std::signal(SIGINT, SIG_DFL);
-    std::signal(SIGTERM, SIG_DFL);
     if (r.stop.cause == StopCause::Interrupted) {
       std::cerr << "ccfm: interrupted at t = " << r.final_time << " s; nothing written\n";
       exit_code = 130;
       return;  // the AtomicFile destructor removes the temporary file
     }
-    if (csv) csv->commit();
     const nlohmann::json summary = summary_json(s, r, metrics.result(), warnings, progress.seconds());
-    write_file_atomically(dir / "summary.json", summary.dump(2) + "\n");
+    AtomicFile summary_file(out.dir() / "summary.json");
+    summary_file.write(summary.dump(2) + "\n");
+    if (csv) {
+      csv->flush();
+      out.add(csv->file());
+    } else {
+      out.remove_stale("trajectory.csv");
+    }
+    out.add(summary_file);
+    out.commit();
+    std::signal(SIGINT, SIG_DFL);
+    std::signal(SIGTERM, SIG_DFL);
+    if (g_cancel.load()) {
+      // A signal after the run's last step: the files are whole, but say it was asked to stop.
+      std::cerr << "ccfm: interrupted after the run completed; its files were written\n";
+    }
+    const std::filesystem::path dir = out.dir();
     if (a->json) {
       std::cout << summary.dump(2) << "\n";
     } else {

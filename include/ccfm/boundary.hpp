@@ -20,8 +20,15 @@ namespace ccfm {
 enum class BoundaryClass { Elliptic, Hyperbolic, Supercritical, Subcritical, Degenerate };
 std::string to_string(BoundaryClass c);
 
+/// Followers whose kappa_cr equals the smallest within this relative tolerance
+/// share the boundary: kappa_cr = pi/(2 beta* tau) takes a few roundings
+/// (1e-16 each), so identical vehicles agree to ~1e-15, and 1e-9 joins only
+/// vehicles a user would call identical.
+inline constexpr double kSharedBoundaryTolerance = 1e-9;
+
 struct BoundaryAnalysis {
-  std::size_t critical_vehicle = 0;
+  std::size_t critical_vehicle = 0;            // the first (frontmost) vehicle to lose stability
+  std::vector<std::size_t> critical_vehicles;  // every vehicle at the same kappa_cr, front to back
   double kappa_cr = 0, omega0 = 0, period = 0;
   std::complex<double> c1;       // first Lyapunov coefficient, q normalised to the critical relative speed
   double alpha_prime = 0;        // Re dlambda/dkappa at kappa_cr
@@ -36,12 +43,19 @@ struct BoundaryAnalysis {
   std::optional<double> peak_amplitude_slope;   // elliptic: A_peak / (kappa - kappa_cr), m/s
   std::optional<double> headway_shift_slope;    // elliptic: final shift / (kappa - kappa_cr), m
   bool c1_convention = false;    // c1 computed with h11 = 0 along the headway (m, l both non-zero)
-  std::vector<double> forced_response;  // |q_{v_i}|: relative-speed amplitude of vehicle i per unit A (i >= k)
+  /// |v_i| per unit |v_k| for i = k, k+1, ..., N in the linearised platoon at kappa_cr:
+  /// |1 - H_i(i w0)| times the product of |H_j(i w0)| for k < j < i. nullopt from the
+  /// first vehicle driven at resonance (a critical vehicle with the same frequency)
+  /// onwards, where linear theory has no finite response, or where the product overflows.
+  std::vector<std::optional<double>> forced_response;
+  std::vector<std::size_t> resonant_vehicles;  // critical vehicles behind k at k's frequency
   std::string explanation;       // what happens past the boundary, in words
 };
 
 /// The analysis at the critical vehicle's Hopf point, the platoon behind a
-/// leader at constant speed U. Throws std::domain_error if no vehicle has a delay.
+/// leader at constant speed U. O(N) in time and memory: the platoon's matrix is
+/// block lower triangular, so vehicle i's response needs vehicles <= i only.
+/// Throws InputError if no vehicle has a delay (there is no boundary).
 BoundaryAnalysis analyze_boundary(const Platoon& platoon, double U);
 
 /// The DDE of the critical vehicle's pair (relative speed v, headway deviation y)

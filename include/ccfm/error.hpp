@@ -3,6 +3,7 @@
 // and what is allowed, so that the CLI can print it verbatim.
 #include <stdexcept>
 #include <string>
+#include <string_view>
 
 namespace ccfm {
 
@@ -23,6 +24,12 @@ class ValidationError : public InputError {
  private:
   std::string field_, value_, allowed_;
 };
+
+/// User text as it may appear in a message: valid UTF-8 is kept, control
+/// characters and invalid bytes become \\xNN (\\n, \\t as such), and text longer
+/// than `max_bytes` is cut with a note of its full length, so that a message
+/// stays one readable line whatever the input held.
+std::string echo(std::string_view text, std::size_t max_bytes = 80);
 
 /// Formats a double the way messages and reports show it (shortest round-trip).
 std::string format_number(double x);

@@ -17,10 +17,15 @@ class AtomicFile {
   ~AtomicFile();  // removes the temporary file unless committed
   AtomicFile(const AtomicFile&) = delete;
   AtomicFile& operator=(const AtomicFile&) = delete;
-  std::FILE* get() const { return f_; }
   void write(const std::string& s);
-  /// Flushes, syncs and renames onto the target. Throws InputError on I/O failure.
+  /// Flushes, syncs and closes the temporary file. Throws InputError on I/O failure.
+  void finish();
+  /// finish(), then renames onto the target.
   void commit();
+  const std::filesystem::path& target() const { return target_; }
+  const std::filesystem::path& temporary() const { return tmp_; }
+  /// Called by OutputSet once it has renamed the file into place.
+  void mark_committed() { committed_ = true; }
 
  private:
   std::filesystem::path target_, tmp_;
@@ -30,6 +35,36 @@ class AtomicFile {
 
 /// Writes `text` to `path` atomically.
 void write_file_atomically(const std::filesystem::path& path, const std::string& text);
+
+/// The files of one run in one directory, committed as a set: each is written
+/// under a temporary name; commit() renames them all into place, and if one
+/// rename fails the earlier ones are undone (the previous files restored), so
+/// the directory holds either the old run's files or the new run's, never a mix.
+/// The directory is locked (flock) for the set's lifetime: a second writer is
+/// refused at once with a message, instead of interleaving its files.
+class OutputSet {
+ public:
+  /// Creates `dir` if needed and locks it; InputError if it is not a writable
+  /// directory or another process holds the lock.
+  explicit OutputSet(std::filesystem::path dir, std::string what = "--out");
+  ~OutputSet();
+  OutputSet(const OutputSet&) = delete;
+  OutputSet& operator=(const OutputSet&) = delete;
+  const std::filesystem::path& dir() const { return dir_; }
+  /// A file this run writes (not owned; it must outlive commit()).
+  void add(AtomicFile& f) { files_.push_back(&f); }
+  /// A file of an earlier run that this run does not write: removed on commit,
+  /// so that it is never mistaken for this run's.
+  void remove_stale(const std::string& name) { stale_.push_back(dir_ / name); }
+  void commit();
+
+ private:
+  std::filesystem::path dir_;
+  std::string what_;
+  int lock_fd_ = -1;
+  std::vector<AtomicFile*> files_;
+  std::vector<std::filesystem::path> stale_;
+};
 
 /// The sample times k * every of a run: start() gives t = 0, step(s) the times in (t0, t1].
 class SampleClock {
@@ -77,13 +112,14 @@ class TrajectoryCsvWriter : public Observer {
   void step(const StepData& s) override;
   /// Commits the file (call after the run unless it was interrupted).
   void commit();
-  std::size_t rows() const { return rows_; }
+  /// Writes what is buffered, leaving the commit to an OutputSet.
+  void flush();
+  AtomicFile& file() { return file_; }
 
  private:
   void write_sample(const StepData& s, double t);
   AtomicFile file_;
   SampleClock clock_;
-  std::size_t rows_ = 0;
   std::string buf_;
 };
 

@@ -32,7 +32,7 @@ def test_dict_and_keywords_build_the_same_scenario():
 
 
 def test_errors_arrive_with_the_cores_message():
-    with pytest.raises(ccfm.InputError, match=r"vehicle\.1\.alpha = -1: must be > 0"):
+    with pytest.raises(ccfm.InputError, match=r"vehicle\.1\.alpha = -1: must be in \[1e-06, 1e\+06\]"):
         ccfm.build(vehicles=[{"alpha": -1, "tau": 0.45, "headway": 20}])
     with pytest.raises(ValueError, match="unknown key"):
         ccfm.from_toml("[leader]\nspeed = 10\nsped = 3\n[[vehicle]]\nalpha = 1\ntau = 1\nheadway = 1\n")

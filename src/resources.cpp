@@ -1,0 +1,88 @@
+#include "ccfm/resources.hpp"
+
+#include <sys/statvfs.h>
+
+#include <cmath>
+#include <fstream>
+#include <limits>
+
+#include <fmt/format.h>
+
+#include "ccfm/error.hpp"
+
+namespace ccfm {
+
+namespace {
+std::string bytes(double b) {
+  const char* unit[] = {"B", "KiB", "MiB", "GiB", "TiB", "PiB"};
+  int k = 0;
+  while (b >= 1024 && k < 5) b /= 1024, ++k;
+  return fmt::format("{:.3g} {}", b, unit[k]);
+}
+}  // namespace
+
+ResourceEstimate estimate_resources(const Scenario& s) {
+  const SimulationSettings& sim = s.simulation;
+  const double n1 = static_cast<double>(s.platoon.size()) + 1;
+  ResourceEstimate e;
+  e.steps = std::ceil(sim.duration / sim.step);
+  e.vehicle_steps = e.steps * (n1 - 1);
+  // Per step a fixed cost (delayed lookups, checks, observers) and a cost per
+  // vehicle; Euler's per-vehicle rate is bench/ccfm_bench's 3e8 vehicle-steps/s,
+  // RK4 about 3.7x and Dormand-Prince about 9x its cost per step.
+  const double per_vehicle = sim.method == Method::Euler ? 3.3e-9 : sim.method == Method::Rk4 ? 1.2e-8 : 3e-8;
+  e.seconds = e.steps * (2e-7 + per_vehicle * (n1 - 1));
+  // Rows back to t - tau_max, five doubles per vehicle and row (x, u, a and two
+  // interpolation columns) plus the time; the ring buffer may double on growth.
+  const double rows = std::ceil(s.platoon.max_tau() / sim.step) + 4;
+  e.history_bytes = 2.0 * rows * (n1 * 5 + 1) * 8.0;
+  e.sample_rows = (std::floor(sim.duration / sim.sample_every) + 1) * n1;
+  e.csv_bytes = 90.0 * e.sample_rows;
+  e.recorded_bytes = 32.0 * e.sample_rows;
+  return e;
+}
+
+double available_memory_bytes() {
+  std::ifstream in("/proc/meminfo");
+  std::string key;
+  double kb = 0;
+  std::string unit;
+  while (in >> key >> kb >> unit)
+    if (key == "MemAvailable:") return 0.5 * kb * 1024.0;
+  return 4.0 * 1024 * 1024 * 1024;
+}
+
+double free_disk_bytes(const std::string& dir) {
+  struct statvfs st {};
+  if (::statvfs(dir.c_str(), &st) != 0) return std::numeric_limits<double>::infinity();
+  return static_cast<double>(st.f_bavail) * static_cast<double>(st.f_frsize);
+}
+
+void check_resources(const Scenario& s, const ResourceEstimate& e, const MachineLimits& lim, bool recording,
+                     bool writing_csv) {
+  const std::string size = fmt::format("{} followers, simulation.duration = {} s, simulation.step = {} s",
+                                       s.platoon.size(), format_number(s.simulation.duration),
+                                       format_number(s.simulation.step));
+  const std::string force = "; pass --force to run it anyway";
+  if (e.seconds > lim.seconds)
+    throw InputError(fmt::format("the run would take about {:.2g} h ({:.3g} steps, {:.3g} vehicle-steps: {}), more "
+                                 "than the {:.2g} h allowed: shorten simulation.duration, lengthen simulation.step or "
+                                 "use fewer followers{}",
+                                 e.seconds / 3600, e.steps, e.vehicle_steps, size, lim.seconds / 3600, force));
+  const double memory = e.history_bytes + (recording ? e.recorded_bytes : 0.0);
+  if (memory > lim.memory_bytes)
+    throw InputError(fmt::format("the run needs about {} of memory (the history back to the longest delay, {:.6g} s, "
+                                 "at simulation.step = {} s{}), more than the {} available: lengthen "
+                                 "simulation.step{}{}",
+                                 bytes(memory), s.platoon.max_tau(), format_number(s.simulation.step),
+                                 recording ? ", and the sampled trajectory" : "", bytes(lim.memory_bytes),
+                                 recording ? " or simulation.sample_every" : "", force));
+  if (writing_csv && e.csv_bytes > lim.disk_bytes)
+    throw InputError(fmt::format("trajectory.csv would take about {} ({:.3g} rows at simulation.sample_every = {} s), "
+                                 "more than the {} free where it goes: raise simulation.sample_every, or pass "
+                                 "--no-trajectory{}",
+                                 bytes(e.csv_bytes), e.sample_rows, format_number(s.simulation.sample_every),
+                                 bytes(lim.disk_bytes), force));
+}
+
+}  // namespace ccfm

@@ -1,0 +1,90 @@
+// The leader's (time, speed) table from a CSV file. Reads only what a table
+// can be (a regular file of bounded size), and names what is wrong with one
+// that is not a table: not a regular file, empty, no data rows, a bad cell.
+#include <charconv>
+#include <cmath>
+#include <fstream>
+#include <system_error>
+
+#include "ccfm/error.hpp"
+#include "ccfm/scenario.hpp"
+
+namespace ccfm {
+
+namespace fs = std::filesystem;
+
+namespace {
+constexpr std::uintmax_t kMaxTableBytes = 64ull << 20;  // 64 MiB: millions of rows
+
+std::string trim(std::string_view s) {
+  const auto b = s.find_first_not_of(" \t");
+  if (b == std::string_view::npos) return {};
+  const auto e = s.find_last_not_of(" \t");
+  return std::string(s.substr(b, e - b + 1));
+}
+
+enum class Cell { Ok, NotNumber, NotFinite };
+
+// The whole cell must be one number; "nan", "inf" and overflowing values are
+// numbers that are not finite, and say so.
+Cell parse_cell(const std::string& cell, double& out) {
+  if (cell.empty()) return Cell::NotNumber;
+  const char* b = cell.data();
+  const char* e = b + cell.size();
+  if (*b == '+') ++b;
+  const auto [ptr, ec] = std::from_chars(b, e, out);
+  if (ptr != e) return Cell::NotNumber;
+  if (ec == std::errc::result_out_of_range) return Cell::NotFinite;  // 1e999, or 1e-400 read as 0
+  if (ec != std::errc()) return Cell::NotNumber;
+  return std::isfinite(out) ? Cell::Ok : Cell::NotFinite;
+}
+}  // namespace
+
+SpeedTable read_speed_table(const fs::path& path) {
+  const std::string name = echo(path.string(), 200);
+  std::error_code ec;
+  const fs::file_status st = fs::status(path, ec);
+  if (ec || !fs::exists(st)) throw InputError(name + ": leader speed table not found");
+  if (fs::is_directory(st)) throw InputError(name + ": leader speed table is a directory, not a CSV file");
+  if (!fs::is_regular_file(st)) throw InputError(name + ": leader speed table is not a regular file");
+  const std::uintmax_t size = fs::file_size(path, ec);
+  if (ec) throw InputError(name + ": leader speed table cannot be read (" + ec.message() + ")");
+  if (size == 0) throw InputError(name + ": leader speed table is empty (expected rows 'time_s,speed_mps')");
+  if (size > kMaxTableBytes)
+    throw InputError(name + ": leader speed table is " + std::to_string(size) + " bytes, more than the " +
+                     std::to_string(kMaxTableBytes >> 20) + " MiB a table may have");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(name + ": leader speed table cannot be read");
+  SpeedTable tab;
+  std::string line;
+  bool header_seen = false;
+  for (int lineno = 1; std::getline(in, line); ++lineno) {
+    if (lineno == 1 && line.rfind("\xEF\xBB\xBF", 0) == 0) line.erase(0, 3);  // a UTF-8 byte-order mark
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    const std::string t = trim(line);
+    if (t.empty() || t[0] == '#') continue;
+    const std::string where = name + ":" + std::to_string(lineno) + ": ";
+    const auto comma = t.find(',');
+    double time = 0, speed = 0;
+    const Cell ct = comma == std::string::npos ? Cell::NotNumber : parse_cell(trim(t.substr(0, comma)), time);
+    const Cell cs = comma == std::string::npos ? Cell::NotNumber : parse_cell(trim(t.substr(comma + 1)), speed);
+    if (ct == Cell::NotFinite || cs == Cell::NotFinite)
+      throw InputError(where + "a value is not a finite number (or is too large or too small to represent) in '" +
+                       echo(line) + "'");
+    if (ct != Cell::Ok || cs != Cell::Ok) {
+      // The first non-blank line may be a header; everything after it must be data.
+      if (tab.time.empty() && !header_seen) {
+        header_seen = true;
+        continue;
+      }
+      throw InputError(where + "expected two numbers 'time_s,speed_mps', got '" + echo(line) + "'");
+    }
+    tab.time.push_back(time);
+    tab.speed.push_back(speed);
+  }
+  if (tab.time.empty())
+    throw InputError(name + ": leader speed table has no data rows (expected rows 'time_s,speed_mps')");
+  return tab;
+}
+
+}  // namespace ccfm
