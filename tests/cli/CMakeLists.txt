@@ -54,3 +54,22 @@ if(CCFM_BUILD_PYTHON)
   cli_test(reproduce 0 "done in" reproduce --out ${OUT}/results)
   set_tests_properties(cli.reproduce PROPERTIES TIMEOUT 600)
 endif()
+
+# Reliability reproducers (exit codes and files left behind).
+set(B_TOML ${PROJECT_SOURCE_DIR}/tests/data/B.toml)
+cli_test(hopf_no_delay 2 "no follower has a reaction delay" hopf ${B_TOML} --set vehicle.1.tau=0)
+cli_test(hopf_identical_followers 0 "Critical vehicles" hopf ${PROJECT_SOURCE_DIR}/examples/long_platoon.toml)
+cli_test(hopf_identical_json 0 "\"resonant_vehicles\"" hopf ${PROJECT_SOURCE_DIR}/examples/long_platoon.toml --json)
+cli_test(bifurcation_identical 0 "^kappa," bifurcation ${PROJECT_SOURCE_DIR}/examples/long_platoon.toml --kappa 0.99:1.01:2 -q --set simulation.duration=20)
+cli_test(simulate_tiny_sampling 2 "sample_every = 1e-320: must be >= simulation.step" simulate ${B_TOML} --set simulation.sample_every=1e-320 --set simulation.duration=1 --out ${OUT}/tiny)
+cli_test(simulate_too_long 2 "pass --force" simulate ${B_TOML} --set simulation.step=1e-9 --set simulation.duration=100 --out ${OUT}/long)
+cli_test(simulate_euler_partial_step 2 "must divide simulation.duration" simulate ${B_TOML} --set simulation.method=euler --set simulation.step=0.3 --set simulation.duration=1 --out ${OUT}/partial)
+cli_test(simulate_out_dev_null 2 "--out /dev/null: cannot create the directory" simulate ${B_TOML} --out /dev/null)
+cli_test(analyze_table_directory 2 "is a directory, not a CSV file" analyze ${B_TOML} --set leader.profile=table --set leader.file=/)
+cli_test(analyze_scenario_directory 2 "is a directory, not a scenario file" analyze ${PROJECT_SOURCE_DIR}/tests)
+cli_test(analyze_typo_suggests 2 "did you mean \"alpha\"" analyze ${B_TOML} --set vehicle.1.alhpa=1)
+# Two writers into one directory: the second is refused, the first's files are whole.
+add_test(NAME cli.simulate_concurrent COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/concurrent.sh $<TARGET_FILE:ccfm_cli> ${B_TOML} ${OUT}/concurrent)
+# --no-trajectory removes an earlier run's trajectory.csv; a summary.json directory changes nothing.
+add_test(NAME cli.simulate_output_set COMMAND bash -c
+  "d='${OUT}/set'; rm -rf \"$d\" && $<TARGET_FILE:ccfm_cli> simulate ${B_TOML} --out \"$d\" -q >/dev/null 2>&1 && $<TARGET_FILE:ccfm_cli> simulate ${B_TOML} --out \"$d\" -q --no-trajectory >/dev/null 2>&1 && test ! -e \"$d/trajectory.csv\" && rm \"$d/summary.json\" && mkdir \"$d/summary.json\" && ! $<TARGET_FILE:ccfm_cli> simulate ${B_TOML} --out \"$d\" -q >/dev/null 2>&1 && test $(ls -A \"$d\" | wc -l) -eq 1")
