@@ -1,6 +1,11 @@
-# libFuzzer on the scenario parser (clang only): configure with
+# libFuzzer targets (clang only): configure with
 #   -DCMAKE_CXX_COMPILER=clang++ -DCCFM_FUZZ=ON
-add_executable(scenario_fuzz scenario_fuzz.cpp)
-set_target_properties(scenario_fuzz PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/fuzz)
-target_link_libraries(scenario_fuzz PRIVATE ccfm::ccfm)
-target_link_options(scenario_fuzz PRIVATE -fsanitize=fuzzer)
+# scenario_fuzz: TOML scenarios; speed_table_fuzz: the leader's CSV table reader;
+# override_fuzz: --set strings.
+foreach(target scenario_fuzz speed_table_fuzz override_fuzz)
+  add_executable(${target} ${target}.cpp)
+  set_target_properties(${target} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/fuzz)
+  target_link_libraries(${target} PRIVATE ccfm::ccfm)
+  target_compile_options(${target} PRIVATE ${CCFM_WARNINGS})
+  target_link_options(${target} PRIVATE -fsanitize=fuzzer)
+endforeach()

@@ -5,6 +5,8 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <csignal>
+#include <filesystem>
 #include <cstdlib>
 #include <cstring>
 #include <iostream>
@@ -19,6 +21,30 @@
 #endif
 
 namespace ccfm::cli {
+
+namespace {
+volatile sig_atomic_t g_child = 0, g_pending = 0;
+extern "C" void forward_signal(int sig) {
+  if (g_child > 0) ::kill(static_cast<pid_t>(g_child), sig);
+  else g_pending = sig;
+}
+
+// --out must be a directory we can write, or a path whose parent we can write.
+void check_output_dir(const std::string& out) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::path p = fs::absolute(out, ec);
+  if (fs::exists(p, ec) && !fs::is_directory(p, ec))
+    throw InputError("--out " + out + ": exists and is not a directory");
+  fs::path existing = p;
+  while (!existing.empty() && !fs::exists(existing, ec)) existing = existing.parent_path();
+  // The staging directory goes beside `out`, so its parent must be writable too.
+  const fs::path parent = fs::exists(p, ec) ? p.parent_path() : existing;
+  for (const fs::path& d : {existing, parent})
+    if (!d.empty() && ::access(d.c_str(), W_OK | X_OK) != 0)
+      throw InputError("--out " + out + ": " + d.string() + " is not writable (" + std::strerror(errno) + ")");
+}
+}  // namespace
 
 void register_reproduce(CLI::App& app, int& exit_code) {
   auto* cmd = app.add_subcommand("reproduce", "Make every figure of the paper, reproduced and corrected, and an "
@@ -38,10 +64,18 @@ void register_reproduce(CLI::App& app, int& exit_code) {
     std::vector<char*> argv;
     for (auto& a : args) argv.push_back(a.data());
     argv.push_back(nullptr);
+    check_output_dir(*out);
     std::cout.flush();
+    // The child is told of SIGINT/SIGTERM and waited for: it removes its staging
+    // directory, so the output is either whole or untouched.
+    g_child = 0;
+    std::signal(SIGINT, forward_signal);
+    std::signal(SIGTERM, forward_signal);
     const pid_t pid = fork();
     if (pid < 0) throw InputError(std::string("reproduce: cannot start python3: ") + std::strerror(errno));
     if (pid == 0) {
+      std::signal(SIGINT, SIG_DFL);
+      std::signal(SIGTERM, SIG_DFL);
       setenv("PYTHONPATH", path.c_str(), 1);
       setenv("MPLBACKEND", "Agg", 0);
       execv(argv[0], argv.data());
@@ -49,9 +83,13 @@ void register_reproduce(CLI::App& app, int& exit_code) {
                 << "); run scripts/setup.sh to install it\n";
       _exit(127);
     }
+    g_child = pid;
+    if (g_pending) ::kill(pid, g_pending);
     int status = 0;
     while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
     }
+    std::signal(SIGINT, SIG_DFL);
+    std::signal(SIGTERM, SIG_DFL);
     exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
   });
 }

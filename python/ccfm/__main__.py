@@ -1,5 +1,6 @@
 """python3 -m ccfm reproduce [--out DIR]: the paper's figures, reproduced and corrected."""
 import argparse
+import signal
 import sys
 
 from .reproduce import reproduce
@@ -12,16 +13,21 @@ def main(argv=None) -> int:
     r.add_argument("--out", default="results", help="output directory (default: results)")
     r.add_argument("--quiet", "-q", action="store_true", help="no progress on stderr")
     args = p.parse_args(argv)
+    from . import InputError
+
+    def on_term(signum, frame):  # SIGTERM cleans up like SIGINT: nothing half written
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGTERM, on_term)
     try:
         reproduce(args.out, progress=not args.quiet)
-    except Exception as e:  # a clear message, not a traceback, for the user
-        from . import InputError
-        if isinstance(e, InputError):
-            print(f"ccfm: error: {e}", file=sys.stderr)
-            return 2
-        raise
+    except InputError as e:  # a clear message, not a traceback, for the user
+        print(f"ccfm: error: {e}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("ccfm: reproduce interrupted; nothing written", file=sys.stderr)
+        return 130
     return 0
-
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -6,13 +6,17 @@ from __future__ import annotations
 import html
 import math
 import os
+import shutil
+import signal
 import sys
+import tempfile
 import time
 
 import numpy as np
 
 import ccfm
 from . import figures as F
+from ._ccfm import InputError
 
 
 def _say(progress: bool, msg: str) -> None:
@@ -21,7 +25,51 @@ def _say(progress: bool, msg: str) -> None:
 
 
 def reproduce(out: str = "results", progress: bool = True) -> dict:
-    os.makedirs(out, exist_ok=True)
+    """Make every figure, its CSV and index.html in ``out``.
+
+    Everything is made in a staging directory beside ``out`` and moved in only
+    when complete (index.html last, with signals held off), so an interrupted
+    or failed run leaves ``out`` as it was. Raises InputError when ``out`` is
+    not a directory that can be written."""
+    out = os.path.abspath(out)
+    if os.path.exists(out) and not os.path.isdir(out):
+        raise InputError(f"--out {out}: exists and is not a directory")
+    parent = os.path.dirname(out)
+    try:
+        os.makedirs(parent, exist_ok=True)
+        stage = tempfile.mkdtemp(prefix="." + os.path.basename(out) + ".partial-", dir=parent)
+    except OSError as e:
+        raise InputError(f"--out {out}: cannot write there ({e.strerror})") from None
+    try:
+        result = _make_all(stage, progress)
+        _move_into(stage, out)
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)
+    _say(progress, f"wrote {os.path.join(out, 'index.html')}")
+    return result
+
+
+def _move_into(stage: str, out: str) -> None:
+    """Renames the staged files into ``out`` (same file system), index.html last,
+    with SIGINT and SIGTERM blocked so that the set is not cut in half."""
+    blocked = {signal.SIGINT, signal.SIGTERM}
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, blocked)
+    try:
+        try:
+            os.makedirs(out, exist_ok=True)
+        except OSError as e:
+            raise InputError(f"--out {out}: cannot create the directory ({e.strerror})") from None
+        names = sorted(os.listdir(stage), key=lambda n: n == "index.html")
+        for name in names:
+            try:
+                os.replace(os.path.join(stage, name), os.path.join(out, name))
+            except OSError as e:
+                raise InputError(f"--out {out}: cannot write {name} ({e.strerror})") from None
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+
+def _make_all(out: str, progress: bool) -> dict:
     t0 = time.time()
     made = []
 

@@ -53,6 +53,9 @@ add_test(NAME cli.simulate_files COMMAND bash -c
 if(CCFM_BUILD_PYTHON)
   cli_test(reproduce 0 "done in" reproduce --out ${OUT}/results)
   set_tests_properties(cli.reproduce PROPERTIES TIMEOUT 600)
+  add_test(NAME cli.reproduce_interrupted COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/reproduce_interrupted.sh
+           $<TARGET_FILE:ccfm_cli> ${OUT}/interrupted)
+  cli_test(reproduce_out_not_directory 2 "exists and is not a directory" reproduce --out /dev/null)
 endif()
 
 # Reliability reproducers (exit codes and files left behind).
