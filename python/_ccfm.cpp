@@ -6,6 +6,10 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <atomic>
+#include <chrono>
+#include <limits>
+
 #include "ccfm/boundary.hpp"
 #include "ccfm/design.hpp"
 #include "ccfm/error.hpp"
@@ -13,6 +17,8 @@
 #include "ccfm/linear.hpp"
 #include "ccfm/metrics.hpp"
 #include "ccfm/output.hpp"
+#include "ccfm/ranges.hpp"
+#include "ccfm/resources.hpp"
 #include "ccfm/report.hpp"
 #include "ccfm/scenario.hpp"
 #include "ccfm/simulate.hpp"
@@ -29,6 +35,35 @@ std::vector<Override> overrides_of(const std::map<std::string, std::string>& o) 
   for (const auto& [k, val] : o) v.push_back({k, val});
   return v;
 }
+
+// Numbers from Python enter here: validated like the scenario's, with the same messages.
+DelayLoop loop_of(double gain, double tau) {
+  require_range("gain", gain, 0.0, true, std::numeric_limits<double>::max(), false);
+  require_range("tau", tau, 0.0, false, ranges::kTauMax, false);
+  return {gain, tau};
+}
+
+// Lets Ctrl-C reach a long simulation: every ~0.1 s of wall time (the clock read
+// every `stride` steps) it takes the GIL briefly and asks Python for pending
+// signals; a KeyboardInterrupt cancels the run, which then re-raises it.
+class PythonSignals : public Observer {
+ public:
+  PythonSignals(std::atomic<bool>& cancel, std::size_t vehicles)
+      : cancel_(cancel), stride_(std::max<std::size_t>(1, 20000 / std::max<std::size_t>(1, vehicles))) {}
+  void step(const StepData&) override {
+    if (++calls_ % stride_ != 0) return;
+    const auto now = std::chrono::steady_clock::now();
+    if (now - last_ < std::chrono::milliseconds(100)) return;
+    last_ = now;
+    py::gil_scoped_acquire gil;
+    if (PyErr_CheckSignals() != 0) cancel_.store(true);
+  }
+
+ private:
+  std::atomic<bool>& cancel_;
+  std::size_t stride_, calls_ = 0;
+  std::chrono::steady_clock::time_point last_ = std::chrono::steady_clock::now();
+};
 
 py::array_t<double> matrix(std::vector<double>&& data, std::size_t rows, std::size_t cols) {
   auto* heap = new std::vector<double>(std::move(data));
@@ -81,34 +116,48 @@ PYBIND11_MODULE(_ccfm, m) {
       });
 
   m.def("default_scenario_toml", &default_scenario_toml);
-  m.def("analyze_json", [](const Scenario& s) { return linear_json(analyze_linear(s.platoon, s.leader.final_speed())).dump(); });
-  m.def("hopf_json", [](const Scenario& s) { return boundary_json(analyze_boundary(s.platoon, s.leader.final_speed())).dump(); });
+  // Long C++ work runs without the GIL, so that other Python threads go on.
+  m.def("analyze_json", [](const Scenario& s) {
+    py::gil_scoped_release release;
+    return linear_json(analyze_linear(s.platoon, s.leader.final_speed())).dump();
+  });
+  m.def("hopf_json", [](const Scenario& s) {
+    py::gil_scoped_release release;
+    return boundary_json(analyze_boundary(s.platoon, s.leader.final_speed())).dump();
+  });
   m.def("design_json", [](double tau, double speed, double headway, double mm, double l, double kappa) {
     const DesignQuery q{tau, speed, headway, mm, l, kappa};
     return design_json(q, design_sensitivity(q)).dump();
   });
   m.def(
       "simulate",
-      [](const Scenario& s) {
+      [](const Scenario& s, bool force) {
         validate_simulation(s);
+        if (!force)
+          check_resources(s, estimate_resources(s),
+                          {available_memory_bytes(), std::numeric_limits<double>::infinity()}, true, false);
         TrajectoryRecorder rec(s.simulation.sample_every);
         MetricsObserver metrics(s.platoon.size(), s.simulation.epsilon, s.simulation.duration, s.simulation.window);
-        ObserverList all({&rec, &metrics});
+        std::atomic<bool> cancel{false};
+        PythonSignals signals(cancel, s.platoon.size());
+        ObserverList all({&rec, &metrics, &signals});
         SimulationResult r;
         {
           py::gil_scoped_release release;
-          r = simulate(s, all);
+          r = simulate(s, all, &cancel);
         }
+        if (r.stop.cause == StopCause::Interrupted) throw py::error_already_set();
         const std::size_t T = rec.time.size(), V = rec.vehicles();
         const std::string summary = summary_json(s, r, metrics.result(), simulation_warnings(s), 0.0).dump();
         py::array_t<double> time(static_cast<py::ssize_t>(T), rec.time.data());
         return py::make_tuple(time, matrix(std::move(rec.position), T, V), matrix(std::move(rec.speed), T, V),
                               matrix(std::move(rec.acceleration), T, V), summary);
       },
-      py::arg("scenario"));
+      py::arg("scenario"), py::arg("force") = false);
   m.def(
       "bifurcation_json",
       [](const Scenario& s, const std::vector<double>& kappas, double perturbation, bool paper, unsigned threads) {
+        validate_bifurcation_options({perturbation, paper, threads}, s.leader.final_speed());
         std::vector<BifurcationPoint> pts;
         {
           py::gil_scoped_release release;
@@ -125,14 +174,30 @@ PYBIND11_MODULE(_ccfm, m) {
       "characteristic_roots",
       [](double gain, double tau, const std::vector<int>& branches) {
         std::vector<std::complex<double>> r;
-        for (int k : branches) r.push_back(characteristic_root({gain, tau}, k));
+        const DelayLoop loop = loop_of(gain, tau);
+        for (int k : branches) r.push_back(characteristic_root(loop, k));
         return r;
       },
       py::arg("gain"), py::arg("tau"), py::arg("branches"), "Roots of lambda + gain e^{-lambda tau} = 0 on the given branches.");
-  m.def("convergence_rate", [](double gain, double tau) { return convergence_rate({gain, tau}); }, py::arg("gain"),
-        py::arg("tau"));
-  m.def("convergence_rate_fb", [](double gain, double tau) { return convergence_rate_fb({gain, tau}); }, py::arg("gain"),
-        py::arg("tau"));
-  m.def("regime", [](double gain_tau) { return describe(classify(gain_tau)); }, py::arg("gain_tau"));
-  m.def("peak_gain", [](double gain, double tau) { return peak_gain({gain, tau}).gain; }, py::arg("gain"), py::arg("tau"));
+  m.def("convergence_rate", [](double gain, double tau) { return convergence_rate(loop_of(gain, tau)); },
+        py::arg("gain"), py::arg("tau"));
+  m.def("convergence_rate_fb", [](double gain, double tau) { return convergence_rate_fb(loop_of(gain, tau)); },
+        py::arg("gain"), py::arg("tau"));
+  m.def(
+      "regime",
+      [](double gain_tau) {
+        require_range("gain_tau", gain_tau, 0.0, false, std::numeric_limits<double>::max(), false);
+        return describe(classify(gain_tau));
+      },
+      py::arg("gain_tau"));
+  m.def(
+      "peak_gain",
+      [](double gain, double tau) {
+        const DelayLoop loop = loop_of(gain, tau);
+        if (!(classify(loop.gain_tau()) < Regime::HopfBoundary))
+          throw ValidationError("gain * tau", format_number(loop.gain_tau()),
+                                "must be < pi/2 (the peak gain is defined only for a locally stable loop)");
+        return peak_gain(loop).gain;
+      },
+      py::arg("gain"), py::arg("tau"));
 }

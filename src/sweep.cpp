@@ -8,8 +8,15 @@
 
 #include "ccfm/error.hpp"
 #include "ccfm/metrics.hpp"
+#include "ccfm/ranges.hpp"
 
 namespace ccfm {
+
+void validate_bifurcation_options(const BifurcationOptions& opt, double U) {
+  require_range("perturbation", opt.perturbation, -U, false, ranges::kSpeedMax, false);
+  if (opt.perturbation == 0.0)
+    throw ValidationError("perturbation", "0", "must be non-zero: an unperturbed platoon at equilibrium never moves");
+}
 
 std::vector<double> parse_range(const std::string& text, const std::string& field) {
   std::stringstream ss(text);
@@ -50,6 +57,7 @@ Scenario bifurcation_scenario(const Scenario& s, std::size_t critical, double pe
 std::vector<BifurcationPoint> bifurcation_sweep(const Scenario& s, const std::vector<double>& kappas,
                                                 const BifurcationOptions& opt,
                                                 const std::function<void(std::size_t, std::size_t)>& progress) {
+  validate_bifurcation_options(opt, s.leader.final_speed());
   const BoundaryAnalysis ba = analyze_boundary(s.platoon, s.leader.final_speed());
   const std::size_t k = ba.critical_vehicle;
   const Scenario base = bifurcation_scenario(s, k, opt.perturbation, opt.paper);

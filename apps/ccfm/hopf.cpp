@@ -94,7 +94,9 @@ void register_bifurcation(CLI::App& app, int& exit_code) {
     const Scenario s = a->scenario.load();
     const std::vector<double> kappas = parse_range(a->kappa, "--kappa");
     BifurcationOptions opt{a->perturbation, a->paper, a->threads};
-    require_range("--perturbation", opt.perturbation, -s.leader.final_speed(), false, 1e9, false);
+    try {
+      validate_bifurcation_options(opt, s.leader.final_speed());
+    } catch (const ValidationError& e) { throw InputError(e.under("--").what()); }
     const BoundaryAnalysis ba = analyze_boundary(s.platoon, s.leader.final_speed());
     const auto points = bifurcation_sweep(s, kappas, opt, [&](std::size_t d, std::size_t n) {
       if (!a->quiet && n >= 8 && (d % std::max<std::size_t>(1, n / 10) == 0 || d == n))

@@ -31,6 +31,10 @@ struct BifurcationPoint {
   std::optional<double> predicted_shift;      // elliptic: shift slope (kappa - kappa_cr), kappa > kappa_cr
 };
 
+/// Throws ValidationError for a perturbation that is zero (nothing would move),
+/// not finite, or that would stop the critical vehicle (below -U) or exceed 1000 m/s.
+void validate_bifurcation_options(const BifurcationOptions& opt, double U);
+
 /// `from:to:count` -> count evenly spaced values (ValidationError naming --kappa otherwise).
 std::vector<double> parse_range(const std::string& text, const std::string& field);
 

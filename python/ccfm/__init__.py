@@ -14,6 +14,8 @@ numpy arrays. Errors from the core arrive as :class:`InputError` (a
 from __future__ import annotations
 
 import json
+import re
+import warnings
 from dataclasses import dataclass, field
 from typing import Any, Iterable, Mapping
 
@@ -24,7 +26,7 @@ from ._ccfm import InputError, Scenario, lambert_w, characteristic_roots, conver
     convergence_rate_fb, regime, peak_gain
 
 __version__ = _ccfm.__version__
-__all__ = ["InputError", "Scenario", "load", "from_toml", "from_dict", "build", "default", "analyze",
+__all__ = ["InputError", "SimulationStopped", "Scenario", "load", "from_toml", "from_dict", "build", "default", "analyze",
            "hopf", "design", "simulate", "bifurcation", "Trajectory", "lambert_w", "characteristic_roots",
            "convergence_rate", "convergence_rate_fb", "regime", "peak_gain"]
 
@@ -44,8 +46,18 @@ def _toml_value(v: Any) -> str:
     if isinstance(v, str):
         return json.dumps(v)
     if isinstance(v, Mapping):
-        return "{ " + ", ".join(f"{k} = {_toml_value(x)}" for k, x in v.items()) + " }"
+        return "{ " + ", ".join(f"{_key(k)} = {_toml_value(x)}" for k, x in v.items()) + " }"
     raise InputError(f"cannot write {v!r} as a TOML value")
+
+
+_BARE_KEY = re.compile(r"[A-Za-z0-9_-]+")
+
+
+def _key(k: Any) -> str:
+    """A dict key as a TOML key: bare when it can be, quoted otherwise, so that
+    no key can inject TOML (``"m = 1.5\\nkappa"`` stays one unknown key)."""
+    k = str(k)
+    return k if _BARE_KEY.fullmatch(k) else json.dumps(k)
 
 
 def _to_toml(d: Mapping[str, Any]) -> str:
@@ -59,15 +71,15 @@ def _to_toml(d: Mapping[str, Any]) -> str:
         if isinstance(v, Mapping):
             tables[k] = v
         else:
-            lines.append(f"{k} = {_toml_value(v)}")
+            lines.append(f"{_key(k)} = {_toml_value(v)}")
     for name, t in tables.items():
-        lines.append(f"[{name}]")
+        lines.append(f"[{_key(name)}]")
         for k, v in t.items():
-            lines.append(f"{k} = {_toml_value(v)}")
+            lines.append(f"{_key(k)} = {_toml_value(v)}")
     for veh in d.get("vehicle", d.get("vehicles", [])):
         lines.append("[[vehicle]]")
         for k, v in veh.items():
-            lines.append(f"{k} = {_toml_value(v)}")
+            lines.append(f"{_key(k)} = {_toml_value(v)}")
     return "\n".join(lines) + "\n"
 
 
@@ -143,12 +155,32 @@ class Trajectory:
         return self.summary["status"]
 
 
-def simulate(s: Scenario) -> Trajectory:
+def simulate(s: Scenario, *, check: bool = False, force: bool = False) -> Trajectory:
     """Integrate the nonlinear platoon with the scenario's [simulation] settings.
-    A run stopped by an event (collision, ...) returns what was computed, with
-    ``status`` and ``summary["stop"]`` saying why."""
-    t, x, u, a, summary = _ccfm.simulate(s)
-    return Trajectory(t, x, u, a, json.loads(summary))
+
+    Parameters: ``check`` raises :class:`SimulationStopped` when the run stops
+    early (collision, negative speed under u^m, non-finite value) instead of
+    warning; ``force`` runs even when the estimated time or memory exceeds the
+    machine's (see ``ccfm simulate --force``).
+
+    Returns a :class:`Trajectory`. A run stopped early returns what was computed
+    up to the stop, with ``status`` and ``summary["stop"]`` saying why, and a
+    :class:`RuntimeWarning` naming the time, vehicle and cause: such a run is the
+    model breaking down, not traffic. Ctrl-C interrupts a long run
+    (KeyboardInterrupt)."""
+    t, x, u, a, summary = _ccfm.simulate(s, force)
+    traj = Trajectory(t, x, u, a, json.loads(summary))
+    stop = traj.summary.get("stop")
+    if stop:
+        msg = f"the simulation stopped early ({stop['cause']}): {stop['message']}"
+        if check:
+            raise SimulationStopped(msg)
+        warnings.warn(msg, RuntimeWarning, stacklevel=2)
+    return traj
+
+
+class SimulationStopped(RuntimeError):
+    """Raised by ``simulate(..., check=True)`` when the model broke down mid-run."""
 
 
 def bifurcation(s: Scenario, kappas: Iterable[float], perturbation: float = -1e-3, paper: bool = False,

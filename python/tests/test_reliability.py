@@ -1,0 +1,100 @@
+"""Reproducers of the Python defects an adversarial test found: interrupts that
+waited for the run, the GIL held through long analyses, unvalidated numbers,
+TOML injection through dict keys, and a crash on an empty speed table."""
+import math
+import os
+import signal
+import threading
+import time
+import warnings
+
+import pytest
+
+import ccfm
+
+DATA = os.path.join(os.path.dirname(__file__), "..", "..", "tests", "data")
+
+
+def test_keyboard_interrupt_stops_a_long_simulation_promptly():
+    # About 10 s of work; SIGINT after 0.5 s must surface within a second or so.
+    s = ccfm.default({"simulation.duration": 20000})
+    timer = threading.Timer(0.5, lambda: os.kill(os.getpid(), signal.SIGINT))
+    t0 = time.monotonic()
+    timer.start()
+    with pytest.raises(KeyboardInterrupt):
+        ccfm.simulate(s)
+    elapsed = time.monotonic() - t0
+    timer.join()
+    assert elapsed < 2.0, elapsed
+
+
+def test_long_analyses_release_the_gil():
+    s = ccfm.from_dict({"m": 0, "l": 0, "leader": {"speed": 10},
+                        "vehicle": [{"alpha": 1.0 + 1e-6 * k, "tau": 0.5, "headway": 20} for k in range(3000)]})
+    ticks = [0]
+    stop = threading.Event()
+
+    def ticker():
+        while not stop.is_set():
+            ticks[0] += 1
+            time.sleep(0.005)
+
+    th = threading.Thread(target=ticker)
+    th.start()
+    t0 = time.monotonic()
+    ccfm.analyze(s)
+    elapsed = time.monotonic() - t0
+    stop.set()
+    th.join()
+    if elapsed > 0.2:  # only then is there time for the ticker to show anything
+        assert ticks[0] >= 0.3 * elapsed / 0.005, (ticks[0], elapsed)
+
+
+@pytest.mark.parametrize("call", [
+    lambda: ccfm.regime(math.nan),
+    lambda: ccfm.regime(-1.0),
+    lambda: ccfm.convergence_rate_fb(math.nan, 1.0),
+    lambda: ccfm.convergence_rate(1.0, -1.0),
+    lambda: ccfm.peak_gain(-1.0, 1.0),
+    lambda: ccfm.peak_gain(10.0, 1.0),  # unstable: no peak gain
+    lambda: ccfm.characteristic_roots(math.inf, 1.0, [0]),
+    lambda: ccfm.bifurcation(ccfm.default(), [1.0], perturbation=math.nan),
+    lambda: ccfm.bifurcation(ccfm.default(), [1.0], perturbation=0.0),
+])
+def test_numbers_from_python_are_validated(call):
+    with pytest.raises(ccfm.InputError):
+        call()
+
+
+def test_dict_keys_cannot_inject_toml():
+    d = {"m = 1.5\nkappa": 2, "leader": {"speed": 10},
+         "vehicle": [{"alpha": 0.7, "tau": 0.45, "headway": 20}]}
+    with pytest.raises(ccfm.InputError, match="unknown key"):
+        ccfm.from_dict(d)
+    with pytest.raises(ccfm.InputError, match="unknown key"):
+        ccfm.from_dict({"leader": {"speed = 3\nx": 1}, "vehicle": [{"alpha": 0.7, "tau": 0.45, "headway": 20}]})
+
+
+def test_empty_speed_table_is_an_error_not_a_crash():
+    for f in ["/", os.path.join(DATA, "tables", "header_only.csv"), "/dev/zero"]:
+        with pytest.raises(ccfm.InputError):
+            ccfm.from_dict({"leader": {"profile": "table", "file": f, "speed": 1},
+                            "vehicle": [{"alpha": 0.7, "tau": 0.1, "headway": 20}]})
+
+
+def test_a_stopped_run_warns_or_raises():
+    s = ccfm.load(os.path.join(DATA, "collision.toml"))
+    with pytest.warns(RuntimeWarning, match="collision"):
+        traj = ccfm.simulate(s)
+    assert traj.status == "collision"
+    assert traj.summary["stop"]["vehicle"] == 1
+    with pytest.raises(ccfm.SimulationStopped, match="headway reached zero"):
+        ccfm.simulate(s, check=True)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert ccfm.simulate(ccfm.default({"simulation.duration": 5})).status == "completed"
+
+
+def test_runs_too_large_for_the_machine_are_refused():
+    with pytest.raises(ccfm.InputError, match="--force"):
+        ccfm.simulate(ccfm.default({"simulation.step": 1e-8, "simulation.duration": 1000}))
