@@ -83,6 +83,16 @@ PlatoonLinear analyze_linear(const Platoon& platoon, double U) {
   std::vector<DelayLoop> loops;
   for (std::size_t i = 1; i <= platoon.size(); ++i) {
     const Vehicle& veh = platoon.follower(i);
+    if (i > 1) {
+      // A repeat of the vehicle ahead (a `count` table): the same numbers, computed once.
+      const Vehicle& prev = platoon.follower(i - 1);
+      if (veh.alpha == prev.alpha && veh.tau == prev.tau && veh.headway == prev.headway) {
+        out.vehicles.push_back(out.vehicles.back());
+        out.vehicles.back().index = i;
+        loops.push_back(loops.back());
+        continue;
+      }
+    }
     VehicleLinear v{};
     v.index = i;
     v.beta_star = platoon.beta_star(i, U);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <stdexcept>
 
 namespace ccfm {
@@ -75,7 +76,29 @@ GainPeak peak_gain(const DelayLoop& loop) {
   return peak_of_product(&loop, 1, grid, values);
 }
 
-std::vector<GainPeak> leader_amplification(const std::vector<DelayLoop>& loops) {
+namespace {
+// Consecutive identical loops (a `count` repeat) as one run: a sum over a
+// platoon of N identical followers costs one term, not N.
+struct Run {
+  DelayLoop loop;
+  double count;
+};
+
+double log_gain_runs(const std::vector<Run>& runs, double w) {
+  double s = 0.0;
+  for (const Run& r : runs) s += r.count * log_gain(&r.loop, 1, w);
+  return s;
+}
+
+// Up to this many distinct runs the peak of each prefix is refined exactly
+// (golden section on the whole product, O(runs) per evaluation); beyond, on a
+// fine local grid kept up to date vehicle by vehicle (O(1) per vehicle).
+constexpr std::size_t kExactRuns = 256;
+constexpr int kLocal = 129;  // points over the two coarse cells around the coarse peak
+}  // namespace
+
+std::vector<GainPeak> leader_amplification(const std::vector<DelayLoop>& loops,
+                                           const std::function<void(std::size_t, std::size_t)>& progress) {
   std::vector<GainPeak> out;
   if (loops.empty()) return out;
   double g_min = loops[0].gain, g_max = loops[0].gain;
@@ -85,13 +108,76 @@ std::vector<GainPeak> leader_amplification(const std::vector<DelayLoop>& loops) 
     g_max = std::max(g_max, l.gain);
   }
   const auto grid = frequency_grid(g_min, g_max);
-  std::vector<double> cumulative(grid.size(), 0.0);
+  const std::size_t G = grid.size();
+  std::vector<double> cumulative(G, 0.0), term(G);
+  std::vector<Run> runs;
   bool any_unstring = false;
+  // The local grid: log-spaced over [grid[center - 1], grid[center + 1]], with the
+  // prefix's log-gain summed at each point (rebuilt when the coarse peak moves).
+  std::ptrdiff_t center = -1;
+  std::vector<double> local_w(kLocal), local_sum(kLocal), local_term(kLocal);
+  bool local_term_valid = false;  // local_term holds the current run's loop at local_w
+  auto build_local = [&](std::size_t k) {
+    center = static_cast<std::ptrdiff_t>(k);
+    const double lo = std::log(grid[k == 0 ? 0 : k - 1]), hi = std::log(grid[std::min(k + 1, G - 1)]);
+    for (int j = 0; j < kLocal; ++j) {
+      local_w[j] = std::exp(lo + (hi - lo) * j / (kLocal - 1));
+      local_sum[j] = log_gain_runs(runs, local_w[j]);
+    }
+  };
+  auto local_peak = [&]() -> GainPeak {
+    const auto best = static_cast<std::size_t>(std::max_element(local_sum.begin(), local_sum.end()) - local_sum.begin());
+    if (best == 0 || best + 1 == static_cast<std::size_t>(kLocal)) return {std::exp(local_sum[best]), local_w[best]};
+    // A parabola in log w through the best point and its neighbours.
+    const double y0 = local_sum[best - 1], y1 = local_sum[best], y2 = local_sum[best + 1];
+    const double den = y0 - 2 * y1 + y2;
+    const double shift = den < 0 ? 0.5 * (y0 - y2) / den : 0.0;
+    const double h = std::log(local_w[best + 1] / local_w[best]);
+    return {std::exp(y1 - 0.25 * (y0 - y2) * shift), local_w[best] * std::exp(shift * h)};
+  };
   for (std::size_t i = 0; i < loops.size(); ++i) {
-    for (std::size_t k = 0; k < grid.size(); ++k) cumulative[k] += log_gain(&loops[i], 1, grid[k]);
-    any_unstring = any_unstring || classify(loops[i].gain_tau()) > Regime::OscillatoryStringStable;
+    const DelayLoop& l = loops[i];
+    const bool repeat = i > 0 && l.gain == loops[i - 1].gain && l.tau == loops[i - 1].tau;
+    if (repeat) {
+      runs.back().count += 1;
+    } else {
+      runs.push_back({l, 1.0});
+      for (std::size_t k = 0; k < G; ++k) term[k] = log_gain(&l, 1, grid[k]);
+    }
+    for (std::size_t k = 0; k < G; ++k) cumulative[k] += term[k];
+    any_unstring = any_unstring || classify(l.gain_tau()) > Regime::OscillatoryStringStable;
+    if (progress && (i + 1) % 4096 == 0) progress(i + 1, loops.size());
     // Products of string-stable loops never exceed 1: skip the search.
-    out.push_back(any_unstring ? peak_of_product(loops.data(), i + 1, grid, cumulative) : GainPeak{1.0, 0.0});
+    if (!any_unstring) {
+      out.push_back({1.0, 0.0});
+      continue;
+    }
+    const auto best = std::max_element(cumulative.begin(), cumulative.end());
+    if (*best <= 0.0) {
+      out.push_back({1.0, 0.0});  // the sup is the w -> 0 limit, |H| -> 1
+      center = -1;
+      continue;
+    }
+    const auto k = static_cast<std::size_t>(best - cumulative.begin());
+    if (runs.size() <= kExactRuns) {
+      const double a = grid[k == 0 ? 0 : k - 1] * (k == 0 ? 0.5 : 1.0);
+      const double b = grid[std::min(k + 1, G - 1)];
+      const GainPeak p = refine([&](double w) { return log_gain_runs(runs, w); }, a, b);
+      out.push_back(p.gain < 1.0 ? GainPeak{1.0, 0.0} : p);
+      center = -1;
+      continue;
+    }
+    if (center != static_cast<std::ptrdiff_t>(k)) {
+      build_local(k);  // the sums already include vehicle i
+      local_term_valid = false;
+    } else {
+      if (!local_term_valid || !repeat)
+        for (int j = 0; j < kLocal; ++j) local_term[j] = log_gain(&l, 1, local_w[j]);
+      local_term_valid = true;
+      for (int j = 0; j < kLocal; ++j) local_sum[j] += local_term[j];
+    }
+    const GainPeak p = local_peak();
+    out.push_back(p.gain < 1.0 ? GainPeak{1.0, 0.0} : p);
   }
   return out;
 }

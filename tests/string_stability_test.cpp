@@ -63,3 +63,57 @@ TEST(StringStability, LeaderAmplificationMatchesDenseScanOfTheProduct) {
 TEST(StringStability, UnstableLoopHasNoPeak) {
   EXPECT_THROW(peak_gain({4.0, std::numbers::pi / 8 + 0.1}), std::domain_error);
 }
+
+namespace {
+// sup_w of the product by an independent route: complex transfer functions
+// (not the log-gain formula), a scan of 20000 log-spaced points, then golden
+// section on the best cell down to 1e-13 in w.
+double product_sup(const std::vector<DelayLoop>& loops, double w_lo, double w_hi) {
+  auto f = [&](double w) {
+    double s = 0.0;
+    for (const auto& l : loops) s += std::log(std::abs(speed_transfer(l, {0.0, w})));
+    return s;
+  };
+  const int n = 20000;
+  double best = -1e300, wb = w_lo;
+  for (int k = 0; k <= n; ++k) {
+    const double w = w_lo * std::pow(w_hi / w_lo, static_cast<double>(k) / n);
+    if (const double v = f(w); v > best) best = v, wb = w;
+  }
+  const double step = std::pow(w_hi / w_lo, 1.0 / n);
+  double a = wb / step, b = wb * step;
+  const double r = 0.5 * (std::sqrt(5.0) - 1.0);
+  for (int it = 0; it < 200 && b - a > 1e-13 * b; ++it) {
+    const double c = b - r * (b - a), d = a + r * (b - a);
+    (f(c) > f(d) ? b : a) = f(c) > f(d) ? d : c;
+  }
+  return std::exp(f(0.5 * (a + b)));
+}
+}  // namespace
+
+TEST(StringStability, LongHeterogeneousPlatoonsUseTheLocalGridToWithinItsStatedError) {
+  // 600 distinct string-unstable loops (past the 256 exact runs): the local-grid
+  // refinement against an independent sup of the product at several prefixes.
+  std::vector<DelayLoop> loops;
+  for (int j = 0; j < 600; ++j) loops.push_back({1.1 + 0.0005 * (j % 97), 0.5 + 0.0003 * (j % 89)});
+  const auto amp = leader_amplification(loops);
+  for (std::size_t i : {255u, 300u, 450u, 599u}) {
+    const std::vector<DelayLoop> prefix(loops.begin(), loops.begin() + static_cast<long>(i) + 1);
+    const double sup = product_sup(prefix, 0.05, 5.0);
+    EXPECT_NEAR(amp[i].gain, sup, 1e-9 * sup) << i;
+  }
+}
+
+TEST(StringStability, RepeatedVehiclesCostOneTerm) {
+  // 200000 identical string-unstable followers: the product is |H|^N, whose sup
+  // is peak_gain^N at the single loop's peak frequency (log-gain comparison).
+  const DelayLoop l{1.2, 0.5};
+  const std::vector<DelayLoop> loops(200000, l);
+  const auto amp = leader_amplification(loops);
+  const GainPeak one = peak_gain(l);
+  for (std::size_t i : {0u, 9u, 999u}) {
+    const double n = static_cast<double>(i + 1);
+    EXPECT_NEAR(std::log(amp[i].gain), n * std::log(one.gain), 1e-9 * n * std::log(one.gain)) << i;
+    EXPECT_NEAR(amp[i].frequency, one.frequency, 1e-6 * one.frequency) << i;
+  }
+}

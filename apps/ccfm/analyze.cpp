@@ -15,14 +15,18 @@ std::string opt(std::optional<double> x, const char* spec = "{:.4g}") {
   return x && std::isfinite(*x) ? fmt::format(fmt::runtime(spec), *x) : std::string("-");
 }
 
-void print_table(const Scenario& s, const PlatoonLinear& r) {
+void print_table(const Scenario& s, const PlatoonLinear& r, bool all) {
   const Platoon& p = s.platoon;
-  std::cout << fmt::format("ccfm analyze: {} ({} followers; m = {}, l = {}, kappa = {}; leader final speed U = {} m/s)\n\n",
-                           s.source, p.size(), p.m(), p.l(), p.kappa(), s.leader.final_speed());
-  std::cout << fmt::format("{:>4} {:>6} {:>8} {:>7} {:>9} {:>8} {:>9} {:>8} {:>8} {:>8} {:>7}  {}\n", "veh", "alpha",
+  std::cout << fmt::format("ccfm analyze: {} ({}; m = {}, l = {}, kappa = {}; leader final speed U = {} m/s)\n\n",
+                           s.source, plural(p.size(), "follower"), p.m(), p.l(), p.kappa(), s.leader.final_speed());
+  std::cout << fmt::format("{:>4} {:>6} {:>8} {:>7} {:>9} {:>8} {:>9} {:>8} {:>8} {:>8} {:>7}  {}\n", "veh", "alpha*",
                            "tau[s]", "b[m]", "beta*[1/s]", "k*b*tau", "rate[1/s]", "tau*[s]", "tau_cr[s]", "kappa_cr",
                            "|H|max", "regime");
   for (const auto& v : r.vehicles) {
+    if (!row_shown(v.index, p.size(), all)) {
+      if (v.index == 11) std::cout << fmt::format("{:>4}  ... {} rows not shown (--all shows every row)\n", "", p.size() - 13);
+      continue;
+    }
     const Vehicle& veh = p.follower(v.index);
     std::cout << fmt::format("{:>4} {:>6.3g} {:>8.4g} {:>7.4g} {:>10.4g} {:>8.4f} {:>9.4f} {:>8.4g} {:>9} {:>8} {:>7}  {}\n",
                              v.index, veh.alpha, veh.tau, veh.headway, v.beta_star, v.beta_tau, v.convergence_rate,
@@ -36,11 +40,24 @@ void print_table(const Scenario& s, const PlatoonLinear& r) {
   auto yes = [](bool b) { return b ? "yes" : "no"; };
   std::cout << fmt::format("         locally stable: {}; non-oscillatory: {}; string stable: {}.\n", yes(r.locally_stable),
                            yes(r.non_oscillatory), yes(r.string_stable));
+  std::cout << "(* alpha in the model's units: m^(l-m) s^(m-1), so that alpha U^m / b^l is in 1/s.)\n";
+  // Leader-to-vehicle amplification, where the platoon is locally stable up to that vehicle.
+  const VehicleLinear* worst = nullptr;
   for (const auto& v : r.vehicles)
-    if (v.on_boundary)
+    if (v.leader_amplification && (!worst || *v.leader_amplification > *worst->leader_amplification)) worst = &v;
+  if (worst)
+    std::cout << fmt::format("Leader-to-vehicle amplification: largest {:.4g} at vehicle {}; leader to tail {}.\n",
+                             *worst->leader_amplification, worst->index,
+                             r.vehicles.back().leader_amplification
+                                 ? fmt::format("{:.4g}", *r.vehicles.back().leader_amplification)
+                                 : std::string("undefined (a vehicle ahead of the tail is not locally stable)"));
+  std::size_t on_boundary = 0;
+  for (const auto& v : r.vehicles)
+    if (v.on_boundary && ++on_boundary <= 3)
       std::cout << fmt::format("Vehicle {} sits exactly on its Hopf boundary (kappa_cr = {:.6f}): a pair of roots at +-{:.4f}i rad/s; "
                                "see `ccfm hopf` for what happens just past it.\n",
                                v.index, *v.kappa_cr, *v.omega0_rad_s);
+  if (on_boundary > 3) std::cout << fmt::format("... and {} more vehicles on their Hopf boundary.\n", on_boundary - 3);
 }
 
 }  // namespace

@@ -34,21 +34,27 @@ struct ScenarioArgs {
 };
 
 
-/// A subcommand `NAME [SCENARIO] [--set ...] [--json]` that computes one result
-/// from the scenario and prints it as JSON (`to_json`) or for people (`print`).
+/// A subcommand `NAME [SCENARIO] [--set ...] [--json] [--all]` that computes one
+/// result from the scenario and prints it as JSON (`to_json`) or for people
+/// (`print(scenario, result, all_rows)`).
+
+/// Rows shown of a long platoon's table: all up to 20, else the first 10 and the last 3.
+inline bool row_shown(std::size_t index, std::size_t n, bool all) { return all || n <= 20 || index <= 10 || index + 3 > n; }
+inline std::string plural(std::size_t n, const char* word) { return std::to_string(n) + " " + word + (n == 1 ? "" : "s"); }
 template <class Compute, class ToJson, class Print>
 void add_report_command(CLI::App& app, const std::string& name, const std::string& help, int& exit_code,
                         Compute compute, ToJson to_json_doc, Print print) {
   auto* cmd = app.add_subcommand(name, help);
   auto args = std::make_shared<ScenarioArgs>();
-  auto json = std::make_shared<bool>(false);
+  auto json = std::make_shared<bool>(false), all = std::make_shared<bool>(false);
   args->add_to(*cmd);
   cmd->add_flag("--json", *json, "Print the results as JSON");
-  cmd->callback([args, json, &exit_code, compute, to_json_doc, print] {
+  cmd->add_flag("--all", *all, "Print every row of a long platoon (default: the first and last ones)");
+  cmd->callback([args, json, all, &exit_code, compute, to_json_doc, print] {
     const Scenario s = args->load();
     const auto r = compute(s);
     if (*json) std::cout << to_json_doc(r).dump(2) << "\n";
-    else print(s, r);
+    else print(s, r, *all);
     exit_code = kOk;
   });
 }

@@ -16,7 +16,7 @@ namespace ccfm::cli {
 
 namespace {
 
-void print_report(const Scenario& s, const BoundaryAnalysis& r) {
+void print_report(const Scenario& s, const BoundaryAnalysis& r, bool all) {
   std::cout << fmt::format("ccfm hopf: {} (m = {}, l = {}, U = {} m/s)\n\n", s.source, s.platoon.m(), s.platoon.l(),
                            s.leader.final_speed());
   std::cout << fmt::format("Critical vehicle {}: loses stability at kappa_cr = {:.6g} through a pair of roots at "
@@ -38,15 +38,22 @@ void print_report(const Scenario& s, const BoundaryAnalysis& r) {
                              "{:.4g} eps m.\n",
                              *r.peak_amplitude_slope, *r.headway_shift_slope);
   if (r.critical_vehicles.size() > 1)
-    std::cout << fmt::format("Critical vehicles (kappa_cr within {:g} relative): {}.\n", kSharedBoundaryTolerance,
-                             fmt::join(r.critical_vehicles, ", "));
+  {
+    std::vector<std::string> shown;
+    const std::size_t n = r.critical_vehicles.size();
+    for (std::size_t j = 0; j < n; ++j)
+      if (all || n <= 12 || j < 6 || j + 3 >= n) shown.push_back(std::to_string(r.critical_vehicles[j]));
+      else if (j == 6) shown.push_back("...");
+    std::cout << fmt::format("Critical vehicles (kappa_cr within {:g} relative): {} ({} in all).\n",
+                             kSharedBoundaryTolerance, fmt::join(shown, ", "), n);
+  }
   if (r.forced_response.size() > 1) {
     // Long platoons: the first few and the last, not a line of thousands.
     std::cout << "Forced response behind it (relative-speed amplitude per unit of the critical one; '-' = resonant, "
                  "no finite linear response):";
     const std::size_t n = r.forced_response.size();
     for (std::size_t j = 1; j < n; ++j) {
-      if (n > 12 && j == 7) {
+      if (!all && n > 12 && j == 7) {
         std::cout << " ...";
         j = n - 3;
       }

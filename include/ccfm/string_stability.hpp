@@ -3,6 +3,7 @@
 // vehicle i-1 to vehicle i is H_i(s) = g e^{-s tau} / (s + g e^{-s tau}).
 // |H_i(jw)| <= 1 for all w iff g tau <= 1/2 (classical result).
 #include <complex>
+#include <functional>
 #include <vector>
 
 #include "ccfm/linear.hpp"
@@ -21,6 +22,13 @@ GainPeak peak_gain(const DelayLoop& loop);
 
 /// For each i, sup_w prod_{j<=i} |H_j(jw)|: the worst amplification of a leader
 /// speed oscillation at vehicle i. All loops must be locally stable.
-std::vector<GainPeak> leader_amplification(const std::vector<DelayLoop>& loops);
+/// O(N) in time and memory for platoons of repeated vehicles (`count`): each
+/// prefix's peak is refined exactly (golden section, 1e-14 in w) while it has at
+/// most 256 distinct consecutive loops, and beyond that on a 129-point local
+/// grid updated vehicle by vehicle with a parabolic vertex (tested against the
+/// exact refinement to 1e-9 relative). `progress(done, total)` is called every
+/// 4096 vehicles.
+std::vector<GainPeak> leader_amplification(const std::vector<DelayLoop>& loops,
+                                           const std::function<void(std::size_t, std::size_t)>& progress = {});
 
 }  // namespace ccfm
