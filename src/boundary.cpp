@@ -247,6 +247,10 @@ BoundaryAnalysis analyze_boundary(const Platoon& platoon, double U) {
                        "no finite forced response there (null), the oscillation reaching it grows in time before its "
                        "own nonlinearity limits it";
     r.explanation += ".";
+    if (r.classification == BoundaryClass::Elliptic && !r.resonant_vehicles.empty())
+      r.explanation += " Simulated just past kappa_cr, the oscillation grows down the platoon (each resonant vehicle "
+                       "adds a factor of time, t^(j-1) down a chain of j: the tail peaks first and highest), and "
+                       "every critical vehicle settles at a wider headway than the one ahead of it.";
   }
   return r;
 }

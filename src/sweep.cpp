@@ -90,6 +90,8 @@ std::vector<BifurcationPoint> bifurcation_sweep(const Scenario& s, const std::ve
     p.headway_shift = v.final_headway - b;
     p.settled = v.window_amplitude && *v.window_amplitude <= 0.01 * v.peak_relative_speed;
     p.stop = res.stop.cause;
+    if (ba.critical_vehicles.size() > 1)
+      for (std::size_t c : ba.critical_vehicles) p.critical_peaks.emplace_back(c, m.result().vehicles[c - 1].peak_relative_speed);
     const double eps = kappas[j] - ba.kappa_cr;
     if (ba.amplitude_coefficient && ((ba.limit_cycle_side == "above") == (eps > 0)) && eps != 0)
       p.predicted_amplitude = *ba.amplitude_coefficient * std::sqrt(std::abs(eps));

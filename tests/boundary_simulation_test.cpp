@@ -7,6 +7,7 @@
 
 #include "ccfm/boundary.hpp"
 #include "ccfm/linear.hpp"
+#include "ccfm/metrics.hpp"
 #include "ccfm/sweep.hpp"
 #include "sim_helpers.hpp"
 
@@ -183,4 +184,32 @@ TEST(BoundarySimulation, LyapunovFunctionBalance) {
   EXPECT_GE(min_rate, -1e-15);
   EXPECT_GT(E(k1) - E(k0), 1.0);  // E grew: the oscillation widened the headway
   EXPECT_NEAR(E(k1) - E(k0), integral, 1e-7 * std::abs(integral));
+}
+
+TEST(BoundarySimulation, IdenticalFollowersJustPastKappaCr) {
+  // Three identical followers (m = 2, l = 1) at kappa_cr (1 + 0.005): the first one
+  // follows its own lone-pair normal form; the others are critical too and driven
+  // at resonance. Simulated: the peak grows down the platoon, the tail first, and
+  // each settles (elliptic) at a wider headway than the one ahead.
+  const Vehicle v(0.7, std::numbers::pi / 7, 20.0);
+  const Platoon p(2.0, 1.0, 1.0, {v, v, v});
+  const BoundaryAnalysis ba = analyze_boundary(p, 10.0);
+  ASSERT_EQ(ba.critical_vehicles.size(), 3u);
+  const double eps = 0.005;
+  Scenario s{p.with_kappa(ba.kappa_cr + eps), LeaderProfile(ConstantSpeed{10.0}), SimulationSettings{}, "test"};
+  s.simulation.duration = 3000;
+  s.simulation.start = Start::Equilibrium;
+  s.simulation.perturbation = Perturbation{1, -1e-3, 0.0};
+  MetricsObserver m(3, s.simulation.epsilon, s.simulation.duration, 50.0);
+  const SimulationResult r = simulate(s, m);
+  ASSERT_EQ(r.stop.cause, StopCause::Completed);
+  const auto& vs = m.result().vehicles;
+  // Vehicle 1: the lone pair's predictions (5%, the normal form's O(eps) accuracy here).
+  EXPECT_LT(rel(vs[0].peak_relative_speed, *ba.peak_amplitude_slope * eps), 0.05);
+  EXPECT_LT(rel(vs[0].final_headway - 20.0, *ba.headway_shift_slope * eps), 0.05);
+  for (std::size_t i = 1; i < 3; ++i) {
+    EXPECT_GT(vs[i].peak_relative_speed, 2.0 * vs[i - 1].peak_relative_speed) << i;  // grows down the platoon
+    EXPECT_GT(vs[i].final_headway, vs[i - 1].final_headway + 1.0) << i;              // each settles wider
+  }
+  for (const auto& x : vs) EXPECT_LT(*x.window_amplitude, 1e-3 * x.peak_relative_speed);  // and dies out
 }

@@ -111,16 +111,22 @@ void register_bifurcation(CLI::App& app, int& exit_code) {
     });
     std::string csv =
         "kappa,peak_relative_speed_mps,window_amplitude_mps,final_headway_m,headway_shift_m,settled,status,"
-        "predicted_amplitude_mps,predicted_peak_mps,predicted_shift_m\n";
+        "predicted_amplitude_mps,predicted_peak_mps,predicted_shift_m,critical_peak_max_mps,critical_peak_vehicle\n";
     nlohmann::json arr = nlohmann::json::array();
     for (const auto& p : points) {
-      csv += fmt::format("{:.10g},{:.10g},{},{:.10g},{:.10g},{},{},{},{},{}\n", p.kappa, p.peak_relative_speed,
+      // With several critical vehicles: the largest peak among them, and whose.
+      std::optional<double> peak_max;
+      std::string peak_vehicle;
+      for (const auto& [vehicle, peak] : p.critical_peaks)
+        if (!peak_max || peak > *peak_max) peak_max = peak, peak_vehicle = std::to_string(vehicle);
+      csv += fmt::format("{:.10g},{:.10g},{},{:.10g},{:.10g},{},{},{},{},{},{},{}\n", p.kappa, p.peak_relative_speed,
                          opt_csv(p.window_amplitude), p.final_headway, p.headway_shift, p.settled ? 1 : 0,
                          to_string(p.stop), opt_csv(p.predicted_amplitude), opt_csv(p.predicted_peak),
-                         opt_csv(p.predicted_shift));
+                         opt_csv(p.predicted_shift), opt_csv(peak_max), peak_vehicle);
       arr.push_back(bifurcation_point_json(p));
     }
     const nlohmann::json doc = {{"scenario", s.source},         {"critical_vehicle", ba.critical_vehicle},
+                                {"critical_vehicles", ba.critical_vehicles},
                                 {"kappa_cr", ba.kappa_cr},       {"classification", to_string(ba.classification)},
                                 {"paper_procedure", opt.paper},  {"perturbation", opt.perturbation},
                                 {"duration", s.simulation.duration}, {"points", arr}};

@@ -29,6 +29,9 @@ struct BifurcationPoint {
   std::optional<double> predicted_amplitude;  // limit cycle: K sqrt(|kappa - kappa_cr|), on its side
   std::optional<double> predicted_peak;       // elliptic: peak slope (kappa - kappa_cr), kappa > kappa_cr
   std::optional<double> predicted_shift;      // elliptic: shift slope (kappa - kappa_cr), kappa > kappa_cr
+  /// Every critical vehicle's (vehicle, max |v_i|) when several share kappa_cr
+  /// (identical followers); the first is the perturbed one, reported above.
+  std::vector<std::pair<std::size_t, double>> critical_peaks;
 };
 
 /// Throws ValidationError for a perturbation that is zero (nothing would move),

@@ -193,6 +193,8 @@ def bifurcation(s: Scenario, kappas: Iterable[float], perturbation: float = -1e-
         vals = [p[key] for p in pts]
         if key == "status":
             cols[key] = np.array(vals)
+        elif key == "critical_peaks":  # per point, a list of {vehicle, peak_relative_speed}
+            cols[key] = vals
         else:
             cols[key] = np.array([np.nan if v is None else float(v) for v in vals])
     return cols
