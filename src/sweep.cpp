@@ -3,7 +3,6 @@
 #include <atomic>
 #include <cmath>
 #include <mutex>
-#include <sstream>
 #include <thread>
 
 #include "ccfm/error.hpp"
@@ -19,27 +18,42 @@ void validate_bifurcation_options(const BifurcationOptions& opt, double U) {
 }
 
 std::vector<double> parse_range(const std::string& text, const std::string& field) {
-  std::stringstream ss(text);
-  std::string a, b, c;
-  double from = 0, to = 0;
-  long count = 0;
-  auto bad = [&] {
-    return ValidationError(field, text, "must be FROM:TO:COUNT with finite FROM <= TO and COUNT in [1, 100000]");
+  const std::string shown = echo(text);
+  auto bad = [&](const std::string& why) {
+    return ValidationError(field, shown, "must be FROM:TO:COUNT (" + why + ")");
   };
-  if (!std::getline(ss, a, ':') || !std::getline(ss, b, ':') || !std::getline(ss, c) || !ss.eof()) throw bad();
+  std::vector<std::string> parts;
+  std::size_t from = 0;
+  for (std::size_t colon; (colon = text.find(':', from)) != std::string::npos; from = colon + 1)
+    parts.push_back(text.substr(from, colon - from));
+  parts.push_back(text.substr(from));
+  if (parts.size() != 3) throw bad("three parts separated by ':', got " + std::to_string(parts.size()));
+  auto number = [&](const std::string& p, const char* name) {
+    double x = 0;
+    std::size_t used = 0;
+    try {
+      x = std::stod(p, &used);
+    } catch (const std::logic_error&) {
+      used = 0;
+    }
+    if (p.empty() || used != p.size()) throw bad(std::string(name) + " '" + echo(p) + "' is not a number");
+    if (!std::isfinite(x)) throw bad(std::string(name) + " must be finite");
+    return x;
+  };
+  const double lo = number(parts[0], "FROM"), hi = number(parts[1], "TO");
+  if (lo > hi) throw bad("FROM must be <= TO");
+  long count = 0;
+  std::size_t used = 0;
   try {
-    std::size_t pa = 0, pb = 0, pc = 0;
-    from = std::stod(a, &pa);
-    to = std::stod(b, &pb);
-    count = std::stol(c, &pc);
-    if (pa != a.size() || pb != b.size() || pc != c.size()) throw bad();
+    count = std::stol(parts[2], &used);
   } catch (const std::logic_error&) {
-    throw bad();
+    used = 0;
   }
-  if (!std::isfinite(from) || !std::isfinite(to) || from > to || count < 1 || count > 100000) throw bad();
+  if (parts[2].empty() || used != parts[2].size() || count < 1 || count > 100000)
+    throw bad("COUNT '" + echo(parts[2]) + "' must be an integer in [1, 100000]");
   std::vector<double> v;
   for (long k = 0; k < count; ++k)
-    v.push_back(count == 1 ? from : from + (to - from) * static_cast<double>(k) / static_cast<double>(count - 1));
+    v.push_back(count == 1 ? lo : lo + (hi - lo) * static_cast<double>(k) / static_cast<double>(count - 1));
   return v;
 }
 

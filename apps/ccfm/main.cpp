@@ -31,6 +31,21 @@ int main(int argc, char** argv) {
   register_hopf(app, exit_code);
   register_bifurcation(app, exit_code);
   register_reproduce(app, exit_code);
+  // A mistyped subcommand would otherwise read as a stray argument.
+  if (argc > 1 && argv[1][0] != '-') {
+    const std::string given = argv[1];
+    std::string nearest;
+    std::size_t best = 3, known = 0;
+    for (const auto* sub : app.get_subcommands({})) {
+      if (sub->get_name() == given) ++known;
+      if (const std::size_t d = ccfm::edit_distance(given, sub->get_name()); d < best) best = d, nearest = sub->get_name();
+    }
+    if (!known) {
+      std::cerr << "ccfm: error: unknown subcommand \"" << ccfm::echo(given) << "\""
+                << (nearest.empty() ? "" : " (did you mean \"" + nearest + "\"?)") << "; see ccfm --help\n";
+      return kUsage;
+    }
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -31,6 +31,9 @@ class ValidationError : public InputError {
 /// stays one readable line whatever the input held.
 std::string echo(std::string_view text, std::size_t max_bytes = 80);
 
+/// Levenshtein distance, for "did you mean" suggestions.
+std::size_t edit_distance(std::string_view a, std::string_view b);
+
 /// Formats a double the way messages and reports show it (shortest round-trip).
 std::string format_number(double x);
 

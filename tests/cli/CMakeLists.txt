@@ -76,3 +76,7 @@ add_test(NAME cli.simulate_concurrent COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/c
 # --no-trajectory removes an earlier run's trajectory.csv; a summary.json directory changes nothing.
 add_test(NAME cli.simulate_output_set COMMAND bash -c
   "d='${OUT}/set'; rm -rf \"$d\" && $<TARGET_FILE:ccfm_cli> simulate ${B_TOML} --out \"$d\" -q >/dev/null 2>&1 && $<TARGET_FILE:ccfm_cli> simulate ${B_TOML} --out \"$d\" -q --no-trajectory >/dev/null 2>&1 && test ! -e \"$d/trajectory.csv\" && rm \"$d/summary.json\" && mkdir \"$d/summary.json\" && ! $<TARGET_FILE:ccfm_cli> simulate ${B_TOML} --out \"$d\" -q >/dev/null 2>&1 && test $(ls -A \"$d\" | wc -l) -eq 1")
+cli_test(unknown_subcommand 2 "unknown subcommand \"analize\" \\(did you mean \"analyze\"\\?\\)" analize)
+cli_test(bifurcation_kappa_part 2 "TO 'x' is not a number" bifurcation --kappa 1:x:3)
+cli_test(bifurcation_zero_perturbation 2 "--perturbation = 0: must be non-zero" bifurcation --kappa 1:1.01:2 --perturbation 0)
+add_test(NAME cli.design_error_prints_no_table COMMAND bash -c "out=$($<TARGET_FILE:ccfm_cli> design --tau -1 2>&1); test $? -eq 2 && ! grep -q 'fastest alpha' <<<\"$out\"")
