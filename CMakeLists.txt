@@ -44,6 +44,8 @@ add_library(ccfm
   src/leader.cpp
   src/lambert_w.cpp
   src/linear.cpp
+  src/operating_range.cpp
+  src/equilibrium.cpp
   src/string_stability.cpp
   src/design.cpp
   src/scenario.cpp

@@ -20,7 +20,7 @@ template <class... Ts>
 overloaded(Ts...) -> overloaded<Ts...>;
 
 using namespace ranges;
-void speed_range(const char* key, double x) {
+void check_speed(const char* key, double x) {
   require_range(std::string("leader.") + key, x, kSpeedMin, false, kSpeedMax, false);
 }
 void time_range(const char* key, double x) { require_range(std::string("leader.") + key, x, 0, false, kTimeMax, false); }
@@ -43,24 +43,24 @@ double dip_deficit(const SpeedDip& d, double s) {
 
 LeaderProfile::LeaderProfile(Kind kind) : kind_(std::move(kind)) {
   std::visit(overloaded{
-                 [](const ConstantSpeed& k) { speed_range("speed", k.speed); },
+                 [](const ConstantSpeed& k) { check_speed("speed", k.speed); },
                  [](const ExponentialApproach& k) {
-                   speed_range("speed", k.speed);
+                   check_speed("speed", k.speed);
                    require_range("leader.rate", k.rate, 0, true, kRateMax, false);
                  },
                  [](const SpeedStep& k) {
-                   speed_range("speed", k.speed);
+                   check_speed("speed", k.speed);
                    require_range("leader.initial_speed", k.initial_speed, 0, false, kSpeedMax, false);
                    time_range("time", k.time);
                  },
                  [](const SpeedDip& k) {
-                   speed_range("speed", k.speed);
+                   check_speed("speed", k.speed);
                    require_range("leader.depth", k.depth, 0, true, k.speed, false);
                    time_range("time", k.time);
                    period_range("duration", k.duration);
                  },
                  [](const SineSpeed& k) {
-                   speed_range("speed", k.speed);
+                   check_speed("speed", k.speed);
                    require_range("leader.amplitude", k.amplitude, 0, false, k.speed, false);
                    period_range("period", k.period);
                  },
@@ -179,6 +179,23 @@ double LeaderProfile::final_speed() const {
   return std::visit(overloaded{
                         [](const SpeedTable& k) { return k.speed.back(); },
                         [](const auto& k) { return k.speed; },
+                    },
+                    kind_);
+}
+
+std::pair<double, double> LeaderProfile::speed_range() const {
+  return std::visit(overloaded{
+                        [](const ConstantSpeed& k) { return std::pair{k.speed, k.speed}; },
+                        [](const ExponentialApproach& k) { return std::pair{0.0, k.speed}; },
+                        [](const SpeedStep& k) {
+                          return std::pair{std::min(k.initial_speed, k.speed), std::max(k.initial_speed, k.speed)};
+                        },
+                        [](const SpeedDip& k) { return std::pair{k.speed - k.depth, k.speed}; },
+                        [](const SineSpeed& k) { return std::pair{k.speed - k.amplitude, k.speed + k.amplitude}; },
+                        [](const SpeedTable& k) {
+                          const auto [lo, hi] = std::minmax_element(k.speed.begin(), k.speed.end());
+                          return std::pair{*lo, *hi};
+                        },
                     },
                     kind_);
 }

@@ -1,5 +1,7 @@
 #include "ccfm/report.hpp"
 
+#include "ccfm/equilibrium.hpp"
+
 #include <cmath>
 
 namespace ccfm {
@@ -54,6 +56,20 @@ nlohmann::json linear_json(const PlatoonLinear& r) {
   };
 }
 
+nlohmann::json linear_json(const PlatoonLinear& r, const OperatingRange& o) {
+  nlohmann::json doc = linear_json(r);
+  doc["platoon"]["operating_range"] = {{"min_speed", o.min_speed},
+                                       {"max_speed", o.max_speed},
+                                       {"worst_speed", o.worst_speed},
+                                       {"worst_rule", o.worst_rule},
+                                       {"critical_vehicle", o.critical_vehicle},
+                                       {"worst_beta_tau", to_json(std::optional<double>(o.worst_beta_tau))},
+                                       {"locally_stable", o.locally_stable},
+                                       {"non_oscillatory", o.non_oscillatory},
+                                       {"string_stable", o.string_stable}};
+  return doc;
+}
+
 nlohmann::json boundary_json(const BoundaryAnalysis& r) {
   nlohmann::json forced = nlohmann::json::array();
   for (const auto& f : r.forced_response) forced.push_back(to_json(f));
@@ -91,8 +107,10 @@ nlohmann::json design_json(const DesignQuery& q, const SensitivityRanges& r) {
 nlohmann::json summary_json(const Scenario& s, const SimulationResult& r, const RunMetrics& m,
                             const std::vector<std::string>& warnings, double wall) {
   nlohmann::json vs = nlohmann::json::array();
+  const auto predicted = invariant_final_headways(s);
   for (const auto& v : m.vehicles)
     vs.push_back({{"index", v.index},
+                  {"invariant_final_headway", to_json(predicted[v.index - 1])},
                   {"settling_time", to_json(v.settling_time)},
                   {"peak_relative_speed", v.peak_relative_speed},
                   {"window_amplitude", to_json(v.window_amplitude)},

@@ -130,6 +130,25 @@ std::vector<std::string> simulation_warnings(const Scenario& s) {
   return w;
 }
 
+InitialState initial_state(const Scenario& s) {
+  const std::size_t n = s.platoon.size();
+  const double u0 = start_speed(s);
+  InitialState st;
+  st.position.assign(n + 1, 0.0);
+  st.speed.assign(n + 1, u0);
+  // "cruise" and "rest" put the whole platoon, leader included, in that state
+  // before t = 0; "equilibrium" moves everyone at the leader's initial speed.
+  for (std::size_t i = 1; i <= n; ++i) {
+    double b = s.platoon.follower(i).headway;
+    if (s.simulation.perturbation && s.simulation.perturbation->vehicle == i) {
+      b += s.simulation.perturbation->headway;
+      st.speed[i] += s.simulation.perturbation->speed;
+    }
+    st.position[i] = st.position[i - 1] - b;
+  }
+  return st;
+}
+
 namespace detail {
 
 namespace {
@@ -169,21 +188,10 @@ SimContext::SimContext(const Scenario& s, const std::atomic<bool>* c)
     tau_max = *std::max_element(taus.begin(), taus.end());
     tau_min_positive = *std::min_element(taus.begin(), taus.end());
   }
-  const double u0 = start_speed(s);
-  x_init.assign(n + 1, 0.0);
-  u_init.assign(n + 1, u0);
-  // "cruise" and "rest" put the whole platoon, leader included, in that state
-  // before t = 0; "equilibrium" moves everyone at the leader's initial speed.
-  leader_history_speed = u0;
-  u_init[0] = u0;
-  for (std::size_t i = 1; i <= n; ++i) {
-    double b = s.platoon.follower(i).headway;
-    if (s.simulation.perturbation && s.simulation.perturbation->vehicle == i) {
-      b += s.simulation.perturbation->headway;
-      u_init[i] += s.simulation.perturbation->speed;
-    }
-    x_init[i] = x_init[i - 1] - b;
-  }
+  InitialState init = initial_state(s);
+  x_init = std::move(init.position);
+  u_init = std::move(init.speed);
+  leader_history_speed = u_init[0];
 }
 
 StopEvent SimContext::check(double t0, const double* x0, double t1, const double* x1, const double* u1,

@@ -4,6 +4,7 @@
 #include <fmt/format.h>
 
 #include "ccfm/linear.hpp"
+#include "ccfm/operating_range.hpp"
 #include "ccfm/report.hpp"
 #include "common.hpp"
 
@@ -15,7 +16,36 @@ std::string opt(std::optional<double> x, const char* spec = "{:.4g}") {
   return x && std::isfinite(*x) ? fmt::format(fmt::runtime(spec), *x) : std::string("-");
 }
 
-void print_table(const Scenario& s, const PlatoonLinear& r, bool all) {
+struct Analysis {
+  PlatoonLinear linear;
+  OperatingRange range;
+};
+
+void print_operating_range(const Scenario& s, const PlatoonLinear& r, const OperatingRange& o) {
+  auto yes = [](bool b) { return b ? "yes" : "no"; };
+  if (o.min_speed != o.max_speed)
+    std::cout << fmt::format("Over the leader's speeds ({} profile) [{:.4g}, {:.4g}] m/s ({}: {:.4g} m/s): locally "
+                             "stable: {}; non-oscillatory: {}; string stable: {}.\n",
+                             s.leader.name(), o.min_speed, o.max_speed, o.worst_rule, o.worst_speed,
+                             yes(o.locally_stable), yes(o.non_oscillatory), yes(o.string_stable));
+  const bool worse = (r.locally_stable && !o.locally_stable) || (r.string_stable && !o.string_stable) ||
+                     (r.non_oscillatory && !o.non_oscillatory);
+  if (worse)
+    std::cout << fmt::format("Warning: the verdicts above at U = {:g} m/s do not hold over the run: at {:.4g} m/s, a "
+                             "speed the leader's profile visits, vehicle {} has kappa*beta*tau = {:.4g} and the platoon "
+                             "is {}.\n",
+                             s.leader.final_speed(), o.worst_speed, o.critical_vehicle, o.worst_beta_tau,
+                             !o.locally_stable ? "not locally stable"
+                             : !o.string_stable ? "not string stable"
+                                                : "oscillatory");
+  std::cout << "The analysis linearises about each follower's headway b at the leader's speed; the model has a "
+               "continuum of\nequilibria (any headway with equal speeds), so after a transient the headways settle "
+               "near, not at, b\n(`ccfm hopf` near the boundary; for m = 0 the `simulate` summary predicts them "
+               "exactly).\n";
+}
+
+void print_table(const Scenario& s, const Analysis& a, bool all) {
+  const PlatoonLinear& r = a.linear;
   const Platoon& p = s.platoon;
   std::cout << fmt::format("ccfm analyze: {} ({}; m = {}, l = {}, kappa = {}; leader final speed U = {} m/s)\n\n",
                            s.source, plural(p.size(), "follower"), p.m(), p.l(), p.kappa(), s.leader.final_speed());
@@ -58,6 +88,7 @@ void print_table(const Scenario& s, const PlatoonLinear& r, bool all) {
                                "see `ccfm hopf` for what happens just past it.\n",
                                v.index, *v.kappa_cr, *v.omega0_rad_s);
   if (on_boundary > 3) std::cout << fmt::format("... and {} more vehicles on their Hopf boundary.\n", on_boundary - 3);
+  print_operating_range(s, r, a.range);
 }
 
 }  // namespace
@@ -65,7 +96,10 @@ void print_table(const Scenario& s, const PlatoonLinear& r, bool all) {
 void register_analyze(CLI::App& app, int& exit_code) {
   add_report_command(
       app, "analyze", "Linear stability, oscillation, convergence rate and string stability per vehicle", exit_code,
-      [](const Scenario& s) { return analyze_linear(s.platoon, s.leader.final_speed()); }, linear_json, print_table);
+      [](const Scenario& s) {
+        return Analysis{analyze_linear(s.platoon, s.leader.final_speed()), analyze_operating_range(s.platoon, s.leader)};
+      },
+      [](const Analysis& a) { return linear_json(a.linear, a.range); }, print_table);
 }
 
 }  // namespace ccfm::cli

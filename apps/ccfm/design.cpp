@@ -4,6 +4,8 @@
 #include <fmt/format.h>
 
 #include "ccfm/design.hpp"
+#include "ccfm/operating_range.hpp"
+#include "ccfm/ranges.hpp"
 #include "ccfm/report.hpp"
 #include "common.hpp"
 
@@ -29,14 +31,30 @@ void register_design(CLI::App& app, int& exit_code) {
   cmd->add_flag("--json", a->json, "Print the results as JSON");
   cmd->callback([a, &exit_code] {
     const Scenario s = a->scenario.load();
+    // Without --speed, design for the worst speed the leader's profile visits: a
+    // range that is string stable at the final speed may not be at the others.
+    const OperatingRange range = analyze_operating_range(s.platoon, s.leader);
+    const double m_used = a->m.value_or(s.platoon.m());
+    double design_speed = s.leader.final_speed();
+    std::string basis = "the leader's final speed";
+    if (!a->speed && m_used != 0.0 && range.min_speed != range.max_speed) {
+      const double worst = m_used > 0 ? range.max_speed : range.min_speed;
+      if (worst >= ranges::kSpeedMin) {
+        design_speed = worst;
+        basis = std::string("the worst speed the leader's profile visits (m ") + (m_used > 0 ? "> 0: the highest" : "< 0: the lowest") + ")";
+      } else {
+        basis = "the leader's final speed (its profile passes 0 m/s, where u^m is infinite for m < 0: no alpha is stable there)";
+      }
+    }
+    if (a->speed) basis = "--speed";
     std::vector<DesignQuery> queries;
     if (a->tau) {
-      queries.push_back({*a->tau, a->speed.value_or(s.leader.final_speed()),
+      queries.push_back({*a->tau, a->speed.value_or(design_speed),
                          a->headway.value_or(s.platoon.follower(1).headway), a->m.value_or(s.platoon.m()),
                          a->l.value_or(s.platoon.l()), s.platoon.kappa()});
     } else {
       for (const auto& v : s.platoon.followers())
-        queries.push_back({v.tau, a->speed.value_or(s.leader.final_speed()), a->headway.value_or(v.headway),
+        queries.push_back({v.tau, a->speed.value_or(design_speed), a->headway.value_or(v.headway),
                            a->m.value_or(s.platoon.m()), a->l.value_or(s.platoon.l()), s.platoon.kappa()});
     }
     // Every query is validated before anything is printed: an error leaves no half table.
@@ -51,12 +69,14 @@ void register_design(CLI::App& app, int& exit_code) {
       const SensitivityRanges& r = results[j];
       if (a->json) {
         out.push_back(design_json(q, r));
+        out.back()["speed_basis"] = basis;
       } else {
         std::cout << fmt::format("{:>4} {:>8.4g} {:>8.4g} {:>8.4g} {:>18.5g} {:>16.5g} {:>12.5g} {:>14.5g} {:>10.4g}\n", j + 1,
                                  q.tau, q.speed, q.headway, r.non_oscillatory_max, r.string_stable_max, r.stable_max,
                                  r.fastest_alpha, r.fastest_rate);
       }
     }
+    if (!a->json) std::cout << fmt::format("\nSpeed U: {} m/s, {}.", design_speed, basis);
     if (a->json) std::cout << out.dump(2) << "\n";
     else
       std::cout << "\nalpha in (0, non-osc]: monotone settling; (non-osc, string]: oscillatory but no amplification "

@@ -2,6 +2,7 @@
 // The lead vehicle's prescribed speed u0(t) (m/s) and position x0(t) (m),
 // with x0(0) = 0. Before t = 0 the leader moves at its initial speed.
 #include <string>
+#include <utility>
 #include <variant>
 #include <vector>
 
@@ -33,6 +34,8 @@ class LeaderProfile {
   /// The equilibrium speed U the platoon settles to (the paper's x0-dot).
   double final_speed() const;
   double initial_speed() const { return speed(0.0); }
+  /// [min, max] of u0(t) over t >= 0: every speed the profile visits.
+  std::pair<double, double> speed_range() const;
   /// Times at which u0 or its derivative jumps (derivative discontinuities).
   std::vector<double> breakpoints() const;
   std::string name() const;

@@ -12,6 +12,7 @@
 #include "ccfm/design.hpp"
 #include "ccfm/linear.hpp"
 #include "ccfm/metrics.hpp"
+#include "ccfm/operating_range.hpp"
 #include "ccfm/scenario.hpp"
 #include "ccfm/simulate.hpp"
 #include "ccfm/sweep.hpp"
@@ -24,6 +25,8 @@ nlohmann::json to_json(std::complex<double> z);   // {"re": .., "im": ..}
 nlohmann::json vehicle_json(const VehicleLinear& v);
 /// {"vehicles": [...], "platoon": {...}}: the `ccfm analyze --json` document.
 nlohmann::json linear_json(const PlatoonLinear& r);
+/// The same with `platoon.operating_range` (the verdicts over the leader's speeds).
+nlohmann::json linear_json(const PlatoonLinear& r, const OperatingRange& range);
 nlohmann::json boundary_json(const BoundaryAnalysis& r);
 nlohmann::json design_json(const DesignQuery& q, const SensitivityRanges& r);
 /// summary.json of `ccfm simulate`.

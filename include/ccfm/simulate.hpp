@@ -64,6 +64,13 @@ struct SimulationResult {
   std::vector<double> final_position, final_speed;  // the last accepted state, index 0 = leader
 };
 
+/// The state at t = 0 (index 0 = the leader, whose history speed is speed[0]);
+/// before t = 0 every vehicle moves at its speed: x_i(t) = position[i] + speed[i] t.
+struct InitialState {
+  std::vector<double> position, speed;  // m, m/s
+};
+InitialState initial_state(const Scenario& s);
+
 /// Throws ValidationError for settings the method cannot run (naming the field).
 void validate_simulation(const Scenario& s);
 /// Non-fatal remarks, e.g. followers at zero speed that never move when m > 0.
