@@ -1,6 +1,6 @@
 #pragma once
 // What happens just past the stability boundary (paper Sec. 8, corrected by
-// ../shared/notes/nonlinear-boundary.md): the Hopf normal form of the critical
+// docs/nonlinear-boundary.md): the Hopf normal form of the critical
 // vehicle, and the continuum of equilibria (every spacing with equal speeds)
 // that turns the paper's limit cycle into a transient for m != 0.
 //
