@@ -163,19 +163,27 @@ def plot_sims(d: dict, fig):
 
 # ---------------------------------------------------------------- 5. beyond the paper
 def timespace_data(n: int = 40, duration: float = 120.0) -> dict:
+    """A leader's 2 m/s dip down 40 followers (m = l = 0, tau = 0.5 s): string
+    unstable at g tau = 0.58 (peak gain 1.054 per vehicle: the dip grows to about
+    4 m/s at the tail without any collision, so what is drawn is traffic) and
+    string stable at g tau = 0.3."""
     out = {}
-    for name, gt in (("string_unstable", 0.75), ("string_stable", 0.3)):
+    for name, gt in (("string_unstable", 0.58), ("string_stable", 0.3)):
         s = ccfm.build(m=0.0, l=0.0, leader={"speed": 10.0, "profile": "dip", "depth": 2.0, "time": 5.0, "duration": 5.0},
                        vehicles=[{"count": n, "alpha": gt / 0.5, "tau": 0.5, "headway": 25.0}],
                        simulation={"duration": duration, "sample_every": 0.25, "start": "cruise"})
         tr = ccfm.simulate(s)
-        out[name] = {"gain_tau": gt, "time": tr.time, "position": tr.position, "speed": tr.speed}
+        out[name] = {"gain_tau": gt, "time": tr.time, "position": tr.position, "speed": tr.speed,
+                     "stop": tr.summary.get("stop")}
     return out
 
 
 def plot_timespace(d: dict, fig):
     from matplotlib.collections import LineCollection
-    axes = fig.subplots(1, 2, sharey=True)
+    axes = fig.subplots(1, 2, sharex=True, sharey=True)
+    # One honest colour scale for both panels: the speeds that occur.
+    lo = min(float(r["speed"].min()) for r in d.values())
+    hi = max(float(r["speed"].max()) for r in d.values())
     for ax, (name, r) in zip(axes, d.items()):
         t, x, u = r["time"], r["position"], r["speed"]
         segs, cols = [], []
@@ -184,8 +192,14 @@ def plot_timespace(d: dict, fig):
             segs.extend(np.stack([pts[:-1], pts[1:]], axis=1))
             cols.extend(u[:-1, i])
         lc = LineCollection(segs, array=np.asarray(cols), cmap="RdYlGn", linewidths=0.6)
-        lc.set_clim(6, 11)
+        lc.set_clim(lo, hi)
         ax.add_collection(lc)
+        if r.get("stop"):  # a run the model broke in is marked, never drawn as traffic
+            st = r["stop"]
+            ax.axvline(st["time"], color="k", lw=1.0, ls="--")
+            ax.text(0.02, 0.98, f"STOPPED at t = {st['time']:.1f} s, vehicle {st['vehicle']}: {st['cause']}",
+                    transform=ax.transAxes, va="top", fontsize=8, color="darkred",
+                    bbox={"facecolor": "white", "alpha": 0.8, "edgecolor": "darkred"})
         ax.set_xlim(t.min(), t.max())
         ax.set_ylim(x.min(), x.max())
         ax.set_xlabel("time (s)")

@@ -130,8 +130,10 @@ def _make_all(out: str, progress: bool) -> dict:
                 [(n, t, i, r["position"][k, i], r["speed"][k, i]) for n, r in d5.items()
                  for k, t in enumerate(r["time"]) for i in range(r["position"].shape[1])])
     made.append(("timespace", "Beyond the paper: 40 vehicles (m = l = 0, tau = 0.5 s) behind a leader whose speed dips "
-                 "by 2 m/s. Left, g tau = 0.75 > 1/2: the dip grows into a stop-and-go wave down the platoon. Right, "
-                 "g tau = 0.3: it dies out."))
+                 "by 2 m/s. Left, g tau = 0.58 > 1/2 (peak gain 1.054 per vehicle): the dip grows vehicle after vehicle, "
+                 "to about 4 m/s at the tail, with no collision in the plotted window. Right, g tau = 0.3: it dies out. "
+                 "Both panels share the time axis and one colour scale over the speeds that occur; a run that stopped "
+                 "(collision) would be marked with its time, vehicle and cause."))
     d6 = F.regime_map_data()
     F.write_figure(out, "regime_map", F.plot_regime_map, d6, size=(6.0, 4.4))
     F.write_csv(os.path.join(out, "regime_map.csv"), ["alpha", "tau_s", "gain_tau", "region"],

@@ -75,7 +75,8 @@ def test_simulation_arrays_are_consistent():
 
 def test_collision_keeps_what_was_computed():
     s = ccfm.from_toml(open(os.path.join(os.path.dirname(__file__), "..", "..", "tests", "data", "collision.toml")).read())
-    tr = ccfm.simulate(s)
+    with pytest.warns(RuntimeWarning, match="collision"):
+        tr = ccfm.simulate(s)
     assert tr.status == "collision"
     assert tr.summary["stop"]["vehicle"] == 1
     assert tr.time[-1] <= tr.summary["stop"]["time"] + 1e-9

@@ -53,7 +53,9 @@ def test_timespace_dip_grows_only_when_string_unstable():
     d = F.timespace_data(n=20, duration=90.0)
     deficit = lambda r, i: 10.0 - r["speed"][:, i].min()
     u, s = d["string_unstable"], d["string_stable"]
-    assert deficit(u, 20) > 1.5 * deficit(u, 0)
+    assert u["stop"] is None and s["stop"] is None  # both are traffic, not a breakdown
+    assert deficit(u, 20) > 1.2 * deficit(u, 0)
+    assert all(deficit(u, i + 1) > deficit(u, i) for i in range(5, 20))  # grows vehicle after vehicle
     assert deficit(s, 20) <= deficit(s, 0) + 1e-9
 
 

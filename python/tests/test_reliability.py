@@ -98,3 +98,24 @@ def test_a_stopped_run_warns_or_raises():
 def test_runs_too_large_for_the_machine_are_refused():
     with pytest.raises(ccfm.InputError, match="--force"):
         ccfm.simulate(ccfm.default({"simulation.step": 1e-8, "simulation.duration": 1000}))
+
+
+EXAMPLES = os.path.join(os.path.dirname(__file__), "..", "..", "examples")
+
+
+def test_long_platoon_example_does_what_its_comment_says():
+    # "the dip grows down the platoon, to about 5 m/s at the tail, and no headway
+    # reaches zero (the closest is about 15 m)"; "with alpha = 1.5 ... collides".
+    s = ccfm.load(os.path.join(EXAMPLES, "long_platoon.toml"))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # a stopped run would warn
+        tr = ccfm.simulate(s)
+    dip = 10.0 - tr.speed.min(axis=0)
+    assert dip[0] == pytest.approx(2.0, rel=1e-6)
+    assert 4.0 < dip[-1] < 6.5
+    assert all(dip[i + 10] > dip[i] for i in range(10, 91, 10))  # grows down the platoon (sampled every 0.5 s)
+    assert 12.0 < min(v["min_headway"] for v in tr.summary["vehicles"]) < 18.0
+    assert ccfm.analyze(s)["vehicles"][0]["beta_tau"] == pytest.approx(0.55)
+    with pytest.raises(ccfm.SimulationStopped, match="headway reached zero"):
+        text = open(os.path.join(EXAMPLES, "long_platoon.toml")).read().replace("alpha = 1.1", "alpha = 1.5")
+        ccfm.simulate(ccfm.from_toml(text), check=True)
