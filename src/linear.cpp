@@ -95,6 +95,9 @@ PlatoonLinear analyze_linear(const Platoon& platoon, double U) {
     }
     VehicleLinear v{};
     v.index = i;
+    v.alpha = veh.alpha;
+    v.tau = veh.tau;
+    v.headway = veh.headway;
     v.beta_star = platoon.beta_star(i, U);
     v.gain = kappa * v.beta_star;
     v.beta_tau = v.gain * veh.tau;

@@ -1,6 +1,7 @@
 #include "ccfm/report.hpp"
 
 #include "ccfm/equilibrium.hpp"
+#include "ccfm/version.hpp"
 
 #include <cmath>
 
@@ -13,9 +14,16 @@ nlohmann::json to_json(std::optional<double> x) {
 
 nlohmann::json to_json(std::complex<double> z) { return {{"re", z.real()}, {"im", z.imag()}}; }
 
+nlohmann::json provenance_json(const Scenario& s) {
+  return {{"version", version}, {"scenario", to_toml(s)}, {"overrides", s.overrides}};
+}
+
 nlohmann::json vehicle_json(const VehicleLinear& v) {
   return {
       {"index", v.index},
+      {"alpha", v.alpha},
+      {"tau", v.tau},
+      {"headway", v.headway},
       {"beta_star", v.beta_star},
       {"beta_tau", v.beta_tau},
       {"regime", describe(v.regime)},
@@ -139,7 +147,8 @@ nlohmann::json summary_json(const Scenario& s, const SimulationResult& r, const 
           {"wall_time_s", wall},
           {"vehicles", vs},
           {"platoon", {{"settling_time", to_json(m.platoon_settling_time)}}},
-          {"warnings", warnings}};
+          {"warnings", warnings},
+          {"provenance", provenance_json(s)}};
 }
 
 nlohmann::json bifurcation_point_json(const BifurcationPoint& p) {

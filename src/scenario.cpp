@@ -611,7 +611,9 @@ Scenario parse_scenario(const std::string& text, const std::string& source,
     TableReader sr(*st, "simulation.", "[simulation]", ctx);
     sim = read_simulation(sr, ctx, platoon->size());
   }
-  return Scenario{std::move(*platoon), std::move(leader), sim, source};
+  std::vector<std::string> applied;
+  for (const auto& o : overrides) applied.push_back(o.key + "=" + o.value);
+  return Scenario{std::move(*platoon), std::move(leader), sim, source, std::move(applied)};
 }
 
 namespace {

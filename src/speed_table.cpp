@@ -56,6 +56,7 @@ SpeedTable read_speed_table(const fs::path& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(name + ": leader speed table cannot be read");
   SpeedTable tab;
+  tab.file = fs::absolute(path, ec).string();  // absolute: provenance must not depend on the working directory
   std::string line;
   bool header_seen = false;
   for (int lineno = 1; std::getline(in, line); ++lineno) {

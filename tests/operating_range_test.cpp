@@ -21,7 +21,7 @@ TEST(OperatingRange, SpeedRangeOfEachProfileIsWhatItVisits) {
       {LeaderProfile(SpeedStep{10, 4, 1}), {4, 10}},
       {LeaderProfile(SpeedDip{10, 3, 2, 5}), {7, 10}},
       {LeaderProfile(SineSpeed{10, 2, 7}), {8, 12}},
-      {LeaderProfile(SpeedTable{{-1, 0, 5, 9}, {6, 15, 3, 5}}), {3, 15}},
+      {LeaderProfile(SpeedTable{{-1, 0, 5, 9}, {6, 15, 3, 5}, ""}), {3, 15}},
   };
   for (const auto& [p, want] : cases) {
     EXPECT_EQ(p.speed_range(), want) << p.name();

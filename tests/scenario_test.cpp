@@ -146,3 +146,57 @@ TEST(Scenario, MissingPiecesAndFiles) {
   EXPECT_EQ(big.platoon.follower(999999).tau, 2.0);
   EXPECT_EQ(big.platoon.follower(1000000).tau, 1.0);
 }
+
+namespace {
+void expect_same(const Scenario& a, const Scenario& b, const std::string& what) {
+  EXPECT_EQ(a.platoon.m(), b.platoon.m()) << what;
+  EXPECT_EQ(a.platoon.l(), b.platoon.l()) << what;
+  EXPECT_EQ(a.platoon.kappa(), b.platoon.kappa()) << what;
+  ASSERT_EQ(a.platoon.size(), b.platoon.size()) << what;
+  for (std::size_t i = 1; i <= a.platoon.size(); ++i) {
+    EXPECT_EQ(a.platoon.follower(i).alpha, b.platoon.follower(i).alpha) << what << i;
+    EXPECT_EQ(a.platoon.follower(i).tau, b.platoon.follower(i).tau) << what << i;
+    EXPECT_EQ(a.platoon.follower(i).headway, b.platoon.follower(i).headway) << what << i;
+  }
+  EXPECT_EQ(a.leader.name(), b.leader.name()) << what;
+  for (double t : {-1.0, 0.0, 0.3, 1.7, 5.0, 12.5, 40.0, 1e3}) {
+    EXPECT_EQ(a.leader.speed(t), b.leader.speed(t)) << what << " t = " << t;
+    EXPECT_EQ(a.leader.position(t), b.leader.position(t)) << what << " t = " << t;
+  }
+  const auto &x = a.simulation, &y = b.simulation;
+  EXPECT_TRUE(x.duration == y.duration && x.step == y.step && x.method == y.method && x.tolerance == y.tolerance &&
+              x.sample_every == y.sample_every && x.epsilon == y.epsilon && x.window == y.window && x.start == y.start)
+      << what;
+  ASSERT_EQ(x.perturbation.has_value(), y.perturbation.has_value()) << what;
+  if (x.perturbation) {
+    EXPECT_EQ(x.perturbation->vehicle, y.perturbation->vehicle);
+    EXPECT_EQ(x.perturbation->speed, y.perturbation->speed);
+    EXPECT_EQ(x.perturbation->headway, y.perturbation->headway);
+  }
+}
+}  // namespace
+
+TEST(Scenario, ResolvedTomlReadsBackToTheSameScenario) {
+  // The provenance text: parsed again it gives every value bit for bit.
+  std::vector<Scenario> cases{default_scenario(),
+                              default_scenario({{"vehicle.3.tau", "0.45"}, {"l", "1.05"}, {"kappa", "0.1234567890123"}}),
+                              default_scenario({{"leader.profile", "sine"}, {"leader.amplitude", "1.5"},
+                                                {"leader.period", "7.3"}, {"simulation.method", "adaptive"}})};
+  for (const char* f : {"paper_platoon.toml", "single_follower.toml", "long_platoon.toml"})
+    cases.push_back(load_scenario(std::string(CCFM_EXAMPLES_DIR) + "/" + f));
+  cases.push_back(parse_scenario(
+      "[leader]\nprofile = \"table\"\nfile = \"leader_ok.csv\"\n" + kMinimal.substr(21) +
+          "[simulation]\nstart = \"rest\"\n[simulation.perturbation]\nvehicle = 1\nspeed = 0.1\nheadway = -2.5\n",
+      "s.toml", {}, CCFM_TEST_DATA_DIR));
+  cases.push_back(parse_scenario("m = -1.5\nl = 0.3\n[leader]\nprofile = \"dip\"\nspeed = 13.1\ndepth = 2.2\ntime = 3.3\n"
+                                 "duration = 4.4\n[[vehicle]]\ncount = 3\nalpha = 0.1\ntau = 0.2\nheadway = 31.7\n"
+                                 "[[vehicle]]\nalpha = 0.3\ntau = 0\nheadway = 12\n",
+                                 "s.toml"));
+  for (std::size_t j = 0; j < cases.size(); ++j) {
+    const std::string text = to_toml(cases[j]);
+    expect_same(cases[j], parse_scenario(text, "resolved.toml"), "case " + std::to_string(j) + "\n" + text);
+  }
+  // Runs of identical vehicles are written with count.
+  EXPECT_NE(to_toml(cases[5]).find("count = 100"), std::string::npos);
+  EXPECT_EQ(cases[1].overrides, (std::vector<std::string>{"vehicle.3.tau=0.45", "l=1.05", "kappa=0.1234567890123"}));
+}

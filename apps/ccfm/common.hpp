@@ -11,6 +11,7 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include "ccfm/report.hpp"
 #include "ccfm/scenario.hpp"
 
 namespace ccfm::cli {
@@ -53,7 +54,11 @@ void add_report_command(CLI::App& app, const std::string& name, const std::strin
   cmd->callback([args, json, all, &exit_code, compute, to_json_doc, print] {
     const Scenario s = args->load();
     const auto r = compute(s);
-    if (*json) std::cout << to_json_doc(r).dump(2) << "\n";
+    if (*json) {
+      nlohmann::json doc = to_json_doc(r);
+      doc["provenance"] = provenance_json(s);
+      std::cout << doc.dump(2) << "\n";
+    }
     else print(s, r, *all);
     exit_code = kOk;
   });

@@ -77,7 +77,7 @@ void register_design(CLI::App& app, int& exit_code) {
       }
     }
     if (!a->json) std::cout << fmt::format("\nSpeed U: {} m/s, {}.", design_speed, basis);
-    if (a->json) std::cout << out.dump(2) << "\n";
+    if (a->json) std::cout << nlohmann::json{{"rows", out}, {"provenance", provenance_json(s)}}.dump(2) << "\n";
     else
       std::cout << "\nalpha in (0, non-osc]: monotone settling; (non-osc, string]: oscillatory but no amplification "
                    "down the platoon;\n(string, stable): amplifies disturbances; >= stable: unstable. The fastest "

@@ -129,7 +129,8 @@ void register_bifurcation(CLI::App& app, int& exit_code) {
                                 {"critical_vehicles", ba.critical_vehicles},
                                 {"kappa_cr", ba.kappa_cr},       {"classification", to_string(ba.classification)},
                                 {"paper_procedure", opt.paper},  {"perturbation", opt.perturbation},
-                                {"duration", s.simulation.duration}, {"points", arr}};
+                                {"duration", s.simulation.duration}, {"points", arr},
+                                {"provenance", provenance_json(s)}};
     if (!a->out.empty()) {
       std::error_code ec;
       std::filesystem::create_directories(a->out, ec);

@@ -19,7 +19,11 @@ struct SpeedDip { double speed, depth, time, duration; };
 /// u0 = speed + amplitude sin(2 pi t / period).
 struct SineSpeed { double speed, amplitude, period; };
 /// Piecewise-linear speed through (time, speed) points, constant beyond the ends.
-struct SpeedTable { std::vector<double> time, speed; };
+/// `file` is where it was read from (empty if built in code), for provenance.
+struct SpeedTable {
+  std::vector<double> time, speed;
+  std::string file;
+};
 
 class LeaderProfile {
  public:

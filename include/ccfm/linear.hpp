@@ -53,6 +53,7 @@ std::string describe(Regime r);
 /// Everything the paper's linear sections say about one follower.
 struct VehicleLinear {
   std::size_t index;          // 1-based
+  double alpha, tau, headway; // the vehicle's parameters, echoed (model units, s, m)
   double beta_star;           // alpha U^m / b^l, 1/s
   double gain;                // kappa beta*, 1/s
   double beta_tau;            // kappa beta* tau, dimensionless

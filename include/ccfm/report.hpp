@@ -22,6 +22,11 @@ namespace ccfm {
 nlohmann::json to_json(std::optional<double> x);  // null when absent or non-finite
 nlohmann::json to_json(std::complex<double> z);   // {"re": .., "im": ..}
 
+/// {"version", "scenario" (the resolved scenario as TOML: overrides applied, runs
+/// of identical vehicles as `count`), "overrides" (the --set texts)}: what a result
+/// was computed from, so that it can be computed again.
+nlohmann::json provenance_json(const Scenario& s);
+
 nlohmann::json vehicle_json(const VehicleLinear& v);
 /// {"vehicles": [...], "platoon": {...}}: the `ccfm analyze --json` document.
 nlohmann::json linear_json(const PlatoonLinear& r);

@@ -41,12 +41,19 @@ struct SimulationSettings {
   std::optional<Perturbation> perturbation;
 };
 
+struct Override;
+
 struct Scenario {
   Platoon platoon;
   LeaderProfile leader;
   SimulationSettings simulation;
   std::string source;  // file name or "<default>", for messages
+  std::vector<std::string> overrides = {};  // the --set texts applied, KEY=VALUE, for provenance
 };
+
+/// The scenario as TOML that parse_scenario reads back to the same values
+/// (numbers in shortest round-trip form; runs of identical vehicles as `count`).
+std::string to_toml(const Scenario& s);
 
 /// A `--set KEY=VALUE` override: KEY is a dotted path ("vehicle.3.tau", "l",
 /// "leader.speed", "simulation.perturbation.speed"); vehicle indices are

@@ -80,3 +80,6 @@ cli_test(unknown_subcommand 2 "unknown subcommand \"analize\" \\(did you mean \"
 cli_test(bifurcation_kappa_part 2 "TO 'x' is not a number" bifurcation --kappa 1:x:3)
 cli_test(bifurcation_zero_perturbation 2 "--perturbation = 0: must be non-zero" bifurcation --kappa 1:1.01:2 --perturbation 0)
 add_test(NAME cli.design_error_prints_no_table COMMAND bash -c "out=$($<TARGET_FILE:ccfm_cli> design --tau -1 2>&1); test $? -eq 2 && ! grep -q 'fastest alpha' <<<\"$out\"")
+# Results carry their provenance: the version, the resolved scenario, the overrides.
+add_test(NAME cli.provenance COMMAND bash -c
+  "d='${OUT}/prov'; rm -rf \"$d\" && $<TARGET_FILE:ccfm_cli> simulate --out \"$d\" -q --set simulation.duration=2 --set vehicle.3.tau=0.44 >/dev/null && /usr/bin/python3 -c \"import json,sys; p=json.load(open(sys.argv[1]))['provenance']; assert p['overrides']==['simulation.duration=2','vehicle.3.tau=0.44'], p; assert 'tau = 0.44' in p['scenario'] and p['version']\" \"$d/summary.json\" && $<TARGET_FILE:ccfm_cli> analyze --json --set l=1.05 | /usr/bin/python3 -c \"import json,sys; d=json.load(sys.stdin); assert d['provenance']['overrides']==['l=1.05']; assert d['vehicles'][2]['tau']>0.44\" && $<TARGET_FILE:ccfm_cli> hopf --json | grep -q provenance && $<TARGET_FILE:ccfm_cli> design --json | grep -q provenance")
