@@ -156,7 +156,8 @@ nlohmann::json bifurcation_point_json(const BifurcationPoint& p) {
   for (const auto& [vehicle, peak] : p.critical_peaks) peaks.push_back({{"vehicle", vehicle}, {"peak_relative_speed", peak}});
   return {{"critical_peaks", peaks}, {"kappa", p.kappa}, {"peak_relative_speed", p.peak_relative_speed},
           {"window_amplitude", to_json(p.window_amplitude)}, {"final_headway", p.final_headway},
-          {"headway_shift", p.headway_shift}, {"settled", p.settled}, {"status", to_string(p.stop)},
+          {"headway_shift", p.headway_shift}, {"settled", p.settled}, {"duration", p.duration},
+          {"status", to_string(p.stop)},
           {"predicted_amplitude", to_json(p.predicted_amplitude)},
           {"predicted_peak", to_json(p.predicted_peak)}, {"predicted_shift", to_json(p.predicted_shift)}};
 }

@@ -473,6 +473,7 @@ SimulationSettings read_simulation(TableReader& r, ParseContext& ctx, std::size_
       require_range(std::string("simulation.") + key, field, lo, lo_open, hi, false);
     } catch (const ValidationError& e) { ctx.fail(e); }
   };
+  s.duration_given = r.node("duration") != nullptr;
   read("duration", s.duration, 0, true, kTimeMax);
   read("step", s.step, 0, true, kTimeMax);
   read("tolerance", s.tolerance, kToleranceMin, false, kToleranceMax);

@@ -1,5 +1,6 @@
 #include "ccfm/sweep.hpp"
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <mutex>
@@ -68,6 +69,13 @@ Scenario bifurcation_scenario(const Scenario& s, std::size_t critical, double pe
   return r;
 }
 
+double bifurcation_duration(const BoundaryAnalysis& ba, double kappa) {
+  const double rate = ba.alpha_prime * std::abs(kappa - ba.kappa_cr);
+  const double floor = std::max(60.0, 20.0 * ba.period);
+  if (!(rate > 0)) return 2e4;
+  return std::clamp(25.0 / rate, floor, 2e4);
+}
+
 std::vector<BifurcationPoint> bifurcation_sweep(const Scenario& s, const std::vector<double>& kappas,
                                                 const BifurcationOptions& opt,
                                                 const std::function<void(std::size_t, std::size_t)>& progress) {
@@ -81,6 +89,7 @@ std::vector<BifurcationPoint> bifurcation_sweep(const Scenario& s, const std::ve
   std::vector<BifurcationPoint> out(kappas.size());
   auto run_one = [&](std::size_t j) {
     Scenario sc{base.platoon.with_kappa(kappas[j]), base.leader, base.simulation, base.source};
+    if (!s.simulation.duration_given) sc.simulation.duration = bifurcation_duration(ba, kappas[j]);
     if (s.platoon.m() == 0.0) {
       // With m = 0, v + kappa alpha G(headway(t - tau)) is conserved (G' = h^-l): choose the initial
       // headway so that the perturbed history lies on the level set of headway b exactly, not on
@@ -104,6 +113,7 @@ std::vector<BifurcationPoint> bifurcation_sweep(const Scenario& s, const std::ve
     p.headway_shift = v.final_headway - b;
     p.settled = v.window_amplitude && *v.window_amplitude <= 0.01 * v.peak_relative_speed;
     p.stop = res.stop.cause;
+    p.duration = sc.simulation.duration;
     if (ba.critical_vehicles.size() > 1)
       for (std::size_t c : ba.critical_vehicles) p.critical_peaks.emplace_back(c, m.result().vehicles[c - 1].peak_relative_speed);
     const double eps = kappas[j] - ba.kappa_cr;

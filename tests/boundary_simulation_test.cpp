@@ -213,3 +213,29 @@ TEST(BoundarySimulation, IdenticalFollowersJustPastKappaCr) {
   }
   for (const auto& x : vs) EXPECT_LT(*x.window_amplitude, 1e-3 * x.peak_relative_speed);  // and dies out
 }
+
+TEST(BoundarySimulation, BifurcationRunsLastLongEnoughToSettleUnlessTheDurationIsSet) {
+  // Once 30 s runs reported peaks of 0.001-0.011 m/s against predicted 0.02-0.89, with
+  // no row settled. Without a duration each run lasts 25 e-folds of the predicted rate.
+  const std::string toml = "m = 2\nl = 1\n[leader]\nspeed = 10\n[[vehicle]]\nalpha = 0.7\ntau = 0.4487989505128276\n"
+                           "headway = 20\n";
+  const Scenario s = parse_scenario(toml, "one.toml");
+  ASSERT_FALSE(s.simulation.duration_given);
+  const std::vector<double> kappas{0.98, 1.01, 1.02, 1.04};
+  const auto pts = bifurcation_sweep(s, kappas, {-1e-3, false, 2});
+  const BoundaryAnalysis ba = analyze_boundary(s.platoon, 10.0);
+  for (const auto& p : pts) {
+    EXPECT_TRUE(p.settled) << p.kappa;
+    EXPECT_NEAR(p.duration, bifurcation_duration(ba, p.kappa), 1e-9);
+    if (p.predicted_peak) {
+      // The normal form's O(eps) accuracy: within 5% at eps = 0.01, 15% at 0.04.
+      EXPECT_LT(rel(p.peak_relative_speed, *p.predicted_peak), p.kappa < 1.015 ? 0.05 : 0.15) << p.kappa;
+      EXPECT_LT(rel(p.headway_shift, *p.predicted_shift), p.kappa < 1.015 ? 0.06 : 0.2) << p.kappa;
+    }
+  }
+  // A duration the scenario sets is kept.
+  const auto fixed = bifurcation_sweep(parse_scenario(toml + "[simulation]\nduration = 30\n", "one.toml"), {1.02},
+                                       {-1e-3, false, 1});
+  EXPECT_EQ(fixed[0].duration, 30.0);
+  EXPECT_FALSE(fixed[0].settled);
+}

@@ -95,8 +95,9 @@ void register_bifurcation(CLI::App& app, int& exit_code) {
   cmd->add_option("--threads", a->threads, "Worker threads (default: every core)");
   cmd->add_flag("--json", a->json, "Print the points as JSON");
   cmd->add_flag("--quiet,-q", a->quiet, "No progress on stderr");
-  cmd->footer("Runs use the scenario's [simulation] duration, step, method and window; the leader is held at its "
-              "final speed and\nthe platoon starts at rest relative to it. Columns: see the README.");
+  cmd->footer("Runs use the scenario's [simulation] step, method and window, and its duration if it sets one; otherwise\n"
+              "each run lasts 25 e-folds of the predicted rate alpha' |kappa - kappa_cr| (60 s to 2e4 s, in duration_s).\n"
+              "The leader is held at its final speed and the platoon starts at rest relative to it. Columns: see the README.");
   cmd->callback([a, &exit_code] {
     const Scenario s = a->scenario.load();
     const std::vector<double> kappas = parse_range(a->kappa, "--kappa");
@@ -111,7 +112,8 @@ void register_bifurcation(CLI::App& app, int& exit_code) {
     });
     std::string csv =
         "kappa,peak_relative_speed_mps,window_amplitude_mps,final_headway_m,headway_shift_m,settled,status,"
-        "predicted_amplitude_mps,predicted_peak_mps,predicted_shift_m,critical_peak_max_mps,critical_peak_vehicle\n";
+        "predicted_amplitude_mps,predicted_peak_mps,predicted_shift_m,critical_peak_max_mps,critical_peak_vehicle,"
+        "duration_s\n";
     nlohmann::json arr = nlohmann::json::array();
     for (const auto& p : points) {
       // With several critical vehicles: the largest peak among them, and whose.
@@ -119,17 +121,18 @@ void register_bifurcation(CLI::App& app, int& exit_code) {
       std::string peak_vehicle;
       for (const auto& [vehicle, peak] : p.critical_peaks)
         if (!peak_max || peak > *peak_max) peak_max = peak, peak_vehicle = std::to_string(vehicle);
-      csv += fmt::format("{:.10g},{:.10g},{},{:.10g},{:.10g},{},{},{},{},{},{},{}\n", p.kappa, p.peak_relative_speed,
+      csv += fmt::format("{:.10g},{:.10g},{},{:.10g},{:.10g},{},{},{},{},{},{},{},{:.10g}\n", p.kappa, p.peak_relative_speed,
                          opt_csv(p.window_amplitude), p.final_headway, p.headway_shift, p.settled ? 1 : 0,
                          to_string(p.stop), opt_csv(p.predicted_amplitude), opt_csv(p.predicted_peak),
-                         opt_csv(p.predicted_shift), opt_csv(peak_max), peak_vehicle);
+                         opt_csv(p.predicted_shift), opt_csv(peak_max), peak_vehicle, p.duration);
       arr.push_back(bifurcation_point_json(p));
     }
     const nlohmann::json doc = {{"scenario", s.source},         {"critical_vehicle", ba.critical_vehicle},
                                 {"critical_vehicles", ba.critical_vehicles},
                                 {"kappa_cr", ba.kappa_cr},       {"classification", to_string(ba.classification)},
                                 {"paper_procedure", opt.paper},  {"perturbation", opt.perturbation},
-                                {"duration", s.simulation.duration}, {"points", arr},
+                                {"duration", s.simulation.duration_given ? nlohmann::json(s.simulation.duration) : nlohmann::json(nullptr)},
+                                {"points", arr},
                                 {"provenance", provenance_json(s)}};
     if (!a->out.empty()) {
       std::error_code ec;
@@ -139,6 +142,16 @@ void register_bifurcation(CLI::App& app, int& exit_code) {
     }
     if (a->json) std::cout << doc.dump(2) << "\n";
     else std::cout << csv;
+    std::vector<std::string> unsettled;
+    for (const auto& p : points)
+      if (!p.settled && p.stop == StopCause::Completed) unsettled.push_back(fmt::format("{:.6g}", p.kappa));
+    if (!unsettled.empty())
+      std::cerr << fmt::format("ccfm: warning: {} of {} runs did not settle (final-window amplitude above 1% of the "
+                               "peak): kappa = {}; their window amplitude is not a steady state{}\n",
+                               unsettled.size(), points.size(), fmt::join(unsettled, ", "),
+                               s.simulation.duration_given ? " (set a longer simulation.duration, or leave it unset "
+                                                             "so that each run's length follows the predicted rate)"
+                                                           : "");
     exit_code = kOk;
   });
 }

@@ -39,6 +39,7 @@ struct SimulationSettings {
   double window = 10.0;        // final window for the residual amplitude
   Start start = Start::Equilibrium;
   std::optional<Perturbation> perturbation;
+  bool duration_given = false;  // the scenario (or --set) named the duration; else sweeps may choose it
 };
 
 struct Override;

@@ -25,6 +25,7 @@ struct BifurcationPoint {
   std::optional<double> window_amplitude;  // half peak-to-peak of v_k over the final window, m/s
   double final_headway = 0, headway_shift = 0;  // m; shift from the equilibrium headway b_k
   bool settled = false;  // the final window's amplitude is below 1% of the peak
+  double duration = 0;   // s: the run's length (chosen per point unless the scenario set it)
   StopCause stop = StopCause::Completed;
   std::optional<double> predicted_amplitude;  // limit cycle: K sqrt(|kappa - kappa_cr|), on its side
   std::optional<double> predicted_peak;       // elliptic: peak slope (kappa - kappa_cr), kappa > kappa_cr
@@ -45,6 +46,12 @@ std::vector<double> parse_range(const std::string& text, const std::string& fiel
 /// relative to it, the critical vehicle perturbed; kappa set per point (and,
 /// with m = 0, the initial headway adjusted to stay on the level set of b).
 Scenario bifurcation_scenario(const Scenario& s, std::size_t critical_vehicle, double perturbation, bool paper);
+
+/// The run length at one kappa when the scenario does not set it: 25 e-folds of
+/// the predicted growth or decay, 10 / (alpha' |kappa - kappa_cr|), at least 60 s
+/// and twenty periods, at most 2e4 s. Past kappa_cr (elliptic) the oscillation grows
+/// by ln(A_peak / A_0) e-folds and decays at about the same rate: 25 covers both.
+double bifurcation_duration(const BoundaryAnalysis& ba, double kappa);
 
 std::vector<BifurcationPoint> bifurcation_sweep(const Scenario& s, const std::vector<double>& kappas,
                                                 const BifurcationOptions& opt,
