@@ -130,10 +130,16 @@ def design(tau: float, speed: float, headway: float, m: float = 2.0, l: float = 
     return json.loads(_ccfm.design_json(tau, speed, headway, m, l, kappa))
 
 
-@dataclass
+@dataclass(repr=False)
 class Trajectory:
-    """A simulated run, sampled every ``simulation.sample_every`` s. Arrays are
-    (samples x vehicles) with column 0 the leader; units m, m/s, m/s^2."""
+    """A simulated run, sampled every ``simulation.sample_every`` s.
+
+    Every array is (samples x vehicles) and column i is vehicle i, the leader in
+    column 0 and followers 1..N after it, for all five quantities alike:
+    ``position`` (m), ``speed`` (m/s), ``acceleration`` (m/s^2), ``headway`` (m)
+    and ``relative_speed`` (m/s); the last two are NaN in the leader's column 0,
+    which has no vehicle ahead. So ``tr.headway[:, 3]`` is vehicle 3's headway.
+    ``summary`` is the run's summary.json document."""
     time: np.ndarray
     position: np.ndarray
     speed: np.ndarray
@@ -142,17 +148,30 @@ class Trajectory:
 
     @property
     def headway(self) -> np.ndarray:
-        """x_{i-1} - x_i for followers 1..N (column j is follower j + 1), m."""
-        return self.position[:, :-1] - self.position[:, 1:]
+        """x_{i-1} - x_i in column i (vehicle i); column 0 (the leader) is NaN. m."""
+        return self._behind(self.position[:, :-1] - self.position[:, 1:])
 
     @property
     def relative_speed(self) -> np.ndarray:
-        """v_i = u_{i-1} - u_i for followers 1..N, m/s."""
-        return self.speed[:, :-1] - self.speed[:, 1:]
+        """v_i = u_{i-1} - u_i in column i (vehicle i); column 0 (the leader) is NaN. m/s."""
+        return self._behind(self.speed[:, :-1] - self.speed[:, 1:])
+
+    def _behind(self, follower_columns: np.ndarray) -> np.ndarray:
+        out = np.full(self.position.shape, np.nan)
+        out[:, 1:] = follower_columns
+        return out
 
     @property
     def status(self) -> str:
+        """``completed``, or why the run stopped early (``collision``, ``negative_speed``, ``non_finite``)."""
         return self.summary["status"]
+
+    def __repr__(self) -> str:
+        n = self.position.shape[1] - 1 if self.position.ndim == 2 else 0
+        end = float(self.time[-1]) if len(self.time) else 0.0
+        plural = "" if n == 1 else "s"
+        status = self.summary.get("status", "?")
+        return f"<ccfm.Trajectory {n} follower{plural}, {len(self.time)} samples to t = {end:g} s, {status}>"
 
 
 def simulate(s: Scenario, *, check: bool = False, force: bool = False) -> Trajectory:

@@ -133,9 +133,9 @@ def sims_data(duration: float = 400.0) -> dict:
         over = {f"vehicle.{i}.tau": tau for i in range(1, 5)}
         over.update({"simulation.duration": 40.0, "simulation.sample_every": 0.01, "simulation.step": min(0.01, tau)})
         t2 = ccfm.simulate(ccfm.default(over))
-        pair[name] = {"tau": tau, "time": t2.time, "v3": t2.relative_speed[:, 2], "h3": t2.headway[:, 2],
+        pair[name] = {"tau": tau, "time": t2.time, "v3": t2.relative_speed[:, 3], "h3": t2.headway[:, 3],
                       "settling": t2.summary["vehicles"][2]["settling_time"]}
-    return {"time": tr.time, "v3": tr.relative_speed[:, 2], "h3": tr.headway[:, 2], "pair": pair,
+    return {"time": tr.time, "v3": tr.relative_speed[:, 3], "h3": tr.headway[:, 3], "pair": pair,
             "summary": tr.summary}
 
 

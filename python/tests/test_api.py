@@ -69,8 +69,11 @@ def test_simulation_arrays_are_consistent():
     dx = np.diff(tr.position, axis=0)
     trap = 0.05 * (tr.speed[1:] + tr.speed[:-1])
     assert np.max(np.abs(dx - trap)) < 2e-3
-    assert tr.relative_speed[0, 0] == pytest.approx(0.5)
-    assert tr.headway[-1, 0] > 20.0 - 1e-9
+    assert tr.relative_speed[0, 1] == pytest.approx(0.5)  # column i is vehicle i
+    assert tr.headway[-1, 1] > 20.0 - 1e-9
+    assert np.isnan(tr.headway[:, 0]).all() and np.isnan(tr.relative_speed[:, 0]).all()  # the leader has none
+    assert tr.headway.shape == tr.position.shape == tr.relative_speed.shape
+    assert repr(tr) == "<ccfm.Trajectory 2 followers, 201 samples to t = 20 s, completed>"
 
 
 def test_collision_keeps_what_was_computed():
