@@ -110,6 +110,10 @@ PYBIND11_MODULE(_ccfm, m) {
                                                      py::arg("headway") = v.headway));
                                return out;
                              })
+      .def("to_toml", [](const Scenario& s) { return to_toml(s); },
+           "The resolved scenario as TOML (overrides applied): parsed again it gives the same values.")
+      .def_property_readonly("overrides", [](const Scenario& s) { return s.overrides; },
+                             "The overrides applied, as KEY=VALUE texts.")
       .def("__len__", [](const Scenario& s) { return s.platoon.size(); })
       .def("__repr__", [](const Scenario& s) {
         return "<ccfm.Scenario " + s.source + ": " + std::to_string(s.platoon.size()) + " followers>";

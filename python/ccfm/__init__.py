@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import json
 import re
+import tomllib
 import warnings
 from dataclasses import dataclass, field
 from typing import Any, Iterable, Mapping
@@ -26,7 +27,8 @@ from ._ccfm import InputError, Scenario, lambert_w, characteristic_roots, conver
     convergence_rate_fb, regime, peak_gain
 
 __version__ = _ccfm.__version__
-__all__ = ["InputError", "SimulationStopped", "Scenario", "load", "from_toml", "from_dict", "build", "default", "analyze",
+__all__ = ["InputError", "SimulationStopped", "Scenario", "load", "from_toml", "from_dict", "to_dict", "with_overrides",
+           "build", "default", "analyze",
            "hopf", "design", "simulate", "bifurcation", "Trajectory", "lambert_w", "characteristic_roots",
            "convergence_rate", "convergence_rate_fb", "regime", "peak_gain"]
 
@@ -108,6 +110,21 @@ def build(*, vehicles: Iterable[Mapping[str, Any]], leader: Mapping[str, Any] | 
         d["simulation"] = dict(simulation)
     d["vehicle"] = [dict(v) for v in vehicles]
     return from_dict(d)
+
+
+def to_dict(s: Scenario) -> dict:
+    """The resolved scenario as a dict with the file format's keys (``from_dict``
+    reads it back to the same values)."""
+    return tomllib.loads(s.to_toml())
+
+
+def with_overrides(s: Scenario, overrides: Mapping[str, Any]) -> Scenario:
+    """A copy of ``s`` with dotted-key overrides applied, like ``--set``."""
+    return Scenario.from_toml(s.to_toml(), s.source, _overrides(overrides))
+
+
+Scenario.to_dict = to_dict
+Scenario.with_overrides = with_overrides
 
 
 def default(overrides: Mapping[str, Any] | None = None) -> Scenario:

@@ -100,3 +100,14 @@ def test_design_edges():
     d = ccfm.design(0.45, 10.0, 20.0)
     assert d["non_oscillatory_alpha_max"] * 5 * 0.45 == pytest.approx(1 / math.e)
     assert d["stable_alpha_max"] * 5 * 0.45 == pytest.approx(math.pi / 2)
+
+
+def test_scenario_round_trips_through_a_dict_and_copies_with_overrides():
+    s = ccfm.default({"vehicle.3.tau": 0.45})
+    d = s.to_dict()
+    assert d["vehicle"][2]["tau"] == 0.45 and d["leader"]["profile"] == "exponential"
+    back = ccfm.from_dict(d)
+    assert back.followers == s.followers and back.m == s.m and back.speed == s.speed
+    t = s.with_overrides({"l": 1.05})
+    assert t.l == 1.05 and s.l == 1.0 and t.followers == s.followers
+    assert s.overrides == ["vehicle.3.tau=0.45"]
