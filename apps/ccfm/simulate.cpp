@@ -67,7 +67,7 @@ void register_simulate(CLI::App& app, int& exit_code) {
   struct Args {
     ScenarioArgs scenario;
     std::string out;
-    bool json = false, quiet = false, no_trajectory = false, force = false;
+    bool json = false, quiet = false, no_trajectory = false, force = false, all = false;
   };
   auto a = std::make_shared<Args>();
   a->scenario.add_to(*cmd);
@@ -75,6 +75,7 @@ void register_simulate(CLI::App& app, int& exit_code) {
   cmd->add_flag("--json", a->json, "Print summary.json to stdout");
   cmd->add_flag("--quiet,-q", a->quiet, "No progress on stderr");
   cmd->add_flag("--no-trajectory", a->no_trajectory, "Write only summary.json (an earlier trajectory.csv is removed)");
+  cmd->add_flag("--all", a->all, "Print every row of a long platoon (default: the first and last ones)");
   cmd->add_flag("--force", a->force, "Run even when the estimated time, memory or disk exceeds this machine's");
   cmd->footer(
       "Exit codes: 0 completed; 2 invalid input (or a run too large for the machine); 3 collision (a headway reached\n"
@@ -128,17 +129,25 @@ void register_simulate(CLI::App& app, int& exit_code) {
     if (a->json) {
       std::cout << summary.dump(2) << "\n";
     } else {
-      std::cout << fmt::format("ccfm simulate: {} ({} followers, method {}, step {} s, {} steps, {:.2f} s wall)\n",
-                               s.source, s.platoon.size(), to_string(s.simulation.method), s.simulation.step, r.steps,
+      std::cout << fmt::format("ccfm simulate: {} ({}, method {}, step {} s, {} steps, {:.2f} s wall)\n",
+                               s.source, plural(s.platoon.size(), "follower"), to_string(s.simulation.method), s.simulation.step, r.steps,
                                progress.seconds());
       std::cout << fmt::format("{:>4} {:>12} {:>14} {:>16} {:>12} {:>12}\n", "veh", "settle[s]", "peak|v|[m/s]",
                                "window amp[m/s]", "headway[m]", "min hw[m]");
-      for (const auto& v : metrics.result().vehicles)
-        std::cout << fmt::format("{:>4} {:>12} {:>14.6g} {:>16} {:>12.6g} {:>12.6g}\n", v.index,
-                                 v.settling_time ? fmt::format("{:.4g}", *v.settling_time) : "never",
+      const std::size_t n = metrics.result().vehicles.size();
+      for (const auto& v : metrics.result().vehicles) {
+        if (!row_shown(v.index, n, a->all)) {
+          if (v.index == 11) std::cout << fmt::format("{:>4}  ... {} rows not shown (--all shows every row)\n", "", n - 13);
+          continue;
+        }
+        // A vehicle that never left the band was never disturbed: no settling time, not 0.
+        const std::string settle = !v.settling_time ? "never" : *v.settling_time == 0.0 ? "-" : fmt::format("{:.4g}", *v.settling_time);
+        std::cout << fmt::format("{:>4} {:>12} {:>14.6g} {:>16} {:>12.6g} {:>12.6g}\n", v.index, settle,
                                  v.peak_relative_speed,
                                  v.window_amplitude ? fmt::format("{:.4g}", *v.window_amplitude) : "-", v.final_headway,
                                  v.min_headway);
+      }
+      std::cout << "(settle: the last time |relative speed| > epsilon; '-' never left the band, 'never' still outside.)\n";
       const auto& te = metrics.result().platoon_settling_time;
       std::cout << fmt::format("Platoon settling time T_e (|v_i| <= {} m/s): {}\n", s.simulation.epsilon,
                                te ? fmt::format("{:.4g} s", *te) : "not settled");
