@@ -50,6 +50,7 @@ add_library(ccfm
   src/design.cpp
   src/scenario.cpp
   src/speed_table.cpp
+  src/input_file.cpp
   src/scenario_writer.cpp
   src/history.cpp
   src/simulate.cpp

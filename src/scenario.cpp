@@ -14,6 +14,7 @@
 
 #include "ccfm/error.hpp"
 #include "ccfm/ranges.hpp"
+#include "input_file.hpp"
 
 namespace ccfm {
 
@@ -617,26 +618,10 @@ Scenario parse_scenario(const std::string& text, const std::string& source,
   return Scenario{std::move(*platoon), std::move(leader), sim, source, std::move(applied)};
 }
 
-namespace {
-constexpr std::uintmax_t kMaxScenarioBytes = 64ull << 20;
-}
-
 Scenario load_scenario(const fs::path& path, const std::vector<Override>& overrides) {
-  const std::string name = echo(path.string(), 200);
-  std::error_code ec;
-  const fs::file_status st = fs::status(path, ec);
-  if (ec || !fs::exists(st)) throw InputError(name + ": no such scenario file");
-  if (fs::is_directory(st)) throw InputError(name + ": is a directory, not a scenario file");
-  if (!fs::is_regular_file(st)) throw InputError(name + ": not a regular file (a scenario is a TOML file)");
-  const std::uintmax_t size = fs::file_size(path, ec);
-  if (!ec && size > kMaxScenarioBytes)
-    throw InputError(name + ": " + std::to_string(size) + " bytes, more than the " +
-                     std::to_string(kMaxScenarioBytes >> 20) + " MiB a scenario file may have (use `count`)");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(name + ": cannot be read");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return parse_scenario(ss.str(), path.string(), overrides, path.parent_path().empty() ? "." : path.parent_path());
+  // 64 MiB: a million followers fit in a few lines with `count`.
+  const std::string text = detail::read_input_file(path, "scenario file", 64ull << 20);
+  return parse_scenario(text, path.string(), overrides, path.parent_path().empty() ? "." : path.parent_path());
 }
 
 Scenario default_scenario(const std::vector<Override>& overrides) {

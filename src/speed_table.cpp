@@ -3,11 +3,12 @@
 // that is not a table: not a regular file, empty, no data rows, a bad cell.
 #include <charconv>
 #include <cmath>
-#include <fstream>
+#include <sstream>
 #include <system_error>
 
 #include "ccfm/error.hpp"
 #include "ccfm/scenario.hpp"
+#include "input_file.hpp"
 
 namespace ccfm {
 
@@ -42,19 +43,10 @@ Cell parse_cell(const std::string& cell, double& out) {
 
 SpeedTable read_speed_table(const fs::path& path) {
   const std::string name = echo(path.string(), 200);
+  const std::string text = detail::read_input_file(path, "leader speed table (CSV file)", kMaxTableBytes);
+  if (text.empty()) throw InputError(name + ": leader speed table is empty (expected rows 'time_s,speed_mps')");
+  std::istringstream in(text);
   std::error_code ec;
-  const fs::file_status st = fs::status(path, ec);
-  if (ec || !fs::exists(st)) throw InputError(name + ": leader speed table not found");
-  if (fs::is_directory(st)) throw InputError(name + ": leader speed table is a directory, not a CSV file");
-  if (!fs::is_regular_file(st)) throw InputError(name + ": leader speed table is not a regular file");
-  const std::uintmax_t size = fs::file_size(path, ec);
-  if (ec) throw InputError(name + ": leader speed table cannot be read (" + ec.message() + ")");
-  if (size == 0) throw InputError(name + ": leader speed table is empty (expected rows 'time_s,speed_mps')");
-  if (size > kMaxTableBytes)
-    throw InputError(name + ": leader speed table is " + std::to_string(size) + " bytes, more than the " +
-                     std::to_string(kMaxTableBytes >> 20) + " MiB a table may have");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(name + ": leader speed table cannot be read");
   SpeedTable tab;
   tab.file = fs::absolute(path, ec).string();  // absolute: provenance must not depend on the working directory
   std::string line;

@@ -68,7 +68,7 @@ cli_test(simulate_tiny_sampling 2 "sample_every = 1e-320: must be >= simulation.
 cli_test(simulate_too_long 2 "pass --force" simulate ${B_TOML} --set simulation.step=1e-9 --set simulation.duration=100 --out ${OUT}/long)
 cli_test(simulate_euler_partial_step 2 "must divide simulation.duration" simulate ${B_TOML} --set simulation.method=euler --set simulation.step=0.3 --set simulation.duration=1 --out ${OUT}/partial)
 cli_test(simulate_out_dev_null 2 "--out /dev/null: cannot create the directory" simulate ${B_TOML} --out /dev/null)
-cli_test(analyze_table_directory 2 "is a directory, not a CSV file" analyze ${B_TOML} --set leader.profile=table --set leader.file=/)
+cli_test(analyze_table_directory 2 "is a directory, not a leader speed table" analyze ${B_TOML} --set leader.profile=table --set leader.file=/)
 cli_test(analyze_scenario_directory 2 "is a directory, not a scenario file" analyze ${PROJECT_SOURCE_DIR}/tests)
 cli_test(analyze_typo_suggests 2 "did you mean \"alpha\"" analyze ${B_TOML} --set vehicle.1.alhpa=1)
 # Two writers into one directory: the second is refused, the first's files are whole.
