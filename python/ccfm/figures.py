@@ -93,30 +93,48 @@ def bifurcation_data(ls=(0.95, 1.0, 1.05), kappas=np.linspace(1.0, 1.05, 11), pa
     return out
 
 
+# The normal-form predictions are leading order in kappa - kappa_cr: drawn only
+# within this relative distance of kappa_cr, where the tests hold them to 5-15%.
+PREDICTION_RANGE = 0.05
+
+
 def plot_bifurcation(d: dict, fig):
+    from matplotlib.lines import Line2D
     ax1, ax2, ax3 = fig.subplots(1, 3)
     k = d["kappa"]
     for j, (l, r) in enumerate(d["l"].items()):
         col = f"C{j}"
         ax1.plot(k, r["paper"]["window_amplitude"], "o-", color=col, label=f"l = {l:g}")
-        ax2.plot(k, r["accurate"]["peak_relative_speed"], "o", color=col, label=f"l = {l:g}, peak")
-        ax2.plot(k, r["accurate"]["window_amplitude"], "x", color=col, ms=4)
-        ax3.plot(k, r["accurate"]["headway_shift"], "o", color=col, label=f"l = {l:g}")
         h = r["hopf"]
-        kk = np.linspace(max(h["kappa_cr"], k.min()), k.max(), 50)
-        if h["peak_amplitude_slope"] and h["kappa_cr"] < k.max():
-            ax2.plot(kk, h["peak_amplitude_slope"] * (kk - h["kappa_cr"]), "-", color=col, lw=1)
-            ax3.plot(kk, h["headway_shift_slope"] * (kk - h["kappa_cr"]), "-", color=col, lw=1)
-    ax1.set_title(f"as the paper made it: Euler, Ts = 0.01 s,\namplitude over {d['paper_time'] - 10:g}-{d['paper_time']:g} s")
-    ax2.set_title(f"as it is: peak (o) and final amplitude (x)\nof {d['accurate_time']:g} s runs; lines: prediction")
-    ax3.set_title("final headway shift (o);\nlines: prediction")
+        kc = h["kappa_cr"]
+        ax2.plot(k, r["accurate"]["peak_relative_speed"], "o", color=col, label=f"l = {l:g} (kappa_cr = {kc:.3g})")
+        ax2.plot(k, r["accurate"]["window_amplitude"], "x", color=col, ms=5)
+        ax3.plot(k, r["accurate"]["headway_shift"], "o", color=col, label=f"l = {l:g}")
+        lo, hi = max(kc, k.min()), min(kc * (1 + PREDICTION_RANGE), k.max())
+        if h["peak_amplitude_slope"] and lo < hi:
+            kk = np.linspace(lo, hi, 50)
+            ax2.plot(kk, h["peak_amplitude_slope"] * (kk - kc), "-", color=col, lw=1.2)
+            ax3.plot(kk, h["headway_shift_slope"] * (kk - kc), "-", color=col, lw=1.2)
+        if k.min() <= kc <= k.max():
+            for ax in (ax2, ax3):
+                ax.axvline(kc, color=col, ls=":", lw=1)
+    ax1.set_title(f"as the paper made it: Euler, Ts = 0.01 s,\namplitude over {d['paper_time'] - 10:g}-{d['paper_time']:g} s",
+                  fontsize=9)
+    ax2.set_title(f"as it is ({d['accurate_time']:g} s runs): peak (o), final (x);\n"
+                  f"lines: prediction within {PREDICTION_RANGE:.0%} of kappa_cr (dotted)", fontsize=9)
+    ax3.set_title("final headway shift (o);\nlines: prediction, same range", fontsize=9)
     for ax in (ax1, ax2):
         ax.set_xlabel("kappa")
         ax.set_ylabel("relative speed amplitude (m/s)")
     ax3.set_xlabel("kappa")
     ax3.set_ylabel("headway shift (m)")
-    for ax in (ax1, ax2, ax3):
-        ax.legend(fontsize=7)
+    ax1.legend(fontsize=8)
+    # The final amplitudes are ~1e-13 m/s (the transient dies out): say so in the legend.
+    handles, labels = ax2.get_legend_handles_labels()
+    handles.append(Line2D([], [], marker="x", ls="", color="0.3"))
+    labels.append(f"final amplitude: at most {np.nanmax([np.nanmax(r['accurate']['window_amplitude']) for r in d['l'].values()]):.0e} m/s")
+    ax2.legend(handles, labels, fontsize=8)
+    ax3.legend(fontsize=8)
 
 
 # ---------------------------------------------------------------- 4. simulations (Sec. 9)
