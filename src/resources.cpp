@@ -60,8 +60,8 @@ double free_disk_bytes(const std::string& dir) {
 
 void check_resources(const Scenario& s, const ResourceEstimate& e, const MachineLimits& lim, bool recording,
                      bool writing_csv) {
-  const std::string size = fmt::format("{} followers, simulation.duration = {} s, simulation.step = {} s",
-                                       s.platoon.size(), format_number(s.simulation.duration),
+  const std::string size = fmt::format("{} follower{}, simulation.duration = {} s, simulation.step = {} s",
+                                       s.platoon.size(), s.platoon.size() == 1 ? "" : "s", format_number(s.simulation.duration),
                                        format_number(s.simulation.step));
   const std::string force = "; pass --force to run it anyway";
   if (e.seconds > lim.seconds)

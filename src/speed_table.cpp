@@ -43,7 +43,7 @@ Cell parse_cell(const std::string& cell, double& out) {
 
 SpeedTable read_speed_table(const fs::path& path) {
   const std::string name = echo(path.string(), 200);
-  const std::string text = detail::read_input_file(path, "leader speed table (CSV file)", kMaxTableBytes);
+  const std::string text = detail::read_input_file(path, "leader speed table", kMaxTableBytes);
   if (text.empty()) throw InputError(name + ": leader speed table is empty (expected rows 'time_s,speed_mps')");
   std::istringstream in(text);
   std::error_code ec;
