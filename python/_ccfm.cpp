@@ -123,8 +123,8 @@ PYBIND11_MODULE(_ccfm, m) {
   // Long C++ work runs without the GIL, so that other Python threads go on.
   m.def("analyze_json", [](const Scenario& s) {
     py::gil_scoped_release release;
-    return linear_json(analyze_linear(s.platoon, s.leader.final_speed()), analyze_operating_range(s.platoon, s.leader))
-        .dump();
+    const PlatoonLinear lin = analyze_linear(s.platoon, s.leader.final_speed());
+    return linear_json(lin, analyze_operating_range(s.platoon, s.leader, &lin)).dump();
   });
   m.def("hopf_json", [](const Scenario& s) {
     py::gil_scoped_release release;

@@ -77,11 +77,14 @@ std::string describe(Regime r) {
   return "?";
 }
 
-PlatoonLinear analyze_linear(const Platoon& platoon, double U) {
+PlatoonLinear analyze_linear(const Platoon& platoon, double U,
+                             const std::function<void(std::size_t, std::size_t)>& progress) {
+  const std::size_t N = platoon.size();
   PlatoonLinear out{};
   const double kappa = platoon.kappa();
   std::vector<DelayLoop> loops;
   for (std::size_t i = 1; i <= platoon.size(); ++i) {
+    if (progress && i % 4096 == 0) progress(i, 2 * N);
     const Vehicle& veh = platoon.follower(i);
     if (i > 1) {
       // A repeat of the vehicle ahead (a `count` table): the same numbers, computed once.
@@ -136,7 +139,10 @@ PlatoonLinear analyze_linear(const Platoon& platoon, double U) {
   while (stable_prefix < out.vehicles.size() && out.vehicles[stable_prefix].locally_stable)
     ++stable_prefix;
   loops.resize(stable_prefix);
-  const auto amp = leader_amplification(loops);
+  const auto amp = leader_amplification(
+      loops, progress ? std::function<void(std::size_t, std::size_t)>(
+                            [&](std::size_t done, std::size_t) { progress(N + done, 2 * N); })
+                      : std::function<void(std::size_t, std::size_t)>());
   for (std::size_t j = 0; j < amp.size(); ++j) out.vehicles[j].leader_amplification = amp[j].gain;
 
   const auto& vs = out.vehicles;

@@ -6,7 +6,9 @@
 
 namespace ccfm {
 
-OperatingRange analyze_operating_range(const Platoon& platoon, const LeaderProfile& leader) {
+OperatingRange analyze_operating_range(const Platoon& platoon, const LeaderProfile& leader,
+                                       const PlatoonLinear* at_final,
+                                       const std::function<void(std::size_t, std::size_t)>& progress) {
   OperatingRange r;
   const auto [lo, hi] = leader.speed_range();
   r.min_speed = lo;
@@ -28,7 +30,9 @@ OperatingRange analyze_operating_range(const Platoon& platoon, const LeaderProfi
     r.critical_vehicle = 1;
     return r;
   }
-  const PlatoonLinear lin = analyze_linear(platoon, r.worst_speed);
+  const bool reuse = at_final && r.worst_speed == leader.final_speed();
+  const PlatoonLinear computed = reuse ? PlatoonLinear{} : analyze_linear(platoon, r.worst_speed, progress);
+  const PlatoonLinear& lin = reuse ? *at_final : computed;
   r.locally_stable = lin.locally_stable;
   r.non_oscillatory = lin.non_oscillatory;
   r.string_stable = lin.string_stable;

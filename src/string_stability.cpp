@@ -24,12 +24,16 @@ double log_gain(const DelayLoop* loops, std::size_t n, double w) {
 // Log-spaced frequencies covering every possible resonance: for w > 2 g_max
 // each |H_j| <= g_j / (w - g_j) < 1, and a peak above 1 can sit arbitrarily
 // close to w = 0 when g tau is just above 1/2.
-std::vector<double> frequency_grid(double g_min, double g_max) {
-  std::vector<double> w(kGrid);
+std::vector<double> frequency_grid(double g_min, double g_max, int points = kGrid) {
+  std::vector<double> w(static_cast<std::size_t>(points));
   const double lo = std::log(1e-6 * g_min), hi = std::log(2.0 * g_max);
-  for (int k = 0; k < kGrid; ++k) w[k] = std::exp(lo + (hi - lo) * k / (kGrid - 1));
+  for (int k = 0; k < points; ++k) w[static_cast<std::size_t>(k)] = std::exp(lo + (hi - lo) * k / (points - 1));
   return w;
 }
+
+// One loop's |H| has a single peak on (0, 2g) (the denominator's only minimum),
+// so a coarser grid brackets it as surely; the golden section does the rest.
+constexpr int kSingleLoopGrid = 512;
 
 // Golden-section refinement of a maximum bracketed by [a, b].
 template <class F>
@@ -70,7 +74,7 @@ std::complex<double> speed_transfer(const DelayLoop& loop, std::complex<double> 
 GainPeak peak_gain(const DelayLoop& loop) {
   require_stable(loop);
   if (classify(loop.gain_tau()) <= Regime::OscillatoryStringStable) return {1.0, 0.0};
-  const auto grid = frequency_grid(loop.gain, loop.gain);
+  const auto grid = frequency_grid(loop.gain, loop.gain, kSingleLoopGrid);
   std::vector<double> values(grid.size());
   for (std::size_t k = 0; k < grid.size(); ++k) values[k] = log_gain(&loop, 1, grid[k]);
   return peak_of_product(&loop, 1, grid, values);

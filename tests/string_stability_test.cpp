@@ -25,7 +25,9 @@ double dense_scan(const std::vector<DelayLoop>& loops, double w_max) {
 }  // namespace
 
 TEST(StringStability, PeakGainMatchesDenseScan) {
-  for (double gt : {0.55, 0.8, 1.2, 1.5}) {
+  // Including a peak close to w = 0 (g tau just above 1/2) and a sharp one near the
+  // boundary (g tau just below pi/2), the two ends the 512-point grid must bracket.
+  for (double gt : {0.5001, 0.501, 0.55, 0.8, 1.2, 1.5}) {
     const DelayLoop loop{gt / 0.4, 0.4};
     const GainPeak p = peak_gain(loop);
     const double scan = dense_scan({loop}, 4 * loop.gain);
@@ -35,6 +37,19 @@ TEST(StringStability, PeakGainMatchesDenseScan) {
     EXPECT_NEAR(p.gain, scan, 1e-6 * scan) << gt;
     EXPECT_NEAR(std::abs(speed_transfer(loop, {0.0, p.frequency})), p.gain, 1e-12 * p.gain);
   }
+}
+
+TEST(StringStability, SharpPeakNearTheBoundaryIsBracketed) {
+  // g tau = 1.57: |H| peaks at ~2337 with a relative width ~1e-3. The dense scan
+  // (step 2e-6 g) sees the top to ~1e-5; the direct complex evaluation at the
+  // refined frequency agrees to 1e-9 (|H|^2 = g^2 / D with D ~ g^2 / 2337^2, so
+  // rounding in D is amplified by ~2337^2 ~ 5e6 over 1e-16).
+  const DelayLoop loop{1.57 / 0.4, 0.4};
+  const GainPeak p = peak_gain(loop);
+  const double scan = dense_scan({loop}, 4 * loop.gain);
+  EXPECT_GE(p.gain, scan * (1 - 1e-12));
+  EXPECT_NEAR(p.gain, scan, 1e-5 * scan);
+  EXPECT_NEAR(std::abs(speed_transfer(loop, {0.0, p.frequency})), p.gain, 1e-9 * p.gain);
 }
 
 TEST(StringStability, ThresholdIsOneHalf) {

@@ -1,4 +1,5 @@
 // ccfm analyze: the linear results of paper Secs. 3-7 for every follower.
+#include <chrono>
 #include <iostream>
 
 #include <fmt/format.h>
@@ -97,7 +98,20 @@ void register_analyze(CLI::App& app, int& exit_code) {
   add_report_command(
       app, "analyze", "Linear stability, oscillation, convergence rate and string stability per vehicle", exit_code,
       [](const Scenario& s) {
-        return Analysis{analyze_linear(s.platoon, s.leader.final_speed()), analyze_operating_range(s.platoon, s.leader)};
+        // Progress on stderr for long platoons: every 2 s once the analysis has taken 2 s.
+        const auto start = std::chrono::steady_clock::now();
+        auto last = start;
+        auto progress = [&](std::size_t done, std::size_t total) {
+          const auto now = std::chrono::steady_clock::now();
+          if (now - start < std::chrono::seconds(2) || now - last < std::chrono::seconds(2)) return;
+          last = now;
+          std::cerr << fmt::format("analyze: {:5.1f}%  ({} of {} vehicle passes, {:.1f} s elapsed)\n",
+                                   100.0 * static_cast<double>(done) / static_cast<double>(total), done, total,
+                                   std::chrono::duration<double>(now - start).count());
+        };
+        PlatoonLinear lin = analyze_linear(s.platoon, s.leader.final_speed(), progress);
+        OperatingRange range = analyze_operating_range(s.platoon, s.leader, &lin, progress);
+        return Analysis{std::move(lin), std::move(range)};
       },
       [](const Analysis& a) { return linear_json(a.linear, a.range); }, print_table);
 }

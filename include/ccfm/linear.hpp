@@ -5,6 +5,7 @@
 // a lower-triangular system whose spectrum is the union of the roots of the
 // scalar delayed loops  lambda + g_i e^{-lambda tau_i} = 0.
 #include <complex>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -81,7 +82,10 @@ struct PlatoonLinear {
 };
 
 /// The full linear analysis of a platoon behind a leader at final speed U (m/s).
-PlatoonLinear analyze_linear(const Platoon& platoon, double U);
+/// O(N) for repeated vehicles; `progress(done, total)` is called every 4096
+/// vehicles of its two passes (per vehicle, then leader amplification), total = 2N.
+PlatoonLinear analyze_linear(const Platoon& platoon, double U,
+                             const std::function<void(std::size_t, std::size_t)>& progress = {});
 
 /// Sec. 4's Taylor-linearised system B V' = A_s V (with kappa beta* as the gain).
 struct SmallDelaySystem {

@@ -4,9 +4,11 @@
 // for m < 0, so a platoon stable at U can be unstable while the leader is faster
 // (m > 0) or slower (m < 0) on its way there. For m = 0 the speed does not matter.
 #include <cstddef>
+#include <functional>
 #include <string>
 
 #include "ccfm/leader.hpp"
+#include "ccfm/linear.hpp"
 #include "ccfm/platoon.hpp"
 
 namespace ccfm {
@@ -22,6 +24,10 @@ struct OperatingRange {
   double worst_beta_tau = 0;            // its kappa beta* tau there (infinite at 0 m/s with m < 0)
 };
 
-OperatingRange analyze_operating_range(const Platoon& platoon, const LeaderProfile& leader);
+/// `at_final`, the analysis at the final speed if already made, is reused when the
+/// worst speed is the final one (m = 0, or a profile that ends at its extreme).
+OperatingRange analyze_operating_range(const Platoon& platoon, const LeaderProfile& leader,
+                                       const PlatoonLinear* at_final = nullptr,
+                                       const std::function<void(std::size_t, std::size_t)>& progress = {});
 
 }  // namespace ccfm
