@@ -1,6 +1,7 @@
 // ccfm hopf: what happens just past the stability boundary, and why.
 // ccfm bifurcation: the same, measured by simulation over a range of kappa.
 #include <iostream>
+#include <optional>
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
@@ -37,8 +38,7 @@ void print_report(const Scenario& s, const BoundaryAnalysis& r, bool all) {
     std::cout << fmt::format("Prediction for kappa = kappa_cr + eps: peak amplitude {:.4g} eps m/s, final headway shift "
                              "{:.4g} eps m.\n",
                              *r.peak_amplitude_slope, *r.headway_shift_slope);
-  if (r.critical_vehicles.size() > 1)
-  {
+  if (r.critical_vehicles.size() > 1) {
     std::vector<std::string> shown;
     const std::size_t n = r.critical_vehicles.size();
     for (std::size_t j = 0; j < n; ++j)
@@ -106,6 +106,9 @@ void register_bifurcation(CLI::App& app, int& exit_code) {
       validate_bifurcation_options(opt, s.leader.final_speed());
     } catch (const ValidationError& e) { throw InputError(e.under("--").what()); }
     const BoundaryAnalysis ba = analyze_boundary(s.platoon, s.leader.final_speed());
+    // The output directory is checked and locked before the runs, not after them.
+    std::optional<OutputSet> out;
+    if (!a->out.empty()) out.emplace(a->out);
     const auto points = bifurcation_sweep(s, kappas, opt, [&](std::size_t d, std::size_t n) {
       if (!a->quiet && n >= 8 && (d % std::max<std::size_t>(1, n / 10) == 0 || d == n))
         std::cerr << fmt::format("bifurcation: {}/{} runs\n", d, n);
@@ -134,11 +137,14 @@ void register_bifurcation(CLI::App& app, int& exit_code) {
                                 {"duration", s.simulation.duration_given ? nlohmann::json(s.simulation.duration) : nlohmann::json(nullptr)},
                                 {"points", arr},
                                 {"provenance", provenance_json(s)}};
-    if (!a->out.empty()) {
-      std::error_code ec;
-      std::filesystem::create_directories(a->out, ec);
-      write_file_atomically(std::filesystem::path(a->out) / "bifurcation.csv", csv);
-      write_file_atomically(std::filesystem::path(a->out) / "bifurcation.json", doc.dump(2) + "\n");
+    if (out) {
+      // The two files as one set, in a locked directory (as simulate's).
+      AtomicFile csv_file(out->dir() / "bifurcation.csv"), json_file(out->dir() / "bifurcation.json");
+      csv_file.write(csv);
+      json_file.write(doc.dump(2) + "\n");
+      out->add(csv_file);
+      out->add(json_file);
+      out->commit();
     }
     if (a->json) std::cout << doc.dump(2) << "\n";
     else std::cout << csv;
