@@ -30,17 +30,17 @@ def plot_stability_chart(d: dict, fig):
     axes = fig.subplots(1, 2)
     for ax, panel, title, stable_below in ((axes[0], "neg", "(a) m < 0", False), (axes[1], "pos", "(b) m > 0", True)):
         m = d[panel]["m"]
+        from matplotlib import patheffects
         for l, U in d[panel]["U"].items():
-            line, = ax.plot(m, U, label=f"l = {l:g}")
-            if stable_below:
-                ax.fill_between(m, 1e-3, U, color=line.get_color(), alpha=0.08)
-            else:
-                ax.fill_between(m, U, 1e3, color=line.get_color(), alpha=0.08)
+            # Ticks on the stable side of each boundary (left of the curve's direction is
+            # above it): outlines that stay readable where regions overlap.
+            ticks = patheffects.withTickedStroke(angle=135 if not stable_below else -135, length=0.6, spacing=8)
+            ax.plot(m, U, lw=1.5, label=f"l = {l:g}", path_effects=[ticks])
         ax.set_yscale("log")
         ax.set_ylim(1e-2 if panel == "neg" else 1.0, 1e2 if panel == "neg" else 30)
         ax.set_xlabel("m (speed exponent)")
         ax.set_ylabel("leader speed U (m/s)")
-        ax.set_title(f"{title}: stable {'below' if stable_below else 'above'} each curve\n(b = {d['b']:g} m, c = 1)",
+        ax.set_title(f"{title}: stable {'below' if stable_below else 'above'} each curve (ticked side)\n(b = {d['b']:g} m, c = 1)",
                      fontsize=9)
         ax.legend(fontsize=8)
 
@@ -62,8 +62,9 @@ def plot_rate(d: dict, fig):
         ax.plot(d["tau"], r, label=f"l = {l:g}")
     ts = d["tau_star"]
     ax.axvline(ts, color="k", ls="--", lw=0.8)
-    ax.annotate(f"tau* = 1/(e beta*) = {ts:.4f} s\n(= the non-oscillatory boundary, l = 1)", (ts, 0.5 / ts),
-                xytext=(ts * 1.3, 0.75 / ts), fontsize=8, arrowprops={"arrowstyle": "->"})
+    # The arrow lands on the l = 1 curve's peak: the rate at tau* is exactly 1/tau*.
+    ax.annotate(f"tau* = 1/(e beta*) = {ts:.4f} s: the l = 1 peak, rate 1/tau*\n(= the non-oscillatory boundary)",
+                (ts, 1.0 / ts), xytext=(ts * 1.6, 0.9 / ts), fontsize=8, arrowprops={"arrowstyle": "->"})
     for k, name in ((1 / 3, "tau*/3"), (3.0, "3 tau*")):
         ax.plot([ts * k], [ccfm.convergence_rate(d["beta_l1"], ts * k)], "o", color="C1")
         ax.annotate(name, (ts * k, ccfm.convergence_rate(d["beta_l1"], ts * k)), xytext=(4, 4),
@@ -71,8 +72,8 @@ def plot_rate(d: dict, fig):
     ax.set_xlabel("reaction delay tau (s)")
     ax.set_ylabel("rate of convergence (1/s)")
     ax.set_ylim(0, None)
-    ax.set_title("alpha = 0.7, U = 10 m/s, b = 20 m, m = 2")
-    ax.legend()
+    ax.set_title("alpha = 0.7, U = 10 m/s, b = 20 m, m = 2", fontsize=9)
+    ax.legend(fontsize=8)
 
 
 # ---------------------------------------------------------------- 3. bifurcation diagram (Sec. 8)
@@ -244,14 +245,24 @@ def plot_regime_map(d: dict, fig):
     ax.pcolormesh(d["alpha"], d["tau"], d["region"], cmap=cmap, vmin=-0.5, vmax=3.5, shading="auto")
     k = d["per_alpha_tau"]
     a = d["alpha"]
-    for x, name in ((1 / E, "1/e"), (0.5, "1/2"), (math.pi / 2, "pi/2")):
+    from matplotlib.patches import Patch
+    # Each boundary labelled at its own place along the curve, so that the labels do not overlap.
+    for (x, name), frac in zip(((1 / E, "1/e"), (0.5, "1/2"), (math.pi / 2, "pi/2")), (0.8, 0.62, 0.32)):
         ax.plot(a, x / (k * a), "k-", lw=0.8)
-        ax.annotate(f"g tau = {name}", (a[-1], x / (k * a[-1])), xytext=(-60, 4), textcoords="offset points", fontsize=8)
+        ax_ = a[int(frac * (len(a) - 1))]
+        ax.annotate(f"g tau = {name}", (ax_, x / (k * ax_)), xytext=(3, 3), textcoords="offset points", fontsize=8,
+                    bbox={"facecolor": "white", "alpha": 0.7, "edgecolor": "none", "pad": 0.5})
+    # The paper's four vehicles (Sec. 9), all at U = 10 m/s, b = 20 m.
+    for i, (al, ta) in enumerate(((0.5, 0.5), (0.6, 0.4), (0.7, math.pi / 7), (0.8, 0.3)), start=1):
+        ax.plot(al, ta, "ko", ms=5, mfc="white")
+        ax.annotate(f"vehicle {i}", (al, ta), xytext=(5, -10), textcoords="offset points", fontsize=8)
+    ax.legend(handles=[Patch(color=c, label=n) for c, n in zip(cmap.colors, (
+        "non-oscillatory", "oscillatory, string stable", "string unstable", "unstable"))], fontsize=8, loc="upper right")
     ax.set_ylim(d["tau"].min(), d["tau"].max())
     ax.set_xlabel("sensitivity alpha")
     ax.set_ylabel("reaction delay tau (s)")
-    ax.set_title("U = 10 m/s, b = 20 m, m = 2, l = 1: non-oscillatory / oscillatory, string stable /\n"
-                 "string unstable / unstable (dark green to red)", fontsize=9)
+    ax.set_title("The four regimes over (alpha, tau): U = 10 m/s, b = 20 m, m = 2, l = 1;\n"
+                 "o: the paper's platoon (Sec. 9)", fontsize=9)
 
 
 # ---------------------------------------------------------------- output

@@ -199,7 +199,7 @@ def _claims(d2, d3, d4) -> list[tuple[str, str, str]]:
 def _write_index(out: str, made, claims) -> None:
     e = html.escape
     figs = "\n".join(
-        f'<figure id="{n}"><img src="{n}.png" alt="{e(n)}" width="900"><figcaption>{e(c)} '
+        f'<figure id="{n}"><img src="{n}.png" alt="{e(n)}"><figcaption>{e(c)} '
         f'[<a href="{n}.svg">SVG</a>, <a href="{n}.csv">data (CSV)</a>]</figcaption></figure>' for n, c in made)
     rows = "\n".join(f"<tr><td>{e(a)}</td><td>{e(b)}</td></tr>" for a, b in claims)
     page = f"""<!doctype html>
