@@ -164,7 +164,17 @@ def _claims(d2, d3, d4) -> list[tuple[str, str, str]]:
         lo, hi = (mid, hi) if c > 0 else (lo, mid)
     acc = d3["l"][1.0]["accurate"]
     pap = d3["l"][1.0]["paper"]
+    # "An increase in l decreases the rate": compare the curves at a small delay and at 0.2 s.
+    tau = d2["tau"]
+    at = lambda t: {l: float(np.interp(t, tau, r)) for l, r in d2["rate"].items()}
+    small, mid = at(0.02), at(0.2)
+    peaks = {l: float(tau[int(np.argmax(r))]) for l, r in d2["rate"].items()}
+    fmt_rates = lambda r: ", ".join(f"{v:.2f}" for v in r.values())
     return [
+        ("An increase in l decreases the rate of convergence (Sec. 7)",
+         f"Only left of each curve's peak (tau* = {', '.join(f'{p:.3f}' for p in peaks.values())} s for l = "
+         f"{', '.join(f'{l:g}' for l in peaks)}): at tau = 0.02 s the rates are {fmt_rates(small)} 1/s, "
+         f"decreasing in l, but at tau = 0.2 s they are {fmt_rates(mid)} 1/s, increasing in l."),
         ("Local stability iff beta* tau < pi/2 (Sec. 5)",
          "Confirmed: the rightmost Lambert-W root crosses exactly there (checked against an argument-principle root "
          f"count). The paper's tau3 = 0.45 s is past it (kappa_cr = {at045['kappa_cr']:.4f}); the critical delay is "
@@ -181,14 +191,16 @@ def _claims(d2, d3, d4) -> list[tuple[str, str, str]]:
          f"Confirmed: {h['alpha_prime']:.4f} 1/s for vehicle 3 of the paper's platoon (closed form = finite "
          "difference of the root)."),
         ("A Hopf bifurcation into stable limit cycles, 'phantom jams' (Sec. 8, m = 2, l = 1)",
-         "Not so: every spacing with equal speeds is an equilibrium. The oscillation's mean relative speed m A^2/(2U) "
+         "ccfm reconstructs the paper's procedure (Euler with Ts = 0.01 s, amplitude over the final 10 s of a "
+         "100 s run: `ccfm bifurcation --paper`), and it shows what the paper drew. But it is not so: every spacing "
+         "with equal speeds is an equilibrium. The oscillation's mean relative speed m A^2/(2U) "
          "widens the headway until the pair is stable again (classification "
          f"'{h['classification']}'): no limit cycle. At kappa = 1.05 the accurate run peaks at "
          f"{acc['peak_relative_speed'][-1]:.3f} m/s and ends with amplitude {acc['window_amplitude'][-1]:.1e} m/s; "
          f"the paper's procedure reads {pap['window_amplitude'][-1]:.3f} m/s after {d3['paper_time']:g} s."),
         ("Limit cycles in the four-vehicle simulation (Sec. 9)",
-         f"Transient: vehicle 3's oscillation dies out and its headway settles near "
-         f"{d4['summary']['vehicles'][2]['final_headway']:.1f} m."),
+         f"Transient, from the start ccfm assumes (the paper does not state one: {F.PAPER_INITIAL}): vehicle 3's "
+         f"oscillation dies out and its headway settles near {d4['summary']['vehicles'][2]['final_headway']:.1f} m."),
         ("Type of the bifurcation (Sec. 8)",
          f"Where a cycle exists: l = 0 is supercritical (K = {ccfm.hopf(ccfm.default({'l': 0}))['amplitude_coefficient']:.3g} "
          f"m/s per sqrt(kappa - kappa_cr) for the paper's platoon); m = 0 changes from subcritical to supercritical at "

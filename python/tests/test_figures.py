@@ -66,3 +66,14 @@ def test_regime_map_regions_follow_the_thresholds():
     assert np.all(reg[(gt > 1 / math.e * 1.001) & (gt < 0.499)] == 1)
     assert np.all(reg[(gt > 0.501) & (gt < math.pi / 2 * 0.999)] == 2)
     assert np.all(reg[gt > math.pi / 2 * 1.001] == 3)
+
+
+def test_rate_decreases_with_l_only_left_of_the_peaks():
+    # The claims table's row, from the closed form directly (not from the figure's data).
+    def rate(l, tau):
+        return ccfm.convergence_rate(0.7 * 10.0 ** 2 / 20.0 ** l, tau)
+    small = [rate(l, 0.02) for l in (0.8, 1.0, 1.2)]
+    mid = [rate(l, 0.2) for l in (0.8, 1.0, 1.2)]
+    assert small[0] > small[1] > small[2]
+    assert mid[0] < mid[1] < mid[2]
+    assert mid == pytest.approx([0.74, 2.82, 4.85], abs=0.01)
