@@ -44,11 +44,9 @@ ResourceEstimate estimate_resources(const Scenario& s) {
 
 double available_memory_bytes() {
   std::ifstream in("/proc/meminfo");
-  std::string key;
-  double kb = 0;
-  std::string unit;
-  while (in >> key >> kb >> unit)
-    if (key == "MemAvailable:") return 0.5 * kb * 1024.0;
+  // Line by line: some lines have no unit, so token triples would drift.
+  for (std::string line; std::getline(in, line);)
+    if (line.rfind("MemAvailable:", 0) == 0) return 0.5 * std::stod(line.substr(13)) * 1024.0;  // kB
   return 4.0 * 1024 * 1024 * 1024;
 }
 

@@ -6,6 +6,7 @@
 #include <mutex>
 #include <thread>
 
+#include "ccfm/equilibrium.hpp"
 #include "ccfm/error.hpp"
 #include "ccfm/metrics.hpp"
 #include "ccfm/ranges.hpp"
@@ -96,11 +97,9 @@ std::vector<BifurcationPoint> bifurcation_sweep(const Scenario& s, const std::ve
       // that of a nearby spacing with another kappa_cr.
       const Vehicle& veh = sc.platoon.follower(k);
       const double l = s.platoon.l(), v0 = -opt.perturbation;  // the relative speed over the history
-      auto G = [l](double h) { return l == 1.0 ? std::log(h) : std::pow(h, 1 - l) / (1 - l); };
-      auto Ginv = [l](double y) { return l == 1.0 ? std::exp(y) : std::pow((1 - l) * y, 1 / (1 - l)); };
-      const double h_at_minus_tau = Ginv(G(veh.headway) - v0 / (kappas[j] * veh.alpha));
-      if (std::isfinite(h_at_minus_tau) && h_at_minus_tau > 0)
-        sc.simulation.perturbation->headway = h_at_minus_tau + v0 * veh.tau - veh.headway;
+      if (const auto h_at_minus_tau =
+              headway_from_potential(l, headway_potential(l, veh.headway) - v0 / (kappas[j] * veh.alpha)))
+        sc.simulation.perturbation->headway = *h_at_minus_tau + v0 * veh.tau - veh.headway;
     }
     MetricsObserver m(sc.platoon.size(), sc.simulation.epsilon, sc.simulation.duration, sc.simulation.window);
     const SimulationResult res = simulate(sc, m);

@@ -13,6 +13,11 @@
 
 namespace ccfm {
 
+/// G(h) with G'(h) = h^-l (log h for l = 1), and its inverse (nullopt where no
+/// positive headway has that value): the m = 0 invariant's headway term.
+double headway_potential(double l, double h);
+std::optional<double> headway_from_potential(double l, double g);
+
 /// For m = 0: each follower's final headway (m) if the run settles, from the
 /// scenario's initial history; nullopt for every follower when m != 0, or for one
 /// whose invariant has no headway (G^-1 undefined: the platoon cannot settle).
