@@ -200,6 +200,17 @@ std::pair<double, double> LeaderProfile::speed_range() const {
                     kind_);
 }
 
+double LeaderProfile::speed_before(double t) const {
+  if (const auto* k = std::get_if<SpeedStep>(&kind_)) return t <= k->time ? k->initial_speed : k->speed;
+  return speed(t);  // every other profile is continuous for t > 0
+}
+
+std::vector<double> LeaderProfile::speed_jumps() const {
+  if (const auto* k = std::get_if<SpeedStep>(&kind_); k && k->time > 0 && k->speed != k->initial_speed)
+    return {k->time};
+  return {};
+}
+
 std::vector<double> LeaderProfile::breakpoints() const {
   return std::visit(overloaded{
                         [](const ConstantSpeed&) { return std::vector<double>{}; },

@@ -1,7 +1,9 @@
 #pragma once
 // Private to the simulator: the model's parameters laid out for the hot loops,
 // the initial state, and the checks that stop a run.
+#include <algorithm>
 #include <atomic>
+#include <cmath>
 #include <vector>
 
 #include "ccfm/model.hpp"
@@ -35,6 +37,22 @@ struct SimContext {
   double lead_x(double t) const { return t < 0 ? leader_history_speed * t : leader.position(t); }
   double lead_u(double t) const { return t < 0 ? leader_history_speed : leader.speed(t); }
   double lead_a(double t) const { return t < 0 ? 0.0 : leader.acceleration(t); }
+  // The leader's speed as seen from a step that ends (before) or starts (after)
+  // at t: at a jump the two differ, and a delayed time within rounding of a
+  // jump is taken to be on it, so that a step landed on the jump's image
+  // t_jump + tau sees one side only.
+  double lead_u_before(double t) const {
+    for (double j : speed_jumps)
+      if (std::abs(t - j) <= jump_tol(j)) return j <= 0 ? leader_history_speed : leader.speed_before(j);
+    return lead_u(t);
+  }
+  double lead_u_after(double t) const {
+    for (double j : speed_jumps)
+      if (std::abs(t - j) <= jump_tol(j)) return leader.speed(j);
+    return lead_u(t);
+  }
+  static double jump_tol(double j) { return 1e-11 * std::max(1.0, std::abs(j)); }
+  std::vector<double> speed_jumps;  // where the leader's speed jumps, t = 0 included when it does there
   bool cancelled() const { return cancel && cancel->load(std::memory_order_relaxed); }
 };
 

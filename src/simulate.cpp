@@ -22,6 +22,7 @@ std::string to_string(StopCause c) {
 }
 
 StepData::Point StepData::at(std::size_t i, double t) const {
+  if (i == 0 && leader && t >= 0) return {leader->position(t), leader->speed(t), leader->acceleration(t)};
   const double dt = t1 - t0;
   if (dt <= 0) return {x1[i], u1[i], a1[i]};
   const double th = std::clamp((t - t0) / dt, 0.0, 1.0), om = 1 - th;
@@ -192,6 +193,8 @@ SimContext::SimContext(const Scenario& s, const std::atomic<bool>* c)
   x_init = std::move(init.position);
   u_init = std::move(init.speed);
   leader_history_speed = u_init[0];
+  if (leader_history_speed != leader.speed(0.0)) speed_jumps.push_back(0.0);
+  for (double j : leader.speed_jumps()) speed_jumps.push_back(j);
 }
 
 StopEvent SimContext::check(double t0, const double* x0, double t1, const double* x1, const double* u1,

@@ -54,7 +54,7 @@ SimulationResult run_euler(const SimContext& c, Observer& obs) {
   {
     const double* x = &X[cur * n1];
     const double* v = &V[cur * n1];
-    obs.start({0.0, 0.0, x, v, acc.data(), x, v, acc.data(), n1});
+    obs.start({0.0, 0.0, x, v, acc.data(), x, v, acc.data(), n1, &c.leader});
   }
   const auto steps = static_cast<std::size_t>(std::llround(sim.duration / Ts));
   for (std::size_t k = 1; k <= steps; ++k) {
@@ -78,7 +78,7 @@ SimulationResult run_euler(const SimContext& c, Observer& obs) {
       break;
     }
     // Euler's acceleration is constant over each step.
-    obs.step({t0, t1, x, v, acc_prev.data(), xn, vn, acc_prev.data(), n1});
+    obs.step({t0, t1, x, v, acc_prev.data(), xn, vn, acc_prev.data(), n1, &c.leader});
     ++res.steps;
     res.final_time = t1;
     if (ev.cause != StopCause::Completed) {

@@ -103,16 +103,19 @@ class RkStepper {
     for (int cv = 0; cv < ncv_; ++cv)
       for (std::size_t g = 0; g < ng; ++g) {
         const double s = t + cvals_[cv] * h - c_.taus[g];
-        lookups_[cv * ng + g] = {hist_.locate(s), c_.lead_x(s), c_.lead_u(s)};
+        // The stage at the step's end sees the leader's speed from inside the step.
+        const double ul = cvals_[cv] == 1.0 ? c_.lead_u_before(s) : c_.lead_u(s);
+        lookups_[cv * ng + g] = {hist_.locate(s), c_.lead_x(s), ul};
       }
     std::array<double, S> prevX{}, prevU{};
     if (next_zero_[0])
       for (int k = 0; k < S; ++k) {
         prevX[k] = c_.lead_x(t + T::c[k] * h);
-        prevU[k] = c_.lead_u(t + T::c[k] * h);
+        const double s = t + T::c[k] * h;
+        prevU[k] = T::c[k] == 0.0 ? c_.lead_u_after(s) : T::c[k] == 1.0 ? c_.lead_u_before(s) : c_.lead_u(s);
       }
     xn_[0] = c_.lead_x(t + h);
-    un_[0] = c_.lead_u(t + h);
+    un_[0] = c_.lead_u_before(t + h);
     an_[0] = c_.lead_a(t + h);
     if (cx_) cx_[0] = cu_[0] = 0.0;  // the leader is exact, never interpolated
     double err = 0.0;
@@ -215,14 +218,38 @@ class RkStepper {
     hist_.drop_before(t_new - c_.tau_max);
   }
 
+  /// After a step that ends where vehicle 1 sees the leader's speed jump
+  /// (t_jump + tau_1), the new row holds the left limits; this appends a
+  /// second row at the same time with the right limits, from which the next
+  /// step starts (the History reads the later of two equal times). Without it
+  /// RK4 is first-order accurate on the paper's own leader.
+  void split_at_jump(double t1) {
+    if (c_.speed_jumps.empty() || c_.n == 0) return;
+    const double s = t1 - c_.tau[1];
+    const double ua = c_.lead_u_after(s);
+    if (c_.lead_u_before(s) == ua) return;
+    const std::size_t L = hist_.size() - 1, n1 = c_.n + 1;
+    std::vector<double> x(hist_.x(L), hist_.x(L) + n1), u(hist_.u(L), hist_.u(L) + n1), a(hist_.a(L), hist_.a(L) + n1);
+    if (c_.tau[1] > 0) {
+      const History::Span sp = hist_.locate(s);
+      const History::Base hb = hist_.base();
+      a[1] = c_.accel(1, sp.u(hb, 1), ua, sp.x(hb, 1), c_.lead_x(s));
+    } else {
+      a[1] = c_.accel(1, u[1], ua, x[1], x[0]);
+    }
+    u[0] = c_.lead_u_after(t1);
+    a[0] = c_.lead_a(t1);
+    hist_.push(t1, x.data(), u.data(), a.data());
+  }
+
   StepData last_step() const {
     const std::size_t L = hist_.size() - 1;
     return {hist_.time(L - 1), hist_.time(L), hist_.x(L - 1), hist_.u(L - 1), hist_.a(L - 1),
-            hist_.x(L),        hist_.u(L),    hist_.a(L),     c_.n + 1};
+            hist_.x(L),        hist_.u(L),    hist_.a(L),     c_.n + 1, &c_.leader};
   }
   StepData initial() const {
     const std::size_t L = hist_.size() - 1;
-    return {0.0, 0.0, hist_.x(L), hist_.u(L), hist_.a(L), hist_.x(L), hist_.u(L), hist_.a(L), c_.n + 1};
+    return {0.0, 0.0, hist_.x(L), hist_.u(L), hist_.a(L), hist_.x(L), hist_.u(L), hist_.a(L), c_.n + 1, &c_.leader};
   }
   void final_state(SimulationResult& r) const {
     const std::size_t L = hist_.size() - 1;
@@ -313,6 +340,7 @@ bool accept_step(const SimContext& c, Stepper& st, double t, const double* x_pre
   }
   st.commit(t1);
   obs.step(st.last_step());
+  st.split_at_jump(t1);
   ++res.steps;
   res.final_time = t1;
   if (ev.cause != StopCause::Completed) {
@@ -330,17 +358,30 @@ SimulationResult run_rk4(const SimContext& c, Observer& obs) {
   obs.start(st.initial());
   SimulationResult res;
   const auto steps = static_cast<std::size_t>(std::ceil(sim.duration / sim.step - 1e-9));
-  for (std::size_t k = 0; k < steps; ++k) {
+  // A grid step that straddles a discontinuity is cut there: across a kink
+  // neither RK4 nor the Hermite history keeps its order (a delay of pi/7 s on
+  // a 0.01 s grid otherwise errs by 3% at the first peak and invents sign
+  // changes of the relative speed).
+  const std::vector<double> bps = discontinuities(c, sim.duration);
+  std::size_t next_bp = 0;
+  bool go = true;
+  for (std::size_t k = 0; k < steps && go; ++k) {
     if (c.cancelled()) {
       res.stop = {StopCause::Interrupted, res.final_time, 0, "interrupted"};
       break;
     }
-    const double t = static_cast<double>(k) * sim.step;
-    const double t1 = std::min(static_cast<double>(k + 1) * sim.step, sim.duration);
-    const History& h = st.history();
-    const double* x_prev = h.x(h.size() - 1);
-    st.attempt(t, t1 - t, 0.0);
-    if (!accept_step(c, st, t, x_prev, t1, obs, res)) break;
+    double t = static_cast<double>(k) * sim.step;
+    const double t_end = std::min(static_cast<double>(k + 1) * sim.step, sim.duration);
+    const double eps = 1e-12 * std::max(1.0, t_end);
+    while (go && t < t_end) {
+      while (next_bp < bps.size() && bps[next_bp] <= t + eps) ++next_bp;
+      const double t1 = next_bp < bps.size() && bps[next_bp] < t_end - eps ? bps[next_bp] : t_end;
+      const History& h = st.history();
+      const double* x_prev = h.x(h.size() - 1);
+      st.attempt(t, t1 - t, 0.0);
+      go = accept_step(c, st, t, x_prev, t1, obs, res);
+      t = t1;
+    }
   }
   res.history_rows = st.history().peak_size();
   st.final_state(res);

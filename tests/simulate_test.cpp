@@ -195,8 +195,12 @@ TEST(Simulate, HistoryMemoryIsBoundedByTheLongestDelay) {
   const Scenario s = default_scenario({{"simulation.duration", "200"}});
   Trace tr(5);
   const SimulationResult r = simulate(s, tr);
-  EXPECT_EQ(r.steps, 20000u);
-  EXPECT_LE(r.history_rows, static_cast<std::size_t>(0.5 / 0.01) + 8);
+  // 20000 grid steps, some cut where the leader's jump at t = 0 reaches a
+  // vehicle (sums of up to four of the four delays: at most 4 + 10 + 20 + 35),
+  // plus one row for the jump itself; those cuts also bound the extra rows.
+  EXPECT_GT(r.steps, 20000u);
+  EXPECT_LE(r.steps, 20000u + 69u);
+  EXPECT_LE(r.history_rows, static_cast<std::size_t>(0.5 / 0.01) + 8 + 69);
 }
 
 TEST(Simulate, InvalidSettingsNameTheField) {

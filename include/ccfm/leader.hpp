@@ -32,7 +32,11 @@ class LeaderProfile {
   /// Validates the kind's parameters (ValidationError naming "leader.<key>").
   explicit LeaderProfile(Kind kind);
 
-  double speed(double t) const;
+  double speed(double t) const;  // right-continuous where the speed jumps
+  /// The left limit of u0 at t (differs from speed(t) only at a jump).
+  double speed_before(double t) const;
+  /// Times t > 0 at which u0 itself jumps (a subset of breakpoints()).
+  std::vector<double> speed_jumps() const;
   double acceleration(double t) const;
   double position(double t) const;
   /// The equilibrium speed U the platoon settles to (the paper's x0-dot).

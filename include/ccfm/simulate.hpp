@@ -29,10 +29,12 @@ struct StepData {
   const double *x0, *u0, *a0;
   const double *x1, *u1, *a1;
   std::size_t vehicles;  // followers + 1
+  const LeaderProfile* leader = nullptr;  // when set, at(0, t) is the leader's exact state
 
   struct Point { double x, u, a; };
   /// Cubic Hermite in x and u (from the states and their derivatives: 4th-order
-  /// accurate), linear in a; t in [t0, t1].
+  /// accurate), linear in a; t in [t0, t1]. The leader (i = 0) is exact: its
+  /// profile is known, and a long adaptive step would otherwise blur it.
   Point at(std::size_t i, double t) const;
 };
 

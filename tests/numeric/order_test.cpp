@@ -7,6 +7,7 @@
 #include <numbers>
 
 #include "../sim_helpers.hpp"
+#include "ccfm/scenario.hpp"
 #include "ccfm/simulate.hpp"
 
 using namespace ccfm;
@@ -89,4 +90,73 @@ TEST(Order, AdaptiveMeetsItsToleranceAndStepsOntoDiscontinuities) {
     EXPECT_LT(err[tol], 100 * tol) << tol;
   }
   EXPECT_LT(err[1e-9], err[1e-6]);
+}
+
+namespace {
+// The paper's own leader: its speed jumps from 10 to 0 m/s at t = 0 and
+// recovers as 10 (1 - e^{-10 t}); delays 0.5, 0.4, pi/7 and 0.3 s, so no grid
+// step divides pi/7 and vehicle 1's acceleration jumps at t = 0.5 s.
+std::vector<double> paper_speeds_at_3s(double step, const std::string& method = "rk4", double tol = 1e-8) {
+  char b[200];
+  std::snprintf(b, sizeof b, "%.17g", step);
+  std::map<std::string, std::string> over{{"simulation.duration", "3"}, {"simulation.step", b},
+                                          {"simulation.method", method}};
+  std::snprintf(b, sizeof b, "%.17g", tol);
+  over["simulation.tolerance"] = b;
+  std::vector<Override> ov;
+  for (const auto& [k, v] : over) ov.push_back({k, v});
+  test::Trace tr(5);
+  simulate(default_scenario(ov), tr);
+  return {tr.u[1].back(), tr.u[2].back(), tr.u[3].back(), tr.u[4].back()};
+}
+
+double max_diff(const std::vector<double>& a, const std::vector<double>& b) {
+  double e = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) e = std::max(e, std::abs(a[i] - b[i]));
+  return e;
+}
+
+// One follower (tau = tau1) behind a leader whose speed steps from 12 to 8
+// m/s at t = 1.03 s, seen until t = 2 s: no grid point lands on 1.03 + tau.
+Scenario step_leader(double tau1, double step, const std::string& method) {
+  char buf[700];
+  std::snprintf(buf, sizeof buf,
+                "m = 1.0\nl = 1.0\n[leader]\nprofile = \"step\"\ninitial_speed = 12\nspeed = 8\ntime = 1.03\n"
+                "[[vehicle]]\nalpha = 0.8\ntau = %.17g\nheadway = 25\n[[vehicle]]\nalpha = 0.7\ntau = 0.37\n"
+                "headway = 25\n[simulation]\nduration = 2\nstep = %.17g\nmethod = \"%s\"\ntolerance = 1e-12\n"
+                "start = \"equilibrium\"\n",
+                tau1, step, method.c_str());
+  return test::make_scenario(buf);
+}
+
+std::vector<double> final_speeds(const Scenario& s) {
+  test::Trace tr(3);
+  simulate(s, tr);
+  return {tr.u[1].back(), tr.u[2].back()};
+}
+}  // namespace
+
+// Where the leader's speed jumps, the grid step is cut at the jump's images
+// t_jump + sums of delays and the step ending there sees the left limit: RK4
+// keeps its order. Before, it was first order (errors 1.55, 0.67, 0.29 m/s at
+// 0.02, 0.01, 0.005 s) and disagreed with the adaptive method by 0.16 m/s.
+TEST(Order, Rk4KeepsFourthOrderThroughTheLeadersJump) {
+  const auto ref = paper_speeds_at_3s(0.01 / 16);
+  const double e1 = max_diff(paper_speeds_at_3s(0.02), ref), e2 = max_diff(paper_speeds_at_3s(0.01), ref),
+               e3 = max_diff(paper_speeds_at_3s(0.005), ref);
+  EXPECT_GE(std::log2(e1 / e2), 3.5) << e1 << " " << e2;
+  EXPECT_GE(std::log2(e2 / e3), 3.5) << e2 << " " << e3;
+  // A second method: the adaptive Dormand-Prince run at tolerance 1e-12 agrees
+  // to well below RK4's own error at 0.01 s.
+  EXPECT_LT(max_diff(paper_speeds_at_3s(0.01, "adaptive", 1e-12), ref), 1e-6);
+}
+
+TEST(Order, Rk4KeepsItsOrderThroughAStepProfileJump) {
+  for (double tau1 : {0.29, 0.0}) {  // a delayed first follower, and one without delay
+    const auto ref = final_speeds(step_leader(tau1, 0.01 / 16, "rk4"));
+    const double e1 = max_diff(final_speeds(step_leader(tau1, 0.04, "rk4")), ref),
+                 e2 = max_diff(final_speeds(step_leader(tau1, 0.02, "rk4")), ref);
+    EXPECT_GE(std::log2(e1 / e2), 3.5) << "tau1 = " << tau1 << ": " << e1 << " " << e2;
+    EXPECT_LT(max_diff(final_speeds(step_leader(tau1, 0.01, "adaptive")), ref), 1e-9) << tau1;
+  }
 }
