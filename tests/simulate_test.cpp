@@ -89,6 +89,35 @@ TEST(Simulate, JustAboveOneOverEOscillates) {
   }
 }
 
+// Non-oscillatory (beta* tau <= 1/e) means more than a real rightmost root:
+// the fundamental solution of y' = -beta* y(t - tau) is then nonnegative, so
+// each vehicle's speed is its predecessor's through a nonnegative kernel. A
+// monotone leader therefore leaves every relative speed of one sign; the
+// paper's leader (10 -> 0 m/s at t = 0, then a monotone recovery) gives each
+// vehicle exactly one sign change, when the recovery reaches it.
+TEST(Simulate, NonOscillatoryRelativeSpeedsChangeSignOnlyWithTheLeader) {
+  const double tau = 1.0 / (3 * kE * 3.5);  // the paper's tau*/3 for vehicle 3; beta* tau <= 0.14 for all four
+  std::vector<Override> over{{"simulation.duration", "40"}};
+  for (int i = 1; i <= 4; ++i) over.push_back({"vehicle." + std::to_string(i) + ".tau", std::to_string(tau)});
+  Trace paper(5);
+  simulate(default_scenario(over), paper);
+  for (std::size_t i = 1; i <= 4; ++i) EXPECT_EQ(sign_changes(paper, i, 0.0), 1u) << "vehicle " << i;
+
+  over.insert(over.end(), {{"leader.profile", "step"}, {"leader.initial_speed", "10"}, {"leader.speed", "9"},
+                           {"leader.time", "1.013"}, {"simulation.start", "equilibrium"}});
+  Trace step(5);
+  simulate(default_scenario(over), step);
+  for (std::size_t i = 1; i <= 4; ++i) {
+    EXPECT_EQ(sign_changes(step, i, 0.0), 0u) << "vehicle " << i;
+    EXPECT_LT(step.v(i, step.t.size() / 2), 0.0) << "vehicle " << i;  // it did feel the step
+  }
+  // The same step at 3 tau* (beta* tau up to 1.26 > 1/e) rings.
+  for (int i = 1; i <= 4; ++i) over[static_cast<std::size_t>(i)].value = std::to_string(9 * tau);
+  Trace ring(5);
+  simulate(default_scenario(over), ring);
+  EXPECT_GE(sign_changes(ring, 3, 0.0), 4u);
+}
+
 TEST(Simulate, HeterogeneousPlatoonStableBelowKappaCrGrowingAbove) {
   // The paper's platoon with vehicle 3 critical (kappa_cr = 1), constant leader,
   // vehicle 3 kicked by 1e-3 m/s.

@@ -143,6 +143,14 @@ PAPER_INITIAL = ("followers at 10 m/s, 20 m apart; leader (also at 10 m/s before
                  "follows 10 (1 - e^{-10 t}) from t = 0")
 
 
+def sign_changes(v) -> int:
+    """How often a sampled signal changes sign (exact zeros, before a
+    disturbance arrives, are not counted)."""
+    v = np.asarray(v)
+    v = v[v != 0]
+    return int(np.sum(v[1:] * v[:-1] < 0))
+
+
 def sims_data(duration: float = 400.0) -> dict:
     s = ccfm.default({"simulation.duration": duration, "simulation.sample_every": 0.05})
     tr = ccfm.simulate(s)
@@ -153,31 +161,56 @@ def sims_data(duration: float = 400.0) -> dict:
         over.update({"simulation.duration": 40.0, "simulation.sample_every": 0.01, "simulation.step": min(0.01, tau)})
         t2 = ccfm.simulate(ccfm.default(over))
         pair[name] = {"tau": tau, "time": t2.time, "v3": t2.relative_speed[:, 3], "h3": t2.headway[:, 3],
-                      "settling": t2.summary["vehicles"][2]["settling_time"]}
+                      "settling": t2.summary["vehicles"][2]["settling_time"],
+                      "sign_changes": [sign_changes(t2.relative_speed[:, i]) for i in range(1, 5)]}
     return {"time": tr.time, "v3": tr.relative_speed[:, 3], "h3": tr.headway[:, 3], "pair": pair,
             "summary": tr.summary}
 
 
+# The first seconds hold the dynamics of every case; the paper platoon's slow
+# decay needs the whole run.
+SIMS_ZOOM = 20.0
+ROUNDOFF = 1e-12  # m/s: a relative speed below this is the arithmetic's, not the model's
+
+
 def plot_sims(d: dict, fig):
+    """One colour per case in every panel: black the paper platoon, C0 and C1
+    the all-equal delays tau*/3 and 3 tau*."""
     (a1, a2), (b1, b2) = fig.subplots(2, 2)
-    a1.plot(d["time"], d["h3"], lw=0.8)
-    a1.set_ylabel("vehicle 3 headway (m)")
-    a2.plot(d["time"], d["v3"], lw=0.8, color="C1")
-    a2.set_ylabel("vehicle 3 relative speed (m/s)")
-    for ax in (a1, a2):
-        ax.set_xlabel("time (s)")
-        ax.set_title("paper platoon, tau3 = pi/7: the oscillation dies out", fontsize=9)
-    fig.suptitle("initially: " + PAPER_INITIAL, fontsize=8)
+    cases = [("paper platoon (tau3 = pi/7)", "k", d["time"], d["v3"], d["h3"])]
     for name, p in d["pair"].items():
-        lbl = f"tau = {p['tau']:.4f} s" + (" (tau*/3)" if name == "tau1" else " (3 tau*)")
-        b1.plot(p["time"], p["v3"], label=lbl)
-        b2.plot(p["time"], p["h3"], label=lbl)
-    b1.set_ylabel("vehicle 3 relative speed (m/s)")
-    b2.set_ylabel("vehicle 3 headway (m)")
-    for ax in (b1, b2):
+        lbl = f"all tau = {p['tau']:.4f} s " + ("(tau*/3, non-oscillatory)" if name == "tau1" else "(3 tau*, oscillatory)")
+        cases.append((lbl, "C0" if name == "tau1" else "C1", p["time"], p["v3"], p["h3"]))
+    for lbl, col, t, v, h in cases:
+        z = t <= SIMS_ZOOM
+        a1.plot(t[z], v[z], color=col, lw=0.9, label=lbl)
+        a2.plot(t[z], h[z], color=col, lw=0.9, label=lbl)
+    a1.set_title(f"(a) vehicle 3 relative speed, first {SIMS_ZOOM:g} s", fontsize=9)
+    a2.set_title(f"(b) vehicle 3 headway, first {SIMS_ZOOM:g} s", fontsize=9)
+    a1.set_ylabel("relative speed (m/s)")
+    a2.set_ylabel("headway (m)")
+    a1.legend(fontsize=7)
+    final_h = d["summary"]["vehicles"][2]["final_headway"]
+    b1.plot(d["time"], d["h3"], color="k", lw=0.8)
+    b1.axhline(20.0, color="0.5", ls="--", lw=0.8)
+    b1.annotate("b = 20 m (the start)", (d["time"][-1], 20.0), xytext=(-4, 3), textcoords="offset points",
+                ha="right", fontsize=8, color="0.3")
+    b1.set_title(f"(c) paper platoon, whole run: vehicle 3's headway\nsettles at {final_h:.1f} m, not b", fontsize=9)
+    b1.set_ylabel("headway (m)")
+    # Below 1e-12 m/s what is left is round-off: drawn up to there, and said.
+    t, v = d["time"], np.abs(d["v3"])
+    above = np.nonzero(v > ROUNDOFF)[0]
+    t_floor = float(t[above[-1]]) if len(above) else float(t[0])
+    keep = t <= t_floor
+    b2.semilogy(t[keep], np.maximum(v[keep], ROUNDOFF), color="k", lw=0.6)
+    b2.axhline(ROUNDOFF, color="0.5", ls=":", lw=0.8)
+    b2.text(0.98, 0.95, f"dotted: {ROUNDOFF:g} m/s (round-off);\nbelow it from t = {t_floor:.0f} s to the end ({t[-1]:g} s)",
+            transform=b2.transAxes, ha="right", va="top", fontsize=8, color="0.3")
+    b2.set_title("(d) paper platoon: |relative speed| of vehicle 3\n(log scale): the oscillation dies out", fontsize=9)
+    b2.set_ylabel("|relative speed| (m/s)")
+    for ax in (a1, a2, b1, b2):
         ax.set_xlabel("time (s)")
-        ax.legend(fontsize=7)
-        ax.set_title("non-oscillatory vs oscillatory (all tau equal)", fontsize=9)
+    fig.suptitle("initially: " + PAPER_INITIAL, fontsize=8)
 
 
 # ---------------------------------------------------------------- 5. beyond the paper

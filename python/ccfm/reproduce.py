@@ -118,10 +118,12 @@ def _make_all(out: str, progress: bool) -> dict:
     F.write_csv(os.path.join(out, "simulations_pair.csv"), ["case", "tau_s", "time_s", "relative_speed_3_mps", "headway_3_m"],
                 [(n, p["tau"], t, v, h) for n, p in d4["pair"].items() for t, v, h in zip(p["time"], p["v3"], p["h3"])])
     final_h3 = d4["summary"]["vehicles"][2]["final_headway"]
-    made.append(("simulations", "Sec. 9. Top: the paper's four-vehicle platoon (vehicle 3 at its critical delay pi/7 s), "
-                 f"initially {F.PAPER_INITIAL}; vehicle 3's oscillation dies out and its headway settles near "
-                 f"{final_h3:.1f} m instead of 20 m. Bottom: all delays tau*/3 (non-oscillatory) or 3 tau* "
-                 "(oscillatory, slower) for vehicle 3's beta* = 3.5 1/s."))
+    made.append(("simulations", "Sec. 9. Black: the paper's four-vehicle platoon (vehicle 3 at its critical delay pi/7 s), "
+                 f"initially {F.PAPER_INITIAL}. Blue and orange: all delays tau*/3 (non-oscillatory) or 3 tau* "
+                 f"(oscillatory, slower) for vehicle 3's beta* = 3.5 1/s. Top, the first {F.SIMS_ZOOM:g} s of all "
+                 "three; bottom, the paper platoon's whole run: vehicle 3's oscillation dies out (log scale) and its "
+                 f"headway settles near {final_h3:.1f} m instead of 20 m (a continuum of equilibria: the final "
+                 "headway depends on the transient)."))
 
     _say(progress, "5/5 time-space diagram and regime map")
     d5 = F.timespace_data()
@@ -180,7 +182,13 @@ def _claims(d2, d3, d4) -> list[tuple[str, str, str]]:
          f"count). The paper's tau3 = 0.45 s is past it (kappa_cr = {at045['kappa_cr']:.4f}); the critical delay is "
          f"pi/7 = {v3['tau_cr']:.4f} s."),
         ("Non-oscillatory iff beta* tau <= 1/e (Sec. 6)",
-         "Confirmed: the rightmost root is real exactly up to 1/e, and simulations change sign only beyond it."),
+         "Confirmed: the rightmost root is real exactly up to 1/e; there the fundamental solution of "
+         "y' = -beta* y(t - tau) is nonnegative, so a vehicle's speed follows its predecessor's through a "
+         "nonnegative kernel and its relative speed changes sign only when the speed ahead reverses (behind a "
+         "monotone leader, never: tested by simulation). The paper's leader reverses once (10 to 0 m/s at t = 0, "
+         f"then recovers), so at tau*/3 the four relative speeds change sign {_counts(d4['pair']['tau1'])} times (vehicles 1-4), "
+         f"and at 3 tau* {_counts(d4['pair']['tau2'])}. (An earlier ccfm RK4 stepped across the "
+         "jump's images t = k tau and showed a second, 5e-5 m/s sign change for vehicle 3: a numerical artefact.)"),
         ("Fastest convergence at tau* = 1/(e beta*) (Sec. 7)",
          f"Confirmed: the rate curve for l = 1 peaks at tau = {d2['tau'][j]:.4f} s (tau* = {d2['tau_star']:.4f} s) "
          f"with rate {l1[j]:.3f} 1/s = 1/tau*. The rate is sigma itself, not its reciprocal as the paper writes."),
@@ -201,11 +209,36 @@ def _claims(d2, d3, d4) -> list[tuple[str, str, str]]:
         ("Limit cycles in the four-vehicle simulation (Sec. 9)",
          f"Transient, from the start ccfm assumes (the paper does not state one: {F.PAPER_INITIAL}): vehicle 3's "
          f"oscillation dies out and its headway settles near {d4['summary']['vehicles'][2]['final_headway']:.1f} m."),
+        ("No monotonicity of the amplitude in l (Sec. 8, Fig. of l = 0.95, 1, 1.05)", _amplitude_in_l(d3)),
         ("Type of the bifurcation (Sec. 8)",
          f"Where a cycle exists: l = 0 is supercritical (K = {ccfm.hopf(ccfm.default({'l': 0}))['amplitude_coefficient']:.3g} "
          f"m/s per sqrt(kappa - kappa_cr) for the paper's platoon); m = 0 changes from subcritical to supercritical at "
          f"l = {lo:.4f}. Both agree with direct simulation to about 1%."),
     ]
+
+
+def _counts(p: dict) -> str:
+    return ", ".join(str(c) for c in p["sign_changes"])
+
+
+def _amplitude_in_l(d3) -> str:
+    """What ccfm finds for the paper's claim that the amplitude is not monotone in l."""
+    ls = sorted(d3["l"])
+    k = d3["kappa"]
+    peaks = np.array([d3["l"][l]["accurate"]["peak_relative_speed"] for l in ls])
+    paper = np.array([d3["l"][l]["paper"]["window_amplitude"] for l in ls])
+    kcr = [d3["l"][l]["hopf"]["kappa_cr"] for l in ls]
+    slopes = [d3["l"][l]["hopf"]["peak_amplitude_slope"] for l in ls]
+    falls = bool(np.all(np.diff(peaks, axis=0) < 0))
+    paper_mono = bool(np.all(np.diff(paper, axis=0) <= 0) or np.all(np.diff(paper, axis=0) >= 0))
+    lst = lambda xs, f="{:.3g}": ", ".join(f.format(x) for x in xs)
+    return (f"With the paper's procedure ccfm reproduces it: at kappa = {k[-1]:g} the amplitude read after "
+            f"{d3['paper_time']:g} s is {lst(paper[:, -1])} m/s for l = {lst(ls, '{:g}')}"
+            f"{'' if not paper_mono else ' (here monotone)'}. But no limit cycle exists for m = 2, and the "
+            f"oscillation's peak {'falls' if falls else 'does not fall'} monotonically with l at every kappa in "
+            f"[{k[0]:g}, {k[-1]:g}] (at {k[-1]:g}: {lst(peaks[:, -1])} m/s). The reason: kappa_cr = {lst(kcr, '{:.4g}')} "
+            f"grows with l (beta* = alpha U^m / b^l with b = 20 m), so the same kappa lies nearer to kappa_cr, or "
+            f"below it; per unit of kappa - kappa_cr the predicted peak also falls ({lst(slopes)} m/s).")
 
 
 def _write_index(out: str, made, claims) -> None:

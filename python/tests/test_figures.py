@@ -77,3 +77,43 @@ def test_rate_decreases_with_l_only_left_of_the_peaks():
     assert small[0] > small[1] > small[2]
     assert mid[0] < mid[1] < mid[2]
     assert mid == pytest.approx([0.74, 2.82, 4.85], abs=0.01)
+
+
+def test_sims_nonoscillatory_case_changes_sign_once_per_vehicle():
+    # Non-oscillatory: one reversal of the leader, one sign change per vehicle; 3 tau* rings.
+    d = F.sims_data(duration=30.0)
+    assert d["pair"]["tau1"]["sign_changes"] == [1, 1, 1, 1]
+    assert min(d["pair"]["tau2"]["sign_changes"]) >= 4
+    assert F.sign_changes([0.0, 0.0, -1.0, 0.0, 2.0, 1.0, -0.5]) == 2
+
+
+def test_amplitude_in_l_row_says_what_the_runs_show():
+    from ccfm import reproduce as R
+    d = F.bifurcation_data(kappas=np.array([1.0, 1.05]))
+    peaks = np.array([d["l"][l]["accurate"]["peak_relative_speed"] for l in sorted(d["l"])])
+    kcr = [d["l"][l]["hopf"]["kappa_cr"] for l in sorted(d["l"])]
+    # kappa_cr grows with l (b = 20 m > 1), and with it the peak at a fixed kappa falls.
+    assert kcr == sorted(kcr) and kcr[0] < 1.0 < kcr[2]
+    assert np.all(np.diff(peaks, axis=0) < 0)
+    row = R._amplitude_in_l(d)
+    assert "falls monotonically" in row and f"{kcr[1]:.4g}" in row
+
+
+def test_sims_figure_has_distinct_titles_one_colour_per_case_and_a_zoom():
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    d = F.sims_data(duration=120.0)
+    fig = plt.figure(figsize=(9, 6))
+    F.plot_sims(d, fig)
+    axes = fig.axes
+    titles = [a.get_title() for a in axes]
+    assert len(set(titles)) == len(titles) == 4
+    colour = {}
+    for a in axes[:2]:
+        assert a.get_xlim()[1] <= F.SIMS_ZOOM * 1.1  # the zoom on the first seconds
+        for line in a.get_lines():
+            colour.setdefault(line.get_label(), set()).add(matplotlib.colors.to_hex(line.get_color()))
+    assert len(colour) == 3 and all(len(c) == 1 for c in colour.values())
+    assert len({next(iter(c)) for c in colour.values()}) == 3
+    plt.close(fig)
