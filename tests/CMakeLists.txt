@@ -28,3 +28,9 @@ add_subdirectory(cli)
 # The CMake package, consumed as a downstream user would.
 add_test(NAME package.find_package COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/package/run.sh ${PROJECT_BINARY_DIR})
 set_tests_properties(package.find_package PROPERTIES PASS_REGULAR_EXPRESSION "critical vehicle 3" TIMEOUT 300)
+
+# Every subcommand's machine output on the default and the examples against
+# the committed goldens (behaviour unchanged by refactoring; see golden.py).
+add_test(NAME golden.outputs COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/golden/golden.py
+         $<TARGET_FILE:ccfm_cli> ${PROJECT_SOURCE_DIR})
+set_tests_properties(golden.outputs PROPERTIES TIMEOUT 300)
