@@ -49,6 +49,7 @@ add_library(ccfm
   src/string_stability.cpp
   src/design.cpp
   src/scenario.cpp
+  src/simulation_settings.cpp
   src/speed_table.cpp
   src/input_file.cpp
   src/scenario_writer.cpp

@@ -14,7 +14,7 @@ std::optional<double> headway_from_potential(double l, double g) {
   return h;
 }
 
-std::vector<std::optional<double>> invariant_final_headways(const Scenario& s) {
+std::vector<std::optional<double>> invariant_final_headways(const SimulationCase& s) {
   const Platoon& p = s.platoon;
   std::vector<std::optional<double>> out(p.size());
   if (p.m() != 0.0) return out;

@@ -21,7 +21,7 @@ std::string bytes(double b) {
 }
 }  // namespace
 
-ResourceEstimate estimate_resources(const Scenario& s) {
+ResourceEstimate estimate_resources(const SimulationCase& s) {
   const SimulationSettings& sim = s.simulation;
   const double n1 = static_cast<double>(s.platoon.size()) + 1;
   ResourceEstimate e;
@@ -56,7 +56,7 @@ double free_disk_bytes(const std::string& dir) {
   return static_cast<double>(st.f_bavail) * static_cast<double>(st.f_frsize);
 }
 
-void check_resources(const Scenario& s, const ResourceEstimate& e, const MachineLimits& lim, bool recording,
+void check_resources(const SimulationCase& s, const ResourceEstimate& e, const MachineLimits& lim, bool recording,
                      bool writing_csv) {
   const std::string size = fmt::format("{} follower{}, simulation.duration = {} s, simulation.step = {} s",
                                        s.platoon.size(), s.platoon.size() == 1 ? "" : "s", format_number(s.simulation.duration),

@@ -20,24 +20,6 @@ namespace ccfm {
 
 namespace fs = std::filesystem;
 
-std::string to_string(Method m) {
-  switch (m) {
-    case Method::Rk4: return "rk4";
-    case Method::Adaptive: return "adaptive";
-    case Method::Euler: return "euler";
-  }
-  return "?";
-}
-
-std::string to_string(Start s) {
-  switch (s) {
-    case Start::Equilibrium: return "equilibrium";
-    case Start::Cruise: return "cruise";
-    case Start::Rest: return "rest";
-  }
-  return "?";
-}
-
 const std::string& default_scenario_toml() {
   static const std::string text = R"(# The paper's four-vehicle platoon (Sec. 9): vehicle 3 at its critical delay
 # tau_cr = pi/7 s (the paper's "0.45"), so that kappa_cr = 1 for it.
@@ -188,6 +170,11 @@ class TableReader {
       throw InputError(where(key, *n) + prefix_ + key + " = " + render(key, *n) + ": must be one of " + list);
     }
     return *v;
+  }
+  /// The position of the chosen name in `options` (0 when absent).
+  std::size_t choice_index(const std::string& key, const std::vector<std::string>& options) {
+    const std::string v = choice(key, options);
+    return static_cast<std::size_t>(std::find(options.begin(), options.end(), v) - options.begin());
   }
   /// A string value; absent gives nullopt, any other type an error saying what is expected.
   std::optional<std::string> maybe_string(const std::string& key, const std::string& expected) {
@@ -483,10 +470,8 @@ SimulationSettings read_simulation(TableReader& r, ParseContext& ctx, std::size_
   read("sample_every", s.sample_every, 0, true, kTimeMax);
   read("epsilon", s.epsilon, 0, true, kSpeedMax);
   read("window", s.window, 0, true, kTimeMax);
-  const std::string m = r.choice("method", {"rk4", "adaptive", "euler"});
-  s.method = m == "rk4" ? Method::Rk4 : m == "adaptive" ? Method::Adaptive : Method::Euler;
-  const std::string st = r.choice("start", {"equilibrium", "cruise", "rest"});
-  s.start = st == "equilibrium" ? Start::Equilibrium : st == "cruise" ? Start::Cruise : Start::Rest;
+  s.method = static_cast<Method>(r.choice_index("method", method_names()));
+  s.start = static_cast<Start>(r.choice_index("start", start_names()));
   if (const toml::table* pt = r.subtable("perturbation")) {
     TableReader pr(*pt, "simulation.perturbation.", "[simulation.perturbation]", ctx);
     pr.allow({"vehicle", "speed", "headway"});
@@ -615,7 +600,7 @@ Scenario parse_scenario(const std::string& text, const std::string& source,
   }
   std::vector<std::string> applied;
   for (const auto& o : overrides) applied.push_back(o.key + "=" + o.value);
-  return Scenario{std::move(*platoon), std::move(leader), sim, source, std::move(applied)};
+  return Scenario{{std::move(*platoon), std::move(leader), sim}, source, std::move(applied)};
 }
 
 Scenario load_scenario(const fs::path& path, const std::vector<Override>& overrides) {

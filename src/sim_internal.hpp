@@ -12,11 +12,12 @@
 namespace ccfm::detail {
 
 struct SimContext {
-  const Scenario& scenario;
+  const SimulationSettings& settings;
   const LeaderProfile& leader;
   std::size_t n;               // followers; arrays below have n + 1 entries, [0] = leader
   std::vector<double> gain;    // kappa * alpha_i
   std::vector<double> tau;     // s
+  std::vector<double> headway; // m, the equilibrium spacings (the adaptive method's position scale)
   std::vector<int> group;      // index into `taus` for tau_i > 0, -1 for tau_i = 0
   std::vector<double> taus;    // distinct positive delays
   double tau_max = 0.0, tau_min_positive = 0.0;  // 0 when there is none
@@ -26,7 +27,7 @@ struct SimContext {
   double leader_history_speed = 0.0;   // the leader's speed before t = 0 (u_init[0])
   const std::atomic<bool>* cancel;
 
-  SimContext(const Scenario& s, const std::atomic<bool>* cancel);
+  SimContext(const SimulationCase& s, const std::atomic<bool>* cancel);
   double accel(std::size_t i, double u_self, double u_lead, double x_self, double x_lead) const {
     return ccfm_acceleration(gain[i], m, l, u_self, u_lead, x_self, x_lead);
   }

@@ -33,7 +33,7 @@ StepData::Point StepData::at(std::size_t i, double t) const {
 }
 
 namespace {
-double start_speed(const Scenario& s) {
+double start_speed(const SimulationCase& s) {
   switch (s.simulation.start) {
     case Start::Equilibrium: return s.leader.initial_speed();
     case Start::Cruise: return s.leader.final_speed();
@@ -49,7 +49,7 @@ std::string describe_vehicle_time(double t, std::size_t i) {
 }
 }  // namespace
 
-void validate_simulation(const Scenario& s) {
+void validate_simulation(const SimulationCase& s) {
   const SimulationSettings& sim = s.simulation;
   const Platoon& p = s.platoon;
   if (sim.step > sim.duration)
@@ -98,7 +98,7 @@ void validate_simulation(const Scenario& s) {
   }
 }
 
-std::vector<std::string> simulation_warnings(const Scenario& s) {
+std::vector<std::string> simulation_warnings(const SimulationCase& s) {
   std::vector<std::string> w;
   const SimulationSettings& sim = s.simulation;
   if (sim.window > sim.duration)
@@ -131,7 +131,7 @@ std::vector<std::string> simulation_warnings(const Scenario& s) {
   return w;
 }
 
-InitialState initial_state(const Scenario& s) {
+InitialState initial_state(const SimulationCase& s) {
   const std::size_t n = s.platoon.size();
   const double u0 = start_speed(s);
   InitialState st;
@@ -169,16 +169,18 @@ bool all_healthy(const double* __restrict x, const double* __restrict u, const d
 }
 }  // namespace
 
-SimContext::SimContext(const Scenario& s, const std::atomic<bool>* c)
-    : scenario(s), leader(s.leader), n(s.platoon.size()), m(s.platoon.m()), l(s.platoon.l()), cancel(c) {
+SimContext::SimContext(const SimulationCase& s, const std::atomic<bool>* c)
+    : settings(s.simulation), leader(s.leader), n(s.platoon.size()), m(s.platoon.m()), l(s.platoon.l()), cancel(c) {
   m_integer = std::floor(s.platoon.m()) == s.platoon.m();
   gain.assign(n + 1, 0.0);
   tau.assign(n + 1, 0.0);
+  headway.assign(n + 1, 0.0);
   group.assign(n + 1, -1);
   for (std::size_t i = 1; i <= n; ++i) {
     const Vehicle& v = s.platoon.follower(i);
     gain[i] = s.platoon.kappa() * v.alpha;
     tau[i] = v.tau;
+    headway[i] = v.headway;
     if (v.tau > 0) {
       auto it = std::find(taus.begin(), taus.end(), v.tau);
       group[i] = static_cast<int>(it - taus.begin());
@@ -239,7 +241,7 @@ StopEvent SimContext::check(double t0, const double* x0, double t1, const double
 
 }  // namespace detail
 
-SimulationResult simulate(const Scenario& s, Observer& obs, const std::atomic<bool>* cancel) {
+SimulationResult simulate(const SimulationCase& s, Observer& obs, const std::atomic<bool>* cancel) {
   validate_simulation(s);
   const detail::SimContext ctx(s, cancel);
   switch (s.simulation.method) {

@@ -7,7 +7,7 @@
 #include <system_error>
 
 #include "ccfm/error.hpp"
-#include "ccfm/scenario.hpp"
+#include "ccfm/speed_table.hpp"
 #include "input_file.hpp"
 
 namespace ccfm {

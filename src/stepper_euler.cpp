@@ -11,7 +11,7 @@
 namespace ccfm::detail {
 
 SimulationResult run_euler(const SimContext& c, Observer& obs) {
-  const SimulationSettings& sim = c.scenario.simulation;
+  const SimulationSettings& sim = c.settings;
   const double Ts = sim.step;
   const std::size_t n1 = c.n + 1;
   std::vector<std::size_t> d(n1, 0);

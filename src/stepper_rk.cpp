@@ -193,7 +193,7 @@ class RkStepper {
           eu += T::e[k] * Ak[k];
         }
         // Positions are scaled by the headway, speeds by max(1, |u|).
-        const double sx = tol * c_.scenario.platoon.follower(i).headway, su = tol * std::max(1.0, std::abs(u[i]));
+        const double sx = tol * c_.headway[i], su = tol * std::max(1.0, std::abs(u[i]));
         err = std::max({err, std::abs(h * ex) / sx, std::abs(h * eu) / su});
         double dx = 0.0, du = 0.0;
         for (int k = 0; k < S; ++k) {
@@ -353,7 +353,7 @@ bool accept_step(const SimContext& c, Stepper& st, double t, const double* x_pre
 }  // namespace
 
 SimulationResult run_rk4(const SimContext& c, Observer& obs) {
-  const SimulationSettings& sim = c.scenario.simulation;
+  const SimulationSettings& sim = c.settings;
   RkStepper<Rk4Tableau> st(c, sim.step);
   obs.start(st.initial());
   SimulationResult res;
@@ -390,7 +390,7 @@ SimulationResult run_rk4(const SimContext& c, Observer& obs) {
 }
 
 SimulationResult run_adaptive(const SimContext& c, Observer& obs) {
-  const SimulationSettings& sim = c.scenario.simulation;
+  const SimulationSettings& sim = c.settings;
   const double T = sim.duration, tol = sim.tolerance;
   // A step no longer than the smallest delay keeps every delayed state in the past.
   const double h_max = c.tau_min_positive > 0 ? c.tau_min_positive : T;

@@ -59,8 +59,8 @@ std::vector<double> parse_range(const std::string& text, const std::string& fiel
   return v;
 }
 
-Scenario bifurcation_scenario(const Scenario& s, std::size_t critical, double perturbation, bool paper) {
-  Scenario r{s.platoon, LeaderProfile(ConstantSpeed{s.leader.final_speed()}), s.simulation, s.source};
+SimulationCase bifurcation_case(const SimulationCase& s, std::size_t critical, double perturbation, bool paper) {
+  SimulationCase r{s.platoon, LeaderProfile(ConstantSpeed{s.leader.final_speed()}), s.simulation};
   r.simulation.start = Start::Equilibrium;
   r.simulation.perturbation = Perturbation{critical, perturbation, 0.0};
   if (paper) {
@@ -77,19 +77,19 @@ double bifurcation_duration(const BoundaryAnalysis& ba, double kappa) {
   return std::clamp(25.0 / rate, floor, 2e4);
 }
 
-std::vector<BifurcationPoint> bifurcation_sweep(const Scenario& s, const std::vector<double>& kappas,
+std::vector<BifurcationPoint> bifurcation_sweep(const SimulationCase& s, const std::vector<double>& kappas,
                                                 const BifurcationOptions& opt,
                                                 const std::function<void(std::size_t, std::size_t)>& progress) {
   validate_bifurcation_options(opt, s.leader.final_speed());
   const BoundaryAnalysis ba = analyze_boundary(s.platoon, s.leader.final_speed());
   const std::size_t k = ba.critical_vehicle;
-  const Scenario base = bifurcation_scenario(s, k, opt.perturbation, opt.paper);
+  const SimulationCase base = bifurcation_case(s, k, opt.perturbation, opt.paper);
   validate_simulation(base);
   const double b = s.platoon.follower(k).headway;
 
   std::vector<BifurcationPoint> out(kappas.size());
   auto run_one = [&](std::size_t j) {
-    Scenario sc{base.platoon.with_kappa(kappas[j]), base.leader, base.simulation, base.source};
+    SimulationCase sc{base.platoon.with_kappa(kappas[j]), base.leader, base.simulation};
     if (!s.simulation.duration_given) sc.simulation.duration = bifurcation_duration(ba, kappas[j]);
     if (s.platoon.m() == 0.0) {
       // With m = 0, v + kappa alpha G(headway(t - tau)) is conserved (G' = h^-l): choose the initial

@@ -138,8 +138,8 @@ TEST(BoundarySimulation, PaperPlatoonCriticalVehicleAndForcedResponse) {
   const BoundaryAnalysis ba = analyze_boundary(s.platoon, 10);
   ASSERT_EQ(ba.critical_vehicle, 3u);
   const double kappa = 1.005;
-  const Scenario run = bifurcation_scenario(s, 3, -1e-4, false);
-  const Scenario at{run.platoon.with_kappa(kappa), run.leader, run.simulation, run.source};
+  const SimulationCase run = bifurcation_case(s, 3, -1e-4, false);
+  const SimulationCase at{run.platoon.with_kappa(kappa), run.leader, run.simulation};
   test::Trace tr(5);
   simulate(at, tr);
   double peak3 = 0, peak4_at = 0, peak1 = 0;
@@ -166,8 +166,8 @@ TEST(BoundarySimulation, LyapunovFunctionBalance) {
   // local error (O(h^4)): 3e-4 relative at tau/16, 1e-9 at tau/64 (measured); tau/64 and 1e-7 here.
   const Scenario s = follower(2, 1, 0.7, 20, 400, 64, 10);
   const double kappa = 1.01, tau = s.platoon.follower(1).tau, U = 10;
-  const Scenario run = bifurcation_scenario(s, 1, -0.05, false);
-  const Scenario at{run.platoon.with_kappa(kappa), run.leader, run.simulation, run.source};
+  const SimulationCase run = bifurcation_case(s, 1, -0.05, false);
+  const SimulationCase at{run.platoon.with_kappa(kappa), run.leader, run.simulation};
   test::Trace tr(2);
   simulate(at, tr);
   const std::size_t d = 64;  // steps per tau
@@ -196,7 +196,7 @@ TEST(BoundarySimulation, IdenticalFollowersJustPastKappaCr) {
   const BoundaryAnalysis ba = analyze_boundary(p, 10.0);
   ASSERT_EQ(ba.critical_vehicles.size(), 3u);
   const double eps = 0.005;
-  Scenario s{p.with_kappa(ba.kappa_cr + eps), LeaderProfile(ConstantSpeed{10.0}), SimulationSettings{}, "test"};
+  SimulationCase s{p.with_kappa(ba.kappa_cr + eps), LeaderProfile(ConstantSpeed{10.0}), SimulationSettings{}};
   s.simulation.duration = 3000;
   s.simulation.start = Start::Equilibrium;
   s.simulation.perturbation = Perturbation{1, -1e-3, 0.0};

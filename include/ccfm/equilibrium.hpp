@@ -9,7 +9,7 @@
 #include <optional>
 #include <vector>
 
-#include "ccfm/scenario.hpp"
+#include "ccfm/simulate.hpp"
 
 namespace ccfm {
 
@@ -21,6 +21,6 @@ std::optional<double> headway_from_potential(double l, double g);
 /// For m = 0: each follower's final headway (m) if the run settles, from the
 /// scenario's initial history; nullopt for every follower when m != 0, or for one
 /// whose invariant has no headway (G^-1 undefined: the platoon cannot settle).
-std::vector<std::optional<double>> invariant_final_headways(const Scenario& s);
+std::vector<std::optional<double>> invariant_final_headways(const SimulationCase& s);
 
 }  // namespace ccfm

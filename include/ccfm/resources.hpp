@@ -6,7 +6,7 @@
 #include <cstdint>
 #include <string>
 
-#include "ccfm/scenario.hpp"
+#include "ccfm/simulate.hpp"
 
 namespace ccfm {
 
@@ -20,7 +20,7 @@ struct ResourceEstimate {
   double recorded_bytes = 0;   // the sampled trajectory kept in memory (Python): 32 bytes a row
 };
 
-ResourceEstimate estimate_resources(const Scenario& s);
+ResourceEstimate estimate_resources(const SimulationCase& s);
 
 struct MachineLimits {
   double memory_bytes;         // what the run may hold in memory
@@ -37,7 +37,7 @@ double free_disk_bytes(const std::string& dir);
 /// simulation.step, simulation.sample_every, the number of followers) when the
 /// estimate exceeds a limit. `recording` adds the in-memory trajectory to the
 /// memory; `writing_csv` checks the disk.
-void check_resources(const Scenario& s, const ResourceEstimate& e, const MachineLimits& limits, bool recording,
+void check_resources(const SimulationCase& s, const ResourceEstimate& e, const MachineLimits& limits, bool recording,
                      bool writing_csv);
 
 }  // namespace ccfm

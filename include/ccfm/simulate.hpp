@@ -8,9 +8,18 @@
 #include <string>
 #include <vector>
 
-#include "ccfm/scenario.hpp"
+#include "ccfm/leader.hpp"
+#include "ccfm/platoon.hpp"
+#include "ccfm/simulation_settings.hpp"
 
 namespace ccfm {
+
+/// Everything one run needs: the platoon, the leader's profile and the settings.
+struct SimulationCase {
+  Platoon platoon;
+  LeaderProfile leader;
+  SimulationSettings simulation;
+};
 
 enum class StopCause { Completed, Collision, NegativeSpeed, NonFinite, Interrupted };
 std::string to_string(StopCause c);
@@ -71,16 +80,16 @@ struct SimulationResult {
 struct InitialState {
   std::vector<double> position, speed;  // m, m/s
 };
-InitialState initial_state(const Scenario& s);
+InitialState initial_state(const SimulationCase& s);
 
 /// Throws ValidationError for settings the method cannot run (naming the field).
-void validate_simulation(const Scenario& s);
+void validate_simulation(const SimulationCase& s);
 /// Non-fatal remarks, e.g. followers at zero speed that never move when m > 0.
-std::vector<std::string> simulation_warnings(const Scenario& s);
+std::vector<std::string> simulation_warnings(const SimulationCase& s);
 
 /// Runs the scenario's [simulation]. Stops early at a collision, an undefined
 /// power of a negative speed, a non-finite value, or when `cancel` becomes
 /// true; every step up to then has been passed to `obs`.
-SimulationResult simulate(const Scenario& s, Observer& obs, const std::atomic<bool>* cancel = nullptr);
+SimulationResult simulate(const SimulationCase& s, Observer& obs, const std::atomic<bool>* cancel = nullptr);
 
 }  // namespace ccfm

@@ -8,7 +8,6 @@
 #include <vector>
 
 #include "ccfm/boundary.hpp"
-#include "ccfm/scenario.hpp"
 #include "ccfm/simulate.hpp"
 
 namespace ccfm {
@@ -42,10 +41,10 @@ void validate_bifurcation_options(const BifurcationOptions& opt, double U);
 /// `from:to:count` -> count evenly spaced values (ValidationError naming --kappa otherwise).
 std::vector<double> parse_range(const std::string& text, const std::string& field);
 
-/// The scenario as each run uses it: constant leader at U, the platoon at rest
+/// The case as each run uses it: constant leader at U, the platoon at rest
 /// relative to it, the critical vehicle perturbed; kappa set per point (and,
 /// with m = 0, the initial headway adjusted to stay on the level set of b).
-Scenario bifurcation_scenario(const Scenario& s, std::size_t critical_vehicle, double perturbation, bool paper);
+SimulationCase bifurcation_case(const SimulationCase& s, std::size_t critical_vehicle, double perturbation, bool paper);
 
 /// The run length at one kappa when the scenario does not set it: 25 e-folds of
 /// the predicted growth or decay, 10 / (alpha' |kappa - kappa_cr|), at least 60 s
@@ -53,7 +52,7 @@ Scenario bifurcation_scenario(const Scenario& s, std::size_t critical_vehicle, d
 /// by ln(A_peak / A_0) e-folds and decays at about the same rate: 25 covers both.
 double bifurcation_duration(const BoundaryAnalysis& ba, double kappa);
 
-std::vector<BifurcationPoint> bifurcation_sweep(const Scenario& s, const std::vector<double>& kappas,
+std::vector<BifurcationPoint> bifurcation_sweep(const SimulationCase& s, const std::vector<double>& kappas,
                                                 const BifurcationOptions& opt,
                                                 const std::function<void(std::size_t, std::size_t)>& progress = {});
 
