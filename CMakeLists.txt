@@ -47,6 +47,7 @@ add_library(ccfm
   src/operating_range.cpp
   src/equilibrium.cpp
   src/string_stability.cpp
+  src/delay_loop.cpp
   src/design.cpp
   src/scenario.cpp
   src/simulation_settings.cpp

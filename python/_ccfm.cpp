@@ -194,7 +194,30 @@ PYBIND11_MODULE(_ccfm, m) {
         require_range("gain_tau", gain_tau, 0.0, false, std::numeric_limits<double>::max(), false);
         return describe(classify(gain_tau));
       },
-      py::arg("gain_tau"));
+      py::arg("gain_tau"), "The regime of a loop with this g tau, in words (describe(classify(g tau))).");
+  m.def(
+      "regime_code",
+      [](double gain_tau) {
+        require_range("gain_tau", gain_tau, 0.0, false, std::numeric_limits<double>::max(), false);
+        return static_cast<int>(classify(gain_tau));
+      },
+      py::arg("gain_tau"),
+      "The regime as an integer: 0 non-oscillatory, 1 oscillatory and string stable, 2 string unstable, "
+      "3 on the Hopf boundary, 4 unstable (the order of the thresholds).");
+  m.def(
+      "beta_star",
+      [](double alpha, double speed, double headway, double m_exp, double l_exp) {
+        // Through a one-vehicle Platoon: its validation, and the library's one formula.
+        return Platoon(m_exp, l_exp, 1.0, {Vehicle(alpha, 0.0, headway)}).beta_star(1, speed);
+      },
+      py::arg("alpha"), py::arg("speed"), py::arg("headway"), py::arg("m"), py::arg("l"),
+      "beta* = alpha U^m / b^l (1/s): the linearised gain per unit kappa.");
+  m.def("fastest_delay", [](double gain) { return fastest_delay(loop_of(gain, 0.0).gain); }, py::arg("gain"),
+        "tau* = 1/(e g) (s): the delay of fastest convergence for gain g = kappa beta*.");
+  // The thresholds on g tau, from the library's one definition.
+  m.attr("NON_OSCILLATORY_THRESHOLD") = threshold::kNonOscillatory;
+  m.attr("STRING_STABLE_THRESHOLD") = threshold::kStringStable;
+  m.attr("HOPF_THRESHOLD") = threshold::kHopf;
   m.def(
       "peak_gain",
       [](double gain, double tau) {

@@ -6,6 +6,7 @@
 #include <limits>
 #include <stdexcept>
 
+#include "ccfm/delay_loop.hpp"
 #include "ccfm/error.hpp"
 
 #include "ccfm/model.hpp"
@@ -118,7 +119,7 @@ std::vector<std::size_t> find_critical_vehicles(const Platoon& p, double U, doub
   kappa_cr = std::numeric_limits<double>::infinity();
   std::vector<double> kc(p.size() + 1, std::numeric_limits<double>::infinity());
   for (std::size_t i = 1; i <= p.size(); ++i)
-    if (p.follower(i).tau > 0) kappa_cr = std::min(kappa_cr, kc[i] = kPi / (2.0 * p.beta_star(i, U) * p.follower(i).tau));
+    if (p.follower(i).tau > 0) kappa_cr = std::min(kappa_cr, kc[i] = critical_kappa(p.beta_star(i, U), p.follower(i).tau));
   std::vector<std::size_t> out;
   for (std::size_t i = 1; i <= p.size(); ++i)
     if (std::isfinite(kc[i]) && kc[i] <= kappa_cr * (1.0 + kSharedBoundaryTolerance)) out.push_back(i);
@@ -170,10 +171,10 @@ BoundaryAnalysis analyze_boundary(const Platoon& platoon, double U) {
   r.critical_vehicle = r.critical_vehicles.front();
   const Vehicle& veh = platoon.follower(r.critical_vehicle);
   const double m = platoon.m(), l = platoon.l(), tau = veh.tau, b = veh.headway;
-  r.omega0 = kPi / (2 * tau);
+  r.omega0 = hopf_frequency(tau);
   r.period = 2 * kPi / r.omega0;
   const double w = r.omega0, wt2 = w * w * tau * tau;
-  r.alpha_prime = w * w * tau / (r.kappa_cr * (1 + wt2));
+  r.alpha_prime = hopf_transversality(tau, r.kappa_cr);
   r.g = l * w * w * tau / (b * (1 + wt2));
   r.mean_relative_speed_coefficient = m / (2 * U);
   r.headway_drift_coefficient = m / (2 * U);

@@ -21,9 +21,9 @@ SensitivityRanges design_sensitivity(const DesignQuery& q) {
   const double per_alpha = p.beta_star(1, q.speed) * q.kappa * q.tau;
   auto alpha_at = [&](double x) { return x / per_alpha; };
   SensitivityRanges r{};
-  r.non_oscillatory_max = alpha_at(1.0 / std::numbers::e);
-  r.string_stable_max = alpha_at(0.5);
-  r.stable_max = alpha_at(std::numbers::pi / 2);
+  r.non_oscillatory_max = alpha_at(threshold::kNonOscillatory);
+  r.string_stable_max = alpha_at(threshold::kStringStable);
+  r.stable_max = alpha_at(threshold::kHopf);
   r.fastest_alpha = r.non_oscillatory_max;
   r.fastest_rate = convergence_rate(DelayLoop{r.fastest_alpha * per_alpha / q.tau, q.tau});
   return r;

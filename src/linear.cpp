@@ -13,10 +13,6 @@ namespace {
 constexpr double kPi = std::numbers::pi;
 constexpr double kE = std::numbers::e;
 
-bool at_most(double x, double threshold) { return x <= threshold * (1.0 + kBoundaryTolerance); }
-bool close_to(double x, double threshold) {
-  return std::abs(x - threshold) <= kBoundaryTolerance * threshold;
-}
 
 // Monotone bisection for f(x) = target on [lo, hi], f increasing.
 template <class F>
@@ -46,8 +42,8 @@ double convergence_rate(const DelayLoop& loop) { return -rightmost_root(loop).re
 double convergence_rate_fb(const DelayLoop& loop) {
   if (loop.tau == 0.0) return loop.gain;
   const double x = loop.gain_tau();
-  if (close_to(x, 1.0 / kE)) return 1.0 / loop.tau;  // sigma tau = 1
-  if (x < 1.0 / kE) {
+  if (on_threshold(x, threshold::kNonOscillatory)) return 1.0 / loop.tau;  // sigma tau = 1
+  if (x < threshold::kNonOscillatory) {
     // s e^{-s} = x has its smaller root on (0, 1), where s e^{-s} increases.
     const double s = bisect_increasing([](double y) { return y * std::exp(-y); }, x, 0.0, 1.0);
     return s / loop.tau;
@@ -56,25 +52,6 @@ double convergence_rate_fb(const DelayLoop& loop) {
   auto log_f = [](double mu) { return std::log(mu / std::sin(mu)) - mu / std::tan(mu); };
   const double mu = bisect_increasing(log_f, std::log(x), 1e-9, kPi - 1e-15);
   return mu / std::tan(mu) / loop.tau;
-}
-
-Regime classify(double gt) {
-  if (close_to(gt, kPi / 2)) return Regime::HopfBoundary;
-  if (gt > kPi / 2) return Regime::Unstable;
-  if (at_most(gt, 1.0 / kE)) return Regime::NonOscillatory;
-  if (at_most(gt, 0.5)) return Regime::OscillatoryStringStable;
-  return Regime::OscillatoryStringUnstable;
-}
-
-std::string describe(Regime r) {
-  switch (r) {
-    case Regime::NonOscillatory: return "stable, non-oscillatory";
-    case Regime::OscillatoryStringStable: return "stable, oscillatory, string stable";
-    case Regime::OscillatoryStringUnstable: return "stable, oscillatory, string unstable";
-    case Regime::HopfBoundary: return "on the Hopf boundary";
-    case Regime::Unstable: return "unstable";
-  }
-  return "?";
 }
 
 PlatoonLinear analyze_linear(const Platoon& platoon, double U,
@@ -114,18 +91,17 @@ PlatoonLinear analyze_linear(const Platoon& platoon, double U,
     if (v.beta_tau != 1.0) v.small_delay_eigenvalue = -v.gain / (1.0 - v.beta_tau);
     v.paper_condition_lhs = kappa * std::pow(U, platoon.m()) / std::pow(veh.headway, platoon.l());
     if (veh.tau > 0) {
-      v.kappa_cr = kPi / (2.0 * v.beta_star * veh.tau);
-      v.tau_cr_s = kPi / (2.0 * v.gain);
+      v.kappa_cr = critical_kappa(v.beta_star, veh.tau);
+      v.tau_cr_s = threshold::kHopf / v.gain;
       v.alpha_cr = veh.alpha * *v.kappa_cr / kappa;  // the alpha that puts this vehicle at kappa_cr = kappa
-      v.omega0_rad_s = kPi / (2.0 * veh.tau);
-      const double w = *v.omega0_rad_s;
-      v.hopf_transversality = w * w * veh.tau / (*v.kappa_cr * (1.0 + w * w * veh.tau * veh.tau));
-      v.paper_condition_rhs = kPi / (2.0 * veh.alpha * veh.tau);
+      v.omega0_rad_s = hopf_frequency(veh.tau);
+      v.hopf_transversality = hopf_transversality(veh.tau, *v.kappa_cr);
+      v.paper_condition_rhs = threshold::kHopf / (veh.alpha * veh.tau);
     }
     const DelayLoop loop{v.gain, veh.tau};
     v.rightmost_root = rightmost_root(loop);
     v.convergence_rate = -v.rightmost_root.real();
-    v.tau_star_s = 1.0 / (kE * v.gain);
+    v.tau_star_s = fastest_delay(v.gain);
     if (v.locally_stable) {
       const GainPeak p = peak_gain(loop);
       v.peak_gain = p.gain;

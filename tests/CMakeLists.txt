@@ -15,6 +15,7 @@ add_executable(ccfm_tests
   boundary_simulation_test.cpp
   regression/reliability_test.cpp
   operating_range_test.cpp
+  model_test.cpp
 )
 target_link_libraries(ccfm_tests PRIVATE ccfm::ccfm GTest::gtest_main)
 target_compile_options(ccfm_tests PRIVATE ${CCFM_WARNINGS})

@@ -12,16 +12,11 @@
 
 #include <Eigen/Dense>
 
+#include "ccfm/delay_loop.hpp"
 #include "ccfm/platoon.hpp"
 
 namespace ccfm {
 
-/// The scalar delayed loop lambda + gain e^{-lambda tau} = 0 (gain > 0, tau >= 0).
-struct DelayLoop {
-  double gain;
-  double tau;
-  double gain_tau() const { return gain * tau; }
-};
 
 /// lambda_k = W_k(-gain tau)/tau (for tau = 0 the single root -gain, any k).
 std::complex<double> characteristic_root(const DelayLoop& loop, int branch);
@@ -36,20 +31,6 @@ double convergence_rate(const DelayLoop& loop);
 /// mu/sin(mu) e^{-mu cot mu} = g tau with sigma tau = mu cot mu (> 1/e).
 /// (The paper calls the rate the *reciprocal* of the smallest sigma; it is sigma.)
 double convergence_rate_fb(const DelayLoop& loop);
-
-/// Where a product g tau sits: the thresholds 1/e (non-oscillatory), 1/2 (string
-/// stable) and pi/2 (Hopf boundary), compared with a relative tolerance of
-/// kBoundaryTolerance so that a delay typed as pi/7 counts as *on* the boundary.
-enum class Regime {
-  NonOscillatory,             // g tau <= 1/e: real rightmost root, monotone settling
-  OscillatoryStringStable,    // 1/e < g tau <= 1/2
-  OscillatoryStringUnstable,  // 1/2 < g tau < pi/2: stable, amplifies disturbances
-  HopfBoundary,               // g tau = pi/2: a pair of roots on the imaginary axis
-  Unstable,                   // g tau > pi/2
-};
-inline constexpr double kBoundaryTolerance = 1e-12;
-Regime classify(double gain_tau);
-std::string describe(Regime r);
 
 /// Everything the paper's linear sections say about one follower.
 struct VehicleLinear {

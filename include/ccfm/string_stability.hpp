@@ -6,7 +6,7 @@
 #include <functional>
 #include <vector>
 
-#include "ccfm/linear.hpp"
+#include "ccfm/delay_loop.hpp"
 
 namespace ccfm {
 

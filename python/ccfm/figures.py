@@ -12,7 +12,6 @@ import numpy as np
 
 import ccfm
 
-E = math.e
 
 
 # ---------------------------------------------------------------- 1. stability charts (Sec. 5)
@@ -50,10 +49,10 @@ def rate_data(alpha=0.7, U=10.0, b=20.0, m=2.0, ls=(0.8, 1.0, 1.2), n=1200) -> d
     tau = np.linspace(1e-4, 0.6, n)
     rates = {}
     for l in ls:
-        beta = alpha * U ** m / b ** l
+        beta = ccfm.beta_star(alpha, U, b, m, l)
         rates[l] = np.array([ccfm.convergence_rate(beta, t) for t in tau])
-    beta1 = alpha * U ** m / b
-    return {"tau": tau, "rate": rates, "tau_star": 1 / (E * beta1), "beta_l1": beta1}
+    beta1 = ccfm.beta_star(alpha, U, b, m, 1.0)
+    return {"tau": tau, "rate": rates, "tau_star": ccfm.fastest_delay(beta1), "beta_l1": beta1}
 
 
 def plot_rate(d: dict, fig):
@@ -154,9 +153,9 @@ def sign_changes(v) -> int:
 def sims_data(duration: float = 400.0) -> dict:
     s = ccfm.default({"simulation.duration": duration, "simulation.sample_every": 0.05})
     tr = ccfm.simulate(s)
-    beta3 = 0.7 * 100 / 20
+    tau_star = ccfm.fastest_delay(ccfm.beta_star(0.7, 10.0, 20.0, 2.0, 1.0))  # vehicle 3's
     pair = {}
-    for name, tau in (("tau1", 1 / (3 * E * beta3)), ("tau2", 3 / (E * beta3))):
+    for name, tau in (("tau1", tau_star / 3), ("tau2", 3 * tau_star)):
         over = {f"vehicle.{i}.tau": tau for i in range(1, 5)}
         over.update({"simulation.duration": 40.0, "simulation.sample_every": 0.01, "simulation.step": min(0.01, tau)})
         t2 = ccfm.simulate(ccfm.default(over))
@@ -264,11 +263,11 @@ def regime_map_data(U=10.0, b=20.0, m=2.0, l=1.0, n=240) -> dict:
     alpha = np.linspace(0.005, 1.2, n)
     tau = np.linspace(0.005, 1.0, n)
     A, T = np.meshgrid(alpha, tau)
-    gt = A * U ** m / b ** l * T
-    codes = {"stable, non-oscillatory": 0, "stable, oscillatory, string stable": 1,
-             "stable, oscillatory, string unstable": 2, "on the Hopf boundary": 3, "unstable": 3}
-    region = np.vectorize(lambda x: codes[ccfm.regime(float(x))])(gt)
-    return {"alpha": alpha, "tau": tau, "gain_tau": gt, "region": region, "per_alpha_tau": U ** m / b ** l}
+    per_alpha_tau = ccfm.beta_star(1.0, U, b, m, l)  # beta* is linear in alpha
+    gt = A * per_alpha_tau * T
+    # 0-2 as classified; the Hopf boundary (3) drawn with the unstable region.
+    region = np.minimum(np.vectorize(lambda x: ccfm.regime_code(float(x)))(gt), 3)
+    return {"alpha": alpha, "tau": tau, "gain_tau": gt, "region": region, "per_alpha_tau": per_alpha_tau}
 
 
 def plot_regime_map(d: dict, fig):
@@ -280,7 +279,9 @@ def plot_regime_map(d: dict, fig):
     a = d["alpha"]
     from matplotlib.patches import Patch
     # Each boundary labelled at its own place along the curve, so that the labels do not overlap.
-    for (x, name), frac in zip(((1 / E, "1/e"), (0.5, "1/2"), (math.pi / 2, "pi/2")), (0.8, 0.62, 0.32)):
+    thresholds = ((ccfm.NON_OSCILLATORY_THRESHOLD, "1/e"), (ccfm.STRING_STABLE_THRESHOLD, "1/2"),
+                  (ccfm.HOPF_THRESHOLD, "pi/2"))
+    for (x, name), frac in zip(thresholds, (0.8, 0.62, 0.32)):
         ax.plot(a, x / (k * a), "k-", lw=0.8)
         ax_ = a[int(frac * (len(a) - 1))]
         ax.annotate(f"g tau = {name}", (ax_, x / (k * ax_)), xytext=(3, 3), textcoords="offset points", fontsize=8,

@@ -117,3 +117,20 @@ def test_sims_figure_has_distinct_titles_one_colour_per_case_and_a_zoom():
     assert len(colour) == 3 and all(len(c) == 1 for c in colour.values())
     assert len({next(iter(c)) for c in colour.values()}) == 3
     plt.close(fig)
+
+
+def test_thresholds_and_gains_come_from_the_library():
+    import ccfm
+    assert ccfm.NON_OSCILLATORY_THRESHOLD == pytest.approx(1 / math.e, rel=1e-15)
+    assert ccfm.STRING_STABLE_THRESHOLD == 0.5
+    assert ccfm.HOPF_THRESHOLD == pytest.approx(math.pi / 2, rel=1e-15)
+    assert ccfm.beta_star(0.7, 10.0, 20.0, 2.0, 1.0) == pytest.approx(0.7 * 100 / 20, rel=1e-15)
+    assert ccfm.beta_star(1.3, 7.0, 9.0, -0.5, 1.7) == pytest.approx(1.3 * 7 ** -0.5 / 9 ** 1.7, rel=1e-14)
+    assert ccfm.fastest_delay(3.5) == pytest.approx(1 / (math.e * 3.5), rel=1e-15)
+    # The codes follow the words, threshold by threshold.
+    words = ["stable, non-oscillatory", "stable, oscillatory, string stable", "stable, oscillatory, string unstable",
+             "on the Hopf boundary", "unstable"]
+    for gt in (0.1, 1 / math.e, 0.45, 0.5, 1.0, math.pi / 2, 2.0):
+        assert words[ccfm.regime_code(gt)] == ccfm.regime(gt)
+    with pytest.raises(ccfm.InputError):
+        ccfm.beta_star(0.0, 10.0, 20.0, 2.0, 1.0)
