@@ -57,6 +57,7 @@ add_library(ccfm
   src/history.cpp
   src/simulate.cpp
   src/resources.cpp
+  src/integrate.cpp
   src/stepper_rk.cpp
   src/stepper_euler.cpp
   src/metrics.cpp

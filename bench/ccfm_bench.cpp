@@ -13,9 +13,6 @@
 #include "ccfm/simulate.hpp"
 
 namespace {
-struct Nothing : ccfm::Observer {
-  void step(const ccfm::StepData&) override {}
-};
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -32,7 +29,7 @@ int main(int argc, char** argv) {
   double best = 1e300;
   ccfm::SimulationResult r;
   for (int k = 0; k < repeats; ++k) {
-    Nothing obs;
+    ccfm::NullObserver obs;
     const auto t0 = std::chrono::steady_clock::now();
     r = ccfm::simulate(s, obs);
     best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());

@@ -28,15 +28,12 @@ static void BM_PeakGain(benchmark::State& st) {
 BENCHMARK(BM_PeakGain);
 
 namespace {
-struct Nothing : ccfm::Observer {
-  void step(const ccfm::StepData&) override {}
-};
 }  // namespace
 
 static void BM_Simulate(benchmark::State& st, const char* method) {
   const ccfm::Scenario s = ccfm::bench::baseline_scenario(1000, 10, 0.01, method);
   for (auto _ : st) {
-    Nothing o;
+    ccfm::NullObserver o;
     benchmark::DoNotOptimize(ccfm::simulate(s, o));
   }
   st.counters["vehicle_steps_per_s"] = benchmark::Counter(1000.0 * 1000.0, benchmark::Counter::kIsIterationInvariantRate);

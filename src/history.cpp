@@ -5,6 +5,8 @@
 #include <limits>
 #include <stdexcept>
 
+#include "ccfm/hermite.hpp"
+
 namespace ccfm {
 
 History::History(std::size_t columns, bool corrections, std::size_t initial_rows)
@@ -40,11 +42,10 @@ void History::store_midpoint() {
   if (corrections_ || size_ < 2) return;
   const double dt = time(size_ - 1) - time(size_ - 2);
   const std::size_t p0 = phys(size_ - 2) * cols_, p1 = phys(size_ - 1) * cols_;
-  // Cubic Hermite at theta = 1/2: weights 1/2, dt/8, 1/2, -dt/8.
-  const double w = dt / 8.0;
+  const HermiteWeights w = hermite_weights(0.5, dt);  // 1/2, dt/8, 1/2, -dt/8
   for (std::size_t i = 0; i < cols_; ++i) {
-    xm_[p1 + i] = 0.5 * (x_[p0 + i] + x_[p1 + i]) + w * (u_[p0 + i] - u_[p1 + i]);
-    um_[p1 + i] = 0.5 * (u_[p0 + i] + u_[p1 + i]) + w * (a_[p0 + i] - a_[p1 + i]);
+    xm_[p1 + i] = w(x_[p0 + i], u_[p0 + i], x_[p1 + i], u_[p1 + i]);
+    um_[p1 + i] = w(u_[p0 + i], a_[p0 + i], u_[p1 + i], a_[p1 + i]);
   }
 }
 
@@ -105,12 +106,14 @@ History::Span History::locate(double s) const {
   const std::size_t off0 = phys(r) * cols_, off1 = phys(r + 1) * cols_;
   if (std::abs(s - t0) <= tol) return Span{off0, off0, 1, 0, 0, 0, 0, Span::At::Row};
   if (std::abs(s - t1) <= tol) return Span{off1, off1, 1, 0, 0, 0, 0, Span::At::Row};
-  if (!corrections_ && dt > 0 && std::abs(s - 0.5 * (t0 + t1)) <= tol)
-    return Span{off0, off1, 0.5, dt / 8, 0.5, -dt / 8, 0, Span::At::Midpoint};
+  if (!corrections_ && dt > 0 && std::abs(s - 0.5 * (t0 + t1)) <= tol) {
+    const HermiteWeights w = hermite_weights(0.5, dt);
+    return Span{off0, off1, w.w00, w.w10, w.w01, w.w11, 0, Span::At::Midpoint};
+  }
   const double th = dt > 0 ? std::clamp((s - t0) / dt, 0.0, 1.0) : 0.0;
   const double om = 1.0 - th;
-  return Span{off0, off1, (1 + 2 * th) * om * om, th * om * om * dt, th * th * (3 - 2 * th), th * th * (th - 1) * dt,
-              corrections_ ? th * th * om * om : 0.0, Span::At::Between};
+  const HermiteWeights w = hermite_weights(th, dt);
+  return Span{off0, off1, w.w00, w.w10, w.w01, w.w11, corrections_ ? th * th * om * om : 0.0, Span::At::Between};
 }
 
 }  // namespace ccfm

@@ -6,6 +6,7 @@
 #include <limits>
 
 #include "ccfm/error.hpp"
+#include "ccfm/hermite.hpp"
 #include "sim_internal.hpp"
 
 namespace ccfm {
@@ -25,11 +26,9 @@ StepData::Point StepData::at(std::size_t i, double t) const {
   if (i == 0 && leader && t >= 0) return {leader->position(t), leader->speed(t), leader->acceleration(t)};
   const double dt = t1 - t0;
   if (dt <= 0) return {x1[i], u1[i], a1[i]};
-  const double th = std::clamp((t - t0) / dt, 0.0, 1.0), om = 1 - th;
-  const double w00 = (1 + 2 * th) * om * om, w10 = th * om * om * dt, w01 = th * th * (3 - 2 * th),
-               w11 = th * th * (th - 1) * dt;
-  return {w00 * x0[i] + w10 * u0[i] + w01 * x1[i] + w11 * u1[i],
-          w00 * u0[i] + w10 * a0[i] + w01 * u1[i] + w11 * a1[i], om * a0[i] + th * a1[i]};
+  const double th = std::clamp((t - t0) / dt, 0.0, 1.0);
+  const HermiteWeights w = hermite_weights(th, dt);
+  return {w(x0[i], u0[i], x1[i], u1[i]), w(u0[i], a0[i], u1[i], a1[i]), (1 - th) * a0[i] + th * a1[i]};
 }
 
 namespace {

@@ -6,91 +6,119 @@
 #include <cmath>
 #include <vector>
 
+#include "integrate.hpp"
 #include "sim_internal.hpp"
 
 namespace ccfm::detail {
 
-SimulationResult run_euler(const SimContext& c, Observer& obs) {
-  const SimulationSettings& sim = c.settings;
-  const double Ts = sim.step;
-  const std::size_t n1 = c.n + 1;
-  std::vector<std::size_t> d(n1, 0);
-  std::size_t dmax = 0;
-  for (std::size_t i = 1; i < n1; ++i) dmax = std::max(dmax, d[i] = static_cast<std::size_t>(std::lround(c.tau[i] / Ts)));
-  // Rows of the ring by delay: followers with equal d read the same row.
-  std::vector<std::size_t> dval;
-  std::vector<std::size_t> dgroup(n1, 0);
-  for (std::size_t i = 1; i < n1; ++i) {
-    auto it = std::find(dval.begin(), dval.end(), d[i]);
-    dgroup[i] = static_cast<std::size_t>(it - dval.begin());
-    if (it == dval.end()) dval.push_back(d[i]);
+namespace {
+
+// The states live in a ring of rows n - dmax .. n plus the one being written;
+// every state at steps n <= 0 equals the initial state (the paper's scheme).
+class EulerStepper {
+ public:
+  explicit EulerStepper(const SimContext& c) : c_(c), n1_(c.n + 1), d_(n1_, 0), dgroup_(n1_, 0) {
+    const double Ts = c.settings.step;
+    std::size_t dmax = 0;
+    for (std::size_t i = 1; i < n1_; ++i)
+      dmax = std::max(dmax, d_[i] = static_cast<std::size_t>(std::lround(c.tau[i] / Ts)));
+    // Followers with equal d read the same row.
+    for (std::size_t i = 1; i < n1_; ++i) {
+      auto it = std::find(dval_.begin(), dval_.end(), d_[i]);
+      dgroup_[i] = static_cast<std::size_t>(it - dval_.begin());
+      if (it == dval_.end()) dval_.push_back(d_[i]);
+    }
+    rows_.resize(dval_.size());
+    D_ = dmax + 2;
+    X_.resize(D_ * n1_);
+    V_.resize(D_ * n1_);
+    for (std::size_t r = 0; r < D_; ++r) {
+      std::copy(c.x_init.begin(), c.x_init.end(), X_.begin() + static_cast<long>(r * n1_));
+      std::copy(c.u_init.begin(), c.u_init.end(), V_.begin() + static_cast<long>(r * n1_));
+    }
+    acc_.assign(n1_, 0.0);
+    acc_new_.assign(n1_, 0.0);
+    cur_ = D_ - 1;
+    compute_acc(cur_, acc_);
   }
-  const std::size_t D = dmax + 2;  // rows n - dmax .. n, plus the one being written
-  // Every state at steps n <= 0 equals the initial state (the paper's scheme).
-  std::vector<double> X(D * n1), V(D * n1);
-  for (std::size_t r = 0; r < D; ++r) {
-    std::copy(c.x_init.begin(), c.x_init.end(), X.begin() + static_cast<long>(r * n1));
-    std::copy(c.u_init.begin(), c.u_init.end(), V.begin() + static_cast<long>(r * n1));
+
+  StepData initial() const {
+    const double *x = row_x(cur_), *v = row_v(cur_);
+    return {0.0, 0.0, x, v, acc_.data(), x, v, acc_.data(), n1_, &c_.leader};
   }
-  std::vector<double> acc(n1, 0.0), acc_prev(n1, 0.0);
-  std::vector<std::size_t> rows(dval.size());
-  std::size_t cur = D - 1;
-  SimulationResult res;
-  auto compute_acc = [&](std::vector<double>& out) {
-    for (std::size_t g = 0; g < dval.size(); ++g) rows[g] = ((cur + D - dval[g]) % D) * n1;
+  const double* current_x() const { return row_x(cur_); }
+
+  // The grid's steps are Ts to rounding; the update uses Ts itself, as the paper's scheme does.
+  double attempt(double t, double h, double) {
+    const double Ts = c_.settings.step;
+    const std::size_t nxt = (cur_ + 1) % D_;
+    const double *x = row_x(cur_), *v = row_v(cur_);
+    double *xn = &X_[nxt * n1_], *vn = &V_[nxt * n1_];
+    for (std::size_t i = 0; i < n1_; ++i) xn[i] = x[i] + Ts * v[i];
+    for (std::size_t i = 1; i < n1_; ++i) vn[i] = v[i] + Ts * acc_[i];
+    vn[0] = c_.leader.speed(t + h);
+    compute_acc(nxt, acc_new_);  // a[n + 1] for the next step, from the delayed rows
+    t0_ = t;
+    t1_ = t + h;
+    return 0.0;
+  }
+  const double* new_x() const { return row_x((cur_ + 1) % D_); }
+  const double* new_u() const { return row_v((cur_ + 1) % D_); }
+  const double* new_a() const { return acc_new_.data(); }
+
+  void commit(double) {
+    prev_ = cur_;
+    cur_ = (cur_ + 1) % D_;
+    acc_.swap(acc_new_);
+  }
+  // Euler's acceleration is constant over each step: the one at its start.
+  StepData last_step() const {
+    return {t0_, t1_, row_x(prev_), row_v(prev_), acc_new_.data(), row_x(cur_), row_v(cur_), acc_new_.data(),
+            n1_, &c_.leader};
+  }
+  void after_accept(double) {}
+  std::size_t history_rows() const { return D_; }
+  void final_state(SimulationResult& r) const {
+    r.final_position.assign(row_x(cur_), row_x(cur_) + n1_);
+    r.final_speed.assign(row_v(cur_), row_v(cur_) + n1_);
+  }
+
+ private:
+  const double* row_x(std::size_t r) const { return &X_[r * n1_]; }
+  const double* row_v(std::size_t r) const { return &V_[r * n1_]; }
+
+  // The accelerations at the row `at`, from the rows d_i steps before it.
+  void compute_acc(std::size_t at, std::vector<double>& out) {
+    for (std::size_t g = 0; g < dval_.size(); ++g) rows_[g] = ((at + D_ - dval_[g]) % D_) * n1_;
     out[0] = 0.0;
-    with_power(c.m, [&](auto pm) {
-      with_power(c.l, [&](auto pl) {
-        for (std::size_t i = 1; i < n1; ++i) {
-          const std::size_t r = rows[dgroup[i]];
-          const double* xr = &X[r];
-          const double* vr = &V[r];
-          out[i] = ccfm_acceleration(c.gain[i], pm, pl, vr[i], vr[i - 1], xr[i], xr[i - 1]);
+    with_power(c_.m, [&](auto pm) {
+      with_power(c_.l, [&](auto pl) {
+        for (std::size_t i = 1; i < n1_; ++i) {
+          const std::size_t r = rows_[dgroup_[i]];
+          const double* xr = &X_[r];
+          const double* vr = &V_[r];
+          out[i] = ccfm_acceleration(c_.gain[i], pm, pl, vr[i], vr[i - 1], xr[i], xr[i - 1]);
         }
       });
     });
-  };
-  compute_acc(acc);
-  {
-    const double* x = &X[cur * n1];
-    const double* v = &V[cur * n1];
-    obs.start({0.0, 0.0, x, v, acc.data(), x, v, acc.data(), n1, &c.leader});
   }
-  const auto steps = static_cast<std::size_t>(std::llround(sim.duration / Ts));
-  for (std::size_t k = 1; k <= steps; ++k) {
-    if (c.cancelled()) {
-      res.stop = {StopCause::Interrupted, res.final_time, 0, "interrupted"};
-      break;
-    }
-    const std::size_t nxt = (cur + 1) % D;
-    const double *x = &X[cur * n1], *v = &V[cur * n1];
-    double *xn = &X[nxt * n1], *vn = &V[nxt * n1];
-    for (std::size_t i = 0; i < n1; ++i) xn[i] = x[i] + Ts * v[i];
-    for (std::size_t i = 1; i < n1; ++i) vn[i] = v[i] + Ts * acc[i];
-    const double t0 = static_cast<double>(k - 1) * Ts, t1 = static_cast<double>(k) * Ts;
-    vn[0] = c.leader.speed(t1);
-    cur = nxt;
-    acc_prev.swap(acc);
-    compute_acc(acc);  // a[n] for the next step, from the delayed rows
-    const StopEvent ev = c.check(t0, x, t1, xn, vn, acc.data());
-    if (ev.cause == StopCause::NonFinite) {
-      res.stop = ev;
-      break;
-    }
-    // Euler's acceleration is constant over each step.
-    obs.step({t0, t1, x, v, acc_prev.data(), xn, vn, acc_prev.data(), n1, &c.leader});
-    ++res.steps;
-    res.final_time = t1;
-    if (ev.cause != StopCause::Completed) {
-      res.stop = ev;
-      break;
-    }
-  }
-  res.history_rows = D;
-  res.final_position.assign(&X[cur * n1], &X[cur * n1] + n1);
-  res.final_speed.assign(&V[cur * n1], &V[cur * n1] + n1);
-  obs.finish(res.stop);
-  return res;
+
+  const SimContext& c_;
+  std::size_t n1_;
+  std::vector<std::size_t> d_, dgroup_, dval_, rows_;
+  std::size_t D_ = 0, cur_ = 0, prev_ = 0;
+  std::vector<double> X_, V_, acc_, acc_new_;
+  double t0_ = 0.0, t1_ = 0.0;
+};
+
+}  // namespace
+
+SimulationResult run_euler(const SimContext& c, Observer& obs) {
+  EulerStepper st(c);
+  // The paper's scheme has no partial step: validate_simulation made Ts divide the duration.
+  const double Ts = c.settings.step;
+  FixedGrid grid(static_cast<double>(std::llround(c.settings.duration / Ts)) * Ts, Ts);
+  return integrate(c, st, grid, obs);
 }
 
 }  // namespace ccfm::detail

@@ -11,46 +11,13 @@
 #include <type_traits>
 
 #include "ccfm/history.hpp"
+#include "integrate.hpp"
 #include "sim_internal.hpp"
+#include "tableaux.hpp"
 
 namespace ccfm::detail {
 
 namespace {
-
-struct Rk4Tableau {
-  static constexpr int S = 4;
-  static constexpr bool embedded = false;
-  static constexpr std::array<double, S> d{};  // no continuous extension beyond cubic Hermite
-  static constexpr std::array<double, S> c{0.0, 0.5, 0.5, 1.0};
-  static constexpr std::array<std::array<double, S>, S> A{{{0, 0, 0, 0}, {0.5, 0, 0, 0}, {0, 0.5, 0, 0}, {0, 0, 1, 0}}};
-  static constexpr std::array<double, S> b{1.0 / 6, 1.0 / 3, 1.0 / 3, 1.0 / 6};
-  static constexpr std::array<double, S> e{0, 0, 0, 0};
-};
-
-struct Dp5Tableau {
-  static constexpr int S = 7;
-  static constexpr bool embedded = true;
-  static constexpr std::array<double, S> c{0.0, 0.2, 0.3, 0.8, 8.0 / 9, 1.0, 1.0};
-  static constexpr std::array<std::array<double, S>, S> A{{
-      {0, 0, 0, 0, 0, 0, 0},
-      {1.0 / 5, 0, 0, 0, 0, 0, 0},
-      {3.0 / 40, 9.0 / 40, 0, 0, 0, 0, 0},
-      {44.0 / 45, -56.0 / 15, 32.0 / 9, 0, 0, 0, 0},
-      {19372.0 / 6561, -25360.0 / 2187, 64448.0 / 6561, -212.0 / 729, 0, 0, 0},
-      {9017.0 / 3168, -355.0 / 33, 46732.0 / 5247, 49.0 / 176, -5103.0 / 18656, 0, 0},
-      {35.0 / 384, 0, 500.0 / 1113, 125.0 / 192, -2187.0 / 6784, 11.0 / 84, 0},
-  }};
-  static constexpr std::array<double, S> b{35.0 / 384, 0, 500.0 / 1113, 125.0 / 192, -2187.0 / 6784, 11.0 / 84, 0};
-  // b - b* (the embedded 4th-order weights).
-  // The 4th-order continuous extension (Hairer's dopri5): over a step,
-  // y(t + theta h) = cubic Hermite + theta^2 (1 - theta)^2 h sum_k d_k K_k.
-  static constexpr std::array<double, S> d{-12715105075.0 / 11282082432, 0, 87487479700.0 / 32700410799,
-                                           -10690763975.0 / 1880347072,  701980252875.0 / 199316789632,
-                                           -1453857185.0 / 822651844,    69997945.0 / 29380423};
-  static constexpr std::array<double, S> e{35.0 / 384 - 5179.0 / 57600,     0, 500.0 / 1113 - 7571.0 / 16695,
-                                           125.0 / 192 - 393.0 / 640,       -2187.0 / 6784 + 92097.0 / 339200,
-                                           11.0 / 84 - 187.0 / 2100,        -1.0 / 40};
-};
 
 template <class T>
 class RkStepper {
@@ -223,7 +190,7 @@ class RkStepper {
   /// second row at the same time with the right limits, from which the next
   /// step starts (the History reads the later of two equal times). Without it
   /// RK4 is first-order accurate on the paper's own leader.
-  void split_at_jump(double t1) {
+  void after_accept(double t1) {
     if (c_.speed_jumps.empty() || c_.n == 0) return;
     const double s = t1 - c_.tau[1];
     const double ua = c_.lead_u_after(s);
@@ -256,6 +223,8 @@ class RkStepper {
     r.final_position.assign(hist_.x(L), hist_.x(L) + c_.n + 1);
     r.final_speed.assign(hist_.u(L), hist_.u(L) + c_.n + 1);
   }
+  const double* current_x() const { return hist_.x(hist_.size() - 1); }
+  std::size_t history_rows() const { return hist_.peak_size(); }
   const double* new_x() const { return xn_; }
   const double* new_u() const { return un_; }
   const double* new_a() const { return an_; }
@@ -305,134 +274,22 @@ class RkStepper {
   std::vector<char> next_zero_;  // [i]: follower i+1 has no delay and needs i's stage states
 };
 
-// The times where the initial history's jump at t = 0 (and the leader's
-// breakpoints) make the solution non-smooth: b + tau_j1 + ... + tau_jk for
-// k < 5 (beyond that the jumps are in derivatives a 5th-order method ignores).
-std::vector<double> discontinuities(const SimContext& c, double T) {
-  std::vector<double> level{0.0};
-  for (double b : c.leader.breakpoints())
-    if (b > 0 && b <= T) level.push_back(b);
-  std::vector<double> all = level;
-  for (int depth = 1; depth < 5 && !level.empty() && all.size() < 20000; ++depth) {
-    std::vector<double> next;
-    for (double b : level)
-      for (double tau : c.taus)
-        if (b + tau <= T) next.push_back(b + tau);
-    std::sort(next.begin(), next.end());
-    next.erase(std::unique(next.begin(), next.end(), [](double p, double q) { return q - p < 1e-12; }), next.end());
-    all.insert(all.end(), next.begin(), next.end());
-    level = std::move(next);
-  }
-  std::sort(all.begin(), all.end());
-  all.erase(std::unique(all.begin(), all.end(), [](double p, double q) { return q - p < 1e-12; }), all.end());
-  return all;
-}
-
-// Checks the new row, commits it and shows it to the observer; false when the
-// run must stop (a non-finite row is not shown, a collision row is).
-template <class Stepper>
-bool accept_step(const SimContext& c, Stepper& st, double t, const double* x_prev, double t1, Observer& obs,
-                 SimulationResult& res) {
-  const StopEvent ev = c.check(t, x_prev, t1, st.new_x(), st.new_u(), st.new_a());
-  if (ev.cause == StopCause::NonFinite) {
-    res.stop = ev;
-    return false;
-  }
-  st.commit(t1);
-  obs.step(st.last_step());
-  st.split_at_jump(t1);
-  ++res.steps;
-  res.final_time = t1;
-  if (ev.cause != StopCause::Completed) {
-    res.stop = ev;
-    return false;
-  }
-  return true;
-}
-
 }  // namespace
 
 SimulationResult run_rk4(const SimContext& c, Observer& obs) {
-  const SimulationSettings& sim = c.settings;
-  RkStepper<Rk4Tableau> st(c, sim.step);
-  obs.start(st.initial());
-  SimulationResult res;
-  const auto steps = static_cast<std::size_t>(std::ceil(sim.duration / sim.step - 1e-9));
-  // A grid step that straddles a discontinuity is cut there: across a kink
-  // neither RK4 nor the Hermite history keeps its order (a delay of pi/7 s on
-  // a 0.01 s grid otherwise errs by 3% at the first peak and invents sign
-  // changes of the relative speed).
-  const std::vector<double> bps = discontinuities(c, sim.duration);
-  std::size_t next_bp = 0;
-  bool go = true;
-  for (std::size_t k = 0; k < steps && go; ++k) {
-    if (c.cancelled()) {
-      res.stop = {StopCause::Interrupted, res.final_time, 0, "interrupted"};
-      break;
-    }
-    double t = static_cast<double>(k) * sim.step;
-    const double t_end = std::min(static_cast<double>(k + 1) * sim.step, sim.duration);
-    const double eps = 1e-12 * std::max(1.0, t_end);
-    while (go && t < t_end) {
-      while (next_bp < bps.size() && bps[next_bp] <= t + eps) ++next_bp;
-      const double t1 = next_bp < bps.size() && bps[next_bp] < t_end - eps ? bps[next_bp] : t_end;
-      const History& h = st.history();
-      const double* x_prev = h.x(h.size() - 1);
-      st.attempt(t, t1 - t, 0.0);
-      go = accept_step(c, st, t, x_prev, t1, obs, res);
-      t = t1;
-    }
-  }
-  res.history_rows = st.history().peak_size();
-  st.final_state(res);
-  obs.finish(res.stop);
-  return res;
+  RkStepper<Rk4Tableau> st(c, c.settings.step);
+  FixedGrid grid(c.settings.duration, c.settings.step, discontinuities(c, c.settings.duration));
+  return integrate(c, st, grid, obs);
 }
 
 SimulationResult run_adaptive(const SimContext& c, Observer& obs) {
   const SimulationSettings& sim = c.settings;
-  const double T = sim.duration, tol = sim.tolerance;
   // A step no longer than the smallest delay keeps every delayed state in the past.
-  const double h_max = c.tau_min_positive > 0 ? c.tau_min_positive : T;
-  double h = std::min(sim.step, h_max);
-  RkStepper<Dp5Tableau> st(c, h);
-  const std::vector<double> bps = discontinuities(c, T);
-  std::size_t next_bp = 0;
-  obs.start(st.initial());
-  SimulationResult res;
-  double t = 0.0;
-  while (t < T) {
-    if (c.cancelled()) {
-      res.stop = {StopCause::Interrupted, t, 0, "interrupted"};
-      break;
-    }
-    while (next_bp < bps.size() && bps[next_bp] <= t + 1e-12) ++next_bp;
-    h = std::min({h, h_max, T - t});
-    double t1 = t + h;
-    if (next_bp < bps.size() && bps[next_bp] <= t1 + 1e-12 * std::max(1.0, t1)) t1 = bps[next_bp];  // step onto it
-    if (T - t1 < 1e-12 * std::max(1.0, T)) t1 = T;
-    h = t1 - t;
-    if (!(h > 1e-14 * std::max(1.0, t))) {
-      res.stop = {StopCause::NonFinite, t, 0, "step size underflow at t = " + std::to_string(t) + " s"};
-      break;
-    }
-    const History& hist = st.history();
-    const double* x_prev = hist.x(hist.size() - 1);
-    const double err = st.attempt(t, h, tol);
-    const double factor = err > 0 ? 0.9 * std::pow(err, -0.2) : 5.0;
-    if (!(err <= 1.0)) {
-      ++res.rejected_steps;
-      h *= std::clamp(std::isfinite(factor) ? factor : 0.2, 0.2, 1.0);
-      continue;
-    }
-    if (!accept_step(c, st, t, x_prev, t1, obs, res)) break;
-    t = t1;
-    h *= std::clamp(factor, 0.2, 5.0);
-  }
-  res.history_rows = st.history().peak_size();
-  st.final_state(res);
-  obs.finish(res.stop);
-  return res;
+  const double h_max = c.tau_min_positive > 0 ? c.tau_min_positive : sim.duration;
+  const double h0 = std::min(sim.step, h_max);
+  RkStepper<Dp5Tableau> st(c, h0);
+  ErrorControl ctl(sim.duration, h0, h_max, sim.tolerance, discontinuities(c, sim.duration));
+  return integrate(c, st, ctl, obs);
 }
 
 }  // namespace ccfm::detail

@@ -12,9 +12,6 @@
 #include "ccfm/simulate.hpp"
 
 namespace {
-struct Nothing : ccfm::Observer {
-  void step(const ccfm::StepData&) override {}
-};
 
 std::string baseline_script() {
   const char* env = std::getenv("CCFM_SHARED_DIR");
@@ -37,7 +34,7 @@ TEST(Baseline, EulerChecksumMatchesTheNumpyBaseline) {
   ASSERT_NE(pos, std::string::npos) << out;
   const double theirs = std::stod(out.substr(pos + 9));
 
-  Nothing obs;
+  ccfm::NullObserver obs;
   const ccfm::SimulationResult r = ccfm::simulate(ccfm::bench::baseline_scenario(60, 20, 0.01, "euler"), obs);
   const double ours = std::accumulate(r.final_speed.begin(), r.final_speed.end(), 0.0);
   EXPECT_EQ(r.steps, 2000u);

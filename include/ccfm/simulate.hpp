@@ -56,6 +56,12 @@ class Observer {
   virtual void finish(const StopEvent& e) { (void)e; }
 };
 
+/// Looks at nothing: for runs whose result (final state, stop event) is all that is wanted.
+class NullObserver : public Observer {
+ public:
+  void step(const StepData&) override {}
+};
+
 /// Forwards to several observers in order.
 class ObserverList : public Observer {
  public:
