@@ -37,6 +37,10 @@ if(CCFM_SANITIZE)
 endif()
 
 configure_file(cmake/version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/ccfm/version.hpp @ONLY)
+# The embedded default scenario is examples/paper_platoon.toml itself (one copy).
+file(READ ${CMAKE_CURRENT_SOURCE_DIR}/examples/paper_platoon.toml CCFM_DEFAULT_SCENARIO)
+configure_file(cmake/default_scenario.inc.in ${CMAKE_CURRENT_BINARY_DIR}/generated/default_scenario.inc @ONLY)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS examples/paper_platoon.toml)
 
 add_library(ccfm
   src/error.cpp
@@ -50,6 +54,8 @@ add_library(ccfm
   src/delay_loop.cpp
   src/design.cpp
   src/scenario.cpp
+  src/scenario_edits.cpp
+  src/toml_defuse.cpp
   src/simulation_settings.cpp
   src/speed_table.cpp
   src/input_file.cpp
@@ -73,7 +79,7 @@ target_include_directories(ccfm PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(ccfm PUBLIC Eigen3::Eigen Threads::Threads nlohmann_json::nlohmann_json PRIVATE fmt::fmt)
-# toml++ is used header-only (see src/scenario.cpp); the package only provides its headers.
+# toml++ is used header-only (see src/toml.hpp); the package only provides its headers.
 target_compile_options(ccfm PRIVATE ${CCFM_WARNINGS})
 set_target_properties(ccfm PROPERTIES POSITION_INDEPENDENT_CODE ON)
 

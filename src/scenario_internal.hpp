@@ -1,0 +1,22 @@
+#pragma once
+// Private to the scenario parser: the edits of the parsed document before it
+// is read (scenario_edits.cpp), shared with the reading (scenario.cpp).
+#include <map>
+#include <string>
+#include <vector>
+
+#include "ccfm/scenario.hpp"
+#include "toml_reader.hpp"
+
+namespace ccfm::detail {
+
+/// [[vehicle]] tables with `count = n` become n entries of ctx.vehicle_src.
+void expand_counts(toml::table& root, ParseContext& ctx);
+/// One `--set KEY=VALUE`, written into the document (and recorded in ctx).
+void apply_override(toml::table& root, const Override& o, ParseContext& ctx);
+/// After `--set leader.profile=...`, the file's keys of the profile it replaced.
+void drop_replaced_profile_keys(toml::table& root, const ParseContext& ctx);
+/// Each leader profile's keys, by profile name.
+const std::map<std::string, std::vector<const char*>>& profile_keys();
+
+}  // namespace ccfm::detail
