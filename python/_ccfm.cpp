@@ -160,17 +160,18 @@ PYBIND11_MODULE(_ccfm, m) {
       },
       py::arg("scenario"), py::arg("force") = false);
   m.def(
-      "bifurcation_json",
+      "bifurcation_report",
       [](const Scenario& s, const std::vector<double>& kappas, double perturbation, bool paper, unsigned threads) {
-        validate_bifurcation_options({perturbation, paper, threads}, s.leader.final_speed());
+        const BifurcationOptions opt{perturbation, paper, threads};
+        validate_bifurcation_options(opt, s.leader.final_speed());
+        const BoundaryAnalysis ba = analyze_boundary(s.platoon, s.leader.final_speed());
         std::vector<BifurcationPoint> pts;
         {
           py::gil_scoped_release release;
-          pts = bifurcation_sweep(s, kappas, {perturbation, paper, threads});
+          pts = bifurcation_sweep(s, ba, kappas, opt);
         }
-        nlohmann::json a = nlohmann::json::array();
-        for (const auto& p : pts) a.push_back(bifurcation_point_json(p));
-        return a.dump();
+        // The CLI's two files, from the same report code.
+        return py::make_tuple(bifurcation_json(s, ba, opt, pts).dump(), bifurcation_csv(pts));
       },
       py::arg("scenario"), py::arg("kappas"), py::arg("perturbation") = -1e-3, py::arg("paper") = false,
       py::arg("threads") = 0u);

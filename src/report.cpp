@@ -1,9 +1,11 @@
 #include "ccfm/report.hpp"
 
+#include <cmath>
+
+#include <fmt/format.h>
+
 #include "ccfm/equilibrium.hpp"
 #include "ccfm/version.hpp"
-
-#include <cmath>
 
 namespace ccfm {
 
@@ -160,6 +162,42 @@ nlohmann::json bifurcation_point_json(const BifurcationPoint& p) {
           {"status", to_string(p.stop)},
           {"predicted_amplitude", to_json(p.predicted_amplitude)},
           {"predicted_peak", to_json(p.predicted_peak)}, {"predicted_shift", to_json(p.predicted_shift)}};
+}
+
+nlohmann::json bifurcation_json(const Scenario& s, const BoundaryAnalysis& ba, const BifurcationOptions& opt,
+                                const std::vector<BifurcationPoint>& points) {
+  nlohmann::json arr = nlohmann::json::array();
+  for (const auto& p : points) arr.push_back(bifurcation_point_json(p));
+  return {{"scenario", s.source},
+          {"critical_vehicle", ba.critical_vehicle},
+          {"critical_vehicles", ba.critical_vehicles},
+          {"kappa_cr", ba.kappa_cr},
+          {"classification", to_string(ba.classification)},
+          {"paper_procedure", opt.paper},
+          {"perturbation", opt.perturbation},
+          {"duration", s.simulation.duration_given ? nlohmann::json(s.simulation.duration) : nlohmann::json(nullptr)},
+          {"points", arr},
+          {"provenance", provenance_json(s)}};
+}
+
+std::string bifurcation_csv(const std::vector<BifurcationPoint>& points) {
+  auto opt = [](std::optional<double> x) { return x ? fmt::format("{:.10g}", *x) : std::string(); };
+  std::string csv =
+      "kappa,peak_relative_speed_mps,window_amplitude_mps,final_headway_m,headway_shift_m,settled,status,"
+      "predicted_amplitude_mps,predicted_peak_mps,predicted_shift_m,critical_peak_max_mps,critical_peak_vehicle,"
+      "duration_s\n";
+  for (const auto& p : points) {
+    // With several critical vehicles: the largest peak among them, and whose.
+    std::optional<double> peak_max;
+    std::string peak_vehicle;
+    for (const auto& [vehicle, peak] : p.critical_peaks)
+      if (!peak_max || peak > *peak_max) peak_max = peak, peak_vehicle = std::to_string(vehicle);
+    csv += fmt::format("{:.10g},{:.10g},{},{:.10g},{:.10g},{},{},{},{},{},{},{},{:.10g}\n", p.kappa,
+                       p.peak_relative_speed, opt(p.window_amplitude), p.final_headway, p.headway_shift,
+                       p.settled ? 1 : 0, to_string(p.stop), opt(p.predicted_amplitude), opt(p.predicted_peak),
+                       opt(p.predicted_shift), opt(peak_max), peak_vehicle, p.duration);
+  }
+  return csv;
 }
 
 }  // namespace ccfm

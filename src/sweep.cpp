@@ -80,8 +80,13 @@ double bifurcation_duration(const BoundaryAnalysis& ba, double kappa) {
 std::vector<BifurcationPoint> bifurcation_sweep(const SimulationCase& s, const std::vector<double>& kappas,
                                                 const BifurcationOptions& opt,
                                                 const std::function<void(std::size_t, std::size_t)>& progress) {
+  return bifurcation_sweep(s, analyze_boundary(s.platoon, s.leader.final_speed()), kappas, opt, progress);
+}
+
+std::vector<BifurcationPoint> bifurcation_sweep(const SimulationCase& s, const BoundaryAnalysis& ba,
+                                                const std::vector<double>& kappas, const BifurcationOptions& opt,
+                                                const std::function<void(std::size_t, std::size_t)>& progress) {
   validate_bifurcation_options(opt, s.leader.final_speed());
-  const BoundaryAnalysis ba = analyze_boundary(s.platoon, s.leader.final_speed());
   const std::size_t k = ba.critical_vehicle;
   const SimulationCase base = bifurcation_case(s, k, opt.perturbation, opt.paper);
   validate_simulation(base);

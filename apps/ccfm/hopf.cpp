@@ -64,8 +64,6 @@ void print_report(const Scenario& s, const BoundaryAnalysis& r, bool all) {
   }
 }
 
-std::string opt_csv(std::optional<double> x) { return x ? fmt::format("{:.10g}", *x) : std::string(); }
-
 }  // namespace
 
 void register_hopf(CLI::App& app, int& exit_code) {
@@ -109,34 +107,12 @@ void register_bifurcation(CLI::App& app, int& exit_code) {
     // The output directory is checked and locked before the runs, not after them.
     std::optional<OutputSet> out;
     if (!a->out.empty()) out.emplace(a->out);
-    const auto points = bifurcation_sweep(s, kappas, opt, [&](std::size_t d, std::size_t n) {
+    const auto points = bifurcation_sweep(s, ba, kappas, opt, [&](std::size_t d, std::size_t n) {
       if (!a->quiet && n >= 8 && (d % std::max<std::size_t>(1, n / 10) == 0 || d == n))
         std::cerr << fmt::format("bifurcation: {}/{} runs\n", d, n);
     });
-    std::string csv =
-        "kappa,peak_relative_speed_mps,window_amplitude_mps,final_headway_m,headway_shift_m,settled,status,"
-        "predicted_amplitude_mps,predicted_peak_mps,predicted_shift_m,critical_peak_max_mps,critical_peak_vehicle,"
-        "duration_s\n";
-    nlohmann::json arr = nlohmann::json::array();
-    for (const auto& p : points) {
-      // With several critical vehicles: the largest peak among them, and whose.
-      std::optional<double> peak_max;
-      std::string peak_vehicle;
-      for (const auto& [vehicle, peak] : p.critical_peaks)
-        if (!peak_max || peak > *peak_max) peak_max = peak, peak_vehicle = std::to_string(vehicle);
-      csv += fmt::format("{:.10g},{:.10g},{},{:.10g},{:.10g},{},{},{},{},{},{},{},{:.10g}\n", p.kappa, p.peak_relative_speed,
-                         opt_csv(p.window_amplitude), p.final_headway, p.headway_shift, p.settled ? 1 : 0,
-                         to_string(p.stop), opt_csv(p.predicted_amplitude), opt_csv(p.predicted_peak),
-                         opt_csv(p.predicted_shift), opt_csv(peak_max), peak_vehicle, p.duration);
-      arr.push_back(bifurcation_point_json(p));
-    }
-    const nlohmann::json doc = {{"scenario", s.source},         {"critical_vehicle", ba.critical_vehicle},
-                                {"critical_vehicles", ba.critical_vehicles},
-                                {"kappa_cr", ba.kappa_cr},       {"classification", to_string(ba.classification)},
-                                {"paper_procedure", opt.paper},  {"perturbation", opt.perturbation},
-                                {"duration", s.simulation.duration_given ? nlohmann::json(s.simulation.duration) : nlohmann::json(nullptr)},
-                                {"points", arr},
-                                {"provenance", provenance_json(s)}};
+    const std::string csv = bifurcation_csv(points);
+    const nlohmann::json doc = bifurcation_json(s, ba, opt, points);
     if (out) {
       // The two files as one set, in a locked directory (as simulate's).
       AtomicFile csv_file(out->dir() / "bifurcation.csv"), json_file(out->dir() / "bifurcation.json");

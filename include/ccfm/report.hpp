@@ -38,5 +38,11 @@ nlohmann::json design_json(const DesignQuery& q, const SensitivityRanges& r);
 nlohmann::json summary_json(const Scenario& s, const SimulationResult& r, const RunMetrics& m,
                             const std::vector<std::string>& warnings, double wall_seconds);
 nlohmann::json bifurcation_point_json(const BifurcationPoint& p);
+/// bifurcation.json of `ccfm bifurcation`: the boundary analysis the runs were
+/// predicted from, the options, every point and the provenance.
+nlohmann::json bifurcation_json(const Scenario& s, const BoundaryAnalysis& ba, const BifurcationOptions& opt,
+                                const std::vector<BifurcationPoint>& points);
+/// bifurcation.csv: one row per point, the columns in the README.
+std::string bifurcation_csv(const std::vector<BifurcationPoint>& points);
 
 }  // namespace ccfm

@@ -55,5 +55,9 @@ double bifurcation_duration(const BoundaryAnalysis& ba, double kappa);
 std::vector<BifurcationPoint> bifurcation_sweep(const SimulationCase& s, const std::vector<double>& kappas,
                                                 const BifurcationOptions& opt,
                                                 const std::function<void(std::size_t, std::size_t)>& progress = {});
+/// The same with the boundary analysis of `s` already made (the caller reports it too).
+std::vector<BifurcationPoint> bifurcation_sweep(const SimulationCase& s, const BoundaryAnalysis& ba,
+                                                const std::vector<double>& kappas, const BifurcationOptions& opt,
+                                                const std::function<void(std::size_t, std::size_t)>& progress = {});
 
 }  // namespace ccfm

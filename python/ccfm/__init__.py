@@ -30,7 +30,7 @@ from ._ccfm import InputError, Scenario, lambert_w, characteristic_roots, conver
 __version__ = _ccfm.__version__
 __all__ = ["InputError", "SimulationStopped", "Scenario", "load", "from_toml", "from_dict", "to_dict", "with_overrides",
            "build", "default", "analyze",
-           "hopf", "design", "simulate", "bifurcation", "Trajectory", "lambert_w", "characteristic_roots",
+           "hopf", "design", "simulate", "bifurcation", "bifurcation_report", "points_columns", "Trajectory", "lambert_w", "characteristic_roots",
            "convergence_rate", "convergence_rate_fb", "regime", "regime_code", "peak_gain", "beta_star", "fastest_delay",
            "NON_OSCILLATORY_THRESHOLD", "STRING_STABLE_THRESHOLD", "HOPF_THRESHOLD"]
 
@@ -221,11 +221,28 @@ class SimulationStopped(RuntimeError):
     """Raised by ``simulate(..., check=True)`` when the model broke down mid-run."""
 
 
+def bifurcation_report(s: Scenario, kappas: Iterable[float], perturbation: float = -1e-3, paper: bool = False,
+                       threads: int = 0) -> tuple[dict, str]:
+    """Simulate at each kappa (see ``ccfm bifurcation``) and return what the CLI
+    writes: the ``bifurcation.json`` document (a dict) and ``bifurcation.csv`` (text).
+
+    Parameters: ``kappas`` (dimensionless), ``perturbation`` (m/s added to the
+    critical vehicle's speed over the history), ``paper`` (the paper's Euler
+    procedure), ``threads`` (0: every core)."""
+    doc, csv_text = _ccfm.bifurcation_report(s, [float(k) for k in kappas], perturbation, paper, threads)
+    return json.loads(doc), csv_text
+
+
 def bifurcation(s: Scenario, kappas: Iterable[float], perturbation: float = -1e-3, paper: bool = False,
                 threads: int = 0) -> dict[str, np.ndarray]:
-    """Simulate at each kappa (see ``ccfm bifurcation``); columns as numpy arrays
-    (None where a value does not apply becomes NaN)."""
-    pts = json.loads(_ccfm.bifurcation_json(s, [float(k) for k in kappas], perturbation, paper, threads))
+    """Simulate at each kappa (see ``ccfm bifurcation``); the points' columns as
+    numpy arrays (None where a value does not apply becomes NaN). Units as in
+    ``bifurcation.csv``: m/s, m, s."""
+    return points_columns(bifurcation_report(s, kappas, perturbation, paper, threads)[0]["points"])
+
+
+def points_columns(pts: list[dict]) -> dict[str, np.ndarray]:
+    """bifurcation.json's points as columns (numpy arrays; None becomes NaN)."""
     cols: dict[str, np.ndarray] = {}
     for key in pts[0] if pts else []:
         vals = [p[key] for p in pts]

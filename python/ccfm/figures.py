@@ -87,9 +87,10 @@ def bifurcation_data(ls=(0.95, 1.0, 1.05), kappas=np.linspace(1.0, 1.05, 11), pa
     out = {"kappa": np.asarray(kappas), "paper_time": paper_time, "accurate_time": accurate_time, "l": {}}
     for l in ls:
         paper = ccfm.bifurcation(bifurcation_scenario(l, paper_time, 10.0), kappas, perturbation=-1e-2, paper=True)
-        accurate = ccfm.bifurcation(bifurcation_scenario(l, accurate_time, 50.0), kappas, perturbation=-1e-2)
+        doc, csv_text = ccfm.bifurcation_report(bifurcation_scenario(l, accurate_time, 50.0), kappas, perturbation=-1e-2)
+        accurate = ccfm.points_columns(doc["points"])
         h = ccfm.hopf(bifurcation_scenario(l, accurate_time, 50.0))
-        out["l"][l] = {"paper": paper, "accurate": accurate, "hopf": h}
+        out["l"][l] = {"paper": paper, "accurate": accurate, "hopf": h, "accurate_csv": csv_text}
     return out
 
 

@@ -94,21 +94,25 @@ def _make_all(out: str, progress: bool) -> dict:
 
     _say(progress, "3/5 bifurcation diagrams (66 simulations)")
     d3 = F.bifurcation_data()
-    F.write_figure(out, "bifurcation", F.plot_bifurcation, d3, size=(11.0, 3.8))
+    F.write_figure(out, "bifurcation_diagram", F.plot_bifurcation, d3, size=(11.0, 3.8))
+    for l, r in d3["l"].items():  # each accurate sweep as `ccfm bifurcation` writes it
+        F._atomic(os.path.join(out, f"bifurcation_l{l:g}.csv"), lambda tmp, t=r["accurate_csv"]: open(tmp, "w").write(t))
     rows = []
     for l, r in d3["l"].items():
         for j, k in enumerate(d3["kappa"]):
             a = r["accurate"]
             rows.append((l, k, r["paper"]["window_amplitude"][j], a["peak_relative_speed"][j], a["window_amplitude"][j],
                          a["headway_shift"][j], a["predicted_peak"][j], a["predicted_shift"][j]))
-    F.write_csv(os.path.join(out, "bifurcation.csv"),
+    F.write_csv(os.path.join(out, "bifurcation_diagram.csv"),
                 ["l", "kappa", "paper_amplitude_mps", "peak_mps", "final_amplitude_mps", "headway_shift_m",
                  "predicted_peak_mps", "predicted_shift_m"], rows)
-    made.append(("bifurcation", "The bifurcation diagram of Sec. 8 (one follower, alpha = 0.7, b = 20 m, m = 2, U = 10 "
+    made.append(("bifurcation_diagram", "The bifurcation diagram of Sec. 8 (one follower, alpha = 0.7, b = 20 m, m = 2, U = 10 "
                  "m/s, tau = 0.45 s). Left, the paper's procedure: Euler with Ts = 0.01 s and the amplitude read after "
                  f"{d3['paper_time']:g} s, which shows a transient as if it were a limit cycle. Middle and right, the "
                  "accurate simulator: the oscillation peaks (o) and dies out (x: final amplitude 0) at a wider headway; "
-                 "the lines are the continuum-of-equilibria predictions, linear in kappa - kappa_cr."))
+                 "the lines are the continuum-of-equilibria predictions, linear in kappa - kappa_cr. The accurate sweeps "
+                 "are also in ccfm bifurcation's own format, "
+                 "bifurcation_l0.95.csv, bifurcation_l1.csv and bifurcation_l1.05.csv."))
 
     _say(progress, "4/5 simulations of Sec. 9")
     d4 = F.sims_data()

@@ -111,3 +111,17 @@ def test_scenario_round_trips_through_a_dict_and_copies_with_overrides():
     t = s.with_overrides({"l": 1.05})
     assert t.l == 1.05 and s.l == 1.0 and t.followers == s.followers
     assert s.overrides == ["vehicle.3.tau=0.45"]
+
+
+def test_bifurcation_report_is_the_clis_two_files():
+    import csv
+    import io
+    s = ccfm.load(os.path.join(os.path.dirname(__file__), "..", "..", "examples", "single_follower.toml"))
+    doc, text = ccfm.bifurcation_report(s, [0.99, 1.0, 1.01])
+    rows = list(csv.DictReader(io.StringIO(text)))
+    assert [float(r["kappa"]) for r in rows] == [p["kappa"] for p in doc["points"]]
+    for r, p in zip(rows, doc["points"]):
+        assert float(r["peak_relative_speed_mps"]) == pytest.approx(p["peak_relative_speed"], rel=1e-9)
+        assert float(r["duration_s"]) == pytest.approx(p["duration"], rel=1e-9)
+    assert doc["kappa_cr"] == pytest.approx(ccfm.hopf(s)["kappa_cr"], rel=1e-15)
+    assert "provenance" in doc and doc["points"][0]["status"] == "completed"

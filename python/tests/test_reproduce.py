@@ -9,7 +9,7 @@ import pytest
 
 from ccfm.reproduce import reproduce
 
-FIGS = ["stability_chart", "rate_of_convergence", "bifurcation", "simulations", "timespace", "regime_map"]
+FIGS = ["stability_chart", "rate_of_convergence", "bifurcation_diagram", "simulations", "timespace", "regime_map"]
 
 
 @pytest.fixture(scope="module")
