@@ -35,3 +35,9 @@ set_tests_properties(package.find_package PROPERTIES PASS_REGULAR_EXPRESSION "cr
 add_test(NAME golden.outputs COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/golden/golden.py
          $<TARGET_FILE:ccfm_cli> ${PROJECT_SOURCE_DIR})
 set_tests_properties(golden.outputs PROPERTIES TIMEOUT 300)
+if(CCFM_BUILD_PYTHON)
+  add_test(NAME package.installed_reproduce COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/package/installed_reproduce.sh
+           ${PROJECT_BINARY_DIR})
+  set_tests_properties(package.installed_reproduce PROPERTIES PASS_REGULAR_EXPRESSION "installed reproduce: ok"
+                       TIMEOUT 600)
+endif()

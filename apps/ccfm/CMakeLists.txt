@@ -4,6 +4,9 @@ target_link_libraries(ccfm_cli PRIVATE ccfm::ccfm CLI11::CLI11 nlohmann_json::nl
 target_compile_options(ccfm_cli PRIVATE ${CCFM_WARNINGS})
 install(TARGETS ccfm_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 if(CCFM_BUILD_PYTHON)
-  target_compile_definitions(ccfm_cli PRIVATE CCFM_PYTHON_DIR="${CCFM_PYTHON_DIR}")
+  # An installed ccfm finds the installed package relative to itself; a build-tree one, the build tree's.
+  file(RELATIVE_PATH CCFM_PYTHON_FROM_BIN /prefix/${CMAKE_INSTALL_BINDIR} /prefix/${CCFM_PYTHON_INSTALL_DIR})
+  target_compile_definitions(ccfm_cli PRIVATE CCFM_PYTHON_DIR="${CCFM_PYTHON_DIR}"
+                                              CCFM_PYTHON_FROM_BIN="${CCFM_PYTHON_FROM_BIN}")
   add_dependencies(ccfm_cli _ccfm)
 endif()

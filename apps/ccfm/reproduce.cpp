@@ -19,6 +19,9 @@
 #ifndef CCFM_PYTHON_DIR
 #define CCFM_PYTHON_DIR ""
 #endif
+#ifndef CCFM_PYTHON_FROM_BIN
+#define CCFM_PYTHON_FROM_BIN ""
+#endif
 
 namespace ccfm::cli {
 
@@ -44,6 +47,20 @@ void check_output_dir(const std::string& out) {
     if (!d.empty() && ::access(d.c_str(), W_OK | X_OK) != 0)
       throw InputError("--out " + out + ": " + d.string() + " is not writable (" + std::strerror(errno) + ")");
 }
+// The ccfm Python package to run: $CCFM_PYTHONPATH, else the one installed
+// beside this binary (<prefix>/bin/ccfm -> <prefix>/lib/ccfm/python), else the
+// build tree's.
+std::string python_package_dir() {
+  if (const char* env = std::getenv("CCFM_PYTHONPATH"); env && *env) return env;
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (!ec && *CCFM_PYTHON_FROM_BIN) {
+    const fs::path installed = (exe.parent_path() / CCFM_PYTHON_FROM_BIN).lexically_normal();
+    if (fs::exists(installed / "ccfm" / "__init__.py", ec)) return installed.string();
+  }
+  return CCFM_PYTHON_DIR;
+}
 }  // namespace
 
 void register_reproduce(CLI::App& app, int& exit_code) {
@@ -53,11 +70,10 @@ void register_reproduce(CLI::App& app, int& exit_code) {
   auto quiet = std::make_shared<bool>(false);
   cmd->add_option("--out", *out, "Output directory")->capture_default_str();
   cmd->add_flag("--quiet,-q", *quiet, "No progress on stderr");
-  cmd->footer("Runs /usr/bin/python3 -m ccfm reproduce with the ccfm Python package (set CCFM_PYTHONPATH to use "
-              "another copy).");
+  cmd->footer("Runs /usr/bin/python3 -m ccfm reproduce with the ccfm Python package in " + python_package_dir() +
+              " (set CCFM_PYTHONPATH to use another copy).");
   cmd->callback([out, quiet, &exit_code] {
-    const char* env = std::getenv("CCFM_PYTHONPATH");
-    std::string path = env ? env : CCFM_PYTHON_DIR;
+    std::string path = python_package_dir();
     if (const char* old = std::getenv("PYTHONPATH"); old && *old) path += std::string(":") + old;
     std::vector<std::string> args{"/usr/bin/python3", "-m", "ccfm", "reproduce", "--out", *out};
     if (*quiet) args.push_back("--quiet");
