@@ -67,9 +67,10 @@ int main(int argc, char** argv) {
   }
   const double euler_step = 1e-6 / slope;
   const double numpy_time = T / euler_step * static_cast<double>(N) / numpy_rate;
-  std::printf("to reach 1e-6: ccfm rk4 step %g s, %.3f s; Euler (numpy baseline) would need step %.2e s, "
-              "%.3e vehicle-steps, about %.0f s at %.3e vehicle-steps/s: ratio %.0fx\n",
-              rk4_step, rk4_time, euler_step, T / euler_step * static_cast<double>(N), numpy_time, numpy_rate,
-              numpy_time / rk4_time);
+  std::printf(
+      "to reach 1e-6: ccfm rk4 step %g s, %.3f s; Euler (numpy baseline) would need step %.2e s, "
+      "%.3e vehicle-steps, about %.0f s at %.3e vehicle-steps/s: ratio %.0fx\n",
+      rk4_step, rk4_time, euler_step, T / euler_step * static_cast<double>(N), numpy_time, numpy_rate,
+      numpy_time / rk4_time);
   return 0;
 }

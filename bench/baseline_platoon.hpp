@@ -11,7 +11,8 @@ namespace ccfm::bench {
 
 inline Scenario baseline_scenario(std::size_t N, double T, double Ts, const std::string& method) {
   // period = 10 pi, written with all 17 digits.
-  std::string toml = "m = 2.0\nl = 1.0\n[leader]\nspeed = 10.0\nprofile = \"sine\"\namplitude = 0.5\nperiod = 31.41592653589793\n";
+  std::string toml =
+      "m = 2.0\nl = 1.0\n[leader]\nspeed = 10.0\nprofile = \"sine\"\namplitude = 0.5\nperiod = 31.41592653589793\n";
   for (std::size_t k = 0; k < N; ++k) {
     const double alpha = 0.15 + 0.05 * static_cast<double>(k % 4) / 3;
     const double tau = 0.3 + 0.2 * static_cast<double>(k % 3) / 2;
@@ -20,8 +21,8 @@ inline Scenario baseline_scenario(std::size_t N, double T, double Ts, const std:
     toml += buf;
   }
   char sim[200];
-  std::snprintf(sim, sizeof sim, "[simulation]\nduration = %.17g\nstep = %.17g\nmethod = \"%s\"\nstart = \"cruise\"\n", T,
-                Ts, method.c_str());
+  std::snprintf(sim, sizeof sim, "[simulation]\nduration = %.17g\nstep = %.17g\nmethod = \"%s\"\nstart = \"cruise\"\n",
+                T, Ts, method.c_str());
   toml += sim;
   return parse_scenario(toml, "<baseline platoon>");
 }

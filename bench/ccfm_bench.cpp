@@ -12,8 +12,7 @@
 #include "baseline_platoon.hpp"
 #include "ccfm/simulate.hpp"
 
-namespace {
-}  // namespace
+namespace {}  // namespace
 
 int main(int argc, char** argv) {
   if (argc < 4) {

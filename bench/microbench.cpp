@@ -27,8 +27,7 @@ static void BM_PeakGain(benchmark::State& st) {
 }
 BENCHMARK(BM_PeakGain);
 
-namespace {
-}  // namespace
+namespace {}  // namespace
 
 static void BM_Simulate(benchmark::State& st, const char* method) {
   const ccfm::Scenario s = ccfm::bench::baseline_scenario(1000, 10, 0.01, method);
@@ -36,7 +35,8 @@ static void BM_Simulate(benchmark::State& st, const char* method) {
     ccfm::NullObserver o;
     benchmark::DoNotOptimize(ccfm::simulate(s, o));
   }
-  st.counters["vehicle_steps_per_s"] = benchmark::Counter(1000.0 * 1000.0, benchmark::Counter::kIsIterationInvariantRate);
+  st.counters["vehicle_steps_per_s"] =
+      benchmark::Counter(1000.0 * 1000.0, benchmark::Counter::kIsIterationInvariantRate);
 }
 BENCHMARK_CAPTURE(BM_Simulate, euler, "euler")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Simulate, rk4, "rk4")->Unit(benchmark::kMillisecond);

@@ -18,8 +18,8 @@
 #include "ccfm/metrics.hpp"
 #include "ccfm/output.hpp"
 #include "ccfm/ranges.hpp"
-#include "ccfm/resources.hpp"
 #include "ccfm/report.hpp"
+#include "ccfm/resources.hpp"
 #include "ccfm/scenario.hpp"
 #include "ccfm/simulate.hpp"
 #include "ccfm/string_stability.hpp"
@@ -98,22 +98,23 @@ PYBIND11_MODULE(_ccfm, m) {
       .def_property_readonly("m", [](const Scenario& s) { return s.platoon.m(); })
       .def_property_readonly("l", [](const Scenario& s) { return s.platoon.l(); })
       .def_property_readonly("kappa", [](const Scenario& s) { return s.platoon.kappa(); })
-      .def_property_readonly("speed", [](const Scenario& s) { return s.leader.final_speed(); },
-                             "The leader's final speed U (m/s).")
+      .def_property_readonly(
+          "speed", [](const Scenario& s) { return s.leader.final_speed(); }, "The leader's final speed U (m/s).")
       .def_property_readonly("profile", [](const Scenario& s) { return s.leader.name(); })
       .def_property_readonly("duration", [](const Scenario& s) { return s.simulation.duration; })
-      .def_property_readonly("followers",
-                             [](const Scenario& s) {
-                               py::list out;
-                               for (const auto& v : s.platoon.followers())
-                                 out.append(py::dict(py::arg("alpha") = v.alpha, py::arg("tau") = v.tau,
-                                                     py::arg("headway") = v.headway));
-                               return out;
-                             })
-      .def("to_toml", [](const Scenario& s) { return to_toml(s); },
-           "The resolved scenario as TOML (overrides applied): parsed again it gives the same values.")
-      .def_property_readonly("overrides", [](const Scenario& s) { return s.overrides; },
-                             "The overrides applied, as KEY=VALUE texts.")
+      .def_property_readonly(
+          "followers",
+          [](const Scenario& s) {
+            py::list out;
+            for (const auto& v : s.platoon.followers())
+              out.append(py::dict(py::arg("alpha") = v.alpha, py::arg("tau") = v.tau, py::arg("headway") = v.headway));
+            return out;
+          })
+      .def(
+          "to_toml", [](const Scenario& s) { return to_toml(s); },
+          "The resolved scenario as TOML (overrides applied): parsed again it gives the same values.")
+      .def_property_readonly(
+          "overrides", [](const Scenario& s) { return s.overrides; }, "The overrides applied, as KEY=VALUE texts.")
       .def("__len__", [](const Scenario& s) { return s.platoon.size(); })
       .def("__repr__", [](const Scenario& s) {
         return "<ccfm.Scenario " + s.source + ": " + std::to_string(s.platoon.size()) + " followers>";
@@ -139,8 +140,8 @@ PYBIND11_MODULE(_ccfm, m) {
       [](const Scenario& s, bool force) {
         validate_simulation(s);
         if (!force)
-          check_resources(s, estimate_resources(s),
-                          {available_memory_bytes(), std::numeric_limits<double>::infinity()}, true, false);
+          check_resources(s, estimate_resources(s), {available_memory_bytes(), std::numeric_limits<double>::infinity()},
+                          true, false);
         TrajectoryRecorder rec(s.simulation.sample_every);
         MetricsObserver metrics(s.platoon.size(), s.simulation.epsilon, s.simulation.duration, s.simulation.window);
         std::atomic<bool> cancel{false};
@@ -184,11 +185,14 @@ PYBIND11_MODULE(_ccfm, m) {
         for (int k : branches) r.push_back(characteristic_root(loop, k));
         return r;
       },
-      py::arg("gain"), py::arg("tau"), py::arg("branches"), "Roots of lambda + gain e^{-lambda tau} = 0 on the given branches.");
-  m.def("convergence_rate", [](double gain, double tau) { return convergence_rate(loop_of(gain, tau)); },
-        py::arg("gain"), py::arg("tau"));
-  m.def("convergence_rate_fb", [](double gain, double tau) { return convergence_rate_fb(loop_of(gain, tau)); },
-        py::arg("gain"), py::arg("tau"));
+      py::arg("gain"), py::arg("tau"), py::arg("branches"),
+      "Roots of lambda + gain e^{-lambda tau} = 0 on the given branches.");
+  m.def(
+      "convergence_rate", [](double gain, double tau) { return convergence_rate(loop_of(gain, tau)); }, py::arg("gain"),
+      py::arg("tau"));
+  m.def(
+      "convergence_rate_fb", [](double gain, double tau) { return convergence_rate_fb(loop_of(gain, tau)); },
+      py::arg("gain"), py::arg("tau"));
   m.def(
       "regime",
       [](double gain_tau) {
@@ -213,8 +217,9 @@ PYBIND11_MODULE(_ccfm, m) {
       },
       py::arg("alpha"), py::arg("speed"), py::arg("headway"), py::arg("m"), py::arg("l"),
       "beta* = alpha U^m / b^l (1/s): the linearised gain per unit kappa.");
-  m.def("fastest_delay", [](double gain) { return fastest_delay(loop_of(gain, 0.0).gain); }, py::arg("gain"),
-        "tau* = 1/(e g) (s): the delay of fastest convergence for gain g = kappa beta*.");
+  m.def(
+      "fastest_delay", [](double gain) { return fastest_delay(loop_of(gain, 0.0).gain); }, py::arg("gain"),
+      "tau* = 1/(e g) (s): the delay of fastest convergence for gain g = kappa beta*.");
   // The thresholds on g tau, from the library's one definition.
   m.attr("NON_OSCILLATORY_THRESHOLD") = threshold::kNonOscillatory;
   m.attr("STRING_STABLE_THRESHOLD") = threshold::kStringStable;

@@ -11,7 +11,7 @@ packages=(
   build-essential cmake
   libeigen3-dev libtomlplusplus-dev libcli11-dev nlohmann-json3-dev libfmt-dev
   libgtest-dev libgmock-dev libbenchmark-dev
-  clang libclang-rt-14-dev
+  clang libclang-rt-14-dev clang-format flake8
   python3 python3-dev python3-numpy python3-pybind11 pybind11-dev python3-pytest python3-matplotlib
   chromium
 )

@@ -2,8 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <numbers>
 #include <limits>
+#include <numbers>
 #include <stdexcept>
 
 #include "ccfm/delay_loop.hpp"
@@ -104,7 +104,7 @@ DdeSystem platoon_system(const Platoon& p, double kappa, double U) {
     Dual3 prev(0.0);  // the leader does not accelerate
     for (std::size_t i = 1; i <= N; ++i) {
       const Dual3 ai = accel(i);
-      out[2 * (i - 1)] = prev - ai;             // v_i' = a_{i-1} - a_i
+      out[2 * (i - 1)] = prev - ai;              // v_i' = a_{i-1} - a_i
       out[2 * (i - 1) + 1] = x[0][2 * (i - 1)];  // y_i' = v_i
       prev = ai;
     }
@@ -119,7 +119,8 @@ std::vector<std::size_t> find_critical_vehicles(const Platoon& p, double U, doub
   kappa_cr = std::numeric_limits<double>::infinity();
   std::vector<double> kc(p.size() + 1, std::numeric_limits<double>::infinity());
   for (std::size_t i = 1; i <= p.size(); ++i)
-    if (p.follower(i).tau > 0) kappa_cr = std::min(kappa_cr, kc[i] = critical_kappa(p.beta_star(i, U), p.follower(i).tau));
+    if (p.follower(i).tau > 0)
+      kappa_cr = std::min(kappa_cr, kc[i] = critical_kappa(p.beta_star(i, U), p.follower(i).tau));
   std::vector<std::size_t> out;
   for (std::size_t i = 1; i <= p.size(); ++i)
     if (std::isfinite(kc[i]) && kc[i] <= kappa_cr * (1.0 + kSharedBoundaryTolerance)) out.push_back(i);
@@ -166,8 +167,9 @@ BoundaryAnalysis analyze_boundary(const Platoon& platoon, double U) {
   BoundaryAnalysis r;
   r.critical_vehicles = find_critical_vehicles(platoon, U, r.kappa_cr);
   if (r.critical_vehicles.empty())
-    throw InputError("no follower has a reaction delay (every tau = 0): the platoon is stable at every kappa and has "
-                     "no Hopf boundary to analyse");
+    throw InputError(
+        "no follower has a reaction delay (every tau = 0): the platoon is stable at every kappa and has "
+        "no Hopf boundary to analyse");
   r.critical_vehicle = r.critical_vehicles.front();
   const Vehicle& veh = platoon.follower(r.critical_vehicle);
   const double m = platoon.m(), l = platoon.l(), tau = veh.tau, b = veh.headway;
@@ -201,8 +203,9 @@ BoundaryAnalysis analyze_boundary(const Platoon& platoon, double U) {
   const bool c1_zero = std::abs(r.c1.real()) <= tiny;
   if (m == 0.0 && l == 0.0) {
     r.classification = BoundaryClass::Degenerate;
-    r.explanation = "m = l = 0: the model is linear (a = kappa alpha (u_{i-1} - u_i)), so there is no nonlinear "
-                    "saturation: past kappa_cr the oscillation grows exponentially without bound.";
+    r.explanation =
+        "m = l = 0: the model is linear (a = kappa alpha (u_{i-1} - u_i)), so there is no nonlinear "
+        "saturation: past kappa_cr the oscillation grows exponentially without bound.";
   } else if (m == 0.0 || l == 0.0) {
     r.headway_drifts = l == 0.0;
     if (c1_zero) {
@@ -227,15 +230,17 @@ BoundaryAnalysis analyze_boundary(const Platoon& platoon, double U) {
     r.headway_drifts = true;
     r.peak_amplitude_slope = r.alpha_prime * std::sqrt(1.0 / (r.g * r.headway_drift_coefficient));
     r.headway_shift_slope = 2 * r.alpha_prime / r.g;
-    r.explanation = "No limit cycle (m l > 0): every spacing with equal speeds is an equilibrium. Past kappa_cr the "
-                    "oscillation grows, but its mean relative speed m A^2/(2U) widens the critical headway, which "
-                    "lowers beta* until the pair is stable again: the oscillation peaks (A_peak grows linearly in "
-                    "kappa - kappa_cr) and dies out at a stable equilibrium with a larger headway.";
+    r.explanation =
+        "No limit cycle (m l > 0): every spacing with equal speeds is an equilibrium. Past kappa_cr the "
+        "oscillation grows, but its mean relative speed m A^2/(2U) widens the critical headway, which "
+        "lowers beta* until the pair is stable again: the oscillation peaks (A_peak grows linearly in "
+        "kappa - kappa_cr) and dies out at a stable equilibrium with a larger headway.";
   } else {
     r.classification = BoundaryClass::Hyperbolic;
     r.headway_drifts = true;
-    r.explanation = "No limit cycle (m l < 0): the oscillation shifts the headway in the direction that makes the "
-                    "pair less stable, so it runs away, usually until the model breaks down (headway -> 0).";
+    r.explanation =
+        "No limit cycle (m l < 0): the oscillation shifts the headway in the direction that makes the "
+        "pair less stable, so it runs away, usually until the model breaks down (headway -> 0).";
   }
   if (r.critical_vehicles.size() > 1) {
     r.explanation += " Several followers share this kappa_cr (vehicles " + list_of(r.critical_vehicles) +
@@ -249,9 +254,10 @@ BoundaryAnalysis analyze_boundary(const Platoon& platoon, double U) {
                        "own nonlinearity limits it";
     r.explanation += ".";
     if (r.classification == BoundaryClass::Elliptic && !r.resonant_vehicles.empty())
-      r.explanation += " Simulated just past kappa_cr, the oscillation grows down the platoon (each resonant vehicle "
-                       "adds a factor of time, t^(j-1) down a chain of j: the tail peaks first and highest), and "
-                       "every critical vehicle settles at a wider headway than the one ahead of it.";
+      r.explanation +=
+          " Simulated just past kappa_cr, the oscillation grows down the platoon (each resonant vehicle "
+          "adds a factor of time, t^(j-1) down a chain of j: the tail peaks first and highest), and "
+          "every critical vehicle settles at a wider headway than the one ahead of it.";
   }
   return r;
 }

@@ -26,7 +26,8 @@ std::vector<std::optional<double>> invariant_final_headways(const SimulationCase
     const double h0 = init.position[i - 1] - init.position[i];
     const double h_delayed = h0 - (init.speed[i - 1] - init.speed[i]) * v.tau;
     if (!(h_delayed > 0)) continue;
-    out[i - 1] = headway_from_potential(l, headway_potential(l, h_delayed) + (U - init.speed[i]) / (p.kappa() * v.alpha));
+    out[i - 1] =
+        headway_from_potential(l, headway_potential(l, h_delayed) + (U - init.speed[i]) / (p.kappa() * v.alpha));
   }
   return out;
 }

@@ -29,10 +29,26 @@ std::string echo(std::string_view text, std::size_t max_bytes) {
   };
   for (std::size_t k = 0; k < n;) {
     const auto c = static_cast<unsigned char>(text[k]);
-    if (c == '\n') { out += "\\n"; ++k; continue; }
-    if (c == '\t') { out += "\\t"; ++k; continue; }
-    if (c < 0x20 || c == 0x7F) { hex(c); ++k; continue; }
-    if (c < 0x80) { out += static_cast<char>(c); ++k; continue; }
+    if (c == '\n') {
+      out += "\\n";
+      ++k;
+      continue;
+    }
+    if (c == '\t') {
+      out += "\\t";
+      ++k;
+      continue;
+    }
+    if (c < 0x20 || c == 0x7F) {
+      hex(c);
+      ++k;
+      continue;
+    }
+    if (c < 0x80) {
+      out += static_cast<char>(c);
+      ++k;
+      continue;
+    }
     // A whole, shortest-form UTF-8 sequence is kept; anything else is shown byte by byte.
     const std::size_t len = c >= 0xC2 && c < 0xE0 ? 2 : c >= 0xE0 && c < 0xF0 ? 3 : c >= 0xF0 && c < 0xF5 ? 4 : 0;
     bool whole = len > 0 && k + len <= n;
@@ -45,7 +61,11 @@ std::string echo(std::string_view text, std::size_t max_bytes) {
       const auto c1 = static_cast<unsigned char>(text[k + 1]);
       whole = !(c == 0xF0 && c1 < 0x90) && !(c == 0xF4 && c1 >= 0x90);
     }
-    if (!whole) { hex(c); ++k; continue; }
+    if (!whole) {
+      hex(c);
+      ++k;
+      continue;
+    }
     out.append(text.substr(k, len));
     k += len;
   }
@@ -76,15 +96,14 @@ std::string format_number(double x) {
   return std::string(buf, res.ptr);
 }
 
-void require_range(const std::string& field, double x, double lo, bool lo_open, double hi,
-                   bool hi_open) {
+void require_range(const std::string& field, double x, double lo, bool lo_open, double hi, bool hi_open) {
   const bool ok = std::isfinite(x) && (lo_open ? x > lo : x >= lo) && (hi_open ? x < hi : x <= hi);
   if (ok) return;
   std::string allowed;
   const bool has_lo = std::isfinite(lo), has_hi = std::isfinite(hi);
   if (has_lo && has_hi) {
-    allowed = std::string("must be in ") + (lo_open ? "(" : "[") + format_number(lo) + ", " +
-              format_number(hi) + (hi_open ? ")" : "]");
+    allowed = std::string("must be in ") + (lo_open ? "(" : "[") + format_number(lo) + ", " + format_number(hi) +
+              (hi_open ? ")" : "]");
   } else if (has_lo) {
     allowed = std::string("must be ") + (lo_open ? "> " : ">= ") + format_number(lo);
   } else if (has_hi) {

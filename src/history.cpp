@@ -49,8 +49,7 @@ void History::store_midpoint() {
   }
 }
 
-void History::push(double t, const double* x, const double* u, const double* a, const double* cx,
-                   const double* cu) {
+void History::push(double t, const double* x, const double* u, const double* a, const double* cx, const double* cu) {
   if (size_ > 0 && t < time(size_ - 1)) throw std::logic_error("History::push: time went backwards");
   if (size_ == cap_) grow();
   const std::size_t p = phys(size_);
@@ -59,10 +58,14 @@ void History::push(double t, const double* x, const double* u, const double* a, 
   std::copy(u, u + cols_, &u_[p * cols_]);
   std::copy(a, a + cols_, &a_[p * cols_]);
   if (corrections_) {
-    if (cx) std::copy(cx, cx + cols_, &cx_[p * cols_]);
-    else std::fill_n(&cx_[p * cols_], cols_, 0.0);
-    if (cu) std::copy(cu, cu + cols_, &cu_[p * cols_]);
-    else std::fill_n(&cu_[p * cols_], cols_, 0.0);
+    if (cx)
+      std::copy(cx, cx + cols_, &cx_[p * cols_]);
+    else
+      std::fill_n(&cx_[p * cols_], cols_, 0.0);
+    if (cu)
+      std::copy(cu, cu + cols_, &cu_[p * cols_]);
+    else
+      std::fill_n(&cu_[p * cols_], cols_, 0.0);
   }
   ++size_;
   peak_ = std::max(peak_, size_);

@@ -26,7 +26,9 @@ std::vector<double> discontinuities(const SimContext& c, double T) {
 }
 
 FixedGrid::FixedGrid(double duration, double step, std::vector<double> cuts)
-    : T_(duration), h_(step), steps_(static_cast<std::size_t>(std::ceil(duration / step - 1e-9))),
+    : T_(duration),
+      h_(step),
+      steps_(static_cast<std::size_t>(std::ceil(duration / step - 1e-9))),
       cuts_(std::move(cuts)) {}
 
 std::optional<double> FixedGrid::next_end(double t) {

@@ -12,17 +12,14 @@ constexpr double kE = std::numbers::e;
 constexpr double kTwoPi = 2.0 * std::numbers::pi;
 
 // Series about the branch point z = -1/e in p = +-sqrt(2 (e z + 1)).
-cd branch_point_series(cd p) {
-  return -1.0 + p * (1.0 + p * (-1.0 / 3.0 + p * (11.0 / 72.0 + p * (-43.0 / 540.0))));
-}
+cd branch_point_series(cd p) { return -1.0 + p * (1.0 + p * (-1.0 / 3.0 + p * (11.0 / 72.0 + p * (-43.0 / 540.0)))); }
 
 cd initial_guess(cd z, int k) {
   const cd p = std::sqrt(2.0 * (kE * z + 1.0));
   const bool near_branch = std::abs(z + 1.0 / kE) < 0.3;
   // The branches 0, -1 (for Im z >= 0) and 1 (for Im z < 0) touch the branch point.
   if (near_branch && k == 0) return branch_point_series(p);
-  if (near_branch && ((k == -1 && z.imag() >= 0) || (k == 1 && z.imag() < 0)))
-    return branch_point_series(-p);
+  if (near_branch && ((k == -1 && z.imag() >= 0) || (k == 1 && z.imag() < 0))) return branch_point_series(-p);
   // Pade approximant about 0 for W_0, in the region where it is accurate
   // (the same regions as SciPy's lambertw).
   if (k == 0 && z.real() > -1.0 && z.real() < 1.5 && std::abs(z.imag()) < 1.0 &&

@@ -15,7 +15,9 @@ namespace {
 constexpr double kTwoPi = 2.0 * std::numbers::pi;
 
 template <class... Ts>
-struct overloaded : Ts... { using Ts::operator()...; };
+struct overloaded : Ts... {
+  using Ts::operator()...;
+};
 template <class... Ts>
 overloaded(Ts...) -> overloaded<Ts...>;
 
@@ -23,7 +25,9 @@ using namespace ranges;
 void check_speed(const char* key, double x) {
   require_range(std::string("leader.") + key, x, kSpeedMin, false, kSpeedMax, false);
 }
-void time_range(const char* key, double x) { require_range(std::string("leader.") + key, x, 0, false, kTimeMax, false); }
+void time_range(const char* key, double x) {
+  require_range(std::string("leader.") + key, x, 0, false, kTimeMax, false);
+}
 void period_range(const char* key, double x) {
   require_range(std::string("leader.") + key, x, kPeriodMin, false, kTimeMax, false);
 }
@@ -73,8 +77,7 @@ LeaderProfile::LeaderProfile(Kind kind) : kind_(std::move(kind)) {
                      require_range(row + " time", k.time[j], -kTimeMax, false, kTimeMax, false);
                      require_range(row + " speed", k.speed[j], 0, false, kSpeedMax, false);
                      if (j > 0 && !(k.time[j] > k.time[j - 1]))
-                       throw ValidationError(row + " time", format_number(k.time[j]),
-                                             "times must increase strictly");
+                       throw ValidationError(row + " time", format_number(k.time[j]), "times must increase strictly");
                    }
                    if (k.time.front() > 0.0)
                      throw ValidationError("leader.file row 1 time", format_number(k.time.front()),
@@ -85,8 +88,8 @@ LeaderProfile::LeaderProfile(Kind kind) : kind_(std::move(kind)) {
                    // x0(t) anchored so that x0(0) = 0.
                    table_position_.assign(k.time.size(), 0.0);
                    for (std::size_t j = 1; j < k.time.size(); ++j)
-                     table_position_[j] = table_position_[j - 1] + 0.5 * (k.speed[j] + k.speed[j - 1]) *
-                                                                       (k.time[j] - k.time[j - 1]);
+                     table_position_[j] =
+                         table_position_[j - 1] + 0.5 * (k.speed[j] + k.speed[j - 1]) * (k.time[j] - k.time[j - 1]);
                  },
              },
              kind_);
@@ -97,26 +100,27 @@ LeaderProfile::LeaderProfile(Kind kind) : kind_(std::move(kind)) {
 }
 
 double LeaderProfile::speed(double t) const {
-  return std::visit(
-      overloaded{
-          [](const ConstantSpeed& k) { return k.speed; },
-          [t](const ExponentialApproach& k) { return t <= 0 ? 0.0 : k.speed * -std::expm1(-k.rate * t); },
-          [t](const SpeedStep& k) { return t < k.time ? k.initial_speed : k.speed; },
-          [t](const SpeedDip& k) {
-            const double s = t - k.time;
-            if (s <= 0 || s >= k.duration) return k.speed;
-            return k.speed - k.depth * 0.5 * (1.0 - std::cos(kTwoPi * s / k.duration));
-          },
-          [t](const SineSpeed& k) { return t <= 0 ? k.speed : k.speed + k.amplitude * std::sin(kTwoPi * t / k.period); },
-          [t](const SpeedTable& k) {
-            if (t <= k.time.front()) return k.speed.front();
-            if (t >= k.time.back()) return k.speed.back();
-            const std::size_t j = segment(k, t);
-            const double w = (t - k.time[j]) / (k.time[j + 1] - k.time[j]);
-            return k.speed[j] + w * (k.speed[j + 1] - k.speed[j]);
-          },
-      },
-      kind_);
+  return std::visit(overloaded{
+                        [](const ConstantSpeed& k) { return k.speed; },
+                        [t](const ExponentialApproach& k) { return t <= 0 ? 0.0 : k.speed * -std::expm1(-k.rate * t); },
+                        [t](const SpeedStep& k) { return t < k.time ? k.initial_speed : k.speed; },
+                        [t](const SpeedDip& k) {
+                          const double s = t - k.time;
+                          if (s <= 0 || s >= k.duration) return k.speed;
+                          return k.speed - k.depth * 0.5 * (1.0 - std::cos(kTwoPi * s / k.duration));
+                        },
+                        [t](const SineSpeed& k) {
+                          return t <= 0 ? k.speed : k.speed + k.amplitude * std::sin(kTwoPi * t / k.period);
+                        },
+                        [t](const SpeedTable& k) {
+                          if (t <= k.time.front()) return k.speed.front();
+                          if (t >= k.time.back()) return k.speed.back();
+                          const std::size_t j = segment(k, t);
+                          const double w = (t - k.time[j]) / (k.time[j + 1] - k.time[j]);
+                          return k.speed[j] + w * (k.speed[j + 1] - k.speed[j]);
+                        },
+                    },
+                    kind_);
 }
 
 double LeaderProfile::acceleration(double t) const {
@@ -146,9 +150,7 @@ double LeaderProfile::position(double t) const {
   return std::visit(
       overloaded{
           [t](const ConstantSpeed& k) { return k.speed * t; },
-          [t](const ExponentialApproach& k) {
-            return t <= 0 ? 0.0 : k.speed * (t + std::expm1(-k.rate * t) / k.rate);
-          },
+          [t](const ExponentialApproach& k) { return t <= 0 ? 0.0 : k.speed * (t + std::expm1(-k.rate * t) / k.rate); },
           [t](const SpeedStep& k) {
             // x0(0) = 0; the speed is initial_speed before `time`.
             if (t < k.time) return k.initial_speed * t;
@@ -185,13 +187,21 @@ double LeaderProfile::final_speed() const {
 
 std::pair<double, double> LeaderProfile::speed_range() const {
   return std::visit(overloaded{
-                        [](const ConstantSpeed& k) { return std::pair{k.speed, k.speed}; },
-                        [](const ExponentialApproach& k) { return std::pair{0.0, k.speed}; },
+                        [](const ConstantSpeed& k) {
+                          return std::pair{k.speed, k.speed};
+                        },
+                        [](const ExponentialApproach& k) {
+                          return std::pair{0.0, k.speed};
+                        },
                         [](const SpeedStep& k) {
                           return std::pair{std::min(k.initial_speed, k.speed), std::max(k.initial_speed, k.speed)};
                         },
-                        [](const SpeedDip& k) { return std::pair{k.speed - k.depth, k.speed}; },
-                        [](const SineSpeed& k) { return std::pair{k.speed - k.amplitude, k.speed + k.amplitude}; },
+                        [](const SpeedDip& k) {
+                          return std::pair{k.speed - k.depth, k.speed};
+                        },
+                        [](const SineSpeed& k) {
+                          return std::pair{k.speed - k.amplitude, k.speed + k.amplitude};
+                        },
                         [](const SpeedTable& k) {
                           const auto [lo, hi] = std::minmax_element(k.speed.begin(), k.speed.end());
                           return std::pair{*lo, *hi};
@@ -216,7 +226,9 @@ std::vector<double> LeaderProfile::breakpoints() const {
                         [](const ConstantSpeed&) { return std::vector<double>{}; },
                         [](const ExponentialApproach&) { return std::vector<double>{0.0}; },
                         [](const SpeedStep& k) { return std::vector<double>{k.time}; },
-                        [](const SpeedDip& k) { return std::vector<double>{k.time, k.time + k.duration}; },
+                        [](const SpeedDip& k) {
+                          return std::vector<double>{k.time, k.time + k.duration};
+                        },
                         [](const SineSpeed&) { return std::vector<double>{0.0}; },
                         [](const SpeedTable& k) { return k.time; },
                     },

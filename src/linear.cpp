@@ -13,7 +13,6 @@ namespace {
 constexpr double kPi = std::numbers::pi;
 constexpr double kE = std::numbers::e;
 
-
 // Monotone bisection for f(x) = target on [lo, hi], f increasing.
 template <class F>
 double bisect_increasing(F f, double target, double lo, double hi) {
@@ -112,21 +111,19 @@ PlatoonLinear analyze_linear(const Platoon& platoon, double U,
   }
   // Amplification from the leader is defined up to the first locally unstable vehicle.
   std::size_t stable_prefix = 0;
-  while (stable_prefix < out.vehicles.size() && out.vehicles[stable_prefix].locally_stable)
-    ++stable_prefix;
+  while (stable_prefix < out.vehicles.size() && out.vehicles[stable_prefix].locally_stable) ++stable_prefix;
   loops.resize(stable_prefix);
-  const auto amp = leader_amplification(
-      loops, progress ? std::function<void(std::size_t, std::size_t)>(
-                            [&](std::size_t done, std::size_t) { progress(N + done, 2 * N); })
-                      : std::function<void(std::size_t, std::size_t)>());
+  const auto amp =
+      leader_amplification(loops, progress ? std::function<void(std::size_t, std::size_t)>(
+                                                 [&](std::size_t done, std::size_t) { progress(N + done, 2 * N); })
+                                           : std::function<void(std::size_t, std::size_t)>());
   for (std::size_t j = 0; j < amp.size(); ++j) out.vehicles[j].leader_amplification = amp[j].gain;
 
   const auto& vs = out.vehicles;
   out.critical_vehicle =
       std::max_element(vs.begin(), vs.end(), [](auto& a, auto& b) { return a.beta_tau < b.beta_tau; })->index;
-  const auto slow = std::min_element(vs.begin(), vs.end(), [](auto& a, auto& b) {
-    return a.convergence_rate < b.convergence_rate;
-  });
+  const auto slow =
+      std::min_element(vs.begin(), vs.end(), [](auto& a, auto& b) { return a.convergence_rate < b.convergence_rate; });
   out.slowest_vehicle = slow->index;
   out.convergence_rate = slow->convergence_rate;
   out.locally_stable = std::all_of(vs.begin(), vs.end(), [](auto& v) { return v.locally_stable; });
@@ -154,9 +151,7 @@ SmallDelaySystem small_delay_system(const Platoon& platoon, double U) {
   return s;
 }
 
-Eigen::MatrixXd SmallDelaySystem::dynamics() const {
-  return B.triangularView<Eigen::UnitLower>().solve(A_s);
-}
+Eigen::MatrixXd SmallDelaySystem::dynamics() const { return B.triangularView<Eigen::UnitLower>().solve(A_s); }
 
 Eigen::MatrixXd no_delay_matrix(const Platoon& platoon, double U) {
   const auto n = static_cast<Eigen::Index>(platoon.size());

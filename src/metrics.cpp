@@ -7,9 +7,13 @@
 namespace ccfm {
 
 MetricsObserver::MetricsObserver(std::size_t n, double epsilon, double duration, double window)
-    : epsilon_(epsilon), window_start_(std::max(0.0, duration - window)), duration_(duration),
-      last_outside_(n + 1, 0.0), vmin_(n + 1, std::numeric_limits<double>::infinity()),
-      vmax_(n + 1, -std::numeric_limits<double>::infinity()), ever_outside_(n + 1, false) {
+    : epsilon_(epsilon),
+      window_start_(std::max(0.0, duration - window)),
+      duration_(duration),
+      last_outside_(n + 1, 0.0),
+      vmin_(n + 1, std::numeric_limits<double>::infinity()),
+      vmax_(n + 1, -std::numeric_limits<double>::infinity()),
+      ever_outside_(n + 1, false) {
   out_.vehicles.resize(n);
   for (std::size_t i = 0; i < n; ++i) {
     out_.vehicles[i].index = i + 1;

@@ -34,7 +34,8 @@ DdeForms::DdeForms(DdeSystem sys) : sys_(std::move(sys)) {
         for (std::size_t ss = 0; ss < sys_.n; ++ss) x[jj][ss] = Dual3(sys_.equilibrium[ss]);
       x[j][s] = Dual3::variable(sys_.equilibrium[s], 1.0, 0.0, 0.0);
       sys_.rhs(x, out);
-      for (std::size_t r = 0; r < sys_.n; ++r) A_[j](static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(s)) = out[r][1];
+      for (std::size_t r = 0; r < sys_.n; ++r)
+        A_[j](static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(s)) = out[r][1];
     }
 }
 
@@ -66,8 +67,7 @@ Eigen::VectorXd DdeForms::derivative(const std::vector<Eigen::VectorXd>* a, cons
   for (std::size_t j = 0; j < J; ++j)
     for (std::size_t s = 0; s < sys_.n; ++s) {
       const auto k = static_cast<Eigen::Index>(s);
-      x[j][s] = Dual3::variable(sys_.equilibrium[s], a ? (*a)[j][k] : 0.0, b ? (*b)[j][k] : 0.0,
-                                c ? (*c)[j][k] : 0.0);
+      x[j][s] = Dual3::variable(sys_.equilibrium[s], a ? (*a)[j][k] : 0.0, b ? (*b)[j][k] : 0.0, c ? (*c)[j][k] : 0.0);
     }
   std::vector<Dual3> out(sys_.n);
   sys_.rhs(x, out);
@@ -124,13 +124,15 @@ HopfNormalForm hopf_normal_form(const DdeForms& forms, double omega, std::size_t
   const Eigen::MatrixXcd D0 = forms.characteristic_matrix(0.0);
   std::vector<Eigen::Index> keep;
   for (std::size_t st = 0; st < forms.system().n; ++st)
-    if (std::find(continuum.begin(), continuum.end(), st) == continuum.end()) keep.push_back(static_cast<Eigen::Index>(st));
+    if (std::find(continuum.begin(), continuum.end(), st) == continuum.end())
+      keep.push_back(static_cast<Eigen::Index>(st));
   const auto k = static_cast<Eigen::Index>(keep.size());
   Eigen::MatrixXcd D0r(k, k);
   Eigen::VectorXcd br(k);
   for (Eigen::Index r = 0; r < k; ++r) {
     br[r] = b11[keep[static_cast<std::size_t>(r)]];
-    for (Eigen::Index c = 0; c < k; ++c) D0r(r, c) = D0(keep[static_cast<std::size_t>(r)], keep[static_cast<std::size_t>(c)]);
+    for (Eigen::Index c = 0; c < k; ++c)
+      D0r(r, c) = D0(keep[static_cast<std::size_t>(r)], keep[static_cast<std::size_t>(c)]);
   }
   const Eigen::VectorXcd hr = D0r.fullPivLu().solve(br);
   h.h11 = Eigen::VectorXcd::Zero(static_cast<Eigen::Index>(forms.system().n));

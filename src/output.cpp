@@ -45,14 +45,16 @@ void AtomicFile::finish() {
   const int err = errno;
   const int closed = std::fclose(f_);
   f_ = nullptr;
-  if (!ok || closed != 0) throw InputError(target_.string() + ": write failed (" + std::strerror(ok ? errno : err) + ")");
+  if (!ok || closed != 0)
+    throw InputError(target_.string() + ": write failed (" + std::strerror(ok ? errno : err) + ")");
 }
 
 void AtomicFile::commit() {
   if (committed_) return;
   finish();
   std::error_code ec;
-  if (fs::is_directory(target_, ec)) throw InputError(target_.string() + ": is a directory; cannot write the file there");
+  if (fs::is_directory(target_, ec))
+    throw InputError(target_.string() + ": is a directory; cannot write the file there");
   fs::rename(tmp_, target_, ec);
   if (ec) throw InputError(target_.string() + ": cannot rename into place (" + ec.message() + ")");
   committed_ = true;
@@ -69,7 +71,8 @@ OutputSet::OutputSet(fs::path dir, std::string what) : dir_(std::move(dir)), wha
   std::error_code ec;
   fs::create_directories(dir_, ec);
   if (!fs::is_directory(dir_))
-    throw InputError(name + ": cannot create the directory" + (ec ? " (" + ec.message() + ")" : " (a file is in the way)"));
+    throw InputError(name + ": cannot create the directory" +
+                     (ec ? " (" + ec.message() + ")" : " (a file is in the way)"));
   if (::access(dir_.c_str(), W_OK | X_OK) != 0)
     throw InputError(name + ": the directory is not writable (" + std::strerror(errno) + ")");
   lock_fd_ = ::open(dir_.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
@@ -96,13 +99,18 @@ void OutputSet::commit() {
       throw InputError(f->target().string() + ": is a directory; cannot write the file there (nothing was changed)");
   }
   // Keep each previous file under a backup name until every rename has succeeded.
-  struct Done { fs::path target, backup; bool had_old; };
+  struct Done {
+    fs::path target, backup;
+    bool had_old;
+  };
   std::vector<Done> done;
   auto undo = [&] {
     for (auto it = done.rbegin(); it != done.rend(); ++it) {
       std::error_code ec;
-      if (it->had_old) fs::rename(it->backup, it->target, ec);
-      else fs::remove(it->target, ec);
+      if (it->had_old)
+        fs::rename(it->backup, it->target, ec);
+      else
+        fs::remove(it->target, ec);
     }
   };
   for (AtomicFile* f : files_) {
@@ -114,7 +122,8 @@ void OutputSet::commit() {
       fs::rename(d.target, d.backup, ec);
       if (ec) {
         undo();
-        throw InputError(d.target.string() + ": cannot replace the previous file (" + ec.message() + "; nothing was changed)");
+        throw InputError(d.target.string() + ": cannot replace the previous file (" + ec.message() +
+                         "; nothing was changed)");
       }
       d.had_old = true;
     }
@@ -156,7 +165,8 @@ void TrajectoryRecorder::step(const StepData& s) {
   clock_.step(s, [this](const StepData& st, double t) { record(st, t); });
 }
 
-TrajectoryCsvWriter::TrajectoryCsvWriter(const fs::path& path, double sample_every) : file_(path), clock_(sample_every) {
+TrajectoryCsvWriter::TrajectoryCsvWriter(const fs::path& path, double sample_every)
+    : file_(path), clock_(sample_every) {
   file_.write("time_s,vehicle,position_m,speed_mps,acceleration_mps2,headway_m,relative_speed_mps\n");
 }
 

@@ -12,16 +12,15 @@ namespace ccfm {
 
 using namespace ranges;
 
-Vehicle::Vehicle(double alpha_, double tau_, double headway_)
-    : alpha(alpha_), tau(tau_), headway(headway_) {
+Vehicle::Vehicle(double alpha_, double tau_, double headway_) : alpha(alpha_), tau(tau_), headway(headway_) {
   require_range("alpha", alpha, kAlphaMin, false, kAlphaMax, false);
   if (tau != 0.0) {
     try {
       require_range("tau", tau, kTauMinPositive, false, kTauMax, false);
     } catch (const ValidationError&) {
-      throw ValidationError("tau", format_number(tau),
-                            "must be 0 (no delay) or in [" + format_number(kTauMinPositive) + ", " +
-                                format_number(kTauMax) + "] s");
+      throw ValidationError(
+          "tau", format_number(tau),
+          "must be 0 (no delay) or in [" + format_number(kTauMinPositive) + ", " + format_number(kTauMax) + "] s");
     }
   }
   require_range("headway", headway, kHeadwayMin, false, kHeadwayMax, false);
@@ -38,8 +37,7 @@ Platoon::Platoon(double m, double l, double kappa, std::vector<Vehicle> follower
 
 const Vehicle& Platoon::follower(std::size_t i) const {
   if (i < 1 || i > followers_.size())
-    throw ValidationError("vehicle", std::to_string(i),
-                          "must be in [1, " + std::to_string(followers_.size()) + "]");
+    throw ValidationError("vehicle", std::to_string(i), "must be in [1, " + std::to_string(followers_.size()) + "]");
   return followers_[i - 1];
 }
 

@@ -83,35 +83,43 @@ nlohmann::json linear_json(const PlatoonLinear& r, const OperatingRange& o) {
 nlohmann::json boundary_json(const BoundaryAnalysis& r) {
   nlohmann::json forced = nlohmann::json::array();
   for (const auto& f : r.forced_response) forced.push_back(to_json(f));
-  return {{"critical_vehicle", r.critical_vehicle},
-          {"kappa_cr", r.kappa_cr},
-          {"omega0", r.omega0},
-          {"period", r.period},
-          {"c1", {{"re", r.c1.real()}, {"im", r.c1.imag()}}},
-          {"c1_headway_convention", r.c1_convention},
-          {"alpha_prime", r.alpha_prime},
-          {"mu2", r.mu2},
-          {"beta2", r.beta2},
-          {"classification", to_string(r.classification)},
-          {"headway_drift_coefficient", r.headway_drift_coefficient},
-          {"mean_relative_speed_coefficient", r.mean_relative_speed_coefficient},
-          {"g", r.g},
-          {"headway_drifts", r.headway_drifts},
-          {"amplitude_coefficient", to_json(r.amplitude_coefficient)},
-          {"limit_cycle_side", r.limit_cycle_side.empty() ? nlohmann::json(nullptr) : nlohmann::json(r.limit_cycle_side)},
-          {"peak_amplitude_slope", to_json(r.peak_amplitude_slope)},
-          {"headway_shift_slope", to_json(r.headway_shift_slope)},
-          {"critical_vehicles", r.critical_vehicles},
-          {"forced_response", forced},
-          {"resonant_vehicles", r.resonant_vehicles},
-          {"explanation", r.explanation}};
+  return {
+      {"critical_vehicle", r.critical_vehicle},
+      {"kappa_cr", r.kappa_cr},
+      {"omega0", r.omega0},
+      {"period", r.period},
+      {"c1", {{"re", r.c1.real()}, {"im", r.c1.imag()}}},
+      {"c1_headway_convention", r.c1_convention},
+      {"alpha_prime", r.alpha_prime},
+      {"mu2", r.mu2},
+      {"beta2", r.beta2},
+      {"classification", to_string(r.classification)},
+      {"headway_drift_coefficient", r.headway_drift_coefficient},
+      {"mean_relative_speed_coefficient", r.mean_relative_speed_coefficient},
+      {"g", r.g},
+      {"headway_drifts", r.headway_drifts},
+      {"amplitude_coefficient", to_json(r.amplitude_coefficient)},
+      {"limit_cycle_side", r.limit_cycle_side.empty() ? nlohmann::json(nullptr) : nlohmann::json(r.limit_cycle_side)},
+      {"peak_amplitude_slope", to_json(r.peak_amplitude_slope)},
+      {"headway_shift_slope", to_json(r.headway_shift_slope)},
+      {"critical_vehicles", r.critical_vehicles},
+      {"forced_response", forced},
+      {"resonant_vehicles", r.resonant_vehicles},
+      {"explanation", r.explanation}};
 }
 
 nlohmann::json design_json(const DesignQuery& q, const SensitivityRanges& r) {
-  return {{"tau", q.tau}, {"speed", q.speed}, {"headway", q.headway}, {"m", q.m}, {"l", q.l},
-          {"kappa", q.kappa}, {"non_oscillatory_alpha_max", r.non_oscillatory_max},
-          {"string_stable_alpha_max", r.string_stable_max}, {"stable_alpha_max", r.stable_max},
-          {"fastest_alpha", r.fastest_alpha}, {"fastest_rate", r.fastest_rate}};
+  return {{"tau", q.tau},
+          {"speed", q.speed},
+          {"headway", q.headway},
+          {"m", q.m},
+          {"l", q.l},
+          {"kappa", q.kappa},
+          {"non_oscillatory_alpha_max", r.non_oscillatory_max},
+          {"string_stable_alpha_max", r.string_stable_max},
+          {"stable_alpha_max", r.stable_max},
+          {"fastest_alpha", r.fastest_alpha},
+          {"fastest_rate", r.fastest_rate}};
 }
 
 nlohmann::json summary_json(const Scenario& s, const SimulationResult& r, const RunMetrics& m,
@@ -131,7 +139,9 @@ nlohmann::json summary_json(const Scenario& s, const SimulationResult& r, const 
   const auto& sim = s.simulation;
   nlohmann::json stop = nullptr;
   if (r.stop.cause != StopCause::Completed)
-    stop = {{"cause", to_string(r.stop.cause)}, {"time", r.stop.time}, {"vehicle", r.stop.vehicle},
+    stop = {{"cause", to_string(r.stop.cause)},
+            {"time", r.stop.time},
+            {"vehicle", r.stop.vehicle},
             {"message", r.stop.message}};
   return {{"scenario", s.source},
           {"method", to_string(sim.method)},
@@ -155,13 +165,20 @@ nlohmann::json summary_json(const Scenario& s, const SimulationResult& r, const 
 
 nlohmann::json bifurcation_point_json(const BifurcationPoint& p) {
   nlohmann::json peaks = nlohmann::json::array();
-  for (const auto& [vehicle, peak] : p.critical_peaks) peaks.push_back({{"vehicle", vehicle}, {"peak_relative_speed", peak}});
-  return {{"critical_peaks", peaks}, {"kappa", p.kappa}, {"peak_relative_speed", p.peak_relative_speed},
-          {"window_amplitude", to_json(p.window_amplitude)}, {"final_headway", p.final_headway},
-          {"headway_shift", p.headway_shift}, {"settled", p.settled}, {"duration", p.duration},
+  for (const auto& [vehicle, peak] : p.critical_peaks)
+    peaks.push_back({{"vehicle", vehicle}, {"peak_relative_speed", peak}});
+  return {{"critical_peaks", peaks},
+          {"kappa", p.kappa},
+          {"peak_relative_speed", p.peak_relative_speed},
+          {"window_amplitude", to_json(p.window_amplitude)},
+          {"final_headway", p.final_headway},
+          {"headway_shift", p.headway_shift},
+          {"settled", p.settled},
+          {"duration", p.duration},
           {"status", to_string(p.stop)},
           {"predicted_amplitude", to_json(p.predicted_amplitude)},
-          {"predicted_peak", to_json(p.predicted_peak)}, {"predicted_shift", to_json(p.predicted_shift)}};
+          {"predicted_peak", to_json(p.predicted_peak)},
+          {"predicted_shift", to_json(p.predicted_shift)}};
 }
 
 nlohmann::json bifurcation_json(const Scenario& s, const BoundaryAnalysis& ba, const BifurcationOptions& opt,

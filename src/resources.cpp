@@ -59,28 +59,30 @@ double free_disk_bytes(const std::string& dir) {
 void check_resources(const SimulationCase& s, const ResourceEstimate& e, const MachineLimits& lim, bool recording,
                      bool writing_csv) {
   const std::string size = fmt::format("{} follower{}, simulation.duration = {} s, simulation.step = {} s",
-                                       s.platoon.size(), s.platoon.size() == 1 ? "" : "s", format_number(s.simulation.duration),
-                                       format_number(s.simulation.step));
+                                       s.platoon.size(), s.platoon.size() == 1 ? "" : "s",
+                                       format_number(s.simulation.duration), format_number(s.simulation.step));
   const std::string force = "; pass --force to run it anyway";
   if (e.seconds > lim.seconds)
-    throw InputError(fmt::format("the run would take about {:.2g} h ({:.3g} steps, {:.3g} vehicle-steps: {}), more "
-                                 "than the {:.2g} h allowed: shorten simulation.duration, lengthen simulation.step or "
-                                 "use fewer followers{}",
-                                 e.seconds / 3600, e.steps, e.vehicle_steps, size, lim.seconds / 3600, force));
+    throw InputError(
+        fmt::format("the run would take about {:.2g} h ({:.3g} steps, {:.3g} vehicle-steps: {}), more "
+                    "than the {:.2g} h allowed: shorten simulation.duration, lengthen simulation.step or "
+                    "use fewer followers{}",
+                    e.seconds / 3600, e.steps, e.vehicle_steps, size, lim.seconds / 3600, force));
   const double memory = e.history_bytes + (recording ? e.recorded_bytes : 0.0);
   if (memory > lim.memory_bytes)
-    throw InputError(fmt::format("the run needs about {} of memory (the history back to the longest delay, {:.6g} s, "
-                                 "at simulation.step = {} s{}), more than the {} available: lengthen "
-                                 "simulation.step{}{}",
-                                 bytes(memory), s.platoon.max_tau(), format_number(s.simulation.step),
-                                 recording ? ", and the sampled trajectory" : "", bytes(lim.memory_bytes),
-                                 recording ? " or simulation.sample_every" : "", force));
+    throw InputError(
+        fmt::format("the run needs about {} of memory (the history back to the longest delay, {:.6g} s, "
+                    "at simulation.step = {} s{}), more than the {} available: lengthen "
+                    "simulation.step{}{}",
+                    bytes(memory), s.platoon.max_tau(), format_number(s.simulation.step),
+                    recording ? ", and the sampled trajectory" : "", bytes(lim.memory_bytes),
+                    recording ? " or simulation.sample_every" : "", force));
   if (writing_csv && e.csv_bytes > lim.disk_bytes)
-    throw InputError(fmt::format("trajectory.csv would take about {} ({:.3g} rows at simulation.sample_every = {} s), "
-                                 "more than the {} free where it goes: raise simulation.sample_every, or pass "
-                                 "--no-trajectory{}",
-                                 bytes(e.csv_bytes), e.sample_rows, format_number(s.simulation.sample_every),
-                                 bytes(lim.disk_bytes), force));
+    throw InputError(fmt::format(
+        "trajectory.csv would take about {} ({:.3g} rows at simulation.sample_every = {} s), "
+        "more than the {} free where it goes: raise simulation.sample_every, or pass "
+        "--no-trajectory{}",
+        bytes(e.csv_bytes), e.sample_rows, format_number(s.simulation.sample_every), bytes(lim.disk_bytes), force));
 }
 
 }  // namespace ccfm

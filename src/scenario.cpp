@@ -37,16 +37,22 @@ LeaderProfile read_leader(TableReader& r, const fs::path& base_dir, const ParseC
   auto build = [&](LeaderProfile::Kind k) {
     try {
       return LeaderProfile(std::move(k));
-    } catch (const ValidationError& e) { ctx.fail(e); }
+    } catch (const ValidationError& e) {
+      ctx.fail(e);
+    }
   };
   if (kind == "table") {
     const std::string expected = "the path of a CSV of time_s,speed_mps";
     const auto file = r.maybe_string("file", expected);
-    if (!file) throw InputError(r.where_of("profile") + "leader.file: missing (required for profile \"table\": " + expected + ")");
-    if (file->empty()) throw InputError(r.where_of("file") + "leader.file = \"\": must not be empty (" + expected + ")");
+    if (!file)
+      throw InputError(r.where_of("profile") + "leader.file: missing (required for profile \"table\": " + expected +
+                       ")");
+    if (file->empty())
+      throw InputError(r.where_of("file") + "leader.file = \"\": must not be empty (" + expected + ")");
     if (holds_defused(*file))
-      throw InputError("leader.file: this build's TOML parser (toml++ 3.3) cannot read some non-ASCII characters "
-                       "in strings; rename the file or use a path without them");
+      throw InputError(
+          "leader.file: this build's TOML parser (toml++ 3.3) cannot read some non-ASCII characters "
+          "in strings; rename the file or use a path without them");
     fs::path p(*file);
     if (p.is_relative()) p = base_dir / p;
     LeaderProfile profile = build(read_speed_table(p));
@@ -75,7 +81,9 @@ SimulationSettings read_simulation(TableReader& r, ParseContext& ctx, std::size_
     field = r.number(key, field);
     try {
       require_range(std::string("simulation.") + key, field, lo, lo_open, hi, false);
-    } catch (const ValidationError& e) { ctx.fail(e); }
+    } catch (const ValidationError& e) {
+      ctx.fail(e);
+    }
   };
   s.duration_given = r.node("duration") != nullptr;
   read("duration", s.duration, 0, true, kTimeMax);
@@ -98,7 +106,9 @@ SimulationSettings read_simulation(TableReader& r, ParseContext& ctx, std::size_
     try {
       require_range("simulation.perturbation.speed", p.speed, -kSpeedMax, false, kSpeedMax, false);
       require_range("simulation.perturbation.headway", p.headway, -kHeadwayMax, false, kHeadwayMax, false);
-    } catch (const ValidationError& e) { ctx.fail(e); }
+    } catch (const ValidationError& e) {
+      ctx.fail(e);
+    }
     s.perturbation = p;
   }
   return s;
@@ -106,8 +116,8 @@ SimulationSettings read_simulation(TableReader& r, ParseContext& ctx, std::size_
 
 }  // namespace
 
-Scenario parse_scenario(const std::string& text, const std::string& source,
-                        const std::vector<Override>& overrides, const fs::path& base_dir) {
+Scenario parse_scenario(const std::string& text, const std::string& source, const std::vector<Override>& overrides,
+                        const fs::path& base_dir) {
   toml::table root;
   try {
     root = toml::parse(defuse_toml_parser_trap(text), source);
@@ -146,7 +156,9 @@ Scenario parse_scenario(const std::string& text, const std::string& source,
     const double a = vr.required_number("alpha"), t = vr.required_number("tau"), b = vr.required_number("headway");
     try {
       followers.emplace_back(a, t, b);
-    } catch (const ValidationError& e) { ctx.fail(e.under(prefix)); }
+    } catch (const ValidationError& e) {
+      ctx.fail(e.under(prefix));
+    }
     last = vt;
   }
   const toml::table* lt = top.subtable("leader");
@@ -157,7 +169,9 @@ Scenario parse_scenario(const std::string& text, const std::string& source,
   std::optional<Platoon> platoon;
   try {
     platoon.emplace(m, l, kappa, std::move(followers));
-  } catch (const ValidationError& e) { ctx.fail(e); }
+  } catch (const ValidationError& e) {
+    ctx.fail(e);
+  }
   LeaderProfile leader = read_leader(lr, base_dir, ctx);
 
   SimulationSettings sim;

@@ -24,22 +24,18 @@ void expand_counts(toml::table& root, ParseContext& ctx) {
   toml::node* n = root.get("vehicle");
   if (!n) return;
   toml::array* arr = n->as_array();
-  if (!arr)
-    throw InputError(location(n->source()) + "vehicle: must be an array of tables ([[vehicle]])");
+  if (!arr) throw InputError(location(n->source()) + "vehicle: must be an array of tables ([[vehicle]])");
   for (std::size_t j = 0; j < arr->size(); ++j) {
     toml::table* t = (*arr)[j].as_table();
-    if (!t)
-      throw InputError(location((*arr)[j].source()) + "vehicle." + std::to_string(j + 1) +
-                       ": must be a table");
+    if (!t) throw InputError(location((*arr)[j].source()) + "vehicle." + std::to_string(j + 1) + ": must be a table");
     int64_t count = 1;
     if (const toml::node* c = t->get("count")) {
       auto v = c->value_exact<int64_t>();
       const auto room = kMaxFollowers - static_cast<int64_t>(ctx.vehicle_src.size());
       if (!v || *v < 1 || *v > room)
         throw InputError(location(c->source()) + "vehicle." + std::to_string(j + 1) + ".count = " +
-                         echo(std::string(ctx.raw(c->source()).value_or("?"))) +
-                         ": must be an integer in [1, " + std::to_string(room) + "] (at most " +
-                         std::to_string(kMaxFollowers) + " followers in all)");
+                         echo(std::string(ctx.raw(c->source()).value_or("?"))) + ": must be an integer in [1, " +
+                         std::to_string(room) + "] (at most " + std::to_string(kMaxFollowers) + " followers in all)");
       count = *v;
     }
     t->erase("count");
@@ -117,7 +113,8 @@ void apply_override(toml::table& root, const Override& o, ParseContext& ctx) {
   if (std::any_of(parts.begin(), parts.end(), [](auto& p) { return p.empty(); }))
     throw InputError("--set " + shown + ": malformed key (use dotted names like vehicle.3.tau)");
   if (parts.back() == "count" && parts[0] == "vehicle")
-    throw InputError("--set " + shown + ": count belongs in the scenario file (it expands a [[vehicle]] table into "
+    throw InputError("--set " + shown +
+                     ": count belongs in the scenario file (it expands a [[vehicle]] table into "
                      "several followers before --set applies; address one of them as vehicle.K.KEY)");
   if (o.value.find_first_of("\n\r") != std::string::npos)
     throw InputError("--set " + shown + ": the value holds a line break; give a single value");
@@ -126,8 +123,7 @@ void apply_override(toml::table& root, const Override& o, ParseContext& ctx) {
   toml::table* t = nullptr;
   if (parts[0] == "vehicle") {
     // vehicle.K.key: the K-th follower (after `count` expansion), in its own copy.
-    if (parts.size() < 3)
-      throw InputError("--set " + shown + ": address one vehicle's key, like vehicle.3.tau");
+    if (parts.size() < 3) throw InputError("--set " + shown + ": address one vehicle's key, like vehicle.3.tau");
     const std::size_t k = override_index(parts[1], ctx.vehicle_src.size(), shown) - 1;
     auto [it, fresh] = ctx.vehicle_copies.try_emplace(k);
     if (fresh) it->second = *ctx.vehicle_src[k];

@@ -21,7 +21,9 @@ std::string quoted(const std::string& s) {
 }
 
 template <class... Ts>
-struct overloaded : Ts... { using Ts::operator()...; };
+struct overloaded : Ts... {
+  using Ts::operator()...;
+};
 template <class... Ts>
 overloaded(Ts...) -> overloaded<Ts...>;
 }  // namespace
@@ -31,26 +33,25 @@ std::string to_toml(const Scenario& s) {
   const Platoon& p = s.platoon;
   out += fmt::format("m = {}\nl = {}\nkappa = {}\n\n[leader]\nprofile = \"{}\"\n", num(p.m()), num(p.l()),
                      num(p.kappa()), s.leader.name());
-  std::visit(overloaded{
-                 [&](const ConstantSpeed& k) { out += "speed = " + num(k.speed) + "\n"; },
-                 [&](const ExponentialApproach& k) {
-                   out += "speed = " + num(k.speed) + "\nrate = " + num(k.rate) + "\n";
-                 },
-                 [&](const SpeedStep& k) {
-                   out += "speed = " + num(k.speed) + "\ninitial_speed = " + num(k.initial_speed) +
-                          "\ntime = " + num(k.time) + "\n";
-                 },
-                 [&](const SpeedDip& k) {
-                   out += "speed = " + num(k.speed) + "\ndepth = " + num(k.depth) + "\ntime = " + num(k.time) +
-                          "\nduration = " + num(k.duration) + "\n";
-                 },
-                 [&](const SineSpeed& k) {
-                   out += "speed = " + num(k.speed) + "\namplitude = " + num(k.amplitude) + "\nperiod = " +
-                          num(k.period) + "\n";
-                 },
-                 [&](const SpeedTable& k) { out += "file = " + quoted(k.file) + "\n"; },
-             },
-             s.leader.kind());
+  std::visit(
+      overloaded{
+          [&](const ConstantSpeed& k) { out += "speed = " + num(k.speed) + "\n"; },
+          [&](const ExponentialApproach& k) { out += "speed = " + num(k.speed) + "\nrate = " + num(k.rate) + "\n"; },
+          [&](const SpeedStep& k) {
+            out += "speed = " + num(k.speed) + "\ninitial_speed = " + num(k.initial_speed) + "\ntime = " + num(k.time) +
+                   "\n";
+          },
+          [&](const SpeedDip& k) {
+            out += "speed = " + num(k.speed) + "\ndepth = " + num(k.depth) + "\ntime = " + num(k.time) +
+                   "\nduration = " + num(k.duration) + "\n";
+          },
+          [&](const SineSpeed& k) {
+            out +=
+                "speed = " + num(k.speed) + "\namplitude = " + num(k.amplitude) + "\nperiod = " + num(k.period) + "\n";
+          },
+          [&](const SpeedTable& k) { out += "file = " + quoted(k.file) + "\n"; },
+      },
+      s.leader.kind());
   const auto& vs = p.followers();
   for (std::size_t j = 0; j < vs.size();) {
     std::size_t run = 1;
@@ -69,8 +70,8 @@ std::string to_toml(const Scenario& s) {
       num(sim.duration), num(sim.step), to_string(sim.method), num(sim.tolerance), num(sim.sample_every),
       num(sim.epsilon), num(sim.window), to_string(sim.start));
   if (sim.perturbation)
-    out += fmt::format("\n[simulation.perturbation]\nvehicle = {}\nspeed = {}\nheadway = {}\n", sim.perturbation->vehicle,
-                       num(sim.perturbation->speed), num(sim.perturbation->headway));
+    out += fmt::format("\n[simulation.perturbation]\nvehicle = {}\nspeed = {}\nheadway = {}\n",
+                       sim.perturbation->vehicle, num(sim.perturbation->speed), num(sim.perturbation->headway));
   return out;
 }
 

@@ -14,12 +14,12 @@ namespace ccfm::detail {
 struct SimContext {
   const SimulationSettings& settings;
   const LeaderProfile& leader;
-  std::size_t n;               // followers; arrays below have n + 1 entries, [0] = leader
-  std::vector<double> gain;    // kappa * alpha_i
-  std::vector<double> tau;     // s
-  std::vector<double> headway; // m, the equilibrium spacings (the adaptive method's position scale)
-  std::vector<int> group;      // index into `taus` for tau_i > 0, -1 for tau_i = 0
-  std::vector<double> taus;    // distinct positive delays
+  std::size_t n;                                 // followers; arrays below have n + 1 entries, [0] = leader
+  std::vector<double> gain;                      // kappa * alpha_i
+  std::vector<double> tau;                       // s
+  std::vector<double> headway;                   // m, the equilibrium spacings (the adaptive method's position scale)
+  std::vector<int> group;                        // index into `taus` for tau_i > 0, -1 for tau_i = 0
+  std::vector<double> taus;                      // distinct positive delays
   double tau_max = 0.0, tau_min_positive = 0.0;  // 0 when there is none
   Power m, l;
   bool m_integer;

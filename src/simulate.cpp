@@ -69,8 +69,9 @@ void validate_simulation(const SimulationCase& s) {
       const double tau = p.follower(i).tau;
       if (tau > 0 && sim.step > tau)
         throw ValidationError("simulation.step", format_number(sim.step),
-                              "must be <= the smallest positive delay (vehicle " + std::to_string(i) + "'s tau = " +
-                                  format_number(tau) + " s) for method \"rk4\"; use a smaller step, or method "
+                              "must be <= the smallest positive delay (vehicle " + std::to_string(i) +
+                                  "'s tau = " + format_number(tau) +
+                                  " s) for method \"rk4\"; use a smaller step, or method "
                                   "\"adaptive\" or \"euler\"");
     }
   }
@@ -80,9 +81,9 @@ void validate_simulation(const SimulationCase& s) {
     throw ValidationError("simulation.sample_every", format_number(sim.sample_every),
                           "must be >= simulation.step = " + format_number(sim.step) + " s");
   if (sim.sample_every > sim.duration)
-    throw ValidationError("simulation.sample_every", format_number(sim.sample_every),
-                          "must be <= simulation.duration = " + format_number(sim.duration) +
-                              " s (otherwise only t = 0 is sampled)");
+    throw ValidationError(
+        "simulation.sample_every", format_number(sim.sample_every),
+        "must be <= simulation.duration = " + format_number(sim.duration) + " s (otherwise only t = 0 is sampled)");
   const double u = start_speed(s);
   if (sim.perturbation) {
     const double up = u + sim.perturbation->speed;
@@ -119,8 +120,10 @@ std::vector<std::string> simulation_warnings(const SimulationCase& s) {
       const bool perturbed = s.simulation.perturbation && s.simulation.perturbation->vehicle == i;
       const double ui = u + (perturbed ? s.simulation.perturbation->speed : 0.0);
       if (ui == 0.0) {
-        w.push_back("followers start at zero speed (start = \"" + to_string(s.simulation.start) + "\", leader's initial "
-                    "speed " + format_number(s.leader.initial_speed()) + " m/s) and m = " + format_number(s.platoon.m()) +
+        w.push_back("followers start at zero speed (start = \"" + to_string(s.simulation.start) +
+                    "\", leader's initial "
+                    "speed " +
+                    format_number(s.leader.initial_speed()) + " m/s) and m = " + format_number(s.platoon.m()) +
                     " > 0: a follower at zero speed never accelerates (the u^m factor), so vehicle " +
                     std::to_string(i) + " and those behind it may never move; consider start = \"cruise\"");
         break;
@@ -202,15 +205,16 @@ StopEvent SimContext::check(double t0, const double* x0, double t1, const double
                             const double* a1) const {
   // Fast path, one branch-free pass (comparisons with NaN are false, so a NaN
   // anywhere fails it); the detailed pass below runs only when something is off.
-  const bool ok = all_healthy(x1, u1, a1, n, !m_integer) && std::isfinite(x1[0]) && std::isfinite(u1[0]) &&
-                  std::isfinite(a1[0]);
+  const bool ok =
+      all_healthy(x1, u1, a1, n, !m_integer) && std::isfinite(x1[0]) && std::isfinite(u1[0]) && std::isfinite(a1[0]);
   if (ok) return {};
   if (!std::isfinite(x1[0]) || !std::isfinite(u1[0]) || !std::isfinite(a1[0])) {
     StopEvent e;
     e.cause = StopCause::NonFinite;
     e.time = t1;
-    e.message = describe_vehicle_time(t1, 0) + "the leader's position, speed or acceleration is no longer finite "
-                                               "(its profile cannot be evaluated there)";
+    e.message = describe_vehicle_time(t1, 0) +
+                "the leader's position, speed or acceleration is no longer finite "
+                "(its profile cannot be evaluated there)";
     return e;
   }
   for (std::size_t i = 1; i <= n; ++i) {
@@ -228,8 +232,8 @@ StopEvent SimContext::check(double t0, const double* x0, double t1, const double
       e.message = describe_vehicle_time(e.time, i) + "headway reached zero (collision: the model breaks down)";
     } else if (u1[i] < 0 && !m_integer) {
       e.cause = StopCause::NegativeSpeed;
-      e.message = describe_vehicle_time(t1, i) + "speed became negative, where u^m is undefined for m = " +
-                  format_number(m.exponent());
+      e.message = describe_vehicle_time(t1, i) +
+                  "speed became negative, where u^m is undefined for m = " + format_number(m.exponent());
     } else {
       continue;
     }

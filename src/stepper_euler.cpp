@@ -73,8 +73,8 @@ class EulerStepper {
   }
   // Euler's acceleration is constant over each step: the one at its start.
   StepData last_step() const {
-    return {t0_, t1_, row_x(prev_), row_v(prev_), acc_new_.data(), row_x(cur_), row_v(cur_), acc_new_.data(),
-            n1_, &c_.leader};
+    return {t0_,         t1_,         row_x(prev_),    row_v(prev_), acc_new_.data(),
+            row_x(cur_), row_v(cur_), acc_new_.data(), n1_,          &c_.leader};
   }
   void after_accept(double) {}
   std::size_t history_rows() const { return D_; }

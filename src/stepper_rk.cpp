@@ -28,8 +28,7 @@ class RkStepper {
     double x_leader, u_leader;
   };
 
-  explicit RkStepper(const SimContext& ctx, double first_step)
-      : c_(ctx), hist_(ctx.n + 1, T::embedded) {
+  explicit RkStepper(const SimContext& ctx, double first_step) : c_(ctx), hist_(ctx.n + 1, T::embedded) {
     // Distinct nonzero abscissae: stages with equal c share one evaluation.
     for (int k = 1; k < S; ++k) {
       int found = -1;
@@ -50,9 +49,8 @@ class RkStepper {
   // One step from the newest row at time t with size h into (xn_, un_, an_);
   // returns the scaled error estimate (0 without an embedded pair).
   double attempt(double t, double h, double tol) {
-    return with_power(c_.m, [&](auto pm) {
-      return with_power(c_.l, [&](auto pl) { return attempt_with(pm, pl, t, h, tol); });
-    });
+    return with_power(
+        c_.m, [&](auto pm) { return with_power(c_.l, [&](auto pl) { return attempt_with(pm, pl, t, h, tol); }); });
   }
 
   template <class PM, class PL>
@@ -170,7 +168,9 @@ class RkStepper {
         cx_[i] = h * dx;
         cu_[i] = h * du;
       }
-      an_[i] = (g >= 0 && T::c[S - 1] == 1.0) ? Ak[S - 1] : ccfm_acceleration(c_.gain[i], pm, pl, un_[i], un_[i - 1], xn_[i], xn_[i - 1]);
+      an_[i] = (g >= 0 && T::c[S - 1] == 1.0)
+                   ? Ak[S - 1]
+                   : ccfm_acceleration(c_.gain[i], pm, pl, un_[i], un_[i - 1], xn_[i], xn_[i - 1]);
       if (next_zero_[i]) {
         prevX = Xk;
         prevU = Uk;
@@ -212,7 +212,7 @@ class RkStepper {
   StepData last_step() const {
     const std::size_t L = hist_.size() - 1;
     return {hist_.time(L - 1), hist_.time(L), hist_.x(L - 1), hist_.u(L - 1), hist_.a(L - 1),
-            hist_.x(L),        hist_.u(L),    hist_.a(L),     c_.n + 1, &c_.leader};
+            hist_.x(L),        hist_.u(L),    hist_.a(L),     c_.n + 1,       &c_.leader};
   }
   StepData initial() const {
     const std::size_t L = hist_.size() - 1;
@@ -230,7 +230,6 @@ class RkStepper {
   const double* new_a() const { return an_; }
 
  private:
-
   // Rows at -tau_max - h and 0 (left limit, a = 0) hold the linear initial history;
   // a second row at 0 holds the right limit of the acceleration.
   void init_history(double h) {

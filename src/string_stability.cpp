@@ -42,8 +42,19 @@ GainPeak refine(F f, double a, double b) {
   double c = b - r * (b - a), d = a + r * (b - a);
   double fc = f(c), fd = f(d);
   for (int it = 0; it < 200 && (b - a) > 1e-14 * b; ++it) {
-    if (fc > fd) { b = d; d = c; fd = fc; c = b - r * (b - a); fc = f(c); }
-    else { a = c; c = d; fc = fd; d = a + r * (b - a); fd = f(d); }
+    if (fc > fd) {
+      b = d;
+      d = c;
+      fd = fc;
+      c = b - r * (b - a);
+      fc = f(c);
+    } else {
+      a = c;
+      c = d;
+      fc = fd;
+      d = a + r * (b - a);
+      fd = f(d);
+    }
   }
   const double w = 0.5 * (a + b);
   return {std::exp(f(w)), w};
@@ -130,7 +141,8 @@ std::vector<GainPeak> leader_amplification(const std::vector<DelayLoop>& loops,
     }
   };
   auto local_peak = [&]() -> GainPeak {
-    const auto best = static_cast<std::size_t>(std::max_element(local_sum.begin(), local_sum.end()) - local_sum.begin());
+    const auto best =
+        static_cast<std::size_t>(std::max_element(local_sum.begin(), local_sum.end()) - local_sum.begin());
     if (best == 0 || best + 1 == static_cast<std::size_t>(kLocal)) return {std::exp(local_sum[best]), local_w[best]};
     // A parabola in log w through the best point and its neighbours.
     const double y0 = local_sum[best - 1], y1 = local_sum[best], y2 = local_sum[best + 1];

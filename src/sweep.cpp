@@ -119,7 +119,8 @@ std::vector<BifurcationPoint> bifurcation_sweep(const SimulationCase& s, const B
     p.stop = res.stop.cause;
     p.duration = sc.simulation.duration;
     if (ba.critical_vehicles.size() > 1)
-      for (std::size_t c : ba.critical_vehicles) p.critical_peaks.emplace_back(c, m.result().vehicles[c - 1].peak_relative_speed);
+      for (std::size_t c : ba.critical_vehicles)
+        p.critical_peaks.emplace_back(c, m.result().vehicles[c - 1].peak_relative_speed);
     const double eps = kappas[j] - ba.kappa_cr;
     if (ba.amplitude_coefficient && ((ba.limit_cycle_side == "above") == (eps > 0)) && eps != 0)
       p.predicted_amplitude = *ba.amplitude_coefficient * std::sqrt(std::abs(eps));

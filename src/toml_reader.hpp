@@ -48,9 +48,7 @@ struct ParseContext {
     auto it = where.find(field);
     return it == where.end() ? "" : it->second;
   }
-  [[noreturn]] void fail(const ValidationError& e) const {
-    throw InputError(where_of(e.field()) + e.what());
-  }
+  [[noreturn]] void fail(const ValidationError& e) const { throw InputError(where_of(e.field()) + e.what()); }
   // The source text of a region on one line, as the user wrote it.
   std::optional<std::string_view> raw(const toml::source_region& src) const {
     if (src.begin.line == 0 || src.begin.line > lines.size() || src.end.line != src.begin.line) return std::nullopt;
@@ -87,9 +85,12 @@ class TableReader {
     const toml::node* n = node(key);
     if (!n) return std::nullopt;
     std::optional<double> v;
-    if (auto d = n->value_exact<double>()) v = *d;
-    else if (auto i = n->value_exact<int64_t>()) v = static_cast<double>(*i);
-    else throw InputError(where(key, *n) + prefix_ + key + " = " + render(key, *n) + ": must be a number");
+    if (auto d = n->value_exact<double>())
+      v = *d;
+    else if (auto i = n->value_exact<int64_t>())
+      v = static_cast<double>(*i);
+    else
+      throw InputError(where(key, *n) + prefix_ + key + " = " + render(key, *n) + ": must be a number");
     // The parser reads a value below the smallest double as 0: say so instead of using 0.
     if (*v == 0.0) {
       const std::string text = raw_text(key, *n);
@@ -110,8 +111,8 @@ class TableReader {
     if (!n) return std::nullopt;
     auto v = n->value_exact<int64_t>();
     if (!v || *v < lo || *v > hi)
-      throw InputError(where(key, *n) + prefix_ + key + " = " + render(key, *n) +
-                       ": must be an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+      throw InputError(where(key, *n) + prefix_ + key + " = " + render(key, *n) + ": must be an integer in [" +
+                       std::to_string(lo) + ", " + std::to_string(hi) + "]");
     return *v;
   }
   std::string choice(const std::string& key, const std::vector<std::string>& options) {
@@ -135,7 +136,9 @@ class TableReader {
     const toml::node* n = node(key);
     if (!n) return std::nullopt;
     auto v = n->value_exact<std::string>();
-    if (!v) throw InputError(where(key, *n) + prefix_ + key + " = " + render(key, *n) + ": must be a string (" + expected + ")");
+    if (!v)
+      throw InputError(where(key, *n) + prefix_ + key + " = " + render(key, *n) + ": must be a string (" + expected +
+                       ")");
     return *v;
   }
   std::string where_of(const std::string& key) const {
@@ -160,7 +163,8 @@ class TableReader {
         if (const std::size_t d = edit_distance(key, a); d < best) best = d, nearest = a;
       }
       throw InputError(where(key, v) + prefix_ + echo(key) + ": unknown key in " + what_ +
-                       (nearest.empty() ? "" : " (did you mean \"" + nearest + "\"?)") + " (allowed here: " + list + ")");
+                       (nearest.empty() ? "" : " (did you mean \"" + nearest + "\"?)") + " (allowed here: " + list +
+                       ")");
     }
   }
 
@@ -186,10 +190,14 @@ class TableReader {
   std::string render(const std::string& key, const toml::node& n) const {
     if (std::string text = raw_text(key, n); !text.empty()) return echo(text);
     std::ostringstream os;
-    if (auto s = n.as_string()) os << '"' << s->get() << '"';
-    else if (n.is_table()) os << "{table}";
-    else if (n.is_array()) os << "[array]";
-    else n.visit([&](auto&& v) { os << v; });
+    if (auto s = n.as_string())
+      os << '"' << s->get() << '"';
+    else if (n.is_table())
+      os << "{table}";
+    else if (n.is_array())
+      os << "[array]";
+    else
+      n.visit([&](auto&& v) { os << v; });
     return echo(os.str());
   }
   std::string table_where() const {

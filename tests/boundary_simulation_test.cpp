@@ -19,10 +19,11 @@ namespace {
 Scenario follower(double m, double l, double alpha, double headway, double duration, int steps_per_tau, double window) {
   const double beta = alpha * std::pow(10.0, m) / std::pow(headway, l), tau = kPi / (2 * beta);
   char buf[512];
-  std::snprintf(buf, sizeof buf,
-                "m = %.17g\nl = %.17g\n[leader]\nspeed = 10.0\n[[vehicle]]\nalpha = %.17g\ntau = %.17g\nheadway = %.17g\n"
-                "[simulation]\nduration = %.17g\nstep = %.17g\nwindow = %.17g\n",
-                m, l, alpha, tau, headway, duration, tau / steps_per_tau, window);
+  std::snprintf(
+      buf, sizeof buf,
+      "m = %.17g\nl = %.17g\n[leader]\nspeed = 10.0\n[[vehicle]]\nalpha = %.17g\ntau = %.17g\nheadway = %.17g\n"
+      "[simulation]\nduration = %.17g\nstep = %.17g\nwindow = %.17g\n",
+      m, l, alpha, tau, headway, duration, tau / steps_per_tau, window);
   return test::make_scenario(buf);
 }
 
@@ -133,8 +134,8 @@ TEST(BoundarySimulation, PaperPlatoonCriticalVehicleAndForcedResponse) {
   std::string toml = default_scenario_toml();
   const auto from = toml.find("profile = \"exponential\""), to = toml.find("rate = 10.0\n", from) + 12;
   toml.erase(from, to - from);
-  const Scenario s = parse_scenario(toml, "<test>", {{"simulation.duration", "3000"}, {"simulation.window", "50"},
-                                                     {"simulation.step", "0.01"}});
+  const Scenario s = parse_scenario(
+      toml, "<test>", {{"simulation.duration", "3000"}, {"simulation.window", "50"}, {"simulation.step", "0.01"}});
   const BoundaryAnalysis ba = analyze_boundary(s.platoon, 10);
   ASSERT_EQ(ba.critical_vehicle, 3u);
   const double kappa = 1.005;
@@ -217,8 +218,9 @@ TEST(BoundarySimulation, IdenticalFollowersJustPastKappaCr) {
 TEST(BoundarySimulation, BifurcationRunsLastLongEnoughToSettleUnlessTheDurationIsSet) {
   // Once 30 s runs reported peaks of 0.001-0.011 m/s against predicted 0.02-0.89, with
   // no row settled. Without a duration each run lasts 25 e-folds of the predicted rate.
-  const std::string toml = "m = 2\nl = 1\n[leader]\nspeed = 10\n[[vehicle]]\nalpha = 0.7\ntau = 0.4487989505128276\n"
-                           "headway = 20\n";
+  const std::string toml =
+      "m = 2\nl = 1\n[leader]\nspeed = 10\n[[vehicle]]\nalpha = 0.7\ntau = 0.4487989505128276\n"
+      "headway = 20\n";
   const Scenario s = parse_scenario(toml, "one.toml");
   ASSERT_FALSE(s.simulation.duration_given);
   const std::vector<double> kappas{0.98, 1.01, 1.02, 1.04};
@@ -234,8 +236,8 @@ TEST(BoundarySimulation, BifurcationRunsLastLongEnoughToSettleUnlessTheDurationI
     }
   }
   // A duration the scenario sets is kept.
-  const auto fixed = bifurcation_sweep(parse_scenario(toml + "[simulation]\nduration = 30\n", "one.toml"), {1.02},
-                                       {-1e-3, false, 1});
+  const auto fixed =
+      bifurcation_sweep(parse_scenario(toml + "[simulation]\nduration = 30\n", "one.toml"), {1.02}, {-1e-3, false, 1});
   EXPECT_EQ(fixed[0].duration, 30.0);
   EXPECT_FALSE(fixed[0].settled);
 }

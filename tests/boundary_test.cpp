@@ -91,7 +91,8 @@ TEST(NormalForm, MeanRelativeSpeedIsMOverTwoU) {
 TEST(NormalForm, WholePlatoonAgreesWithTheCriticalPair) {
   // Vehicles ahead of the critical one do not take part and those behind only follow.
   for (double l : {0.0, 1.0}) {
-    const Platoon p(2.0, l, 1.0, {Vehicle(0.5, 0.5, 20), Vehicle(0.6, 0.4, 20), Vehicle(0.7, kPi / 7, 20), Vehicle(0.8, 0.3, 20)});
+    const Platoon p(2.0, l, 1.0,
+                    {Vehicle(0.5, 0.5, 20), Vehicle(0.6, 0.4, 20), Vehicle(0.7, kPi / 7, 20), Vehicle(0.8, 0.3, 20)});
     const double U = 10;
     const BoundaryAnalysis r = analyze_boundary(p, U);
     const DdeForms whole(platoon_system(p, r.kappa_cr, U));

@@ -12,10 +12,9 @@ using namespace ccfm;
 
 namespace {
 std::vector<LeaderProfile> profiles() {
-  return {LeaderProfile(ConstantSpeed{10}), LeaderProfile(ExponentialApproach{10, 10}),
-          LeaderProfile(SpeedStep{10, 5, 2}), LeaderProfile(SpeedDip{10, 3, 1, 4}),
-          LeaderProfile(SineSpeed{10, 0.5, 31.4}),
-          LeaderProfile(SpeedTable{{-1, 0.5, 3, 6}, {4, 6, 12, 10}, ""})};
+  return {LeaderProfile(ConstantSpeed{10}),        LeaderProfile(ExponentialApproach{10, 10}),
+          LeaderProfile(SpeedStep{10, 5, 2}),      LeaderProfile(SpeedDip{10, 3, 1, 4}),
+          LeaderProfile(SineSpeed{10, 0.5, 31.4}), LeaderProfile(SpeedTable{{-1, 0.5, 3, 6}, {4, 6, 12, 10}, ""})};
 }
 }  // namespace
 
@@ -56,7 +55,7 @@ TEST(Leader, FinalAndInitialSpeeds) {
 TEST(Leader, RejectsBadParameters) {
   EXPECT_THROW(LeaderProfile(ConstantSpeed{0}), ValidationError);
   EXPECT_THROW(LeaderProfile(ExponentialApproach{10, -1}), ValidationError);
-  EXPECT_THROW(LeaderProfile(SineSpeed{10, 11, 5}), ValidationError);  // would go negative
+  EXPECT_THROW(LeaderProfile(SineSpeed{10, 11, 5}), ValidationError);            // would go negative
   EXPECT_THROW(LeaderProfile(SpeedTable{{0, 0}, {1, 2}, ""}), ValidationError);  // times not increasing
   EXPECT_THROW(LeaderProfile(SpeedTable{{1, 2}, {1, 2}, ""}), ValidationError);  // starts after 0
 }

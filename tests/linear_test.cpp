@@ -121,7 +121,8 @@ TEST(Stability, TransversalityMatchesDerivativeOfTheRoot) {
     const Platoon p = platoon_of({Vehicle(0.7, tau, 20.0)});
     const VehicleLinear v = analyze_linear(p, 10.0).vehicles[0];
     const double k = *v.kappa_cr, h = 1e-6 * k;
-    const double fd = (rightmost_root({(k + h) * beta, tau}).real() - rightmost_root({(k - h) * beta, tau}).real()) / (2 * h);
+    const double fd =
+        (rightmost_root({(k + h) * beta, tau}).real() - rightmost_root({(k - h) * beta, tau}).real()) / (2 * h);
     EXPECT_NEAR(*v.hopf_transversality, fd, 1e-6 * fd);
     EXPECT_GT(*v.hopf_transversality, 0.0);
     // The paper's form 2 beta tau^2 w^2 / ((2n+1)(1 + tau^2 w^2) pi) with n = 0.

@@ -12,7 +12,9 @@
 using namespace ccfm;
 
 TEST(Model, DualJacobianAtEquilibriumIsKappaBetaStar) {
-  struct Case { double m, l, kappa, alpha, tau, b, U; };
+  struct Case {
+    double m, l, kappa, alpha, tau, b, U;
+  };
   for (const Case c : {Case{2, 1, 1, 0.7, 0.3, 20, 10}, Case{0, 0, 1.3, 1.1, 0.5, 25, 12},
                        Case{-0.7, 1.6, 0.9, 3.0, 0.2, 7.5, 4.2}, Case{1.5, 2.2, 2.0, 0.05, 1.0, 50, 31}}) {
     const Platoon p(c.m, c.l, c.kappa, {Vehicle(c.alpha, c.tau, c.b)});
@@ -21,11 +23,11 @@ TEST(Model, DualJacobianAtEquilibriumIsKappaBetaStar) {
     const Dual3 u_lead = Dual3::variable(c.U, 1, 0, 0), u_self = Dual3::variable(c.U, 0, 1, 0);
     const Dual3 x_self = Dual3::variable(-c.b, 0, 0, 1), x_lead(0.0);
     const Dual3 a = ccfm_acceleration(c.kappa * c.alpha, Power(c.m), Power(c.l), u_self, u_lead, x_self, x_lead);
-    const double tol = 1e-13 * v.gain;  // a few roundings of the same products
-    EXPECT_NEAR(a.value(), 0.0, 1e-15) << c.m;              // an equilibrium
-    EXPECT_NEAR(a[1], v.gain, tol) << c.m << " " << c.l;     // d a / d u_lead
-    EXPECT_NEAR(a[2], -v.gain, tol) << c.m << " " << c.l;    // d a / d u_self
-    EXPECT_NEAR(a[4], 0.0, tol) << c.m << " " << c.l;        // the spacing enters only with the speed difference
+    const double tol = 1e-13 * v.gain;                     // a few roundings of the same products
+    EXPECT_NEAR(a.value(), 0.0, 1e-15) << c.m;             // an equilibrium
+    EXPECT_NEAR(a[1], v.gain, tol) << c.m << " " << c.l;   // d a / d u_lead
+    EXPECT_NEAR(a[2], -v.gain, tol) << c.m << " " << c.l;  // d a / d u_self
+    EXPECT_NEAR(a[4], 0.0, tol) << c.m << " " << c.l;      // the spacing enters only with the speed difference
     // And the second-order term the normal form uses, d2 a / (d u_lead d x_self) = l kappa beta* / b.
     EXPECT_NEAR(a[5], c.l * v.gain / c.b, 1e-13 * std::max(1.0, v.gain)) << c.m << " " << c.l;
   }

@@ -57,8 +57,8 @@ TEST(OperatingRange, VerdictHoldsOnlyIfItHoldsAtEverySpeedOfTheRange) {
       EXPECT_EQ(r.worst_speed, m > 0 ? 14.0 : m < 0 ? 6.0 : 6.0);
     }
   // At rest with m < 0, u^m is infinite: nothing holds.
-  const OperatingRange rest =
-      analyze_operating_range(Platoon(-1.0, 1.0, 1.0, {Vehicle(0.5, 0.4, 20.0)}), LeaderProfile(ExponentialApproach{10, 1}));
+  const OperatingRange rest = analyze_operating_range(Platoon(-1.0, 1.0, 1.0, {Vehicle(0.5, 0.4, 20.0)}),
+                                                      LeaderProfile(ExponentialApproach{10, 1}));
   EXPECT_FALSE(rest.locally_stable);
   EXPECT_TRUE(std::isinf(rest.worst_beta_tau));
 }
@@ -68,14 +68,16 @@ TEST(OperatingRange, BrakingPlatoonSafeAtItsFinalSpeedCollides) {
   // alpha = 0.68 the analysis at 5 m/s says string stable; the operating range says
   // unstable, and the simulation collides. Designed at the worst speed (15 m/s), with
   // alpha at 90% of its string-stable bound, the same platoon brakes safely.
-  std::string base = "m = 2\nl = 1\n[leader]\nprofile = \"table\"\nfile = \"brake_15_to_5.csv\"\n"
-                     "[simulation]\nduration = 100\nstart = \"equilibrium\"\n";
+  std::string base =
+      "m = 2\nl = 1\n[leader]\nprofile = \"table\"\nfile = \"brake_15_to_5.csv\"\n"
+      "[simulation]\nduration = 100\nstart = \"equilibrium\"\n";
   std::string unsafe = base, safe = base;
   for (int j = 0; j < 20; ++j) {
     const double tau = 0.3 + 0.015 * j;
     const double alpha_safe = 0.9 * design_sensitivity({tau, 15.0, 20.0, 2.0, 1.0, 1.0}).string_stable_max;
     unsafe += "[[vehicle]]\nalpha = 0.68\ntau = " + std::to_string(tau) + "\nheadway = 20\n";
-    safe += "[[vehicle]]\nalpha = " + std::to_string(alpha_safe) + "\ntau = " + std::to_string(tau) + "\nheadway = 20\n";
+    safe +=
+        "[[vehicle]]\nalpha = " + std::to_string(alpha_safe) + "\ntau = " + std::to_string(tau) + "\nheadway = 20\n";
   }
   const Scenario su = parse_scenario(unsafe, "unsafe.toml", {}, CCFM_TEST_DATA_DIR);
   EXPECT_TRUE(analyze_linear(su.platoon, su.leader.final_speed()).string_stable);
@@ -105,13 +107,14 @@ TEST(ContinuumOfEquilibria, MZeroFinalHeadwaysFollowFromTheInvariant) {
   // RK4 keeps its order; a speed step costs it first order at the jump), vehicle 2 perturbed in speed
   // and headway: the simulated final headways against u - kappa alpha G(h(t - tau)) = const.
   for (const char* l : {"0", "0.5", "1", "2"}) {
-    const std::string toml = std::string("m = 0\nl = ") + l +
-                             "\nkappa = 1.1\n[leader]\nprofile = \"dip\"\nspeed = 10\ndepth = 4\ntime = 1\nduration = 5\n"
-                             "[[vehicle]]\nalpha = 0.3\ntau = 0.6\nheadway = 25\n"
-                             "[[vehicle]]\nalpha = 0.4\ntau = 0.4\nheadway = 20\n"
-                             "[[vehicle]]\nalpha = 0.35\ntau = 0\nheadway = 30\n"
-                             "[simulation]\nduration = 400\nstart = \"equilibrium\"\n"
-                             "[simulation.perturbation]\nvehicle = 2\nspeed = -0.8\nheadway = 3\n";
+    const std::string toml =
+        std::string("m = 0\nl = ") + l +
+        "\nkappa = 1.1\n[leader]\nprofile = \"dip\"\nspeed = 10\ndepth = 4\ntime = 1\nduration = 5\n"
+        "[[vehicle]]\nalpha = 0.3\ntau = 0.6\nheadway = 25\n"
+        "[[vehicle]]\nalpha = 0.4\ntau = 0.4\nheadway = 20\n"
+        "[[vehicle]]\nalpha = 0.35\ntau = 0\nheadway = 30\n"
+        "[simulation]\nduration = 400\nstart = \"equilibrium\"\n"
+        "[simulation.perturbation]\nvehicle = 2\nspeed = -0.8\nheadway = 3\n";
     Scenario s = parse_scenario(toml, "m0.toml");
     // alpha in these units scales with b^l: keep kappa alpha b^-l near 0.3 / s.
     const double scale = std::pow(22.0, std::stod(l));

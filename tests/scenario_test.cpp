@@ -47,8 +47,9 @@ TEST(Scenario, ExampleFileEqualsTheEmbeddedDefault) {
 }
 
 TEST(Scenario, CountRepeatsAVehicleAndSetAddressesTheExpandedList) {
-  const std::string t = "[leader]\nspeed = 10.0\n[[vehicle]]\ncount = 3\nalpha = 0.5\ntau = 0.2\nheadway = 20\n"
-                        "[[vehicle]]\nalpha = 0.9\ntau = 0.1\nheadway = 30\n";
+  const std::string t =
+      "[leader]\nspeed = 10.0\n[[vehicle]]\ncount = 3\nalpha = 0.5\ntau = 0.2\nheadway = 20\n"
+      "[[vehicle]]\nalpha = 0.9\ntau = 0.1\nheadway = 30\n";
   const Scenario s = parse_scenario(t, "s.toml", {{"vehicle.3.tau", "0.5"}, {"l", "1.05"}, {"kappa", "1.02"}});
   ASSERT_EQ(s.platoon.size(), 4u);
   EXPECT_EQ(s.platoon.follower(2).tau, 0.2);
@@ -60,8 +61,11 @@ TEST(Scenario, CountRepeatsAVehicleAndSetAddressesTheExpandedList) {
 
 TEST(Scenario, SetCanChangeStringsAndCreateTables) {
   const Scenario s = parse_scenario(kMinimal, "s.toml",
-                                    {{"leader.profile", "sine"}, {"leader.amplitude", "0.5"}, {"leader.period", "20"},
-                                     {"simulation.method", "euler"}, {"simulation.perturbation.speed", "-0.5"}});
+                                    {{"leader.profile", "sine"},
+                                     {"leader.amplitude", "0.5"},
+                                     {"leader.period", "20"},
+                                     {"simulation.method", "euler"},
+                                     {"simulation.perturbation.speed", "-0.5"}});
   EXPECT_EQ(s.leader.name(), "sine");
   EXPECT_EQ(s.simulation.method, Method::Euler);
   ASSERT_TRUE(s.simulation.perturbation);
@@ -115,7 +119,10 @@ TEST(Scenario, NonAsciiOutsideStringsIsASyntaxErrorNotUndefinedBehaviour) {
   EXPECT_EQ(error_of("m\xcf\xa0 ").rfind("s.toml:1:2: TOML syntax error", 0), 0u) << error_of("m\xcf\xa0 ");
   EXPECT_EQ(error_of("m = 2\nl = \xc3\xa9\n").rfind("s.toml:2:5: TOML syntax error", 0), 0u);
   // The look-ahead over a bare value, past quotes (the fuzzer's second find).
-  EXPECT_EQ(error_of("spee=1''[ea\"0\x1d\xc9\xa4" "e[\x16").rfind("s.toml:1:", 0), 0u);
+  EXPECT_EQ(error_of("spee=1''[ea\"0\x1d\xc9\xa4"
+                     "e[\x16")
+                .rfind("s.toml:1:", 0),
+            0u);
   // In strings and comments they are fine.
   EXPECT_NE(error_of("# caf\xc3\xa9\n" + kMinimal + "[simulation]\nmethod = \"\xc3\xa9\"\n").find("must be one of"),
             std::string::npos);
@@ -124,12 +131,14 @@ TEST(Scenario, NonAsciiOutsideStringsIsASyntaxErrorNotUndefinedBehaviour) {
 }
 
 TEST(Scenario, MissingPiecesAndFiles) {
-  EXPECT_EQ(error_of("[leader]\nspeed = 10.0\n"), "vehicle = []: at least one follower ([[vehicle]] table) is required");
+  EXPECT_EQ(error_of("[leader]\nspeed = 10.0\n"),
+            "vehicle = []: at least one follower ([[vehicle]] table) is required");
   EXPECT_NE(error_of("[[vehicle]]\nalpha = 1\ntau = 1\nheadway = 1\n").find("missing [leader]"), std::string::npos);
   EXPECT_NE(error_of("[leader]\nspeed = 10.0\n[[vehicle]]\nalpha = 1\nheadway = 1\n").find("vehicle.1.tau: missing"),
             std::string::npos);
   EXPECT_THROW(load_scenario("/nonexistent/x.toml"), InputError);
-  const std::string bad_csv = error_of("[leader]\nprofile = \"table\"\nfile = \"leader_bad.csv\"\n" + kMinimal.substr(21));
+  const std::string bad_csv =
+      error_of("[leader]\nprofile = \"table\"\nfile = \"leader_bad.csv\"\n" + kMinimal.substr(21));
   EXPECT_NE(bad_csv.find("leader_bad.csv:3: expected two numbers"), std::string::npos) << bad_csv;
   EXPECT_NE(error_of(kMinimal, {{"vehicle.2.tau", "1"}}).find("index 2 must be in [1, 1]"), std::string::npos);
   EXPECT_THROW(Override::parse("novalue"), InputError);
@@ -140,8 +149,10 @@ TEST(Scenario, MissingPiecesAndFiles) {
   EXPECT_NE(error_of("[leader]\nspeed = 10.0\n[[vehicle]]\ncount = 1000001\nalpha = 1\ntau = 1\nheadway = 1\n")
                 .find("at most 1000000 followers"),
             std::string::npos);
-  const Scenario big = parse_scenario("[leader]\nspeed = 10.0\n[[vehicle]]\ncount = 1000000\nalpha = 1\ntau = 1\n"
-                                      "headway = 1\n", "s.toml", {{"vehicle.999999.tau", "2"}});
+  const Scenario big = parse_scenario(
+      "[leader]\nspeed = 10.0\n[[vehicle]]\ncount = 1000000\nalpha = 1\ntau = 1\n"
+      "headway = 1\n",
+      "s.toml", {{"vehicle.999999.tau", "2"}});
   EXPECT_EQ(big.platoon.size(), 1000000u);
   EXPECT_EQ(big.platoon.follower(999999).tau, 2.0);
   EXPECT_EQ(big.platoon.follower(1000000).tau, 1.0);
@@ -178,20 +189,23 @@ void expect_same(const Scenario& a, const Scenario& b, const std::string& what) 
 
 TEST(Scenario, ResolvedTomlReadsBackToTheSameScenario) {
   // The provenance text: parsed again it gives every value bit for bit.
-  std::vector<Scenario> cases{default_scenario(),
-                              default_scenario({{"vehicle.3.tau", "0.45"}, {"l", "1.05"}, {"kappa", "0.1234567890123"}}),
-                              default_scenario({{"leader.profile", "sine"}, {"leader.amplitude", "1.5"},
-                                                {"leader.period", "7.3"}, {"simulation.method", "adaptive"}})};
+  std::vector<Scenario> cases{
+      default_scenario(), default_scenario({{"vehicle.3.tau", "0.45"}, {"l", "1.05"}, {"kappa", "0.1234567890123"}}),
+      default_scenario({{"leader.profile", "sine"},
+                        {"leader.amplitude", "1.5"},
+                        {"leader.period", "7.3"},
+                        {"simulation.method", "adaptive"}})};
   for (const char* f : {"paper_platoon.toml", "single_follower.toml", "long_platoon.toml"})
     cases.push_back(load_scenario(std::string(CCFM_EXAMPLES_DIR) + "/" + f));
   cases.push_back(parse_scenario(
       "[leader]\nprofile = \"table\"\nfile = \"leader_ok.csv\"\n" + kMinimal.substr(21) +
           "[simulation]\nstart = \"rest\"\n[simulation.perturbation]\nvehicle = 1\nspeed = 0.1\nheadway = -2.5\n",
       "s.toml", {}, CCFM_TEST_DATA_DIR));
-  cases.push_back(parse_scenario("m = -1.5\nl = 0.3\n[leader]\nprofile = \"dip\"\nspeed = 13.1\ndepth = 2.2\ntime = 3.3\n"
-                                 "duration = 4.4\n[[vehicle]]\ncount = 3\nalpha = 0.1\ntau = 0.2\nheadway = 31.7\n"
-                                 "[[vehicle]]\nalpha = 0.3\ntau = 0\nheadway = 12\n",
-                                 "s.toml"));
+  cases.push_back(
+      parse_scenario("m = -1.5\nl = 0.3\n[leader]\nprofile = \"dip\"\nspeed = 13.1\ndepth = 2.2\ntime = 3.3\n"
+                     "duration = 4.4\n[[vehicle]]\ncount = 3\nalpha = 0.1\ntau = 0.2\nheadway = 31.7\n"
+                     "[[vehicle]]\nalpha = 0.3\ntau = 0\nheadway = 12\n",
+                     "s.toml"));
   for (std::size_t j = 0; j < cases.size(); ++j) {
     const std::string text = to_toml(cases[j]);
     expect_same(cases[j], parse_scenario(text, "resolved.toml"), "case " + std::to_string(j) + "\n" + text);

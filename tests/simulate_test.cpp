@@ -84,8 +84,10 @@ TEST(Simulate, JustAboveOneOverEOscillates) {
     const Scenario s = make_scenario(single_follower(gt / (5 * tau), tau, 2, 1, -1e-3, 60, 0.01));
     Trace tr(2);
     simulate(s, tr);
-    if (gt < 1 / kE) EXPECT_EQ(sign_changes(tr, 1, 5 * tau), 0u);
-    else EXPECT_GT(sign_changes(tr, 1, 5 * tau), 3u);
+    if (gt < 1 / kE)
+      EXPECT_EQ(sign_changes(tr, 1, 5 * tau), 0u);
+    else
+      EXPECT_GT(sign_changes(tr, 1, 5 * tau), 3u);
   }
 }
 
@@ -103,8 +105,11 @@ TEST(Simulate, NonOscillatoryRelativeSpeedsChangeSignOnlyWithTheLeader) {
   simulate(default_scenario(over), paper);
   for (std::size_t i = 1; i <= 4; ++i) EXPECT_EQ(sign_changes(paper, i, 0.0), 1u) << "vehicle " << i;
 
-  over.insert(over.end(), {{"leader.profile", "step"}, {"leader.initial_speed", "10"}, {"leader.speed", "9"},
-                           {"leader.time", "1.013"}, {"simulation.start", "equilibrium"}});
+  over.insert(over.end(), {{"leader.profile", "step"},
+                           {"leader.initial_speed", "10"},
+                           {"leader.speed", "9"},
+                           {"leader.time", "1.013"},
+                           {"simulation.start", "equilibrium"}});
   Trace step(5);
   simulate(default_scenario(over), step);
   for (std::size_t i = 1; i <= 4; ++i) {
@@ -127,8 +132,10 @@ TEST(Simulate, HeterogeneousPlatoonStableBelowKappaCrGrowingAbove) {
     const auto from = toml.find("profile = \"exponential\""), to = toml.find("rate = 10.0\n", from) + 12;
     toml.erase(from, to - from);
     const Scenario s = parse_scenario(toml, "<test>",
-                                      {{"kappa", std::to_string(kappa)}, {"simulation.start", "equilibrium"},
-                                       {"simulation.duration", "60"}, {"simulation.perturbation.vehicle", "3"},
+                                      {{"kappa", std::to_string(kappa)},
+                                       {"simulation.start", "equilibrium"},
+                                       {"simulation.duration", "60"},
+                                       {"simulation.perturbation.vehicle", "3"},
                                        {"simulation.perturbation.speed", "-1e-3"}});
     ASSERT_EQ(s.leader.name(), "constant");
     Trace tr(5);
@@ -143,17 +150,20 @@ TEST(Simulate, HeterogeneousPlatoonStableBelowKappaCrGrowingAbove) {
     const double eta = (rightmost_root({kappa * 3.5, std::numbers::pi / 7}).real());
     // Growth (or decay) at the rightmost root's rate, within 5% over 40 s.
     EXPECT_NEAR(std::log(late / early) / 40.0, eta, 0.05 * std::abs(eta)) << kappa;
-    if (kappa < 1) EXPECT_LT(late, early);
-    else EXPECT_GT(late, early);
+    if (kappa < 1)
+      EXPECT_LT(late, early);
+    else
+      EXPECT_GT(late, early);
   }
 }
 
 TEST(Simulate, StringUnstablePlatoonAmplifiesALeaderDip) {
   // m = l = 0: the model is linear, a = alpha (u_{i-1} - u_i)(t - tau).
   for (double gt : {0.3, 0.75}) {
-    const std::string toml = "m = 0\nl = 0\n[leader]\nspeed = 10.0\nprofile = \"dip\"\ndepth = 1.0\ntime = 1.0\n"
-                             "duration = 4.0\n[[vehicle]]\ncount = 20\nalpha = " + std::to_string(gt / 0.5) +
-                             "\ntau = 0.5\nheadway = 30\n[simulation]\nduration = 150\nstart = \"cruise\"\n";
+    const std::string toml =
+        "m = 0\nl = 0\n[leader]\nspeed = 10.0\nprofile = \"dip\"\ndepth = 1.0\ntime = 1.0\n"
+        "duration = 4.0\n[[vehicle]]\ncount = 20\nalpha = " +
+        std::to_string(gt / 0.5) + "\ntau = 0.5\nheadway = 30\n[simulation]\nduration = 150\nstart = \"cruise\"\n";
     Trace tr(21);
     simulate(make_scenario(toml), tr);
     auto dip = [&](std::size_t i) {
@@ -172,9 +182,10 @@ TEST(Simulate, StringUnstablePlatoonAmplifiesALeaderDip) {
 
 TEST(Simulate, CollisionStopsAndKeepsOutput) {
   // No repulsion (l = 0) and a leader that stops dead at t = 1: the follower runs into it.
-  const std::string toml = "m = 0\nl = 0\n[leader]\nspeed = 0.5\nprofile = \"step\"\ninitial_speed = 10\ntime = 1\n"
-                           "[[vehicle]]\nalpha = 0.2\ntau = 1.0\nheadway = 10\n[simulation]\nduration = 60\n"
-                           "start = \"equilibrium\"\n";
+  const std::string toml =
+      "m = 0\nl = 0\n[leader]\nspeed = 0.5\nprofile = \"step\"\ninitial_speed = 10\ntime = 1\n"
+      "[[vehicle]]\nalpha = 0.2\ntau = 1.0\nheadway = 10\n[simulation]\nduration = 60\n"
+      "start = \"equilibrium\"\n";
   const auto dir = std::filesystem::temp_directory_path() / "ccfm_collision_test";
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
@@ -200,8 +211,9 @@ TEST(Simulate, CollisionStopsAndKeepsOutput) {
 
 TEST(Simulate, NegativeSpeedStopsWhereThePowerIsUndefined) {
   // m = 0.5: a follower that undershoots below zero speed has no defined u^m.
-  const std::string toml = "m = 0.5\nl = 0\n[leader]\nspeed = 0.2\nprofile = \"step\"\ninitial_speed = 10\ntime = 0.5\n"
-                           "[[vehicle]]\nalpha = 1.2\ntau = 0.6\nheadway = 1000\n[simulation]\nduration = 60\n";
+  const std::string toml =
+      "m = 0.5\nl = 0\n[leader]\nspeed = 0.2\nprofile = \"step\"\ninitial_speed = 10\ntime = 0.5\n"
+      "[[vehicle]]\nalpha = 1.2\ntau = 0.6\nheadway = 1000\n[simulation]\nduration = 60\n";
   Trace tr(2);
   const SimulationResult r = simulate(make_scenario(toml), tr);
   EXPECT_EQ(r.stop.cause, StopCause::NegativeSpeed) << r.stop.message;
@@ -211,8 +223,10 @@ TEST(Simulate, NegativeSpeedStopsWhereThePowerIsUndefined) {
 
 TEST(Simulate, NonFiniteStops) {
   // m = -2 at rest: u^m is infinite at u = 0, so the first acceleration is 0 * inf.
-  const Scenario s = parse_scenario("m = -2\nl = 1\n[leader]\nspeed = 10\n[[vehicle]]\nalpha = 0.5\ntau = 0.5\n"
-                                    "headway = 20\n[simulation]\nstart = \"rest\"\nduration = 10\n", "<test>");
+  const Scenario s = parse_scenario(
+      "m = -2\nl = 1\n[leader]\nspeed = 10\n[[vehicle]]\nalpha = 0.5\ntau = 0.5\n"
+      "headway = 20\n[simulation]\nstart = \"rest\"\nduration = 10\n",
+      "<test>");
   Trace tr(2);
   const SimulationResult r = simulate(s, tr);
   EXPECT_EQ(r.stop.cause, StopCause::NonFinite);

@@ -25,20 +25,22 @@ struct Analysis {
 void print_operating_range(const Scenario& s, const PlatoonLinear& r, const OperatingRange& o) {
   auto yes = [](bool b) { return b ? "yes" : "no"; };
   if (o.min_speed != o.max_speed)
-    std::cout << fmt::format("Over the leader's speeds ({} profile) [{:.4g}, {:.4g}] m/s ({}: {:.4g} m/s): locally "
-                             "stable: {}; non-oscillatory: {}; string stable: {}.\n",
-                             s.leader.name(), o.min_speed, o.max_speed, o.worst_rule, o.worst_speed,
-                             yes(o.locally_stable), yes(o.non_oscillatory), yes(o.string_stable));
+    std::cout << fmt::format(
+        "Over the leader's speeds ({} profile) [{:.4g}, {:.4g}] m/s ({}: {:.4g} m/s): locally "
+        "stable: {}; non-oscillatory: {}; string stable: {}.\n",
+        s.leader.name(), o.min_speed, o.max_speed, o.worst_rule, o.worst_speed, yes(o.locally_stable),
+        yes(o.non_oscillatory), yes(o.string_stable));
   const bool worse = (r.locally_stable && !o.locally_stable) || (r.string_stable && !o.string_stable) ||
                      (r.non_oscillatory && !o.non_oscillatory);
   if (worse)
-    std::cout << fmt::format("Warning: the verdicts above at U = {:g} m/s do not hold over the run: at {:.4g} m/s, a "
-                             "speed the leader's profile visits, vehicle {} has kappa*beta*tau = {:.4g} and the platoon "
-                             "is {}.\n",
-                             s.leader.final_speed(), o.worst_speed, o.critical_vehicle, o.worst_beta_tau,
-                             !o.locally_stable ? "not locally stable"
-                             : !o.string_stable ? "not string stable"
-                                                : "oscillatory");
+    std::cout << fmt::format(
+        "Warning: the verdicts above at U = {:g} m/s do not hold over the run: at {:.4g} m/s, a "
+        "speed the leader's profile visits, vehicle {} has kappa*beta*tau = {:.4g} and the platoon "
+        "is {}.\n",
+        s.leader.final_speed(), o.worst_speed, o.critical_vehicle, o.worst_beta_tau,
+        !o.locally_stable  ? "not locally stable"
+        : !o.string_stable ? "not string stable"
+                           : "oscillatory");
   std::cout << "The analysis linearises about each follower's headway b at the leader's speed; the model has a "
                "continuum of\nequilibria (any headway with equal speeds), so after a transient the headways settle "
                "near, not at, b\n(`ccfm hopf` near the boundary; for m = 0 the `simulate` summary predicts them "
@@ -55,22 +57,25 @@ void print_table(const Scenario& s, const Analysis& a, bool all) {
                            "|H|max", "regime");
   for (const auto& v : r.vehicles) {
     if (!row_shown(v.index, p.size(), all)) {
-      if (v.index == 11) std::cout << fmt::format("{:>4}  ... {} rows not shown (--all shows every row)\n", "", p.size() - 13);
+      if (v.index == 11)
+        std::cout << fmt::format("{:>4}  ... {} rows not shown (--all shows every row)\n", "", p.size() - 13);
       continue;
     }
     const Vehicle& veh = p.follower(v.index);
-    std::cout << fmt::format("{:>4} {:>6.3g} {:>8.4g} {:>7.4g} {:>10.4g} {:>8.4f} {:>9.4f} {:>8.4g} {:>9} {:>8} {:>7}  {}\n",
-                             v.index, veh.alpha, veh.tau, veh.headway, v.beta_star, v.beta_tau, v.convergence_rate,
-                             *v.tau_star_s, opt(v.tau_cr_s), opt(v.kappa_cr, "{:.4f}"), opt(v.peak_gain, "{:.4f}"),
-                             describe(v.regime));
+    std::cout << fmt::format(
+        "{:>4} {:>6.3g} {:>8.4g} {:>7.4g} {:>10.4g} {:>8.4f} {:>9.4f} {:>8.4g} {:>9} {:>8} {:>7}  {}\n", v.index,
+        veh.alpha, veh.tau, veh.headway, v.beta_star, v.beta_tau, v.convergence_rate, *v.tau_star_s, opt(v.tau_cr_s),
+        opt(v.kappa_cr, "{:.4f}"), opt(v.peak_gain, "{:.4f}"), describe(v.regime));
   }
   std::cout << fmt::format(
-      "\nThresholds on kappa*beta*tau: non-oscillatory <= 1/e = 0.3679, string stable <= 1/2, locally stable < pi/2 = 1.5708.\n");
-  std::cout << fmt::format("Platoon: critical vehicle {} (first to lose stability), slowest vehicle {}, convergence rate {:.4f} 1/s.\n",
-                           r.critical_vehicle, r.slowest_vehicle, r.convergence_rate);
+      "\nThresholds on kappa*beta*tau: non-oscillatory <= 1/e = 0.3679, string stable <= 1/2, locally stable < pi/2 = "
+      "1.5708.\n");
+  std::cout << fmt::format(
+      "Platoon: critical vehicle {} (first to lose stability), slowest vehicle {}, convergence rate {:.4f} 1/s.\n",
+      r.critical_vehicle, r.slowest_vehicle, r.convergence_rate);
   auto yes = [](bool b) { return b ? "yes" : "no"; };
-  std::cout << fmt::format("         locally stable: {}; non-oscillatory: {}; string stable: {}.\n", yes(r.locally_stable),
-                           yes(r.non_oscillatory), yes(r.string_stable));
+  std::cout << fmt::format("         locally stable: {}; non-oscillatory: {}; string stable: {}.\n",
+                           yes(r.locally_stable), yes(r.non_oscillatory), yes(r.string_stable));
   std::cout << "(* alpha in the model's units: m^(l-m) s^(m-1), so that alpha U^m / b^l is in 1/s.)\n";
   // Leader-to-vehicle amplification, where the platoon is locally stable up to that vehicle.
   const VehicleLinear* worst = nullptr;
@@ -85,9 +90,10 @@ void print_table(const Scenario& s, const Analysis& a, bool all) {
   std::size_t on_boundary = 0;
   for (const auto& v : r.vehicles)
     if (v.on_boundary && ++on_boundary <= 3)
-      std::cout << fmt::format("Vehicle {} sits exactly on its Hopf boundary (kappa_cr = {:.6f}): a pair of roots at +-{:.4f}i rad/s; "
-                               "see `ccfm hopf` for what happens just past it.\n",
-                               v.index, *v.kappa_cr, *v.omega0_rad_s);
+      std::cout << fmt::format(
+          "Vehicle {} sits exactly on its Hopf boundary (kappa_cr = {:.6f}): a pair of roots at +-{:.4f}i rad/s; "
+          "see `ccfm hopf` for what happens just past it.\n",
+          v.index, *v.kappa_cr, *v.omega0_rad_s);
   if (on_boundary > 3) std::cout << fmt::format("... and {} more vehicles on their Hopf boundary.\n", on_boundary - 3);
   print_operating_range(s, r, a.range);
 }

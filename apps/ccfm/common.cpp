@@ -6,8 +6,7 @@ namespace ccfm::cli {
 
 void ScenarioArgs::add_to(CLI::App& app) {
   app.add_option("scenario", path, "Scenario file (TOML); the embedded default when omitted");
-  app.add_option("--set", sets, "Override a scenario value, KEY=VALUE (e.g. vehicle.3.tau=0.5, l=1.05)")
-      ->take_all();
+  app.add_option("--set", sets, "Override a scenario value, KEY=VALUE (e.g. vehicle.3.tau=0.5, l=1.05)")->take_all();
 }
 
 Scenario ScenarioArgs::load() const {
@@ -15,6 +14,5 @@ Scenario ScenarioArgs::load() const {
   for (const auto& s : sets) overrides.push_back(Override::parse(s));
   return path.empty() ? default_scenario(overrides) : load_scenario(path, overrides);
 }
-
 
 }  // namespace ccfm::cli

@@ -20,10 +20,10 @@ namespace ccfm::cli {
 enum Exit : int {
   kOk = 0,
   kInternal = 1,
-  kUsage = 2,        // bad command line or invalid scenario
-  kCollision = 3,    // simulation stopped: a headway reached zero
+  kUsage = 2,          // bad command line or invalid scenario
+  kCollision = 3,      // simulation stopped: a headway reached zero
   kNegativeSpeed = 4,  // simulation stopped: u^m undefined for a negative speed
-  kNonFinite = 5,    // simulation stopped: a value stopped being finite
+  kNonFinite = 5,      // simulation stopped: a value stopped being finite
 };
 
 /// `[SCENARIO]` and `--set KEY=VALUE` on a subcommand.
@@ -34,14 +34,17 @@ struct ScenarioArgs {
   Scenario load() const;
 };
 
-
 /// A subcommand `NAME [SCENARIO] [--set ...] [--json] [--all]` that computes one
 /// result from the scenario and prints it as JSON (`to_json`) or for people
 /// (`print(scenario, result, all_rows)`).
 
 /// Rows shown of a long platoon's table: all up to 20, else the first 10 and the last 3.
-inline bool row_shown(std::size_t index, std::size_t n, bool all) { return all || n <= 20 || index <= 10 || index + 3 > n; }
-inline std::string plural(std::size_t n, const char* word) { return std::to_string(n) + " " + word + (n == 1 ? "" : "s"); }
+inline bool row_shown(std::size_t index, std::size_t n, bool all) {
+  return all || n <= 20 || index <= 10 || index + 3 > n;
+}
+inline std::string plural(std::size_t n, const char* word) {
+  return std::to_string(n) + " " + word + (n == 1 ? "" : "s");
+}
 template <class Compute, class ToJson, class Print>
 void add_report_command(CLI::App& app, const std::string& name, const std::string& help, int& exit_code,
                         Compute compute, ToJson to_json_doc, Print print) {
@@ -58,8 +61,8 @@ void add_report_command(CLI::App& app, const std::string& name, const std::strin
       nlohmann::json doc = to_json_doc(r);
       doc["provenance"] = provenance_json(s);
       std::cout << doc.dump(2) << "\n";
-    }
-    else print(s, r, *all);
+    } else
+      print(s, r, *all);
     exit_code = kOk;
   });
 }

@@ -41,17 +41,19 @@ void register_design(CLI::App& app, int& exit_code) {
       const double worst = m_used > 0 ? range.max_speed : range.min_speed;
       if (worst >= ranges::kSpeedMin) {
         design_speed = worst;
-        basis = std::string("the worst speed the leader's profile visits (m ") + (m_used > 0 ? "> 0: the highest" : "< 0: the lowest") + ")";
+        basis = std::string("the worst speed the leader's profile visits (m ") +
+                (m_used > 0 ? "> 0: the highest" : "< 0: the lowest") + ")";
       } else {
-        basis = "the leader's final speed (its profile passes 0 m/s, where u^m is infinite for m < 0: no alpha is stable there)";
+        basis =
+            "the leader's final speed (its profile passes 0 m/s, where u^m is infinite for m < 0: no alpha is stable "
+            "there)";
       }
     }
     if (a->speed) basis = "--speed";
     std::vector<DesignQuery> queries;
     if (a->tau) {
-      queries.push_back({*a->tau, a->speed.value_or(design_speed),
-                         a->headway.value_or(s.platoon.follower(1).headway), a->m.value_or(s.platoon.m()),
-                         a->l.value_or(s.platoon.l()), s.platoon.kappa()});
+      queries.push_back({*a->tau, a->speed.value_or(design_speed), a->headway.value_or(s.platoon.follower(1).headway),
+                         a->m.value_or(s.platoon.m()), a->l.value_or(s.platoon.l()), s.platoon.kappa()});
     } else {
       for (const auto& v : s.platoon.followers())
         queries.push_back({v.tau, a->speed.value_or(design_speed), a->headway.value_or(v.headway),
@@ -62,8 +64,9 @@ void register_design(CLI::App& app, int& exit_code) {
     for (const auto& q : queries) results.push_back(design_sensitivity(q));
     nlohmann::json out = nlohmann::json::array();
     if (!a->json)
-      std::cout << fmt::format("{:>4} {:>8} {:>8} {:>8} {:>18} {:>16} {:>12} {:>14} {:>10}\n", "row", "tau[s]", "U[m/s]",
-                               "b[m]", "non-osc alpha <=", "string alpha <=", "stable <", "fastest alpha", "rate[1/s]");
+      std::cout << fmt::format("{:>4} {:>8} {:>8} {:>8} {:>18} {:>16} {:>12} {:>14} {:>10}\n", "row", "tau[s]",
+                               "U[m/s]", "b[m]", "non-osc alpha <=", "string alpha <=", "stable <", "fastest alpha",
+                               "rate[1/s]");
     for (std::size_t j = 0; j < queries.size(); ++j) {
       const auto& q = queries[j];
       const SensitivityRanges& r = results[j];
@@ -71,13 +74,14 @@ void register_design(CLI::App& app, int& exit_code) {
         out.push_back(design_json(q, r));
         out.back()["speed_basis"] = basis;
       } else {
-        std::cout << fmt::format("{:>4} {:>8.4g} {:>8.4g} {:>8.4g} {:>18.5g} {:>16.5g} {:>12.5g} {:>14.5g} {:>10.4g}\n", j + 1,
-                                 q.tau, q.speed, q.headway, r.non_oscillatory_max, r.string_stable_max, r.stable_max,
-                                 r.fastest_alpha, r.fastest_rate);
+        std::cout << fmt::format("{:>4} {:>8.4g} {:>8.4g} {:>8.4g} {:>18.5g} {:>16.5g} {:>12.5g} {:>14.5g} {:>10.4g}\n",
+                                 j + 1, q.tau, q.speed, q.headway, r.non_oscillatory_max, r.string_stable_max,
+                                 r.stable_max, r.fastest_alpha, r.fastest_rate);
       }
     }
     if (!a->json) std::cout << fmt::format("\nSpeed U: {} m/s, {}.", design_speed, basis);
-    if (a->json) std::cout << nlohmann::json{{"rows", out}, {"provenance", provenance_json(s)}}.dump(2) << "\n";
+    if (a->json)
+      std::cout << nlohmann::json{{"rows", out}, {"provenance", provenance_json(s)}}.dump(2) << "\n";
     else
       std::cout << "\nalpha in (0, non-osc]: monotone settling; (non-osc, string]: oscillatory but no amplification "
                    "down the platoon;\n(string, stable): amplifies disturbances; >= stable: unstable. The fastest "

@@ -20,30 +20,35 @@ namespace {
 void print_report(const Scenario& s, const BoundaryAnalysis& r, bool all) {
   std::cout << fmt::format("ccfm hopf: {} (m = {}, l = {}, U = {} m/s)\n\n", s.source, s.platoon.m(), s.platoon.l(),
                            s.leader.final_speed());
-  std::cout << fmt::format("Critical vehicle {}: loses stability at kappa_cr = {:.6g} through a pair of roots at "
-                           "+-{:.6g}i rad/s (period {:.4g} s),\ncrossing at Re dlambda/dkappa = {:.6g} 1/s.\n",
-                           r.critical_vehicle, r.kappa_cr, r.omega0, r.period, r.alpha_prime);
-  std::cout << fmt::format("First Lyapunov coefficient c1 = {:.6g} {:+.6g}i{}; mu2 = {:.6g}, beta2 = {:.6g}.\n",
-                           r.c1.real(), r.c1.imag(),
-                           r.c1_convention ? " (at fixed headway: with m, l != 0 it is only the O(A^3) term)" : "",
-                           r.mu2, r.beta2);
-  std::cout << fmt::format("Continuum of equilibria: mean relative speed {:.4g} A^2, headway drift {:.4g} A^2 m/s, "
-                           "g = -dRe(lambda)/d(headway) = {:.4g} 1/(s m).\n",
-                           r.mean_relative_speed_coefficient, r.headway_drift_coefficient, r.g);
+  std::cout << fmt::format(
+      "Critical vehicle {}: loses stability at kappa_cr = {:.6g} through a pair of roots at "
+      "+-{:.6g}i rad/s (period {:.4g} s),\ncrossing at Re dlambda/dkappa = {:.6g} 1/s.\n",
+      r.critical_vehicle, r.kappa_cr, r.omega0, r.period, r.alpha_prime);
+  std::cout << fmt::format(
+      "First Lyapunov coefficient c1 = {:.6g} {:+.6g}i{}; mu2 = {:.6g}, beta2 = {:.6g}.\n", r.c1.real(), r.c1.imag(),
+      r.c1_convention ? " (at fixed headway: with m, l != 0 it is only the O(A^3) term)" : "", r.mu2, r.beta2);
+  std::cout << fmt::format(
+      "Continuum of equilibria: mean relative speed {:.4g} A^2, headway drift {:.4g} A^2 m/s, "
+      "g = -dRe(lambda)/d(headway) = {:.4g} 1/(s m).\n",
+      r.mean_relative_speed_coefficient, r.headway_drift_coefficient, r.g);
   std::cout << fmt::format("\nClassification: {}.\n{}\n", to_string(r.classification), r.explanation);
   if (r.amplitude_coefficient)
-    std::cout << fmt::format("Limit cycle ({} kappa_cr): relative-speed amplitude A = {:.4g} sqrt(|kappa - kappa_cr|) m/s.\n",
-                             r.limit_cycle_side, *r.amplitude_coefficient);
+    std::cout << fmt::format(
+        "Limit cycle ({} kappa_cr): relative-speed amplitude A = {:.4g} sqrt(|kappa - kappa_cr|) m/s.\n",
+        r.limit_cycle_side, *r.amplitude_coefficient);
   if (r.peak_amplitude_slope)
-    std::cout << fmt::format("Prediction for kappa = kappa_cr + eps: peak amplitude {:.4g} eps m/s, final headway shift "
-                             "{:.4g} eps m.\n",
-                             *r.peak_amplitude_slope, *r.headway_shift_slope);
+    std::cout << fmt::format(
+        "Prediction for kappa = kappa_cr + eps: peak amplitude {:.4g} eps m/s, final headway shift "
+        "{:.4g} eps m.\n",
+        *r.peak_amplitude_slope, *r.headway_shift_slope);
   if (r.critical_vehicles.size() > 1) {
     std::vector<std::string> shown;
     const std::size_t n = r.critical_vehicles.size();
     for (std::size_t j = 0; j < n; ++j)
-      if (all || n <= 12 || j < 6 || j + 3 >= n) shown.push_back(std::to_string(r.critical_vehicles[j]));
-      else if (j == 6) shown.push_back("...");
+      if (all || n <= 12 || j < 6 || j + 3 >= n)
+        shown.push_back(std::to_string(r.critical_vehicles[j]));
+      else if (j == 6)
+        shown.push_back("...");
     std::cout << fmt::format("Critical vehicles (kappa_cr within {:g} relative): {} ({} in all).\n",
                              kSharedBoundaryTolerance, fmt::join(shown, ", "), n);
   }
@@ -74,8 +79,9 @@ void register_hopf(CLI::App& app, int& exit_code) {
 }
 
 void register_bifurcation(CLI::App& app, int& exit_code) {
-  auto* cmd = app.add_subcommand("bifurcation", "Simulate the platoon over a range of kappa from a small perturbation "
-                                                "of the critical vehicle (a bifurcation diagram)");
+  auto* cmd = app.add_subcommand("bifurcation",
+                                 "Simulate the platoon over a range of kappa from a small perturbation "
+                                 "of the critical vehicle (a bifurcation diagram)");
   struct Args {
     ScenarioArgs scenario;
     std::string kappa, out;
@@ -93,16 +99,19 @@ void register_bifurcation(CLI::App& app, int& exit_code) {
   cmd->add_option("--threads", a->threads, "Worker threads (default: every core)");
   cmd->add_flag("--json", a->json, "Print the points as JSON");
   cmd->add_flag("--quiet,-q", a->quiet, "No progress on stderr");
-  cmd->footer("Runs use the scenario's [simulation] step, method and window, and its duration if it sets one; otherwise\n"
-              "each run lasts 25 e-folds of the predicted rate alpha' |kappa - kappa_cr| (60 s to 2e4 s, in duration_s).\n"
-              "The leader is held at its final speed and the platoon starts at rest relative to it. Columns: see the README.");
+  cmd->footer(
+      "Runs use the scenario's [simulation] step, method and window, and its duration if it sets one; otherwise\n"
+      "each run lasts 25 e-folds of the predicted rate alpha' |kappa - kappa_cr| (60 s to 2e4 s, in duration_s).\n"
+      "The leader is held at its final speed and the platoon starts at rest relative to it. Columns: see the README.");
   cmd->callback([a, &exit_code] {
     const Scenario s = a->scenario.load();
     const std::vector<double> kappas = parse_range(a->kappa, "--kappa");
     BifurcationOptions opt{a->perturbation, a->paper, a->threads};
     try {
       validate_bifurcation_options(opt, s.leader.final_speed());
-    } catch (const ValidationError& e) { throw InputError(e.under("--").what()); }
+    } catch (const ValidationError& e) {
+      throw InputError(e.under("--").what());
+    }
     const BoundaryAnalysis ba = analyze_boundary(s.platoon, s.leader.final_speed());
     // The output directory is checked and locked before the runs, not after them.
     std::optional<OutputSet> out;
@@ -122,18 +131,21 @@ void register_bifurcation(CLI::App& app, int& exit_code) {
       out->add(json_file);
       out->commit();
     }
-    if (a->json) std::cout << doc.dump(2) << "\n";
-    else std::cout << csv;
+    if (a->json)
+      std::cout << doc.dump(2) << "\n";
+    else
+      std::cout << csv;
     std::vector<std::string> unsettled;
     for (const auto& p : points)
       if (!p.settled && p.stop == StopCause::Completed) unsettled.push_back(fmt::format("{:.6g}", p.kappa));
     if (!unsettled.empty())
-      std::cerr << fmt::format("ccfm: warning: {} of {} runs did not settle (final-window amplitude above 1% of the "
-                               "peak): kappa = {}; their window amplitude is not a steady state{}\n",
-                               unsettled.size(), points.size(), fmt::join(unsettled, ", "),
-                               s.simulation.duration_given ? " (set a longer simulation.duration, or leave it unset "
-                                                             "so that each run's length follows the predicted rate)"
-                                                           : "");
+      std::cerr << fmt::format(
+          "ccfm: warning: {} of {} runs did not settle (final-window amplitude above 1% of the "
+          "peak): kappa = {}; their window amplitude is not a steady state{}\n",
+          unsettled.size(), points.size(), fmt::join(unsettled, ", "),
+          s.simulation.duration_given ? " (set a longer simulation.duration, or leave it unset "
+                                        "so that each run's length follows the predicted rate)"
+                                      : "");
     exit_code = kOk;
   });
 }

@@ -20,8 +20,9 @@ void register_reproduce(CLI::App& app, int& exit_code);
 
 int main(int argc, char** argv) {
   using namespace ccfm::cli;
-  CLI::App app{"ccfm: stability, convergence and simulation of car-following platoons with reaction delays\n"
-               "(classical Gazis-Herman-Rothery model). Run a subcommand with --help for its options."};
+  CLI::App app{
+      "ccfm: stability, convergence and simulation of car-following platoons with reaction delays\n"
+      "(classical Gazis-Herman-Rothery model). Run a subcommand with --help for its options."};
   app.set_version_flag("--version", std::string("ccfm ") + ccfm::version);
   app.require_subcommand(1);
   int exit_code = kOk;  // set by the subcommand that ran
@@ -38,7 +39,8 @@ int main(int argc, char** argv) {
     std::size_t best = 3, known = 0;
     for (const auto* sub : app.get_subcommands({})) {
       if (sub->get_name() == given) ++known;
-      if (const std::size_t d = ccfm::edit_distance(given, sub->get_name()); d < best) best = d, nearest = sub->get_name();
+      if (const std::size_t d = ccfm::edit_distance(given, sub->get_name()); d < best)
+        best = d, nearest = sub->get_name();
     }
     if (!known) {
       std::cerr << "ccfm: error: unknown subcommand \"" << ccfm::echo(given) << "\""

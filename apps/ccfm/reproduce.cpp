@@ -6,9 +6,9 @@
 
 #include <cerrno>
 #include <csignal>
-#include <filesystem>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <iostream>
 #include <string>
 #include <vector>
@@ -28,8 +28,10 @@ namespace ccfm::cli {
 namespace {
 volatile sig_atomic_t g_child = 0, g_pending = 0;
 extern "C" void forward_signal(int sig) {
-  if (g_child > 0) ::kill(static_cast<pid_t>(g_child), sig);
-  else g_pending = sig;
+  if (g_child > 0)
+    ::kill(static_cast<pid_t>(g_child), sig);
+  else
+    g_pending = sig;
 }
 
 // --out must be a directory we can write, or a path whose parent we can write.
@@ -64,8 +66,9 @@ std::string python_package_dir() {
 }  // namespace
 
 void register_reproduce(CLI::App& app, int& exit_code) {
-  auto* cmd = app.add_subcommand("reproduce", "Make every figure of the paper, reproduced and corrected, and an "
-                                              "index.html (the main job)");
+  auto* cmd = app.add_subcommand("reproduce",
+                                 "Make every figure of the paper, reproduced and corrected, and an "
+                                 "index.html (the main job)");
   auto out = std::make_shared<std::string>("results");
   auto quiet = std::make_shared<bool>(false);
   cmd->add_option("--out", *out, "Output directory")->capture_default_str();

@@ -28,8 +28,11 @@ extern "C" void on_signal(int) { g_cancel.store(true); }
 class Progress : public Observer {
  public:
   Progress(double duration, std::size_t vehicles, bool quiet)
-      : duration_(duration), quiet_(quiet), stride_(std::max<std::size_t>(1, 100000 / std::max<std::size_t>(1, vehicles))),
-        start_(clock::now()), last_(start_) {}
+      : duration_(duration),
+        quiet_(quiet),
+        stride_(std::max<std::size_t>(1, 100000 / std::max<std::size_t>(1, vehicles))),
+        start_(clock::now()),
+        last_(start_) {}
   void step(const StepData& s) override {
     if (quiet_ || ++calls_ % stride_ != 0) return;
     const auto now = clock::now();
@@ -88,8 +91,8 @@ void register_simulate(CLI::App& app, int& exit_code) {
     OutputSet out(a->out);
     if (!a->force)
       check_resources(s, estimate_resources(s),
-                      {available_memory_bytes(), a->no_trajectory ? std::numeric_limits<double>::infinity()
-                                                                 : free_disk_bytes(a->out)},
+                      {available_memory_bytes(),
+                       a->no_trajectory ? std::numeric_limits<double>::infinity() : free_disk_bytes(a->out)},
                       false, !a->no_trajectory);
     for (const auto& w : warnings) std::cerr << "ccfm: warning: " << w << "\n";
 
@@ -98,7 +101,8 @@ void register_simulate(CLI::App& app, int& exit_code) {
     MetricsObserver metrics(s.platoon.size(), s.simulation.epsilon, s.simulation.duration, s.simulation.window);
     Progress progress(s.simulation.duration, s.platoon.size(), a->quiet);
     std::unique_ptr<TrajectoryCsvWriter> csv;
-    if (!a->no_trajectory) csv = std::make_unique<TrajectoryCsvWriter>(out.dir() / "trajectory.csv", s.simulation.sample_every);
+    if (!a->no_trajectory)
+      csv = std::make_unique<TrajectoryCsvWriter>(out.dir() / "trajectory.csv", s.simulation.sample_every);
     std::vector<Observer*> obs{&metrics, &progress};
     if (csv) obs.push_back(csv.get());
     ObserverList all(obs);
@@ -129,30 +133,33 @@ void register_simulate(CLI::App& app, int& exit_code) {
     if (a->json) {
       std::cout << summary.dump(2) << "\n";
     } else {
-      std::cout << fmt::format("ccfm simulate: {} ({}, method {}, step {} s, {} steps, {:.2f} s wall)\n",
-                               s.source, plural(s.platoon.size(), "follower"), to_string(s.simulation.method), s.simulation.step, r.steps,
-                               progress.seconds());
+      std::cout << fmt::format("ccfm simulate: {} ({}, method {}, step {} s, {} steps, {:.2f} s wall)\n", s.source,
+                               plural(s.platoon.size(), "follower"), to_string(s.simulation.method), s.simulation.step,
+                               r.steps, progress.seconds());
       std::cout << fmt::format("{:>4} {:>12} {:>14} {:>16} {:>12} {:>12}\n", "veh", "settle[s]", "peak|v|[m/s]",
                                "window amp[m/s]", "headway[m]", "min hw[m]");
       const std::size_t n = metrics.result().vehicles.size();
       for (const auto& v : metrics.result().vehicles) {
         if (!row_shown(v.index, n, a->all)) {
-          if (v.index == 11) std::cout << fmt::format("{:>4}  ... {} rows not shown (--all shows every row)\n", "", n - 13);
+          if (v.index == 11)
+            std::cout << fmt::format("{:>4}  ... {} rows not shown (--all shows every row)\n", "", n - 13);
           continue;
         }
         // A vehicle that never left the band was never disturbed: no settling time, not 0.
-        const std::string settle = !v.settling_time ? "never" : *v.settling_time == 0.0 ? "-" : fmt::format("{:.4g}", *v.settling_time);
-        std::cout << fmt::format("{:>4} {:>12} {:>14.6g} {:>16} {:>12.6g} {:>12.6g}\n", v.index, settle,
-                                 v.peak_relative_speed,
-                                 v.window_amplitude ? fmt::format("{:.4g}", *v.window_amplitude) : "-", v.final_headway,
-                                 v.min_headway);
+        const std::string settle = !v.settling_time          ? "never"
+                                   : *v.settling_time == 0.0 ? "-"
+                                                             : fmt::format("{:.4g}", *v.settling_time);
+        std::cout << fmt::format(
+            "{:>4} {:>12} {:>14.6g} {:>16} {:>12.6g} {:>12.6g}\n", v.index, settle, v.peak_relative_speed,
+            v.window_amplitude ? fmt::format("{:.4g}", *v.window_amplitude) : "-", v.final_headway, v.min_headway);
       }
-      std::cout << "(settle: the last time |relative speed| > epsilon; '-' never left the band, 'never' still outside.)\n";
+      std::cout
+          << "(settle: the last time |relative speed| > epsilon; '-' never left the band, 'never' still outside.)\n";
       const auto& te = metrics.result().platoon_settling_time;
       std::cout << fmt::format("Platoon settling time T_e (|v_i| <= {} m/s): {}\n", s.simulation.epsilon,
                                te ? fmt::format("{:.4g} s", *te) : "not settled");
-      std::cout << "Wrote " << (csv ? (dir / "trajectory.csv").string() + " and " : "") << (dir / "summary.json").string()
-                << "\n";
+      std::cout << "Wrote " << (csv ? (dir / "trajectory.csv").string() + " and " : "")
+                << (dir / "summary.json").string() << "\n";
     }
     if (r.stop.cause != StopCause::Completed) std::cerr << "ccfm: simulation stopped: " << r.stop.message << "\n";
     exit_code = exit_code_for(r.stop.cause);

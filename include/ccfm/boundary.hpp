@@ -30,26 +30,26 @@ struct BoundaryAnalysis {
   std::size_t critical_vehicle = 0;            // the first (frontmost) vehicle to lose stability
   std::vector<std::size_t> critical_vehicles;  // every vehicle at the same kappa_cr, front to back
   double kappa_cr = 0, omega0 = 0, period = 0;
-  std::complex<double> c1;       // first Lyapunov coefficient, q normalised to the critical relative speed
-  double alpha_prime = 0;        // Re dlambda/dkappa at kappa_cr
-  double mu2 = 0, beta2 = 0;     // -Re c1 / alpha', 2 Re c1
+  std::complex<double> c1;    // first Lyapunov coefficient, q normalised to the critical relative speed
+  double alpha_prime = 0;     // Re dlambda/dkappa at kappa_cr
+  double mu2 = 0, beta2 = 0;  // -Re c1 / alpha', 2 Re c1
   BoundaryClass classification = BoundaryClass::Degenerate;
-  bool headway_drifts = false;   // the critical headway keeps moving while it oscillates
-  double mean_relative_speed_coefficient = 0;  // <v_k> / A^2 (= m / (2U)), 1/(m/s)
-  double headway_drift_coefficient = 0;        // d headway_k/dt / A^2 (= m / (2U)), 1/(m/s)
-  double g = 0;                  // -d Re(lambda)/d headway, 1/(s m)
+  bool headway_drifts = false;                  // the critical headway keeps moving while it oscillates
+  double mean_relative_speed_coefficient = 0;   // <v_k> / A^2 (= m / (2U)), 1/(m/s)
+  double headway_drift_coefficient = 0;         // d headway_k/dt / A^2 (= m / (2U)), 1/(m/s)
+  double g = 0;                                 // -d Re(lambda)/d headway, 1/(s m)
   std::optional<double> amplitude_coefficient;  // K: A ~ K sqrt(|kappa - kappa_cr|) (m/s), for a limit cycle
   std::string limit_cycle_side;                 // "above" / "below" kappa_cr, when a cycle exists
   std::optional<double> peak_amplitude_slope;   // elliptic: A_peak / (kappa - kappa_cr), m/s
   std::optional<double> headway_shift_slope;    // elliptic: final shift / (kappa - kappa_cr), m
-  bool c1_convention = false;    // c1 computed with h11 = 0 along the headway (m, l both non-zero)
+  bool c1_convention = false;                   // c1 computed with h11 = 0 along the headway (m, l both non-zero)
   /// |v_i| per unit |v_k| for i = k, k+1, ..., N in the linearised platoon at kappa_cr:
   /// |1 - H_i(i w0)| times the product of |H_j(i w0)| for k < j < i. nullopt from the
   /// first vehicle driven at resonance (a critical vehicle with the same frequency)
   /// onwards, where linear theory has no finite response, or where the product overflows.
   std::vector<std::optional<double>> forced_response;
   std::vector<std::size_t> resonant_vehicles;  // critical vehicles behind k at k's frequency
-  std::string explanation;       // what happens past the boundary, in words
+  std::string explanation;                     // what happens past the boundary, in words
 };
 
 /// The analysis at the critical vehicle's Hopf point, the platoon behind a

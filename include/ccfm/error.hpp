@@ -39,7 +39,6 @@ std::string format_number(double x);
 
 /// Throws ValidationError unless x is finite and lo <(=) x <(=) hi.
 /// Bounds may be +-infinity; `lo_open`/`hi_open` select strict inequalities.
-void require_range(const std::string& field, double x, double lo, bool lo_open, double hi,
-                   bool hi_open);
+void require_range(const std::string& field, double x, double lo, bool lo_open, double hi, bool hi_open);
 
 }  // namespace ccfm

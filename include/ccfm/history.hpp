@@ -22,7 +22,9 @@ class History {
             const double* cu = nullptr);
   /// The storage of the next row, to be filled in place and then appended by
   /// push_next(t) (saves a copy per step). Invalidates earlier Spans.
-  struct Slot { double *x, *u, *a, *cx, *cu; };
+  struct Slot {
+    double *x, *u, *a, *cx, *cu;
+  };
   Slot next_slot();
   void push_next(double t);
   /// Drops rows that no lookup at a time >= t_min can need.
@@ -40,7 +42,9 @@ class History {
   bool has_corrections() const noexcept { return corrections_; }
 
   /// The storage's base addresses (valid until the next push or next_slot).
-  struct Base { const double *x, *u, *a, *cx, *cu, *xm, *um; };
+  struct Base {
+    const double *x, *u, *a, *cx, *cu, *xm, *um;
+  };
   Base base() const;
 
   /// Cubic Hermite weights for a lookup at time s between two stored rows,

@@ -8,16 +8,26 @@
 
 namespace ccfm {
 
-struct ConstantSpeed { double speed; };
+struct ConstantSpeed {
+  double speed;
+};
 /// u0 = speed (1 - exp(-rate t)): the paper's 10 (1 - e^{-10 t}).
-struct ExponentialApproach { double speed, rate; };
+struct ExponentialApproach {
+  double speed, rate;
+};
 /// u0 = initial_speed before `time`, `speed` from then on.
-struct SpeedStep { double speed, initial_speed, time; };
+struct SpeedStep {
+  double speed, initial_speed, time;
+};
 /// A smooth (raised-cosine) dip of `depth` m/s lasting `duration` s from `time`:
 /// u0 = speed - depth (1 - cos(2 pi (t - time) / duration)) / 2 inside it.
-struct SpeedDip { double speed, depth, time, duration; };
+struct SpeedDip {
+  double speed, depth, time, duration;
+};
 /// u0 = speed + amplitude sin(2 pi t / period).
-struct SineSpeed { double speed, amplitude, period; };
+struct SineSpeed {
+  double speed, amplitude, period;
+};
 /// Piecewise-linear speed through (time, speed) points, constant beyond the ends.
 /// `file` is where it was read from (empty if built in code), for provenance.
 struct SpeedTable {
@@ -27,8 +37,7 @@ struct SpeedTable {
 
 class LeaderProfile {
  public:
-  using Kind = std::variant<ConstantSpeed, ExponentialApproach, SpeedStep, SpeedDip, SineSpeed,
-                            SpeedTable>;
+  using Kind = std::variant<ConstantSpeed, ExponentialApproach, SpeedStep, SpeedDip, SineSpeed, SpeedTable>;
   /// Validates the kind's parameters (ValidationError naming "leader.<key>").
   explicit LeaderProfile(Kind kind);
 

@@ -17,7 +17,6 @@
 
 namespace ccfm {
 
-
 /// lambda_k = W_k(-gain tau)/tau (for tau = 0 the single root -gain, any k).
 std::complex<double> characteristic_root(const DelayLoop& loop, int branch);
 /// The root of largest real part: the principal branch k = 0.
@@ -34,23 +33,23 @@ double convergence_rate_fb(const DelayLoop& loop);
 
 /// Everything the paper's linear sections say about one follower.
 struct VehicleLinear {
-  std::size_t index;          // 1-based
-  double alpha, tau, headway; // the vehicle's parameters, echoed (model units, s, m)
-  double beta_star;           // alpha U^m / b^l, 1/s
-  double gain;                // kappa beta*, 1/s
-  double beta_tau;            // kappa beta* tau, dimensionless
+  std::size_t index;           // 1-based
+  double alpha, tau, headway;  // the vehicle's parameters, echoed (model units, s, m)
+  double beta_star;            // alpha U^m / b^l, 1/s
+  double gain;                 // kappa beta*, 1/s
+  double beta_tau;             // kappa beta* tau, dimensionless
   Regime regime;
   bool locally_stable, non_oscillatory, string_stable, small_delay_stable, on_boundary;
-  double no_delay_eigenvalue;                  // -kappa beta*, 1/s (Sec. 3)
+  double no_delay_eigenvalue;                    // -kappa beta*, 1/s (Sec. 3)
   std::optional<double> small_delay_eigenvalue;  // -g/(1 - g tau), 1/s (Sec. 4); none at g tau = 1
   std::optional<double> kappa_cr, tau_cr_s, alpha_cr, omega0_rad_s, hopf_transversality;
-  double paper_condition_lhs;  // kappa U^m / b^l   (Sec. 5: stable iff lhs < rhs)
+  double paper_condition_lhs;                 // kappa U^m / b^l   (Sec. 5: stable iff lhs < rhs)
   std::optional<double> paper_condition_rhs;  // pi / (2 alpha tau); none for tau = 0
   std::complex<double> rightmost_root;
-  double convergence_rate;                 // 1/s
-  std::optional<double> tau_star_s;        // 1/(e kappa beta*), optimal delay (Sec. 7)
-  std::optional<double> peak_gain;         // sup_w |H(jw)|, none unless locally stable
-  std::optional<double> peak_frequency;    // argmax, rad/s (0 when the sup is the w -> 0 limit)
+  double convergence_rate;                     // 1/s
+  std::optional<double> tau_star_s;            // 1/(e kappa beta*), optimal delay (Sec. 7)
+  std::optional<double> peak_gain;             // sup_w |H(jw)|, none unless locally stable
+  std::optional<double> peak_frequency;        // argmax, rad/s (0 when the sup is the w -> 0 limit)
   std::optional<double> leader_amplification;  // sup_w prod_{j<=i} |H_j(jw)|
 };
 

@@ -9,12 +9,13 @@
 namespace ccfm {
 
 struct VehicleMetrics {
-  std::size_t index;                     // follower, 1-based
-  std::optional<double> settling_time;   // s: last time |v_i| > epsilon; none if outside the band at the end
-  double peak_relative_speed = 0.0;      // max |v_i|, m/s
-  std::optional<double> window_amplitude;  // (max - min)/2 of v_i over the final window, m/s; none if the run stopped early
+  std::size_t index;                    // follower, 1-based
+  std::optional<double> settling_time;  // s: last time |v_i| > epsilon; none if outside the band at the end
+  double peak_relative_speed = 0.0;     // max |v_i|, m/s
+  std::optional<double>
+      window_amplitude;  // (max - min)/2 of v_i over the final window, m/s; none if the run stopped early
   double final_headway = 0.0, min_headway = 0.0, max_headway = 0.0;  // m
-  double final_relative_speed = 0.0;     // m/s
+  double final_relative_speed = 0.0;                                 // m/s
 };
 
 struct RunMetrics {

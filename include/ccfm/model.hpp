@@ -12,12 +12,18 @@ namespace ccfm {
 class Power {
  public:
   explicit Power(double e) : e_(e) {
-    if (e == 0) kind_ = Kind::Zero;
-    else if (e == 1) kind_ = Kind::One;
-    else if (e == 2) kind_ = Kind::Two;
-    else if (e == -1) kind_ = Kind::MinusOne;
-    else if (e == -2) kind_ = Kind::MinusTwo;
-    else kind_ = Kind::General;
+    if (e == 0)
+      kind_ = Kind::Zero;
+    else if (e == 1)
+      kind_ = Kind::One;
+    else if (e == 2)
+      kind_ = Kind::Two;
+    else if (e == -1)
+      kind_ = Kind::MinusOne;
+    else if (e == -2)
+      kind_ = Kind::MinusTwo;
+    else
+      kind_ = Kind::General;
   }
   double exponent() const { return e_; }
   enum class Kind { Zero, One, Two, MinusOne, MinusTwo, General };
@@ -46,12 +52,30 @@ class Power {
 /// Compile-time exponents for the hot loops: `with_power` calls f with one of
 /// these, so that the power costs nothing in the common cases m, l in {0, 1, 2}.
 namespace powers {
-struct Zero { template <class T> T operator()(const T&) const { return T(1.0); } };
-struct One { template <class T> T operator()(const T& x) const { return x; } };
-struct Two { template <class T> T operator()(const T& x) const { return x * x; } };
+struct Zero {
+  template <class T>
+  T operator()(const T&) const {
+    return T(1.0);
+  }
+};
+struct One {
+  template <class T>
+  T operator()(const T& x) const {
+    return x;
+  }
+};
+struct Two {
+  template <class T>
+  T operator()(const T& x) const {
+    return x * x;
+  }
+};
 struct Any {
   Power p;
-  template <class T> T operator()(const T& x) const { return p(x); }
+  template <class T>
+  T operator()(const T& x) const {
+    return p(x);
+  }
 };
 }  // namespace powers
 

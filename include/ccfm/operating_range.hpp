@@ -20,8 +20,8 @@ struct OperatingRange {
   // Each true only if it holds at every speed of the range (beta* is monotone in
   // the speed, so the worst end decides).
   bool locally_stable = false, non_oscillatory = false, string_stable = false;
-  std::size_t critical_vehicle = 0;     // at the worst speed
-  double worst_beta_tau = 0;            // its kappa beta* tau there (infinite at 0 m/s with m < 0)
+  std::size_t critical_vehicle = 0;  // at the worst speed
+  double worst_beta_tau = 0;         // its kappa beta* tau there (infinite at 0 m/s with m < 0)
 };
 
 /// `at_final`, the analysis at the final speed if already made, is reused when the

@@ -1,9 +1,9 @@
 #pragma once
 // Writers: files appear atomically (written under a temporary name, then
 // renamed), so an interrupted run leaves either nothing or a whole file.
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
-#include <algorithm>
 #include <string>
 #include <vector>
 

@@ -11,21 +11,21 @@
 namespace ccfm {
 
 struct ResourceEstimate {
-  double steps = 0;            // time steps (adaptive: at the initial step, a guide)
-  double vehicle_steps = 0;    // steps x followers
-  double seconds = 0;          // wall time on one core at the rates measured by bench/ (a guide, within ~3x)
-  double history_bytes = 0;    // peak stored history
-  double sample_rows = 0;      // (time, vehicle) rows of the sampled trajectory
-  double csv_bytes = 0;        // trajectory.csv, about 90 bytes a row
-  double recorded_bytes = 0;   // the sampled trajectory kept in memory (Python): 32 bytes a row
+  double steps = 0;           // time steps (adaptive: at the initial step, a guide)
+  double vehicle_steps = 0;   // steps x followers
+  double seconds = 0;         // wall time on one core at the rates measured by bench/ (a guide, within ~3x)
+  double history_bytes = 0;   // peak stored history
+  double sample_rows = 0;     // (time, vehicle) rows of the sampled trajectory
+  double csv_bytes = 0;       // trajectory.csv, about 90 bytes a row
+  double recorded_bytes = 0;  // the sampled trajectory kept in memory (Python): 32 bytes a row
 };
 
 ResourceEstimate estimate_resources(const SimulationCase& s);
 
 struct MachineLimits {
-  double memory_bytes;         // what the run may hold in memory
-  double disk_bytes;           // free space where the output goes (infinity if unknown or unused)
-  double seconds = 3600;       // an hour of estimated wall time
+  double memory_bytes;    // what the run may hold in memory
+  double disk_bytes;      // free space where the output goes (infinity if unknown or unused)
+  double seconds = 3600;  // an hour of estimated wall time
 };
 
 /// Half of MemAvailable (from /proc/meminfo; 4 GiB if it cannot be read).

@@ -18,7 +18,7 @@ struct Override;
 /// A simulation case as read from a file: the pieces every computation takes
 /// (SimulationCase), plus where they came from.
 struct Scenario : SimulationCase {
-  std::string source;  // file name or "<default>", for messages
+  std::string source;                       // file name or "<default>", for messages
   std::vector<std::string> overrides = {};  // the --set texts applied, KEY=VALUE, for provenance
 };
 
@@ -41,8 +41,7 @@ const std::string& default_scenario_toml();
 /// Parses TOML text; `source` names it in messages ("file:line:col: ...").
 /// Relative paths inside (a leader speed table) resolve against `base_dir`.
 Scenario parse_scenario(const std::string& toml_text, const std::string& source,
-                        const std::vector<Override>& overrides = {},
-                        const std::filesystem::path& base_dir = ".");
+                        const std::vector<Override>& overrides = {}, const std::filesystem::path& base_dir = ".");
 /// Reads and parses a file; a missing or unreadable file is an InputError.
 Scenario load_scenario(const std::filesystem::path& path, const std::vector<Override>& overrides = {});
 /// The embedded default, with overrides.

@@ -37,10 +37,12 @@ struct StepData {
   double t0, t1;
   const double *x0, *u0, *a0;
   const double *x1, *u1, *a1;
-  std::size_t vehicles;  // followers + 1
+  std::size_t vehicles;                   // followers + 1
   const LeaderProfile* leader = nullptr;  // when set, at(0, t) is the leader's exact state
 
-  struct Point { double x, u, a; };
+  struct Point {
+    double x, u, a;
+  };
   /// Cubic Hermite in x and u (from the states and their derivatives: 4th-order
   /// accurate), linear in a; t in [t0, t1]. The leader (i = 0) is exact: its
   /// profile is known, and a long adaptive step would otherwise blur it.
@@ -66,9 +68,16 @@ class NullObserver : public Observer {
 class ObserverList : public Observer {
  public:
   explicit ObserverList(std::vector<Observer*> list) : list_(std::move(list)) {}
-  void start(const StepData& s) override { for (auto* o : list_) o->start(s); }
-  void step(const StepData& s) override { for (auto* o : list_) o->step(s); }
-  void finish(const StopEvent& e) override { for (auto* o : list_) o->finish(e); }
+  void start(const StepData& s) override {
+    for (auto* o : list_) o->start(s);
+  }
+  void step(const StepData& s) override {
+    for (auto* o : list_) o->step(s);
+  }
+  void finish(const StopEvent& e) override {
+    for (auto* o : list_) o->finish(e);
+  }
+
  private:
   std::vector<Observer*> list_;
 };

@@ -34,10 +34,10 @@ struct SimulationSettings {
   double duration = 100.0;
   double step = 0.01;
   Method method = Method::Rk4;
-  double tolerance = 1e-8;     // adaptive method: local error per unit time
-  double sample_every = 0.1;   // output sampling period
-  double epsilon = 0.01;       // settling band on |relative speed| (m/s)
-  double window = 10.0;        // final window for the residual amplitude
+  double tolerance = 1e-8;    // adaptive method: local error per unit time
+  double sample_every = 0.1;  // output sampling period
+  double epsilon = 0.01;      // settling band on |relative speed| (m/s)
+  double window = 10.0;       // final window for the residual amplitude
   Start start = Start::Equilibrium;
   std::optional<Perturbation> perturbation;
   bool duration_given = false;  // the scenario (or --set) named the duration; else sweeps may choose it

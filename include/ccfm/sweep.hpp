@@ -20,11 +20,11 @@ struct BifurcationOptions {
 
 struct BifurcationPoint {
   double kappa = 0;
-  double peak_relative_speed = 0;          // max |v_k| over the run, m/s
-  std::optional<double> window_amplitude;  // half peak-to-peak of v_k over the final window, m/s
+  double peak_relative_speed = 0;               // max |v_k| over the run, m/s
+  std::optional<double> window_amplitude;       // half peak-to-peak of v_k over the final window, m/s
   double final_headway = 0, headway_shift = 0;  // m; shift from the equilibrium headway b_k
-  bool settled = false;  // the final window's amplitude is below 1% of the peak
-  double duration = 0;   // s: the run's length (chosen per point unless the scenario set it)
+  bool settled = false;                         // the final window's amplitude is below 1% of the peak
+  double duration = 0;                          // s: the run's length (chosen per point unless the scenario set it)
   StopCause stop = StopCause::Completed;
   std::optional<double> predicted_amplitude;  // limit cycle: K sqrt(|kappa - kappa_cr|), on its side
   std::optional<double> predicted_peak;       // elliptic: peak slope (kappa - kappa_cr), kappa > kappa_cr

@@ -24,14 +24,16 @@ import numpy as np
 
 from . import _ccfm
 from ._ccfm import InputError, Scenario, lambert_w, characteristic_roots, convergence_rate, \
-    convergence_rate_fb, regime, regime_code, peak_gain, beta_star, fastest_delay, NON_OSCILLATORY_THRESHOLD, STRING_STABLE_THRESHOLD, \
+    convergence_rate_fb, regime, regime_code, peak_gain, beta_star, fastest_delay, NON_OSCILLATORY_THRESHOLD, \
+    STRING_STABLE_THRESHOLD, \
     HOPF_THRESHOLD
 
 __version__ = _ccfm.__version__
 __all__ = ["InputError", "SimulationStopped", "Scenario", "load", "from_toml", "from_dict", "to_dict", "with_overrides",
            "build", "default", "analyze",
-           "hopf", "design", "simulate", "bifurcation", "bifurcation_report", "points_columns", "Trajectory", "lambert_w", "characteristic_roots",
-           "convergence_rate", "convergence_rate_fb", "regime", "regime_code", "peak_gain", "beta_star", "fastest_delay",
+           "hopf", "design", "simulate", "bifurcation", "bifurcation_report", "points_columns", "Trajectory",
+           "lambert_w", "characteristic_roots", "convergence_rate", "convergence_rate_fb", "regime", "regime_code",
+           "peak_gain", "beta_star", "fastest_delay",
            "NON_OSCILLATORY_THRESHOLD", "STRING_STABLE_THRESHOLD", "HOPF_THRESHOLD"]
 
 

@@ -29,5 +29,6 @@ def main(argv=None) -> int:
         return 130
     return 0
 
+
 if __name__ == "__main__":
     sys.exit(main())

@@ -13,7 +13,6 @@ import numpy as np
 import ccfm
 
 
-
 # ---------------------------------------------------------------- 1. stability charts (Sec. 5)
 def stability_chart_data(ls=(0.0, 0.5, 1.0, 1.5), b: float = 2.0, c: float = 1.0) -> dict:
     """The boundary U^m / b^l = pi/(2c) of the region U^m / b^l < pi/(2c), as U(m),
@@ -39,7 +38,8 @@ def plot_stability_chart(d: dict, fig):
         ax.set_ylim(1e-2 if panel == "neg" else 1.0, 1e2 if panel == "neg" else 30)
         ax.set_xlabel("m (speed exponent)")
         ax.set_ylabel("leader speed U (m/s)")
-        ax.set_title(f"{title}: stable {'below' if stable_below else 'above'} each curve (ticked side)\n(b = {d['b']:g} m, c = 1)",
+        side = "below" if stable_below else "above"
+        ax.set_title(f"{title}: stable {side} each curve (ticked side)\n(b = {d['b']:g} m, c = 1)",
                      fontsize=9)
         ax.legend(fontsize=8)
 
@@ -87,7 +87,8 @@ def bifurcation_data(ls=(0.95, 1.0, 1.05), kappas=np.linspace(1.0, 1.05, 11), pa
     out = {"kappa": np.asarray(kappas), "paper_time": paper_time, "accurate_time": accurate_time, "l": {}}
     for l in ls:
         paper = ccfm.bifurcation(bifurcation_scenario(l, paper_time, 10.0), kappas, perturbation=-1e-2, paper=True)
-        doc, csv_text = ccfm.bifurcation_report(bifurcation_scenario(l, accurate_time, 50.0), kappas, perturbation=-1e-2)
+        doc, csv_text = ccfm.bifurcation_report(bifurcation_scenario(l, accurate_time, 50.0), kappas,
+                                                perturbation=-1e-2)
         accurate = ccfm.points_columns(doc["points"])
         h = ccfm.hopf(bifurcation_scenario(l, accurate_time, 50.0))
         out["l"][l] = {"paper": paper, "accurate": accurate, "hopf": h, "accurate_csv": csv_text}
@@ -119,7 +120,8 @@ def plot_bifurcation(d: dict, fig):
         if k.min() <= kc <= k.max():
             for ax in (ax2, ax3):
                 ax.axvline(kc, color=col, ls=":", lw=1)
-    ax1.set_title(f"as the paper made it: Euler, Ts = 0.01 s,\namplitude over {d['paper_time'] - 10:g}-{d['paper_time']:g} s",
+    window = f"{d['paper_time'] - 10:g}-{d['paper_time']:g} s"
+    ax1.set_title(f"as the paper made it: Euler, Ts = 0.01 s,\namplitude over {window}",
                   fontsize=9)
     ax2.set_title(f"as it is ({d['accurate_time']:g} s runs): peak (o), final (x);\n"
                   f"lines: prediction within {PREDICTION_RANGE:.0%} of kappa_cr (dotted)", fontsize=9)
@@ -133,7 +135,8 @@ def plot_bifurcation(d: dict, fig):
     # The final amplitudes are ~1e-13 m/s (the transient dies out): say so in the legend.
     handles, labels = ax2.get_legend_handles_labels()
     handles.append(Line2D([], [], marker="x", ls="", color="0.3"))
-    labels.append(f"final amplitude: at most {np.nanmax([np.nanmax(r['accurate']['window_amplitude']) for r in d['l'].values()]):.0e} m/s")
+    final = np.nanmax([np.nanmax(r["accurate"]["window_amplitude"]) for r in d["l"].values()])
+    labels.append(f"final amplitude: at most {final:.0e} m/s")
     ax2.legend(handles, labels, fontsize=8)
     ax3.legend(fontsize=8)
 
@@ -179,7 +182,8 @@ def plot_sims(d: dict, fig):
     (a1, a2), (b1, b2) = fig.subplots(2, 2)
     cases = [("paper platoon (tau3 = pi/7)", "k", d["time"], d["v3"], d["h3"])]
     for name, p in d["pair"].items():
-        lbl = f"all tau = {p['tau']:.4f} s " + ("(tau*/3, non-oscillatory)" if name == "tau1" else "(3 tau*, oscillatory)")
+        kind = "(tau*/3, non-oscillatory)" if name == "tau1" else "(3 tau*, oscillatory)"
+        lbl = f"all tau = {p['tau']:.4f} s {kind}"
         cases.append((lbl, "C0" if name == "tau1" else "C1", p["time"], p["v3"], p["h3"]))
     for lbl, col, t, v, h in cases:
         z = t <= SIMS_ZOOM
@@ -204,7 +208,8 @@ def plot_sims(d: dict, fig):
     keep = t <= t_floor
     b2.semilogy(t[keep], np.maximum(v[keep], ROUNDOFF), color="k", lw=0.6)
     b2.axhline(ROUNDOFF, color="0.5", ls=":", lw=0.8)
-    b2.text(0.98, 0.95, f"dotted: {ROUNDOFF:g} m/s (round-off);\nbelow it from t = {t_floor:.0f} s to the end ({t[-1]:g} s)",
+    b2.text(0.98, 0.95,
+            f"dotted: {ROUNDOFF:g} m/s (round-off);\nbelow it from t = {t_floor:.0f} s to the end ({t[-1]:g} s)",
             transform=b2.transAxes, ha="right", va="top", fontsize=8, color="0.3")
     b2.set_title("(d) paper platoon: |relative speed| of vehicle 3\n(log scale): the oscillation dies out", fontsize=9)
     b2.set_ylabel("|relative speed| (m/s)")
@@ -221,7 +226,8 @@ def timespace_data(n: int = 40, duration: float = 120.0) -> dict:
     string stable at g tau = 0.3."""
     out = {}
     for name, gt in (("string_unstable", 0.58), ("string_stable", 0.3)):
-        s = ccfm.build(m=0.0, l=0.0, leader={"speed": 10.0, "profile": "dip", "depth": 2.0, "time": 5.0, "duration": 5.0},
+        dip = {"speed": 10.0, "profile": "dip", "depth": 2.0, "time": 5.0, "duration": 5.0}
+        s = ccfm.build(m=0.0, l=0.0, leader=dip,
                        vehicles=[{"count": n, "alpha": gt / 0.5, "tau": 0.5, "headway": 25.0}],
                        simulation={"duration": duration, "sample_every": 0.25, "start": "cruise"})
         tr = ccfm.simulate(s)
@@ -292,7 +298,8 @@ def plot_regime_map(d: dict, fig):
         ax.plot(al, ta, "ko", ms=5, mfc="white")
         ax.annotate(f"vehicle {i}", (al, ta), xytext=(5, -10), textcoords="offset points", fontsize=8)
     ax.legend(handles=[Patch(color=c, label=n) for c, n in zip(cmap.colors, (
-        "non-oscillatory", "oscillatory, string stable", "string unstable", "unstable"))], fontsize=8, loc="upper right")
+        "non-oscillatory", "oscillatory, string stable", "string unstable", "unstable"))],
+        fontsize=8, loc="upper right")
     ax.set_ylim(d["tau"].min(), d["tau"].max())
     ax.set_xlabel("sensitivity alpha")
     ax.set_ylabel("reaction delay tau (s)")

@@ -4,13 +4,14 @@ what the paper says and what ccfm finds."""
 from __future__ import annotations
 
 import html
-import math
 import os
 import shutil
 import signal
 import sys
 import tempfile
 import time
+from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
 
@@ -69,86 +70,114 @@ def _move_into(stage: str, out: str) -> None:
         signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 
+@dataclass(frozen=True)
+class Figure:
+    """One figure of the page: its data (pure, tested), its drawing, its CSV
+    tables ({file name: (header, rows)}) and its caption, both from the data."""
+    name: str
+    progress: str
+    data: Callable[[], dict]
+    plot: Callable
+    size: tuple[float, float]
+    tables: Callable[[dict], dict]
+    caption: Callable[[dict], str]
+
+
+def _stability_tables(d):
+    rows = [(p, l, m, u) for p in ("neg", "pos") for l, U in d[p]["U"].items() for m, u in zip(d[p]["m"], U)]
+    return {"stability_chart.csv": (["panel", "l", "m", "U_boundary_mps"], rows)}
+
+
+def _rate_tables(d):
+    ls = list(d["rate"])
+    rows = [(t, *(d["rate"][l][j] for l in ls)) for j, t in enumerate(d["tau"])]
+    return {"rate_of_convergence.csv": (["tau_s"] + [f"rate_l{l:g}_per_s" for l in ls], rows)}
+
+
+def _bifurcation_tables(d):
+    rows = []
+    for l, r in d["l"].items():
+        a = r["accurate"]
+        for j, k in enumerate(d["kappa"]):
+            rows.append((l, k, r["paper"]["window_amplitude"][j], a["peak_relative_speed"][j],
+                         a["window_amplitude"][j], a["headway_shift"][j], a["predicted_peak"][j],
+                         a["predicted_shift"][j]))
+    header = ["l", "kappa", "paper_amplitude_mps", "peak_mps", "final_amplitude_mps", "headway_shift_m",
+              "predicted_peak_mps", "predicted_shift_m"]
+    return {"bifurcation_diagram.csv": (header, rows)}
+
+
+def _sims_tables(d):
+    pair = [(n, p["tau"], t, v, h) for n, p in d["pair"].items() for t, v, h in zip(p["time"], p["v3"], p["h3"])]
+    return {"simulations.csv": (["time_s", "relative_speed_3_mps", "headway_3_m"], zip(d["time"], d["v3"], d["h3"])),
+            "simulations_pair.csv": (["case", "tau_s", "time_s", "relative_speed_3_mps", "headway_3_m"], pair)}
+
+
+def _timespace_tables(d):
+    rows = [(n, t, i, r["position"][k, i], r["speed"][k, i]) for n, r in d.items()
+            for k, t in enumerate(r["time"]) for i in range(r["position"].shape[1])]
+    return {"timespace.csv": (["case", "time_s", "vehicle", "position_m", "speed_mps"], rows)}
+
+
+def _regime_tables(d):
+    rows = [(a, t, d["gain_tau"][j, i], int(d["region"][j, i])) for j, t in enumerate(d["tau"][::8])
+            for i, a in enumerate(d["alpha"][::8])]
+    return {"regime_map.csv": (["alpha", "tau_s", "gain_tau", "region"], rows)}
+
+
+FIGURES = [
+    Figure("stability_chart", "stability charts", F.stability_chart_data, F.plot_stability_chart, (8.0, 3.4),
+           _stability_tables,
+           lambda d: "Stability charts (Sec. 5): the region U^m / b^l < pi/(2c) with c = alpha tau = 1 and b = 2 m, "
+                     "for l = 0, 0.5, 1, 1.5; (a) m < 0, stable above each curve, (b) m in [0.8, 2], stable below. "
+                     "With b > 1 the stable region grows with l, as the paper concludes."),
+    Figure("rate_of_convergence", "rate of convergence", F.rate_data, F.plot_rate, (6.0, 3.8), _rate_tables,
+           lambda d: "Rate of convergence -Re(rightmost root) against the reaction delay (Sec. 7), alpha = 0.7, "
+                     "U = 10 m/s, b = 20 m, m = 2. It peaks at tau* = 1/(e beta*), which is also the non-oscillatory "
+                     "boundary; tau*/3 and 3 tau* (the paper's Sec. 9 pair) are marked for l = 1."),
+    Figure("bifurcation_diagram", "bifurcation diagrams (66 simulations)", F.bifurcation_data, F.plot_bifurcation,
+           (11.0, 3.8), _bifurcation_tables,
+           lambda d: "The bifurcation diagram of Sec. 8 (one follower, alpha = 0.7, b = 20 m, m = 2, U = 10 m/s, "
+                     "tau = 0.45 s). Left, the paper's procedure: Euler with Ts = 0.01 s and the amplitude read after "
+                     f"{d['paper_time']:g} s, which shows a transient as if it were a limit cycle. Middle and right, "
+                     "the accurate simulator: the oscillation peaks (o) and dies out (x: final amplitude 0) at a wider "
+                     "headway; the lines are the continuum-of-equilibria predictions, linear in kappa - kappa_cr. The "
+                     "accurate sweeps are also in ccfm bifurcation's own format, "
+                     + ", ".join(f"bifurcation_l{l:g}.csv" for l in d["l"]) + "."),
+    Figure("simulations", "simulations of Sec. 9", F.sims_data, F.plot_sims, (9.0, 6.0), _sims_tables,
+           lambda d: "Sec. 9. Black: the paper's four-vehicle platoon (vehicle 3 at its critical delay pi/7 s), "
+                     f"initially {F.PAPER_INITIAL}. Blue and orange: all delays tau*/3 (non-oscillatory) or 3 tau* "
+                     f"(oscillatory, slower) for vehicle 3's beta* = 3.5 1/s. Top, the first {F.SIMS_ZOOM:g} s of "
+                     "all three; bottom, the paper platoon's whole run: vehicle 3's oscillation dies out (log scale) "
+                     f"and its headway settles near {d['summary']['vehicles'][2]['final_headway']:.1f} m instead of "
+                     "20 m (a continuum of equilibria: the final headway depends on the transient)."),
+    Figure("timespace", "time-space diagram", F.timespace_data, F.plot_timespace, (10.0, 4.0), _timespace_tables,
+           lambda d: "Beyond the paper: 40 vehicles (m = l = 0, tau = 0.5 s) behind a leader whose speed dips by "
+                     "2 m/s. Left, g tau = 0.58 > 1/2 (peak gain 1.054 per vehicle): the dip grows vehicle after "
+                     "vehicle, to about 4 m/s at the tail, with no collision in the plotted window. Right, "
+                     "g tau = 0.3: it dies out. Both panels share the time axis and one colour scale over the speeds "
+                     "that occur; a run that stopped (collision) would be marked with its time, vehicle and cause."),
+    Figure("regime_map", "regime map", F.regime_map_data, F.plot_regime_map, (6.0, 4.4), _regime_tables,
+           lambda d: "Beyond the paper: the four regimes over (alpha, tau) for U = 10 m/s, b = 20 m, m = 2, l = 1: "
+                     "non-oscillatory (g tau <= 1/e), oscillatory but string stable (<= 1/2), string unstable "
+                     "(< pi/2), unstable."),
+]
+
+
 def _make_all(out: str, progress: bool) -> dict:
     t0 = time.time()
-    made = []
-
-    _say(progress, "1/5 stability charts")
-    d1 = F.stability_chart_data()
-    F.write_figure(out, "stability_chart", F.plot_stability_chart, d1, size=(8.0, 3.4))
-    F.write_csv(os.path.join(out, "stability_chart.csv"), ["panel", "l", "m", "U_boundary_mps"],
-                [(p, l, m, u) for p in ("neg", "pos") for l, U in d1[p]["U"].items() for m, u in zip(d1[p]["m"], U)])
-    made.append(("stability_chart", "Stability charts (Sec. 5): the region U^m / b^l < pi/(2c) with c = alpha tau = 1 "
-                 "and b = 2 m, for l = 0, 0.5, 1, 1.5; (a) m < 0, stable above each curve, (b) m in [0.8, 2], stable "
-                 "below. With b > 1 the stable region grows with l, as the paper concludes."))
-
-    _say(progress, "2/5 rate of convergence")
-    d2 = F.rate_data()
-    F.write_figure(out, "rate_of_convergence", F.plot_rate, d2, size=(6.0, 3.8))
-    ls = list(d2["rate"])
-    F.write_csv(os.path.join(out, "rate_of_convergence.csv"), ["tau_s"] + [f"rate_l{l:g}_per_s" for l in ls],
-                [(t, *(d2["rate"][l][j] for l in ls)) for j, t in enumerate(d2["tau"])])
-    made.append(("rate_of_convergence", "Rate of convergence -Re(rightmost root) against the reaction delay (Sec. 7), "
-                 "alpha = 0.7, U = 10 m/s, b = 20 m, m = 2. It peaks at tau* = 1/(e beta*), which is also the "
-                 "non-oscillatory boundary; tau*/3 and 3 tau* (the paper's Sec. 9 pair) are marked for l = 1."))
-
-    _say(progress, "3/5 bifurcation diagrams (66 simulations)")
-    d3 = F.bifurcation_data()
-    F.write_figure(out, "bifurcation_diagram", F.plot_bifurcation, d3, size=(11.0, 3.8))
-    for l, r in d3["l"].items():  # each accurate sweep as `ccfm bifurcation` writes it
-        F._atomic(os.path.join(out, f"bifurcation_l{l:g}.csv"), lambda tmp, t=r["accurate_csv"]: open(tmp, "w").write(t))
-    rows = []
-    for l, r in d3["l"].items():
-        for j, k in enumerate(d3["kappa"]):
-            a = r["accurate"]
-            rows.append((l, k, r["paper"]["window_amplitude"][j], a["peak_relative_speed"][j], a["window_amplitude"][j],
-                         a["headway_shift"][j], a["predicted_peak"][j], a["predicted_shift"][j]))
-    F.write_csv(os.path.join(out, "bifurcation_diagram.csv"),
-                ["l", "kappa", "paper_amplitude_mps", "peak_mps", "final_amplitude_mps", "headway_shift_m",
-                 "predicted_peak_mps", "predicted_shift_m"], rows)
-    made.append(("bifurcation_diagram", "The bifurcation diagram of Sec. 8 (one follower, alpha = 0.7, b = 20 m, m = 2, U = 10 "
-                 "m/s, tau = 0.45 s). Left, the paper's procedure: Euler with Ts = 0.01 s and the amplitude read after "
-                 f"{d3['paper_time']:g} s, which shows a transient as if it were a limit cycle. Middle and right, the "
-                 "accurate simulator: the oscillation peaks (o) and dies out (x: final amplitude 0) at a wider headway; "
-                 "the lines are the continuum-of-equilibria predictions, linear in kappa - kappa_cr. The accurate sweeps "
-                 "are also in ccfm bifurcation's own format, "
-                 "bifurcation_l0.95.csv, bifurcation_l1.csv and bifurcation_l1.05.csv."))
-
-    _say(progress, "4/5 simulations of Sec. 9")
-    d4 = F.sims_data()
-    F.write_figure(out, "simulations", F.plot_sims, d4, size=(9.0, 6.0))
-    F.write_csv(os.path.join(out, "simulations.csv"), ["time_s", "relative_speed_3_mps", "headway_3_m"],
-                zip(d4["time"], d4["v3"], d4["h3"]))
-    F.write_csv(os.path.join(out, "simulations_pair.csv"), ["case", "tau_s", "time_s", "relative_speed_3_mps", "headway_3_m"],
-                [(n, p["tau"], t, v, h) for n, p in d4["pair"].items() for t, v, h in zip(p["time"], p["v3"], p["h3"])])
-    final_h3 = d4["summary"]["vehicles"][2]["final_headway"]
-    made.append(("simulations", "Sec. 9. Black: the paper's four-vehicle platoon (vehicle 3 at its critical delay pi/7 s), "
-                 f"initially {F.PAPER_INITIAL}. Blue and orange: all delays tau*/3 (non-oscillatory) or 3 tau* "
-                 f"(oscillatory, slower) for vehicle 3's beta* = 3.5 1/s. Top, the first {F.SIMS_ZOOM:g} s of all "
-                 "three; bottom, the paper platoon's whole run: vehicle 3's oscillation dies out (log scale) and its "
-                 f"headway settles near {final_h3:.1f} m instead of 20 m (a continuum of equilibria: the final "
-                 "headway depends on the transient)."))
-
-    _say(progress, "5/5 time-space diagram and regime map")
-    d5 = F.timespace_data()
-    F.write_figure(out, "timespace", F.plot_timespace, d5, size=(10.0, 4.0))
-    F.write_csv(os.path.join(out, "timespace.csv"), ["case", "time_s", "vehicle", "position_m", "speed_mps"],
-                [(n, t, i, r["position"][k, i], r["speed"][k, i]) for n, r in d5.items()
-                 for k, t in enumerate(r["time"]) for i in range(r["position"].shape[1])])
-    made.append(("timespace", "Beyond the paper: 40 vehicles (m = l = 0, tau = 0.5 s) behind a leader whose speed dips "
-                 "by 2 m/s. Left, g tau = 0.58 > 1/2 (peak gain 1.054 per vehicle): the dip grows vehicle after vehicle, "
-                 "to about 4 m/s at the tail, with no collision in the plotted window. Right, g tau = 0.3: it dies out. "
-                 "Both panels share the time axis and one colour scale over the speeds that occur; a run that stopped "
-                 "(collision) would be marked with its time, vehicle and cause."))
-    d6 = F.regime_map_data()
-    F.write_figure(out, "regime_map", F.plot_regime_map, d6, size=(6.0, 4.4))
-    F.write_csv(os.path.join(out, "regime_map.csv"), ["alpha", "tau_s", "gain_tau", "region"],
-                [(a, t, d6["gain_tau"][j, i], int(d6["region"][j, i])) for j, t in enumerate(d6["tau"][::8])
-                 for i, a in enumerate(d6["alpha"][::8])])
-    made.append(("regime_map", "Beyond the paper: the four regimes over (alpha, tau) for U = 10 m/s, b = 20 m, m = 2, "
-                 "l = 1: non-oscillatory (g tau <= 1/e), oscillatory but string stable (<= 1/2), string unstable "
-                 "(< pi/2), unstable."))
-
+    made, data = [], {}
+    for n, fig in enumerate(FIGURES, start=1):
+        _say(progress, f"{n}/{len(FIGURES)} {fig.progress}")
+        d = data[fig.name] = fig.data()
+        F.write_figure(out, fig.name, fig.plot, d, size=fig.size)
+        for file, (header, rows) in fig.tables(d).items():
+            F.write_csv(os.path.join(out, file), header, rows)
+        made.append((fig.name, fig.caption(d)))
+    for l, r in data["bifurcation_diagram"]["l"].items():  # each accurate sweep as `ccfm bifurcation` writes it
+        F._atomic(os.path.join(out, f"bifurcation_l{l:g}.csv"),
+                  lambda tmp, t=r["accurate_csv"]: open(tmp, "w").write(t))
+    d2, d3, d4 = data["rate_of_convergence"], data["bifurcation_diagram"], data["simulations"]
     claims = _claims(d2, d3, d4)
     _write_index(out, made, claims)
     _say(progress, f"done in {time.time() - t0:.1f} s: {os.path.join(out, 'index.html')}")
@@ -190,7 +219,8 @@ def _claims(d2, d3, d4) -> list[tuple[str, str, str]]:
          "y' = -beta* y(t - tau) is nonnegative, so a vehicle's speed follows its predecessor's through a "
          "nonnegative kernel and its relative speed changes sign only when the speed ahead reverses (behind a "
          "monotone leader, never: tested by simulation). The paper's leader reverses once (10 to 0 m/s at t = 0, "
-         f"then recovers), so at tau*/3 the four relative speeds change sign {_counts(d4['pair']['tau1'])} times (vehicles 1-4), "
+         "then recovers), so at tau*/3 the four relative speeds change sign "
+         f"{_counts(d4['pair']['tau1'])} times (vehicles 1-4), "
          f"and at 3 tau* {_counts(d4['pair']['tau2'])}. (An earlier ccfm RK4 stepped across the "
          "jump's images t = k tau and showed a second, 5e-5 m/s sign change for vehicle 3: a numerical artefact.)"),
         ("Fastest convergence at tau* = 1/(e beta*) (Sec. 7)",
@@ -215,7 +245,8 @@ def _claims(d2, d3, d4) -> list[tuple[str, str, str]]:
          f"oscillation dies out and its headway settles near {d4['summary']['vehicles'][2]['final_headway']:.1f} m."),
         ("No monotonicity of the amplitude in l (Sec. 8, Fig. of l = 0.95, 1, 1.05)", _amplitude_in_l(d3)),
         ("Type of the bifurcation (Sec. 8)",
-         f"Where a cycle exists: l = 0 is supercritical (K = {ccfm.hopf(ccfm.default({'l': 0}))['amplitude_coefficient']:.3g} "
+         "Where a cycle exists: l = 0 is supercritical "
+         f"(K = {ccfm.hopf(ccfm.default({'l': 0}))['amplitude_coefficient']:.3g} "
          f"m/s per sqrt(kappa - kappa_cr) for the paper's platoon); m = 0 changes from subcritical to supercritical at "
          f"l = {lo:.4f}. Both agree with direct simulation to about 1%."),
     ]
@@ -240,7 +271,8 @@ def _amplitude_in_l(d3) -> str:
             f"{d3['paper_time']:g} s is {lst(paper[:, -1])} m/s for l = {lst(ls, '{:g}')}"
             f"{'' if not paper_mono else ' (here monotone)'}. But no limit cycle exists for m = 2, and the "
             f"oscillation's peak {'falls' if falls else 'does not fall'} monotonically with l at every kappa in "
-            f"[{k[0]:g}, {k[-1]:g}] (at {k[-1]:g}: {lst(peaks[:, -1])} m/s). The reason: kappa_cr = {lst(kcr, '{:.4g}')} "
+            f"[{k[0]:g}, {k[-1]:g}] (at {k[-1]:g}: {lst(peaks[:, -1])} m/s). The reason: "
+            f"kappa_cr = {lst(kcr, '{:.4g}')} "
             f"grows with l (beta* = alpha U^m / b^l with b = 20 m), so the same kappa lies nearer to kappa_cr, or "
             f"below it; per unit of kappa - kappa_cr the predicted peak also falls ({lst(slopes)} m/s).")
 
@@ -254,7 +286,8 @@ def _write_index(out: str, made, claims) -> None:
     page = f"""<!doctype html>
 <html lang="en"><head><meta charset="utf-8"><title>ccfm: the paper, reproduced and corrected</title>
 <style>body{{font-family:sans-serif;max-width:960px;margin:2em auto}}figure{{margin:2em 0}}
-img{{max-width:100%;height:auto}}table{{border-collapse:collapse}}td,th{{border:1px solid #bbb;padding:.4em;vertical-align:top}}</style>
+img{{max-width:100%;height:auto}}table{{border-collapse:collapse}}
+td,th{{border:1px solid #bbb;padding:.4em;vertical-align:top}}</style>
 </head><body>
 <h1>The paper, reproduced and corrected</h1>
 <p>Made by <code>ccfm reproduce</code> (ccfm {e(ccfm.__version__)}). Each figure has its data beside it.</p>

@@ -25,7 +25,8 @@ def test_dict_and_keywords_build_the_same_scenario():
     d = {"m": 2.0, "l": 1.0, "leader": {"speed": 10.0},
          "vehicle": [{"alpha": 0.7, "tau": 0.45, "headway": 20.0, "count": 3}]}
     s1 = ccfm.from_dict(d)
-    s2 = ccfm.build(m=2.0, l=1.0, leader={"speed": 10.0}, vehicles=[{"alpha": 0.7, "tau": 0.45, "headway": 20.0, "count": 3}])
+    s2 = ccfm.build(m=2.0, l=1.0, leader={"speed": 10.0},
+                    vehicles=[{"alpha": 0.7, "tau": 0.45, "headway": 20.0, "count": 3}])
     assert len(s1) == len(s2) == 3
     assert s1.followers == s2.followers
     assert ccfm.from_dict(d, overrides={"vehicle.2.tau": 0.5}).followers[1]["tau"] == 0.5
@@ -59,7 +60,8 @@ def test_analyze_matches_the_closed_forms():
 
 
 def test_simulation_arrays_are_consistent():
-    s = ccfm.build(m=2.0, l=1.0, leader={"speed": 10.0}, vehicles=[{"alpha": 0.3, "tau": 0.3, "headway": 20, "count": 2}],
+    s = ccfm.build(m=2.0, l=1.0, leader={"speed": 10.0},
+                   vehicles=[{"alpha": 0.3, "tau": 0.3, "headway": 20, "count": 2}],
                    simulation={"duration": 20.0, "sample_every": 0.1, "perturbation": {"vehicle": 1, "speed": -0.5}})
     tr = ccfm.simulate(s)
     assert tr.status == "completed"
@@ -77,7 +79,8 @@ def test_simulation_arrays_are_consistent():
 
 
 def test_collision_keeps_what_was_computed():
-    s = ccfm.from_toml(open(os.path.join(os.path.dirname(__file__), "..", "..", "tests", "data", "collision.toml")).read())
+    path = os.path.join(os.path.dirname(__file__), "..", "..", "tests", "data", "collision.toml")
+    s = ccfm.from_toml(open(path).read())
     with pytest.warns(RuntimeWarning, match="collision"):
         tr = ccfm.simulate(s)
     assert tr.status == "collision"

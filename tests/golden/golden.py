@@ -20,8 +20,8 @@ import tempfile
 
 REL, ABS = 1e-12, 1e-12
 IGNORED = {"wall_time_s", "version"}
-CASES = [("default", [])] + [(n[:-5], [f"examples/{n}"]) for n in ("paper_platoon.toml", "single_follower.toml",
-                                                                     "long_platoon.toml")]
+EXAMPLES = ("paper_platoon.toml", "single_follower.toml", "long_platoon.toml")
+CASES = [("default", [])] + [(n[:-5], [f"examples/{n}"]) for n in EXAMPLES]
 KAPPA = "0.99:1.01:3"
 
 
@@ -77,6 +77,7 @@ def diff(a, b, path="$"):
 def parse(name, text):
     if name.endswith(".json"):
         return json.loads(text)
+
     def num(cell):
         try:
             return float(cell)

@@ -99,8 +99,8 @@ namespace {
 std::vector<double> paper_speeds_at_3s(double step, const std::string& method = "rk4", double tol = 1e-8) {
   char b[200];
   std::snprintf(b, sizeof b, "%.17g", step);
-  std::map<std::string, std::string> over{{"simulation.duration", "3"}, {"simulation.step", b},
-                                          {"simulation.method", method}};
+  std::map<std::string, std::string> over{
+      {"simulation.duration", "3"}, {"simulation.step", b}, {"simulation.method", method}};
   std::snprintf(b, sizeof b, "%.17g", tol);
   over["simulation.tolerance"] = b;
   std::vector<Override> ov;

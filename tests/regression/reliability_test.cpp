@@ -19,8 +19,9 @@ using namespace ccfm;
 namespace fs = std::filesystem;
 
 namespace {
-const std::string kB = "m = 2\nl = 1\n[leader]\nspeed = 10\n[[vehicle]]\nalpha = 0.7\ntau = 0.1051\nheadway = 20\n"
-                       "[simulation]\nduration = 5\n";
+const std::string kB =
+    "m = 2\nl = 1\n[leader]\nspeed = 10\n[[vehicle]]\nalpha = 0.7\ntau = 0.1051\nheadway = 20\n"
+    "[simulation]\nduration = 5\n";
 std::string error_of(const std::string& toml, const std::vector<Override>& o = {}) {
   try {
     parse_scenario(toml, "B.toml", o, CCFM_TEST_DATA_DIR "/tables");
@@ -65,8 +66,8 @@ TEST(Reliability, PhysicalRangesKeepEveryOutputFinite) {
     for (const char* tau : {"1e-6", "1000"})
       for (const char* b : {"1e-3", "1e5"})
         for (const char* l : {"0", "10"}) {
-          const Scenario s = parse_scenario(kB, "B.toml", {{"vehicle.1.alpha", alpha}, {"vehicle.1.tau", tau},
-                                                          {"vehicle.1.headway", b}, {"l", l}});
+          const Scenario s = parse_scenario(
+              kB, "B.toml", {{"vehicle.1.alpha", alpha}, {"vehicle.1.tau", tau}, {"vehicle.1.headway", b}, {"l", l}});
           const BoundaryAnalysis r = analyze_boundary(s.platoon, s.leader.final_speed());
           EXPECT_TRUE(std::isfinite(r.kappa_cr) && std::isfinite(r.alpha_prime) && std::isfinite(r.c1.real()))
               << alpha << " " << tau << " " << b << " " << l;
@@ -78,7 +79,8 @@ TEST(Reliability, NumbersTheParserCannotHoldAreNamed) {
   EXPECT_TRUE(has(error_of(kB, {{"vehicle.1.tau", "1e-400"}}), "too small to represent"));
   std::string file = kB;
   file.replace(file.find("tau = 0.1051"), 12, "tau = 1e-400");
-  EXPECT_EQ(error_of(file), "B.toml:7:7: vehicle.1.tau = 1e-400: too small to represent as a double (it would be read as 0)");
+  EXPECT_EQ(error_of(file),
+            "B.toml:7:7: vehicle.1.tau = 1e-400: too small to represent as a double (it would be read as 0)");
 }
 
 TEST(Reliability, OverridesAreCheckedWhole) {
@@ -143,13 +145,15 @@ TEST(Reliability, SimulationSettingsThatCannotRun) {
   EXPECT_EQ(sim_error({{"simulation.method", "euler"}, {"simulation.step", "0.25"}, {"simulation.duration", "1"}}),
             "(no error)");
   // A step longer than a delay under Euler is allowed, and warned about.
-  const auto w = simulation_warnings(parse_scenario(kB, "B.toml", {{"simulation.method", "euler"}, {"simulation.step", "0.25"}}));
+  const auto w =
+      simulation_warnings(parse_scenario(kB, "B.toml", {{"simulation.method", "euler"}, {"simulation.step", "0.25"}}));
   EXPECT_TRUE(std::any_of(w.begin(), w.end(), [](auto& x) { return has(x, "rounds that delay"); }));
 }
 
 TEST(Reliability, RunsTooLargeForTheMachineAreRefusedBeforeStarting) {
   // Once bad_alloc after 27 s; once 1e14 vehicle-steps with no estimate.
-  const Scenario tiny_step = parse_scenario(kB, "B.toml", {{"simulation.step", "1e-9"}, {"simulation.duration", "100"}});
+  const Scenario tiny_step =
+      parse_scenario(kB, "B.toml", {{"simulation.step", "1e-9"}, {"simulation.duration", "100"}});
   const ResourceEstimate e = estimate_resources(tiny_step);
   EXPECT_NEAR(e.steps, 1e11, 1e3);
   EXPECT_GT(e.history_bytes, 1e9);  // 1e8 rows back to tau
@@ -161,8 +165,10 @@ TEST(Reliability, RunsTooLargeForTheMachineAreRefusedBeforeStarting) {
     EXPECT_TRUE(has(err.what(), "simulation.step")) << err.what();
     EXPECT_TRUE(has(err.what(), "--force"));
   }
-  const Scenario big = parse_scenario("[leader]\nspeed = 10\n[[vehicle]]\ncount = 1000000\nalpha = 0.7\ntau = 0.1\n"
-                                      "headway = 20\n[simulation]\nduration = 1e6\n", "big.toml");
+  const Scenario big = parse_scenario(
+      "[leader]\nspeed = 10\n[[vehicle]]\ncount = 1000000\nalpha = 0.7\ntau = 0.1\n"
+      "headway = 20\n[simulation]\nduration = 1e6\n",
+      "big.toml");
   EXPECT_THROW(check_resources(big, estimate_resources(big), lim, false, false), InputError);
   // A small run passes; a trajectory bigger than the disk does not.
   const Scenario b = parse_scenario(kB, "B.toml");
