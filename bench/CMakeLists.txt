@@ -8,8 +8,10 @@ set_target_properties(ccfm_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BIN
 find_package(benchmark REQUIRED)
 add_executable(ccfm_microbench microbench.cpp)
 target_link_libraries(ccfm_microbench PRIVATE ccfm::ccfm benchmark::benchmark_main)
+target_compile_options(ccfm_microbench PRIVATE ${CCFM_WARNINGS})
 set_target_properties(ccfm_microbench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 
 add_executable(ccfm_accuracy_cost accuracy_cost.cpp)
 target_link_libraries(ccfm_accuracy_cost PRIVATE ccfm::ccfm)
+target_compile_options(ccfm_accuracy_cost PRIVATE ${CCFM_WARNINGS})
 set_target_properties(ccfm_accuracy_cost PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

@@ -11,6 +11,7 @@ set(CCFM_PYTHON_INSTALL_DIR ${CMAKE_INSTALL_LIBDIR}/ccfm/python CACHE STRING
 
 pybind11_add_module(_ccfm NO_EXTRAS _ccfm.cpp)  # NO_EXTRAS: no LTO (its serial-LTRANS notice is noise)
 target_link_libraries(_ccfm PRIVATE ccfm::ccfm)
+target_compile_options(_ccfm PRIVATE ${CCFM_WARNINGS})
 set_target_properties(_ccfm PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CCFM_PYTHON_DIR}/ccfm)
 
 file(GLOB CCFM_PY_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/ccfm/*.py)
@@ -24,5 +25,6 @@ install(FILES ${CCFM_PY_SOURCES} DESTINATION ${CCFM_PYTHON_INSTALL_DIR}/ccfm)
 
 if(CCFM_BUILD_TESTS)
   add_test(NAME python.pytest COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/tests)
-  set_tests_properties(python.pytest PROPERTIES ENVIRONMENT "PYTHONPATH=${CCFM_PYTHON_DIR};MPLBACKEND=Agg" TIMEOUT 900)
+  set_tests_properties(python.pytest PROPERTIES ENVIRONMENT "PYTHONPATH=${CCFM_PYTHON_DIR};MPLBACKEND=Agg" TIMEOUT 900
+                       LABELS python)
 endif()

@@ -22,22 +22,27 @@ target_compile_options(ccfm_tests PRIVATE ${CCFM_WARNINGS})
 target_compile_definitions(ccfm_tests PRIVATE CCFM_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples"
                                               CCFM_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
                                               CCFM_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
-gtest_discover_tests(ccfm_tests DISCOVERY_TIMEOUT 60)
+# Labels: `ctest -L unit` runs in seconds; numeric (orders, simulation against the
+# normal form), cli, python, package and golden are the slower or wider ones.
+set(CCFM_NUMERIC_TESTS "Order.*:BoundarySimulation.*:Stability.BoundaryMatchesArgumentPrincipleCrossing")
+gtest_discover_tests(ccfm_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "-${CCFM_NUMERIC_TESTS}" PROPERTIES LABELS unit)
+gtest_discover_tests(ccfm_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "${CCFM_NUMERIC_TESTS}" PROPERTIES LABELS numeric)
 
 add_subdirectory(cli)
 
 # The CMake package, consumed as a downstream user would.
 add_test(NAME package.find_package COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/package/run.sh ${PROJECT_BINARY_DIR})
-set_tests_properties(package.find_package PROPERTIES PASS_REGULAR_EXPRESSION "critical vehicle 3" TIMEOUT 300)
+set_tests_properties(package.find_package PROPERTIES PASS_REGULAR_EXPRESSION "critical vehicle 3" TIMEOUT 300
+                     LABELS package)
 
 # Every subcommand's machine output on the default and the examples against
 # the committed goldens (behaviour unchanged by refactoring; see golden.py).
 add_test(NAME golden.outputs COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/golden/golden.py
          $<TARGET_FILE:ccfm_cli> ${PROJECT_SOURCE_DIR})
-set_tests_properties(golden.outputs PROPERTIES TIMEOUT 300)
+set_tests_properties(golden.outputs PROPERTIES TIMEOUT 300 LABELS golden)
 if(CCFM_BUILD_PYTHON)
   add_test(NAME package.installed_reproduce COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/package/installed_reproduce.sh
            ${PROJECT_BINARY_DIR})
   set_tests_properties(package.installed_reproduce PROPERTIES PASS_REGULAR_EXPRESSION "installed reproduce: ok"
-                       TIMEOUT 600)
+                       TIMEOUT 600 LABELS package)
 endif()

@@ -34,10 +34,6 @@ struct ScenarioArgs {
   Scenario load() const;
 };
 
-/// A subcommand `NAME [SCENARIO] [--set ...] [--json] [--all]` that computes one
-/// result from the scenario and prints it as JSON (`to_json`) or for people
-/// (`print(scenario, result, all_rows)`).
-
 /// Rows shown of a long platoon's table: all up to 20, else the first 10 and the last 3.
 inline bool row_shown(std::size_t index, std::size_t n, bool all) {
   return all || n <= 20 || index <= 10 || index + 3 > n;
@@ -45,6 +41,9 @@ inline bool row_shown(std::size_t index, std::size_t n, bool all) {
 inline std::string plural(std::size_t n, const char* word) {
   return std::to_string(n) + " " + word + (n == 1 ? "" : "s");
 }
+/// A subcommand `NAME [SCENARIO] [--set ...] [--json] [--all]` that computes one
+/// result from the scenario and prints it as JSON (`to_json_doc`) or for people
+/// (`print(scenario, result, all_rows)`).
 template <class Compute, class ToJson, class Print>
 void add_report_command(CLI::App& app, const std::string& name, const std::string& help, int& exit_code,
                         Compute compute, ToJson to_json_doc, Print print) {

@@ -32,14 +32,12 @@ class History {
 
   std::size_t size() const noexcept { return size_; }
   std::size_t peak_size() const noexcept { return peak_; }
-  std::size_t columns() const noexcept { return cols_; }
   double time(std::size_t k) const { return t_[phys(k)]; }  // k-th oldest row
   const double* x(std::size_t k) const { return &x_[phys(k) * cols_]; }
   const double* u(std::size_t k) const { return &u_[phys(k) * cols_]; }
   const double* a(std::size_t k) const { return &a_[phys(k) * cols_]; }
   const double* cx(std::size_t k) const { return &cx_[phys(k) * cols_]; }
   const double* cu(std::size_t k) const { return &cu_[phys(k) * cols_]; }
-  bool has_corrections() const noexcept { return corrections_; }
 
   /// The storage's base addresses (valid until the next push or next_slot).
   struct Base {

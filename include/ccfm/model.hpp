@@ -28,7 +28,6 @@ class Power {
   double exponent() const { return e_; }
   enum class Kind { Zero, One, Two, MinusOne, MinusTwo, General };
   Kind kind() const { return kind_; }
-  bool is_integer() const { return kind_ != Kind::General || std::floor(e_) == e_; }
 
   template <class T>
   T operator()(const T& x) const {

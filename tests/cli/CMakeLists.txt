@@ -84,3 +84,7 @@ add_test(NAME cli.design_error_prints_no_table COMMAND bash -c "out=$($<TARGET_F
 add_test(NAME cli.provenance COMMAND bash -c
   "d='${OUT}/prov'; rm -rf \"$d\" && $<TARGET_FILE:ccfm_cli> simulate --out \"$d\" -q --set simulation.duration=2 --set vehicle.3.tau=0.44 >/dev/null && /usr/bin/python3 -c \"import json,sys; p=json.load(open(sys.argv[1]))['provenance']; assert p['overrides']==['simulation.duration=2','vehicle.3.tau=0.44'], p; assert 'tau = 0.44' in p['scenario'] and p['version']\" \"$d/summary.json\" && $<TARGET_FILE:ccfm_cli> analyze --json --set l=1.05 | /usr/bin/python3 -c \"import json,sys; d=json.load(sys.stdin); assert d['provenance']['overrides']==['l=1.05']; assert d['vehicles'][2]['tau']>0.44\" && $<TARGET_FILE:ccfm_cli> hopf --json | grep -q provenance && $<TARGET_FILE:ccfm_cli> design --json | grep -q provenance")
 cli_test(bifurcation_out_not_directory 2 "--out /dev/null: cannot create the directory" bifurcation --kappa 0.99:1.01:2 -q --out /dev/null)
+
+# Every test of this directory is a test of the binary.
+get_property(cli_tests DIRECTORY PROPERTY TESTS)
+set_tests_properties(${cli_tests} PROPERTIES LABELS cli)
