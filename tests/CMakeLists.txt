@@ -16,6 +16,9 @@ add_executable(ccfm_tests
   regression/reliability_test.cpp
   operating_range_test.cpp
   model_test.cpp
+  history_test.cpp
+  metrics_test.cpp
+  report_test.cpp
 )
 target_link_libraries(ccfm_tests PRIVATE ccfm::ccfm GTest::gtest_main)
 target_compile_options(ccfm_tests PRIVATE ${CCFM_WARNINGS})

@@ -1,0 +1,86 @@
+// The delayed-state store: its interpolant is exact where cubic Hermite must
+// be, a repeated time is a jump read from its later row, and the ring buffer
+// keeps what lookups need while its memory stays bounded.
+#include "ccfm/history.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <stdexcept>
+
+#include "ccfm/hermite.hpp"
+
+using namespace ccfm;
+
+namespace {
+// x = 1 + 2t - 0.5t^2 + 0.25t^3 (per column j, scaled by j + 1): u = x', a = u'.
+double X(double t, int j) { return (j + 1) * (1 + 2 * t - 0.5 * t * t + 0.25 * t * t * t); }
+double U(double t, int j) { return (j + 1) * (2 - t + 0.75 * t * t); }
+double A(double t, int j) { return (j + 1) * (-1 + 1.5 * t); }
+
+void push_at(History& h, double t) {
+  double x[2], u[2], a[2];
+  for (int j = 0; j < 2; ++j) x[j] = X(t, j), u[j] = U(t, j), a[j] = A(t, j);
+  h.push(t, x, u, a);
+}
+}  // namespace
+
+TEST(History, CubicHermiteIsExactForACubicAndItsDerivative) {
+  History h(2);
+  for (double t : {0.0, 0.3, 0.5, 1.1, 1.2}) push_at(h, t);  // uneven spacing on purpose
+  const History::Base b = h.base();
+  for (double s : {0.0, 0.05, 0.25, 0.4, 0.8, 1.15, 1.2}) {
+    const History::Span sp = h.locate(s);
+    for (int j = 0; j < 2; ++j) {
+      // Cubic Hermite reproduces cubics: only rounding is left (a few ulps of values ~5).
+      EXPECT_NEAR(sp.x(b, static_cast<std::size_t>(j)), X(s, j), 1e-13) << s;
+      EXPECT_NEAR(sp.u(b, static_cast<std::size_t>(j)), U(s, j), 1e-13) << s;
+    }
+  }
+}
+
+TEST(History, MidpointsAreStoredAndReadAsSuch) {
+  History h(2);
+  for (int k = 0; k <= 4; ++k) push_at(h, 0.25 * k);
+  const History::Span sp = h.locate(0.375);
+  EXPECT_EQ(sp.at, History::Span::At::Midpoint);
+  EXPECT_NEAR(sp.x(h.base(), 1), X(0.375, 1), 1e-13);
+  EXPECT_EQ(h.locate(0.5).at, History::Span::At::Row);
+  // The same weights as the helper's at theta = 1/2.
+  const HermiteWeights w = hermite_weights(0.5, 0.25);
+  EXPECT_DOUBLE_EQ(w.w00, 0.5);
+  EXPECT_DOUBLE_EQ(w.w10, 0.25 / 8);
+  EXPECT_DOUBLE_EQ(w.w01, 0.5);
+  EXPECT_DOUBLE_EQ(w.w11, -0.25 / 8);
+}
+
+TEST(History, ARepeatedTimeIsAJumpReadFromTheLaterRow) {
+  History h(1);
+  double x = 0, u = 1, a0 = 0, a1 = 5;
+  h.push(0.0, &x, &u, &a0);
+  h.push(1.0, &x, &u, &a0);
+  h.push(1.0, &x, &u, &a1);  // the acceleration jumps at t = 1
+  x = 1;
+  h.push(2.0, &x, &u, &a1);
+  const History::Span sp = h.locate(1.0);
+  EXPECT_EQ(sp.at, History::Span::At::Row);
+  EXPECT_EQ(h.base().a[sp.lo], 5.0);
+  double y = -1;
+  EXPECT_THROW(h.push(1.5, &y, &y, &y), std::logic_error);  // time went backwards
+}
+
+TEST(History, DroppingKeepsWhatLookupsNeedAndBoundsTheMemory) {
+  History h(2);
+  const double dt = 0.01, tau = 0.5;
+  for (int k = 0; k <= 5000; ++k) {
+    const double t = k * dt;
+    push_at(h, t);
+    h.drop_before(t - tau);
+    // A lookup a delay back is still bracketed by stored rows.
+    if (t >= tau) {
+      EXPECT_LE(h.time(0), t - tau + 1e-12);
+      EXPECT_NEAR(h.locate(t - tau).x(h.base(), 0), X(t - tau, 0), 1e-9 * std::abs(X(t - tau, 0)));
+    }
+  }
+  EXPECT_LE(h.peak_size(), static_cast<std::size_t>(tau / dt) + 3);
+}
