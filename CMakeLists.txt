@@ -25,6 +25,7 @@ find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(fmt REQUIRED)
 find_package(Threads REQUIRED)
+find_package(netCDF REQUIRED)  # trajectory.nc (libnetcdf-dev)
 
 set(CCFM_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
 if(CCFM_FUZZ)
@@ -68,6 +69,7 @@ add_library(ccfm
   src/stepper_euler.cpp
   src/metrics.cpp
   src/output.cpp
+  src/trajectory_netcdf.cpp
   src/normal_form.cpp
   src/boundary.cpp
   src/sweep.cpp
@@ -78,7 +80,8 @@ target_include_directories(ccfm PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(ccfm PUBLIC Eigen3::Eigen Threads::Threads nlohmann_json::nlohmann_json PRIVATE fmt::fmt)
+target_link_libraries(ccfm PUBLIC Eigen3::Eigen Threads::Threads nlohmann_json::nlohmann_json PRIVATE fmt::fmt
+                                                                                                   netCDF::netcdf)
 # toml++ is used header-only (see src/toml.hpp); the package only provides its headers.
 target_compile_options(ccfm PRIVATE ${CCFM_WARNINGS})
 set_target_properties(ccfm PROPERTIES POSITION_INDEPENDENT_CODE ON)

@@ -15,11 +15,12 @@ namespace ccfm {
 
 namespace fs = std::filesystem;
 
-AtomicFile::AtomicFile(fs::path target) : target_(std::move(target)) {
+AtomicFile::AtomicFile(fs::path target, bool external) : target_(std::move(target)), external_(external) {
   // Built by appending: GCC 12 warns falsely (-Wrestrict, bug 105329) on "." + std::string.
   std::string name(1, '.');
   name.append(target_.filename().string()).append(".tmp.").append(std::to_string(::getpid()));
   tmp_ = target_.parent_path() / name;
+  if (external_) return;
   f_ = std::fopen(tmp_.c_str(), "wb");
   // Messages name the file the user asked for, never the temporary one.
   if (!f_) throw InputError(target_.string() + ": cannot create (" + std::strerror(errno) + ")");
@@ -40,6 +41,15 @@ void AtomicFile::write(const std::string& s) {
 }
 
 void AtomicFile::finish() {
+  if (external_) {
+    // The writer has closed it; make its bytes durable before the rename.
+    const int fd = ::open(tmp_.c_str(), O_RDONLY | O_CLOEXEC);
+    const bool ok = fd >= 0 && ::fsync(fd) == 0;
+    const int err = errno;
+    if (fd >= 0) ::close(fd);
+    if (!ok) throw InputError(target_.string() + ": write failed (" + std::strerror(err) + ")");
+    return;
+  }
   if (!f_) return;
   const bool ok = std::fflush(f_) == 0 && ::fsync(fileno(f_)) == 0;
   const int err = errno;
@@ -189,11 +199,6 @@ void TrajectoryCsvWriter::write_sample(const StepData& s, double t) {
 void TrajectoryCsvWriter::flush() {
   file_.write(buf_);
   buf_.clear();
-}
-
-void TrajectoryCsvWriter::commit() {
-  flush();
-  file_.commit();
 }
 
 void TrajectoryCsvWriter::start(const StepData& s) {

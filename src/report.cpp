@@ -20,6 +20,14 @@ nlohmann::json provenance_json(const Scenario& s) {
   return {{"version", version}, {"scenario", to_toml(s)}, {"overrides", s.overrides}};
 }
 
+std::vector<std::pair<std::string, std::string>> provenance_attributes(const Scenario& s) {
+  std::string overrides;
+  for (const auto& o : s.overrides) overrides += (overrides.empty() ? "" : "\n") + o;
+  return {{"Conventions", "CF-1.8"}, {"title", "ccfm trajectory (classical car-following model with reaction delays)"},
+          {"ccfm_version", version}, {"source", s.source},
+          {"scenario", to_toml(s)},  {"overrides", overrides}};
+}
+
 nlohmann::json vehicle_json(const VehicleLinear& v) {
   return {
       {"index", v.index},

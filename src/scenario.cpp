@@ -76,7 +76,8 @@ LeaderProfile read_leader(TableReader& r, const fs::path& base_dir, const ParseC
 SimulationSettings read_simulation(TableReader& r, ParseContext& ctx, std::size_t followers) {
   using namespace ranges;
   SimulationSettings s;
-  r.allow({"duration", "step", "method", "tolerance", "sample_every", "epsilon", "window", "start", "perturbation"});
+  r.allow({"duration", "step", "method", "tolerance", "sample_every", "epsilon", "window", "start", "output",
+           "perturbation"});
   auto read = [&](const char* key, double& field, double lo, bool lo_open, double hi) {
     field = r.number(key, field);
     try {
@@ -96,6 +97,7 @@ SimulationSettings read_simulation(TableReader& r, ParseContext& ctx, std::size_
   read("window", s.window, 0, true, kTimeMax);
   s.method = static_cast<Method>(r.choice_index("method", method_names()));
   s.start = static_cast<Start>(r.choice_index("start", start_names()));
+  s.output = static_cast<TrajectoryFormat>(r.choice_index("output", trajectory_format_names()));
   if (const toml::table* pt = r.subtable("perturbation")) {
     TableReader pr(*pt, "simulation.perturbation.", "[simulation.perturbation]", ctx);
     pr.allow({"vehicle", "speed", "headway"});

@@ -69,6 +69,7 @@ std::string to_toml(const Scenario& s) {
       "window = {}\nstart = \"{}\"\n",
       num(sim.duration), num(sim.step), to_string(sim.method), num(sim.tolerance), num(sim.sample_every),
       num(sim.epsilon), num(sim.window), to_string(sim.start));
+  if (sim.output != TrajectoryFormat::Csv) out += "output = \"" + to_string(sim.output) + "\"\n";
   if (sim.perturbation)
     out += fmt::format("\n[simulation.perturbation]\nvehicle = {}\nspeed = {}\nheadway = {}\n",
                        sim.perturbation->vehicle, num(sim.perturbation->speed), num(sim.perturbation->headway));

@@ -19,8 +19,9 @@ add_executable(ccfm_tests
   history_test.cpp
   metrics_test.cpp
   report_test.cpp
+  trajectory_netcdf_test.cpp
 )
-target_link_libraries(ccfm_tests PRIVATE ccfm::ccfm GTest::gtest_main)
+target_link_libraries(ccfm_tests PRIVATE ccfm::ccfm GTest::gtest_main netCDF::netcdf)
 target_compile_options(ccfm_tests PRIVATE ${CCFM_WARNINGS})
 target_compile_definitions(ccfm_tests PRIVATE CCFM_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples"
                                               CCFM_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"

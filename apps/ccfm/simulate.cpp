@@ -13,6 +13,7 @@
 #include "ccfm/report.hpp"
 #include "ccfm/resources.hpp"
 #include "ccfm/simulate.hpp"
+#include "ccfm/trajectory_netcdf.hpp"
 #include "common.hpp"
 
 namespace ccfm::cli {
@@ -69,15 +70,19 @@ void register_simulate(CLI::App& app, int& exit_code) {
   auto* cmd = app.add_subcommand("simulate", "Simulate the nonlinear platoon (delay differential equations)");
   struct Args {
     ScenarioArgs scenario;
-    std::string out;
+    std::string out, format;
     bool json = false, quiet = false, no_trajectory = false, force = false, all = false;
   };
   auto a = std::make_shared<Args>();
   a->scenario.add_to(*cmd);
-  cmd->add_option("--out", a->out, "Output directory for trajectory.csv and summary.json")->required();
+  cmd->add_option("--out", a->out, "Output directory for trajectory.csv (or .nc) and summary.json")->required();
+  cmd->add_option("--format", a->format,
+                  "Trajectory file: csv (trajectory.csv, the default) or netcdf (trajectory.nc, NetCDF4); the same "
+                  "as --set simulation.output=FORMAT")
+      ->check(CLI::IsMember({"csv", "netcdf"}));
   cmd->add_flag("--json", a->json, "Print summary.json to stdout");
   cmd->add_flag("--quiet,-q", a->quiet, "No progress on stderr");
-  cmd->add_flag("--no-trajectory", a->no_trajectory, "Write only summary.json (an earlier trajectory.csv is removed)");
+  cmd->add_flag("--no-trajectory", a->no_trajectory, "Write only summary.json (an earlier trajectory file is removed)");
   cmd->add_flag("--all", a->all, "Print every row of a long platoon (default: the first and last ones)");
   cmd->add_flag("--force", a->force, "Run even when the estimated time, memory or disk exceeds this machine's");
   cmd->footer(
@@ -85,6 +90,7 @@ void register_simulate(CLI::App& app, int& exit_code) {
       "zero); 4 a speed went negative where u^m is undefined; 5 a value stopped being finite; 130 interrupted\n"
       "(nothing written).");
   cmd->callback([a, &exit_code] {
+    if (!a->format.empty()) a->scenario.sets.push_back("simulation.output=" + a->format);  // recorded as an override
     const Scenario s = a->scenario.load();
     validate_simulation(s);
     const auto warnings = simulation_warnings(s);
@@ -100,11 +106,15 @@ void register_simulate(CLI::App& app, int& exit_code) {
     std::signal(SIGTERM, on_signal);
     MetricsObserver metrics(s.platoon.size(), s.simulation.epsilon, s.simulation.duration, s.simulation.window);
     Progress progress(s.simulation.duration, s.platoon.size(), a->quiet);
-    std::unique_ptr<TrajectoryCsvWriter> csv;
-    if (!a->no_trajectory)
-      csv = std::make_unique<TrajectoryCsvWriter>(out.dir() / "trajectory.csv", s.simulation.sample_every);
+    const bool netcdf = s.simulation.output == TrajectoryFormat::NetCdf;
+    std::unique_ptr<TrajectoryWriter> trajectory;
+    if (!a->no_trajectory && netcdf)
+      trajectory = std::make_unique<TrajectoryNetcdfWriter>(out.dir() / "trajectory.nc", s.simulation.sample_every,
+                                                            s.platoon.size() + 1, provenance_attributes(s));
+    else if (!a->no_trajectory)
+      trajectory = std::make_unique<TrajectoryCsvWriter>(out.dir() / "trajectory.csv", s.simulation.sample_every);
     std::vector<Observer*> obs{&metrics, &progress};
-    if (csv) obs.push_back(csv.get());
+    if (trajectory) obs.push_back(trajectory.get());
     ObserverList all(obs);
     const SimulationResult r = simulate(s, all, &g_cancel);
     if (r.stop.cause == StopCause::Interrupted) {
@@ -115,12 +125,13 @@ void register_simulate(CLI::App& app, int& exit_code) {
     const nlohmann::json summary = summary_json(s, r, metrics.result(), warnings, progress.seconds());
     AtomicFile summary_file(out.dir() / "summary.json");
     summary_file.write(summary.dump(2) + "\n");
-    if (csv) {
-      csv->flush();
-      out.add(csv->file());
-    } else {
-      out.remove_stale("trajectory.csv");
+    // The directory holds this run's files only: the other format's trajectory of an earlier run goes.
+    if (trajectory) {
+      trajectory->flush();
+      out.add(trajectory->file());
     }
+    if (!trajectory || netcdf) out.remove_stale("trajectory.csv");
+    if (!trajectory || !netcdf) out.remove_stale("trajectory.nc");
     out.add(summary_file);
     out.commit();
     std::signal(SIGINT, SIG_DFL);
@@ -158,7 +169,7 @@ void register_simulate(CLI::App& app, int& exit_code) {
       const auto& te = metrics.result().platoon_settling_time;
       std::cout << fmt::format("Platoon settling time T_e (|v_i| <= {} m/s): {}\n", s.simulation.epsilon,
                                te ? fmt::format("{:.4g} s", *te) : "not settled");
-      std::cout << "Wrote " << (csv ? (dir / "trajectory.csv").string() + " and " : "")
+      std::cout << "Wrote " << (trajectory ? trajectory->file().target().string() + " and " : "")
                 << (dir / "summary.json").string() << "\n";
     }
     if (r.stop.cause != StopCause::Completed) std::cerr << "ccfm: simulation stopped: " << r.stop.message << "\n";

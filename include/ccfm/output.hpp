@@ -13,7 +13,9 @@ namespace ccfm {
 
 class AtomicFile {
  public:
-  explicit AtomicFile(std::filesystem::path target);
+  /// With `external`, only the temporary name is reserved: a library that writes
+  /// its own files (NetCDF) writes temporary(), and finish() syncs it.
+  explicit AtomicFile(std::filesystem::path target, bool external = false);
   ~AtomicFile();  // removes the temporary file unless committed
   AtomicFile(const AtomicFile&) = delete;
   AtomicFile& operator=(const AtomicFile&) = delete;
@@ -30,7 +32,7 @@ class AtomicFile {
  private:
   std::filesystem::path target_, tmp_;
   std::FILE* f_ = nullptr;
-  bool committed_ = false;
+  bool external_ = false, committed_ = false;
 };
 
 /// Writes `text` to `path` atomically.
@@ -102,19 +104,30 @@ class TrajectoryRecorder : public Observer {
   std::size_t vehicles_ = 0;
 };
 
+/// A trajectory file written as the run goes, committed by the caller (alone
+/// or in an OutputSet) once the run is over; an uncommitted one leaves nothing.
+class TrajectoryWriter : public Observer {
+ public:
+  /// Writes what is buffered and closes the file, leaving the commit to an OutputSet.
+  virtual void flush() = 0;
+  virtual AtomicFile& file() = 0;
+  /// flush(), then commit the file on its own.
+  void commit() {
+    flush();
+    file().commit();
+  }
+};
+
 /// Streams trajectory.csv: one row per (time, vehicle) every `sample_every` s,
 /// columns time_s,vehicle,position_m,speed_mps,acceleration_mps2,headway_m,relative_speed_mps
 /// (the leader, vehicle 0, has empty headway and relative speed).
-class TrajectoryCsvWriter : public Observer {
+class TrajectoryCsvWriter : public TrajectoryWriter {
  public:
   TrajectoryCsvWriter(const std::filesystem::path& path, double sample_every);
   void start(const StepData& s) override;
   void step(const StepData& s) override;
-  /// Commits the file (call after the run unless it was interrupted).
-  void commit();
-  /// Writes what is buffered, leaving the commit to an OutputSet.
-  void flush();
-  AtomicFile& file() { return file_; }
+  void flush() override;
+  AtomicFile& file() override { return file_; }
 
  private:
   void write_sample(const StepData& s, double t);

@@ -26,6 +26,9 @@ nlohmann::json to_json(std::complex<double> z);   // {"re": .., "im": ..}
 /// of identical vehicles as `count`), "overrides" (the --set texts)}: what a result
 /// was computed from, so that it can be computed again.
 nlohmann::json provenance_json(const Scenario& s);
+/// The same as (name, text) pairs for a binary file's global attributes
+/// (trajectory.nc): Conventions, title, ccfm_version, source, scenario, overrides.
+std::vector<std::pair<std::string, std::string>> provenance_attributes(const Scenario& s);
 
 nlohmann::json vehicle_json(const VehicleLinear& v);
 /// {"vehicles": [...], "platoon": {...}}: the `ccfm analyze --json` document.

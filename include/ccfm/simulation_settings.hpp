@@ -23,6 +23,12 @@ std::string to_string(Start s);
 /// writer and the messages read.
 const std::vector<std::string>& method_names();
 const std::vector<std::string>& start_names();
+const std::vector<std::string>& trajectory_format_names();
+
+/// The trajectory file `simulate` writes: trajectory.csv (long format, the
+/// default) or trajectory.nc (NetCDF4, time x vehicle).
+enum class TrajectoryFormat { Csv, NetCdf };
+std::string to_string(TrajectoryFormat f);
 
 struct Perturbation {
   std::size_t vehicle = 1;  // follower index, 1-based
@@ -39,6 +45,7 @@ struct SimulationSettings {
   double epsilon = 0.01;      // settling band on |relative speed| (m/s)
   double window = 10.0;       // final window for the residual amplitude
   Start start = Start::Equilibrium;
+  TrajectoryFormat output = TrajectoryFormat::Csv;
   std::optional<Perturbation> perturbation;
   bool duration_given = false;  // the scenario (or --set) named the duration; else sweeps may choose it
 };

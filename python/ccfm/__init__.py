@@ -32,6 +32,7 @@ __version__ = _ccfm.__version__
 __all__ = ["InputError", "SimulationStopped", "Scenario", "load", "from_toml", "from_dict", "to_dict", "with_overrides",
            "build", "default", "analyze",
            "hopf", "design", "simulate", "bifurcation", "bifurcation_report", "points_columns", "Trajectory",
+           "open_trajectory",
            "lambert_w", "characteristic_roots", "convergence_rate", "convergence_rate_fb", "regime", "regime_code",
            "peak_gain", "beta_star", "fastest_delay",
            "NON_OSCILLATORY_THRESHOLD", "STRING_STABLE_THRESHOLD", "HOPF_THRESHOLD"]
@@ -151,6 +152,35 @@ def design(tau: float, speed: float, headway: float, m: float = 2.0, l: float = 
     return json.loads(_ccfm.design_json(tau, speed, headway, m, l, kappa))
 
 
+_TRAJECTORY_VARIABLES = (
+    ("position", "m", "position along the road (the leader at 0 m at t = 0)"),
+    ("speed", "m s-1", "speed"),
+    ("acceleration", "m s-2", "acceleration"),
+    ("headway", "m", "spacing to the vehicle ahead (NaN for the leader)"),
+    ("relative_speed", "m s-1", "speed of the vehicle ahead minus own speed (NaN for the leader)"),
+)
+
+
+def open_trajectory(path: str):
+    """An ``xarray.Dataset`` (time x vehicle, units in attributes) from a file
+    ``ccfm simulate`` wrote: ``trajectory.nc`` (NetCDF4, opened lazily) or
+    ``trajectory.csv`` (long format, pivoted)."""
+    import xarray as xr
+    if str(path).endswith(".nc"):
+        return xr.open_dataset(path)
+    cols = np.genfromtxt(path, delimiter=",", names=True)
+    time = np.unique(cols["time_s"])
+    n = int(cols["vehicle"].max()) + 1
+    if len(cols) != len(time) * n:
+        raise InputError(f"{path}: not a trajectory.csv (rows are not time x vehicle)")
+    shape = (len(time), n)  # rows are time-major, vehicle 0..n-1 within each time
+    csv_names = {"position": "position_m", "speed": "speed_mps", "acceleration": "acceleration_mps2",
+                 "headway": "headway_m", "relative_speed": "relative_speed_mps"}
+    data = {name: (("time", "vehicle"), cols[csv_names[name]].reshape(shape), {"units": u, "long_name": ln})
+            for name, u, ln in _TRAJECTORY_VARIABLES}
+    return xr.Dataset(data, coords={"time": ("time", time, {"units": "s"}), "vehicle": np.arange(n)})
+
+
 @dataclass(repr=False)
 class Trajectory:
     """A simulated run, sampled every ``simulation.sample_every`` s.
@@ -186,6 +216,25 @@ class Trajectory:
     def status(self) -> str:
         """``completed``, or why the run stopped early (``collision``, ``negative_speed``, ``non_finite``)."""
         return self.summary["status"]
+
+    def to_xarray(self):
+        """The trajectory as an ``xarray.Dataset`` laid out as ``trajectory.nc``:
+        dimensions ``time`` (s) and ``vehicle`` (0 = the leader), the five
+        variables with ``units`` and ``long_name``, the run's status as an attribute."""
+        import xarray as xr
+        data = {name: (("time", "vehicle"), getattr(self, name), {"units": units, "long_name": long_name})
+                for name, units, long_name in _TRAJECTORY_VARIABLES}
+        stop = self.summary.get("stop") or {}
+        attrs = {"status": self.summary.get("status", "?")}
+        if stop:
+            attrs.update(stop_time_s=stop["time"], stop_vehicle=stop["vehicle"], stop_message=stop["message"])
+        prov = self.summary.get("provenance", {})
+        if prov:
+            attrs.update(ccfm_version=prov.get("version", ""), scenario=prov.get("scenario", ""),
+                         overrides="\n".join(prov.get("overrides", [])))
+        n = self.position.shape[1]
+        return xr.Dataset(data, coords={"time": ("time", self.time, {"units": "s"}), "vehicle": np.arange(n)},
+                          attrs=attrs)
 
     def __repr__(self) -> str:
         n = self.position.shape[1] - 1 if self.position.ndim == 2 else 0

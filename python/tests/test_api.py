@@ -128,3 +128,20 @@ def test_bifurcation_report_is_the_clis_two_files():
         assert float(r["duration_s"]) == pytest.approx(p["duration"], rel=1e-9)
     assert doc["kappa_cr"] == pytest.approx(ccfm.hopf(s)["kappa_cr"], rel=1e-15)
     assert "provenance" in doc and doc["points"][0]["status"] == "completed"
+
+
+def test_trajectory_to_xarray_keeps_values_units_and_status():
+    tr = ccfm.simulate(ccfm.default({"simulation.duration": 20.0}))
+    ds = tr.to_xarray()
+    assert ds.sizes["vehicle"] == 5 and ds.sizes["time"] == len(tr.time)
+    np.testing.assert_array_equal(ds.headway.values, tr.headway)
+    assert ds.speed.attrs["units"] == "m s-1" and ds.time.attrs["units"] == "s"
+    assert ds.attrs["status"] == "completed"
+    assert float(ds.relative_speed.sel(vehicle=3).isel(time=-1)) == tr.relative_speed[-1, 3]
+
+
+def test_output_format_round_trips_through_toml():
+    s = ccfm.default({"simulation.output": "netcdf"})
+    assert 'output = "netcdf"' in s.to_toml()
+    assert ccfm.from_toml(s.to_toml()).to_toml() == s.to_toml()
+    assert "output" not in ccfm.default().to_toml()  # the default stays implicit

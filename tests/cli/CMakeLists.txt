@@ -56,7 +56,13 @@ if(CCFM_BUILD_PYTHON)
   add_test(NAME cli.reproduce_interrupted COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/reproduce_interrupted.sh
            $<TARGET_FILE:ccfm_cli> ${OUT}/interrupted)
   cli_test(reproduce_out_not_directory 2 "exists and is not a directory" reproduce --out /dev/null)
+  add_test(NAME cli.netcdf_matches_csv COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/netcdf_matches_csv.py
+           $<TARGET_FILE:ccfm_cli> ${OUT}/netcdf)
+  set_tests_properties(cli.netcdf_matches_csv PROPERTIES ENVIRONMENT "PYTHONPATH=${CCFM_PYTHON_DIR}"
+                       PASS_REGULAR_EXPRESSION "netcdf matches csv")
 endif()
+cli_test(simulate_bad_format 2 "--format: netcdf5 not in" simulate --format netcdf5 --out ${OUT}/badformat)
+cli_test(simulate_output_key 2 "simulation.output = hdf: must be one of \"csv\", \"netcdf\"" simulate --set simulation.output=hdf --out ${OUT}/badkey)
 
 # Reliability reproducers (exit codes and files left behind).
 set(B_TOML ${PROJECT_SOURCE_DIR}/tests/data/B.toml)
