@@ -236,9 +236,28 @@ def timespace_data(n: int = 40, duration: float = 120.0) -> dict:
     return out
 
 
+def timespace_from_file(path: str, title: str | None = None) -> dict:
+    """A run ``ccfm simulate`` wrote (``trajectory.nc`` or ``trajectory.csv``) as
+    the data ``plot_timespace`` draws; a run that stopped early is marked as such
+    (the stop comes from the file's attributes, or from the ``summary.json`` beside a CSV)."""
+    import json
+    ds = ccfm.open_trajectory(path)
+    stop = None
+    if "stop_message" in ds.attrs:
+        stop = {"time": float(ds.attrs["stop_time_s"]), "vehicle": int(ds.attrs["stop_vehicle"]),
+                "cause": ds.attrs["status"]}
+    else:
+        summary = os.path.join(os.path.dirname(os.path.abspath(path)), "summary.json")
+        if not str(path).endswith(".nc") and os.path.exists(summary):
+            stop = json.load(open(summary)).get("stop")
+    run = {"time": ds.time.values, "position": ds.position.values, "speed": ds.speed.values, "stop": stop}
+    ds.close()
+    return {title or os.path.basename(os.path.dirname(os.path.abspath(path))) or "run": run}
+
+
 def plot_timespace(d: dict, fig):
     from matplotlib.collections import LineCollection
-    axes = fig.subplots(1, 2, sharex=True, sharey=True)
+    axes = np.atleast_1d(fig.subplots(1, len(d), sharex=True, sharey=True))
     # One honest colour scale for both panels: the speeds that occur.
     lo = min(float(r["speed"].min()) for r in d.values())
     hi = max(float(r["speed"].max()) for r in d.values())
@@ -261,7 +280,8 @@ def plot_timespace(d: dict, fig):
         ax.set_xlim(t.min(), t.max())
         ax.set_ylim(x.min(), x.max())
         ax.set_xlabel("time (s)")
-        ax.set_title(f"{name.replace('_', ' ')} (g tau = {r['gain_tau']})", fontsize=9)
+        gt = f" (g tau = {r['gain_tau']})" if "gain_tau" in r else ""
+        ax.set_title(f"{name.replace('_', ' ')}{gt}", fontsize=9)
     axes[0].set_ylabel("position (m)")
     fig.colorbar(lc, ax=axes, label="speed (m/s)")
 

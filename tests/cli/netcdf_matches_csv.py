@@ -33,6 +33,27 @@ for name, digits in (("position", 12), ("speed", 12), ("acceleration", 10), ("he
 assert b.attrs["status"] == "completed"
 assert "simulation.output=netcdf" in b.attrs["overrides"]
 assert b.attrs["scenario"].startswith("m = ")
+# The figures read either file, and mark a run that stopped.
+import matplotlib  # noqa: E402
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+from ccfm import figures as F  # noqa: E402
+for path in (f"{scratch}/csv/trajectory.csv", f"{scratch}/nc/trajectory.nc"):
+    d = F.timespace_from_file(path, "run")
+    np.testing.assert_allclose(d["run"]["speed"], b.speed.values, rtol=1e-11)
+    assert d["run"]["stop"] is None
+    fig = plt.figure()
+    F.plot_timespace(d, fig)
+    plt.close(fig)
+collision = os.path.join(os.path.dirname(__file__), "..", "data", "collision.toml")
+for fmt in ("csv", "netcdf"):
+    r = subprocess.run([binary, "simulate", collision, "-q", "--format", fmt, "--out", f"{scratch}/stop-{fmt}"],
+                       stdout=subprocess.DEVNULL)
+    assert r.returncode == 3, r.returncode
+    ext = "nc" if fmt == "netcdf" else "csv"
+    stop = F.timespace_from_file(f"{scratch}/stop-{fmt}/trajectory.{ext}")
+    stop = next(iter(stop.values()))["stop"]
+    assert stop and stop["vehicle"] == 1 and stop["time"] > 0, stop
 # The same directory, the other format: only this run's trajectory file remains.
 subprocess.run([binary, *common, "--out", f"{scratch}/nc"], check=True, stdout=subprocess.DEVNULL)
 assert sorted(os.listdir(f"{scratch}/nc")) == ["summary.json", "trajectory.csv"], os.listdir(f"{scratch}/nc")
