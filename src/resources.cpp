@@ -37,7 +37,8 @@ ResourceEstimate estimate_resources(const SimulationCase& s) {
   const double rows = std::ceil(s.platoon.max_tau() / sim.step) + 4;
   e.history_bytes = 2.0 * rows * (n1 * 5 + 1) * 8.0;
   e.sample_rows = (std::floor(sim.duration / sim.sample_every) + 1) * n1;
-  e.csv_bytes = 90.0 * e.sample_rows;
+  // NetCDF: five doubles a row before compression, an upper bound (about 0.15x of it is written).
+  e.trajectory_bytes = (sim.output == TrajectoryFormat::NetCdf ? 40.0 : 90.0) * e.sample_rows;
   e.recorded_bytes = 32.0 * e.sample_rows;
   return e;
 }
@@ -57,7 +58,7 @@ double free_disk_bytes(const std::string& dir) {
 }
 
 void check_resources(const SimulationCase& s, const ResourceEstimate& e, const MachineLimits& lim, bool recording,
-                     bool writing_csv) {
+                     bool writing_trajectory) {
   const std::string size = fmt::format("{} follower{}, simulation.duration = {} s, simulation.step = {} s",
                                        s.platoon.size(), s.platoon.size() == 1 ? "" : "s",
                                        format_number(s.simulation.duration), format_number(s.simulation.step));
@@ -77,12 +78,15 @@ void check_resources(const SimulationCase& s, const ResourceEstimate& e, const M
                     bytes(memory), s.platoon.max_tau(), format_number(s.simulation.step),
                     recording ? ", and the sampled trajectory" : "", bytes(lim.memory_bytes),
                     recording ? " or simulation.sample_every" : "", force));
-  if (writing_csv && e.csv_bytes > lim.disk_bytes)
-    throw InputError(fmt::format(
-        "trajectory.csv would take about {} ({:.3g} rows at simulation.sample_every = {} s), "
-        "more than the {} free where it goes: raise simulation.sample_every, or pass "
-        "--no-trajectory{}",
-        bytes(e.csv_bytes), e.sample_rows, format_number(s.simulation.sample_every), bytes(lim.disk_bytes), force));
+  const bool netcdf = s.simulation.output == TrajectoryFormat::NetCdf;
+  if (writing_trajectory && e.trajectory_bytes > lim.disk_bytes)
+    throw InputError(
+        fmt::format("{} would take {} {} ({:.3g} rows at simulation.sample_every = {} s), "
+                    "more than the {} free where it goes: raise simulation.sample_every{}, or pass "
+                    "--no-trajectory{}",
+                    netcdf ? "trajectory.nc" : "trajectory.csv", netcdf ? "at most" : "about",
+                    bytes(e.trajectory_bytes), e.sample_rows, format_number(s.simulation.sample_every),
+                    bytes(lim.disk_bytes), netcdf ? "" : ", write --format netcdf (several times smaller)", force));
 }
 
 }  // namespace ccfm

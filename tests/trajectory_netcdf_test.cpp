@@ -13,6 +13,8 @@
 #include <filesystem>
 #include <string>
 
+#include "ccfm/error.hpp"
+#include "ccfm/resources.hpp"
 #include "ccfm/scenario.hpp"
 
 using namespace ccfm;
@@ -137,5 +139,23 @@ TEST(TrajectoryNetcdf, AnInterruptedRunLeavesNoFile) {
     EXPECT_EQ(r.stop.cause, StopCause::Interrupted);
   }  // never committed
   EXPECT_TRUE(fs::is_empty(dir));
+  fs::remove_all(dir);
+}
+
+TEST(TrajectoryNetcdf, TheDiskEstimateIsAnUpperBoundAndNamesTheFile) {
+  const fs::path dir = scratch("estimate");
+  const Scenario s = default_scenario({{"simulation.duration", "100"}, {"simulation.output", "netcdf"}});
+  TrajectoryRecorder rec(s.simulation.sample_every);
+  run(s, dir / "trajectory.nc", rec);
+  const ResourceEstimate e = estimate_resources(s);
+  const double actual = static_cast<double>(fs::file_size(dir / "trajectory.nc"));
+  EXPECT_GE(e.trajectory_bytes, actual);
+  EXPECT_LT(e.trajectory_bytes, 40.0 * actual);  // a bound, not a wild one
+  try {
+    check_resources(s, e, {1e12, 0.5 * e.trajectory_bytes}, false, true);
+    FAIL();
+  } catch (const InputError& err) {
+    EXPECT_NE(std::string(err.what()).find("trajectory.nc would take at most"), std::string::npos) << err.what();
+  }
   fs::remove_all(dir);
 }
