@@ -11,7 +11,6 @@ namespace ccfm {
 
 namespace {
 constexpr double kPi = std::numbers::pi;
-constexpr double kE = std::numbers::e;
 
 // Monotone bisection for f(x) = target on [lo, hi], f increasing.
 template <class F>
