@@ -40,9 +40,8 @@ DdeSystem headway_system(const Vehicle& v, double l, double kappa) {
   s.delays = {0.0, v.tau};
   s.equilibrium = {0.0};
   const double gain = kappa * v.alpha, b = v.headway;
-  auto G = [l](const Dual3& h) { return l == 1.0 ? log(h) : pow(h, 1.0 - l) * Dual3(1.0 / (1.0 - l)); };
   s.rhs = [=](const std::vector<std::vector<Dual3>>& x, std::vector<Dual3>& out) {
-    out[0] = Dual3(gain) * (G(Dual3(b)) - G(Dual3(b) + x[1][0]));
+    out[0] = Dual3(gain) * (headway_potential(l, Dual3(b)) - headway_potential(l, Dual3(b) + x[1][0]));
   };
   return s;
 }

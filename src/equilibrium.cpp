@@ -6,8 +6,6 @@
 
 namespace ccfm {
 
-double headway_potential(double l, double h) { return l == 1.0 ? std::log(h) : std::pow(h, 1.0 - l) / (1.0 - l); }
-
 std::optional<double> headway_from_potential(double l, double g) {
   const double h = l == 1.0 ? std::exp(g) : std::pow((1.0 - l) * g, 1.0 / (1.0 - l));
   if (!std::isfinite(h) || !(h > 0)) return std::nullopt;

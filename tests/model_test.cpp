@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "ccfm/dual.hpp"
+#include "ccfm/equilibrium.hpp"
 #include "ccfm/linear.hpp"
 #include "ccfm/model.hpp"
 
@@ -31,4 +32,20 @@ TEST(Model, DualJacobianAtEquilibriumIsKappaBetaStar) {
     // And the second-order term the normal form uses, d2 a / (d u_lead d x_self) = l kappa beta* / b.
     EXPECT_NEAR(a[5], c.l * v.gain / c.b, 1e-13 * std::max(1.0, v.gain)) << c.m << " " << c.l;
   }
+}
+
+// The m = 0 invariant's headway term: its derivative (exact, on dual numbers)
+// is the law's headway factor h^-l, and headway_from_potential inverts it.
+TEST(Model, HeadwayPotentialIsTheIntegralOfTheHeadwayFactorAndInverts) {
+  for (double l : {0.0, 0.5, 1.0, 1.5, 2.0, 2.7}) {
+    for (double h : {0.5, 3.0, 20.0, 140.0}) {
+      const Dual3 g = headway_potential(l, Dual3::variable(h, 1, 0, 0));
+      EXPECT_NEAR(g[1], std::pow(h, -l), 1e-14 * std::pow(h, -l)) << l << " " << h;
+      const auto back = headway_from_potential(l, g.value());
+      ASSERT_TRUE(back) << l << " " << h;
+      EXPECT_NEAR(*back, h, 1e-12 * h) << l << " " << h;
+    }
+  }
+  // For l > 1, G < 0 on (0, inf): a value >= 0 has no headway.
+  EXPECT_FALSE(headway_from_potential(2.0, 0.1));
 }

@@ -9,13 +9,13 @@
 #include <optional>
 #include <vector>
 
+#include "ccfm/model.hpp"
 #include "ccfm/simulate.hpp"
 
 namespace ccfm {
 
-/// G(h) with G'(h) = h^-l (log h for l = 1), and its inverse (nullopt where no
-/// positive headway has that value): the m = 0 invariant's headway term.
-double headway_potential(double l, double h);
+/// The inverse of headway_potential (model.hpp): the headway h > 0 with G(h) = g,
+/// nullopt where no positive headway has that value.
 std::optional<double> headway_from_potential(double l, double g);
 
 /// For m = 0: each follower's final headway (m) if the run settles, from the

@@ -96,4 +96,14 @@ T ccfm_acceleration(double gain, const PM& m, const PL& l, const T& u_self, cons
   return gain * m(u_self) * (u_lead - u_self) / l(x_lead - x_self);
 }
 
+/// G(h) with G'(h) = h^-l (log h for l = 1): for m = 0 the law is
+/// a = kappa alpha d/dt G(h(t - tau)), so u - kappa alpha G(h(t - tau)) is
+/// conserved. Generic like the law: the normal form evaluates it on Dual3.
+template <class T>
+T headway_potential(double l, const T& h) {
+  using std::log;
+  using std::pow;
+  return l == 1.0 ? log(h) : pow(h, 1.0 - l) * T(1.0 / (1.0 - l));
+}
+
 }  // namespace ccfm
