@@ -43,16 +43,18 @@ struct SimContext {
   // jump is taken to be on it, so that a step landed on the jump's image
   // t_jump + tau sees one side only.
   double lead_u_before(double t) const {
-    for (double j : speed_jumps)
-      if (std::abs(t - j) <= jump_tol(j)) return j <= 0 ? leader_history_speed : leader.speed_before(j);
-    return lead_u(t);
+    const double* j = jump_near(t);
+    return !j ? lead_u(t) : *j <= 0 ? leader_history_speed : leader.speed_before(*j);
   }
   double lead_u_after(double t) const {
-    for (double j : speed_jumps)
-      if (std::abs(t - j) <= jump_tol(j)) return leader.speed(j);
-    return lead_u(t);
+    const double* j = jump_near(t);
+    return j ? leader.speed(*j) : lead_u(t);
   }
-  static double jump_tol(double j) { return 1e-11 * std::max(1.0, std::abs(j)); }
+  const double* jump_near(double t) const {
+    for (const double& j : speed_jumps)
+      if (std::abs(t - j) <= 1e-11 * std::max(1.0, std::abs(j))) return &j;
+    return nullptr;
+  }
   std::vector<double> speed_jumps;  // where the leader's speed jumps, t = 0 included when it does there
   bool cancelled() const { return cancel && cancel->load(std::memory_order_relaxed); }
 };

@@ -17,16 +17,16 @@ namespace {
 // every state at steps n <= 0 equals the initial state (the paper's scheme).
 class EulerStepper {
  public:
-  explicit EulerStepper(const SimContext& c) : c_(c), n1_(c.n + 1), d_(n1_, 0), dgroup_(n1_, 0) {
+  explicit EulerStepper(const SimContext& c) : c_(c), n1_(c.n + 1), dgroup_(n1_, 0) {
     const double Ts = c.settings.step;
     std::size_t dmax = 0;
-    for (std::size_t i = 1; i < n1_; ++i)
-      dmax = std::max(dmax, d_[i] = static_cast<std::size_t>(std::lround(c.tau[i] / Ts)));
     // Followers with equal d read the same row.
     for (std::size_t i = 1; i < n1_; ++i) {
-      auto it = std::find(dval_.begin(), dval_.end(), d_[i]);
+      const auto d = static_cast<std::size_t>(std::lround(c.tau[i] / Ts));
+      dmax = std::max(dmax, d);
+      auto it = std::find(dval_.begin(), dval_.end(), d);
       dgroup_[i] = static_cast<std::size_t>(it - dval_.begin());
-      if (it == dval_.end()) dval_.push_back(d_[i]);
+      if (it == dval_.end()) dval_.push_back(d);
     }
     rows_.resize(dval_.size());
     D_ = dmax + 2;
@@ -105,7 +105,7 @@ class EulerStepper {
 
   const SimContext& c_;
   std::size_t n1_;
-  std::vector<std::size_t> d_, dgroup_, dval_, rows_;
+  std::vector<std::size_t> dgroup_, dval_, rows_;
   std::size_t D_ = 0, cur_ = 0, prev_ = 0;
   std::vector<double> X_, V_, acc_, acc_new_;
   double t0_ = 0.0, t1_ = 0.0;

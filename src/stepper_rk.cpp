@@ -75,8 +75,8 @@ class RkStepper {
     std::array<double, S> prevX{}, prevU{};
     if (next_zero_[0])
       for (int k = 0; k < S; ++k) {
-        prevX[k] = c_.lead_x(t + T::c[k] * h);
         const double s = t + T::c[k] * h;
+        prevX[k] = c_.lead_x(s);
         prevU[k] = T::c[k] == 0.0 ? c_.lead_u_after(s) : T::c[k] == 1.0 ? c_.lead_u_before(s) : c_.lead_u(s);
       }
     xn_[0] = c_.lead_x(t + h);

@@ -249,7 +249,8 @@ def timespace_from_file(path: str, title: str | None = None) -> dict:
     else:
         summary = os.path.join(os.path.dirname(os.path.abspath(path)), "summary.json")
         if not str(path).endswith(".nc") and os.path.exists(summary):
-            stop = json.load(open(summary)).get("stop")
+            with open(summary) as f:
+                stop = json.load(f).get("stop")
     run = {"time": ds.time.values, "position": ds.position.values, "speed": ds.speed.values, "stop": stop}
     ds.close()
     return {title or os.path.basename(os.path.dirname(os.path.abspath(path))) or "run": run}
