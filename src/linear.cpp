@@ -64,7 +64,7 @@ PlatoonLinear analyze_linear(const Platoon& platoon, double U,
     if (i > 1) {
       // A repeat of the vehicle ahead (a `count` table): the same numbers, computed once.
       const Vehicle& prev = platoon.follower(i - 1);
-      if (veh.alpha == prev.alpha && veh.tau == prev.tau && veh.headway == prev.headway) {
+      if (veh == prev) {
         out.vehicles.push_back(out.vehicles.back());
         out.vehicles.back().index = i;
         loops.push_back(loops.back());

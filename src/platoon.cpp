@@ -12,18 +12,26 @@ namespace ccfm {
 
 using namespace ranges;
 
-Vehicle::Vehicle(double alpha_, double tau_, double headway_) : alpha(alpha_), tau(tau_), headway(headway_) {
-  require_range("alpha", alpha, kAlphaMin, false, kAlphaMax, false);
-  if (tau != 0.0) {
-    try {
-      require_range("tau", tau, kTauMinPositive, false, kTauMax, false);
-    } catch (const ValidationError&) {
-      throw ValidationError(
-          "tau", format_number(tau),
-          "must be 0 (no delay) or in [" + format_number(kTauMinPositive) + ", " + format_number(kTauMax) + "] s");
-    }
+namespace {
+// 0, or within [lo, hi]: the two ways a delay-like time is given.
+void require_zero_or_range(const char* field, double v, double lo, double hi, const char* meaning) {
+  if (v == 0.0) return;
+  try {
+    require_range(field, v, lo, false, hi, false);
+  } catch (const ValidationError&) {
+    throw ValidationError(field, format_number(v),
+                          std::string("must be 0 (") + meaning + ") or in [" + format_number(lo) + ", " +
+                              format_number(hi) + "] s");
   }
+}
+}  // namespace
+
+Vehicle::Vehicle(double alpha_, double tau_, double headway_, double lag_)
+    : alpha(alpha_), tau(tau_), headway(headway_), actuator_lag(lag_) {
+  require_range("alpha", alpha, kAlphaMin, false, kAlphaMax, false);
+  require_zero_or_range("tau", tau, kTauMinPositive, kTauMax, "no delay");
   require_range("headway", headway, kHeadwayMin, false, kHeadwayMax, false);
+  require_zero_or_range("actuator_lag", actuator_lag, kLagMinPositive, kLagMax, "no lag");
 }
 
 Platoon::Platoon(double m, double l, double kappa, std::vector<Vehicle> followers)
@@ -45,6 +53,10 @@ double Platoon::max_tau() const noexcept {
   double t = 0.0;
   for (const auto& v : followers_) t = std::max(t, v.tau);
   return t;
+}
+
+bool Platoon::has_lag() const noexcept {
+  return std::any_of(followers_.begin(), followers_.end(), [](const Vehicle& v) { return v.actuator_lag > 0; });
 }
 
 double Platoon::beta_star(std::size_t i, double U) const {

@@ -154,10 +154,11 @@ Scenario parse_scenario(const std::string& text, const std::string& source, cons
     }
     const std::string prefix = "vehicle." + std::to_string(j + 1) + ".";
     TableReader vr(*vt, prefix, "[[vehicle]] " + std::to_string(j + 1), ctx, ctx.vehicle_orig[j]);
-    vr.allow({"alpha", "tau", "headway", "count"});
+    vr.allow({"alpha", "tau", "headway", "actuator_lag", "count"});
     const double a = vr.required_number("alpha"), t = vr.required_number("tau"), b = vr.required_number("headway");
+    const double lag = vr.number("actuator_lag", 0.0);
     try {
-      followers.emplace_back(a, t, b);
+      followers.emplace_back(a, t, b, lag);
     } catch (const ValidationError& e) {
       ctx.fail(e.under(prefix));
     }

@@ -55,12 +55,12 @@ std::string to_toml(const Scenario& s) {
   const auto& vs = p.followers();
   for (std::size_t j = 0; j < vs.size();) {
     std::size_t run = 1;
-    while (j + run < vs.size() && vs[j + run].alpha == vs[j].alpha && vs[j + run].tau == vs[j].tau &&
-           vs[j + run].headway == vs[j].headway)
+    while (j + run < vs.size() && vs[j + run] == vs[j])
       ++run;
     out += "\n[[vehicle]]\n";
     if (run > 1) out += "count = " + std::to_string(run) + "\n";
     out += "alpha = " + num(vs[j].alpha) + "\ntau = " + num(vs[j].tau) + "\nheadway = " + num(vs[j].headway) + "\n";
+    if (vs[j].actuator_lag > 0) out += "actuator_lag = " + num(vs[j].actuator_lag) + "\n";
     j += run;
   }
   const SimulationSettings& sim = s.simulation;

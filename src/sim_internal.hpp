@@ -18,6 +18,8 @@ struct SimContext {
   std::vector<double> gain;                      // kappa * alpha_i
   std::vector<double> tau;                       // s
   std::vector<double> headway;                   // m, the equilibrium spacings (the adaptive method's position scale)
+  std::vector<double> lag;                       // s, actuator lags (0: the command acts at once)
+  bool any_lag = false;
   std::vector<int> group;                        // index into `taus` for tau_i > 0, -1 for tau_i = 0
   std::vector<double> taus;                      // distinct positive delays
   double tau_max = 0.0, tau_min_positive = 0.0;  // 0 when there is none

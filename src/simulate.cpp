@@ -75,6 +75,21 @@ void validate_simulation(const SimulationCase& s) {
                                   "\"adaptive\" or \"euler\"");
     }
   }
+  // The lag state decays at rate 1/T: an explicit step beyond the method's
+  // stability interval on the real axis (Euler 2, RK4 2.785) would make it grow.
+  if (sim.method != Method::Adaptive) {
+    const double factor = sim.method == Method::Euler ? 2.0 : 2.5;
+    for (std::size_t i = 1; i <= p.size(); ++i) {
+      const double T = p.follower(i).actuator_lag;
+      if (T > 0 && !(sim.step < factor * T))
+        throw ValidationError("simulation.step", format_number(sim.step),
+                              "must be < " + format_number(factor) + " x vehicle " + std::to_string(i) +
+                                  "'s actuator_lag = " + format_number(T) + " s for method \"" +
+                                  to_string(sim.method) +
+                                  "\" (the explicit update of the lag is unstable beyond); use a smaller step or "
+                                  "method \"adaptive\"");
+    }
+  }
   // Sampled at most once per step: a finer sampling only repeats the dense output, and a
   // vanishing one never ends.
   if (sim.sample_every < sim.step)
@@ -177,12 +192,15 @@ SimContext::SimContext(const SimulationCase& s, const std::atomic<bool>* c)
   gain.assign(n + 1, 0.0);
   tau.assign(n + 1, 0.0);
   headway.assign(n + 1, 0.0);
+  lag.assign(n + 1, 0.0);
   group.assign(n + 1, -1);
   for (std::size_t i = 1; i <= n; ++i) {
     const Vehicle& v = s.platoon.follower(i);
     gain[i] = s.platoon.kappa() * v.alpha;
     tau[i] = v.tau;
     headway[i] = v.headway;
+    lag[i] = v.actuator_lag;
+    any_lag = any_lag || v.actuator_lag > 0;
     if (v.tau > 0) {
       auto it = std::find(taus.begin(), taus.end(), v.tau);
       group[i] = static_cast<int>(it - taus.begin());

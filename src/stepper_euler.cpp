@@ -1,7 +1,9 @@
 // The paper's own scheme: forward Euler with update time Ts and each delay
 // rounded to a whole number of steps, d_i = round(tau_i / Ts); the leader's
 // position is Euler-integrated too. Kept to reproduce the paper's figures and
-// to measure its error, not for accuracy (first order).
+// to measure its error, not for accuracy (first order). A follower with
+// actuator lag T adds the explicit update a[n + 1] = a[n] + Ts (c[n] - a[n]) / T
+// of its acceleration toward the law's command c.
 #include <algorithm>
 #include <cmath>
 #include <vector>
@@ -40,6 +42,12 @@ class EulerStepper {
     acc_new_.assign(n1_, 0.0);
     cur_ = D_ - 1;
     compute_acc(cur_, acc_);
+    if (c_.any_lag) {
+      cmd_ = acc_;  // a lagged follower starts at a = 0 (equilibrium), at its command
+      cmd_new_.assign(n1_, 0.0);
+      for (std::size_t i = 1; i < n1_; ++i)
+        if (c_.lag[i] > 0) acc_[i] = 0.0;
+    }
   }
 
   StepData initial() const {
@@ -57,7 +65,13 @@ class EulerStepper {
     for (std::size_t i = 0; i < n1_; ++i) xn[i] = x[i] + Ts * v[i];
     for (std::size_t i = 1; i < n1_; ++i) vn[i] = v[i] + Ts * acc_[i];
     vn[0] = c_.leader.speed(t + h);
-    compute_acc(nxt, acc_new_);  // a[n + 1] for the next step, from the delayed rows
+    if (!c_.any_lag) {
+      compute_acc(nxt, acc_new_);  // a[n + 1] for the next step, from the delayed rows
+    } else {
+      compute_acc(nxt, cmd_new_);
+      for (std::size_t i = 1; i < n1_; ++i)
+        acc_new_[i] = c_.lag[i] > 0 ? acc_[i] + Ts * (cmd_[i] - acc_[i]) / c_.lag[i] : cmd_new_[i];
+    }
     t0_ = t;
     t1_ = t + h;
     return 0.0;
@@ -70,6 +84,7 @@ class EulerStepper {
     prev_ = cur_;
     cur_ = (cur_ + 1) % D_;
     acc_.swap(acc_new_);
+    cmd_.swap(cmd_new_);
   }
   // Euler's acceleration is constant over each step: the one at its start.
   StepData last_step() const {
@@ -108,6 +123,7 @@ class EulerStepper {
   std::vector<std::size_t> dgroup_, dval_, rows_;
   std::size_t D_ = 0, cur_ = 0, prev_ = 0;
   std::vector<double> X_, V_, acc_, acc_new_;
+  std::vector<double> cmd_, cmd_new_;  // with lag: the commands at the current and the new row
   double t0_ = 0.0, t1_ = 0.0;
 };
 

@@ -9,9 +9,11 @@
 #include <cmath>
 #include <limits>
 #include <type_traits>
+#include <utility>
 
 #include "ccfm/history.hpp"
 #include "integrate.hpp"
+#include "lag_stages.hpp"
 #include "sim_internal.hpp"
 #include "tableaux.hpp"
 
@@ -41,6 +43,7 @@ class RkStepper {
     next_zero_.assign(c_.n + 2, 0);
     for (std::size_t i = 1; i < c_.n; ++i) next_zero_[i] = c_.tau[i + 1] == 0.0;
     next_zero_[0] = c_.n >= 1 && c_.tau[1] == 0.0;
+    if (c_.any_lag) cmd_.assign(c_.n + 1, 0.0), cmd_new_.assign(c_.n + 1, 0.0);
     init_history(first_step);
   }
 
@@ -49,11 +52,16 @@ class RkStepper {
   // One step from the newest row at time t with size h into (xn_, un_, an_);
   // returns the scaled error estimate (0 without an embedded pair).
   double attempt(double t, double h, double tol) {
-    return with_power(
-        c_.m, [&](auto pm) { return with_power(c_.l, [&](auto pl) { return attempt_with(pm, pl, t, h, tol); }); });
+    return with_power(c_.m, [&](auto pm) {
+      return with_power(c_.l, [&](auto pl) {
+        return c_.any_lag ? attempt_with<true>(pm, pl, t, h, tol) : attempt_with<false>(pm, pl, t, h, tol);
+      });
+    });
   }
 
-  template <class PM, class PL>
+  // Lagged: some follower has an actuator lag (its own branch, so that the
+  // paper's model keeps its fast path untouched).
+  template <bool Lagged, class PM, class PL>
   double attempt_with(const PM& pm, const PL& pl, double t, double h, double tol) {
     // The new row is written straight into the history's next slot.
     const History::Slot slot = hist_.next_slot();
@@ -102,6 +110,14 @@ class RkStepper {
           const double ul = i == 1 ? lk.u_leader : lk.span.u(hb, i - 1);
           ac[cv] = ccfm_acceleration(c_.gain[i], pm, pl, us, ul, xs, xl);
         }
+      }
+      if constexpr (Lagged) {
+        if (c_.lag[i] > 0) {
+          err = std::max(err, lagged_vehicle(pm, pl, i, g, ac, prevX, prevU, h, tol, x, u, a, xo, uo, ao));
+          continue;
+        }
+      }
+      if (g >= 0) {
         if constexpr (std::is_same_v<T, Rk4Tableau>) {
           if (!next_zero_[i]) {
             // RK4 with accelerations known in advance (a0, a_half twice, a1): Simpson for u,
@@ -179,7 +195,36 @@ class RkStepper {
     return err;
   }
 
+  // One lagged follower's step (lag_stages.hpp); its command goes to cmd_new_.
+  template <class PM, class PL>
+  double lagged_vehicle(const PM& pm, const PL& pl, std::size_t i, int g, const std::array<double, S>& ac,
+                        std::array<double, S>& prevX, std::array<double, S>& prevU, double h, double tol,
+                        const double* x, const double* u, const double* a, double* __restrict xo,
+                        double* __restrict uo, double* __restrict ao) {
+    const double gain = c_.gain[i];
+    const LagStep<T> r = lag_step<T>(h, c_.lag[i], x[i], u[i], a[i], cmd_[i], [&](int k, double Xk, double Uk) {
+      return g >= 0 ? ac[cidx_[k]] : ccfm_acceleration(gain, pm, pl, Uk, prevU[k], Xk, prevX[k]);
+    });
+    xo[i] = r.x;
+    uo[i] = r.u;
+    ao[i] = r.a;
+    cmd_new_[i] = (g >= 0 && T::c[S - 1] == 1.0) ? r.c_last
+                                                 : ccfm_acceleration(gain, pm, pl, r.u, uo[i - 1], r.x, xo[i - 1]);
+    if (next_zero_[i]) {
+      prevX = r.X;
+      prevU = r.U;
+    }
+    if constexpr (!T::embedded) return 0.0;
+    cx_[i] = r.dx;
+    cu_[i] = r.du;
+    // Positions scaled by the headway, speeds by max(1, |u|), accelerations by max(1, |a|).
+    const double sx = tol * c_.headway[i], su = tol * std::max(1.0, std::abs(u[i]));
+    const double sa = tol * std::max(1.0, std::abs(a[i]));
+    return std::max({std::abs(r.ex) / sx, std::abs(r.eu) / su, std::abs(r.ea) / sa});
+  }
+
   void commit(double t_new) {
+    if (c_.any_lag) cmd_.swap(cmd_new_);
     hist_.push_next(t_new);
     // The next step looks no further back than t_new - tau_max.
     hist_.drop_before(t_new - c_.tau_max);
@@ -197,13 +242,16 @@ class RkStepper {
     if (c_.lead_u_before(s) == ua) return;
     const std::size_t L = hist_.size() - 1, n1 = c_.n + 1;
     std::vector<double> x(hist_.x(L), hist_.x(L) + n1), u(hist_.u(L), hist_.u(L) + n1), a(hist_.a(L), hist_.a(L) + n1);
+    double a1 = 0.0;
     if (c_.tau[1] > 0) {
       const History::Span sp = hist_.locate(s);
       const History::Base hb = hist_.base();
-      a[1] = c_.accel(1, sp.u(hb, 1), ua, sp.x(hb, 1), c_.lead_x(s));
+      a1 = c_.accel(1, sp.u(hb, 1), ua, sp.x(hb, 1), c_.lead_x(s));
     } else {
-      a[1] = c_.accel(1, u[1], ua, x[1], x[0]);
+      a1 = c_.accel(1, u[1], ua, x[1], x[0]);
     }
+    // With a lag the command jumps and the acceleration, a state, does not.
+    (c_.lag[1] > 0 ? cmd_[1] : a[1]) = a1;
     u[0] = c_.lead_u_after(t1);
     a[0] = c_.lead_a(t1);
     hist_.push(t1, x.data(), u.data(), a.data());
@@ -258,6 +306,8 @@ class RkStepper {
       } else {
         a[i] = c_.accel(i, c_.u_init[i], i == 1 ? u_right[0] : c_.u_init[i - 1], c_.x_init[i], c_.x_init[i - 1]);
       }
+      // A lagged follower starts at a = 0 (equilibrium) and at its command.
+      if (c_.lag[i] > 0) cmd_[i] = std::exchange(a[i], 0.0);
     }
     hist_.push(0.0, c_.x_init.data(), u_right.data(), a.data());
   }
@@ -271,6 +321,7 @@ class RkStepper {
   int ncv_ = 0;
   std::vector<Lookup> lookups_;
   std::vector<char> next_zero_;  // [i]: follower i+1 has no delay and needs i's stage states
+  std::vector<double> cmd_, cmd_new_;  // lagged followers' commanded accelerations: newest row, attempted row
 };
 
 }  // namespace

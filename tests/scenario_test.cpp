@@ -91,6 +91,8 @@ TEST(Scenario, ErrorsNameFieldValueAndRange) {
   EXPECT_EQ(error_of("kappa = inf\n" + kMinimal), "s.toml:1:9: kappa = inf: must be finite and in (0, 1e+06]");
   EXPECT_EQ(error_of("m = \"two\"\n" + kMinimal), "s.toml:1:5: m = \"two\": must be a number");
   EXPECT_EQ(error_of(kMinimal + "[simulation]\nstep = 0\n"), "s.toml:8:8: simulation.step = 0: must be in (0, 1e+09]");
+  EXPECT_EQ(error_of(kMinimal, {{"vehicle.1.actuator_lag", "-0.1"}}),
+            "--set: vehicle.1.actuator_lag = -0.1: must be 0 (no lag) or in [1e-06, 100] s");
   EXPECT_EQ(error_of(kMinimal + "[simulation]\nmethod = \"rk45\"\n"),
             "s.toml:8:10: simulation.method = \"rk45\": must be one of \"rk4\", \"adaptive\", \"euler\"");
 }
@@ -168,6 +170,7 @@ void expect_same(const Scenario& a, const Scenario& b, const std::string& what) 
     EXPECT_EQ(a.platoon.follower(i).alpha, b.platoon.follower(i).alpha) << what << i;
     EXPECT_EQ(a.platoon.follower(i).tau, b.platoon.follower(i).tau) << what << i;
     EXPECT_EQ(a.platoon.follower(i).headway, b.platoon.follower(i).headway) << what << i;
+    EXPECT_EQ(a.platoon.follower(i).actuator_lag, b.platoon.follower(i).actuator_lag) << what << i;
   }
   EXPECT_EQ(a.leader.name(), b.leader.name()) << what;
   for (double t : {-1.0, 0.0, 0.3, 1.7, 5.0, 12.5, 40.0, 1e3}) {
@@ -206,6 +209,7 @@ TEST(Scenario, ResolvedTomlReadsBackToTheSameScenario) {
                      "duration = 4.4\n[[vehicle]]\ncount = 3\nalpha = 0.1\ntau = 0.2\nheadway = 31.7\n"
                      "[[vehicle]]\nalpha = 0.3\ntau = 0\nheadway = 12\n",
                      "s.toml"));
+  cases.push_back(default_scenario({{"vehicle.2.actuator_lag", "0.123456789"}, {"vehicle.4.actuator_lag", "1e-6"}}));
   for (std::size_t j = 0; j < cases.size(); ++j) {
     const std::string text = to_toml(cases[j]);
     expect_same(cases[j], parse_scenario(text, "resolved.toml"), "case " + std::to_string(j) + "\n" + text);

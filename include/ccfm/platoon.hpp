@@ -8,14 +8,18 @@
 namespace ccfm {
 
 /// One follower: sensitivity alpha (s^-1 m^(l-m) ... model units), reaction
-/// delay tau (s) and equilibrium headway b (m).
+/// delay tau (s), equilibrium headway b (m) and actuator lag T (s): the car
+/// reaches the commanded acceleration through T a' = a_cmd - a (T = 0: at once,
+/// the paper's model).
 struct Vehicle {
   double alpha;
   double tau;
   double headway;
-  /// Throws ValidationError (fields "alpha", "tau", "headway") unless
-  /// alpha > 0, tau >= 0, headway > 0, all finite.
-  Vehicle(double alpha, double tau, double headway);
+  double actuator_lag = 0.0;
+  /// Throws ValidationError (fields "alpha", "tau", "headway", "actuator_lag")
+  /// unless alpha > 0, tau >= 0, headway > 0, actuator_lag >= 0, all finite.
+  Vehicle(double alpha, double tau, double headway, double actuator_lag = 0.0);
+  bool operator==(const Vehicle&) const = default;
 };
 
 class Platoon {
@@ -32,6 +36,8 @@ class Platoon {
   const Vehicle& follower(std::size_t i) const;
   const std::vector<Vehicle>& followers() const noexcept { return followers_; }
   double max_tau() const noexcept;
+  /// Whether any follower has an actuator lag (T > 0).
+  bool has_lag() const noexcept;
 
   /// beta_i* = alpha_i U^m / b_i^l, the equilibrium coefficient at leader speed U.
   double beta_star(std::size_t i, double U) const;

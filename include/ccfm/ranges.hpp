@@ -10,6 +10,7 @@ namespace ccfm::ranges {
 
 inline constexpr double kAlphaMin = 1e-6, kAlphaMax = 1e6;           // model units
 inline constexpr double kTauMinPositive = 1e-6, kTauMax = 1e3;       // s (tau = 0 is allowed)
+inline constexpr double kLagMinPositive = 1e-6, kLagMax = 1e2;       // s (actuator_lag = 0 is allowed)
 inline constexpr double kHeadwayMin = 1e-3, kHeadwayMax = 1e5;       // m
 inline constexpr double kMMin = -2.0, kMMax = 2.0;                   // speed exponent
 inline constexpr double kLMin = 0.0, kLMax = 10.0;                   // headway exponent

@@ -1,0 +1,74 @@
+#pragma once
+// A follower with actuator lag T through one explicit Runge-Kutta step: the
+// law's output is the *commanded* acceleration c, and the vehicle's states
+// (x, u, a) obey x' = u, u' = a, T a' = c - a. The lag adds one state per
+// vehicle and nothing else: the steppers call this for lagged followers and
+// keep their own fast paths for the paper's model (a = c at once).
+#include <array>
+
+namespace ccfm::detail {
+
+template <class Tableau>
+struct LagStep {
+  static constexpr int S = Tableau::S;
+  double x = 0, u = 0, a = 0;  // the new row
+  double c_last = 0;           // the command at the last stage (c = 1: the new row's, FSAL)
+  double ex = 0, eu = 0, ea = 0;  // embedded error estimates (0 without an embedded pair)
+  double dx = 0, du = 0;          // the continuous extension's corrections of x and u
+  std::array<double, S> X{}, U{};  // stage states, for a follower without delay behind
+};
+
+/// `command(k, X_k, U_k)` gives the command at stage k >= 1 (from delayed states,
+/// or from the stage states when tau = 0); c0 is the command at the step's start.
+template <class Tableau, class Command>
+LagStep<Tableau> lag_step(double h, double T, double x, double u, double a, double c0, Command&& command) {
+  constexpr int S = Tableau::S;
+  LagStep<Tableau> r;
+  std::array<double, S> A{}, C{}, J{};  // J_k = a' at stage k
+  r.X[0] = x;
+  r.U[0] = u;
+  A[0] = a;
+  C[0] = c0;
+  J[0] = (c0 - a) / T;
+  for (int k = 1; k < S; ++k) {
+    double sx = 0.0, su = 0.0, sa = 0.0;
+    for (int j = 0; j < k; ++j) {
+      sx += Tableau::A[k][j] * r.U[j];
+      su += Tableau::A[k][j] * A[j];
+      sa += Tableau::A[k][j] * J[j];
+    }
+    r.X[k] = x + h * sx;
+    r.U[k] = u + h * su;
+    A[k] = a + h * sa;
+    C[k] = command(k, r.X[k], r.U[k]);
+    J[k] = (C[k] - A[k]) / T;
+  }
+  double bx = 0.0, bu = 0.0, ba = 0.0;
+  for (int k = 0; k < S; ++k) {
+    bx += Tableau::b[k] * r.U[k];
+    bu += Tableau::b[k] * A[k];
+    ba += Tableau::b[k] * J[k];
+  }
+  r.x = x + h * bx;
+  r.u = u + h * bu;
+  r.a = a + h * ba;
+  r.c_last = C[S - 1];
+  if constexpr (Tableau::embedded) {
+    double ex = 0.0, eu = 0.0, ea = 0.0, dx = 0.0, du = 0.0;
+    for (int k = 0; k < S; ++k) {
+      ex += Tableau::e[k] * r.U[k];
+      eu += Tableau::e[k] * A[k];
+      ea += Tableau::e[k] * J[k];
+      dx += Tableau::d[k] * r.U[k];
+      du += Tableau::d[k] * A[k];
+    }
+    r.ex = h * ex;
+    r.eu = h * eu;
+    r.ea = h * ea;
+    r.dx = h * dx;
+    r.du = h * du;
+  }
+  return r;
+}
+
+}  // namespace ccfm::detail
