@@ -70,6 +70,7 @@ add_library(ccfm
   src/metrics.cpp
   src/output.cpp
   src/trajectory_netcdf.cpp
+  src/spectrum.cpp
   src/normal_form.cpp
   src/boundary.cpp
   src/sweep.cpp

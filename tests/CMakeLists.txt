@@ -3,6 +3,7 @@ include(GoogleTest)
 
 add_executable(ccfm_tests
   lambert_w_test.cpp
+  spectrum_test.cpp
   linear_test.cpp
   string_stability_test.cpp
   design_test.cpp
