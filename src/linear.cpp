@@ -2,9 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
+#include <stdexcept>
 
 #include "ccfm/lambert_w.hpp"
+#include "ccfm/spectrum.hpp"
 #include "ccfm/string_stability.hpp"
 
 namespace ccfm {
@@ -28,16 +31,24 @@ std::complex<double> characteristic_root(const DelayLoop& loop, int branch) {
   return lambert_w({-loop.gain_tau(), 0.0}, branch) / loop.tau;
 }
 
-std::complex<double> rightmost_root(const DelayLoop& loop) { return characteristic_root(loop, 0); }
+std::complex<double> rightmost_root(const DelayLoop& loop) {
+  if (loop.lag == 0.0) return characteristic_root(loop, 0);
+  const std::vector<CharacteristicRoot> roots = characteristic_roots(loop_system(loop));
+  // The upper one of a pair, as Lambert W's principal branch gives it.
+  std::complex<double> z = roots.front().lambda;
+  return {z.real(), std::abs(z.imag())};
+}
 
 double characteristic_residual(const DelayLoop& loop, std::complex<double> lambda) {
   const std::complex<double> e = std::exp(-lambda * loop.tau);
-  return std::abs(lambda + loop.gain * e) / (std::abs(lambda) + loop.gain * std::abs(e));
+  const std::complex<double> l2 = loop.lag * lambda * lambda;
+  return std::abs(l2 + lambda + loop.gain * e) / (std::abs(l2) + std::abs(lambda) + loop.gain * std::abs(e));
 }
 
 double convergence_rate(const DelayLoop& loop) { return -rightmost_root(loop).real(); }
 
 double convergence_rate_fb(const DelayLoop& loop) {
+  if (loop.lag != 0.0) throw std::domain_error("convergence_rate_fb: the paper's route has no actuator lag");
   if (loop.tau == 0.0) return loop.gain;
   const double x = loop.gain_tau();
   if (on_threshold(x, threshold::kNonOscillatory)) return 1.0 / loop.tau;  // sigma tau = 1
@@ -76,30 +87,36 @@ PlatoonLinear analyze_linear(const Platoon& platoon, double U,
     v.alpha = veh.alpha;
     v.tau = veh.tau;
     v.headway = veh.headway;
+    v.actuator_lag = veh.actuator_lag;
     v.beta_star = platoon.beta_star(i, U);
     v.gain = kappa * v.beta_star;
     v.beta_tau = v.gain * veh.tau;
-    v.regime = classify(v.beta_tau);
+    const double T = veh.actuator_lag;
+    const DelayLoop loop{v.gain, veh.tau, T};
+    v.regime = classify(loop);
     v.locally_stable = v.regime < Regime::HopfBoundary;
     v.on_boundary = v.regime == Regime::HopfBoundary;
     v.non_oscillatory = v.regime == Regime::NonOscillatory;
     v.string_stable = v.regime <= Regime::OscillatoryStringStable;
     v.small_delay_stable = v.beta_tau < 1.0;
     v.no_delay_eigenvalue = -v.gain;
-    if (v.beta_tau != 1.0) v.small_delay_eigenvalue = -v.gain / (1.0 - v.beta_tau);
+    // Sec. 4's Taylor expansion has no lag: with one it is not reported.
+    if (v.beta_tau != 1.0 && T == 0.0) v.small_delay_eigenvalue = -v.gain / (1.0 - v.beta_tau);
+    if (T > 0) v.no_delay_eigenvalue = rightmost_root(DelayLoop{v.gain, 0.0, T}).real();
     v.paper_condition_lhs = kappa * std::pow(U, platoon.m()) / std::pow(veh.headway, platoon.l());
     if (veh.tau > 0) {
-      v.kappa_cr = critical_kappa(v.beta_star, veh.tau);
-      v.tau_cr_s = threshold::kHopf / v.gain;
+      v.kappa_cr = critical_kappa(v.beta_star, veh.tau, T);
+      v.tau_cr_s = T == 0.0 ? threshold::kHopf / v.gain : critical_delay(v.gain, T);
       v.alpha_cr = veh.alpha * *v.kappa_cr / kappa;  // the alpha that puts this vehicle at kappa_cr = kappa
-      v.omega0_rad_s = hopf_frequency(veh.tau);
-      v.hopf_transversality = hopf_transversality(veh.tau, *v.kappa_cr);
-      v.paper_condition_rhs = threshold::kHopf / (veh.alpha * veh.tau);
+      v.omega0_rad_s = hopf_frequency(veh.tau, T);
+      v.hopf_transversality = hopf_transversality(veh.tau, *v.kappa_cr, T);
+      // kappa U^m / b^l < g_cr / alpha, the paper's pi / (2 alpha tau) for T = 0.
+      v.paper_condition_rhs =
+          T == 0.0 ? threshold::kHopf / (veh.alpha * veh.tau) : critical_gain(veh.tau, T) / veh.alpha;
     }
-    const DelayLoop loop{v.gain, veh.tau};
     v.rightmost_root = rightmost_root(loop);
     v.convergence_rate = -v.rightmost_root.real();
-    v.tau_star_s = fastest_delay(v.gain);
+    v.tau_star_s = fastest_delay(v.gain, T);
     if (v.locally_stable) {
       const GainPeak p = peak_gain(loop);
       v.peak_gain = p.gain;
@@ -119,8 +136,16 @@ PlatoonLinear analyze_linear(const Platoon& platoon, double U,
   for (std::size_t j = 0; j < amp.size(); ++j) out.vehicles[j].leader_amplification = amp[j].gain;
 
   const auto& vs = out.vehicles;
-  out.critical_vehicle =
-      std::max_element(vs.begin(), vs.end(), [](auto& a, auto& b) { return a.beta_tau < b.beta_tau; })->index;
+  // The first to lose stability as kappa grows: largest kappa beta* tau, or with
+  // lags the smallest kappa_cr (a vehicle without delay never loses it).
+  if (!platoon.has_lag()) {
+    out.critical_vehicle =
+        std::max_element(vs.begin(), vs.end(), [](auto& a, auto& b) { return a.beta_tau < b.beta_tau; })->index;
+  } else {
+    auto kc = [](const VehicleLinear& v) { return v.kappa_cr.value_or(std::numeric_limits<double>::infinity()); };
+    out.critical_vehicle =
+        std::min_element(vs.begin(), vs.end(), [&](auto& a, auto& b) { return kc(a) < kc(b); })->index;
+  }
   const auto slow =
       std::min_element(vs.begin(), vs.end(), [](auto& a, auto& b) { return a.convergence_rate < b.convergence_rate; });
   out.slowest_vehicle = slow->index;

@@ -34,6 +34,7 @@ nlohmann::json vehicle_json(const VehicleLinear& v) {
       {"alpha", v.alpha},
       {"tau", v.tau},
       {"headway", v.headway},
+      {"actuator_lag", v.actuator_lag},
       {"beta_star", v.beta_star},
       {"beta_tau", v.beta_tau},
       {"regime", describe(v.regime)},

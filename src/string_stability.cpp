@@ -10,12 +10,19 @@ namespace ccfm {
 namespace {
 constexpr int kGrid = 4096;
 
-// |H(jw)|^2 = g^2 / (w^2 - 2 w g sin(w tau) + g^2): log|H| summed over loops.
+// |H(jw)|^2 = g^2 / (w^2 - 2 w g sin(w tau) + g^2), with lag T
+// g^2 / ((g cos(w tau) - T w^2)^2 + (w - g sin(w tau))^2): log|H| summed over loops.
 double log_gain(const DelayLoop* loops, std::size_t n, double w) {
   double s = 0.0;
   for (std::size_t j = 0; j < n; ++j) {
-    const double g = loops[j].gain;
-    const double d = w * w - 2.0 * w * g * std::sin(w * loops[j].tau) + g * g;
+    const double g = loops[j].gain, T = loops[j].lag;
+    double d;
+    if (T == 0.0) {
+      d = w * w - 2.0 * w * g * std::sin(w * loops[j].tau) + g * g;
+    } else {
+      const double re = g * std::cos(w * loops[j].tau) - T * w * w, im = w - g * std::sin(w * loops[j].tau);
+      d = re * re + im * im;
+    }
     s += std::log(g) - 0.5 * std::log(d);
   }
   return s;
@@ -72,20 +79,21 @@ GainPeak peak_of_product(const DelayLoop* loops, std::size_t n, const std::vecto
 }
 
 void require_stable(const DelayLoop& l) {
-  if (!(classify(l.gain_tau()) < Regime::HopfBoundary))
-    throw std::domain_error("peak gain of |H(jw)|: the loop is not locally stable (g tau >= pi/2)");
+  if (!(classify(l) < Regime::HopfBoundary))
+    throw std::domain_error("peak gain of |H(jw)|: the loop is not locally stable (g >= its critical gain)");
 }
 }  // namespace
 
 std::complex<double> speed_transfer(const DelayLoop& loop, std::complex<double> s) {
   const std::complex<double> ge = loop.gain * std::exp(-s * loop.tau);
-  return ge / (s + ge);
+  return ge / (loop.lag * s * s + s + ge);
 }
 
 GainPeak peak_gain(const DelayLoop& loop) {
   require_stable(loop);
-  if (classify(loop.gain_tau()) <= Regime::OscillatoryStringStable) return {1.0, 0.0};
-  const auto grid = frequency_grid(loop.gain, loop.gain, kSingleLoopGrid);
+  if (classify(loop) <= Regime::OscillatoryStringStable) return {1.0, 0.0};
+  // With a lag the denominator may have more than one minimum below 2 g: the full grid.
+  const auto grid = frequency_grid(loop.gain, loop.gain, loop.lag == 0.0 ? kSingleLoopGrid : kGrid);
   std::vector<double> values(grid.size());
   for (std::size_t k = 0; k < grid.size(); ++k) values[k] = log_gain(&loop, 1, grid[k]);
   return peak_of_product(&loop, 1, grid, values);
@@ -153,7 +161,7 @@ std::vector<GainPeak> leader_amplification(const std::vector<DelayLoop>& loops,
   };
   for (std::size_t i = 0; i < loops.size(); ++i) {
     const DelayLoop& l = loops[i];
-    const bool repeat = i > 0 && l.gain == loops[i - 1].gain && l.tau == loops[i - 1].tau;
+    const bool repeat = i > 0 && l.gain == loops[i - 1].gain && l.tau == loops[i - 1].tau && l.lag == loops[i - 1].lag;
     if (repeat) {
       runs.back().count += 1;
     } else {
@@ -161,7 +169,7 @@ std::vector<GainPeak> leader_amplification(const std::vector<DelayLoop>& loops,
       for (std::size_t k = 0; k < G; ++k) term[k] = log_gain(&l, 1, grid[k]);
     }
     for (std::size_t k = 0; k < G; ++k) cumulative[k] += term[k];
-    any_unstring = any_unstring || classify(l.gain_tau()) > Regime::OscillatoryStringStable;
+    any_unstring = any_unstring || classify(l) > Regime::OscillatoryStringStable;
     if (progress && (i + 1) % 4096 == 0) progress(i + 1, loops.size());
     // Products of string-stable loops never exceed 1: skip the search.
     if (!any_unstring) {

@@ -1,9 +1,11 @@
 #pragma once
 // Linear analysis of the CCFM platoon about its equilibrium (paper Secs. 3-7).
 // The linearised relative speeds obey
-//   v_i' = g_{i-1} v_{i-1}(t - tau_{i-1}) - g_i v_i(t - tau_i),  g_i = kappa beta_i*,
-// a lower-triangular system whose spectrum is the union of the roots of the
-// scalar delayed loops  lambda + g_i e^{-lambda tau_i} = 0.
+//   v_i' = a_{i-1} - a_i,  T_i a_i' = g_i v_i(t - tau_i) - a_i,  g_i = kappa beta_i*
+// (T_i = 0: a_i = g_i v_i(t - tau_i), the paper's model), a lower-triangular
+// system whose spectrum is the union of the roots of the scalar delayed loops
+// T_i lambda^2 + lambda + g_i e^{-lambda tau_i} = 0: Lambert W for T_i = 0,
+// the spectrum engine (spectrum.hpp) otherwise.
 #include <complex>
 #include <functional>
 #include <optional>
@@ -35,19 +37,20 @@ double convergence_rate_fb(const DelayLoop& loop);
 struct VehicleLinear {
   std::size_t index;           // 1-based
   double alpha, tau, headway;  // the vehicle's parameters, echoed (model units, s, m)
+  double actuator_lag;         // s
   double beta_star;            // alpha U^m / b^l, 1/s
   double gain;                 // kappa beta*, 1/s
   double beta_tau;             // kappa beta* tau, dimensionless
   Regime regime;
   bool locally_stable, non_oscillatory, string_stable, small_delay_stable, on_boundary;
-  double no_delay_eigenvalue;                    // -kappa beta*, 1/s (Sec. 3)
-  std::optional<double> small_delay_eigenvalue;  // -g/(1 - g tau), 1/s (Sec. 4); none at g tau = 1
+  double no_delay_eigenvalue;                    // -kappa beta*, 1/s (Sec. 3); with lag Re of the rightmost root
+  std::optional<double> small_delay_eigenvalue;  // -g/(1 - g tau), 1/s (Sec. 4); none at g tau = 1 or with lag
   std::optional<double> kappa_cr, tau_cr_s, alpha_cr, omega0_rad_s, hopf_transversality;
   double paper_condition_lhs;                 // kappa U^m / b^l   (Sec. 5: stable iff lhs < rhs)
   std::optional<double> paper_condition_rhs;  // pi / (2 alpha tau); none for tau = 0
   std::complex<double> rightmost_root;
   double convergence_rate;                     // 1/s
-  std::optional<double> tau_star_s;            // 1/(e kappa beta*), optimal delay (Sec. 7)
+  std::optional<double> tau_star_s;            // 1/(e kappa beta*), optimal delay (Sec. 7); with lag fastest_delay
   std::optional<double> peak_gain;             // sup_w |H(jw)|, none unless locally stable
   std::optional<double> peak_frequency;        // argmax, rad/s (0 when the sup is the w -> 0 limit)
   std::optional<double> leader_amplification;  // sup_w prod_{j<=i} |H_j(jw)|

@@ -1,7 +1,8 @@
 #pragma once
 // String stability of the linearised platoon: the speed transfer function from
-// vehicle i-1 to vehicle i is H_i(s) = g e^{-s tau} / (s + g e^{-s tau}).
-// |H_i(jw)| <= 1 for all w iff g tau <= 1/2 (classical result).
+// vehicle i-1 to vehicle i is H_i(s) = g e^{-s tau} / (T s^2 + s + g e^{-s tau})
+// (T the actuator lag). |H_i(jw)| <= 1 for all w iff g (tau + T) <= 1/2
+// (classical for T = 0; docs/actuator-lag.md for T > 0).
 #include <complex>
 #include <functional>
 #include <vector>
