@@ -131,8 +131,8 @@ PYBIND11_MODULE(_ccfm, m) {
     py::gil_scoped_release release;
     return boundary_json(analyze_boundary(s.platoon, s.leader.final_speed())).dump();
   });
-  m.def("design_json", [](double tau, double speed, double headway, double mm, double l, double kappa) {
-    const DesignQuery q{tau, speed, headway, mm, l, kappa};
+  m.def("design_json", [](double tau, double speed, double headway, double mm, double l, double kappa, double lag) {
+    const DesignQuery q{tau, speed, headway, mm, l, kappa, lag};
     return design_json(q, design_sensitivity(q)).dump();
   });
   m.def(

@@ -17,6 +17,27 @@ namespace {
 constexpr double kPi = std::numbers::pi;
 using cd = std::complex<double>;
 
+// The systems below hold the law's output `c` (the commanded acceleration, or for
+// m = 0 the commanded relative speed) in one of two ways: at once (T = 0: the
+// state's derivative is c) or through the actuator lag, as one more state
+// w with T w' = c - w whose value is that derivative. `lagged` appends w.
+DdeSystem lagged(DdeSystem s, double T, std::size_t driven) {
+  if (T == 0.0) return s;
+  const std::size_t n = s.n;
+  auto inner = s.rhs;
+  s.n = n + 1;
+  s.equilibrium.push_back(0.0);
+  s.rhs = [=](const std::vector<std::vector<Dual3>>& x, std::vector<Dual3>& out) {
+    std::vector<Dual3> c(n);
+    inner(x, c);
+    // The law's output for the driven state goes to w; the driven state follows w.
+    for (std::size_t k = 0; k < n; ++k) out[k] = c[k];
+    out[n] = (c[driven] - x[0][n]) * Dual3(1.0 / T);
+    out[driven] = x[0][n];
+  };
+  return s;
+}
+
 // l = 0 (the RCCFM): the relative speed alone, v' = -kappa alpha (U - v(t-tau))^m v(t-tau).
 DdeSystem speed_system(const Vehicle& v, double m, double kappa, double U) {
   DdeSystem s;
@@ -29,11 +50,13 @@ DdeSystem speed_system(const Vehicle& v, double m, double kappa, double U) {
     const Dual3& vd = x[1][0];
     out[0] = -ccfm_acceleration<Dual3>(gain, pm, pl, Dual3(U) - vd, Dual3(U), Dual3(0.0), Dual3(1.0));
   };
-  return s;
+  return lagged(std::move(s), v.actuator_lag, 0);
 }
 
 // m = 0: u_k = kappa alpha G(h(t - tau)) + const with G' = h^{-l}, so on each
 // invariant level set the headway deviation z obeys z' = kappa alpha (G(b) - G(b + z(t - tau))).
+// With lag T, T u' + u - kappa alpha G(h(t - tau)) is the invariant, and z' follows
+// that right-hand side through the lag: z'' = (kappa alpha (G(b) - G(b + z(t - tau))) - z') / T.
 DdeSystem headway_system(const Vehicle& v, double l, double kappa) {
   DdeSystem s;
   s.n = 1;
@@ -43,7 +66,7 @@ DdeSystem headway_system(const Vehicle& v, double l, double kappa) {
   s.rhs = [=](const std::vector<std::vector<Dual3>>& x, std::vector<Dual3>& out) {
     out[0] = Dual3(gain) * (headway_potential(l, Dual3(b)) - headway_potential(l, Dual3(b) + x[1][0]));
   };
-  return s;
+  return lagged(std::move(s), v.actuator_lag, 0);
 }
 }  // namespace
 
@@ -60,7 +83,7 @@ std::string to_string(BoundaryClass c) {
 
 DdeSystem pair_system(const Vehicle& v, double m, double l, double kappa, double U) {
   DdeSystem s;
-  s.n = 2;  // (v, y)
+  s.n = 2;  // (v, y), and a third state, the acceleration, with a lag
   s.delays = {0.0, v.tau};
   s.equilibrium = {0.0, 0.0};
   const double gain = kappa * v.alpha, b = v.headway;
@@ -71,7 +94,7 @@ DdeSystem pair_system(const Vehicle& v, double m, double l, double kappa, double
     out[0] = -ccfm_acceleration<Dual3>(gain, pm, pl, Dual3(U) - vd, Dual3(U), Dual3(0.0) - yd - Dual3(b), Dual3(0.0));
     out[1] = x[0][0];
   };
-  return s;
+  return lagged(std::move(s), v.actuator_lag, 0);
 }
 
 DdeSystem platoon_system(const Platoon& p, double kappa, double U) {
@@ -86,7 +109,12 @@ DdeSystem platoon_system(const Platoon& p, double kappa, double U) {
     dj[i] = static_cast<std::size_t>(it - s.delays.begin());
     if (it == s.delays.end()) s.delays.push_back(tau);
   }
-  s.equilibrium.assign(2 * N, 0.0);
+  // A lagged follower's acceleration is one more state, after all the (v, y) pairs.
+  std::vector<std::size_t> acc_state(N + 1, 0);
+  std::vector<double> lag(N + 1, 0.0);
+  for (std::size_t i = 1; i <= N; ++i)
+    if ((lag[i] = p.follower(i).actuator_lag) > 0) acc_state[i] = s.n++;
+  s.equilibrium.assign(s.n, 0.0);
   const Power pm(p.m()), pl(p.l());
   std::vector<double> gain(N + 1), b(N + 1);
   for (std::size_t i = 1; i <= N; ++i) gain[i] = kappa * p.follower(i).alpha, b[i] = p.follower(i).headway;
@@ -102,7 +130,11 @@ DdeSystem platoon_system(const Platoon& p, double kappa, double U) {
     };
     Dual3 prev(0.0);  // the leader does not accelerate
     for (std::size_t i = 1; i <= N; ++i) {
-      const Dual3 ai = accel(i);
+      Dual3 ai = accel(i);
+      if (lag[i] > 0) {  // T a_i' = a_cmd - a_i
+        out[acc_state[i]] = (ai - x[0][acc_state[i]]) * Dual3(1.0 / lag[i]);
+        ai = x[0][acc_state[i]];
+      }
       out[2 * (i - 1)] = prev - ai;              // v_i' = a_{i-1} - a_i
       out[2 * (i - 1) + 1] = x[0][2 * (i - 1)];  // y_i' = v_i
       prev = ai;
@@ -119,7 +151,8 @@ std::vector<std::size_t> find_critical_vehicles(const Platoon& p, double U, doub
   std::vector<double> kc(p.size() + 1, std::numeric_limits<double>::infinity());
   for (std::size_t i = 1; i <= p.size(); ++i)
     if (p.follower(i).tau > 0)
-      kappa_cr = std::min(kappa_cr, kc[i] = critical_kappa(p.beta_star(i, U), p.follower(i).tau));
+      kappa_cr =
+          std::min(kappa_cr, kc[i] = critical_kappa(p.beta_star(i, U), p.follower(i).tau, p.follower(i).actuator_lag));
   std::vector<std::size_t> out;
   for (std::size_t i = 1; i <= p.size(); ++i)
     if (std::isfinite(kc[i]) && kc[i] <= kappa_cr * (1.0 + kSharedBoundaryTolerance)) out.push_back(i);
@@ -138,8 +171,9 @@ void forced_response(const Platoon& p, double U, double kappa, std::size_t k, do
     const Vehicle& v = p.follower(i);
     const double g = kappa * p.beta_star(i, U);
     const cd ge = g * std::exp(cd(0.0, -w * v.tau));
-    const cd den = s + ge;
-    // i w + g e^{-i w tau} vanishes only where vehicle i has a root at i w: resonance.
+    const cd own = v.actuator_lag * s * s + s;  // T s^2 + s
+    const cd den = own + ge;
+    // T s^2 + s + g e^{-s tau} vanishes at s = i w only where vehicle i has a root there: resonance.
     if (!resonant && std::abs(den) <= kSharedBoundaryTolerance * (w + g)) {
       resonant = true;
       r.resonant_vehicles.push_back(i);
@@ -148,7 +182,7 @@ void forced_response(const Platoon& p, double U, double kappa, std::size_t k, do
       r.forced_response.push_back(std::nullopt);
       continue;
     }
-    const double rel = u * std::abs(s / den);
+    const double rel = u * std::abs(own / den);
     r.forced_response.push_back(std::isfinite(rel) ? std::optional<double>(rel) : std::nullopt);
     u *= std::abs(ge / den);
   }
@@ -171,12 +205,14 @@ BoundaryAnalysis analyze_boundary(const Platoon& platoon, double U) {
         "no Hopf boundary to analyse");
   r.critical_vehicle = r.critical_vehicles.front();
   const Vehicle& veh = platoon.follower(r.critical_vehicle);
-  const double m = platoon.m(), l = platoon.l(), tau = veh.tau, b = veh.headway;
-  r.omega0 = hopf_frequency(tau);
+  const double m = platoon.m(), l = platoon.l(), tau = veh.tau, b = veh.headway, T = veh.actuator_lag;
+  r.omega0 = hopf_frequency(tau, T);
   r.period = 2 * kPi / r.omega0;
   const double w = r.omega0, wt2 = w * w * tau * tau;
-  r.alpha_prime = hopf_transversality(tau, r.kappa_cr);
-  r.g = l * w * w * tau / (b * (1 + wt2));
+  r.alpha_prime = hopf_transversality(tau, r.kappa_cr, T);
+  // -d Re(lambda) / d headway: beta* ~ b^-l, so it is kappa_cr l alpha' / b (the
+  // paper's closed form for T = 0).
+  r.g = T == 0.0 ? l * w * w * tau / (b * (1 + wt2)) : r.kappa_cr * l * r.alpha_prime / b;
   r.mean_relative_speed_coefficient = m / (2 * U);
   r.headway_drift_coefficient = m / (2 * U);
 

@@ -124,6 +124,7 @@ nlohmann::json design_json(const DesignQuery& q, const SensitivityRanges& r) {
           {"m", q.m},
           {"l", q.l},
           {"kappa", q.kappa},
+          {"actuator_lag", q.lag},
           {"non_oscillatory_alpha_max", r.non_oscillatory_max},
           {"string_stable_alpha_max", r.string_stable_max},
           {"stable_alpha_max", r.stable_max},

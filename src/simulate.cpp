@@ -84,8 +84,7 @@ void validate_simulation(const SimulationCase& s) {
       if (T > 0 && !(sim.step < factor * T))
         throw ValidationError("simulation.step", format_number(sim.step),
                               "must be < " + format_number(factor) + " x vehicle " + std::to_string(i) +
-                                  "'s actuator_lag = " + format_number(T) + " s for method \"" +
-                                  to_string(sim.method) +
+                                  "'s actuator_lag = " + format_number(T) + " s for method \"" + to_string(sim.method) +
                                   "\" (the explicit update of the lag is unstable beyond); use a smaller step or "
                                   "method \"adaptive\"");
     }
@@ -126,6 +125,21 @@ std::vector<std::string> simulation_warnings(const SimulationCase& s) {
         w.push_back("simulation.step = " + format_number(sim.step) + " s is longer than vehicle " + std::to_string(i) +
                     "'s tau = " + format_number(tau) + " s: the Euler scheme rounds that delay to " +
                     format_number(std::round(tau / sim.step) * sim.step) + " s");
+        break;
+      }
+    }
+  // Accepted up to the stability limit, but a lag spanning few steps is resolved
+  // poorly: RK4's error on it grows like (step / T)^4 (an m = 0 limit cycle's
+  // amplitude was 17x off at step = 2 T, 12% at T / 2, under 2% at T / 4).
+  if (sim.method != Method::Adaptive)
+    for (std::size_t i = 1; i <= s.platoon.size(); ++i) {
+      const double T = s.platoon.follower(i).actuator_lag;
+      if (T > 0 && sim.step > T / 4) {
+        w.push_back("simulation.step = " + format_number(sim.step) + " s is more than a quarter of vehicle " +
+                    std::to_string(i) + "'s actuator_lag = " + format_number(T) +
+                    " s: the lag is resolved by few steps, and slow effects (growth rates near kappa_cr) may be "
+                    "inaccurate; use step <= " +
+                    format_number(T / 4) + " s or method \"adaptive\"");
         break;
       }
     }

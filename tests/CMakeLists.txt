@@ -5,6 +5,7 @@ add_executable(ccfm_tests
   lambert_w_test.cpp
   spectrum_test.cpp
   lag_analysis_test.cpp
+  lag_boundary_test.cpp
   linear_test.cpp
   string_stability_test.cpp
   design_test.cpp
@@ -31,7 +32,7 @@ target_compile_definitions(ccfm_tests PRIVATE CCFM_EXAMPLES_DIR="${PROJECT_SOURC
                                               CCFM_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
 # Labels: `ctest -L unit` runs in seconds; numeric (orders, simulation against the
 # normal form), cli, python, package and golden are the slower or wider ones.
-set(CCFM_NUMERIC_TESTS "Order.*:LagSimulation.*:LagAnalysis.*:BoundarySimulation.*:Stability.BoundaryMatchesArgumentPrincipleCrossing")
+set(CCFM_NUMERIC_TESTS "Order.*:LagSimulation.*:LagAnalysis.*:LagBoundary.*:BoundarySimulation.*:Stability.BoundaryMatchesArgumentPrincipleCrossing")
 gtest_discover_tests(ccfm_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "-${CCFM_NUMERIC_TESTS}" PROPERTIES LABELS unit)
 gtest_discover_tests(ccfm_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "${CCFM_NUMERIC_TESTS}" PROPERTIES LABELS numeric)
 

@@ -7,6 +7,7 @@
 #include <numbers>
 
 #include "ccfm/delay_loop.hpp"
+#include "ccfm/design.hpp"
 #include "ccfm/linear.hpp"
 #include "ccfm/spectrum.hpp"
 #include "ccfm/string_stability.hpp"
@@ -170,4 +171,26 @@ TEST(LagAnalysis, SimulatedDecayMatchesTheRightmostRoot) {
   const double half_period = (pt[n] - pt[0]) / static_cast<double>(n);  // |v| peaks twice a period
   EXPECT_NEAR(rate, z.real(), 2e-3 * std::abs(z.real()));
   EXPECT_NEAR(half_period, std::numbers::pi / z.imag(), 0.01);  // peaks located to the 0.005 s step
+}
+
+// design with a lag: the alpha bounds are the loop's thresholds, and the
+// fastest alpha maximises the engine's rate over alpha (a scan of 400).
+TEST(LagAnalysis, DesignWithLagMatchesTheLoopAndMaximisesTheRate) {
+  for (double T : {0.05, 0.3})
+    for (double tau : {0.2, 0.9}) {
+      const DesignQuery q{tau, 10.0, 20.0, 2.0, 1.0, 1.0, T};
+      const SensitivityRanges r = design_sensitivity(q);
+      const double per_alpha = 100.0 / 20.0;  // g per unit alpha: U^m / b^l
+      EXPECT_EQ(classify(DelayLoop{r.stable_max * per_alpha * (1 - 1e-9), tau, T}), Regime::OscillatoryStringUnstable);
+      EXPECT_GT(rightmost(r.stable_max * per_alpha * (1 + 1e-6), tau, T).real(), 0.0);
+      EXPECT_LT(r.non_oscillatory_max, r.string_stable_max);
+      double best = -1e300, best_alpha = 0;
+      for (int k = 1; k <= 400; ++k) {
+        const double alpha = r.stable_max * k / 400.0;
+        const double rate = -rightmost(alpha * per_alpha, tau, T).real();
+        if (rate > best) best = rate, best_alpha = alpha;
+      }
+      EXPECT_GE(r.fastest_rate, best * (1 - 1e-7)) << T << " " << tau;
+      EXPECT_NEAR(r.fastest_alpha, best_alpha, 1.5 * r.stable_max / 400) << T << " " << tau;
+    }
 }

@@ -67,9 +67,19 @@ void print_table(const Scenario& s, const Analysis& a, bool all) {
         veh.alpha, veh.tau, veh.headway, v.beta_star, v.beta_tau, v.convergence_rate, *v.tau_star_s, opt(v.tau_cr_s),
         opt(v.kappa_cr, "{:.4f}"), opt(v.peak_gain, "{:.4f}"), describe(v.regime));
   }
-  std::cout << fmt::format(
-      "\nThresholds on kappa*beta*tau: non-oscillatory <= 1/e = 0.3679, string stable <= 1/2, locally stable < pi/2 = "
-      "1.5708.\n");
+  if (!p.has_lag()) {
+    std::cout << fmt::format(
+        "\nThresholds on kappa*beta*tau: non-oscillatory <= 1/e = 0.3679, string stable <= 1/2, locally stable < pi/2 "
+        "= 1.5708.\n");
+  } else {
+    std::cout << "\nActuator lags (T a' = a_cmd - a):";
+    std::size_t shown = 0;
+    for (const auto& v : p.followers())
+      if (v.actuator_lag > 0 && ++shown <= 6) std::cout << fmt::format(" {}", v.actuator_lag);
+    std::cout << (shown > 6 ? " ..." : "") << " s. With a lag the thresholds are not on kappa*beta*tau: each follower's"
+              << "\nroots are those of T l^2 + l + g e^{-l tau} (rate, tau_cr, kappa_cr from them); string stable iff "
+                 "g (tau + T) <= 1/2.\n";
+  }
   std::cout << fmt::format(
       "Platoon: critical vehicle {} (first to lose stability), slowest vehicle {}, convergence rate {:.4f} 1/s.\n",
       r.critical_vehicle, r.slowest_vehicle, r.convergence_rate);

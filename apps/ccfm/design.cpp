@@ -18,7 +18,7 @@ void register_design(CLI::App& app, int& exit_code) {
       "for each follower's delay and headway in the scenario (or for the values given by flags)");
   struct Args {
     ScenarioArgs scenario;
-    std::optional<double> tau, speed, headway, m, l;
+    std::optional<double> tau, speed, headway, m, l, lag;
     bool json = false;
   };
   auto a = std::make_shared<Args>();
@@ -28,6 +28,7 @@ void register_design(CLI::App& app, int& exit_code) {
   cmd->add_option("--headway", a->headway, "Equilibrium headway b (m)");
   cmd->add_option("--m", a->m, "Speed exponent m");
   cmd->add_option("--l", a->l, "Headway exponent l");
+  cmd->add_option("--lag", a->lag, "Actuator lag T (s), for every row (default: each vehicle's actuator_lag)");
   cmd->add_flag("--json", a->json, "Print the results as JSON");
   cmd->callback([a, &exit_code] {
     const Scenario s = a->scenario.load();
@@ -53,20 +54,24 @@ void register_design(CLI::App& app, int& exit_code) {
     std::vector<DesignQuery> queries;
     if (a->tau) {
       queries.push_back({*a->tau, a->speed.value_or(design_speed), a->headway.value_or(s.platoon.follower(1).headway),
-                         a->m.value_or(s.platoon.m()), a->l.value_or(s.platoon.l()), s.platoon.kappa()});
+                         a->m.value_or(s.platoon.m()), a->l.value_or(s.platoon.l()), s.platoon.kappa(),
+                         a->lag.value_or(s.platoon.follower(1).actuator_lag)});
     } else {
       for (const auto& v : s.platoon.followers())
         queries.push_back({v.tau, a->speed.value_or(design_speed), a->headway.value_or(v.headway),
-                           a->m.value_or(s.platoon.m()), a->l.value_or(s.platoon.l()), s.platoon.kappa()});
+                           a->m.value_or(s.platoon.m()), a->l.value_or(s.platoon.l()), s.platoon.kappa(),
+                           a->lag.value_or(v.actuator_lag)});
     }
+    bool lagged = false;
+    for (const auto& q : queries) lagged = lagged || q.lag > 0;
     // Every query is validated before anything is printed: an error leaves no half table.
     std::vector<SensitivityRanges> results;
     for (const auto& q : queries) results.push_back(design_sensitivity(q));
     nlohmann::json out = nlohmann::json::array();
     if (!a->json)
-      std::cout << fmt::format("{:>4} {:>8} {:>8} {:>8} {:>18} {:>16} {:>12} {:>14} {:>10}\n", "row", "tau[s]",
-                               "U[m/s]", "b[m]", "non-osc alpha <=", "string alpha <=", "stable <", "fastest alpha",
-                               "rate[1/s]");
+      std::cout << fmt::format("{:>4} {:>8} {:>8} {:>8} {:>8} {:>18} {:>16} {:>12} {:>14} {:>10}\n", "row", "tau[s]",
+                               "T[s]", "U[m/s]", "b[m]", "non-osc alpha <=", "string alpha <=", "stable <",
+                               "fastest alpha", "rate[1/s]");
     for (std::size_t j = 0; j < queries.size(); ++j) {
       const auto& q = queries[j];
       const SensitivityRanges& r = results[j];
@@ -74,9 +79,10 @@ void register_design(CLI::App& app, int& exit_code) {
         out.push_back(design_json(q, r));
         out.back()["speed_basis"] = basis;
       } else {
-        std::cout << fmt::format("{:>4} {:>8.4g} {:>8.4g} {:>8.4g} {:>18.5g} {:>16.5g} {:>12.5g} {:>14.5g} {:>10.4g}\n",
-                                 j + 1, q.tau, q.speed, q.headway, r.non_oscillatory_max, r.string_stable_max,
-                                 r.stable_max, r.fastest_alpha, r.fastest_rate);
+        std::cout << fmt::format(
+            "{:>4} {:>8.4g} {:>8.4g} {:>8.4g} {:>8.4g} {:>18.5g} {:>16.5g} {:>12.5g} {:>14.5g} {:>10.4g}\n", j + 1,
+            q.tau, q.lag, q.speed, q.headway, r.non_oscillatory_max, r.string_stable_max, r.stable_max, r.fastest_alpha,
+            r.fastest_rate);
       }
     }
     if (!a->json) std::cout << fmt::format("\nSpeed U: {} m/s, {}.", design_speed, basis);
@@ -86,6 +92,10 @@ void register_design(CLI::App& app, int& exit_code) {
       std::cout << "\nalpha in (0, non-osc]: monotone settling; (non-osc, string]: oscillatory but no amplification "
                    "down the platoon;\n(string, stable): amplifies disturbances; >= stable: unstable. The fastest "
                    "convergence (rate 1/tau) is at g*tau = 1/e.\n";
+    if (!a->json && lagged)
+      std::cout << "With an actuator lag T the bounds are on the gain g = kappa alpha U^m / b^l: non-oscillatory up "
+                   "to where the two\nreal roots merge, string stable g (tau + T) <= 1/2, stable below the lagged "
+                   "crossing; the fastest alpha is the merge\n(docs/actuator-lag.md).\n";
     exit_code = kOk;
   });
 }

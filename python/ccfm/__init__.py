@@ -147,9 +147,10 @@ def hopf(s: Scenario) -> dict:
     return json.loads(_ccfm.hopf_json(s))
 
 
-def design(tau: float, speed: float, headway: float, m: float = 2.0, l: float = 1.0, kappa: float = 1.0) -> dict:
-    """Sensitivity ranges: non-oscillatory, string stable, stable, and the fastest alpha."""
-    return json.loads(_ccfm.design_json(tau, speed, headway, m, l, kappa))
+def design(tau: float, speed: float, headway: float, m: float = 2.0, l: float = 1.0, kappa: float = 1.0,
+           lag: float = 0.0) -> dict:
+    """Sensitivity ranges: non-oscillatory, string stable, stable, and the fastest alpha (lag: actuator lag T, s)."""
+    return json.loads(_ccfm.design_json(tau, speed, headway, m, l, kappa, lag))
 
 
 _TRAJECTORY_VARIABLES = (
