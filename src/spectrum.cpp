@@ -45,15 +45,20 @@ Eigen::VectorXd lagrange_at(const Eigen::VectorXd& x, double s) {
   return l / total;
 }
 
-double matrix_norm(const Eigen::MatrixXd& m) { return m.size() ? m.lpNorm<Eigen::Infinity>() : 0.0; }
-
+// sigma_min of Delta with each row divided by the sum of its terms' magnitudes:
+// a row-wise relative residual, so that a stiff row (a lag of 1e-6 s puts 1e6
+// in A0) cannot make a non-root look converged.
 double relative_residual(const LinearDde& sys, cd lambda) {
-  const Eigen::MatrixXcd D = characteristic_matrix(sys, lambda);
+  Eigen::MatrixXcd D = characteristic_matrix(sys, lambda);
+  const auto n = D.rows();
+  for (Eigen::Index i = 0; i < n; ++i) {
+    double scale = std::abs(lambda) + sys.A0.row(i).cwiseAbs().sum();
+    for (std::size_t k = 0; k < sys.delays.size(); ++k)
+      scale += sys.A[k].row(i).cwiseAbs().sum() * std::exp(-lambda.real() * sys.delays[k]);
+    D.row(i) /= std::max(scale, 1e-300);
+  }
   const Eigen::JacobiSVD<Eigen::MatrixXcd> svd(D);
-  double scale = std::abs(lambda) + matrix_norm(sys.A0);
-  for (std::size_t k = 0; k < sys.delays.size(); ++k)
-    scale += matrix_norm(sys.A[k]) * std::exp(-lambda.real() * sys.delays[k]);
-  return svd.singularValues().minCoeff() / std::max(scale, 1e-300);
+  return svd.singularValues().minCoeff();
 }
 
 // Enough nodes that the rightmost roots are converged to well below Newton's
@@ -63,7 +68,7 @@ int default_nodes(const LinearDde& sys) {
   double tmin = sys.max_delay();
   for (double t : sys.delays) tmin = std::min(tmin, t);
   const double spread = tmin > 0 ? sys.max_delay() / tmin : 1.0;
-  return std::clamp(static_cast<int>(24 * std::sqrt(spread)), 24, 96);
+  return std::clamp(static_cast<int>(16 * std::sqrt(spread)), 16, 96);
 }
 }  // namespace
 

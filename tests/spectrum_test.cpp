@@ -126,3 +126,39 @@ TEST(Spectrum, NewtonPolishesAPerturbedGuess) {
   // The characteristic function itself vanishes there.
   EXPECT_LT(std::abs(0.3 * z * z + z + std::exp(-0.5 * z)), 1e-12);
 }
+
+// The default node count against a much finer discretisation (64 nodes): the
+// same rightmost root on a grid spanning stable, oscillatory and unstable
+// loops, short and long lags.
+TEST(Spectrum, DefaultNodesFindTheSameRightmostRootAsAFineGrid) {
+  SpectrumOptions fine;
+  fine.nodes = 64;
+  for (double tau : {0.01, 0.3, 3.0})
+    for (double T : {1e-6, 0.01, 0.3, 5.0})
+      for (double gt : {0.05, 0.37, 1.0, 1.6, 4.0, 20.0}) {
+        const LinearDde s = loop(gt / tau, tau, T);
+        const cd a = characteristic_roots(s).front().lambda, b = characteristic_roots(s, fine).front().lambda;
+        EXPECT_LT(std::abs(a - b), 1e-9 * (1 + std::abs(b))) << tau << " " << T << " " << gt << ": " << a << " " << b;
+      }
+}
+
+// Two distinct delays (x' = -p x(t - 0.4) - q x(t - 1.3)): the roots the engine
+// finds in boxes are the argument principle's count, and each is a root.
+TEST(Spectrum, TwoDelaysAgainstTheArgumentPrinciple) {
+  for (double p : {0.3, 1.0})
+    for (double q : {0.2, 0.9}) {
+      LinearDde s;
+      s.A0 = Eigen::MatrixXd::Zero(1, 1);
+      s.delays = {0.4, 1.3};
+      s.A = {Eigen::MatrixXd::Constant(1, 1, -p), Eigen::MatrixXd::Constant(1, 1, -q)};
+      SpectrumOptions opt;
+      opt.min_real = -2.0;
+      int in_box = 0;
+      for (const auto& r : characteristic_roots(s, opt)) {
+        EXPECT_LT(std::abs(r.lambda + p * std::exp(-0.4 * r.lambda) + q * std::exp(-1.3 * r.lambda)),
+                  1e-12 * (1 + std::abs(r.lambda)));
+        in_box += r.lambda.real() > -2.0 && r.lambda.real() < 2.0 && std::abs(r.lambda.imag()) < 10.0;
+      }
+      EXPECT_EQ(in_box, count_roots_in_box(s, -2.0, 2.0, -10.0, 10.0)) << p << " " << q;
+    }
+}

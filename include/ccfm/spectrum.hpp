@@ -29,7 +29,8 @@ Eigen::MatrixXcd characteristic_matrix_derivative(const LinearDde& sys, std::com
 
 struct CharacteristicRoot {
   std::complex<double> lambda;  // 1/s
-  /// sigma_min(Delta(lambda)) / (|lambda| + |A0| + sum |A_k| |e^{-lambda tau_k}|):
+  /// sigma_min of Delta(lambda) with each row divided by the sum of its terms'
+  /// magnitudes (|lambda| + sum_j |A0_ij| + sum_k sum_j |A_k,ij| |e^{-lambda tau_k}|):
   /// 0 for an exact root, ~1e-16 after polishing.
   double residual = 0.0;
 };
