@@ -16,13 +16,14 @@ namespace {}  // namespace
 
 int main(int argc, char** argv) {
   if (argc < 4) {
-    std::fprintf(stderr, "usage: ccfm_bench N T Ts [euler|rk4|adaptive] [tolerance] [repeats]\n");
+    std::fprintf(stderr, "usage: ccfm_bench N T Ts [euler|rk4|adaptive] [tolerance] [repeats] [lag]\n");
     return 2;
   }
   const std::size_t N = std::strtoull(argv[1], nullptr, 10);
   const double T = std::atof(argv[2]), Ts = std::atof(argv[3]);
   const std::string method = argc > 4 ? argv[4] : "euler";
-  ccfm::Scenario s = ccfm::bench::baseline_scenario(N, T, Ts, method);
+  const double lag = argc > 7 ? std::atof(argv[7]) : 0.0;  // actuator lags lag (1 + (k mod 5) / 4)
+  ccfm::Scenario s = ccfm::bench::baseline_scenario(N, T, Ts, method, lag);
   if (argc > 5) s.simulation.tolerance = std::atof(argv[5]);
   const int repeats = argc > 6 ? std::atoi(argv[6]) : 1;
   double best = 1e300;

@@ -2,9 +2,11 @@
 #include <benchmark/benchmark.h>
 
 #include "baseline_platoon.hpp"
+#include "ccfm/delay_loop.hpp"
 #include "ccfm/lambert_w.hpp"
 #include "ccfm/linear.hpp"
 #include "ccfm/simulate.hpp"
+#include "ccfm/spectrum.hpp"
 #include "ccfm/string_stability.hpp"
 
 static void BM_LambertW(benchmark::State& st) {
@@ -21,6 +23,20 @@ static void BM_AnalyzeLinear(benchmark::State& st) {
   for (auto _ : st) benchmark::DoNotOptimize(ccfm::analyze_linear(s.platoon, 10.0));
 }
 BENCHMARK(BM_AnalyzeLinear)->Arg(4)->Arg(100)->Arg(1000)->Unit(benchmark::kMillisecond);
+
+// One lagged follower's rightmost roots by the spectrum engine (target <= 1 ms).
+static void BM_LaggedFollowerRoots(benchmark::State& st) {
+  const ccfm::LinearDde s = ccfm::loop_system({1.0, 0.5, 0.2});
+  for (auto _ : st) benchmark::DoNotOptimize(ccfm::characteristic_roots(s));
+}
+BENCHMARK(BM_LaggedFollowerRoots)->Unit(benchmark::kMicrosecond);
+
+// A heterogeneous platoon with lags 0.1-0.2 s (60 distinct followers in 100; target <= 100 ms).
+static void BM_AnalyzeLinearLag(benchmark::State& st) {
+  const ccfm::Scenario s = ccfm::bench::baseline_scenario(static_cast<std::size_t>(st.range(0)), 1, 0.01, "rk4", 0.1);
+  for (auto _ : st) benchmark::DoNotOptimize(ccfm::analyze_linear(s.platoon, 10.0));
+}
+BENCHMARK(BM_AnalyzeLinearLag)->Arg(100)->Unit(benchmark::kMillisecond);
 
 static void BM_PeakGain(benchmark::State& st) {
   for (auto _ : st) benchmark::DoNotOptimize(ccfm::peak_gain({3.0, 0.4}));

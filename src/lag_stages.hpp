@@ -11,10 +11,10 @@ namespace ccfm::detail {
 template <class Tableau>
 struct LagStep {
   static constexpr int S = Tableau::S;
-  double x = 0, u = 0, a = 0;  // the new row
-  double c_last = 0;           // the command at the last stage (c = 1: the new row's, FSAL)
-  double ex = 0, eu = 0, ea = 0;  // embedded error estimates (0 without an embedded pair)
-  double dx = 0, du = 0;          // the continuous extension's corrections of x and u
+  double x = 0, u = 0, a = 0;      // the new row
+  double c_last = 0;               // the command at the last stage (c = 1: the new row's, FSAL)
+  double ex = 0, eu = 0, ea = 0;   // embedded error estimates (0 without an embedded pair)
+  double dx = 0, du = 0;           // the continuous extension's corrections of x and u
   std::array<double, S> X{}, U{};  // stage states, for a follower without delay behind
 };
 
@@ -69,6 +69,21 @@ LagStep<Tableau> lag_step(double h, double T, double x, double u, double a, doub
     r.du = h * du;
   }
   return r;
+}
+
+/// Classical RK4 on a lagged follower whose commands at the step's start, middle
+/// and end (c0, ch, c1) are known in advance (tau > 0): lag_step<Rk4Tableau>
+/// written out, about 30 flops and no stage arrays, for the hot loop.
+struct LagRow {
+  double x, u, a;
+};
+inline LagRow lag_rk4_known(double h, double inv_T, double x, double u, double a, double c0, double ch, double c1) {
+  const double j0 = inv_T * (c0 - a);
+  const double a1 = a + 0.5 * h * j0, j1 = inv_T * (ch - a1);
+  const double a2 = a + 0.5 * h * j1, j2 = inv_T * (ch - a2);
+  const double a3 = a + h * j2, j3 = inv_T * (c1 - a3);
+  return {x + h * u + h * h / 6.0 * (a + a1 + a2), u + h / 6.0 * (a + 2.0 * a1 + 2.0 * a2 + a3),
+          a + h / 6.0 * (j0 + 2.0 * j1 + 2.0 * j2 + j3)};
 }
 
 }  // namespace ccfm::detail

@@ -43,7 +43,13 @@ class RkStepper {
     next_zero_.assign(c_.n + 2, 0);
     for (std::size_t i = 1; i < c_.n; ++i) next_zero_[i] = c_.tau[i + 1] == 0.0;
     next_zero_[0] = c_.n >= 1 && c_.tau[1] == 0.0;
-    if (c_.any_lag) cmd_.assign(c_.n + 1, 0.0), cmd_new_.assign(c_.n + 1, 0.0);
+    if (c_.any_lag) {
+      cmd_.assign(c_.n + 1, 0.0);
+      cmd_new_.assign(c_.n + 1, 0.0);
+      inv_lag_.assign(c_.n + 1, 0.0);
+      for (std::size_t i = 1; i <= c_.n; ++i)
+        if (c_.lag[i] > 0) inv_lag_[i] = 1.0 / c_.lag[i];
+    }
     init_history(first_step);
   }
 
@@ -113,6 +119,17 @@ class RkStepper {
       }
       if constexpr (Lagged) {
         if (c_.lag[i] > 0) {
+          if constexpr (std::is_same_v<T, Rk4Tableau>) {
+            if (g >= 0 && !next_zero_[i]) {
+              const double c1 = ac[cidx_[3]];
+              const LagRow r = lag_rk4_known(h, inv_lag_[i], x[i], u[i], a[i], cmd_[i], ac[cidx_[1]], c1);
+              xo[i] = r.x;
+              uo[i] = r.u;
+              ao[i] = r.a;
+              cmd_new_[i] = c1;
+              continue;
+            }
+          }
           err = std::max(err, lagged_vehicle(pm, pl, i, g, ac, prevX, prevU, h, tol, x, u, a, xo, uo, ao));
           continue;
         }
@@ -199,8 +216,8 @@ class RkStepper {
   template <class PM, class PL>
   double lagged_vehicle(const PM& pm, const PL& pl, std::size_t i, int g, const std::array<double, S>& ac,
                         std::array<double, S>& prevX, std::array<double, S>& prevU, double h, double tol,
-                        const double* x, const double* u, const double* a, double* __restrict xo,
-                        double* __restrict uo, double* __restrict ao) {
+                        const double* x, const double* u, const double* a, double* __restrict xo, double* __restrict uo,
+                        double* __restrict ao) {
     const double gain = c_.gain[i];
     const LagStep<T> r = lag_step<T>(h, c_.lag[i], x[i], u[i], a[i], cmd_[i], [&](int k, double Xk, double Uk) {
       return g >= 0 ? ac[cidx_[k]] : ccfm_acceleration(gain, pm, pl, Uk, prevU[k], Xk, prevX[k]);
@@ -208,8 +225,8 @@ class RkStepper {
     xo[i] = r.x;
     uo[i] = r.u;
     ao[i] = r.a;
-    cmd_new_[i] = (g >= 0 && T::c[S - 1] == 1.0) ? r.c_last
-                                                 : ccfm_acceleration(gain, pm, pl, r.u, uo[i - 1], r.x, xo[i - 1]);
+    cmd_new_[i] =
+        (g >= 0 && T::c[S - 1] == 1.0) ? r.c_last : ccfm_acceleration(gain, pm, pl, r.u, uo[i - 1], r.x, xo[i - 1]);
     if (next_zero_[i]) {
       prevX = r.X;
       prevU = r.U;
@@ -320,8 +337,9 @@ class RkStepper {
   std::array<int, S> cidx_{};
   int ncv_ = 0;
   std::vector<Lookup> lookups_;
-  std::vector<char> next_zero_;  // [i]: follower i+1 has no delay and needs i's stage states
+  std::vector<char> next_zero_;        // [i]: follower i+1 has no delay and needs i's stage states
   std::vector<double> cmd_, cmd_new_;  // lagged followers' commanded accelerations: newest row, attempted row
+  std::vector<double> inv_lag_;        // 1 / T (0 without lag)
 };
 
 }  // namespace

@@ -47,8 +47,9 @@ TEST(LagSimulation, LinearCaseMatchesTheClosedForm) {
   auto v_exact = [&](double t) { return v0 * std::exp(sigma * t) * (std::cos(w * t) - sigma / w * std::sin(w * t)); };
   // a = -v'
   auto a_exact = [&](double t) {
-    return -v0 * std::exp(sigma * t) * (sigma * std::cos(w * t) - w * std::sin(w * t) - sigma * std::cos(w * t) -
-                                        sigma * sigma / w * std::sin(w * t));
+    return -v0 * std::exp(sigma * t) *
+           (sigma * std::cos(w * t) - w * std::sin(w * t) - sigma * std::cos(w * t) -
+            sigma * sigma / w * std::sin(w * t));
   };
   for (const std::string method : {"rk4", "adaptive"}) {
     Accel tr;
@@ -91,23 +92,25 @@ TEST(LagSimulation, VanishingLagTendsToThePapersModel) {
 
 namespace {
 // A smooth nonlinear case with lag: a sine leader, one delayed lagged follower,
-// one lagged follower without delay behind it (the stage-coupled path).
+// one lagged follower without delay behind it (the stage-coupled path), one
+// without lag, and a delayed lagged tail (RK4's written-out path).
 Scenario smooth_lagged(double step, const std::string& method, double tol = 1e-8) {
-  char buf[700];
+  char buf[900];
   std::snprintf(buf, sizeof buf,
                 "m = 2.0\nl = 1.0\n[leader]\nspeed = 10\nprofile = \"sine\"\namplitude = 1.0\nperiod = 5\n"
                 "[[vehicle]]\nalpha = 0.5\ntau = 0.5\nheadway = 20\nactuator_lag = 0.3\n"
                 "[[vehicle]]\nalpha = 0.6\ntau = 0\nheadway = 20\nactuator_lag = 0.2\n"
                 "[[vehicle]]\nalpha = 0.6\ntau = 0.25\nheadway = 20\n"
+                "[[vehicle]]\nalpha = 0.5\ntau = 0.25\nheadway = 20\nactuator_lag = 0.1\n"
                 "[simulation]\nduration = 10\nstep = %.17g\nmethod = \"%s\"\ntolerance = %.17g\n",
                 step, method.c_str(), tol);
   return test::make_scenario(buf);
 }
 
 std::vector<double> final_speeds(const Scenario& s) {
-  test::Trace tr(4);
+  test::Trace tr(5);
   simulate(s, tr);
-  return {tr.u[1].back(), tr.u[2].back(), tr.u[3].back()};
+  return {tr.u[1].back(), tr.u[2].back(), tr.u[3].back(), tr.u[4].back()};
 }
 
 double max_diff(const std::vector<double>& a, const std::vector<double>& b) {
@@ -143,4 +146,22 @@ TEST(LagSimulation, StepBeyondTheLagsStabilityIntervalIsRefused) {
   const SimulationResult r =
       simulate(test::make_scenario(lagged_follower(0.6, 0.5, 0.01, 2, 1, -0.5, 8, 0.03, "adaptive")), none);
   EXPECT_EQ(r.stop.cause, StopCause::Completed);
+}
+
+// RK4 advances a delayed lagged follower by a written-out update unless the
+// vehicle behind it has no delay (it then needs the stage states, and the
+// generic stage loop runs). A trailing follower without delay cannot change
+// the one ahead, so the two paths must agree to rounding.
+TEST(LagSimulation, Rk4FastPathEqualsTheGenericStages) {
+  const std::string one = lagged_follower(0.3, 0.45, 0.15, 2, 1, -0.8, 20, 0.01, "rk4");
+  std::string two = one;
+  two.insert(two.find("[simulation]"), "[[vehicle]]\nalpha = 0.4\ntau = 0\nheadway = 20\n");
+  test::Trace a(2), b(3);
+  simulate(test::make_scenario(one), a);
+  simulate(test::make_scenario(two), b);
+  ASSERT_EQ(a.t.size(), b.t.size());
+  double e = 0;
+  for (std::size_t k = 0; k < a.t.size(); ++k) e = std::max(e, std::abs(a.u[1][k] - b.u[1][k]));
+  EXPECT_LT(e, 1e-12);
+  EXPECT_GT(std::abs(a.u[1].back() - a.u[1].front()), 0.1);  // it moved
 }
