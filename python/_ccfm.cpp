@@ -22,6 +22,7 @@
 #include "ccfm/resources.hpp"
 #include "ccfm/scenario.hpp"
 #include "ccfm/simulate.hpp"
+#include "ccfm/spectrum.hpp"
 #include "ccfm/string_stability.hpp"
 #include "ccfm/sweep.hpp"
 #include "ccfm/version.hpp"
@@ -177,6 +178,45 @@ PYBIND11_MODULE(_ccfm, m) {
       py::arg("scenario"), py::arg("kappas"), py::arg("perturbation") = -1e-3, py::arg("paper") = false,
       py::arg("threads") = 0u);
   m.def("lambert_w", &lambert_w, py::arg("z"), py::arg("k") = 0, "W_k(z) on any branch.");
+  m.def(
+      "loop_thresholds",
+      [](double tau, double lag) {
+        require_range("tau", tau, 0.0, false, ranges::kTauMax, false);
+        require_range("lag", lag, 0.0, false, ranges::kLagMax, false);
+        py::dict d;
+        d["non_oscillatory"] = non_oscillatory_gain(tau, lag);
+        d["string_stable"] = string_stable_gain(tau, lag);
+        d["critical"] = critical_gain(tau, lag);
+        d["omega0"] = hopf_frequency(tau, lag);
+        return d;
+      },
+      py::arg("tau"), py::arg("lag") = 0.0,
+      "The gains g = kappa beta* (1/s) at which a loop with delay tau and actuator lag T stops being "
+      "non-oscillatory, string stable and stable, and the crossing frequency omega0 (rad/s).");
+  m.def(
+      "rightmost_root",
+      [](double gain, double tau, double lag) {
+        DelayLoop loop = loop_of(gain, tau);
+        require_range("lag", lag, 0.0, false, ranges::kLagMax, false);
+        loop.lag = lag;
+        return rightmost_root(loop);
+      },
+      py::arg("gain"), py::arg("tau"), py::arg("lag") = 0.0,
+      "The rightmost root of T l^2 + l + g e^{-l tau} = 0 (Lambert W for T = 0, the spectrum engine otherwise).");
+  m.def(
+      "spectrum",
+      [](double gain, double tau, double lag, double min_real) {
+        DelayLoop loop = loop_of(gain, tau);
+        require_range("lag", lag, 0.0, false, ranges::kLagMax, false);
+        loop.lag = lag;
+        SpectrumOptions opt;
+        opt.min_real = min_real;
+        std::vector<std::pair<std::complex<double>, double>> out;
+        for (const auto& r : characteristic_roots(loop_system(loop), opt)) out.emplace_back(r.lambda, r.residual);
+        return out;
+      },
+      py::arg("gain"), py::arg("tau"), py::arg("lag") = 0.0, py::arg("min_real") = -1e300,
+      "Every root the spectrum engine finds with Re >= min_real, rightmost first, as (root, residual).");
   m.def(
       "characteristic_roots",
       [](double gain, double tau, const std::vector<int>& branches) {

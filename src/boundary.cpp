@@ -6,9 +6,9 @@
 #include <numbers>
 #include <stdexcept>
 
+#include "actuator_lag.hpp"
 #include "ccfm/delay_loop.hpp"
 #include "ccfm/error.hpp"
-
 #include "ccfm/model.hpp"
 
 namespace ccfm {
@@ -17,27 +17,8 @@ namespace {
 constexpr double kPi = std::numbers::pi;
 using cd = std::complex<double>;
 
-// The systems below hold the law's output `c` (the commanded acceleration, or for
-// m = 0 the commanded relative speed) in one of two ways: at once (T = 0: the
-// state's derivative is c) or through the actuator lag, as one more state
-// w with T w' = c - w whose value is that derivative. `lagged` appends w.
-DdeSystem lagged(DdeSystem s, double T, std::size_t driven) {
-  if (T == 0.0) return s;
-  const std::size_t n = s.n;
-  auto inner = s.rhs;
-  s.n = n + 1;
-  s.equilibrium.push_back(0.0);
-  s.rhs = [=](const std::vector<std::vector<Dual3>>& x, std::vector<Dual3>& out) {
-    std::vector<Dual3> c(n);
-    inner(x, c);
-    // The law's output for the driven state goes to w; the driven state follows w.
-    for (std::size_t k = 0; k < n; ++k) out[k] = c[k];
-    out[n] = (c[driven] - x[0][n]) * Dual3(1.0 / T);
-    out[driven] = x[0][n];
-  };
-  return s;
-}
-
+// Each system below reaches the law's output through the follower's actuator
+// lag when it has one (with_actuator_lag, actuator_lag.hpp).
 // l = 0 (the RCCFM): the relative speed alone, v' = -kappa alpha (U - v(t-tau))^m v(t-tau).
 DdeSystem speed_system(const Vehicle& v, double m, double kappa, double U) {
   DdeSystem s;
@@ -50,7 +31,7 @@ DdeSystem speed_system(const Vehicle& v, double m, double kappa, double U) {
     const Dual3& vd = x[1][0];
     out[0] = -ccfm_acceleration<Dual3>(gain, pm, pl, Dual3(U) - vd, Dual3(U), Dual3(0.0), Dual3(1.0));
   };
-  return lagged(std::move(s), v.actuator_lag, 0);
+  return detail::with_actuator_lag(std::move(s), v.actuator_lag, 0);
 }
 
 // m = 0: u_k = kappa alpha G(h(t - tau)) + const with G' = h^{-l}, so on each
@@ -66,7 +47,7 @@ DdeSystem headway_system(const Vehicle& v, double l, double kappa) {
   s.rhs = [=](const std::vector<std::vector<Dual3>>& x, std::vector<Dual3>& out) {
     out[0] = Dual3(gain) * (headway_potential(l, Dual3(b)) - headway_potential(l, Dual3(b) + x[1][0]));
   };
-  return lagged(std::move(s), v.actuator_lag, 0);
+  return detail::with_actuator_lag(std::move(s), v.actuator_lag, 0);
 }
 }  // namespace
 
@@ -94,7 +75,7 @@ DdeSystem pair_system(const Vehicle& v, double m, double l, double kappa, double
     out[0] = -ccfm_acceleration<Dual3>(gain, pm, pl, Dual3(U) - vd, Dual3(U), Dual3(0.0) - yd - Dual3(b), Dual3(0.0));
     out[1] = x[0][0];
   };
-  return lagged(std::move(s), v.actuator_lag, 0);
+  return detail::with_actuator_lag(std::move(s), v.actuator_lag, 0);
 }
 
 DdeSystem platoon_system(const Platoon& p, double kappa, double U) {

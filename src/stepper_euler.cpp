@@ -8,6 +8,7 @@
 #include <cmath>
 #include <vector>
 
+#include "actuator_lag.hpp"
 #include "integrate.hpp"
 #include "sim_internal.hpp"
 
@@ -70,7 +71,7 @@ class EulerStepper {
     } else {
       compute_acc(nxt, cmd_new_);
       for (std::size_t i = 1; i < n1_; ++i)
-        acc_new_[i] = c_.lag[i] > 0 ? acc_[i] + Ts * (cmd_[i] - acc_[i]) / c_.lag[i] : cmd_new_[i];
+        acc_new_[i] = c_.lag[i] > 0 ? lag_euler(Ts, c_.lag[i], acc_[i], cmd_[i]) : cmd_new_[i];
     }
     t0_ = t;
     t1_ = t + h;

@@ -11,9 +11,9 @@
 #include <type_traits>
 #include <utility>
 
+#include "actuator_lag.hpp"
 #include "ccfm/history.hpp"
 #include "integrate.hpp"
-#include "lag_stages.hpp"
 #include "sim_internal.hpp"
 #include "tableaux.hpp"
 
@@ -212,7 +212,7 @@ class RkStepper {
     return err;
   }
 
-  // One lagged follower's step (lag_stages.hpp); its command goes to cmd_new_.
+  // One lagged follower's step (actuator_lag.hpp); its command goes to cmd_new_.
   template <class PM, class PL>
   double lagged_vehicle(const PM& pm, const PL& pl, std::size_t i, int g, const std::array<double, S>& ac,
                         std::array<double, S>& prevX, std::array<double, S>& prevU, double h, double tol,

@@ -26,7 +26,7 @@ from . import _ccfm
 from ._ccfm import InputError, Scenario, lambert_w, characteristic_roots, convergence_rate, \
     convergence_rate_fb, regime, regime_code, peak_gain, beta_star, fastest_delay, NON_OSCILLATORY_THRESHOLD, \
     STRING_STABLE_THRESHOLD, \
-    HOPF_THRESHOLD
+    HOPF_THRESHOLD, loop_thresholds, rightmost_root, spectrum
 
 __version__ = _ccfm.__version__
 __all__ = ["InputError", "SimulationStopped", "Scenario", "load", "from_toml", "from_dict", "to_dict", "with_overrides",
@@ -34,7 +34,7 @@ __all__ = ["InputError", "SimulationStopped", "Scenario", "load", "from_toml", "
            "hopf", "design", "simulate", "bifurcation", "bifurcation_report", "points_columns", "Trajectory",
            "open_trajectory",
            "lambert_w", "characteristic_roots", "convergence_rate", "convergence_rate_fb", "regime", "regime_code",
-           "peak_gain", "beta_star", "fastest_delay",
+           "peak_gain", "beta_star", "fastest_delay", "loop_thresholds", "rightmost_root", "spectrum",
            "NON_OSCILLATORY_THRESHOLD", "STRING_STABLE_THRESHOLD", "HOPF_THRESHOLD"]
 
 

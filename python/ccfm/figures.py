@@ -328,6 +328,52 @@ def plot_regime_map(d: dict, fig):
                  "o: the paper's platoon (Sec. 9)", fontsize=9)
 
 
+LAGS = (0.0, 0.1, 0.2, 0.5)
+
+
+def lag_charts_data(U=10.0, b=20.0, m=2.0, l=1.0, lags=LAGS, n=200) -> dict:
+    """The regime map of regime_map_data for several actuator lags T. With a lag
+    the thresholds are gains that depend on tau and T only (ccfm.loop_thresholds),
+    so each boundary is a curve alpha(tau) = g(tau, T) / (U^m / b^l)."""
+    alpha = np.linspace(0.005, 1.2, n)
+    tau = np.linspace(0.005, 1.0, n)
+    per_alpha = ccfm.beta_star(1.0, U, b, m, l)
+    out = {"alpha": alpha, "tau": tau, "lags": list(lags), "per_alpha": per_alpha, "boundary": {}, "region": {},
+           "area": {}}
+    A = np.meshgrid(alpha, tau)[0]
+    for T in lags:
+        th = [ccfm.loop_thresholds(float(t), float(T)) for t in tau]
+        bnd = {k: np.array([x[k] for x in th]) / per_alpha for k in ("non_oscillatory", "string_stable", "critical")}
+        # 0 non-oscillatory, 1 oscillatory string stable, 2 string unstable, 3 unstable (as regime_code).
+        region = ((A > bnd["non_oscillatory"][:, None]).astype(int) + (A > bnd["string_stable"][:, None])
+                  + (A >= bnd["critical"][:, None]))
+        out["boundary"][T] = bnd
+        out["region"][T] = region
+        # Fraction of the chart in each region (the three conditions' areas).
+        out["area"][T] = {"stable": float(np.mean(region < 3)), "string_stable": float(np.mean(region < 2)),
+                          "non_oscillatory": float(np.mean(region < 1))}
+    return out
+
+
+def plot_lag_charts(d: dict, fig):
+    from matplotlib.colors import ListedColormap
+    from matplotlib.patches import Patch
+    cmap = ListedColormap(["#1a9850", "#a6d96a", "#fdae61", "#d73027"])
+    axes = fig.subplots(1, len(d["lags"]), sharey=True)
+    for ax, T in zip(axes, d["lags"]):
+        ax.pcolormesh(d["alpha"], d["tau"], d["region"][T], cmap=cmap, vmin=-0.5, vmax=3.5, shading="auto")
+        for key in ("non_oscillatory", "string_stable", "critical"):
+            ax.plot(d["boundary"][T][key], d["tau"], "k-", lw=0.7)
+        ax.set_xlim(d["alpha"].min(), d["alpha"].max())
+        ax.set_title(f"actuator lag T = {T:g} s", fontsize=9)
+        ax.set_xlabel("sensitivity alpha")
+    axes[0].set_ylabel("reaction delay tau (s)")
+    axes[0].set_ylim(d["tau"].min(), d["tau"].max())
+    axes[-1].legend(handles=[Patch(color=c, label=n) for c, n in zip(cmap.colors, (
+        "non-oscillatory", "oscillatory, string stable", "string unstable", "unstable"))], fontsize=7,
+        loc="upper right")
+
+
 # ---------------------------------------------------------------- output
 def _atomic(path: str, write: Callable[[str], None]) -> None:
     tmp = os.path.join(os.path.dirname(path), "." + os.path.basename(path) + ".tmp")

@@ -125,6 +125,13 @@ def _regime_tables(d):
     return {"regime_map.csv": (["alpha", "tau_s", "gain_tau", "region"], rows)}
 
 
+def _lag_tables(d):
+    rows = [(T, t, *(d["boundary"][T][k][j] for k in ("non_oscillatory", "string_stable", "critical")))
+            for T in d["lags"] for j, t in enumerate(d["tau"])]
+    return {"lag_charts.csv": (["actuator_lag_s", "tau_s", "non_oscillatory_alpha_max", "string_stable_alpha_max",
+                                "stable_alpha_max"], rows)}
+
+
 FIGURES = [
     Figure("stability_chart", "stability charts", F.stability_chart_data, F.plot_stability_chart, (8.0, 3.4),
            _stability_tables,
@@ -161,6 +168,16 @@ FIGURES = [
            lambda d: "Beyond the paper: the four regimes over (alpha, tau) for U = 10 m/s, b = 20 m, m = 2, l = 1: "
                      "non-oscillatory (g tau <= 1/e), oscillatory but string stable (<= 1/2), string unstable "
                      "(< pi/2), unstable."),
+    Figure("lag_charts", "stability charts with actuator lag", F.lag_charts_data, F.plot_lag_charts, (12.0, 3.6),
+           _lag_tables,
+           lambda d: "Beyond the paper: the regime map for actuator lags T = "
+                     + ", ".join(f"{T:g}" for T in d["lags"]) + " s (the car reaches the commanded acceleration "
+                     "through T a' = a_cmd - a). Boundaries from the lagged loop T l^2 + l + g e^{-l tau}: "
+                     "stable below the crossing omega tau + atan(T omega) = pi/2, string stable iff g (tau + T) <= "
+                     "1/2, non-oscillatory up to the merge of the two real roots (docs/actuator-lag.md). Share of "
+                     "the chart stable / string stable / non-oscillatory: "
+                     + "; ".join(f"T = {T:g}: {a['stable']:.0%} / {a['string_stable']:.0%} / "
+                                 f"{a['non_oscillatory']:.0%}" for T, a in d["area"].items()) + "."),
 ]
 
 
@@ -178,7 +195,7 @@ def _make_all(out: str, progress: bool) -> dict:
         F._atomic(os.path.join(out, f"bifurcation_l{l:g}.csv"),
                   lambda tmp, t=r["accurate_csv"]: open(tmp, "w").write(t))
     d2, d3, d4 = data["rate_of_convergence"], data["bifurcation_diagram"], data["simulations"]
-    claims = _claims(d2, d3, d4)
+    claims = _claims(d2, d3, d4) + [_lag_claim(data["lag_charts"])]
     _write_index(out, made, claims)
     _say(progress, f"done in {time.time() - t0:.1f} s: {os.path.join(out, 'index.html')}")
     return {"figures": [m[0] for m in made], "claims": claims}
@@ -250,6 +267,31 @@ def _claims(d2, d3, d4) -> list[tuple[str, str, str]]:
          f"m/s per sqrt(kappa - kappa_cr) for the paper's platoon); m = 0 changes from subcritical to supercritical at "
          f"l = {lo:.4f}. Both agree with direct simulation to about 1%."),
     ]
+
+
+def _lag_claim(d) -> tuple[str, str]:
+    """What an actuator lag does to the paper's three conditions, for vehicle 3 of its platoon."""
+    v = ccfm.analyze(ccfm.default())["vehicles"][2]
+    g = v["beta_star"]  # kappa = 1
+    rows = []
+    for T in d["lags"][1:]:
+        th = ccfm.loop_thresholds(v["tau"], T)
+        lv = ccfm.analyze(ccfm.default({"vehicle.3.actuator_lag": T}))["vehicles"][2]
+        rows.append(f"T = {T:g} s: kappa_cr {lv['kappa_cr']:.3f}, string stable up to g = {th['string_stable']:.3f}, "
+                    f"non-oscillatory up to {th['non_oscillatory']:.3f} 1/s")
+    a0, a1 = d["area"][d["lags"][0]], d["area"][d["lags"][-1]]
+    return ("Beyond the paper: the three conditions under actuator lag (the paper's open question of unmodeled "
+            "vehicle dynamics)",
+            "Each condition is stricter with a lag T (T a' = a_cmd - a): stability needs g below omega0 sqrt(1 + T^2 "
+            "omega0^2) with omega0 tau + atan(T omega0) = pi/2; string stability needs g (tau + T) <= 1/2 (necessary "
+            "at low frequency and sufficient, proved in docs/actuator-lag.md); non-oscillation needs g below the merge "
+            "of the two real roots. For the paper's vehicle 3 (beta* = "
+            f"{g:.2f} 1/s, tau = {v['tau']:.4f} s; without lag kappa_cr = {v['kappa_cr']:.3f}, string stable up to "
+            f"{0.5 / v['tau']:.3f}, non-oscillatory up to {1 / (np.e * v['tau']):.3f} 1/s): " + "; ".join(rows)
+            + f". Over the chart's (alpha, tau) the stable share falls from {a0['stable']:.0%} to {a1['stable']:.0%}, "
+            f"string stable from {a0['string_stable']:.0%} to {a1['string_stable']:.0%}, non-oscillatory from "
+            f"{a0['non_oscillatory']:.0%} to {a1['non_oscillatory']:.0%} at T = {d['lags'][-1]:g} s. Every number "
+            "comes from the spectrum engine or closed forms tested against it.")
 
 
 def _counts(p: dict) -> str:

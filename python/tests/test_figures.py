@@ -134,3 +134,33 @@ def test_thresholds_and_gains_come_from_the_library():
         assert words[ccfm.regime_code(gt)] == ccfm.regime(gt)
     with pytest.raises(ccfm.InputError):
         ccfm.beta_star(0.0, 10.0, 20.0, 2.0, 1.0)
+
+
+def test_lag_chart_regions_agree_with_the_analysis():
+    # The chart's regions (closed-form boundaries) against ccfm.analyze of a
+    # one-vehicle scenario at sample points (the C++ regime, from the engine).
+    d = F.lag_charts_data(n=40)
+    names = {"stable, non-oscillatory": 0, "stable, oscillatory, string stable": 1,
+             "stable, oscillatory, string unstable": 2, "unstable": 3}
+    rng = np.random.default_rng(3)
+    for T in d["lags"]:
+        for _ in range(12):
+            j, i = int(rng.integers(0, 40)), int(rng.integers(0, 40))
+            a, t = float(d["alpha"][i]), float(d["tau"][j])
+            s = ccfm.build(vehicles=[{"alpha": a, "tau": t, "headway": 20.0, "actuator_lag": T}])
+            v = ccfm.analyze(s)["vehicles"][0]
+            assert names[v["regime"]] == d["region"][T][j, i], (T, a, t, v["regime"])
+    # Lag shrinks every region.
+    areas = [d["area"][T] for T in d["lags"]]
+    for k in ("stable", "string_stable", "non_oscillatory"):
+        assert all(x[k] > y[k] for x, y in zip(areas, areas[1:])), k
+
+
+def test_loop_thresholds_put_the_engines_root_on_the_axis():
+    for tau, T in ((0.3, 0.1), (1.0, 0.5)):
+        th = ccfm.loop_thresholds(tau, T)
+        z = ccfm.rightmost_root(th["critical"], tau, T)
+        assert abs(z.real) < 1e-9 and z.imag == pytest.approx(th["omega0"], rel=1e-9)
+        assert ccfm.rightmost_root(th["non_oscillatory"] * 0.999, tau, T).imag == 0.0
+    with pytest.raises(ccfm.InputError):
+        ccfm.loop_thresholds(0.5, -1.0)

@@ -9,7 +9,8 @@ import pytest
 
 from ccfm.reproduce import reproduce
 
-FIGS = ["stability_chart", "rate_of_convergence", "bifurcation_diagram", "simulations", "timespace", "regime_map"]
+FIGS = ["stability_chart", "rate_of_convergence", "bifurcation_diagram", "simulations", "timespace", "regime_map",
+        "lag_charts"]
 
 
 @pytest.fixture(scope="module")

@@ -1,10 +1,16 @@
 #pragma once
-// A follower with actuator lag T through one explicit Runge-Kutta step: the
-// law's output is the *commanded* acceleration c, and the vehicle's states
-// (x, u, a) obey x' = u, u' = a, T a' = c - a. The lag adds one state per
-// vehicle and nothing else: the steppers call this for lagged followers and
-// keep their own fast paths for the paper's model (a = c at once).
+// The actuator lag as one component: the law's output is the *commanded*
+// acceleration c, and a lagged follower's states (x, u, a) obey x' = u,
+// u' = a, T a' = c - a. Here are its steps for each integrator (one explicit
+// Runge-Kutta step for any tableau, RK4 written out, the paper's Euler update)
+// and the extra state it adds to the normal form's systems. The steppers call
+// these for lagged followers and keep their fast paths for the paper's model
+// (a = c at once); the linear loop's lag lives in delay_loop.hpp.
 #include <array>
+#include <utility>
+#include <vector>
+
+#include "ccfm/normal_form.hpp"
 
 namespace ccfm::detail {
 
@@ -84,6 +90,27 @@ inline LagRow lag_rk4_known(double h, double inv_T, double x, double u, double a
   const double a3 = a + h * j2, j3 = inv_T * (c1 - a3);
   return {x + h * u + h * h / 6.0 * (a + a1 + a2), u + h / 6.0 * (a + 2.0 * a1 + 2.0 * a2 + a3),
           a + h / 6.0 * (j0 + 2.0 * j1 + 2.0 * j2 + j3)};
+}
+
+/// The paper's Euler scheme extended by the lag: a[n + 1] = a[n] + Ts (c[n] - a[n]) / T.
+inline double lag_euler(double Ts, double T, double a, double c) { return a + Ts * (c - a) / T; }
+
+/// The system with its law's output for state `driven` reached through the lag:
+/// one more state w with T w' = c - w, and the driven state follows w (T = 0: s).
+inline DdeSystem with_actuator_lag(DdeSystem s, double T, std::size_t driven) {
+  if (T == 0.0) return s;
+  const std::size_t n = s.n;
+  auto inner = s.rhs;
+  s.n = n + 1;
+  s.equilibrium.push_back(0.0);
+  s.rhs = [=](const std::vector<std::vector<Dual3>>& x, std::vector<Dual3>& out) {
+    std::vector<Dual3> c(n);
+    inner(x, c);
+    for (std::size_t k = 0; k < n; ++k) out[k] = c[k];
+    out[n] = (c[driven] - x[0][n]) * Dual3(1.0 / T);
+    out[driven] = x[0][n];
+  };
+  return s;
 }
 
 }  // namespace ccfm::detail
