@@ -100,14 +100,17 @@ SimulationSettings read_simulation(TableReader& r, ParseContext& ctx, std::size_
   s.output = static_cast<TrajectoryFormat>(r.choice_index("output", trajectory_format_names()));
   if (const toml::table* pt = r.subtable("perturbation")) {
     TableReader pr(*pt, "simulation.perturbation.", "[simulation.perturbation]", ctx);
-    pr.allow({"vehicle", "speed", "headway"});
+    pr.allow({"vehicle", "speed", "headway", "acceleration"});
     Perturbation p;
     p.vehicle = static_cast<std::size_t>(pr.maybe_integer("vehicle", 1, static_cast<int64_t>(followers)).value_or(1));
     p.speed = pr.number("speed", 0.0);
     p.headway = pr.number("headway", 0.0);
+    p.acceleration = pr.number("acceleration", 0.0);
     try {
       require_range("simulation.perturbation.speed", p.speed, -kSpeedMax, false, kSpeedMax, false);
       require_range("simulation.perturbation.headway", p.headway, -kHeadwayMax, false, kHeadwayMax, false);
+      require_range("simulation.perturbation.acceleration", p.acceleration, -kAccelerationMax, false, kAccelerationMax,
+                    false);
     } catch (const ValidationError& e) {
       ctx.fail(e);
     }

@@ -55,8 +55,7 @@ std::string to_toml(const Scenario& s) {
   const auto& vs = p.followers();
   for (std::size_t j = 0; j < vs.size();) {
     std::size_t run = 1;
-    while (j + run < vs.size() && vs[j + run] == vs[j])
-      ++run;
+    while (j + run < vs.size() && vs[j + run] == vs[j]) ++run;
     out += "\n[[vehicle]]\n";
     if (run > 1) out += "count = " + std::to_string(run) + "\n";
     out += "alpha = " + num(vs[j].alpha) + "\ntau = " + num(vs[j].tau) + "\nheadway = " + num(vs[j].headway) + "\n";
@@ -70,9 +69,11 @@ std::string to_toml(const Scenario& s) {
       num(sim.duration), num(sim.step), to_string(sim.method), num(sim.tolerance), num(sim.sample_every),
       num(sim.epsilon), num(sim.window), to_string(sim.start));
   if (sim.output != TrajectoryFormat::Csv) out += "output = \"" + to_string(sim.output) + "\"\n";
-  if (sim.perturbation)
+  if (sim.perturbation) {
     out += fmt::format("\n[simulation.perturbation]\nvehicle = {}\nspeed = {}\nheadway = {}\n",
                        sim.perturbation->vehicle, num(sim.perturbation->speed), num(sim.perturbation->headway));
+    if (sim.perturbation->acceleration != 0.0) out += "acceleration = " + num(sim.perturbation->acceleration) + "\n";
+  }
   return out;
 }
 

@@ -14,11 +14,11 @@ namespace ccfm::detail {
 struct SimContext {
   const SimulationSettings& settings;
   const LeaderProfile& leader;
-  std::size_t n;                                 // followers; arrays below have n + 1 entries, [0] = leader
-  std::vector<double> gain;                      // kappa * alpha_i
-  std::vector<double> tau;                       // s
-  std::vector<double> headway;                   // m, the equilibrium spacings (the adaptive method's position scale)
-  std::vector<double> lag;                       // s, actuator lags (0: the command acts at once)
+  std::size_t n;                // followers; arrays below have n + 1 entries, [0] = leader
+  std::vector<double> gain;     // kappa * alpha_i
+  std::vector<double> tau;      // s
+  std::vector<double> headway;  // m, the equilibrium spacings (the adaptive method's position scale)
+  std::vector<double> lag;      // s, actuator lags (0: the command acts at once)
   bool any_lag = false;
   std::vector<int> group;                        // index into `taus` for tau_i > 0, -1 for tau_i = 0
   std::vector<double> taus;                      // distinct positive delays
@@ -26,6 +26,7 @@ struct SimContext {
   Power m, l;
   bool m_integer;
   std::vector<double> x_init, u_init;  // state at t = 0; history before is x_init + u_init t
+  std::vector<double> a_init;          // lagged followers' acceleration at t = 0 (0 unless perturbed)
   double leader_history_speed = 0.0;   // the leader's speed before t = 0 (u_init[0])
   const std::atomic<bool>* cancel;
 

@@ -105,6 +105,11 @@ void validate_simulation(const SimulationCase& s) {
       throw ValidationError("simulation.perturbation.speed", format_number(sim.perturbation->speed),
                             "would make vehicle " + std::to_string(sim.perturbation->vehicle) +
                                 "'s initial speed negative, where u^m is undefined for m = " + format_number(p.m()));
+    if (sim.perturbation->acceleration != 0.0 && p.follower(sim.perturbation->vehicle).actuator_lag == 0.0)
+      throw ValidationError("simulation.perturbation.acceleration", format_number(sim.perturbation->acceleration),
+                            "applies only to a follower with an actuator lag (vehicle " +
+                                std::to_string(sim.perturbation->vehicle) +
+                                " has actuator_lag = 0: its acceleration is the law's command, not a state)");
     if (p.follower(sim.perturbation->vehicle).headway + sim.perturbation->headway <= 0)
       throw ValidationError("simulation.perturbation.headway", format_number(sim.perturbation->headway),
                             "must keep the initial headway > 0 (it is added to headway " +
@@ -168,6 +173,7 @@ InitialState initial_state(const SimulationCase& s) {
   InitialState st;
   st.position.assign(n + 1, 0.0);
   st.speed.assign(n + 1, u0);
+  st.acceleration.assign(n + 1, 0.0);
   // "cruise" and "rest" put the whole platoon, leader included, in that state
   // before t = 0; "equilibrium" moves everyone at the leader's initial speed.
   for (std::size_t i = 1; i <= n; ++i) {
@@ -175,6 +181,7 @@ InitialState initial_state(const SimulationCase& s) {
     if (s.simulation.perturbation && s.simulation.perturbation->vehicle == i) {
       b += s.simulation.perturbation->headway;
       st.speed[i] += s.simulation.perturbation->speed;
+      st.acceleration[i] = s.simulation.perturbation->acceleration;
     }
     st.position[i] = st.position[i - 1] - b;
   }
@@ -228,6 +235,7 @@ SimContext::SimContext(const SimulationCase& s, const std::atomic<bool>* c)
   InitialState init = initial_state(s);
   x_init = std::move(init.position);
   u_init = std::move(init.speed);
+  a_init = std::move(init.acceleration);
   leader_history_speed = u_init[0];
   if (leader_history_speed != leader.speed(0.0)) speed_jumps.push_back(0.0);
   for (double j : leader.speed_jumps()) speed_jumps.push_back(j);

@@ -44,10 +44,10 @@ class EulerStepper {
     cur_ = D_ - 1;
     compute_acc(cur_, acc_);
     if (c_.any_lag) {
-      cmd_ = acc_;  // a lagged follower starts at a = 0 (equilibrium), at its command
+      cmd_ = acc_;  // a lagged follower starts at its command, with a = 0 (equilibrium) unless perturbed
       cmd_new_.assign(n1_, 0.0);
       for (std::size_t i = 1; i < n1_; ++i)
-        if (c_.lag[i] > 0) acc_[i] = 0.0;
+        if (c_.lag[i] > 0) acc_[i] = c_.a_init[i];
     }
   }
 

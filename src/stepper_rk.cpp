@@ -323,8 +323,8 @@ class RkStepper {
       } else {
         a[i] = c_.accel(i, c_.u_init[i], i == 1 ? u_right[0] : c_.u_init[i - 1], c_.x_init[i], c_.x_init[i - 1]);
       }
-      // A lagged follower starts at a = 0 (equilibrium) and at its command.
-      if (c_.lag[i] > 0) cmd_[i] = std::exchange(a[i], 0.0);
+      // A lagged follower starts at its command, with a = 0 (equilibrium) unless perturbed.
+      if (c_.lag[i] > 0) cmd_[i] = std::exchange(a[i], c_.a_init[i]);
     }
     hist_.push(0.0, c_.x_init.data(), u_right.data(), a.data());
   }

@@ -186,6 +186,7 @@ void expect_same(const Scenario& a, const Scenario& b, const std::string& what) 
     EXPECT_EQ(x.perturbation->vehicle, y.perturbation->vehicle);
     EXPECT_EQ(x.perturbation->speed, y.perturbation->speed);
     EXPECT_EQ(x.perturbation->headway, y.perturbation->headway);
+    EXPECT_EQ(x.perturbation->acceleration, y.perturbation->acceleration);
   }
 }
 }  // namespace
@@ -209,7 +210,10 @@ TEST(Scenario, ResolvedTomlReadsBackToTheSameScenario) {
                      "duration = 4.4\n[[vehicle]]\ncount = 3\nalpha = 0.1\ntau = 0.2\nheadway = 31.7\n"
                      "[[vehicle]]\nalpha = 0.3\ntau = 0\nheadway = 12\n",
                      "s.toml"));
-  cases.push_back(default_scenario({{"vehicle.2.actuator_lag", "0.123456789"}, {"vehicle.4.actuator_lag", "1e-6"}}));
+  cases.push_back(default_scenario({{"vehicle.2.actuator_lag", "0.123456789"},
+                                    {"vehicle.4.actuator_lag", "1e-6"},
+                                    {"simulation.perturbation.vehicle", "2"},
+                                    {"simulation.perturbation.acceleration", "-0.75"}}));
   for (std::size_t j = 0; j < cases.size(); ++j) {
     const std::string text = to_toml(cases[j]);
     expect_same(cases[j], parse_scenario(text, "resolved.toml"), "case " + std::to_string(j) + "\n" + text);

@@ -16,6 +16,7 @@ inline constexpr double kMMin = -2.0, kMMax = 2.0;                   // speed ex
 inline constexpr double kLMin = 0.0, kLMax = 10.0;                   // headway exponent
 inline constexpr double kKappaMax = 1e6;                             // kappa in (0, kKappaMax]
 inline constexpr double kSpeedMin = 1e-6, kSpeedMax = 1e3;           // the leader's final speed U, m/s
+inline constexpr double kAccelerationMax = 1e3;                      // m/s^2: a perturbed initial acceleration
 inline constexpr double kTimeMax = 1e9;                              // s: durations, event times, periods
 inline constexpr double kPeriodMin = 1e-3;                           // s: leader periods and dip durations
 inline constexpr double kRateMax = 1e6;                              // 1/s: the exponential approach rate

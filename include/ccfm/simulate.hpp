@@ -94,6 +94,7 @@ struct SimulationResult {
 /// before t = 0 every vehicle moves at its speed: x_i(t) = position[i] + speed[i] t.
 struct InitialState {
   std::vector<double> position, speed;  // m, m/s
+  std::vector<double> acceleration;     // m/s^2 at t = 0: 0, or a lagged follower's perturbation
 };
 InitialState initial_state(const SimulationCase& s);
 

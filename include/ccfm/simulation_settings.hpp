@@ -31,9 +31,10 @@ enum class TrajectoryFormat { Csv, NetCdf };
 std::string to_string(TrajectoryFormat f);
 
 struct Perturbation {
-  std::size_t vehicle = 1;  // follower index, 1-based
-  double speed = 0.0;       // m/s added to its speed over the initial history
-  double headway = 0.0;     // m added to its headway over the initial history
+  std::size_t vehicle = 1;    // follower index, 1-based
+  double speed = 0.0;         // m/s added to its speed over the initial history
+  double headway = 0.0;       // m added to its headway over the initial history
+  double acceleration = 0.0;  // m/s^2: its acceleration at t = 0 (a lagged follower only; else 0)
 };
 
 struct SimulationSettings {

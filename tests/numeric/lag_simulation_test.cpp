@@ -165,3 +165,34 @@ TEST(LagSimulation, Rk4FastPathEqualsTheGenericStages) {
   EXPECT_LT(e, 1e-12);
   EXPECT_GT(std::abs(a.u[1].back() - a.u[1].front()), 0.1);  // it moved
 }
+
+// A perturbed initial acceleration of a lagged follower: in the linear case
+// (m = l = 0, tau = 0) v(0) = 0 and v'(0) = -a0, so v = -a0 e^{sigma t} sin(w t) / w.
+TEST(LagSimulation, PerturbedInitialAccelerationMatchesTheClosedForm) {
+  const double g = 1.0, T = 0.5, a0 = 0.3;
+  const double sigma = -1.0 / (2 * T), w = std::sqrt(4 * g * T - 1) / (2 * T);
+  std::string body = lagged_follower(g, 0.0, T, 0, 0, 0.0, 10, 0.005, "rk4");
+  body.replace(body.find("speed = 0 }"), 11, "speed = 0, acceleration = 0.3 }");
+  for (const std::string method : {"rk4", "adaptive", "euler"}) {
+    std::string b = body;
+    b.replace(b.find("method = \"rk4\""), 14, "method = \"" + method + "\"");
+    Accel tr;
+    simulate(test::make_scenario(b), tr);
+    EXPECT_EQ(tr.a1.front(), a0) << method;
+    double e = 0;
+    for (std::size_t k = 0; k < tr.t.size(); ++k)
+      e = std::max(e, std::abs(tr.v(1, k) + a0 * std::exp(sigma * tr.t[k]) * std::sin(w * tr.t[k]) / w));
+    // Euler is first order: 0.005 s steps give ~1e-3 of a0 here.
+    EXPECT_LT(e, method == "euler" ? 3e-3 * a0 : 1e-8 * a0) << method;
+  }
+  // Without a lag the acceleration is not a state: a located error.
+  std::string nolag = test::single_follower(0.6, 0.5, 2, 1, 0.0, 8, 0.01, "rk4");
+  nolag.replace(nolag.find("speed = 0 }"), 11, "speed = 0, acceleration = 0.3 }");
+  NullObserver none;
+  try {
+    simulate(test::make_scenario(nolag), none);
+    FAIL() << "accepted";
+  } catch (const ValidationError& e) {
+    EXPECT_NE(std::string(e.what()).find("simulation.perturbation.acceleration"), std::string::npos) << e.what();
+  }
+}
