@@ -20,7 +20,7 @@ import tempfile
 
 REL, ABS = 1e-12, 1e-12
 IGNORED = {"wall_time_s", "version"}
-EXAMPLES = ("paper_platoon.toml", "single_follower.toml", "long_platoon.toml")
+EXAMPLES = ("paper_platoon.toml", "single_follower.toml", "long_platoon.toml", "actuator_lag.toml")
 CASES = [("default", [])] + [(n[:-5], [f"examples/{n}"]) for n in EXAMPLES]
 KAPPA = "0.99:1.01:3"
 
