@@ -19,9 +19,9 @@ void require_zero_or_range(const char* field, double v, double lo, double hi, co
   try {
     require_range(field, v, lo, false, hi, false);
   } catch (const ValidationError&) {
-    throw ValidationError(field, format_number(v),
-                          std::string("must be 0 (") + meaning + ") or in [" + format_number(lo) + ", " +
-                              format_number(hi) + "] s");
+    throw ValidationError(
+        field, format_number(v),
+        std::string("must be 0 (") + meaning + ") or in [" + format_number(lo) + ", " + format_number(hi) + "] s");
   }
 }
 }  // namespace

@@ -146,7 +146,7 @@ std::vector<CharacteristicRoot> characteristic_roots(const LinearDde& sys, const
   std::vector<CharacteristicRoot> roots;
   for (const cd g : guesses) {
     if (g.real() < opt.min_real - 1.0 - 0.5 * std::abs(opt.min_real)) continue;  // far left: not wanted
-    if (g.imag() < -1e-9 * (1.0 + std::abs(g))) continue;  // conjugates are added below
+    if (g.imag() < -1e-9 * (1.0 + std::abs(g))) continue;                        // conjugates are added below
     const CharacteristicRoot r = polish_root(sys, g, opt.newton_tolerance);
     if (!(r.residual < 1e-9) || r.lambda.real() < opt.min_real) continue;
     roots.push_back(r);

@@ -83,8 +83,7 @@ TEST(Spectrum, RootCountsAgreeWithTheArgumentPrinciple) {
         int in_box = 0;
         for (const auto& r : characteristic_roots(s, opt))
           in_box += r.lambda.real() > re_lo && r.lambda.real() < re_hi && std::abs(r.lambda.imag()) < im;
-        EXPECT_EQ(in_box, count_roots_in_box(s, re_lo, re_hi, -im, im))
-            << "T " << T << " tau " << tau << " g " << g;
+        EXPECT_EQ(in_box, count_roots_in_box(s, re_lo, re_hi, -im, im)) << "T " << T << " tau " << tau << " g " << g;
       }
 }
 

@@ -36,8 +36,8 @@ struct CharacteristicRoot {
 };
 
 struct SpectrumOptions {
-  int nodes = 0;                 // Chebyshev nodes N (0: chosen from the system, see spectrum.cpp)
-  double min_real = -1e300;      // keep roots with Re >= min_real only
+  int nodes = 0;                    // Chebyshev nodes N (0: chosen from the system, see spectrum.cpp)
+  double min_real = -1e300;         // keep roots with Re >= min_real only
   double newton_tolerance = 1e-14;  // relative step size at which Newton stops
 };
 
