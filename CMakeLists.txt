@@ -61,6 +61,7 @@ add_library(ccfm
   src/speed_table.cpp
   src/input_file.cpp
   src/scenario_writer.cpp
+  src/scenario_apply.cpp
   src/history.cpp
   src/simulate.cpp
   src/resources.cpp
@@ -73,6 +74,8 @@ add_library(ccfm
   src/spectrum.cpp
   src/normal_form.cpp
   src/boundary.cpp
+  src/parallel.cpp
+  src/parameter_sweep.cpp
   src/sweep.cpp
   src/report.cpp
 )

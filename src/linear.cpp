@@ -65,6 +65,11 @@ double convergence_rate_fb(const DelayLoop& loop) {
 
 PlatoonLinear analyze_linear(const Platoon& platoon, double U,
                              const std::function<void(std::size_t, std::size_t)>& progress) {
+  return analyze_linear(platoon, U, LinearOptions{}, progress);
+}
+
+PlatoonLinear analyze_linear(const Platoon& platoon, double U, const LinearOptions& options,
+                             const std::function<void(std::size_t, std::size_t)>& progress) {
   const std::size_t N = platoon.size();
   PlatoonLinear out{};
   const double kappa = platoon.kappa();
@@ -128,7 +133,7 @@ PlatoonLinear analyze_linear(const Platoon& platoon, double U,
   // Amplification from the leader is defined up to the first locally unstable vehicle.
   std::size_t stable_prefix = 0;
   while (stable_prefix < out.vehicles.size() && out.vehicles[stable_prefix].locally_stable) ++stable_prefix;
-  loops.resize(stable_prefix);
+  loops.resize(options.leader_amplification ? stable_prefix : 0);
   const auto amp =
       leader_amplification(loops, progress ? std::function<void(std::size_t, std::size_t)>(
                                                  [&](std::size_t done, std::size_t) { progress(N + done, 2 * N); })

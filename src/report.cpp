@@ -1,5 +1,6 @@
 #include "ccfm/report.hpp"
 
+#include <charconv>
 #include <cmath>
 
 #include <fmt/format.h>
@@ -205,6 +206,97 @@ nlohmann::json bifurcation_json(const Scenario& s, const BoundaryAnalysis& ba, c
           {"duration", s.simulation.duration_given ? nlohmann::json(s.simulation.duration) : nlohmann::json(nullptr)},
           {"points", arr},
           {"provenance", provenance_json(s)}};
+}
+
+namespace {
+// A value as given on the command line: a JSON number when it is one, else a string.
+nlohmann::json given_value(const std::string& text) {
+  const char* b = text.data();
+  const char* e = b + text.size();
+  double x = 0;
+  const auto [ptr, ec] = std::from_chars(b, e, x);
+  return ptr == e && ec == std::errc() && std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(text);
+}
+
+// One CSV field, quoted (RFC 4180) when it holds a comma, a quote or a line break.
+std::string csv_field(const std::string& s) {
+  if (s.find_first_of(",\"\n\r") == std::string::npos) return s;
+  std::string q = "\"";
+  for (char c : s) q += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return q + "\"";
+}
+
+// The results as (column, JSON value) pairs, in sweep_columns' order.
+std::vector<std::pair<std::string, nlohmann::json>> sweep_cells(const SweepResult& r, const SweepOptions& opt) {
+  auto o = [](const auto& x) { return x ? nlohmann::json(*x) : nlohmann::json(nullptr); };
+  std::vector<std::pair<std::string, nlohmann::json>> c{
+      {"status", r.status},
+      {"message", r.message},
+      {"regime", o(r.regime)},
+      {"beta_tau_max", o(r.beta_tau_max)},
+      {"locally_stable", o(r.locally_stable)},
+      {"non_oscillatory", o(r.non_oscillatory)},
+      {"string_stable", o(r.string_stable)},
+      {"convergence_rate", o(r.convergence_rate)},
+      {"critical_vehicle", o(r.critical_vehicle)},
+      {"peak_gain", o(r.peak_gain)},
+  };
+  if (opt.simulate) {
+    c.emplace_back("settling_time", o(r.settling_time));
+    c.emplace_back("peak_relative_speed", o(r.peak_relative_speed));
+    c.emplace_back("min_headway", o(r.min_headway));
+    c.emplace_back("final_headway", o(r.final_headway));
+  }
+  return c;
+}
+}  // namespace
+
+std::vector<std::string> sweep_columns(const SweepOptions& opt) {
+  std::vector<std::string> names;
+  for (const auto& [name, value] : sweep_cells(SweepResult{}, opt)) names.push_back(name);
+  return names;
+}
+
+std::string sweep_csv(const std::vector<SweepAxis>& axes, const SweepOptions& opt,
+                      const std::vector<SweepResult>& results) {
+  std::string csv;
+  for (const auto& a : axes) csv += csv_field(a.key) + ",";
+  csv += fmt::format("{}\n", fmt::join(sweep_columns(opt), ","));
+  for (std::size_t j = 0; j < results.size(); ++j) {
+    for (const std::string& v : sweep_point_values(axes, j)) csv += csv_field(v) + ",";
+    bool first = true;
+    for (const auto& [name, value] : sweep_cells(results[j], opt)) {
+      if (!first) csv += ",";
+      first = false;
+      if (value.is_string())
+        csv += csv_field(value.get<std::string>());
+      else if (value.is_boolean())
+        csv += value.get<bool>() ? "true" : "false";
+      else if (!value.is_null())
+        csv += value.dump();  // shortest round-trip digits
+    }
+    csv += "\n";
+  }
+  return csv;
+}
+
+nlohmann::json sweep_json(const Scenario& base, const std::vector<SweepAxis>& axes, const SweepOptions& opt,
+                          const std::vector<SweepResult>& results) {
+  nlohmann::json ax = nlohmann::json::array();
+  for (const auto& a : axes) {
+    nlohmann::json vs = nlohmann::json::array();
+    for (const auto& v : a.values) vs.push_back(given_value(v));
+    ax.push_back({{"key", a.key}, {"values", vs}, {"log", a.log}});
+  }
+  nlohmann::json pts = nlohmann::json::array();
+  for (std::size_t j = 0; j < results.size(); ++j) {
+    nlohmann::json p = nlohmann::json::object();
+    const auto values = sweep_point_values(axes, j);
+    for (std::size_t a = 0; a < axes.size(); ++a) p[axes[a].key] = given_value(values[a]);
+    for (auto& [name, value] : sweep_cells(results[j], opt)) p[name] = value;
+    pts.push_back(std::move(p));
+  }
+  return {{"axes", ax}, {"simulate", opt.simulate}, {"points", pts}, {"provenance", provenance_json(base)}};
 }
 
 std::string bifurcation_csv(const std::vector<BifurcationPoint>& points) {

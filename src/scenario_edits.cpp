@@ -106,6 +106,12 @@ std::string unrepresentable_number(const std::string& v) {
 }  // namespace
 
 void apply_override(toml::table& root, const Override& o, ParseContext& ctx) {
+  // vehicle.*.KEY: every follower (after `count` expansion), as if each were named.
+  if (o.key.rfind("vehicle.*.", 0) == 0 && o.key.size() > 10) {
+    for (std::size_t k = 1; k <= ctx.vehicle_src.size(); ++k)
+      apply_override(root, {"vehicle." + std::to_string(k) + o.key.substr(9), o.value}, ctx);
+    return;
+  }
   ctx.overridden.insert(o.key);
   ctx.override_raw[o.key] = o.value;
   const std::string shown = echo(o.key);

@@ -1,14 +1,12 @@
 #include "ccfm/sweep.hpp"
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
-#include <mutex>
-#include <thread>
 
 #include "ccfm/equilibrium.hpp"
 #include "ccfm/error.hpp"
 #include "ccfm/metrics.hpp"
+#include "ccfm/parallel.hpp"
 #include "ccfm/ranges.hpp"
 
 namespace ccfm {
@@ -131,31 +129,7 @@ std::vector<BifurcationPoint> bifurcation_sweep(const SimulationCase& s, const B
     out[j] = p;
   };
 
-  unsigned threads = opt.threads ? opt.threads : std::max(1u, std::thread::hardware_concurrency());
-  threads = static_cast<unsigned>(std::min<std::size_t>(threads, kappas.size()));
-  std::atomic<std::size_t> next{0}, done{0};
-  std::mutex progress_mutex;
-  std::exception_ptr failure;
-  auto worker = [&] {
-    for (std::size_t j; (j = next.fetch_add(1)) < kappas.size();) {
-      try {
-        run_one(j);
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(progress_mutex);
-        if (!failure) failure = std::current_exception();
-      }
-      const std::size_t d = ++done;
-      if (progress) {
-        std::lock_guard<std::mutex> lock(progress_mutex);
-        progress(d, kappas.size());
-      }
-    }
-  };
-  std::vector<std::thread> pool;
-  for (unsigned t = 1; t < threads; ++t) pool.emplace_back(worker);
-  worker();
-  for (auto& t : pool) t.join();
-  if (failure) std::rethrow_exception(failure);
+  parallel_for(kappas.size(), opt.threads, run_one, progress);
   return out;
 }
 

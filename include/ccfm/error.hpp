@@ -18,6 +18,7 @@ class ValidationError : public InputError {
  public:
   ValidationError(std::string field, std::string value, std::string allowed);
   const std::string& field() const noexcept { return field_; }
+  const std::string& allowed() const noexcept { return allowed_; }
   /// The same error with its field placed under a parent ("vehicle.2." + field).
   ValidationError under(const std::string& prefix) const;
 

@@ -70,6 +70,12 @@ struct PlatoonLinear {
 PlatoonLinear analyze_linear(const Platoon& platoon, double U,
                              const std::function<void(std::size_t, std::size_t)>& progress = {});
 
+struct LinearOptions {
+  bool leader_amplification = true;  // false: skip the product scan (leader_amplification stays empty)
+};
+PlatoonLinear analyze_linear(const Platoon& platoon, double U, const LinearOptions& options,
+                             const std::function<void(std::size_t, std::size_t)>& progress = {});
+
 /// Sec. 4's Taylor-linearised system B V' = A_s V (with kappa beta* as the gain).
 struct SmallDelaySystem {
   Eigen::MatrixXd A_s, B;

@@ -13,6 +13,7 @@
 #include "ccfm/linear.hpp"
 #include "ccfm/metrics.hpp"
 #include "ccfm/operating_range.hpp"
+#include "ccfm/parameter_sweep.hpp"
 #include "ccfm/scenario.hpp"
 #include "ccfm/simulate.hpp"
 #include "ccfm/sweep.hpp"
@@ -47,5 +48,16 @@ nlohmann::json bifurcation_json(const Scenario& s, const BoundaryAnalysis& ba, c
                                 const std::vector<BifurcationPoint>& points);
 /// bifurcation.csv: one row per point, the columns in the README.
 std::string bifurcation_csv(const std::vector<BifurcationPoint>& points);
+
+/// The columns of sweep.csv after the varied keys, in order (the simulation's
+/// only with opt.simulate).
+std::vector<std::string> sweep_columns(const SweepOptions& opt);
+/// sweep.csv: one row per point in grid order, the varied keys first under
+/// their own names, then sweep_columns (empty cells for absent values).
+std::string sweep_csv(const std::vector<SweepAxis>& axes, const SweepOptions& opt,
+                      const std::vector<SweepResult>& results);
+/// sweep.json: {"axes", "simulate", "points": [{key: value, ..., column: value}], "provenance"}.
+nlohmann::json sweep_json(const Scenario& base, const std::vector<SweepAxis>& axes, const SweepOptions& opt,
+                          const std::vector<SweepResult>& results);
 
 }  // namespace ccfm

@@ -28,7 +28,7 @@ std::string to_toml(const Scenario& s);
 
 /// A `--set KEY=VALUE` override: KEY is a dotted path ("vehicle.3.tau", "l",
 /// "leader.speed", "simulation.perturbation.speed"); vehicle indices are
-/// 1-based after `count` expansion.
+/// 1-based after `count` expansion, and "vehicle.*.KEY" sets KEY on every follower.
 struct Override {
   std::string key, value;
   /// Parses "KEY=VALUE"; throws InputError naming the text otherwise.
@@ -46,5 +46,14 @@ Scenario parse_scenario(const std::string& toml_text, const std::string& source,
 Scenario load_scenario(const std::filesystem::path& path, const std::vector<Override>& overrides = {});
 /// The embedded default, with overrides.
 Scenario default_scenario(const std::vector<Override>& overrides = {});
+
+/// `base` with more overrides on top of its own, as parse_scenario would give
+/// them (same values, same errors): numbers for a vehicle's alpha, tau, headway
+/// or actuator_lag (one vehicle or `vehicle.*`), m, l and kappa are set on the
+/// model directly and validated by its constructors (microseconds, for sweeps);
+/// any other key parses the scenario's TOML again with them, relative paths
+/// inside resolving against `base_dir`.
+Scenario apply_overrides(const Scenario& base, const std::vector<Override>& overrides,
+                         const std::filesystem::path& base_dir = ".");
 
 }  // namespace ccfm

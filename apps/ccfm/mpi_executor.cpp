@@ -1,0 +1,142 @@
+#include "mpi_executor.hpp"
+
+#include <cstdlib>
+#include <cstring>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "ccfm/error.hpp"
+
+#ifdef CCFM_HAVE_MPI
+#include <mpi.h>
+#endif
+
+namespace ccfm::cli {
+
+namespace {
+bool started_by_mpirun() {
+  const char* size = std::getenv("OMPI_COMM_WORLD_SIZE");
+  return size && *size;
+}
+
+#ifdef CCFM_HAVE_MPI
+// MPI_Init on construction, MPI_Finalize when the executor goes (before exit).
+class MpiExecutor : public PointExecutor {
+ public:
+  explicit MpiExecutor(unsigned threads) : threads_(threads) {
+    int provided = 0;
+    MPI_Init_thread(nullptr, nullptr, MPI_THREAD_FUNNELED, &provided);
+    MPI_Comm_rank(MPI_COMM_WORLD, &rank_);
+    MPI_Comm_size(MPI_COMM_WORLD, &size_);
+  }
+  ~MpiExecutor() override { MPI_Finalize(); }
+  bool reports() const override { return rank_ == 0; }
+
+  // Every rank takes chunks of indices from one counter on rank 0 (an atomic
+  // fetch-and-add, no coordinator: rank 0 computes too), runs them on its
+  // threads, and at the end sends each result's text to rank 0, which decodes
+  // the others' into its storage. A rank that fails reports why; rank 0 then
+  // throws, so that nothing is written.
+  void run(std::size_t n, const std::function<void(std::size_t)>& compute,
+           const std::function<std::string(std::size_t)>& encode,
+           const std::function<void(std::size_t, const std::string&)>& decode, const Progress& progress) override {
+    long* counter = nullptr;
+    MPI_Win win;
+    MPI_Win_allocate(rank_ == 0 ? static_cast<MPI_Aint>(sizeof(long)) : 0, sizeof(long), MPI_INFO_NULL, MPI_COMM_WORLD,
+                     &counter, &win);
+    if (rank_ == 0) *counter = 0;
+    MPI_Barrier(MPI_COMM_WORLD);
+    MPI_Win_lock_all(0, win);
+    const unsigned t = threads_ ? threads_ : 0;
+    // Small chunks keep the load balanced where points differ in cost (near a
+    // boundary, a collision ends a run early); 4 points per thread amortise the fetch.
+    const long chunk = std::max<long>(1, std::min<long>(64, static_cast<long>(n) / (8L * size_ * 2)));
+    std::vector<std::size_t> mine;
+    std::string failure;
+    const char* inject = std::getenv("CCFM_SWEEP_FAIL_RANK");  // test hook: make one rank fail
+    while (failure.empty()) {
+      long start = 0;
+      MPI_Fetch_and_op(&chunk, &start, MPI_LONG, 0, 0, MPI_SUM, win);
+      MPI_Win_flush(0, win);
+      if (start >= static_cast<long>(n)) break;
+      const std::size_t lo = static_cast<std::size_t>(start), hi = std::min(n, static_cast<std::size_t>(start + chunk));
+      try {
+        if (inject && std::atoi(inject) == rank_) throw std::runtime_error("failure injected by CCFM_SWEEP_FAIL_RANK");
+        parallel_for(hi - lo, t, [&](std::size_t k) { compute(lo + k); });
+        for (std::size_t j = lo; j < hi; ++j) mine.push_back(j);
+      } catch (const std::exception& e) {
+        failure = e.what();
+      }
+      if (rank_ == 0 && progress) progress(hi, n);
+    }
+    MPI_Win_unlock_all(win);
+    MPI_Win_free(&win);
+    // Results to rank 0: [index, length, text]... per rank, then who failed and why.
+    std::string buf;
+    if (rank_ != 0)
+      for (std::size_t j : mine) {
+        const std::string text = encode(j);
+        const std::uint64_t head[2] = {j, text.size()};
+        buf.append(reinterpret_cast<const char*>(head), sizeof head);
+        buf += text;
+      }
+    const std::string status = failure.empty() ? std::string() : failure;
+    const std::vector<std::string> bufs = gather(buf), statuses = gather(status);
+    if (rank_ != 0) return;
+    for (int r = 0; r < size_; ++r)
+      if (!statuses[static_cast<std::size_t>(r)].empty())
+        throw InputError("sweep: MPI rank " + std::to_string(r) + " of " + std::to_string(size_) +
+                         " failed: " + statuses[static_cast<std::size_t>(r)] + " (nothing written)");
+    for (int r = 1; r < size_; ++r) {
+      const std::string& b = bufs[static_cast<std::size_t>(r)];
+      for (std::size_t at = 0; at < b.size();) {
+        std::uint64_t head[2];
+        std::memcpy(head, b.data() + at, sizeof head);
+        at += sizeof head;
+        decode(head[0], b.substr(at, head[1]));
+        at += head[1];
+      }
+    }
+  }
+
+ private:
+  // Every rank's string at rank 0 (empty elsewhere).
+  std::vector<std::string> gather(const std::string& s) const {
+    const int len = static_cast<int>(s.size());
+    std::vector<int> lens(static_cast<std::size_t>(size_)), offs(static_cast<std::size_t>(size_));
+    MPI_Gather(&len, 1, MPI_INT, lens.data(), 1, MPI_INT, 0, MPI_COMM_WORLD);
+    std::string all;
+    if (rank_ == 0) {
+      int total = 0;
+      for (int r = 0; r < size_; ++r)
+        offs[static_cast<std::size_t>(r)] = total, total += lens[static_cast<std::size_t>(r)];
+      all.resize(static_cast<std::size_t>(total));
+    }
+    MPI_Gatherv(s.data(), len, MPI_CHAR, all.data(), lens.data(), offs.data(), MPI_CHAR, 0, MPI_COMM_WORLD);
+    std::vector<std::string> out(static_cast<std::size_t>(size_));
+    if (rank_ == 0)
+      for (int r = 0; r < size_; ++r)
+        out[static_cast<std::size_t>(r)] = all.substr(static_cast<std::size_t>(offs[static_cast<std::size_t>(r)]),
+                                                      static_cast<std::size_t>(lens[static_cast<std::size_t>(r)]));
+    return out;
+  }
+
+  unsigned threads_;
+  int rank_ = 0, size_ = 1;
+};
+#endif
+}  // namespace
+
+std::unique_ptr<PointExecutor> make_executor(unsigned threads) {
+  if (started_by_mpirun()) {
+#ifdef CCFM_HAVE_MPI
+    return std::make_unique<MpiExecutor>(threads);
+#else
+    throw InputError("this ccfm was built without MPI (install libopenmpi-dev and rebuild: scripts/setup.sh)");
+#endif
+  }
+  return std::make_unique<ThreadExecutor>(threads);
+}
+
+}  // namespace ccfm::cli

@@ -1,0 +1,14 @@
+#pragma once
+// Where a study's points run: this process's threads, or, when the process was
+// started by mpirun (Open MPI sets OMPI_COMM_WORLD_SIZE) and ccfm was built
+// with MPI, every rank of the job. Without mpirun nothing of MPI is touched.
+#include <memory>
+
+#include "ccfm/parallel.hpp"
+
+namespace ccfm::cli {
+
+/// The executor for this process; `threads` per process (0: every core).
+std::unique_ptr<PointExecutor> make_executor(unsigned threads);
+
+}  // namespace ccfm::cli

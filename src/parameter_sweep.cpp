@@ -1,0 +1,175 @@
+#include "ccfm/parameter_sweep.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include <nlohmann/json.hpp>
+
+#include "ccfm/error.hpp"
+#include "ccfm/linear.hpp"
+#include "ccfm/metrics.hpp"
+#include "ccfm/sweep.hpp"
+
+namespace ccfm {
+
+SweepAxis parse_sweep_axis(const std::string& spec, bool log) {
+  const auto eq = spec.find('=');
+  if (eq == std::string::npos || eq == 0 || eq + 1 == spec.size())
+    throw InputError("--vary " + echo(spec) + ": expected KEY=FROM:TO:COUNT or KEY=V1,V2,...");
+  SweepAxis a{spec.substr(0, eq), {}, log};
+  const std::string rhs = spec.substr(eq + 1);
+  if (rhs.find(':') != std::string::npos) {
+    std::vector<double> v;
+    try {
+      v = parse_range(rhs, "--vary " + a.key);
+    } catch (const ValidationError& e) {
+      throw InputError(e.what());
+    }
+    if (log) {
+      if (!(v.front() > 0))
+        throw InputError("--log " + a.key + ": FROM = " + format_number(v.front()) +
+                         " must be > 0 for geometric spacing");
+      const std::size_t n = v.size();
+      const double lo = std::log(v.front()), hi = std::log(v.back());
+      for (std::size_t k = 0; k < n; ++k)
+        v[k] = n == 1       ? v.front()
+               : k + 1 == n ? v.back()
+                            : std::exp(lo + (hi - lo) * static_cast<double>(k) / static_cast<double>(n - 1));
+    }
+    for (double x : v) a.values.push_back(format_number(x));
+  } else {
+    if (log) throw InputError("--log " + a.key + ": applies to a FROM:TO:COUNT axis, not a list of values");
+    std::size_t from = 0;
+    for (std::size_t comma; (comma = rhs.find(',', from)) != std::string::npos; from = comma + 1)
+      a.values.push_back(rhs.substr(from, comma - from));
+    a.values.push_back(rhs.substr(from));
+    for (const auto& v : a.values)
+      if (v.empty()) throw InputError("--vary " + echo(spec) + ": an empty value in the list");
+  }
+  return a;
+}
+
+std::size_t sweep_size(const std::vector<SweepAxis>& axes) {
+  std::size_t n = 1;
+  for (const auto& a : axes) {
+    if (a.values.empty() || n > 10000000 / a.values.size())
+      throw InputError("--vary: the grid has more than 1e7 points (split the study)");
+    n *= a.values.size();
+  }
+  return n;
+}
+
+std::vector<std::string> sweep_point_values(const std::vector<SweepAxis>& axes, std::size_t j) {
+  std::vector<std::string> v(axes.size());
+  for (std::size_t a = axes.size(); a-- > 0;) {
+    v[a] = axes[a].values[j % axes[a].values.size()];
+    j /= axes[a].values.size();
+  }
+  return v;
+}
+
+namespace {
+template <class T>
+nlohmann::json opt_json(const std::optional<T>& x) {
+  return x ? nlohmann::json(*x) : nlohmann::json(nullptr);
+}
+template <class T>
+std::optional<T> opt_from(const nlohmann::json& j) {
+  return j.is_null() ? std::nullopt : std::optional<T>(j.get<T>());
+}
+}  // namespace
+
+std::string sweep_result_text(const SweepResult& r) {
+  return nlohmann::json::array({r.status, r.message, opt_json(r.regime), opt_json(r.beta_tau_max),
+                                opt_json(r.locally_stable), opt_json(r.non_oscillatory), opt_json(r.string_stable),
+                                opt_json(r.convergence_rate), opt_json(r.critical_vehicle), opt_json(r.peak_gain),
+                                opt_json(r.settling_time), opt_json(r.peak_relative_speed), opt_json(r.min_headway),
+                                opt_json(r.final_headway)})
+      .dump();
+}
+
+SweepResult sweep_result_from_text(const std::string& text) {
+  const nlohmann::json j = nlohmann::json::parse(text);
+  SweepResult r;
+  r.status = j.at(0).get<std::string>();
+  r.message = j.at(1).get<std::string>();
+  r.regime = opt_from<std::string>(j.at(2));
+  r.beta_tau_max = opt_from<double>(j.at(3));
+  r.locally_stable = opt_from<bool>(j.at(4));
+  r.non_oscillatory = opt_from<bool>(j.at(5));
+  r.string_stable = opt_from<bool>(j.at(6));
+  r.convergence_rate = opt_from<double>(j.at(7));
+  r.critical_vehicle = opt_from<std::size_t>(j.at(8));
+  r.peak_gain = opt_from<double>(j.at(9));
+  r.settling_time = opt_from<double>(j.at(10));
+  r.peak_relative_speed = opt_from<double>(j.at(11));
+  r.min_headway = opt_from<double>(j.at(12));
+  r.final_headway = opt_from<double>(j.at(13));
+  return r;
+}
+
+SweepResult sweep_point(const Scenario& base, const std::vector<SweepAxis>& axes, std::size_t j,
+                        const SweepOptions& opt, const std::filesystem::path& base_dir) {
+  SweepResult r;
+  std::vector<Override> ov;
+  const std::vector<std::string> values = sweep_point_values(axes, j);
+  for (std::size_t a = 0; a < axes.size(); ++a) ov.push_back({axes[a].key, values[a]});
+  std::optional<Scenario> s;
+  try {
+    s.emplace(apply_overrides(base, ov, base_dir));
+    if (opt.simulate) validate_simulation(*s);
+  } catch (const InputError& e) {
+    r.status = "invalid";
+    r.message = e.what();
+    return r;
+  }
+  // The sweep reports the platoon's verdicts: the leader-amplification scan is not among them.
+  const PlatoonLinear lin = analyze_linear(s->platoon, s->leader.final_speed(), LinearOptions{false});
+  r.status = "ok";
+  Regime worst = Regime::NonOscillatory;
+  double bt = 0, pg = 1;
+  bool all_stable = true;
+  for (const auto& v : lin.vehicles) {
+    worst = std::max(worst, v.regime);
+    bt = std::max(bt, v.beta_tau);
+    if (v.peak_gain)
+      pg = std::max(pg, *v.peak_gain);
+    else
+      all_stable = false;
+  }
+  r.regime = describe(worst);
+  r.beta_tau_max = bt;
+  r.locally_stable = lin.locally_stable;
+  r.non_oscillatory = lin.non_oscillatory;
+  r.string_stable = lin.string_stable;
+  r.convergence_rate = lin.convergence_rate;
+  r.critical_vehicle = lin.critical_vehicle;
+  if (all_stable) r.peak_gain = pg;
+  if (opt.simulate) {
+    const SimulationSettings& sim = s->simulation;
+    MetricsObserver m(s->platoon.size(), sim.epsilon, sim.duration, sim.window);
+    const SimulationResult res = simulate(*s, m);
+    r.status = to_string(res.stop.cause);
+    r.message = res.stop.message;
+    const VehicleMetrics& v = m.result().vehicles[lin.critical_vehicle - 1];
+    r.settling_time = v.settling_time;
+    r.peak_relative_speed = v.peak_relative_speed;
+    r.min_headway = v.min_headway;
+    r.final_headway = v.final_headway;
+  }
+  return r;
+}
+
+std::vector<SweepResult> run_sweep(const Scenario& base, const std::vector<SweepAxis>& axes, const SweepOptions& opt,
+                                   PointExecutor& executor, const Progress& progress,
+                                   const std::filesystem::path& base_dir) {
+  const std::size_t n = sweep_size(axes);
+  std::vector<SweepResult> out(n);
+  executor.run(
+      n, [&](std::size_t j) { out[j] = sweep_point(base, axes, j, opt, base_dir); },
+      [&](std::size_t j) { return sweep_result_text(out[j]); },
+      [&](std::size_t j, const std::string& text) { out[j] = sweep_result_from_text(text); }, progress);
+  return out;
+}
+
+}  // namespace ccfm
