@@ -17,6 +17,7 @@
 #include "ccfm/linear.hpp"
 #include "ccfm/metrics.hpp"
 #include "ccfm/output.hpp"
+#include "ccfm/parameter_sweep.hpp"
 #include "ccfm/ranges.hpp"
 #include "ccfm/report.hpp"
 #include "ccfm/resources.hpp"
@@ -177,6 +178,26 @@ PYBIND11_MODULE(_ccfm, m) {
       },
       py::arg("scenario"), py::arg("kappas"), py::arg("perturbation") = -1e-3, py::arg("paper") = false,
       py::arg("threads") = 0u);
+  m.def(
+      "sweep_report",
+      [](const Scenario& s, const std::vector<std::string>& specs, const std::vector<std::string>& logs, bool simulate,
+         unsigned threads) {
+        std::vector<SweepAxis> axes;
+        for (const auto& spec : specs) {
+          const std::string key = spec.substr(0, spec.find('='));
+          axes.push_back(parse_sweep_axis(spec, std::find(logs.begin(), logs.end(), key) != logs.end()));
+        }
+        const SweepOptions opt{simulate};
+        std::vector<SweepResult> rs;
+        {
+          py::gil_scoped_release release;
+          ThreadExecutor ex(threads);
+          rs = run_sweep(s, axes, opt, ex);
+        }
+        // The CLI's two files, from the same report code.
+        return py::make_tuple(sweep_json(s, axes, opt, rs).dump(), sweep_csv(axes, opt, rs));
+      },
+      py::arg("scenario"), py::arg("vary"), py::arg("log"), py::arg("simulate") = false, py::arg("threads") = 0u);
   m.def("lambert_w", &lambert_w, py::arg("z"), py::arg("k") = 0, "W_k(z) on any branch.");
   m.def(
       "loop_thresholds",

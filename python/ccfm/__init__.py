@@ -14,6 +14,7 @@ numpy arrays. Errors from the core arrive as :class:`InputError` (a
 from __future__ import annotations
 
 import json
+import os
 import re
 import tomllib
 import warnings
@@ -31,7 +32,7 @@ from ._ccfm import InputError, Scenario, lambert_w, characteristic_roots, conver
 __version__ = _ccfm.__version__
 __all__ = ["InputError", "SimulationStopped", "Scenario", "load", "from_toml", "from_dict", "to_dict", "with_overrides",
            "build", "default", "analyze",
-           "hopf", "design", "simulate", "bifurcation", "bifurcation_report", "points_columns", "Trajectory",
+           "hopf", "design", "simulate", "bifurcation", "bifurcation_report", "points_columns", "sweep", "Trajectory",
            "open_trajectory",
            "lambert_w", "characteristic_roots", "convergence_rate", "convergence_rate_fb", "regime", "regime_code",
            "peak_gain", "beta_star", "fastest_delay", "loop_thresholds", "rightmost_root", "spectrum",
@@ -291,6 +292,48 @@ def bifurcation(s: Scenario, kappas: Iterable[float], perturbation: float = -1e-
     numpy arrays (None where a value does not apply becomes NaN). Units as in
     ``bifurcation.csv``: m/s, m, s."""
     return points_columns(bifurcation_report(s, kappas, perturbation, paper, threads)[0]["points"])
+
+
+def _vary_text(v: Any) -> str:
+    """One value of a ``vary`` list as ``--set`` would be given it."""
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, str):
+        return v
+    return repr(float(v))
+
+
+def sweep(s: Scenario, vary: Mapping[str, Any], simulate: bool = False, log: Iterable[str] = (), threads: int = 0,
+          csv: str | None = None) -> dict[str, np.ndarray]:
+    """The parameter study of ``ccfm sweep``: ``vary`` maps each key (any path
+    ``--set`` takes, e.g. ``"vehicle.*.alpha"``) to its values, a list or a
+    ``"FROM:TO:COUNT"`` string (``log`` names keys to space geometrically). The
+    grid is the product, the last key varying fastest. Returns one numpy array
+    per column of ``sweep.csv`` (numbers as float with NaN where absent, the
+    verdicts as objects True/False/None, texts as str), and writes that CSV to
+    ``csv`` when given. Invalid points have status "invalid" and a message."""
+    specs = []
+    for key, values in vary.items():
+        if isinstance(values, str):
+            specs.append(f"{key}={values}")
+        else:
+            specs.append(f"{key}=" + ",".join(_vary_text(v) for v in values))
+    doc, csv_text = _ccfm.sweep_report(s, specs, list(log), simulate, threads)
+    if csv is not None:
+        tmp = csv + ".tmp"
+        with open(tmp, "w") as f:
+            f.write(csv_text)
+        os.replace(tmp, csv)
+    pts = json.loads(doc)["points"]
+    cols: dict[str, np.ndarray] = {}
+    for key in pts[0] if pts else []:
+        vals = [p[key] for p in pts]
+        kinds = {type(v) for v in vals if v is not None}
+        if kinds <= {int, float} and kinds:
+            cols[key] = np.array([np.nan if v is None else float(v) for v in vals])
+        else:
+            cols[key] = np.array(vals, dtype=object)
+    return cols
 
 
 def points_columns(pts: list[dict]) -> dict[str, np.ndarray]:

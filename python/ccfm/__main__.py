@@ -12,6 +12,8 @@ def main(argv=None) -> int:
     r = sub.add_parser("reproduce", help="make every figure and results/index.html")
     r.add_argument("--out", default="results", help="output directory (default: results)")
     r.add_argument("--quiet", "-q", action="store_true", help="no progress on stderr")
+    ps = sub.add_parser("plot-sweep", help="draw DIR/sweep.json (from ccfm sweep) into DIR/sweep.png and .svg")
+    ps.add_argument("dir")
     args = p.parse_args(argv)
     from . import InputError
 
@@ -20,6 +22,8 @@ def main(argv=None) -> int:
 
     signal.signal(signal.SIGTERM, on_term)
     try:
+        if args.command == "plot-sweep":
+            return _plot_sweep(args.dir)
         reproduce(args.out, progress=not args.quiet)
     except InputError as e:  # a clear message, not a traceback, for the user
         print(f"ccfm: error: {e}", file=sys.stderr)
@@ -27,6 +31,22 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("ccfm: reproduce interrupted; nothing written", file=sys.stderr)
         return 130
+    return 0
+
+
+def _plot_sweep(d: str) -> int:
+    import json
+    import os
+    from . import figures as F
+    from . import InputError
+    try:
+        doc = json.load(open(os.path.join(d, "sweep.json")))
+    except OSError as e:
+        raise InputError(f"{d}: cannot read sweep.json ({e.strerror})") from None
+    data = F.sweep_data(doc)
+    size = (9.0, 5.0) if len(data["keys"]) == 2 else (6.5, 5.0) if data["simulate"] else (6.5, 3.6)
+    F.write_figure(d, "sweep", F.plot_sweep, data, size=size)
+    print(f"wrote {os.path.join(d, 'sweep.png')}", file=sys.stderr)
     return 0
 
 

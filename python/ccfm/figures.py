@@ -374,6 +374,118 @@ def plot_lag_charts(d: dict, fig):
         loc="upper right")
 
 
+REGIME_CODES = {"stable, non-oscillatory": 0, "stable, oscillatory, string stable": 1,
+                "stable, oscillatory, string unstable": 2, "on the Hopf boundary": 3, "unstable": 3}
+
+
+def sweep_data(doc: dict) -> dict:
+    """sweep.json as what plot_sweep draws: the axes' values, the regime codes
+    (0-3 as in the regime map, NaN where invalid) on the grid, and the simulation's
+    status per point when the study simulated."""
+    axes = doc["axes"]
+    if not 1 <= len(axes) <= 2:
+        raise ccfm.InputError(f"--plot draws one or two --vary axes, not {len(axes)}")
+    shape = [len(a["values"]) for a in axes]
+    pts = doc["points"]
+    code = np.array([np.nan if p["regime"] is None else REGIME_CODES[p["regime"]] for p in pts]).reshape(shape)
+    d = {"keys": [a["key"] for a in axes], "values": [a["values"] for a in axes], "regime": code,
+         "rate": np.array([np.nan if p["convergence_rate"] is None else p["convergence_rate"]
+                           for p in pts]).reshape(shape),
+         "simulate": doc["simulate"], "status": np.array([p["status"] for p in pts], dtype=object).reshape(shape)}
+    if doc["simulate"]:
+        d["peak"] = np.array([np.nan if p["peak_relative_speed"] is None else p["peak_relative_speed"]
+                              for p in pts]).reshape(shape)
+    d["curves"] = _alpha_tau_curves(doc, d)
+    return d
+
+
+def _alpha_tau_curves(doc: dict, d: dict) -> dict | None:
+    """For axes (alpha, tau) of one vehicle or of every vehicle (vehicle.*):
+    the closed-form boundaries alpha(tau) (ccfm.loop_thresholds), the smallest
+    over the varied vehicles; None for other axes."""
+    keys = d["keys"]
+    if len(keys) != 2:
+        return None
+    parts = [k.split(".") for k in keys]
+    if not all(len(p) == 3 and p[0] == "vehicle" for p in parts) or parts[0][1] != parts[1][1]:
+        return None
+    if [p[2] for p in parts] != ["alpha", "tau"] or not all(isinstance(v, (int, float)) for v in d["values"][1]):
+        return None
+    sc = ccfm.to_dict(ccfm.from_toml(doc["provenance"]["scenario"]))
+    vehicles = [v for v in sc["vehicle"] for _ in range(v.get("count", 1))]
+    chosen = vehicles if parts[0][1] == "*" else [vehicles[int(parts[0][1]) - 1]]
+    U, m, l = sc["leader"]["speed"], sc.get("m", 2.0), sc.get("l", 1.0)
+    tau = np.linspace(min(d["values"][1]), max(d["values"][1]), 200)
+    out = {"tau": tau}
+    for key in ("non_oscillatory", "string_stable", "critical"):
+        out[key] = np.min([[ccfm.loop_thresholds(float(t), float(v.get("actuator_lag", 0.0)))[key]
+                            / ccfm.beta_star(1.0, U, v["headway"], m, l) for t in tau] for v in chosen], axis=0)
+    return out
+
+
+def _positions(values):
+    """Numeric axis values as they are; others (texts) at 0, 1, 2, ... with their labels."""
+    if all(isinstance(v, (int, float)) for v in values):
+        return np.array(values, dtype=float), None
+    return np.arange(len(values), dtype=float), [str(v) for v in values]
+
+
+def plot_sweep(d: dict, fig):
+    from matplotlib.colors import ListedColormap
+    from matplotlib.patches import Patch
+    colors = ["#1a9850", "#a6d96a", "#fdae61", "#d73027"]
+    names = ("non-oscillatory", "oscillatory, string stable", "string unstable", "unstable")
+    x, xlabels = _positions(d["values"][0])
+    if len(d["keys"]) == 1:
+        axes = fig.subplots(2 if d["simulate"] else 1, 1, sharex=True, squeeze=False)[:, 0]
+        ax = axes[0]
+        ax.plot(x, d["rate"], "k-", lw=0.8)
+        for c in range(4):
+            sel = d["regime"] == c
+            ax.plot(x[sel], d["rate"][sel], "o", color=colors[c], ms=4, label=names[c])
+        ax.axhline(0, color="0.5", lw=0.5)
+        ax.set_ylabel("convergence rate (1/s)")
+        ax.legend(fontsize=7)
+        if d["simulate"]:
+            ok = d["status"] == "completed"
+            axes[1].plot(x[ok], d["peak"][ok], "o-", ms=3, lw=0.8, label="simulated")
+            axes[1].plot(x[~ok], d["peak"][~ok], "kx", ms=6, label="stopped (collision or breakdown)")
+            axes[1].set_ylabel("critical vehicle's\npeak |relative speed| (m/s)")
+            axes[1].legend(fontsize=7)
+        axes[-1].set_xlabel(d["keys"][0])
+        if xlabels:
+            axes[-1].set_xticks(x, xlabels)
+        return
+    y, ylabels = _positions(d["values"][1])
+    ax = fig.subplots()
+    # pcolormesh wants (rows = y, columns = x): the grid is [x index, y index].
+    ax.pcolormesh(x, y, d["regime"].T, cmap=ListedColormap(colors), vmin=-0.5, vmax=3.5, shading="nearest")
+    # The analysis's regime boundaries, drawn between grid points.
+    if d["curves"] is not None:  # (alpha, tau): the closed-form boundaries themselves
+        for key in ("non_oscillatory", "string_stable", "critical"):
+            ax.plot(d["curves"][key], d["curves"]["tau"], "k-", lw=0.9)
+        ax.set_xlim(x.min() - 0.5 * (x[1] - x[0]) if len(x) > 1 else None,
+                    x.max() + 0.5 * (x[1] - x[0]) if len(x) > 1 else None)
+    elif len(x) > 1 and len(y) > 1 and np.isfinite(d["regime"]).any():
+        ax.contour(x, y, d["regime"].T, levels=[0.5, 1.5, 2.5], colors="k", linewidths=0.8)
+    if d["simulate"]:
+        X, Y = np.meshgrid(x, y, indexing="ij")
+        ok = d["status"] == "completed"
+        ax.plot(X[ok], Y[ok], "o", mfc="none", mec="k", ms=4, label="simulated: completed")
+        ax.plot(X[~ok & (d["status"] != "invalid")], Y[~ok & (d["status"] != "invalid")], "kx", ms=6,
+                label="simulated: stopped (collision or breakdown)")
+    ax.set_xlabel(d["keys"][0])
+    ax.set_ylabel(d["keys"][1])
+    if xlabels:
+        ax.set_xticks(x, xlabels)
+    if ylabels:
+        ax.set_yticks(y, ylabels)
+    ax.legend(handles=[Patch(color=c, label=n) for c, n in zip(colors, names)]
+              + ax.get_legend_handles_labels()[0], fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    ax.set_title("Regimes by the linear analysis" + (" (lines: closed-form boundaries)" if d["curves"] else "")
+                 + ("; markers: simulations" if d["simulate"] else ""), fontsize=9)
+
+
 # ---------------------------------------------------------------- output
 def _atomic(path: str, write: Callable[[str], None]) -> None:
     tmp = os.path.join(os.path.dirname(path), "." + os.path.basename(path) + ".tmp")

@@ -145,3 +145,19 @@ def test_output_format_round_trips_through_toml():
     assert 'output = "netcdf"' in s.to_toml()
     assert ccfm.from_toml(s.to_toml()).to_toml() == s.to_toml()
     assert "output" not in ccfm.default().to_toml()  # the default stays implicit
+
+
+def test_sweep_columns_equal_single_analyses_and_the_cli_csv(tmp_path):
+    s = ccfm.default()
+    cols = ccfm.sweep(s, {"vehicle.3.tau": "0.3:0.5:3", "l": [0.9, 1.0, "abc"]}, csv=str(tmp_path / "s.csv"))
+    assert list(cols["status"]) == ["ok", "ok", "invalid"] * 3
+    assert np.isnan(cols["convergence_rate"][2]) and cols["locally_stable"][2] is None
+    for j, (tau, l) in enumerate((t, ll) for t in (0.3, 0.4, 0.5) for ll in (0.9, 1.0)):
+        k = j + j // 2  # skip the invalid rows
+        a = ccfm.analyze(ccfm.default({"vehicle.3.tau": tau, "l": l}))["platoon"]
+        assert cols["convergence_rate"][k] == a["convergence_rate"]
+        assert cols["locally_stable"][k] == a["locally_stable"]
+    header = open(tmp_path / "s.csv").readline().strip().split(",")
+    assert header[:3] == ["vehicle.3.tau", "l", "status"]
+    with pytest.raises(ccfm.InputError):
+        ccfm.sweep(s, {"kappa": "1:2"})

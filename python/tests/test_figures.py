@@ -164,3 +164,29 @@ def test_loop_thresholds_put_the_engines_root_on_the_axis():
         assert ccfm.rightmost_root(th["non_oscillatory"] * 0.999, tau, T).imag == 0.0
     with pytest.raises(ccfm.InputError):
         ccfm.loop_thresholds(0.5, -1.0)
+
+
+def test_sweep_plot_curves_agree_with_the_grid(tmp_path):
+    # The closed-form (alpha, tau) curves drawn over a sweep classify each grid
+    # point as the sweep's own analysis did.
+    s = ccfm.default({"vehicle.*.actuator_lag": 0.05})
+    specs = {"vehicle.*.alpha": "0.1:0.9:9", "vehicle.*.tau": "0.1:0.8:8"}
+    import json
+    doc, _ = ccfm._ccfm.sweep_report(s, [f"{k}={v}" for k, v in specs.items()], [], False, 0)
+    d = F.sweep_data(json.loads(doc))
+    assert d["curves"] is not None
+    per_alpha = ccfm.beta_star(1.0, 10.0, 20.0, 2.0, 1.0)  # every follower: b = 20 m, U = 10 m/s
+    for i, a in enumerate(d["values"][0]):
+        for j, t in enumerate(d["values"][1]):
+            th = {k: v / per_alpha for k, v in ccfm.loop_thresholds(t, 0.05).items() if k != "omega0"}
+            expect = 3 if a >= th["critical"] else 2 if a > th["string_stable"] else \
+                1 if a > th["non_oscillatory"] else 0
+            assert d["regime"][i, j] == expect, (a, t)
+    # The drawn curve is that threshold, sampled.
+    c = d["curves"]
+    k = len(c["tau"]) // 2
+    assert c["critical"][k] == pytest.approx(ccfm.loop_thresholds(float(c["tau"][k]), 0.05)["critical"] / per_alpha)
+    import matplotlib
+    matplotlib.use("Agg")
+    F.write_figure(str(tmp_path), "sweep", F.plot_sweep, d, size=(9, 5))
+    assert (tmp_path / "sweep.png").stat().st_size > 1000

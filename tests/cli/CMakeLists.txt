@@ -82,6 +82,14 @@ cli_test(analyze_table_directory 2 "is a directory, not a leader speed table" an
 cli_test(analyze_scenario_directory 2 "is a directory, not a scenario file" analyze ${PROJECT_SOURCE_DIR}/tests)
 cli_test(analyze_typo_suggests 2 "did you mean \"alpha\"" analyze ${B_TOML} --set vehicle.1.alhpa=1)
 # Two writers into one directory: the second is refused, the first's files are whole.
+# sweep: the grid, its errors, and MPI byte-identity (mpirun -n 2 against one process)
+cli_test(sweep_csv 0 "vehicle.3.tau,l,status" sweep --vary vehicle.3.tau=0.3:0.5:3 --vary l=0.9,1.0)
+cli_test(sweep_invalid_row 0 "abc,invalid,--set: l = abc: must be a number" sweep --vary l=1,abc -q)
+cli_test(sweep_bad_axis 2 "--vary kappa = 1:2: must be FROM:TO:COUNT" sweep --vary kappa=1:2)
+cli_test(sweep_log_not_varied 2 "--log m: not a --vary key" sweep --vary kappa=0.5:2:3 --log m)
+cli_test(sweep_json 0 "\"simulate\": true" sweep --vary vehicle.1.tau=0.2,0.3 --simulate --set simulation.duration=10 --json)
+add_test(NAME cli.sweep_mpi COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mpi_sweep.sh $<TARGET_FILE:ccfm_cli> ${OUT}/mpi)
+set_tests_properties(cli.sweep_mpi PROPERTIES LABELS cli TIMEOUT 300)
 add_test(NAME cli.simulate_concurrent COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/concurrent.sh $<TARGET_FILE:ccfm_cli> ${B_TOML} ${OUT}/concurrent)
 # --no-trajectory removes an earlier run's trajectory.csv; a summary.json directory changes nothing.
 add_test(NAME cli.simulate_output_set COMMAND bash -c

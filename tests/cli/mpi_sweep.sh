@@ -1,0 +1,25 @@
+#!/usr/bin/env bash
+# mpirun -n 2 ccfm sweep writes files byte-identical to a single process's, and
+# a failing rank ends the run with rank 0's error and no files.
+# Usage: mpi_sweep.sh CCFM OUT_DIR
+set -euo pipefail
+ccfm=$1; out=$2
+rm -rf "$out"; mkdir -p "$out"
+command -v mpirun >/dev/null || { echo "mpirun not found (scripts/setup.sh installs openmpi-bin)"; exit 1; }
+mpi=(mpirun --oversubscribe -n 2)
+[ "$(id -u)" = 0 ] && mpi=(mpirun --allow-run-as-root --oversubscribe -n 2)
+args=(sweep --vary 'vehicle.*.alpha=0.2:0.8:7' --vary vehicle.2.tau=0.2:0.6:5 --vary l=0.9,1,bad --simulate
+      --set simulation.duration=30 -q --threads 1)
+"$ccfm" "${args[@]}" --out "$out/serial" > "$out/serial.stdout"
+"${mpi[@]}" "$ccfm" "${args[@]}" --out "$out/mpi" > "$out/mpi.stdout"
+cmp "$out/serial/sweep.csv" "$out/mpi/sweep.csv"
+cmp "$out/serial/sweep.json" "$out/mpi/sweep.json"
+cmp "$out/serial.stdout" "$out/mpi.stdout"
+grep -q ',invalid,' "$out/mpi/sweep.csv"
+# A rank that fails: a clear error from rank 0, nonzero exit, no files.
+if CCFM_SWEEP_FAIL_RANK=1 "${mpi[@]}" "$ccfm" "${args[@]}" --out "$out/failed" > "$out/failed.log" 2>&1; then
+  echo "a failed rank did not fail the run"; exit 1
+fi
+grep -q "MPI rank 1 of 2 failed" "$out/failed.log"
+[ ! -e "$out/failed/sweep.csv" ] && [ ! -e "$out/failed/sweep.json" ]
+echo "mpi sweep: byte-identical to serial; failure handled"
