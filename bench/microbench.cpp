@@ -5,6 +5,7 @@
 #include "ccfm/delay_loop.hpp"
 #include "ccfm/lambert_w.hpp"
 #include "ccfm/linear.hpp"
+#include "ccfm/parameter_sweep.hpp"
 #include "ccfm/simulate.hpp"
 #include "ccfm/spectrum.hpp"
 #include "ccfm/string_stability.hpp"
@@ -37,6 +38,27 @@ static void BM_AnalyzeLinearLag(benchmark::State& st) {
   for (auto _ : st) benchmark::DoNotOptimize(ccfm::analyze_linear(s.platoon, 10.0));
 }
 BENCHMARK(BM_AnalyzeLinearLag)->Arg(100)->Unit(benchmark::kMillisecond);
+
+// ccfm sweep's points without the files: 2000 analyses of the paper's platoon
+// (per point = time / 2000; target < 50 us), and 200 simulated points (200 s,
+// rk4, step 0.01), on 1 and 2 threads (target: 2 threads >= 1.8x).
+static void BM_SweepAnalysis(benchmark::State& st) {
+  const ccfm::Scenario base = ccfm::default_scenario();
+  const std::vector<ccfm::SweepAxis> axes{ccfm::parse_sweep_axis("vehicle.3.tau=0.1:0.6:100"),
+                                          ccfm::parse_sweep_axis("vehicle.1.alpha=0.1:0.9:20")};
+  ccfm::ThreadExecutor ex(static_cast<unsigned>(st.range(0)));
+  for (auto _ : st) benchmark::DoNotOptimize(ccfm::run_sweep(base, axes, {}, ex));
+}
+BENCHMARK(BM_SweepAnalysis)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+static void BM_SweepSimulate(benchmark::State& st) {
+  const ccfm::Scenario base = ccfm::default_scenario({{"simulation.duration", "200"}});
+  const std::vector<ccfm::SweepAxis> axes{ccfm::parse_sweep_axis("vehicle.*.alpha=0.1:0.6:20"),
+                                          ccfm::parse_sweep_axis("vehicle.*.tau=0.1:0.4:10")};
+  ccfm::ThreadExecutor ex(static_cast<unsigned>(st.range(0)));
+  for (auto _ : st) benchmark::DoNotOptimize(ccfm::run_sweep(base, axes, {true}, ex));
+}
+BENCHMARK(BM_SweepSimulate)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 static void BM_PeakGain(benchmark::State& st) {
   for (auto _ : st) benchmark::DoNotOptimize(ccfm::peak_gain({3.0, 0.4}));

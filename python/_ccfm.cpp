@@ -195,7 +195,7 @@ PYBIND11_MODULE(_ccfm, m) {
           rs = run_sweep(s, axes, opt, ex);
         }
         // The CLI's two files, from the same report code.
-        return py::make_tuple(sweep_json(s, axes, opt, rs).dump(), sweep_csv(axes, opt, rs));
+        return py::make_tuple(sweep_json(s, axes, opt, rs), sweep_csv(axes, opt, rs));
       },
       py::arg("scenario"), py::arg("vary"), py::arg("log"), py::arg("simulate") = false, py::arg("threads") = 0u);
   m.def("lambert_w", &lambert_w, py::arg("z"), py::arg("k") = 0, "W_k(z) on any branch.");

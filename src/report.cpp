@@ -280,23 +280,32 @@ std::string sweep_csv(const std::vector<SweepAxis>& axes, const SweepOptions& op
   return csv;
 }
 
-nlohmann::json sweep_json(const Scenario& base, const std::vector<SweepAxis>& axes, const SweepOptions& opt,
-                          const std::vector<SweepResult>& results) {
+std::string sweep_json(const Scenario& base, const std::vector<SweepAxis>& axes, const SweepOptions& opt,
+                       const std::vector<SweepResult>& results) {
   nlohmann::json ax = nlohmann::json::array();
   for (const auto& a : axes) {
     nlohmann::json vs = nlohmann::json::array();
     for (const auto& v : a.values) vs.push_back(given_value(v));
     ax.push_back({{"key", a.key}, {"values", vs}, {"log", a.log}});
   }
-  nlohmann::json pts = nlohmann::json::array();
+  std::vector<std::string> keys;  // the points' keys, JSON-quoted once
+  for (const auto& a : axes) keys.push_back(nlohmann::json(a.key).dump());
+  std::string out =
+      "{\n  \"axes\": " + ax.dump() + ",\n  \"simulate\": " + (opt.simulate ? "true" : "false") + ",\n  \"points\": [";
   for (std::size_t j = 0; j < results.size(); ++j) {
-    nlohmann::json p = nlohmann::json::object();
+    out += j ? ",\n    {" : "\n    {";
     const auto values = sweep_point_values(axes, j);
-    for (std::size_t a = 0; a < axes.size(); ++a) p[axes[a].key] = given_value(values[a]);
-    for (auto& [name, value] : sweep_cells(results[j], opt)) p[name] = value;
-    pts.push_back(std::move(p));
+    for (std::size_t a = 0; a < axes.size(); ++a) out += keys[a] + ": " + given_value(values[a]).dump() + ", ";
+    bool first = true;
+    for (auto& [name, value] : sweep_cells(results[j], opt)) {
+      out += (first ? "\"" : ", \"") + name + "\": " + value.dump();
+      first = false;
+    }
+    out += "}";
   }
-  return {{"axes", ax}, {"simulate", opt.simulate}, {"points", pts}, {"provenance", provenance_json(base)}};
+  out += (results.empty() ? "],\n" : "\n  ],\n");
+  out += "  \"provenance\": " + provenance_json(base).dump() + "\n}\n";
+  return out;
 }
 
 std::string bifurcation_csv(const std::vector<BifurcationPoint>& points) {

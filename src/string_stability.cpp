@@ -39,8 +39,22 @@ std::vector<double> frequency_grid(double g_min, double g_max, int points = kGri
 }
 
 // One loop's |H| has a single peak on (0, 2g) (the denominator's only minimum),
-// so a coarser grid brackets it as surely; the golden section does the rest.
-constexpr int kSingleLoopGrid = 512;
+// so a coarse grid brackets it as surely, however sharp (the smallest sample's
+// neighbours enclose the minimum of a unimodal function); the golden section
+// does the rest. 64 points: a sweep analyses many platoons, and this was most of it.
+constexpr int kSingleLoopGrid = 64;
+
+// frequency_grid(g, g, kSingleLoopGrid) / g, computed once.
+const std::vector<double>& unit_single_loop_grid() {
+  static const std::vector<double> u = [] {
+    std::vector<double> w(kSingleLoopGrid);
+    const double lo = std::log(1e-6), hi = std::log(2.0);
+    for (int k = 0; k < kSingleLoopGrid; ++k)
+      w[static_cast<std::size_t>(k)] = std::exp(lo + (hi - lo) * k / (kSingleLoopGrid - 1));
+    return w;
+  }();
+  return u;
+}
 
 // Golden-section refinement of a maximum bracketed by [a, b].
 template <class F>
@@ -93,7 +107,13 @@ GainPeak peak_gain(const DelayLoop& loop) {
   require_stable(loop);
   if (classify(loop) <= Regime::OscillatoryStringStable) return {1.0, 0.0};
   // With a lag the denominator may have more than one minimum below 2 g: the full grid.
-  const auto grid = frequency_grid(loop.gain, loop.gain, loop.lag == 0.0 ? kSingleLoopGrid : kGrid);
+  std::vector<double> grid;
+  if (loop.lag == 0.0) {
+    grid = unit_single_loop_grid();
+    for (double& w : grid) w *= loop.gain;
+  } else {
+    grid = frequency_grid(loop.gain, loop.gain, kGrid);
+  }
   std::vector<double> values(grid.size());
   for (std::size_t k = 0; k < grid.size(); ++k) values[k] = log_gain(&loop, 1, grid[k]);
   return peak_of_product(&loop, 1, grid, values);

@@ -179,7 +179,7 @@ TEST(ParameterSweep, CsvQuotesAndJsonTypes) {
   EXPECT_NE(csv.find("\n1,ok,,on the Hopf boundary,"), std::string::npos) << csv;
   EXPECT_NE(csv.find("\n1.2,ok,,\"stable, oscillatory, string unstable\","), std::string::npos) << csv;
   EXPECT_NE(csv.find("\nx,invalid,--set: l = x: must be a number,"), std::string::npos) << csv;
-  const nlohmann::json doc = sweep_json(base, axes, {}, rs);
+  const nlohmann::json doc = nlohmann::json::parse(sweep_json(base, axes, {}, rs));
   EXPECT_EQ(doc["points"][0]["l"], 1.0);
   EXPECT_EQ(doc["points"][1]["l"], "x");
   EXPECT_TRUE(doc["points"][1]["regime"].is_null());

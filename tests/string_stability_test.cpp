@@ -26,7 +26,7 @@ double dense_scan(const std::vector<DelayLoop>& loops, double w_max) {
 
 TEST(StringStability, PeakGainMatchesDenseScan) {
   // Including a peak close to w = 0 (g tau just above 1/2) and a sharp one near the
-  // boundary (g tau just below pi/2), the two ends the 512-point grid must bracket.
+  // boundary (g tau just below pi/2), the two ends the 64-point grid must bracket.
   for (double gt : {0.5001, 0.501, 0.55, 0.8, 1.2, 1.5}) {
     const DelayLoop loop{gt / 0.4, 0.4};
     const GainPeak p = peak_gain(loop);

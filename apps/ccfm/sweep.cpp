@@ -85,17 +85,17 @@ void register_sweep(CLI::App& app, int& exit_code) {
       return;
     }
     const std::string csv = sweep_csv(axes, opt, results);
-    const nlohmann::json doc = sweep_json(s, axes, opt, results);
+    const std::string doc = sweep_json(s, axes, opt, results);
     if (out) {
       AtomicFile csv_file(out->dir() / "sweep.csv"), json_file(out->dir() / "sweep.json");
       csv_file.write(csv);
-      json_file.write(doc.dump(2) + "\n");
+      json_file.write(doc);
       out->add(csv_file);
       out->add(json_file);
       out->commit();
     }
     if (a->json)
-      std::cout << doc.dump(2) << "\n";
+      std::cout << doc;
     else
       std::cout << csv;
     std::size_t invalid = 0;

@@ -56,8 +56,10 @@ std::vector<std::string> sweep_columns(const SweepOptions& opt);
 /// their own names, then sweep_columns (empty cells for absent values).
 std::string sweep_csv(const std::vector<SweepAxis>& axes, const SweepOptions& opt,
                       const std::vector<SweepResult>& results);
-/// sweep.json: {"axes", "simulate", "points": [{key: value, ..., column: value}], "provenance"}.
-nlohmann::json sweep_json(const Scenario& base, const std::vector<SweepAxis>& axes, const SweepOptions& opt,
-                          const std::vector<SweepResult>& results);
+/// sweep.json: {"axes", "simulate", "points": [{key: value, ..., column: value}], "provenance"},
+/// as text (two-space indented, one line per point): a study of 1e5 points is
+/// written without building a tree of 1e5 objects.
+std::string sweep_json(const Scenario& base, const std::vector<SweepAxis>& axes, const SweepOptions& opt,
+                       const std::vector<SweepResult>& results);
 
 }  // namespace ccfm
