@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include <nlohmann/json.hpp>
+
 #include "ccfm/equilibrium.hpp"
 #include "ccfm/error.hpp"
 #include "ccfm/metrics.hpp"
@@ -81,9 +83,45 @@ std::vector<BifurcationPoint> bifurcation_sweep(const SimulationCase& s, const s
   return bifurcation_sweep(s, analyze_boundary(s.platoon, s.leader.final_speed()), kappas, opt, progress);
 }
 
+namespace {
+nlohmann::json opt_json(const std::optional<double>& x) { return x ? nlohmann::json(*x) : nlohmann::json(nullptr); }
+std::optional<double> opt_from(const nlohmann::json& j) {
+  return j.is_null() ? std::nullopt : std::optional<double>(j.get<double>());
+}
+}  // namespace
+
+std::string bifurcation_point_text(const BifurcationPoint& p) {
+  nlohmann::json peaks = nlohmann::json::array();
+  for (const auto& [v, a] : p.critical_peaks) peaks.push_back({v, a});
+  return nlohmann::json::array({p.kappa, p.peak_relative_speed, opt_json(p.window_amplitude), p.final_headway,
+                                p.headway_shift, p.settled, p.duration, static_cast<int>(p.stop),
+                                opt_json(p.predicted_amplitude), opt_json(p.predicted_peak),
+                                opt_json(p.predicted_shift), peaks})
+      .dump();
+}
+
+BifurcationPoint bifurcation_point_from_text(const std::string& text) {
+  const nlohmann::json j = nlohmann::json::parse(text);
+  BifurcationPoint p;
+  p.kappa = j.at(0).get<double>();
+  p.peak_relative_speed = j.at(1).get<double>();
+  p.window_amplitude = opt_from(j.at(2));
+  p.final_headway = j.at(3).get<double>();
+  p.headway_shift = j.at(4).get<double>();
+  p.settled = j.at(5).get<bool>();
+  p.duration = j.at(6).get<double>();
+  p.stop = static_cast<StopCause>(j.at(7).get<int>());
+  p.predicted_amplitude = opt_from(j.at(8));
+  p.predicted_peak = opt_from(j.at(9));
+  p.predicted_shift = opt_from(j.at(10));
+  for (const auto& e : j.at(11)) p.critical_peaks.emplace_back(e.at(0).get<std::size_t>(), e.at(1).get<double>());
+  return p;
+}
+
 std::vector<BifurcationPoint> bifurcation_sweep(const SimulationCase& s, const BoundaryAnalysis& ba,
                                                 const std::vector<double>& kappas, const BifurcationOptions& opt,
-                                                const std::function<void(std::size_t, std::size_t)>& progress) {
+                                                const std::function<void(std::size_t, std::size_t)>& progress,
+                                                PointExecutor* executor) {
   validate_bifurcation_options(opt, s.leader.final_speed());
   const std::size_t k = ba.critical_vehicle;
   const SimulationCase base = bifurcation_case(s, k, opt.perturbation, opt.paper);
@@ -129,7 +167,11 @@ std::vector<BifurcationPoint> bifurcation_sweep(const SimulationCase& s, const B
     out[j] = p;
   };
 
-  parallel_for(kappas.size(), opt.threads, run_one, progress);
+  ThreadExecutor threads(opt.threads);
+  (executor ? *executor : threads)
+      .run(
+          kappas.size(), run_one, [&](std::size_t j) { return bifurcation_point_text(out[j]); },
+          [&](std::size_t j, const std::string& t) { out[j] = bifurcation_point_from_text(t); }, progress);
   return out;
 }
 

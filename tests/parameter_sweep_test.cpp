@@ -11,6 +11,7 @@
 #include "ccfm/error.hpp"
 #include "ccfm/linear.hpp"
 #include "ccfm/report.hpp"
+#include "ccfm/sweep.hpp"
 
 using namespace ccfm;
 
@@ -185,4 +186,25 @@ TEST(ParameterSweep, CsvQuotesAndJsonTypes) {
   EXPECT_TRUE(doc["points"][1]["regime"].is_null());
   EXPECT_EQ(doc["axes"][0]["key"], "l");
   EXPECT_TRUE(doc.contains("provenance"));
+}
+
+TEST(ParameterSweep, BifurcationPointTextRoundTripsExactly) {
+  BifurcationPoint p;
+  p.kappa = 1.0 / 3;
+  p.peak_relative_speed = std::ldexp(0.7, -30);
+  p.window_amplitude = 1e-300;
+  p.final_headway = 20.000000000000004;
+  p.headway_shift = -0.1;
+  p.settled = true;
+  p.duration = 1234.5;
+  p.stop = StopCause::Collision;
+  p.predicted_peak = 0.3;
+  p.critical_peaks = {{3, 0.25}, {4, 1.0 / 7}};
+  const BifurcationPoint q = bifurcation_point_from_text(bifurcation_point_text(p));
+  EXPECT_EQ(bifurcation_point_text(q), bifurcation_point_text(p));
+  EXPECT_EQ(q.kappa, p.kappa);
+  EXPECT_EQ(q.window_amplitude, p.window_amplitude);
+  EXPECT_EQ(q.stop, p.stop);
+  EXPECT_FALSE(q.predicted_amplitude);
+  EXPECT_EQ(q.critical_peaks, p.critical_peaks);
 }

@@ -1,6 +1,7 @@
 // ccfm hopf: what happens just past the stability boundary, and why.
 // ccfm bifurcation: the same, measured by simulation over a range of kappa.
 #include <iostream>
+#include <memory>
 #include <optional>
 
 #include <fmt/format.h>
@@ -12,6 +13,7 @@
 #include "ccfm/report.hpp"
 #include "ccfm/sweep.hpp"
 #include "common.hpp"
+#include "mpi_executor.hpp"
 
 namespace ccfm::cli {
 
@@ -113,13 +115,22 @@ void register_bifurcation(CLI::App& app, int& exit_code) {
       throw InputError(e.under("--").what());
     }
     const BoundaryAnalysis ba = analyze_boundary(s.platoon, s.leader.final_speed());
+    // Under mpirun the runs are shared among the ranks, and rank 0 reports.
+    const std::unique_ptr<PointExecutor> executor = make_executor(a->threads);
     // The output directory is checked and locked before the runs, not after them.
     std::optional<OutputSet> out;
-    if (!a->out.empty()) out.emplace(a->out);
-    const auto points = bifurcation_sweep(s, ba, kappas, opt, [&](std::size_t d, std::size_t n) {
-      if (!a->quiet && n >= 8 && (d % std::max<std::size_t>(1, n / 10) == 0 || d == n))
-        std::cerr << fmt::format("bifurcation: {}/{} runs\n", d, n);
-    });
+    if (!a->out.empty() && executor->reports()) out.emplace(a->out);
+    const auto points = bifurcation_sweep(
+        s, ba, kappas, opt,
+        [&](std::size_t d, std::size_t n) {
+          if (!a->quiet && n >= 8 && (d % std::max<std::size_t>(1, n / 10) == 0 || d == n))
+            std::cerr << fmt::format("bifurcation: {}/{} runs\n", d, n);
+        },
+        executor.get());
+    if (!executor->reports()) {
+      exit_code = kOk;
+      return;
+    }
     const std::string csv = bifurcation_csv(points);
     const nlohmann::json doc = bifurcation_json(s, ba, opt, points);
     if (out) {

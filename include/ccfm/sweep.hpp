@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "ccfm/boundary.hpp"
+#include "ccfm/parallel.hpp"
 #include "ccfm/simulate.hpp"
 
 namespace ccfm {
@@ -55,9 +56,16 @@ double bifurcation_duration(const BoundaryAnalysis& ba, double kappa);
 std::vector<BifurcationPoint> bifurcation_sweep(const SimulationCase& s, const std::vector<double>& kappas,
                                                 const BifurcationOptions& opt,
                                                 const std::function<void(std::size_t, std::size_t)>& progress = {});
-/// The same with the boundary analysis of `s` already made (the caller reports it too).
+/// The same with the boundary analysis of `s` already made (the caller reports it
+/// too), its runs on `executor` when given (the CLI's MPI ranks; every point
+/// only where executor->reports()), else on opt.threads threads.
 std::vector<BifurcationPoint> bifurcation_sweep(const SimulationCase& s, const BoundaryAnalysis& ba,
                                                 const std::vector<double>& kappas, const BifurcationOptions& opt,
-                                                const std::function<void(std::size_t, std::size_t)>& progress = {});
+                                                const std::function<void(std::size_t, std::size_t)>& progress = {},
+                                                PointExecutor* executor = nullptr);
+
+/// A point as text and back, exactly (how a point run by another process reaches the writer).
+std::string bifurcation_point_text(const BifurcationPoint& p);
+BifurcationPoint bifurcation_point_from_text(const std::string& text);
 
 }  // namespace ccfm

@@ -16,6 +16,11 @@ cmp "$out/serial/sweep.csv" "$out/mpi/sweep.csv"
 cmp "$out/serial/sweep.json" "$out/mpi/sweep.json"
 cmp "$out/serial.stdout" "$out/mpi.stdout"
 grep -q ',invalid,' "$out/mpi/sweep.csv"
+# bifurcation is such a study too.
+"$ccfm" bifurcation --kappa 0.99:1.02:6 --threads 1 -q --out "$out/bif1" > /dev/null 2>&1
+"${mpi[@]}" "$ccfm" bifurcation --kappa 0.99:1.02:6 --threads 1 -q --out "$out/bif2" > /dev/null 2>&1
+cmp "$out/bif1/bifurcation.csv" "$out/bif2/bifurcation.csv"
+cmp "$out/bif1/bifurcation.json" "$out/bif2/bifurcation.json"
 # A rank that fails: a clear error from rank 0, nonzero exit, no files.
 if CCFM_SWEEP_FAIL_RANK=1 "${mpi[@]}" "$ccfm" "${args[@]}" --out "$out/failed" > "$out/failed.log" 2>&1; then
   echo "a failed rank did not fail the run"; exit 1
