@@ -62,6 +62,7 @@ add_library(ccfm
   src/input_file.cpp
   src/scenario_writer.cpp
   src/scenario_apply.cpp
+  src/scenario_uncertain.cpp
   src/history.cpp
   src/simulate.cpp
   src/resources.cpp
@@ -74,6 +75,7 @@ add_library(ccfm
   src/spectrum.cpp
   src/normal_form.cpp
   src/boundary.cpp
+  src/uncertainty.cpp
   src/parallel.cpp
   src/parameter_sweep.cpp
   src/sweep.cpp

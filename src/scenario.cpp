@@ -140,9 +140,10 @@ Scenario parse_scenario(const std::string& text, const std::string& source, cons
   expand_counts(root, ctx);
   for (const auto& o : overrides) apply_override(root, o, ctx);
   drop_replaced_profile_keys(root, ctx);
+  std::vector<UncertainParameter> uncertain = extract_uncertain(root, ctx);
 
   TableReader top(root, "", "the scenario's top level", ctx);
-  top.allow({"m", "l", "kappa", "vehicle", "leader", "simulation"});
+  top.allow({"m", "l", "kappa", "vehicle", "leader", "simulation", "uncertainty"});
   const double m = top.number("m", 2.0), l = top.number("l", 1.0), kappa = top.number("kappa", 1.0);
 
   std::vector<Vehicle> followers;
@@ -185,9 +186,16 @@ Scenario parse_scenario(const std::string& text, const std::string& source, cons
     TableReader sr(*st, "simulation.", "[simulation]", ctx);
     sim = read_simulation(sr, ctx, platoon->size());
   }
+  UncertaintySettings unc;
+  if (const toml::table* ut = top.subtable("uncertainty")) {
+    TableReader ur(*ut, "uncertainty.", "[uncertainty]", ctx);
+    ur.allow({"samples", "seed"});
+    unc.samples = static_cast<std::size_t>(ur.maybe_integer("samples", 1, 100000000).value_or(10000));
+    unc.seed = static_cast<std::uint64_t>(ur.maybe_integer("seed", 0, INT64_MAX).value_or(1));
+  }
   std::vector<std::string> applied;
   for (const auto& o : overrides) applied.push_back(o.key + "=" + o.value);
-  return Scenario{{std::move(*platoon), std::move(leader), sim}, source, std::move(applied)};
+  return Scenario{{std::move(*platoon), std::move(leader), sim}, source, std::move(applied), std::move(uncertain), unc};
 }
 
 Scenario load_scenario(const fs::path& path, const std::vector<Override>& overrides) {

@@ -14,6 +14,10 @@ namespace ccfm::detail {
 void expand_counts(toml::table& root, ParseContext& ctx);
 /// One `--set KEY=VALUE`, written into the document (and recorded in ctx).
 void apply_override(toml::table& root, const Override& o, ParseContext& ctx);
+/// Every `KEY = { ... }` interval or distribution (m, l, leader.speed, and each
+/// follower's alpha, tau, headway, actuator_lag), recorded and replaced in the
+/// document by its nominal value (scenario_uncertain.cpp).
+std::vector<UncertainParameter> extract_uncertain(toml::table& root, ParseContext& ctx);
 /// After `--set leader.profile=...`, the file's keys of the profile it replaced.
 void drop_replaced_profile_keys(toml::table& root, const ParseContext& ctx);
 /// Each leader profile's keys, by profile name.

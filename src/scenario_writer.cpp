@@ -20,6 +20,28 @@ std::string quoted(const std::string& s) {
   return out + "\"";
 }
 
+// An uncertain number as the inline table the parser reads.
+std::string spec_text(const UncertainValue& v) {
+  switch (v.kind) {
+    case UncertainKind::Interval: return "{ min = " + num(v.p1) + ", max = " + num(v.p2) + " }";
+    case UncertainKind::Uniform:
+      return "{ distribution = \"uniform\", min = " + num(v.p1) + ", max = " + num(v.p2) + " }";
+    case UncertainKind::Normal:
+      return "{ distribution = \"normal\", mean = " + num(v.p1) + ", sd = " + num(v.p2) + " }";
+    case UncertainKind::LogNormal:
+      return "{ distribution = \"lognormal\", median = " + num(v.p1) + ", sigma = " + num(v.p2) + " }";
+    case UncertainKind::TruncatedNormal:
+      return "{ distribution = \"truncated_normal\", mean = " + num(v.p1) + ", sd = " + num(v.p2) +
+             ", min = " + num(v.p3) + ", max = " + num(v.p4) + " }";
+  }
+  return "?";
+}
+
+bool same(const UncertainValue* a, const UncertainValue* b) {
+  if (!a || !b) return a == b;
+  return a->kind == b->kind && a->p1 == b->p1 && a->p2 == b->p2 && a->p3 == b->p3 && a->p4 == b->p4;
+}
+
 template <class... Ts>
 struct overloaded : Ts... {
   using Ts::operator()...;
@@ -31,23 +53,35 @@ overloaded(Ts...) -> overloaded<Ts...>;
 std::string to_toml(const Scenario& s) {
   std::string out;
   const Platoon& p = s.platoon;
-  out += fmt::format("m = {}\nl = {}\nkappa = {}\n\n[leader]\nprofile = \"{}\"\n", num(p.m()), num(p.l()),
-                     num(p.kappa()), s.leader.name());
+  // Uncertain numbers are written as their specs, others as values.
+  using Field = UncertainParameter::Field;
+  auto spec = [&](Field f, std::size_t vehicle) -> const UncertainValue* {
+    for (const auto& u : s.uncertain)
+      if (u.field == f && u.vehicle == vehicle) return &u.value;
+    return nullptr;
+  };
+  auto val = [&](Field f, std::size_t vehicle, double x) {
+    const UncertainValue* u = spec(f, vehicle);
+    return u ? spec_text(*u) : num(x);
+  };
+  auto speed = [&](double x) { return val(Field::LeaderSpeed, 0, x); };
+  out += fmt::format("m = {}\nl = {}\nkappa = {}\n\n[leader]\nprofile = \"{}\"\n", val(Field::M, 0, p.m()),
+                     val(Field::L, 0, p.l()), num(p.kappa()), s.leader.name());
   std::visit(
       overloaded{
-          [&](const ConstantSpeed& k) { out += "speed = " + num(k.speed) + "\n"; },
-          [&](const ExponentialApproach& k) { out += "speed = " + num(k.speed) + "\nrate = " + num(k.rate) + "\n"; },
+          [&](const ConstantSpeed& k) { out += "speed = " + speed(k.speed) + "\n"; },
+          [&](const ExponentialApproach& k) { out += "speed = " + speed(k.speed) + "\nrate = " + num(k.rate) + "\n"; },
           [&](const SpeedStep& k) {
-            out += "speed = " + num(k.speed) + "\ninitial_speed = " + num(k.initial_speed) + "\ntime = " + num(k.time) +
-                   "\n";
+            out += "speed = " + speed(k.speed) + "\ninitial_speed = " + num(k.initial_speed) +
+                   "\ntime = " + num(k.time) + "\n";
           },
           [&](const SpeedDip& k) {
-            out += "speed = " + num(k.speed) + "\ndepth = " + num(k.depth) + "\ntime = " + num(k.time) +
+            out += "speed = " + speed(k.speed) + "\ndepth = " + num(k.depth) + "\ntime = " + num(k.time) +
                    "\nduration = " + num(k.duration) + "\n";
           },
           [&](const SineSpeed& k) {
-            out +=
-                "speed = " + num(k.speed) + "\namplitude = " + num(k.amplitude) + "\nperiod = " + num(k.period) + "\n";
+            out += "speed = " + speed(k.speed) + "\namplitude = " + num(k.amplitude) + "\nperiod = " + num(k.period) +
+                   "\n";
           },
           [&](const SpeedTable& k) { out += "file = " + quoted(k.file) + "\n"; },
       },
@@ -58,8 +92,11 @@ std::string to_toml(const Scenario& s) {
     while (j + run < vs.size() && vs[j + run] == vs[j]) ++run;
     out += "\n[[vehicle]]\n";
     if (run > 1) out += "count = " + std::to_string(run) + "\n";
-    out += "alpha = " + num(vs[j].alpha) + "\ntau = " + num(vs[j].tau) + "\nheadway = " + num(vs[j].headway) + "\n";
-    if (vs[j].actuator_lag > 0) out += "actuator_lag = " + num(vs[j].actuator_lag) + "\n";
+    const std::size_t k = j + 1;
+    out += "alpha = " + val(Field::Alpha, k, vs[j].alpha) + "\ntau = " + val(Field::Tau, k, vs[j].tau) +
+           "\nheadway = " + val(Field::Headway, k, vs[j].headway) + "\n";
+    if (vs[j].actuator_lag > 0 || spec(Field::ActuatorLag, k))
+      out += "actuator_lag = " + val(Field::ActuatorLag, k, vs[j].actuator_lag) + "\n";
     j += run;
   }
   const SimulationSettings& sim = s.simulation;
@@ -74,6 +111,9 @@ std::string to_toml(const Scenario& s) {
                        sim.perturbation->vehicle, num(sim.perturbation->speed), num(sim.perturbation->headway));
     if (sim.perturbation->acceleration != 0.0) out += "acceleration = " + num(sim.perturbation->acceleration) + "\n";
   }
+  if (!s.uncertain.empty() || s.uncertainty.samples != UncertaintySettings{}.samples ||
+      s.uncertainty.seed != UncertaintySettings{}.seed)
+    out += fmt::format("\n[uncertainty]\nsamples = {}\nseed = {}\n", s.uncertainty.samples, s.uncertainty.seed);
   return out;
 }
 

@@ -10,6 +10,7 @@
 #include "ccfm/platoon.hpp"
 #include "ccfm/simulate.hpp"
 #include "ccfm/speed_table.hpp"
+#include "ccfm/uncertainty.hpp"
 
 namespace ccfm {
 
@@ -20,6 +21,10 @@ struct Override;
 struct Scenario : SimulationCase {
   std::string source;                       // file name or "<default>", for messages
   std::vector<std::string> overrides = {};  // the --set texts applied, KEY=VALUE, for provenance
+  /// Numbers given as intervals or distributions (the platoon holds their
+  /// nominal values), and [uncertainty]: what `ccfm robust` samples.
+  std::vector<UncertainParameter> uncertain = {};
+  UncertaintySettings uncertainty = {};
 };
 
 /// The scenario as TOML that parse_scenario reads back to the same values

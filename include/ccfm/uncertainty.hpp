@@ -1,0 +1,63 @@
+#pragma once
+// Uncertain parameters: a scenario number given as an interval or a
+// distribution instead of a value (`alpha = { min = 0.4, max = 0.9 }`,
+// `tau = { distribution = "lognormal", median = 0.5, sigma = 0.2 }`). Every
+// command but `robust` uses the nominal value; `robust` uses the rest.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace ccfm {
+
+enum class UncertainKind { Interval, Uniform, Normal, LogNormal, TruncatedNormal };
+
+/// One uncertain number. Parameters by kind: Interval/Uniform (min, max);
+/// Normal (mean, sd); LogNormal (median, sigma of the log); TruncatedNormal
+/// (mean, sd, min, max).
+struct UncertainValue {
+  UncertainKind kind = UncertainKind::Interval;
+  double p1 = 0, p2 = 0, p3 = 0, p4 = 0;
+
+  /// Throws ValidationError (field "") for min > max, sd <= 0, sigma <= 0,
+  /// median <= 0, a truncation interval with no mass, or non-finite parameters.
+  void validate() const;
+  /// The value every other command uses: the interval's midpoint, the distribution's median.
+  double nominal() const;
+  /// The inverse CDF at u in (0, 1) (an interval is drawn uniformly).
+  double quantile(double u) const;
+  /// The range the guaranteed analysis covers: the support when it is bounded,
+  /// else the 0.1% and 99.9% quantiles (`bounded()` says which).
+  double lower() const;
+  double upper() const;
+  bool bounded() const { return kind != UncertainKind::Normal && kind != UncertainKind::LogNormal; }
+  /// "interval [0.4, 0.9]", "lognormal(median 0.5, sigma 0.2)", ...
+  std::string describe() const;
+};
+
+/// Which number of the scenario is uncertain: a follower's (1-based index) or
+/// a platoon-wide one (vehicle = 0: the leader's speed, m, l).
+struct UncertainParameter {
+  enum class Field { Alpha, Tau, Headway, ActuatorLag, LeaderSpeed, M, L };
+  Field field;
+  std::size_t vehicle = 0;
+  UncertainValue value;
+  /// The dotted key, as --set names it: "vehicle.3.alpha", "leader.speed", "m".
+  std::string key() const;
+};
+
+/// [uncertainty]: how many Monte Carlo samples and from which seed.
+struct UncertaintySettings {
+  std::size_t samples = 10000;
+  std::uint64_t seed = 1;
+};
+
+/// The standard normal CDF and its inverse (to ~1e-15 relative).
+double normal_cdf(double x);
+double normal_quantile(double p);
+
+/// A counter-based uniform draw in (0, 1): a function of (seed, sample,
+/// parameter) only, so that results do not depend on the order or the thread
+/// that draws (SplitMix64 finalisers over the three).
+double uniform_draw(std::uint64_t seed, std::uint64_t sample, std::uint64_t parameter);
+
+}  // namespace ccfm
