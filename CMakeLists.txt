@@ -76,6 +76,7 @@ add_library(ccfm
   src/normal_form.cpp
   src/boundary.cpp
   src/uncertainty.cpp
+  src/robust.cpp
   src/parallel.cpp
   src/parameter_sweep.cpp
   src/sweep.cpp

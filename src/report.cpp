@@ -6,6 +6,7 @@
 #include <fmt/format.h>
 
 #include "ccfm/equilibrium.hpp"
+#include "ccfm/error.hpp"
 #include "ccfm/version.hpp"
 
 namespace ccfm {
@@ -250,6 +251,78 @@ std::vector<std::pair<std::string, nlohmann::json>> sweep_cells(const SweepResul
   return c;
 }
 }  // namespace
+
+namespace {
+nlohmann::json probability_json(const Probability& p) {
+  return {{"estimate", p.estimate}, {"ci_low", p.ci_low}, {"ci_high", p.ci_high}, {"failures", p.failures}};
+}
+// The failure each criterion's probability is of.
+const char* failure_name(int c) {
+  static const char* names[] = {"locally_unstable", "oscillatory", "string_unstable"};
+  return names[c];
+}
+nlohmann::json finite_or_null(double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr); }
+}  // namespace
+
+nlohmann::json robust_json(const Scenario& s, const RobustResult& r) {
+  const WorstCase& w = r.worst;
+  nlohmann::json margin = nlohmann::json::object(), prob = nlohmann::json::object(), sens = nlohmann::json::object(),
+                 per = nlohmann::json::array();
+  for (int c = 0; c < 3; ++c) {
+    margin[to_string(kCriteria[c])] = finite_or_null(w.margin[c]);
+    prob[failure_name(c)] = probability_json(r.failure[c]);
+    nlohmann::json byp = nlohmann::json::object();
+    for (std::size_t p = 0; p < r.parameters.size(); ++p)
+      byp[r.parameters[p]] = {{"index", r.sensitivity[static_cast<std::size_t>(c)][p].index},
+                              {"stderr", r.sensitivity[static_cast<std::size_t>(c)][p].stderr}};
+    sens[failure_name(c)] = byp;
+  }
+  prob["collision"] = r.collision ? probability_json(*r.collision) : nlohmann::json(nullptr);
+  for (std::size_t i = 0; i < r.per_vehicle.size(); ++i) {
+    nlohmann::json v{{"index", i + 1}};
+    for (int c = 0; c < 3; ++c) v[failure_name(c)] = probability_json(r.per_vehicle[i][static_cast<std::size_t>(c)]);
+    per.push_back(v);
+  }
+  nlohmann::json q = nlohmann::json::object();
+  for (const auto& [name, x] : r.quantiles)
+    q[name] = {{"p05", finite_or_null(x.p05)}, {"p50", finite_or_null(x.p50)}, {"p95", finite_or_null(x.p95)}};
+  return {{"samples", r.samples},
+          {"seed", r.seed},
+          {"parameters", r.parameters},
+          {"worst_case",
+           {{"locally_stable", w.locally_stable},
+            {"non_oscillatory", w.non_oscillatory},
+            {"string_stable", w.string_stable},
+            {"beta_tau_max", w.beta_tau_max},
+            {"critical_vehicle", w.critical_vehicle},
+            {"parameters", w.parameters},
+            {"margin", margin},
+            {"exact", w.exact}}},
+          {"probability", prob},
+          {"per_vehicle", per},
+          {"sensitivity", sens},
+          {"quantiles", q},
+          {"provenance", provenance_json(s)}};
+}
+
+std::string robust_samples_csv(const RobustResult& r, bool simulated) {
+  std::string csv = "sample";
+  for (const auto& p : r.parameters) csv += "," + csv_field(p);
+  csv += ",locally_unstable,oscillatory,string_unstable";
+  if (simulated) csv += ",status,settling_time_s,peak_relative_speed_mps,min_headway_m,amplification";
+  csv += "\n";
+  for (std::size_t j = 0; j < r.drawn.size(); ++j) {
+    csv += std::to_string(j);
+    for (double x : r.drawn[j]) csv += "," + format_number(x);
+    for (bool f : r.fails[j]) csv += f ? ",1" : ",0";
+    if (simulated) {
+      csv += "," + r.status[j];
+      for (double x : r.metrics[j]) csv += "," + (std::isfinite(x) ? format_number(x) : std::string());
+    }
+    csv += "\n";
+  }
+  return csv;
+}
 
 std::vector<std::string> sweep_columns(const SweepOptions& opt) {
   std::vector<std::string> names;

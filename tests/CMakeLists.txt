@@ -5,6 +5,7 @@ add_executable(ccfm_tests
   lambert_w_test.cpp
   spectrum_test.cpp
   parameter_sweep_test.cpp
+  robust_test.cpp
   lag_analysis_test.cpp
   lag_boundary_test.cpp
   linear_test.cpp

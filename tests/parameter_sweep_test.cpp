@@ -32,7 +32,8 @@ TEST(ParameterSweep, AxesFromRangesListsAndLogSpacing) {
   EXPECT_EQ(a.values, (std::vector<std::string>{"0.3", "0.35", "0.4", "0.45", "0.5"}));
   const SweepAxis g = parse_sweep_axis("kappa=0.01:100:5", true);
   ASSERT_EQ(g.values.size(), 5u);
-  for (std::size_t k = 0; k < 5; ++k) EXPECT_NEAR(std::stod(g.values[k]), std::pow(10.0, -2.0 + k), 1e-12);
+  for (std::size_t k = 0; k < 5; ++k)
+    EXPECT_NEAR(std::stod(g.values[k]), std::pow(10.0, -2.0 + static_cast<double>(k)), 1e-12);
   EXPECT_EQ(parse_sweep_axis("simulation.method=rk4,euler").values, (std::vector<std::string>{"rk4", "euler"}));
   EXPECT_NE(error_of([] { parse_sweep_axis("kappa"); }).find("expected KEY=FROM:TO:COUNT"), std::string::npos);
   EXPECT_NE(error_of([] { parse_sweep_axis("kappa=2:1:3"); }).find("FROM must be <= TO"), std::string::npos);

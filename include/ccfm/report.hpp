@@ -14,6 +14,7 @@
 #include "ccfm/metrics.hpp"
 #include "ccfm/operating_range.hpp"
 #include "ccfm/parameter_sweep.hpp"
+#include "ccfm/robust.hpp"
 #include "ccfm/scenario.hpp"
 #include "ccfm/simulate.hpp"
 #include "ccfm/sweep.hpp"
@@ -48,6 +49,11 @@ nlohmann::json bifurcation_json(const Scenario& s, const BoundaryAnalysis& ba, c
                                 const std::vector<BifurcationPoint>& points);
 /// bifurcation.csv: one row per point, the columns in the README.
 std::string bifurcation_csv(const std::vector<BifurcationPoint>& points);
+
+/// robust.json of `ccfm robust` (keys in the README).
+nlohmann::json robust_json(const Scenario& s, const RobustResult& r);
+/// samples.csv: one row per Monte Carlo sample, the drawn values and the outcomes.
+std::string robust_samples_csv(const RobustResult& r, bool simulated);
 
 /// The columns of sweep.csv after the varied keys, in order (the simulation's
 /// only with opt.simulate).

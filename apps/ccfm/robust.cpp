@@ -1,0 +1,125 @@
+// ccfm robust: what uncertain drivers do to the platoon's guarantees.
+#include <chrono>
+#include <iostream>
+#include <memory>
+
+#include <fmt/format.h>
+
+#include "ccfm/error.hpp"
+#include "ccfm/output.hpp"
+#include "ccfm/robust.hpp"
+#include "common.hpp"
+#include "python_runner.hpp"
+
+namespace ccfm::cli {
+
+namespace {
+void print_robust(const Scenario& s, const RobustResult& r, bool simulated) {
+  const WorstCase& w = r.worst;
+  auto yes = [](bool b) { return b ? "yes" : "no"; };
+  std::cout << fmt::format("ccfm robust: {} ({} uncertain numbers, {} samples, seed {})\n\n", s.source,
+                           r.parameters.size(), r.samples, r.seed);
+  for (const auto& p : s.uncertain) std::cout << fmt::format("  {:<24} {}\n", p.key(), p.value.describe());
+  std::cout << fmt::format(
+      "\nGuaranteed over the ranges{} (margin: the factor on alpha left at the worst case):\n",
+      std::any_of(s.uncertain.begin(), s.uncertain.end(), [](auto& p) { return !p.value.bounded(); })
+          ? " (unbounded distributions over their 0.1%-99.9% quantiles)"
+          : "");
+  for (int c = 0; c < 3; ++c)
+    std::cout << fmt::format("  {:<16} {:<4} margin {:.4g}\n", to_string(kCriteria[c]),
+                             yes(c == 0   ? w.locally_stable
+                                 : c == 1 ? w.non_oscillatory
+                                          : w.string_stable),
+                             w.margin[c]);
+  std::cout << fmt::format("  worst kappa*beta*tau {:.4g}; critical vehicle {}{}\n", w.beta_tau_max, w.critical_vehicle,
+                           w.exact ? "" : " (with lag: by optimisation over tau and T)");
+  std::cout << "\nProbability of failing (95% Wilson interval):\n";
+  const char* names[] = {"locally unstable", "oscillatory", "string unstable"};
+  for (int c = 0; c < 3; ++c)
+    std::cout << fmt::format("  {:<17} {:.4f}  [{:.4f}, {:.4f}]\n", names[c], r.failure[c].estimate,
+                             r.failure[c].ci_low, r.failure[c].ci_high);
+  if (r.collision)
+    std::cout << fmt::format("  {:<17} {:.4f}  [{:.4f}, {:.4f}]  (simulated)\n", "collision", r.collision->estimate,
+                             r.collision->ci_low, r.collision->ci_high);
+  std::cout << "\nFirst-order Sobol indices (Saltelli 2010 estimator, +- standard error), largest per criterion:\n";
+  for (int c = 0; c < 3; ++c) {
+    const auto& row = r.sensitivity[static_cast<std::size_t>(c)];
+    std::size_t best = 0;
+    for (std::size_t p = 1; p < row.size(); ++p)
+      if (row[p].index > row[best].index) best = p;
+    if (row.empty() || row[best].index == 0.0 && row[best].stderr == 0.0)
+      std::cout << fmt::format("  {:<17} - (the criterion never or always fails)\n", names[c]);
+    else
+      std::cout << fmt::format("  {:<17} {} {:.3f} +- {:.3f}\n", names[c], r.parameters[best], row[best].index,
+                               row[best].stderr);
+  }
+  if (simulated)
+    for (const auto& [name, q] : r.quantiles)
+      std::cout << fmt::format("  {:<20} p05 {:.4g}  p50 {:.4g}  p95 {:.4g}\n", name, q.p05, q.p50, q.p95);
+}
+}  // namespace
+
+void register_robust(CLI::App& app, int& exit_code) {
+  auto* cmd = app.add_subcommand(
+      "robust",
+      "Uncertain drivers: guaranteed margins over the ranges, Monte Carlo failure probabilities, and "
+      "which parameter drives them");
+  struct Args {
+    ScenarioArgs scenario;
+    std::optional<std::size_t> samples;
+    std::optional<std::uint64_t> seed;
+    bool simulate = false, json = false, quiet = false, plot = false;
+    unsigned threads = 0;
+    std::string out;
+  };
+  auto a = std::make_shared<Args>();
+  a->scenario.add_to(*cmd);
+  cmd->add_option("--samples", a->samples, "Monte Carlo samples (default: [uncertainty] samples, 10000)");
+  cmd->add_option("--seed", a->seed, "Random seed (default: [uncertainty] seed, 1)");
+  cmd->add_flag("--simulate", a->simulate, "Also simulate every sample under the scenario's leader");
+  cmd->add_option("--threads", a->threads, "Worker threads (default: every core)");
+  cmd->add_option("--out", a->out, "Directory for robust.json and samples.csv (and figures)");
+  cmd->add_flag("--json", a->json, "Print robust.json to stdout");
+  cmd->add_flag("--quiet,-q", a->quiet, "No progress on stderr");
+  cmd->footer(
+      "Numbers of the scenario given as { min = , max = } or { distribution = ..., ... } are uncertain; the\n"
+      "results are identical for a seed whatever the thread count (each draw is a function of the seed, the\n"
+      "sample and the parameter). Keys: see the README.");
+  cmd->callback([a, &exit_code] {
+    const Scenario s = a->scenario.load();
+    RobustOptions opt;
+    opt.samples = a->samples.value_or(s.uncertainty.samples);
+    opt.seed = a->seed.value_or(s.uncertainty.seed);
+    opt.simulate = a->simulate;
+    opt.threads = a->threads;
+    if (opt.samples < 2 || opt.samples > 100000000)
+      throw InputError("--samples " + std::to_string(opt.samples) + ": must be in [2, 1e8]");
+    std::optional<OutputSet> out;
+    if (!a->out.empty()) out.emplace(a->out);
+    const auto start = std::chrono::steady_clock::now();
+    auto last = start;
+    const RobustResult r = analyze_robust(s, opt, [&](std::size_t done, std::size_t total) {
+      const auto now = std::chrono::steady_clock::now();
+      if (!a->quiet && now - last > std::chrono::seconds(2)) {
+        last = now;
+        std::cerr << fmt::format("robust: {}/{} samples\n", done, total);
+      }
+    });
+    const nlohmann::json doc = robust_json(s, r);
+    if (out) {
+      AtomicFile json_file(out->dir() / "robust.json"), csv_file(out->dir() / "samples.csv");
+      json_file.write(doc.dump(2) + "\n");
+      csv_file.write(robust_samples_csv(r, opt.simulate));
+      out->add(json_file);
+      out->add(csv_file);
+      out->commit();
+    }
+    if (a->json)
+      std::cout << doc.dump(2) << "\n";
+    else
+      print_robust(s, r, opt.simulate);
+    exit_code = kOk;
+  });
+}
+
+}  // namespace ccfm::cli

@@ -1,0 +1,79 @@
+#pragma once
+// Robustness to uncertain drivers (the paper's open question of parameter
+// variation): for a scenario whose numbers are intervals or distributions
+// (uncertainty.hpp), what is guaranteed over their ranges, how likely each
+// criterion is to fail, and which parameter's uncertainty drives that.
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "ccfm/parallel.hpp"
+#include "ccfm/scenario.hpp"
+
+namespace ccfm {
+
+/// A probability estimated from `failures` of `samples`, with its 95% Wilson score interval.
+struct Probability {
+  double estimate = 0, ci_low = 0, ci_high = 0;
+  std::size_t failures = 0, samples = 0;
+};
+Probability wilson_interval(std::size_t failures, std::size_t samples);
+
+/// The three linear criteria, in this order everywhere below.
+enum class Criterion { LocallyStable, NonOscillatory, StringStable };
+inline constexpr Criterion kCriteria[] = {Criterion::LocallyStable, Criterion::NonOscillatory, Criterion::StringStable};
+
+struct WorstCase {
+  bool locally_stable = true, non_oscillatory = true, string_stable = true;  // for every value in the ranges
+  double beta_tau_max = 0;           // the largest kappa beta* tau over the ranges and followers
+  std::size_t critical_vehicle = 0;  // the follower with the smallest stability margin
+  /// The critical vehicle's worst-case values: alpha, tau, headway, actuator_lag, speed, m, l.
+  std::map<std::string, double> parameters;
+  /// Per criterion, the platoon's smallest factor on alpha left at the worst case
+  /// (threshold gain / worst gain: > 1 holds, < 1 fails; infinite without a threshold).
+  double margin[3] = {0, 0, 0};
+  bool exact = true;  // false where a lag made the worst case an optimisation over (tau, T)
+};
+
+struct SobolIndex {
+  double index = 0, stderr = 0;
+};
+
+struct Quantiles {
+  double p05 = 0, p50 = 0, p95 = 0;
+};
+
+struct RobustOptions {
+  std::size_t samples = 10000;
+  std::uint64_t seed = 1;
+  bool simulate = false;
+  unsigned threads = 0;
+};
+
+struct RobustResult {
+  std::size_t samples = 0;
+  std::uint64_t seed = 0;
+  std::vector<std::string> parameters;  // the uncertain keys, in draw order
+  WorstCase worst;
+  Probability failure[3];  // the platoon fails the criterion (any follower)
+  std::vector<std::array<Probability, 3>> per_vehicle;
+  std::optional<Probability> collision;  // with simulate
+  /// First-order Sobol indices of each criterion's failure indicator: [criterion][parameter].
+  std::vector<std::vector<SobolIndex>> sensitivity;
+  std::map<std::string, Quantiles> quantiles;  // with simulate: settling_time, peak_relative_speed, ...
+  // Per sample (the Monte Carlo draws, for samples.csv): drawn values, the platoon's three failures,
+  // and with simulate the run's status and metrics (NaN where a metric does not apply).
+  std::vector<std::vector<double>> drawn;
+  std::vector<std::array<bool, 3>> fails;
+  std::vector<std::string> status;
+  std::vector<std::array<double, 4>> metrics;  // settling_time, peak_relative_speed, min_headway, amplification
+};
+
+/// InputError if the scenario has no uncertain number (nothing to do).
+RobustResult analyze_robust(const Scenario& s, const RobustOptions& opt, const Progress& progress = {});
+
+std::string to_string(Criterion c);  // "locally_stable", ...
+
+}  // namespace ccfm

@@ -1,0 +1,205 @@
+// ccfm robust against exact probabilities, brute-force worst cases, and
+// itself under another thread count or seed.
+#include "ccfm/robust.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "ccfm/delay_loop.hpp"
+#include "ccfm/error.hpp"
+#include "ccfm/linear.hpp"
+
+using namespace ccfm;
+
+namespace {
+Scenario make(const std::string& vehicles, const std::string& extra = "") {
+  return parse_scenario("m = 2.0\nl = 1.0\n" + extra + "[leader]\nspeed = 10.0\n" + vehicles, "r.toml");
+}
+
+std::string error_of(const std::string& text) {
+  try {
+    parse_scenario(text, "r.toml");
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+// |estimate - p| within the interval's own width (the 95% Wilson interval
+// should contain p in 95 of 100 seeds; a fixed seed makes the test deterministic).
+void expect_covers(const Probability& q, double p, const std::string& what) {
+  EXPECT_LE(q.ci_low, p) << what << " estimate " << q.estimate;
+  EXPECT_GE(q.ci_high, p) << what << " estimate " << q.estimate;
+  EXPECT_GT(p, 0.0) << what << ": choose an interior probability";
+  EXPECT_LT(p, 1.0) << what << ": choose an interior probability";
+}
+}  // namespace
+
+TEST(Robust, WilsonIntervalTextbookValues) {
+  // Wilson (1927) score interval at 95%: 0/10 -> [0, 0.2775]; 5/10 -> [0.2366, 0.7634].
+  const Probability a = wilson_interval(0, 10), b = wilson_interval(5, 10);
+  EXPECT_NEAR(a.ci_low, 0.0, 1e-12);
+  EXPECT_NEAR(a.ci_high, 0.2775, 1e-4);
+  EXPECT_NEAR(b.ci_low, 0.2366, 1e-4);
+  EXPECT_NEAR(b.ci_high, 0.7634, 1e-4);
+}
+
+// One follower, alpha uniform on [0.1, 0.9], tau 0.45, b 20, U 10: locally
+// unstable iff alpha > alpha_cr = (pi/2) / (tau U^2 / b), so p = (0.9 - alpha_cr) / 0.8;
+// string unstable iff alpha > 0.5 / (...), non-oscillatory below 1/e.
+TEST(Robust, MonteCarloMatchesExactProbabilities) {
+  const Scenario s = make(
+      "[[vehicle]]\nalpha = { distribution = \"uniform\", min = 0.1, max = 0.9 }\n"
+      "tau = 0.45\nheadway = 20\n");
+  const double per = 0.45 * 100.0 / 20.0;  // g tau per unit alpha
+  const RobustResult r = analyze_robust(s, {20000, 3, false, 0});
+  const double p_unstable = (0.9 - std::numbers::pi / 2 / per) / 0.8;
+  const double p_string = (0.9 - 0.5 / per) / 0.8, p_osc = (0.9 - 1 / std::numbers::e / per) / 0.8;
+  expect_covers(r.failure[0], p_unstable, "locally unstable");
+  expect_covers(r.failure[2], p_string, "string unstable");
+  expect_covers(r.failure[1], p_osc, "oscillatory");
+  // The only uncertain number drives everything: first-order index 1.
+  EXPECT_NEAR(r.sensitivity[0][0].index, 1.0, 4 * r.sensitivity[0][0].stderr + 0.02);
+}
+
+// A lognormal delay: P(tau > tau_cr) = 1 - Phi(ln(tau_cr / median) / sigma); and a
+// second follower's irrelevant uncertain headway gets a Sobol index near 0.
+TEST(Robust, LognormalDelayAndAnIrrelevantParameter) {
+  const Scenario s = make(
+      "[[vehicle]]\nalpha = 0.7\ntau = { distribution = \"lognormal\", median = 0.4, sigma = 0.15 }\nheadway = 20\n"
+      "[[vehicle]]\nalpha = 0.1\ntau = 0.2\nheadway = { min = 18, max = 22 }\n");
+  const RobustResult r = analyze_robust(s, {20000, 11, false, 0});
+  const double tau_cr = critical_delay(0.7 * 100 / 20);
+  const double p = 1 - normal_cdf(std::log(tau_cr / 0.4) / 0.15);
+  expect_covers(r.failure[0], p, "locally unstable");
+  expect_covers(r.per_vehicle[0][0], p, "vehicle 1");
+  EXPECT_EQ(r.per_vehicle[1][0].failures, 0u);
+  ASSERT_EQ(r.parameters, (std::vector<std::string>{"vehicle.1.tau", "vehicle.2.headway"}));
+  EXPECT_NEAR(r.sensitivity[0][0].index, 1.0, 4 * r.sensitivity[0][0].stderr + 0.02);
+  EXPECT_NEAR(r.sensitivity[0][1].index, 0.0, 4 * r.sensitivity[0][1].stderr + 1e-12);
+}
+
+// The worst case's margins against a brute-force grid over every range (m, l,
+// U, alpha, tau, headway): the exact corners are at least as bad as any grid point,
+// and attained by one.
+TEST(Robust, WorstCaseAgainstABruteForceGrid) {
+  const Scenario s = parse_scenario(
+      "m = { min = 1.5, max = 2.0 }\nl = { min = 0.8, max = 1.2 }\n[leader]\nspeed = { min = 8, max = 12 }\n"
+      "[[vehicle]]\nalpha = { min = 0.3, max = 0.5 }\ntau = { min = 0.3, max = 0.4 }\nheadway = { min = 15, max = 25 "
+      "}\n"
+      "[[vehicle]]\nalpha = 0.2\ntau = 0.5\nheadway = 20\n",
+      "r.toml");
+  const WorstCase w = analyze_robust(s, {100, 1, false, 1}).worst;
+  EXPECT_TRUE(w.exact);
+  double worst_gt = 0;
+  const int n = 5;
+  auto at = [](double lo, double hi, int k) { return lo + (hi - lo) * k / (n - 1); };
+  for (int a = 0; a < n; ++a)
+    for (int t = 0; t < n; ++t)
+      for (int b = 0; b < n; ++b)
+        for (int u = 0; u < n; ++u)
+          for (int m = 0; m < n; ++m)
+            for (int l = 0; l < n; ++l) {
+              const double gt = at(0.3, 0.5, a) * std::pow(at(8, 12, u), at(1.5, 2, m)) /
+                                std::pow(at(15, 25, b), at(0.8, 1.2, l)) * at(0.3, 0.4, t);
+              worst_gt = std::max(worst_gt, gt);
+            }
+  const double other = 0.2 * std::pow(12.0, 2.0) / std::pow(20.0, 0.8) * 0.5;  // vehicle 2 at its own worst
+  EXPECT_NEAR(w.beta_tau_max, std::max(worst_gt, other), 1e-12 * worst_gt);
+  EXPECT_NEAR(w.margin[0], std::numbers::pi / 2 / std::max(worst_gt, other), 1e-12);
+  EXPECT_EQ(w.locally_stable, std::max(worst_gt, other) < std::numbers::pi / 2);
+}
+
+// With lags the worst case is an optimisation over (tau, T): against a 200 x 200 grid.
+TEST(Robust, LaggedWorstCaseAgainstABruteForceGrid) {
+  const Scenario s = make(
+      "[[vehicle]]\nalpha = 0.3\ntau = { min = 0.2, max = 0.6 }\nheadway = 20\nactuator_lag = { min = 0.05, max = 0.4 "
+      "}\n");
+  const WorstCase w = analyze_robust(s, {100, 1, false, 1}).worst;
+  EXPECT_FALSE(w.exact);
+  const double g = 0.3 * 100 / 20;
+  double best[3] = {1e300, 1e300, 1e300};
+  for (int i = 0; i < 200; ++i)
+    for (int k = 0; k < 200; ++k) {
+      const double tau = 0.2 + 0.4 * i / 199.0, T = 0.05 + 0.35 * k / 199.0;
+      best[0] = std::min(best[0], critical_gain(tau, T) / g);
+      best[1] = std::min(best[1], non_oscillatory_gain(tau, T) / g);
+      best[2] = std::min(best[2], string_stable_gain(tau, T) / g);
+    }
+  for (int c = 0; c < 3; ++c) {
+    EXPECT_LE(w.margin[c], best[c] * (1 + 1e-12)) << c;
+    EXPECT_NEAR(w.margin[c], best[c], 1e-6 * best[c]) << c;
+  }
+}
+
+TEST(Robust, SameSeedSameResultWhateverTheThreads) {
+  const Scenario s = make(
+      "[[vehicle]]\ncount = 5\nalpha = { distribution = \"normal\", mean = 0.5, sd = 0.05 }\ntau = 0.3\nheadway = "
+      "{ distribution = \"truncated_normal\", mean = 20, sd = 2, min = 15, max = 25 }\n");
+  const RobustResult a = analyze_robust(s, {3000, 5, false, 1}), b = analyze_robust(s, {3000, 5, false, 2}),
+                     c = analyze_robust(s, {3000, 6, false, 2});
+  EXPECT_EQ(a.drawn, b.drawn);
+  for (int k = 0; k < 3; ++k) EXPECT_EQ(a.failure[k].failures, b.failure[k].failures);
+  EXPECT_NE(a.drawn, c.drawn);
+  // count = 5: five independent draws per sample.
+  ASSERT_EQ(a.parameters.size(), 10u);
+  EXPECT_NE(a.drawn[0][0], a.drawn[0][2]);
+}
+
+TEST(Robust, NominalValuesForEveryOtherCommand) {
+  const Scenario s = make(
+      "[[vehicle]]\nalpha = { min = 0.4, max = 0.8 }\ntau = { distribution = \"lognormal\", median = 0.3, sigma = 0.5 "
+      "}\nheadway = { distribution = \"truncated_normal\", mean = 20, sd = 3, min = 14, max = 30 }\n");
+  EXPECT_DOUBLE_EQ(s.platoon.follower(1).alpha, 0.6);
+  EXPECT_NEAR(s.platoon.follower(1).tau, 0.3, 1e-15);
+  // The truncated normal's median: Phi^-1 of the middle of its mass.
+  const double a = normal_cdf(-2.0), b = normal_cdf(10.0 / 3.0);
+  EXPECT_NEAR(s.platoon.follower(1).headway, 20 + 3 * normal_quantile(0.5 * (a + b)), 1e-12);
+  EXPECT_NEAR(normal_quantile(normal_cdf(1.2345)), 1.2345, 1e-13);
+  EXPECT_NEAR(normal_quantile(1e-10), -6.361340902404056, 1e-11);
+}
+
+TEST(Robust, BadSpecificationsAreLocatedErrors) {
+  const std::string head = "[leader]\nspeed = 10\n[[vehicle]]\ntau = 0.3\nheadway = 20\n";
+  EXPECT_EQ(error_of(head + "alpha = { min = 0.9, max = 0.4 }\n"),
+            "r.toml:6:17: vehicle.1.alpha.min = 0.9: must be <= max = 0.4");
+  EXPECT_NE(error_of(head + "alpha = { distribution = \"normal\", mean = 0.5, sd = -1 }\n")
+                .find("vehicle.1.alpha.sd = -1: must be > 0"),
+            std::string::npos);
+  EXPECT_NE(error_of(head + "alpha = { min = -1, max = 0.4 }\n").find("leaves the allowed range"), std::string::npos);
+  EXPECT_NE(error_of(head + "alpha = { distribution = \"normal\", mean = 0.5, sd = 0.5 }\n")
+                .find("0.1%-99.9% quantile range"),
+            std::string::npos);
+  EXPECT_NE(error_of(head + "alpha = { min = 0.1, max = 0.4, sd = 1 }\n").find("vehicle.1.alpha.sd: not a parameter"),
+            std::string::npos);
+  EXPECT_NE(error_of(head + "alpha = { distribution = \"cauchy\", min = 0.1 }\n").find("must be one of"),
+            std::string::npos);
+  EXPECT_NE(error_of(head + "alpha = { minn = 0.1, max = 0.4 }\n").find("unknown key"), std::string::npos);
+  EXPECT_NE(error_of(head + "alpha = 0.5\n[uncertainty]\nsamples = 0\n").find("uncertainty.samples = 0"),
+            std::string::npos);
+  EXPECT_NE(error_of(head + "alpha = { distribution = \"uniform\", max = 0.4 }\n").find("min: missing"),
+            std::string::npos);
+  EXPECT_THROW(analyze_robust(make("[[vehicle]]\nalpha = 0.5\ntau = 0.3\nheadway = 20\n"), {}), InputError);
+}
+
+TEST(Robust, SimulatedSamplesAgreeWithTheirStatus) {
+  // A follower 8 m/s faster than its leader at 20 m: with a large alpha and tau = 0.5 s it
+  // overreacts and collides, with a small one it settles.
+  const Scenario s = make(
+      "[[vehicle]]\nalpha = { min = 0.05, max = 1.2 }\ntau = 0.5\nheadway = 20\n"
+      "[simulation]\nduration = 60\nstep = 0.05\nperturbation = { vehicle = 1, speed = 8 }\n");
+  const RobustResult r = analyze_robust(s, {200, 2, true, 0});
+  ASSERT_TRUE(r.collision);
+  std::size_t collided = 0;
+  for (std::size_t j = 0; j < r.samples; ++j) {
+    collided += r.status[j] == "collision";
+    if (r.status[j] == "collision") EXPECT_LE(r.metrics[j][2], 1e-9) << j;  // the min headway reached zero
+    if (r.status[j] == "completed") EXPECT_GT(r.metrics[j][2], 0.0) << j;
+  }
+  EXPECT_EQ(r.collision->failures, collided);
+  EXPECT_GT(collided, 0u);
+  EXPECT_LT(collided, r.samples);
+  EXPECT_LE(r.quantiles.at("peak_relative_speed").p05, r.quantiles.at("peak_relative_speed").p95);
+}
