@@ -6,6 +6,7 @@
 #include "ccfm/lambert_w.hpp"
 #include "ccfm/linear.hpp"
 #include "ccfm/parameter_sweep.hpp"
+#include "ccfm/robust.hpp"
 #include "ccfm/simulate.hpp"
 #include "ccfm/spectrum.hpp"
 #include "ccfm/string_stability.hpp"
@@ -59,6 +60,33 @@ static void BM_SweepSimulate(benchmark::State& st) {
   for (auto _ : st) benchmark::DoNotOptimize(ccfm::run_sweep(base, axes, {true}, ex));
 }
 BENCHMARK(BM_SweepSimulate)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// ccfm robust on 20 followers with uncertain alpha and tau (and lag, arg 1):
+// 1e4 samples with their Sobol matrices (target < 1 s), on every core.
+static ccfm::Scenario robust_platoon(bool lag, bool simulate) {
+  std::string toml =
+      "[leader]\nspeed = 10.0\nprofile = \"dip\"\ndepth = 2\ntime = 5\nduration = 5\n[[vehicle]]\ncount = 20\n"
+      "alpha = { distribution = \"uniform\", min = 0.4, max = 0.6 }\n"
+      "tau = { distribution = \"lognormal\", median = 0.3, sigma = 0.1 }\nheadway = 20.0\n";
+  if (lag) toml += "actuator_lag = { min = 0.05, max = 0.15 }\n";
+  if (simulate) toml += "[simulation]\nduration = 200\nstep = 0.05\n";
+  return ccfm::parse_scenario(toml, "<bench>");
+}
+static void BM_RobustAnalysis(benchmark::State& st) {
+  const ccfm::Scenario s = robust_platoon(st.range(0) != 0, false);
+  for (auto _ : st) benchmark::DoNotOptimize(ccfm::analyze_robust(s, {10000, 1, false, 0}));
+}
+BENCHMARK(BM_RobustAnalysis)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// 200 simulated samples (20 followers, 200 s, rk4, step 0.05): vehicle-steps/s,
+// to compare with one long platoon's rate (ccfm_bench 2000 200 0.05 rk4).
+static void BM_RobustSimulate(benchmark::State& st) {
+  const ccfm::Scenario s = robust_platoon(false, true);
+  for (auto _ : st) benchmark::DoNotOptimize(ccfm::analyze_robust(s, {200, 1, true, 0}));
+  st.counters["vehicle_steps_per_s"] =
+      benchmark::Counter(200.0 * 20 * 4000 * static_cast<double>(st.iterations()), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_RobustSimulate)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 static void BM_PeakGain(benchmark::State& st) {
   for (auto _ : st) benchmark::DoNotOptimize(ccfm::peak_gain({3.0, 0.4}));

@@ -43,9 +43,17 @@ LinearDde loop_system(const DelayLoop& loop) {
 double hopf_frequency(double tau, double lag) {
   if (lag == 0.0) return threshold::kHopf / tau;
   if (tau == 0.0) return kInf;
-  // omega tau + atan(T omega) increases from 0; the root lies below pi / (2 tau).
-  return increasing_root([&](double w) { return w * tau + std::atan(lag * w) - threshold::kHopf; }, 0.0,
-                         threshold::kHopf / tau);
+  // f(w) = w tau + atan(T w) - pi/2 is increasing and concave, and atan(x) <= x puts
+  // the root at or above pi / (2 (tau + T)): Newton from there climbs to it
+  // monotonically (each tangent lies above f), quadratically, in a few steps.
+  double w = threshold::kHopf / (tau + lag);
+  for (int it = 0; it < 60; ++it) {
+    const double f = w * tau + std::atan(lag * w) - threshold::kHopf;
+    const double step = f / (tau + lag / (1.0 + lag * lag * w * w));
+    w -= step;
+    if (std::abs(step) <= 1e-16 * w) break;
+  }
+  return w;
 }
 
 double critical_gain(double tau, double lag) {

@@ -5,19 +5,47 @@
 
 namespace ccfm::detail {
 
+namespace {
+// Whether the platoon starts in an exact equilibrium that the leader leaves
+// smoothly: every speed equal, no perturbation, and the leader's speed and
+// acceleration continuous at t = 0. Then t = 0 is no discontinuity at all.
+bool smooth_start(const SimContext& c) {
+  for (double u : c.u_init)
+    if (u != c.leader_history_speed) return false;
+  for (double a : c.a_init)
+    if (a != 0.0) return false;
+  return c.leader.speed(0.0) == c.leader_history_speed && c.leader.acceleration(0.0) == 0.0;
+}
+}  // namespace
+
 std::vector<double> discontinuities(const SimContext& c, double T) {
-  std::vector<double> level{0.0};
+  // Level 0 with the order of the derivative of x that jumps there (1: speed, 2:
+  // acceleration, 3: jerk); each delay raises it by one. Images are kept up to
+  // four delays deep from a jump in the speed or the acceleration (as RK4 needs),
+  // and up to 5 - order from a smoother one (a dip: two deep).
+  struct Point {
+    double t;
+    int depth_left;
+  };
+  std::vector<Point> level;
+  if (!smooth_start(c)) level.push_back({0.0, 4});
+  const int q = c.leader.breakpoint_order();
   for (double b : c.leader.breakpoints())
-    if (b > 0 && b <= T) level.push_back(b);
-  std::vector<double> all = level;
+    if (b > 0 && b <= T) level.push_back({b, q <= 2 ? 4 : 5 - q});
+  std::vector<double> all;
+  for (const Point& p : level) all.push_back(p.t);
   for (int depth = 1; depth < 5 && !level.empty() && all.size() < 20000; ++depth) {
-    std::vector<double> next;
-    for (double b : level)
-      for (double tau : c.taus)
-        if (b + tau <= T) next.push_back(b + tau);
-    std::sort(next.begin(), next.end());
-    next.erase(std::unique(next.begin(), next.end(), [](double p, double q) { return q - p < 1e-12; }), next.end());
-    all.insert(all.end(), next.begin(), next.end());
+    std::vector<Point> next;
+    for (const Point& b : level)
+      if (b.depth_left > 0)
+        for (double tau : c.taus)
+          if (b.t + tau <= T) next.push_back({b.t + tau, b.depth_left - 1});
+    // Coincident images keep the deepest remaining reach.
+    std::sort(next.begin(), next.end(),
+              [](const Point& a, const Point& b) { return a.t != b.t ? a.t < b.t : a.depth_left > b.depth_left; });
+    next.erase(std::unique(next.begin(), next.end(), [](const Point& a, const Point& b) { return b.t - a.t < 1e-12; }),
+               next.end());
+    for (const Point& p : next) all.push_back(p.t);
     level = std::move(next);
   }
   std::sort(all.begin(), all.end());

@@ -235,6 +235,17 @@ std::vector<double> LeaderProfile::breakpoints() const {
                     kind_);
 }
 
+int LeaderProfile::breakpoint_order() const {
+  return std::visit(overloaded{
+                        [](const SpeedStep&) { return 1; },
+                        [](const SpeedTable&) { return 2; },
+                        // U - d (1 - cos)/2 starts and ends with zero acceleration: the jerk jumps.
+                        [](const SpeedDip&) { return 3; },
+                        [](const auto&) { return 1; },
+                    },
+                    kind_);
+}
+
 std::string LeaderProfile::name() const {
   static const char* names[] = {"constant", "exponential", "step", "dip", "sine", "table"};
   return names[kind_.index()];

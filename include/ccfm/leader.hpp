@@ -55,6 +55,9 @@ class LeaderProfile {
   std::pair<double, double> speed_range() const;
   /// Times at which u0 or its derivative jumps (derivative discontinuities).
   std::vector<double> breakpoints() const;
+  /// The lowest derivative of the leader's position that jumps at its breakpoints
+  /// after t = 0: 1 (the speed: step), 2 (the acceleration: table), 3 (the jerk: dip).
+  int breakpoint_order() const;
   std::string name() const;
   const Kind& kind() const noexcept { return kind_; }
 

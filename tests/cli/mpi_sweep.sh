@@ -4,6 +4,11 @@
 # Usage: mpi_sweep.sh CCFM OUT_DIR
 set -euo pipefail
 ccfm=$1; out=$2
+# Under the sanitizer build, leak checking is off for these runs only: Open MPI
+# keeps allocations to the end, in components it dlopens and unloads at
+# MPI_Finalize (so they cannot be suppressed by library name). Every other
+# check (overflows, use after free, UB) stays on, and every other test checks leaks.
+export ASAN_OPTIONS="${ASAN_OPTIONS:-}${ASAN_OPTIONS:+:}detect_leaks=0"
 rm -rf "$out"; mkdir -p "$out"
 command -v mpirun >/dev/null || { echo "mpirun not found (scripts/setup.sh installs openmpi-bin)"; exit 1; }
 mpi=(mpirun --oversubscribe -n 2)

@@ -160,3 +160,36 @@ TEST(Order, Rk4KeepsItsOrderThroughAStepProfileJump) {
     EXPECT_LT(max_diff(final_speeds(step_leader(tau1, 0.01, "adaptive")), ref), 1e-9) << tau1;
   }
 }
+
+namespace {
+// Five followers with five different delays behind a smooth speed dip, from an
+// exact equilibrium: t = 0 is no discontinuity, and the dip's jerk jumps, so
+// only its images through up to two delays are cut (not the thousands of
+// four-delay sums of the speed-jump case).
+Scenario dip_platoon(double step) {
+  std::string toml =
+      "m = 2.0\nl = 1.0\n[leader]\nspeed = 10\nprofile = \"dip\"\ndepth = 2\ntime = 1.3\nduration = 2.1\n";
+  const double taus[] = {0.31, 0.27, 0.36, 0.29, 0.33};
+  for (double tau : taus) toml += "[[vehicle]]\nalpha = 0.45\ntau = " + std::to_string(tau) + "\nheadway = 20\n";
+  char sim[160];
+  std::snprintf(sim, sizeof sim, "[simulation]\nduration = 8\nstep = %.17g\nmethod = \"rk4\"\n", step);
+  return test::make_scenario(toml + sim);
+}
+std::vector<double> dip_speeds(double step, std::size_t* steps = nullptr) {
+  test::Trace tr(6);
+  const SimulationResult r = simulate(dip_platoon(step), tr);
+  if (steps) *steps = r.steps;
+  std::vector<double> out;
+  for (std::size_t i = 1; i <= 5; ++i) out.push_back(tr.u[i].back());
+  return out;
+}
+}  // namespace
+
+TEST(Order, Rk4KeepsFourthOrderBehindASmoothDipWithFewCuts) {
+  const auto ref = dip_speeds(0.01 / 16);
+  std::size_t steps = 0;
+  const double e1 = max_diff(dip_speeds(0.04, &steps), ref), e2 = max_diff(dip_speeds(0.02), ref);
+  EXPECT_GE(std::log2(e1 / e2), 3.5) << e1 << " " << e2;
+  // 200 grid steps, plus a cut for each of the dip's 2 + 2*5 + 2*15 images at most.
+  EXPECT_LE(steps, 200u + 42u);
+}
