@@ -21,6 +21,7 @@
 #include "ccfm/ranges.hpp"
 #include "ccfm/report.hpp"
 #include "ccfm/resources.hpp"
+#include "ccfm/robust.hpp"
 #include "ccfm/scenario.hpp"
 #include "ccfm/simulate.hpp"
 #include "ccfm/spectrum.hpp"
@@ -198,6 +199,21 @@ PYBIND11_MODULE(_ccfm, m) {
         return py::make_tuple(sweep_json(s, axes, opt, rs), sweep_csv(axes, opt, rs));
       },
       py::arg("scenario"), py::arg("vary"), py::arg("log"), py::arg("simulate") = false, py::arg("threads") = 0u);
+  m.def(
+      "robust_report",
+      [](const Scenario& s, std::optional<std::size_t> samples, std::optional<std::uint64_t> seed, bool simulate,
+         unsigned threads) {
+        RobustOptions opt{samples.value_or(s.uncertainty.samples), seed.value_or(s.uncertainty.seed), simulate,
+                          threads};
+        RobustResult r;
+        {
+          py::gil_scoped_release release;
+          r = analyze_robust(s, opt);
+        }
+        return py::make_tuple(robust_json(s, r).dump(), robust_samples_csv(r, simulate));
+      },
+      py::arg("scenario"), py::arg("samples") = py::none(), py::arg("seed") = py::none(), py::arg("simulate") = false,
+      py::arg("threads") = 0u);
   m.def("lambert_w", &lambert_w, py::arg("z"), py::arg("k") = 0, "W_k(z) on any branch.");
   m.def(
       "loop_thresholds",

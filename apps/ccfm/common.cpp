@@ -12,7 +12,12 @@ void ScenarioArgs::add_to(CLI::App& app) {
 Scenario ScenarioArgs::load() const {
   std::vector<Override> overrides;
   for (const auto& s : sets) overrides.push_back(Override::parse(s));
-  return path.empty() ? default_scenario(overrides) : load_scenario(path, overrides);
+  Scenario s = path.empty() ? default_scenario(overrides) : load_scenario(path, overrides);
+  if (!s.uncertain.empty() && !uses_ranges)
+    std::cerr << "ccfm: note: " << s.uncertain.size()
+              << " uncertain number(s) (intervals or distributions) take their nominal values here (interval "
+                 "midpoint, distribution median); `ccfm robust` uses their ranges\n";
+  return s;
 }
 
 }  // namespace ccfm::cli

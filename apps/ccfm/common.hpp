@@ -30,6 +30,7 @@ enum Exit : int {
 struct ScenarioArgs {
   std::string path;
   std::vector<std::string> sets;
+  bool uses_ranges = false;  // true for `robust`; other commands say they use nominal values
   void add_to(CLI::App& app);
   Scenario load() const;
 };

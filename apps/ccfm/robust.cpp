@@ -74,6 +74,7 @@ void register_robust(CLI::App& app, int& exit_code) {
   };
   auto a = std::make_shared<Args>();
   a->scenario.add_to(*cmd);
+  a->scenario.uses_ranges = true;
   cmd->add_option("--samples", a->samples, "Monte Carlo samples (default: [uncertainty] samples, 10000)");
   cmd->add_option("--seed", a->seed, "Random seed (default: [uncertainty] seed, 1)");
   cmd->add_flag("--simulate", a->simulate, "Also simulate every sample under the scenario's leader");

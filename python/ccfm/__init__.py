@@ -32,7 +32,7 @@ from ._ccfm import InputError, Scenario, lambert_w, characteristic_roots, conver
 __version__ = _ccfm.__version__
 __all__ = ["InputError", "SimulationStopped", "Scenario", "load", "from_toml", "from_dict", "to_dict", "with_overrides",
            "build", "default", "analyze",
-           "hopf", "design", "simulate", "bifurcation", "bifurcation_report", "points_columns", "sweep", "Trajectory",
+           "hopf", "design", "simulate", "bifurcation", "bifurcation_report", "points_columns", "sweep", "robust", "Trajectory",
            "open_trajectory",
            "lambert_w", "characteristic_roots", "convergence_rate", "convergence_rate_fb", "regime", "regime_code",
            "peak_gain", "beta_star", "fastest_delay", "loop_thresholds", "rightmost_root", "spectrum",
@@ -334,6 +334,27 @@ def sweep(s: Scenario, vary: Mapping[str, Any], simulate: bool = False, log: Ite
         else:
             cols[key] = np.array(vals, dtype=object)
     return cols
+
+
+def robust(s: Scenario, samples: int | None = None, seed: int | None = None, simulate: bool = False,
+           threads: int = 0) -> tuple[dict, dict[str, np.ndarray]]:
+    """``ccfm robust``: the robust.json document (a dict: worst_case, probability,
+    per_vehicle, sensitivity, quantiles, ...) and the per-sample arrays of
+    samples.csv (the drawn values under their keys, the three failures as 0/1,
+    and with ``simulate`` the status and metrics; NaN where absent). ``samples``
+    and ``seed`` default to the scenario's [uncertainty]."""
+    doc, csv_text = _ccfm.robust_report(s, samples, seed, simulate, threads)
+    lines = csv_text.splitlines()
+    header = lines[0].split(",")
+    rows = [line.split(",") for line in lines[1:]]
+    arrays: dict[str, np.ndarray] = {}
+    for k, name in enumerate(header):
+        col = [r[k] for r in rows]
+        if name == "status":
+            arrays[name] = np.array(col, dtype=object)
+        else:
+            arrays[name] = np.array([float(x) if x else np.nan for x in col])
+    return json.loads(doc), arrays
 
 
 def points_columns(pts: list[dict]) -> dict[str, np.ndarray]:

@@ -161,3 +161,21 @@ def test_sweep_columns_equal_single_analyses_and_the_cli_csv(tmp_path):
     assert header[:3] == ["vehicle.3.tau", "l", "status"]
     with pytest.raises(ccfm.InputError):
         ccfm.sweep(s, {"kappa": "1:2"})
+
+
+def test_robust_probability_and_arrays():
+    s = ccfm.build(vehicles=[{"alpha": {"distribution": "uniform", "min": 0.1, "max": 0.9}, "tau": 0.45,
+                              "headway": 20.0}])
+    doc, arr = ccfm.robust(s, samples=4000, seed=2)
+    per = 0.45 * 100 / 20
+    p = (0.9 - math.pi / 2 / per) / 0.8  # P(alpha > alpha_cr), exactly
+    q = doc["probability"]["locally_unstable"]
+    # Within 3.3 binomial standard errors (a 1-in-1000 miss), and the interval brackets the estimate.
+    assert abs(q["estimate"] - p) <= 3.3 * math.sqrt(p * (1 - p) / 4000)
+    assert q["ci_low"] < q["estimate"] < q["ci_high"]
+    assert doc["probability"]["collision"] is None and doc["samples"] == 4000
+    assert arr["vehicle.1.alpha"].shape == (4000,)
+    assert np.mean(arr["locally_unstable"]) == q["estimate"]
+    # Same seed, same draws; the nominal value elsewhere is the midpoint.
+    assert np.array_equal(ccfm.robust(s, samples=4000, seed=2)[1]["vehicle.1.alpha"], arr["vehicle.1.alpha"])
+    assert ccfm.analyze(s)["vehicles"][0]["alpha"] == pytest.approx(0.5)
