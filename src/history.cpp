@@ -35,6 +35,7 @@ void History::grow() {
   for (std::size_t k = 0; k < size_; ++k)
     bigger.push(time(k), x(k), u(k), a(k), corrections_ ? cx(k) : nullptr, corrections_ ? cu(k) : nullptr);
   bigger.peak_ = peak_;
+  bigger.dropped_ = dropped_;
   *this = std::move(bigger);
 }
 
@@ -91,16 +92,31 @@ void History::drop_before(double t_min) {
   while (size_ > 2 && time(1) <= t_min) {
     head_ = (head_ + 1) % cap_;
     --size_;
+    ++dropped_;
   }
 }
 
-History::Span History::locate(double s) const {
-  // Last row with time <= s (the later of two rows with the same time).
+std::size_t History::row_at_or_before(double s) const {
   std::size_t lo = 0, hi = size_;
   while (hi - lo > 1) {
     const std::size_t mid = (lo + hi) / 2;
     (time(mid) <= s ? lo : hi) = mid;
   }
+  return lo;
+}
+
+History::Span History::locate(double s) const { return span_at(row_at_or_before(s), s); }
+
+History::Span History::locate(double s, std::size_t& hint) const {
+  // The same row as the binary search: the last with time <= s, or row 0.
+  std::size_t k = hint > dropped_ ? std::min(hint - dropped_, size_ - 1) : 0;
+  while (k > 0 && time(k) > s) --k;
+  while (k + 1 < size_ && time(k + 1) <= s) ++k;
+  hint = dropped_ + k;
+  return span_at(k, s);
+}
+
+History::Span History::span_at(std::size_t lo, double s) const {
   std::size_t r = lo;
   if (r + 1 >= size_) r = size_ - 2;  // s at the newest row: use the last interval at theta = 1
   const double t0 = time(r), t1 = time(r + 1), dt = t1 - t0;

@@ -40,6 +40,8 @@ class RkStepper {
       cidx_[k] = found;
     }
     lookups_.resize(static_cast<std::size_t>(ncv_) * std::max<std::size_t>(c_.taus.size(), 1));
+    hints_.assign(lookups_.size(), 0);
+    lead_group_ = c_.n >= 1 ? c_.group[1] : -1;
     next_zero_.assign(c_.n + 2, 0);
     for (std::size_t i = 1; i < c_.n; ++i) next_zero_[i] = c_.tau[i + 1] == 0.0;
     next_zero_[0] = c_.n >= 1 && c_.tau[1] == 0.0;
@@ -82,9 +84,14 @@ class RkStepper {
     for (int cv = 0; cv < ncv_; ++cv)
       for (std::size_t g = 0; g < ng; ++g) {
         const double s = t + cvals_[cv] * h - c_.taus[g];
-        // The stage at the step's end sees the leader's speed from inside the step.
-        const double ul = cvals_[cv] == 1.0 ? c_.lead_u_before(s) : c_.lead_u(s);
-        lookups_[cv * ng + g] = {hist_.locate(s), c_.lead_x(s), ul};
+        Lookup& lk = lookups_[cv * ng + g];
+        lk.span = hist_.locate(s, hints_[cv * ng + g]);
+        // Only follower 1 reads the leader (exactly, from its profile), and only in its own group.
+        if (static_cast<int>(g) == lead_group_) {
+          // The stage at the step's end sees the leader's speed from inside the step.
+          lk.u_leader = cvals_[cv] == 1.0 ? c_.lead_u_before(s) : c_.lead_u(s);
+          lk.x_leader = c_.lead_x(s);
+        }
       }
     std::array<double, S> prevX{}, prevU{};
     if (next_zero_[0])
@@ -337,6 +344,8 @@ class RkStepper {
   std::array<int, S> cidx_{};
   int ncv_ = 0;
   std::vector<Lookup> lookups_;
+  std::vector<std::size_t> hints_;     // per lookup: where its delayed time was found last step (History::locate)
+  int lead_group_ = -1;                // follower 1's delay group: the one lookup that needs the leader
   std::vector<char> next_zero_;        // [i]: follower i+1 has no delay and needs i's stage states
   std::vector<double> cmd_, cmd_new_;  // lagged followers' commanded accelerations: newest row, attempted row
   std::vector<double> inv_lag_;        // 1 / T (0 without lag)

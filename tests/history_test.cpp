@@ -84,3 +84,30 @@ TEST(History, DroppingKeepsWhatLookupsNeedAndBoundsTheMemory) {
   }
   EXPECT_LE(h.peak_size(), static_cast<std::size_t>(tau / dt) + 3);
 }
+
+// The hinted search finds the binary search's row wherever the hint is left,
+// through pushes, drops, repeated times (derivative jumps) and growth.
+TEST(History, HintedLocateEqualsTheBinarySearch) {
+  History h(2, false, 4);
+  const double z[2] = {0, 0};
+  std::size_t hint = 0, far_hint = 0;
+  double t = 0;
+  for (int k = 0; k < 400; ++k) {
+    double x[2] = {t, 2 * t}, u[2] = {1, 2}, a[2] = {0, 0};
+    h.push(t, x, u, a);
+    if (k % 37 == 5) h.push(t, x, u, z);  // a repeated time: the later row is read
+    t += 0.01 + 0.005 * (k % 3);
+    if (k % 5 == 0) h.drop_before(t - 0.3);
+    for (double back : {0.3, 0.2, 0.05, 0.0}) {
+      const double s = std::max(h.time(0), h.time(h.size() - 1) - back);
+      const History::Span a1 = h.locate(s), a2 = h.locate(s, hint);
+      EXPECT_EQ(a1.lo, a2.lo);
+      EXPECT_EQ(a1.hi, a2.hi);
+      EXPECT_EQ(a1.w01, a2.w01);
+      EXPECT_EQ(static_cast<int>(a1.at), static_cast<int>(a2.at));
+    }
+    const History::Span b = h.locate(h.time(0), far_hint);  // a hint far ahead, searched backwards
+    EXPECT_EQ(b.lo, h.locate(h.time(0)).lo);
+    far_hint = 1000000;
+  }
+}

@@ -70,15 +70,22 @@ class History {
   };
   /// s must lie within [time(0), time(size() - 1)].
   Span locate(double s) const;
+  /// The same, searching from `hint` (the row where the previous lookup of a
+  /// delayed time that moves forward with the steps was found; 0 at first): a
+  /// step or two instead of a binary search. Updates the hint.
+  Span locate(double s, std::size_t& hint) const;
 
  private:
   std::size_t phys(std::size_t k) const { return (head_ + k) % cap_; }
+  std::size_t row_at_or_before(double s) const;  // the last row with time <= s (the later of equal times)
+  Span span_at(std::size_t r, double s) const;
   void grow();
   void store_midpoint();  // of the interval ending at the newest row
 
   std::size_t cols_;
   bool corrections_;
   std::size_t cap_, head_ = 0, size_ = 0, peak_ = 0;
+  std::size_t dropped_ = 0;  // rows dropped so far: row k is the (dropped_ + k)-th ever pushed
   std::vector<double> t_, x_, u_, a_, cx_, cu_, xm_, um_;
 };
 
