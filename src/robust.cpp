@@ -238,8 +238,9 @@ Probability wilson_interval(std::size_t k, std::size_t n) {
   const double den = 1 + z * z / nn, centre = (ph + z * z / (2 * nn)) / den;
   const double half = z * std::sqrt(ph * (1 - ph) / nn + z * z / (4 * nn * nn)) / den;
   p.estimate = ph;
-  p.ci_low = std::max(0.0, centre - half);
-  p.ci_high = std::min(1.0, centre + half);
+  // The interval holds the estimate (at k = 0 or n its end is the estimate, up to rounding).
+  p.ci_low = std::min(ph, std::max(0.0, centre - half));
+  p.ci_high = std::max(ph, std::min(1.0, centre + half));
   return p;
 }
 

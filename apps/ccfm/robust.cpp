@@ -79,7 +79,7 @@ void register_robust(CLI::App& app, int& exit_code) {
   cmd->add_option("--seed", a->seed, "Random seed (default: [uncertainty] seed, 1)");
   cmd->add_flag("--simulate", a->simulate, "Also simulate every sample under the scenario's leader");
   cmd->add_option("--threads", a->threads, "Worker threads (default: every core)");
-  cmd->add_option("--out", a->out, "Directory for robust.json and samples.csv (and figures)");
+  cmd->add_option("--out", a->out, "Directory for robust.json, samples.csv and the figure robust.png/.svg");
   cmd->add_flag("--json", a->json, "Print robust.json to stdout");
   cmd->add_flag("--quiet,-q", a->quiet, "No progress on stderr");
   cmd->footer(
@@ -120,6 +120,8 @@ void register_robust(CLI::App& app, int& exit_code) {
     else
       print_robust(s, r, opt.simulate);
     exit_code = kOk;
+    // The figure (robust.png/.svg) from the files just written, by the Python package.
+    if (out) exit_code = run_python({"plot-robust", out->dir().string()});
   });
 }
 

@@ -14,6 +14,8 @@ def main(argv=None) -> int:
     r.add_argument("--quiet", "-q", action="store_true", help="no progress on stderr")
     ps = sub.add_parser("plot-sweep", help="draw DIR/sweep.json (from ccfm sweep) into DIR/sweep.png and .svg")
     ps.add_argument("dir")
+    pr = sub.add_parser("plot-robust", help="draw DIR/robust.json and samples.csv (from ccfm robust) into robust.png")
+    pr.add_argument("dir")
     args = p.parse_args(argv)
     from . import InputError
 
@@ -24,6 +26,8 @@ def main(argv=None) -> int:
     try:
         if args.command == "plot-sweep":
             return _plot_sweep(args.dir)
+        if args.command == "plot-robust":
+            return _plot_robust(args.dir)
         reproduce(args.out, progress=not args.quiet)
     except InputError as e:  # a clear message, not a traceback, for the user
         print(f"ccfm: error: {e}", file=sys.stderr)
@@ -47,6 +51,24 @@ def _plot_sweep(d: str) -> int:
     size = (9.0, 5.0) if len(data["keys"]) == 2 else (6.5, 5.0) if data["simulate"] else (6.5, 3.6)
     F.write_figure(d, "sweep", F.plot_sweep, data, size=size)
     print(f"wrote {os.path.join(d, 'sweep.png')}", file=sys.stderr)
+    return 0
+
+
+def _plot_robust(d: str) -> int:
+    import csv
+    import json
+    import os
+    import numpy as np
+    from . import figures as F
+    doc = json.load(open(os.path.join(d, "robust.json")))
+    with open(os.path.join(d, "samples.csv")) as f:
+        rows = list(csv.reader(f))
+    samples = {h: np.array([float(r[k]) if r[k] and h != "status" else np.nan for r in rows[1:]])
+               for k, h in enumerate(rows[0])}
+    simulated = doc["probability"]["collision"] is not None
+    F.write_figure(d, "robust", lambda data, fig: F.plot_robust(doc, samples, fig), None,
+                   size=(10.0, 4.0) if simulated else (6.0, 4.0))
+    print(f"wrote {os.path.join(d, 'robust.png')}", file=sys.stderr)
     return 0
 
 

@@ -374,6 +374,85 @@ def plot_lag_charts(d: dict, fig):
         loc="upper right")
 
 
+# ---------------------------------------------------------------- robust
+ROBUST_NOMINAL = ((0.5, 0.5), (0.6, 0.4), (0.7, 0.35), (0.8, 0.3))  # examples/uncertain_platoon.toml's midpoints
+
+
+def robust_spread_data(spreads=(0.0, 0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.35, 0.4), samples=4000, seed=1) -> dict:
+    """The paper's platoon (vehicle 3 at 0.35 s) with every alpha and tau uniform
+    within +-spread of its value: the probability that the platoon is locally
+    unstable and string unstable, with 95% Wilson intervals (ccfm.robust)."""
+    out = {"spread": list(spreads), "locally_unstable": [], "string_unstable": [], "guaranteed_stable": []}
+    for s in spreads:
+        vs = []
+        for a, t in ROBUST_NOMINAL:
+            if s == 0:
+                vs.append({"alpha": a, "tau": t, "headway": 20.0})
+            else:
+                vs.append({"alpha": {"distribution": "uniform", "min": a * (1 - s), "max": a * (1 + s)},
+                           "tau": {"distribution": "uniform", "min": t * (1 - s), "max": t * (1 + s)},
+                           "headway": 20.0})
+        sc = ccfm.build(m=2.0, l=1.0, leader={"speed": 10.0}, vehicles=vs)
+        if s == 0:  # nothing uncertain: the nominal verdicts, probability 0 or 1
+            lin = ccfm.analyze(sc)["platoon"]
+            for key, ok in (("locally_unstable", lin["locally_stable"]), ("string_unstable", lin["string_stable"])):
+                p = 0.0 if ok else 1.0
+                out[key].append({"estimate": p, "ci_low": p, "ci_high": p})
+            out["guaranteed_stable"].append(lin["locally_stable"])
+            continue
+        doc, _ = ccfm.robust(sc, samples=samples, seed=seed)
+        for key in ("locally_unstable", "string_unstable"):
+            out[key].append(doc["probability"][key])
+        out["guaranteed_stable"].append(doc["worst_case"]["locally_stable"])
+    return out
+
+
+def plot_robust_spread(d: dict, fig):
+    ax = fig.subplots()
+    x = 100 * np.array(d["spread"])
+    for key, label, c in (("locally_unstable", "locally unstable", "#d73027"),
+                          ("string_unstable", "string unstable", "#fdae61")):
+        est = np.array([p["estimate"] for p in d[key]])
+        lo = np.maximum(0, est - np.array([p["ci_low"] for p in d[key]]))
+        hi = np.maximum(0, np.array([p["ci_high"] for p in d[key]]) - est)
+        ax.errorbar(x, est, yerr=[lo, hi], fmt="o-", color=c, ms=4, capsize=2, label=label)
+    last_safe = [s for s, g in zip(x, d["guaranteed_stable"]) if g]
+    if last_safe:
+        ax.axvspan(0, max(last_safe), color="#1a9850", alpha=0.12, label="stability guaranteed over the ranges")
+    ax.set_xlabel("driver variation: alpha and tau uniform within +- this % of the paper's values")
+    ax.set_ylabel("probability (95% Wilson interval)")
+    ax.set_ylim(-0.02, 1.02)
+    ax.legend(fontsize=8)
+    ax.set_title("The paper's platoon (vehicle 3 at tau = 0.35 s) under uncertain drivers", fontsize=9)
+
+
+def plot_robust(doc: dict, samples: dict, fig):
+    """robust --out's figure: per follower the failure probabilities, and with
+    --simulate the histograms of the simulated metrics."""
+    simulated = doc["probability"]["collision"] is not None
+    axes = fig.subplots(1, 2 if simulated else 1, squeeze=False)[0]
+    ax = axes[0]
+    names = ("locally_unstable", "oscillatory", "string_unstable")
+    n = len(doc["per_vehicle"])
+    for k, key in enumerate(names):
+        est = np.array([v[key]["estimate"] for v in doc["per_vehicle"]])
+        err = [np.maximum(0, est - np.array([v[key]["ci_low"] for v in doc["per_vehicle"]])),
+               np.maximum(0, np.array([v[key]["ci_high"] for v in doc["per_vehicle"]]) - est)]
+        ax.bar(np.arange(1, n + 1) + (k - 1) * 0.27, est, 0.27, yerr=err, capsize=2, label=key.replace("_", " "))
+    ax.set_xlabel("follower")
+    ax.set_ylabel("probability of failing (95% interval)")
+    ax.set_ylim(0, 1.05)
+    ax.legend(fontsize=7)
+    if simulated:
+        v = samples["peak_relative_speed_mps"]
+        axes[1].hist(v[np.isfinite(v)], bins=40, color="#4575b4")
+        axes[1].set_xlabel("peak |relative speed| over the platoon (m/s)")
+        axes[1].set_ylabel("samples")
+        p = doc["probability"]["collision"]
+        axes[1].set_title(f"simulated: collision probability {p['estimate']:.3f} "
+                          f"[{p['ci_low']:.3f}, {p['ci_high']:.3f}]", fontsize=9)
+
+
 REGIME_CODES = {"stable, non-oscillatory": 0, "stable, oscillatory, string stable": 1,
                 "stable, oscillatory, string unstable": 2, "on the Hopf boundary": 3, "unstable": 3}
 

@@ -168,6 +168,21 @@ FIGURES = [
            lambda d: "Beyond the paper: the four regimes over (alpha, tau) for U = 10 m/s, b = 20 m, m = 2, l = 1: "
                      "non-oscillatory (g tau <= 1/e), oscillatory but string stable (<= 1/2), string unstable "
                      "(< pi/2), unstable."),
+    Figure("robust_spread", "uncertain drivers (36000 samples)", F.robust_spread_data, F.plot_robust_spread,
+           (7.0, 4.0), lambda d: {"robust_spread.csv": (
+               ["spread", "p_locally_unstable", "ci_low", "ci_high", "p_string_unstable", "ci_low", "ci_high",
+                "stability_guaranteed"],
+               [(s, a["estimate"], a["ci_low"], a["ci_high"], b["estimate"], b["ci_low"], b["ci_high"], g)
+                for s, a, b, g in zip(d["spread"], d["locally_unstable"], d["string_unstable"],
+                                      d["guaranteed_stable"])])},
+           lambda d: "Beyond the paper: the paper's platoon (vehicle 3 at tau = 0.35 s so that it is stable) with "
+                     "every driver's alpha and tau uniform within +-s of its value (`ccfm robust`, 4000 samples "
+                     "per point, 95% Wilson intervals). Stability is guaranteed over the ranges up to s = "
+                     + f"{max([s for s, g in zip(d['spread'], d['guaranteed_stable']) if g] or [0]):.0%}"
+                     + "; at +-20% the probability of local instability is "
+                     + f"{d['locally_unstable'][d['spread'].index(0.2)]['estimate']:.3f}"
+                     + ", and string instability is certain at every spread (the nominal platoon is already "
+                     "string unstable)."),
     Figure("lag_charts", "stability charts with actuator lag", F.lag_charts_data, F.plot_lag_charts, (12.0, 3.6),
            _lag_tables,
            lambda d: "Beyond the paper: the regime map for actuator lags T = "
