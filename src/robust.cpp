@@ -349,27 +349,42 @@ RobustResult analyze_robust(const Scenario& s, const RobustOptions& opt, const P
   if (opt.simulate) {
     r.status.assign(S, "");
     r.metrics.assign(S, {});
-    parallel_for(
-        S, opt.threads,
-        [&](std::size_t j) {
-          std::vector<Override> ov;
-          for (std::size_t p = 0; p < P; ++p) ov.push_back({s.uncertain[p].key(), format_number(r.drawn[j][p])});
-          Scenario sj = apply_overrides(s, ov);
-          const SimulationSettings& sim = sj.simulation;
-          MetricsObserver m(N, sim.epsilon, sim.duration, sim.window);
-          SpeedDeviation dev(N, sj.leader.final_speed());
-          ObserverList both({&m, &dev});
-          const SimulationResult res = simulate(sj, both);
-          r.status[j] = to_string(res.stop.cause);
-          const RunMetrics& rm = m.result();
-          double peak = 0, minh = kInf;
-          for (const auto& v : rm.vehicles)
-            peak = std::max(peak, v.peak_relative_speed), minh = std::min(minh, v.min_headway);
-          const double nan = std::numeric_limits<double>::quiet_NaN();
-          r.metrics[j] = {rm.platoon_settling_time.value_or(nan), peak, minh,
-                          res.stop.cause == StopCause::Completed ? dev.amplification() : nan};
-        },
-        progress);
+    auto run_sample = [&](std::size_t j) {
+      std::vector<Override> ov;
+      for (std::size_t p = 0; p < P; ++p) ov.push_back({s.uncertain[p].key(), format_number(r.drawn[j][p])});
+      Scenario sj = apply_overrides(s, ov);
+      const SimulationSettings& sim = sj.simulation;
+      MetricsObserver m(N, sim.epsilon, sim.duration, sim.window);
+      SpeedDeviation dev(N, sj.leader.final_speed());
+      ObserverList both({&m, &dev});
+      const SimulationResult res = simulate(sj, both);
+      r.status[j] = to_string(res.stop.cause);
+      const RunMetrics& rm = m.result();
+      double peak = 0, minh = kInf;
+      for (const auto& v : rm.vehicles)
+        peak = std::max(peak, v.peak_relative_speed), minh = std::min(minh, v.min_headway);
+      const double nan = std::numeric_limits<double>::quiet_NaN();
+      r.metrics[j] = {rm.platoon_settling_time.value_or(nan), peak, minh,
+                      res.stop.cause == StopCause::Completed ? dev.amplification() : nan};
+    };
+    // A sample's outcome as text and back, exactly (shortest round-trip numbers).
+    auto encode = [&](std::size_t j) {
+      std::string t = r.status[j];
+      for (double x : r.metrics[j]) t += " " + (std::isfinite(x) ? format_number(x) : std::string("nan"));
+      return t;
+    };
+    auto decode = [&](std::size_t j, const std::string& t) {
+      std::size_t at = t.find(' ');
+      r.status[j] = t.substr(0, at);
+      for (double& x : r.metrics[j]) {
+        const std::size_t next = t.find(' ', at + 1);
+        const std::string f = t.substr(at + 1, next == std::string::npos ? std::string::npos : next - at - 1);
+        x = f == "nan" ? std::numeric_limits<double>::quiet_NaN() : std::stod(f);
+        at = next;
+      }
+    };
+    ThreadExecutor local(opt.threads);
+    (opt.executor ? *opt.executor : local).run(S, run_sample, encode, decode, progress);
     std::size_t collisions = 0;
     for (const auto& st : r.status) collisions += st == "collision";
     r.collision = wilson_interval(collisions, S);

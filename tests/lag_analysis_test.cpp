@@ -194,3 +194,22 @@ TEST(LagAnalysis, DesignWithLagMatchesTheLoopAndMaximisesTheRate) {
       EXPECT_NEAR(r.fastest_alpha, best_alpha, 1.5 * r.stable_max / 400) << T << " " << tau;
     }
 }
+
+// leader_amplification with lags: the sup over w of the product of the lagged
+// |H_j(jw)| against a dense scan, for each prefix of a mixed platoon.
+TEST(LagAnalysis, LeaderAmplificationWithLagAgainstADenseScan) {
+  const std::vector<DelayLoop> loops{{1.1, 0.4, 0.1}, {0.9, 0.5, 0.3}, {1.6, 0.3, 0.05}, {0.7, 0.45, 0.0}};
+  const auto amp = leader_amplification(loops);
+  ASSERT_EQ(amp.size(), loops.size());
+  for (std::size_t n = 1; n <= loops.size(); ++n) {
+    double best = 1.0;
+    for (int k = 1; k <= 400000; ++k) {
+      const double w = 8.0 * k / 400000;
+      double prod = 1.0;
+      for (std::size_t j = 0; j < n; ++j) prod *= std::abs(speed_transfer(loops[j], cd(0, w)));
+      best = std::max(best, prod);
+    }
+    EXPECT_GE(amp[n - 1].gain, best * (1 - 1e-12)) << n;
+    EXPECT_NEAR(amp[n - 1].gain, best, 1e-6 * best) << n;
+  }
+}

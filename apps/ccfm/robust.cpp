@@ -9,6 +9,7 @@
 #include "ccfm/output.hpp"
 #include "ccfm/robust.hpp"
 #include "common.hpp"
+#include "mpi_executor.hpp"
 #include "python_runner.hpp"
 
 namespace ccfm::cli {
@@ -95,8 +96,11 @@ void register_robust(CLI::App& app, int& exit_code) {
     opt.threads = a->threads;
     if (opt.samples < 2 || opt.samples > 100000000)
       throw InputError("--samples " + std::to_string(opt.samples) + ": must be in [2, 1e8]");
+    // Under mpirun the simulated samples are shared among the ranks, and rank 0 reports.
+    const std::unique_ptr<PointExecutor> executor = make_executor(a->threads);
+    opt.executor = executor.get();
     std::optional<OutputSet> out;
-    if (!a->out.empty()) out.emplace(a->out);
+    if (!a->out.empty() && executor->reports()) out.emplace(a->out);
     const auto start = std::chrono::steady_clock::now();
     auto last = start;
     const RobustResult r = analyze_robust(s, opt, [&](std::size_t done, std::size_t total) {
@@ -106,6 +110,10 @@ void register_robust(CLI::App& app, int& exit_code) {
         std::cerr << fmt::format("robust: {}/{} samples\n", done, total);
       }
     });
+    if (!executor->reports()) {
+      exit_code = kOk;
+      return;
+    }
     const nlohmann::json doc = robust_json(s, r);
     if (out) {
       AtomicFile json_file(out->dir() / "robust.json"), csv_file(out->dir() / "samples.csv");

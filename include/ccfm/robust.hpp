@@ -50,6 +50,9 @@ struct RobustOptions {
   std::uint64_t seed = 1;
   bool simulate = false;
   unsigned threads = 0;
+  /// Where the simulated samples run (the CLI's MPI ranks); null: on `threads`
+  /// threads here. The analysis is cheap and runs wholly in every process.
+  PointExecutor* executor = nullptr;
 };
 
 struct RobustResult {

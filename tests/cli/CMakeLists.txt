@@ -93,6 +93,10 @@ cli_test(robust_json 0 "\"worst_case\"" robust ${PROJECT_SOURCE_DIR}/examples/un
 cli_test(robust_nothing_uncertain 2 "no uncertain number" robust)
 cli_test(robust_bad_spec 2 "vehicle.1.alpha.min = 0.9: must be <= max = 0.1" analyze --set "vehicle.1.alpha={min=0.9,max=0.1}")
 cli_test(nominal_note 0 "take their nominal values" analyze ${PROJECT_SOURCE_DIR}/examples/uncertain_platoon.toml)
+# An interrupted sweep leaves no files (they are written when every point is done).
+add_test(NAME cli.sweep_interrupted COMMAND bash -c
+  "rm -rf ${OUT}/intr; $<TARGET_FILE:ccfm_cli> sweep --vary 'vehicle.*.alpha=0.1:0.9:40' --vary 'vehicle.*.tau=0.1:0.8:40' --simulate --set simulation.duration=3000 --threads 1 --out ${OUT}/intr -q > /dev/null & pid=$!; sleep 1; kill -TERM $pid; wait $pid; rc=$?; test $rc -ne 0 && test -z \"$(ls -A ${OUT}/intr 2>/dev/null)\"")
+set_tests_properties(cli.sweep_interrupted PROPERTIES LABELS cli)
 add_test(NAME cli.sweep_mpi COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mpi_sweep.sh $<TARGET_FILE:ccfm_cli> ${OUT}/mpi)
 set_tests_properties(cli.sweep_mpi PROPERTIES LABELS cli TIMEOUT 300)
 add_test(NAME cli.simulate_concurrent COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/concurrent.sh $<TARGET_FILE:ccfm_cli> ${B_TOML} ${OUT}/concurrent)

@@ -26,6 +26,13 @@ grep -q ',invalid,' "$out/mpi/sweep.csv"
 "${mpi[@]}" "$ccfm" bifurcation --kappa 0.99:1.02:6 --threads 1 -q --out "$out/bif2" > /dev/null 2>&1
 cmp "$out/bif1/bifurcation.csv" "$out/bif2/bifurcation.csv"
 cmp "$out/bif1/bifurcation.json" "$out/bif2/bifurcation.json"
+# robust --simulate shares its samples the same way.
+rob=(robust "$(dirname "$0")/../../examples/uncertain_platoon.toml" --samples 40 --simulate --set simulation.duration=20
+     --threads 1 -q)
+"$ccfm" "${rob[@]}" --out "$out/rob1" > /dev/null
+"${mpi[@]}" "$ccfm" "${rob[@]}" --out "$out/rob2" > /dev/null
+cmp "$out/rob1/samples.csv" "$out/rob2/samples.csv"
+cmp "$out/rob1/robust.json" "$out/rob2/robust.json"
 # A rank that fails: a clear error from rank 0, nonzero exit, no files.
 if CCFM_SWEEP_FAIL_RANK=1 "${mpi[@]}" "$ccfm" "${args[@]}" --out "$out/failed" > "$out/failed.log" 2>&1; then
   echo "a failed rank did not fail the run"; exit 1
