@@ -19,10 +19,15 @@ def main(argv=None) -> int:
     args = p.parse_args(argv)
     from . import InputError
 
-    def on_term(signum, frame):  # SIGTERM cleans up like SIGINT: nothing half written
+    def on_signal(signum, frame):  # SIGTERM cleans up like SIGINT: nothing half written
+        # Remembered as well as raised: an exception raised where Python ignores
+        # it (a finaliser) must not let the run finish and write its files.
+        from . import reproduce as R
+        R.STOP_REQUESTED.append(signum)
         raise KeyboardInterrupt
 
-    signal.signal(signal.SIGTERM, on_term)
+    signal.signal(signal.SIGTERM, on_signal)
+    signal.signal(signal.SIGINT, on_signal)
     try:
         if args.command == "plot-sweep":
             return _plot_sweep(args.dir)

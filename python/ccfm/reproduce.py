@@ -20,6 +20,10 @@ from . import figures as F
 from ._ccfm import InputError
 
 
+# Signals received by `python3 -m ccfm` (its handlers append here).
+STOP_REQUESTED: list[int] = []
+
+
 def _say(progress: bool, msg: str) -> None:
     if progress:
         print(f"reproduce: {msg}", file=sys.stderr, flush=True)
@@ -43,6 +47,8 @@ def reproduce(out: str = "results", progress: bool = True) -> dict:
         raise InputError(f"--out {out}: cannot write there ({e.strerror})") from None
     try:
         result = _make_all(stage, progress)
+        if STOP_REQUESTED:  # a signal whose KeyboardInterrupt was swallowed on the way
+            raise KeyboardInterrupt
         _move_into(stage, out)
     finally:
         shutil.rmtree(stage, ignore_errors=True)

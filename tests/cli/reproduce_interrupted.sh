@@ -6,7 +6,13 @@ ccfm=$1; base=$2
 rm -rf "$base"; mkdir -p "$base"
 for sig in INT TERM; do
   "$ccfm" reproduce --out "$base/out" -q 2>/dev/null & pid=$!
-  sleep 2
+  # Signal once the run is under way: its staging directory exists (python3 has
+  # started and installed its handlers), however slow a loaded machine is.
+  for _ in $(seq 600); do
+    compgen -G "$base/.out.partial-*" >/dev/null && break
+    sleep 0.1
+  done
+  sleep 0.5
   kill -"$sig" "$pid"; wait "$pid"; rc=$?
   [ "$rc" = 130 ] || { echo "SIG$sig: exit $rc, expected 130"; exit 1; }
   sleep 0.5
