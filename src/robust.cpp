@@ -54,15 +54,7 @@ Numbers nominal(const Scenario& s) {
 // rare draws beyond the key's range are drawn again).
 bool acceptable(Field f, double x) {
   try {
-    switch (f) {
-      case Field::Alpha: Vehicle(x, 0.0, 1.0); break;
-      case Field::Tau: Vehicle(1.0, x, 1.0); break;
-      case Field::Headway: Vehicle(1.0, 0.0, x); break;
-      case Field::ActuatorLag: Vehicle(1.0, 0.0, 1.0, x); break;
-      case Field::M: Platoon(x, 1.0, 1.0, {Vehicle(1.0, 0.0, 1.0)}); break;
-      case Field::L: Platoon(2.0, x, 1.0, {Vehicle(1.0, 0.0, 1.0)}); break;
-      case Field::LeaderSpeed: return x >= 1e-6 && x <= 1e3;
-    }
+    require_valid(f, x);
   } catch (const ValidationError&) {
     return false;
   }

@@ -3,8 +3,6 @@
 // located errors), recorded, and replaced by its nominal value, so that every
 // reader after this one sees plain numbers.
 #include "ccfm/error.hpp"
-#include "ccfm/platoon.hpp"
-#include "ccfm/ranges.hpp"
 #include "scenario_internal.hpp"
 
 namespace ccfm::detail {
@@ -58,15 +56,7 @@ UncertainValue read_spec(const toml::table& t, const std::string& key, ParseCont
 void check_support(Field f, const UncertainValue& v, const std::string& key, const std::string& where) {
   for (const double x : {v.lower(), v.upper()}) {
     try {
-      switch (f) {
-        case Field::Alpha: Vehicle(x, 0.0, 1.0); break;
-        case Field::Tau: Vehicle(1.0, x, 1.0); break;
-        case Field::Headway: Vehicle(1.0, 0.0, x); break;
-        case Field::ActuatorLag: Vehicle(1.0, 0.0, 1.0, x); break;
-        case Field::M: Platoon(x, 1.0, 1.0, {Vehicle(1.0, 0.0, 1.0)}); break;
-        case Field::L: Platoon(2.0, x, 1.0, {Vehicle(1.0, 0.0, 1.0)}); break;
-        case Field::LeaderSpeed: require_range("speed", x, ranges::kSpeedMin, false, ranges::kSpeedMax, false); break;
-      }
+      require_valid(f, x);
     } catch (const ValidationError& e) {
       throw InputError(where + key + " = " + v.describe() + ": its " +
                        (v.bounded() ? "support" : "0.1%-99.9% quantile range") + " [" + format_number(v.lower()) +

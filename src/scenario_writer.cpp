@@ -89,7 +89,13 @@ std::string to_toml(const Scenario& s) {
   const auto& vs = p.followers();
   for (std::size_t j = 0; j < vs.size();) {
     std::size_t run = 1;
-    while (j + run < vs.size() && vs[j + run] == vs[j]) ++run;
+    // A run shares the values and the uncertain specs (then each still draws independently).
+    auto same_specs = [&](std::size_t a, std::size_t b) {
+      for (Field f : {Field::Alpha, Field::Tau, Field::Headway, Field::ActuatorLag})
+        if (!same(spec(f, a + 1), spec(f, b + 1))) return false;
+      return true;
+    };
+    while (j + run < vs.size() && vs[j + run] == vs[j] && same_specs(j, j + run)) ++run;
     out += "\n[[vehicle]]\n";
     if (run > 1) out += "count = " + std::to_string(run) + "\n";
     const std::size_t k = j + 1;

@@ -6,6 +6,8 @@
 #include <numbers>
 
 #include "ccfm/error.hpp"
+#include "ccfm/platoon.hpp"
+#include "ccfm/ranges.hpp"
 
 namespace ccfm {
 
@@ -135,6 +137,19 @@ std::string UncertainValue::describe() const {
       return "truncated_normal(mean " + f(p1) + ", sd " + f(p2) + ", [" + f(p3) + ", " + f(p4) + "])";
   }
   return "?";
+}
+
+void require_valid(UncertainParameter::Field f, double x) {
+  using Field = UncertainParameter::Field;
+  switch (f) {
+    case Field::Alpha: Vehicle(x, 0.0, 1.0); break;
+    case Field::Tau: Vehicle(1.0, x, 1.0); break;
+    case Field::Headway: Vehicle(1.0, 0.0, x); break;
+    case Field::ActuatorLag: Vehicle(1.0, 0.0, 1.0, x); break;
+    case Field::M: Platoon(x, 1.0, 1.0, {Vehicle(1.0, 0.0, 1.0)}); break;
+    case Field::L: Platoon(2.0, x, 1.0, {Vehicle(1.0, 0.0, 1.0)}); break;
+    case Field::LeaderSpeed: require_range("speed", x, ranges::kSpeedMin, false, ranges::kSpeedMax, false); break;
+  }
 }
 
 std::string UncertainParameter::key() const {

@@ -172,6 +172,18 @@ void expect_same(const Scenario& a, const Scenario& b, const std::string& what) 
     EXPECT_EQ(a.platoon.follower(i).headway, b.platoon.follower(i).headway) << what << i;
     EXPECT_EQ(a.platoon.follower(i).actuator_lag, b.platoon.follower(i).actuator_lag) << what << i;
   }
+  // The uncertain numbers and their specs, in the same order.
+  ASSERT_EQ(a.uncertain.size(), b.uncertain.size()) << what;
+  for (std::size_t k = 0; k < a.uncertain.size(); ++k) {
+    const auto &x = a.uncertain[k], &y = b.uncertain[k];
+    EXPECT_EQ(x.key(), y.key()) << what;
+    EXPECT_EQ(x.value.describe(), y.value.describe()) << what;
+    EXPECT_EQ(static_cast<int>(x.value.kind), static_cast<int>(y.value.kind)) << what;
+    EXPECT_EQ(x.value.p1, y.value.p1) << what;
+    EXPECT_EQ(x.value.p2, y.value.p2) << what;
+  }
+  EXPECT_EQ(a.uncertainty.samples, b.uncertainty.samples) << what;
+  EXPECT_EQ(a.uncertainty.seed, b.uncertainty.seed) << what;
   EXPECT_EQ(a.leader.name(), b.leader.name()) << what;
   for (double t : {-1.0, 0.0, 0.3, 1.7, 5.0, 12.5, 40.0, 1e3}) {
     EXPECT_EQ(a.leader.speed(t), b.leader.speed(t)) << what << " t = " << t;
@@ -209,6 +221,13 @@ TEST(Scenario, ResolvedTomlReadsBackToTheSameScenario) {
       parse_scenario("m = -1.5\nl = 0.3\n[leader]\nprofile = \"dip\"\nspeed = 13.1\ndepth = 2.2\ntime = 3.3\n"
                      "duration = 4.4\n[[vehicle]]\ncount = 3\nalpha = 0.1\ntau = 0.2\nheadway = 31.7\n"
                      "[[vehicle]]\nalpha = 0.3\ntau = 0\nheadway = 12\n",
+                     "s.toml"));
+  // An uncertain follower beside a plain one with its nominal value: not one `count` run.
+  cases.push_back(
+      parse_scenario("[leader]\nspeed = 10\n[[vehicle]]\nalpha = { min = 0.4, max = 0.6 }\ntau = 0.3\n"
+                     "headway = 20\n[[vehicle]]\nalpha = 0.5\ntau = 0.3\nheadway = 20\n"
+                     "[[vehicle]]\ncount = 2\nalpha = { distribution = \"lognormal\", median = 0.5, "
+                     "sigma = 0.1 }\ntau = { min = 0.2, max = 0.3 }\nheadway = 20\n",
                      "s.toml"));
   cases.push_back(default_scenario({{"vehicle.2.actuator_lag", "0.123456789"},
                                     {"vehicle.4.actuator_lag", "1e-6"},

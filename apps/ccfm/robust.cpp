@@ -129,7 +129,11 @@ void register_robust(CLI::App& app, int& exit_code) {
       print_robust(s, r, opt.simulate);
     exit_code = kOk;
     // The figure (robust.png/.svg) from the files just written, by the Python package.
-    if (out) exit_code = run_python({"plot-robust", out->dir().string()});
+    // The two files are the results; a figure that cannot be drawn is a warning.
+    if (out)
+      if (const int rc = run_python({"plot-robust", out->dir().string()}); rc != 0)
+        std::cerr << "ccfm: warning: robust.png not drawn (python3 -m ccfm plot-robust exited " << rc
+                  << "); robust.json and samples.csv are complete\n";
   });
 }
 

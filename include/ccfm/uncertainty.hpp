@@ -45,6 +45,11 @@ struct UncertainParameter {
   std::string key() const;
 };
 
+/// Throws ValidationError unless x is a value the model accepts for the field
+/// (the checks of Vehicle, Platoon and the leader's speed, one place for both
+/// the parser's range check and the sampler's).
+void require_valid(UncertainParameter::Field f, double x);
+
 /// [uncertainty]: how many Monte Carlo samples and from which seed.
 struct UncertaintySettings {
   std::size_t samples = 10000;
