@@ -9,6 +9,7 @@
 #include "ccfm/linear.hpp"
 #include "ccfm/metrics.hpp"
 #include "ccfm/sweep.hpp"
+#include "json_optional.hpp"
 
 namespace ccfm {
 
@@ -68,16 +69,8 @@ std::vector<std::string> sweep_point_values(const std::vector<SweepAxis>& axes, 
   return v;
 }
 
-namespace {
-template <class T>
-nlohmann::json opt_json(const std::optional<T>& x) {
-  return x ? nlohmann::json(*x) : nlohmann::json(nullptr);
-}
-template <class T>
-std::optional<T> opt_from(const nlohmann::json& j) {
-  return j.is_null() ? std::nullopt : std::optional<T>(j.get<T>());
-}
-}  // namespace
+using detail::opt_from;
+using detail::opt_json;
 
 std::string sweep_result_text(const SweepResult& r) {
   return nlohmann::json::array({r.status, r.message, opt_json(r.regime), opt_json(r.beta_tau_max),

@@ -261,7 +261,6 @@ const char* failure_name(int c) {
   static const char* names[] = {"locally_unstable", "oscillatory", "string_unstable"};
   return names[c];
 }
-nlohmann::json finite_or_null(double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr); }
 }  // namespace
 
 nlohmann::json robust_json(const Scenario& s, const RobustResult& r) {
@@ -269,7 +268,7 @@ nlohmann::json robust_json(const Scenario& s, const RobustResult& r) {
   nlohmann::json margin = nlohmann::json::object(), prob = nlohmann::json::object(), sens = nlohmann::json::object(),
                  per = nlohmann::json::array();
   for (int c = 0; c < 3; ++c) {
-    margin[to_string(kCriteria[c])] = finite_or_null(w.margin[c]);
+    margin[to_string(kCriteria[c])] = to_json(std::optional<double>(w.margin[c]));
     prob[failure_name(c)] = probability_json(r.failure[c]);
     nlohmann::json byp = nlohmann::json::object();
     for (std::size_t p = 0; p < r.parameters.size(); ++p)
@@ -285,7 +284,9 @@ nlohmann::json robust_json(const Scenario& s, const RobustResult& r) {
   }
   nlohmann::json q = nlohmann::json::object();
   for (const auto& [name, x] : r.quantiles)
-    q[name] = {{"p05", finite_or_null(x.p05)}, {"p50", finite_or_null(x.p50)}, {"p95", finite_or_null(x.p95)}};
+    q[name] = {{"p05", to_json(std::optional<double>(x.p05))},
+               {"p50", to_json(std::optional<double>(x.p50))},
+               {"p95", to_json(std::optional<double>(x.p95))}};
   return {{"samples", r.samples},
           {"seed", r.seed},
           {"parameters", r.parameters},

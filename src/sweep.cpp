@@ -10,6 +10,7 @@
 #include "ccfm/metrics.hpp"
 #include "ccfm/parallel.hpp"
 #include "ccfm/ranges.hpp"
+#include "json_optional.hpp"
 
 namespace ccfm {
 
@@ -83,12 +84,7 @@ std::vector<BifurcationPoint> bifurcation_sweep(const SimulationCase& s, const s
   return bifurcation_sweep(s, analyze_boundary(s.platoon, s.leader.final_speed()), kappas, opt, progress);
 }
 
-namespace {
-nlohmann::json opt_json(const std::optional<double>& x) { return x ? nlohmann::json(*x) : nlohmann::json(nullptr); }
-std::optional<double> opt_from(const nlohmann::json& j) {
-  return j.is_null() ? std::nullopt : std::optional<double>(j.get<double>());
-}
-}  // namespace
+using detail::opt_json;
 
 std::string bifurcation_point_text(const BifurcationPoint& p) {
   nlohmann::json peaks = nlohmann::json::array();
@@ -105,15 +101,15 @@ BifurcationPoint bifurcation_point_from_text(const std::string& text) {
   BifurcationPoint p;
   p.kappa = j.at(0).get<double>();
   p.peak_relative_speed = j.at(1).get<double>();
-  p.window_amplitude = opt_from(j.at(2));
+  p.window_amplitude = detail::opt_from<double>(j.at(2));
   p.final_headway = j.at(3).get<double>();
   p.headway_shift = j.at(4).get<double>();
   p.settled = j.at(5).get<bool>();
   p.duration = j.at(6).get<double>();
   p.stop = static_cast<StopCause>(j.at(7).get<int>());
-  p.predicted_amplitude = opt_from(j.at(8));
-  p.predicted_peak = opt_from(j.at(9));
-  p.predicted_shift = opt_from(j.at(10));
+  p.predicted_amplitude = detail::opt_from<double>(j.at(8));
+  p.predicted_peak = detail::opt_from<double>(j.at(9));
+  p.predicted_shift = detail::opt_from<double>(j.at(10));
   for (const auto& e : j.at(11)) p.critical_peaks.emplace_back(e.at(0).get<std::size_t>(), e.at(1).get<double>());
   return p;
 }

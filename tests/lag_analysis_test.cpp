@@ -52,7 +52,6 @@ TEST(LagAnalysis, RealRootsMergeWhereTheClosedFormSays) {
       const double gm = non_oscillatory_gain(tau, T);
       EXPECT_EQ(rightmost(gm * (1 - 1e-3), tau, T).imag(), 0.0) << tau << " " << T;
       EXPECT_GT(rightmost(gm * (1 + 1e-3), tau, T).imag(), 0.0) << tau << " " << T;
-      // The double root there solves T l^2 + l + g e^{-l tau} = 0 and its derivative.
     }
   EXPECT_NEAR(non_oscillatory_gain(0.7, 1e-9), 1 / (std::numbers::e * 0.7), 1e-7);
   EXPECT_NEAR(non_oscillatory_gain(1e-12, 0.3), 1 / (4 * 0.3), 1e-9);

@@ -48,9 +48,8 @@ class MpiExecutor : public PointExecutor {
     if (rank_ == 0) *counter = 0;
     MPI_Barrier(MPI_COMM_WORLD);
     MPI_Win_lock_all(0, win);
-    const unsigned t = threads_ ? threads_ : 0;
     // Small chunks keep the load balanced where points differ in cost (near a
-    // boundary, a collision ends a run early); 4 points per thread amortise the fetch.
+    // boundary, a collision ends a run early): about 16 per rank, at most 64 points.
     const long chunk = std::max<long>(1, std::min<long>(64, static_cast<long>(n) / (8L * size_ * 2)));
     std::vector<std::size_t> mine;
     std::string failure;
@@ -63,7 +62,7 @@ class MpiExecutor : public PointExecutor {
       const std::size_t lo = static_cast<std::size_t>(start), hi = std::min(n, static_cast<std::size_t>(start + chunk));
       try {
         if (inject && std::atoi(inject) == rank_) throw std::runtime_error("failure injected by CCFM_SWEEP_FAIL_RANK");
-        parallel_for(hi - lo, t, [&](std::size_t k) { compute(lo + k); });
+        parallel_for(hi - lo, threads_, [&](std::size_t k) { compute(lo + k); });
         for (std::size_t j = lo; j < hi; ++j) mine.push_back(j);
       } catch (const std::exception& e) {
         failure = e.what();
@@ -81,8 +80,7 @@ class MpiExecutor : public PointExecutor {
         buf.append(reinterpret_cast<const char*>(head), sizeof head);
         buf += text;
       }
-    const std::string status = failure.empty() ? std::string() : failure;
-    const std::vector<std::string> bufs = gather(buf), statuses = gather(status);
+    const std::vector<std::string> bufs = gather(buf), statuses = gather(failure);
     if (rank_ != 0) return;
     for (int r = 0; r < size_; ++r)
       if (!statuses[static_cast<std::size_t>(r)].empty())
