@@ -68,6 +68,7 @@ add_library(ccfm
   src/resources.cpp
   src/integrate.cpp
   src/stepper_rk.cpp
+  src/wavefront.cpp
   src/stepper_euler.cpp
   src/metrics.cpp
   src/output.cpp

@@ -92,6 +92,13 @@ inline LagRow lag_rk4_known(double h, double inv_T, double x, double u, double a
           a + h / 6.0 * (j0 + 2.0 * j1 + 2.0 * j2 + j3)};
 }
 
+/// The same step without a lag (the acceleration is the command): Simpson for
+/// u, and x gains h u + h^2/6 (a0 + 2 a_half). Shared by both engines, so that
+/// they agree bit for bit.
+inline LagRow rk4_known(double h, double x, double u, double a0, double ah, double a1) {
+  return {x + h * u + h * h / 6.0 * (a0 + 2.0 * ah), u + h / 6.0 * (a0 + 4.0 * ah + a1), a1};
+}
+
 /// The paper's Euler scheme extended by the lag: a[n + 1] = a[n] + Ts (c[n] - a[n]) / T.
 inline double lag_euler(double Ts, double T, double a, double c) { return a + Ts * (c - a) / T; }
 

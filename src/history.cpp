@@ -119,20 +119,24 @@ History::Span History::locate(double s, std::size_t& hint) const {
 History::Span History::span_at(std::size_t lo, double s) const {
   std::size_t r = lo;
   if (r + 1 >= size_) r = size_ - 2;  // s at the newest row: use the last interval at theta = 1
-  const double t0 = time(r), t1 = time(r + 1), dt = t1 - t0;
+  return span_between(time(r), time(r + 1), s, phys(r) * cols_, phys(r + 1) * cols_, corrections_);
+}
+
+History::Span History::span_between(double t0, double t1, double s, std::size_t off0, std::size_t off1,
+                                    bool corrections) {
+  const double dt = t1 - t0;
   // Within a few ulps of a row or of a midpoint: read it (the common case for a fixed step that divides tau).
   const double tol = 8 * std::numeric_limits<double>::epsilon() * std::max(1.0, std::abs(s));
-  const std::size_t off0 = phys(r) * cols_, off1 = phys(r + 1) * cols_;
   if (std::abs(s - t0) <= tol) return Span{off0, off0, 1, 0, 0, 0, 0, Span::At::Row};
   if (std::abs(s - t1) <= tol) return Span{off1, off1, 1, 0, 0, 0, 0, Span::At::Row};
-  if (!corrections_ && dt > 0 && std::abs(s - 0.5 * (t0 + t1)) <= tol) {
+  if (!corrections && dt > 0 && std::abs(s - 0.5 * (t0 + t1)) <= tol) {
     const HermiteWeights w = hermite_weights(0.5, dt);
     return Span{off0, off1, w.w00, w.w10, w.w01, w.w11, 0, Span::At::Midpoint};
   }
   const double th = dt > 0 ? std::clamp((s - t0) / dt, 0.0, 1.0) : 0.0;
   const double om = 1.0 - th;
   const HermiteWeights w = hermite_weights(th, dt);
-  return Span{off0, off1, w.w00, w.w10, w.w01, w.w11, corrections_ ? th * th * om * om : 0.0, Span::At::Between};
+  return Span{off0, off1, w.w00, w.w10, w.w01, w.w11, corrections ? th * th * om * om : 0.0, Span::At::Between};
 }
 
 }  // namespace ccfm

@@ -156,6 +156,40 @@ void OutputSet::commit() {
   }
 }
 
+void SampledObserver::begin_block(const BlockInfo& b) {
+  info_ = b;
+  picked_.clear();
+  SampleClock probe = clock_;
+  for (std::size_t k = 1; k <= b.steps; ++k)
+    if (probe.take(b.t[k])) picked_.push_back(k);
+  ends_.resize(picked_.size() * 6 * b.vehicles);
+}
+
+void SampledObserver::vehicle_block(const VehicleBlock& v) {
+  const std::size_t n1 = info_.vehicles, i = v.vehicle;
+  for (std::size_t p = 0; p < picked_.size(); ++p) {
+    const std::size_t k = picked_[p];
+    double* e = &ends_[p * 6 * n1];
+    e[i] = v.x[k - 1];
+    e[n1 + i] = v.u[k - 1];
+    e[2 * n1 + i] = v.a[k - 1];
+    e[3 * n1 + i] = v.x[k];
+    e[4 * n1 + i] = v.u[k];
+    e[5 * n1 + i] = info_.held_acceleration ? v.a[k - 1] : v.a[k];
+  }
+}
+
+void SampledObserver::commit_block() {
+  const std::size_t n1 = info_.vehicles;
+  for (std::size_t p = 0; p < picked_.size(); ++p) {
+    const std::size_t k = picked_[p];
+    const double* e = &ends_[p * 6 * n1];
+    step(StepData{info_.t[k - 1], info_.t[k], e, e + n1, e + 2 * n1, e + 3 * n1, e + 4 * n1, e + 5 * n1, n1,
+                  info_.leader});
+  }
+  picked_.clear();
+}
+
 void TrajectoryRecorder::record(const StepData& s, double t) {
   vehicles_ = s.vehicles;
   time.push_back(t);
@@ -176,7 +210,7 @@ void TrajectoryRecorder::step(const StepData& s) {
 }
 
 TrajectoryCsvWriter::TrajectoryCsvWriter(const fs::path& path, double sample_every)
-    : file_(path), clock_(sample_every) {
+    : TrajectoryWriter(sample_every), file_(path) {
   file_.write("time_s,vehicle,position_m,speed_mps,acceleration_mps2,headway_m,relative_speed_mps\n");
 }
 

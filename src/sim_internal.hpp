@@ -6,6 +6,7 @@
 #include <cmath>
 #include <vector>
 
+#include "ccfm/history.hpp"
 #include "ccfm/model.hpp"
 #include "ccfm/simulate.hpp"
 
@@ -62,8 +63,16 @@ struct SimContext {
   bool cancelled() const { return cancel && cancel->load(std::memory_order_relaxed); }
 };
 
+/// The rk4 and adaptive steppers' first rows (the linear history before t = 0,
+/// and both limits at t = 0); `cmd` gets lagged followers' initial commands.
+void push_initial_history(const SimContext& c, double h, History& hist, std::vector<double>& cmd);
+
 SimulationResult run_euler(const SimContext& c, Observer& obs);
 SimulationResult run_rk4(const SimContext& c, Observer& obs);
 SimulationResult run_adaptive(const SimContext& c, Observer& obs);
+/// The wavefront engine (wavefront.cpp): euler, or rk4 with every tau > 0 and
+/// no jump in the leader's speed (the row-by-row stepper's extra row there).
+bool wavefront_applies(const SimContext& c);
+SimulationResult run_wavefront(const SimContext& c, Observer& obs);
 
 }  // namespace ccfm::detail

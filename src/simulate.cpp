@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <stdexcept>
 
 #include "ccfm/error.hpp"
 #include "ccfm/hermite.hpp"
@@ -285,8 +286,23 @@ StopEvent SimContext::check(double t0, const double* x0, double t1, const double
 }  // namespace detail
 
 SimulationResult simulate(const SimulationCase& s, Observer& obs, const std::atomic<bool>* cancel) {
+  return simulate(s, obs, cancel, Engine::Auto);
+}
+
+bool wavefront_applies(const SimulationCase& s) {
+  validate_simulation(s);
+  return detail::wavefront_applies(detail::SimContext(s, nullptr));
+}
+
+SimulationResult simulate(const SimulationCase& s, Observer& obs, const std::atomic<bool>* cancel, Engine engine) {
   validate_simulation(s);
   const detail::SimContext ctx(s, cancel);
+  if (engine == Engine::Wavefront && !(detail::wavefront_applies(ctx) && obs.takes_blocks()))
+    throw std::invalid_argument(
+        "simulate: the wavefront engine needs method euler, or rk4 with every tau > 0 and no jump in the leader's "
+        "speed, and an observer that takes blocks");
+  if (engine != Engine::RowByRow && obs.takes_blocks() && detail::wavefront_applies(ctx))
+    return detail::run_wavefront(ctx, obs);
   switch (s.simulation.method) {
     case Method::Euler: return detail::run_euler(ctx, obs);
     case Method::Rk4: return detail::run_rk4(ctx, obs);

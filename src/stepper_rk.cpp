@@ -19,6 +19,40 @@
 
 namespace ccfm::detail {
 
+// Rows at -tau_max - h and 0 (left limit, a = 0) hold the linear initial history;
+// a second row at 0 holds the right limit of the acceleration.
+void push_initial_history(const SimContext& c, double h, History& hist, std::vector<double>& cmd) {
+  const std::size_t n1 = c.n + 1;
+  std::vector<double> x(n1), u = c.u_init, a(n1, 0.0);
+  if (c.tau_max > 0) {
+    const double t0 = -(c.tau_max + h);
+    for (std::size_t i = 0; i < n1; ++i) x[i] = c.x_init[i] + c.u_init[i] * t0;
+    x[0] = c.lead_x(t0);
+    u[0] = c.lead_u(t0);
+    hist.push(t0, x.data(), u.data(), a.data());
+    u[0] = c.u_init[0];
+  }
+  hist.push(0.0, c.x_init.data(), c.u_init.data(), a.data());
+  a[0] = c.lead_a(0.0);
+  std::vector<double> u_right = c.u_init;
+  u_right[0] = c.lead_u(0.0);
+  for (std::size_t i = 1; i < n1; ++i) {
+    if (c.tau[i] > 0) {
+      const double s = -c.tau[i];
+      const History::Span sp = hist.locate(s);
+      const History::Base hb = hist.base();
+      const double xl = i == 1 ? c.lead_x(s) : sp.x(hb, i - 1);
+      const double ul = i == 1 ? c.lead_u(s) : sp.u(hb, i - 1);
+      a[i] = c.accel(i, sp.u(hb, i), ul, sp.x(hb, i), xl);
+    } else {
+      a[i] = c.accel(i, c.u_init[i], i == 1 ? u_right[0] : c.u_init[i - 1], c.x_init[i], c.x_init[i - 1]);
+    }
+    // A lagged follower starts at its command, with a = 0 (equilibrium) unless perturbed.
+    if (c.lag[i] > 0) cmd[i] = std::exchange(a[i], c.a_init[i]);
+  }
+  hist.push(0.0, c.x_init.data(), u_right.data(), a.data());
+}
+
 namespace {
 
 template <class T>
@@ -146,10 +180,10 @@ class RkStepper {
           if (!next_zero_[i]) {
             // RK4 with accelerations known in advance (a0, a_half twice, a1): Simpson for u,
             // and x gains h u + h^2/6 (a0 + 2 a_half). Same result, a quarter of the work.
-            const double a0 = a[i], ah = ac[cidx_[1]], a1 = ac[cidx_[3]];
-            xo[i] = x[i] + h * u[i] + h * h / 6.0 * (a0 + 2.0 * ah);
-            uo[i] = u[i] + h / 6.0 * (a0 + 4.0 * ah + a1);
-            ao[i] = a1;
+            const LagRow r = rk4_known(h, x[i], u[i], a[i], ac[cidx_[1]], ac[cidx_[3]]);
+            xo[i] = r.x;
+            uo[i] = r.u;
+            ao[i] = r.a;
             continue;
           }
         }
@@ -302,39 +336,7 @@ class RkStepper {
   const double* new_a() const { return an_; }
 
  private:
-  // Rows at -tau_max - h and 0 (left limit, a = 0) hold the linear initial history;
-  // a second row at 0 holds the right limit of the acceleration.
-  void init_history(double h) {
-    const std::size_t n1 = c_.n + 1;
-    std::vector<double> x(n1), u = c_.u_init, a(n1, 0.0);
-    if (c_.tau_max > 0) {
-      const double t0 = -(c_.tau_max + h);
-      for (std::size_t i = 0; i < n1; ++i) x[i] = c_.x_init[i] + c_.u_init[i] * t0;
-      x[0] = c_.lead_x(t0);
-      u[0] = c_.lead_u(t0);
-      hist_.push(t0, x.data(), u.data(), a.data());
-      u[0] = c_.u_init[0];
-    }
-    hist_.push(0.0, c_.x_init.data(), c_.u_init.data(), a.data());
-    a[0] = c_.lead_a(0.0);
-    std::vector<double> u_right = c_.u_init;
-    u_right[0] = c_.lead_u(0.0);
-    for (std::size_t i = 1; i < n1; ++i) {
-      if (c_.tau[i] > 0) {
-        const double s = -c_.tau[i];
-        const History::Span sp = hist_.locate(s);
-        const History::Base hb = hist_.base();
-        const double xl = i == 1 ? c_.lead_x(s) : sp.x(hb, i - 1);
-        const double ul = i == 1 ? c_.lead_u(s) : sp.u(hb, i - 1);
-        a[i] = c_.accel(i, sp.u(hb, i), ul, sp.x(hb, i), xl);
-      } else {
-        a[i] = c_.accel(i, c_.u_init[i], i == 1 ? u_right[0] : c_.u_init[i - 1], c_.x_init[i], c_.x_init[i - 1]);
-      }
-      // A lagged follower starts at its command, with a = 0 (equilibrium) unless perturbed.
-      if (c_.lag[i] > 0) cmd_[i] = std::exchange(a[i], c_.a_init[i]);
-    }
-    hist_.push(0.0, c_.x_init.data(), u_right.data(), a.data());
-  }
+  void init_history(double h) { push_initial_history(c_, h, hist_, cmd_); }
 
   const SimContext& c_;
   History hist_;

@@ -35,7 +35,7 @@ void TrajectoryNetcdfWriter::check(int status, const char* what) const {
 TrajectoryNetcdfWriter::TrajectoryNetcdfWriter(const std::filesystem::path& path, double sample_every,
                                                std::size_t vehicles,
                                                const std::vector<std::pair<std::string, std::string>>& attributes)
-    : file_(path, /*external=*/true), clock_(sample_every), vehicles_(vehicles) {
+    : TrajectoryWriter(sample_every), file_(path, /*external=*/true), vehicles_(vehicles) {
   check(nc_create(file_.temporary().c_str(), NC_NETCDF4 | NC_CLOBBER, &ncid_), "create");
   int dims[2];
   check(nc_def_dim(ncid_, "time", NC_UNLIMITED, &dims[0]), "def_dim");

@@ -14,6 +14,7 @@ add_executable(ccfm_tests
   leader_test.cpp
   scenario_test.cpp
   simulate_test.cpp
+  wavefront_test.cpp
   numeric/order_test.cpp
   numeric/lag_simulation_test.cpp
   baseline_checksum_test.cpp

@@ -35,22 +35,29 @@ class Progress : public Observer {
         start_(clock::now()),
         last_(start_) {}
   void step(const StepData& s) override {
-    if (quiet_ || ++calls_ % stride_ != 0) return;
-    const auto now = clock::now();
-    if (now - last_ < std::chrono::seconds(2)) return;
-    last_ = now;
-    std::cerr << fmt::format("simulate: {:5.1f}%  t = {:.6g} / {:.6g} s  ({:.1f} s elapsed)\n", 100 * s.t1 / duration_,
-                             s.t1, duration_, seconds());
+    if (++calls_ % stride_ == 0) report(s.t1);
   }
+  bool takes_blocks() const override { return true; }
+  void begin_block(const BlockInfo& b) override { block_end_ = b.t[b.steps]; }
+  void commit_block() override { report(block_end_); }
   double seconds() const { return std::chrono::duration<double>(clock::now() - start_).count(); }
 
  private:
+  void report(double t) {
+    if (quiet_) return;
+    const auto now = clock::now();
+    if (now - last_ < std::chrono::seconds(2)) return;
+    last_ = now;
+    std::cerr << fmt::format("simulate: {:5.1f}%  t = {:.6g} / {:.6g} s  ({:.1f} s elapsed)\n", 100 * t / duration_, t,
+                             duration_, seconds());
+  }
   using clock = std::chrono::steady_clock;
   double duration_;
   bool quiet_;
   std::size_t stride_;
   clock::time_point start_, last_;
   std::size_t calls_ = 0;
+  double block_end_ = 0.0;
 };
 
 int exit_code_for(StopCause c) {

@@ -74,6 +74,10 @@ class History {
   /// delayed time that moves forward with the steps was found; 0 at first): a
   /// step or two instead of a binary search. Updates the hint.
   Span locate(double s, std::size_t& hint) const;
+  /// The Span for s in the interval [t0, t1] between rows at element offsets
+  /// off0 and off1: what locate returns once it has found the interval (for
+  /// storage laid out differently, such as one vehicle's column).
+  static Span span_between(double t0, double t1, double s, std::size_t off0, std::size_t off1, bool corrections);
 
  private:
   std::size_t phys(std::size_t k) const { return (head_ + k) % cap_; }

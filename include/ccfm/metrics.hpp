@@ -24,7 +24,8 @@ struct RunMetrics {
   double final_time = 0.0;
 };
 
-/// An Observer that accumulates RunMetrics at every accepted step.
+/// An Observer that accumulates RunMetrics at every accepted step (or, under
+/// the block protocol, over each vehicle's rows of a block, merged on commit).
 class MetricsObserver : public Observer {
  public:
   /// epsilon in m/s; the window is [duration - window, duration].
@@ -32,13 +33,28 @@ class MetricsObserver : public Observer {
   void start(const StepData& s) override;
   void step(const StepData& s) override;
   void finish(const StopEvent& e) override;
+  bool takes_blocks() const override { return true; }
+  void begin_block(const BlockInfo& b) override;
+  void vehicle_block(const VehicleBlock& v) override;
+  void commit_block() override;
+  void discard_block() override;
   const RunMetrics& result() const { return out_; }
 
  private:
+  // One follower's running extremes; a block's rows go into a fresh one, merged on commit.
+  struct Running {
+    double peak = 0.0, min_gap, max_gap, final_gap = 0.0, final_v = 0.0;
+    double last_outside = -1.0;  // s; < 0 while never outside the band
+    double vmin, vmax;           // over the final window
+    std::size_t rows = 0;
+    Running();
+    void add(double t, double v, double gap, double epsilon, double window_start);
+    void merge(const Running& later);
+  };
   void record(double t, const double* x, const double* u);
   double epsilon_, window_start_, duration_;
-  std::vector<double> last_outside_, vmin_, vmax_;
-  std::vector<bool> ever_outside_;
+  std::vector<Running> run_, block_;  // [i - 1]: follower i
+  BlockInfo info_{};
   RunMetrics out_;
   bool window_complete_ = false;
 };

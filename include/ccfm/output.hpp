@@ -79,20 +79,48 @@ class SampleClock {
   }
   template <class Emit>
   void step(const StepData& s, Emit&& emit) {
-    const double eps = 1e-9 * every_;
-    for (double t; (t = static_cast<double>(next_) * every_) <= s.t1 + eps; ++next_) emit(s, std::min(t, s.t1));
+    for (double t; due(t = static_cast<double>(next_) * every_, s.t1); ++next_) emit(s, std::min(t, s.t1));
+  }
+  /// Whether a step ending at t1 holds a sample time; moves past them as step() would, without emitting.
+  bool take(double t1) {
+    bool any = false;
+    for (; due(static_cast<double>(next_) * every_, t1); ++next_) any = true;
+    return any;
   }
 
  private:
+  bool due(double t, double t1) const { return t <= t1 + 1e-9 * every_; }
   double every_;
   std::size_t next_ = 0;
 };
 
+/// An observer that looks only at the steps that hold its sample times (the
+/// trajectory writers). Under the block protocol it keeps, of each vehicle's
+/// rows, the two ends of those steps, and on commit passes them to step() as
+/// whole-platoon StepData, exactly as the row-by-row engine would.
+class SampledObserver : public Observer {
+ public:
+  explicit SampledObserver(double sample_every) : clock_(sample_every) {}
+  bool takes_blocks() const override { return true; }
+  void begin_block(const BlockInfo& b) override;
+  void vehicle_block(const VehicleBlock& v) override;
+  void commit_block() override;
+  void discard_block() override { picked_.clear(); }
+
+ protected:
+  SampleClock clock_;
+
+ private:
+  BlockInfo info_{};
+  std::vector<std::size_t> picked_;  // the block's steps k whose (t[k-1], t[k]] holds a sample time
+  std::vector<double> ends_;         // per picked step: x0, u0, a0, x1, u1, a1 of every vehicle
+};
+
 /// Keeps the sampled trajectory in memory (for the Python package): row k of
 /// each matrix is time[k], column i vehicle i (0 = leader).
-class TrajectoryRecorder : public Observer {
+class TrajectoryRecorder : public SampledObserver {
  public:
-  explicit TrajectoryRecorder(double sample_every) : clock_(sample_every) {}
+  explicit TrajectoryRecorder(double sample_every) : SampledObserver(sample_every) {}
   void start(const StepData& s) override;
   void step(const StepData& s) override;
   std::size_t vehicles() const { return vehicles_; }
@@ -100,14 +128,14 @@ class TrajectoryRecorder : public Observer {
 
  private:
   void record(const StepData& s, double t);
-  SampleClock clock_;
   std::size_t vehicles_ = 0;
 };
 
 /// A trajectory file written as the run goes, committed by the caller (alone
 /// or in an OutputSet) once the run is over; an uncommitted one leaves nothing.
-class TrajectoryWriter : public Observer {
+class TrajectoryWriter : public SampledObserver {
  public:
+  explicit TrajectoryWriter(double sample_every) : SampledObserver(sample_every) {}
   /// Writes what is buffered and closes the file, leaving the commit to an OutputSet.
   virtual void flush() = 0;
   virtual AtomicFile& file() = 0;
@@ -132,7 +160,6 @@ class TrajectoryCsvWriter : public TrajectoryWriter {
  private:
   void write_sample(const StepData& s, double t);
   AtomicFile file_;
-  SampleClock clock_;
   std::string buf_;
 };
 

@@ -3,6 +3,7 @@
 // original coordinates (position x_i, speed u_i; vehicle 0 is the leader, which
 // follows its profile exactly). Steppers (rk4, adaptive, euler) feed accepted
 // steps to an Observer, which samples, measures or writes them.
+#include <algorithm>
 #include <atomic>
 #include <cstddef>
 #include <string>
@@ -49,6 +50,25 @@ struct StepData {
   Point at(std::size_t i, double t) const;
 };
 
+/// The times of a block of accepted steps (the wavefront engine's unit of
+/// work): t[k] for k = 0..steps, t[0] the end of the previous block.
+struct BlockInfo {
+  const double* t;
+  std::size_t steps;
+  std::size_t vehicles;                   // followers + 1
+  bool held_acceleration;                 // euler: over step k the acceleration is a[k - 1], held
+  const LeaderProfile* leader = nullptr;  // as in StepData
+};
+
+/// One vehicle's rows over a block: x[k], u[k], a[k] at t[k] (k = 0..steps,
+/// row 0 the state before the block) and the vehicle ahead's x_lead, u_lead
+/// at the same times (null for the leader, vehicle 0).
+struct VehicleBlock {
+  std::size_t vehicle;
+  const double *x, *u, *a;
+  const double *x_lead, *u_lead;
+};
+
 class Observer {
  public:
   virtual ~Observer() = default;
@@ -56,12 +76,26 @@ class Observer {
   virtual void start(const StepData& initial) { (void)initial; }
   virtual void step(const StepData& s) = 0;
   virtual void finish(const StopEvent& e) { (void)e; }
+
+  /// The block protocol. An observer that takes blocks lets the simulator
+  /// advance the platoon vehicle by vehicle over blocks of steps (the fast
+  /// engine, docs/performance.md); one that does not gets step() for every
+  /// step from the row-by-row engine. A block is a transaction: begin_block,
+  /// vehicle_block for vehicles 0, 1, ..., n in order, then commit_block (the
+  /// rows are accepted) or discard_block (forget them: the block is then
+  /// replayed shortened to where the run stopped). step() is not called.
+  virtual bool takes_blocks() const { return false; }
+  virtual void begin_block(const BlockInfo& b) { (void)b; }
+  virtual void vehicle_block(const VehicleBlock& v) { (void)v; }
+  virtual void commit_block() {}
+  virtual void discard_block() {}
 };
 
 /// Looks at nothing: for runs whose result (final state, stop event) is all that is wanted.
 class NullObserver : public Observer {
  public:
   void step(const StepData&) override {}
+  bool takes_blocks() const override { return true; }
 };
 
 /// Forwards to several observers in order.
@@ -76,6 +110,21 @@ class ObserverList : public Observer {
   }
   void finish(const StopEvent& e) override {
     for (auto* o : list_) o->finish(e);
+  }
+  bool takes_blocks() const override {
+    return std::all_of(list_.begin(), list_.end(), [](const Observer* o) { return o->takes_blocks(); });
+  }
+  void begin_block(const BlockInfo& b) override {
+    for (auto* o : list_) o->begin_block(b);
+  }
+  void vehicle_block(const VehicleBlock& v) override {
+    for (auto* o : list_) o->vehicle_block(v);
+  }
+  void commit_block() override {
+    for (auto* o : list_) o->commit_block();
+  }
+  void discard_block() override {
+    for (auto* o : list_) o->discard_block();
   }
 
  private:
@@ -107,5 +156,15 @@ std::vector<std::string> simulation_warnings(const SimulationCase& s);
 /// power of a negative speed, a non-finite value, or when `cancel` becomes
 /// true; every step up to then has been passed to `obs`.
 SimulationResult simulate(const SimulationCase& s, Observer& obs, const std::atomic<bool>* cancel = nullptr);
+
+/// Which loop order runs the steps. Both give the same numbers bit for bit;
+/// the wavefront (vehicle by vehicle over blocks of steps, so that each
+/// vehicle's recent past stays in cache) is several times faster and is what
+/// Auto picks whenever it applies: method euler, or rk4 with every tau > 0 and
+/// no jump in the leader's speed, and an observer that takes blocks.
+enum class Engine { Auto, RowByRow, Wavefront };
+/// Whether the wavefront engine can run this case (the observer aside).
+bool wavefront_applies(const SimulationCase& s);
+SimulationResult simulate(const SimulationCase& s, Observer& obs, const std::atomic<bool>* cancel, Engine engine);
 
 }  // namespace ccfm

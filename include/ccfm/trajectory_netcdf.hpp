@@ -40,7 +40,6 @@ class TrajectoryNetcdfWriter : public TrajectoryWriter {
   void check(int status, const char* what) const;
 
   AtomicFile file_;
-  SampleClock clock_;
   std::size_t vehicles_, written_ = 0;
   int ncid_ = -1, time_var_ = -1, vars_[5] = {-1, -1, -1, -1, -1};
   std::vector<double> time_, data_[5];  // the samples not yet written, row-major block x vehicles

@@ -1,0 +1,682 @@
+// The wavefront engine: the fixed-step methods (euler; rk4 when every tau > 0
+// and the leader's speed has no jump) advanced vehicle by vehicle over blocks
+// of steps. The coupling is one way (vehicle i reads only itself and vehicle
+// i - 1, and both at least one step back, or at the same row for euler's
+// d = 0, which the one ahead has already computed), so once vehicle i - 1 has
+// run a block, vehicle i can run the whole block. Its own recent past and its
+// leader's block stay in cache, where the row-by-row steppers stream every
+// vehicle's rows through memory at every step.
+//
+// Each vehicle's arithmetic is the row-by-row steppers' own (the shared
+// helpers of actuator_lag.hpp, History::span_between, the same expressions in
+// the same order), so the two engines agree bit for bit
+// (tests/wavefront_test.cpp).
+//
+// Storage: per vehicle the tail of rows the next block's delayed lookups can
+// reach (exactly the rows the row-by-row History would hold), and two scratch
+// columns [tail | block] for the vehicle ahead and the vehicle itself.
+// A block is a transaction for the observers: if the model breaks down inside
+// it, it is discarded, and the run is computed again from t = 0 without the
+// observers up to that block (the steps are deterministic, so it reaches the
+// same state), which is then shown up to the row where the run stops. A run
+// that breaks down so costs up to twice its time; one that does not, nothing.
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <optional>
+#include <utility>
+#include <vector>
+
+#include "actuator_lag.hpp"
+#include "ccfm/hermite.hpp"
+#include "ccfm/history.hpp"
+#include "integrate.hpp"
+#include "sim_internal.hpp"
+
+namespace ccfm::detail {
+
+namespace {
+
+constexpr std::size_t kBlockSteps = 512;
+constexpr std::size_t kSpanTableGroups = 32;  // more distinct delays: each vehicle's spans are computed in turn
+
+// The rows of every vehicle at the start (or end) of a block, vehicle-major.
+struct Tails {
+  std::size_t cap = 0;  // rows per vehicle
+  std::vector<double> data, cmd;
+  void reserve(std::size_t vehicles, std::size_t rows) {
+    if (rows <= cap) return;
+    cap = rows;
+    data.assign(vehicles * 3 * cap, 0.0);
+  }
+  // Room for `rows`, keeping each vehicle's first `kept` rows (rk4's tail can lengthen across cuts).
+  void grow(std::size_t vehicles, std::size_t kept, std::size_t rows) {
+    if (rows <= cap) return;
+    Tails bigger;
+    bigger.reserve(vehicles, std::max(rows, 2 * cap));
+    for (std::size_t i = 0; i < vehicles; ++i) {
+      std::copy_n(x(i), kept, bigger.x(i));
+      std::copy_n(u(i), kept, bigger.u(i));
+      std::copy_n(a(i), kept, bigger.a(i));
+    }
+    bigger.cmd = std::move(cmd);
+    *this = std::move(bigger);
+  }
+  double* x(std::size_t i) { return &data[i * 3 * cap]; }
+  double* u(std::size_t i) { return x(i) + cap; }
+  double* a(std::size_t i) { return x(i) + 2 * cap; }
+};
+
+// One vehicle's [tail | block] rows.
+// rk4 also keeps, at each row, the Hermite midpoint of the interval that ends
+// there, as the History does: a lookup at a midpoint reads it.
+struct Column {
+  std::vector<double> x, u, a, xm, um;
+  void reserve(std::size_t rows) {
+    if (x.size() >= rows) return;
+    for (auto* v : {&x, &u, &a, &xm, &um}) v->resize(rows);
+  }
+  void store_midpoint(std::size_t p, double dt) {
+    const HermiteWeights w = hermite_weights(0.5, dt);  // the History's store_midpoint
+    xm[p] = w(x[p - 1], u[p - 1], x[p], u[p]);
+    um[p] = w(u[p - 1], a[p - 1], u[p], a[p]);
+  }
+};
+
+// The cubic Hermite value of a Span on one vehicle's column (positions, not
+// offsets): the History's Span::x and Span::u, where a midpoint is the same
+// expression the History stores.
+[[gnu::always_inline]] inline double span_x(const History::Span& s, const double* x, const double* u,
+                                            const double* xm) {
+  if (s.at == History::Span::At::Row) return x[s.lo];
+  if (s.at == History::Span::At::Midpoint) return xm[s.hi];
+  return s.w00 * x[s.lo] + s.w10 * u[s.lo] + s.w01 * x[s.hi] + s.w11 * u[s.hi];
+}
+
+// The row-by-row check's fast test on one row (every gap positive, every value
+// finite, no negative speed where u^m is undefined); comparisons with NaN are
+// false, so a NaN anywhere fails it.
+inline bool row_healthy(double gap, double x, double u, double a, double u_floor) {
+  constexpr double kMax = std::numeric_limits<double>::max();
+  return gap > 0 && std::abs(x) <= kMax && u >= u_floor && u <= kMax && std::abs(a) <= kMax;
+}
+
+// The same test over many rows, cheap enough for the kernels' inner loops (a
+// few independent chains beside the recurrence): a non-finite value makes
+// (x + u + a) * 0 a NaN. It may flag a healthy block (a sum overflowing),
+// never miss a bad one; a flagged block is then searched row by row.
+struct Health {
+  double nonfinite = 0.0, min_gap = std::numeric_limits<double>::infinity(),
+         min_u = std::numeric_limits<double>::infinity();
+  void add(double gap, double x, double u, double a) {
+    nonfinite += (x + u + a) * 0.0;
+    min_gap = std::min(min_gap, gap);
+    min_u = std::min(min_u, u);
+  }
+  bool ok(double u_floor) const { return nonfinite == 0.0 && min_gap > 0 && min_u >= u_floor; }
+};
+
+// How a group's lookups over a block read the rows: every lookup reads rows at
+// least `lag` positions before the step's new row, and when `uniform`, the
+// c = 1/2 lookup is always the stored midpoint `back[0]` rows back and the
+// c = 1 lookup the row `back[1]` back (a step dividing tau, past the cuts).
+struct SpanPlan {
+  std::size_t lag = 1;
+  bool uniform = false;
+  std::size_t back[2] = {0, 0};
+};
+
+SpanPlan plan_of(const History::Span* sp, std::size_t K, std::size_t w) {
+  SpanPlan plan;
+  plan.lag = std::numeric_limits<std::size_t>::max();
+  plan.uniform = true;
+  for (std::size_t k = 1; k <= K; ++k) {
+    const std::size_t p = w - 1 + k;
+    for (int cv = 0; cv < 2; ++cv) {
+      const History::Span& s = sp[2 * (k - 1) + static_cast<std::size_t>(cv)];
+      const std::size_t reach = std::max(s.lo, s.hi);
+      plan.lag = std::min(plan.lag, p - reach);
+      const History::Span::At want = cv == 0 ? History::Span::At::Midpoint : History::Span::At::Row;
+      const std::size_t back = p - (cv == 0 ? s.hi : s.lo);
+      if (s.at != want || (k > 1 && back != plan.back[cv])) plan.uniform = false;
+      plan.back[cv] = back;
+    }
+  }
+  plan.lag = std::max<std::size_t>(plan.lag, 1);
+  return plan;
+}
+
+// Optimistic: shown to the observers and advancing the tails; Silent: only
+// advancing (the replay from t = 0); Probe: neither, keeping the last two rows
+// for the stop event; Deliver: shown, up to the stop.
+enum class Pass { Optimistic, Silent, Probe, Deliver };
+
+class WavefrontEngine {
+ public:
+  WavefrontEngine(const SimContext& c, Observer& obs)
+      : c_(c),
+        obs_(obs),
+        n1_(c.n + 1),
+        rk4_(c.settings.method == Method::Rk4),
+        lead_group_(-1),
+        u_floor_(c.m_integer ? -std::numeric_limits<double>::max() : 0.0) {
+    begin_run();
+  }
+
+  SimulationResult run();
+
+ private:
+  void begin_run();                  // the schedule and the tails at t = 0
+  std::size_t next_block(double t);  // the next block's times from t (and rk4's Spans); returns its steps
+  void end_block();                  // the block's end becomes the next block's tail
+  void init_euler();
+  void init_rk4();
+  void plan_rk4_block();
+  const History::Span* group_spans(int g);
+  // Computes rows 1..K of vehicle i into self_ (its tail already loaded); returns the first bad row, or K + 1.
+  std::size_t compute_vehicle(std::size_t i, std::size_t K);
+  // The follower kernels; each returns whether every row passed the check's fast test.
+  template <bool Lagged, class PM, class PL>
+  bool euler_vehicle(std::size_t i, std::size_t K, const PM& pm, const PL& pl);
+  template <bool Lagged, class PM, class PL>
+  bool rk4_vehicle(std::size_t i, std::size_t K, const PM& pm, const PL& pl);
+  std::size_t first_bad_row(std::size_t i, std::size_t K) const;
+  // One pass over the block's vehicles; returns the first row where the model broke down (K + 1: none).
+  std::size_t pass(std::size_t K, Pass mode);
+  std::size_t tail_rows_out() const { return rk4_ ? w_out_ : w_; }
+
+  const SimContext& c_;
+  Observer& obs_;
+  std::size_t n1_;
+  bool rk4_;
+  std::optional<FixedGrid> grid_;
+  Tails tails_;                    // the rows at the block's start, then (vehicle by vehicle) at its end
+  std::size_t w_ = 0, w_out_ = 0;  // tail rows at the block's start and at its end
+  std::vector<double> tt_;         // times of the scratch positions: tail, then the block's rows
+  Column prev_, self_;
+  std::vector<std::size_t> d_;   // euler: each follower's delay in steps
+  std::vector<double> cmd_buf_;  // euler: the commands of one chunk of rows
+  double u_floor_;               // the lowest speed where u^m is defined
+  std::size_t history_rows_ = 0;
+  // rk4: per group and step the Spans of the two stage abscissae (1/2 and 1).
+  std::vector<History::Span> span_table_, span_one_;
+  std::vector<SpanPlan> plans_;  // per group, with the table
+  SpanPlan plan_one_{};
+  std::vector<double> ac_buf_;  // rk4: the stage accelerations of one chunk of steps
+  int span_one_group_ = -1;
+  bool table_ = true;
+  int lead_group_;
+  std::vector<double> lead_x_, lead_u_;  // follower 1's exact leader at its two lookups per step
+  std::size_t hist_first_ = 0;           // rk4: the row-by-row History's oldest row, as a scratch position
+  std::size_t hist_peak_ = 0;
+  // Probe: the rows K - 1 and K of every vehicle, row-major, for the stop event.
+  std::vector<double> probe_;
+};
+
+void WavefrontEngine::init_euler() {
+  const double Ts = c_.settings.step;
+  std::size_t dmax = 0;
+  d_.assign(n1_, 0);
+  for (std::size_t i = 1; i < n1_; ++i) {
+    d_[i] = static_cast<std::size_t>(std::lround(c_.tau[i] / Ts));
+    dmax = std::max(dmax, d_[i]);
+  }
+  history_rows_ = dmax + 2;  // what the row-by-row ring holds
+  w_ = std::max<std::size_t>(dmax, 1);
+  Tails& t = tails_;
+  t.reserve(n1_, w_);
+  t.cmd.assign(n1_, 0.0);
+  for (std::size_t i = 0; i < n1_; ++i) {
+    std::fill_n(t.x(i), w_, c_.x_init[i]);
+    std::fill_n(t.u(i), w_, c_.u_init[i]);
+  }
+  // Every state at steps n <= 0 equals the initial state: the acceleration at row 0 reads it.
+  with_power(c_.m, [&](auto pm) {
+    with_power(c_.l, [&](auto pl) {
+      for (std::size_t i = 1; i < n1_; ++i) {
+        const double cmd =
+            ccfm_acceleration(c_.gain[i], pm, pl, c_.u_init[i], c_.u_init[i - 1], c_.x_init[i], c_.x_init[i - 1]);
+        t.cmd[i] = cmd;
+        t.a(i)[w_ - 1] = c_.lag[i] > 0 ? c_.a_init[i] : cmd;
+      }
+    });
+  });
+  tt_.assign(w_, 0.0);
+}
+
+void WavefrontEngine::init_rk4() {
+  History h(n1_);
+  std::vector<double> cmd(n1_, 0.0);
+  push_initial_history(c_, c_.settings.step, h, cmd);
+  w_ = h.size();
+  hist_peak_ = h.peak_size();
+  Tails& t = tails_;
+  t.reserve(n1_, w_ + 8);
+  t.cmd = cmd;
+  tt_.resize(w_);
+  for (std::size_t r = 0; r < w_; ++r) {
+    tt_[r] = h.time(r);
+    for (std::size_t i = 0; i < n1_; ++i) {
+      t.x(i)[r] = h.x(r)[i];
+      t.u(i)[r] = h.u(r)[i];
+      t.a(i)[r] = h.a(r)[i];
+    }
+  }
+  lead_group_ = c_.n >= 1 ? c_.group[1] : -1;
+  table_ = c_.taus.size() <= kSpanTableGroups;
+}
+
+// The block's Spans, and the rows the History would drop: its oldest row
+// after each step (the last row at or before t - tau_max, keeping two).
+void WavefrontEngine::plan_rk4_block() {
+  const std::size_t K = tt_.size() - w_;
+  hist_first_ = 0;
+  for (std::size_t k = 1; k <= K; ++k) {
+    const std::size_t p = w_ - 1 + k;  // the new row's position; the History then holds hist_first_..p
+    hist_peak_ = std::max(hist_peak_, p - hist_first_ + 1);
+    const double t_min = tt_[p] - c_.tau_max;
+    while (p - hist_first_ + 1 > 2 && tt_[hist_first_ + 1] <= t_min) ++hist_first_;
+  }
+  w_out_ = tt_.size() - hist_first_;
+  span_one_group_ = -1;
+  if (table_) {
+    span_table_.resize(c_.taus.size() * 2 * K);
+    plans_.resize(c_.taus.size());
+    for (std::size_t g = 0; g < c_.taus.size(); ++g) {
+      span_one_group_ = -1;
+      const History::Span* s = group_spans(static_cast<int>(g));
+      std::copy(s, s + 2 * K, span_table_.begin() + static_cast<long>(g * 2 * K));
+      plans_[g] = plan_one_;
+    }
+  }
+  if (lead_group_ >= 0) {
+    const History::Span* unused = group_spans(lead_group_);  // fills lead_x_, lead_u_ as a side effect
+    (void)unused;
+  }
+}
+
+// The Spans of group g's lookups at t + c h - tau_g (c = 1/2, then 1) for each
+// step of the block, found as History::locate finds them: the last row at or
+// before s among the rows held when the step starts.
+const History::Span* WavefrontEngine::group_spans(int g) {
+  const std::size_t K = tt_.size() - w_;
+  if (span_one_group_ == g) return span_one_.data();
+  span_one_.resize(2 * K);
+  const bool lead = g == lead_group_;
+  if (lead) {
+    lead_x_.resize(2 * K);
+    lead_u_.resize(2 * K);
+  }
+  const double tau = c_.taus[static_cast<std::size_t>(g)];
+  std::size_t hint[2] = {0, 0};
+  for (std::size_t k = 1; k <= K; ++k) {
+    const std::size_t size = w_ - 1 + k;  // rows held: positions 0..size - 1
+    const double t = tt_[size - 1], h = tt_[size] - t;
+    for (int cv = 0; cv < 2; ++cv) {
+      const double c = cv == 0 ? 0.5 : 1.0;
+      const double s = t + c * h - tau;
+      std::size_t r = std::min(hint[cv], size - 1);
+      while (r > 0 && tt_[r] > s) --r;
+      while (r + 1 < size && tt_[r + 1] <= s) ++r;
+      hint[cv] = r;
+      if (r + 1 >= size) r = size - 2;
+      span_one_[2 * (k - 1) + cv] = History::span_between(tt_[r], tt_[r + 1], s, r, r + 1, false);
+      if (lead) {
+        // The stage at the step's end sees the leader's speed from inside the step.
+        lead_x_[2 * (k - 1) + cv] = c_.lead_x(s);
+        lead_u_[2 * (k - 1) + cv] = cv == 1 ? c_.lead_u_before(s) : c_.lead_u(s);
+      }
+    }
+  }
+  span_one_group_ = g;
+  plan_one_ = plan_of(span_one_.data(), K, w_);
+  return span_one_.data();
+}
+
+template <bool Lagged, class PM, class PL>
+bool WavefrontEngine::euler_vehicle(std::size_t i, std::size_t K, const PM& pm, const PL& pl) {
+  const double Ts = c_.settings.step;
+  double* __restrict X = self_.x.data();
+  double* __restrict U = self_.u.data();
+  double* __restrict A = self_.a.data();
+  const double* __restrict Xp = prev_.x.data();
+  const double* __restrict Up = prev_.u.data();
+  const std::size_t d = d_[i], w = w_;
+  const double gain = c_.gain[i], T = c_.lag[i];
+  double x = X[w - 1], u = U[w - 1], a = A[w - 1];
+  double cmd = tails_.cmd[i];
+  // The commands of d consecutive rows read rows before them all: evaluated
+  // together (they vectorise), then the two-term recurrence runs in registers.
+  // d = 0 reads the row being written, so it goes one row at a time.
+  const std::size_t chunk = std::max<std::size_t>(d, 1);
+  Health health;
+  cmd_buf_.resize(chunk);
+  double* __restrict C = cmd_buf_.data();
+  for (std::size_t k0 = 1; k0 <= K; k0 += chunk) {
+    const std::size_t len = std::min(chunk, K - k0 + 1), p0 = w - 1 + k0;
+    if (d > 0)
+      for (std::size_t j = 0; j < len; ++j) {
+        const std::size_t q = p0 + j - d;
+        C[j] = ccfm_acceleration(gain, pm, pl, U[q], Up[q], X[q], Xp[q]);
+      }
+    for (std::size_t j = 0; j < len; ++j) {
+      const std::size_t p = p0 + j;
+      x = x + Ts * u;
+      u = u + Ts * a;
+      X[p] = x;
+      U[p] = u;
+      const double c = d > 0 ? C[j] : ccfm_acceleration(gain, pm, pl, u, Up[p], x, Xp[p]);
+      if constexpr (Lagged) {
+        a = lag_euler(Ts, T, a, cmd);
+        cmd = c;
+      } else {
+        a = c;
+      }
+      A[p] = a;
+      health.add(Xp[p] - x, x, u, a);
+    }
+  }
+  tails_.cmd[i] = cmd;
+  return health.ok(u_floor_);
+}
+
+template <bool Lagged, class PM, class PL>
+bool WavefrontEngine::rk4_vehicle(std::size_t i, std::size_t K, const PM& pm, const PL& pl) {
+  // The table's stride is the block's length, which K (shortened by a breakdown ahead) may be less than.
+  const History::Span* __restrict sp =
+      table_ ? &span_table_[static_cast<std::size_t>(c_.group[i]) * 2 * (tt_.size() - w_)] : group_spans(c_.group[i]);
+  const SpanPlan plan = table_ ? plans_[static_cast<std::size_t>(c_.group[i])] : plan_one_;
+  double* __restrict X = self_.x.data();
+  double* __restrict U = self_.u.data();
+  double* __restrict A = self_.a.data();
+  const double* __restrict Xp = prev_.x.data();
+  const double* __restrict Up = prev_.u.data();
+  const double* __restrict Ap = prev_.a.data();
+  const double* __restrict XMp = prev_.xm.data();
+  const double* __restrict UMp = prev_.um.data();
+  double* __restrict XM = self_.xm.data();
+  double* __restrict UM = self_.um.data();
+  const double* __restrict LX = lead_x_.data();
+  const double* __restrict LU = lead_u_.data();
+  const bool first = i == 1;
+  const double gain = c_.gain[i];
+  const double inv_T = c_.lag[i] > 0 ? 1.0 / c_.lag[i] : 0.0;
+  double cmd = tails_.cmd[i];
+  const std::size_t w = w_;
+  Health health;
+  const double* __restrict T_ = tt_.data();
+  ac_buf_.resize(2 * plan.lag);
+  double* __restrict AC = ac_buf_.data();
+  // The stage accelerations of `lag` consecutive steps read only rows before
+  // them all: evaluated together, then the recurrence runs.
+  for (std::size_t k0 = 1; k0 <= K; k0 += plan.lag) {
+    const std::size_t len = std::min(plan.lag, K - k0 + 1), p0 = w - 1 + k0;
+    if (plan.uniform) {
+      // After the cuts: the midpoint (c = 1/2) and the row (c = 1) at fixed distances back.
+      const std::size_t qm0 = p0 - plan.back[0], q10 = p0 - plan.back[1];
+      if (first) {
+        const double *lx = LX + 2 * (k0 - 1), *lu = LU + 2 * (k0 - 1);
+        for (std::size_t j = 0; j < len; ++j) {
+          AC[2 * j] = ccfm_acceleration(gain, pm, pl, UM[qm0 + j], lu[2 * j], XM[qm0 + j], lx[2 * j]);
+          AC[2 * j + 1] = ccfm_acceleration(gain, pm, pl, U[q10 + j], lu[2 * j + 1], X[q10 + j], lx[2 * j + 1]);
+        }
+      } else {
+        for (std::size_t j = 0; j < len; ++j) {
+          AC[2 * j] = ccfm_acceleration(gain, pm, pl, UM[qm0 + j], UMp[qm0 + j], XM[qm0 + j], XMp[qm0 + j]);
+          AC[2 * j + 1] = ccfm_acceleration(gain, pm, pl, U[q10 + j], Up[q10 + j], X[q10 + j], Xp[q10 + j]);
+        }
+      }
+    } else {
+      for (std::size_t j = 0; j < len; ++j)
+        for (int cv = 0; cv < 2; ++cv) {
+          const std::size_t n = 2 * (k0 - 1 + j) + static_cast<std::size_t>(cv);
+          const History::Span& s = sp[n];
+          const double xs = span_x(s, X, U, XM), us = span_x(s, U, A, UM);
+          const double xl = first ? LX[n] : span_x(s, Xp, Up, XMp);
+          const double ul = first ? LU[n] : span_x(s, Up, Ap, UMp);
+          AC[2 * j + static_cast<std::size_t>(cv)] = ccfm_acceleration(gain, pm, pl, us, ul, xs, xl);
+        }
+    }
+    // The state carried in registers (through memory, each step would wait on the last one's stores).
+    double x = X[p0 - 1], u = U[p0 - 1], a = A[p0 - 1];
+    for (std::size_t j = 0; j < len; ++j) {
+      const std::size_t p = p0 + j;
+      const double h = T_[p] - T_[p - 1];
+      const double ah = AC[2 * j], a1 = AC[2 * j + 1];
+      LagRow r;
+      if constexpr (Lagged) {
+        if (inv_T > 0) {
+          r = lag_rk4_known(h, inv_T, x, u, a, cmd, ah, a1);
+          cmd = a1;
+        } else {
+          r = rk4_known(h, x, u, a, ah, a1);
+        }
+      } else {
+        r = rk4_known(h, x, u, a, ah, a1);
+      }
+      X[p] = r.x;
+      U[p] = r.u;
+      A[p] = r.a;
+      const HermiteWeights wm = hermite_weights(0.5, h);  // Column::store_midpoint, with the row in registers
+      XM[p] = wm(x, u, r.x, r.u);
+      UM[p] = wm(u, a, r.u, r.a);
+      health.add(Xp[p] - r.x, r.x, r.u, r.a);
+      x = r.x;
+      u = r.u;
+      a = r.a;
+    }
+  }
+  tails_.cmd[i] = cmd;
+  return health.ok(u_floor_);
+}
+
+std::size_t WavefrontEngine::compute_vehicle(std::size_t i, std::size_t K) {
+  const std::size_t w = w_;
+  if (i == 0) {
+    // The leader: euler integrates its position and takes its speed from the
+    // profile; rk4 takes its exact state. Both at t + h as the steppers form it.
+    for (std::size_t k = 1; k <= K; ++k) {
+      const std::size_t p = w - 1 + k;
+      const double t = tt_[p - 1], te = t + (tt_[p] - t);
+      if (rk4_) {
+        self_.x[p] = c_.lead_x(te);
+        self_.u[p] = c_.lead_u_before(te);
+        self_.a[p] = c_.lead_a(te);
+        self_.store_midpoint(p, tt_[p] - t);
+      } else {
+        self_.x[p] = self_.x[p - 1] + c_.settings.step * self_.u[p - 1];
+        self_.u[p] = c_.leader.speed(te);
+        self_.a[p] = 0.0;
+      }
+    }
+    return first_bad_row(i, K);
+  }
+  const bool healthy = with_power(c_.m, [&](auto pm) {
+    return with_power(c_.l, [&](auto pl) {
+      if (rk4_) return c_.any_lag ? rk4_vehicle<true>(i, K, pm, pl) : rk4_vehicle<false>(i, K, pm, pl);
+      return c_.lag[i] > 0 ? euler_vehicle<true>(i, K, pm, pl) : euler_vehicle<false>(i, K, pm, pl);
+    });
+  });
+  return healthy ? K + 1 : first_bad_row(i, K);
+}
+
+// The first row of vehicle i that fails the fast test (the leader: that is not finite), or K + 1.
+std::size_t WavefrontEngine::first_bad_row(std::size_t i, std::size_t K) const {
+  const std::size_t o = w_ - 1;
+  for (std::size_t k = 1; k <= K; ++k) {
+    const double x = self_.x[o + k];
+    // The leader has no gap to keep, and its speed may have either sign.
+    const double gap = i == 0 ? 1.0 : prev_.x[o + k] - x;
+    if (!row_healthy(gap, x, self_.u[o + k], self_.a[o + k], i == 0 ? -std::numeric_limits<double>::max() : u_floor_))
+      return k;
+  }
+  return K + 1;
+}
+
+std::size_t WavefrontEngine::pass(std::size_t K, Pass mode) {
+  const bool deliver = mode == Pass::Optimistic || mode == Pass::Deliver;
+  const bool advance = mode == Pass::Optimistic || mode == Pass::Silent;
+  if (deliver) obs_.begin_block({&tt_[w_ - 1], K, n1_, !rk4_, &c_.leader});
+  prev_.reserve(w_ + K);
+  self_.reserve(w_ + K);
+  const std::size_t w_out = tail_rows_out();
+  if (advance) tails_.grow(n1_, w_, w_out);
+  if (mode == Pass::Probe) probe_.assign(6 * n1_, 0.0);
+  const std::size_t o = w_ - 1;  // row 0 of the block
+  std::size_t limit = K, first_bad = K + 1;
+  for (std::size_t i = 0; i < n1_; ++i) {
+    std::copy_n(tails_.x(i), w_, self_.x.begin());
+    std::copy_n(tails_.u(i), w_, self_.u.begin());
+    std::copy_n(tails_.a(i), w_, self_.a.begin());
+    if (rk4_)
+      for (std::size_t r = 1; r < w_; ++r) self_.store_midpoint(r, tt_[r] - tt_[r - 1]);
+    // Rows past a breakdown ahead are never used: the vehicles behind stop there too.
+    const std::size_t bad = compute_vehicle(i, limit);
+    if (bad <= limit) limit = first_bad = bad;
+    if (deliver)
+      obs_.vehicle_block(
+          {i, &self_.x[o], &self_.u[o], &self_.a[o], i > 0 ? &prev_.x[o] : nullptr, i > 0 ? &prev_.u[o] : nullptr});
+    if (advance) {
+      const std::size_t from = w_ + K - w_out;
+      std::copy_n(self_.x.begin() + static_cast<long>(from), w_out, tails_.x(i));
+      std::copy_n(self_.u.begin() + static_cast<long>(from), w_out, tails_.u(i));
+      std::copy_n(self_.a.begin() + static_cast<long>(from), w_out, tails_.a(i));
+    }
+    if (mode == Pass::Probe) {
+      const std::size_t p = o + K;
+      probe_[i] = self_.x[p - 1];
+      probe_[n1_ + i] = self_.x[p];
+      probe_[2 * n1_ + i] = self_.u[p];
+      probe_[3 * n1_ + i] = self_.a[p];
+      probe_[4 * n1_ + i] = self_.u[p - 1];
+    }
+    std::swap(prev_, self_);
+  }
+  return first_bad;
+}
+
+void WavefrontEngine::begin_run() {
+  const double Ts = c_.settings.step;
+  if (rk4_) {
+    grid_.emplace(c_.settings.duration, Ts, discontinuities(c_, c_.settings.duration));
+    init_rk4();
+  } else {
+    grid_.emplace(static_cast<double>(std::llround(c_.settings.duration / Ts)) * Ts, Ts);
+    init_euler();
+  }
+}
+
+std::size_t WavefrontEngine::next_block(double t) {
+  // The block's times, from the same schedule the row-by-row driver asks.
+  tt_.resize(w_);
+  tt_[w_ - 1] = t;
+  for (double tk = t; tt_.size() - w_ < kBlockSteps && grid_->more(tk);) {
+    const double t1 = *grid_->next_end(tk);
+    grid_->accept(0.0, t1);
+    tt_.push_back(t1);
+    tk = t1;
+  }
+  if (rk4_) plan_rk4_block();
+  return tt_.size() - w_;
+}
+
+void WavefrontEngine::end_block() {
+  // The next block's tail: the History's rows, from its oldest one on (euler: the last w rows).
+  tt_.erase(tt_.begin(), rk4_ ? tt_.begin() + static_cast<long>(hist_first_) : tt_.end() - static_cast<long>(w_));
+  w_ = tail_rows_out();
+}
+
+SimulationResult WavefrontEngine::run() {
+  SimulationResult res;
+  {
+    // The state at t = 0: the last tail row of every vehicle.
+    std::vector<double> x(n1_), u(n1_), a(n1_);
+    for (std::size_t i = 0; i < n1_; ++i) {
+      x[i] = tails_.x(i)[w_ - 1];
+      u[i] = tails_.u(i)[w_ - 1];
+      a[i] = tails_.a(i)[w_ - 1];
+    }
+    obs_.start({0.0, 0.0, x.data(), u.data(), a.data(), x.data(), u.data(), a.data(), n1_, &c_.leader});
+  }
+  double t = 0.0;
+  std::size_t blocks = 0;
+  while (grid_->more(t)) {
+    // Looked at between blocks, so that an interrupted run ends on a whole block.
+    if (c_.cancelled()) {
+      res.stop = {StopCause::Interrupted, res.final_time, 0, "interrupted"};
+      break;
+    }
+    const std::size_t K = next_block(t);
+    const std::size_t bad = pass(K, Pass::Optimistic);
+    if (bad > K) {
+      obs_.commit_block();
+      res.steps += K;
+      t = res.final_time = tt_.back();
+      end_block();
+      ++blocks;
+      continue;
+    }
+    // The model broke down at row `bad` of this block, and the tails are half
+    // advanced: compute again from t = 0 to the block's start, find how it
+    // broke down (the row-by-row check, on whole rows), then show the
+    // observers the block up to where the run stops.
+    obs_.discard_block();
+    begin_run();
+    t = 0.0;
+    for (std::size_t b = 0; b < blocks; ++b) {
+      const std::size_t Kb = next_block(t);
+      pass(Kb, Pass::Silent);
+      t = tt_.back();
+      end_block();
+    }
+    next_block(t);
+    tt_.resize(w_ + bad);
+    if (rk4_) plan_rk4_block();
+    pass(bad, Pass::Probe);
+    const double* pr = probe_.data();
+    const StopEvent ev = c_.check(tt_[w_ + bad - 2], pr, tt_[w_ + bad - 1], pr + n1_, pr + 2 * n1_, pr + 3 * n1_);
+    const std::size_t shown = ev.cause == StopCause::NonFinite ? bad - 1 : bad;
+    if (shown > 0) {
+      tt_.resize(w_ + shown);
+      if (rk4_) plan_rk4_block();
+      pass(shown, Pass::Deliver);
+      obs_.commit_block();
+    }
+    res.steps += shown;
+    res.final_time = tt_[w_ - 1 + shown];
+    res.stop = ev;
+    // The last accepted row: row `bad` itself, or for a non-finite row the one before it.
+    const bool last = shown == bad;
+    res.final_position.assign(pr + (last ? n1_ : 0), pr + (last ? 2 * n1_ : n1_));
+    res.final_speed.assign(pr + (last ? 2 * n1_ : 4 * n1_), pr + (last ? 3 * n1_ : 5 * n1_));
+    res.history_rows = rk4_ ? hist_peak_ : history_rows_;
+    obs_.finish(res.stop);
+    return res;
+  }
+  res.final_position.resize(n1_);
+  res.final_speed.resize(n1_);
+  for (std::size_t i = 0; i < n1_; ++i) {
+    res.final_position[i] = tails_.x(i)[w_ - 1];
+    res.final_speed[i] = tails_.u(i)[w_ - 1];
+  }
+  res.history_rows = rk4_ ? hist_peak_ : history_rows_;
+  obs_.finish(res.stop);
+  return res;
+}
+
+}  // namespace
+
+bool wavefront_applies(const SimContext& c) {
+  if (c.settings.method == Method::Euler) return true;
+  if (c.settings.method != Method::Rk4 || !c.speed_jumps.empty()) return false;
+  for (std::size_t i = 1; i <= c.n; ++i)
+    if (!(c.tau[i] > 0)) return false;
+  return true;
+}
+
+SimulationResult run_wavefront(const SimContext& c, Observer& obs) {
+  WavefrontEngine e(c, obs);
+  return e.run();
+}
+
+}  // namespace ccfm::detail

@@ -1,0 +1,216 @@
+// The wavefront engine against the row-by-row steppers: the same arithmetic in
+// another loop order, so every row of every vehicle must agree bit for bit,
+// and so must the stop event, the metrics and the sampled trajectory,
+// including runs the model breaks down in (the block is then replayed).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "ccfm/metrics.hpp"
+#include "ccfm/output.hpp"
+#include "ccfm/scenario.hpp"
+#include "ccfm/simulate.hpp"
+#include "sim_helpers.hpp"
+
+using namespace ccfm;
+
+namespace {
+
+// Every row (t, x, u, a) of every vehicle, from either engine.
+struct AllRows : Observer {
+  std::vector<double> t;
+  std::vector<std::vector<double>> x, u, a;  // [vehicle][row]
+  BlockInfo info{};
+  std::vector<std::vector<double>> bx, bu, ba;  // the open block
+  explicit AllRows(std::size_t vehicles)
+      : x(vehicles), u(vehicles), a(vehicles), bx(vehicles), bu(vehicles), ba(vehicles) {}
+  void start(const StepData& s) override { add(s.t1, s.x1, s.u1, s.a1); }
+  void step(const StepData& s) override { add(s.t1, s.x1, s.u1, s.a1); }
+  void add(double tt, const double* xs, const double* us, const double* as) {
+    t.push_back(tt);
+    for (std::size_t i = 0; i < x.size(); ++i) {
+      x[i].push_back(xs[i]);
+      u[i].push_back(us[i]);
+      a[i].push_back(as[i]);
+    }
+  }
+  bool takes_blocks() const override { return true; }
+  void begin_block(const BlockInfo& b) override { info = b; }
+  void vehicle_block(const VehicleBlock& v) override {
+    bx[v.vehicle].assign(v.x + 1, v.x + 1 + info.steps);
+    bu[v.vehicle].assign(v.u + 1, v.u + 1 + info.steps);
+    ba[v.vehicle].assign(v.a + 1, v.a + 1 + info.steps);
+  }
+  void commit_block() override {
+    for (std::size_t k = 1; k <= info.steps; ++k) t.push_back(info.t[k]);
+    for (std::size_t i = 0; i < x.size(); ++i) {
+      x[i].insert(x[i].end(), bx[i].begin(), bx[i].end());
+      u[i].insert(u[i].end(), bu[i].begin(), bu[i].end());
+      a[i].insert(a[i].end(), ba[i].begin(), ba[i].end());
+    }
+  }
+  void discard_block() override { info.steps = 0; }
+};
+
+struct Run {
+  SimulationResult result;
+  AllRows rows;
+  RunMetrics metrics;
+  TrajectoryRecorder samples{0.1};
+};
+
+void run(const Scenario& s, Engine engine, Run& r) {
+  MetricsObserver m(s.platoon.size(), s.simulation.epsilon, s.simulation.duration, s.simulation.window);
+  ObserverList all({&r.rows, &m, &r.samples});
+  r.result = simulate(s, all, nullptr, engine);
+  r.metrics = m.result();
+}
+
+// The row-by-row engine's output for euler holds a[k - 1] over step k; its
+// rows then carry the acceleration of the step's start. Compare like with like.
+void compare(const std::string& toml, const std::string& what, StopCause& cause) {
+  SCOPED_TRACE(what);
+  const Scenario s = parse_scenario(toml, what, {}, CCFM_TEST_DATA_DIR);
+  ASSERT_TRUE(wavefront_applies(s));
+  const std::size_t n1 = s.platoon.size() + 1;
+  Run rows{{}, AllRows(n1), {}}, wave{{}, AllRows(n1), {}};
+  run(s, Engine::RowByRow, rows);
+  run(s, Engine::Wavefront, wave);
+  EXPECT_EQ(rows.result.stop.cause, wave.result.stop.cause);
+  EXPECT_EQ(rows.result.stop.time, wave.result.stop.time);
+  EXPECT_EQ(rows.result.stop.vehicle, wave.result.stop.vehicle);
+  EXPECT_EQ(rows.result.stop.message, wave.result.stop.message);
+  EXPECT_EQ(rows.result.steps, wave.result.steps);
+  EXPECT_EQ(rows.result.final_time, wave.result.final_time);
+  EXPECT_EQ(rows.result.history_rows, wave.result.history_rows);
+  EXPECT_EQ(rows.result.final_position, wave.result.final_position);
+  EXPECT_EQ(rows.result.final_speed, wave.result.final_speed);
+  ASSERT_EQ(rows.rows.t, wave.rows.t);
+  const bool euler = s.simulation.method == Method::Euler;
+  for (std::size_t i = 0; i < n1; ++i) {
+    EXPECT_EQ(rows.rows.x[i], wave.rows.x[i]) << "vehicle " << i;
+    EXPECT_EQ(rows.rows.u[i], wave.rows.u[i]) << "vehicle " << i;
+    // Euler's StepData holds the step's starting acceleration at both ends; the wavefront's rows hold each row's own.
+    if (!euler) {
+      EXPECT_EQ(rows.rows.a[i], wave.rows.a[i]) << "vehicle " << i;
+    }
+  }
+  EXPECT_EQ(rows.samples.time, wave.samples.time);
+  EXPECT_EQ(rows.samples.position, wave.samples.position);
+  EXPECT_EQ(rows.samples.speed, wave.samples.speed);
+  EXPECT_EQ(rows.samples.acceleration, wave.samples.acceleration);
+  ASSERT_EQ(rows.metrics.vehicles.size(), wave.metrics.vehicles.size());
+  EXPECT_EQ(rows.metrics.final_time, wave.metrics.final_time);
+  EXPECT_EQ(rows.metrics.platoon_settling_time, wave.metrics.platoon_settling_time);
+  for (std::size_t i = 0; i < rows.metrics.vehicles.size(); ++i) {
+    const VehicleMetrics &p = rows.metrics.vehicles[i], &q = wave.metrics.vehicles[i];
+    EXPECT_EQ(p.settling_time, q.settling_time) << i;
+    EXPECT_EQ(p.peak_relative_speed, q.peak_relative_speed) << i;
+    EXPECT_EQ(p.window_amplitude, q.window_amplitude) << i;
+    EXPECT_EQ(p.min_headway, q.min_headway) << i;
+    EXPECT_EQ(p.max_headway, q.max_headway) << i;
+    EXPECT_EQ(p.final_headway, q.final_headway) << i;
+  }
+  cause = wave.result.stop.cause;
+}
+
+StopCause expect_same(const std::string& toml, const std::string& what) {
+  StopCause cause = StopCause::Interrupted;
+  compare(toml, what, cause);
+  return cause;
+}
+
+// n followers with parameters cycling through the given lists.
+std::string platoon(std::size_t n, const std::string& method, double step, double duration,
+                    const std::vector<double>& alphas, const std::vector<double>& taus, const std::string& leader,
+                    const std::string& extra = "", const std::vector<double>& lags = {}) {
+  std::string t = "m = 2\nl = 1\n" + leader;
+  for (std::size_t k = 0; k < n; ++k) {
+    char buf[200];
+    std::snprintf(buf, sizeof buf, "[[vehicle]]\nalpha = %.17g\ntau = %.17g\nheadway = 20\n", alphas[k % alphas.size()],
+                  taus[k % taus.size()]);
+    t += buf;
+    if (!lags.empty()) {
+      std::snprintf(buf, sizeof buf, "actuator_lag = %.17g\n", lags[k % lags.size()]);
+      t += buf;
+    }
+  }
+  char sim[300];
+  std::snprintf(sim, sizeof sim, "[simulation]\nmethod = \"%s\"\nstep = %.17g\nduration = %.17g\n%s", method.c_str(),
+                step, duration, extra.c_str());
+  return t + sim;
+}
+
+const std::string kSine = "[leader]\nspeed = 10\nprofile = \"sine\"\namplitude = 0.5\nperiod = 31.41592653589793\n";
+const std::string kDip = "[leader]\nspeed = 10\nprofile = \"dip\"\ndepth = 2\nduration = 5\ntime = 1\n";
+
+}  // namespace
+
+TEST(Wavefront, HeterogeneousPlatoonsAgreeBitForBit) {
+  for (const std::string method : {"rk4", "euler"}) {
+    // Delays that the step divides (rows and midpoints) and that it does not (interpolated), several blocks long.
+    expect_same(platoon(12, method, 0.01, 30, {0.15, 0.2, 0.25}, {0.3, 0.4, 0.5}, kSine, "start = \"cruise\"\n"),
+                method + " sine, delays on the grid");
+    expect_same(platoon(9, method, 0.01, 20, {0.3, 0.45}, {0.4488, 0.3137, 0.52}, kDip), method + " dip, off-grid");
+  }
+}
+
+TEST(Wavefront, ManyDistinctDelaysAndActuatorLags) {
+  std::vector<double> taus;
+  for (int k = 0; k < 40; ++k) taus.push_back(0.3 + 0.0071 * k);  // more groups than the span table holds
+  expect_same(platoon(40, "rk4", 0.02, 12, {0.2, 0.3}, taus, kDip), "rk4, 40 delays");
+  expect_same(platoon(10, "rk4", 0.01, 15, {0.2, 0.3}, {0.3, 0.45}, kDip, "", {0.1, 0.0, 0.2}), "rk4 with lags");
+  expect_same(platoon(10, "euler", 0.01, 15, {0.2, 0.3}, {0.3, 0.45}, kDip, "", {0.1, 0.0, 0.2}), "euler with lags");
+  // Euler rounds a delay shorter than half a step to none: the law reads the row being written.
+  expect_same(platoon(5, "euler", 0.1, 20, {0.3}, {0.04, 0.3}, kDip), "euler, d = 0");
+}
+
+TEST(Wavefront, BreakdownsStopWhereTheRowByRowEngineStops) {
+  // Past the stability boundary the oscillation grows until a headway closes:
+  // the stop falls inside a block, after several whole blocks.
+  for (const std::string method : {"rk4", "euler"}) {
+    EXPECT_EQ(expect_same(platoon(8, method, 0.01, 100, {0.9}, {0.6, 0.65}, kDip), method + " collision"),
+              StopCause::Collision);
+    // 20 distinct delays behind a leader braking from 15 to 5 m/s along a table.
+    std::vector<double> taus;
+    for (int j = 0; j < 20; ++j) taus.push_back(0.3 + 0.015 * j);
+    EXPECT_EQ(expect_same(
+                  platoon(20, method, 0.01, 100, {0.68}, taus,
+                          "[leader]\nprofile = \"table\"\nfile = \"brake_15_to_5.csv\"\n", "start = \"equilibrium\"\n"),
+                  method + " braking"),
+              StopCause::Collision);
+    // u^m undefined for a negative speed (m = 1.5): the followers overshoot a leader
+    // that nearly stops at t = 8 s, in the second block.
+    std::string neg = platoon(2, method, 0.01, 60, {1.0}, {0.8},
+                              "[leader]\nspeed = 10\nprofile = \"dip\"\ndepth = 9.9\nduration = 2\ntime = 8\n");
+    neg.replace(0, 5, "m = 1.5");
+    EXPECT_EQ(expect_same(neg, method + " negative speed"), StopCause::NegativeSpeed);
+  }
+}
+
+TEST(Wavefront, AutoPicksItOnlyWhereItApplies) {
+  Scenario s = parse_scenario(platoon(3, "rk4", 0.01, 5, {0.2}, {0.3}, kDip), "<t>");
+  EXPECT_TRUE(wavefront_applies(s));
+  s.simulation.method = Method::Adaptive;
+  EXPECT_FALSE(wavefront_applies(s));
+  // A jump in the leader's speed needs the row-by-row stepper's second row at the jump.
+  Scenario step = parse_scenario(platoon(3, "rk4", 0.01, 5, {0.2}, {0.3},
+                                         "[leader]\nspeed = 10\nprofile = \"step\"\ninitial_speed = 9\ntime = 1\n"),
+                                 "<t>");
+  EXPECT_FALSE(wavefront_applies(step));
+  // An observer that does not take blocks gets the row-by-row engine.
+  test::Trace trace(4);
+  EXPECT_THROW(simulate(s, trace, nullptr, Engine::Wavefront), std::invalid_argument);
+}
+
+TEST(Wavefront, ACancelledRunStopsBeforeItsFirstBlock) {
+  const Scenario s = parse_scenario(platoon(3, "rk4", 0.01, 5, {0.2}, {0.3}, kDip), "<t>");
+  std::atomic<bool> cancel{true};
+  NullObserver none;
+  const SimulationResult r = simulate(s, none, &cancel, Engine::Wavefront);
+  EXPECT_EQ(r.stop.cause, StopCause::Interrupted);
+  EXPECT_EQ(r.steps, 0u);
+}
