@@ -81,6 +81,7 @@ add_library(ccfm
   src/parallel.cpp
   src/parameter_sweep.cpp
   src/sweep.cpp
+  src/ensemble.cpp
   src/report.cpp
 )
 add_library(ccfm::ccfm ALIAS ccfm)

@@ -12,6 +12,7 @@
 
 #include "ccfm/boundary.hpp"
 #include "ccfm/design.hpp"
+#include "ccfm/ensemble.hpp"
 #include "ccfm/error.hpp"
 #include "ccfm/lambert_w.hpp"
 #include "ccfm/linear.hpp"
@@ -54,7 +55,13 @@ class PythonSignals : public Observer {
   PythonSignals(std::atomic<bool>& cancel, std::size_t vehicles)
       : cancel_(cancel), stride_(std::max<std::size_t>(1, 20000 / std::max<std::size_t>(1, vehicles))) {}
   void step(const StepData&) override {
-    if (++calls_ % stride_ != 0) return;
+    if (++calls_ % stride_ == 0) check();
+  }
+  bool takes_blocks() const override { return true; }
+  void commit_block() override { check(); }
+
+ private:
+  void check() {
     const auto now = std::chrono::steady_clock::now();
     if (now - last_ < std::chrono::milliseconds(100)) return;
     last_ = now;
@@ -62,11 +69,26 @@ class PythonSignals : public Observer {
     if (PyErr_CheckSignals() != 0) cancel_.store(true);
   }
 
- private:
   std::atomic<bool>& cancel_;
   std::size_t stride_, calls_ = 0;
   std::chrono::steady_clock::time_point last_ = std::chrono::steady_clock::now();
 };
+
+// The member's platoon numbers as --set overrides (exact: 17 significant digits).
+std::vector<Override> member_overrides(const std::map<std::string, py::array_t<double>>& params, std::size_t j,
+                                       std::size_t n) {
+  std::vector<Override> ov;
+  char buf[40];
+  for (const auto& [key, arr] : params) {
+    const auto a = arr.unchecked<2>();
+    const bool per_vehicle = key != "kappa" && key != "m" && key != "l";
+    for (std::size_t i = 0; i < (per_vehicle ? n : 1); ++i) {
+      std::snprintf(buf, sizeof buf, "%.17g", a(static_cast<py::ssize_t>(j), static_cast<py::ssize_t>(i)));
+      ov.push_back({per_vehicle ? "vehicle." + std::to_string(i + 1) + "." + key : key, buf});
+    }
+  }
+  return ov;
+}
 
 py::array_t<double> matrix(std::vector<double>&& data, std::size_t rows, std::size_t cols) {
   auto* heap = new std::vector<double>(std::move(data));
@@ -163,6 +185,66 @@ PYBIND11_MODULE(_ccfm, m) {
                               matrix(std::move(rec.acceleration), T, V), summary);
       },
       py::arg("scenario"), py::arg("force") = false);
+  m.def(
+      "simulate_ensemble",
+      [](const Scenario& base, const std::map<std::string, py::array_t<double>>& params, std::size_t members,
+         unsigned threads) {
+        const std::size_t n = base.platoon.size();
+        std::vector<SimulationCase> cases(members, base);
+        std::vector<std::string> errors(members);
+        for (std::size_t j = 0; j < members; ++j) try {
+            cases[j] = apply_overrides(base, member_overrides(params, j, n));
+          } catch (const InputError& e) {
+            errors[j] = e.what();
+          }
+        std::vector<EnsembleRun> runs;
+        {
+          py::gil_scoped_release release;
+          std::vector<SimulationCase> valid;
+          std::vector<std::size_t> where;
+          for (std::size_t j = 0; j < members; ++j)
+            if (errors[j].empty()) valid.push_back(cases[j]), where.push_back(j);
+          std::vector<EnsembleRun> done = simulate_ensemble(valid, {threads});
+          runs.resize(members);
+          for (std::size_t k = 0; k < where.size(); ++k) runs[where[k]] = std::move(done[k]);
+        }
+        const double nan = std::numeric_limits<double>::quiet_NaN();
+        std::vector<double> final_time(members, nan), te(members, nan);
+        std::vector<double> peak(members * n, nan), hmin(members * n, nan), hmax(members * n, nan),
+            hfin(members * n, nan), settle(members * n, nan), window(members * n, nan);
+        py::list status, error;
+        for (std::size_t j = 0; j < members; ++j) {
+          const EnsembleRun& r = runs[j];
+          if (errors[j].empty()) errors[j] = r.error;
+          error.append(errors[j]);
+          status.append(errors[j].empty() ? to_string(r.result.stop.cause) : std::string("invalid"));
+          if (!errors[j].empty()) continue;
+          final_time[j] = r.result.final_time;
+          te[j] = r.metrics.platoon_settling_time.value_or(nan);
+          for (std::size_t i = 0; i < n; ++i) {
+            const VehicleMetrics& v = r.metrics.vehicles[i];
+            peak[j * n + i] = v.peak_relative_speed;
+            hmin[j * n + i] = v.min_headway;
+            hmax[j * n + i] = v.max_headway;
+            hfin[j * n + i] = v.final_headway;
+            settle[j * n + i] = v.settling_time.value_or(nan);
+            window[j * n + i] = v.window_amplitude.value_or(nan);
+          }
+        }
+        py::dict out;
+        out["status"] = status;
+        out["error"] = error;
+        out["final_time"] = py::array_t<double>(static_cast<py::ssize_t>(members), final_time.data());
+        out["platoon_settling_time"] = py::array_t<double>(static_cast<py::ssize_t>(members), te.data());
+        out["peak_relative_speed"] = matrix(std::move(peak), members, n);
+        out["min_headway"] = matrix(std::move(hmin), members, n);
+        out["max_headway"] = matrix(std::move(hmax), members, n);
+        out["final_headway"] = matrix(std::move(hfin), members, n);
+        out["settling_time"] = matrix(std::move(settle), members, n);
+        out["window_amplitude"] = matrix(std::move(window), members, n);
+        return out;
+      },
+      py::arg("scenario"), py::arg("params"), py::arg("members"), py::arg("threads") = 0u);
   m.def(
       "bifurcation_report",
       [](const Scenario& s, const std::vector<double>& kappas, double perturbation, bool paper, unsigned threads) {

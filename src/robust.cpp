@@ -187,11 +187,28 @@ class SpeedDeviation : public Observer {
     lead_ = std::max(lead_, std::abs(s.u1[0] - U_));
     tail_dev_ = std::max(tail_dev_, std::abs(s.u1[tail_] - U_));
   }
+  // Under the block protocol: each block's peaks, kept once it commits.
+  bool takes_blocks() const override { return true; }
+  void begin_block(const BlockInfo& b) override {
+    steps_ = b.steps;
+    block_lead_ = block_tail_ = 0.0;
+  }
+  void vehicle_block(const VehicleBlock& v) override {
+    if (v.vehicle != 0 && v.vehicle != tail_) return;
+    double& peak = v.vehicle == 0 ? block_lead_ : block_tail_;
+    for (std::size_t k = 1; k <= steps_; ++k) peak = std::max(peak, std::abs(v.u[k] - U_));
+  }
+  void commit_block() override {
+    lead_ = std::max(lead_, block_lead_);
+    tail_dev_ = std::max(tail_dev_, block_tail_);
+  }
   double amplification() const { return lead_ > 0 ? tail_dev_ / lead_ : std::numeric_limits<double>::quiet_NaN(); }
 
  private:
   std::size_t tail_;
   double U_, lead_ = 0, tail_dev_ = 0;
+  std::size_t steps_ = 0;
+  double block_lead_ = 0, block_tail_ = 0;
 };
 
 Quantiles quantiles_of(std::vector<double> v) {

@@ -151,6 +151,56 @@ SpanPlan plan_of(const History::Span* sp, std::size_t K, std::size_t w) {
 // for the stop event; Deliver: shown, up to the stop.
 enum class Pass { Optimistic, Silent, Probe, Deliver };
 
+// What a block computes that depends only on its times, the delays and the
+// leader (rk4's Spans and plans, the leader's exact values), kept per thread
+// for the next run: the members of an ensemble, a sweep or a Monte Carlo study
+// mostly share them, and for a short platoon they cost more than its vehicles.
+// A block's entry is used only if its times are bit for bit the same, in a run
+// with the same delays, leader and method: its values are then exactly those
+// the block would compute.
+struct BlockMemo {
+  std::vector<double> tt;
+  std::vector<History::Span> spans;
+  std::vector<SpanPlan> plans;
+  std::vector<double> lead_x, lead_u, leader_x, leader_u, leader_a;
+  std::size_t hist_first = 0, w_out = 0, block_peak = 0;
+  std::size_t bytes() const {
+    return sizeof(double) *
+               (tt.size() + lead_x.size() + lead_u.size() + leader_x.size() + leader_u.size() + leader_a.size()) +
+           sizeof(History::Span) * spans.size() + sizeof(SpanPlan) * plans.size();
+  }
+};
+
+struct RunMemo {
+  // What the blocks were computed for.
+  std::optional<LeaderProfile> leader;
+  double leader_history_speed = 0.0;
+  std::vector<double> taus;
+  int lead_group = -1;
+  bool rk4 = false, table = false;
+  std::vector<BlockMemo> blocks;
+  std::size_t bytes = 0;
+  static constexpr std::size_t kMaxBytes = std::size_t{32} << 20;  // per thread
+
+  // This thread's memo, emptied unless it was computed for the same delays, leader and method.
+  // (euler's blocks do not depend on the delays: `taus` is then empty.)
+  static RunMemo& for_run(const SimContext& c, const std::vector<double>& taus, bool rk4, bool table, int lead_group) {
+    thread_local RunMemo memo;
+    if (!(memo.leader && *memo.leader == c.leader && memo.leader_history_speed == c.leader_history_speed &&
+          memo.taus == taus && memo.lead_group == lead_group && memo.rk4 == rk4 && memo.table == table)) {
+      memo.blocks.clear();
+      memo.bytes = 0;
+      memo.leader = c.leader;
+      memo.leader_history_speed = c.leader_history_speed;
+      memo.taus = taus;
+      memo.lead_group = lead_group;
+      memo.rk4 = rk4;
+      memo.table = table;
+    }
+    return memo;
+  }
+};
+
 class WavefrontEngine {
  public:
   WavefrontEngine(const SimContext& c, Observer& obs)
@@ -158,17 +208,22 @@ class WavefrontEngine {
         obs_(obs),
         n1_(c.n + 1),
         rk4_(c.settings.method == Method::Rk4),
-        lead_group_(-1),
         u_floor_(c.m_integer ? -std::numeric_limits<double>::max() : 0.0) {
     begin_run();
+    // Without the span table (many distinct delays) the Spans are computed vehicle by vehicle, and not kept.
+    if (!rk4_ || table_) memo_ = &RunMemo::for_run(c, rk4_ ? c.taus : std::vector<double>{}, rk4_, table_, lead_group_);
   }
 
   SimulationResult run();
 
  private:
-  void begin_run();                  // the schedule and the tails at t = 0
-  std::size_t next_block(double t);  // the next block's times from t (and rk4's Spans); returns its steps
-  void end_block();                  // the block's end becomes the next block's tail
+  void begin_run();  // the schedule and the tails at t = 0
+  // The next block (number b) from t: its times, the leader's rows and rk4's Spans; returns its steps.
+  std::size_t next_block(double t, std::size_t b);
+  void leader_rows();
+  void restore(const BlockMemo& m);
+  void keep(std::size_t b);
+  void end_block();  // the block's end becomes the next block's tail
   void init_euler();
   void init_rk4();
   void plan_rk4_block();
@@ -205,10 +260,12 @@ class WavefrontEngine {
   std::vector<double> ac_buf_;  // rk4: the stage accelerations of one chunk of steps
   int span_one_group_ = -1;
   bool table_ = true;
-  int lead_group_;
-  std::vector<double> lead_x_, lead_u_;  // follower 1's exact leader at its two lookups per step
-  std::size_t hist_first_ = 0;           // rk4: the row-by-row History's oldest row, as a scratch position
-  std::size_t hist_peak_ = 0;
+  int lead_group_ = -1;
+  std::vector<double> lead_x_, lead_u_;         // follower 1's exact leader at its two lookups per step
+  std::size_t hist_first_ = 0;                  // rk4: the row-by-row History's oldest row, as a scratch position
+  std::size_t hist_peak_ = 0, block_peak_ = 0;  // the History's most rows: so far, and in this block
+  std::vector<double> leader_x_, leader_u_, leader_a_;  // the leader's rows 1..K of the block
+  RunMemo* memo_ = nullptr;  // null when the spans are computed vehicle by vehicle (no table)
   // Probe: the rows K - 1 and K of every vehicle, row-major, for the stop event.
   std::vector<double> probe_;
 };
@@ -271,9 +328,10 @@ void WavefrontEngine::init_rk4() {
 void WavefrontEngine::plan_rk4_block() {
   const std::size_t K = tt_.size() - w_;
   hist_first_ = 0;
+  block_peak_ = 0;
   for (std::size_t k = 1; k <= K; ++k) {
     const std::size_t p = w_ - 1 + k;  // the new row's position; the History then holds hist_first_..p
-    hist_peak_ = std::max(hist_peak_, p - hist_first_ + 1);
+    block_peak_ = std::max(block_peak_, p - hist_first_ + 1);
     const double t_min = tt_[p] - c_.tau_max;
     while (p - hist_first_ + 1 > 2 && tt_[hist_first_ + 1] <= t_min) ++hist_first_;
   }
@@ -289,10 +347,8 @@ void WavefrontEngine::plan_rk4_block() {
       plans_[g] = plan_one_;
     }
   }
-  if (lead_group_ >= 0) {
-    const History::Span* unused = group_spans(lead_group_);  // fills lead_x_, lead_u_ as a side effect
-    (void)unused;
-  }
+  // Without the table, the lead group's spans are computed here for the leader's values (lead_x_, lead_u_).
+  if (!table_ && lead_group_ >= 0) group_spans(lead_group_);
 }
 
 // The Spans of group g's lookups at t + c h - tau_g (c = 1/2, then 1) for each
@@ -474,18 +530,18 @@ std::size_t WavefrontEngine::compute_vehicle(std::size_t i, std::size_t K) {
   const std::size_t w = w_;
   if (i == 0) {
     // The leader: euler integrates its position and takes its speed from the
-    // profile; rk4 takes its exact state. Both at t + h as the steppers form it.
+    // profile; rk4 takes its exact state (leader_rows).
     for (std::size_t k = 1; k <= K; ++k) {
       const std::size_t p = w - 1 + k;
-      const double t = tt_[p - 1], te = t + (tt_[p] - t);
+      const double t = tt_[p - 1];
       if (rk4_) {
-        self_.x[p] = c_.lead_x(te);
-        self_.u[p] = c_.lead_u_before(te);
-        self_.a[p] = c_.lead_a(te);
+        self_.x[p] = leader_x_[k - 1];
+        self_.u[p] = leader_u_[k - 1];
+        self_.a[p] = leader_a_[k - 1];
         self_.store_midpoint(p, tt_[p] - t);
       } else {
         self_.x[p] = self_.x[p - 1] + c_.settings.step * self_.u[p - 1];
-        self_.u[p] = c_.leader.speed(te);
+        self_.u[p] = leader_u_[k - 1];
         self_.a[p] = 0.0;
       }
     }
@@ -566,7 +622,7 @@ void WavefrontEngine::begin_run() {
   }
 }
 
-std::size_t WavefrontEngine::next_block(double t) {
+std::size_t WavefrontEngine::next_block(double t, std::size_t b) {
   // The block's times, from the same schedule the row-by-row driver asks.
   tt_.resize(w_);
   tt_[w_ - 1] = t;
@@ -576,11 +632,63 @@ std::size_t WavefrontEngine::next_block(double t) {
     tt_.push_back(t1);
     tk = t1;
   }
+  const std::size_t K = tt_.size() - w_;
+  if (memo_ && b < memo_->blocks.size() && memo_->blocks[b].tt == tt_) {
+    restore(memo_->blocks[b]);
+    return K;
+  }
   if (rk4_) plan_rk4_block();
-  return tt_.size() - w_;
+  leader_rows();
+  if (memo_ && b <= memo_->blocks.size()) keep(b);
+  return K;
+}
+
+void WavefrontEngine::restore(const BlockMemo& m) {
+  span_table_ = m.spans;
+  plans_ = m.plans;
+  lead_x_ = m.lead_x;
+  lead_u_ = m.lead_u;
+  leader_x_ = m.leader_x;
+  leader_u_ = m.leader_u;
+  leader_a_ = m.leader_a;
+  hist_first_ = m.hist_first;
+  w_out_ = m.w_out;
+  block_peak_ = m.block_peak;
+}
+
+void WavefrontEngine::keep(std::size_t b) {
+  BlockMemo m{tt_,       span_table_, plans_,      lead_x_, lead_u_,    leader_x_,
+              leader_u_, leader_a_,   hist_first_, w_out_,  block_peak_};
+  const std::size_t bytes = m.bytes();
+  if (b < memo_->blocks.size()) {
+    memo_->bytes -= memo_->blocks[b].bytes();
+    memo_->blocks[b] = std::move(m);
+  } else if (memo_->bytes + bytes <= RunMemo::kMaxBytes) {
+    memo_->blocks.push_back(std::move(m));
+  } else {
+    return;
+  }
+  memo_->bytes += bytes;
+}
+
+void WavefrontEngine::leader_rows() {
+  const std::size_t K = tt_.size() - w_;
+  for (auto* v : {&leader_x_, &leader_u_, &leader_a_}) v->resize(K);
+  for (std::size_t k = 1; k <= K; ++k) {
+    // At t + h as the row-by-row steppers form it.
+    const double t = tt_[w_ - 2 + k], te = t + (tt_[w_ - 1 + k] - t);
+    if (rk4_) {
+      leader_x_[k - 1] = c_.lead_x(te);
+      leader_u_[k - 1] = c_.lead_u_before(te);
+      leader_a_[k - 1] = c_.lead_a(te);
+    } else {
+      leader_u_[k - 1] = c_.leader.speed(te);
+    }
+  }
 }
 
 void WavefrontEngine::end_block() {
+  hist_peak_ = std::max(hist_peak_, block_peak_);
   // The next block's tail: the History's rows, from its oldest one on (euler: the last w rows).
   tt_.erase(tt_.begin(), rk4_ ? tt_.begin() + static_cast<long>(hist_first_) : tt_.end() - static_cast<long>(w_));
   w_ = tail_rows_out();
@@ -606,7 +714,7 @@ SimulationResult WavefrontEngine::run() {
       res.stop = {StopCause::Interrupted, res.final_time, 0, "interrupted"};
       break;
     }
-    const std::size_t K = next_block(t);
+    const std::size_t K = next_block(t, blocks);
     const std::size_t bad = pass(K, Pass::Optimistic);
     if (bad > K) {
       obs_.commit_block();
@@ -624,12 +732,13 @@ SimulationResult WavefrontEngine::run() {
     begin_run();
     t = 0.0;
     for (std::size_t b = 0; b < blocks; ++b) {
-      const std::size_t Kb = next_block(t);
+      const std::size_t Kb = next_block(t, b);
       pass(Kb, Pass::Silent);
       t = tt_.back();
       end_block();
     }
-    next_block(t);
+    next_block(t, blocks);
+    // Shortened, the block keeps its leader rows (a prefix) and plans its Spans again.
     tt_.resize(w_ + bad);
     if (rk4_) plan_rk4_block();
     pass(bad, Pass::Probe);
@@ -641,6 +750,7 @@ SimulationResult WavefrontEngine::run() {
       if (rk4_) plan_rk4_block();
       pass(shown, Pass::Deliver);
       obs_.commit_block();
+      hist_peak_ = std::max(hist_peak_, block_peak_);
     }
     res.steps += shown;
     res.final_time = tt_[w_ - 1 + shown];

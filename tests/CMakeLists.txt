@@ -15,6 +15,7 @@ add_executable(ccfm_tests
   scenario_test.cpp
   simulate_test.cpp
   wavefront_test.cpp
+  ensemble_test.cpp
   numeric/order_test.cpp
   numeric/lag_simulation_test.cpp
   baseline_checksum_test.cpp

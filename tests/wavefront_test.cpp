@@ -191,6 +191,20 @@ TEST(Wavefront, BreakdownsStopWhereTheRowByRowEngineStops) {
   }
 }
 
+TEST(Wavefront, RunsSharingTheirGridReuseItsSpansAndLeaderExactly) {
+  // The second and third runs share the first's times, delays and leader, so
+  // their blocks come from the thread's memo; the third also collides (the
+  // replay from t = 0 then reads the memo too). Each must still equal the
+  // row-by-row engine bit for bit.
+  for (const std::string method : {"rk4", "euler"}) {
+    const std::vector<double> taus = {0.3, 0.4488, 0.5};
+    expect_same(platoon(6, method, 0.01, 30, {0.2, 0.25}, taus, kSine), method + " memo: first");
+    expect_same(platoon(6, method, 0.01, 30, {0.3, 0.15}, taus, kSine), method + " memo: other gains");
+    EXPECT_EQ(expect_same(platoon(6, method, 0.01, 30, {1.9}, taus, kSine), method + " memo: collides"),
+              StopCause::Collision);
+  }
+}
+
 TEST(Wavefront, AutoPicksItOnlyWhereItApplies) {
   Scenario s = parse_scenario(platoon(3, "rk4", 0.01, 5, {0.2}, {0.3}, kDip), "<t>");
   EXPECT_TRUE(wavefront_applies(s));

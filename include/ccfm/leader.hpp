@@ -10,29 +10,35 @@ namespace ccfm {
 
 struct ConstantSpeed {
   double speed;
+  bool operator==(const ConstantSpeed&) const = default;
 };
 /// u0 = speed (1 - exp(-rate t)): the paper's 10 (1 - e^{-10 t}).
 struct ExponentialApproach {
   double speed, rate;
+  bool operator==(const ExponentialApproach&) const = default;
 };
 /// u0 = initial_speed before `time`, `speed` from then on.
 struct SpeedStep {
   double speed, initial_speed, time;
+  bool operator==(const SpeedStep&) const = default;
 };
 /// A smooth (raised-cosine) dip of `depth` m/s lasting `duration` s from `time`:
 /// u0 = speed - depth (1 - cos(2 pi (t - time) / duration)) / 2 inside it.
 struct SpeedDip {
   double speed, depth, time, duration;
+  bool operator==(const SpeedDip&) const = default;
 };
 /// u0 = speed + amplitude sin(2 pi t / period).
 struct SineSpeed {
   double speed, amplitude, period;
+  bool operator==(const SineSpeed&) const = default;
 };
 /// Piecewise-linear speed through (time, speed) points, constant beyond the ends.
 /// `file` is where it was read from (empty if built in code), for provenance.
 struct SpeedTable {
   std::vector<double> time, speed;
   std::string file;
+  bool operator==(const SpeedTable&) const = default;
 };
 
 class LeaderProfile {
@@ -60,6 +66,7 @@ class LeaderProfile {
   int breakpoint_order() const;
   std::string name() const;
   const Kind& kind() const noexcept { return kind_; }
+  bool operator==(const LeaderProfile&) const = default;
 
  private:
   Kind kind_;

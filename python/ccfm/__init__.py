@@ -32,7 +32,8 @@ from ._ccfm import InputError, Scenario, lambert_w, characteristic_roots, conver
 __version__ = _ccfm.__version__
 __all__ = ["InputError", "SimulationStopped", "Scenario", "load", "from_toml", "from_dict", "to_dict", "with_overrides",
            "build", "default", "analyze",
-           "hopf", "design", "simulate", "bifurcation", "bifurcation_report", "points_columns", "sweep", "robust",
+           "hopf", "design", "simulate", "simulate_ensemble", "bifurcation", "bifurcation_report", "points_columns",
+           "sweep", "robust",
            "Trajectory", "open_trajectory",
            "lambert_w", "characteristic_roots", "convergence_rate", "convergence_rate_fb", "regime", "regime_code",
            "peak_gain", "beta_star", "fastest_delay", "loop_thresholds", "rightmost_root", "spectrum",
@@ -268,6 +269,60 @@ def simulate(s: Scenario, *, check: bool = False, force: bool = False) -> Trajec
             raise SimulationStopped(msg)
         warnings.warn(msg, RuntimeWarning, stacklevel=2)
     return traj
+
+
+_ENSEMBLE_VEHICLE_KEYS = ("alpha", "tau", "headway", "actuator_lag")
+_ENSEMBLE_PLATOON_KEYS = ("kappa", "m", "l")
+
+
+def simulate_ensemble(s: Scenario, *, threads: int = 0, **params: Any) -> dict[str, np.ndarray]:
+    """Simulate M platoons like ``s`` in one call (Monte Carlo, sweeps,
+    calibration), each with its own parameters, on ``threads`` threads (0: every
+    core); each member's numbers equal those of ``simulate`` on that member alone.
+
+    Parameters, as numpy arrays with one row per member: ``alpha``, ``tau``
+    (s), ``headway`` (m), ``actuator_lag`` (s) of shape (M, N) for follower i of
+    member j, or (M,) for every follower of member j; ``kappa``, ``m``, ``l`` of
+    shape (M,). A parameter not given keeps the scenario's values.
+
+    Returns a dict of arrays: ``status`` (M,) ("completed", "collision",
+    "negative_speed", "non_finite", or "invalid" with the message in ``error``),
+    ``final_time`` (s) and ``platoon_settling_time`` (s, NaN if not settled) of
+    shape (M,), and per follower (M, N): ``peak_relative_speed`` (m/s),
+    ``min_headway``, ``max_headway``, ``final_headway`` (m), ``settling_time`` (s,
+    NaN if outside the band at the end) and ``window_amplitude`` (m/s, NaN if the
+    run stopped early). A member that stopped early is the model breaking down:
+    its metrics cover the run up to the stop."""
+    n = len(s)
+    arrays: dict[str, np.ndarray] = {}
+    members = None
+    for key, value in params.items():
+        if key not in _ENSEMBLE_VEHICLE_KEYS + _ENSEMBLE_PLATOON_KEYS:
+            raise InputError(f"simulate_ensemble: unknown parameter {key!r} (allowed: "
+                             + ", ".join(_ENSEMBLE_VEHICLE_KEYS + _ENSEMBLE_PLATOON_KEYS) + ")")
+        a = np.asarray(value, dtype=float)
+        if a.ndim not in (1, 2) or a.shape[0] == 0:
+            raise InputError(f"simulate_ensemble: {key} must have shape (M,) or (M, N), got {a.shape}")
+        if members is None:
+            members = a.shape[0]
+        if a.shape[0] != members:
+            raise InputError(f"simulate_ensemble: {key} has {a.shape[0]} members, another parameter {members}")
+        if key in _ENSEMBLE_VEHICLE_KEYS:
+            if a.ndim == 1:
+                a = np.repeat(a[:, None], n, axis=1)
+            if a.shape[1] != n:
+                raise InputError(f"simulate_ensemble: {key} has {a.shape[1]} followers per member, the scenario {n}")
+        elif a.ndim != 1:
+            raise InputError(f"simulate_ensemble: {key} must have shape (M,), got {a.shape}")
+        else:
+            a = a[:, None]
+        arrays[key] = np.ascontiguousarray(a)
+    if members is None:
+        raise InputError("simulate_ensemble: give at least one parameter array (alpha, tau, ...)")
+    out = _ccfm.simulate_ensemble(s, arrays, members, threads)
+    out["status"] = np.array(out["status"], dtype=object)
+    out["error"] = np.array(out["error"], dtype=object)
+    return dict(out)
 
 
 class SimulationStopped(RuntimeError):

@@ -4,6 +4,7 @@ computations (numpy, the characteristic equation, the trajectory itself)."""
 import cmath
 import math
 import os
+import warnings
 
 import numpy as np
 import pytest
@@ -179,3 +180,39 @@ def test_robust_probability_and_arrays():
     # Same seed, same draws; the nominal value elsewhere is the midpoint.
     assert np.array_equal(ccfm.robust(s, samples=4000, seed=2)[1]["vehicle.1.alpha"], arr["vehicle.1.alpha"])
     assert ccfm.analyze(s)["vehicles"][0]["alpha"] == pytest.approx(0.5)
+
+
+def test_simulate_ensemble_equals_single_runs():
+    # Members with their own alphas and delays, one past the boundary (it
+    # collides) and one invalid: each member's metrics must be exactly those of
+    # simulate() on that member alone, and the invalid one must not stop the rest.
+    s = ccfm.from_toml("m = 2\nl = 1\n[leader]\nspeed = 10\nprofile = \"dip\"\ndepth = 2\nduration = 5\ntime = 1\n"
+                       "[[vehicle]]\nalpha = 0.3\ntau = 0.4\nheadway = 20\ncount = 3\n"
+                       "[simulation]\nduration = 40\nstep = 0.01\n")
+    rng = np.random.default_rng(7)
+    alpha = rng.uniform(0.1, 0.5, size=(6, 3))
+    tau = rng.uniform(0.2, 0.6, size=6)
+    alpha[4] = 1.2          # alpha tau > pi/2: the oscillation grows until a headway closes
+    tau[4] = 1.4
+    alpha[5, 1] = -1.0      # invalid
+    out = ccfm.simulate_ensemble(s, alpha=alpha, tau=tau, threads=2)
+    assert out["status"][5] == "invalid" and "vehicle.2.alpha" in out["error"][5]
+    assert out["status"][4] == "collision"
+    for j in range(5):
+        over = {f"vehicle.{i + 1}.alpha": float(alpha[j, i]) for i in range(3)}
+        over.update({f"vehicle.{i + 1}.tau": float(tau[j]) for i in range(3)})
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # the colliding member warns
+            one = ccfm.simulate(ccfm.with_overrides(s, over))
+        assert out["status"][j] == one.summary["status"]
+        assert out["final_time"][j] == one.summary["final_time"]
+        for i, v in enumerate(one.summary["vehicles"]):
+            assert out["peak_relative_speed"][j, i] == v["peak_relative_speed"]
+            assert out["min_headway"][j, i] == v["min_headway"]
+            assert out["final_headway"][j, i] == v["final_headway"]
+            st = v["settling_time"]
+            assert (np.isnan(out["settling_time"][j, i]) if st is None else out["settling_time"][j, i] == st)
+    with pytest.raises(ccfm.InputError, match="followers per member"):
+        ccfm.simulate_ensemble(s, alpha=np.ones((2, 4)))
+    with pytest.raises(ccfm.InputError, match="unknown parameter"):
+        ccfm.simulate_ensemble(s, speed=np.ones(2))

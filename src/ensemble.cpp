@@ -1,0 +1,43 @@
+#include "ccfm/ensemble.hpp"
+
+#include "ccfm/error.hpp"
+#include "ccfm/output.hpp"
+#include "ccfm/parallel.hpp"
+
+namespace ccfm {
+
+namespace {
+EnsembleRun run_member(const SimulationCase& s, const EnsembleOptions& o) {
+  EnsembleRun out;
+  try {
+    validate_simulation(s);
+  } catch (const InputError& e) {
+    out.error = e.what();
+    return out;
+  }
+  MetricsObserver metrics(s.platoon.size(), s.simulation.epsilon, s.simulation.duration, s.simulation.window);
+  if (o.sample_every > 0) {
+    TrajectoryRecorder rec(o.sample_every);
+    ObserverList both({&metrics, &rec});
+    out.result = simulate(s, both, o.cancel);
+    out.time = std::move(rec.time);
+    out.position = std::move(rec.position);
+    out.speed = std::move(rec.speed);
+    out.acceleration = std::move(rec.acceleration);
+  } else {
+    out.result = simulate(s, metrics, o.cancel);
+  }
+  out.metrics = metrics.result();
+  return out;
+}
+}  // namespace
+
+std::vector<EnsembleRun> simulate_ensemble(const std::vector<SimulationCase>& members, const EnsembleOptions& o) {
+  if (o.sample_every < 0)
+    throw ValidationError("sample_every", format_number(o.sample_every), "must be >= 0 s (0: no trajectory)");
+  std::vector<EnsembleRun> runs(members.size());
+  parallel_for(members.size(), o.threads, [&](std::size_t j) { runs[j] = run_member(members[j], o); });
+  return runs;
+}
+
+}  // namespace ccfm
