@@ -4,6 +4,10 @@
 #include <cmath>
 #include <limits>
 
+#ifdef __SSE2__
+#include <emmintrin.h>
+#endif
+
 namespace ccfm {
 
 MetricsObserver::Running::Running()
@@ -56,13 +60,81 @@ void MetricsObserver::step(const StepData& s) { record(s.t1, s.x1, s.u1); }
 void MetricsObserver::begin_block(const BlockInfo& b) {
   info_ = b;
   for (Running& r : block_) r = Running();
+  // The block's first row in the final window: the same for every vehicle.
+  window_row_ = b.steps + 1;
+  for (std::size_t k = 1; k <= b.steps; ++k)
+    if (b.t[k] >= window_start_) {
+      window_row_ = k;
+      break;
+    }
 }
 
+namespace {
+// One vehicle's extremes over rows k0..k1 of a block: max |v|, min and max of
+// the gap (or, given v twice, min and max of v), and the last row with
+// |v| > eps (0: none). Max and min are exact, so the order of the reduction
+// does not change them (the rows of a committed block are finite): two rows at
+// a time in SSE2 lanes.
+struct Extremes {
+  double peak = 0.0, lo = std::numeric_limits<double>::infinity(), hi = -std::numeric_limits<double>::infinity();
+  std::size_t last_outside = 0;
+};
+
+Extremes extremes(const double* ul, const double* u, const double* xl, const double* x, std::size_t k0, std::size_t k1,
+                  double eps) {
+  Extremes e;
+  std::size_t k = k0;
+#ifdef __SSE2__
+  const __m128d sign = _mm_set1_pd(-0.0), ev = _mm_set1_pd(eps);
+  __m128d peak = _mm_set1_pd(0.0), lo = _mm_set1_pd(e.lo), hi = _mm_set1_pd(e.hi);
+  for (; k + 1 <= k1; k += 2) {
+    const __m128d av = _mm_andnot_pd(sign, _mm_sub_pd(_mm_loadu_pd(ul + k), _mm_loadu_pd(u + k)));
+    const __m128d g = _mm_sub_pd(_mm_loadu_pd(xl + k), _mm_loadu_pd(x + k));
+    peak = _mm_max_pd(peak, av);
+    lo = _mm_min_pd(lo, g);
+    hi = _mm_max_pd(hi, g);
+    const int mask = _mm_movemask_pd(_mm_cmpgt_pd(av, ev));
+    if (mask) e.last_outside = k + static_cast<std::size_t>(mask >> 1);
+  }
+  double p[2], l[2], h[2];
+  _mm_storeu_pd(p, peak);
+  _mm_storeu_pd(l, lo);
+  _mm_storeu_pd(h, hi);
+  e.peak = std::max(p[0], p[1]);
+  e.lo = std::min(l[0], l[1]);
+  e.hi = std::max(h[0], h[1]);
+#endif
+  for (; k <= k1; ++k) {
+    const double g = xl[k] - x[k], av = std::abs(ul[k] - u[k]);
+    e.peak = std::max(e.peak, av);
+    e.lo = std::min(e.lo, g);
+    e.hi = std::max(e.hi, g);
+    if (av > eps) e.last_outside = k;
+  }
+  return e;
+}
+}  // namespace
+
+// Running::add over a whole block (the same values, in vectorised passes).
 void MetricsObserver::vehicle_block(const VehicleBlock& v) {
-  if (v.vehicle == 0) return;
+  const std::size_t K = info_.steps;
+  if (v.vehicle == 0 || K == 0) return;
   Running& r = block_[v.vehicle - 1];
-  for (std::size_t k = 1; k <= info_.steps; ++k)
-    r.add(info_.t[k], v.u_lead[k] - v.u[k], v.x_lead[k] - v.x[k], epsilon_, window_start_);
+  const double *u = v.u, *ul = v.u_lead, *x = v.x, *xl = v.x_lead;
+  const Extremes e = extremes(ul, u, xl, x, 1, K, epsilon_);
+  r.peak = e.peak;
+  r.min_gap = e.lo;
+  r.max_gap = e.hi;
+  r.final_gap = xl[K] - x[K];
+  r.final_v = ul[K] - u[K];
+  if (e.last_outside > 0) r.last_outside = info_.t[e.last_outside];
+  if (window_row_ <= K) {
+    // v's own min and max: the "gap" of the pair (ul, u).
+    const Extremes w = extremes(ul, u, ul, u, window_row_, K, epsilon_);
+    r.vmin = w.lo;
+    r.vmax = w.hi;
+  }
+  r.rows = K;
 }
 
 void MetricsObserver::commit_block() {

@@ -55,6 +55,7 @@ class MetricsObserver : public Observer {
   double epsilon_, window_start_, duration_;
   std::vector<Running> run_, block_;  // [i - 1]: follower i
   BlockInfo info_{};
+  std::size_t window_row_ = 0;  // the block's first row inside the final window
   RunMetrics out_;
   bool window_complete_ = false;
 };
