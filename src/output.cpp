@@ -1,13 +1,14 @@
 #include "ccfm/output.hpp"
 
+#include <charconv>
+#include <string_view>
+
 #include <fcntl.h>
 #include <sys/file.h>
 #include <unistd.h>
 
 #include <cerrno>
 #include <cstring>
-
-#include <fmt/format.h>
 
 #include "ccfm/error.hpp"
 
@@ -214,14 +215,38 @@ TrajectoryCsvWriter::TrajectoryCsvWriter(const fs::path& path, double sample_eve
   file_.write("time_s,vehicle,position_m,speed_mps,acceleration_mps2,headway_m,relative_speed_mps\n");
 }
 
+namespace {
+// printf's %.<precision>g, followed by `sep`: std::to_chars formats exactly as
+// printf does (correctly rounded, the same exponent form), several times faster
+// than a general formatter with a precision (the CSV's cost was its numbers).
+void put(std::string& b, double v, int precision, char sep) {
+  char buf[40];
+  const std::to_chars_result r = std::to_chars(buf, buf + sizeof buf - 1, v, std::chars_format::general, precision);
+  *r.ptr = sep;
+  b.append(buf, r.ptr + 1);
+}
+}  // namespace
+
 void TrajectoryCsvWriter::write_sample(const StepData& s, double t) {
-  auto out = std::back_inserter(buf_);
   StepData::Point lead = s.at(0, t);
-  fmt::format_to(out, "{:.10g},0,{:.12g},{:.12g},{:.10g},,\n", t, lead.x, lead.u, lead.a);
+  char time[40];
+  const std::to_chars_result tr = std::to_chars(time, time + sizeof time, t, std::chars_format::general, 10);
+  const std::string_view ts(time, static_cast<std::size_t>(tr.ptr - time));
+  buf_.append(ts).append(",0,");
+  put(buf_, lead.x, 12, ',');
+  put(buf_, lead.u, 12, ',');
+  put(buf_, lead.a, 10, ',');
+  buf_.append(",\n");
   for (std::size_t i = 1; i < s.vehicles; ++i) {
     const StepData::Point p = s.at(i, t);
-    fmt::format_to(out, "{:.10g},{},{:.12g},{:.12g},{:.10g},{:.12g},{:.10g}\n", t, i, p.x, p.u, p.a, lead.x - p.x,
-                   lead.u - p.u);
+    buf_.append(ts).push_back(',');
+    char idx[24];
+    buf_.append(idx, std::to_chars(idx, idx + sizeof idx, i).ptr).push_back(',');
+    put(buf_, p.x, 12, ',');
+    put(buf_, p.u, 12, ',');
+    put(buf_, p.a, 10, ',');
+    put(buf_, lead.x - p.x, 12, ',');
+    put(buf_, lead.u - p.u, 10, '\n');
     lead = p;
   }
   if (buf_.size() > (1u << 20)) {
