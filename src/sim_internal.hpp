@@ -70,8 +70,7 @@ void push_initial_history(const SimContext& c, double h, History& hist, std::vec
 SimulationResult run_euler(const SimContext& c, Observer& obs);
 SimulationResult run_rk4(const SimContext& c, Observer& obs);
 SimulationResult run_adaptive(const SimContext& c, Observer& obs);
-/// The wavefront engine (wavefront.cpp): euler, or rk4 with every tau > 0 and
-/// no jump in the leader's speed (the row-by-row stepper's extra row there).
+/// The wavefront engine (wavefront.cpp): euler, or rk4 with every tau > 0.
 bool wavefront_applies(const SimContext& c);
 SimulationResult run_wavefront(const SimContext& c, Observer& obs);
 

@@ -299,8 +299,8 @@ SimulationResult simulate(const SimulationCase& s, Observer& obs, const std::ato
   const detail::SimContext ctx(s, cancel);
   if (engine == Engine::Wavefront && !(detail::wavefront_applies(ctx) && obs.takes_blocks()))
     throw std::invalid_argument(
-        "simulate: the wavefront engine needs method euler, or rk4 with every tau > 0 and no jump in the leader's "
-        "speed, and an observer that takes blocks");
+        "simulate: the wavefront engine needs method euler, or rk4 with every tau > 0, and an observer that takes "
+        "blocks");
   if (engine != Engine::RowByRow && obs.takes_blocks() && detail::wavefront_applies(ctx))
     return detail::run_wavefront(ctx, obs);
   switch (s.simulation.method) {

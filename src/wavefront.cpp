@@ -1,6 +1,5 @@
-// The wavefront engine: the fixed-step methods (euler; rk4 when every tau > 0
-// and the leader's speed has no jump) advanced vehicle by vehicle over blocks
-// of steps. The coupling is one way (vehicle i reads only itself and vehicle
+// The wavefront engine: the fixed-step methods (euler; rk4 when every tau > 0)
+// advanced vehicle by vehicle over blocks of steps. The coupling is one way (vehicle i reads only itself and vehicle
 // i - 1, and both at least one step back, or at the same row for euler's
 // d = 0, which the one ahead has already computed), so once vehicle i - 1 has
 // run a block, vehicle i can run the whole block. Its own recent past and its
@@ -223,7 +222,9 @@ class WavefrontEngine {
   void leader_rows();
   void restore(const BlockMemo& m);
   void keep(std::size_t b);
-  void end_block();  // the block's end becomes the next block's tail
+  void end_block();                 // the block's end becomes the next block's tail
+  bool sees_jump(double t1) const;  // a step ending at t1 is where follower 1 sees a jump in the leader's speed
+  void add_right_limits();
   void init_euler();
   void init_rk4();
   void plan_rk4_block();
@@ -265,7 +266,8 @@ class WavefrontEngine {
   std::size_t hist_first_ = 0;                  // rk4: the row-by-row History's oldest row, as a scratch position
   std::size_t hist_peak_ = 0, block_peak_ = 0;  // the History's most rows: so far, and in this block
   std::vector<double> leader_x_, leader_u_, leader_a_;  // the leader's rows 1..K of the block
-  RunMemo* memo_ = nullptr;  // null when the spans are computed vehicle by vehicle (no table)
+  bool jump_at_end_ = false;  // the block ends where follower 1 sees a jump in the leader's speed
+  RunMemo* memo_ = nullptr;   // null when the spans are computed vehicle by vehicle (no table)
   // Probe: the rows K - 1 and K of every vehicle, row-major, for the stop event.
   std::vector<double> probe_;
 };
@@ -626,11 +628,18 @@ std::size_t WavefrontEngine::next_block(double t, std::size_t b) {
   // The block's times, from the same schedule the row-by-row driver asks.
   tt_.resize(w_);
   tt_[w_ - 1] = t;
+  jump_at_end_ = false;
   for (double tk = t; tt_.size() - w_ < kBlockSteps && grid_->more(tk);) {
     const double t1 = *grid_->next_end(tk);
     grid_->accept(0.0, t1);
     tt_.push_back(t1);
     tk = t1;
+    // A step that ends where follower 1 sees the leader's speed jump ends the block:
+    // its end gets a second row, as in the row-by-row stepper (see end_block).
+    if (rk4_ && sees_jump(t1)) {
+      jump_at_end_ = true;
+      break;
+    }
   }
   const std::size_t K = tt_.size() - w_;
   if (memo_ && b < memo_->blocks.size() && memo_->blocks[b].tt == tt_) {
@@ -687,11 +696,51 @@ void WavefrontEngine::leader_rows() {
   }
 }
 
+bool WavefrontEngine::sees_jump(double t1) const {
+  if (c_.speed_jumps.empty() || c_.n == 0) return false;
+  const double s = t1 - c_.tau[1];
+  return c_.lead_u_before(s) != c_.lead_u_after(s);
+}
+
 void WavefrontEngine::end_block() {
   hist_peak_ = std::max(hist_peak_, block_peak_);
   // The next block's tail: the History's rows, from its oldest one on (euler: the last w rows).
   tt_.erase(tt_.begin(), rk4_ ? tt_.begin() + static_cast<long>(hist_first_) : tt_.end() - static_cast<long>(w_));
   w_ = tail_rows_out();
+  if (jump_at_end_) add_right_limits();
+}
+
+// RkStepper::after_accept, on the tails: the block ended where follower 1 sees
+// the leader's speed jump (t1 = t_jump + tau_1); the last row holds the left
+// limits, and a second row at the same time the right limits, from which the
+// next block starts (lookups at t1 read the later of two equal times).
+void WavefrontEngine::add_right_limits() {
+  const double t1 = tt_.back(), s = t1 - c_.tau[1];
+  tails_.grow(n1_, w_, w_ + 1);
+  for (std::size_t i = 0; i < n1_; ++i) {
+    tails_.x(i)[w_] = tails_.x(i)[w_ - 1];
+    tails_.u(i)[w_] = tails_.u(i)[w_ - 1];
+    tails_.a(i)[w_] = tails_.a(i)[w_ - 1];
+  }
+  // Follower 1's command from the right limit (History::locate's row and Span, on its column).
+  std::size_t r = 0;
+  while (r + 1 < w_ && tt_[r + 1] <= s) ++r;
+  if (r + 1 >= w_) r = w_ - 2;
+  const History::Span sp = History::span_between(tt_[r], tt_[r + 1], s, r, r + 1, false);
+  const double *X = tails_.x(1), *U = tails_.u(1), *A = tails_.a(1);
+  // A midpoint read is the Hermite value the History stores for it.
+  const auto value = [&](const double* y, const double* dy) {
+    return sp.at == History::Span::At::Row
+               ? y[sp.lo]
+               : sp.w00 * y[sp.lo] + sp.w10 * dy[sp.lo] + sp.w01 * y[sp.hi] + sp.w11 * dy[sp.hi];
+  };
+  const double a1 = c_.accel(1, value(U, A), c_.lead_u_after(s), value(X, U), c_.lead_x(s));
+  // With a lag the command jumps and the acceleration, a state, does not.
+  (c_.lag[1] > 0 ? tails_.cmd[1] : tails_.a(1)[w_]) = a1;
+  tails_.u(0)[w_] = c_.lead_u_after(t1);
+  tails_.a(0)[w_] = c_.lead_a(t1);
+  tt_.push_back(t1);
+  ++w_;
 }
 
 SimulationResult WavefrontEngine::run() {
@@ -778,7 +827,7 @@ SimulationResult WavefrontEngine::run() {
 
 bool wavefront_applies(const SimContext& c) {
   if (c.settings.method == Method::Euler) return true;
-  if (c.settings.method != Method::Rk4 || !c.speed_jumps.empty()) return false;
+  if (c.settings.method != Method::Rk4) return false;
   for (std::size_t i = 1; i <= c.n; ++i)
     if (!(c.tau[i] > 0)) return false;
   return true;

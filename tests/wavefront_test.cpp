@@ -205,16 +205,30 @@ TEST(Wavefront, RunsSharingTheirGridReuseItsSpansAndLeaderExactly) {
   }
 }
 
+TEST(Wavefront, JumpsInTheLeadersSpeedGetTheirSecondRow) {
+  // Where follower 1 sees the leader's speed jump, the row-by-row stepper adds
+  // a row of right limits; the wavefront ends its block there and adds the
+  // same row to the tails. A step profile, the paper's default (a cruise start
+  // whose leader starts from rest: a jump at t = 0), and a lagged follower 1.
+  const std::string step = "[leader]\nspeed = 10\nprofile = \"step\"\ninitial_speed = 9\ntime = 2.5\n";
+  const std::string paper = "[leader]\nspeed = 10\nprofile = \"exponential\"\nrate = 10\n";
+  expect_same(platoon(5, "rk4", 0.01, 30, {0.3, 0.5}, {0.4, 0.3}, step), "step leader");
+  expect_same(platoon(4, "rk4", 0.01, 30, {0.5, 0.6, 0.7, 0.8}, {0.5, 0.4, 0.4487989505128276, 0.3}, paper,
+                      "start = \"cruise\"\n"),
+              "paper's default");
+  expect_same(platoon(4, "rk4", 0.01, 30, {0.3, 0.5}, {0.4, 0.3}, step, "", {0.1, 0.0}), "step leader, lagged");
+  const Scenario d = default_scenario();
+  EXPECT_TRUE(wavefront_applies(d));
+}
+
 TEST(Wavefront, AutoPicksItOnlyWhereItApplies) {
   Scenario s = parse_scenario(platoon(3, "rk4", 0.01, 5, {0.2}, {0.3}, kDip), "<t>");
   EXPECT_TRUE(wavefront_applies(s));
   s.simulation.method = Method::Adaptive;
   EXPECT_FALSE(wavefront_applies(s));
-  // A jump in the leader's speed needs the row-by-row stepper's second row at the jump.
-  Scenario step = parse_scenario(platoon(3, "rk4", 0.01, 5, {0.2}, {0.3},
-                                         "[leader]\nspeed = 10\nprofile = \"step\"\ninitial_speed = 9\ntime = 1\n"),
-                                 "<t>");
-  EXPECT_FALSE(wavefront_applies(step));
+  // Tau = 0 (no delay) reads the stage states of the vehicle ahead: row by row.
+  Scenario zero = parse_scenario(platoon(3, "rk4", 0.01, 5, {0.2}, {0.3, 0.0}, kDip), "<t>");
+  EXPECT_FALSE(wavefront_applies(zero));
   // An observer that does not take blocks gets the row-by-row engine.
   test::Trace trace(4);
   EXPECT_THROW(simulate(s, trace, nullptr, Engine::Wavefront), std::invalid_argument);

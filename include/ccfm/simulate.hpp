@@ -160,8 +160,8 @@ SimulationResult simulate(const SimulationCase& s, Observer& obs, const std::ato
 /// Which loop order runs the steps. Both give the same numbers bit for bit;
 /// the wavefront (vehicle by vehicle over blocks of steps, so that each
 /// vehicle's recent past stays in cache) is several times faster and is what
-/// Auto picks whenever it applies: method euler, or rk4 with every tau > 0 and
-/// no jump in the leader's speed, and an observer that takes blocks.
+/// Auto picks whenever it applies: method euler, or rk4 with every tau > 0, and
+/// an observer that takes blocks.
 enum class Engine { Auto, RowByRow, Wavefront };
 /// Whether the wavefront engine can run this case (the observer aside).
 bool wavefront_applies(const SimulationCase& s);
