@@ -19,9 +19,12 @@
 // observers up to that block (the steps are deterministic, so it reaches the
 // same state), which is then shown up to the row where the run stops. A run
 // that breaks down so costs up to twice its time; one that does not, nothing.
+#include <sys/mman.h>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <new>
 #include <optional>
 #include <utility>
 #include <vector>
@@ -40,30 +43,66 @@ constexpr std::size_t kBlockSteps = 512;
 constexpr std::size_t kSpanTableGroups = 32;  // more distinct delays: each vehicle's spans are computed in turn
 
 // The rows of every vehicle at the start (or end) of a block, vehicle-major.
+// Zeroed doubles from the kernel, in transparent huge pages where it has them:
+// the tails of a long platoon are hundreds of MB, first touched in one pass,
+// and with 4 KB pages that pass was mostly page faults on this kind of VM.
+class ZeroedDoubles {
+ public:
+  ZeroedDoubles() = default;
+  explicit ZeroedDoubles(std::size_t n) : bytes_(std::max<std::size_t>(n, 1) * sizeof(double)) {
+    void* p = mmap(nullptr, bytes_, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+    if (p == MAP_FAILED) throw std::bad_alloc();
+    madvise(p, bytes_, MADV_HUGEPAGE);  // advice only: without it the pages are small
+    data_ = static_cast<double*>(p);
+  }
+  ZeroedDoubles(ZeroedDoubles&& o) noexcept : data_(std::exchange(o.data_, nullptr)), bytes_(o.bytes_) {}
+  ZeroedDoubles& operator=(ZeroedDoubles&& o) noexcept {
+    std::swap(data_, o.data_);
+    std::swap(bytes_, o.bytes_);
+    return *this;
+  }
+  ~ZeroedDoubles() {
+    if (data_) munmap(data_, bytes_);
+  }
+  double* data() const { return data_; }
+
+ private:
+  double* data_ = nullptr;
+  std::size_t bytes_ = 0;
+};
+
+// Per vehicle the rows the next block reads: positions and speeds, and for
+// rk4 the accelerations (the Hermite slopes); euler reads back only its
+// newest acceleration, kept in `a_last`.
 struct Tails {
   std::size_t cap = 0;  // rows per vehicle
-  std::vector<double> data, cmd;
+  bool all_a = true;    // accelerations of every row (rk4), or of the newest only (euler)
+  ZeroedDoubles data;
+  std::vector<double> cmd, a_last;
+  std::size_t stride() const { return (all_a ? 3 : 2) * cap; }
   void reserve(std::size_t vehicles, std::size_t rows) {
     if (rows <= cap) return;
     cap = rows;
-    data.assign(vehicles * 3 * cap, 0.0);
+    data = ZeroedDoubles(vehicles * stride());
   }
   // Room for `rows`, keeping each vehicle's first `kept` rows (rk4's tail can lengthen across cuts).
   void grow(std::size_t vehicles, std::size_t kept, std::size_t rows) {
     if (rows <= cap) return;
     Tails bigger;
+    bigger.all_a = all_a;
     bigger.reserve(vehicles, std::max(rows, 2 * cap));
     for (std::size_t i = 0; i < vehicles; ++i) {
       std::copy_n(x(i), kept, bigger.x(i));
       std::copy_n(u(i), kept, bigger.u(i));
-      std::copy_n(a(i), kept, bigger.a(i));
+      if (all_a) std::copy_n(a(i), kept, bigger.a(i));
     }
     bigger.cmd = std::move(cmd);
+    bigger.a_last = std::move(a_last);
     *this = std::move(bigger);
   }
-  double* x(std::size_t i) { return &data[i * 3 * cap]; }
+  double* x(std::size_t i) { return data.data() + i * stride(); }
   double* u(std::size_t i) { return x(i) + cap; }
-  double* a(std::size_t i) { return x(i) + 2 * cap; }
+  double* a(std::size_t i) { return x(i) + 2 * cap; }  // all_a only
 };
 
 // One vehicle's [tail | block] rows.
@@ -283,8 +322,10 @@ void WavefrontEngine::init_euler() {
   history_rows_ = dmax + 2;  // what the row-by-row ring holds
   w_ = std::max<std::size_t>(dmax, 1);
   Tails& t = tails_;
+  t.all_a = false;
   t.reserve(n1_, w_);
   t.cmd.assign(n1_, 0.0);
+  t.a_last.assign(n1_, 0.0);
   for (std::size_t i = 0; i < n1_; ++i) {
     std::fill_n(t.x(i), w_, c_.x_init[i]);
     std::fill_n(t.u(i), w_, c_.u_init[i]);
@@ -296,7 +337,7 @@ void WavefrontEngine::init_euler() {
         const double cmd =
             ccfm_acceleration(c_.gain[i], pm, pl, c_.u_init[i], c_.u_init[i - 1], c_.x_init[i], c_.x_init[i - 1]);
         t.cmd[i] = cmd;
-        t.a(i)[w_ - 1] = c_.lag[i] > 0 ? c_.a_init[i] : cmd;
+        t.a_last[i] = c_.lag[i] > 0 ? c_.a_init[i] : cmd;
       }
     });
   });
@@ -585,7 +626,10 @@ std::size_t WavefrontEngine::pass(std::size_t K, Pass mode) {
   for (std::size_t i = 0; i < n1_; ++i) {
     std::copy_n(tails_.x(i), w_, self_.x.begin());
     std::copy_n(tails_.u(i), w_, self_.u.begin());
-    std::copy_n(tails_.a(i), w_, self_.a.begin());
+    if (rk4_)
+      std::copy_n(tails_.a(i), w_, self_.a.begin());
+    else
+      self_.a[o] = tails_.a_last[i];
     if (rk4_)
       for (std::size_t r = 1; r < w_; ++r) self_.store_midpoint(r, tt_[r] - tt_[r - 1]);
     // Rows past a breakdown ahead are never used: the vehicles behind stop there too.
@@ -598,7 +642,10 @@ std::size_t WavefrontEngine::pass(std::size_t K, Pass mode) {
       const std::size_t from = w_ + K - w_out;
       std::copy_n(self_.x.begin() + static_cast<long>(from), w_out, tails_.x(i));
       std::copy_n(self_.u.begin() + static_cast<long>(from), w_out, tails_.u(i));
-      std::copy_n(self_.a.begin() + static_cast<long>(from), w_out, tails_.a(i));
+      if (rk4_)
+        std::copy_n(self_.a.begin() + static_cast<long>(from), w_out, tails_.a(i));
+      else
+        tails_.a_last[i] = self_.a[o + K];
     }
     if (mode == Pass::Probe) {
       const std::size_t p = o + K;
@@ -751,7 +798,7 @@ SimulationResult WavefrontEngine::run() {
     for (std::size_t i = 0; i < n1_; ++i) {
       x[i] = tails_.x(i)[w_ - 1];
       u[i] = tails_.u(i)[w_ - 1];
-      a[i] = tails_.a(i)[w_ - 1];
+      a[i] = rk4_ ? tails_.a(i)[w_ - 1] : tails_.a_last[i];
     }
     obs_.start({0.0, 0.0, x.data(), u.data(), a.data(), x.data(), u.data(), a.data(), n1_, &c_.leader});
   }
