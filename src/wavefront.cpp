@@ -1,8 +1,9 @@
 // The wavefront engine: the fixed-step methods (euler; rk4 when every tau > 0)
-// advanced vehicle by vehicle over blocks of steps. The coupling is one way (vehicle i reads only itself and vehicle
-// i - 1, and both at least one step back, or at the same row for euler's
-// d = 0, which the one ahead has already computed), so once vehicle i - 1 has
-// run a block, vehicle i can run the whole block. Its own recent past and its
+// advanced vehicle by vehicle over blocks of steps. The coupling is one way
+// (vehicle i reads only itself and vehicle i - 1, and both at least one step
+// back, or at the same row for euler's d = 0, which the one ahead has already
+// computed), so once vehicle i - 1 has run a block, vehicle i can run the
+// whole block. Its own recent past and its
 // leader's block stay in cache, where the row-by-row steppers stream every
 // vehicle's rows through memory at every step.
 //
