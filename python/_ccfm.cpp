@@ -188,7 +188,7 @@ PYBIND11_MODULE(_ccfm, m) {
   m.def(
       "simulate_ensemble",
       [](const Scenario& base, const std::map<std::string, py::array_t<double>>& params, std::size_t members,
-         unsigned threads) {
+         unsigned threads, double sample_every) {
         const std::size_t n = base.platoon.size();
         std::vector<SimulationCase> cases(members, base);
         std::vector<std::string> errors(members);
@@ -204,7 +204,7 @@ PYBIND11_MODULE(_ccfm, m) {
           std::vector<std::size_t> where;
           for (std::size_t j = 0; j < members; ++j)
             if (errors[j].empty()) valid.push_back(cases[j]), where.push_back(j);
-          std::vector<EnsembleRun> done = simulate_ensemble(valid, {threads});
+          std::vector<EnsembleRun> done = simulate_ensemble(valid, {threads, sample_every});
           runs.resize(members);
           for (std::size_t k = 0; k < where.size(); ++k) runs[where[k]] = std::move(done[k]);
         }
@@ -242,9 +242,30 @@ PYBIND11_MODULE(_ccfm, m) {
         out["final_headway"] = matrix(std::move(hfin), members, n);
         out["settling_time"] = matrix(std::move(settle), members, n);
         out["window_amplitude"] = matrix(std::move(window), members, n);
+        if (sample_every > 0) {
+          // Each member's samples: its own length when it stopped early (None if invalid).
+          py::list time, position, speed, acceleration;
+          for (std::size_t j = 0; j < members; ++j) {
+            EnsembleRun& r = runs[j];
+            if (!errors[j].empty()) {
+              for (py::list* l : {&time, &position, &speed, &acceleration}) l->append(py::none());
+              continue;
+            }
+            const std::size_t T = r.time.size();
+            time.append(py::array_t<double>(static_cast<py::ssize_t>(T), r.time.data()));
+            position.append(matrix(std::move(r.position), T, n + 1));
+            speed.append(matrix(std::move(r.speed), T, n + 1));
+            acceleration.append(matrix(std::move(r.acceleration), T, n + 1));
+          }
+          out["time"] = time;
+          out["position"] = position;
+          out["speed"] = speed;
+          out["acceleration"] = acceleration;
+        }
         return out;
       },
-      py::arg("scenario"), py::arg("params"), py::arg("members"), py::arg("threads") = 0u);
+      py::arg("scenario"), py::arg("params"), py::arg("members"), py::arg("threads") = 0u,
+      py::arg("sample_every") = 0.0);
   m.def(
       "bifurcation_report",
       [](const Scenario& s, const std::vector<double>& kappas, double perturbation, bool paper, unsigned threads) {

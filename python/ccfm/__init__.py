@@ -275,7 +275,8 @@ _ENSEMBLE_VEHICLE_KEYS = ("alpha", "tau", "headway", "actuator_lag")
 _ENSEMBLE_PLATOON_KEYS = ("kappa", "m", "l")
 
 
-def simulate_ensemble(s: Scenario, *, threads: int = 0, **params: Any) -> dict[str, np.ndarray]:
+def simulate_ensemble(s: Scenario, *, threads: int = 0, sample_every: float = 0.0,
+                      **params: Any) -> dict[str, Any]:
     """Simulate M platoons like ``s`` in one call (Monte Carlo, sweeps,
     calibration), each with its own parameters, on ``threads`` threads (0: every
     core); each member's numbers equal those of ``simulate`` on that member alone.
@@ -292,7 +293,12 @@ def simulate_ensemble(s: Scenario, *, threads: int = 0, **params: Any) -> dict[s
     ``min_headway``, ``max_headway``, ``final_headway`` (m), ``settling_time`` (s,
     NaN if outside the band at the end) and ``window_amplitude`` (m/s, NaN if the
     run stopped early). A member that stopped early is the model breaking down:
-    its metrics cover the run up to the stop."""
+    its metrics cover the run up to the stop.
+
+    With ``sample_every`` > 0 (s), also each member's trajectory sampled at that
+    interval, as lists of M arrays (None for an invalid member): ``time`` (T_j,),
+    ``position`` (m), ``speed`` (m/s), ``acceleration`` (m/s^2) of shape
+    (T_j, N + 1), column 0 the leader; a member that stopped early has fewer rows."""
     n = len(s)
     arrays: dict[str, np.ndarray] = {}
     members = None
@@ -319,7 +325,9 @@ def simulate_ensemble(s: Scenario, *, threads: int = 0, **params: Any) -> dict[s
         arrays[key] = np.ascontiguousarray(a)
     if members is None:
         raise InputError("simulate_ensemble: give at least one parameter array (alpha, tau, ...)")
-    out = _ccfm.simulate_ensemble(s, arrays, members, threads)
+    if not sample_every >= 0:
+        raise InputError(f"simulate_ensemble: sample_every = {sample_every}: must be >= 0 s (0: no trajectories)")
+    out = _ccfm.simulate_ensemble(s, arrays, members, threads, float(sample_every))
     out["status"] = np.array(out["status"], dtype=object)
     out["error"] = np.array(out["error"], dtype=object)
     return dict(out)

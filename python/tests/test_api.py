@@ -212,6 +212,15 @@ def test_simulate_ensemble_equals_single_runs():
             assert out["final_headway"][j, i] == v["final_headway"]
             st = v["settling_time"]
             assert (np.isnan(out["settling_time"][j, i]) if st is None else out["settling_time"][j, i] == st)
+    # Trajectories: each member's samples are those simulate() records for it alone.
+    tr = ccfm.simulate_ensemble(s, alpha=alpha[:2], tau=tau[:2], sample_every=0.5)
+    for j in range(2):
+        over = {f"vehicle.{i + 1}.alpha": float(alpha[j, i]) for i in range(3)}
+        over.update({f"vehicle.{i + 1}.tau": float(tau[j]) for i in range(3)})
+        one = ccfm.simulate(ccfm.with_overrides(s, {**over, "simulation.sample_every": 0.5}))
+        np.testing.assert_array_equal(tr["time"][j], one.time)
+        np.testing.assert_array_equal(tr["speed"][j], one.speed)
+        np.testing.assert_array_equal(tr["position"][j], one.position)
     with pytest.raises(ccfm.InputError, match="followers per member"):
         ccfm.simulate_ensemble(s, alpha=np.ones((2, 4)))
     with pytest.raises(ccfm.InputError, match="unknown parameter"):
