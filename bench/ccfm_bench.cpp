@@ -1,7 +1,7 @@
 // ccfm on the baseline's platoon: vehicle-steps per second and the checksum
 // (sum of all speeds, leader included, after the last step), printed in the
 // baseline's format so that the two lines can be read side by side.
-// Usage: ccfm_bench N T Ts [euler|rk4|adaptive] [tolerance] [repeats] [lag] [auto|rows|metrics]
+// Usage: ccfm_bench N T Ts [euler|rk4|adaptive] [tolerance] [repeats] [lag] [auto|rows|metrics] [threads]
 // ("rows" forces the row-by-row engine, to compare the two loop orders side by
 // side; "metrics" measures the run as the CLI and the ensemble do, with the metrics).
 #include <algorithm>
@@ -60,8 +60,9 @@ int ensemble(int argc, char** argv) {
 int main(int argc, char** argv) {
   if (argc > 1 && std::string(argv[1]) == "ensemble") return ensemble(argc, argv);
   if (argc < 4) {
-    std::fprintf(stderr,
-                 "usage: ccfm_bench N T Ts [euler|rk4|adaptive] [tolerance] [repeats] [lag] [auto|rows|metrics]\n");
+    std::fprintf(
+        stderr,
+        "usage: ccfm_bench N T Ts [euler|rk4|adaptive] [tolerance] [repeats] [lag] [auto|rows|metrics] [threads]\n");
     return 2;
   }
   const std::size_t N = std::strtoull(argv[1], nullptr, 10);
@@ -73,6 +74,7 @@ int main(int argc, char** argv) {
   const int repeats = argc > 6 ? std::atoi(argv[6]) : 1;
   const std::string order = argc > 8 ? argv[8] : "auto";
   const ccfm::Engine engine = order == "rows" ? ccfm::Engine::RowByRow : ccfm::Engine::Auto;
+  const unsigned threads = argc > 9 ? static_cast<unsigned>(std::atoi(argv[9])) : 1;
   double best = 1e300;
   ccfm::SimulationResult r;
   for (int k = 0; k < repeats; ++k) {
@@ -80,7 +82,7 @@ int main(int argc, char** argv) {
     ccfm::MetricsObserver metrics(N, s.simulation.epsilon, s.simulation.duration, s.simulation.window);
     ccfm::Observer& obs = order == "metrics" ? static_cast<ccfm::Observer&>(metrics) : none;
     const auto t0 = std::chrono::steady_clock::now();
-    r = ccfm::simulate(s, obs, nullptr, engine);
+    r = ccfm::simulate(s, obs, nullptr, engine, threads);
     best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
   }
   const double checksum = std::accumulate(r.final_speed.begin(), r.final_speed.end(), 0.0);

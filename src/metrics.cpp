@@ -44,7 +44,7 @@ void MetricsObserver::Running::merge(const Running& later) {
 }
 
 MetricsObserver::MetricsObserver(std::size_t n, double epsilon, double duration, double window)
-    : epsilon_(epsilon), window_start_(std::max(0.0, duration - window)), duration_(duration), run_(n), block_(n) {
+    : epsilon_(epsilon), window_start_(std::max(0.0, duration - window)), duration_(duration), run_(n) {
   out_.vehicles.resize(n);
 }
 
@@ -58,13 +58,15 @@ void MetricsObserver::start(const StepData& s) { record(s.t1, s.x1, s.u1); }
 void MetricsObserver::step(const StepData& s) { record(s.t1, s.x1, s.u1); }
 
 void MetricsObserver::begin_block(const BlockInfo& b) {
-  info_ = b;
-  for (Running& r : block_) r = Running();
+  Open& o = open_[b.block % 2];
+  o.t.assign(b.t, b.t + b.steps + 1);
+  o.steps = b.steps;
+  o.vehicles.assign(run_.size(), Running());
   // The block's first row in the final window: the same for every vehicle.
-  window_row_ = b.steps + 1;
+  o.window_row = b.steps + 1;
   for (std::size_t k = 1; k <= b.steps; ++k)
     if (b.t[k] >= window_start_) {
-      window_row_ = k;
+      o.window_row = k;
       break;
     }
 }
@@ -117,9 +119,10 @@ Extremes extremes(const double* ul, const double* u, const double* xl, const dou
 
 // Running::add over a whole block (the same values, in vectorised passes).
 void MetricsObserver::vehicle_block(const VehicleBlock& v) {
-  const std::size_t K = info_.steps;
+  Open& o = open_[v.block % 2];
+  const std::size_t K = o.steps;
   if (v.vehicle == 0 || K == 0) return;
-  Running& r = block_[v.vehicle - 1];
+  Running& r = o.vehicles[v.vehicle - 1];
   const double *u = v.u, *ul = v.u_lead, *x = v.x, *xl = v.x_lead;
   const Extremes e = extremes(ul, u, xl, x, 1, K, epsilon_);
   r.peak = e.peak;
@@ -127,10 +130,10 @@ void MetricsObserver::vehicle_block(const VehicleBlock& v) {
   r.max_gap = e.hi;
   r.final_gap = xl[K] - x[K];
   r.final_v = ul[K] - u[K];
-  if (e.last_outside > 0) r.last_outside = info_.t[e.last_outside];
-  if (window_row_ <= K) {
+  if (e.last_outside > 0) r.last_outside = o.t[e.last_outside];
+  if (o.window_row <= K) {
     // v's own min and max: the "gap" of the pair (ul, u).
-    const Extremes w = extremes(ul, u, ul, u, window_row_, K, epsilon_);
+    const Extremes w = extremes(ul, u, ul, u, o.window_row, K, epsilon_);
     r.vmin = w.lo;
     r.vmax = w.hi;
   }
@@ -138,11 +141,15 @@ void MetricsObserver::vehicle_block(const VehicleBlock& v) {
 }
 
 void MetricsObserver::commit_block() {
-  for (std::size_t i = 0; i < run_.size(); ++i) run_[i].merge(block_[i]);
-  if (info_.steps > 0) out_.final_time = info_.t[info_.steps];
+  Open& o = open_[next_commit_++ % 2];
+  for (std::size_t i = 0; i < run_.size(); ++i) run_[i].merge(o.vehicles[i]);
+  if (o.steps > 0) out_.final_time = o.t[o.steps];
+  o.steps = 0;
 }
 
-void MetricsObserver::discard_block() { info_.steps = 0; }
+void MetricsObserver::discard_block() {
+  for (Open& o : open_) o.steps = 0;
+}
 
 void MetricsObserver::finish(const StopEvent& e) {
   window_complete_ = e.cause == StopCause::Completed && out_.final_time >= duration_ * (1 - 1e-12);

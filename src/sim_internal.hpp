@@ -73,5 +73,7 @@ SimulationResult run_adaptive(const SimContext& c, Observer& obs);
 /// The wavefront engine (wavefront.cpp): euler, or rk4 with every tau > 0.
 bool wavefront_applies(const SimContext& c);
 SimulationResult run_wavefront(const SimContext& c, Observer& obs);
+/// The same on two threads, the platoon's front and rear halves one block apart.
+SimulationResult run_pipelined(const SimContext& c, Observer& obs);
 
 }  // namespace ccfm::detail

@@ -295,14 +295,22 @@ bool wavefront_applies(const SimulationCase& s) {
 }
 
 SimulationResult simulate(const SimulationCase& s, Observer& obs, const std::atomic<bool>* cancel, Engine engine) {
+  return simulate(s, obs, cancel, engine, 1);
+}
+
+SimulationResult simulate(const SimulationCase& s, Observer& obs, const std::atomic<bool>* cancel, Engine engine,
+                          unsigned threads) {
   validate_simulation(s);
   const detail::SimContext ctx(s, cancel);
   if (engine == Engine::Wavefront && !(detail::wavefront_applies(ctx) && obs.takes_blocks()))
     throw std::invalid_argument(
         "simulate: the wavefront engine needs method euler, or rk4 with every tau > 0, and an observer that takes "
         "blocks");
-  if (engine != Engine::RowByRow && obs.takes_blocks() && detail::wavefront_applies(ctx))
+  if (engine != Engine::RowByRow && obs.takes_blocks() && detail::wavefront_applies(ctx)) {
+    // Halves of fewer than 256 vehicles would spend their block waiting on each other.
+    if (threads >= 2 && obs.takes_two_open_blocks() && ctx.n + 1 >= 512) return detail::run_pipelined(ctx, obs);
     return detail::run_wavefront(ctx, obs);
+  }
   switch (s.simulation.method) {
     case Method::Euler: return detail::run_euler(ctx, obs);
     case Method::Rk4: return detail::run_rk4(ctx, obs);

@@ -24,9 +24,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <condition_variable>
 #include <limits>
+#include <mutex>
 #include <new>
 #include <optional>
+#include <thread>
 #include <utility>
 #include <vector>
 
@@ -76,8 +79,9 @@ class ZeroedDoubles {
 // rk4 the accelerations (the Hermite slopes); euler reads back only its
 // newest acceleration, kept in `a_last`.
 struct Tails {
-  std::size_t cap = 0;  // rows per vehicle
-  bool all_a = true;    // accelerations of every row (rk4), or of the newest only (euler)
+  std::size_t first = 0;  // the first vehicle held (a pipeline's second engine holds the platoon's rear)
+  std::size_t cap = 0;    // rows per vehicle
+  bool all_a = true;      // accelerations of every row (rk4), or of the newest only (euler)
   ZeroedDoubles data;
   std::vector<double> cmd, a_last;
   std::size_t stride() const { return (all_a ? 3 : 2) * cap; }
@@ -90,9 +94,10 @@ struct Tails {
   void grow(std::size_t vehicles, std::size_t kept, std::size_t rows) {
     if (rows <= cap) return;
     Tails bigger;
+    bigger.first = first;
     bigger.all_a = all_a;
     bigger.reserve(vehicles, std::max(rows, 2 * cap));
-    for (std::size_t i = 0; i < vehicles; ++i) {
+    for (std::size_t i = first; i < first + vehicles; ++i) {
       std::copy_n(x(i), kept, bigger.x(i));
       std::copy_n(u(i), kept, bigger.u(i));
       if (all_a) std::copy_n(a(i), kept, bigger.a(i));
@@ -101,7 +106,7 @@ struct Tails {
     bigger.a_last = std::move(a_last);
     *this = std::move(bigger);
   }
-  double* x(std::size_t i) { return data.data() + i * stride(); }
+  double* x(std::size_t i) { return data.data() + (i - first) * stride(); }
   double* u(std::size_t i) { return x(i) + cap; }
   double* a(std::size_t i) { return x(i) + 2 * cap; }  // all_a only
 };
@@ -242,27 +247,64 @@ struct RunMemo {
 
 class WavefrontEngine {
  public:
-  WavefrontEngine(const SimContext& c, Observer& obs)
+  // Vehicles [first, last) of the platoon (a pipeline's engines each take a
+  // part; the one not starting at the leader reads the vehicle ahead of it
+  // from a handoff column); `memo`: use this thread's memo.
+  WavefrontEngine(const SimContext& c, Observer& obs, std::size_t first = 0, std::size_t last = 0, bool memo = true)
       : c_(c),
         obs_(obs),
         n1_(c.n + 1),
+        first_(first),
+        last_(last == 0 ? c.n + 1 : last),
         rk4_(c.settings.method == Method::Rk4),
         u_floor_(c.m_integer ? -std::numeric_limits<double>::max() : 0.0) {
+    tails_.first = first_;
     begin_run();
     // Without the span table (many distinct delays) the Spans are computed vehicle by vehicle, and not kept.
-    if (!rk4_ || table_) memo_ = &RunMemo::for_run(c, rk4_ ? c.taus : std::vector<double>{}, rk4_, table_, lead_group_);
+    if (memo && (!rk4_ || table_))
+      memo_ = &RunMemo::for_run(c, rk4_ ? c.taus : std::vector<double>{}, rk4_, table_, lead_group_);
   }
 
-  SimulationResult run();
+  // skip: the first blocks are computed without the observers (a pipeline showed
+  // them); started: the observers already have the initial state.
+  SimulationResult run(std::size_t skip = 0, bool started = false);
+  void initial_state(std::vector<double>& x, std::vector<double>& u, std::vector<double>& a) {
+    for (std::size_t i = first_; i < last_; ++i) {
+      x[i] = tails_.x(i)[w_ - 1];
+      u[i] = tails_.u(i)[w_ - 1];
+      a[i] = rk4_ ? tails_.a(i)[w_ - 1] : tails_.a_last[i];
+    }
+  }
+
+  // The pipeline's interface (run_pipelined), one block at a time.
+  std::size_t next_block(double t, std::size_t b);  // the block's times, leader rows, Spans; its steps
+  // Computes the block for this engine's vehicles and shows them to the
+  // observers (begin_block when `announce`); returns the first bad row (K + 1: none).
+  std::size_t advance_block(std::size_t K, std::size_t b, bool announce) {
+    block_ = b;
+    announce_ = announce;
+    return pass(K, Pass::Optimistic);
+  }
+  void end_block();  // the block's end becomes the next block's tail
+  double block_end() const { return tt_.back(); }
+  void set_handoff(const Column* in, Column* out) {
+    handoff_in_ = in;
+    handoff_out_ = out;
+  }
+  void state_at_end(std::vector<double>& x, std::vector<double>& u) {
+    for (std::size_t i = first_; i < last_; ++i) {
+      x[i] = tails_.x(i)[w_ - 1];
+      u[i] = tails_.u(i)[w_ - 1];
+    }
+  }
+  std::size_t history_rows() const { return rk4_ ? hist_peak_ : history_rows_; }
+  bool more(double t) const { return grid_->more(t); }
 
  private:
   void begin_run();  // the schedule and the tails at t = 0
-  // The next block (number b) from t: its times, the leader's rows and rk4's Spans; returns its steps.
-  std::size_t next_block(double t, std::size_t b);
   void leader_rows();
   void restore(const BlockMemo& m);
   void keep(std::size_t b);
-  void end_block();                 // the block's end becomes the next block's tail
   bool sees_jump(double t1) const;  // a step ending at t1 is where follower 1 sees a jump in the leader's speed
   void add_right_limits();
   void init_euler();
@@ -284,6 +326,11 @@ class WavefrontEngine {
   const SimContext& c_;
   Observer& obs_;
   std::size_t n1_;
+  std::size_t first_, last_;            // this engine's vehicles
+  const Column* handoff_in_ = nullptr;  // vehicle first_ - 1's [tail | block], from the engine ahead
+  Column* handoff_out_ = nullptr;       // vehicle last_ - 1's, for the engine behind
+  std::size_t block_ = 0;               // the block's number, for the observers
+  bool announce_ = true;                // this engine calls begin_block
   bool rk4_;
   std::optional<FixedGrid> grid_;
   Tails tails_;                    // the rows at the block's start, then (vehicle by vehicle) at its end
@@ -324,10 +371,10 @@ void WavefrontEngine::init_euler() {
   w_ = std::max<std::size_t>(dmax, 1);
   Tails& t = tails_;
   t.all_a = false;
-  t.reserve(n1_, w_);
+  t.reserve(last_ - first_, w_);
   t.cmd.assign(n1_, 0.0);
   t.a_last.assign(n1_, 0.0);
-  for (std::size_t i = 0; i < n1_; ++i) {
+  for (std::size_t i = first_; i < last_; ++i) {
     std::fill_n(t.x(i), w_, c_.x_init[i]);
     std::fill_n(t.u(i), w_, c_.u_init[i]);
   }
@@ -352,12 +399,12 @@ void WavefrontEngine::init_rk4() {
   w_ = h.size();
   hist_peak_ = h.peak_size();
   Tails& t = tails_;
-  t.reserve(n1_, w_ + 8);
+  t.reserve(last_ - first_, w_ + 8);
   t.cmd = cmd;
   tt_.resize(w_);
   for (std::size_t r = 0; r < w_; ++r) {
     tt_[r] = h.time(r);
-    for (std::size_t i = 0; i < n1_; ++i) {
+    for (std::size_t i = first_; i < last_; ++i) {
       t.x(i)[r] = h.x(r)[i];
       t.u(i)[r] = h.u(r)[i];
       t.a(i)[r] = h.a(r)[i];
@@ -616,15 +663,16 @@ std::size_t WavefrontEngine::first_bad_row(std::size_t i, std::size_t K) const {
 std::size_t WavefrontEngine::pass(std::size_t K, Pass mode) {
   const bool deliver = mode == Pass::Optimistic || mode == Pass::Deliver;
   const bool advance = mode == Pass::Optimistic || mode == Pass::Silent;
-  if (deliver) obs_.begin_block({&tt_[w_ - 1], K, n1_, !rk4_, &c_.leader});
+  if (deliver && announce_) obs_.begin_block({&tt_[w_ - 1], K, n1_, !rk4_, &c_.leader, block_});
   prev_.reserve(w_ + K);
   self_.reserve(w_ + K);
   const std::size_t w_out = tail_rows_out();
-  if (advance) tails_.grow(n1_, w_, w_out);
+  if (advance) tails_.grow(last_ - first_, w_, w_out);
   if (mode == Pass::Probe) probe_.assign(6 * n1_, 0.0);
   const std::size_t o = w_ - 1;  // row 0 of the block
   std::size_t limit = K, first_bad = K + 1;
-  for (std::size_t i = 0; i < n1_; ++i) {
+  if (handoff_in_) prev_ = *handoff_in_;
+  for (std::size_t i = first_; i < last_; ++i) {
     std::copy_n(tails_.x(i), w_, self_.x.begin());
     std::copy_n(tails_.u(i), w_, self_.u.begin());
     if (rk4_)
@@ -637,8 +685,9 @@ std::size_t WavefrontEngine::pass(std::size_t K, Pass mode) {
     const std::size_t bad = compute_vehicle(i, limit);
     if (bad <= limit) limit = first_bad = bad;
     if (deliver)
-      obs_.vehicle_block(
-          {i, &self_.x[o], &self_.u[o], &self_.a[o], i > 0 ? &prev_.x[o] : nullptr, i > 0 ? &prev_.u[o] : nullptr});
+      obs_.vehicle_block({i, &self_.x[o], &self_.u[o], &self_.a[o], i > 0 ? &prev_.x[o] : nullptr,
+                          i > 0 ? &prev_.u[o] : nullptr, block_});
+    if (handoff_out_ && i + 1 == last_) *handoff_out_ = self_;
     if (advance) {
       const std::size_t from = w_ + K - w_out;
       std::copy_n(self_.x.begin() + static_cast<long>(from), w_out, tails_.x(i));
@@ -764,16 +813,20 @@ void WavefrontEngine::end_block() {
 // next block starts (lookups at t1 read the later of two equal times).
 void WavefrontEngine::add_right_limits() {
   const double t1 = tt_.back(), s = t1 - c_.tau[1];
-  tails_.grow(n1_, w_, w_ + 1);
-  for (std::size_t i = 0; i < n1_; ++i) {
+  tails_.grow(last_ - first_, w_, w_ + 1);
+  for (std::size_t i = first_; i < last_; ++i) {
     tails_.x(i)[w_] = tails_.x(i)[w_ - 1];
     tails_.u(i)[w_] = tails_.u(i)[w_ - 1];
     tails_.a(i)[w_] = tails_.a(i)[w_ - 1];
   }
+  tt_.push_back(t1);
+  ++w_;
+  if (first_ > 0) return;        // the leader and follower 1 belong to the engine ahead
+  const std::size_t w = w_ - 1;  // the new row; the rows before it are 0..w - 1
   // Follower 1's command from the right limit (History::locate's row and Span, on its column).
   std::size_t r = 0;
-  while (r + 1 < w_ && tt_[r + 1] <= s) ++r;
-  if (r + 1 >= w_) r = w_ - 2;
+  while (r + 1 < w && tt_[r + 1] <= s) ++r;
+  if (r + 1 >= w) r = w - 2;
   const History::Span sp = History::span_between(tt_[r], tt_[r + 1], s, r, r + 1, false);
   const double *X = tails_.x(1), *U = tails_.u(1), *A = tails_.a(1);
   // A midpoint read is the Hermite value the History stores for it.
@@ -784,16 +837,14 @@ void WavefrontEngine::add_right_limits() {
   };
   const double a1 = c_.accel(1, value(U, A), c_.lead_u_after(s), value(X, U), c_.lead_x(s));
   // With a lag the command jumps and the acceleration, a state, does not.
-  (c_.lag[1] > 0 ? tails_.cmd[1] : tails_.a(1)[w_]) = a1;
-  tails_.u(0)[w_] = c_.lead_u_after(t1);
-  tails_.a(0)[w_] = c_.lead_a(t1);
-  tt_.push_back(t1);
-  ++w_;
+  (c_.lag[1] > 0 ? tails_.cmd[1] : tails_.a(1)[w]) = a1;
+  tails_.u(0)[w] = c_.lead_u_after(t1);
+  tails_.a(0)[w] = c_.lead_a(t1);
 }
 
-SimulationResult WavefrontEngine::run() {
+SimulationResult WavefrontEngine::run(std::size_t skip, bool started) {
   SimulationResult res;
-  {
+  if (!started) {
     // The state at t = 0: the last tail row of every vehicle.
     std::vector<double> x(n1_), u(n1_), a(n1_);
     for (std::size_t i = 0; i < n1_; ++i) {
@@ -805,6 +856,14 @@ SimulationResult WavefrontEngine::run() {
   }
   double t = 0.0;
   std::size_t blocks = 0;
+  // The first `skip` blocks were shown by a pipeline that stopped: computed again, silently.
+  for (; blocks < skip && grid_->more(t); ++blocks) {
+    const std::size_t K = next_block(t, blocks);
+    pass(K, Pass::Silent);
+    res.steps += K;
+    t = res.final_time = tt_.back();
+    end_block();
+  }
   while (grid_->more(t)) {
     // Looked at between blocks, so that an interrupted run ends on a whole block.
     if (c_.cancelled()) {
@@ -812,6 +871,7 @@ SimulationResult WavefrontEngine::run() {
       break;
     }
     const std::size_t K = next_block(t, blocks);
+    block_ = blocks;
     const std::size_t bad = pass(K, Pass::Optimistic);
     if (bad > K) {
       obs_.commit_block();
@@ -845,6 +905,7 @@ SimulationResult WavefrontEngine::run() {
     if (shown > 0) {
       tt_.resize(w_ + shown);
       if (rk4_) plan_rk4_block();
+      block_ = blocks;
       pass(shown, Pass::Deliver);
       obs_.commit_block();
       hist_peak_ = std::max(hist_peak_, block_peak_);
@@ -872,6 +933,118 @@ SimulationResult WavefrontEngine::run() {
 }
 
 }  // namespace
+
+// Two threads on one platoon: the front half runs block b + 1 while the rear
+// half finishes block b, the rear reading the front's last vehicle from a
+// handoff column (two, by the block's parity). The observers see at most two
+// open blocks; the rear commits each. A breakdown or an interruption stops
+// both; the open blocks are discarded, and a breakdown's run goes on from the
+// first uncommitted block on one engine, which finds and shows the stop
+// exactly as alone (the steps are deterministic).
+SimulationResult run_pipelined(const SimContext& c, Observer& obs) {
+  const std::size_t n1 = c.n + 1, M = n1 / 2;
+  WavefrontEngine front(c, obs, 0, M, true), rear(c, obs, M, n1, false);
+  {
+    std::vector<double> x(n1), u(n1), a(n1);
+    front.initial_state(x, u, a);
+    rear.initial_state(x, u, a);
+    obs.start({0.0, 0.0, x.data(), u.data(), a.data(), x.data(), u.data(), a.data(), n1, &c.leader});
+  }
+  Column hand[2];
+  std::mutex mutex;
+  std::condition_variable cv;
+  std::size_t front_done = 0, committed = 0, steps = 0;
+  bool stop = false, front_finished = false, broke = false;
+  double t_committed = 0.0;
+  std::exception_ptr failure;
+  std::thread rear_thread([&] {
+    try {
+      double t = 0.0;
+      for (std::size_t b = 0;; ++b) {
+        {
+          std::unique_lock<std::mutex> lock(mutex);
+          cv.wait(lock, [&] { return front_done > b || stop || front_finished; });
+          if (front_done <= b || stop) return;
+        }
+        const std::size_t K = rear.next_block(t, b);
+        rear.set_handoff(&hand[b % 2], nullptr);
+        const std::size_t bad = rear.advance_block(K, b, false);
+        std::lock_guard<std::mutex> lock(mutex);
+        if (bad <= K) {
+          stop = broke = true;
+          cv.notify_all();
+          return;
+        }
+        obs.commit_block();
+        t = rear.block_end();
+        rear.end_block();
+        committed = b + 1;
+        steps += K;
+        t_committed = t;
+        cv.notify_all();
+      }
+    } catch (...) {
+      std::lock_guard<std::mutex> lock(mutex);
+      failure = std::current_exception();
+      stop = true;
+      cv.notify_all();
+    }
+  });
+  bool interrupted = false;
+  double t = 0.0;
+  for (std::size_t b = 0; front.more(t); ++b) {
+    if (c.cancelled()) {
+      interrupted = true;
+      break;
+    }
+    {
+      // Block b starts once b - 2 is committed: the handoff slot is free, two blocks at most are open.
+      std::unique_lock<std::mutex> lock(mutex);
+      cv.wait(lock, [&] { return committed + 1 >= b || stop; });
+      if (stop) break;
+    }
+    const std::size_t K = front.next_block(t, b);
+    front.set_handoff(nullptr, &hand[b % 2]);
+    const std::size_t bad = front.advance_block(K, b, true);
+    std::lock_guard<std::mutex> lock(mutex);
+    if (bad <= K) {
+      stop = broke = true;
+      cv.notify_all();
+      break;
+    }
+    t = front.block_end();
+    front.end_block();
+    front_done = b + 1;
+    cv.notify_all();
+  }
+  {
+    std::lock_guard<std::mutex> lock(mutex);
+    front_finished = true;
+    if (interrupted) stop = true;
+    cv.notify_all();
+  }
+  rear_thread.join();
+  if (failure) std::rethrow_exception(failure);
+  if (broke) {
+    obs.discard_block();
+    WavefrontEngine one(c, obs);
+    return one.run(committed, true);
+  }
+  SimulationResult res;
+  res.steps = steps;
+  res.final_time = t_committed;
+  if (interrupted) {
+    obs.discard_block();
+    res.stop = {StopCause::Interrupted, res.final_time, 0, "interrupted"};
+  }
+  res.final_position.assign(n1, 0.0);
+  res.final_speed.assign(n1, 0.0);
+  front.state_at_end(res.final_position, res.final_speed);
+  rear.state_at_end(res.final_position, res.final_speed);
+  res.history_rows = front.history_rows();
+  obs.finish(res.stop);
+  return res;
+}
 
 bool wavefront_applies(const SimContext& c) {
   if (c.settings.method == Method::Euler) return true;

@@ -242,3 +242,51 @@ TEST(Wavefront, ACancelledRunStopsBeforeItsFirstBlock) {
   EXPECT_EQ(r.stop.cause, StopCause::Interrupted);
   EXPECT_EQ(r.steps, 0u);
 }
+
+namespace {
+// simulate on two threads (the pipeline) against one: results and metrics equal bit for bit.
+StopCause expect_pipeline_same(const std::string& toml, const std::string& what) {
+  SCOPED_TRACE(what);
+  const Scenario s = parse_scenario(toml, what, {}, CCFM_TEST_DATA_DIR);
+  MetricsObserver m1(s.platoon.size(), s.simulation.epsilon, s.simulation.duration, s.simulation.window);
+  MetricsObserver m2(s.platoon.size(), s.simulation.epsilon, s.simulation.duration, s.simulation.window);
+  const SimulationResult one = simulate(s, m1, nullptr, Engine::Auto, 1);
+  const SimulationResult two = simulate(s, m2, nullptr, Engine::Auto, 2);
+  EXPECT_EQ(one.stop.cause, two.stop.cause);
+  EXPECT_EQ(one.stop.message, two.stop.message);
+  EXPECT_EQ(one.steps, two.steps);
+  EXPECT_EQ(one.final_time, two.final_time);
+  EXPECT_EQ(one.final_position, two.final_position);
+  EXPECT_EQ(one.final_speed, two.final_speed);
+  EXPECT_EQ(one.history_rows, two.history_rows);
+  EXPECT_EQ(m1.result().final_time, m2.result().final_time);
+  EXPECT_EQ(m1.result().platoon_settling_time, m2.result().platoon_settling_time);
+  for (std::size_t i = 0; i < s.platoon.size(); ++i) {
+    const VehicleMetrics &p = m1.result().vehicles[i], &q = m2.result().vehicles[i];
+    EXPECT_EQ(p.peak_relative_speed, q.peak_relative_speed) << i;
+    EXPECT_EQ(p.min_headway, q.min_headway) << i;
+    EXPECT_EQ(p.settling_time, q.settling_time) << i;
+    EXPECT_EQ(p.window_amplitude, q.window_amplitude) << i;
+    EXPECT_EQ(p.final_headway, q.final_headway) << i;
+  }
+  return two.stop.cause;
+}
+}  // namespace
+
+TEST(Wavefront, TwoThreadsGiveTheOneThreadRunBitForBit) {
+  // 600 vehicles (the pipeline splits them 300 / 301), over several blocks.
+  for (const std::string method : {"rk4", "euler"}) {
+    expect_pipeline_same(platoon(600, method, 0.01, 20, {0.15, 0.2, 0.25}, {0.3, 0.4, 0.5}, kSine), method);
+    expect_pipeline_same(platoon(600, method, 0.01, 12, {0.2, 0.3}, {0.3, 0.45}, kDip, "", {0.1, 0.0, 0.2}),
+                         method + " lags");
+    // A collision in the rear half, several blocks in: the run goes on from the last committed block on one thread.
+    std::vector<double> alphas(600, 0.2);
+    alphas[450] = 4.0;  // alpha tau = 2 > pi / 2: its oscillation grows until a headway closes
+    EXPECT_EQ(expect_pipeline_same(platoon(600, method, 0.01, 40, alphas, {0.5}, kSine,
+                                           "perturbation = { vehicle = 451, speed = -2.0 }\n"),
+                                   method + " collision"),
+              StopCause::Collision);
+  }
+  const std::string step = "[leader]\nspeed = 10\nprofile = \"step\"\ninitial_speed = 9\ntime = 6.5\n";
+  expect_pipeline_same(platoon(600, "rk4", 0.01, 12, {0.3, 0.5}, {0.4, 0.3}, step), "rk4 step leader");
+}

@@ -34,6 +34,7 @@ class MetricsObserver : public Observer {
   void step(const StepData& s) override;
   void finish(const StopEvent& e) override;
   bool takes_blocks() const override { return true; }
+  bool takes_two_open_blocks() const override { return true; }
   void begin_block(const BlockInfo& b) override;
   void vehicle_block(const VehicleBlock& v) override;
   void commit_block() override;
@@ -53,9 +54,17 @@ class MetricsObserver : public Observer {
   };
   void record(double t, const double* x, const double* u);
   double epsilon_, window_start_, duration_;
-  std::vector<Running> run_, block_;  // [i - 1]: follower i
-  BlockInfo info_{};
-  std::size_t window_row_ = 0;  // the block's first row inside the final window
+  // An open block (two at most, by the block number's parity): its times
+  // (copied: the simulator moves on), its first row inside the final window,
+  // and each follower's rows of it.
+  struct Open {
+    std::vector<double> t;
+    std::size_t steps = 0, window_row = 0;
+    std::vector<Running> vehicles;
+  };
+  std::vector<Running> run_;  // [i - 1]: follower i
+  Open open_[2];
+  std::size_t next_commit_ = 0;  // the oldest open block
   RunMetrics out_;
   bool window_complete_ = false;
 };

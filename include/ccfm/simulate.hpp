@@ -58,6 +58,7 @@ struct BlockInfo {
   std::size_t vehicles;                   // followers + 1
   bool held_acceleration;                 // euler: over step k the acceleration is a[k - 1], held
   const LeaderProfile* leader = nullptr;  // as in StepData
+  std::size_t block = 0;                  // the block's number in the run (0, 1, ...)
 };
 
 /// One vehicle's rows over a block: x[k], u[k], a[k] at t[k] (k = 0..steps,
@@ -67,6 +68,7 @@ struct VehicleBlock {
   std::size_t vehicle;
   const double *x, *u, *a;
   const double *x_lead, *u_lead;
+  std::size_t block = 0;  // which block (BlockInfo::block) these rows belong to
 };
 
 class Observer {
@@ -85,6 +87,13 @@ class Observer {
   /// rows are accepted) or discard_block (forget them: the block is then
   /// replayed shortened to where the run stopped). step() is not called.
   virtual bool takes_blocks() const { return false; }
+  /// Whether this observer also takes two blocks open at once (simulate with
+  /// threads: the front of the platoon runs block b + 1 while the rear
+  /// finishes b): vehicle_block may then come from two threads at once, for
+  /// different vehicles; commit_block commits the oldest open block and
+  /// discard_block forgets every open one. begin_block of block b + 2 comes
+  /// after block b's commit.
+  virtual bool takes_two_open_blocks() const { return false; }
   virtual void begin_block(const BlockInfo& b) { (void)b; }
   virtual void vehicle_block(const VehicleBlock& v) { (void)v; }
   virtual void commit_block() {}
@@ -96,6 +105,7 @@ class NullObserver : public Observer {
  public:
   void step(const StepData&) override {}
   bool takes_blocks() const override { return true; }
+  bool takes_two_open_blocks() const override { return true; }
 };
 
 /// Forwards to several observers in order.
@@ -113,6 +123,9 @@ class ObserverList : public Observer {
   }
   bool takes_blocks() const override {
     return std::all_of(list_.begin(), list_.end(), [](const Observer* o) { return o->takes_blocks(); });
+  }
+  bool takes_two_open_blocks() const override {
+    return std::all_of(list_.begin(), list_.end(), [](const Observer* o) { return o->takes_two_open_blocks(); });
   }
   void begin_block(const BlockInfo& b) override {
     for (auto* o : list_) o->begin_block(b);
@@ -166,5 +179,11 @@ enum class Engine { Auto, RowByRow, Wavefront };
 /// Whether the wavefront engine can run this case (the observer aside).
 bool wavefront_applies(const SimulationCase& s);
 SimulationResult simulate(const SimulationCase& s, Observer& obs, const std::atomic<bool>* cancel, Engine engine);
+/// The same on `threads` threads (2: the platoon's front and rear halves in a
+/// pipeline, one block apart) when the wavefront applies, the platoon is long
+/// (at least 2 x 256 vehicles) and the observer takes two open blocks;
+/// otherwise one. The same numbers bit for bit.
+SimulationResult simulate(const SimulationCase& s, Observer& obs, const std::atomic<bool>* cancel, Engine engine,
+                          unsigned threads);
 
 }  // namespace ccfm
