@@ -302,6 +302,9 @@ class WavefrontEngine {
 
  private:
   void begin_run();  // the schedule and the tails at t = 0
+  // From t = 0, the first `count` blocks without the observers (counting them
+  // in `blocks` and their steps in `steps`); returns where they end.
+  double advance_silently(std::size_t count, std::size_t& blocks, std::size_t& steps);
   void leader_rows();
   void restore(const BlockMemo& m);
   void keep(std::size_t b);
@@ -668,7 +671,7 @@ std::size_t WavefrontEngine::pass(std::size_t K, Pass mode) {
   self_.reserve(w_ + K);
   const std::size_t w_out = tail_rows_out();
   if (advance) tails_.grow(last_ - first_, w_, w_out);
-  if (mode == Pass::Probe) probe_.assign(6 * n1_, 0.0);
+  if (mode == Pass::Probe) probe_.assign(5 * n1_, 0.0);
   const std::size_t o = w_ - 1;  // row 0 of the block
   std::size_t limit = K, first_bad = K + 1;
   if (handoff_in_) prev_ = *handoff_in_;
@@ -845,25 +848,14 @@ void WavefrontEngine::add_right_limits() {
 SimulationResult WavefrontEngine::run(std::size_t skip, bool started) {
   SimulationResult res;
   if (!started) {
-    // The state at t = 0: the last tail row of every vehicle.
     std::vector<double> x(n1_), u(n1_), a(n1_);
-    for (std::size_t i = 0; i < n1_; ++i) {
-      x[i] = tails_.x(i)[w_ - 1];
-      u[i] = tails_.u(i)[w_ - 1];
-      a[i] = rk4_ ? tails_.a(i)[w_ - 1] : tails_.a_last[i];
-    }
+    initial_state(x, u, a);
     obs_.start({0.0, 0.0, x.data(), u.data(), a.data(), x.data(), u.data(), a.data(), n1_, &c_.leader});
   }
-  double t = 0.0;
-  std::size_t blocks = 0;
   // The first `skip` blocks were shown by a pipeline that stopped: computed again, silently.
-  for (; blocks < skip && grid_->more(t); ++blocks) {
-    const std::size_t K = next_block(t, blocks);
-    pass(K, Pass::Silent);
-    res.steps += K;
-    t = res.final_time = tt_.back();
-    end_block();
-  }
+  std::size_t blocks = 0;
+  double t = advance_silently(skip, blocks, res.steps);
+  res.final_time = t;
   while (grid_->more(t)) {
     // Looked at between blocks, so that an interrupted run ends on a whole block.
     if (c_.cancelled()) {
@@ -887,13 +879,8 @@ SimulationResult WavefrontEngine::run(std::size_t skip, bool started) {
     // observers the block up to where the run stops.
     obs_.discard_block();
     begin_run();
-    t = 0.0;
-    for (std::size_t b = 0; b < blocks; ++b) {
-      const std::size_t Kb = next_block(t, b);
-      pass(Kb, Pass::Silent);
-      t = tt_.back();
-      end_block();
-    }
+    std::size_t replayed = 0, replayed_steps = 0;
+    t = advance_silently(blocks, replayed, replayed_steps);
     next_block(t, blocks);
     // Shortened, the block keeps its leader rows (a prefix) and plans its Spans again.
     tt_.resize(w_ + bad);
@@ -917,19 +904,28 @@ SimulationResult WavefrontEngine::run(std::size_t skip, bool started) {
     const bool last = shown == bad;
     res.final_position.assign(pr + (last ? n1_ : 0), pr + (last ? 2 * n1_ : n1_));
     res.final_speed.assign(pr + (last ? 2 * n1_ : 4 * n1_), pr + (last ? 3 * n1_ : 5 * n1_));
-    res.history_rows = rk4_ ? hist_peak_ : history_rows_;
+    res.history_rows = history_rows();
     obs_.finish(res.stop);
     return res;
   }
   res.final_position.resize(n1_);
   res.final_speed.resize(n1_);
-  for (std::size_t i = 0; i < n1_; ++i) {
-    res.final_position[i] = tails_.x(i)[w_ - 1];
-    res.final_speed[i] = tails_.u(i)[w_ - 1];
-  }
-  res.history_rows = rk4_ ? hist_peak_ : history_rows_;
+  state_at_end(res.final_position, res.final_speed);
+  res.history_rows = history_rows();
   obs_.finish(res.stop);
   return res;
+}
+
+double WavefrontEngine::advance_silently(std::size_t count, std::size_t& blocks, std::size_t& steps) {
+  double t = 0.0;
+  for (; blocks < count && grid_->more(t); ++blocks) {
+    const std::size_t K = next_block(t, blocks);
+    pass(K, Pass::Silent);
+    steps += K;
+    t = tt_.back();
+    end_block();
+  }
+  return t;
 }
 
 }  // namespace
