@@ -6,7 +6,10 @@
 
 #include <cmath>
 #include <cstdio>
+#include <mutex>
+#include <set>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "ccfm/metrics.hpp"
@@ -244,6 +247,20 @@ TEST(Wavefront, ACancelledRunStopsBeforeItsFirstBlock) {
 }
 
 namespace {
+// The threads the vehicles' rows came from: two show that the pipeline ran
+// (the rear half always runs on its own thread, whatever the timing).
+struct Threads : Observer {
+  std::mutex mutex;
+  std::set<std::thread::id> ids;
+  void step(const StepData&) override {}
+  bool takes_blocks() const override { return true; }
+  bool takes_two_open_blocks() const override { return true; }
+  void vehicle_block(const VehicleBlock&) override {
+    std::lock_guard<std::mutex> lock(mutex);
+    ids.insert(std::this_thread::get_id());
+  }
+};
+
 // simulate on two threads (the pipeline) against one: results and metrics equal bit for bit.
 StopCause expect_pipeline_same(const std::string& toml, const std::string& what) {
   SCOPED_TRACE(what);
@@ -251,7 +268,10 @@ StopCause expect_pipeline_same(const std::string& toml, const std::string& what)
   MetricsObserver m1(s.platoon.size(), s.simulation.epsilon, s.simulation.duration, s.simulation.window);
   MetricsObserver m2(s.platoon.size(), s.simulation.epsilon, s.simulation.duration, s.simulation.window);
   const SimulationResult one = simulate(s, m1, nullptr, Engine::Auto, 1);
-  const SimulationResult two = simulate(s, m2, nullptr, Engine::Auto, 2);
+  Threads threads;
+  ObserverList both({&m2, &threads});
+  const SimulationResult two = simulate(s, both, nullptr, Engine::Auto, 2);
+  EXPECT_EQ(threads.ids.size(), 2u);
   EXPECT_EQ(one.stop.cause, two.stop.cause);
   EXPECT_EQ(one.stop.message, two.stop.message);
   EXPECT_EQ(one.steps, two.steps);
