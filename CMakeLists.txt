@@ -26,6 +26,7 @@ find_package(nlohmann_json 3.10 REQUIRED)
 find_package(fmt REQUIRED)
 find_package(Threads REQUIRED)
 find_package(netCDF REQUIRED)  # trajectory.nc (libnetcdf-dev)
+find_package(Ceres 2.1 REQUIRED)  # calibration's bounded least squares (libceres-dev)
 
 set(CCFM_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
 if(CCFM_FUZZ)
@@ -82,6 +83,9 @@ add_library(ccfm
   src/parameter_sweep.cpp
   src/sweep.cpp
   src/ensemble.cpp
+  src/observed.cpp
+  src/replay.cpp
+  src/calibration.cpp
   src/report.cpp
 )
 add_library(ccfm::ccfm ALIAS ccfm)
@@ -89,7 +93,7 @@ target_include_directories(ccfm PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(ccfm PUBLIC Eigen3::Eigen Threads::Threads nlohmann_json::nlohmann_json PRIVATE fmt::fmt
+target_link_libraries(ccfm PUBLIC Eigen3::Eigen Threads::Threads nlohmann_json::nlohmann_json PRIVATE fmt::fmt Ceres::ceres
                                                                                                    netCDF::netcdf)
 # toml++ is used header-only (see src/toml.hpp); the package only provides its headers.
 target_compile_options(ccfm PRIVATE ${CCFM_WARNINGS})

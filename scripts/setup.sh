@@ -10,7 +10,7 @@ shift || true
 packages=(
   build-essential cmake
   libeigen3-dev libtomlplusplus-dev libcli11-dev nlohmann-json3-dev libfmt-dev
-  libgtest-dev libgmock-dev libbenchmark-dev libnetcdf-dev libopenmpi-dev openmpi-bin
+  libgtest-dev libgmock-dev libbenchmark-dev libnetcdf-dev libceres-dev libopenmpi-dev openmpi-bin
   clang libclang-rt-14-dev clang-format flake8
   python3 python3-dev python3-numpy python3-pybind11 pybind11-dev python3-pytest python3-matplotlib python3-xarray python3-netcdf4
   chromium

@@ -1,44 +1,22 @@
 // The leader's (time, speed) table from a CSV file. Reads only what a table
 // can be (a regular file of bounded size), and names what is wrong with one
 // that is not a table: not a regular file, empty, no data rows, a bad cell.
-#include <charconv>
-#include <cmath>
 #include <sstream>
-#include <system_error>
 
 #include "ccfm/error.hpp"
 #include "ccfm/speed_table.hpp"
+#include "csv_cells.hpp"
 #include "input_file.hpp"
 
 namespace ccfm {
 
 namespace fs = std::filesystem;
+using detail::Cell;
+using detail::parse_cell;
+using detail::trim;
 
 namespace {
 constexpr std::uintmax_t kMaxTableBytes = 64ull << 20;  // 64 MiB: millions of rows
-
-std::string trim(std::string_view s) {
-  const auto b = s.find_first_not_of(" \t");
-  if (b == std::string_view::npos) return {};
-  const auto e = s.find_last_not_of(" \t");
-  return std::string(s.substr(b, e - b + 1));
-}
-
-enum class Cell { Ok, NotNumber, NotFinite };
-
-// The whole cell must be one number; "nan", "inf" and overflowing values are
-// numbers that are not finite, and say so.
-Cell parse_cell(const std::string& cell, double& out) {
-  if (cell.empty()) return Cell::NotNumber;
-  const char* b = cell.data();
-  const char* e = b + cell.size();
-  if (*b == '+') ++b;
-  const auto [ptr, ec] = std::from_chars(b, e, out);
-  if (ptr != e) return Cell::NotNumber;
-  if (ec == std::errc::result_out_of_range) return Cell::NotFinite;  // 1e999, or 1e-400 read as 0
-  if (ec != std::errc()) return Cell::NotNumber;
-  return std::isfinite(out) ? Cell::Ok : Cell::NotFinite;
-}
 }  // namespace
 
 SpeedTable read_speed_table(const fs::path& path) {

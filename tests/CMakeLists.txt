@@ -16,6 +16,7 @@ add_executable(ccfm_tests
   simulate_test.cpp
   wavefront_test.cpp
   ensemble_test.cpp
+  calibration_test.cpp
   output_format_test.cpp
   numeric/order_test.cpp
   numeric/lag_simulation_test.cpp

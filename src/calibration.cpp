@@ -1,0 +1,458 @@
+// Calibration: per follower, a profile search over tau (alpha, and the lag,
+// fitted at each tau on a grid), then Ceres' bounded Levenberg-Marquardt over
+// every number from the best grid point. The spacing residual is the replay's
+// position error (the leader is the observed input, so the spacing error is
+// the follower's position error). Intervals: the sandwich covariance of the
+// least-squares estimate, with a Newey-West (Bartlett) estimate of the
+// residuals' autocorrelation, bandwidth by Andrews' AR(1) rule: the replay's
+// response to noise in the observed leader is not white.
+#include "ccfm/calibration.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+#include <memory>
+#include <thread>
+
+#include <Eigen/Dense>
+#include <ceres/ceres.h>
+
+#include "ccfm/error.hpp"
+#include "ccfm/linear.hpp"
+#include "ccfm/platoon.hpp"
+#include "ccfm/replay.hpp"
+
+namespace ccfm {
+
+namespace {
+constexpr double kMinWindow = 10.0;      // s of residuals a fit needs
+constexpr std::size_t kMinSamples = 50;  // and samples
+constexpr double kMaxStep = 0.02;        // s: the replay's step at most (RK4's error ~1e-9 m there)
+constexpr double kProfileSpacing = 0.1;  // s between the profile's tau values
+constexpr double kZ95 = 1.959963984540054;
+
+// A pair made ready: its window and what the fit compares.
+struct Prepared {
+  const ObservedPair* pair = nullptr;
+  double start = 0, step = 0;
+  std::size_t first = 0, count = 0;  // the residual samples: [first, first + count)
+  double mean_speed = 0, mean_spacing = 0, noise = 0;
+};
+
+// The numbers of one follower's fit, laid out as Ceres' parameter blocks.
+struct Numbers {
+  std::array<double, 3> driver{};   // alpha, tau, T
+  std::array<double, 2> offsets{};  // the initial state's position and speed offsets (nuisance)
+  std::array<double, 2> shared{};   // m, l
+};
+
+struct SpacingResidual {
+  const Prepared* p;
+  bool lagged;
+  bool operator()(double const* const* par, double* res) const {
+    const DriverParameters d{par[0][0], par[0][1], lagged ? par[0][2] : 0.0};
+    const ReplaySettings s{par[2][0], par[2][1], p->start, p->step, par[1][0], par[1][1]};
+    if (!(d.tau >= s.step) || !(d.alpha > 0) || (lagged && !(d.actuator_lag >= s.step))) return false;
+    const Replay r = replay_follower(*p->pair, d, s);
+    if (!r.ok || r.position.size() < p->count) return false;
+    for (std::size_t k = 0; k < p->count; ++k) res[k] = r.position[k] - p->pair->follower_position[p->first + k];
+    return true;
+  }
+};
+
+ceres::CostFunction* spacing_cost(const Prepared& p, bool lagged) {
+  auto* f = new ceres::DynamicNumericDiffCostFunction<SpacingResidual, ceres::CENTRAL>(new SpacingResidual{&p, lagged});
+  f->AddParameterBlock(lagged ? 3 : 2);
+  f->AddParameterBlock(2);
+  f->AddParameterBlock(2);
+  f->SetNumResiduals(static_cast<int>(p.count));
+  return f;
+}
+
+struct Bounds {
+  double alpha_lo, alpha_hi, tau_lo, tau_hi, lag_lo, lag_hi;
+};
+
+Bounds bounds_for(const Prepared& p, const CalibrationOptions& o, double alpha0) {
+  return {alpha0 * 1e-4, alpha0 * 1e4, std::max(o.tau_min, p.step), o.tau_max, p.step, o.lag_max};
+}
+
+// Adds one follower's residuals; which numbers are free is the caller's.
+void add_follower(ceres::Problem& pb, const Prepared& p, Numbers& n, double* shared, const Bounds& b, bool lagged) {
+  pb.AddResidualBlock(spacing_cost(p, lagged), nullptr, n.driver.data(), n.offsets.data(), shared);
+  pb.SetParameterLowerBound(n.driver.data(), 0, b.alpha_lo);
+  pb.SetParameterUpperBound(n.driver.data(), 0, b.alpha_hi);
+  pb.SetParameterLowerBound(n.driver.data(), 1, b.tau_lo);
+  pb.SetParameterUpperBound(n.driver.data(), 1, b.tau_hi);
+  if (lagged) {
+    pb.SetParameterLowerBound(n.driver.data(), 2, b.lag_lo);
+    pb.SetParameterUpperBound(n.driver.data(), 2, b.lag_hi);
+  }
+}
+
+ceres::Solver::Options solver_options(bool tight, int threads) {
+  ceres::Solver::Options o;
+  o.linear_solver_type = ceres::DENSE_QR;
+  o.logging_type = ceres::SILENT;
+  o.minimizer_progress_to_stdout = false;
+  o.num_threads = std::max(1, threads);
+  o.max_num_iterations = tight ? 200 : 40;
+  o.function_tolerance = tight ? 1e-16 : 1e-9;
+  o.gradient_tolerance = tight ? 1e-18 : 1e-12;
+  o.parameter_tolerance = tight ? 1e-13 : 1e-8;
+  return o;
+}
+
+double solve(ceres::Problem& pb, bool tight, int threads = 1) {
+  ceres::Solver::Summary summary;
+  ceres::Solve(solver_options(tight, threads), &pb, &summary);
+  return summary.IsSolutionUsable() ? summary.final_cost : std::numeric_limits<double>::infinity();
+}
+
+double position_noise(const std::vector<double>& x) {
+  // White noise of sd s gives 4th differences of variance 70 s^2; a smooth path
+  // sampled at 10 Hz gives almost none (x'''' dt^4).
+  if (x.size() < 6) return 0.0;
+  double sum = 0;
+  for (std::size_t k = 4; k < x.size(); ++k) {
+    const double d4 = x[k] - 4 * x[k - 1] + 6 * x[k - 2] - 4 * x[k - 3] + x[k - 4];
+    sum += d4 * d4;
+  }
+  return std::sqrt(sum / static_cast<double>(x.size() - 4) / 70.0);
+}
+
+std::optional<std::string> prepare(const ObservedPair& p, const CalibrationOptions& o, Prepared& out) {
+  validate_pair(p);
+  const auto& t = p.time;
+  const double span = t.back() - t.front();
+  if (t.size() < kMinSamples || span < o.tau_max + kMinWindow)
+    return "too short: " + format_number(span) + " s in " + std::to_string(t.size()) +
+           " samples; a fit needs tau_max + " + format_number(kMinWindow) + " s = " +
+           format_number(o.tau_max + kMinWindow) + " s and " + std::to_string(kMinSamples) + " samples";
+  out.pair = &p;
+  // A margin past tau_max, for the difference quotients at the bound.
+  out.start = t.front() + o.tau_max * (1 + 1e-3) + kMaxStep;
+  out.first = static_cast<std::size_t>(std::lower_bound(t.begin(), t.end(), out.start) - t.begin());
+  out.count = t.size() - out.first;
+  if (out.count < kMinSamples)
+    return "too short: " + std::to_string(out.count) + " samples after the first tau_max = " +
+           format_number(o.tau_max) + " s (the history); a fit needs " + std::to_string(kMinSamples);
+  std::vector<double> dt(t.size() - 1);
+  for (std::size_t k = 0; k + 1 < t.size(); ++k) dt[k] = t[k + 1] - t[k];
+  std::nth_element(dt.begin(), dt.begin() + static_cast<std::ptrdiff_t>(dt.size() / 2), dt.end());
+  const double median = dt[dt.size() / 2];
+  out.step = median / std::ceil(median / kMaxStep - 1e-9);
+  double su = 0, ss = 0;
+  for (std::size_t k = out.first; k < t.size(); ++k) {
+    su += p.follower_speed[k];
+    ss += p.leader_position[k] - p.follower_position[k];
+  }
+  out.mean_speed = su / static_cast<double>(out.count);
+  out.mean_spacing = ss / static_cast<double>(out.count);
+  if (!(out.mean_spacing > 0))
+    return "the mean spacing " + format_number(out.mean_spacing) + " m is not positive (is the leader behind?)";
+  if (!(out.mean_speed > 0.1))
+    return "the follower's mean speed " + format_number(out.mean_speed) + " m/s: it hardly moves, nothing to fit";
+  out.noise = position_noise(p.follower_position);
+  return std::nullopt;
+}
+
+// The profile over tau, then the fit of every number of one follower from its best point.
+Numbers fit_one(const Prepared& p, const CalibrationOptions& o, double m, double l) {
+  const bool lagged = o.fit_lag;
+  const double alpha0 = 0.5 * std::pow(p.mean_spacing, l) / std::pow(p.mean_speed, m);  // gain 0.5 /s
+  const Bounds b = bounds_for(p, o, alpha0);
+  Numbers best;
+  double best_cost = std::numeric_limits<double>::infinity();
+  Numbers n;
+  n.driver = {alpha0, b.tau_lo, lagged ? std::max(0.3, b.lag_lo) : 0.0};
+  n.shared = {m, l};
+  const int points = std::max(2, static_cast<int>(std::ceil((b.tau_hi - b.tau_lo) / kProfileSpacing)) + 1);
+  for (int g = 0; g < points; ++g) {
+    n.driver[1] = b.tau_lo + (b.tau_hi - b.tau_lo) * g / (points - 1);
+    n.offsets = {0.0, 0.0};
+    ceres::Problem::Options po;
+    ceres::Problem pb(po);
+    add_follower(pb, p, n, n.shared.data(), b, lagged);
+    pb.SetManifold(n.driver.data(), new ceres::SubsetManifold(lagged ? 3 : 2, {1}));
+    pb.SetParameterBlockConstant(n.offsets.data());
+    pb.SetParameterBlockConstant(n.shared.data());
+    const double cost = solve(pb, false);
+    if (cost < best_cost) best_cost = cost, best = n;
+    if (!std::isfinite(cost)) n.driver[0] = alpha0;  // a failed point must not seed the next
+  }
+  if (!std::isfinite(best_cost)) return best;  // every tau broke the replay: the caller reports it
+  ceres::Problem pb;
+  add_follower(pb, p, best, best.shared.data(), b, lagged);
+  pb.SetParameterBlockConstant(best.shared.data());
+  solve(pb, true);
+  return best;
+}
+
+// The sandwich covariance B (sum of the followers' HAC score covariances) B,
+// B = (J'J)^-1, for the residual rows of each follower in `groups`.
+Eigen::MatrixXd hac_covariance(const Eigen::MatrixXd& J, const Eigen::VectorXd& r,
+                               const std::vector<std::pair<std::size_t, std::size_t>>& groups) {
+  const auto p = J.cols();
+  Eigen::MatrixXd omega = Eigen::MatrixXd::Zero(p, p);
+  for (const auto& [b, n] : groups) {
+    const auto nb = static_cast<Eigen::Index>(b), nn = static_cast<Eigen::Index>(n);
+    const Eigen::VectorXd rr = r.segment(nb, nn);
+    const double r2 = rr.squaredNorm();
+    double rho = r2 > 0 ? rr.head(nn - 1).dot(rr.tail(nn - 1)) / r2 : 0.0;
+    rho = std::clamp(rho, -0.97, 0.97);
+    const double a1 = 4 * rho * rho / ((1 - rho) * (1 - rho) * (1 + rho) * (1 + rho));
+    const auto L = std::min<Eigen::Index>(nn - 1, static_cast<Eigen::Index>(std::ceil(1.1447 * std::cbrt(a1 * static_cast<double>(n)))));
+    const Eigen::MatrixXd G = J.middleRows(nb, nn).array().colwise() * rr.array();  // scores per sample
+    omega += G.transpose() * G;
+    for (Eigen::Index k = 1; k <= L; ++k) {
+      const double w = 1.0 - static_cast<double>(k) / static_cast<double>(L + 1);
+      const Eigen::MatrixXd S = G.topRows(nn - k).transpose() * G.bottomRows(nn - k);
+      omega += w * (S + S.transpose());
+    }
+  }
+  const Eigen::MatrixXd bread = (J.transpose() * J).completeOrthogonalDecomposition().pseudoInverse();
+  const double n_total = static_cast<double>(J.rows());
+  return bread * omega * bread * (n_total / std::max(1.0, n_total - static_cast<double>(p)));
+}
+
+struct Column {
+  double* block;
+  int index;
+  std::string name;
+  std::size_t follower;  // SIZE_MAX for the shared numbers
+  bool nuisance;
+};
+
+Estimate estimate(double value, double variance) {
+  const double half = kZ95 * std::sqrt(std::max(0.0, variance));
+  return {value, value - half, value + half};
+}
+
+void describe(FollowerCalibration& f, const Prepared& p, const Numbers& n, const CalibrationOptions& o) {
+  const ReplaySettings s{n.shared[0], n.shared[1], p.start, p.step, n.offsets[0], n.offsets[1]};
+  const Replay r = replay_follower(*p.pair, {n.driver[0], n.driver[1], o.fit_lag ? n.driver[2] : 0.0}, s);
+  const ObservedPair& q = *p.pair;
+  double ss = 0, su = 0, lag1 = 0;
+  std::vector<double> res(r.position.size());
+  for (std::size_t k = 0; k < r.position.size(); ++k) {
+    const std::size_t i = p.first + k;
+    res[k] = r.position[k] - q.follower_position[i];
+    ss += res[k] * res[k];
+    su += (r.speed[k] - q.follower_speed[i]) * (r.speed[k] - q.follower_speed[i]);
+    if (k > 0) lag1 += res[k] * res[k - 1];
+    f.time.push_back(q.time[i]);
+    f.observed_spacing.push_back(q.leader_position[i] - q.follower_position[i]);
+    f.fitted_spacing.push_back(q.leader_position[i] - r.position[k]);
+    f.observed_speed.push_back(q.follower_speed[i]);
+    f.fitted_speed.push_back(r.speed[k]);
+  }
+  const double count = static_cast<double>(std::max<std::size_t>(1, res.size()));
+  f.rmse_spacing_m = std::sqrt(ss / count);
+  f.rmse_speed_mps = std::sqrt(su / count);
+  f.residual_autocorrelation = ss > 0 ? lag1 / ss : 0.0;
+  f.fit_start_s = q.time[p.first];
+  f.fit_end_s = q.time.back();
+  f.samples = p.count;
+  f.mean_speed_mps = p.mean_speed;
+  f.mean_spacing_m = p.mean_spacing;
+  f.measurement_noise_m = p.noise;
+  const Platoon one(n.shared[0], n.shared[1], 1.0,
+                    {Vehicle(n.driver[0], n.driver[1], p.mean_spacing, o.fit_lag ? n.driver[2] : 0.0)});
+  const VehicleLinear v = analyze_linear(one, p.mean_speed, LinearOptions{false}).vehicles.front();
+  f.locally_stable = v.locally_stable;
+  f.non_oscillatory = v.non_oscillatory;
+  f.string_stable = v.string_stable;
+  f.beta_tau = v.beta_tau;
+  // Residuals far above the record's own noise and smooth in time: the model misses something.
+  if (f.rmse_spacing_m > std::max(3.0 * p.noise, 1e-3) && f.residual_autocorrelation > 0.5)
+    f.warnings.push_back("residuals are not noise-like: spacing RMSE " + format_number(f.rmse_spacing_m) +
+                         " m against position noise ~" + format_number(p.noise) +
+                         " m estimated from the record, lag-1 autocorrelation " +
+                         format_number(std::round(f.residual_autocorrelation * 1000) / 1000) +
+                         ": the model may be missing dynamics (an actuator lag?) or the leader is misidentified");
+  for (const auto& note : q.notes) f.warnings.push_back(note);
+}
+
+void check_estimate(std::vector<std::string>& warnings, const std::string& name, const Estimate& e, double lo,
+                    double hi) {
+  const double half = 0.5 * (e.ci_high - e.ci_low);
+  if (!(half <= 0.5 * std::abs(e.value)))
+    warnings.push_back(name + " is poorly identified: its 95% interval [" + format_number(e.ci_low) + ", " +
+                       format_number(e.ci_high) + "] is wider than +-50% of the value");
+  const double tol = 1e-6 * (hi - lo);
+  if (e.value <= lo + tol || e.value >= hi - tol)
+    warnings.push_back(name + " = " + format_number(e.value) + " is at its bound [" + format_number(lo) + ", " +
+                       format_number(hi) + "]: the best fit may lie outside it");
+}
+}  // namespace
+
+void CalibrationOptions::validate() const {
+  require_range("tau_min", tau_min, 0.0, true, 30.0, false);
+  require_range("tau_max", tau_max, tau_min, true, 30.0, false);
+  require_range("lag_max", lag_max, 0.0, true, 100.0, false);
+  require_range("m", m, -2.0, false, 2.0, false);
+  require_range("l", l, 0.0, false, 5.0, false);
+}
+
+CalibrationResult calibrate(const std::vector<ObservedPair>& pairs, const CalibrationOptions& o,
+                            const Progress& progress) {
+  o.validate();
+  CalibrationResult out;
+  out.m = o.m;
+  out.l = o.l;
+  std::vector<Prepared> ready;
+  std::vector<std::size_t> which;  // index into pairs
+  for (std::size_t i = 0; i < pairs.size(); ++i) {
+    Prepared p;
+    if (auto why = prepare(pairs[i], o, p)) {
+      out.skipped.push_back({pairs[i].label, *why});
+      continue;
+    }
+    ready.push_back(p);
+    which.push_back(i);
+  }
+  std::vector<Numbers> fits(ready.size());
+  parallel_for(
+      ready.size(), o.threads, [&](std::size_t j) { fits[j] = fit_one(ready[j], o, o.m, o.l); }, progress);
+
+  // Every follower's residuals together: for the shared m, l, and for the intervals.
+  std::vector<std::size_t> kept;
+  for (std::size_t j = 0; j < ready.size(); ++j) {
+    const Numbers& n = fits[j];
+    const ReplaySettings s{n.shared[0], n.shared[1], ready[j].start, ready[j].step, 0, 0};
+    if (n.driver[0] > 0 && n.driver[1] >= ready[j].step &&
+        replay_follower(*ready[j].pair, {n.driver[0], n.driver[1], o.fit_lag ? n.driver[2] : 0.0}, s).ok)
+      kept.push_back(j);
+    else
+      out.skipped.push_back({ready[j].pair->label, "the replay broke down (collision or non-finite) at every tau tried"});
+  }
+  std::array<double, 2> shared{o.m, o.l};
+  ceres::Problem pb;
+  std::vector<Bounds> bounds(ready.size());
+  for (std::size_t j : kept) {
+    const double alpha0 = 0.5 * std::pow(ready[j].mean_spacing, o.l) / std::pow(ready[j].mean_speed, o.m);
+    bounds[j] = bounds_for(ready[j], o, alpha0);
+    add_follower(pb, ready[j], fits[j], shared.data(), bounds[j], o.fit_lag);
+  }
+  if (kept.empty()) return out;
+  if (!o.fit_m && !o.fit_l)
+    pb.SetParameterBlockConstant(shared.data());
+  else {
+    if (!o.fit_m || !o.fit_l) pb.SetManifold(shared.data(), new ceres::SubsetManifold(2, {o.fit_m ? 1 : 0}));
+    pb.SetParameterLowerBound(shared.data(), 0, -2.0);
+    pb.SetParameterUpperBound(shared.data(), 0, 2.0);
+    pb.SetParameterLowerBound(shared.data(), 1, 0.0);
+    pb.SetParameterUpperBound(shared.data(), 1, 5.0);
+    solve(pb, true, static_cast<int>(o.threads == 0 ? std::thread::hardware_concurrency() : o.threads));
+  }
+  for (std::size_t j : kept) fits[j].shared = shared;
+
+  // The Jacobian at the optimum, column by column of the free numbers.
+  std::vector<Column> cols;
+  for (std::size_t j : kept) {
+    cols.push_back({fits[j].driver.data(), 0, "alpha", j, false});
+    cols.push_back({fits[j].driver.data(), 1, "tau", j, false});
+    if (o.fit_lag) cols.push_back({fits[j].driver.data(), 2, "actuator_lag", j, false});
+    cols.push_back({fits[j].offsets.data(), 0, "initial position offset", j, true});
+    cols.push_back({fits[j].offsets.data(), 1, "initial speed offset", j, true});
+  }
+  if (o.fit_m) cols.push_back({shared.data(), 0, "m", SIZE_MAX, false});
+  if (o.fit_l) cols.push_back({shared.data(), 1, "l", SIZE_MAX, false});
+  std::vector<std::pair<std::size_t, std::size_t>> groups;
+  std::size_t rows = 0;
+  for (std::size_t j : kept) groups.emplace_back(rows, ready[j].count), rows += ready[j].count;
+  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(rows), static_cast<Eigen::Index>(cols.size()));
+  Eigen::VectorXd r(static_cast<Eigen::Index>(rows));
+  std::vector<double> res;
+  auto residuals = [&](std::size_t g, std::vector<double>& into) {
+    const std::size_t j = kept[g];
+    const Numbers& n = fits[j];
+    const ReplaySettings s{shared[0], shared[1], ready[j].start, ready[j].step, n.offsets[0], n.offsets[1]};
+    const Replay rp = replay_follower(*ready[j].pair, {n.driver[0], n.driver[1], o.fit_lag ? n.driver[2] : 0.0}, s);
+    into.assign(ready[j].count, std::numeric_limits<double>::quiet_NaN());
+    for (std::size_t k = 0; k < std::min(rp.position.size(), ready[j].count); ++k)
+      into[k] = rp.position[k] - ready[j].pair->follower_position[ready[j].first + k];
+  };
+  for (std::size_t g = 0; g < kept.size(); ++g) {
+    residuals(g, res);
+    for (std::size_t k = 0; k < res.size(); ++k) r[static_cast<Eigen::Index>(groups[g].first + k)] = res[k];
+  }
+  parallel_for(cols.size(), o.threads, [&](std::size_t c) {
+    Column col = cols[c];
+    const double x = col.block[col.index];
+    const double dx = 1e-6 * std::max(std::abs(x), col.nuisance ? 1e-2 : 1e-3);
+    // Copies of the numbers for this column's thread: the blocks are shared.
+    for (std::size_t g = 0; g < kept.size(); ++g) {
+      const std::size_t j = kept[g];
+      if (col.follower != SIZE_MAX && col.follower != j) continue;
+      Numbers n = fits[j];
+      n.shared = shared;
+      double* mine = col.follower == SIZE_MAX ? n.shared.data() : (col.nuisance ? n.offsets.data() : n.driver.data());
+      std::array<std::vector<double>, 2> side;
+      for (int sgn = 0; sgn < 2; ++sgn) {
+        mine[col.index] = x + (sgn ? dx : -dx);
+        const ReplaySettings s{n.shared[0], n.shared[1], ready[j].start, ready[j].step, n.offsets[0], n.offsets[1]};
+        const Replay rp =
+            replay_follower(*ready[j].pair, {n.driver[0], n.driver[1], o.fit_lag ? n.driver[2] : 0.0}, s);
+        side[sgn].assign(ready[j].count, std::numeric_limits<double>::quiet_NaN());
+        for (std::size_t k = 0; k < std::min(rp.position.size(), ready[j].count); ++k) side[sgn][k] = rp.position[k];
+      }
+      for (std::size_t k = 0; k < ready[j].count; ++k)
+        J(static_cast<Eigen::Index>(groups[g].first + k), static_cast<Eigen::Index>(c)) =
+            (side[1][k] - side[0][k]) / (2 * dx);
+    }
+  });
+  const Eigen::MatrixXd cov = hac_covariance(J, r, groups);
+  auto var = [&](std::size_t c) { return cov(static_cast<Eigen::Index>(c), static_cast<Eigen::Index>(c)); };
+
+  for (std::size_t g = 0; g < kept.size(); ++g) {
+    const std::size_t j = kept[g];
+    const Numbers& n = fits[j];
+    FollowerCalibration f;
+    f.label = ready[j].pair->label;
+    f.follower = ready[j].pair->follower;
+    f.leader = ready[j].pair->leader;
+    std::vector<std::size_t> mine;
+    for (std::size_t c = 0; c < cols.size(); ++c) {
+      if (cols[c].follower != j) continue;
+      const Estimate e = estimate(cols[c].block[cols[c].index], var(c));
+      if (cols[c].name == "alpha") f.alpha = e, check_estimate(f.warnings, "alpha", e, bounds[j].alpha_lo, bounds[j].alpha_hi);
+      if (cols[c].name == "tau") f.tau = e, check_estimate(f.warnings, "tau", e, bounds[j].tau_lo, bounds[j].tau_hi);
+      if (cols[c].name == "actuator_lag")
+        f.actuator_lag = e, check_estimate(f.warnings, "actuator_lag", e, bounds[j].lag_lo, bounds[j].lag_hi);
+      if (!cols[c].nuisance) mine.push_back(c);
+    }
+    for (std::size_t c = 0; c < cols.size(); ++c)
+      if (cols[c].follower == SIZE_MAX) mine.push_back(c);
+    // The strongest correlation among the fitted numbers (the nuisance offsets aside).
+    double strongest = 0;
+    for (std::size_t a = 0; a < mine.size(); ++a)
+      for (std::size_t b = a + 1; b < mine.size(); ++b) {
+        const double rho = cov(static_cast<Eigen::Index>(mine[a]), static_cast<Eigen::Index>(mine[b])) /
+                           std::sqrt(var(mine[a]) * var(mine[b]));
+        if (!std::isfinite(rho) || std::abs(rho) <= std::abs(strongest)) continue;
+        strongest = rho;
+        f.correlation_note = cols[mine[a]].name + " ~ " + cols[mine[b]].name + ": r = " +
+                             format_number(std::round(rho * 1000) / 1000);
+        if (std::abs(rho) > 0.95)
+          f.warnings.push_back(cols[mine[a]].name + " and " + cols[mine[b]].name + " are strongly correlated (r = " +
+                               format_number(std::round(rho * 1000) / 1000) +
+                               "): the record barely tells them apart");
+      }
+    describe(f, ready[j], n, o);
+    out.vehicles.push_back(std::move(f));
+  }
+  for (std::size_t c = 0; c < cols.size(); ++c) {
+    if (cols[c].follower != SIZE_MAX) continue;
+    const Estimate e = estimate(cols[c].block[cols[c].index], var(c));
+    (cols[c].index == 0 ? out.m_fit : out.l_fit) = e;
+    check_estimate(out.warnings, cols[c].name, e, cols[c].index == 0 ? -2.0 : 0.0, cols[c].index == 0 ? 2.0 : 5.0);
+  }
+  out.m = shared[0];
+  out.l = shared[1];
+  return out;
+}
+
+}  // namespace ccfm
