@@ -86,6 +86,7 @@ add_library(ccfm
   src/observed.cpp
   src/replay.cpp
   src/calibration.cpp
+  src/calibration_report.cpp
   src/report.cpp
 )
 add_library(ccfm::ccfm ALIAS ccfm)

@@ -3,9 +3,8 @@
 // every number from the best grid point. The spacing residual is the replay's
 // position error (the leader is the observed input, so the spacing error is
 // the follower's position error). Intervals: the sandwich covariance of the
-// least-squares estimate, with a Newey-West (Bartlett) estimate of the
-// residuals' autocorrelation, bandwidth by Andrews' AR(1) rule: the replay's
-// response to noise in the observed leader is not white.
+// least-squares estimate, its middle by batch means (the residuals are not
+// white: the replay responds to the noise in the observed leader).
 #include "ccfm/calibration.hpp"
 
 #include <algorithm>
@@ -13,10 +12,12 @@
 #include <cmath>
 #include <limits>
 #include <memory>
+#include <mutex>
 #include <thread>
 
-#include <Eigen/Dense>
 #include <ceres/ceres.h>
+#include <glog/logging.h>
+#include <Eigen/Dense>
 
 #include "ccfm/error.hpp"
 #include "ccfm/linear.hpp"
@@ -30,7 +31,10 @@ constexpr double kMinWindow = 10.0;      // s of residuals a fit needs
 constexpr std::size_t kMinSamples = 50;  // and samples
 constexpr double kMaxStep = 0.02;        // s: the replay's step at most (RK4's error ~1e-9 m there)
 constexpr double kProfileSpacing = 0.1;  // s between the profile's tau values
-constexpr double kZ95 = 1.959963984540054;
+// Batch means: blocks per follower, and Student's t quantile (97.5%) for their
+// kBatches - 1 degrees of freedom.
+constexpr std::size_t kBatches = 10;
+constexpr double kT95 = 2.2621571627982053;
 
 // A pair made ready: its window and what the fit compares.
 struct Prepared {
@@ -128,16 +132,17 @@ std::optional<std::string> prepare(const ObservedPair& p, const CalibrationOptio
   const double span = t.back() - t.front();
   if (t.size() < kMinSamples || span < o.tau_max + kMinWindow)
     return "too short: " + format_number(span) + " s in " + std::to_string(t.size()) +
-           " samples; a fit needs tau_max + " + format_number(kMinWindow) + " s = " +
-           format_number(o.tau_max + kMinWindow) + " s and " + std::to_string(kMinSamples) + " samples";
+           " samples; a fit needs tau_max + " + format_number(kMinWindow) +
+           " s = " + format_number(o.tau_max + kMinWindow) + " s and " + std::to_string(kMinSamples) + " samples";
   out.pair = &p;
   // A margin past tau_max, for the difference quotients at the bound.
   out.start = t.front() + o.tau_max * (1 + 1e-3) + kMaxStep;
   out.first = static_cast<std::size_t>(std::lower_bound(t.begin(), t.end(), out.start) - t.begin());
   out.count = t.size() - out.first;
   if (out.count < kMinSamples)
-    return "too short: " + std::to_string(out.count) + " samples after the first tau_max = " +
-           format_number(o.tau_max) + " s (the history); a fit needs " + std::to_string(kMinSamples);
+    return "too short: " + std::to_string(out.count) +
+           " samples after the first tau_max = " + format_number(o.tau_max) + " s (the history); a fit needs " +
+           std::to_string(kMinSamples);
   std::vector<double> dt(t.size() - 1);
   for (std::size_t k = 0; k + 1 < t.size(); ++k) dt[k] = t[k + 1] - t[k];
   std::nth_element(dt.begin(), dt.begin() + static_cast<std::ptrdiff_t>(dt.size() / 2), dt.end());
@@ -190,31 +195,33 @@ Numbers fit_one(const Prepared& p, const CalibrationOptions& o, double m, double
   return best;
 }
 
-// The sandwich covariance B (sum of the followers' HAC score covariances) B,
-// B = (J'J)^-1, for the residual rows of each follower in `groups`.
-Eigen::MatrixXd hac_covariance(const Eigen::MatrixXd& J, const Eigen::VectorXd& r,
-                               const std::vector<std::pair<std::size_t, std::size_t>>& groups) {
+// One follower's rows of the residual vector.
+struct ResidualGroup {
+  std::size_t begin, count;
+};
+
+// The sandwich covariance B (sum over followers of their scores' covariance)
+// B, B = (J'J)^-1, the scores' covariance by batch means: each follower's
+// window cut into kBatches contiguous blocks, whose score sums are (nearly)
+// independent when a block outlasts the residuals' correlation, which a
+// kernel estimate (Newey-West) missed here: the replay's response to the noise
+// in the observed leader decays over tens of seconds.
+Eigen::MatrixXd batch_means_covariance(const Eigen::MatrixXd& J, const Eigen::VectorXd& r,
+                                       const std::vector<ResidualGroup>& groups) {
   const auto p = J.cols();
   Eigen::MatrixXd omega = Eigen::MatrixXd::Zero(p, p);
   for (const auto& [b, n] : groups) {
-    const auto nb = static_cast<Eigen::Index>(b), nn = static_cast<Eigen::Index>(n);
-    const Eigen::VectorXd rr = r.segment(nb, nn);
-    const double r2 = rr.squaredNorm();
-    double rho = r2 > 0 ? rr.head(nn - 1).dot(rr.tail(nn - 1)) / r2 : 0.0;
-    rho = std::clamp(rho, -0.97, 0.97);
-    const double a1 = 4 * rho * rho / ((1 - rho) * (1 - rho) * (1 + rho) * (1 + rho));
-    const auto L = std::min<Eigen::Index>(nn - 1, static_cast<Eigen::Index>(std::ceil(1.1447 * std::cbrt(a1 * static_cast<double>(n)))));
-    const Eigen::MatrixXd G = J.middleRows(nb, nn).array().colwise() * rr.array();  // scores per sample
-    omega += G.transpose() * G;
-    for (Eigen::Index k = 1; k <= L; ++k) {
-      const double w = 1.0 - static_cast<double>(k) / static_cast<double>(L + 1);
-      const Eigen::MatrixXd S = G.topRows(nn - k).transpose() * G.bottomRows(nn - k);
-      omega += w * (S + S.transpose());
+    for (std::size_t k = 0; k < kBatches; ++k) {
+      const std::size_t lo = b + n * k / kBatches, hi = b + n * (k + 1) / kBatches;
+      const auto rows = static_cast<Eigen::Index>(hi - lo);
+      const Eigen::VectorXd S = J.middleRows(static_cast<Eigen::Index>(lo), rows).transpose() *
+                                r.segment(static_cast<Eigen::Index>(lo), rows);
+      omega += S * S.transpose();
     }
   }
+  omega *= static_cast<double>(kBatches) / static_cast<double>(kBatches - 1);
   const Eigen::MatrixXd bread = (J.transpose() * J).completeOrthogonalDecomposition().pseudoInverse();
-  const double n_total = static_cast<double>(J.rows());
-  return bread * omega * bread * (n_total / std::max(1.0, n_total - static_cast<double>(p)));
+  return bread * omega * bread;
 }
 
 struct Column {
@@ -226,7 +233,7 @@ struct Column {
 };
 
 Estimate estimate(double value, double variance) {
-  const double half = kZ95 * std::sqrt(std::max(0.0, variance));
+  const double half = kT95 * std::sqrt(std::max(0.0, variance));
   return {value, value - half, value + half};
 }
 
@@ -288,6 +295,18 @@ void check_estimate(std::vector<std::string>& warnings, const std::string& name,
 }
 }  // namespace
 
+namespace {
+// Ceres reports through glog, to stderr: a failed trial point (a replay that
+// collides) is an expected event of the search here, not an error to print.
+void quiet_ceres_logging() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    if (!google::IsGoogleLoggingInitialized()) google::InitGoogleLogging("ccfm");
+    FLAGS_minloglevel = google::GLOG_FATAL;
+  });
+}
+}  // namespace
+
 void CalibrationOptions::validate() const {
   require_range("tau_min", tau_min, 0.0, true, 30.0, false);
   require_range("tau_max", tau_max, tau_min, true, 30.0, false);
@@ -299,6 +318,7 @@ void CalibrationOptions::validate() const {
 CalibrationResult calibrate(const std::vector<ObservedPair>& pairs, const CalibrationOptions& o,
                             const Progress& progress) {
   o.validate();
+  quiet_ceres_logging();
   CalibrationResult out;
   out.m = o.m;
   out.l = o.l;
@@ -326,7 +346,8 @@ CalibrationResult calibrate(const std::vector<ObservedPair>& pairs, const Calibr
         replay_follower(*ready[j].pair, {n.driver[0], n.driver[1], o.fit_lag ? n.driver[2] : 0.0}, s).ok)
       kept.push_back(j);
     else
-      out.skipped.push_back({ready[j].pair->label, "the replay broke down (collision or non-finite) at every tau tried"});
+      out.skipped.push_back(
+          {ready[j].pair->label, "the replay broke down (collision or non-finite) at every tau tried"});
   }
   std::array<double, 2> shared{o.m, o.l};
   ceres::Problem pb;
@@ -360,9 +381,9 @@ CalibrationResult calibrate(const std::vector<ObservedPair>& pairs, const Calibr
   }
   if (o.fit_m) cols.push_back({shared.data(), 0, "m", SIZE_MAX, false});
   if (o.fit_l) cols.push_back({shared.data(), 1, "l", SIZE_MAX, false});
-  std::vector<std::pair<std::size_t, std::size_t>> groups;
+  std::vector<ResidualGroup> groups;
   std::size_t rows = 0;
-  for (std::size_t j : kept) groups.emplace_back(rows, ready[j].count), rows += ready[j].count;
+  for (std::size_t j : kept) groups.push_back({rows, ready[j].count}), rows += ready[j].count;
   Eigen::MatrixXd J = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(rows), static_cast<Eigen::Index>(cols.size()));
   Eigen::VectorXd r(static_cast<Eigen::Index>(rows));
   std::vector<double> res;
@@ -377,7 +398,7 @@ CalibrationResult calibrate(const std::vector<ObservedPair>& pairs, const Calibr
   };
   for (std::size_t g = 0; g < kept.size(); ++g) {
     residuals(g, res);
-    for (std::size_t k = 0; k < res.size(); ++k) r[static_cast<Eigen::Index>(groups[g].first + k)] = res[k];
+    for (std::size_t k = 0; k < res.size(); ++k) r[static_cast<Eigen::Index>(groups[g].begin + k)] = res[k];
   }
   parallel_for(cols.size(), o.threads, [&](std::size_t c) {
     Column col = cols[c];
@@ -394,17 +415,16 @@ CalibrationResult calibrate(const std::vector<ObservedPair>& pairs, const Calibr
       for (int sgn = 0; sgn < 2; ++sgn) {
         mine[col.index] = x + (sgn ? dx : -dx);
         const ReplaySettings s{n.shared[0], n.shared[1], ready[j].start, ready[j].step, n.offsets[0], n.offsets[1]};
-        const Replay rp =
-            replay_follower(*ready[j].pair, {n.driver[0], n.driver[1], o.fit_lag ? n.driver[2] : 0.0}, s);
+        const Replay rp = replay_follower(*ready[j].pair, {n.driver[0], n.driver[1], o.fit_lag ? n.driver[2] : 0.0}, s);
         side[sgn].assign(ready[j].count, std::numeric_limits<double>::quiet_NaN());
         for (std::size_t k = 0; k < std::min(rp.position.size(), ready[j].count); ++k) side[sgn][k] = rp.position[k];
       }
       for (std::size_t k = 0; k < ready[j].count; ++k)
-        J(static_cast<Eigen::Index>(groups[g].first + k), static_cast<Eigen::Index>(c)) =
+        J(static_cast<Eigen::Index>(groups[g].begin + k), static_cast<Eigen::Index>(c)) =
             (side[1][k] - side[0][k]) / (2 * dx);
     }
   });
-  const Eigen::MatrixXd cov = hac_covariance(J, r, groups);
+  const Eigen::MatrixXd cov = batch_means_covariance(J, r, groups);
   auto var = [&](std::size_t c) { return cov(static_cast<Eigen::Index>(c), static_cast<Eigen::Index>(c)); };
 
   for (std::size_t g = 0; g < kept.size(); ++g) {
@@ -418,7 +438,8 @@ CalibrationResult calibrate(const std::vector<ObservedPair>& pairs, const Calibr
     for (std::size_t c = 0; c < cols.size(); ++c) {
       if (cols[c].follower != j) continue;
       const Estimate e = estimate(cols[c].block[cols[c].index], var(c));
-      if (cols[c].name == "alpha") f.alpha = e, check_estimate(f.warnings, "alpha", e, bounds[j].alpha_lo, bounds[j].alpha_hi);
+      if (cols[c].name == "alpha")
+        f.alpha = e, check_estimate(f.warnings, "alpha", e, bounds[j].alpha_lo, bounds[j].alpha_hi);
       if (cols[c].name == "tau") f.tau = e, check_estimate(f.warnings, "tau", e, bounds[j].tau_lo, bounds[j].tau_hi);
       if (cols[c].name == "actuator_lag")
         f.actuator_lag = e, check_estimate(f.warnings, "actuator_lag", e, bounds[j].lag_lo, bounds[j].lag_hi);
@@ -434,12 +455,11 @@ CalibrationResult calibrate(const std::vector<ObservedPair>& pairs, const Calibr
                            std::sqrt(var(mine[a]) * var(mine[b]));
         if (!std::isfinite(rho) || std::abs(rho) <= std::abs(strongest)) continue;
         strongest = rho;
-        f.correlation_note = cols[mine[a]].name + " ~ " + cols[mine[b]].name + ": r = " +
-                             format_number(std::round(rho * 1000) / 1000);
+        f.correlation_note =
+            cols[mine[a]].name + " ~ " + cols[mine[b]].name + ": r = " + format_number(std::round(rho * 1000) / 1000);
         if (std::abs(rho) > 0.95)
           f.warnings.push_back(cols[mine[a]].name + " and " + cols[mine[b]].name + " are strongly correlated (r = " +
-                               format_number(std::round(rho * 1000) / 1000) +
-                               "): the record barely tells them apart");
+                               format_number(std::round(rho * 1000) / 1000) + "): the record barely tells them apart");
       }
     describe(f, ready[j], n, o);
     out.vehicles.push_back(std::move(f));

@@ -20,11 +20,11 @@ constexpr double kFeet = 0.3048;                  // m per ft (NGSIM's unit)
 constexpr double kGapFactor = 1.5;                // a step over 1.5 median steps is a missing sample
 
 struct Columns {
-  std::vector<std::string> names;        // the format's columns, in the order asked
+  std::vector<std::string> names;           // the format's columns, in the order asked
   std::vector<std::vector<double>> values;  // values[c][row]
-  std::vector<int> line;                 // each row's line in the file
-  std::vector<std::size_t> index;        // each asked column's position in the header
-  std::vector<std::vector<int>> column;  // values' 1-based character column, per cell
+  std::vector<int> line;                    // each row's line in the file
+  std::vector<std::size_t> index;           // each asked column's position in the header
+  std::vector<std::vector<int>> column;     // values' 1-based character column, per cell
 };
 
 std::vector<std::string_view> split(std::string_view line, std::vector<int>& starts) {
@@ -71,10 +71,9 @@ bool has(const std::vector<std::string>& h, std::initializer_list<const char*> n
 
 const std::vector<const char*>& required(ObservedFormat f) {
   static const std::vector<const char*> ccfm{"time_s", "vehicle", "position_m", "speed_mps"};
-  static const std::vector<const char*> ngsim{"Vehicle_ID", "Frame_ID", "Global_Time", "Local_Y", "v_Vel",
-                                              "Preceding"};
-  static const std::vector<const char*> pairs{"time_s", "leader_position_m", "leader_speed_mps",
-                                              "follower_position_m", "follower_speed_mps"};
+  static const std::vector<const char*> ngsim{"Vehicle_ID", "Frame_ID", "Global_Time", "Local_Y", "v_Vel", "Preceding"};
+  static const std::vector<const char*> pairs{"time_s", "leader_position_m", "leader_speed_mps", "follower_position_m",
+                                              "follower_speed_mps"};
   return f == ObservedFormat::Ngsim ? ngsim : f == ObservedFormat::Pairs ? pairs : ccfm;
 }
 
@@ -87,18 +86,20 @@ ObservedFormat detect(const std::vector<std::string>& h, const std::string& sour
                    "give --format ccfm|ngsim|pairs");
 }
 
-Columns read_columns(Lines& lines, const std::vector<std::string>& header, ObservedFormat f,
-                     const std::string& source, int header_line) {
+Columns read_columns(Lines& lines, const std::vector<std::string>& header, ObservedFormat f, const std::string& source,
+                     int header_line) {
   Columns c;
   for (const char* n : required(f)) {
     const auto it = std::find(header.begin(), header.end(), n);
     if (it == header.end())
-      throw InputError(source + ":" + std::to_string(header_line) + ": the header has no column '" + n +
-                       "' (format " + to_string(f) + " needs " + [&] {
+      throw InputError(source + ":" + std::to_string(header_line) + ": the header has no column '" + n + "' (format " +
+                       to_string(f) + " needs " +
+                       [&] {
                          std::string all;
                          for (const char* r : required(f)) all += (all.empty() ? "" : ", ") + std::string(r);
                          return all;
-                       }() + ")");
+                       }() +
+                       ")");
     c.names.push_back(n);
     c.index.push_back(static_cast<std::size_t>(it - header.begin()));
   }
@@ -269,8 +270,8 @@ ObservedTrajectories from_ngsim(const Columns& c, const std::string& source) {
     auto finish = [&](double last_frame) {
       if (!run) return;
       const double first_frame = last_frame - static_cast<double>(run->time.size()) + 1;
-      run->label = "vehicle " + std::to_string(run->follower) + " behind " + std::to_string(run->leader) +
-                   ", frames " + format_number(first_frame) + "-" + format_number(last_frame);
+      run->label = "vehicle " + std::to_string(run->follower) + " behind " + std::to_string(run->leader) + ", frames " +
+                   format_number(first_frame) + "-" + format_number(last_frame);
       if (run->time.size() < 2)
         out.skipped.push_back({run->label, "one frame only"});
       else
@@ -344,7 +345,7 @@ ObservedTrajectories parse_observed(std::string_view text, const std::string& so
   const Columns c = read_columns(lines, header, format, source, header_line);
   ObservedTrajectories out = format == ObservedFormat::Ngsim   ? from_ngsim(c, source)
                              : format == ObservedFormat::Pairs ? from_pairs(c, source)
-                                                                 : from_ccfm(c, source);
+                                                               : from_ccfm(c, source);
   out.format = format;
   return out;
 }
@@ -366,8 +367,7 @@ void validate_pair(const ObservedPair& p) {
                        std::to_string(n));
   for (std::size_t k = 0; k < n; ++k) {
     if (!std::isfinite(p.time[k]))
-      throw InputError(p.label + ": time[" + std::to_string(k) + "] = " + format_number(p.time[k]) +
-                       ": not finite");
+      throw InputError(p.label + ": time[" + std::to_string(k) + "] = " + format_number(p.time[k]) + ": not finite");
     if (k > 0 && !(p.time[k] > p.time[k - 1]))
       throw InputError(p.label + ": time[" + std::to_string(k) + "] = " + format_number(p.time[k]) +
                        " is not after time[" + std::to_string(k - 1) + "] = " + format_number(p.time[k - 1]));

@@ -30,6 +30,9 @@ class ObservedPath {
     }
   }
 
+  /// The speed's slope at sample k (the finite-difference estimate).
+  double slope(std::size_t k) const { return a_[k]; }
+
   /// (position, speed) at time q within the record; `hint` is the interval of
   /// the previous lookup (lookups that move forward cost a step or two).
   std::pair<double, double> at(double q, std::size_t& hint) const {
@@ -64,5 +67,41 @@ class ObservedPath {
   const std::vector<double>& v_;
   std::vector<double> a_;
 };
+
+/// An observed speed made consistent with the observed positions: the drift of
+/// the speed's integral from the positions, averaged over +-`half_window` s, is
+/// differentiated and added back. Noise in a speed record would otherwise
+/// integrate into a position error that grows like a random walk in whatever
+/// follows it (the model has no spacing feedback to undo it); with noise-free
+/// samples the drift is the interpolant's O(dt^5) error per step and the
+/// correction nothing.
+inline std::vector<double> pinned_speed(const std::vector<double>& t, const std::vector<double>& x,
+                                        const std::vector<double>& v, double half_window) {
+  const std::size_t n = t.size();
+  if (n < 3) return v;
+  const ObservedPath path(t, x, v);
+  std::vector<double> drift(n, 0.0);
+  double integral = x[0];
+  for (std::size_t k = 1; k < n; ++k) {
+    const double dt = t[k] - t[k - 1];
+    // The exact integral of the cubic Hermite speed over the interval.
+    integral += dt * 0.5 * (v[k - 1] + v[k]) + dt * dt / 12.0 * (path.slope(k - 1) - path.slope(k));
+    drift[k] = x[k] - integral;
+  }
+  std::vector<double> prefix(n + 1, 0.0), smooth(n);
+  for (std::size_t k = 0; k < n; ++k) prefix[k + 1] = prefix[k] + drift[k];
+  std::size_t lo = 0, hi = 0;
+  for (std::size_t k = 0; k < n; ++k) {
+    while (t[lo] < t[k] - half_window) ++lo;
+    while (hi + 1 < n && t[hi + 1] <= t[k] + half_window) ++hi;
+    smooth[k] = (prefix[hi + 1] - prefix[lo]) / static_cast<double>(hi + 1 - lo);
+  }
+  std::vector<double> out(v);
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::size_t a = k == 0 ? 0 : k - 1, b = k + 1 == n ? k : k + 1;
+    out[k] += (smooth[b] - smooth[a]) / (t[b] - t[a]);
+  }
+  return out;
+}
 
 }  // namespace ccfm::detail

@@ -11,16 +11,23 @@
 
 namespace ccfm {
 
+namespace {
+constexpr double kPinningHalfWindow = 1.0;  // s: the leader speed's drift is averaged over 2 s
+}  // namespace
+
 Replay replay_follower(const ObservedPair& pair, const DriverParameters& d, const ReplaySettings& s) {
   const double h = s.step;
   const std::vector<double>& t = pair.time;
   if (!(d.tau >= h))
-    throw InputError("replay: tau = " + format_number(d.tau) + " s is shorter than the step " + format_number(h) + " s");
+    throw InputError("replay: tau = " + format_number(d.tau) + " s is shorter than the step " + format_number(h) +
+                     " s");
   if (!(s.start - d.tau >= t.front()) || !(s.start < t.back()))
-    throw InputError("replay: start " + format_number(s.start) + " s needs the record from start - tau = " +
-                     format_number(s.start - d.tau) + " s; it covers " + format_number(t.front()) + " to " +
-                     format_number(t.back()) + " s");
-  const detail::ObservedPath leader(t, pair.leader_position, pair.leader_speed);
+    throw InputError("replay: start " + format_number(s.start) +
+                     " s needs the record from start - tau = " + format_number(s.start - d.tau) + " s; it covers " +
+                     format_number(t.front()) + " to " + format_number(t.back()) + " s");
+  const std::vector<double> leader_speed =
+      detail::pinned_speed(t, pair.leader_position, pair.leader_speed, kPinningHalfWindow);
+  const detail::ObservedPath leader(t, pair.leader_position, leader_speed);
   const detail::ObservedPath past(t, pair.follower_position, pair.follower_speed);
   const Power pm(s.m), pl(s.l);
   const bool integer_m = s.m == std::floor(s.m);
@@ -55,8 +62,8 @@ Replay replay_follower(const ObservedPair& pair, const DriverParameters& d, cons
     if (!(gap > 0.0) || (!integer_m && uf < 0.0)) {
       r.ok = false;
       r.failure = !(gap > 0.0) ? "spacing " + format_number(gap) + " m <= 0 at t = " + format_number(q) + " s"
-                               : "negative speed " + format_number(uf) + " m/s under non-integer m at t = " +
-                                     format_number(q) + " s";
+                               : "negative speed " + format_number(uf) +
+                                     " m/s under non-integer m at t = " + format_number(q) + " s";
       return 0.0;
     }
     return ccfm_acceleration(d.alpha, pm, pl, uf, ul, xf, xl);

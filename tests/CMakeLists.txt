@@ -17,6 +17,7 @@ add_executable(ccfm_tests
   wavefront_test.cpp
   ensemble_test.cpp
   calibration_test.cpp
+  observed_test.cpp
   output_format_test.cpp
   numeric/order_test.cpp
   numeric/lag_simulation_test.cpp
@@ -38,7 +39,7 @@ target_compile_definitions(ccfm_tests PRIVATE CCFM_EXAMPLES_DIR="${PROJECT_SOURC
                                               CCFM_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
 # Labels: `ctest -L unit` runs in seconds; numeric (orders, simulation against the
 # normal form), cli, python, package and golden are the slower or wider ones.
-set(CCFM_NUMERIC_TESTS "Order.*:LagSimulation.*:LagAnalysis.*:LagBoundary.*:BoundarySimulation.*:Stability.BoundaryMatchesArgumentPrincipleCrossing")
+set(CCFM_NUMERIC_TESTS "Order.*:CalibrationNumeric.*:LagSimulation.*:LagAnalysis.*:LagBoundary.*:BoundarySimulation.*:Stability.BoundaryMatchesArgumentPrincipleCrossing")
 gtest_discover_tests(ccfm_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "-${CCFM_NUMERIC_TESTS}" PROPERTIES LABELS unit)
 gtest_discover_tests(ccfm_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "${CCFM_NUMERIC_TESTS}" PROPERTIES LABELS numeric)
 

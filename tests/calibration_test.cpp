@@ -3,11 +3,19 @@
 // the replay it rests on against the simulator.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <random>
 #include <string>
 
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+
 #include "ccfm/calibration.hpp"
+#include "ccfm/calibration_report.hpp"
 #include "ccfm/error.hpp"
 #include "ccfm/replay.hpp"
 #include "sim_helpers.hpp"
@@ -60,6 +68,7 @@ Record simulate_record(const std::string& toml, double sample = 0.1) {
   return rec;
 }
 
+const char* kDipLeader = "profile = \"dip\"\nspeed = 15.0\ndepth = 4.0\ntime = 10.0\nduration = 6.0";
 const char* kSineLeader = "profile = \"sine\"\nspeed = 15.0\namplitude = 2.0\nperiod = 17.0";
 
 TEST(Calibration, NoiseFreeRecordsGiveBackTheirParameters) {
@@ -70,12 +79,154 @@ TEST(Calibration, NoiseFreeRecordsGiveBackTheirParameters) {
   ASSERT_EQ(r.vehicles.size(), 3u);
   for (std::size_t i = 0; i < 3; ++i) {
     const auto& f = r.vehicles[i];
-    std::cerr << f.label << " alpha " << f.alpha.value << " [" << f.alpha.ci_low << ", " << f.alpha.ci_high << "] tau "
-              << f.tau.value << " rmse " << f.rmse_spacing_m << " noise " << f.measurement_noise_m << "\n";
-    for (auto& w : f.warnings) std::cerr << "  " << w << "\n";
+    EXPECT_TRUE(f.warnings.empty()) << f.warnings.front();
     EXPECT_NEAR(f.alpha.value / drivers[i][0], 1.0, 1e-4) << f.label;
     EXPECT_NEAR(f.tau.value / drivers[i][1], 1.0, 1e-4) << f.label;
   }
+}
+
+}  // namespace
+}  // namespace ccfm
+
+namespace ccfm {
+namespace {
+
+void add_noise(std::vector<ObservedPair>& pairs, double sd_x, double sd_u, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> nx(0.0, sd_x), nu(0.0, sd_u);
+  // Leader and follower samples are one vehicle's in the next pair: each
+  // vehicle's noise is drawn once, as a sensor's would be.
+  std::vector<double> lx, lu;
+  for (auto& p : pairs) {
+    if (lx.empty())
+      for (std::size_t k = 0; k < p.time.size(); ++k) lx.push_back(nx(rng)), lu.push_back(nu(rng));
+    std::vector<double> fx, fu;
+    for (std::size_t k = 0; k < p.time.size(); ++k) fx.push_back(nx(rng)), fu.push_back(nu(rng));
+    for (std::size_t k = 0; k < p.time.size(); ++k) {
+      p.leader_position[k] += lx[k];
+      p.leader_speed[k] += lu[k];
+      p.follower_position[k] += fx[k];
+      p.follower_speed[k] += fu[k];
+    }
+    lx = fx, lu = fu;
+  }
+}
+
+TEST(CalibrationNumeric, NoisyRecordsFallInsideTheirIntervals) {
+  const std::vector<std::array<double, 3>> drivers{{0.06, 0.5, 0}, {0.08, 0.9, 0}};
+  const Record clean = simulate_record(platoon_toml(drivers, 2, 1, 300, kSineLeader));
+  // Measured over 40 seeds (CCFM_COVERAGE_SEEDS=40): alpha's 95% intervals hold
+  // the truth 39/40 and 37/40 times; tau's only 33/40 and 29/40, its error's sd
+  // being about 1.8x the interval's standard error (the leader's noise enters
+  // the Jacobian through the observed leader's slope, which a sandwich
+  // estimate takes as exact). Checked here: alpha's coverage, tau inside
+  // 2.5 half-widths, and both within 0.5% (the noise's bias is ~1e-4).
+  int alpha_inside = 0, alpha_total = 0;
+  const char* env = std::getenv("CCFM_COVERAGE_SEEDS");  // a longer coverage study, by hand
+  const std::uint64_t seeds = env ? std::strtoull(env, nullptr, 10) : 6;
+  for (std::uint64_t seed = 1; seed <= seeds; ++seed) {
+    Record rec = clean;
+    add_noise(rec.pairs, 0.05, 0.05, seed);
+    const CalibrationResult r = calibrate(rec.pairs, CalibrationOptions{});
+    ASSERT_EQ(r.vehicles.size(), 2u);
+    for (std::size_t i = 0; i < 2; ++i) {
+      const auto& f = r.vehicles[i];
+      ++alpha_total;
+      alpha_inside += f.alpha.ci_low <= drivers[i][0] && drivers[i][0] <= f.alpha.ci_high;
+      const double half = 0.5 * (f.tau.ci_high - f.tau.ci_low);
+      EXPECT_LT(std::abs(f.tau.value - drivers[i][1]), 2.5 * half) << seed << " " << f.label;
+      EXPECT_NEAR(f.alpha.value / drivers[i][0], 1.0, 5e-3) << seed << " " << f.label;
+      EXPECT_NEAR(f.tau.value / drivers[i][1], 1.0, 5e-3) << seed << " " << f.label;
+      // Measurement noise alone: the residual check must stay quiet.
+      for (const auto& w : f.warnings) EXPECT_EQ(w.find("not noise-like"), std::string::npos) << w;
+      EXPECT_NEAR(f.measurement_noise_m, 0.05, 0.01) << f.label;
+    }
+  }
+  std::cerr << "alpha coverage " << alpha_inside << " of " << alpha_total << "\n";
+  EXPECT_GE(alpha_inside, alpha_total - 2);
+}
+
+TEST(CalibrationNumeric, ALagTheFitLacksShowsInTheResiduals) {
+  const std::vector<std::array<double, 3>> drivers{{0.06, 0.6, 0.5}};
+  const Record rec = simulate_record(platoon_toml(drivers, 2, 1, 120, kDipLeader));
+  const CalibrationResult without = calibrate(rec.pairs, CalibrationOptions{});
+  ASSERT_EQ(without.vehicles.size(), 1u);
+  const auto& w0 = without.vehicles[0].warnings;
+  EXPECT_TRUE(std::any_of(w0.begin(), w0.end(), [](auto& w) { return w.find("not noise-like") != std::string::npos; }));
+  CalibrationOptions o;
+  o.fit_lag = true;
+  const CalibrationResult with = calibrate(rec.pairs, o);
+  ASSERT_EQ(with.vehicles.size(), 1u);
+  const auto& f = with.vehicles[0];
+  // Noise-free: back to 1e-4 (the record's 10 Hz interpolation limits it).
+  EXPECT_NEAR(f.alpha.value / 0.06, 1.0, 1e-4);
+  EXPECT_NEAR(f.tau.value / 0.6, 1.0, 1e-4);
+  EXPECT_NEAR(f.actuator_lag->value / 0.5, 1.0, 1e-4);
+  for (const auto& w : f.warnings) EXPECT_EQ(w.find("not noise-like"), std::string::npos) << w;
+}
+
+}  // namespace
+}  // namespace ccfm
+
+namespace ccfm {
+namespace {
+
+TEST(Calibration, TheReplayWithTheTrueNumbersIsTheSimulation) {
+  // A second route to the follower's path: ccfm's platoon simulator (0.005 s,
+  // discontinuity-aware) vs the replay (0.02 s behind the 10 Hz leader): the
+  // difference is the 10 Hz interpolation's, well under a millimetre.
+  const std::vector<std::array<double, 3>> drivers{{0.06, 0.7, 0.0}, {0.07, 0.4, 0.3}};
+  const Record rec = simulate_record(platoon_toml(drivers, 2, 1, 60, kDipLeader));
+  for (std::size_t i = 0; i < 2; ++i) {
+    const ObservedPair& p = rec.pairs[i];
+    const Replay r = replay_follower(p, {drivers[i][0], drivers[i][1], drivers[i][2]}, {2, 1, 1.0, 0.02, 0, 0});
+    ASSERT_TRUE(r.ok) << r.failure;
+    ASSERT_EQ(r.position.size(), p.time.size() - r.first);
+    double worst = 0;
+    for (std::size_t k = 0; k < r.position.size(); ++k)
+      worst = std::max(worst, std::abs(r.position[k] - p.follower_position[r.first + k]));
+    EXPECT_LT(worst, 1e-5) << p.label;
+  }
+}
+
+TEST(Calibration, ShortRecordsAreSkippedWithTheReasonAndBadOptionsNamed) {
+  const Record rec = simulate_record(platoon_toml({{0.06, 0.5, 0}}, 2, 1, 8, kDipLeader));
+  const CalibrationResult r = calibrate(rec.pairs, CalibrationOptions{});
+  EXPECT_TRUE(r.vehicles.empty());
+  ASSERT_EQ(r.skipped.size(), 1u);
+  EXPECT_NE(r.skipped[0].reason.find("too short"), std::string::npos) << r.skipped[0].reason;
+  CalibrationOptions o;
+  o.tau_max = 0.05;
+  try {
+    o.validate();
+    FAIL();
+  } catch (const ValidationError& e) {
+    EXPECT_EQ(e.field(), "tau_max");
+  }
+}
+
+TEST(Calibration, TheFittedScenarioReadsBack) {
+  const std::vector<std::array<double, 3>> drivers{{0.06, 0.5, 0}, {0.08, 0.9, 0}};
+  const Record rec = simulate_record(platoon_toml(drivers, 2, 1, 40, kDipLeader));
+  const CalibrationResult r = calibrate(rec.pairs, CalibrationOptions{});
+  ASSERT_EQ(r.vehicles.size(), 2u);
+  const auto dir = std::filesystem::temp_directory_path() / ("ccfm_fitted_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const FittedScenario fs = fitted_scenario(r, rec.pairs, "leader_speed.csv");
+  std::ofstream(dir / "fitted.toml") << fs.toml;
+  std::ofstream(dir / "leader_speed.csv") << fs.leader_table_csv;
+  const Scenario s = load_scenario(dir / "fitted.toml");
+  std::filesystem::remove_all(dir);
+  ASSERT_EQ(s.platoon.size(), 2u);
+  for (std::size_t i = 0; i < 2; ++i) {
+    EXPECT_EQ(s.platoon.follower(i + 1).alpha, r.vehicles[i].alpha.value);
+    EXPECT_EQ(s.platoon.follower(i + 1).tau, r.vehicles[i].tau.value);
+  }
+  EXPECT_DOUBLE_EQ(s.leader.speed(0.0), rec.pairs[0].leader_speed[0]);
+  const nlohmann::json doc = calibration_json(r, {"rec.csv", ObservedFormat::Ccfm, {"alpha", "tau"}});
+  for (const char* key : {"m", "l", "vehicles", "provenance", "ci_method"}) EXPECT_TRUE(doc.contains(key)) << key;
+  for (const char* key : {"index", "alpha", "tau", "rmse_spacing_m", "rmse_speed_mps", "ci", "warnings", "regime"})
+    EXPECT_TRUE(doc["vehicles"][0].contains(key)) << key;
 }
 
 }  // namespace

@@ -1,5 +1,6 @@
 add_executable(ccfm_cli main.cpp common.cpp analyze.cpp design.cpp simulate.cpp hopf.cpp reproduce.cpp sweep.cpp
-                        python_runner.cpp mpi_executor.cpp robust.cpp)
+                        python_runner.cpp mpi_executor.cpp robust.cpp
+                        calibrate.cpp)
 set_target_properties(ccfm_cli PROPERTIES OUTPUT_NAME ccfm RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 target_link_libraries(ccfm_cli PRIVATE ccfm::ccfm CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt)
 target_compile_options(ccfm_cli PRIVATE ${CCFM_WARNINGS})

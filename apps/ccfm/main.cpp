@@ -18,6 +18,7 @@ void register_bifurcation(CLI::App& app, int& exit_code);
 void register_reproduce(CLI::App& app, int& exit_code);
 void register_sweep(CLI::App& app, int& exit_code);
 void register_robust(CLI::App& app, int& exit_code);
+void register_calibrate(CLI::App& app, int& exit_code);
 }  // namespace ccfm::cli
 
 int main(int argc, char** argv) {
@@ -36,6 +37,7 @@ int main(int argc, char** argv) {
   register_reproduce(app, exit_code);
   register_sweep(app, exit_code);
   register_robust(app, exit_code);
+  register_calibrate(app, exit_code);
   // A mistyped subcommand would otherwise read as a stray argument.
   if (argc > 1 && argv[1][0] != '-') {
     const std::string given = argv[1];

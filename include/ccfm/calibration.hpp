@@ -35,12 +35,12 @@ struct FollowerCalibration {
   Estimate alpha, tau;
   std::optional<Estimate> actuator_lag;
   double rmse_spacing_m = 0, rmse_speed_mps = 0;
-  double fit_start_s = 0, fit_end_s = 0;  // the window the residuals cover
-  std::size_t samples = 0;                // residuals (samples in the window)
+  double fit_start_s = 0, fit_end_s = 0;          // the window the residuals cover
+  std::size_t samples = 0;                        // residuals (samples in the window)
   double mean_speed_mps = 0, mean_spacing_m = 0;  // the follower's, over the window
-  double measurement_noise_m = 0;     // position noise estimated from the record's 4th differences
-  double residual_autocorrelation = 0;  // lag-1, of the spacing residuals
-  std::string correlation_note;       // the strongest correlation among the fitted numbers
+  double measurement_noise_m = 0;                 // position noise estimated from the record's 4th differences
+  double residual_autocorrelation = 0;            // lag-1, of the spacing residuals
+  std::string correlation_note;                   // the strongest correlation among the fitted numbers
   // The fitted driver's regime at the observed mean speed and spacing (as equilibrium).
   bool locally_stable = false, non_oscillatory = false, string_stable = false;
   double beta_tau = 0;
@@ -53,12 +53,12 @@ struct CalibrationResult {
   double m = 2.0, l = 1.0;
   std::optional<Estimate> m_fit, l_fit;  // when fitted (shared by every follower)
   std::vector<FollowerCalibration> vehicles;
-  std::vector<SkippedPair> skipped;  // too short, or the replay broke down at every candidate
+  std::vector<SkippedPair> skipped;   // too short, or the replay broke down at every candidate
   std::vector<std::string> warnings;  // about the shared numbers
 };
 
 /// The interval method, for reports.
-inline constexpr const char* kCalibrationCiMethod = "jacobian_hac";
+inline constexpr const char* kCalibrationCiMethod = "jacobian_batch_means";
 
 /// Fits every pair (in parallel when m and l are fixed). Pairs that are too
 /// short (under tau_max + 10 s, or fewer than 50 samples after tau_max) are skipped

@@ -12,7 +12,7 @@ namespace ccfm {
 
 /// One follower behind one leader over one gap-free stretch of samples.
 struct ObservedPair {
-  std::string label;        // "vehicle 3" (ccfm, pairs) or "vehicle 1234 behind 1230" (NGSIM)
+  std::string label;          // "vehicle 3" (ccfm, pairs) or "vehicle 1234 behind 1230" (NGSIM)
   std::int64_t follower = 1;  // its vehicle number (ccfm, pairs) or NGSIM Vehicle_ID
   std::int64_t leader = 0;    // the leader's vehicle number or Vehicle_ID
   std::vector<double> time;   // s, strictly increasing

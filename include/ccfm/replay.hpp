@@ -18,10 +18,10 @@ struct DriverParameters {
 
 struct ReplaySettings {
   double m = 2.0, l = 1.0;
-  double start = 0.0;   // s: the replay starts here; before it the follower is as observed
-  double step = 0.02;   // s: the RK4 step (must not exceed tau)
-  double dx0 = 0.0;     // m: added to the observed position at `start`
-  double du0 = 0.0;     // m/s: added to the observed speed at `start`
+  double start = 0.0;  // s: the replay starts here; before it the follower is as observed
+  double step = 0.02;  // s: the RK4 step (must not exceed tau)
+  double dx0 = 0.0;    // m: added to the observed position at `start`
+  double du0 = 0.0;    // m/s: added to the observed speed at `start`
 };
 
 /// The follower's simulated position and speed at the pair's sample times from

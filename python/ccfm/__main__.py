@@ -16,6 +16,9 @@ def main(argv=None) -> int:
     ps.add_argument("dir")
     pr = sub.add_parser("plot-robust", help="draw DIR/robust.json and samples.csv (from ccfm robust) into robust.png")
     pr.add_argument("dir")
+    pc = sub.add_parser("plot-calibration",
+                        help="draw DIR/calibration.json and fit.csv (from ccfm calibrate) into calibration.png")
+    pc.add_argument("dir")
     args = p.parse_args(argv)
     from . import InputError
 
@@ -33,6 +36,8 @@ def main(argv=None) -> int:
             return _plot_sweep(args.dir)
         if args.command == "plot-robust":
             return _plot_robust(args.dir)
+        if args.command == "plot-calibration":
+            return _plot_calibration(args.dir)
         reproduce(args.out, progress=not args.quiet)
     except InputError as e:  # a clear message, not a traceback, for the user
         print(f"ccfm: error: {e}", file=sys.stderr)
@@ -74,6 +79,20 @@ def _plot_robust(d: str) -> int:
     F.write_figure(d, "robust", lambda data, fig: F.plot_robust(doc, samples, fig), None,
                    size=(10.0, 4.0) if simulated else (6.0, 4.0))
     print(f"wrote {os.path.join(d, 'robust.png')}", file=sys.stderr)
+    return 0
+
+
+def _plot_calibration(d: str) -> int:
+    import json
+    import os
+    import numpy as np
+    from . import figures as F
+    doc = json.load(open(os.path.join(d, "calibration.json")))
+    fit = np.genfromtxt(os.path.join(d, "fit.csv"), delimiter=",", names=True)
+    rows = min(len(doc["vehicles"]), 12)
+    F.write_figure(d, "calibration", lambda data, fig: F.plot_calibration(doc, fit, fig), None,
+                   size=(11.0, 2.6 * rows + 0.6))
+    print(f"wrote {os.path.join(d, 'calibration.png')}", file=sys.stderr)
     return 0
 
 

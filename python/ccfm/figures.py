@@ -595,3 +595,36 @@ def write_figure(out: str, name: str, draw: Callable, data: dict, size=(7.0, 3.6
         paths.append(p)
     plt.close(fig)
     return paths
+
+
+def plot_calibration(doc: dict, fit, fig):
+    """calibrate --out's figure: per follower (the first 12), the observed and
+    replayed spacing and speed over time, and the spacing residual."""
+    vehicles = doc["vehicles"][:12]
+    axes = fig.subplots(len(vehicles), 3, squeeze=False)
+    ids = fit["vehicle"].astype(np.int64)
+    for row, v in zip(axes, vehicles):
+        key = v.get("index", v.get("vehicle_id"))
+        sel = ids == key
+        if "leader_id" in v:  # NGSIM: a vehicle may have several pairs; draw the first one's window
+            sel &= (fit["time_s"] >= v["fit_window_s"][0]) & (fit["time_s"] <= v["fit_window_s"][1])
+        t = fit["time_s"][sel]
+        title = f'{v["label"]}: alpha {v["alpha"]:.4g}, tau {v["tau"]:.3g} s'
+        if "actuator_lag" in v:
+            title += f', lag {v["actuator_lag"]:.3g} s'
+        row[0].plot(t, fit["observed_spacing_m"][sel], color="0.3", lw=1.0, label="observed")
+        row[0].plot(t, fit["fitted_spacing_m"][sel], color="#d73027", lw=1.0, ls="--", label="fitted (replay)")
+        row[0].set_ylabel("spacing (m)")
+        row[0].set_title(title, fontsize=9, loc="left")
+        row[0].legend(fontsize=7)
+        row[1].plot(t, fit["observed_speed_mps"][sel], color="0.3", lw=1.0)
+        row[1].plot(t, fit["fitted_speed_mps"][sel], color="#d73027", lw=1.0, ls="--")
+        row[1].set_ylabel("speed (m/s)")
+        row[2].plot(t, fit["fitted_spacing_m"][sel] - fit["observed_spacing_m"][sel], color="#4575b4", lw=0.8)
+        row[2].axhline(0, color="0.6", lw=0.6)
+        row[2].set_ylabel("residual (m)")
+        row[2].set_title(f'RMSE {v["rmse_spacing_m"]:.3g} m' + ("; see warnings" if v["warnings"] else ""),
+                         fontsize=9, loc="left")
+    for ax in axes[-1]:
+        ax.set_xlabel("time (s)")
+    fig.tight_layout()

@@ -1,0 +1,158 @@
+// ccfm calibrate: the model's parameters from observed trajectories.
+#include <chrono>
+#include <iostream>
+#include <memory>
+#include <sstream>
+
+#include <fmt/format.h>
+
+#include "ccfm/calibration.hpp"
+#include "ccfm/calibration_report.hpp"
+#include "ccfm/error.hpp"
+#include "ccfm/output.hpp"
+#include "common.hpp"
+#include "python_runner.hpp"
+
+namespace ccfm::cli {
+
+namespace {
+void print_calibration(const std::string& data, const CalibrationResult& r) {
+  auto yes = [](bool b) { return b ? "yes" : "no"; };
+  std::cout << fmt::format("ccfm calibrate: {} ({} fitted, {} skipped)\n", data, r.vehicles.size(), r.skipped.size());
+  std::cout << fmt::format("m = {:.6g}{}, l = {:.6g}{}\n\n", r.m,
+                           r.m_fit ? fmt::format(" [{:.4g}, {:.4g}]", r.m_fit->ci_low, r.m_fit->ci_high) : " (fixed)",
+                           r.l,
+                           r.l_fit ? fmt::format(" [{:.4g}, {:.4g}]", r.l_fit->ci_low, r.l_fit->ci_high) : " (fixed)");
+  const bool lag = !r.vehicles.empty() && r.vehicles.front().actuator_lag;
+  std::cout << fmt::format("{:<32} {:>24} {:>22}{} {:>9} {:>9}  {:<6} {:<6} {:<6}\n", "follower", "alpha [95% CI]",
+                           "tau s [95% CI]", lag ? fmt::format(" {:>22}", "lag s [95% CI]") : "", "RMSE s m", "RMSE u",
+                           "stable", "no-osc", "string");
+  auto est = [](const Estimate& e) { return fmt::format("{:.5g} [{:.4g}, {:.4g}]", e.value, e.ci_low, e.ci_high); };
+  for (const auto& f : r.vehicles) {
+    std::cout << fmt::format("{:<32} {:>24} {:>22}{} {:>9.4f} {:>9.4f}  {:<6} {:<6} {:<6}\n", f.label, est(f.alpha),
+                             est(f.tau), lag ? fmt::format(" {:>22}", est(*f.actuator_lag)) : "", f.rmse_spacing_m,
+                             f.rmse_speed_mps, yes(f.locally_stable), yes(f.non_oscillatory), yes(f.string_stable));
+    for (const auto& w : f.warnings) std::cout << "    warning: " << w << "\n";
+  }
+  for (const auto& w : r.warnings) std::cout << "warning: " << w << "\n";
+  std::cout << "\nIntervals: sandwich covariance of the Jacobian, its middle by batch means, Student t ("
+            << kCalibrationCiMethod
+            << "); regimes: the linear analysis at each follower's observed mean speed and spacing, taken as an "
+               "equilibrium.\n";
+  const std::size_t shown = std::min<std::size_t>(r.skipped.size(), 10);
+  for (std::size_t k = 0; k < shown; ++k)
+    std::cout << "skipped " << r.skipped[k].label << ": " << r.skipped[k].reason << "\n";
+  if (r.skipped.size() > shown) std::cout << "(and " << r.skipped.size() - shown << " more skipped: see --json)\n";
+}
+
+std::vector<std::string> split_list(const std::string& s) {
+  std::vector<std::string> out;
+  std::stringstream in(s);
+  std::string item;
+  while (std::getline(in, item, ',')) out.push_back(item);
+  return out;
+}
+}  // namespace
+
+void register_calibrate(CLI::App& app, int& exit_code) {
+  auto* cmd =
+      app.add_subcommand("calibrate",
+                         "Fit each follower's alpha and tau (and optionally its actuator lag, a shared m and l) "
+                         "to observed trajectories");
+  struct Args {
+    std::string data, format = "auto", fit = "alpha,tau", out;
+    double m = 2.0, l = 1.0, tau_max = 3.0;
+    unsigned threads = 0;
+    bool json = false, quiet = false;
+  };
+  auto a = std::make_shared<Args>();
+  cmd->add_option("DATA", a->data, "The trajectories (CSV)")->required();
+  cmd->add_option("--format", a->format, "ccfm | ngsim | pairs (default: detected from the header)");
+  cmd->add_option("--m", a->m, "The speed exponent m (default 2; the starting value if --fit names m)");
+  cmd->add_option("--l", a->l, "The spacing exponent l (default 1; the starting value if --fit names l)");
+  cmd->add_option("--fit", a->fit, "What to fit: alpha,tau[,actuator_lag][,m][,l] (default alpha,tau)");
+  cmd->add_option("--tau-max", a->tau_max,
+                  "The largest tau considered, s (default 3; the record's first tau-max s "
+                  "serve as history)");
+  cmd->add_option("--threads", a->threads, "Worker threads (default: every core)");
+  cmd->add_option("--out", a->out, "Directory for calibration.json, fitted.toml, fit.csv and calibration.png");
+  cmd->add_flag("--json", a->json, "Print calibration.json to stdout");
+  cmd->add_flag("--quiet,-q", a->quiet, "No progress on stderr");
+  cmd->footer(
+      "Each follower is replayed behind its observed leader (the leader's trajectory as the input, the follower's\n"
+      "observed past as its history) and its numbers minimise the spacing RMSE, within bounds. Formats and keys:\n"
+      "see the README.");
+  cmd->callback([a, &exit_code] {
+    CalibrationOptions opt;
+    opt.m = a->m;
+    opt.l = a->l;
+    opt.tau_max = a->tau_max;
+    opt.threads = a->threads;
+    std::vector<std::string> fit = split_list(a->fit);
+    bool alpha = false, tau = false;
+    for (const auto& f : fit) {
+      if (f == "alpha")
+        alpha = true;
+      else if (f == "tau")
+        tau = true;
+      else if (f == "actuator_lag")
+        opt.fit_lag = true;
+      else if (f == "m")
+        opt.fit_m = true;
+      else if (f == "l")
+        opt.fit_l = true;
+      else
+        throw InputError("--fit: unknown number \"" + echo(f) + "\" (allowed: alpha, tau, actuator_lag, m, l)");
+    }
+    if (!alpha || !tau) throw InputError("--fit = \"" + echo(a->fit) + "\": must include alpha and tau");
+    const ObservedFormat format = parse_trajectory_format(a->format);
+    opt.validate();
+    const ObservedTrajectories data = read_observed(a->data, format);
+    std::optional<OutputSet> out;
+    if (!a->out.empty()) out.emplace(a->out);
+    const auto start = std::chrono::steady_clock::now();
+    auto last = start;
+    CalibrationResult r = calibrate(data.pairs, opt, [&](std::size_t done, std::size_t total) {
+      const auto now = std::chrono::steady_clock::now();
+      if (!a->quiet && now - last > std::chrono::seconds(2)) {
+        last = now;
+        std::cerr << fmt::format("calibrate: {}/{} followers\n", done, total);
+      }
+    });
+    r.skipped.insert(r.skipped.begin(), data.skipped.begin(), data.skipped.end());
+    const nlohmann::json doc = calibration_json(r, {echo(a->data, 200), data.format, fit});
+    if (out) {
+      AtomicFile json_file(out->dir() / "calibration.json"), csv_file(out->dir() / "fit.csv");
+      json_file.write(doc.dump(2) + "\n");
+      csv_file.write(calibration_fit_csv(r));
+      out->add(json_file);
+      out->add(csv_file);
+      std::optional<AtomicFile> toml_file, table_file;
+      if (!r.vehicles.empty()) {
+        const FittedScenario fs = fitted_scenario(r, data.pairs, "leader_speed.csv");
+        toml_file.emplace(out->dir() / "fitted.toml");
+        table_file.emplace(out->dir() / "leader_speed.csv");
+        toml_file->write(fs.toml);
+        table_file->write(fs.leader_table_csv);
+        out->add(*toml_file);
+        out->add(*table_file);
+      } else {
+        out->remove_stale("fitted.toml");
+        out->remove_stale("leader_speed.csv");
+      }
+      out->commit();
+    }
+    if (a->json)
+      std::cout << doc.dump(2) << "\n";
+    else
+      print_calibration(a->data, r);
+    exit_code = r.vehicles.empty() ? kUsage : kOk;
+    if (r.vehicles.empty()) std::cerr << "ccfm: error: no follower could be fitted (see the skipped reasons)\n";
+    if (out && !r.vehicles.empty())
+      if (const int rc = run_python({"plot-calibration", out->dir().string()}); rc != 0)
+        std::cerr << "ccfm: warning: calibration.png not drawn (python3 -m ccfm plot-calibration exited " << rc
+                  << "); calibration.json, fit.csv and fitted.toml are complete\n";
+  });
+}
+
+}  // namespace ccfm::cli
