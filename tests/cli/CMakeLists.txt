@@ -92,6 +92,14 @@ cli_test(robust_example 0 "Probability of failing" robust ${PROJECT_SOURCE_DIR}/
 cli_test(robust_json 0 "\"worst_case\"" robust ${PROJECT_SOURCE_DIR}/examples/uncertain_platoon.toml --samples 500 --json)
 cli_test(robust_nothing_uncertain 2 "no uncertain number" robust)
 cli_test(robust_bad_spec 2 "vehicle.1.alpha.min = 0.9: must be <= max = 0.1" analyze --set "vehicle.1.alpha={min=0.9,max=0.1}")
+set(CAL ${PROJECT_SOURCE_DIR}/tests/data/calibration)
+cli_test(calibrate_pairs 0 "vehicle 1 +0.06 " calibrate ${CAL}/pair.csv --tau-max 2)
+cli_test(calibrate_json 0 "\"ci_method\": \"jacobian_batch_means\"" calibrate ${CAL}/pair.csv --tau-max 2 --json)
+cli_test(calibrate_fit_needs_tau 2 "must include alpha and tau" calibrate ${CAL}/pair.csv --fit alpha)
+cli_test(calibrate_fit_unknown 2 "unknown number \"beta\"" calibrate ${CAL}/pair.csv --fit alpha,tau,beta)
+cli_test(calibrate_bad_cell 2 "bad_cell.csv:3:[0-9]+: follower_speed_mps = 'fifteen': not a number" calibrate ${CAL}/bad_cell.csv)
+cli_test(calibrate_bad_format 2 "--format = \"csv\": must be one of" calibrate ${CAL}/pair.csv --format csv)
+cli_test(calibrate_too_short 2 "too short: 9.9 s in 100 samples" calibrate ${CAL}/short.csv)
 cli_test(nominal_note 0 "take their nominal values" analyze ${PROJECT_SOURCE_DIR}/examples/uncertain_platoon.toml)
 # An interrupted sweep leaves no files (they are written when every point is done).
 add_test(NAME cli.sweep_interrupted COMMAND bash -c
