@@ -23,6 +23,9 @@
 #include "ccfm/report.hpp"
 #include "ccfm/resources.hpp"
 #include "ccfm/robust.hpp"
+#include "ccfm/calibration.hpp"
+#include "ccfm/calibration_report.hpp"
+#include "ccfm/observed.hpp"
 #include "ccfm/scenario.hpp"
 #include "ccfm/simulate.hpp"
 #include "ccfm/spectrum.hpp"
@@ -317,6 +320,55 @@ PYBIND11_MODULE(_ccfm, m) {
       },
       py::arg("scenario"), py::arg("samples") = py::none(), py::arg("seed") = py::none(), py::arg("simulate") = false,
       py::arg("threads") = 0u);
+  m.def(
+      "calibrate_report",
+      [](const std::string& path, const std::string& format, const std::vector<py::tuple>& arrays, double mm, double l,
+         const std::vector<std::string>& fit, double tau_max, unsigned threads) {
+        CalibrationOptions opt;
+        opt.m = mm;
+        opt.l = l;
+        opt.tau_max = tau_max;
+        opt.threads = threads;
+        for (const auto& f : fit) {
+          if (f == "actuator_lag")
+            opt.fit_lag = true;
+          else if (f == "m")
+            opt.fit_m = true;
+          else if (f == "l")
+            opt.fit_l = true;
+          else if (f != "alpha" && f != "tau")
+            throw InputError("fit: unknown number \"" + echo(f) + "\" (allowed: alpha, tau, actuator_lag, m, l)");
+        }
+        ObservedTrajectories data;
+        if (!path.empty()) {
+          data = read_observed(path, parse_trajectory_format(format));
+        } else {
+          for (std::size_t k = 0; k < arrays.size(); ++k) {
+            ObservedPair p;
+            p.follower = static_cast<std::int64_t>(k + 1);
+            p.leader = static_cast<std::int64_t>(k);
+            p.label = "vehicle " + std::to_string(k + 1);
+            p.time = arrays[k][0].cast<std::vector<double>>();
+            p.leader_position = arrays[k][1].cast<std::vector<double>>();
+            p.leader_speed = arrays[k][2].cast<std::vector<double>>();
+            p.follower_position = arrays[k][3].cast<std::vector<double>>();
+            p.follower_speed = arrays[k][4].cast<std::vector<double>>();
+            validate_pair(p);
+            data.pairs.push_back(std::move(p));
+          }
+          data.format = ObservedFormat::Pairs;
+        }
+        CalibrationResult r;
+        {
+          py::gil_scoped_release release;
+          r = calibrate(data.pairs, opt);
+        }
+        r.skipped.insert(r.skipped.begin(), data.skipped.begin(), data.skipped.end());
+        const std::string source = path.empty() ? "<arrays>" : path;
+        return py::make_tuple(calibration_json(r, {source, data.format, fit}).dump(), calibration_fit_csv(r));
+      },
+      py::arg("path"), py::arg("format"), py::arg("arrays"), py::arg("m"), py::arg("l"), py::arg("fit"),
+      py::arg("tau_max"), py::arg("threads"));
   m.def("lambert_w", &lambert_w, py::arg("z"), py::arg("k") = 0, "W_k(z) on any branch.");
   m.def(
       "loop_thresholds",

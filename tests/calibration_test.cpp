@@ -231,3 +231,30 @@ TEST(Calibration, TheFittedScenarioReadsBack) {
 
 }  // namespace
 }  // namespace ccfm
+
+namespace ccfm {
+namespace {
+
+TEST(CalibrationNumeric, SharedExponentsAreFittedAcrossFollowers) {
+  // m = 1, l = 1.5 in the record; the fit starts from m = 2, l = 1. A leader
+  // that brakes hard from 20 to 8 m/s makes u^m and s^l vary enough to tell
+  // the exponents from alpha.
+  const std::vector<std::array<double, 3>> drivers{{3.0, 0.5, 0}, {4.0, 0.8, 0}};
+  const Record rec =
+      simulate_record(platoon_toml(drivers, 1, 1.5, 90,
+                                   "profile = \"dip\"\nspeed = 20.0\ndepth = 12.0\ntime = 10.0\nduration = 30.0"));
+  CalibrationOptions o;
+  o.fit_m = o.fit_l = true;
+  const CalibrationResult r = calibrate(rec.pairs, o);
+  ASSERT_EQ(r.vehicles.size(), 2u);
+  ASSERT_TRUE(r.m_fit && r.l_fit);
+  EXPECT_NEAR(r.m, 1.0, 1e-4);
+  EXPECT_NEAR(r.l, 1.5, 1e-4);
+  for (std::size_t i = 0; i < 2; ++i) {
+    EXPECT_NEAR(r.vehicles[i].alpha.value / drivers[i][0], 1.0, 1e-3);
+    EXPECT_NEAR(r.vehicles[i].tau.value / drivers[i][1], 1.0, 1e-4);
+  }
+}
+
+}  // namespace
+}  // namespace ccfm

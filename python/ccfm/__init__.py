@@ -33,7 +33,7 @@ __version__ = _ccfm.__version__
 __all__ = ["InputError", "SimulationStopped", "Scenario", "load", "from_toml", "from_dict", "to_dict", "with_overrides",
            "build", "default", "analyze",
            "hopf", "design", "simulate", "simulate_ensemble", "bifurcation", "bifurcation_report", "points_columns",
-           "sweep", "robust",
+           "sweep", "robust", "calibrate",
            "Trajectory", "open_trajectory",
            "lambert_w", "characteristic_roots", "convergence_rate", "convergence_rate_fb", "regime", "regime_code",
            "peak_gain", "beta_star", "fastest_delay", "loop_thresholds", "rightmost_root", "spectrum",
@@ -418,6 +418,45 @@ def robust(s: Scenario, samples: int | None = None, seed: int | None = None, sim
         else:
             arrays[name] = np.array([float(x) if x else np.nan for x in col])
     return json.loads(doc), arrays
+
+
+_PAIR_KEYS = ("time_s", "leader_position_m", "leader_speed_mps", "follower_position_m", "follower_speed_mps")
+
+
+def calibrate(data, format: str = "auto", m: float = 2.0, l: float = 1.0,
+              fit: Iterable[str] = ("alpha", "tau"), tau_max: float = 3.0,
+              threads: int = 0) -> tuple[dict, dict[str, dict[str, np.ndarray]]]:
+    """``ccfm calibrate``: fit each follower's alpha and tau (and ``actuator_lag``,
+    a shared ``m``, ``l`` when ``fit`` names them) to observed trajectories.
+
+    ``data`` is a path (a ccfm trajectory.csv, an NGSIM table or a pairs CSV;
+    ``format`` as ``--format``), or one pair or a list of pairs, each a mapping
+    with numpy arrays under ``time_s``, ``leader_position_m``,
+    ``leader_speed_mps``, ``follower_position_m``, ``follower_speed_mps`` (pair k
+    is "vehicle k+1"). Returns the calibration.json document (a dict) and, per
+    fitted follower's label, the arrays of fit.csv (time_s, observed/fitted
+    spacing and speed)."""
+    fit = list(fit)
+    if isinstance(data, (str, os.PathLike)):
+        doc, csv_text = _ccfm.calibrate_report(os.fspath(data), format, [], m, l, fit, tau_max, threads)
+    else:
+        pairs = [data] if isinstance(data, Mapping) else list(data)
+        arrays = []
+        for k, p in enumerate(pairs):
+            missing = [key for key in _PAIR_KEYS if key not in p]
+            if missing:
+                raise InputError(f"calibrate: pair {k} has no {', '.join(missing)} (needs {', '.join(_PAIR_KEYS)})")
+            arrays.append(tuple(np.asarray(p[key], dtype=float).ravel() for key in _PAIR_KEYS))
+        doc, csv_text = _ccfm.calibrate_report("", format, arrays, m, l, fit, tau_max, threads)
+    doc = json.loads(doc)
+    table = np.genfromtxt(csv_text.splitlines(), delimiter=",", names=True, ndmin=1)
+    by_label: dict[str, dict[str, np.ndarray]] = {}
+    for v in doc["vehicles"]:
+        key = v.get("index", v.get("vehicle_id"))
+        lo, hi = v["fit_window_s"]
+        sel = (table["vehicle"] == key) & (table["time_s"] >= lo) & (table["time_s"] <= hi) if table.size else []
+        by_label[v["label"]] = {name: table[name][sel] for name in table.dtype.names if name != "vehicle"}
+    return doc, by_label
 
 
 def points_columns(pts: list[dict]) -> dict[str, np.ndarray]:

@@ -225,3 +225,25 @@ def test_simulate_ensemble_equals_single_runs():
         ccfm.simulate_ensemble(s, alpha=np.ones((2, 4)))
     with pytest.raises(ccfm.InputError, match="unknown parameter"):
         ccfm.simulate_ensemble(s, speed=np.ones(2))
+
+
+def test_calibrate_from_a_path_and_from_arrays_agree():
+    path = os.path.join(os.path.dirname(__file__), "..", "..", "tests", "data", "calibration", "pair.csv")
+    doc, fits = ccfm.calibrate(path, tau_max=2.0)
+    (v,) = doc["vehicles"]
+    # The record was simulated with alpha 0.06, tau 0.5 s (noise-free, 10 Hz, 10 digits).
+    assert abs(v["alpha"] / 0.06 - 1) < 1e-4 and abs(v["tau"] / 0.5 - 1) < 1e-4
+    assert v["ci"]["alpha"][0] <= v["alpha"] <= v["ci"]["alpha"][1]
+    assert doc["provenance"]["format"] == "pairs" and doc["ci_method"] == "jacobian_batch_means"
+    arr = fits["vehicle 1"]
+    assert arr["time_s"].shape == arr["fitted_spacing_m"].shape == (v["samples"],)
+    assert np.sqrt(np.mean((arr["fitted_spacing_m"] - arr["observed_spacing_m"]) ** 2)) == pytest.approx(
+        v["rmse_spacing_m"], rel=1e-6, abs=1e-9)
+    t = np.genfromtxt(path, delimiter=",", names=True, skip_header=1)  # past the comment line
+    pair = {k: t[k] for k in t.dtype.names}
+    doc2, _ = ccfm.calibrate(pair, tau_max=2.0)
+    assert doc2["vehicles"][0]["alpha"] == v["alpha"] and doc2["vehicles"][0]["tau"] == v["tau"]
+    with pytest.raises(ccfm.InputError, match="has no follower_speed_mps"):
+        ccfm.calibrate({k: pair[k] for k in list(pair)[:4]})
+    with pytest.raises(ccfm.InputError, match="unknown number"):
+        ccfm.calibrate(path, fit=("alpha", "tau", "beta"))
