@@ -2,9 +2,11 @@
 #include <benchmark/benchmark.h>
 
 #include "baseline_platoon.hpp"
+#include "ccfm/calibration.hpp"
 #include "ccfm/delay_loop.hpp"
 #include "ccfm/lambert_w.hpp"
 #include "ccfm/linear.hpp"
+#include "ccfm/output.hpp"
 #include "ccfm/parameter_sweep.hpp"
 #include "ccfm/robust.hpp"
 #include "ccfm/simulate.hpp"
@@ -114,3 +116,20 @@ static void BM_AnalyzeBoundary(benchmark::State& st) {
   for (auto _ : st) benchmark::DoNotOptimize(ccfm::analyze_boundary(s.platoon, 10.0));
 }
 BENCHMARK(BM_AnalyzeBoundary)->Arg(4)->Arg(100)->Unit(benchmark::kMillisecond);
+
+// ccfm calibrate's core: followers of a 5-minute 10 Hz record (simulated by
+// ccfm: a sine leader, m = 2, l = 1), alpha and tau fitted. Arg: followers.
+static void BM_Calibrate(benchmark::State& st) {
+  std::string toml = "m = 2.0\nl = 1.0\n[leader]\nprofile = \"sine\"\nspeed = 15.0\namplitude = 2.0\nperiod = 17.0\n";
+  for (int i = 0; i < st.range(0); ++i)
+    toml += "[[vehicle]]\nalpha = " + std::to_string(0.05 + 0.003 * i) + "\ntau = " + std::to_string(0.4 + 0.05 * i) +
+            "\nheadway = 30.0\n";
+  toml += "[simulation]\nstep = 0.01\nduration = 300.0\n";
+  ccfm::TrajectoryRecorder rec(0.1);
+  ccfm::simulate(ccfm::parse_scenario(toml, "<bench>"), rec);
+  const std::vector<ccfm::ObservedPair> pairs = ccfm::observed_pairs(rec);
+  ccfm::CalibrationOptions o;
+  o.threads = static_cast<unsigned>(st.range(1));
+  for (auto _ : st) benchmark::DoNotOptimize(ccfm::calibrate(pairs, o).vehicles.size());
+}
+BENCHMARK(BM_Calibrate)->Args({1, 1})->Args({10, 1})->Args({10, 2})->Unit(benchmark::kMillisecond)->UseRealTime();

@@ -9,6 +9,7 @@
 #include <optional>
 
 #include "ccfm/error.hpp"
+#include "ccfm/output.hpp"
 #include "csv_cells.hpp"
 #include "input_file.hpp"
 
@@ -353,6 +354,26 @@ ObservedTrajectories parse_observed(std::string_view text, const std::string& so
 ObservedTrajectories read_observed(const std::filesystem::path& path, ObservedFormat format) {
   const std::string text = detail::read_input_file(path, "trajectory file", kMaxBytes);
   return parse_observed(text, echo(path.string(), 200), format);
+}
+
+std::vector<ObservedPair> observed_pairs(const TrajectoryRecorder& rec) {
+  const std::size_t n = rec.vehicles(), rows = rec.time.size();
+  std::vector<ObservedPair> out;
+  for (std::size_t i = 1; i < n; ++i) {
+    ObservedPair p;
+    p.label = "vehicle " + std::to_string(i);
+    p.follower = static_cast<std::int64_t>(i);
+    p.leader = p.follower - 1;
+    p.time = rec.time;
+    for (std::size_t k = 0; k < rows; ++k) {
+      p.leader_position.push_back(rec.position[k * n + i - 1]);
+      p.leader_speed.push_back(rec.speed[k * n + i - 1]);
+      p.follower_position.push_back(rec.position[k * n + i]);
+      p.follower_speed.push_back(rec.speed[k * n + i]);
+    }
+    out.push_back(std::move(p));
+  }
+  return out;
 }
 
 void validate_pair(const ObservedPair& p) {

@@ -17,6 +17,7 @@
 #include "ccfm/calibration.hpp"
 #include "ccfm/calibration_report.hpp"
 #include "ccfm/error.hpp"
+#include "ccfm/output.hpp"
 #include "ccfm/replay.hpp"
 #include "sim_helpers.hpp"
 
@@ -44,28 +45,10 @@ std::string platoon_toml(const std::vector<std::array<double, 3>>& drivers, doub
 
 Record simulate_record(const std::string& toml, double sample = 0.1) {
   const Scenario s = test::make_scenario(toml);
-  const std::size_t n = s.platoon.size() + 1;
-  test::Trace tr(n);
-  const SimulationResult r = simulate(s, tr);
+  TrajectoryRecorder rec(sample);
+  const SimulationResult r = simulate(s, rec);
   EXPECT_EQ(r.stop.cause, StopCause::Completed) << r.stop.message;
-  Record rec;
-  for (std::size_t i = 1; i < n; ++i) {
-    ObservedPair p;
-    p.label = "vehicle " + std::to_string(i);
-    p.follower = static_cast<std::int64_t>(i);
-    p.leader = p.follower - 1;
-    for (std::size_t k = 0; k < tr.t.size(); ++k) {
-      const double q = tr.t[k] / sample;
-      if (std::abs(q - std::round(q)) > 1e-7 || (!p.time.empty() && tr.t[k] <= p.time.back() + 1e-9)) continue;
-      p.time.push_back(tr.t[k]);
-      p.leader_position.push_back(tr.x[i - 1][k]);
-      p.leader_speed.push_back(tr.u[i - 1][k]);
-      p.follower_position.push_back(tr.x[i][k]);
-      p.follower_speed.push_back(tr.u[i][k]);
-    }
-    rec.pairs.push_back(std::move(p));
-  }
-  return rec;
+  return {observed_pairs(rec)};
 }
 
 const char* kDipLeader = "profile = \"dip\"\nspeed = 15.0\ndepth = 4.0\ntime = 10.0\nduration = 6.0";
@@ -240,9 +223,8 @@ TEST(CalibrationNumeric, SharedExponentsAreFittedAcrossFollowers) {
   // that brakes hard from 20 to 8 m/s makes u^m and s^l vary enough to tell
   // the exponents from alpha.
   const std::vector<std::array<double, 3>> drivers{{3.0, 0.5, 0}, {4.0, 0.8, 0}};
-  const Record rec =
-      simulate_record(platoon_toml(drivers, 1, 1.5, 90,
-                                   "profile = \"dip\"\nspeed = 20.0\ndepth = 12.0\ntime = 10.0\nduration = 30.0"));
+  const Record rec = simulate_record(
+      platoon_toml(drivers, 1, 1.5, 90, "profile = \"dip\"\nspeed = 20.0\ndepth = 12.0\ntime = 10.0\nduration = 30.0"));
   CalibrationOptions o;
   o.fit_m = o.fit_l = true;
   const CalibrationResult r = calibrate(rec.pairs, o);

@@ -53,6 +53,11 @@ ObservedTrajectories read_observed(const std::filesystem::path& path, ObservedFo
 ObservedTrajectories parse_observed(std::string_view text, const std::string& source,
                                     ObservedFormat format = ObservedFormat::Auto);
 
+class TrajectoryRecorder;
+/// A simulated platoon's sampled trajectory as the pairs a record of it would
+/// give (vehicle i behind i - 1): synthetic data for a calibration.
+std::vector<ObservedPair> observed_pairs(const TrajectoryRecorder& recording);
+
 /// Checks a pair built in code (equal lengths, finite values, increasing
 /// times): InputError naming the pair and the field otherwise.
 void validate_pair(const ObservedPair& pair);
