@@ -8,6 +8,8 @@
 #include <string_view>
 #include <system_error>
 
+#include "charconv.hpp"
+
 namespace ccfm::detail {
 
 inline std::string trim(std::string_view s) {
@@ -26,7 +28,7 @@ inline Cell parse_cell(std::string_view cell, double& out) {
   const char* b = cell.data();
   const char* e = b + cell.size();
   if (*b == '+') ++b;
-  const auto [ptr, ec] = std::from_chars(b, e, out);
+  const auto [ptr, ec] = parse_double(b, e, out);
   if (ptr != e) return Cell::NotNumber;
   if (ec == std::errc::result_out_of_range) return Cell::NotFinite;  // 1e999, or 1e-400 read as 0
   if (ec != std::errc()) return Cell::NotNumber;

@@ -1,4 +1,5 @@
 #include "ccfm/error.hpp"
+#include "charconv.hpp"
 
 #include <algorithm>
 #include <charconv>
@@ -92,8 +93,7 @@ std::string format_number(double x) {
   if (std::isnan(x)) return "nan";
   if (std::isinf(x)) return x > 0 ? "inf" : "-inf";
   char buf[64];
-  auto res = std::to_chars(buf, buf + sizeof buf, x);
-  return std::string(buf, res.ptr);
+  return std::string(buf, detail::shortest_chars(buf, buf + sizeof buf, x));
 }
 
 void require_range(const std::string& field, double x, double lo, bool lo_open, double hi, bool hi_open) {

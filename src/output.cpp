@@ -11,6 +11,7 @@
 #include <cstring>
 
 #include "ccfm/error.hpp"
+#include "charconv.hpp"
 
 namespace ccfm {
 
@@ -221,17 +222,17 @@ namespace {
 // than a general formatter with a precision (the CSV's cost was its numbers).
 void put(std::string& b, double v, int precision, char sep) {
   char buf[40];
-  const std::to_chars_result r = std::to_chars(buf, buf + sizeof buf - 1, v, std::chars_format::general, precision);
-  *r.ptr = sep;
-  b.append(buf, r.ptr + 1);
+  char* end = detail::general_chars(buf, buf + sizeof buf - 1, v, precision);
+  *end = sep;
+  b.append(buf, end + 1);
 }
 }  // namespace
 
 void TrajectoryCsvWriter::write_sample(const StepData& s, double t) {
   StepData::Point lead = s.at(0, t);
   char time[40];
-  const std::to_chars_result tr = std::to_chars(time, time + sizeof time, t, std::chars_format::general, 10);
-  const std::string_view ts(time, static_cast<std::size_t>(tr.ptr - time));
+  const std::string_view ts(time,
+                            static_cast<std::size_t>(detail::general_chars(time, time + sizeof time, t, 10) - time));
   buf_.append(ts).append(",0,");
   put(buf_, lead.x, 12, ',');
   put(buf_, lead.u, 12, ',');

@@ -8,6 +8,7 @@
 #include "ccfm/equilibrium.hpp"
 #include "ccfm/error.hpp"
 #include "ccfm/version.hpp"
+#include "charconv.hpp"
 
 namespace ccfm {
 
@@ -215,7 +216,7 @@ nlohmann::json given_value(const std::string& text) {
   const char* b = text.data();
   const char* e = b + text.size();
   double x = 0;
-  const auto [ptr, ec] = std::from_chars(b, e, x);
+  const auto [ptr, ec] = detail::parse_double(b, e, x);
   return ptr == e && ec == std::errc() && std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(text);
 }
 
@@ -273,7 +274,7 @@ nlohmann::json robust_json(const Scenario& s, const RobustResult& r) {
     nlohmann::json byp = nlohmann::json::object();
     for (std::size_t p = 0; p < r.parameters.size(); ++p)
       byp[r.parameters[p]] = {{"index", r.sensitivity[static_cast<std::size_t>(c)][p].index},
-                              {"stderr", r.sensitivity[static_cast<std::size_t>(c)][p].stderr}};
+                              {"stderr", r.sensitivity[static_cast<std::size_t>(c)][p].standard_error}};
     sens[failure_name(c)] = byp;
   }
   prob["collision"] = r.collision ? probability_json(*r.collision) : nlohmann::json(nullptr);

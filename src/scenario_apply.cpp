@@ -7,6 +7,7 @@
 
 #include "ccfm/error.hpp"
 #include "ccfm/scenario.hpp"
+#include "charconv.hpp"
 
 namespace ccfm {
 
@@ -17,7 +18,7 @@ std::optional<double> plain_number(const std::string& v) {
   const char* e = b + v.size();
   if (*b == '+') ++b;
   double x = 0;
-  const auto [ptr, ec] = std::from_chars(b, e, x);
+  const auto [ptr, ec] = detail::parse_double(b, e, x);
   if (ptr != e || ec != std::errc() || !std::isfinite(x)) return std::nullopt;
   return x;
 }

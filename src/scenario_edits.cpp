@@ -9,6 +9,7 @@
 
 #include "ccfm/error.hpp"
 #include "ccfm/scenario.hpp"
+#include "charconv.hpp"
 #include "scenario_internal.hpp"
 
 namespace ccfm {
@@ -95,7 +96,7 @@ std::string unrepresentable_number(const std::string& v) {
   const char* e = b + v.size();
   if (*b == '+') ++b;
   double x = 0;
-  const auto [ptr, ec] = std::from_chars(b, e, x);
+  const auto [ptr, ec] = detail::parse_double(b, e, x);
   if (ptr != e || ec != std::errc::result_out_of_range) return {};
   const auto exp_at = v.find_first_of("eE");
   const bool tiny = exp_at != std::string::npos && v.find('-', exp_at) != std::string::npos;

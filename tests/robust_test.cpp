@@ -61,7 +61,7 @@ TEST(Robust, MonteCarloMatchesExactProbabilities) {
   expect_covers(r.failure[2], p_string, "string unstable");
   expect_covers(r.failure[1], p_osc, "oscillatory");
   // The only uncertain number drives everything: first-order index 1.
-  EXPECT_NEAR(r.sensitivity[0][0].index, 1.0, 4 * r.sensitivity[0][0].stderr + 0.02);
+  EXPECT_NEAR(r.sensitivity[0][0].index, 1.0, 4 * r.sensitivity[0][0].standard_error + 0.02);
 }
 
 // A lognormal delay: P(tau > tau_cr) = 1 - Phi(ln(tau_cr / median) / sigma); and a
@@ -77,8 +77,8 @@ TEST(Robust, LognormalDelayAndAnIrrelevantParameter) {
   expect_covers(r.per_vehicle[0][0], p, "vehicle 1");
   EXPECT_EQ(r.per_vehicle[1][0].failures, 0u);
   ASSERT_EQ(r.parameters, (std::vector<std::string>{"vehicle.1.tau", "vehicle.2.headway"}));
-  EXPECT_NEAR(r.sensitivity[0][0].index, 1.0, 4 * r.sensitivity[0][0].stderr + 0.02);
-  EXPECT_NEAR(r.sensitivity[0][1].index, 0.0, 4 * r.sensitivity[0][1].stderr + 1e-12);
+  EXPECT_NEAR(r.sensitivity[0][0].index, 1.0, 4 * r.sensitivity[0][0].standard_error + 0.02);
+  EXPECT_NEAR(r.sensitivity[0][1].index, 0.0, 4 * r.sensitivity[0][1].standard_error + 1e-12);
 }
 
 // The worst case's margins against a brute-force grid over every range (m, l,

@@ -38,7 +38,7 @@ struct WorstCase {
 };
 
 struct SobolIndex {
-  double index = 0, stderr = 0;
+  double index = 0, standard_error = 0;  // not "stderr": a macro in some C libraries (emscripten's)
 };
 
 struct Quantiles {
