@@ -29,7 +29,7 @@ namespace ccfm {
 namespace {
 constexpr double kMinWindow = 10.0;      // s of residuals a fit needs
 constexpr std::size_t kMinSamples = 50;  // and samples
-constexpr double kMaxStep = 0.02;        // s: the replay's step at most (RK4's error ~1e-9 m there)
+constexpr double kMaxStep = 0.05;        // s: the replay's step at most (RK4; see docs/calibration.md for its error)
 constexpr double kProfileSpacing = 0.1;  // s between the profile's tau values
 // Batch means: blocks per follower, and Student's t quantile (97.5%) for their
 // kBatches - 1 degrees of freedom.
@@ -65,13 +65,20 @@ struct SpacingResidual {
   }
 };
 
-ceres::CostFunction* spacing_cost(const Prepared& p, bool lagged) {
-  auto* f = new ceres::DynamicNumericDiffCostFunction<SpacingResidual, ceres::CENTRAL>(new SpacingResidual{&p, lagged});
+// Central differences for the fit itself; forward ones (half the replays) where
+// only the profile's basin is sought.
+template <ceres::NumericDiffMethodType Method>
+ceres::CostFunction* make_spacing_cost(const Prepared& p, bool lagged) {
+  auto* f = new ceres::DynamicNumericDiffCostFunction<SpacingResidual, Method>(new SpacingResidual{&p, lagged});
   f->AddParameterBlock(lagged ? 3 : 2);
   f->AddParameterBlock(2);
   f->AddParameterBlock(2);
   f->SetNumResiduals(static_cast<int>(p.count));
   return f;
+}
+
+ceres::CostFunction* spacing_cost(const Prepared& p, bool lagged, bool central) {
+  return central ? make_spacing_cost<ceres::CENTRAL>(p, lagged) : make_spacing_cost<ceres::FORWARD>(p, lagged);
 }
 
 struct Bounds {
@@ -83,8 +90,9 @@ Bounds bounds_for(const Prepared& p, const CalibrationOptions& o, double alpha0)
 }
 
 // Adds one follower's residuals; which numbers are free is the caller's.
-void add_follower(ceres::Problem& pb, const Prepared& p, Numbers& n, double* shared, const Bounds& b, bool lagged) {
-  pb.AddResidualBlock(spacing_cost(p, lagged), nullptr, n.driver.data(), n.offsets.data(), shared);
+void add_follower(ceres::Problem& pb, const Prepared& p, Numbers& n, double* shared, const Bounds& b, bool lagged,
+                  bool central = true) {
+  pb.AddResidualBlock(spacing_cost(p, lagged, central), nullptr, n.driver.data(), n.offsets.data(), shared);
   pb.SetParameterLowerBound(n.driver.data(), 0, b.alpha_lo);
   pb.SetParameterUpperBound(n.driver.data(), 0, b.alpha_hi);
   pb.SetParameterLowerBound(n.driver.data(), 1, b.tau_lo);
@@ -179,7 +187,7 @@ Numbers fit_one(const Prepared& p, const CalibrationOptions& o, double m, double
     n.offsets = {0.0, 0.0};
     ceres::Problem::Options po;
     ceres::Problem pb(po);
-    add_follower(pb, p, n, n.shared.data(), b, lagged);
+    add_follower(pb, p, n, n.shared.data(), b, lagged, false);
     pb.SetManifold(n.driver.data(), new ceres::SubsetManifold(lagged ? 3 : 2, {1}));
     pb.SetParameterBlockConstant(n.offsets.data());
     pb.SetParameterBlockConstant(n.shared.data());
