@@ -106,6 +106,33 @@ endif()
 if(CCFM_BUILD_PYTHON)
   add_subdirectory(python)
 endif()
+
+# The explorer (explorer/index.html and its WebAssembly core), into the Python
+# package, which `ccfm reproduce` copies into results/. Built by Debian's
+# emscripten as its own CMake project; its tools run on node and find Debian's
+# node modules (acorn) through NODE_PATH.
+option(CCFM_BUILD_EXPLORER "Build the explorer page (needs emscripten)" ON)
+if(CCFM_BUILD_EXPLORER AND CCFM_BUILD_PYTHON)
+  find_program(CCFM_EMCMAKE emcmake)
+  find_path(CCFM_NODE_MODULES acorn PATHS /usr/share/nodejs /usr/lib/nodejs NO_DEFAULT_PATH)
+  if(CCFM_EMCMAKE AND CCFM_NODE_MODULES)
+    include(ExternalProject)
+    set(node_env ${CMAKE_COMMAND} -E env NODE_PATH=${CCFM_NODE_MODULES})
+    ExternalProject_Add(ccfm_explorer
+      SOURCE_DIR ${CMAKE_CURRENT_SOURCE_DIR}/explorer
+      BINARY_DIR ${CMAKE_BINARY_DIR}/explorer-build
+      CONFIGURE_COMMAND ${node_env} ${CCFM_EMCMAKE} ${CMAKE_COMMAND} -S <SOURCE_DIR> -B <BINARY_DIR>
+                        -DCMAKE_BUILD_TYPE=Release -DCCFM_SOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}
+                        -DCCFM_GENERATED_DIR=${CMAKE_CURRENT_BINARY_DIR}/generated
+                        -DCCFM_EXPLORER_OUT=${CCFM_PYTHON_DIR}/ccfm/explorer
+      BUILD_COMMAND ${node_env} ${CMAKE_COMMAND} --build <BINARY_DIR> --parallel 2
+      INSTALL_COMMAND ""
+      BUILD_ALWAYS ON)
+    install(DIRECTORY ${CCFM_PYTHON_DIR}/ccfm/explorer DESTINATION ${CCFM_PYTHON_INSTALL_DIR}/ccfm OPTIONAL)
+  else()
+    message(STATUS "explorer: not built (emscripten or Debian's node modules missing; scripts/setup.sh installs them)")
+  endif()
+endif()
 add_subdirectory(apps/ccfm)
 
 if(CCFM_BUILD_TESTS)

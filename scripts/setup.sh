@@ -13,7 +13,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev libnetcdf-dev libceres-dev libopenmpi-dev openmpi-bin
   clang libclang-rt-14-dev clang-format flake8
   python3 python3-dev python3-numpy python3-pybind11 pybind11-dev python3-pytest python3-matplotlib python3-xarray python3-netcdf4
-  chromium
+  chromium emscripten python3-websocket
 )
 missing=()
 for p in "${packages[@]}"; do

@@ -217,7 +217,8 @@ def _make_all(out: str, progress: bool) -> dict:
                   lambda tmp, t=r["accurate_csv"]: open(tmp, "w").write(t))
     d2, d3, d4 = data["rate_of_convergence"], data["bifurcation_diagram"], data["simulations"]
     claims = _claims(d2, d3, d4) + [_lag_claim(data["lag_charts"])]
-    _write_index(out, made, claims)
+    explorer = _copy_explorer(out)
+    _write_index(out, made, claims, explorer)
     _say(progress, f"done in {time.time() - t0:.1f} s: {os.path.join(out, 'index.html')}")
     return {"figures": [m[0] for m in made], "claims": claims}
 
@@ -340,12 +341,27 @@ def _amplitude_in_l(d3) -> str:
             f"below it; per unit of kappa - kappa_cr the predicted peak also falls ({lst(slopes)} m/s).")
 
 
-def _write_index(out: str, made, claims) -> None:
+def _copy_explorer(out: str) -> bool:
+    """The explorer (built with the package when emscripten was there) beside the
+    figures, as explorer.html and its core ccfm_core.js: one folder opens from disk."""
+    src = os.path.join(os.path.dirname(os.path.abspath(__file__)), "explorer")
+    if not os.path.exists(os.path.join(src, "ccfm_core.js")):
+        return False
+    shutil.copyfile(os.path.join(src, "index.html"), os.path.join(out, "explorer.html"))
+    shutil.copyfile(os.path.join(src, "ccfm_core.js"), os.path.join(out, "ccfm_core.js"))
+    return True
+
+
+def _write_index(out: str, made, claims, explorer: bool = False) -> None:
     e = html.escape
     figs = "\n".join(
         f'<figure id="{n}"><img src="{n}.png" alt="{e(n)}"><figcaption>{e(c)} '
         f'[<a href="{n}.svg">SVG</a>, <a href="{n}.csv">data (CSV)</a>]</figcaption></figure>' for n, c in made)
     rows = "\n".join(f"<tr><td>{e(a)}</td><td>{e(b)}</td></tr>" for a, b in claims)
+    explorer_link = ('<p id="explorer"><a href="explorer.html">The explorer</a>: the model in this page\'s folder, '
+                     'live: move alpha, tau, the lag, m, l, U, b, N and the leader\'s disturbance and watch the '
+                     'regime map, the roots and a simulation follow.</p>' if explorer else
+                     '<p id="explorer">The explorer was not built (it needs emscripten: scripts/setup.sh).</p>')
     page = f"""<!doctype html>
 <html lang="en"><head><meta charset="utf-8"><title>ccfm: the paper, reproduced and corrected</title>
 <style>body{{font-family:sans-serif;max-width:960px;margin:2em auto}}figure{{margin:2em 0}}
@@ -354,6 +370,7 @@ td,th{{border:1px solid #bbb;padding:.4em;vertical-align:top}}</style>
 </head><body>
 <h1>The paper, reproduced and corrected</h1>
 <p>Made by <code>ccfm reproduce</code> (ccfm {e(ccfm.__version__)}). Each figure has its data beside it.</p>
+{explorer_link}
 <h2>The paper says / ccfm finds</h2>
 <table><tr><th>the paper says</th><th>ccfm finds</th></tr>
 {rows}

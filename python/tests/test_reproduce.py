@@ -54,3 +54,10 @@ def test_page_loads_in_headless_chromium(results):
 def test_module_entry_point_runs(tmp_path):
     r = subprocess.run([sys.executable, "-m", "ccfm", "--help"], capture_output=True, text=True)
     assert r.returncode == 0 and "reproduce" in r.stdout
+
+
+def test_reproduce_links_the_explorer(results):
+    out, _ = results
+    assert os.path.exists(os.path.join(out, "explorer.html")), "the explorer was not built or not copied"
+    assert os.path.getsize(os.path.join(out, "ccfm_core.js")) > 100000  # the core, WebAssembly inlined
+    assert 'href="explorer.html"' in open(os.path.join(out, "index.html")).read()

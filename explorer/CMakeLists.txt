@@ -1,0 +1,31 @@
+# The explorer's WebAssembly core, built with Debian's emscripten (em++) as an
+# external project of the main build (its own toolchain): ccfm's sources but
+# the parts a page cannot use (NetCDF files, Ceres' calibration).
+cmake_minimum_required(VERSION 3.22)
+project(ccfm_explorer LANGUAGES CXX)
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CCFM_SOURCE_DIR "" CACHE PATH "The ccfm source tree")
+set(CCFM_GENERATED_DIR "" CACHE PATH "The main build's generated headers (version, default scenario)")
+set(CCFM_EXPLORER_OUT "" CACHE PATH "Where ccfm_core.js and index.html go")
+# Header-only libraries from /usr/include, without the rest of /usr/include
+# (glibc's headers must not shadow emscripten's).
+set(inc ${CMAKE_BINARY_DIR}/host_headers)
+file(MAKE_DIRECTORY ${inc})
+foreach(dir nlohmann fmt toml++ eigen3)
+  if(NOT EXISTS ${inc}/${dir})
+    file(CREATE_LINK /usr/include/${dir} ${inc}/${dir} SYMBOLIC)
+  endif()
+endforeach()
+file(GLOB lib_sources ${CCFM_SOURCE_DIR}/src/*.cpp)
+list(FILTER lib_sources EXCLUDE REGEX "(trajectory_netcdf|calibration|calibration_report|observed|replay)\\.cpp$")
+add_executable(ccfm_core ${CCFM_SOURCE_DIR}/explorer/core.cpp ${lib_sources})
+target_include_directories(ccfm_core PRIVATE ${CCFM_SOURCE_DIR}/include ${CCFM_GENERATED_DIR})
+target_include_directories(ccfm_core SYSTEM PRIVATE ${inc} ${inc}/eigen3)
+target_compile_definitions(ccfm_core PRIVATE FMT_HEADER_ONLY)
+target_compile_options(ccfm_core PRIVATE -O2 -fexceptions)
+target_link_options(ccfm_core PRIVATE -O2 -fexceptions -lembind -sSINGLE_FILE=1 -sMODULARIZE=1
+                    -sEXPORT_NAME=createCcfmCore -sALLOW_MEMORY_GROWTH=1 -sENVIRONMENT=web,node)
+set_target_properties(ccfm_core PROPERTIES SUFFIX ".js" RUNTIME_OUTPUT_DIRECTORY ${CCFM_EXPLORER_OUT})
+add_custom_command(TARGET ccfm_core POST_BUILD
+                   COMMAND ${CMAKE_COMMAND} -E copy ${CCFM_SOURCE_DIR}/explorer/index.html ${CCFM_EXPLORER_OUT}/index.html)

@@ -1,0 +1,140 @@
+// The explorer's core: ccfm's own analysis and simulator, compiled to
+// WebAssembly, behind five calls the page makes as a slider moves. Every call
+// takes and returns text (TOML in, JSON out) except the trajectory, whose
+// arrays go to JavaScript as typed views (copied there at once).
+#include <emscripten/bind.h>
+#include <emscripten/val.h>
+
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "ccfm/delay_loop.hpp"
+#include "ccfm/error.hpp"
+#include "ccfm/linear.hpp"
+#include "ccfm/output.hpp"
+#include "ccfm/report.hpp"
+#include "ccfm/scenario.hpp"
+#include "ccfm/simulate.hpp"
+#include "ccfm/version.hpp"
+
+using namespace ccfm;
+using emscripten::val;
+
+namespace {
+
+std::string error_json(const std::exception& e) { return nlohmann::json{{"error", e.what()}}.dump(); }
+
+// `ccfm analyze --json`'s per-vehicle and platoon numbers (the same report code).
+std::string analyze(const std::string& toml) {
+  try {
+    const Scenario s = parse_scenario(toml, "<explorer>");
+    return linear_json(analyze_linear(s.platoon, s.leader.final_speed(), LinearOptions{false})).dump();
+  } catch (const std::exception& e) {
+    return error_json(e);
+  }
+}
+
+// The rightmost roots of one loop: Lambert W branches 0, +-1, .. for T = 0,
+// the spectrum engine with a lag.
+std::string roots(double gain, double tau, double lag) {
+  try {
+    nlohmann::json out = nlohmann::json::array();
+    if (lag == 0.0) {
+      const DelayLoop loop{gain, tau, 0.0};
+      for (int k = -4; k <= 4; ++k) {
+        const auto z = characteristic_root(loop, k);
+        out.push_back({z.real(), z.imag()});
+      }
+    } else {
+      SpectrumOptions opt;
+      opt.min_real = -6.0 / std::max(tau, 0.05);
+      for (const auto& r : characteristic_roots(loop_system({gain, tau, lag}), opt))
+        out.push_back({r.lambda.real(), r.lambda.imag()});
+    }
+    return out.dump();
+  } catch (const std::exception& e) {
+    return error_json(e);
+  }
+}
+
+// The three thresholds on the gain kappa beta* over a grid of tau (s), for
+// the regime map: non-oscillatory, string stable, locally stable.
+std::string thresholds(double tau_max, int points, double lag) {
+  try {
+    nlohmann::json tau = nlohmann::json::array(), merge = nlohmann::json::array(), string = nlohmann::json::array(),
+                   cr = nlohmann::json::array();
+    for (int k = 1; k <= points; ++k) {
+      const double t = tau_max * k / points;
+      tau.push_back(t);
+      merge.push_back(non_oscillatory_gain(t, lag));
+      string.push_back(string_stable_gain(t, lag));
+      cr.push_back(critical_gain(t, lag));
+    }
+    return nlohmann::json{{"tau", tau}, {"non_oscillatory", merge}, {"string_stable", string}, {"critical", cr}}.dump();
+  } catch (const std::exception& e) {
+    return error_json(e);
+  }
+}
+
+// The scenario's numbers, for importing a pasted TOML into the controls.
+std::string parse(const std::string& toml) {
+  try {
+    const Scenario s = parse_scenario(toml, "<pasted>");
+    nlohmann::json v = nlohmann::json::array();
+    for (const Vehicle& f : s.platoon.followers())
+      v.push_back({{"alpha", f.alpha}, {"tau", f.tau}, {"headway", f.headway}, {"actuator_lag", f.actuator_lag}});
+    nlohmann::json leader{{"profile", s.leader.name()}, {"final_speed", s.leader.final_speed()}};
+    if (const auto* d = std::get_if<SpeedDip>(&s.leader.kind())) leader["depth"] = d->depth;
+    if (const auto* st = std::get_if<SpeedStep>(&s.leader.kind())) leader["depth"] = st->initial_speed - st->speed;
+    return nlohmann::json{{"m", s.platoon.m()},
+                          {"l", s.platoon.l()},
+                          {"kappa", s.platoon.kappa()},
+                          {"leader", leader},
+                          {"vehicles", v},
+                          {"duration", s.simulation.duration}}
+        .dump();
+  } catch (const std::exception& e) {
+    return error_json(e);
+  }
+}
+
+// The run: a trajectory sampled every `every` s, and how it ended.
+std::vector<double> g_time, g_position, g_speed;  // kept until the next run: the views point here
+val simulate_scenario(const std::string& toml, double every) {
+  val out = val::object();
+  try {
+    const Scenario s = parse_scenario(toml, "<explorer>");
+    TrajectoryRecorder rec(every);
+    const SimulationResult r = simulate(s, rec);
+    g_time = std::move(rec.time);
+    g_position = std::move(rec.position);
+    g_speed = std::move(rec.speed);
+    out.set("vehicles", static_cast<int>(rec.vehicles()));
+    out.set("time", val(emscripten::typed_memory_view(g_time.size(), g_time.data())));
+    out.set("position", val(emscripten::typed_memory_view(g_position.size(), g_position.data())));
+    out.set("speed", val(emscripten::typed_memory_view(g_speed.size(), g_speed.data())));
+    out.set("cause", to_string(r.stop.cause));
+    out.set("stop_time", r.stop.time);
+    out.set("stop_vehicle", static_cast<int>(r.stop.vehicle));
+    out.set("message", r.stop.message);
+  } catch (const std::exception& e) {
+    out.set("error", std::string(e.what()));
+  }
+  return out;
+}
+
+std::string core_version() { return version; }
+
+}  // namespace
+
+EMSCRIPTEN_BINDINGS(ccfm_core) {
+  emscripten::function("analyze", &analyze);
+  emscripten::function("roots", &roots);
+  emscripten::function("thresholds", &thresholds);
+  emscripten::function("parse", &parse);
+  emscripten::function("simulate", &simulate_scenario);
+  emscripten::function("version", &core_version);
+}

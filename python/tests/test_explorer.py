@@ -1,0 +1,190 @@
+"""The explorer page (explorer/index.html + its WebAssembly core) in headless
+Chromium, driven over the DevTools protocol: it loads without console errors,
+the tau slider moves the critical root across the imaginary axis and changes
+the regime, its exported TOML gives `ccfm analyze --json` the same numbers, a
+collision shows the banner; the update's time is measured and a screenshot
+written (build/python/explorer-screenshot.png)."""
+import json
+import os
+import shutil
+import subprocess
+import tempfile
+import time
+import urllib.request
+
+import pytest
+
+import ccfm
+
+PKG = os.path.dirname(os.path.abspath(ccfm.__file__))
+PAGE = os.path.join(PKG, "explorer", "index.html")
+CLI = os.path.normpath(os.path.join(PKG, "..", "..", "ccfm"))
+
+
+class Browser:
+    def __init__(self):
+        import websocket  # python3-websocket (Debian)
+        chromium = shutil.which("chromium")
+        if chromium is None:
+            pytest.fail("chromium is not installed (scripts/setup.sh installs it)")
+        self.profile = tempfile.mkdtemp(prefix="ccfm-explorer-")
+        self.proc = subprocess.Popen(
+            [chromium, "--headless", "--no-sandbox", "--disable-gpu", "--no-first-run", "--disable-sync",
+             "--disable-background-networking", "--disable-component-update", "--remote-debugging-port=0",
+             "--remote-allow-origins=*", f"--user-data-dir={self.profile}", "--allow-file-access-from-files",
+             "--window-size=1500,1150", "about:blank"],
+            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        port_file = os.path.join(self.profile, "DevToolsActivePort")
+        deadline = time.time() + 60
+        while not (os.path.exists(port_file) and open(port_file).read().strip()):
+            if time.time() > deadline:
+                raise RuntimeError("chromium did not open its DevTools port")
+            time.sleep(0.1)
+        port = int(open(port_file).read().split()[0])
+        targets = json.load(urllib.request.urlopen(f"http://127.0.0.1:{port}/json/list"))
+        page = next(t for t in targets if t["type"] == "page")
+        self.ws = websocket.create_connection(page["webSocketDebuggerUrl"], timeout=120, suppress_origin=True)
+        self.next_id = 0
+        self.errors = []
+        for m in ("Runtime.enable", "Log.enable", "Page.enable"):
+            self.call(m)
+
+    def call(self, method, **params):
+        self.next_id += 1
+        self.ws.send(json.dumps({"id": self.next_id, "method": method, "params": params}))
+        while True:
+            msg = json.loads(self.ws.recv())
+            if msg.get("method") == "Runtime.exceptionThrown":
+                self.errors.append(msg["params"]["exceptionDetails"].get("text", "exception"))
+            elif msg.get("method") == "Runtime.consoleAPICalled" and msg["params"]["type"] == "error":
+                self.errors.append(" ".join(str(a.get("value", a.get("description"))) for a in msg["params"]["args"]))
+            elif msg.get("method") == "Log.entryAdded" and msg["params"]["entry"]["level"] == "error":
+                self.errors.append(msg["params"]["entry"]["text"])
+            if msg.get("id") == self.next_id:
+                if "error" in msg:
+                    raise RuntimeError(f"{method}: {msg['error']}")
+                return msg["result"]
+
+    def js(self, expression):
+        r = self.call("Runtime.evaluate", expression=expression, returnByValue=True, awaitPromise=True)
+        if "exceptionDetails" in r:
+            raise RuntimeError(f"{expression}: {r['exceptionDetails']}")
+        return r["result"].get("value")
+
+    def close(self):
+        self.ws.close()
+        self.proc.terminate()
+        self.proc.wait(timeout=30)
+        shutil.rmtree(self.profile, ignore_errors=True)
+
+
+@pytest.fixture(scope="module")
+def page():
+    if not os.path.exists(PAGE):
+        pytest.fail(f"{PAGE} is missing: the explorer was not built (scripts/setup.sh installs emscripten)")
+    b = Browser()
+    b.call("Page.navigate", url="file://" + PAGE)
+    deadline = time.time() + 60
+    while not b.js("window.explorerReady === true"):
+        if time.time() > deadline:
+            raise RuntimeError(f"the explorer did not start; console errors: {b.errors}")
+        time.sleep(0.1)
+    yield b
+    b.close()
+
+
+SET = """((id, v) => { const e = document.getElementById(id); e.value = v;
+          e.dispatchEvent(new Event(e.tagName === 'SELECT' ? 'change' : 'input')); })"""
+
+
+def set_control(page, name, value):
+    page.js(f"{SET}({json.dumps(name)}, {json.dumps(str(value))})")
+
+
+def test_page_loads_without_console_errors(page):
+    assert page.errors == []
+    assert page.js("document.getElementById('version').textContent") == "ccfm " + ccfm.__version__
+
+
+def test_tau_across_the_boundary_moves_the_root_and_the_regime(page):
+    # alpha 0.5, U 10 m/s, b 20 m, m 2, l 1: kappa beta* = 2.5 /s, the boundary at tau = pi/5 = 0.628 s.
+    set_control(page, "tau", 0.55)
+    before = page.js("[document.getElementById('regime').textContent, explorerState.rightmost[0]]")
+    set_control(page, "tau", 0.70)
+    after = page.js("[document.getElementById('regime').textContent, explorerState.rightmost[0]]")
+    assert before[1] < 0 < after[1], (before, after)
+    assert before[0].startswith("stable") and after[0].startswith("unstable"), (before, after)
+    assert page.errors == []
+
+
+def test_exported_toml_gives_the_cli_the_same_numbers(page, tmp_path):
+    set_control(page, "tau", 0.45)
+    set_control(page, "spread_alpha", 0.2)
+    set_control(page, "lag", 0.1)
+    page.js("document.getElementById('export').click()")
+    toml = page.js("document.getElementById('toml').value")
+    shown = page.js("[explorerState.analysis.platoon.critical_vehicle,"
+                    " document.getElementById('n_beta_tau').textContent, document.getElementById('regime').textContent,"
+                    " explorerState.analysis.vehicles.map(v => v.beta_tau)]")
+    path = tmp_path / "exported.toml"
+    path.write_text(toml)
+    assert os.path.exists(CLI), CLI
+    r = subprocess.run([CLI, "analyze", str(path), "--json"], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    doc = json.loads(r.stdout)
+    crit = doc["platoon"]["critical_vehicle"]
+    assert crit == shown[0]
+    v = doc["vehicles"][crit - 1]
+    assert v["regime"] == shown[2]
+    assert float(shown[1]) == pytest.approx(v["beta_tau"], rel=1e-3)  # as displayed, 4 digits
+    assert shown[3] == pytest.approx([w["beta_tau"] for w in doc["vehicles"]], rel=1e-12)
+    set_control(page, "spread_alpha", 0)
+    set_control(page, "lag", 0)
+
+
+def test_pasted_toml_is_imported(page):
+    toml = open(os.path.join(PKG, "..", "..", "..", "examples", "paper_platoon.toml")).read()
+    page.js(f"document.getElementById('toml').value = {json.dumps(toml)}; document.getElementById('import').click()")
+    got = page.js("[document.getElementById('n').value, explorerState.analysis.vehicles.length,"
+                  " document.getElementById('import-error').textContent]")
+    assert got == ["4", 4, ""], got
+    bad = json.dumps(toml.replace("m = 2.0", "m = 9.0"))
+    page.js(f"document.getElementById('toml').value = {bad}; document.getElementById('import').click()")
+    message = page.js("document.getElementById('import-error').textContent")
+    assert "<pasted>:4:" in message and "m = 9" in message, message  # the core's located error
+    for name, v in (("n", 20), ("alpha", 0.5), ("speed", 10), ("headway", 20), ("spread_tau", 0), ("tau", 0.18),
+                    ("spread_alpha", 0), ("lag", 0), ("m", 2), ("l", 1), ("kappa", 1), ("depth", 2)):
+        set_control(page, name, v)
+    assert page.errors == []
+
+
+def test_a_collision_shows_the_banner(page):
+    set_control(page, "tau", 0.18)  # kappa beta* tau = 0.45: string stable, the dip dies out
+    assert page.js("getComputedStyle(document.getElementById('banner')).display") == "none"
+    set_control(page, "depth", 8)
+    set_control(page, "tau", 1.0)  # far past the boundary: the oscillation grows until two cars meet
+    banner = page.js("[getComputedStyle(document.getElementById('banner')).display,"
+                     " document.getElementById('banner').textContent, explorerState.run.cause]")
+    assert banner[0] == "block" and banner[2] == "collision" and "stopped" in banner[1], banner
+    set_control(page, "depth", 2)
+    set_control(page, "tau", 0.18)
+
+
+def test_update_time_is_measured_and_a_screenshot_written(page):
+    set_control(page, "n", 50)
+    totals = []
+    for k in range(6):
+        set_control(page, "tau", 0.15 + 0.01 * k)
+        totals.append(page.js("explorerState.timings"))
+    ms = sorted(t["total_ms"] for t in totals)
+    report = {"followers": 50, "duration_s": 100, "median_total_ms": ms[len(ms) // 2], "min_total_ms": ms[0],
+              "last": totals[-1]}
+    out = os.path.join(PKG, "..")
+    with open(os.path.join(out, "explorer-timing.json"), "w") as f:
+        json.dump(report, f, indent=2)
+    print("explorer update (50 followers, 100 s simulated, redrawn):", report)
+    shot = page.call("Page.captureScreenshot", format="png")
+    import base64
+    with open(os.path.join(out, "explorer-screenshot.png"), "wb") as f:
+        f.write(base64.b64decode(shot["data"]))
+    assert page.errors == []
