@@ -89,12 +89,8 @@ std::string parse(const std::string& toml) {
     nlohmann::json leader{{"profile", s.leader.name()}, {"final_speed", s.leader.final_speed()}};
     if (const auto* d = std::get_if<SpeedDip>(&s.leader.kind())) leader["depth"] = d->depth;
     if (const auto* st = std::get_if<SpeedStep>(&s.leader.kind())) leader["depth"] = st->initial_speed - st->speed;
-    return nlohmann::json{{"m", s.platoon.m()},
-                          {"l", s.platoon.l()},
-                          {"kappa", s.platoon.kappa()},
-                          {"leader", leader},
-                          {"vehicles", v},
-                          {"duration", s.simulation.duration}}
+    return nlohmann::json{{"m", s.platoon.m()}, {"l", s.platoon.l()}, {"kappa", s.platoon.kappa()},
+                          {"leader", leader},   {"vehicles", v},      {"duration", s.simulation.duration}}
         .dump();
   } catch (const std::exception& e) {
     return error_json(e);
