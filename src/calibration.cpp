@@ -51,16 +51,30 @@ struct Numbers {
   std::array<double, 2> shared{};   // m, l
 };
 
+// The replayed follower's positions at the window's samples (NaN from a
+// breakdown on, or everywhere for numbers the replay cannot take).
+std::vector<double> replayed_positions(const Prepared& p, const double* driver, const double* offsets,
+                                       const double* shared, bool lagged) {
+  std::vector<double> out(p.count, std::numeric_limits<double>::quiet_NaN());
+  const DriverParameters d{driver[0], driver[1], lagged ? driver[2] : 0.0};
+  if (!(d.tau >= p.step) || !(d.alpha > 0) || (lagged && !(d.actuator_lag >= p.step))) return out;
+  const Replay r = replay_follower(*p.pair, d, {shared[0], shared[1], p.start, p.step, offsets[0], offsets[1]});
+  std::copy_n(r.position.begin(), std::min(r.position.size(), p.count), out.begin());
+  return out;
+}
+std::vector<double> replayed_positions(const Prepared& p, const Numbers& n, bool lagged) {
+  return replayed_positions(p, n.driver.data(), n.offsets.data(), n.shared.data(), lagged);
+}
+
 struct SpacingResidual {
   const Prepared* p;
   bool lagged;
   bool operator()(double const* const* par, double* res) const {
-    const DriverParameters d{par[0][0], par[0][1], lagged ? par[0][2] : 0.0};
-    const ReplaySettings s{par[2][0], par[2][1], p->start, p->step, par[1][0], par[1][1]};
-    if (!(d.tau >= s.step) || !(d.alpha > 0) || (lagged && !(d.actuator_lag >= s.step))) return false;
-    const Replay r = replay_follower(*p->pair, d, s);
-    if (!r.ok || r.position.size() < p->count) return false;
-    for (std::size_t k = 0; k < p->count; ++k) res[k] = r.position[k] - p->pair->follower_position[p->first + k];
+    const std::vector<double> x = replayed_positions(*p, par[0], par[1], par[2], lagged);
+    for (std::size_t k = 0; k < p->count; ++k) {
+      if (std::isnan(x[k])) return false;  // a trial point the model breaks down at
+      res[k] = x[k] - p->pair->follower_position[p->first + k];
+    }
     return true;
   }
 };
@@ -331,7 +345,6 @@ CalibrationResult calibrate(const std::vector<ObservedPair>& pairs, const Calibr
   out.m = o.m;
   out.l = o.l;
   std::vector<Prepared> ready;
-  std::vector<std::size_t> which;  // index into pairs
   for (std::size_t i = 0; i < pairs.size(); ++i) {
     Prepared p;
     if (auto why = prepare(pairs[i], o, p)) {
@@ -339,7 +352,6 @@ CalibrationResult calibrate(const std::vector<ObservedPair>& pairs, const Calibr
       continue;
     }
     ready.push_back(p);
-    which.push_back(i);
   }
   std::vector<Numbers> fits(ready.size());
   parallel_for(
@@ -348,27 +360,22 @@ CalibrationResult calibrate(const std::vector<ObservedPair>& pairs, const Calibr
   // Every follower's residuals together: for the shared m, l, and for the intervals.
   std::vector<std::size_t> kept;
   for (std::size_t j = 0; j < ready.size(); ++j) {
-    const Numbers& n = fits[j];
-    const ReplaySettings s{n.shared[0], n.shared[1], ready[j].start, ready[j].step, 0, 0};
-    if (n.driver[0] > 0 && n.driver[1] >= ready[j].step &&
-        replay_follower(*ready[j].pair, {n.driver[0], n.driver[1], o.fit_lag ? n.driver[2] : 0.0}, s).ok)
+    const std::vector<double> x = replayed_positions(ready[j], fits[j], o.fit_lag);
+    if (std::none_of(x.begin(), x.end(), [](double v) { return std::isnan(v); }))
       kept.push_back(j);
     else
       out.skipped.push_back(
           {ready[j].pair->label, "the replay broke down (collision or non-finite) at every tau tried"});
   }
-  std::array<double, 2> shared{o.m, o.l};
-  ceres::Problem pb;
-  std::vector<Bounds> bounds(ready.size());
-  for (std::size_t j : kept) {
-    const double alpha0 = 0.5 * std::pow(ready[j].mean_spacing, o.l) / std::pow(ready[j].mean_speed, o.m);
-    bounds[j] = bounds_for(ready[j], o, alpha0);
-    add_follower(pb, ready[j], fits[j], shared.data(), bounds[j], o.fit_lag);
-  }
   if (kept.empty()) return out;
-  if (!o.fit_m && !o.fit_l)
-    pb.SetParameterBlockConstant(shared.data());
-  else {
+  std::array<double, 2> shared{o.m, o.l};
+  std::vector<Bounds> bounds(ready.size());
+  for (std::size_t j : kept)
+    bounds[j] =
+        bounds_for(ready[j], o, 0.5 * std::pow(ready[j].mean_spacing, o.l) / std::pow(ready[j].mean_speed, o.m));
+  if (o.fit_m || o.fit_l) {
+    ceres::Problem pb;
+    for (std::size_t j : kept) add_follower(pb, ready[j], fits[j], shared.data(), bounds[j], o.fit_lag);
     if (!o.fit_m || !o.fit_l) pb.SetManifold(shared.data(), new ceres::SubsetManifold(2, {o.fit_m ? 1 : 0}));
     pb.SetParameterLowerBound(shared.data(), 0, -2.0);
     pb.SetParameterUpperBound(shared.data(), 0, 2.0);
@@ -394,19 +401,11 @@ CalibrationResult calibrate(const std::vector<ObservedPair>& pairs, const Calibr
   for (std::size_t j : kept) groups.push_back({rows, ready[j].count}), rows += ready[j].count;
   Eigen::MatrixXd J = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(rows), static_cast<Eigen::Index>(cols.size()));
   Eigen::VectorXd r(static_cast<Eigen::Index>(rows));
-  std::vector<double> res;
-  auto residuals = [&](std::size_t g, std::vector<double>& into) {
-    const std::size_t j = kept[g];
-    const Numbers& n = fits[j];
-    const ReplaySettings s{shared[0], shared[1], ready[j].start, ready[j].step, n.offsets[0], n.offsets[1]};
-    const Replay rp = replay_follower(*ready[j].pair, {n.driver[0], n.driver[1], o.fit_lag ? n.driver[2] : 0.0}, s);
-    into.assign(ready[j].count, std::numeric_limits<double>::quiet_NaN());
-    for (std::size_t k = 0; k < std::min(rp.position.size(), ready[j].count); ++k)
-      into[k] = rp.position[k] - ready[j].pair->follower_position[ready[j].first + k];
-  };
   for (std::size_t g = 0; g < kept.size(); ++g) {
-    residuals(g, res);
-    for (std::size_t k = 0; k < res.size(); ++k) r[static_cast<Eigen::Index>(groups[g].begin + k)] = res[k];
+    const Prepared& p = ready[kept[g]];
+    const std::vector<double> x = replayed_positions(p, fits[kept[g]], o.fit_lag);
+    for (std::size_t k = 0; k < p.count; ++k)
+      r[static_cast<Eigen::Index>(groups[g].begin + k)] = x[k] - p.pair->follower_position[p.first + k];
   }
   parallel_for(cols.size(), o.threads, [&](std::size_t c) {
     Column col = cols[c];
@@ -417,15 +416,11 @@ CalibrationResult calibrate(const std::vector<ObservedPair>& pairs, const Calibr
       const std::size_t j = kept[g];
       if (col.follower != SIZE_MAX && col.follower != j) continue;
       Numbers n = fits[j];
-      n.shared = shared;
       double* mine = col.follower == SIZE_MAX ? n.shared.data() : (col.nuisance ? n.offsets.data() : n.driver.data());
       std::array<std::vector<double>, 2> side;
       for (int sgn = 0; sgn < 2; ++sgn) {
         mine[col.index] = x + (sgn ? dx : -dx);
-        const ReplaySettings s{n.shared[0], n.shared[1], ready[j].start, ready[j].step, n.offsets[0], n.offsets[1]};
-        const Replay rp = replay_follower(*ready[j].pair, {n.driver[0], n.driver[1], o.fit_lag ? n.driver[2] : 0.0}, s);
-        side[sgn].assign(ready[j].count, std::numeric_limits<double>::quiet_NaN());
-        for (std::size_t k = 0; k < std::min(rp.position.size(), ready[j].count); ++k) side[sgn][k] = rp.position[k];
+        side[sgn] = replayed_positions(ready[j], n, o.fit_lag);
       }
       for (std::size_t k = 0; k < ready[j].count; ++k)
         J(static_cast<Eigen::Index>(groups[g].begin + k), static_cast<Eigen::Index>(c)) =
@@ -461,10 +456,12 @@ CalibrationResult calibrate(const std::vector<ObservedPair>& pairs, const Calibr
       for (std::size_t b = a + 1; b < mine.size(); ++b) {
         const double rho = cov(static_cast<Eigen::Index>(mine[a]), static_cast<Eigen::Index>(mine[b])) /
                            std::sqrt(var(mine[a]) * var(mine[b]));
-        if (!std::isfinite(rho) || std::abs(rho) <= std::abs(strongest)) continue;
-        strongest = rho;
-        f.correlation_note =
-            cols[mine[a]].name + " ~ " + cols[mine[b]].name + ": r = " + format_number(std::round(rho * 1000) / 1000);
+        if (!std::isfinite(rho)) continue;
+        if (std::abs(rho) > std::abs(strongest)) {
+          strongest = rho;
+          f.correlation_note =
+              cols[mine[a]].name + " ~ " + cols[mine[b]].name + ": r = " + format_number(std::round(rho * 1000) / 1000);
+        }
         if (std::abs(rho) > 0.95)
           f.warnings.push_back(cols[mine[a]].name + " and " + cols[mine[b]].name + " are strongly correlated (r = " +
                                format_number(std::round(rho * 1000) / 1000) + "): the record barely tells them apart");
