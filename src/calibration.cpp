@@ -13,6 +13,7 @@
 #include <limits>
 #include <memory>
 #include <mutex>
+#include <random>
 #include <thread>
 
 #include <ceres/ceres.h>
@@ -34,6 +35,7 @@ constexpr double kProfileSpacing = 0.1;  // s between the profile's tau values
 // Batch means: blocks per follower, and Student's t quantile (97.5%) for their
 // kBatches - 1 degrees of freedom.
 constexpr std::size_t kBatches = 10;
+constexpr std::size_t kLeaderNoiseDraws = 40;  // replays for the leader-noise term of the covariance
 constexpr double kT95 = 2.2621571627982053;
 
 // A pair made ready: its window and what the fit compares.
@@ -136,7 +138,7 @@ double solve(ceres::Problem& pb, bool tight, int threads = 1) {
   return summary.IsSolutionUsable() ? summary.final_cost : std::numeric_limits<double>::infinity();
 }
 
-double position_noise(const std::vector<double>& x) {
+double white_noise_sd(const std::vector<double>& x) {
   // White noise of sd s gives 4th differences of variance 70 s^2; a smooth path
   // sampled at 10 Hz gives almost none (x'''' dt^4).
   if (x.size() < 6) return 0.0;
@@ -181,7 +183,7 @@ std::optional<std::string> prepare(const ObservedPair& p, const CalibrationOptio
     return "the mean spacing " + format_number(out.mean_spacing) + " m is not positive (is the leader behind?)";
   if (!(out.mean_speed > 0.1))
     return "the follower's mean speed " + format_number(out.mean_speed) + " m/s: it hardly moves, nothing to fit";
-  out.noise = position_noise(p.follower_position);
+  out.noise = white_noise_sd(p.follower_position);
   return std::nullopt;
 }
 
@@ -244,6 +246,48 @@ Eigen::MatrixXd batch_means_covariance(const Eigen::MatrixXd& J, const Eigen::Ve
   omega *= static_cast<double>(kBatches) / static_cast<double>(kBatches - 1);
   const Eigen::MatrixXd bread = (J.transpose() * J).completeOrthogonalDecomposition().pseudoInverse();
   return bread * omega * bread;
+}
+
+// What the residuals cannot show: the estimate's response to the noise in the
+// observed leader, which the fit partly absorbs (the residuals are orthogonal to
+// J). Each draw perturbs every leader record by white noise of the record's own
+// level (positions and speeds, from their 4th differences), replays at the
+// estimate, and maps the change through the least-squares step
+// (J'J)^-1 J' dx; the draws' covariance is added to the sandwich's.
+Eigen::MatrixXd leader_noise_covariance(const Eigen::MatrixXd& J, const std::vector<Prepared>& ready,
+                                        const std::vector<std::size_t>& kept, const std::vector<Numbers>& fits,
+                                        const std::vector<ResidualGroup>& groups, bool lagged, unsigned threads) {
+  const auto p = J.cols();
+  const Eigen::MatrixXd step = (J.transpose() * J).completeOrthogonalDecomposition().pseudoInverse() * J.transpose();
+  std::vector<std::vector<double>> base(kept.size());
+  for (std::size_t g = 0; g < kept.size(); ++g) base[g] = replayed_positions(ready[kept[g]], fits[kept[g]], lagged);
+  std::vector<Eigen::VectorXd> draws(kLeaderNoiseDraws);
+  parallel_for(kLeaderNoiseDraws, threads, [&](std::size_t b) {
+    Eigen::VectorXd dx = Eigen::VectorXd::Zero(J.rows());
+    for (std::size_t g = 0; g < kept.size(); ++g) {
+      const Prepared& prep = ready[kept[g]];
+      const ObservedPair& q = *prep.pair;
+      std::mt19937_64 rng(0x9E3779B97F4A7C15ull * (b + 1) + g);  // fixed: the same intervals every run
+      std::normal_distribution<double> unit(0.0, 1.0);
+      const double sx = white_noise_sd(q.leader_position), su = white_noise_sd(q.leader_speed);
+      ObservedPair noisy = q;
+      for (std::size_t k = 0; k < q.time.size(); ++k) {
+        noisy.leader_position[k] += sx * unit(rng);
+        noisy.leader_speed[k] += su * unit(rng);
+      }
+      Prepared moved = prep;
+      moved.pair = &noisy;
+      const std::vector<double>& a = base[g];
+      const std::vector<double> c = replayed_positions(moved, fits[kept[g]], lagged);
+      for (std::size_t k = 0; k < prep.count; ++k)
+        if (std::isfinite(a[k]) && std::isfinite(c[k]))
+          dx[static_cast<Eigen::Index>(groups[g].begin + k)] = c[k] - a[k];
+    }
+    draws[b] = step * dx;
+  });
+  Eigen::MatrixXd cov = Eigen::MatrixXd::Zero(p, p);
+  for (const auto& d : draws) cov += d * d.transpose();
+  return cov / static_cast<double>(kLeaderNoiseDraws);
 }
 
 struct Column {
@@ -427,7 +471,8 @@ CalibrationResult calibrate(const std::vector<ObservedPair>& pairs, const Calibr
             (side[1][k] - side[0][k]) / (2 * dx);
     }
   });
-  const Eigen::MatrixXd cov = batch_means_covariance(J, r, groups);
+  const Eigen::MatrixXd cov = batch_means_covariance(J, r, groups) +
+                              leader_noise_covariance(J, ready, kept, fits, groups, o.fit_lag, o.threads);
   auto var = [&](std::size_t c) { return cov(static_cast<Eigen::Index>(c), static_cast<Eigen::Index>(c)); };
 
   for (std::size_t g = 0; g < kept.size(); ++g) {

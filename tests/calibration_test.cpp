@@ -99,11 +99,10 @@ TEST(CalibrationNumeric, NoisyRecordsFallInsideTheirIntervals) {
   const std::vector<std::array<double, 3>> drivers{{0.06, 0.5, 0}, {0.08, 0.9, 0}};
   const Record clean = simulate_record(platoon_toml(drivers, 2, 1, 300, kSineLeader));
   // Measured over 40 seeds (CCFM_COVERAGE_SEEDS=40, 80 intervals each): alpha's
-  // 95% intervals held the truth 76 times, tau's only 62 (its error's sd about
-  // 1.8x the reported standard error: the leader's noise enters through the
-  // observed leader's slope, which the sandwich takes as exact). Checked here:
-  // alpha's coverage (at least 85%), tau within 3.5 half-widths (the worst of
-  // the 80 was 2.8), both within 0.5% (the noise's bias is ~1e-4).
+  // 95% intervals held the truth 79 times, tau's 78 (with the sandwich alone,
+  // without the leader-noise term, 76 and 62). Checked here: both coverages at
+  // least 80% (a binomial(12, 0.95) falls below 10 of 12 with probability 2%;
+  // the seeds are fixed), both estimates within 0.5% (the noise's bias is ~1e-4).
   int alpha_inside = 0, alpha_total = 0, tau_inside = 0;
   const char* env = std::getenv("CCFM_COVERAGE_SEEDS");  // a longer coverage study, by hand
   const std::uint64_t seeds = env ? std::strtoull(env, nullptr, 10) : 6;
@@ -116,9 +115,7 @@ TEST(CalibrationNumeric, NoisyRecordsFallInsideTheirIntervals) {
       const auto& f = r.vehicles[i];
       ++alpha_total;
       alpha_inside += f.alpha.ci_low <= drivers[i][0] && drivers[i][0] <= f.alpha.ci_high;
-      const double half = 0.5 * (f.tau.ci_high - f.tau.ci_low);
-      tau_inside += std::abs(f.tau.value - drivers[i][1]) <= half;
-      EXPECT_LT(std::abs(f.tau.value - drivers[i][1]), 3.5 * half) << seed << " " << f.label;
+      tau_inside += f.tau.ci_low <= drivers[i][1] && drivers[i][1] <= f.tau.ci_high;
       EXPECT_NEAR(f.alpha.value / drivers[i][0], 1.0, 5e-3) << seed << " " << f.label;
       EXPECT_NEAR(f.tau.value / drivers[i][1], 1.0, 5e-3) << seed << " " << f.label;
       // Measurement noise alone: the residual check must stay quiet.
@@ -127,7 +124,8 @@ TEST(CalibrationNumeric, NoisyRecordsFallInsideTheirIntervals) {
     }
   }
   std::cerr << "coverage of " << alpha_total << ": alpha " << alpha_inside << ", tau " << tau_inside << "\n";
-  EXPECT_GE(alpha_inside, 0.85 * alpha_total);
+  EXPECT_GE(alpha_inside, 0.8 * alpha_total);
+  EXPECT_GE(tau_inside, 0.8 * alpha_total);
 }
 
 TEST(CalibrationNumeric, ALagTheFitLacksShowsInTheResiduals) {

@@ -35,10 +35,11 @@ void print_calibration(const std::string& data, const CalibrationResult& r) {
     for (const auto& w : f.warnings) std::cout << "    warning: " << w << "\n";
   }
   for (const auto& w : r.warnings) std::cout << "warning: " << w << "\n";
-  std::cout << "\nIntervals: sandwich covariance of the Jacobian, its middle by batch means, Student t ("
-            << kCalibrationCiMethod
-            << "); regimes: the linear analysis at each follower's observed mean speed and spacing, taken as an "
-               "equilibrium.\n";
+  std::cout
+      << "\nIntervals: the Jacobian's sandwich covariance (batch means) plus the observed leader's noise, Student t ("
+      << kCalibrationCiMethod
+      << "); regimes: the linear analysis at each follower's observed mean speed and spacing, taken as an "
+         "equilibrium.\n";
   const std::size_t shown = std::min<std::size_t>(r.skipped.size(), 10);
   for (std::size_t k = 0; k < shown; ++k)
     std::cout << "skipped " << r.skipped[k].label << ": " << r.skipped[k].reason << "\n";

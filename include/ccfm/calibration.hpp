@@ -58,7 +58,7 @@ struct CalibrationResult {
 };
 
 /// The interval method, for reports.
-inline constexpr const char* kCalibrationCiMethod = "jacobian_batch_means";
+inline constexpr const char* kCalibrationCiMethod = "jacobian_batch_means_plus_leader_noise";
 
 /// Fits every pair (in parallel when m and l are fixed). Pairs that are too
 /// short (under tau_max + 10 s, or fewer than 50 samples after tau_max) are skipped

@@ -234,7 +234,7 @@ def test_calibrate_from_a_path_and_from_arrays_agree():
     # The record was simulated with alpha 0.06, tau 0.5 s (noise-free, 10 Hz, 10 digits).
     assert abs(v["alpha"] / 0.06 - 1) < 1e-4 and abs(v["tau"] / 0.5 - 1) < 1e-4
     assert v["ci"]["alpha"][0] <= v["alpha"] <= v["ci"]["alpha"][1]
-    assert doc["provenance"]["format"] == "pairs" and doc["ci_method"] == "jacobian_batch_means"
+    assert doc["provenance"]["format"] == "pairs" and doc["ci_method"] == "jacobian_batch_means_plus_leader_noise"
     arr = fits["vehicle 1"]
     assert arr["time_s"].shape == arr["fitted_spacing_m"].shape == (v["samples"],)
     assert np.sqrt(np.mean((arr["fitted_spacing_m"] - arr["observed_spacing_m"]) ** 2)) == pytest.approx(
