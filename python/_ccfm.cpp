@@ -329,16 +329,7 @@ PYBIND11_MODULE(_ccfm, m) {
         opt.l = l;
         opt.tau_max = tau_max;
         opt.threads = threads;
-        for (const auto& f : fit) {
-          if (f == "actuator_lag")
-            opt.fit_lag = true;
-          else if (f == "m")
-            opt.fit_m = true;
-          else if (f == "l")
-            opt.fit_l = true;
-          else if (f != "alpha" && f != "tau")
-            throw InputError("fit: unknown number \"" + echo(f) + "\" (allowed: alpha, tau, actuator_lag, m, l)");
-        }
+        opt.set_fit(fit);
         ObservedTrajectories data;
         if (!path.empty()) {
           data = read_observed(path, parse_trajectory_format(format));

@@ -44,6 +44,7 @@ struct Prepared {
   double start = 0, step = 0;
   std::size_t first = 0, count = 0;  // the residual samples: [first, first + count)
   double mean_speed = 0, mean_spacing = 0, noise = 0;
+  double alpha0 = 0;  // the alpha of a gain of 0.5 /s at the mean speed and spacing: the search's start
 };
 
 // The numbers of one follower's fit, laid out as Ceres' parameter blocks.
@@ -101,8 +102,8 @@ struct Bounds {
   double alpha_lo, alpha_hi, tau_lo, tau_hi, lag_lo, lag_hi;
 };
 
-Bounds bounds_for(const Prepared& p, const CalibrationOptions& o, double alpha0) {
-  return {alpha0 * 1e-4, alpha0 * 1e4, std::max(o.tau_min, p.step), o.tau_max, p.step, o.lag_max};
+Bounds bounds_for(const Prepared& p, const CalibrationOptions& o) {
+  return {p.alpha0 * 1e-4, p.alpha0 * 1e4, std::max(o.tau_min, p.step), o.tau_max, p.step, o.lag_max};
 }
 
 // Adds one follower's residuals; which numbers are free is the caller's.
@@ -184,19 +185,20 @@ std::optional<std::string> prepare(const ObservedPair& p, const CalibrationOptio
   if (!(out.mean_speed > 0.1))
     return "the follower's mean speed " + format_number(out.mean_speed) + " m/s: it hardly moves, nothing to fit";
   out.noise = white_noise_sd(p.follower_position);
+  out.alpha0 = 0.5 * std::pow(out.mean_spacing, o.l) / std::pow(out.mean_speed, o.m);
   return std::nullopt;
 }
 
 // The profile over tau, then the fit of every number of one follower from its best point.
-Numbers fit_one(const Prepared& p, const CalibrationOptions& o, double m, double l) {
+Numbers fit_one(const Prepared& p, const CalibrationOptions& o) {
   const bool lagged = o.fit_lag;
-  const double alpha0 = 0.5 * std::pow(p.mean_spacing, l) / std::pow(p.mean_speed, m);  // gain 0.5 /s
-  const Bounds b = bounds_for(p, o, alpha0);
+  const double alpha0 = p.alpha0;
+  const Bounds b = bounds_for(p, o);
   Numbers best;
   double best_cost = std::numeric_limits<double>::infinity();
   Numbers n;
   n.driver = {alpha0, b.tau_lo, lagged ? std::max(0.3, b.lag_lo) : 0.0};
-  n.shared = {m, l};
+  n.shared = {o.m, o.l};
   const int points = std::max(2, static_cast<int>(std::ceil((b.tau_hi - b.tau_lo) / kProfileSpacing)) + 1);
   for (int g = 0; g < points; ++g) {
     n.driver[1] = b.tau_lo + (b.tau_hi - b.tau_lo) * g / (points - 1);
@@ -373,6 +375,28 @@ void quiet_ceres_logging() {
 }
 }  // namespace
 
+void CalibrationOptions::set_fit(const std::vector<std::string>& names) {
+  bool alpha = false, tau = false;
+  fit_lag = fit_m = fit_l = false;
+  std::string given;
+  for (const auto& f : names) {
+    given += (given.empty() ? "" : ",") + f;
+    if (f == "alpha")
+      alpha = true;
+    else if (f == "tau")
+      tau = true;
+    else if (f == "actuator_lag")
+      fit_lag = true;
+    else if (f == "m")
+      fit_m = true;
+    else if (f == "l")
+      fit_l = true;
+    else
+      throw InputError("fit: unknown number \"" + echo(f) + "\" (allowed: alpha, tau, actuator_lag, m, l)");
+  }
+  if (!alpha || !tau) throw InputError("fit = \"" + echo(given) + "\": must include alpha and tau");
+}
+
 void CalibrationOptions::validate() const {
   require_range("tau_min", tau_min, 0.0, true, 30.0, false);
   require_range("tau_max", tau_max, tau_min, true, 30.0, false);
@@ -399,7 +423,7 @@ CalibrationResult calibrate(const std::vector<ObservedPair>& pairs, const Calibr
   }
   std::vector<Numbers> fits(ready.size());
   parallel_for(
-      ready.size(), o.threads, [&](std::size_t j) { fits[j] = fit_one(ready[j], o, o.m, o.l); }, progress);
+      ready.size(), o.threads, [&](std::size_t j) { fits[j] = fit_one(ready[j], o); }, progress);
 
   // Every follower's residuals together: for the shared m, l, and for the intervals.
   std::vector<std::size_t> kept;
@@ -414,9 +438,7 @@ CalibrationResult calibrate(const std::vector<ObservedPair>& pairs, const Calibr
   if (kept.empty()) return out;
   std::array<double, 2> shared{o.m, o.l};
   std::vector<Bounds> bounds(ready.size());
-  for (std::size_t j : kept)
-    bounds[j] =
-        bounds_for(ready[j], o, 0.5 * std::pow(ready[j].mean_spacing, o.l) / std::pow(ready[j].mean_speed, o.m));
+  for (std::size_t j : kept) bounds[j] = bounds_for(ready[j], o);
   if (o.fit_m || o.fit_l) {
     ceres::Problem pb;
     for (std::size_t j : kept) add_follower(pb, ready[j], fits[j], shared.data(), bounds[j], o.fit_lag);

@@ -89,23 +89,8 @@ void register_calibrate(CLI::App& app, int& exit_code) {
     opt.l = a->l;
     opt.tau_max = a->tau_max;
     opt.threads = a->threads;
-    std::vector<std::string> fit = split_list(a->fit);
-    bool alpha = false, tau = false;
-    for (const auto& f : fit) {
-      if (f == "alpha")
-        alpha = true;
-      else if (f == "tau")
-        tau = true;
-      else if (f == "actuator_lag")
-        opt.fit_lag = true;
-      else if (f == "m")
-        opt.fit_m = true;
-      else if (f == "l")
-        opt.fit_l = true;
-      else
-        throw InputError("--fit: unknown number \"" + echo(f) + "\" (allowed: alpha, tau, actuator_lag, m, l)");
-    }
-    if (!alpha || !tau) throw InputError("--fit = \"" + echo(a->fit) + "\": must include alpha and tau");
+    const std::vector<std::string> fit = split_list(a->fit);
+    opt.set_fit(fit);
     const ObservedFormat format = parse_trajectory_format(a->format);
     opt.validate();
     const ObservedTrajectories data = read_observed(a->data, format);

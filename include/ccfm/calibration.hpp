@@ -19,6 +19,9 @@ struct CalibrationOptions {
   double tau_min = 0.1, tau_max = 3.0;  // s: the bounds of tau (and of its profile search)
   double lag_max = 5.0;                 // s: the upper bound of the actuator lag
   unsigned threads = 0;                 // 0: every core
+  /// Sets fit_lag, fit_m, fit_l from the names to fit (`--fit`): alpha and tau
+  /// must be among them, the others are actuator_lag, m, l; InputError otherwise.
+  void set_fit(const std::vector<std::string>& names);
   /// Throws ValidationError naming the field unless 0 < tau_min < tau_max <= 30,
   /// 0 < lag_max <= 100 and m, l are valid model exponents.
   void validate() const;
