@@ -116,6 +116,37 @@ History::Span History::locate(double s, std::size_t& hint) const {
   return span_at(k, s);
 }
 
+History::Span History::locate(double s, std::size_t& hint, const GridStep& g) const {
+  const Span plain = locate(s, hint);
+  if (g.k < 0 || corrections_) return plain;
+  std::size_t r = hint - dropped_;
+  if (r + 1 >= size_) r = size_ - 2;
+  const long long kr = grid_index(time(r), g.H);
+  if (kr < 0 || grid_index(time(r + 1), g.H) != kr + 1) return plain;
+  return span_on_grid(g.k - kr, g.c, g.tau_over_H, g.H, phys(r) * cols_, phys(r + 1) * cols_);
+}
+
+long long History::grid_index(double t, double H) {
+  if (!(H > 0) || !(t >= 0)) return -1;
+  const auto k = static_cast<long long>(std::nearbyint(t / H));
+  return static_cast<double>(k) * H == t ? k : -1;
+}
+
+History::Span History::span_on_grid(long long j, double c, double tau_over_H, double H, std::size_t off0,
+                                    std::size_t off1) {
+  const double th = (static_cast<double>(j) + c) - tau_over_H;
+  // theta's own rounding (of j + c - tau/H) is a few ulps of j + 2.
+  const double tol = 16 * std::numeric_limits<double>::epsilon() * (static_cast<double>(std::abs(j)) + 2);
+  if (std::abs(th) <= tol) return Span{off0, off0, 1, 0, 0, 0, 0, Span::At::Row};
+  if (std::abs(th - 1) <= tol) return Span{off1, off1, 1, 0, 0, 0, 0, Span::At::Row};
+  if (std::abs(th - 0.5) <= tol) {
+    const HermiteWeights w = hermite_weights(0.5, H);
+    return Span{off0, off1, w.w00, w.w10, w.w01, w.w11, 0, Span::At::Midpoint};
+  }
+  const HermiteWeights w = hermite_weights(std::clamp(th, 0.0, 1.0), H);
+  return Span{off0, off1, w.w00, w.w10, w.w01, w.w11, 0, Span::At::Between};
+}
+
 History::Span History::span_at(std::size_t lo, double s) const {
   std::size_t r = lo;
   if (r + 1 >= size_) r = size_ - 2;  // s at the newest row: use the last interval at theta = 1

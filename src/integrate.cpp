@@ -5,51 +5,58 @@
 
 namespace ccfm::detail {
 
-namespace {
-// Whether the platoon starts in an exact equilibrium that the leader leaves
-// smoothly: every speed equal, no perturbation, and the leader's speed and
-// acceleration continuous at t = 0. Then t = 0 is no discontinuity at all.
-bool smooth_start(const SimContext& c) {
-  for (double u : c.u_init)
-    if (u != c.leader_history_speed) return false;
-  for (double a : c.a_init)
-    if (a != 0.0) return false;
-  return c.leader.speed(0.0) == c.leader_history_speed && c.leader.acceleration(0.0) == 0.0;
-}
-}  // namespace
-
 std::vector<double> discontinuities(const SimContext& c, double T) {
-  // Level 0 with the order of the derivative of x that jumps there (1: speed, 2:
-  // acceleration, 3: jerk); each delay raises it by one. Images are kept up to
-  // four delays deep from a jump in the speed or the acceleration (as RK4 needs),
-  // and up to 5 - order from a smoother one (a dip: two deep).
+  // A point: x_v has a jump in its `order`-th derivative at t (1: the speed
+  // jumps, 2: the acceleration, 3: the jerk). The coupling is one-way and
+  // delayed: follower v reads x_{v-1} and x_v only at t - tau_v, so a jump of
+  // order q in vehicle v at t reappears, one order smoother, in v at t + tau_v
+  // and in v + 1 at t + tau_{v+1}, and nowhere else. (An actuator lag smooths
+  // by one order more; it is not counted: a lagged vehicle gets the cuts of an
+  // unlagged one.) Points are kept up to order 5: stepping across a jump in
+  // x^(5) costs RK4 a local error O(h^5) (it needs none cut above order 4; the
+  // fifth is a margin), and beyond it nothing is cut.
+  constexpr int kMaxOrder = 5;
   struct Point {
+    std::size_t vehicle;
     double t;
-    int depth_left;
   };
-  std::vector<Point> level;
-  if (!smooth_start(c)) level.push_back({0.0, 4});
+  std::vector<std::vector<Point>> by_order(kMaxOrder + 1);
+  auto add = [&](std::size_t v, double t, int order) {
+    if (order <= kMaxOrder && t <= T) by_order[static_cast<std::size_t>(order)].push_back({v, t});
+  };
+  // The leader: its own breakpoints, and t = 0 where it leaves its steady past
+  // with a jump in speed or acceleration.
   const int q = c.leader.breakpoint_order();
   for (double b : c.leader.breakpoints())
-    if (b > 0 && b <= T) level.push_back({b, q <= 2 ? 4 : 5 - q});
+    if (b >= 0) add(0, b, q);
+  if (c.leader.speed(0.0) != c.leader_history_speed)
+    add(0, 0.0, 1);
+  else if (c.leader.acceleration(0.0) != 0.0)
+    add(0, 0.0, 2);
+  // A follower's acceleration jumps at t = 0 when its past (constant speeds)
+  // had it moving relative to its leader, or when it starts accelerating.
+  for (std::size_t v = 1; v <= c.n; ++v)
+    if (c.u_init[v] != c.u_init[v - 1] || c.a_init[v] != 0.0) add(v, 0.0, 2);
+
   std::vector<double> all;
-  for (const Point& p : level) all.push_back(p.t);
-  for (int depth = 1; depth < 5 && !level.empty() && all.size() < 20000; ++depth) {
-    std::vector<Point> next;
-    for (const Point& b : level)
-      if (b.depth_left > 0)
-        for (double tau : c.taus)
-          if (b.t + tau <= T) next.push_back({b.t + tau, b.depth_left - 1});
-    // Coincident images keep the deepest remaining reach.
-    std::sort(next.begin(), next.end(),
-              [](const Point& a, const Point& b) { return a.t != b.t ? a.t < b.t : a.depth_left > b.depth_left; });
-    next.erase(std::unique(next.begin(), next.end(), [](const Point& a, const Point& b) { return b.t - a.t < 1e-12; }),
-               next.end());
-    for (const Point& p : next) all.push_back(p.t);
-    level = std::move(next);
+  for (int order = 1; order <= kMaxOrder; ++order) {
+    std::vector<Point>& level = by_order[static_cast<std::size_t>(order)];
+    std::sort(level.begin(), level.end(), [](const Point& a, const Point& b) {
+      return a.vehicle != b.vehicle ? a.vehicle < b.vehicle : a.t < b.t;
+    });
+    level.erase(std::unique(level.begin(), level.end(),
+                            [](const Point& a, const Point& b) { return a.vehicle == b.vehicle && b.t - a.t < 1e-12; }),
+                level.end());
+    for (const Point& p : level) all.push_back(p.t);
+    // A safety cap: past 20000 cut times the deeper (smoother) images are not cut.
+    if (all.size() >= 20000) break;
+    for (const Point& p : level) {
+      if (p.vehicle >= 1 && c.tau[p.vehicle] > 0) add(p.vehicle, p.t + c.tau[p.vehicle], order + 1);
+      if (p.vehicle < c.n) add(p.vehicle + 1, p.t + c.tau[p.vehicle + 1], order + 1);
+    }
   }
   std::sort(all.begin(), all.end());
-  all.erase(std::unique(all.begin(), all.end(), [](double p, double q) { return q - p < 1e-12; }), all.end());
+  all.erase(std::unique(all.begin(), all.end(), [](double a, double b) { return b - a < 1e-12; }), all.end());
   return all;
 }
 

@@ -18,9 +18,10 @@
 
 namespace ccfm::detail {
 
-/// The times where the initial history's jump at t = 0 (and the leader's
-/// breakpoints) make the solution non-smooth: b + tau_j1 + ... + tau_jk for
-/// k < 5 (beyond that the jumps are in derivatives a 5th-order method ignores).
+/// The times where some vehicle's solution is non-smooth: the leader's
+/// breakpoints and the jumps at t = 0, carried down the platoon along the
+/// coupling (vehicle v's jump at t reappears in v at t + tau_v and in v + 1 at
+/// t + tau_{v+1}, one derivative higher), up to a jump in x^(5).
 std::vector<double> discontinuities(const SimContext& c, double T);
 
 /// A fixed step h on the grid k h, each grid step cut where it straddles a

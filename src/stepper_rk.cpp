@@ -75,6 +75,9 @@ class RkStepper {
     }
     lookups_.resize(static_cast<std::size_t>(ncv_) * std::max<std::size_t>(c_.taus.size(), 1));
     hints_.assign(lookups_.size(), 0);
+    // The fixed grid's step, for History::span_on_grid (the wavefront engine takes the same Spans).
+    if (!T::embedded && c_.settings.method == Method::Rk4) grid_H_ = c_.settings.step;
+    for (double tau : c_.taus) tau_over_H_.push_back(grid_H_ > 0 ? tau / grid_H_ : 0.0);
     lead_group_ = c_.n >= 1 ? c_.group[1] : -1;
     next_zero_.assign(c_.n + 2, 0);
     for (std::size_t i = 1; i < c_.n; ++i) next_zero_[i] = c_.tau[i + 1] == 0.0;
@@ -115,11 +118,13 @@ class RkStepper {
     const std::size_t L = hist_.size() - 1;
     const double *x = hist_.x(L), *u = hist_.u(L), *a = hist_.a(L);
     const std::size_t ng = c_.taus.size();
+    long long k_step = grid_H_ > 0 ? History::grid_index(t, grid_H_) : -1;
+    if (k_step >= 0 && static_cast<double>(k_step + 1) * grid_H_ - t != h) k_step = -1;  // a cut step
     for (int cv = 0; cv < ncv_; ++cv)
       for (std::size_t g = 0; g < ng; ++g) {
         const double s = t + cvals_[cv] * h - c_.taus[g];
         Lookup& lk = lookups_[cv * ng + g];
-        lk.span = hist_.locate(s, hints_[cv * ng + g]);
+        lk.span = hist_.locate(s, hints_[cv * ng + g], {grid_H_, k_step, cvals_[cv], tau_over_H_[g]});
         // Only follower 1 reads the leader (exactly, from its profile), and only in its own group.
         if (static_cast<int>(g) == lead_group_) {
           // The stage at the step's end sees the leader's speed from inside the step.
@@ -347,6 +352,8 @@ class RkStepper {
   int ncv_ = 0;
   std::vector<Lookup> lookups_;
   std::vector<std::size_t> hints_;     // per lookup: where its delayed time was found last step (History::locate)
+  double grid_H_ = 0.0;                // fixed-step rk4: the grid's step (0: none)
+  std::vector<double> tau_over_H_;     // per delay group
   int lead_group_ = -1;                // follower 1's delay group: the one lookup that needs the leader
   std::vector<char> next_zero_;        // [i]: follower i+1 has no delay and needs i's stage states
   std::vector<double> cmd_, cmd_new_;  // lagged followers' commanded accelerations: newest row, attempted row

@@ -164,28 +164,44 @@ struct Health {
 // least `lag` positions before the step's new row, and when `uniform`, the
 // c = 1/2 lookup is always the stored midpoint `back[0]` rows back and the
 // c = 1 lookup the row `back[1]` back (a step dividing tau, past the cuts).
+// When `between`, each lookup is between the rows `back[cv]` and `back[cv] - 1`
+// back with the same weights `w[cv]` at every step (a delay the step does not
+// divide, past the cuts: History::span_on_grid).
 struct SpanPlan {
   std::size_t lag = 1;
-  bool uniform = false;
+  bool uniform = false, between = false;
   std::size_t back[2] = {0, 0};
+  History::Span w[2]{};
 };
+
+bool same_weights(const History::Span& a, const History::Span& b) {
+  return a.w00 == b.w00 && a.w10 == b.w10 && a.w01 == b.w01 && a.w11 == b.w11;
+}
 
 SpanPlan plan_of(const History::Span* sp, std::size_t K, std::size_t w) {
   SpanPlan plan;
   plan.lag = std::numeric_limits<std::size_t>::max();
-  plan.uniform = true;
+  plan.uniform = plan.between = true;
+  std::size_t back_lo[2] = {0, 0};
   for (std::size_t k = 1; k <= K; ++k) {
     const std::size_t p = w - 1 + k;
     for (int cv = 0; cv < 2; ++cv) {
-      const History::Span& s = sp[2 * (k - 1) + static_cast<std::size_t>(cv)];
+      const auto c = static_cast<std::size_t>(cv);
+      const History::Span& s = sp[2 * (k - 1) + c];
       const std::size_t reach = std::max(s.lo, s.hi);
       plan.lag = std::min(plan.lag, p - reach);
       const History::Span::At want = cv == 0 ? History::Span::At::Midpoint : History::Span::At::Row;
       const std::size_t back = p - (cv == 0 ? s.hi : s.lo);
-      if (s.at != want || (k > 1 && back != plan.back[cv])) plan.uniform = false;
-      plan.back[cv] = back;
+      if (s.at != want || (k > 1 && back != plan.back[c])) plan.uniform = false;
+      plan.back[c] = back;
+      if (s.at != History::Span::At::Between || s.hi != s.lo + 1 ||
+          (k > 1 && (p - s.lo != back_lo[c] || !same_weights(s, plan.w[c]))))
+        plan.between = false;
+      back_lo[c] = p - s.lo;
+      if (k == 1) plan.w[c] = s;
     }
   }
+  if (plan.between) plan.back[0] = back_lo[0], plan.back[1] = back_lo[1];
   plan.lag = std::max<std::size_t>(plan.lag, 1);
   return plan;
 }
@@ -226,22 +242,25 @@ struct RunMemo {
   std::size_t bytes = 0;
   static constexpr std::size_t kMaxBytes = std::size_t{32} << 20;  // per thread
 
-  // This thread's memo, emptied unless it was computed for the same delays, leader and method.
-  // (euler's blocks do not depend on the delays: `taus` is then empty.)
-  static RunMemo& for_run(const SimContext& c, const std::vector<double>& taus, bool rk4, bool table, int lead_group) {
+  // This thread's memo if it was made for the same delays, leader and method
+  // (euler's blocks do not depend on the delays: `taus` is then empty). A run
+  // with new ones gets none and only leaves its key: a Monte Carlo sample's
+  // delays are its own, and copying its blocks cost it more than computing
+  // them (3.7x on 20 followers); the second run with the same key fills the memo.
+  static RunMemo* for_run(const SimContext& c, const std::vector<double>& taus, bool rk4, bool table, int lead_group) {
     thread_local RunMemo memo;
-    if (!(memo.leader && *memo.leader == c.leader && memo.leader_history_speed == c.leader_history_speed &&
-          memo.taus == taus && memo.lead_group == lead_group && memo.rk4 == rk4 && memo.table == table)) {
-      memo.blocks.clear();
-      memo.bytes = 0;
-      memo.leader = c.leader;
-      memo.leader_history_speed = c.leader_history_speed;
-      memo.taus = taus;
-      memo.lead_group = lead_group;
-      memo.rk4 = rk4;
-      memo.table = table;
-    }
-    return memo;
+    if (memo.leader && *memo.leader == c.leader && memo.leader_history_speed == c.leader_history_speed &&
+        memo.taus == taus && memo.lead_group == lead_group && memo.rk4 == rk4 && memo.table == table)
+      return &memo;
+    memo.blocks.clear();
+    memo.bytes = 0;
+    memo.leader = c.leader;
+    memo.leader_history_speed = c.leader_history_speed;
+    memo.taus = taus;
+    memo.lead_group = lead_group;
+    memo.rk4 = rk4;
+    memo.table = table;
+    return nullptr;
   }
 };
 
@@ -262,7 +281,7 @@ class WavefrontEngine {
     begin_run();
     // Without the span table (many distinct delays) the Spans are computed vehicle by vehicle, and not kept.
     if (memo && (!rk4_ || table_))
-      memo_ = &RunMemo::for_run(c, rk4_ ? c.taus : std::vector<double>{}, rk4_, table_, lead_group_);
+      memo_ = RunMemo::for_run(c, rk4_ ? c.taus : std::vector<double>{}, rk4_, table_, lead_group_);
   }
 
   // skip: the first blocks are computed without the observers (a pipeline showed
@@ -339,6 +358,7 @@ class WavefrontEngine {
   Tails tails_;                    // the rows at the block's start, then (vehicle by vehicle) at its end
   std::size_t w_ = 0, w_out_ = 0;  // tail rows at the block's start and at its end
   std::vector<double> tt_;         // times of the scratch positions: tail, then the block's rows
+  std::vector<long long> tk_;      // rk4: their grid indices (History::grid_index; -1 off the grid)
   Column prev_, self_;
   std::vector<std::size_t> d_;   // euler: each follower's delay in steps
   std::vector<double> cmd_buf_;  // euler: the commands of one chunk of rows
@@ -458,10 +478,18 @@ const History::Span* WavefrontEngine::group_spans(int g) {
     lead_u_.resize(2 * K);
   }
   const double tau = c_.taus[static_cast<std::size_t>(g)];
+  const double H = c_.settings.step, tau_over_H = tau / H;  // as RkStepper forms them
   std::size_t hint[2] = {0, 0};
+  // The last grid Span per abscissa, its j = k - r and its row: the next step
+  // with the same j has the same Span one row on (span_on_grid takes only j).
+  History::Span last[2]{};
+  long long last_j[2] = {-1, -1};
+  std::size_t last_r[2] = {0, 0};
   for (std::size_t k = 1; k <= K; ++k) {
     const std::size_t size = w_ - 1 + k;  // rows held: positions 0..size - 1
     const double t = tt_[size - 1], h = tt_[size] - t;
+    long long k_step = tk_[size - 1];
+    if (k_step >= 0 && static_cast<double>(k_step + 1) * H - t != h) k_step = -1;  // a cut step (RkStepper's test)
     for (int cv = 0; cv < 2; ++cv) {
       const double c = cv == 0 ? 0.5 : 1.0;
       const double s = t + c * h - tau;
@@ -470,7 +498,23 @@ const History::Span* WavefrontEngine::group_spans(int g) {
       while (r + 1 < size && tt_[r + 1] <= s) ++r;
       hint[cv] = r;
       if (r + 1 >= size) r = size - 2;
-      span_one_[2 * (k - 1) + cv] = History::span_between(tt_[r], tt_[r + 1], s, r, r + 1, false);
+      History::Span& out = span_one_[2 * (k - 1) + cv];
+      if (k_step >= 0 && tk_[r] >= 0 && tk_[r + 1] == tk_[r] + 1) {
+        const long long j = k_step - tk_[r];
+        if (j == last_j[cv]) {
+          out = last[cv];
+          out.lo += r - last_r[cv];
+          out.hi += r - last_r[cv];
+        } else {
+          out = History::span_on_grid(j, c, tau_over_H, H, r, r + 1);
+        }
+        last[cv] = out;
+        last_j[cv] = j;
+        last_r[cv] = r;
+      } else {
+        out = History::span_between(tt_[r], tt_[r + 1], s, r, r + 1, false);
+        last_j[cv] = -1;
+      }
       if (lead) {
         // The stage at the step's end sees the leader's speed from inside the step.
         lead_x_[2 * (k - 1) + cv] = c_.lead_x(s);
@@ -575,6 +619,21 @@ bool WavefrontEngine::rk4_vehicle(std::size_t i, std::size_t K, const PM& pm, co
           AC[2 * j] = ccfm_acceleration(gain, pm, pl, UM[qm0 + j], UMp[qm0 + j], XM[qm0 + j], XMp[qm0 + j]);
           AC[2 * j + 1] = ccfm_acceleration(gain, pm, pl, U[q10 + j], Up[q10 + j], X[q10 + j], Xp[q10 + j]);
         }
+      }
+    } else if (plan.between) {
+      // After the cuts, a delay the step does not divide: two rows at fixed
+      // distances back, one set of weights (span_x's expression, so the same bits).
+      const History::Span wm = plan.w[0], w1 = plan.w[1];
+      const std::size_t qm0 = p0 - plan.back[0], q10 = p0 - plan.back[1];
+      auto at = [](const History::Span& wt, const double* x, const double* u, std::size_t q) {
+        return wt.w00 * x[q] + wt.w10 * u[q] + wt.w01 * x[q + 1] + wt.w11 * u[q + 1];
+      };
+      for (std::size_t j = 0; j < len; ++j) {
+        const std::size_t qm = qm0 + j, q1 = q10 + j, n = 2 * (k0 - 1 + j);
+        const double xl0 = first ? LX[n] : at(wm, Xp, Up, qm), ul0 = first ? LU[n] : at(wm, Up, Ap, qm);
+        const double xl1 = first ? LX[n + 1] : at(w1, Xp, Up, q1), ul1 = first ? LU[n + 1] : at(w1, Up, Ap, q1);
+        AC[2 * j] = ccfm_acceleration(gain, pm, pl, at(wm, U, A, qm), ul0, at(wm, X, U, qm), xl0);
+        AC[2 * j + 1] = ccfm_acceleration(gain, pm, pl, at(w1, U, A, q1), ul1, at(w1, X, U, q1), xl1);
       }
     } else {
       for (std::size_t j = 0; j < len; ++j)
@@ -742,6 +801,10 @@ std::size_t WavefrontEngine::next_block(double t, std::size_t b) {
     }
   }
   const std::size_t K = tt_.size() - w_;
+  if (rk4_) {
+    tk_.resize(tt_.size());
+    for (std::size_t p = 0; p < tt_.size(); ++p) tk_[p] = History::grid_index(tt_[p], c_.settings.step);
+  }
   if (memo_ && b < memo_->blocks.size() && memo_->blocks[b].tt == tt_) {
     restore(memo_->blocks[b]);
     return K;

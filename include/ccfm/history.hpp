@@ -79,6 +79,27 @@ class History {
   /// storage laid out differently, such as one vehicle's column).
   static Span span_between(double t0, double t1, double s, std::size_t off0, std::size_t off1, bool corrections);
 
+  /// On a fixed grid of step H (its points k H, as FixedGrid forms them): the
+  /// Span of a step [k H, (k + 1) H]'s delayed time (k + c) H - tau in the
+  /// interval [r H, (r + 1) H], j = k - r, theta = (j + c) - tau / H. Taken
+  /// from the integers, it is one Span for every step of a stretch without
+  /// cuts, where from the times (fl(k H + c h - tau) - r H) theta moves in its
+  /// last bits from step to step: the wavefront engine then uses one set of
+  /// weights for a block, and both engines take this one, so they agree bit for bit.
+  static Span span_on_grid(long long j, double c, double tau_over_H, double H, std::size_t off0, std::size_t off1);
+  /// k when t is the grid point k H exactly, else -1 (a cut, the duration's last point, t < 0).
+  static long long grid_index(double t, double H);
+  /// A step's lookup on the fixed grid: the step starts at k H (k = -1: it is
+  /// not one of the grid's steps), reads t + c h - tau.
+  struct GridStep {
+    double H = 0.0;  // 0: no fixed grid (locate's plain Span)
+    long long k = -1;
+    double c = 0.0, tau_over_H = 0.0;
+  };
+  /// locate(s, hint), with span_on_grid's Span where the step and the interval
+  /// found are both the grid's (and the history has no corrections).
+  Span locate(double s, std::size_t& hint, const GridStep& g) const;
+
  private:
   std::size_t phys(std::size_t k) const { return (head_ + k) % cap_; }
   std::size_t row_at_or_before(double s) const;  // the last row with time <= s (the later of equal times)

@@ -16,8 +16,8 @@ DATA = os.path.join(os.path.dirname(__file__), "..", "..", "tests", "data")
 
 
 def test_keyboard_interrupt_stops_a_long_simulation_promptly():
-    # About 10 s of work; SIGINT after 0.5 s must surface within a second or so.
-    s = ccfm.default({"simulation.duration": 20000})
+    # About 7 s of work (on this 2-core VM); SIGINT after 0.5 s must surface within a second or so.
+    s = ccfm.default({"simulation.duration": 200000})
     timer = threading.Timer(0.5, lambda: os.kill(os.getpid(), signal.SIGINT))
     t0 = time.monotonic()
     timer.start()

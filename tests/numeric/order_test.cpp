@@ -190,6 +190,66 @@ TEST(Order, Rk4KeepsFourthOrderBehindASmoothDipWithFewCuts) {
   std::size_t steps = 0;
   const double e1 = max_diff(dip_speeds(0.04, &steps), ref), e2 = max_diff(dip_speeds(0.02), ref);
   EXPECT_GE(std::log2(e1 / e2), 3.5) << e1 << " " << e2;
-  // 200 grid steps, plus a cut for each of the dip's 2 + 2*5 + 2*15 images at most.
-  EXPECT_LE(steps, 200u + 42u);
+  // 200 grid steps, plus at most 4 cuts per end of the dip: the jerk's jump at
+  // b (order 3), b + tau1 (4), b + 2 tau1 and b + tau1 + tau2 (5).
+  EXPECT_LE(steps, 200u + 8u);
+}
+
+namespace {
+// Forty followers, every delay different (0.25-0.35 s), behind a leader whose
+// speed steps from 10 to 9 m/s at t = 1.01 s, with follower 20 starting 0.3
+// m/s slow (so followers 20 and 21 accelerate from t = 0).
+Scenario distinct_delays(double step) {
+  std::string toml = "m = 2.0\nl = 1.0\n[leader]\nprofile = \"step\"\ninitial_speed = 10\nspeed = 9\ntime = 1.01\n";
+  for (int i = 1; i <= 40; ++i) {
+    char v[120];
+    std::snprintf(v, sizeof v, "[[vehicle]]\nalpha = 0.3\ntau = %.17g\nheadway = 20\n",
+                  0.25 + 0.1 * std::fmod(i * 0.6180339887498949, 1.0));
+    toml += v;
+  }
+  char sim[200];
+  std::snprintf(sim, sizeof sim,
+                "[simulation]\nduration = 12\nstep = %.17g\nmethod = \"rk4\"\nstart = \"equilibrium\"\n"
+                "perturbation = { vehicle = 20, speed = -0.3 }\n",
+                step);
+  return test::make_scenario(toml + sim);
+}
+std::vector<double> all_speeds(const Scenario& s, std::size_t* steps = nullptr) {
+  test::Trace tr(41);
+  const SimulationResult r = simulate(s, tr);
+  if (steps) *steps = r.steps;
+  std::vector<double> out;
+  for (std::size_t i = 1; i <= 40; ++i) out.push_back(tr.u[i].back());
+  return out;
+}
+}  // namespace
+
+// A jump is cut only where the coupling carries it (vehicle v's jump at t to v
+// at t + tau_v and to v + 1 at t + tau_{v+1}), not at every sum of the forty
+// delays: RK4 keeps its order down the whole platoon with a few dozen cuts.
+TEST(Order, Rk4KeepsFourthOrderDownAPlatoonOfDistinctDelays) {
+  const auto ref = all_speeds(distinct_delays(0.01 / 16));
+  // The order as the least-squares slope of log2(error) over five halvings: where
+  // the grid falls between the cut points changes the constant from one step to
+  // the next (single ratios here are 4.8, 3.3, 4.4, 3.1, as they were with every
+  // sum of delays cut), the slope is not moved by that.
+  double sx = 0, sy = 0, sxx = 0, sxy = 0, e_last = 0;
+  for (int k = 0; k < 5; ++k) {
+    e_last = max_diff(all_speeds(distinct_delays(0.08 / (1 << k))), ref);
+    const double y = -std::log2(e_last);
+    sx += k, sy += y, sxx += k * k, sxy += k * y;
+  }
+  EXPECT_GE((5 * sxy - sx * sy) / (5 * sxx - sx * sx), 3.5);
+  EXPECT_LT(e_last, 1e-10);
+  std::size_t steps = 0;
+  all_speeds(distinct_delays(0.04), &steps);
+  // 300 grid steps; cuts: the leader's jump and its 1 + 2 + 4 + 8 images through
+  // up to four delays (orders 2-5), and t = 0 in followers 20 and 21 (order 2)
+  // with 2 + 4 + 8 images each (orders 3-5): 16 + 2 * 14, or fewer where they coincide.
+  EXPECT_LE(steps, 300u + 16u + 28u) << "cuts at sums of delays the coupling does not carry";
+  // A second method: the adaptive Dormand-Prince run at 1e-12 (it steps onto the same points).
+  Scenario a = distinct_delays(0.01);
+  a.simulation.method = Method::Adaptive;
+  a.simulation.tolerance = 1e-12;
+  EXPECT_LT(max_diff(all_speeds(a), ref), 1e-9);
 }
