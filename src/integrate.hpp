@@ -35,6 +35,8 @@ class FixedGrid {
   std::optional<double> next_end(double t);
   bool accept(double, double t1);
   double tolerance() const { return 0.0; }
+  /// The last cut (-1 without any): past it the steps are the plain grid's.
+  double last_cut() const { return cuts_.empty() ? -1.0 : cuts_.back(); }
 
  private:
   double T_, h_;

@@ -40,8 +40,13 @@ std::size_t segment(const SpeedTable& tab, double t) {
 }
 
 // Integral of the raised-cosine deficit over [time, time + s], s in [0, duration].
+// Before and after the dip (most calls) the same numbers without a sine each:
+// at s = 0 the formula gives 0, and at its end its argument is 2 pi to the last bit.
 double dip_deficit(const SpeedDip& d, double s) {
-  return d.depth * (s / 2.0 - d.duration / (2.0 * kTwoPi) * std::sin(kTwoPi * s / d.duration));
+  if (s == 0) return 0.0;
+  static const double sin_two_pi = std::sin(kTwoPi);
+  const double arg = kTwoPi * s / d.duration;
+  return d.depth * (s / 2.0 - d.duration / (2.0 * kTwoPi) * (arg == kTwoPi ? sin_two_pi : std::sin(arg)));
 }
 }  // namespace
 

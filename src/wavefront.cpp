@@ -359,6 +359,7 @@ class WavefrontEngine {
   std::size_t w_ = 0, w_out_ = 0;  // tail rows at the block's start and at its end
   std::vector<double> tt_;         // times of the scratch positions: tail, then the block's rows
   std::vector<long long> tk_;      // rk4: their grid indices (History::grid_index; -1 off the grid)
+  std::size_t first_plain_ = 0;    // rk4: positions first_plain_.. are consecutive grid points
   Column prev_, self_;
   std::vector<std::size_t> d_;   // euler: each follower's delay in steps
   std::vector<double> cmd_buf_;  // euler: the commands of one chunk of rows
@@ -457,7 +458,7 @@ void WavefrontEngine::plan_rk4_block() {
     for (std::size_t g = 0; g < c_.taus.size(); ++g) {
       span_one_group_ = -1;
       const History::Span* s = group_spans(static_cast<int>(g));
-      std::copy(s, s + 2 * K, span_table_.begin() + static_cast<long>(g * 2 * K));
+      if (!plan_one_.between) std::copy(s, s + 2 * K, span_table_.begin() + static_cast<long>(g * 2 * K));
       plans_[g] = plan_one_;
     }
   }
@@ -485,7 +486,12 @@ const History::Span* WavefrontEngine::group_spans(int g) {
   History::Span last[2]{};
   long long last_j[2] = {-1, -1};
   std::size_t last_r[2] = {0, 0};
-  for (std::size_t k = 1; k <= K; ++k) {
+  auto lead_values = [&](std::size_t k, int cv, double s) {
+    // The stage at the step's end sees the leader's speed from inside the step.
+    lead_x_[2 * (k - 1) + static_cast<std::size_t>(cv)] = c_.lead_x(s);
+    lead_u_[2 * (k - 1) + static_cast<std::size_t>(cv)] = cv == 1 ? c_.lead_u_before(s) : c_.lead_u(s);
+  };
+  auto step_spans = [&](std::size_t k) {
     const std::size_t size = w_ - 1 + k;  // rows held: positions 0..size - 1
     const double t = tt_[size - 1], h = tt_[size] - t;
     long long k_step = tk_[size - 1];
@@ -498,7 +504,7 @@ const History::Span* WavefrontEngine::group_spans(int g) {
       while (r + 1 < size && tt_[r + 1] <= s) ++r;
       hint[cv] = r;
       if (r + 1 >= size) r = size - 2;
-      History::Span& out = span_one_[2 * (k - 1) + cv];
+      History::Span& out = span_one_[2 * (k - 1) + static_cast<std::size_t>(cv)];
       if (k_step >= 0 && tk_[r] >= 0 && tk_[r + 1] == tk_[r] + 1) {
         const long long j = k_step - tk_[r];
         if (j == last_j[cv]) {
@@ -515,14 +521,41 @@ const History::Span* WavefrontEngine::group_spans(int g) {
         out = History::span_between(tt_[r], tt_[r + 1], s, r, r + 1, false);
         last_j[cv] = -1;
       }
-      if (lead) {
-        // The stage at the step's end sees the leader's speed from inside the step.
-        lead_x_[2 * (k - 1) + cv] = c_.lead_x(s);
-        lead_u_[2 * (k - 1) + cv] = cv == 1 ? c_.lead_u_before(s) : c_.lead_u(s);
-      }
+      if (lead) lead_values(k, cv, s);
     }
-  }
+  };
   span_one_group_ = g;
+  step_spans(1);
+  // A block on the grid throughout whose first lookups fall between two of its
+  // rows, clear of both by more than the rounding of the delayed time (a few
+  // ulps of t and tau): every later step's search finds the next row, with the
+  // same j, so the same Span one row on; the plan says so and the Spans are
+  // not written (the kernel reads only the plan).
+  const double margin = 16 * std::numeric_limits<double>::epsilon() * std::max(tt_.back() + H, tau);
+  bool uniform = first_plain_ + 1 <= w_;
+  for (int cv = 0; cv < 2 && uniform; ++cv) {
+    const History::Span& sp = span_one_[static_cast<std::size_t>(cv)];
+    const double theta = (static_cast<double>(last_j[cv]) + (cv == 0 ? 0.5 : 1.0)) - tau_over_H;
+    uniform = last_j[cv] >= 0 && sp.at == History::Span::At::Between && sp.lo >= first_plain_ && sp.lo + 2 <= w_ &&
+              theta * H > margin && (1 - theta) * H > margin;
+  }
+  if (uniform) {
+    plan_one_ = SpanPlan{};
+    plan_one_.between = true;
+    for (int cv = 0; cv < 2; ++cv) {
+      const History::Span& sp = span_one_[static_cast<std::size_t>(cv)];
+      plan_one_.w[cv] = sp;
+      plan_one_.back[cv] = w_ - sp.lo;  // p - lo at step 1 (p = w_)
+    }
+    plan_one_.lag = std::max<std::size_t>(1, w_ - 1 - std::max(span_one_[0].lo, span_one_[1].lo));
+    if (lead)
+      for (std::size_t k = 2; k <= K; ++k) {
+        const double t = tt_[w_ - 2 + k], h = tt_[w_ - 1 + k] - t;
+        for (int cv = 0; cv < 2; ++cv) lead_values(k, cv, t + (cv == 0 ? 0.5 : 1.0) * h - tau);
+      }
+    return span_one_.data();
+  }
+  for (std::size_t k = 2; k <= K; ++k) step_spans(k);
   plan_one_ = plan_of(span_one_.data(), K, w_);
   return span_one_.data();
 }
@@ -788,11 +821,17 @@ std::size_t WavefrontEngine::next_block(double t, std::size_t b) {
   tt_.resize(w_);
   tt_[w_ - 1] = t;
   jump_at_end_ = false;
+  // rk4: the block that holds the last cut ends once lookups no longer reach
+  // it, so that the next one is on the plain grid throughout (group_spans' one
+  // Span per delay) instead of after one more full block.
+  const double plain_from =
+      rk4_ && grid_->last_cut() >= t ? grid_->last_cut() + c_.tau_max + 2 * c_.settings.step : -1.0;
   for (double tk = t; tt_.size() - w_ < kBlockSteps && grid_->more(tk);) {
     const double t1 = *grid_->next_end(tk);
     grid_->accept(0.0, t1);
     tt_.push_back(t1);
     tk = t1;
+    if (t1 >= plain_from && plain_from > 0) break;
     // A step that ends where follower 1 sees the leader's speed jump ends the block:
     // its end gets a second row, as in the row-by-row stepper (see end_block).
     if (rk4_ && sees_jump(t1)) {
@@ -804,6 +843,9 @@ std::size_t WavefrontEngine::next_block(double t, std::size_t b) {
   if (rk4_) {
     tk_.resize(tt_.size());
     for (std::size_t p = 0; p < tt_.size(); ++p) tk_[p] = History::grid_index(tt_[p], c_.settings.step);
+    first_plain_ = tt_.size() - 1;
+    while (first_plain_ > 0 && tk_[first_plain_] >= 0 && tk_[first_plain_ - 1] == tk_[first_plain_] - 1) --first_plain_;
+    if (tk_[first_plain_] < 0) first_plain_ = tt_.size();
   }
   if (memo_ && b < memo_->blocks.size() && memo_->blocks[b].tt == tt_) {
     restore(memo_->blocks[b]);
