@@ -111,3 +111,36 @@ TEST(History, HintedLocateEqualsTheBinarySearch) {
     far_hint = 1000000;
   }
 }
+
+// On a fixed grid the Span of a delayed time comes from the integers (j, c,
+// tau/H): it must be the interpolant at that time (a cubic reproduced to
+// rounding, as from the times), and one Span for every step of a stretch.
+TEST(History, GridSpansInterpolateAtTheDelayedTimeAndRepeatAlongTheGrid) {
+  const double H = 0.05;
+  History h(2);
+  for (int k = 0; k <= 400; ++k) push_at(h, static_cast<double>(k) * H);
+  const History::Base b = h.base();
+  for (double tau : {0.3 + 1e-3, 0.4487989505128276, 1.234, 0.05 * 7}) {
+    for (double c : {0.5, 1.0}) {
+      History::Span first{};
+      for (long long k = 100; k < 400; k += 37) {
+        const double t = static_cast<double>(k) * H, s = t + c * H - tau;
+        std::size_t hint = 0;
+        const History::Span sp = h.locate(s, hint, {H, k, c, tau / H});
+        const std::size_t r = hint;  // nothing dropped: the row's index
+        for (int j = 0; j < 2; ++j)
+          EXPECT_NEAR(sp.x(b, static_cast<std::size_t>(j)), X(s, j), 1e-11 * std::abs(X(s, j))) << tau << " " << k;
+        EXPECT_EQ(History::grid_index(h.time(r), H), static_cast<long long>(r));
+        if (k == 100) first = sp;
+        // The same weights at every step (the kind too); only the rows move.
+        EXPECT_EQ(sp.at, first.at);
+        EXPECT_EQ(sp.w00, first.w00);
+        EXPECT_EQ(sp.w11, first.w11);
+      }
+    }
+  }
+  // Off the grid (a time that is not k H, a negative one) there is no index.
+  EXPECT_EQ(History::grid_index(0.123, H), -1);
+  EXPECT_EQ(History::grid_index(-0.05, H), -1);
+  EXPECT_EQ(History::grid_index(3 * H, H), 3);
+}
