@@ -73,11 +73,11 @@ def _plot_robust(d: str) -> int:
     doc = json.load(open(os.path.join(d, "robust.json")))
     with open(os.path.join(d, "samples.csv")) as f:
         rows = list(csv.reader(f))
-    samples = {h: np.array([float(r[k]) if r[k] and h != "status" else np.nan for r in rows[1:]])
-               for k, h in enumerate(rows[0])}
+    samples = {h: np.array([r[k] for r in rows[1:]], dtype=object) if h == "status" else
+               np.array([float(r[k]) if r[k] else np.nan for r in rows[1:]]) for k, h in enumerate(rows[0])}
     simulated = doc["probability"]["collision"] is not None
     F.write_figure(d, "robust", lambda data, fig: F.plot_robust(doc, samples, fig), None,
-                   size=(10.0, 4.0) if simulated else (6.0, 4.0))
+                   size=(13.0, 7.0) if simulated else (12.0, 3.8))
     print(f"wrote {os.path.join(d, 'robust.png')}", file=sys.stderr)
     return 0
 

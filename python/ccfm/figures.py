@@ -426,12 +426,68 @@ def plot_robust_spread(d: dict, fig):
     ax.set_title("The paper's platoon (vehicle 3 at tau = 0.35 s) under uncertain drivers", fontsize=9)
 
 
+def wilson_interval(k: int, n: int, z: float = 1.959963984540054) -> tuple[float, float]:
+    """The 95% Wilson score interval of a proportion k / n (as ccfm robust's)."""
+    if n == 0:
+        return (0.0, 1.0)
+    p = k / n
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z / (1 + z * z / n) * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n))
+    return (max(0.0, centre - half), min(1.0, centre + half))
+
+
+ROBUST_CRITERIA = (("locally_unstable", "locally unstable"), ("string_unstable", "string unstable"))
+
+
+def robust_conditional_data(doc: dict, samples: dict, bins: int = 10) -> dict:
+    """For each criterion, the failure probability against the parameter whose
+    uncertainty drives it most (the largest first-order Sobol index): the samples
+    in `bins` equal-count bins of that parameter's drawn value, each bin's share
+    of failures with its 95% Wilson interval. A criterion that never or always
+    fails has no driver (None)."""
+    out = {}
+    for key, _ in ROBUST_CRITERIA:
+        sens = doc["sensitivity"].get(key) or {}
+        ranked = sorted(((v["index"], p) for p, v in sens.items() if v["index"] is not None), reverse=True)
+        if not ranked or ranked[0][0] <= 0 or ranked[0][1] not in samples:
+            out[key] = None
+            continue
+        param = ranked[0][1]
+        x, fail = samples[param], samples[key]
+        order = np.argsort(x, kind="stable")
+        groups = [g for g in np.array_split(order, min(bins, len(order))) if len(g)]
+        d = {"parameter": param, "index": ranked[0][0], "centre": [], "lo_edge": [], "hi_edge": [],
+             "estimate": [], "ci_low": [], "ci_high": [], "n": []}
+        for g in groups:
+            k, n = int(np.sum(fail[g] > 0.5)), len(g)
+            lo, hi = wilson_interval(k, n)
+            d["centre"].append(float(np.median(x[g])))
+            d["lo_edge"].append(float(x[g].min()))
+            d["hi_edge"].append(float(x[g].max()))
+            d["estimate"].append(k / n)
+            d["ci_low"].append(lo)
+            d["ci_high"].append(hi)
+            d["n"].append(n)
+        out[key] = d
+    return out
+
+
+ROBUST_METRICS = (("settling_time_s", "platoon settling time (s)"),
+                  ("peak_relative_speed_mps", "peak |relative speed| (m/s)"),
+                  ("min_headway_m", "minimum headway (m)"),
+                  ("amplification", "leader-to-tail amplification"))
+
+
 def plot_robust(doc: dict, samples: dict, fig):
-    """robust --out's figure: per follower the failure probabilities, and with
-    --simulate the histograms of the simulated metrics."""
+    """robust --out's figure: per follower the failure probabilities; each
+    criterion's probability against the parameter that drives it (binned draws);
+    with --simulate, histograms of the simulated metrics."""
     simulated = doc["probability"]["collision"] is not None
-    axes = fig.subplots(1, 2 if simulated else 1, squeeze=False)[0]
-    ax = axes[0]
+    grid = fig.subplots(2 if simulated else 1, 4 if simulated else 3, squeeze=False)
+    top = grid[0]
+    if simulated:
+        top[3].remove()
+    ax = top[0]
     names = ("locally_unstable", "oscillatory", "string_unstable")
     n = len(doc["per_vehicle"])
     for k, key in enumerate(names):
@@ -443,14 +499,39 @@ def plot_robust(doc: dict, samples: dict, fig):
     ax.set_ylabel("probability of failing (95% interval)")
     ax.set_ylim(0, 1.05)
     ax.legend(fontsize=7)
+    cond = robust_conditional_data(doc, samples)
+    for ax, (key, label) in zip(top[1:3], ROBUST_CRITERIA):
+        d = cond[key]
+        p = doc["probability"][key]["estimate"]
+        if d is None:
+            ax.text(0.5, 0.5, f"platoon {label}:\n{'never' if p == 0 else 'always'} in these samples",
+                    ha="center", va="center", transform=ax.transAxes, fontsize=9)
+            ax.set_axis_off()
+            continue
+        est = np.array(d["estimate"])
+        ax.errorbar(d["centre"], est, yerr=[np.maximum(0, est - np.array(d["ci_low"])),
+                                            np.maximum(0, np.array(d["ci_high"]) - est)],
+                    fmt="o-", ms=3, capsize=2, color="#d73027" if key == "locally_unstable" else "#fdae61")
+        ax.axhline(p, color="grey", lw=0.8, ls="--", label=f"overall {p:.3f}")
+        ax.set_xlabel(f"{d['parameter']} (drawn; {len(est)} equal-count bins)")
+        ax.set_ylabel(f"P(platoon {label})")
+        ax.set_ylim(-0.02, 1.02)
+        ax.set_title(f"driven most by {d['parameter']} (Sobol {d['index']:.2f})", fontsize=8)
+        ax.legend(fontsize=7)
     if simulated:
-        v = samples["peak_relative_speed_mps"]
-        axes[1].hist(v[np.isfinite(v)], bins=40, color="#4575b4")
-        axes[1].set_xlabel("peak |relative speed| over the platoon (m/s)")
-        axes[1].set_ylabel("samples")
-        p = doc["probability"]["collision"]
-        axes[1].set_title(f"simulated: collision probability {p['estimate']:.3f} "
-                          f"[{p['ci_low']:.3f}, {p['ci_high']:.3f}]", fontsize=9)
+        # A run the model broke down in is not traffic: its numbers are not drawn.
+        whole = np.asarray(samples["status"]) == "completed"
+        for ax, (col, label) in zip(grid[1], ROBUST_METRICS):
+            v = samples.get(col)
+            v = v[whole & np.isfinite(v)] if v is not None else np.array([])
+            if v.size:
+                ax.hist(v, bins=40, color="#4575b4")
+            ax.set_xlabel(label)
+            ax.set_ylabel("samples")
+        c = doc["probability"]["collision"]
+        grid[1][0].set_title(f"simulated: collision probability {c['estimate']:.3f} "
+                             f"[{c['ci_low']:.3f}, {c['ci_high']:.3f}]; metrics of the runs without a breakdown",
+                             fontsize=8, loc="left")
 
 
 REGIME_CODES = {"stable, non-oscillatory": 0, "stable, oscillatory, string stable": 1,

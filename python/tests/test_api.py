@@ -182,6 +182,29 @@ def test_robust_probability_and_arrays():
     assert ccfm.analyze(s)["vehicles"][0]["alpha"] == pytest.approx(0.5)
 
 
+def test_robust_figure_bins_fail_exactly_past_the_string_threshold():
+    # One follower, tau = 0.1 s, beta* = 5 alpha: string unstable iff 5 alpha tau > 1/2,
+    # i.e. alpha > 1, and never locally unstable (alpha would need pi). robust --out's
+    # panel of the probability against the driving parameter must show 0 in every
+    # bin wholly below 1 and 1 in every bin wholly above.
+    from ccfm import figures as F
+    s = ccfm.build(m=2.0, l=1.0, leader={"speed": 10.0},
+                   vehicles=[{"alpha": {"distribution": "uniform", "min": 0.5, "max": 1.5}, "tau": 0.1,
+                              "headway": 20.0}])
+    doc, arr = ccfm.robust(s, samples=2000, seed=3)
+    d = F.robust_conditional_data(doc, arr, bins=10)
+    assert d["locally_unstable"] is None
+    c = d["string_unstable"]
+    assert c["parameter"] == "vehicle.1.alpha" and sum(c["n"]) == 2000
+    below = [e for e, hi in zip(c["estimate"], c["hi_edge"]) if hi < 1.0]
+    above = [e for e, lo in zip(c["estimate"], c["lo_edge"]) if lo > 1.0]
+    assert len(below) >= 4 and len(above) >= 4
+    assert all(e == 0.0 for e in below) and all(e == 1.0 for e in above)
+    # The Wilson interval of 0 in 200 (closed form: z^2 / (n + z^2)).
+    z = 1.959963984540054
+    assert F.wilson_interval(0, 200) == pytest.approx((0.0, z * z / (200 + z * z)), abs=1e-15)
+
+
 def test_simulate_ensemble_equals_single_runs():
     # Members with their own alphas and delays, one past the boundary (it
     # collides) and one invalid: each member's metrics must be exactly those of
@@ -247,3 +270,17 @@ def test_calibrate_from_a_path_and_from_arrays_agree():
         ccfm.calibrate({k: pair[k] for k in list(pair)[:4]})
     with pytest.raises(ccfm.InputError, match="unknown number"):
         ccfm.calibrate(path, fit=("alpha", "tau", "beta"))
+
+
+def test_robust_out_draws_its_figure_from_the_command(tmp_path):
+    # The CLI path: ccfm robust --simulate --out calls python -m ccfm plot-robust
+    # (the binary next to the package, as in the build tree).
+    import subprocess
+    cli = os.path.normpath(os.path.join(os.path.dirname(ccfm.__file__), "..", "..", "ccfm"))
+    example = os.path.join(os.path.dirname(__file__), "..", "..", "examples", "uncertain_platoon.toml")
+    r = subprocess.run([cli, "robust", example, "--samples", "60", "--simulate", "--out", str(tmp_path), "-q"],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    for name in ("robust.json", "samples.csv", "robust.png", "robust.svg"):
+        assert (tmp_path / name).stat().st_size > 0, name
+    assert "driven most by" in (tmp_path / "robust.svg").read_text()
