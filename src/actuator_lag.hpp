@@ -96,7 +96,11 @@ inline LagRow lag_rk4_known(double h, double inv_T, double x, double u, double a
 /// u, and x gains h u + h^2/6 (a0 + 2 a_half). Shared by both engines, so that
 /// they agree bit for bit.
 inline LagRow rk4_known(double h, double x, double u, double a0, double ah, double a1) {
-  return {x + h * u + h * h / 6.0 * (a0 + 2.0 * ah), u + h / 6.0 * (a0 + 4.0 * ah + a1), a1};
+  // h / 6 as h times a constant: two divisions a step were half of RK4's cost
+  // over Euler's (a division's throughput is ~5 cycles; the rounding moves by an ulp).
+  constexpr double sixth = 1.0 / 6.0;
+  const double h6 = h * sixth;
+  return {x + h * u + h * h6 * (a0 + 2.0 * ah), u + h6 * (a0 + 4.0 * ah + a1), a1};
 }
 
 /// The paper's Euler scheme extended by the lag: a[n + 1] = a[n] + Ts (c[n] - a[n]) / T.

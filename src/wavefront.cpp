@@ -43,7 +43,7 @@ namespace ccfm::detail {
 
 namespace {
 
-constexpr std::size_t kBlockSteps = 512;
+constexpr std::size_t kBlockSteps = 1024;
 constexpr std::size_t kSpanTableGroups = 32;  // more distinct delays: each vehicle's spans are computed in turn
 
 // The rows of every vehicle at the start (or end) of a block, vehicle-major.
@@ -161,15 +161,18 @@ struct Health {
 };
 
 // How a group's lookups over a block read the rows: every lookup reads rows at
-// least `lag` positions before the step's new row, and when `uniform`, the
-// c = 1/2 lookup is always the stored midpoint `back[0]` rows back and the
-// c = 1 lookup the row `back[1]` back (a step dividing tau, past the cuts).
-// When `between`, each lookup is between the rows `back[cv]` and `back[cv] - 1`
-// back with the same weights `w[cv]` at every step (a delay the step does not
-// divide, past the cuts: History::span_on_grid).
+// least `lag` positions before the step's new row, and from step `from` on,
+// when `uniform`, the c = 1/2 lookup is always the stored midpoint `back[0]`
+// rows back and the c = 1 lookup the row `back[1]` back (a step dividing tau,
+// past the cuts); when `between`, each lookup is between the rows `back[cv]`
+// and `back[cv] - 1` back with the same weights `w[cv]` at every step (a delay
+// the step does not divide, past the cuts: History::span_on_grid). The steps
+// before `from` (the first block's lookups into the initial history, the cuts)
+// read their own Spans.
 struct SpanPlan {
-  std::size_t lag = 1;
+  std::size_t lag = 1, lag_fast = 1;  // the steps before `from`, and from it on
   bool uniform = false, between = false;
+  std::size_t from = 1;
   std::size_t back[2] = {0, 0};
   History::Span w[2]{};
 };
@@ -180,29 +183,49 @@ bool same_weights(const History::Span& a, const History::Span& b) {
 
 SpanPlan plan_of(const History::Span* sp, std::size_t K, std::size_t w) {
   SpanPlan plan;
-  plan.lag = std::numeric_limits<std::size_t>::max();
-  plan.uniform = plan.between = true;
-  std::size_t back_lo[2] = {0, 0};
-  for (std::size_t k = 1; k <= K; ++k) {
+  plan.from = K + 1;
+  // The smallest distance back of steps [k0, k1]'s lookups: the chunk length there.
+  auto lag_over = [&](std::size_t k0, std::size_t k1) {
+    std::size_t lag = std::numeric_limits<std::size_t>::max();
+    for (std::size_t k = k0; k <= k1; ++k)
+      for (std::size_t c = 0; c < 2; ++c) {
+        const History::Span& s = sp[2 * (k - 1) + c];
+        lag = std::min(lag, w - 1 + k - std::max(s.lo, s.hi));
+      }
+    return std::max<std::size_t>(lag, 1);
+  };
+  plan.lag = lag_over(1, K);
+  // The longest run of steps at the block's end that read the same way, step K's.
+  auto step_back = [&](std::size_t k, std::size_t c) {
+    const History::Span& s = sp[2 * (k - 1) + c];
     const std::size_t p = w - 1 + k;
-    for (int cv = 0; cv < 2; ++cv) {
-      const auto c = static_cast<std::size_t>(cv);
-      const History::Span& s = sp[2 * (k - 1) + c];
-      const std::size_t reach = std::max(s.lo, s.hi);
-      plan.lag = std::min(plan.lag, p - reach);
-      const History::Span::At want = cv == 0 ? History::Span::At::Midpoint : History::Span::At::Row;
-      const std::size_t back = p - (cv == 0 ? s.hi : s.lo);
-      if (s.at != want || (k > 1 && back != plan.back[c])) plan.uniform = false;
-      plan.back[c] = back;
-      if (s.at != History::Span::At::Between || s.hi != s.lo + 1 ||
-          (k > 1 && (p - s.lo != back_lo[c] || !same_weights(s, plan.w[c]))))
-        plan.between = false;
-      back_lo[c] = p - s.lo;
-      if (k == 1) plan.w[c] = s;
-    }
+    return p - (s.at == History::Span::At::Between ? s.lo : c == 0 ? s.hi : s.lo);
+  };
+  const History::Span* last = sp + 2 * (K - 1);
+  const bool rows = last[0].at == History::Span::At::Midpoint && last[1].at == History::Span::At::Row;
+  const bool between = last[0].at == History::Span::At::Between && last[1].at == History::Span::At::Between &&
+                       last[0].hi == last[0].lo + 1 && last[1].hi == last[1].lo + 1;
+  if (!rows && !between) return plan;
+  std::size_t from = K;
+  for (; from > 1; --from) {
+    const History::Span* s = sp + 2 * (from - 2);
+    bool same = true;
+    for (std::size_t c = 0; c < 2 && same; ++c)
+      same = s[c].at == last[c].at && s[c].hi - s[c].lo == last[c].hi - last[c].lo &&
+             step_back(from - 1, c) == step_back(K, c) && (!between || same_weights(s[c], last[c]));
+    if (!same) break;
   }
-  if (plan.between) plan.back[0] = back_lo[0], plan.back[1] = back_lo[1];
-  plan.lag = std::max<std::size_t>(plan.lag, 1);
+  plan.uniform = rows;
+  plan.between = between;
+  plan.from = from;
+  // The first steps' lookups into the initial history reach close behind (a
+  // lag of 1 or 2): they must not set the chunks of the rest.
+  plan.lag = from > 1 ? lag_over(1, from - 1) : 1;
+  plan.lag_fast = lag_over(from, K);
+  for (std::size_t c = 0; c < 2; ++c) {
+    plan.back[c] = step_back(K, c);
+    plan.w[c] = last[c];
+  }
   return plan;
 }
 
@@ -343,7 +366,8 @@ class WavefrontEngine {
   std::size_t first_bad_row(std::size_t i, std::size_t K) const;
   // One pass over the block's vehicles; returns the first row where the model broke down (K + 1: none).
   std::size_t pass(std::size_t K, Pass mode);
-  std::size_t tail_rows_out() const { return rk4_ ? w_out_ : w_; }
+  // rk4's last block leaves only its last row (the final state): no block reads its tail.
+  std::size_t tail_rows_out() const { return rk4_ ? (last_block_ ? 1 : w_out_) : w_; }
 
   const SimContext& c_;
   Observer& obs_;
@@ -357,6 +381,7 @@ class WavefrontEngine {
   std::optional<FixedGrid> grid_;
   Tails tails_;                    // the rows at the block's start, then (vehicle by vehicle) at its end
   std::size_t w_ = 0, w_out_ = 0;  // tail rows at the block's start and at its end
+  bool last_block_ = false;        // rk4: the run's last block (and no jump's second row at its end)
   std::vector<double> tt_;         // times of the scratch positions: tail, then the block's rows
   std::vector<long long> tk_;      // rk4: their grid indices (History::grid_index; -1 off the grid)
   std::size_t first_plain_ = 0;    // rk4: positions first_plain_.. are consecutive grid points
@@ -458,7 +483,8 @@ void WavefrontEngine::plan_rk4_block() {
     for (std::size_t g = 0; g < c_.taus.size(); ++g) {
       span_one_group_ = -1;
       const History::Span* s = group_spans(static_cast<int>(g));
-      if (!plan_one_.between) std::copy(s, s + 2 * K, span_table_.begin() + static_cast<long>(g * 2 * K));
+      if (!(plan_one_.between && plan_one_.from == 1))
+        std::copy(s, s + 2 * K, span_table_.begin() + static_cast<long>(g * 2 * K));
       plans_[g] = plan_one_;
     }
   }
@@ -547,7 +573,7 @@ const History::Span* WavefrontEngine::group_spans(int g) {
       plan_one_.w[cv] = sp;
       plan_one_.back[cv] = w_ - sp.lo;  // p - lo at step 1 (p = w_)
     }
-    plan_one_.lag = std::max<std::size_t>(1, w_ - 1 - std::max(span_one_[0].lo, span_one_[1].lo));
+    plan_one_.lag_fast = std::max<std::size_t>(1, w_ - 1 - std::max(span_one_[0].lo, span_one_[1].lo));
     if (lead)
       for (std::size_t k = 2; k <= K; ++k) {
         const double t = tt_[w_ - 2 + k], h = tt_[w_ - 1 + k] - t;
@@ -632,13 +658,16 @@ bool WavefrontEngine::rk4_vehicle(std::size_t i, std::size_t K, const PM& pm, co
   const std::size_t w = w_;
   Health health;
   const double* __restrict T_ = tt_.data();
-  ac_buf_.resize(2 * plan.lag);
+  ac_buf_.resize(2 * std::max(plan.lag, plan.lag_fast));
   double* __restrict AC = ac_buf_.data();
   // The stage accelerations of `lag` consecutive steps read only rows before
   // them all: evaluated together, then the recurrence runs.
-  for (std::size_t k0 = 1; k0 <= K; k0 += plan.lag) {
-    const std::size_t len = std::min(plan.lag, K - k0 + 1), p0 = w - 1 + k0;
-    if (plan.uniform) {
+  for (std::size_t k0 = 1, len = 0; k0 <= K; k0 += len) {
+    len = std::min(k0 < plan.from ? plan.lag : plan.lag_fast, K - k0 + 1);
+    if (k0 < plan.from && k0 + len > plan.from) len = plan.from - k0;  // the fast path starts at a chunk
+    const std::size_t p0 = w - 1 + k0;
+    const bool fast = k0 >= plan.from;
+    if (fast && plan.uniform) {
       // After the cuts: the midpoint (c = 1/2) and the row (c = 1) at fixed distances back.
       const std::size_t qm0 = p0 - plan.back[0], q10 = p0 - plan.back[1];
       if (first) {
@@ -653,7 +682,7 @@ bool WavefrontEngine::rk4_vehicle(std::size_t i, std::size_t K, const PM& pm, co
           AC[2 * j + 1] = ccfm_acceleration(gain, pm, pl, U[q10 + j], Up[q10 + j], X[q10 + j], Xp[q10 + j]);
         }
       }
-    } else if (plan.between) {
+    } else if (fast && plan.between) {
       // After the cuts, a delay the step does not divide: two rows at fixed
       // distances back, one set of weights (span_x's expression, so the same bits).
       const History::Span wm = plan.w[0], w1 = plan.w[1];
@@ -840,6 +869,7 @@ std::size_t WavefrontEngine::next_block(double t, std::size_t b) {
     }
   }
   const std::size_t K = tt_.size() - w_;
+  last_block_ = rk4_ && !grid_->more(tt_.back()) && !jump_at_end_;
   if (rk4_) {
     tk_.resize(tt_.size());
     for (std::size_t p = 0; p < tt_.size(); ++p) tk_[p] = History::grid_index(tt_[p], c_.settings.step);
@@ -910,8 +940,9 @@ bool WavefrontEngine::sees_jump(double t1) const {
 void WavefrontEngine::end_block() {
   hist_peak_ = std::max(hist_peak_, block_peak_);
   // The next block's tail: the History's rows, from its oldest one on (euler: the last w rows).
-  tt_.erase(tt_.begin(), rk4_ ? tt_.begin() + static_cast<long>(hist_first_) : tt_.end() - static_cast<long>(w_));
-  w_ = tail_rows_out();
+  const std::size_t w_next = tail_rows_out();
+  tt_.erase(tt_.begin(), tt_.end() - static_cast<long>(w_next));
+  w_ = w_next;
   if (jump_at_end_) add_right_limits();
 }
 
