@@ -43,7 +43,10 @@ namespace ccfm::detail {
 
 namespace {
 
-constexpr std::size_t kBlockSteps = 1024;
+// Steps per block: alone, long blocks (the tails' copies are per block); in a
+// pipeline, shorter ones (the rear half starts a block late: with B blocks the
+// best speed-up is 2 B / (B + 1)).
+constexpr std::size_t kBlockSteps = 1024, kPipelineBlockSteps = 512;
 constexpr std::size_t kSpanTableGroups = 32;  // more distinct delays: each vehicle's spans are computed in turn
 
 // The rows of every vehicle at the start (or end) of a block, vehicle-major.
@@ -292,13 +295,15 @@ class WavefrontEngine {
   // Vehicles [first, last) of the platoon (a pipeline's engines each take a
   // part; the one not starting at the leader reads the vehicle ahead of it
   // from a handoff column); `memo`: use this thread's memo.
-  WavefrontEngine(const SimContext& c, Observer& obs, std::size_t first = 0, std::size_t last = 0, bool memo = true)
+  WavefrontEngine(const SimContext& c, Observer& obs, std::size_t first = 0, std::size_t last = 0, bool memo = true,
+                  std::size_t block_steps = kBlockSteps)
       : c_(c),
         obs_(obs),
         n1_(c.n + 1),
         first_(first),
         last_(last == 0 ? c.n + 1 : last),
         rk4_(c.settings.method == Method::Rk4),
+        block_steps_(block_steps),
         u_floor_(c.m_integer ? -std::numeric_limits<double>::max() : 0.0) {
     tails_.first = first_;
     begin_run();
@@ -378,6 +383,7 @@ class WavefrontEngine {
   std::size_t block_ = 0;               // the block's number, for the observers
   bool announce_ = true;                // this engine calls begin_block
   bool rk4_;
+  std::size_t block_steps_;
   std::optional<FixedGrid> grid_;
   Tails tails_;                    // the rows at the block's start, then (vehicle by vehicle) at its end
   std::size_t w_ = 0, w_out_ = 0;  // tail rows at the block's start and at its end
@@ -855,7 +861,7 @@ std::size_t WavefrontEngine::next_block(double t, std::size_t b) {
   // Span per delay) instead of after one more full block.
   const double plain_from =
       rk4_ && grid_->last_cut() >= t ? grid_->last_cut() + c_.tau_max + 2 * c_.settings.step : -1.0;
-  for (double tk = t; tt_.size() - w_ < kBlockSteps && grid_->more(tk);) {
+  for (double tk = t; tt_.size() - w_ < block_steps_ && grid_->more(tk);) {
     const double t1 = *grid_->next_end(tk);
     grid_->accept(0.0, t1);
     tt_.push_back(t1);
@@ -1075,7 +1081,7 @@ double WavefrontEngine::advance_silently(std::size_t count, std::size_t& blocks,
 // exactly as alone (the steps are deterministic).
 SimulationResult run_pipelined(const SimContext& c, Observer& obs) {
   const std::size_t n1 = c.n + 1, M = n1 / 2;
-  WavefrontEngine front(c, obs, 0, M, true), rear(c, obs, M, n1, false);
+  WavefrontEngine front(c, obs, 0, M, true, kPipelineBlockSteps), rear(c, obs, M, n1, false, kPipelineBlockSteps);
   {
     std::vector<double> x(n1), u(n1), a(n1);
     front.initial_state(x, u, a);
@@ -1159,7 +1165,7 @@ SimulationResult run_pipelined(const SimContext& c, Observer& obs) {
   if (failure) std::rethrow_exception(failure);
   if (broke) {
     obs.discard_block();
-    WavefrontEngine one(c, obs);
+    WavefrontEngine one(c, obs, 0, 0, true, kPipelineBlockSteps);  // the pipeline's blocks: `committed` counts them
     return one.run(committed, true);
   }
   SimulationResult res;
