@@ -159,37 +159,51 @@ void OutputSet::commit() {
 }
 
 void SampledObserver::begin_block(const BlockInfo& b) {
-  info_ = b;
-  picked_.clear();
-  SampleClock probe = clock_;
+  Open& o = open_[b.block % 2];
+  o.vehicles = b.vehicles;
+  o.held_acceleration = b.held_acceleration;
+  o.leader = b.leader;
+  o.k.clear();
+  o.t.clear();
   for (std::size_t k = 1; k <= b.steps; ++k)
-    if (probe.take(b.t[k])) picked_.push_back(k);
-  ends_.resize(picked_.size() * 6 * b.vehicles);
+    if (plan_.take(b.t[k])) {
+      o.k.push_back(k);
+      o.t.push_back(b.t[k - 1]);
+      o.t.push_back(b.t[k]);
+    }
+  o.ends.resize(o.k.size() * 6 * b.vehicles);
 }
 
 void SampledObserver::vehicle_block(const VehicleBlock& v) {
-  const std::size_t n1 = info_.vehicles, i = v.vehicle;
-  for (std::size_t p = 0; p < picked_.size(); ++p) {
-    const std::size_t k = picked_[p];
-    double* e = &ends_[p * 6 * n1];
+  Open& o = open_[v.block % 2];
+  const std::size_t n1 = o.vehicles, i = v.vehicle;
+  for (std::size_t p = 0; p < o.k.size(); ++p) {
+    const std::size_t k = o.k[p];
+    double* e = &o.ends[p * 6 * n1];
     e[i] = v.x[k - 1];
     e[n1 + i] = v.u[k - 1];
     e[2 * n1 + i] = v.a[k - 1];
     e[3 * n1 + i] = v.x[k];
     e[4 * n1 + i] = v.u[k];
-    e[5 * n1 + i] = info_.held_acceleration ? v.a[k - 1] : v.a[k];
+    e[5 * n1 + i] = o.held_acceleration ? v.a[k - 1] : v.a[k];
   }
 }
 
 void SampledObserver::commit_block() {
-  const std::size_t n1 = info_.vehicles;
-  for (std::size_t p = 0; p < picked_.size(); ++p) {
-    const std::size_t k = picked_[p];
-    const double* e = &ends_[p * 6 * n1];
-    step(StepData{info_.t[k - 1], info_.t[k], e, e + n1, e + 2 * n1, e + 3 * n1, e + 4 * n1, e + 5 * n1, n1,
-                  info_.leader});
+  Open& o = open_[committed_.load() % 2];
+  const std::size_t n1 = o.vehicles;
+  for (std::size_t p = 0; p < o.k.size(); ++p) {
+    const double* e = &o.ends[p * 6 * n1];
+    step(StepData{o.t[2 * p], o.t[2 * p + 1], e, e + n1, e + 2 * n1, e + 3 * n1, e + 4 * n1, e + 5 * n1, n1, o.leader});
   }
-  picked_.clear();
+  o.k.clear();
+  committed_.fetch_add(1);
+}
+
+void SampledObserver::discard_block() {
+  // Every open block is forgotten; the next one begins at the first uncommitted.
+  for (Open& o : open_) o.k.clear();
+  plan_ = clock_;
 }
 
 void TrajectoryRecorder::record(const StepData& s, double t) {
@@ -205,6 +219,7 @@ void TrajectoryRecorder::record(const StepData& s, double t) {
 
 void TrajectoryRecorder::start(const StepData& s) {
   clock_.start(s, [this](const StepData& st, double t) { record(st, t); });
+  sync_plan();
 }
 
 void TrajectoryRecorder::step(const StepData& s) {
@@ -263,6 +278,7 @@ void TrajectoryCsvWriter::flush() {
 
 void TrajectoryCsvWriter::start(const StepData& s) {
   clock_.start(s, [this](const StepData& st, double t) { write_sample(st, t); });
+  sync_plan();
 }
 
 void TrajectoryCsvWriter::step(const StepData& s) {

@@ -107,6 +107,7 @@ void TrajectoryNetcdfWriter::write_block() {
 
 void TrajectoryNetcdfWriter::start(const StepData& s) {
   clock_.start(s, [this](const StepData& st, double t) { record(st, t); });
+  sync_plan();
 }
 
 void TrajectoryNetcdfWriter::step(const StepData& s) {

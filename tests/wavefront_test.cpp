@@ -261,16 +261,24 @@ struct Threads : Observer {
   }
 };
 
-// simulate on two threads (the pipeline) against one: results and metrics equal bit for bit.
+// simulate on two threads (the pipeline) against one: results, metrics and the
+// sampled trajectory (what ccfm simulate --threads 2 writes) equal bit for bit.
 StopCause expect_pipeline_same(const std::string& toml, const std::string& what) {
   SCOPED_TRACE(what);
   const Scenario s = parse_scenario(toml, what, {}, CCFM_TEST_DATA_DIR);
   MetricsObserver m1(s.platoon.size(), s.simulation.epsilon, s.simulation.duration, s.simulation.window);
   MetricsObserver m2(s.platoon.size(), s.simulation.epsilon, s.simulation.duration, s.simulation.window);
-  const SimulationResult one = simulate(s, m1, nullptr, Engine::Auto, 1);
+  TrajectoryRecorder r1(0.37), r2(0.37);  // sample times inside steps: the interpolated ends
+  ObserverList alone({&m1, &r1});
+  const SimulationResult one = simulate(s, alone, nullptr, Engine::Auto, 1);
   Threads threads;
-  ObserverList both({&m2, &threads});
+  ObserverList both({&m2, &r2, &threads});
   const SimulationResult two = simulate(s, both, nullptr, Engine::Auto, 2);
+  EXPECT_EQ(r1.time, r2.time);
+  EXPECT_EQ(r1.position, r2.position);
+  EXPECT_EQ(r1.speed, r2.speed);
+  EXPECT_EQ(r1.acceleration, r2.acceleration);
+  EXPECT_GE(r1.time.size(), 3u);
   EXPECT_EQ(threads.ids.size(), 2u);
   EXPECT_EQ(one.stop.cause, two.stop.cause);
   EXPECT_EQ(one.stop.message, two.stop.message);

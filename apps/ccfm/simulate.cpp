@@ -38,8 +38,9 @@ class Progress : public Observer {
     if (++calls_ % stride_ == 0) report(s.t1);
   }
   bool takes_blocks() const override { return true; }
-  void begin_block(const BlockInfo& b) override { block_end_ = b.t[b.steps]; }
-  void commit_block() override { report(block_end_); }
+  bool takes_two_open_blocks() const override { return true; }  // a block's end kept by its parity
+  void begin_block(const BlockInfo& b) override { block_end_[b.block % 2] = b.t[b.steps]; }
+  void commit_block() override { report(block_end_[committed_++ % 2]); }  // the committing thread only
   double seconds() const { return std::chrono::duration<double>(clock::now() - start_).count(); }
 
  private:
@@ -57,7 +58,8 @@ class Progress : public Observer {
   std::size_t stride_;
   clock::time_point start_, last_;
   std::size_t calls_ = 0;
-  double block_end_ = 0.0;
+  double block_end_[2] = {0.0, 0.0};
+  std::size_t committed_ = 0;
 };
 
 int exit_code_for(StopCause c) {
@@ -79,6 +81,7 @@ void register_simulate(CLI::App& app, int& exit_code) {
     ScenarioArgs scenario;
     std::string out, format;
     bool json = false, quiet = false, no_trajectory = false, force = false, all = false;
+    unsigned threads = 1;
   };
   auto a = std::make_shared<Args>();
   a->scenario.add_to(*cmd);
@@ -92,6 +95,10 @@ void register_simulate(CLI::App& app, int& exit_code) {
   cmd->add_flag("--no-trajectory", a->no_trajectory, "Write only summary.json (an earlier trajectory file is removed)");
   cmd->add_flag("--all", a->all, "Print every row of a long platoon (default: the first and last ones)");
   cmd->add_flag("--force", a->force, "Run even when the estimated time, memory or disk exceeds this machine's");
+  cmd->add_option("--threads", a->threads,
+                  "Threads on the one platoon: 2 runs its front and rear halves in a pipeline (euler, or rk4 with "
+                  "every tau > 0, and at least 512 vehicles; otherwise one); the same numbers bit for bit")
+      ->check(CLI::Range(1u, 2u));
   cmd->footer(
       "Exit codes: 0 completed; 2 invalid input (or a run too large for the machine); 3 collision (a headway reached\n"
       "zero); 4 a speed went negative where u^m is undefined; 5 a value stopped being finite; 130 interrupted\n"
@@ -123,7 +130,7 @@ void register_simulate(CLI::App& app, int& exit_code) {
     std::vector<Observer*> obs{&metrics, &progress};
     if (trajectory) obs.push_back(trajectory.get());
     ObserverList all(obs);
-    const SimulationResult r = simulate(s, all, &g_cancel);
+    const SimulationResult r = simulate(s, all, &g_cancel, Engine::Auto, a->threads);
     if (r.stop.cause == StopCause::Interrupted) {
       std::cerr << "ccfm: interrupted at t = " << r.final_time << " s; nothing written\n";
       exit_code = 130;

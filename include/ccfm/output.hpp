@@ -2,6 +2,7 @@
 // Writers: files appear atomically (written under a temporary name, then
 // renamed), so an interrupted run leaves either nothing or a whole file.
 #include <algorithm>
+#include <atomic>
 #include <cstdio>
 #include <filesystem>
 #include <string>
@@ -100,20 +101,33 @@ class SampleClock {
 /// whole-platoon StepData, exactly as the row-by-row engine would.
 class SampledObserver : public Observer {
  public:
-  explicit SampledObserver(double sample_every) : clock_(sample_every) {}
+  explicit SampledObserver(double sample_every) : clock_(sample_every), plan_(sample_every) {}
   bool takes_blocks() const override { return true; }
+  /// Two open blocks (simulate on two threads): each keeps its own picks, and
+  /// the commit, from one thread, writes the oldest.
+  bool takes_two_open_blocks() const override { return true; }
   void begin_block(const BlockInfo& b) override;
   void vehicle_block(const VehicleBlock& v) override;
   void commit_block() override;
-  void discard_block() override { picked_.clear(); }
+  void discard_block() override;
 
  protected:
-  SampleClock clock_;
+  SampleClock clock_;  // at the committed rows (step() emits by it)
+  /// For start(): the first open block plans from the committed clock.
+  void sync_plan() { plan_ = clock_; }
 
  private:
-  BlockInfo info_{};
-  std::vector<std::size_t> picked_;  // the block's steps k whose (t[k-1], t[k]] holds a sample time
-  std::vector<double> ends_;         // per picked step: x0, u0, a0, x1, u1, a1 of every vehicle
+  struct Open {  // one open block
+    std::size_t vehicles = 0;
+    bool held_acceleration = false;
+    const LeaderProfile* leader = nullptr;
+    std::vector<double> t;       // per picked step: t[k-1], t[k] (the engine's times change with its next block)
+    std::vector<double> ends;    // per picked step: x0, u0, a0, x1, u1, a1 of every vehicle
+    std::vector<std::size_t> k;  // the picked steps
+  };
+  SampleClock plan_;  // advanced by begin_block over every begun block
+  Open open_[2];      // by the block's parity
+  std::atomic<std::size_t> committed_{0};
 };
 
 /// Keeps the sampled trajectory in memory (for the Python package): row k of

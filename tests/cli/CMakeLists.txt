@@ -106,7 +106,10 @@ add_test(NAME cli.sweep_interrupted COMMAND bash -c
   "rm -rf ${OUT}/intr; $<TARGET_FILE:ccfm_cli> sweep --vary 'vehicle.*.alpha=0.1:0.9:40' --vary 'vehicle.*.tau=0.1:0.8:40' --simulate --set simulation.duration=3000 --threads 1 --out ${OUT}/intr -q > /dev/null & pid=$!; sleep 1; kill -TERM $pid; wait $pid; rc=$?; test $rc -ne 0 && test -z \"$(ls -A ${OUT}/intr 2>/dev/null)\"")
 set_tests_properties(cli.sweep_interrupted PROPERTIES LABELS cli)
 add_test(NAME cli.sweep_mpi COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mpi_sweep.sh $<TARGET_FILE:ccfm_cli> ${OUT}/mpi)
+add_test(NAME cli.simulate_threads COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/simulate_threads.sh $<TARGET_FILE:ccfm_cli>
+                                          ${OUT}/threads)
 set_tests_properties(cli.sweep_mpi PROPERTIES LABELS cli TIMEOUT 300)
+set_tests_properties(cli.simulate_threads PROPERTIES LABELS cli TIMEOUT 300)
 add_test(NAME cli.simulate_concurrent COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/concurrent.sh $<TARGET_FILE:ccfm_cli> ${B_TOML} ${OUT}/concurrent)
 # --no-trajectory removes an earlier run's trajectory.csv; a summary.json directory changes nothing.
 add_test(NAME cli.simulate_output_set COMMAND bash -c
