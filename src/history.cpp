@@ -107,22 +107,23 @@ std::size_t History::row_at_or_before(double s) const {
 
 History::Span History::locate(double s) const { return span_at(row_at_or_before(s), s); }
 
-History::Span History::locate(double s, std::size_t& hint) const {
+std::size_t History::row_from_hint(double s, std::size_t& hint) const {
   // The same row as the binary search: the last with time <= s, or row 0.
   std::size_t k = hint > dropped_ ? std::min(hint - dropped_, size_ - 1) : 0;
   while (k > 0 && time(k) > s) --k;
   while (k + 1 < size_ && time(k + 1) <= s) ++k;
   hint = dropped_ + k;
-  return span_at(k, s);
+  return k;
 }
 
+History::Span History::locate(double s, std::size_t& hint) const { return span_at(row_from_hint(s, hint), s); }
+
 History::Span History::locate(double s, std::size_t& hint, const GridStep& g) const {
-  const Span plain = locate(s, hint);
-  if (g.k < 0 || corrections_) return plain;
-  std::size_t r = hint - dropped_;
-  if (r + 1 >= size_) r = size_ - 2;
+  const std::size_t found = row_from_hint(s, hint);
+  if (g.k < 0 || corrections_) return span_at(found, s);
+  const std::size_t r = found + 1 >= size_ ? size_ - 2 : found;  // span_at's interval
   const long long kr = grid_index(time(r), g.H);
-  if (kr < 0 || grid_index(time(r + 1), g.H) != kr + 1) return plain;
+  if (kr < 0 || grid_index(time(r + 1), g.H) != kr + 1) return span_at(found, s);
   return span_on_grid(g.k - kr, g.c, g.tau_over_H, g.H, phys(r) * cols_, phys(r + 1) * cols_);
 }
 

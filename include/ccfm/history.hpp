@@ -103,6 +103,7 @@ class History {
  private:
   std::size_t phys(std::size_t k) const { return (head_ + k) % cap_; }
   std::size_t row_at_or_before(double s) const;  // the last row with time <= s (the later of equal times)
+  std::size_t row_from_hint(double s, std::size_t& hint) const;  // the same, searched from hint (updated)
   Span span_at(std::size_t r, double s) const;
   void grow();
   void store_midpoint();  // of the interval ending at the newest row
