@@ -6,6 +6,8 @@
 // reports out-of-range values as from_chars does.
 #include <cerrno>
 #include <charconv>
+#include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -13,6 +15,93 @@
 #include <system_error>
 
 namespace ccfm::detail {
+
+// printf's %.<p>g for 1 <= p <= 15, or nullptr where it cannot be sure (then
+// the caller formats the slow way). trajectory.csv writes five numbers a row,
+// and the standard library's correctly rounded conversion with a precision
+// cost more than the simulation (about 95 ns a number). Here the p digits come
+// from one correctly rounded product s = |x| 10^(p-1-E) (10^k is exact for
+// k <= 22). Rounding is monotonic and every half-integer below 2^52 is a
+// double, so s is on the same side of each half-integer as the exact product,
+// or on it: rounding s to an integer gives printf's digits unless s is a
+// half-integer, and those (exact ties, or products rounded onto one) decline.
+inline char* fast_general_chars(char* first, char* last, double x, int precision) {
+  static constexpr double kPow10[23] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,  1e8,  1e9,  1e10, 1e11,
+                                        1e12, 1e13, 1e14, 1e15, 1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
+  const int p = precision;
+  if (p < 1 || p > 15 || last - first < 32 || !std::isfinite(x)) return nullptr;
+  char* out = first;
+  if (std::signbit(x)) *out++ = '-';
+  if (x == 0) {
+    *out++ = '0';
+    return out;
+  }
+  const double a = std::abs(x);
+  // E = floor(log10 a), from the binary exponent (exact or one too small), then checked on s.
+  std::uint64_t bits;
+  std::memcpy(&bits, &a, sizeof bits);
+  const int b2 = static_cast<int>(bits >> 52) - 1023;                // subnormals: too small, declined below
+  int e = b2 >= 0 ? b2 * 1233 >> 12 : -((-b2 * 1233 + 4095) >> 12);  // 1233 / 4096 ~ log10(2), floor
+  const double lo = kPow10[p - 1], hi = kPow10[p];
+  double s = 0;
+  for (int tries = 0;; ++tries) {
+    const int k = p - 1 - e;
+    if (k > 22 || k < -22 || tries > 2) return nullptr;
+    s = k >= 0 ? a * kPow10[k] : a / kPow10[-k];
+    if (s >= hi)
+      ++e;
+    else if (s < lo)
+      --e;
+    else
+      break;
+  }
+  auto n = static_cast<std::uint64_t>(s);          // floor: s in [1, 1e15)
+  const double frac = s - static_cast<double>(n);  // exact
+  if (frac == 0.5) return nullptr;
+  n += frac > 0.5 ? 1 : 0;
+  if (n == static_cast<std::uint64_t>(hi)) n /= 10, ++e;  // 9.99..95 rounds up to 10.0..0
+  // Sixteen digits in four independent groups of two pairs (a digit at a time
+  // was one long chain of divisions), of which the last p are n's.
+  static constexpr char kPairs[] =
+      "00010203040506070809101112131415161718192021222324252627282930313233343536373839"
+      "40414243444546474849505152535455565758596061626364656667686970717273747576777879"
+      "8081828384858687888990919293949596979899";
+  char all[16];
+  const auto hi8 = static_cast<std::uint32_t>(n / 100000000), lo8 = static_cast<std::uint32_t>(n % 100000000);
+  const std::uint32_t quads[4] = {hi8 / 10000, hi8 % 10000, lo8 / 10000, lo8 % 10000};
+  for (int q = 0; q < 4; ++q) {
+    std::memcpy(all + 4 * q, kPairs + 2 * (quads[q] / 100), 2);
+    std::memcpy(all + 4 * q + 2, kPairs + 2 * (quads[q] % 100), 2);
+  }
+  const char* digits = all + 16 - p;
+  int used = p;  // significant digits once trailing zeros go (%g without '#')
+  while (used > 1 && digits[used - 1] == '0') --used;
+  if (e < -4 || e >= p) {  // d.ddde+XX
+    *out++ = digits[0];
+    if (used > 1) {
+      *out++ = '.';
+      for (int i = 1; i < used; ++i) *out++ = digits[i];
+    }
+    *out++ = 'e';
+    *out++ = e < 0 ? '-' : '+';
+    const int m = std::abs(e);
+    if (m >= 100) *out++ = static_cast<char>('0' + m / 100);
+    *out++ = static_cast<char>('0' + m / 10 % 10);
+    *out++ = static_cast<char>('0' + m % 10);
+  } else if (e >= 0) {  // ddd.ddd: the first e + 1 digits before the point
+    for (int i = 0; i <= e; ++i) *out++ = digits[i];
+    if (used > e + 1) {
+      *out++ = '.';
+      for (int i = e + 1; i < used; ++i) *out++ = digits[i];
+    }
+  } else {  // 0.000ddd
+    *out++ = '0';
+    *out++ = '.';
+    for (int i = -1; i > e; --i) *out++ = '0';
+    for (int i = 0; i < used; ++i) *out++ = digits[i];
+  }
+  return out;
+}
 
 #if defined(__EMSCRIPTEN__)
 inline char* shortest_chars(char* first, char* last, double x) {
@@ -48,6 +137,7 @@ inline std::from_chars_result parse_double(const char* b, const char* e, double&
 #else
 inline char* shortest_chars(char* first, char* last, double x) { return std::to_chars(first, last, x).ptr; }
 inline char* general_chars(char* first, char* last, double x, int precision) {
+  if (char* end = fast_general_chars(first, last, x, precision)) return end;
   return std::to_chars(first, last, x, std::chars_format::general, precision).ptr;
 }
 inline std::from_chars_result parse_double(const char* b, const char* e, double& out) {

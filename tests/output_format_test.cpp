@@ -3,7 +3,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -11,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "../src/charconv.hpp"
 #include "ccfm/output.hpp"
 
 using namespace ccfm;
@@ -54,4 +57,53 @@ TEST(TrajectoryCsv, NumbersArePrintfsG) {
     EXPECT_EQ(line, expect) << i;
   }
   std::filesystem::remove_all(dir);
+}
+
+// The fast path of the number formatting (src/charconv.hpp) against printf
+// itself, digit for digit, where a wrong rounding would show: random doubles of
+// every magnitude at every precision, the neighbours of powers of ten (the
+// exponent guess), of ties x.5 in the last place (the rounding) and of
+// 9.99..95 (the carry into a new exponent), integers, zeros and subnormals.
+TEST(NumberText, FastGeneralIsPrintfsGOrDeclines) {
+  std::mt19937_64 rng(7);
+  std::uniform_int_distribution<std::uint64_t> bits;
+  std::vector<double> v, usual;
+  for (int i = 0; i < 40000; ++i) {
+    // Random bit patterns cover every exponent; scaled uniforms the magnitudes of a trajectory.
+    double r;
+    std::uint64_t b = bits(rng);
+    std::memcpy(&r, &b, sizeof r);
+    v.push_back(r);
+    usual.push_back(std::ldexp(static_cast<double>(b >> 11), -53) * std::pow(10.0, static_cast<int>(b % 16) - 8));
+  }
+  for (int p = 1; p <= 15; ++p)
+    for (int e = -25; e <= 25; ++e) {
+      const double ten = std::pow(10.0, e);
+      for (double c : {1.0, 5.0, 9.5, 2.5, 1.5, 9.99999999999999, 123456789012345.0 / 1e14})
+        for (double d = c * ten, k = 0; k < 3; ++k, d = std::nextafter(d, 0.0)) v.push_back(d), v.push_back(-d);
+      const double tie = (std::pow(10.0, p - 1) + 0.5) * std::pow(10.0, e - p + 1);
+      v.push_back(tie), v.push_back(std::nextafter(tie, 0.0)), v.push_back(std::nextafter(tie, 1e300));
+    }
+  for (double d : {0.0, -0.0, 1.0, 0.5, 2.5, 1e22, 1e23, 5e-324, 2.2250738585072014e-308, 1e300, 123456789012.5})
+    v.push_back(d), v.push_back(-d);
+  const auto check = [](const std::vector<double>& values, int p) {
+    std::size_t fast = 0;
+    for (double d : values) {
+      if (!std::isfinite(d)) continue;
+      char buf[64];
+      if (char* end = detail::fast_general_chars(buf, buf + sizeof buf, d, p)) {
+        ++fast;
+        EXPECT_EQ(std::string(buf, end), printf_g(d, p)) << "precision " << p << ", value " << std::hexfloat << d;
+      }
+      char* end = detail::general_chars(buf, buf + sizeof buf, d, p);
+      EXPECT_EQ(std::string(buf, end), printf_g(d, p)) << "precision " << p << ", value " << std::hexfloat << d;
+    }
+    return fast;
+  };
+  for (int p = 1; p <= 15; ++p) {
+    check(v, p);
+    // The fast path must be the usual one at the CSV's precisions, or the CSV is as slow as before.
+    const std::size_t fast = check(usual, p);
+    if (p <= 12) EXPECT_GT(static_cast<double>(fast), 0.99 * static_cast<double>(usual.size())) << p;
+  }
 }
