@@ -1,7 +1,12 @@
 #include "ccfm/output.hpp"
 
 #include <charconv>
+#include <condition_variable>
+#include <deque>
+#include <exception>
+#include <mutex>
 #include <string_view>
+#include <thread>
 
 #include <fcntl.h>
 #include <sys/file.h>
@@ -158,6 +163,76 @@ void OutputSet::commit() {
   }
 }
 
+// The write-behind thread: committed blocks' picked rows, emitted in order.
+struct SampledObserver::Behind {
+  struct Batch {
+    std::vector<double> t, ends;
+    std::size_t picked, vehicles;
+    const LeaderProfile* leader;
+  };
+  std::mutex m;
+  std::condition_variable wake, done;
+  std::deque<Batch> queue;
+  std::vector<std::vector<double>> spare;  // emitted rows' storage, for the next commits
+  bool stop = false, busy = false;
+  std::exception_ptr error;
+  std::thread worker;
+};
+
+SampledObserver::SampledObserver(double sample_every) : clock_(sample_every), plan_(sample_every) {}
+
+SampledObserver::~SampledObserver() { stop_behind(); }
+
+void SampledObserver::emit_behind() {
+  if (behind_) return;
+  behind_ = std::make_unique<Behind>();
+  Behind& b = *behind_;
+  b.worker = std::thread([this, &b] {
+    std::unique_lock lock(b.m);
+    for (;;) {
+      b.wake.wait(lock, [&] { return b.stop || !b.queue.empty(); });
+      if (b.stop) return;
+      Behind::Batch batch = std::move(b.queue.front());
+      b.queue.pop_front();
+      b.busy = true;
+      lock.unlock();
+      if (!b.error) try {
+          const std::size_t n1 = batch.vehicles;
+          for (std::size_t p = 0; p < batch.picked; ++p) {
+            const double* e = &batch.ends[p * 6 * n1];
+            step(StepData{batch.t[2 * p], batch.t[2 * p + 1], e, e + n1, e + 2 * n1, e + 3 * n1, e + 4 * n1, e + 5 * n1,
+                          n1, batch.leader});
+          }
+        } catch (...) {
+          b.error = std::current_exception();
+        }
+      lock.lock();
+      b.busy = false;
+      b.spare.push_back(std::move(batch.ends));
+      b.done.notify_all();
+    }
+  });
+}
+
+void SampledObserver::wait_behind() {
+  if (!behind_) return;
+  Behind& b = *behind_;
+  std::unique_lock lock(b.m);
+  b.done.wait(lock, [&] { return b.queue.empty() && !b.busy; });
+  if (b.error) std::rethrow_exception(b.error);
+}
+
+void SampledObserver::stop_behind() {
+  if (!behind_) return;
+  {
+    std::lock_guard lock(behind_->m);
+    behind_->stop = true;
+  }
+  behind_->wake.notify_all();
+  behind_->worker.join();
+  behind_.reset();
+}
+
 void SampledObserver::begin_block(const BlockInfo& b) {
   Open& o = open_[b.block % 2];
   o.vehicles = b.vehicles;
@@ -192,6 +267,21 @@ void SampledObserver::vehicle_block(const VehicleBlock& v) {
 void SampledObserver::commit_block() {
   Open& o = open_[committed_.load() % 2];
   const std::size_t n1 = o.vehicles;
+  if (behind_ && !o.k.empty()) {
+    // The block's rows go to the thread; the open block takes storage it is done with.
+    Behind& b = *behind_;
+    std::unique_lock lock(b.m);
+    b.done.wait(lock, [&] { return b.queue.size() < 2; });
+    std::vector<double> ends;
+    if (!b.spare.empty()) ends = std::move(b.spare.back()), b.spare.pop_back();
+    std::swap(ends, o.ends);
+    b.queue.push_back({o.t, std::move(ends), o.k.size(), n1, o.leader});
+    lock.unlock();
+    b.wake.notify_one();
+    o.k.clear();
+    committed_.fetch_add(1);
+    return;
+  }
   for (std::size_t p = 0; p < o.k.size(); ++p) {
     const double* e = &o.ends[p * 6 * n1];
     step(StepData{o.t[2 * p], o.t[2 * p + 1], e, e + n1, e + 2 * n1, e + 3 * n1, e + 4 * n1, e + 5 * n1, n1, o.leader});
@@ -226,10 +316,13 @@ void TrajectoryRecorder::step(const StepData& s) {
   clock_.step(s, [this](const StepData& st, double t) { record(st, t); });
 }
 
-TrajectoryCsvWriter::TrajectoryCsvWriter(const fs::path& path, double sample_every)
+TrajectoryCsvWriter::TrajectoryCsvWriter(const fs::path& path, double sample_every, bool behind)
     : TrajectoryWriter(sample_every), file_(path) {
   file_.write("time_s,vehicle,position_m,speed_mps,acceleration_mps2,headway_m,relative_speed_mps\n");
+  if (behind) emit_behind();
 }
+
+TrajectoryCsvWriter::~TrajectoryCsvWriter() { stop_behind(); }
 
 namespace {
 // printf's %.<precision>g, followed by `sep`: std::to_chars formats exactly as
@@ -272,6 +365,7 @@ void TrajectoryCsvWriter::write_sample(const StepData& s, double t) {
 }
 
 void TrajectoryCsvWriter::flush() {
+  wait_behind();
   file_.write(buf_);
   buf_.clear();
 }

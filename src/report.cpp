@@ -170,7 +170,7 @@ nlohmann::json summary_json(const Scenario& s, const SimulationResult& r, const 
           {"rejected_steps", r.rejected_steps},
           {"history_rows", r.history_rows},
           {"wall_time_s", wall},
-          {"vehicles", vs},
+          {"vehicles", std::move(vs)},  // not copied: 10^4 vehicles' objects cost as much as the parse
           {"platoon", {{"settling_time", to_json(m.platoon_settling_time)}}},
           {"warnings", warnings},
           {"provenance", provenance_json(s)}};

@@ -1,10 +1,13 @@
 #include "ccfm/scenario.hpp"
 
 #include <algorithm>
+#include <cerrno>
 #include <charconv>
 #include <cmath>
+#include <cstdlib>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <set>
 #include <sstream>
 
@@ -121,14 +124,52 @@ SimulationSettings read_simulation(TableReader& r, ParseContext& ctx, std::size_
 
 }  // namespace
 
+namespace {
+// toml++ reads floats with std::from_chars (src/toml.hpp), which refuses a
+// literal below the smallest double; the stream it used before read it as 0,
+// and the scenario reader then names such a value by its key, as written
+// (TableReader::maybe_number). The literal's bytes, if this error is one, in
+// `text`: the error points just past it.
+std::optional<std::pair<std::size_t, std::size_t>> underflowing_literal(const std::string& text,
+                                                                        const toml::parse_error& e) {
+  const std::string_view d = e.description(), head = "Error while parsing floating-point: '",
+                         tail = "' is not representable in 64 bits";
+  if (d.size() <= head.size() + tail.size() || d.substr(0, head.size()) != head ||
+      d.substr(d.size() - tail.size()) != tail)
+    return std::nullopt;
+  const std::string literal(d.substr(head.size(), d.size() - head.size() - tail.size()));
+  errno = 0;
+  const double v = std::strtod(literal.c_str(), nullptr);
+  if (errno != ERANGE || std::abs(v) >= 1.0 || literal.size() < 3) return std::nullopt;  // overflow stays an error
+  std::size_t from = 0;
+  for (std::size_t line = 1; line < e.source().begin.line; ++line) {
+    from = text.find('\n', from);
+    if (from == std::string::npos) return std::nullopt;
+    ++from;
+  }
+  const std::string_view rest = std::string_view(text).substr(from);
+  const std::size_t end = from + byte_of_column(rest.substr(0, rest.find('\n')), e.source().begin.column);
+  if (end < literal.size() || text.compare(end - literal.size(), literal.size(), literal) != 0) return std::nullopt;
+  return std::pair{end - literal.size(), literal.size()};
+}
+
+// Such literals parse as "0.000" of their own length, so every column stays.
+toml::table parse_toml(std::string text, const std::string& source) {
+  for (;;) {
+    try {
+      return toml::parse(text, source);
+    } catch (const toml::parse_error& e) {
+      const auto at = underflowing_literal(text, e);
+      if (!at) throw InputError(location(e.source()) + "TOML syntax error: " + echo(e.description(), 200));
+      text.replace(at->first, at->second, "0." + std::string(at->second - 2, '0'));
+    }
+  }
+}
+}  // namespace
+
 Scenario parse_scenario(const std::string& text, const std::string& source, const std::vector<Override>& overrides,
                         const fs::path& base_dir) {
-  toml::table root;
-  try {
-    root = toml::parse(defuse_toml_parser_trap(text), source);
-  } catch (const toml::parse_error& e) {
-    throw InputError(location(e.source()) + "TOML syntax error: " + echo(e.description(), 200));
-  }
+  toml::table root = parse_toml(defuse_toml_parser_trap(text), source);
   ParseContext ctx;
   for (std::size_t from = 0; from <= text.size();) {
     const std::size_t nl = std::min(text.find('\n', from), text.size());

@@ -36,7 +36,13 @@ inline std::size_t byte_of_column(std::string_view line, std::size_t col) {
 // What the reading of one scenario text knows: where each field was read (so that
 // a validation error can point at its line), the --set keys and the text itself.
 struct ParseContext {
-  std::map<std::string, std::string> where;
+  // Where each field was read: "--set", or its region in the text (the
+  // message's "file:line:column: " is built only when an error needs it).
+  struct Where {
+    bool set = false;
+    toml::source_region region;
+  };
+  std::map<std::string, Where> where;
   std::set<std::string> overridden;                 // full keys set by --set
   std::map<std::string, std::string> override_raw;  // full key -> the value as typed
   std::vector<std::string_view> lines;              // the text as written, for echoing values
@@ -46,7 +52,8 @@ struct ParseContext {
   std::map<std::size_t, toml::table> vehicle_copies;
   std::string where_of(const std::string& field) const {
     auto it = where.find(field);
-    return it == where.end() ? "" : it->second;
+    if (it == where.end()) return "";
+    return it->second.set ? "--set: " : location(it->second.region);
   }
   [[noreturn]] void fail(const ValidationError& e) const { throw InputError(where_of(e.field()) + e.what()); }
   // The source text of a region on one line, as the user wrote it.
@@ -70,7 +77,7 @@ class TableReader {
   const toml::node* node(const std::string& key) {
     allowed_.insert(key);
     const toml::node* n = t_.get(key);
-    if (n) ctx_.where[prefix_ + key] = where(key, *n);
+    if (n) ctx_.where[prefix_ + key] = source_of(key, *n);
     return n;
   }
 
@@ -172,11 +179,15 @@ class TableReader {
   // A value's location: "--set: " if overridden, else its place in the file
   // (looked up in `origin_` when --set copied the table: copies drop their source).
   std::string where(const std::string& key, const toml::node& n) const {
-    if (ctx_.overridden.count(prefix_ + key)) return "--set: ";
-    if (n.source().begin.line > 0) return location(n.source());
+    const ParseContext::Where w = source_of(key, n);
+    return w.set ? "--set: " : location(w.region);
+  }
+  ParseContext::Where source_of(const std::string& key, const toml::node& n) const {
+    if (!ctx_.overridden.empty() && ctx_.overridden.count(prefix_ + key)) return {true, {}};
+    if (n.source().begin.line > 0) return {false, n.source()};
     if (origin_)
-      if (const toml::node* o = origin_->get(key)) return location(o->source());
-    return "";
+      if (const toml::node* o = origin_->get(key)) return {false, o->source()};
+    return {};
   }
   // The value as typed: the --set text, or its slice of the file.
   std::string raw_text(const std::string& key, const toml::node& n) const {

@@ -4,14 +4,19 @@
 // including runs the model breaks down in (the block is then replayed).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <mutex>
 #include <set>
 #include <string>
 #include <thread>
 #include <vector>
 
+#include "ccfm/error.hpp"
 #include "ccfm/metrics.hpp"
 #include "ccfm/output.hpp"
 #include "ccfm/scenario.hpp"
@@ -317,4 +322,71 @@ TEST(Wavefront, TwoThreadsGiveTheOneThreadRunBitForBit) {
   }
   const std::string step = "[leader]\nspeed = 10\nprofile = \"step\"\ninitial_speed = 9\ntime = 6.5\n";
   expect_pipeline_same(platoon(600, "rk4", 0.01, 12, {0.3, 0.5}, {0.4, 0.3}, step), "rk4 step leader");
+}
+
+namespace {
+std::string slurp(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+// trajectory.csv written behind the stepping (the CLI's one-thread runs) against
+// one written inline: the same bytes, on `threads` engine threads.
+StopCause expect_csv_behind_same(const std::string& toml, const std::string& what, unsigned threads) {
+  SCOPED_TRACE(what);
+  const Scenario s = parse_scenario(toml, what, {}, CCFM_TEST_DATA_DIR);
+  const auto dir = std::filesystem::temp_directory_path() / "ccfm_csv_behind_test";
+  std::filesystem::create_directories(dir);
+  StopCause cause{};
+  for (const bool behind : {false, true}) {
+    TrajectoryCsvWriter csv(dir / (behind ? "behind.csv" : "inline.csv"), 0.37, behind);
+    cause = simulate(s, csv, nullptr, Engine::Auto, threads).stop.cause;
+    csv.commit();
+  }
+  const std::string a = slurp(dir / "inline.csv"), b = slurp(dir / "behind.csv");
+  EXPECT_GT(std::count(a.begin(), a.end(), '\n'), 3 * 600);  // several samples of every vehicle
+  EXPECT_TRUE(a == b) << a.size() << " vs " << b.size() << " bytes";
+  std::filesystem::remove_all(dir);
+  return cause;
+}
+}  // namespace
+
+TEST(Wavefront, CsvWrittenBehindTheSteppingIsTheSameFile) {
+  for (const std::string method : {"rk4", "euler"})
+    for (const unsigned threads : {1u, 2u}) {
+      const std::string what = method + " on " + std::to_string(threads) + " thread(s)";
+      // 40 s: four blocks, and the samples of three wait for the writer's thread.
+      expect_csv_behind_same(platoon(600, method, 0.01, 40, {0.15, 0.2, 0.25}, {0.3, 0.4, 0.5}, kSine), what, threads);
+      std::vector<double> alphas(600, 0.2);
+      alphas[450] = 4.0;  // a collision several blocks in: the block it breaks in is shown again, shortened
+      EXPECT_EQ(expect_csv_behind_same(platoon(600, method, 0.01, 40, alphas, {0.5}, kSine,
+                                               "perturbation = { vehicle = 451, speed = -2.0 }\n"),
+                                       what + ", collision", threads),
+                StopCause::Collision);
+    }
+  // The row-by-row engine (adaptive steps) passes its samples to step() itself.
+  expect_csv_behind_same(platoon(600, "adaptive", 0.05, 3, {0.2}, {0.4}, kSine), "adaptive", 1);
+}
+
+TEST(Wavefront, WhatTheWriterThreadThrowsReachesTheCaller) {
+  // A writer whose fifth sample fails (as a full disk would): flush() reports it.
+  struct Failing : SampledObserver {
+    Failing() : SampledObserver(0.5) { emit_behind(); }
+    ~Failing() override { stop_behind(); }
+    void start(const StepData&) override {}
+    void step(const StepData& s) override {
+      thread = std::this_thread::get_id();
+      clock_.step(s, [this](const StepData&, double) {
+        if (++samples == 5) throw InputError("disk full");
+      });
+    }
+    void flush() { wait_behind(); }
+    int samples = 0;
+    std::thread::id thread;
+  } failing;
+  const Scenario s = parse_scenario(platoon(600, "rk4", 0.01, 40, {0.2}, {0.4}, kSine), "failing writer");
+  simulate(s, failing, nullptr, Engine::Auto, 1);
+  EXPECT_THROW(failing.flush(), InputError);
+  EXPECT_EQ(failing.samples, 5);  // nothing after the failure
+  EXPECT_NE(failing.thread, std::this_thread::get_id());
 }

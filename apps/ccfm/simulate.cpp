@@ -126,7 +126,9 @@ void register_simulate(CLI::App& app, int& exit_code) {
       trajectory = std::make_unique<TrajectoryNetcdfWriter>(out.dir() / "trajectory.nc", s.simulation.sample_every,
                                                             s.platoon.size() + 1, provenance_attributes(s));
     else if (!a->no_trajectory)
-      trajectory = std::make_unique<TrajectoryCsvWriter>(out.dir() / "trajectory.csv", s.simulation.sample_every);
+      // On one thread the run leaves a core free: the CSV is formatted there, behind the stepping.
+      trajectory = std::make_unique<TrajectoryCsvWriter>(out.dir() / "trajectory.csv", s.simulation.sample_every,
+                                                         a->threads == 1);
     std::vector<Observer*> obs{&metrics, &progress};
     if (trajectory) obs.push_back(trajectory.get());
     ObserverList all(obs);

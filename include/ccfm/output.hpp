@@ -5,6 +5,7 @@
 #include <atomic>
 #include <cstdio>
 #include <filesystem>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -101,7 +102,8 @@ class SampleClock {
 /// whole-platoon StepData, exactly as the row-by-row engine would.
 class SampledObserver : public Observer {
  public:
-  explicit SampledObserver(double sample_every) : clock_(sample_every), plan_(sample_every) {}
+  explicit SampledObserver(double sample_every);
+  ~SampledObserver() override;
   bool takes_blocks() const override { return true; }
   /// Two open blocks (simulate on two threads): each keeps its own picks, and
   /// the commit, from one thread, writes the oldest.
@@ -115,8 +117,20 @@ class SampledObserver : public Observer {
   SampleClock clock_;  // at the committed rows (step() emits by it)
   /// For start(): the first open block plans from the committed clock.
   void sync_plan() { plan_ = clock_; }
+  /// From now on a committed block's samples go to step() on a thread of this
+  /// observer's own, in order, while the engine steps the next blocks (at most
+  /// two blocks wait; the engine waits for more). Samples the row-by-row engine
+  /// passes to step() directly stay on its thread.
+  void emit_behind();
+  /// Returns once every committed sample has been through step(), rethrowing
+  /// what step() threw there.
+  void wait_behind();
+  /// Stops the thread, dropping what waits; a derived class that called
+  /// emit_behind() calls this in its destructor, before its members go.
+  void stop_behind();
 
  private:
+  struct Behind;
   struct Open {  // one open block
     std::size_t vehicles = 0;
     bool held_acceleration = false;
@@ -128,6 +142,7 @@ class SampledObserver : public Observer {
   SampleClock plan_;  // advanced by begin_block over every begun block
   Open open_[2];      // by the block's parity
   std::atomic<std::size_t> committed_{0};
+  std::unique_ptr<Behind> behind_;
 };
 
 /// Keeps the sampled trajectory in memory (for the Python package): row k of
@@ -165,7 +180,10 @@ class TrajectoryWriter : public SampledObserver {
 /// (the leader, vehicle 0, has empty headway and relative speed).
 class TrajectoryCsvWriter : public TrajectoryWriter {
  public:
-  TrajectoryCsvWriter(const std::filesystem::path& path, double sample_every);
+  /// `behind`: format and write on a thread of the writer's own (emit_behind),
+  /// overlapping the simulation; the same file either way.
+  TrajectoryCsvWriter(const std::filesystem::path& path, double sample_every, bool behind = false);
+  ~TrajectoryCsvWriter() override;
   void start(const StepData& s) override;
   void step(const StepData& s) override;
   void flush() override;

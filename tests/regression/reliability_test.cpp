@@ -81,6 +81,12 @@ TEST(Reliability, NumbersTheParserCannotHoldAreNamed) {
   file.replace(file.find("tau = 0.1051"), 12, "tau = 1e-400");
   EXPECT_EQ(error_of(file),
             "B.toml:7:7: vehicle.1.tau = 1e-400: too small to represent as a double (it would be read as 0)");
+  // Signed, and two of them: the parser gets past both, and the first key read is named.
+  file = kB;
+  file.replace(file.find("tau = 0.1051"), 12, "tau = -2.5e-999");
+  file.replace(file.find("m = "), 4, "m = 1e-4000\n#");
+  EXPECT_EQ(error_of(file), "B.toml:1:5: m = 1e-4000: too small to represent as a double (it would be read as 0)");
+  EXPECT_TRUE(has(error_of(kB + "\nx = 1e999\n"), "TOML syntax error"));  // too large stays an error of the text
 }
 
 TEST(Reliability, OverridesAreCheckedWhole) {
