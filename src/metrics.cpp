@@ -7,6 +7,9 @@
 #ifdef __SSE2__
 #include <emmintrin.h>
 #endif
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__EMSCRIPTEN__)
+#include <immintrin.h>
+#endif
 
 namespace ccfm {
 
@@ -82,8 +85,54 @@ struct Extremes {
   std::size_t last_outside = 0;
 };
 
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__EMSCRIPTEN__)
+#define CCFM_EXTREMES_AVX2 1
+// The same in four AVX2 lanes where the processor has them (the metrics were a
+// third of a 1000-vehicle Euler run's time): the last row outside the band as
+// a lane-wise maximum of row numbers, without a branch per pair of rows.
+__attribute__((target("avx2"))) Extremes extremes_avx2(const double* ul, const double* u, const double* xl,
+                                                       const double* x, std::size_t k0, std::size_t k1, double eps) {
+  Extremes e;
+  std::size_t k = k0;
+  const __m256d sign = _mm256_set1_pd(-0.0), ev = _mm256_set1_pd(eps), four = _mm256_set1_pd(4.0);
+  __m256d peak = _mm256_set1_pd(0.0), lo = _mm256_set1_pd(e.lo), hi = _mm256_set1_pd(e.hi), last = peak;
+  const auto k0d = static_cast<double>(k0);
+  __m256d row = _mm256_set_pd(k0d + 3, k0d + 2, k0d + 1, k0d);  // exact: rows < 2^53
+  for (; k + 3 <= k1; k += 4) {
+    const __m256d av = _mm256_andnot_pd(sign, _mm256_sub_pd(_mm256_loadu_pd(ul + k), _mm256_loadu_pd(u + k)));
+    const __m256d g = _mm256_sub_pd(_mm256_loadu_pd(xl + k), _mm256_loadu_pd(x + k));
+    peak = _mm256_max_pd(peak, av);
+    lo = _mm256_min_pd(lo, g);
+    hi = _mm256_max_pd(hi, g);
+    last = _mm256_max_pd(last, _mm256_and_pd(_mm256_cmp_pd(av, ev, _CMP_GT_OQ), row));
+    row = _mm256_add_pd(row, four);
+  }
+  double p[4], l[4], h[4], r[4];
+  _mm256_storeu_pd(p, peak);
+  _mm256_storeu_pd(l, lo);
+  _mm256_storeu_pd(h, hi);
+  _mm256_storeu_pd(r, last);
+  e.peak = std::max(std::max(p[0], p[1]), std::max(p[2], p[3]));
+  e.lo = std::min(std::min(l[0], l[1]), std::min(l[2], l[3]));
+  e.hi = std::max(std::max(h[0], h[1]), std::max(h[2], h[3]));
+  e.last_outside = static_cast<std::size_t>(std::max(std::max(r[0], r[1]), std::max(r[2], r[3])));
+  for (; k <= k1; ++k) {
+    const double gap = xl[k] - x[k], av = std::abs(ul[k] - u[k]);
+    e.peak = std::max(e.peak, av);
+    e.lo = std::min(e.lo, gap);
+    e.hi = std::max(e.hi, gap);
+    if (av > eps) e.last_outside = k;
+  }
+  return e;
+}
+#endif
+
 Extremes extremes(const double* ul, const double* u, const double* xl, const double* x, std::size_t k0, std::size_t k1,
                   double eps) {
+#ifdef CCFM_EXTREMES_AVX2
+  static const bool avx2 = __builtin_cpu_supports("avx2");
+  if (avx2) return extremes_avx2(ul, u, xl, x, k0, k1, eps);
+#endif
   Extremes e;
   std::size_t k = k0;
 #ifdef __SSE2__

@@ -56,10 +56,7 @@ std::vector<std::string> split_list(const std::string& s) {
 }  // namespace
 
 void register_calibrate(CLI::App& app, int& exit_code) {
-  auto* cmd =
-      app.add_subcommand("calibrate",
-                         "Fit each follower's alpha and tau (and optionally its actuator lag, a shared m and l) "
-                         "to observed trajectories");
+  auto* cmd = app.add_subcommand("calibrate", kCalibrateSummary);
   struct Args {
     std::string data, format = "auto", fit = "alpha,tau", out;
     double m = 2.0, l = 1.0, tau_max = 3.0;

@@ -9,14 +9,22 @@ void ScenarioArgs::add_to(CLI::App& app) {
   app.add_option("--set", sets, "Override a scenario value, KEY=VALUE (e.g. vehicle.3.tau=0.5, l=1.05)")->take_all();
 }
 
-Scenario ScenarioArgs::load() const {
+Scenario ScenarioArgs::load_quietly() const {
   std::vector<Override> overrides;
   for (const auto& s : sets) overrides.push_back(Override::parse(s));
-  Scenario s = path.empty() ? default_scenario(overrides) : load_scenario(path, overrides);
+  return path.empty() ? default_scenario(overrides) : load_scenario(path, overrides);
+}
+
+void ScenarioArgs::note_uncertain(const Scenario& s) const {
   if (!s.uncertain.empty() && !uses_ranges)
     std::cerr << "ccfm: note: " << s.uncertain.size()
               << " uncertain number(s) (intervals or distributions) take their nominal values here (interval "
                  "midpoint, distribution median); `ccfm robust` uses their ranges\n";
+}
+
+Scenario ScenarioArgs::load() const {
+  Scenario s = load_quietly();
+  note_uncertain(s);
   return s;
 }
 

@@ -26,6 +26,10 @@ enum Exit : int {
   kNonFinite = 5,      // simulation stopped: a value stopped being finite
 };
 
+/// calibrate's line in `ccfm --help` (ccfm lists it; ccfm-full runs it).
+inline constexpr const char* kCalibrateSummary =
+    "Fit each follower's alpha and tau (and optionally its actuator lag, a shared m and l) to observed trajectories";
+
 /// `[SCENARIO]` and `--set KEY=VALUE` on a subcommand.
 struct ScenarioArgs {
   std::string path;
@@ -33,6 +37,9 @@ struct ScenarioArgs {
   bool uses_ranges = false;  // true for `robust`; other commands say they use nominal values
   void add_to(CLI::App& app);
   Scenario load() const;
+  /// load() without the note on uncertain numbers (note_uncertain() prints it).
+  Scenario load_quietly() const;
+  void note_uncertain(const Scenario& s) const;
 };
 
 /// Rows shown of a long platoon's table: all up to 20, else the first 10 and the last 3.

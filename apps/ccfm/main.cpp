@@ -2,12 +2,15 @@
 #include <cstdio>
 #include <exception>
 #include <iostream>
+#include <string>
 
 #include <CLI/CLI.hpp>
 
 #include "ccfm/error.hpp"
 #include "ccfm/version.hpp"
 #include "common.hpp"
+#include "full_binary.hpp"
+#include "mpi_executor.hpp"
 
 namespace ccfm::cli {
 void register_analyze(CLI::App& app, int& exit_code);
@@ -23,6 +26,11 @@ void register_calibrate(CLI::App& app, int& exit_code);
 
 int main(int argc, char** argv) {
   using namespace ccfm::cli;
+  remember_argv(argv);
+  if constexpr (kLight) {
+    if (started_by_mpirun()) return run_full(argv, "a study under mpirun (Open MPI)");
+    if (argc > 1 && std::string(argv[1]) == "calibrate") return run_full(argv, "ccfm calibrate (Ceres)");
+  }
   CLI::App app{
       "ccfm: stability, convergence and simulation of car-following platoons with reaction delays\n"
       "(classical Gazis-Herman-Rothery model). Run a subcommand with --help for its options."};
@@ -37,7 +45,10 @@ int main(int argc, char** argv) {
   register_reproduce(app, exit_code);
   register_sweep(app, exit_code);
   register_robust(app, exit_code);
-  register_calibrate(app, exit_code);
+  if constexpr (kLight)
+    app.add_subcommand("calibrate", kCalibrateSummary)->allow_extras();  // listed here; forwarded above
+  else
+    register_calibrate(app, exit_code);
   // A mistyped subcommand would otherwise read as a stray argument.
   if (argc > 1 && argv[1][0] != '-') {
     const std::string given = argv[1];

@@ -14,12 +14,12 @@
 
 namespace ccfm::cli {
 
-namespace {
 bool started_by_mpirun() {
   const char* size = std::getenv("OMPI_COMM_WORLD_SIZE");
   return size && *size;
 }
 
+namespace {
 #ifdef CCFM_HAVE_MPI
 // MPI_Init on construction, MPI_Finalize when the executor goes (before exit).
 class MpiExecutor : public PointExecutor {

@@ -8,6 +8,9 @@
 
 namespace ccfm::cli {
 
+/// True when mpirun started this process (Open MPI sets OMPI_COMM_WORLD_SIZE).
+bool started_by_mpirun();
+
 /// The executor for this process; `threads` per process (0: every core).
 std::unique_ptr<PointExecutor> make_executor(unsigned threads);
 

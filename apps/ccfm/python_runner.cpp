@@ -18,6 +18,9 @@
 #ifndef CCFM_PYTHON_FROM_BIN
 #define CCFM_PYTHON_FROM_BIN ""
 #endif
+#ifndef CCFM_BIN_FROM_FULL
+#define CCFM_BIN_FROM_FULL "."
+#endif
 
 namespace ccfm::cli {
 
@@ -36,10 +39,12 @@ std::string python_package_dir() {
   namespace fs = std::filesystem;
   std::error_code ec;
   const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
-  if (!ec && *CCFM_PYTHON_FROM_BIN) {
-    const fs::path installed = (exe.parent_path() / CCFM_PYTHON_FROM_BIN).lexically_normal();
-    if (fs::exists(installed / "ccfm" / "__init__.py", ec)) return installed.string();
-  }
+  if (!ec && *CCFM_PYTHON_FROM_BIN)
+    // ccfm is in bin; ccfm-full (apps/ccfm/full_binary.hpp) in libexec/ccfm, CCFM_BIN_FROM_FULL from bin.
+    for (const fs::path bin : {exe.parent_path(), exe.parent_path() / CCFM_BIN_FROM_FULL}) {
+      const fs::path installed = (bin / CCFM_PYTHON_FROM_BIN).lexically_normal();
+      if (fs::exists(installed / "ccfm" / "__init__.py", ec)) return installed.string();
+    }
   return CCFM_PYTHON_DIR;
 }
 

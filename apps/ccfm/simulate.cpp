@@ -13,8 +13,11 @@
 #include "ccfm/report.hpp"
 #include "ccfm/resources.hpp"
 #include "ccfm/simulate.hpp"
+#ifndef CCFM_CLI_LIGHT
 #include "ccfm/trajectory_netcdf.hpp"
+#endif
 #include "common.hpp"
+#include "full_binary.hpp"
 
 namespace ccfm::cli {
 
@@ -105,7 +108,12 @@ void register_simulate(CLI::App& app, int& exit_code) {
       "(nothing written).");
   cmd->callback([a, &exit_code] {
     if (!a->format.empty()) a->scenario.sets.push_back("simulation.output=" + a->format);  // recorded as an override
-    const Scenario s = a->scenario.load();
+    const Scenario s = a->scenario.load_quietly();
+    if (kLight && !a->no_trajectory && s.simulation.output == TrajectoryFormat::NetCdf) {
+      exit_code = run_full(remembered_argv(), "a NetCDF trajectory");  // which reads the scenario again
+      return;
+    }
+    a->scenario.note_uncertain(s);
     validate_simulation(s);
     const auto warnings = simulation_warnings(s);
     OutputSet out(a->out);
@@ -122,10 +130,13 @@ void register_simulate(CLI::App& app, int& exit_code) {
     Progress progress(s.simulation.duration, s.platoon.size(), a->quiet);
     const bool netcdf = s.simulation.output == TrajectoryFormat::NetCdf;
     std::unique_ptr<TrajectoryWriter> trajectory;
+#ifndef CCFM_CLI_LIGHT
     if (!a->no_trajectory && netcdf)
       trajectory = std::make_unique<TrajectoryNetcdfWriter>(out.dir() / "trajectory.nc", s.simulation.sample_every,
                                                             s.platoon.size() + 1, provenance_attributes(s));
-    else if (!a->no_trajectory)
+    else
+#endif
+        if (!a->no_trajectory)
       // On one thread the run leaves a core free: the CSV is formatted there, behind the stepping.
       trajectory = std::make_unique<TrajectoryCsvWriter>(out.dir() / "trajectory.csv", s.simulation.sample_every,
                                                          a->threads == 1);

@@ -110,6 +110,10 @@ add_test(NAME cli.simulate_threads COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/simu
                                           ${OUT}/threads)
 set_tests_properties(cli.sweep_mpi PROPERTIES LABELS cli TIMEOUT 300)
 set_tests_properties(cli.simulate_threads PROPERTIES LABELS cli TIMEOUT 300)
+add_test(NAME cli.full_binary COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/full_binary.sh $<TARGET_FILE:ccfm_cli>
+                                      $<TARGET_FILE:ccfm_cli_full> ${PROJECT_SOURCE_DIR}/tests/data/collision.toml
+                                      ${OUT}/full_binary)
+set_tests_properties(cli.full_binary PROPERTIES LABELS cli PASS_REGULAR_EXPRESSION "ccfm / ccfm-full: ok")
 add_test(NAME cli.simulate_concurrent COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/concurrent.sh $<TARGET_FILE:ccfm_cli> ${B_TOML} ${OUT}/concurrent)
 # --no-trajectory removes an earlier run's trajectory.csv; a summary.json directory changes nothing.
 add_test(NAME cli.simulate_output_set COMMAND bash -c
