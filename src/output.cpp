@@ -325,9 +325,8 @@ TrajectoryCsvWriter::TrajectoryCsvWriter(const fs::path& path, double sample_eve
 TrajectoryCsvWriter::~TrajectoryCsvWriter() { stop_behind(); }
 
 namespace {
-// printf's %.<precision>g, followed by `sep`: std::to_chars formats exactly as
-// printf does (correctly rounded, the same exponent form), several times faster
-// than a general formatter with a precision (the CSV's cost was its numbers).
+// printf's %.<precision>g, followed by `sep` (detail::general_chars: the same
+// text as printf, correctly rounded; the CSV's cost was its numbers).
 void put(std::string& b, double v, int precision, char sep) {
   char buf[40];
   char* end = detail::general_chars(buf, buf + sizeof buf - 1, v, precision);
