@@ -78,8 +78,8 @@ namespace {
 // One vehicle's extremes over rows k0..k1 of a block: max |v|, min and max of
 // the gap (or, given v twice, min and max of v), and the last row with
 // |v| > eps (0: none). Max and min are exact, so the order of the reduction
-// does not change them (the rows of a committed block are finite): two rows at
-// a time in SSE2 lanes.
+// does not change them (the rows of a committed block are finite): in SIMD
+// lanes (extremes_avx2 or extremes_sse2), then the last rows one at a time.
 struct Extremes {
   double peak = 0.0, lo = std::numeric_limits<double>::infinity(), hi = -std::numeric_limits<double>::infinity();
   std::size_t last_outside = 0;
@@ -87,12 +87,13 @@ struct Extremes {
 
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__EMSCRIPTEN__)
 #define CCFM_EXTREMES_AVX2 1
-// The same in four AVX2 lanes where the processor has them (the metrics were a
-// third of a 1000-vehicle Euler run's time): the last row outside the band as
-// a lane-wise maximum of row numbers, without a branch per pair of rows.
-__attribute__((target("avx2"))) Extremes extremes_avx2(const double* ul, const double* u, const double* xl,
-                                                       const double* x, std::size_t k0, std::size_t k1, double eps) {
-  Extremes e;
+// Rows k0.. four at a time in AVX2 lanes where the processor has them (the
+// metrics were a third of a 1000-vehicle Euler run's time): the last row
+// outside the band as a lane-wise maximum of row numbers, without a branch per
+// pair of rows. Returns the first row left for extremes()' scalar rows.
+__attribute__((target("avx2"))) std::size_t extremes_avx2(Extremes& e, const double* ul, const double* u,
+                                                          const double* xl, const double* x, std::size_t k0,
+                                                          std::size_t k1, double eps) {
   std::size_t k = k0;
   const __m256d sign = _mm256_set1_pd(-0.0), ev = _mm256_set1_pd(eps), four = _mm256_set1_pd(4.0);
   __m256d peak = _mm256_set1_pd(0.0), lo = _mm256_set1_pd(e.lo), hi = _mm256_set1_pd(e.hi), last = peak;
@@ -116,26 +117,15 @@ __attribute__((target("avx2"))) Extremes extremes_avx2(const double* ul, const d
   e.lo = std::min(std::min(l[0], l[1]), std::min(l[2], l[3]));
   e.hi = std::max(std::max(h[0], h[1]), std::max(h[2], h[3]));
   e.last_outside = static_cast<std::size_t>(std::max(std::max(r[0], r[1]), std::max(r[2], r[3])));
-  for (; k <= k1; ++k) {
-    const double gap = xl[k] - x[k], av = std::abs(ul[k] - u[k]);
-    e.peak = std::max(e.peak, av);
-    e.lo = std::min(e.lo, gap);
-    e.hi = std::max(e.hi, gap);
-    if (av > eps) e.last_outside = k;
-  }
-  return e;
+  return k;
 }
 #endif
 
-Extremes extremes(const double* ul, const double* u, const double* xl, const double* x, std::size_t k0, std::size_t k1,
-                  double eps) {
-#ifdef CCFM_EXTREMES_AVX2
-  static const bool avx2 = __builtin_cpu_supports("avx2");
-  if (avx2) return extremes_avx2(ul, u, xl, x, k0, k1, eps);
-#endif
-  Extremes e;
-  std::size_t k = k0;
 #ifdef __SSE2__
+// Rows k0.. two at a time in SSE2 lanes; returns the first row left.
+std::size_t extremes_sse2(Extremes& e, const double* ul, const double* u, const double* xl, const double* x,
+                          std::size_t k0, std::size_t k1, double eps) {
+  std::size_t k = k0;
   const __m128d sign = _mm_set1_pd(-0.0), ev = _mm_set1_pd(eps);
   __m128d peak = _mm_set1_pd(0.0), lo = _mm_set1_pd(e.lo), hi = _mm_set1_pd(e.hi);
   for (; k + 1 <= k1; k += 2) {
@@ -154,6 +144,19 @@ Extremes extremes(const double* ul, const double* u, const double* xl, const dou
   e.peak = std::max(p[0], p[1]);
   e.lo = std::min(l[0], l[1]);
   e.hi = std::max(h[0], h[1]);
+  return k;
+}
+#endif
+
+Extremes extremes(const double* ul, const double* u, const double* xl, const double* x, std::size_t k0, std::size_t k1,
+                  double eps) {
+  Extremes e;
+  std::size_t k = k0;
+#if defined(CCFM_EXTREMES_AVX2)
+  static const bool avx2 = __builtin_cpu_supports("avx2");
+  k = avx2 ? extremes_avx2(e, ul, u, xl, x, k0, k1, eps) : extremes_sse2(e, ul, u, xl, x, k0, k1, eps);
+#elif defined(__SSE2__)
+  k = extremes_sse2(e, ul, u, xl, x, k0, k1, eps);
 #endif
   for (; k <= k1; ++k) {
     const double g = xl[k] - x[k], av = std::abs(ul[k] - u[k]);
