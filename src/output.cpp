@@ -169,6 +169,7 @@ struct SampledObserver::Behind {
     std::vector<double> t, ends;
     std::size_t picked, vehicles;
     const LeaderProfile* leader;
+    std::function<void()> task;  // then_behind's, in place of rows
   };
   std::mutex m;
   std::condition_variable wake, done;
@@ -197,6 +198,7 @@ void SampledObserver::emit_behind() {
       b.busy = true;
       lock.unlock();
       if (!b.error) try {
+          if (batch.task) batch.task();
           const std::size_t n1 = batch.vehicles;
           for (std::size_t p = 0; p < batch.picked; ++p) {
             const double* e = &batch.ends[p * 6 * n1];
@@ -231,6 +233,16 @@ void SampledObserver::stop_behind() {
   behind_->wake.notify_all();
   behind_->worker.join();
   behind_.reset();
+}
+
+void SampledObserver::then_behind(std::function<void()> task) {
+  if (!behind_) return task();
+  Behind& b = *behind_;
+  {
+    std::lock_guard lock(b.m);
+    b.queue.push_back({{}, {}, 0, 0, nullptr, std::move(task)});
+  }
+  b.wake.notify_one();
 }
 
 void SampledObserver::begin_block(const BlockInfo& b) {
@@ -275,7 +287,7 @@ void SampledObserver::commit_block() {
     std::vector<double> ends;
     if (!b.spare.empty()) ends = std::move(b.spare.back()), b.spare.pop_back();
     std::swap(ends, o.ends);
-    b.queue.push_back({o.t, std::move(ends), o.k.size(), n1, o.leader});
+    b.queue.push_back({o.t, std::move(ends), o.k.size(), n1, o.leader, {}});
     lock.unlock();
     b.wake.notify_one();
     o.k.clear();
@@ -363,8 +375,18 @@ void TrajectoryCsvWriter::write_sample(const StepData& s, double t) {
   }
 }
 
+void TrajectoryCsvWriter::start_flush() {
+  // The sync of a few MB takes milliseconds the caller can spend on its summary.
+  then_behind([this] {
+    file_.write(buf_);
+    buf_.clear();
+    file_.finish();
+  });
+}
+
 void TrajectoryCsvWriter::flush() {
   wait_behind();
+  if (buf_.empty()) return;  // start_flush() wrote it
   file_.write(buf_);
   buf_.clear();
 }

@@ -1,5 +1,6 @@
 #include "ccfm/report.hpp"
 
+#include <array>
 #include <charconv>
 #include <cmath>
 
@@ -135,20 +136,24 @@ nlohmann::json design_json(const DesignQuery& q, const SensitivityRanges& r) {
           {"fastest_rate", r.fastest_rate}};
 }
 
-nlohmann::json summary_json(const Scenario& s, const SimulationResult& r, const RunMetrics& m,
-                            const std::vector<std::string>& warnings, double wall) {
-  nlohmann::json vs = nlohmann::json::array();
-  const auto predicted = invariant_final_headways(s);
-  for (const auto& v : m.vehicles)
-    vs.push_back({{"index", v.index},
-                  {"invariant_final_headway", to_json(predicted[v.index - 1])},
-                  {"settling_time", to_json(v.settling_time)},
-                  {"peak_relative_speed", v.peak_relative_speed},
-                  {"window_amplitude", to_json(v.window_amplitude)},
-                  {"final_headway", v.final_headway},
-                  {"min_headway", v.min_headway},
-                  {"max_headway", v.max_headway},
-                  {"final_relative_speed", v.final_relative_speed}});
+namespace {
+// One vehicle's entry of summary.json, in the sorted order of nlohmann's objects.
+using VehicleFields = std::array<std::pair<const char*, nlohmann::json>, 9>;
+VehicleFields vehicle_fields(const VehicleMetrics& v, std::optional<double> predicted) {
+  return {{{"final_headway", v.final_headway},
+           {"final_relative_speed", v.final_relative_speed},
+           {"index", v.index},
+           {"invariant_final_headway", to_json(predicted)},
+           {"max_headway", v.max_headway},
+           {"min_headway", v.min_headway},
+           {"peak_relative_speed", v.peak_relative_speed},
+           {"settling_time", to_json(v.settling_time)},
+           {"window_amplitude", to_json(v.window_amplitude)}}};
+}
+
+// Everything but the vehicles, which are an empty array here.
+nlohmann::json summary_without_vehicles(const Scenario& s, const SimulationResult& r, const RunMetrics& m,
+                                        const std::vector<std::string>& warnings, double wall) {
   const auto& sim = s.simulation;
   nlohmann::json stop = nullptr;
   if (r.stop.cause != StopCause::Completed)
@@ -170,10 +175,52 @@ nlohmann::json summary_json(const Scenario& s, const SimulationResult& r, const 
           {"rejected_steps", r.rejected_steps},
           {"history_rows", r.history_rows},
           {"wall_time_s", wall},
-          {"vehicles", std::move(vs)},  // not copied: 10^4 vehicles' objects cost as much as the parse
+          {"vehicles", nlohmann::json::array()},
           {"platoon", {{"settling_time", to_json(m.platoon_settling_time)}}},
           {"warnings", warnings},
           {"provenance", provenance_json(s)}};
+}
+}  // namespace
+
+nlohmann::json summary_json(const Scenario& s, const SimulationResult& r, const RunMetrics& m,
+                            const std::vector<std::string>& warnings, double wall) {
+  nlohmann::json doc = summary_without_vehicles(s, r, m, warnings, wall);
+  nlohmann::json& vs = doc["vehicles"];
+  const auto predicted = invariant_final_headways(s);
+  for (const auto& v : m.vehicles) {
+    nlohmann::json o = nlohmann::json::object();
+    for (auto& [key, value] : vehicle_fields(v, predicted[v.index - 1])) o[key] = std::move(value);
+    vs.push_back(std::move(o));
+  }
+  return doc;
+}
+
+std::string summary_text(const Scenario& s, const SimulationResult& r, const RunMetrics& m,
+                         const std::vector<std::string>& warnings, double wall) {
+  std::string text = summary_without_vehicles(s, r, m, warnings, wall).dump(2) + "\n";
+  if (m.vehicles.empty()) return text;
+  // The array as dump(2) writes it one level in; its scalars through nlohmann's
+  // own serializer, so that every number reads as in summary_json().dump(2).
+  std::string vs = "[\n";
+  nlohmann::detail::serializer<nlohmann::json> scalar(nlohmann::detail::output_adapter<char>(vs), ' ');
+  const auto predicted = invariant_final_headways(s);
+  for (std::size_t j = 0; j < m.vehicles.size(); ++j) {
+    const VehicleMetrics& v = m.vehicles[j];
+    vs += j ? ",\n    {\n" : "    {\n";
+    bool first = true;
+    for (const auto& [key, value] : vehicle_fields(v, predicted[v.index - 1])) {
+      vs.append(first ? "      \"" : ",\n      \"").append(key).append("\": ");
+      scalar.dump(value, false, false, 0);
+      first = false;
+    }
+    vs += "\n    }";
+  }
+  vs += "\n  ]";
+  // The top level's own key (nested keys are indented further; strings escape newlines).
+  const std::string slot = "\n  \"vehicles\": []";
+  const std::size_t at = text.find(slot);
+  text.replace(at + slot.size() - 2, 2, vs);
+  return text;
 }
 
 nlohmann::json bifurcation_point_json(const BifurcationPoint& p) {

@@ -36,13 +36,19 @@ inline std::size_t byte_of_column(std::string_view line, std::size_t col) {
 // What the reading of one scenario text knows: where each field was read (so that
 // a validation error can point at its line), the --set keys and the text itself.
 struct ParseContext {
-  // Where each field was read: "--set", or its region in the text (the
-  // message's "file:line:column: " is built only when an error needs it).
+  // Where a field was read: "--set", or its region in the text.
   struct Where {
     bool set = false;
     toml::source_region region;
   };
-  std::map<std::string, Where> where;
+  // The tables read, under their prefixes ("vehicle.3."): a field's place is
+  // looked up only when an error names it (10^4 vehicles' keys are not kept).
+  struct Read {
+    std::string prefix;
+    const toml::table* table;
+    const toml::table* origin;  // where a --set copy came from (copies drop their source)
+  };
+  std::vector<Read> reads;
   std::set<std::string> overridden;                 // full keys set by --set
   std::map<std::string, std::string> override_raw;  // full key -> the value as typed
   std::vector<std::string_view> lines;              // the text as written, for echoing values
@@ -50,10 +56,27 @@ struct ParseContext {
   // (vehicle_orig[j], shared by the `count` repeats) or a copy made by --set vehicle.K....
   std::vector<const toml::table*> vehicle_src, vehicle_orig;
   std::map<std::size_t, toml::table> vehicle_copies;
+  Where source_of(const std::string& prefix, const std::string& key, const toml::node& n,
+                  const toml::table* origin) const {
+    if (!overridden.empty() && overridden.count(prefix + key)) return {true, {}};
+    if (n.source().begin.line > 0) return {false, n.source()};
+    if (origin)
+      if (const toml::node* o = origin->get(key)) return {false, o->source()};
+    return {};
+  }
+  // "file:line:column: " (or "--set: ") of a full key, from the table read under
+  // its longest prefix; "" if none holds it.
   std::string where_of(const std::string& field) const {
-    auto it = where.find(field);
-    if (it == where.end()) return "";
-    return it->second.set ? "--set: " : location(it->second.region);
+    const Read* best = nullptr;
+    for (const Read& r : reads)
+      if (field.compare(0, r.prefix.size(), r.prefix) == 0 && (!best || r.prefix.size() > best->prefix.size()))
+        best = &r;
+    if (!best) return "";
+    const std::string key = field.substr(best->prefix.size());
+    const toml::node* n = best->table->get(key);
+    if (!n) return "";
+    const Where w = source_of(best->prefix, key, *n, best->origin);
+    return w.set ? "--set: " : location(w.region);
   }
   [[noreturn]] void fail(const ValidationError& e) const { throw InputError(where_of(e.field()) + e.what()); }
   // The source text of a region on one line, as the user wrote it.
@@ -72,19 +95,19 @@ class TableReader {
  public:
   TableReader(const toml::table& t, std::string prefix, std::string what, ParseContext& ctx,
               const toml::table* origin = nullptr)
-      : t_(t), prefix_(std::move(prefix)), what_(std::move(what)), ctx_(ctx), origin_(origin) {}
+      : t_(t), prefix_(std::move(prefix)), what_(std::move(what)), ctx_(ctx), origin_(origin) {
+    ctx_.reads.push_back({prefix_, &t_, origin_});
+  }
 
   const toml::node* node(const std::string& key) {
-    allowed_.insert(key);
-    const toml::node* n = t_.get(key);
-    if (n) ctx_.where[prefix_ + key] = source_of(key, *n);
-    return n;
+    note_allowed(key);
+    return t_.get(key);
   }
 
   /// Declares the keys this table may hold and reports any other first, so that a
   /// misspelt required key reads "unknown key ... did you mean", not "missing".
   void allow(std::initializer_list<const char*> keys) {
-    for (const char* k : keys) allowed_.insert(k);
+    for (const char* k : keys) note_allowed(k);
     reject_unknown();
   }
 
@@ -161,11 +184,13 @@ class TableReader {
   }
   void reject_unknown() const {
     for (auto&& [k, v] : t_) {
+      if (std::find(allowed_.begin(), allowed_.end(), k.str()) != allowed_.end()) continue;
       const std::string key(k.str());
-      if (allowed_.count(key)) continue;
+      std::vector<std::string> sorted = allowed_;
+      std::sort(sorted.begin(), sorted.end());
       std::string list, nearest;
       std::size_t best = std::max<std::size_t>(2, key.size() / 3) + 1;
-      for (auto& a : allowed_) {
+      for (auto& a : sorted) {
         list += (list.empty() ? "" : ", ") + a;
         if (const std::size_t d = edit_distance(key, a); d < best) best = d, nearest = a;
       }
@@ -179,15 +204,12 @@ class TableReader {
   // A value's location: "--set: " if overridden, else its place in the file
   // (looked up in `origin_` when --set copied the table: copies drop their source).
   std::string where(const std::string& key, const toml::node& n) const {
-    const ParseContext::Where w = source_of(key, n);
+    const ParseContext::Where w = ctx_.source_of(prefix_, key, n, origin_);
     return w.set ? "--set: " : location(w.region);
   }
-  ParseContext::Where source_of(const std::string& key, const toml::node& n) const {
-    if (!ctx_.overridden.empty() && ctx_.overridden.count(prefix_ + key)) return {true, {}};
-    if (n.source().begin.line > 0) return {false, n.source()};
-    if (origin_)
-      if (const toml::node* o = origin_->get(key)) return {false, o->source()};
-    return {};
+  // A handful of keys per table: a vector is cheaper than a set (10^4 tables).
+  void note_allowed(std::string_view key) {
+    if (std::find(allowed_.begin(), allowed_.end(), key) == allowed_.end()) allowed_.emplace_back(key);
   }
   // The value as typed: the --set text, or its slice of the file.
   std::string raw_text(const std::string& key, const toml::node& n) const {
@@ -221,7 +243,7 @@ class TableReader {
   std::string prefix_, what_;
   ParseContext& ctx_;
   const toml::table* origin_;
-  std::set<std::string> allowed_;
+  std::vector<std::string> allowed_;
 };
 
 }  // namespace ccfm::detail

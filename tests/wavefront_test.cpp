@@ -341,6 +341,7 @@ StopCause expect_csv_behind_same(const std::string& toml, const std::string& wha
   for (const bool behind : {false, true}) {
     TrajectoryCsvWriter csv(dir / (behind ? "behind.csv" : "inline.csv"), 0.37, behind);
     cause = simulate(s, csv, nullptr, Engine::Auto, threads).stop.cause;
+    if (behind) csv.start_flush();  // as the CLI does: the last rows and the sync on the writer's thread
     csv.commit();
   }
   const std::string a = slurp(dir / "inline.csv"), b = slurp(dir / "behind.csv");
@@ -366,6 +367,34 @@ TEST(Wavefront, CsvWrittenBehindTheSteppingIsTheSameFile) {
     }
   // The row-by-row engine (adaptive steps) passes its samples to step() itself.
   expect_csv_behind_same(platoon(600, "adaptive", 0.05, 3, {0.2}, {0.4}, kSine), "adaptive", 1);
+}
+
+TEST(Wavefront, ATaskQueuedBehindRunsAfterEverySampleOnTheWritersThread) {
+  struct Counting : SampledObserver {
+    Counting() : SampledObserver(0.5) { emit_behind(); }
+    ~Counting() override { stop_behind(); }
+    void start(const StepData&) override {}
+    void step(const StepData& s) override {
+      clock_.step(s, [this](const StepData&, double) { ++samples; });
+    }
+    using SampledObserver::then_behind;
+    using SampledObserver::wait_behind;
+    int samples = 0;
+  } counting;
+  const Scenario s = parse_scenario(platoon(600, "euler", 0.01, 40, {0.2}, {0.4}, kSine), "queued task");
+  simulate(s, counting, nullptr, Engine::Auto, 1);
+  int seen = -1;
+  std::thread::id thread;
+  counting.then_behind([&] {
+    seen = counting.samples;
+    thread = std::this_thread::get_id();
+    throw InputError("sync failed");
+  });
+  EXPECT_THROW(counting.wait_behind(), InputError);
+  // Every sample of [0, 40] s every 0.5 s (start() does not emit t = 0 here, step() does), none left to come.
+  EXPECT_EQ(seen, 81);
+  EXPECT_EQ(counting.samples, 81);
+  EXPECT_NE(thread, std::this_thread::get_id());
 }
 
 TEST(Wavefront, WhatTheWriterThreadThrowsReachesTheCaller) {

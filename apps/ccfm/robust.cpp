@@ -48,7 +48,7 @@ void print_robust(const Scenario& s, const RobustResult& r, bool simulated) {
     std::size_t best = 0;
     for (std::size_t p = 1; p < row.size(); ++p)
       if (row[p].index > row[best].index) best = p;
-    if (row.empty() || row[best].index == 0.0 && row[best].standard_error == 0.0)
+    if (row.empty() || (row[best].index == 0.0 && row[best].standard_error == 0.0))
       std::cout << fmt::format("  {:<17} - (the criterion never or always fails)\n", names[c]);
     else
       std::cout << fmt::format("  {:<17} {} {:.3f} +- {:.3f}\n", names[c], r.parameters[best], row[best].index,

@@ -149,9 +149,10 @@ void register_simulate(CLI::App& app, int& exit_code) {
       exit_code = 130;
       return;  // the AtomicFile destructor removes the temporary file
     }
-    const nlohmann::json summary = summary_json(s, r, metrics.result(), warnings, progress.seconds());
+    if (trajectory) trajectory->start_flush();
+    const std::string summary = summary_text(s, r, metrics.result(), warnings, progress.seconds());
     AtomicFile summary_file(out.dir() / "summary.json");
-    summary_file.write(summary.dump(2) + "\n");
+    summary_file.write(summary);
     // The directory holds this run's files only: the other format's trajectory of an earlier run goes.
     if (trajectory) {
       trajectory->flush();
@@ -169,7 +170,7 @@ void register_simulate(CLI::App& app, int& exit_code) {
     }
     const std::filesystem::path dir = out.dir();
     if (a->json) {
-      std::cout << summary.dump(2) << "\n";
+      std::cout << summary;
     } else {
       std::cout << fmt::format("ccfm simulate: {} ({}, method {}, step {} s, {} steps, {:.2f} s wall)\n", s.source,
                                plural(s.platoon.size(), "follower"), to_string(s.simulation.method), s.simulation.step,

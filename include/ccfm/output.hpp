@@ -5,6 +5,7 @@
 #include <atomic>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -128,6 +129,9 @@ class SampledObserver : public Observer {
   /// Stops the thread, dropping what waits; a derived class that called
   /// emit_behind() calls this in its destructor, before its members go.
   void stop_behind();
+  /// Runs `task` on the thread once every committed sample has been emitted
+  /// (at once, here, without one); wait_behind() waits for it too.
+  void then_behind(std::function<void()> task);
 
  private:
   struct Behind;
@@ -167,6 +171,9 @@ class TrajectoryWriter : public SampledObserver {
   explicit TrajectoryWriter(double sample_every) : SampledObserver(sample_every) {}
   /// Writes what is buffered and closes the file, leaving the commit to an OutputSet.
   virtual void flush() = 0;
+  /// Begins flush()'s work where it can go on while the caller does other
+  /// things (the file's sync, on the writer's own thread); flush() still waits.
+  virtual void start_flush() {}
   virtual AtomicFile& file() = 0;
   /// flush(), then commit the file on its own.
   void commit() {
@@ -187,6 +194,7 @@ class TrajectoryCsvWriter : public TrajectoryWriter {
   void start(const StepData& s) override;
   void step(const StepData& s) override;
   void flush() override;
+  void start_flush() override;
   AtomicFile& file() override { return file_; }
 
  private:

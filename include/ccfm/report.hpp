@@ -42,6 +42,10 @@ nlohmann::json design_json(const DesignQuery& q, const SensitivityRanges& r);
 /// summary.json of `ccfm simulate`.
 nlohmann::json summary_json(const Scenario& s, const SimulationResult& r, const RunMetrics& m,
                             const std::vector<std::string>& warnings, double wall_seconds);
+/// summary_json(...).dump(2) and a newline, the file's text, without building
+/// an object per vehicle (10^4 of them cost as much as the run's parse).
+std::string summary_text(const Scenario& s, const SimulationResult& r, const RunMetrics& m,
+                         const std::vector<std::string>& warnings, double wall_seconds);
 nlohmann::json bifurcation_point_json(const BifurcationPoint& p);
 /// bifurcation.json of `ccfm bifurcation`: the boundary analysis the runs were
 /// predicted from, the options, every point and the provenance.
