@@ -13,6 +13,9 @@
 #include <cstring>
 #include <string>
 #include <system_error>
+#ifdef __SSE2__
+#include <emmintrin.h>
+#endif
 
 namespace ccfm::detail {
 
@@ -29,19 +32,27 @@ inline char* fast_general_chars(char* first, char* last, double x, int precision
   static constexpr double kPow10[23] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,  1e8,  1e9,  1e10, 1e11,
                                         1e12, 1e13, 1e14, 1e15, 1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
   const int p = precision;
-  if (p < 1 || p > 15 || last - first < 32 || !std::isfinite(x)) return nullptr;
+  if (p < 1 || p > 15 || last - first < 34 || !std::isfinite(x)) return nullptr;
   char* out = first;
-  if (std::signbit(x)) *out++ = '-';
+  *out = '-';  // kept only for a negative x: no branch on the sign
+  out += std::signbit(x) ? 1 : 0;
   if (x == 0) {
     *out++ = '0';
     return out;
   }
   const double a = std::abs(x);
+  // Whole numbers below 10^p (a trajectory's undisturbed vehicles: speeds,
+  // zero accelerations, headways) are their own digits.
+  if (a < kPow10[p] && a == static_cast<double>(static_cast<std::uint64_t>(a)))
+    return std::to_chars(out, last, static_cast<std::uint64_t>(a)).ptr;
   // E = floor(log10 a), from the binary exponent (exact or one too small), then checked on s.
   std::uint64_t bits;
   std::memcpy(&bits, &a, sizeof bits);
   const int b2 = static_cast<int>(bits >> 52) - 1023;                // subnormals: too small, declined below
   int e = b2 >= 0 ? b2 * 1233 >> 12 : -((-b2 * 1233 + 4095) >> 12);  // 1233 / 4096 ~ log10(2), floor
+  // One more where a >= 10^(e+1), exactly (those powers are doubles), before the
+  // product: the check below then passes at once instead of at a mispredicted retry.
+  if (e >= -1 && e < 22) e += a >= kPow10[e + 1] ? 1 : 0;
   const double lo = kPow10[p - 1], hi = kPow10[p];
   double s = 0;
   for (int tries = 0;; ++tries) {
@@ -66,7 +77,8 @@ inline char* fast_general_chars(char* first, char* last, double x, int precision
       "00010203040506070809101112131415161718192021222324252627282930313233343536373839"
       "40414243444546474849505152535455565758596061626364656667686970717273747576777879"
       "8081828384858687888990919293949596979899";
-  char all[16];
+  char all[32];  // the digits, and room for the fixed-size copies below to read past them
+  std::memset(all + 16, '0', 16);
   const auto hi8 = static_cast<std::uint32_t>(n / 100000000), lo8 = static_cast<std::uint32_t>(n % 100000000);
   const std::uint32_t quads[4] = {hi8 / 10000, hi8 % 10000, lo8 / 10000, lo8 % 10000};
   for (int q = 0; q < 4; ++q) {
@@ -74,8 +86,17 @@ inline char* fast_general_chars(char* first, char* last, double x, int precision
     std::memcpy(all + 4 * q + 2, kPairs + 2 * (quads[q] % 100), 2);
   }
   const char* digits = all + 16 - p;
-  int used = p;  // significant digits once trailing zeros go (%g without '#')
+  // Significant digits once trailing zeros go (%g without '#'): up to the last
+  // nonzero digit (n > 0 has one), found without a loop over the zeros.
+#ifdef __SSE2__
+  const auto nonzero = static_cast<unsigned>(_mm_movemask_epi8(_mm_cmpeq_epi8(
+                           _mm_loadu_si128(reinterpret_cast<const __m128i*>(all)), _mm_set1_epi8('0')))) ^
+                       0xFFFFu;
+  const int used = (31 - __builtin_clz(nonzero)) - (16 - p) + 1;
+#else
+  int used = p;
   while (used > 1 && digits[used - 1] == '0') --used;
+#endif
   if (e < -4 || e >= p) {  // d.ddde+XX
     *out++ = digits[0];
     if (used > 1) {
@@ -89,16 +110,17 @@ inline char* fast_general_chars(char* first, char* last, double x, int precision
     *out++ = static_cast<char>('0' + m / 10 % 10);
     *out++ = static_cast<char>('0' + m % 10);
   } else if (e >= 0) {  // ddd.ddd: the first e + 1 digits before the point
-    for (int i = 0; i <= e; ++i) *out++ = digits[i];
-    if (used > e + 1) {
-      *out++ = '.';
-      for (int i = e + 1; i < used; ++i) *out++ = digits[i];
-    }
-  } else {  // 0.000ddd
-    *out++ = '0';
-    *out++ = '.';
-    for (int i = -1; i > e; --i) *out++ = '0';
-    for (int i = 0; i < used; ++i) *out++ = digits[i];
+    // Fixed-size copies instead of loops whose lengths vary from number to
+    // number (their mispredicted exits were half the cost); what they write
+    // past the end is left unused.
+    std::memcpy(out, digits, 16);
+    out[e + 1] = '.';
+    std::memcpy(out + e + 2, digits + e + 1, 16);
+    out += used > e + 1 ? used + 1 : e + 1;
+  } else {  // 0.000ddd: -e - 1 zeros after the point (e >= -4)
+    std::memcpy(out, "0.000", 5);
+    std::memcpy(out + 1 - e, digits, 16);
+    out += 1 - e + used;
   }
   return out;
 }

@@ -86,6 +86,12 @@ TEST(NumberText, FastGeneralIsPrintfsGOrDeclines) {
     }
   for (double d : {0.0, -0.0, 1.0, 0.5, 2.5, 1e22, 1e23, 5e-324, 2.2250738585072014e-308, 1e300, 123456789012.5})
     v.push_back(d), v.push_back(-d);
+  // Whole numbers (their own path): small ones, and each side of 10^p where %g turns to an exponent.
+  for (int k = 0; k <= 2000; ++k) v.push_back(k), v.push_back(-19960.0 - 10 * k);
+  for (int e = 0; e <= 17; ++e)
+    for (double d = std::pow(10.0, e), j = -2; j <= 2; ++j) v.push_back(d + j), v.push_back(-(d + j));
+  for (double d : {9007199254740991.0, 9007199254740992.0, 9223372036854775808.0, 18446744073709551616.0})
+    v.push_back(d), v.push_back(-d);
   const auto check = [](const std::vector<double>& values, int p) {
     std::size_t fast = 0;
     for (double d : values) {
