@@ -45,6 +45,15 @@ void AtomicFile::write(const std::string& s) {
   if (!f_) throw InputError(target_.string() + ": write after the file was finished");
   if (std::fwrite(s.data(), 1, s.size(), f_) != s.size())
     throw InputError(target_.string() + ": write failed (" + std::strerror(errno) + ")");
+#ifdef __linux__
+  // Every few MB, start writing what is written to the disk (without waiting):
+  // finish()'s sync of a large file (26 MB: 14 ms) then waits for the rest only.
+  unsynced_ += s.size();
+  if (unsynced_ >= (4u << 20) && std::fflush(f_) == 0) {
+    ::sync_file_range(fileno(f_), 0, 0, SYNC_FILE_RANGE_WRITE);  // a hint: finish() still syncs and checks
+    unsynced_ = 0;
+  }
+#endif
 }
 
 void AtomicFile::finish() {

@@ -35,6 +35,7 @@ class AtomicFile {
  private:
   std::filesystem::path target_, tmp_;
   std::FILE* f_ = nullptr;
+  std::size_t unsynced_ = 0;  // bytes written since the disk was last asked to catch up
   bool external_ = false, committed_ = false;
 };
 
