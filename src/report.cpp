@@ -151,9 +151,21 @@ VehicleFields vehicle_fields(const VehicleMetrics& v, std::optional<double> pred
            {"window_amplitude", to_json(v.window_amplitude)}}};
 }
 
-// Everything but the vehicles, which are an empty array here.
-nlohmann::json summary_without_vehicles(const Scenario& s, const SimulationResult& r, const RunMetrics& m,
-                                        const std::vector<std::string>& warnings, double wall) {
+// A number or null as nlohmann's serializer writes it (finite doubles by its
+// own to_chars), without the serializer's cost per value (two thirds of it).
+void append_scalar(std::string& out, const nlohmann::json& v) {
+  char buf[64];
+  if (v.is_number_float() && std::isfinite(v.get<double>()))
+    out.append(buf, nlohmann::detail::to_chars(buf, buf + sizeof buf, v.get<double>()));
+  else if (v.is_number_unsigned())
+    out.append(buf, std::to_chars(buf, buf + sizeof buf, v.get<std::uint64_t>()).ptr);
+  else
+    out += v.dump();
+}
+
+// Everything but the vehicles (an empty array here) and the provenance (null).
+nlohmann::json summary_of_run(const Scenario& s, const SimulationResult& r, const RunMetrics& m,
+                              const std::vector<std::string>& warnings, double wall) {
   const auto& sim = s.simulation;
   nlohmann::json stop = nullptr;
   if (r.stop.cause != StopCause::Completed)
@@ -178,13 +190,14 @@ nlohmann::json summary_without_vehicles(const Scenario& s, const SimulationResul
           {"vehicles", nlohmann::json::array()},
           {"platoon", {{"settling_time", to_json(m.platoon_settling_time)}}},
           {"warnings", warnings},
-          {"provenance", provenance_json(s)}};
+          {"provenance", nullptr}};
 }
 }  // namespace
 
 nlohmann::json summary_json(const Scenario& s, const SimulationResult& r, const RunMetrics& m,
                             const std::vector<std::string>& warnings, double wall) {
-  nlohmann::json doc = summary_without_vehicles(s, r, m, warnings, wall);
+  nlohmann::json doc = summary_of_run(s, r, m, warnings, wall);
+  doc["provenance"] = provenance_json(s);
   nlohmann::json& vs = doc["vehicles"];
   const auto predicted = invariant_final_headways(s);
   for (const auto& v : m.vehicles) {
@@ -195,31 +208,45 @@ nlohmann::json summary_json(const Scenario& s, const SimulationResult& r, const 
   return doc;
 }
 
-std::string summary_text(const Scenario& s, const SimulationResult& r, const RunMetrics& m,
+SummaryPreamble summary_preamble(const Scenario& s) {
+  std::string provenance = provenance_json(s).dump(2);
+  // One level in: every newline of dump(2) is its own (strings escape theirs).
+  std::string indented;
+  indented.reserve(provenance.size() + provenance.size() / 16);
+  for (const char c : provenance) {
+    indented += c;
+    if (c == '\n') indented += "  ";
+  }
+  return {std::move(indented), invariant_final_headways(s)};
+}
+
+std::string summary_text(const Scenario& s, const SummaryPreamble& pre, const SimulationResult& r, const RunMetrics& m,
                          const std::vector<std::string>& warnings, double wall) {
-  std::string text = summary_without_vehicles(s, r, m, warnings, wall).dump(2) + "\n";
-  if (m.vehicles.empty()) return text;
-  // The array as dump(2) writes it one level in; its scalars through nlohmann's
-  // own serializer, so that every number reads as in summary_json().dump(2).
-  std::string vs = "[\n";
-  nlohmann::detail::serializer<nlohmann::json> scalar(nlohmann::detail::output_adapter<char>(vs), ' ');
-  const auto predicted = invariant_final_headways(s);
+  const std::string doc = summary_of_run(s, r, m, warnings, wall).dump(2);
+  // The top level's own keys (nested ones are indented further; strings escape
+  // newlines): its null provenance becomes the prepared one, its "[]" the array
+  // of vehicles as dump(2) writes it one level in.
+  const std::string pslot = "\n  \"provenance\": null", vslot = "\n  \"vehicles\": []";
+  const std::size_t p_at = doc.find(pslot) + pslot.size() - 4, v_at = doc.find(vslot) + vslot.size() - 2;
+  std::string text(doc, 0, p_at);
+  text.reserve(doc.size() + pre.provenance.size() + 400 * m.vehicles.size());
+  text.append(pre.provenance).append(doc, p_at + 4, v_at - p_at - 4);
+  if (m.vehicles.empty()) return text.append(doc, v_at).append("\n");
+  text += "[\n";
+  const auto& predicted = pre.invariant_final_headways;
   for (std::size_t j = 0; j < m.vehicles.size(); ++j) {
     const VehicleMetrics& v = m.vehicles[j];
-    vs += j ? ",\n    {\n" : "    {\n";
+    text += j ? ",\n    {\n" : "    {\n";
     bool first = true;
     for (const auto& [key, value] : vehicle_fields(v, predicted[v.index - 1])) {
-      vs.append(first ? "      \"" : ",\n      \"").append(key).append("\": ");
-      scalar.dump(value, false, false, 0);
+      text.append(first ? "      \"" : ",\n      \"").append(key).append("\": ");
+      append_scalar(text, value);
       first = false;
     }
-    vs += "\n    }";
+    text += "\n    }";
   }
-  vs += "\n  ]";
-  // The top level's own key (nested keys are indented further; strings escape newlines).
-  const std::string slot = "\n  \"vehicles\": []";
-  const std::size_t at = text.find(slot);
-  text.replace(at + slot.size() - 2, 2, vs);
+  text += "\n  ]";
+  text.append(doc, v_at + 2).append("\n");
   return text;
 }
 

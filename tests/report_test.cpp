@@ -40,7 +40,9 @@ TEST(Report, SummaryTextIsTheDumpOfSummaryJson) {
   // m = 0 has invariant final headways (numbers); the default, m = 2, none (nulls).
   const Scenario with_invariant = default_scenario({{"m", "0"}}), without = default_scenario();
   ASSERT_TRUE(invariant_final_headways(with_invariant)[0].has_value());
-  const std::vector<double> values = {0.0,
+  const std::vector<double> values = {std::numeric_limits<double>::quiet_NaN(),
+                                      -std::numeric_limits<double>::infinity(),
+                                      0.0,
                                       -0.0,
                                       1.0,
                                       -20.0,
@@ -74,11 +76,13 @@ TEST(Report, SummaryTextIsTheDumpOfSummaryJson) {
     r.steps = rng() % 100000;
     if (trial % 3 == 0) r.stop = {StopCause::Collision, 12.5, 2, "t = 12.5 s, vehicle 2: headway reached zero"};
     const std::vector<std::string> warnings = trial % 4 ? std::vector<std::string>{} : std::vector<std::string>{"w"};
-    EXPECT_EQ(summary_text(s, r, m, warnings, 0.25), summary_json(s, r, m, warnings, 0.25).dump(2) + "\n")
+    EXPECT_EQ(summary_text(s, summary_preamble(s), r, m, warnings, 0.25),
+              summary_json(s, r, m, warnings, 0.25).dump(2) + "\n")
         << "trial " << trial;
   }
   RunMetrics none;  // no vehicles: the empty array as nlohmann writes it
-  EXPECT_EQ(summary_text(without, {}, none, {}, 0.0), summary_json(without, {}, none, {}, 0.0).dump(2) + "\n");
+  EXPECT_EQ(summary_text(without, summary_preamble(without), {}, none, {}, 0.0),
+            summary_json(without, {}, none, {}, 0.0).dump(2) + "\n");
 }
 
 TEST(Report, BifurcationCsvHasOneRowPerPointAndEmptyCellsForWhatDoesNotApply) {

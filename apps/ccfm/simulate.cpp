@@ -2,6 +2,7 @@
 #include <chrono>
 #include <csignal>
 #include <filesystem>
+#include <future>
 #include <iostream>
 #include <limits>
 
@@ -143,6 +144,8 @@ void register_simulate(CLI::App& app, int& exit_code) {
     std::vector<Observer*> obs{&metrics, &progress};
     if (trajectory) obs.push_back(trajectory.get());
     ObserverList all(obs);
+    // What summary.json says of the scenario alone, on a core the run leaves free.
+    auto preamble = std::async(std::launch::async, [&s] { return summary_preamble(s); });
     const SimulationResult r = simulate(s, all, &g_cancel, Engine::Auto, a->threads);
     if (r.stop.cause == StopCause::Interrupted) {
       std::cerr << "ccfm: interrupted at t = " << r.final_time << " s; nothing written\n";
@@ -150,7 +153,7 @@ void register_simulate(CLI::App& app, int& exit_code) {
       return;  // the AtomicFile destructor removes the temporary file
     }
     if (trajectory) trajectory->start_flush();
-    const std::string summary = summary_text(s, r, metrics.result(), warnings, progress.seconds());
+    const std::string summary = summary_text(s, preamble.get(), r, metrics.result(), warnings, progress.seconds());
     AtomicFile summary_file(out.dir() / "summary.json");
     summary_file.write(summary);
     // The directory holds this run's files only: the other format's trajectory of an earlier run goes.

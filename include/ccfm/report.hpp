@@ -42,9 +42,18 @@ nlohmann::json design_json(const DesignQuery& q, const SensitivityRanges& r);
 /// summary.json of `ccfm simulate`.
 nlohmann::json summary_json(const Scenario& s, const SimulationResult& r, const RunMetrics& m,
                             const std::vector<std::string>& warnings, double wall_seconds);
-/// summary_json(...).dump(2) and a newline, the file's text, without building
-/// an object per vehicle (10^4 of them cost as much as the run's parse).
-std::string summary_text(const Scenario& s, const SimulationResult& r, const RunMetrics& m,
+/// What summary.json says of the scenario alone: its provenance, as the text
+/// it takes there, and the invariant final headways. It can be prepared while
+/// the run steps (a 10^4-vehicle scenario's text takes milliseconds to escape).
+struct SummaryPreamble {
+  std::string provenance;
+  std::vector<std::optional<double>> invariant_final_headways;
+};
+SummaryPreamble summary_preamble(const Scenario& s);
+/// summary_json(...).dump(2) and a newline, the file's text, from the preamble
+/// of the same scenario, without building an object per vehicle (10^4 of them
+/// cost as much as the run's parse).
+std::string summary_text(const Scenario& s, const SummaryPreamble& pre, const SimulationResult& r, const RunMetrics& m,
                          const std::vector<std::string>& warnings, double wall_seconds);
 nlohmann::json bifurcation_point_json(const BifurcationPoint& p);
 /// bifurcation.json of `ccfm bifurcation`: the boundary analysis the runs were
