@@ -51,7 +51,7 @@ int ensemble(int argc, char** argv) {
       steps += r.result.steps * (r.result.final_speed.size() - 1);
     }
   }
-  std::printf("ccfm-ensemble-%s M=%zu N=%zu threads=%u wall=%.3f s  vehicle-steps/s=%.3e  checksum=%.9f\n", argv[6], M,
+  std::printf("ccfm-ensemble-%s M=%zu N=%zu threads=%u wall=%.4f s  vehicle-steps/s=%.3e  checksum=%.9f\n", argv[6], M,
               N, threads, best, static_cast<double>(steps) / best, checksum);
   return 0;
 }
@@ -86,7 +86,7 @@ int main(int argc, char** argv) {
     best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
   }
   const double checksum = std::accumulate(r.final_speed.begin(), r.final_speed.end(), 0.0);
-  std::printf("ccfm-%s N=%zu steps=%zu wall=%.3f s  vehicle-steps/s=%.3e  checksum=%.9f  history_rows=%zu\n",
+  std::printf("ccfm-%s N=%zu steps=%zu wall=%.4f s  vehicle-steps/s=%.3e  checksum=%.9f  history_rows=%zu\n",
               method.c_str(), N, r.steps, best, static_cast<double>(N) * static_cast<double>(r.steps) / best, checksum,
               r.history_rows);
   return r.stop.cause == ccfm::StopCause::Completed ? 0 : 1;

@@ -2,8 +2,9 @@
 # The whole `ccfm simulate` process (start, parse, metrics, trajectory.csv every
 # 1 s, summary.json) against the bare stepper and the stepper with its metrics
 # (ccfm_bench) on the same platoon: the numpy baseline's, written out as
-# [[vehicle]] tables. Interleaved rounds, the best of each; OTHER_CCFM (say, an
-# earlier build) is timed in the same rounds.
+# [[vehicle]] tables. Interleaved rounds, the best and the median of each (a
+# shared machine's speed drifts: compare only what ran in the same rounds);
+# OTHER_CCFM (say, an earlier build) is timed in the same rounds.
 # Usage: bench/whole_process.sh CCFM CCFM_BENCH N T METHOD [ROUNDS] [OTHER_CCFM]
 set -euo pipefail
 ccfm=$1; bench=$2; n=$3; T=$4; method=$5; rounds=${6:-5}; other=${7:-}
@@ -24,6 +25,10 @@ for r in $(seq "$rounds"); do
   [ -n "$other" ] && echo "other $(seconds "$other" simulate -q --out "$work/b" "$work/p.toml")"
   echo "bare $(wall "$bench" "$n" "$T" 0.01 "$method" 0 1)"
   echo "metrics $(wall "$bench" "$n" "$T" 0.01 "$method" 0 1 0 metrics)"
-done | awk '{ if (!($1 in b) || $2 < b[$1]) b[$1] = $2 }
-  END { printf "bare %.4f s, with metrics %.4f s, whole process %.4f s (%.2fx bare)", b["bare"], b["metrics"], b["whole"], b["whole"] / b["bare"]
-        if ("other" in b) printf ", other %.4f s (%.2fx)", b["other"], b["other"] / b["bare"]; printf "\n" }'
+done | sort -k1,1 -k2,2g | awk '{ v[$1, ++n[$1]] = $2 }
+  function best(k) { return v[k, 1] }
+  function median(k) { return n[k] % 2 ? v[k, (n[k] + 1) / 2] : (v[k, n[k] / 2] + v[k, n[k] / 2 + 1]) / 2 }
+  function show(name, k) { printf "%s %.4f s (%.2fx bare), median %.4f s (%.2fx)", name, best(k), best(k) / best("bare"), median(k), median(k) / median("bare") }
+  END { printf "best of %d / median: bare %.4f / %.4f s, with metrics %.4f / %.4f s\n", n["bare"], best("bare"), median("bare"), best("metrics"), median("metrics")
+        show("whole process", "whole"); printf "\n"
+        if ("other" in n) { show("other", "other"); printf "\n" } }'
