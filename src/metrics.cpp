@@ -1,5 +1,7 @@
 #include "ccfm/metrics.hpp"
 
+#include "metrics_lanes.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -75,15 +77,10 @@ void MetricsObserver::begin_block(const BlockInfo& b) {
 }
 
 namespace {
-// One vehicle's extremes over rows k0..k1 of a block: max |v|, min and max of
-// the gap (or, given v twice, min and max of v), and the last row with
-// |v| > eps (0: none). Max and min are exact, so the order of the reduction
-// does not change them (the rows of a committed block are finite): in SIMD
-// lanes (extremes_avx2 or extremes_sse2), then the last rows one at a time.
-struct Extremes {
-  double peak = 0.0, lo = std::numeric_limits<double>::infinity(), hi = -std::numeric_limits<double>::infinity();
-  std::size_t last_outside = 0;
-};
+using detail::Extremes;
+// Max and min are exact, so the order of the reduction does not change them
+// (the rows of a committed block are finite): in SIMD lanes (extremes_avx2 or
+// extremes_sse2), then the last rows one at a time.
 
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__EMSCRIPTEN__)
 #define CCFM_EXTREMES_AVX2 1
@@ -148,15 +145,22 @@ std::size_t extremes_sse2(Extremes& e, const double* ul, const double* u, const 
 }
 #endif
 
-Extremes extremes(const double* ul, const double* u, const double* xl, const double* x, std::size_t k0, std::size_t k1,
-                  double eps) {
+}  // namespace
+
+Extremes detail::extremes(const double* ul, const double* u, const double* xl, const double* x, std::size_t k0,
+                          std::size_t k1, double eps, Lanes lanes) {
   Extremes e;
   std::size_t k = k0;
 #if defined(CCFM_EXTREMES_AVX2)
   static const bool avx2 = __builtin_cpu_supports("avx2");
-  k = avx2 ? extremes_avx2(e, ul, u, xl, x, k0, k1, eps) : extremes_sse2(e, ul, u, xl, x, k0, k1, eps);
+  if (lanes == Lanes::Widest && avx2)
+    k = extremes_avx2(e, ul, u, xl, x, k0, k1, eps);
+  else if (lanes != Lanes::Scalar)
+    k = extremes_sse2(e, ul, u, xl, x, k0, k1, eps);
 #elif defined(__SSE2__)
-  k = extremes_sse2(e, ul, u, xl, x, k0, k1, eps);
+  if (lanes != Lanes::Scalar) k = extremes_sse2(e, ul, u, xl, x, k0, k1, eps);
+#else
+  (void)lanes;
 #endif
   for (; k <= k1; ++k) {
     const double g = xl[k] - x[k], av = std::abs(ul[k] - u[k]);
@@ -167,7 +171,6 @@ Extremes extremes(const double* ul, const double* u, const double* xl, const dou
   }
   return e;
 }
-}  // namespace
 
 // Running::add over a whole block (the same values, in vectorised passes).
 void MetricsObserver::vehicle_block(const VehicleBlock& v) {
@@ -176,7 +179,7 @@ void MetricsObserver::vehicle_block(const VehicleBlock& v) {
   if (v.vehicle == 0 || K == 0) return;
   Running& r = o.vehicles[v.vehicle - 1];
   const double *u = v.u, *ul = v.u_lead, *x = v.x, *xl = v.x_lead;
-  const Extremes e = extremes(ul, u, xl, x, 1, K, epsilon_);
+  const Extremes e = detail::extremes(ul, u, xl, x, 1, K, epsilon_);
   r.peak = e.peak;
   r.min_gap = e.lo;
   r.max_gap = e.hi;
@@ -185,7 +188,7 @@ void MetricsObserver::vehicle_block(const VehicleBlock& v) {
   if (e.last_outside > 0) r.last_outside = o.t[e.last_outside];
   if (o.window_row <= K) {
     // v's own min and max: the "gap" of the pair (ul, u).
-    const Extremes w = extremes(ul, u, ul, u, o.window_row, K, epsilon_);
+    const Extremes w = detail::extremes(ul, u, ul, u, o.window_row, K, epsilon_);
     r.vmin = w.lo;
     r.vmax = w.hi;
   }

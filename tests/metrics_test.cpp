@@ -4,7 +4,13 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "../src/metrics_lanes.hpp"
 
 using namespace ccfm;
 
@@ -52,4 +58,43 @@ TEST(Metrics, AnEarlyStopHasNoWindowAndAnUnsettledVehicleNoSettlingTime) {
   EXPECT_FALSE(r.vehicles[0].settling_time);     // |v(2)| = 0.068 > epsilon
   EXPECT_FALSE(r.platoon_settling_time);
   EXPECT_NEAR(r.final_time, 2.0, 1e-9);
+}
+
+// The block pass's SIMD lanes against a plain loop over the same rows: max and
+// min are exact, so every lane width gives the same numbers, and the last row
+// outside the band is the same row. The SSE2 pass is what a processor without
+// AVX2 runs; here it is forced, as the widest pass is by default.
+TEST(Metrics, EveryLaneWidthFindsTheSameExtremesAsAPlainLoop) {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> dv(-0.05, 0.05), dx(15.0, 25.0);
+  const double eps = 0.01;
+  for (int trial = 0; trial < 400; ++trial) {
+    const std::size_t n = 1 + rng() % 70;
+    std::vector<double> ul(n + 1), u(n + 1), xl(n + 1), x(n + 1);
+    for (std::size_t k = 0; k <= n; ++k) {
+      u[k] = 10.0 + dv(rng);
+      // Some rows exactly on the band's edge (not outside: |v| > eps is strict) or equal to others.
+      ul[k] = rng() % 7 == 0 ? u[k] + (rng() % 2 ? eps : -eps) : (rng() % 5 == 0 ? u[k] : u[k] + dv(rng));
+      x[k] = -dx(rng);
+      xl[k] = rng() % 9 == 0 ? x[k] + 20.0 : x[k] + dx(rng);
+    }
+    const std::size_t k0 = 1 + rng() % 3, k1 = std::max(k0, n - rng() % 3);
+    if (k1 > n) continue;
+    double peak = 0.0, lo = INFINITY, hi = -INFINITY;
+    std::size_t last = 0;
+    for (std::size_t k = k0; k <= k1; ++k) {
+      const double v = std::abs(ul[k] - u[k]), g = xl[k] - x[k];
+      peak = std::max(peak, v), lo = std::min(lo, g), hi = std::max(hi, g);
+      if (v > eps) last = k;
+    }
+    for (const auto lanes : {detail::Lanes::Widest, detail::Lanes::Sse2, detail::Lanes::Scalar}) {
+      SCOPED_TRACE("lanes " + std::to_string(static_cast<int>(lanes)) + ", rows " + std::to_string(k0) + ".." +
+                   std::to_string(k1));
+      const detail::Extremes e = detail::extremes(ul.data(), u.data(), xl.data(), x.data(), k0, k1, eps, lanes);
+      EXPECT_EQ(e.peak, peak);
+      EXPECT_EQ(e.lo, lo);
+      EXPECT_EQ(e.hi, hi);
+      EXPECT_EQ(e.last_outside, last);
+    }
+  }
 }
