@@ -41,7 +41,7 @@ std::string python_package_dir() {
   const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
   if (!ec && *CCFM_PYTHON_FROM_BIN)
     // ccfm is in bin; ccfm-full (apps/ccfm/full_binary.hpp) in libexec/ccfm, CCFM_BIN_FROM_FULL from bin.
-    for (const fs::path bin : {exe.parent_path(), exe.parent_path() / CCFM_BIN_FROM_FULL}) {
+    for (const fs::path& bin : {exe.parent_path(), exe.parent_path() / CCFM_BIN_FROM_FULL}) {
       const fs::path installed = (bin / CCFM_PYTHON_FROM_BIN).lexically_normal();
       if (fs::exists(installed / "ccfm" / "__init__.py", ec)) return installed.string();
     }
