@@ -383,17 +383,18 @@ nlohmann::json robust_json(const Scenario& s, const RobustResult& r) {
 
 std::string robust_samples_csv(const RobustResult& r, bool simulated) {
   std::string csv = "sample";
-  for (const auto& p : r.parameters) csv += "," + csv_field(p);
+  // Appended, not concatenated: GCC 12 warns falsely (-Wrestrict, bug 105329) on "," + std::string.
+  for (const auto& p : r.parameters) csv.append(",").append(csv_field(p));
   csv += ",locally_unstable,oscillatory,string_unstable";
   if (simulated) csv += ",status,settling_time_s,peak_relative_speed_mps,min_headway_m,amplification";
   csv += "\n";
   for (std::size_t j = 0; j < r.drawn.size(); ++j) {
     csv += std::to_string(j);
-    for (double x : r.drawn[j]) csv += "," + format_number(x);
+    for (double x : r.drawn[j]) csv.append(",").append(format_number(x));
     for (bool f : r.fails[j]) csv += f ? ",1" : ",0";
     if (simulated) {
-      csv += "," + r.status[j];
-      for (double x : r.metrics[j]) csv += "," + (std::isfinite(x) ? format_number(x) : std::string());
+      csv.append(",").append(r.status[j]);
+      for (double x : r.metrics[j]) csv.append(",").append(std::isfinite(x) ? format_number(x) : std::string());
     }
     csv += "\n";
   }
