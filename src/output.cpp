@@ -1,5 +1,6 @@
 #include "ccfm/output.hpp"
 
+#include <algorithm>
 #include <charconv>
 #include <condition_variable>
 #include <deque>
@@ -346,37 +347,44 @@ TrajectoryCsvWriter::TrajectoryCsvWriter(const fs::path& path, double sample_eve
 TrajectoryCsvWriter::~TrajectoryCsvWriter() { stop_behind(); }
 
 namespace {
-// printf's %.<precision>g, followed by `sep` (detail::general_chars: the same
-// text as printf, correctly rounded; the CSV's cost was its numbers).
-void put(std::string& b, double v, int precision, char sep) {
-  char buf[40];
-  char* end = detail::general_chars(buf, buf + sizeof buf - 1, v, precision);
+// printf's %.<precision>g, followed by `sep`, at `out` with 40 chars of room
+// (detail::general_chars: the same text as printf, correctly rounded; the
+// CSV's cost was its numbers).
+char* put(char* out, double v, int precision, char sep) {
+  char* end = detail::general_chars(out, out + 39, v, precision);
   *end = sep;
-  b.append(buf, end + 1);
+  return end + 1;
 }
 }  // namespace
 
 void TrajectoryCsvWriter::write_sample(const StepData& s, double t) {
+  // A row is built in place and appended once (appending each cell cost as
+  // much as formatting it): the time, the index, five numbers, 40 chars each.
+  char row[6 * 40 + 24];
   StepData::Point lead = s.at(0, t);
   char time[40];
-  const std::string_view ts(time,
-                            static_cast<std::size_t>(detail::general_chars(time, time + sizeof time, t, 10) - time));
-  buf_.append(ts).append(",0,");
-  put(buf_, lead.x, 12, ',');
-  put(buf_, lead.u, 12, ',');
-  put(buf_, lead.a, 10, ',');
-  buf_.append(",\n");
+  const auto tn = static_cast<std::size_t>(detail::general_chars(time, time + sizeof time, t, 10) - time);
+  char* p = row;
+  p = std::copy_n(time, tn, p);
+  p = std::copy_n(",0,", 3, p);
+  p = put(p, lead.x, 12, ',');
+  p = put(p, lead.u, 12, ',');
+  p = put(p, lead.a, 10, ',');
+  p = std::copy_n(",\n", 2, p);
+  buf_.append(row, p);
   for (std::size_t i = 1; i < s.vehicles; ++i) {
-    const StepData::Point p = s.at(i, t);
-    buf_.append(ts).push_back(',');
-    char idx[24];
-    buf_.append(idx, std::to_chars(idx, idx + sizeof idx, i).ptr).push_back(',');
-    put(buf_, p.x, 12, ',');
-    put(buf_, p.u, 12, ',');
-    put(buf_, p.a, 10, ',');
-    put(buf_, lead.x - p.x, 12, ',');
-    put(buf_, lead.u - p.u, 10, '\n');
-    lead = p;
+    const StepData::Point v = s.at(i, t);
+    p = std::copy_n(time, tn, row);
+    *p++ = ',';
+    p = std::to_chars(p, p + 24, i).ptr;
+    *p++ = ',';
+    p = put(p, v.x, 12, ',');
+    p = put(p, v.u, 12, ',');
+    p = put(p, v.a, 10, ',');
+    p = put(p, lead.x - v.x, 12, ',');
+    p = put(p, lead.u - v.u, 10, '\n');
+    buf_.append(row, p);
+    lead = v;
   }
   if (buf_.size() > (1u << 20)) {
     file_.write(buf_);
