@@ -369,18 +369,28 @@ TEST(Wavefront, CsvWrittenBehindTheSteppingIsTheSameFile) {
   expect_csv_behind_same(platoon(600, "adaptive", 0.05, 3, {0.2}, {0.4}, kSine), "adaptive", 1);
 }
 
+namespace {
+// Counts its samples (every 0.5 s) on the thread behind the stepping, and fails
+// at sample `fail_at`, as a full disk would, unless it is 0.
+struct CountingBehind : SampledObserver {
+  explicit CountingBehind(int fail_at = 0) : SampledObserver(0.5), fail_at(fail_at) { emit_behind(); }
+  ~CountingBehind() override { stop_behind(); }
+  void start(const StepData&) override {}
+  void step(const StepData& s) override {
+    thread = std::this_thread::get_id();
+    clock_.step(s, [this](const StepData&, double) {
+      if (++samples == fail_at) throw InputError("disk full");
+    });
+  }
+  using SampledObserver::then_behind;
+  using SampledObserver::wait_behind;
+  int fail_at, samples = 0;
+  std::thread::id thread;
+};
+}  // namespace
+
 TEST(Wavefront, ATaskQueuedBehindRunsAfterEverySampleOnTheWritersThread) {
-  struct Counting : SampledObserver {
-    Counting() : SampledObserver(0.5) { emit_behind(); }
-    ~Counting() override { stop_behind(); }
-    void start(const StepData&) override {}
-    void step(const StepData& s) override {
-      clock_.step(s, [this](const StepData&, double) { ++samples; });
-    }
-    using SampledObserver::then_behind;
-    using SampledObserver::wait_behind;
-    int samples = 0;
-  } counting;
+  CountingBehind counting;
   const Scenario s = parse_scenario(platoon(600, "euler", 0.01, 40, {0.2}, {0.4}, kSine), "queued task");
   simulate(s, counting, nullptr, Engine::Auto, 1);
   int seen = -1;
@@ -398,24 +408,11 @@ TEST(Wavefront, ATaskQueuedBehindRunsAfterEverySampleOnTheWritersThread) {
 }
 
 TEST(Wavefront, WhatTheWriterThreadThrowsReachesTheCaller) {
-  // A writer whose fifth sample fails (as a full disk would): flush() reports it.
-  struct Failing : SampledObserver {
-    Failing() : SampledObserver(0.5) { emit_behind(); }
-    ~Failing() override { stop_behind(); }
-    void start(const StepData&) override {}
-    void step(const StepData& s) override {
-      thread = std::this_thread::get_id();
-      clock_.step(s, [this](const StepData&, double) {
-        if (++samples == 5) throw InputError("disk full");
-      });
-    }
-    void flush() { wait_behind(); }
-    int samples = 0;
-    std::thread::id thread;
-  } failing;
+  // A writer whose fifth sample fails (as a full disk would): waiting for it reports it.
+  CountingBehind failing(5);
   const Scenario s = parse_scenario(platoon(600, "rk4", 0.01, 40, {0.2}, {0.4}, kSine), "failing writer");
   simulate(s, failing, nullptr, Engine::Auto, 1);
-  EXPECT_THROW(failing.flush(), InputError);
+  EXPECT_THROW(failing.wait_behind(), InputError);
   EXPECT_EQ(failing.samples, 5);  // nothing after the failure
   EXPECT_NE(failing.thread, std::this_thread::get_id());
 }
