@@ -80,40 +80,37 @@ namespace {
 using detail::Extremes;
 // Max and min are exact, so the order of the reduction does not change them
 // (the rows of a committed block are finite): in SIMD lanes (extremes_avx2 or
-// extremes_sse2), then the last rows one at a time.
+// extremes_sse2), then the last rows one at a time. The last row outside the
+// band is not tracked in the lanes (a compare, a mask, a max and a row counter
+// per vector: a third of the pass's operations, and the pass is bound by
+// them): the peak says whether there is one, and extremes() then looks for it
+// from the block's end, where it mostly is.
 
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__EMSCRIPTEN__)
 #define CCFM_EXTREMES_AVX2 1
 // Rows k0.. four at a time in AVX2 lanes where the processor has them (the
-// metrics were a third of a 1000-vehicle Euler run's time): the last row
-// outside the band as a lane-wise maximum of row numbers, without a branch per
-// pair of rows. Returns the first row left for extremes()' scalar rows.
+// metrics were a third of a 1000-vehicle Euler run's time). Returns the first
+// row left for extremes()' scalar rows.
 __attribute__((target("avx2"))) std::size_t extremes_avx2(Extremes& e, const double* ul, const double* u,
                                                           const double* xl, const double* x, std::size_t k0,
-                                                          std::size_t k1, double eps) {
+                                                          std::size_t k1) {
   std::size_t k = k0;
-  const __m256d sign = _mm256_set1_pd(-0.0), ev = _mm256_set1_pd(eps), four = _mm256_set1_pd(4.0);
-  __m256d peak = _mm256_set1_pd(0.0), lo = _mm256_set1_pd(e.lo), hi = _mm256_set1_pd(e.hi), last = peak;
-  const auto k0d = static_cast<double>(k0);
-  __m256d row = _mm256_set_pd(k0d + 3, k0d + 2, k0d + 1, k0d);  // exact: rows < 2^53
+  const __m256d sign = _mm256_set1_pd(-0.0);
+  __m256d peak = _mm256_set1_pd(0.0), lo = _mm256_set1_pd(e.lo), hi = _mm256_set1_pd(e.hi);
   for (; k + 3 <= k1; k += 4) {
     const __m256d av = _mm256_andnot_pd(sign, _mm256_sub_pd(_mm256_loadu_pd(ul + k), _mm256_loadu_pd(u + k)));
     const __m256d g = _mm256_sub_pd(_mm256_loadu_pd(xl + k), _mm256_loadu_pd(x + k));
     peak = _mm256_max_pd(peak, av);
     lo = _mm256_min_pd(lo, g);
     hi = _mm256_max_pd(hi, g);
-    last = _mm256_max_pd(last, _mm256_and_pd(_mm256_cmp_pd(av, ev, _CMP_GT_OQ), row));
-    row = _mm256_add_pd(row, four);
   }
-  double p[4], l[4], h[4], r[4];
+  double p[4], l[4], h[4];
   _mm256_storeu_pd(p, peak);
   _mm256_storeu_pd(l, lo);
   _mm256_storeu_pd(h, hi);
-  _mm256_storeu_pd(r, last);
   e.peak = std::max(std::max(p[0], p[1]), std::max(p[2], p[3]));
   e.lo = std::min(std::min(l[0], l[1]), std::min(l[2], l[3]));
   e.hi = std::max(std::max(h[0], h[1]), std::max(h[2], h[3]));
-  e.last_outside = static_cast<std::size_t>(std::max(std::max(r[0], r[1]), std::max(r[2], r[3])));
   return k;
 }
 #endif
@@ -121,9 +118,9 @@ __attribute__((target("avx2"))) std::size_t extremes_avx2(Extremes& e, const dou
 #ifdef __SSE2__
 // Rows k0.. two at a time in SSE2 lanes; returns the first row left.
 std::size_t extremes_sse2(Extremes& e, const double* ul, const double* u, const double* xl, const double* x,
-                          std::size_t k0, std::size_t k1, double eps) {
+                          std::size_t k0, std::size_t k1) {
   std::size_t k = k0;
-  const __m128d sign = _mm_set1_pd(-0.0), ev = _mm_set1_pd(eps);
+  const __m128d sign = _mm_set1_pd(-0.0);
   __m128d peak = _mm_set1_pd(0.0), lo = _mm_set1_pd(e.lo), hi = _mm_set1_pd(e.hi);
   for (; k + 1 <= k1; k += 2) {
     const __m128d av = _mm_andnot_pd(sign, _mm_sub_pd(_mm_loadu_pd(ul + k), _mm_loadu_pd(u + k)));
@@ -131,8 +128,6 @@ std::size_t extremes_sse2(Extremes& e, const double* ul, const double* u, const 
     peak = _mm_max_pd(peak, av);
     lo = _mm_min_pd(lo, g);
     hi = _mm_max_pd(hi, g);
-    const int mask = _mm_movemask_pd(_mm_cmpgt_pd(av, ev));
-    if (mask) e.last_outside = k + static_cast<std::size_t>(mask >> 1);
   }
   double p[2], l[2], h[2];
   _mm_storeu_pd(p, peak);
@@ -154,21 +149,27 @@ Extremes detail::extremes(const double* ul, const double* u, const double* xl, c
 #if defined(CCFM_EXTREMES_AVX2)
   static const bool avx2 = __builtin_cpu_supports("avx2");
   if (lanes == Lanes::Widest && avx2)
-    k = extremes_avx2(e, ul, u, xl, x, k0, k1, eps);
+    k = extremes_avx2(e, ul, u, xl, x, k0, k1);
   else if (lanes != Lanes::Scalar)
-    k = extremes_sse2(e, ul, u, xl, x, k0, k1, eps);
+    k = extremes_sse2(e, ul, u, xl, x, k0, k1);
 #elif defined(__SSE2__)
-  if (lanes != Lanes::Scalar) k = extremes_sse2(e, ul, u, xl, x, k0, k1, eps);
+  if (lanes != Lanes::Scalar) k = extremes_sse2(e, ul, u, xl, x, k0, k1);
 #else
   (void)lanes;
 #endif
   for (; k <= k1; ++k) {
-    const double g = xl[k] - x[k], av = std::abs(ul[k] - u[k]);
-    e.peak = std::max(e.peak, av);
+    const double g = xl[k] - x[k];
+    e.peak = std::max(e.peak, std::abs(ul[k] - u[k]));
     e.lo = std::min(e.lo, g);
     e.hi = std::max(e.hi, g);
-    if (av > eps) e.last_outside = k;
   }
+  // The same |ul - u| > eps test as a row-by-row pass; none passes it unless the peak does.
+  if (e.peak > eps)
+    for (k = k1; k >= k0; --k)
+      if (std::abs(ul[k] - u[k]) > eps) {
+        e.last_outside = k;
+        break;
+      }
   return e;
 }
 

@@ -63,18 +63,22 @@ TEST(Metrics, AnEarlyStopHasNoWindowAndAnUnsettledVehicleNoSettlingTime) {
 // The block pass's SIMD lanes against a plain loop over the same rows: max and
 // min are exact, so every lane width gives the same numbers, and the last row
 // outside the band is the same row. The SSE2 pass is what a processor without
-// AVX2 runs; here it is forced, as the widest pass is by default.
+// AVX2 runs; here it is forced, as the widest pass is by default. A third of
+// the trials barely leave the band (a few rows outside, anywhere, or none):
+// the last such row is looked for only when the peak says there is one.
 TEST(Metrics, EveryLaneWidthFindsTheSameExtremesAsAPlainLoop) {
   std::mt19937_64 rng(11);
-  std::uniform_real_distribution<double> dv(-0.05, 0.05), dx(15.0, 25.0);
+  std::uniform_real_distribution<double> dv(-1.0, 1.0), dx(15.0, 25.0);
   const double eps = 0.01;
+  int none_outside = 0, far_from_end = 0;  // the cases the search from the end must get right
   for (int trial = 0; trial < 400; ++trial) {
     const std::size_t n = 1 + rng() % 70;
+    const double amp = trial % 3 == 0 ? 0.0102 : 0.05;
     std::vector<double> ul(n + 1), u(n + 1), xl(n + 1), x(n + 1);
     for (std::size_t k = 0; k <= n; ++k) {
-      u[k] = 10.0 + dv(rng);
+      u[k] = 10.0 + amp * dv(rng);
       // Some rows exactly on the band's edge (not outside: |v| > eps is strict) or equal to others.
-      ul[k] = rng() % 7 == 0 ? u[k] + (rng() % 2 ? eps : -eps) : (rng() % 5 == 0 ? u[k] : u[k] + dv(rng));
+      ul[k] = rng() % 7 == 0 ? u[k] + (rng() % 2 ? eps : -eps) : (rng() % 5 == 0 ? u[k] : u[k] + amp * dv(rng));
       x[k] = -dx(rng);
       xl[k] = rng() % 9 == 0 ? x[k] + 20.0 : x[k] + dx(rng);
     }
@@ -87,6 +91,8 @@ TEST(Metrics, EveryLaneWidthFindsTheSameExtremesAsAPlainLoop) {
       peak = std::max(peak, v), lo = std::min(lo, g), hi = std::max(hi, g);
       if (v > eps) last = k;
     }
+    none_outside += last == 0;
+    far_from_end += last > 0 && last + 8 <= k1;
     for (const auto lanes : {detail::Lanes::Widest, detail::Lanes::Sse2, detail::Lanes::Scalar}) {
       SCOPED_TRACE("lanes " + std::to_string(static_cast<int>(lanes)) + ", rows " + std::to_string(k0) + ".." +
                    std::to_string(k1));
@@ -97,4 +103,6 @@ TEST(Metrics, EveryLaneWidthFindsTheSameExtremesAsAPlainLoop) {
       EXPECT_EQ(e.last_outside, last);
     }
   }
+  EXPECT_GT(none_outside, 20);
+  EXPECT_GT(far_from_end, 20);
 }
