@@ -185,6 +185,7 @@ struct SampledObserver::Behind {
   std::condition_variable wake, done;
   std::deque<Batch> queue;
   std::vector<std::vector<double>> spare;  // emitted rows' storage, for the next commits
+  std::vector<double> rows;                // one picked step's rows, platoon-major (emit_picked)
   bool stop = false, busy = false;
   std::exception_ptr error;
   std::thread worker;
@@ -209,12 +210,7 @@ void SampledObserver::emit_behind() {
       lock.unlock();
       if (!b.error) try {
           if (batch.task) batch.task();
-          const std::size_t n1 = batch.vehicles;
-          for (std::size_t p = 0; p < batch.picked; ++p) {
-            const double* e = &batch.ends[p * 6 * n1];
-            step(StepData{batch.t[2 * p], batch.t[2 * p + 1], e, e + n1, e + 2 * n1, e + 3 * n1, e + 4 * n1, e + 5 * n1,
-                          n1, batch.leader});
-          }
+          emit_picked(batch.t, batch.ends, batch.picked, batch.vehicles, batch.leader, b.rows);
         } catch (...) {
           b.error = std::current_exception();
         }
@@ -271,18 +267,35 @@ void SampledObserver::begin_block(const BlockInfo& b) {
   o.ends.resize(o.k.size() * 6 * b.vehicles);
 }
 
+// Kept vehicle by vehicle, six values a picked step side by side: the engine's
+// thread writes each vehicle's picks in one short run. Platoon-major (x0 of
+// every vehicle, then u0, ...), each pick's store went to its own cache line,
+// and at 10^4 vehicles those stores were 4% of the run, on the thread that
+// sets its pace; the transposition is emit_picked's, mostly on the writer's.
 void SampledObserver::vehicle_block(const VehicleBlock& v) {
   Open& o = open_[v.block % 2];
-  const std::size_t n1 = o.vehicles, i = v.vehicle;
-  for (std::size_t p = 0; p < o.k.size(); ++p) {
+  const std::size_t picked = o.k.size();
+  double* e = &o.ends[v.vehicle * picked * 6];
+  for (std::size_t p = 0; p < picked; ++p, e += 6) {
     const std::size_t k = o.k[p];
-    double* e = &o.ends[p * 6 * n1];
-    e[i] = v.x[k - 1];
-    e[n1 + i] = v.u[k - 1];
-    e[2 * n1 + i] = v.a[k - 1];
-    e[3 * n1 + i] = v.x[k];
-    e[4 * n1 + i] = v.u[k];
-    e[5 * n1 + i] = o.held_acceleration ? v.a[k - 1] : v.a[k];
+    e[0] = v.x[k - 1];
+    e[1] = v.u[k - 1];
+    e[2] = v.a[k - 1];
+    e[3] = v.x[k];
+    e[4] = v.u[k];
+    e[5] = o.held_acceleration ? v.a[k - 1] : v.a[k];
+  }
+}
+
+void SampledObserver::emit_picked(const std::vector<double>& t, const std::vector<double>& ends, std::size_t picked,
+                                  std::size_t n1, const LeaderProfile* leader, std::vector<double>& rows) {
+  rows.resize(6 * n1);
+  double* r = rows.data();
+  for (std::size_t p = 0; p < picked; ++p) {
+    const double* e = &ends[p * 6];
+    for (std::size_t i = 0; i < n1; ++i, e += picked * 6)
+      for (std::size_t j = 0; j < 6; ++j) r[j * n1 + i] = e[j];
+    step(StepData{t[2 * p], t[2 * p + 1], r, r + n1, r + 2 * n1, r + 3 * n1, r + 4 * n1, r + 5 * n1, n1, leader});
   }
 }
 
@@ -304,10 +317,7 @@ void SampledObserver::commit_block() {
     committed_.fetch_add(1);
     return;
   }
-  for (std::size_t p = 0; p < o.k.size(); ++p) {
-    const double* e = &o.ends[p * 6 * n1];
-    step(StepData{o.t[2 * p], o.t[2 * p + 1], e, e + n1, e + 2 * n1, e + 3 * n1, e + 4 * n1, e + 5 * n1, n1, o.leader});
-  }
+  emit_picked(o.t, o.ends, o.k.size(), n1, o.leader, rows_);
   o.k.clear();
   committed_.fetch_add(1);
 }

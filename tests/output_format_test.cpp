@@ -110,6 +110,8 @@ TEST(NumberText, FastGeneralIsPrintfsGOrDeclines) {
     check(v, p);
     // The fast path must be the usual one at the CSV's precisions, or the CSV is as slow as before.
     const std::size_t fast = check(usual, p);
-    if (p <= 12) EXPECT_GT(static_cast<double>(fast), 0.99 * static_cast<double>(usual.size())) << p;
+    if (p <= 12) {
+      EXPECT_GT(static_cast<double>(fast), 0.99 * static_cast<double>(usual.size())) << p;
+    }
   }
 }

@@ -373,7 +373,7 @@ namespace {
 // Counts its samples (every 0.5 s) on the thread behind the stepping, and fails
 // at sample `fail_at`, as a full disk would, unless it is 0.
 struct CountingBehind : SampledObserver {
-  explicit CountingBehind(int fail_at = 0) : SampledObserver(0.5), fail_at(fail_at) { emit_behind(); }
+  explicit CountingBehind(int fails_at = 0) : SampledObserver(0.5), fail_at(fails_at) { emit_behind(); }
   ~CountingBehind() override { stop_behind(); }
   void start(const StepData&) override {}
   void step(const StepData& s) override {

@@ -141,11 +141,15 @@ class SampledObserver : public Observer {
     bool held_acceleration = false;
     const LeaderProfile* leader = nullptr;
     std::vector<double> t;       // per picked step: t[k-1], t[k] (the engine's times change with its next block)
-    std::vector<double> ends;    // per picked step: x0, u0, a0, x1, u1, a1 of every vehicle
+    std::vector<double> ends;    // per vehicle, per picked step: x0, u0, a0, x1, u1, a1
     std::vector<std::size_t> k;  // the picked steps
   };
-  SampleClock plan_;  // advanced by begin_block over every begun block
-  Open open_[2];      // by the block's parity
+  // Passes a block's picked steps to step() (platoon-major StepData, from `ends`' layout).
+  void emit_picked(const std::vector<double>& t, const std::vector<double>& ends, std::size_t picked, std::size_t n1,
+                   const LeaderProfile* leader, std::vector<double>& rows);
+  SampleClock plan_;          // advanced by begin_block over every begun block
+  std::vector<double> rows_;  // emit_picked's, on the engine's thread
+  Open open_[2];              // by the block's parity
   std::atomic<std::size_t> committed_{0};
   std::unique_ptr<Behind> behind_;
 };
