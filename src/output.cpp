@@ -7,6 +7,7 @@
 #include <exception>
 #include <mutex>
 #include <string_view>
+#include <system_error>
 #include <thread>
 
 #include <fcntl.h>
@@ -58,6 +59,8 @@ void AtomicFile::write(const std::string& s) {
 }
 
 void AtomicFile::finish() {
+  if (finished_) return;
+  finished_ = true;
   if (external_) {
     // The writer has closed it; make its bytes durable before the rename.
     const int fd = ::open(tmp_.c_str(), O_RDONLY | O_CLOEXEC);
@@ -163,10 +166,26 @@ void OutputSet::commit() {
     f->mark_committed();
     done.push_back(d);
   }
-  for (const Done& d : done) {
-    std::error_code ec;
-    if (d.had_old) fs::remove(d.backup, ec);
+  // Removing a large previous file is the kernel freeing its blocks (6 ms for a
+  // 26 MB trajectory): each but the last on a thread of its own.
+  std::vector<std::thread> removing;
+  for (std::size_t j = 0; j < done.size(); ++j) {
+    if (!done[j].had_old) continue;
+    auto remove = [path = done[j].backup] {
+      std::error_code ec;
+      fs::remove(path, ec);
+    };
+    if (j + 1 == done.size()) {
+      remove();
+      continue;
+    }
+    try {
+      removing.emplace_back(remove);
+    } catch (const std::system_error&) {  // no thread to be had: the files are in place, so here
+      remove();
+    }
   }
+  for (std::thread& t : removing) t.join();
   for (const fs::path& p : stale_) {
     std::error_code ec;
     if (fs::is_regular_file(p, ec)) fs::remove(p, ec);

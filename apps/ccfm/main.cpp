@@ -6,6 +6,10 @@
 
 #include <CLI/CLI.hpp>
 
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
+
 #include "ccfm/error.hpp"
 #include "ccfm/version.hpp"
 #include "common.hpp"
@@ -26,6 +30,12 @@ void register_calibrate(CLI::App& app, int& exit_code);
 
 int main(int argc, char** argv) {
   using namespace ccfm::cli;
+#if defined(__GLIBC__)
+  // No fastbins: freeing a parsed scenario of 10^4 [[vehicle]] tables (toml++
+  // allocates a map per table) was 3-11 ms of glibc consolidating them, 2 ms
+  // without; the parse itself takes as long either way.
+  mallopt(M_MXFAST, 0);
+#endif
   remember_argv(argv);
   if constexpr (kLight) {
     if (started_by_mpirun()) return run_full(argv, "a study under mpirun (Open MPI)");

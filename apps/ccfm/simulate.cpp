@@ -156,6 +156,7 @@ void register_simulate(CLI::App& app, int& exit_code) {
     const std::string summary = summary_text(s, preamble.get(), r, metrics.result(), warnings, progress.seconds());
     AtomicFile summary_file(out.dir() / "summary.json");
     summary_file.write(summary);
+    summary_file.finish();  // its sync while the trajectory's goes on, on the writer's thread
     // The directory holds this run's files only: the other format's trajectory of an earlier run goes.
     if (trajectory) {
       trajectory->flush();

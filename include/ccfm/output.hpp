@@ -23,7 +23,8 @@ class AtomicFile {
   AtomicFile(const AtomicFile&) = delete;
   AtomicFile& operator=(const AtomicFile&) = delete;
   void write(const std::string& s);
-  /// Flushes, syncs and closes the temporary file. Throws InputError on I/O failure.
+  /// Flushes, syncs and closes the temporary file (once; later calls do nothing).
+  /// Throws InputError on I/O failure.
   void finish();
   /// finish(), then renames onto the target.
   void commit();
@@ -36,7 +37,7 @@ class AtomicFile {
   std::filesystem::path target_, tmp_;
   std::FILE* f_ = nullptr;
   std::size_t unsynced_ = 0;  // bytes written since the disk was last asked to catch up
-  bool external_ = false, committed_ = false;
+  bool external_ = false, committed_ = false, finished_ = false;
 };
 
 /// Writes `text` to `path` atomically.

@@ -229,6 +229,25 @@ TEST(Reliability, OutputFilesAreCommittedAsASet) {
   }
   EXPECT_FALSE(fs::exists(dir / "trajectory.csv"));
   EXPECT_TRUE(fs::exists(dir / "summary.json"));
+  // Two runs replacing both files: the second's files, and no previous file or temporary left beside them.
+  for (const std::string run : {"2", "3"}) {
+    OutputSet out(dir);
+    AtomicFile a(dir / "trajectory.csv"), b(dir / "summary.json");
+    a.write("csv " + run);
+    b.write("summary " + run);
+    out.add(a);
+    out.add(b);
+    out.commit();
+  }
+  auto read = [](const fs::path& p) {
+    std::ifstream f(p);
+    return std::string((std::istreambuf_iterator<char>(f)), {});
+  };
+  EXPECT_EQ(read(dir / "trajectory.csv"), "csv 3");
+  EXPECT_EQ(read(dir / "summary.json"), "summary 3");
+  entries = 0;
+  for ([[maybe_unused]] auto& e : fs::directory_iterator(dir)) ++entries;
+  EXPECT_EQ(entries, 2u);
   fs::remove_all(dir);
   EXPECT_THROW(OutputSet("/dev/null"), InputError);
 }
