@@ -379,7 +379,7 @@ RobustResult analyze_robust(const Scenario& s, const RobustOptions& opt, const P
     // A sample's outcome as text and back, exactly (shortest round-trip numbers).
     auto encode = [&](std::size_t j) {
       std::string t = r.status[j];
-      for (double x : r.metrics[j]) t += " " + (std::isfinite(x) ? format_number(x) : std::string("nan"));
+      for (double x : r.metrics[j]) t.append(" ").append(std::isfinite(x) ? format_number(x) : std::string("nan"));
       return t;
     };
     auto decode = [&](std::size_t j, const std::string& t) {

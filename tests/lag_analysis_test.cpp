@@ -70,8 +70,12 @@ TEST(LagAnalysis, RegimesAreOrderedAndAgreeWithTheEngine) {
         const DelayLoop l{f * gc, tau, T};
         const cd z = rightmost_root(l);
         const Regime r = classify(l);
-        if (std::abs(l.gain / gm - 1) > 1e-6) EXPECT_EQ(r == Regime::NonOscillatory, z.imag() == 0.0) << f;
-        if (std::abs(f - 1) > 1e-9) EXPECT_EQ(r < Regime::HopfBoundary, z.real() < 0) << f;
+        if (std::abs(l.gain / gm - 1) > 1e-6) {
+          EXPECT_EQ(r == Regime::NonOscillatory, z.imag() == 0.0) << f;
+        }
+        if (std::abs(f - 1) > 1e-9) {
+          EXPECT_EQ(r < Regime::HopfBoundary, z.real() < 0) << f;
+        }
       }
     }
 }
@@ -97,7 +101,9 @@ TEST(LagAnalysis, StringStabilityCriterionAgainstADenseScan) {
         const GainPeak p = peak_gain(l);
         EXPECT_GE(p.gain, std::max(best, 1.0) * (1 - 1e-14)) << tau << " " << T << " " << f;
         EXPECT_LE(p.gain, std::max(best, 1.0) * (1 + 1e-6)) << tau << " " << T << " " << f;
-        if (f > 1) EXPECT_NEAR(p.frequency, best_w, 1e-3 * best_w);
+        if (f > 1) {
+          EXPECT_NEAR(p.frequency, best_w, 1e-3 * best_w);
+        }
       }
 }
 

@@ -195,8 +195,12 @@ TEST(Robust, SimulatedSamplesAgreeWithTheirStatus) {
   std::size_t collided = 0;
   for (std::size_t j = 0; j < r.samples; ++j) {
     collided += r.status[j] == "collision";
-    if (r.status[j] == "collision") EXPECT_LE(r.metrics[j][2], 1e-9) << j;  // the min headway reached zero
-    if (r.status[j] == "completed") EXPECT_GT(r.metrics[j][2], 0.0) << j;
+    if (r.status[j] == "collision") {
+      EXPECT_LE(r.metrics[j][2], 1e-9) << j;  // the min headway reached zero
+    }
+    if (r.status[j] == "completed") {
+      EXPECT_GT(r.metrics[j][2], 0.0) << j;
+    }
   }
   EXPECT_EQ(r.collision->failures, collided);
   EXPECT_GT(collided, 0u);
