@@ -57,6 +57,7 @@ add_library(ccfm
   src/design.cpp
   src/scenario.cpp
   src/scenario_edits.cpp
+  src/toml_halves.cpp
   src/toml_defuse.cpp
   src/simulation_settings.cpp
   src/speed_table.cpp

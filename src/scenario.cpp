@@ -155,6 +155,7 @@ std::optional<std::pair<std::size_t, std::size_t>> underflowing_literal(const st
 
 // Such literals parse as "0.000" of their own length, so every column stays.
 toml::table parse_toml(std::string text, const std::string& source) {
+  if (auto halves = parse_toml_halves(text, source)) return std::move(*halves);
   for (;;) {
     try {
       return toml::parse(text, source);

@@ -2,6 +2,7 @@
 // Private to the scenario parser: the edits of the parsed document before it
 // is read (scenario_edits.cpp), shared with the reading (scenario.cpp).
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -20,6 +21,9 @@ void apply_override(toml::table& root, const Override& o, ParseContext& ctx);
 std::vector<UncertainParameter> extract_uncertain(toml::table& root, ParseContext& ctx);
 /// After `--set leader.profile=...`, the file's keys of the profile it replaced.
 void drop_replaced_profile_keys(toml::table& root, const ParseContext& ctx);
+/// A long document parsed as two halves at once, when that gives the whole
+/// one's tree (toml_halves.cpp); nothing if not, or on an error in either.
+std::optional<toml::table> parse_toml_halves(const std::string& text, const std::string& source);
 /// Each leader profile's keys, by profile name.
 const std::map<std::string, std::vector<const char*>>& profile_keys();
 

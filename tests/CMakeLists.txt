@@ -13,6 +13,7 @@ add_executable(ccfm_tests
   design_test.cpp
   leader_test.cpp
   scenario_test.cpp
+  toml_halves_test.cpp
   simulate_test.cpp
   wavefront_test.cpp
   ensemble_test.cpp
