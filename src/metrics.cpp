@@ -165,7 +165,7 @@ Extremes detail::extremes(const double* ul, const double* u, const double* xl, c
   }
   // The same |ul - u| > eps test as a row-by-row pass; none passes it unless the peak does.
   if (e.peak > eps)
-    for (k = k1; k >= k0; --k)
+    for (k = k1 + 1; k-- > k0;)
       if (std::abs(ul[k] - u[k]) > eps) {
         e.last_outside = k;
         break;

@@ -294,6 +294,7 @@ void SampledObserver::begin_block(const BlockInfo& b) {
 void SampledObserver::vehicle_block(const VehicleBlock& v) {
   Open& o = open_[v.block % 2];
   const std::size_t picked = o.k.size();
+  if (picked == 0) return;
   double* e = &o.ends[v.vehicle * picked * 6];
   for (std::size_t p = 0; p < picked; ++p, e += 6) {
     const std::size_t k = o.k[p];

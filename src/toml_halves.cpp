@@ -74,7 +74,7 @@ std::optional<toml::table> parse_toml_halves(const std::string& text, const std:
   // A static `vehicle = [...]` cannot take [[vehicle]] tables: only a header's table begins with "[[".
   if (!va || !vb || va->empty() || !va->back().is_table()) return std::nullopt;
   const std::size_t at = offset_of(text, va->back().source().begin);
-  if (text.compare(at, 2, "[[") != 0) return std::nullopt;
+  if (at >= text.size() || text.compare(at, 2, "[[") != 0) return std::nullopt;
   for (const auto& [key, node] : *rear)
     if (key != "vehicle" && front->contains(key.str())) return std::nullopt;
   va->reserve(va->size() + vb->size());
