@@ -47,6 +47,10 @@ std::size_t offset_of(const std::string& text, const toml::source_position& p) {
 }  // namespace
 
 std::optional<toml::table> parse_toml_halves(const std::string& text, const std::string& source) {
+#if defined(__EMSCRIPTEN__)
+  (void)text, (void)source;
+  return std::nullopt;  // the explorer's page has one thread
+#else
   if (text.size() < kMinBytes || text.find("\"\"\"") != std::string::npos || text.find("'''") != std::string::npos)
     return std::nullopt;
   const std::size_t split = header_line(text, text.size() / 2);
@@ -82,6 +86,7 @@ std::optional<toml::table> parse_toml_halves(const std::string& text, const std:
   for (auto& [key, node] : *rear)
     if (key != "vehicle") front->insert(key, std::move(node));
   return front;
+#endif
 }
 
 }  // namespace ccfm::detail
