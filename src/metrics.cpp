@@ -188,8 +188,9 @@ void MetricsObserver::vehicle_block(const VehicleBlock& v) {
   r.final_v = ul[K] - u[K];
   if (e.last_outside > 0) r.last_outside = o.t[e.last_outside];
   if (o.window_row <= K) {
-    // v's own min and max: the "gap" of the pair (ul, u).
-    const Extremes w = detail::extremes(ul, u, ul, u, o.window_row, K, epsilon_);
+    // v's own min and max: the "gap" of the pair (ul, u). Its last row outside
+    // the band is not wanted here: with an infinite band none is searched for.
+    const Extremes w = detail::extremes(ul, u, ul, u, o.window_row, K, std::numeric_limits<double>::infinity());
     r.vmin = w.lo;
     r.vmax = w.hi;
   }
