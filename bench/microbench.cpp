@@ -133,3 +133,30 @@ static void BM_Calibrate(benchmark::State& st) {
   for (auto _ : st) benchmark::DoNotOptimize(ccfm::calibrate(pairs, o).vehicles.size());
 }
 BENCHMARK(BM_Calibrate)->Args({1, 1})->Args({10, 1})->Args({10, 2})->Unit(benchmark::kMillisecond)->UseRealTime();
+
+#include <random>
+
+#include "../src/metrics_lanes.hpp"
+
+// The metrics' pass over one vehicle's block (|relative speed| and the headway's
+// extremes, 32 bytes a row) where its rows are: arg 0 the sets of 1024 rows it
+// cycles through (1: 32 KB, the L1 cache; 16: 512 KB, L2), arg 1 the lanes
+// (0 the widest, 1 SSE2, 2 scalar). Its cost a row beside the stepper's is the
+// metrics' floor in a whole `ccfm simulate` run (docs/performance.md).
+static void BM_MetricsPass(benchmark::State& st) {
+  constexpr std::size_t kRows = 1024;
+  const auto sets = static_cast<std::size_t>(st.range(0));
+  const auto lanes = static_cast<ccfm::detail::Lanes>(st.range(1));
+  std::vector<double> rows(4 * kRows * sets);
+  std::mt19937_64 rng(1);
+  for (double& v : rows) v = std::uniform_real_distribution<double>(0.0, 1.0)(rng);
+  std::size_t set = 0;
+  for (auto _ : st) {
+    const double* b = &rows[4 * kRows * set];
+    benchmark::DoNotOptimize(
+        ccfm::detail::extremes(b, b + kRows, b + 2 * kRows, b + 3 * kRows, 1, kRows - 1, 2.0, lanes));
+    set = set + 1 == sets ? 0 : set + 1;
+  }
+  st.SetItemsProcessed(static_cast<std::int64_t>(st.iterations() * (kRows - 1)));
+}
+BENCHMARK(BM_MetricsPass)->Args({1, 0})->Args({16, 0})->Args({1, 1})->Args({1, 2});
