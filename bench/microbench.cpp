@@ -141,8 +141,10 @@ BENCHMARK(BM_Calibrate)->Args({1, 1})->Args({10, 1})->Args({10, 2})->Unit(benchm
 // The metrics' pass over one vehicle's block (|relative speed| and the headway's
 // extremes, 32 bytes a row) where its rows are: arg 0 the sets of 1024 rows it
 // cycles through (1: 32 KB, the L1 cache; 16: 512 KB, L2), arg 1 the lanes
-// (0 the widest, 1 SSE2, 2 scalar). Its cost a row beside the stepper's is the
-// metrics' floor in a whole `ccfm simulate` run (docs/performance.md).
+// (0 the widest, 1 SSE2, 2 scalar). The rows are in [0, 1) and the band 2, so
+// no row is outside it and no search for the last one runs: the lanes alone.
+// Their cost a row beside the stepper's is the metrics' floor in a whole
+// `ccfm simulate` run (docs/performance.md).
 static void BM_MetricsPass(benchmark::State& st) {
   constexpr std::size_t kRows = 1024;
   const auto sets = static_cast<std::size_t>(st.range(0));
