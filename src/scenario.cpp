@@ -141,15 +141,10 @@ std::optional<std::pair<std::size_t, std::size_t>> underflowing_literal(const st
   errno = 0;
   const double v = std::strtod(literal.c_str(), nullptr);
   if (errno != ERANGE || std::abs(v) >= 1.0 || literal.size() < 3) return std::nullopt;  // overflow stays an error
-  std::size_t from = 0;
-  for (std::size_t line = 1; line < e.source().begin.line; ++line) {
-    from = text.find('\n', from);
-    if (from == std::string::npos) return std::nullopt;
-    ++from;
-  }
-  const std::string_view rest = std::string_view(text).substr(from);
-  const std::size_t end = from + byte_of_column(rest.substr(0, rest.find('\n')), e.source().begin.column);
-  if (end < literal.size() || text.compare(end - literal.size(), literal.size(), literal) != 0) return std::nullopt;
+  const std::size_t end = byte_of_position(text, e.source().begin);
+  if (end == std::string::npos || end < literal.size() ||
+      text.compare(end - literal.size(), literal.size(), literal) != 0)
+    return std::nullopt;
   return std::pair{end - literal.size(), literal.size()};
 }
 

@@ -33,17 +33,6 @@ std::size_t header_line(const std::string& text, std::size_t from) {
   }
   return std::string::npos;
 }
-
-// Byte offset of (line, column) in `text`, for a position in its ASCII header lines.
-std::size_t offset_of(const std::string& text, const toml::source_position& p) {
-  std::size_t from = 0;
-  for (std::size_t line = 1; line < p.line; ++line) {
-    from = text.find('\n', from);
-    if (from == std::string::npos) return text.size();
-    ++from;
-  }
-  return from + p.column - 1;
-}
 }  // namespace
 
 std::optional<toml::table> parse_toml_halves(const std::string& text, const std::string& source) {
@@ -77,7 +66,7 @@ std::optional<toml::table> parse_toml_halves(const std::string& text, const std:
   toml::array* vb = rear->get_as<toml::array>("vehicle");
   // A static `vehicle = [...]` cannot take [[vehicle]] tables: only a header's table begins with "[[".
   if (!va || !vb || va->empty() || !va->back().is_table()) return std::nullopt;
-  const std::size_t at = offset_of(text, va->back().source().begin);
+  const std::size_t at = byte_of_position(text, va->back().source().begin);
   if (at >= text.size() || text.compare(at, 2, "[[") != 0) return std::nullopt;
   for (const auto& [key, node] : *rear)
     if (key != "vehicle" && front->contains(key.str())) return std::nullopt;

@@ -33,6 +33,18 @@ inline std::size_t byte_of_column(std::string_view line, std::size_t col) {
   return k;
 }
 
+// Byte offset in `text` of a toml++ position (1-based line, code-point column); npos past its last line.
+inline std::size_t byte_of_position(std::string_view text, const toml::source_position& p) {
+  std::size_t from = 0;
+  for (std::size_t line = 1; line < p.line; ++line) {
+    from = text.find('\n', from);
+    if (from == std::string_view::npos) return from;
+    ++from;
+  }
+  const std::string_view rest = text.substr(from);
+  return from + byte_of_column(rest.substr(0, rest.find('\n')), p.column);
+}
+
 // What the reading of one scenario text knows: where each field was read (so that
 // a validation error can point at its line), the --set keys and the text itself.
 struct ParseContext {
