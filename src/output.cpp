@@ -14,7 +14,11 @@
 #include <sys/file.h>
 #include <unistd.h>
 
+#include <signal.h>
+
 #include <cerrno>
+#include <chrono>
+#include <cstdint>
 #include <cstring>
 
 #include "ccfm/error.hpp"
@@ -24,15 +28,83 @@ namespace ccfm {
 
 namespace fs = std::filesystem;
 
-AtomicFile::AtomicFile(fs::path target, bool external) : target_(std::move(target)), external_(external) {
+namespace {
+// Six letters from the kernel's random source: a temporary's name cannot be
+// guessed, so nobody can plant a link under it before the run creates it.
+std::string random_suffix() {
+  static constexpr char kLetters[] = "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789";
+  unsigned char raw[6] = {};
+  if (::getentropy(raw, sizeof raw) != 0) {
+    const auto seed = static_cast<std::uint64_t>(std::chrono::steady_clock::now().time_since_epoch().count());
+    for (std::size_t k = 0; k < sizeof raw; ++k) raw[k] = static_cast<unsigned char>(seed >> (8 * k));
+  }
+  std::string s;
+  for (unsigned char c : raw) s.push_back(kLetters[c % (sizeof kLetters - 1)]);
+  return s;
+}
+
+// ".NAME.tmp.PID." followed by the random letters: the PID lets a later run
+// tell a dead process's leftovers from a live one's (remove_dead_temporaries).
+std::string temporary_prefix(const fs::path& target) {
   // Built by appending: GCC 12 warns falsely (-Wrestrict, bug 105329) on "." + std::string.
   std::string name(1, '.');
-  name.append(target_.filename().string()).append(".tmp.").append(std::to_string(::getpid()));
-  tmp_ = target_.parent_path() / name;
-  if (external_) return;
-  f_ = std::fopen(tmp_.c_str(), "wb");
+  name.append(target.filename().string()).append(".tmp.").append(std::to_string(::getpid())).append(".");
+  return name;
+}
+}  // namespace
+
+AtomicFile::AtomicFile(fs::path target, bool external) : target_(std::move(target)), external_(external) {
+  // Created exclusively and never through a link (O_EXCL | O_NOFOLLOW), with a
+  // name nobody can predict: a planted symlink makes the open fail and another
+  // name is tried, instead of the run writing through it to a file elsewhere.
+  const std::string prefix = temporary_prefix(target_);
+  int fd = -1, err = 0;
+  for (int attempt = 0; attempt < 16 && fd < 0; ++attempt) {
+    tmp_ = target_.parent_path() / (prefix + random_suffix());
+    fd = ::open(tmp_.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0666);
+    err = errno;
+    if (fd < 0 && err != EEXIST) break;
+  }
   // Messages name the file the user asked for, never the temporary one.
-  if (!f_) throw InputError(target_.string() + ": cannot create (" + std::strerror(errno) + ")");
+  if (fd < 0) throw InputError(target_.string() + ": cannot create (" + std::strerror(err) + ")");
+  if (external_) {
+    // Only the name is reserved: the library writing the file (NetCDF) opens it itself.
+    ::close(fd);
+    return;
+  }
+  f_ = ::fdopen(fd, "wb");
+  if (!f_) {
+    err = errno;
+    ::close(fd);
+    std::error_code ec;
+    fs::remove(tmp_, ec);
+    throw InputError(target_.string() + ": cannot create (" + std::strerror(err) + ")");
+  }
+}
+
+std::size_t remove_dead_temporaries(const fs::path& dir) {
+  std::size_t removed = 0;
+  std::error_code ec;
+  for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
+    const std::string name = it->path().filename().string();
+    // ".NAME.tmp.PID" (before random names) or ".NAME.tmp.PID.LETTERS".
+    const std::size_t at = name.rfind(".tmp.");
+    if (name.size() < 2 || name[0] != '.' || at == std::string::npos || at == 0) continue;
+    const std::string rest = name.substr(at + 5);
+    const std::size_t dot = rest.find('.');
+    const std::string pid_text = rest.substr(0, dot);
+    if (pid_text.empty() || pid_text.size() > 9 || pid_text.find_first_not_of("0123456789") != std::string::npos)
+      continue;
+    if (dot != std::string::npos && rest.size() - dot - 1 != 6) continue;
+    const auto pid = static_cast<pid_t>(std::stol(pid_text));
+    // Only a process that no longer exists (ESRCH): a live one, or one we may
+    // not signal (EPERM), may still be writing its file.
+    if (pid <= 0 || pid == ::getpid() || ::kill(pid, 0) == 0 || errno != ESRCH) continue;
+    std::error_code rm;
+    if (!it->is_symlink(rm) && !it->is_regular_file(rm)) continue;
+    if (fs::remove(it->path(), rm)) ++removed;
+  }
+  return removed;
 }
 
 AtomicFile::~AtomicFile() {
@@ -115,6 +187,8 @@ OutputSet::OutputSet(fs::path dir, std::string what) : dir_(std::move(dir)), wha
       throw InputError(name + ": another ccfm run is writing into this directory; wait for it or choose another one");
     throw InputError(name + ": cannot lock the directory (" + std::strerror(err) + ")");
   }
+  // Under the lock no other ccfm run writes here: what a killed run left is removed.
+  remove_dead_temporaries(dir_);
 }
 
 OutputSet::~OutputSet() {

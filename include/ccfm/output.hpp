@@ -40,6 +40,11 @@ class AtomicFile {
   bool external_ = false, committed_ = false, finished_ = false;
 };
 
+/// Removes the temporary files (".NAME.tmp.PID...") that processes no longer
+/// running left in `dir` (a run killed by SIGKILL cannot remove its own); a
+/// live process's are kept. Returns how many were removed.
+std::size_t remove_dead_temporaries(const std::filesystem::path& dir);
+
 /// Writes `text` to `path` atomically.
 void write_file_atomically(const std::filesystem::path& path, const std::string& text);
 

@@ -11,6 +11,7 @@ from typing import Callable
 import numpy as np
 
 import ccfm
+from ccfm._files import write_atomically
 
 
 # ---------------------------------------------------------------- 1. stability charts (Sec. 5)
@@ -648,9 +649,7 @@ def plot_sweep(d: dict, fig):
 
 # ---------------------------------------------------------------- output
 def _atomic(path: str, write: Callable[[str], None]) -> None:
-    tmp = os.path.join(os.path.dirname(path), "." + os.path.basename(path) + ".tmp")
-    write(tmp)
-    os.replace(tmp, path)
+    write_atomically(path, write)
 
 
 def write_csv(path: str, header: list[str], rows) -> None:
