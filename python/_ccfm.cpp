@@ -294,6 +294,7 @@ PYBIND11_MODULE(_ccfm, m) {
           const std::string key = spec.substr(0, spec.find('='));
           axes.push_back(parse_sweep_axis(spec, std::find(logs.begin(), logs.end(), key) != logs.end()));
         }
+        check_sweep_keys(s, axes);
         const SweepOptions opt{simulate};
         std::vector<SweepResult> rs;
         {

@@ -19,6 +19,39 @@ ValidationError ValidationError::under(const std::string& prefix) const {
   return ValidationError(prefix + field_, value_, allowed_);
 }
 
+namespace {
+// The length of the whole, shortest-form UTF-8 sequence (not a surrogate, at
+// most U+10FFFF) starting at text[k] (a byte >= 0x80), or 0 if there is none.
+std::size_t utf8_sequence_length(std::string_view text, std::size_t k) {
+  const auto c = static_cast<unsigned char>(text[k]);
+  const std::size_t len = c >= 0xC2 && c < 0xE0 ? 2 : c >= 0xE0 && c < 0xF0 ? 3 : c >= 0xF0 && c < 0xF5 ? 4 : 0;
+  bool whole = len > 0 && k + len <= text.size();
+  for (std::size_t j = 1; whole && j < len; ++j) whole = (static_cast<unsigned char>(text[k + j]) & 0xC0) == 0x80;
+  if (whole && len == 3) {
+    const auto c1 = static_cast<unsigned char>(text[k + 1]);
+    whole = !(c == 0xE0 && c1 < 0xA0) && !(c == 0xED && c1 >= 0xA0);  // overlong, surrogate
+  }
+  if (whole && len == 4) {
+    const auto c1 = static_cast<unsigned char>(text[k + 1]);
+    whole = !(c == 0xF0 && c1 < 0x90) && !(c == 0xF4 && c1 >= 0x90);
+  }
+  return whole ? len : 0;
+}
+}  // namespace
+
+bool valid_utf8(std::string_view text) {
+  for (std::size_t k = 0; k < text.size();) {
+    if (static_cast<unsigned char>(text[k]) < 0x80) {
+      ++k;
+      continue;
+    }
+    const std::size_t len = utf8_sequence_length(text, k);
+    if (len == 0) return false;
+    k += len;
+  }
+  return true;
+}
+
 std::string echo(std::string_view text, std::size_t max_bytes) {
   std::string out;
   const std::size_t n = std::min(text.size(), max_bytes);
@@ -51,17 +84,8 @@ std::string echo(std::string_view text, std::size_t max_bytes) {
       continue;
     }
     // A whole, shortest-form UTF-8 sequence is kept; anything else is shown byte by byte.
-    const std::size_t len = c >= 0xC2 && c < 0xE0 ? 2 : c >= 0xE0 && c < 0xF0 ? 3 : c >= 0xF0 && c < 0xF5 ? 4 : 0;
-    bool whole = len > 0 && k + len <= n;
-    for (std::size_t j = 1; whole && j < len; ++j) whole = (static_cast<unsigned char>(text[k + j]) & 0xC0) == 0x80;
-    if (whole && len == 3) {
-      const auto c1 = static_cast<unsigned char>(text[k + 1]);
-      whole = !(c == 0xE0 && c1 < 0xA0) && !(c == 0xED && c1 >= 0xA0);  // overlong, surrogate
-    }
-    if (whole && len == 4) {
-      const auto c1 = static_cast<unsigned char>(text[k + 1]);
-      whole = !(c == 0xF0 && c1 < 0x90) && !(c == 0xF4 && c1 >= 0x90);
-    }
+    const std::size_t len = utf8_sequence_length(text.substr(0, n), k);
+    const bool whole = len > 0;
     if (!whole) {
       hex(c);
       ++k;

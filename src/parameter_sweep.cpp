@@ -69,6 +69,42 @@ std::vector<std::string> sweep_point_values(const std::vector<SweepAxis>& axes, 
   return v;
 }
 
+void check_sweep_keys(const Scenario& base, const std::vector<SweepAxis>& axes, const std::filesystem::path& base_dir) {
+  // Which keys a scenario has depends on another key's value only through
+  // leader.profile (each profile its own keys): a key is tried under each
+  // profile the grid visits, and refused only if none takes it.
+  std::vector<std::vector<Override>> profiles{{}};
+  for (const SweepAxis& a : axes)
+    if (a.key == "leader.profile") {
+      profiles.clear();
+      for (const std::string& v : a.values) profiles.push_back({{a.key, v}});
+    }
+  for (const SweepAxis& a : axes) {
+    if (a.key == "leader.profile" || a.values.empty()) continue;
+    std::optional<std::string> refused;
+    for (const std::vector<Override>& profile : profiles) {
+      std::vector<Override> ov = profile;
+      ov.push_back({a.key, a.values.front()});
+      try {
+        (void)apply_overrides(base, ov, base_dir);
+      } catch (const KeyError& e) {
+        refused = e.what();
+        continue;
+      } catch (const InputError&) {
+        // The key has a place; only this value (or the profile's) is refused: a point's error.
+      }
+      refused.reset();
+      break;
+    }
+    if (refused) {
+      std::string why = *refused;
+      if (why.rfind("--set: ", 0) == 0) why.erase(0, 7);
+      if (why.rfind("--set ", 0) == 0) why.erase(0, 6);
+      throw InputError("--vary " + echo(a.key) + ": no point of the grid can take this key: " + why);
+    }
+  }
+}
+
 using detail::opt_from;
 using detail::opt_json;
 

@@ -54,7 +54,7 @@ std::size_t override_index(const std::string& p, std::size_t size, const std::st
   std::size_t idx = 0;
   auto [ptr, ec] = std::from_chars(p.data(), p.data() + p.size(), idx);
   if (ec != std::errc() || ptr != p.data() + p.size() || idx < 1 || idx > size)
-    throw InputError("--set " + key + ": index " + p + " must be in [1, " + std::to_string(size) + "]");
+    throw KeyError("--set " + key + ": index " + p + " must be in [1, " + std::to_string(size) + "]");
   return idx;
 }
 
@@ -70,11 +70,11 @@ toml::table& override_parent(toml::table& start, const std::vector<std::string>&
       if (!t->get(p)) t->insert(p, toml::table{});
       cur = t->get(p);
     } else {
-      throw InputError("--set " + key + ": '" + p + "' is not a table");
+      throw KeyError("--set " + key + ": '" + p + "' is not a table");
     }
   }
   toml::table* t = cur->as_table();
-  if (!t) throw InputError("--set " + key + ": the parent of '" + parts.back() + "' is not a table");
+  if (!t) throw KeyError("--set " + key + ": the parent of '" + parts.back() + "' is not a table");
   return *t;
 }
 
@@ -118,7 +118,7 @@ void apply_override(toml::table& root, const Override& o, ParseContext& ctx) {
   const std::string shown = echo(o.key);
   const std::vector<std::string> parts = split_key(o.key);
   if (std::any_of(parts.begin(), parts.end(), [](auto& p) { return p.empty(); }))
-    throw InputError("--set " + shown + ": malformed key (use dotted names like vehicle.3.tau)");
+    throw KeyError("--set " + shown + ": malformed key (use dotted names like vehicle.3.tau)");
   if (parts.back() == "count" && parts[0] == "vehicle")
     throw InputError("--set " + shown +
                      ": count belongs in the scenario file (it expands a [[vehicle]] table into "
@@ -130,7 +130,7 @@ void apply_override(toml::table& root, const Override& o, ParseContext& ctx) {
   toml::table* t = nullptr;
   if (parts[0] == "vehicle") {
     // vehicle.K.key: the K-th follower (after `count` expansion), in its own copy.
-    if (parts.size() < 3) throw InputError("--set " + shown + ": address one vehicle's key, like vehicle.3.tau");
+    if (parts.size() < 3) throw KeyError("--set " + shown + ": address one vehicle's key, like vehicle.3.tau");
     const std::size_t k = override_index(parts[1], ctx.vehicle_src.size(), shown) - 1;
     auto [it, fresh] = ctx.vehicle_copies.try_emplace(k);
     if (fresh) it->second = *ctx.vehicle_src[k];

@@ -55,6 +55,13 @@ void validate_simulation(const SimulationCase& s) {
   if (sim.step > sim.duration)
     throw ValidationError("simulation.step", format_number(sim.step),
                           "must be <= simulation.duration = " + format_number(sim.duration) + " s");
+  // Grid points are k * step with k counted exactly: beyond 2^53 steps k no longer
+  // is (and beyond 2^64 the counter wrapped to 0, faking a completed run).
+  if (const double steps = std::ceil(sim.duration / sim.step); !(steps <= 0x1p53))
+    throw ValidationError("simulation.step", format_number(sim.step),
+                          "gives " + format_number(steps) + " steps for simulation.duration = " +
+                              format_number(sim.duration) + " s, more than a step counter holds exactly (2^53); " +
+                              "use a step >= " + format_number(sim.duration / 0x1p53) + " s");
   if (sim.method == Method::Euler) {
     // The paper's scheme has no partial last step: the run must end at the duration.
     const double steps = sim.duration / sim.step;

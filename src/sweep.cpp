@@ -1,7 +1,10 @@
 #include "ccfm/sweep.hpp"
 
 #include <algorithm>
+#include <cctype>
+#include <cerrno>
 #include <cmath>
+#include <cstdlib>
 
 #include <nlohmann/json.hpp>
 
@@ -32,14 +35,12 @@ std::vector<double> parse_range(const std::string& text, const std::string& fiel
   parts.push_back(text.substr(from));
   if (parts.size() != 3) throw bad("three parts separated by ':', got " + std::to_string(parts.size()));
   auto number = [&](const std::string& p, const char* name) {
-    double x = 0;
-    std::size_t used = 0;
-    try {
-      x = std::stod(p, &used);
-    } catch (const std::logic_error&) {
-      used = 0;
-    }
-    if (p.empty() || used != p.size()) throw bad(std::string(name) + " '" + echo(p) + "' is not a number");
+    // strtod, not stod: stod refuses a subnormal such as 1e-320 as "out of range".
+    errno = 0;
+    char* end = nullptr;
+    const double x = p.empty() || std::isspace(static_cast<unsigned char>(p[0])) ? 0.0 : std::strtod(p.c_str(), &end);
+    if (p.empty() || end != p.c_str() + p.size()) throw bad(std::string(name) + " '" + echo(p) + "' is not a number");
+    if (errno == ERANGE && std::abs(x) > 1) throw bad(std::string(name) + " '" + echo(p) + "' is out of range");
     if (!std::isfinite(x)) throw bad(std::string(name) + " must be finite");
     return x;
   };
@@ -55,8 +56,16 @@ std::vector<double> parse_range(const std::string& text, const std::string& fiel
   if (parts[2].empty() || used != parts[2].size() || count < 1 || count > 100000)
     throw bad("COUNT '" + echo(parts[2]) + "' must be an integer in [1, 100000]");
   std::vector<double> v;
-  for (long k = 0; k < count; ++k)
-    v.push_back(count == 1 ? lo : lo + (hi - lo) * static_cast<double>(k) / static_cast<double>(count - 1));
+  // TO - FROM overflows for ends near +-DBL_MAX: then the weighted mean of the
+  // two ends, whose terms stay finite (the first form kept where it is finite,
+  // so that existing grids keep their exact values).
+  const bool wide = !std::isfinite(hi - lo);
+  for (long k = 0; k < count; ++k) {
+    const double t = count == 1 ? 0.0 : static_cast<double>(k) / static_cast<double>(count - 1);
+    v.push_back(count == 1 ? lo
+                : wide     ? (k + 1 == count ? hi : lo * (1 - t) + hi * t)
+                           : lo + (hi - lo) * static_cast<double>(k) / static_cast<double>(count - 1));
+  }
   return v;
 }
 

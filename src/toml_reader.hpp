@@ -207,9 +207,8 @@ class TableReader {
         list += (list.empty() ? "" : ", ") + a;
         if (const std::size_t d = edit_distance(key, a); d < best) best = d, nearest = a;
       }
-      throw InputError(where(key, v) + prefix_ + echo(key) + ": unknown key in " + what_ +
-                       (nearest.empty() ? "" : " (did you mean \"" + nearest + "\"?)") + " (allowed here: " + list +
-                       ")");
+      throw KeyError(where(key, v) + prefix_ + echo(key) + ": unknown key in " + what_ +
+                     (nearest.empty() ? "" : " (did you mean \"" + nearest + "\"?)") + " (allowed here: " + list + ")");
     }
   }
 

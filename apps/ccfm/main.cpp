@@ -36,6 +36,16 @@ int main(int argc, char** argv) {
   // without; the parse itself takes as long either way.
   mallopt(M_MXFAST, 0);
 #endif
+  // Every input is recorded in the JSON outputs (provenance, messages), and JSON
+  // holds only UTF-8: refuse other bytes here, shown escaped, rather than fail
+  // when a file is written.
+  for (int k = 1; k < argc; ++k)
+    if (!ccfm::valid_utf8(argv[k])) {
+      std::cerr << "ccfm: error: argument " << k << " \"" << ccfm::echo(argv[k], 200)
+                << "\" is not valid UTF-8 (its bytes are shown as \\xNN); ccfm records its arguments in JSON, "
+                   "which holds only UTF-8 text: rename the file or retype the value\n";
+      return kUsage;
+    }
   remember_argv(argv);
   if constexpr (kLight) {
     if (started_by_mpirun()) return run_full(argv, "a study under mpirun (Open MPI)");

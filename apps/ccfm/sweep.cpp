@@ -61,14 +61,15 @@ void register_sweep(CLI::App& app, int& exit_code) {
     if (a->plot && a->out.empty()) throw InputError("--plot needs --out (the figure is written there)");
     const SweepOptions opt{a->simulate};
     const std::size_t n = sweep_size(axes);
+    const std::filesystem::path base_dir =
+        a->scenario.path.empty() ? std::filesystem::path(".") : std::filesystem::path(a->scenario.path).parent_path();
+    check_sweep_keys(s, axes, base_dir.empty() ? "." : base_dir);
     std::unique_ptr<PointExecutor> executor = make_executor(a->threads);
     // The output directory is checked and locked before the points run, by the process that writes.
     std::optional<OutputSet> out;
     if (!a->out.empty() && executor->reports()) out.emplace(a->out);
     const auto start = std::chrono::steady_clock::now();
     auto last = start;
-    const std::filesystem::path base_dir =
-        a->scenario.path.empty() ? std::filesystem::path(".") : std::filesystem::path(a->scenario.path).parent_path();
     const auto results = run_sweep(
         s, axes, opt, *executor,
         [&](std::size_t done, std::size_t total) {

@@ -13,6 +13,14 @@ class InputError : public std::runtime_error {
   explicit InputError(const std::string& what) : std::runtime_error(what) {}
 };
 
+/// A key the scenario has no place for: unknown (with the nearest known one),
+/// malformed, or a vehicle index beyond the platoon. Its own type because no
+/// value can mend it: a sweep over such a key is refused as a whole.
+class KeyError : public InputError {
+ public:
+  using InputError::InputError;
+};
+
 /// A value that fails validation: "<field> = <value>: <allowed>".
 class ValidationError : public InputError {
  public:
@@ -31,6 +39,9 @@ class ValidationError : public InputError {
 /// than `max_bytes` is cut with a note of its full length, so that a message
 /// stays one readable line whatever the input held.
 std::string echo(std::string_view text, std::size_t max_bytes = 80);
+
+/// Whether `text` is valid UTF-8 (shortest forms, no surrogates, at most U+10FFFF).
+bool valid_utf8(std::string_view text);
 
 /// Levenshtein distance, for "did you mean" suggestions.
 std::size_t edit_distance(std::string_view a, std::string_view b);

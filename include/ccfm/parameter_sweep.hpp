@@ -58,6 +58,12 @@ struct SweepResult {
 std::string sweep_result_text(const SweepResult& r);
 SweepResult sweep_result_from_text(const std::string& text);
 
+/// InputError when an axis's key has no place in the scenario at any point of
+/// the grid (unknown, with the nearest known key; a vehicle index beyond the
+/// platoon): such a study would only give invalid rows.
+void check_sweep_keys(const Scenario& base, const std::vector<SweepAxis>& axes,
+                      const std::filesystem::path& base_dir = ".");
+
 /// One point: the base scenario with the point's overrides, analysed (and simulated).
 SweepResult sweep_point(const Scenario& base, const std::vector<SweepAxis>& axes, std::size_t j,
                         const SweepOptions& opt, const std::filesystem::path& base_dir = ".");

@@ -23,7 +23,7 @@ from typing import Any, Iterable, Mapping
 
 import numpy as np
 
-from . import _ccfm
+from . import _ccfm, _files
 from ._ccfm import InputError, Scenario, lambert_w, characteristic_roots, convergence_rate, \
     convergence_rate_fb, regime, regime_code, peak_gain, beta_star, fastest_delay, NON_OSCILLATORY_THRESHOLD, \
     STRING_STABLE_THRESHOLD, \
@@ -363,7 +363,10 @@ def _vary_text(v: Any) -> str:
         return "true" if v else "false"
     if isinstance(v, str):
         return v
-    return repr(float(v))
+    try:
+        return repr(float(v))
+    except (TypeError, ValueError):
+        raise InputError(f"vary value {v!r}: must be a number, a bool or a string") from None
 
 
 def sweep(s: Scenario, vary: Mapping[str, Any], simulate: bool = False, log: Iterable[str] = (), threads: int = 0,
@@ -375,18 +378,30 @@ def sweep(s: Scenario, vary: Mapping[str, Any], simulate: bool = False, log: Ite
     per column of ``sweep.csv`` (numbers as float with NaN where absent, the
     verdicts as objects True/False/None, texts as str), and writes that CSV to
     ``csv`` when given. Invalid points have status "invalid" and a message."""
+    if not vary:
+        raise InputError("vary: name at least one key to vary (e.g. {'kappa': '0.5:1.5:11'})")
+    if isinstance(log, str):
+        raise InputError(f"log = {log!r}: must be a list of varied keys (e.g. [{log!r}]), not a string")
+    log = list(log)
+    for key in log:
+        if key not in vary:
+            raise InputError(f"log: {key!r} is not a varied key (varied: {', '.join(vary)})")
     specs = []
     for key, values in vary.items():
         if isinstance(values, str):
             specs.append(f"{key}={values}")
+        elif isinstance(values, (Mapping, set, bytes)) or not isinstance(values, Iterable):
+            raise InputError(f"vary[{key!r}] = {values!r}: must be a list of values or a 'FROM:TO:COUNT' string")
         else:
             specs.append(f"{key}=" + ",".join(_vary_text(v) for v in values))
-    doc, csv_text = _ccfm.sweep_report(s, specs, list(log), simulate, threads)
+    if csv is not None and os.path.isdir(csv):
+        raise InputError(f"csv = {csv}: is a directory; name the file to write")
+    doc, csv_text = _ccfm.sweep_report(s, specs, log, simulate, threads)
     if csv is not None:
-        tmp = csv + ".tmp"
-        with open(tmp, "w") as f:
-            f.write(csv_text)
-        os.replace(tmp, csv)
+        def w(tmp: str) -> None:
+            with open(tmp, "w") as f:
+                f.write(csv_text)
+        _files.write_atomically(csv, w)
     pts = json.loads(doc)["points"]
     cols: dict[str, np.ndarray] = {}
     for key in pts[0] if pts else []:

@@ -119,3 +119,55 @@ def test_long_platoon_example_does_what_its_comment_says():
     with pytest.raises(ccfm.SimulationStopped, match="headway reached zero"):
         text = open(os.path.join(EXAMPLES, "long_platoon.toml")).read().replace("alpha = 1.1", "alpha = 1.5")
         ccfm.simulate(ccfm.from_toml(text), check=True)
+
+
+# ---- issue 35: the same guarantees on every surface
+
+def test_a_step_count_that_does_not_fit_is_an_error_even_with_force():
+    s = ccfm.default({"simulation.step": 1e-20, "simulation.duration": 400})
+    for force in (False, True):
+        with pytest.raises(ccfm.InputError, match=r"simulation.step = 1e-20: gives 4e\+22 steps"):
+            ccfm.simulate(s, force=force)
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    ({"vary": {}}, "name at least one key"),
+    ({"vary": {"kappa": "0.5:1.5:3"}, "log": "kappa"}, "must be a list of varied keys"),
+    ({"vary": {"kappa": "0.5:1.5:3"}, "log": ["l"]}, "'l' is not a varied key"),
+    ({"vary": {"kappa": {"a": 1}}}, "must be a list of values"),
+    ({"vary": {"kappa": [None]}}, "must be a number"),
+    ({"vary": {"kapa": [1, 2]}}, r"--vary kapa: no point of the grid can take this key.*did you mean \"kappa\""),
+    ({"vary": {"vehicle.99.tau": [1]}}, "index 99 must be in"),
+])
+def test_sweep_refuses_what_no_point_could_use(kwargs, message):
+    with pytest.raises(ccfm.InputError, match=message):
+        ccfm.sweep(ccfm.default(), **kwargs)
+
+
+def test_sweep_csv_into_a_directory_is_refused_and_leaves_nothing(tmp_path):
+    d = tmp_path / "csvdir"
+    d.mkdir()
+    with pytest.raises(ccfm.InputError, match="is a directory"):
+        ccfm.sweep(ccfm.default(), {"kappa": [0.5, 1.0]}, csv=str(d))
+    assert sorted(os.listdir(tmp_path)) == ["csvdir"]
+    assert os.listdir(d) == []
+
+
+def test_sweep_csv_is_written_through_a_fresh_temporary_not_a_planted_link(tmp_path):
+    victim = tmp_path / "victim"
+    victim.write_text("keep")
+    target = tmp_path / "out.csv"
+    # The names the writer once used, and the new prefix without its random letters.
+    os.symlink(victim, tmp_path / "out.csv.tmp")
+    os.symlink(victim, tmp_path / f".out.csv.tmp.{os.getpid()}.")
+    ccfm.sweep(ccfm.default(), {"kappa": [0.5, 1.0]}, csv=str(target))
+    assert victim.read_text() == "keep"
+    assert target.read_text().startswith("kappa,status")
+    assert not target.is_symlink()
+    assert oct(target.stat().st_mode & 0o777) == oct(0o666 & ~_umask())
+
+
+def _umask():
+    m = os.umask(0)
+    os.umask(m)
+    return m
