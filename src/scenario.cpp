@@ -227,8 +227,10 @@ Scenario parse_scenario(const std::string& text, const std::string& source, cons
   if (const toml::table* ut = top.subtable("uncertainty")) {
     TableReader ur(*ut, "uncertainty.", "[uncertainty]", ctx);
     ur.allow({"samples", "seed"});
-    unc.samples = static_cast<std::size_t>(ur.maybe_integer("samples", 1, 100000000).value_or(10000));
-    unc.seed = static_cast<std::uint64_t>(ur.maybe_integer("seed", 0, INT64_MAX).value_or(1));
+    unc.samples = static_cast<std::size_t>(
+        ur.maybe_integer("samples", UncertaintySettings::kMinSamples, UncertaintySettings::kMaxSamples)
+            .value_or(10000));
+    unc.seed = static_cast<std::uint64_t>(ur.maybe_integer("seed", 0, UncertaintySettings::kMaxSeed).value_or(1));
   }
   std::vector<std::string> applied;
   for (const auto& o : overrides) applied.push_back(o.key + "=" + o.value);

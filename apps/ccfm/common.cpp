@@ -1,6 +1,9 @@
 #include "common.hpp"
 
+#include <charconv>
 #include <cmath>
+
+#include "ccfm/error.hpp"
 
 namespace ccfm::cli {
 
@@ -26,6 +29,15 @@ Scenario ScenarioArgs::load() const {
   Scenario s = load_quietly();
   note_uncertain(s);
   return s;
+}
+
+std::int64_t integer_option(const std::string& flag, const std::string& text, std::int64_t lo, std::int64_t hi) {
+  std::int64_t v = 0;
+  const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+  if (text.empty() || ec != std::errc() || ptr != text.data() + text.size() || v < lo || v > hi)
+    throw InputError(flag + " " + echo(text) + ": must be an integer in [" + std::to_string(lo) + ", " +
+                     std::to_string(hi) + "]");
+  return v;
 }
 
 }  // namespace ccfm::cli

@@ -2,6 +2,7 @@
 // Pieces every subcommand shares: the scenario argument with --set, JSON
 // helpers, and the exit codes.
 #include <complex>
+#include <cstdint>
 #include <iostream>
 #include <memory>
 #include <optional>
@@ -41,6 +42,9 @@ struct ScenarioArgs {
   Scenario load_quietly() const;
   void note_uncertain(const Scenario& s) const;
 };
+
+/// An integer flag's text, checked whole against [lo, hi]; InputError naming the flag otherwise.
+std::int64_t integer_option(const std::string& flag, const std::string& text, std::int64_t lo, std::int64_t hi);
 
 /// Rows shown of a long platoon's table: all up to 20, else the first 10 and the last 3.
 inline bool row_shown(std::size_t index, std::size_t n, bool all) {

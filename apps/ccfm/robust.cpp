@@ -67,8 +67,7 @@ void register_robust(CLI::App& app, int& exit_code) {
       "which parameter drives them");
   struct Args {
     ScenarioArgs scenario;
-    std::optional<std::size_t> samples;
-    std::optional<std::uint64_t> seed;
+    std::optional<std::string> samples, seed;  // checked here: CLI11 would wrap -1 to 2^64 - 1
     bool simulate = false, json = false, quiet = false, plot = false;
     unsigned threads = 0;
     std::string out;
@@ -90,12 +89,19 @@ void register_robust(CLI::App& app, int& exit_code) {
   cmd->callback([a, &exit_code] {
     const Scenario s = a->scenario.load();
     RobustOptions opt;
-    opt.samples = a->samples.value_or(s.uncertainty.samples);
-    opt.seed = a->seed.value_or(s.uncertainty.seed);
+    opt.samples =
+        a->samples ? static_cast<std::size_t>(integer_option("--samples", *a->samples, UncertaintySettings::kMinSamples,
+                                                             UncertaintySettings::kMaxSamples))
+                   : s.uncertainty.samples;
+    opt.seed = a->seed
+                   ? static_cast<std::uint64_t>(integer_option("--seed", *a->seed, 0, UncertaintySettings::kMaxSeed))
+                   : s.uncertainty.seed;
     opt.simulate = a->simulate;
     opt.threads = a->threads;
-    if (opt.samples < 2 || opt.samples > 100000000)
-      throw InputError("--samples " + std::to_string(opt.samples) + ": must be in [2, 1e8]");
+    // The run's provenance records the samples and seed it used, not only the file's.
+    Scenario run = s;
+    run.uncertainty.samples = opt.samples;
+    run.uncertainty.seed = opt.seed;
     // Under mpirun the simulated samples are shared among the ranks, and rank 0 reports.
     const std::unique_ptr<PointExecutor> executor = make_executor(a->threads);
     opt.executor = executor.get();
@@ -114,7 +120,7 @@ void register_robust(CLI::App& app, int& exit_code) {
       exit_code = kOk;
       return;
     }
-    const nlohmann::json doc = robust_json(s, r);
+    const nlohmann::json doc = robust_json(run, r);
     if (out) {
       AtomicFile json_file(out->dir() / "robust.json"), csv_file(out->dir() / "samples.csv");
       json_file.write(doc.dump(2) + "\n");

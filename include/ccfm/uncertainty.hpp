@@ -54,6 +54,10 @@ void require_valid(UncertainParameter::Field f, double x);
 struct UncertaintySettings {
   std::size_t samples = 10000;
   std::uint64_t seed = 1;
+  // One range for the file's keys and the command line's flags: a variance needs
+  // two samples; seeds are TOML integers (signed 64-bit), so non-negative ones.
+  static constexpr std::int64_t kMinSamples = 2, kMaxSamples = 100000000;
+  static constexpr std::int64_t kMaxSeed = INT64_MAX;
 };
 
 /// The standard normal CDF and its inverse (to ~1e-15 relative).

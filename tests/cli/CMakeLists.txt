@@ -114,6 +114,29 @@ add_test(NAME cli.full_binary COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/full_bina
                                       $<TARGET_FILE:ccfm_cli_full> ${PROJECT_SOURCE_DIR}/tests/data/collision.toml
                                       ${OUT}/full_binary)
 set_tests_properties(cli.full_binary PROPERTIES LABELS cli PASS_REGULAR_EXPRESSION "ccfm / ccfm-full: ok")
+# A step whose count does not fit is an error, never a "completed" run of 0 steps (with --force too).
+cli_test(simulate_step_count_overflow 2 "simulation.step = 1e-20: gives 4e\\+22 steps.*more than a step counter holds"
+         simulate ${B_TOML} --set simulation.step=1e-20 --set simulation.duration=400 --force --out ${OUT}/overflow)
+cli_test(sweep_step_count_overflow 0 "1e-20,invalid,\"simulation.step = 1e-20: gives"
+         sweep ${B_TOML} --simulate --vary simulation.step=1e-20,0.01 --set simulation.duration=1 -q)
+# Keys no point can take: refused as a whole (with the nearest key), not a table of invalid rows.
+cli_test(sweep_typo_key 2 "--vary kapa: no point of the grid can take this key: .*did you mean \"kappa\"" sweep --vary kapa=1:2:3 -q)
+cli_test(sweep_unknown_key 2 "--vary foo: no point of the grid" sweep --vary foo=1,2 -q)
+cli_test(sweep_vehicle_index 2 "--vary vehicle.99.tau: .*index 99 must be in \\[1, 4\\]" sweep --vary vehicle.99.tau=1,2 -q)
+cli_test(sweep_vehicle_zero 2 "--vary vehicle.0.tau: .*index 0 must be in" sweep --vary vehicle.0.tau=1,2 -q)
+cli_test(sweep_simulation_key 2 "--vary simulation.bogus: .*unknown key in \\[simulation\\]" sweep --vary simulation.bogus=1,2 -q)
+# A key only a profile the grid visits has: taken.
+cli_test(sweep_profile_key 0 "^leader.profile,leader.depth,status" sweep --vary leader.profile=constant,dip --vary leader.depth=1,2 -q)
+# Grids without overflow, and subnormal ends read as numbers.
+cli_test(sweep_wide_grid 0 "\n0,invalid" sweep --vary kappa=-1e308:1e308:3 -q)
+cli_test(sweep_subnormal_end 0 "\n1e-320,ok" sweep --vary kappa=1e-320:1:2 -q)
+add_test(NAME cli.invalid_utf8 COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/invalid_utf8.sh $<TARGET_FILE:ccfm_cli>)
+# robust's counts: one range from the file and the flags, no wrap-around of negatives.
+cli_test(robust_seed_negative 2 "--seed -1: must be an integer in \\[0, 9223372036854775807\\]" robust --seed -1)
+cli_test(robust_seed_too_big 2 "--seed 18446744073709551616: must be an integer" robust --seed 18446744073709551616)
+cli_test(robust_samples_negative 2 "--samples -1: must be an integer in \\[2, 100000000\\]" robust --samples -1)
+cli_test(robust_samples_file 2 "uncertainty.samples = 1: must be an integer in \\[2, 100000000\\]" robust --set uncertainty.samples=1)
+add_test(NAME cli.temporaries COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/temporaries.sh $<TARGET_FILE:ccfm_cli> ${OUT}/temporaries)
 add_test(NAME cli.simulate_concurrent COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/concurrent.sh $<TARGET_FILE:ccfm_cli> ${B_TOML} ${OUT}/concurrent)
 # --no-trajectory removes an earlier run's trajectory.csv; a summary.json directory changes nothing.
 add_test(NAME cli.simulate_output_set COMMAND bash -c
