@@ -1,5 +1,6 @@
 // Scenario -> TOML, the inverse of the parser: what a run's provenance records,
 // so that the resolved scenario (overrides applied) can be run again as it was.
+#include <array>
 #include <variant>
 
 #include <fmt/format.h>
@@ -55,10 +56,16 @@ std::string to_toml(const Scenario& s) {
   const Platoon& p = s.platoon;
   // Uncertain numbers are written as their specs, others as values.
   using Field = UncertainParameter::Field;
+  // Each number's spec looked up by (vehicle, field), not by a scan of the list:
+  // a platoon of 10^5 uncertain followers took 70 s here, quadratically.
+  constexpr std::size_t kFields = static_cast<std::size_t>(Field::L) + 1;
+  std::vector<std::array<const UncertainValue*, kFields>> specs(p.size() + 1);
+  for (const auto& u : s.uncertain) {
+    const UncertainValue*& slot = specs.at(u.vehicle)[static_cast<std::size_t>(u.field)];
+    if (!slot) slot = &u.value;  // the first, as a scan would find it
+  }
   auto spec = [&](Field f, std::size_t vehicle) -> const UncertainValue* {
-    for (const auto& u : s.uncertain)
-      if (u.field == f && u.vehicle == vehicle) return &u.value;
-    return nullptr;
+    return specs[vehicle][static_cast<std::size_t>(f)];
   };
   auto val = [&](Field f, std::size_t vehicle, double x) {
     const UncertainValue* u = spec(f, vehicle);
