@@ -8,6 +8,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <future>
 #include <limits>
 
 #include "ccfm/boundary.hpp"
@@ -76,6 +77,44 @@ class PythonSignals : public Observer {
   std::size_t stride_, calls_ = 0;
   std::chrono::steady_clock::time_point last_ = std::chrono::steady_clock::now();
 };
+
+// Runs a long study (which must not touch Python) on a thread of its own while
+// this one, without the GIL, asks Python for pending signals every 0.1 s: a
+// KeyboardInterrupt sets `cancel`, waits for the study to stop at its next
+// check (a simulation's block, a point, a sample) and is re-raised. The studies
+// hold no check of their own for Python: this is their Ctrl-C.
+template <class Work>
+auto interruptible(std::atomic<bool>& cancel, Work&& work) -> decltype(work()) {
+  auto done = std::async(std::launch::async, std::forward<Work>(work));
+  bool interrupted = false;
+  {
+    py::gil_scoped_release release;
+    while (done.wait_for(std::chrono::milliseconds(100)) != std::future_status::ready) {
+      py::gil_scoped_acquire gil;
+      if (PyErr_CheckSignals() != 0) {
+        interrupted = true;
+        cancel.store(true);
+        break;
+      }
+    }
+    done.wait();
+  }
+  if (interrupted) {
+    try {
+      (void)done.get();
+    } catch (...) {  // the study's own end after the cancel: the interrupt is the news
+    }
+    throw py::error_already_set();
+  }
+  return done.get();
+}
+
+// A study's estimate against this machine, unless forced (Python's limits: memory; no disk written here).
+void check_study_here(const std::string& what, const StudyEstimate& e, const std::string& shrink, bool force) {
+  if (!force)
+    check_study(what, e, {available_memory_bytes(), std::numeric_limits<double>::infinity()}, shrink,
+                "pass force=True");
+}
 
 // The member's platoon numbers as --set overrides (exact: 17 significant digits).
 std::vector<Override> member_overrides(const std::map<std::string, py::array_t<double>>& params, std::size_t j,
@@ -171,6 +210,7 @@ PYBIND11_MODULE(_ccfm, m) {
           check_resources(s, estimate_resources(s), {available_memory_bytes(), std::numeric_limits<double>::infinity()},
                           true, false);
         TrajectoryRecorder rec(s.simulation.sample_every);
+        rec.reserve(recorded_rows(s.simulation.duration, s.simulation.sample_every), s.platoon.size() + 1);
         MetricsObserver metrics(s.platoon.size(), s.simulation.epsilon, s.simulation.duration, s.simulation.window);
         std::atomic<bool> cancel{false};
         PythonSignals signals(cancel, s.platoon.size());
@@ -191,7 +231,7 @@ PYBIND11_MODULE(_ccfm, m) {
   m.def(
       "simulate_ensemble",
       [](const Scenario& base, const std::map<std::string, py::array_t<double>>& params, std::size_t members,
-         unsigned threads, double sample_every) {
+         unsigned threads, double sample_every, bool force) {
         const std::size_t n = base.platoon.size();
         std::vector<SimulationCase> cases(members, base);
         std::vector<std::string> errors(members);
@@ -200,17 +240,17 @@ PYBIND11_MODULE(_ccfm, m) {
           } catch (const InputError& e) {
             errors[j] = e.what();
           }
-        std::vector<EnsembleRun> runs;
-        {
-          py::gil_scoped_release release;
-          std::vector<SimulationCase> valid;
-          std::vector<std::size_t> where;
-          for (std::size_t j = 0; j < members; ++j)
-            if (errors[j].empty()) valid.push_back(cases[j]), where.push_back(j);
-          std::vector<EnsembleRun> done = simulate_ensemble(valid, {threads, sample_every});
-          runs.resize(members);
-          for (std::size_t k = 0; k < where.size(); ++k) runs[where[k]] = std::move(done[k]);
-        }
+        std::vector<SimulationCase> valid;
+        std::vector<std::size_t> where;
+        for (std::size_t j = 0; j < members; ++j)
+          if (errors[j].empty()) valid.push_back(cases[j]), where.push_back(j);
+        std::atomic<bool> cancel{false};
+        const EnsembleOptions opt{threads, sample_every, &cancel};
+        check_study_here(std::to_string(members) + " ensemble members", estimate_ensemble(valid, opt),
+                         "use fewer members, shorter runs or a larger sample_every (0: no trajectories)", force);
+        std::vector<EnsembleRun> done = interruptible(cancel, [&] { return simulate_ensemble(valid, opt); });
+        std::vector<EnsembleRun> runs(members);
+        for (std::size_t k = 0; k < where.size(); ++k) runs[where[k]] = std::move(done[k]);
         const double nan = std::numeric_limits<double>::quiet_NaN();
         std::vector<double> final_time(members, nan), te(members, nan);
         std::vector<double> peak(members * n, nan), hmin(members * n, nan), hmax(members * n, nan),
@@ -268,59 +308,80 @@ PYBIND11_MODULE(_ccfm, m) {
         return out;
       },
       py::arg("scenario"), py::arg("params"), py::arg("members"), py::arg("threads") = 0u,
-      py::arg("sample_every") = 0.0);
+      py::arg("sample_every") = 0.0, py::arg("force") = false);
   m.def(
       "bifurcation_report",
-      [](const Scenario& s, const std::vector<double>& kappas, double perturbation, bool paper, unsigned threads) {
-        const BifurcationOptions opt{perturbation, paper, threads};
+      [](const Scenario& s, const std::vector<double>& kappas, double perturbation, bool paper, unsigned threads,
+         bool force) {
+        std::atomic<bool> cancel{false};
+        const BifurcationOptions opt{perturbation, paper, threads, &cancel};
         validate_bifurcation_options(opt, s.leader.final_speed());
         const BoundaryAnalysis ba = analyze_boundary(s.platoon, s.leader.final_speed());
-        std::vector<BifurcationPoint> pts;
-        {
-          py::gil_scoped_release release;
-          pts = bifurcation_sweep(s, ba, kappas, opt);
-        }
+        check_study_here(std::to_string(kappas.size()) + " bifurcation runs", estimate_bifurcation(s, ba, kappas, opt),
+                         "use fewer kappas or followers, or set a shorter simulation.duration", force);
+        const std::vector<BifurcationPoint> pts =
+            interruptible(cancel, [&] { return bifurcation_sweep(s, ba, kappas, opt); });
         // The CLI's two files, from the same report code.
         return py::make_tuple(bifurcation_json(s, ba, opt, pts).dump(), bifurcation_csv(pts));
       },
       py::arg("scenario"), py::arg("kappas"), py::arg("perturbation") = -1e-3, py::arg("paper") = false,
-      py::arg("threads") = 0u);
+      py::arg("threads") = 0u, py::arg("force") = false);
   m.def(
       "sweep_report",
       [](const Scenario& s, const std::vector<std::string>& specs, const std::vector<std::string>& logs, bool simulate,
-         unsigned threads) {
+         unsigned threads, bool force) {
         std::vector<SweepAxis> axes;
         for (const auto& spec : specs) {
           const std::string key = spec.substr(0, spec.find('='));
           axes.push_back(parse_sweep_axis(spec, std::find(logs.begin(), logs.end(), key) != logs.end()));
         }
         check_sweep_keys(s, axes);
-        const SweepOptions opt{simulate};
-        std::vector<SweepResult> rs;
-        {
-          py::gil_scoped_release release;
+        std::atomic<bool> cancel{false};
+        const SweepOptions opt{simulate, &cancel};
+        const std::size_t n = sweep_size(axes);
+        check_study_here(std::to_string(n) + " sweep point" + (n == 1 ? "" : "s") + (simulate ? " simulated" : ""),
+                         estimate_sweep(s, axes, opt, study_workers(threads)),
+                         "use fewer points, or shorten simulation.duration / lengthen simulation.step", force);
+        const std::vector<SweepResult> rs = interruptible(cancel, [&] {
           ThreadExecutor ex(threads);
-          rs = run_sweep(s, axes, opt, ex);
-        }
+          return run_sweep(s, axes, opt, ex);
+        });
         // The CLI's two files, from the same report code.
         return py::make_tuple(sweep_json(s, axes, opt, rs), sweep_csv(axes, opt, rs));
       },
-      py::arg("scenario"), py::arg("vary"), py::arg("log"), py::arg("simulate") = false, py::arg("threads") = 0u);
+      py::arg("scenario"), py::arg("vary"), py::arg("log"), py::arg("simulate") = false, py::arg("threads") = 0u,
+      py::arg("force") = false);
   m.def(
       "robust_report",
-      [](const Scenario& s, std::optional<std::size_t> samples, std::optional<std::uint64_t> seed, bool simulate,
-         unsigned threads) {
-        RobustOptions opt{samples.value_or(s.uncertainty.samples), seed.value_or(s.uncertainty.seed), simulate,
-                          threads};
-        RobustResult r;
-        {
-          py::gil_scoped_release release;
-          r = analyze_robust(s, opt);
-        }
-        return py::make_tuple(robust_json(s, r).dump(), robust_samples_csv(r, simulate));
+      [](const Scenario& s, std::optional<std::int64_t> samples, std::optional<std::int64_t> seed, bool simulate,
+         unsigned threads, bool force) {
+        // The file's ranges, with the argument's name (a negative count once wrapped to 2^64 - 1).
+        auto checked = [](const char* name, std::int64_t v, std::int64_t lo, std::int64_t hi) {
+          if (v < lo || v > hi)
+            throw InputError(std::string(name) + " = " + std::to_string(v) + ": must be an integer in [" +
+                             std::to_string(lo) + ", " + std::to_string(hi) + "]");
+          return v;
+        };
+        std::atomic<bool> cancel{false};
+        RobustOptions opt;
+        opt.samples = samples ? static_cast<std::size_t>(checked("samples", *samples, UncertaintySettings::kMinSamples,
+                                                                 UncertaintySettings::kMaxSamples))
+                              : s.uncertainty.samples;
+        opt.seed = seed ? static_cast<std::uint64_t>(checked("seed", *seed, 0, UncertaintySettings::kMaxSeed))
+                        : s.uncertainty.seed;
+        opt.simulate = simulate;
+        opt.threads = threads;
+        opt.cancel = &cancel;
+        check_study_here(std::to_string(opt.samples) + " robust samples" + (simulate ? " simulated" : ""),
+                         estimate_robust(s, opt), "use fewer samples or fewer uncertain numbers", force);
+        const RobustResult r = interruptible(cancel, [&] { return analyze_robust(s, opt); });
+        Scenario run = s;  // the provenance records the samples and seed used
+        run.uncertainty.samples = opt.samples;
+        run.uncertainty.seed = opt.seed;
+        return py::make_tuple(robust_json(run, r).dump(), robust_samples_csv(r, simulate));
       },
       py::arg("scenario"), py::arg("samples") = py::none(), py::arg("seed") = py::none(), py::arg("simulate") = false,
-      py::arg("threads") = 0u);
+      py::arg("threads") = 0u, py::arg("force") = false);
   m.def(
       "calibrate_report",
       [](const std::string& path, const std::string& format, const std::vector<py::tuple>& arrays, double mm, double l,

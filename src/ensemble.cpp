@@ -3,6 +3,7 @@
 #include "ccfm/error.hpp"
 #include "ccfm/output.hpp"
 #include "ccfm/parallel.hpp"
+#include "ccfm/resources.hpp"
 
 namespace ccfm {
 
@@ -18,6 +19,7 @@ EnsembleRun run_member(const SimulationCase& s, const EnsembleOptions& o) {
   MetricsObserver metrics(s.platoon.size(), s.simulation.epsilon, s.simulation.duration, s.simulation.window);
   if (o.sample_every > 0) {
     TrajectoryRecorder rec(o.sample_every);
+    rec.reserve(recorded_rows(s.simulation.duration, o.sample_every), s.platoon.size() + 1);
     ObserverList both({&metrics, &rec});
     out.result = simulate(s, both, o.cancel);
     out.time = std::move(rec.time);
@@ -31,6 +33,22 @@ EnsembleRun run_member(const SimulationCase& s, const EnsembleOptions& o) {
   return out;
 }
 }  // namespace
+
+StudyEstimate estimate_ensemble(const std::vector<SimulationCase>& members, const EnsembleOptions& o) {
+  StudyEstimate e(study_workers(o.threads));
+  for (const SimulationCase& s : members) {
+    SimulationCase sampled = s;
+    if (o.sample_every > 0) sampled.simulation.sample_every = o.sample_every;
+    try {
+      validate_simulation(s);
+    } catch (const InputError&) {
+      continue;  // not run: its error is its result
+    }
+    e.add_simulations(estimate_resources(sampled), 1, o.sample_every > 0);
+    e.kept_bytes += 400.0 + 64.0 * static_cast<double>(s.platoon.size());  // the member's metrics
+  }
+  return e;
+}
 
 std::vector<EnsembleRun> simulate_ensemble(const std::vector<SimulationCase>& members, const EnsembleOptions& o) {
   if (o.sample_every < 0)

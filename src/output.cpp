@@ -433,6 +433,11 @@ void TrajectoryRecorder::record(const StepData& s, double t) {
   }
 }
 
+void TrajectoryRecorder::reserve(std::size_t rows, std::size_t vehicles) {
+  time.reserve(rows);
+  for (std::vector<double>* v : {&position, &speed, &acceleration}) v->reserve(rows * vehicles);
+}
+
 void TrajectoryRecorder::start(const StepData& s) {
   clock_.start(s, [this](const StepData& st, double t) { record(st, t); });
   sync_plan();

@@ -8,6 +8,7 @@
 #include "ccfm/error.hpp"
 #include "ccfm/linear.hpp"
 #include "ccfm/metrics.hpp"
+#include "ccfm/resources.hpp"
 #include "ccfm/sweep.hpp"
 #include "json_optional.hpp"
 
@@ -105,6 +106,63 @@ void check_sweep_keys(const Scenario& base, const std::vector<SweepAxis>& axes, 
   }
 }
 
+StudyEstimate estimate_sweep(const Scenario& base, const std::vector<SweepAxis>& axes, const SweepOptions& opt,
+                             unsigned workers, const std::filesystem::path& base_dir) {
+  const double n = static_cast<double>(sweep_size(axes));
+  const double followers = static_cast<double>(base.platoon.size());
+  StudyEstimate e(workers);
+  // The analysis of a point: about 2 us a follower (bench/microbench's sweep
+  // rows), and its row kept until the files are written (CSV and JSON text, the result).
+  e.cpu_seconds = n * (2e-5 + 2e-6 * followers);
+  e.kept_bytes = n * 1500.0;
+  if (!opt.simulate) return e;
+  // A run's cost depends on the point only through [simulation] and the
+  // delays (the history's length): the other axes repeat the same runs.
+  std::vector<std::size_t> cost_axes;
+  double combos = 1;
+  for (std::size_t a = 0; a < axes.size(); ++a)
+    if (axes[a].key.rfind("simulation.", 0) == 0 ||
+        (axes[a].key.size() > 4 && axes[a].key.compare(axes[a].key.size() - 4, 4, ".tau") == 0)) {
+      cost_axes.push_back(a);
+      combos *= static_cast<double>(axes[a].values.size());
+    }
+  // Beyond 4096 combinations only their corners (each axis's first and last
+  // value), the dearest of them standing for every point: an upper bound.
+  const bool corners = combos > 4096;
+  const std::size_t count =
+      corners ? std::size_t{1} << std::min<std::size_t>(cost_axes.size(), 12) : static_cast<std::size_t>(combos);
+  ResourceEstimate dearest = estimate_resources(base);
+  bool any = false;
+  for (std::size_t c = 0; c < count; ++c) {
+    std::vector<Override> ov;
+    std::size_t rest = c;
+    for (std::size_t k = cost_axes.size(); k-- > 0;) {
+      const SweepAxis& axis = axes[cost_axes[k]];
+      const std::size_t size = corners ? 2 : axis.values.size();
+      const std::size_t at = rest % size;
+      rest /= size;
+      ov.push_back({axis.key, corners && at == 1 ? axis.values.back() : axis.values[corners ? 0 : at]});
+    }
+    ResourceEstimate r;
+    try {
+      const Scenario point = ov.empty() ? base : apply_overrides(base, ov, base_dir);
+      validate_simulation(point);
+      r = estimate_resources(point);
+    } catch (const InputError&) {
+      continue;  // those points will be invalid rows: no run
+    }
+    if (corners) {
+      if (!any || r.seconds > dearest.seconds) dearest.seconds = r.seconds, dearest.vehicle_steps = r.vehicle_steps;
+      if (!any || r.history_bytes > dearest.history_bytes) dearest.history_bytes = r.history_bytes;
+    } else {
+      e.add_simulations(r, n / combos, false);
+    }
+    any = true;
+  }
+  if (corners) e.add_simulations(dearest, n, false);
+  return e;
+}
+
 using detail::opt_from;
 using detail::opt_json;
 
@@ -140,6 +198,10 @@ SweepResult sweep_result_from_text(const std::string& text) {
 SweepResult sweep_point(const Scenario& base, const std::vector<SweepAxis>& axes, std::size_t j,
                         const SweepOptions& opt, const std::filesystem::path& base_dir) {
   SweepResult r;
+  if (opt.cancel && opt.cancel->load(std::memory_order_relaxed)) {
+    r.status = to_string(StopCause::Interrupted);
+    return r;
+  }
   std::vector<Override> ov;
   const std::vector<std::string> values = sweep_point_values(axes, j);
   for (std::size_t a = 0; a < axes.size(); ++a) ov.push_back({axes[a].key, values[a]});
@@ -177,7 +239,7 @@ SweepResult sweep_point(const Scenario& base, const std::vector<SweepAxis>& axes
   if (opt.simulate) {
     const SimulationSettings& sim = s->simulation;
     MetricsObserver m(s->platoon.size(), sim.epsilon, sim.duration, sim.window);
-    const SimulationResult res = simulate(*s, m);
+    const SimulationResult res = simulate(*s, m, opt.cancel);
     r.status = to_string(res.stop.cause);
     r.message = res.stop.message;
     const VehicleMetrics& v = m.result().vehicles[lin.critical_vehicle - 1];

@@ -2,9 +2,12 @@
 
 #include <sys/statvfs.h>
 
+#include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <limits>
+#include <thread>
 
 #include <fmt/format.h>
 
@@ -39,8 +42,58 @@ ResourceEstimate estimate_resources(const SimulationCase& s) {
   e.sample_rows = (std::floor(sim.duration / sim.sample_every) + 1) * n1;
   // NetCDF: five doubles a row before compression, an upper bound (about 0.15x of it is written).
   e.trajectory_bytes = (sim.output == TrajectoryFormat::NetCdf ? 40.0 : 90.0) * e.sample_rows;
-  e.recorded_bytes = 32.0 * e.sample_rows;
+  // Three doubles a row (position, speed, acceleration) reserved up front, and the time.
+  e.recorded_bytes = 24.0 * e.sample_rows + 8.0 * (std::floor(sim.duration / sim.sample_every) + 2);
   return e;
+}
+
+void StudyEstimate::add_simulations(const ResourceEstimate& e, double count, bool recording) {
+  if (!(count > 0)) return;
+  runs += count;
+  vehicle_steps += e.vehicle_steps * count;
+  cpu_seconds += e.seconds * count;
+  run_bytes = std::max(run_bytes, e.history_bytes);
+  if (recording) kept_bytes += e.recorded_bytes * count;
+}
+
+double StudyEstimate::memory_bytes() const {
+  return kept_bytes + run_bytes * std::min(std::max(runs, 0.0), static_cast<double>(workers));
+}
+
+StudyEstimate estimate_platoon_report(std::size_t followers) {
+  StudyEstimate e;
+  e.serial_seconds = 4e-5 * static_cast<double>(followers);
+  e.kept_bytes = 9e3 * static_cast<double>(followers);
+  return e;
+}
+
+unsigned study_workers(unsigned threads) {
+  return threads ? threads : std::max(1u, std::thread::hardware_concurrency());
+}
+
+void check_study(const std::string& what, const StudyEstimate& e, const MachineLimits& lim, const std::string& shrink,
+                 const std::string& force) {
+  const std::string runs =
+      e.runs > 0 ? fmt::format(" ({:.3g} simulations, {:.3g} vehicle-steps)", e.runs, e.vehicle_steps) : "";
+  if (e.seconds() > lim.seconds)
+    throw InputError(fmt::format(
+        "{} would take about {:.2g} h on {} thread{}{}, more than the {:.2g} h allowed: {}; "
+        "{} to run it anyway",
+        what, e.seconds() / 3600, e.workers, e.workers == 1 ? "" : "s", runs, lim.seconds / 3600, shrink, force));
+  if (e.memory_bytes() > lim.memory_bytes)
+    throw InputError(fmt::format("{} needs about {} of memory{}, more than the {} available: {}; {} to run it anyway",
+                                 what, bytes(e.memory_bytes()), runs, bytes(lim.memory_bytes), shrink, force));
+  if (e.disk_bytes > lim.disk_bytes)
+    throw InputError(
+        fmt::format("{} would write about {}, more than the {} free where it goes: {}; {} to run it anyway", what,
+                    bytes(e.disk_bytes), bytes(lim.disk_bytes), shrink, force));
+}
+
+std::size_t recorded_rows(double duration, double every) {
+  const double rows = std::floor(duration / every) + 2;
+  // Beyond what memory could hold the estimate refuses the run first; this only keeps the cast defined.
+  constexpr std::size_t kCap = std::numeric_limits<std::size_t>::max() / 64;
+  return rows < static_cast<double>(kCap) ? static_cast<std::size_t>(rows) : kCap;
 }
 
 double available_memory_bytes() {
@@ -52,8 +105,13 @@ double available_memory_bytes() {
 }
 
 double free_disk_bytes(const std::string& dir) {
+  // A folder not made yet: the file system of its nearest existing parent (the
+  // check comes before anything is created, so that a refused run makes nothing).
+  std::filesystem::path at = std::filesystem::absolute(dir);
+  std::error_code ec;
+  while (!std::filesystem::exists(at, ec) && at.has_parent_path() && at.parent_path() != at) at = at.parent_path();
   struct statvfs st {};
-  if (::statvfs(dir.c_str(), &st) != 0) return std::numeric_limits<double>::infinity();
+  if (::statvfs(at.c_str(), &st) != 0) return std::numeric_limits<double>::infinity();
   return static_cast<double>(st.f_bavail) * static_cast<double>(st.f_frsize);
 }
 

@@ -8,6 +8,7 @@
 #include "ccfm/delay_loop.hpp"
 #include "ccfm/error.hpp"
 #include "ccfm/metrics.hpp"
+#include "ccfm/resources.hpp"
 #include "ccfm/simulate.hpp"
 
 namespace ccfm {
@@ -253,6 +254,31 @@ Probability wilson_interval(std::size_t k, std::size_t n) {
   return p;
 }
 
+StudyEstimate estimate_robust(const Scenario& s, const RobustOptions& opt) {
+  const double N = static_cast<double>(s.platoon.size()), S = static_cast<double>(opt.samples),
+               P = static_cast<double>(s.uncertain.size());
+  double platoon_params = 0;
+  for (const auto& p : s.uncertain) platoon_params += p.vehicle == 0;
+  const unsigned workers = study_workers(opt.threads);
+  StudyEstimate e = estimate_platoon_report(s.platoon.size());
+  e.workers = workers;
+  // The report's per-parameter sensitivities (three criteria, an index and its error each).
+  e.kept_bytes += 1000 * P;
+  // A follower's three verdicts cost about 0.3 us (closed forms): a sample
+  // judges the platoon under A and B, each follower's own parameters once
+  // more, and the whole platoon again for each platoon-wide parameter.
+  e.cpu_seconds = S * 3e-7 * (2 * N + (P - platoon_params) + platoon_params * N);
+  // Kept per sample: the draws of A and B (P doubles each) and the failures
+  // (3 per follower under A, 3 per parameter under A_B), plus vector headers;
+  // per worker two copies of the platoon's numbers.
+  e.kept_bytes += S * (16 * P + 3 * N + 3 * P + 120) + workers * 2 * 32 * N;
+  if (opt.simulate) {
+    e.add_simulations(estimate_resources(s), S, false);
+    e.kept_bytes += S * 80;  // each sample's status and four metrics
+  }
+  return e;
+}
+
 RobustResult analyze_robust(const Scenario& s, const RobustOptions& opt, const Progress& progress) {
   if (s.uncertain.empty())
     throw InputError(s.source +
@@ -289,6 +315,7 @@ RobustResult analyze_robust(const Scenario& s, const RobustOptions& opt, const P
   parallel_for(
       S, opt.threads,
       [&](std::size_t j) {
+        if (opt.cancel && opt.cancel->load(std::memory_order_relaxed)) return;
         Numbers a = nom, b = nom;
         for (std::size_t p = 0; p < P; ++p) {
           a.at(s.uncertain[p]) = r.drawn[j][p] = draw(s.uncertain[p], opt.seed, j, p, 0);
@@ -300,20 +327,24 @@ RobustResult analyze_robust(const Scenario& s, const RobustOptions& opt, const P
         std::array<int, 3> count{0, 0, 0};
         for (std::size_t i = 0; i < N; ++i)
           for (int c = 0; c < 3; ++c) count[static_cast<std::size_t>(c)] += vfails[j][i][static_cast<std::size_t>(c)];
+        // A_B^p: A with its parameter p set from B in place and restored after
+        // (a copy of A per parameter made this O(followers x parameters) a sample).
         for (std::size_t p = 0; p < P; ++p) {
           const UncertainParameter& up = s.uncertain[p];
-          Numbers ab = a;
-          ab.at(up) = drawnB[j][p];
+          double& x = a.at(up);
+          const double saved = x;
+          x = drawnB[j][p];
           if (up.vehicle == 0) {
-            failsAB[j][p] = platoon_fails(ab, nullptr);
+            failsAB[j][p] = platoon_fails(a, nullptr);
           } else {
             const std::size_t i = up.vehicle - 1;
-            const auto v = vehicle_fails(ab, i);
+            const auto v = vehicle_fails(a, i);
             for (int c = 0; c < 3; ++c) {
               const auto cc = static_cast<std::size_t>(c);
               failsAB[j][p][cc] = count[cc] - vfails[j][i][cc] + v[cc] > 0;
             }
           }
+          x = saved;
         }
       },
       progress && !opt.simulate ? progress : Progress{});
@@ -366,7 +397,7 @@ RobustResult analyze_robust(const Scenario& s, const RobustOptions& opt, const P
       MetricsObserver m(N, sim.epsilon, sim.duration, sim.window);
       SpeedDeviation dev(N, sj.leader.final_speed());
       ObserverList both({&m, &dev});
-      const SimulationResult res = simulate(sj, both);
+      const SimulationResult res = simulate(sj, both, opt.cancel);
       r.status[j] = to_string(res.stop.cause);
       const RunMetrics& rm = m.result();
       double peak = 0, minh = kInf;

@@ -13,6 +13,7 @@
 #include "ccfm/metrics.hpp"
 #include "ccfm/parallel.hpp"
 #include "ccfm/ranges.hpp"
+#include "ccfm/resources.hpp"
 #include "json_optional.hpp"
 
 namespace ccfm {
@@ -123,6 +124,18 @@ BifurcationPoint bifurcation_point_from_text(const std::string& text) {
   return p;
 }
 
+StudyEstimate estimate_bifurcation(const SimulationCase& s, const BoundaryAnalysis& ba,
+                                   const std::vector<double>& kappas, const BifurcationOptions& opt) {
+  StudyEstimate e(study_workers(opt.threads));
+  SimulationCase sc = bifurcation_case(s, ba.critical_vehicle, opt.perturbation, opt.paper);
+  for (const double kappa : kappas) {
+    if (!s.simulation.duration_given) sc.simulation.duration = bifurcation_duration(ba, kappa);
+    e.add_simulations(estimate_resources(sc), 1, false);
+  }
+  e.kept_bytes += static_cast<double>(kappas.size()) * 600.0;  // a point's row and JSON
+  return e;
+}
+
 std::vector<BifurcationPoint> bifurcation_sweep(const SimulationCase& s, const BoundaryAnalysis& ba,
                                                 const std::vector<double>& kappas, const BifurcationOptions& opt,
                                                 const std::function<void(std::size_t, std::size_t)>& progress,
@@ -148,7 +161,7 @@ std::vector<BifurcationPoint> bifurcation_sweep(const SimulationCase& s, const B
         sc.simulation.perturbation->headway = *h_at_minus_tau + v0 * veh.tau - veh.headway;
     }
     MetricsObserver m(sc.platoon.size(), sc.simulation.epsilon, sc.simulation.duration, sc.simulation.window);
-    const SimulationResult res = simulate(sc, m);
+    const SimulationResult res = simulate(sc, m, opt.cancel);
     const VehicleMetrics& v = m.result().vehicles[k - 1];
     BifurcationPoint p;
     p.kappa = kappas[j];

@@ -4,6 +4,7 @@
 #include <complex>
 #include <cstdint>
 #include <iostream>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <string>
@@ -13,6 +14,7 @@
 #include <nlohmann/json.hpp>
 
 #include "ccfm/report.hpp"
+#include "ccfm/resources.hpp"
 #include "ccfm/scenario.hpp"
 
 namespace ccfm::cli {
@@ -61,12 +63,17 @@ void add_report_command(CLI::App& app, const std::string& name, const std::strin
                         Compute compute, ToJson to_json_doc, Print print) {
   auto* cmd = app.add_subcommand(name, help);
   auto args = std::make_shared<ScenarioArgs>();
-  auto json = std::make_shared<bool>(false), all = std::make_shared<bool>(false);
+  auto json = std::make_shared<bool>(false), all = std::make_shared<bool>(false), force = std::make_shared<bool>(false);
   args->add_to(*cmd);
   cmd->add_flag("--json", *json, "Print the results as JSON");
   cmd->add_flag("--all", *all, "Print every row of a long platoon (default: the first and last ones)");
-  cmd->callback([args, json, all, &exit_code, compute, to_json_doc, print] {
+  cmd->add_flag("--force", *force, "Run even when the estimated time or memory exceeds this machine's");
+  cmd->callback([name, args, json, all, force, &exit_code, compute, to_json_doc, print] {
     const Scenario s = args->load();
+    if (!*force)
+      check_study(name + " of " + plural(s.platoon.size(), "follower"), estimate_platoon_report(s.platoon.size()),
+                  {available_memory_bytes(), std::numeric_limits<double>::infinity()}, "use fewer followers",
+                  "pass --force");
     const auto r = compute(s);
     if (*json) {
       nlohmann::json doc = to_json_doc(r);

@@ -1,6 +1,8 @@
 // ccfm hopf: what happens just past the stability boundary, and why.
 // ccfm bifurcation: the same, measured by simulation over a range of kappa.
+#include <chrono>
 #include <iostream>
+#include <limits>
 #include <memory>
 #include <optional>
 
@@ -11,6 +13,7 @@
 #include "ccfm/error.hpp"
 #include "ccfm/output.hpp"
 #include "ccfm/report.hpp"
+#include "ccfm/resources.hpp"
 #include "ccfm/sweep.hpp"
 #include "common.hpp"
 #include "mpi_executor.hpp"
@@ -88,11 +91,12 @@ void register_bifurcation(CLI::App& app, int& exit_code) {
     ScenarioArgs scenario;
     std::string kappa, out;
     double perturbation = -1e-3;
-    bool paper = false, json = false, quiet = false;
+    bool paper = false, json = false, quiet = false, force = false;
     unsigned threads = 0;
   };
   auto a = std::make_shared<Args>();
   a->scenario.add_to(*cmd);
+  cmd->add_flag("--force", a->force, "Run even when the estimated time or memory of the runs exceeds this machine's");
   cmd->add_option("--kappa", a->kappa, "FROM:TO:COUNT")->required();
   cmd->add_option("--out", a->out, "Directory for bifurcation.csv and bifurcation.json");
   cmd->add_option("--perturbation", a->perturbation, "m/s added to the critical vehicle's speed over the history")
@@ -115,16 +119,28 @@ void register_bifurcation(CLI::App& app, int& exit_code) {
       throw InputError(e.under("--").what());
     }
     const BoundaryAnalysis ba = analyze_boundary(s.platoon, s.leader.final_speed());
+    if (!a->force)
+      check_study(fmt::format("the bifurcation diagram's {} run{} of {} follower{}", kappas.size(),
+                              kappas.size() == 1 ? "" : "s", s.platoon.size(), s.platoon.size() == 1 ? "" : "s"),
+                  estimate_bifurcation(s, ba, kappas, opt),
+                  {available_memory_bytes(), std::numeric_limits<double>::infinity()},
+                  "use fewer --kappa points or followers, or set a shorter simulation.duration", "pass --force");
     // Under mpirun the runs are shared among the ranks, and rank 0 reports.
     const std::unique_ptr<PointExecutor> executor = make_executor(a->threads);
     // The output directory is checked and locked before the runs, not after them.
     std::optional<OutputSet> out;
     if (!a->out.empty() && executor->reports()) out.emplace(a->out);
+    const auto start = std::chrono::steady_clock::now();
+    auto last = start;
     const auto points = bifurcation_sweep(
         s, ba, kappas, opt,
         [&](std::size_t d, std::size_t n) {
-          if (!a->quiet && n >= 8 && (d % std::max<std::size_t>(1, n / 10) == 0 || d == n))
-            std::cerr << fmt::format("bifurcation: {}/{} runs\n", d, n);
+          // Every 2 s of a long study (runs of a long platoon take long whatever their number).
+          const auto now = std::chrono::steady_clock::now();
+          if (a->quiet || (d == n ? now - start < std::chrono::seconds(2) : now - last < std::chrono::seconds(2)))
+            return;
+          last = now;
+          std::cerr << fmt::format("bifurcation: {}/{} runs\n", d, n);
         },
         executor.get());
     if (!executor->reports()) {

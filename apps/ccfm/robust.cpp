@@ -1,12 +1,14 @@
 // ccfm robust: what uncertain drivers do to the platoon's guarantees.
 #include <chrono>
 #include <iostream>
+#include <limits>
 #include <memory>
 
 #include <fmt/format.h>
 
 #include "ccfm/error.hpp"
 #include "ccfm/output.hpp"
+#include "ccfm/resources.hpp"
 #include "ccfm/robust.hpp"
 #include "common.hpp"
 #include "mpi_executor.hpp"
@@ -68,7 +70,7 @@ void register_robust(CLI::App& app, int& exit_code) {
   struct Args {
     ScenarioArgs scenario;
     std::optional<std::string> samples, seed;  // checked here: CLI11 would wrap -1 to 2^64 - 1
-    bool simulate = false, json = false, quiet = false, plot = false;
+    bool simulate = false, json = false, quiet = false, plot = false, force = false;
     unsigned threads = 0;
     std::string out;
   };
@@ -82,6 +84,7 @@ void register_robust(CLI::App& app, int& exit_code) {
   cmd->add_option("--out", a->out, "Directory for robust.json, samples.csv and the figure robust.png/.svg");
   cmd->add_flag("--json", a->json, "Print robust.json to stdout");
   cmd->add_flag("--quiet,-q", a->quiet, "No progress on stderr");
+  cmd->add_flag("--force", a->force, "Run even when the estimated time or memory of the study exceeds this machine's");
   cmd->footer(
       "Numbers of the scenario given as { min = , max = } or { distribution = ..., ... } are uncertain; the\n"
       "results are identical for a seed whatever the thread count (each draw is a function of the seed, the\n"
@@ -102,6 +105,13 @@ void register_robust(CLI::App& app, int& exit_code) {
     Scenario run = s;
     run.uncertainty.samples = opt.samples;
     run.uncertainty.seed = opt.seed;
+    if (!a->force)
+      check_study(fmt::format("robust's {} samples of {} uncertain number{}{}", opt.samples, s.uncertain.size(),
+                              s.uncertain.size() == 1 ? "" : "s", opt.simulate ? " with --simulate" : ""),
+                  estimate_robust(s, opt), {available_memory_bytes(), std::numeric_limits<double>::infinity()},
+                  "use fewer --samples (or [uncertainty] samples) or fewer uncertain numbers" +
+                      std::string(opt.simulate ? ", or shorten simulation.duration / lengthen simulation.step" : ""),
+                  "pass --force");
     // Under mpirun the simulated samples are shared among the ranks, and rank 0 reports.
     const std::unique_ptr<PointExecutor> executor = make_executor(a->threads);
     opt.executor = executor.get();

@@ -117,12 +117,13 @@ void register_simulate(CLI::App& app, int& exit_code) {
     a->scenario.note_uncertain(s);
     validate_simulation(s);
     const auto warnings = simulation_warnings(s);
-    OutputSet out(a->out);
+    // Refused before --out is made: a refused run leaves nothing behind.
     if (!a->force)
       check_resources(s, estimate_resources(s),
                       {available_memory_bytes(),
                        a->no_trajectory ? std::numeric_limits<double>::infinity() : free_disk_bytes(a->out)},
                       false, !a->no_trajectory);
+    OutputSet out(a->out);
     for (const auto& w : warnings) std::cerr << "ccfm: warning: " << w << "\n";
 
     std::signal(SIGINT, on_signal);
@@ -165,13 +166,19 @@ void register_simulate(CLI::App& app, int& exit_code) {
     if (!trajectory || netcdf) out.remove_stale("trajectory.csv");
     if (!trajectory || !netcdf) out.remove_stale("trajectory.nc");
     out.add(summary_file);
+    // The last point a signal is honoured: up to here it publishes nothing (130).
+    // The commit itself is a few renames; a signal during it is reported, with
+    // the files it published whole (exit 0, see docs/ranges.md).
+    if (g_cancel.load()) {
+      std::cerr << "ccfm: interrupted before the files were published; nothing written\n";
+      exit_code = 130;
+      return;
+    }
     out.commit();
     std::signal(SIGINT, SIG_DFL);
     std::signal(SIGTERM, SIG_DFL);
-    if (g_cancel.load()) {
-      // A signal after the run's last step: the files are whole, but say it was asked to stop.
-      std::cerr << "ccfm: interrupted after the run completed; its files were written\n";
-    }
+    if (g_cancel.load())
+      std::cerr << "ccfm: interrupted while the files were being published; they were written whole\n";
     const std::filesystem::path dir = out.dir();
     if (a->json) {
       std::cout << summary;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <iostream>
+#include <limits>
 #include <memory>
 
 #include <fmt/format.h>
@@ -10,6 +11,7 @@
 #include "ccfm/error.hpp"
 #include "ccfm/output.hpp"
 #include "ccfm/parameter_sweep.hpp"
+#include "ccfm/resources.hpp"
 #include "common.hpp"
 #include "mpi_executor.hpp"
 #include "python_runner.hpp"
@@ -22,7 +24,7 @@ void register_sweep(CLI::App& app, int& exit_code) {
   struct Args {
     ScenarioArgs scenario;
     std::vector<std::string> vary, log;
-    bool simulate = false, json = false, plot = false, quiet = false;
+    bool simulate = false, json = false, plot = false, quiet = false, force = false;
     unsigned threads = 0;
     std::string out;
   };
@@ -40,6 +42,7 @@ void register_sweep(CLI::App& app, int& exit_code) {
   cmd->add_flag("--json", a->json, "Print sweep.json to stdout (default: sweep.csv)");
   cmd->add_flag("--plot", a->plot, "Draw the study into --out (a line plot for one axis, a regime map for two)");
   cmd->add_flag("--quiet,-q", a->quiet, "No progress on stderr");
+  cmd->add_flag("--force", a->force, "Run even when the estimated time or memory of the study exceeds this machine's");
   cmd->footer(
       "Points run in grid order, the last --vary varying fastest; a point the model refuses is a row with\n"
       "status = invalid and the message. Under mpirun (Open MPI) the points are shared among the ranks with\n"
@@ -61,9 +64,16 @@ void register_sweep(CLI::App& app, int& exit_code) {
     if (a->plot && a->out.empty()) throw InputError("--plot needs --out (the figure is written there)");
     const SweepOptions opt{a->simulate};
     const std::size_t n = sweep_size(axes);
-    const std::filesystem::path base_dir =
+    // Relative paths in a point's values (a table leader's file) are the scenario file's.
+    std::filesystem::path base_dir =
         a->scenario.path.empty() ? std::filesystem::path(".") : std::filesystem::path(a->scenario.path).parent_path();
-    check_sweep_keys(s, axes, base_dir.empty() ? "." : base_dir);
+    if (base_dir.empty()) base_dir = ".";
+    check_sweep_keys(s, axes, base_dir);
+    if (!a->force)
+      check_study(fmt::format("the sweep's {} point{}{}", n, n == 1 ? "" : "s", a->simulate ? " with --simulate" : ""),
+                  estimate_sweep(s, axes, opt, study_workers(a->threads), base_dir),
+                  {available_memory_bytes(), std::numeric_limits<double>::infinity()},
+                  "use fewer points, or shorten simulation.duration / lengthen simulation.step", "pass --force");
     std::unique_ptr<PointExecutor> executor = make_executor(a->threads);
     // The output directory is checked and locked before the points run, by the process that writes.
     std::optional<OutputSet> out;
@@ -80,7 +90,7 @@ void register_sweep(CLI::App& app, int& exit_code) {
             std::cerr << fmt::format("sweep: {}/{} points\n", done, total);
           }
         },
-        base_dir.empty() ? "." : base_dir);
+        base_dir);
     if (!executor->reports()) {
       exit_code = kOk;
       return;

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "ccfm/metrics.hpp"
+#include "ccfm/resources.hpp"
 #include "ccfm/simulate.hpp"
 
 namespace ccfm {
@@ -28,6 +29,10 @@ struct EnsembleRun {
   // With sample_every > 0: row-major, time.size() x (followers + 1), as TrajectoryRecorder.
   std::vector<double> time, position, speed, acceleration;
 };
+
+/// What simulate_ensemble will cost (time, memory: with sample_every, every
+/// member's trajectory is kept) before it runs; invalid members cost nothing.
+StudyEstimate estimate_ensemble(const std::vector<SimulationCase>& members, const EnsembleOptions& options = {});
 
 /// Runs every member; the result at index j is member j's, whatever the threads.
 std::vector<EnsembleRun> simulate_ensemble(const std::vector<SimulationCase>& members,

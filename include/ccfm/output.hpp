@@ -168,6 +168,9 @@ class TrajectoryRecorder : public SampledObserver {
   void start(const StepData& s) override;
   void step(const StepData& s) override;
   std::size_t vehicles() const { return vehicles_; }
+  /// Room for a run's samples up front: growing the vectors as the run goes held
+  /// up to three times the trajectory at once (the old and the doubled storage).
+  void reserve(std::size_t rows, std::size_t vehicles);
   std::vector<double> time, position, speed, acceleration;  // row-major, time.size() x vehicles()
 
  private:

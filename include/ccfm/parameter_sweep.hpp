@@ -4,12 +4,14 @@
 // A point whose values the model refuses is an `invalid` row with the message,
 // not an abort. Points run on a PointExecutor (threads, or MPI ranks from the
 // CLI); the results are those of a serial run, in grid order.
+#include <atomic>
 #include <filesystem>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "ccfm/parallel.hpp"
+#include "ccfm/resources.hpp"
 #include "ccfm/scenario.hpp"
 
 namespace ccfm {
@@ -33,6 +35,8 @@ std::vector<std::string> sweep_point_values(const std::vector<SweepAxis>& axes, 
 
 struct SweepOptions {
   bool simulate = false;  // also simulate each point's [simulation] and summarise it
+  /// Set from another thread to stop: the points not yet run are left "interrupted".
+  const std::atomic<bool>* cancel = nullptr;
 };
 
 struct SweepResult {
@@ -63,6 +67,11 @@ SweepResult sweep_result_from_text(const std::string& text);
 /// platoon): such a study would only give invalid rows.
 void check_sweep_keys(const Scenario& base, const std::vector<SweepAxis>& axes,
                       const std::filesystem::path& base_dir = ".");
+
+/// What the study will cost (time, memory) on `workers` threads, before it runs:
+/// with `simulate`, every point's run by its [simulation] and delays.
+StudyEstimate estimate_sweep(const Scenario& base, const std::vector<SweepAxis>& axes, const SweepOptions& opt,
+                             unsigned workers, const std::filesystem::path& base_dir = ".");
 
 /// One point: the base scenario with the point's overrides, analysed (and simulated).
 SweepResult sweep_point(const Scenario& base, const std::vector<SweepAxis>& axes, std::size_t j,

@@ -3,6 +3,7 @@
 // variation): for a scenario whose numbers are intervals or distributions
 // (uncertainty.hpp), what is guaranteed over their ranges, how likely each
 // criterion is to fail, and which parameter's uncertainty drives that.
+#include <atomic>
 #include <cstdint>
 #include <map>
 #include <optional>
@@ -10,6 +11,7 @@
 #include <vector>
 
 #include "ccfm/parallel.hpp"
+#include "ccfm/resources.hpp"
 #include "ccfm/scenario.hpp"
 
 namespace ccfm {
@@ -53,6 +55,8 @@ struct RobustOptions {
   /// Where the simulated samples run (the CLI's MPI ranks); null: on `threads`
   /// threads here. The analysis is cheap and runs wholly in every process.
   PointExecutor* executor = nullptr;
+  /// Set from another thread to stop: the samples' work ends early and the result is not to be used.
+  const std::atomic<bool>* cancel = nullptr;
 };
 
 struct RobustResult {
@@ -73,6 +77,11 @@ struct RobustResult {
   std::vector<std::string> status;
   std::vector<std::array<double, 4>> metrics;  // settling_time, peak_relative_speed, min_headway, amplification
 };
+
+/// What analyze_robust will cost (time, memory) before it runs: the samples'
+/// verdicts and, with `simulate`, a run per sample at the nominal parameters
+/// (the draws change a run's cost only through the delays' history).
+StudyEstimate estimate_robust(const Scenario& s, const RobustOptions& opt);
 
 /// InputError if the scenario has no uncertain number (nothing to do).
 RobustResult analyze_robust(const Scenario& s, const RobustOptions& opt, const Progress& progress = {});

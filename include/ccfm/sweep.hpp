@@ -3,12 +3,14 @@
 // stated perturbation of the critical vehicle, with the boundary analysis's
 // predictions beside each point. Runs on a thread pool; the results are those
 // of a serial run, in the same order.
+#include <atomic>
 #include <functional>
 #include <optional>
 #include <vector>
 
 #include "ccfm/boundary.hpp"
 #include "ccfm/parallel.hpp"
+#include "ccfm/resources.hpp"
 #include "ccfm/simulate.hpp"
 
 namespace ccfm {
@@ -17,6 +19,8 @@ struct BifurcationOptions {
   double perturbation = -1e-3;  // m/s added to the critical vehicle's speed over the history
   bool paper = false;           // the paper's procedure: Euler, Ts = 0.01, amplitude over the final window
   unsigned threads = 0;         // 0: every core
+  /// Set from another thread to stop the runs early (the points are then not to be used).
+  const std::atomic<bool>* cancel = nullptr;
 };
 
 struct BifurcationPoint {
@@ -63,6 +67,10 @@ std::vector<BifurcationPoint> bifurcation_sweep(const SimulationCase& s, const B
                                                 const std::vector<double>& kappas, const BifurcationOptions& opt,
                                                 const std::function<void(std::size_t, std::size_t)>& progress = {},
                                                 PointExecutor* executor = nullptr);
+
+/// What bifurcation_sweep's runs will cost (time, memory) before they start.
+StudyEstimate estimate_bifurcation(const SimulationCase& s, const BoundaryAnalysis& ba,
+                                   const std::vector<double>& kappas, const BifurcationOptions& opt);
 
 /// A point as text and back, exactly (how a point run by another process reaches the writer).
 std::string bifurcation_point_text(const BifurcationPoint& p);

@@ -275,7 +275,7 @@ _ENSEMBLE_VEHICLE_KEYS = ("alpha", "tau", "headway", "actuator_lag")
 _ENSEMBLE_PLATOON_KEYS = ("kappa", "m", "l")
 
 
-def simulate_ensemble(s: Scenario, *, threads: int = 0, sample_every: float = 0.0,
+def simulate_ensemble(s: Scenario, *, threads: int = 0, sample_every: float = 0.0, force: bool = False,
                       **params: Any) -> dict[str, Any]:
     """Simulate M platoons like ``s`` in one call (Monte Carlo, sweeps,
     calibration), each with its own parameters, on ``threads`` threads (0: every
@@ -298,7 +298,11 @@ def simulate_ensemble(s: Scenario, *, threads: int = 0, sample_every: float = 0.
     With ``sample_every`` > 0 (s), also each member's trajectory sampled at that
     interval, as lists of M arrays (None for an invalid member): ``time`` (T_j,),
     ``position`` (m), ``speed`` (m/s), ``acceleration`` (m/s^2) of shape
-    (T_j, N + 1), column 0 the leader; a member that stopped early has fewer rows."""
+    (T_j, N + 1), column 0 the leader; a member that stopped early has fewer rows.
+
+    The ensemble's estimated time and memory (every trajectory kept) are checked
+    first: beyond the machine's, ``InputError`` with the figures unless ``force``.
+    Ctrl-C stops the members within about a second (KeyboardInterrupt)."""
     n = len(s)
     arrays: dict[str, np.ndarray] = {}
     members = None
@@ -327,7 +331,7 @@ def simulate_ensemble(s: Scenario, *, threads: int = 0, sample_every: float = 0.
         raise InputError("simulate_ensemble: give at least one parameter array (alpha, tau, ...)")
     if not sample_every >= 0:
         raise InputError(f"simulate_ensemble: sample_every = {sample_every}: must be >= 0 s (0: no trajectories)")
-    out = _ccfm.simulate_ensemble(s, arrays, members, threads, float(sample_every))
+    out = _ccfm.simulate_ensemble(s, arrays, members, threads, float(sample_every), bool(force))
     out["status"] = np.array(out["status"], dtype=object)
     out["error"] = np.array(out["error"], dtype=object)
     return dict(out)
@@ -338,23 +342,24 @@ class SimulationStopped(RuntimeError):
 
 
 def bifurcation_report(s: Scenario, kappas: Iterable[float], perturbation: float = -1e-3, paper: bool = False,
-                       threads: int = 0) -> tuple[dict, str]:
+                       threads: int = 0, force: bool = False) -> tuple[dict, str]:
     """Simulate at each kappa (see ``ccfm bifurcation``) and return what the CLI
     writes: the ``bifurcation.json`` document (a dict) and ``bifurcation.csv`` (text).
 
     Parameters: ``kappas`` (dimensionless), ``perturbation`` (m/s added to the
     critical vehicle's speed over the history), ``paper`` (the paper's Euler
-    procedure), ``threads`` (0: every core)."""
-    doc, csv_text = _ccfm.bifurcation_report(s, [float(k) for k in kappas], perturbation, paper, threads)
+    procedure), ``threads`` (0: every core), ``force`` (run even beyond the
+    machine's estimated time or memory, see docs/ranges.md)."""
+    doc, csv_text = _ccfm.bifurcation_report(s, [float(k) for k in kappas], perturbation, paper, threads, force)
     return json.loads(doc), csv_text
 
 
 def bifurcation(s: Scenario, kappas: Iterable[float], perturbation: float = -1e-3, paper: bool = False,
-                threads: int = 0) -> dict[str, np.ndarray]:
+                threads: int = 0, force: bool = False) -> dict[str, np.ndarray]:
     """Simulate at each kappa (see ``ccfm bifurcation``); the points' columns as
     numpy arrays (None where a value does not apply becomes NaN). Units as in
     ``bifurcation.csv``: m/s, m, s."""
-    return points_columns(bifurcation_report(s, kappas, perturbation, paper, threads)[0]["points"])
+    return points_columns(bifurcation_report(s, kappas, perturbation, paper, threads, force)[0]["points"])
 
 
 def _vary_text(v: Any) -> str:
@@ -370,14 +375,17 @@ def _vary_text(v: Any) -> str:
 
 
 def sweep(s: Scenario, vary: Mapping[str, Any], simulate: bool = False, log: Iterable[str] = (), threads: int = 0,
-          csv: str | None = None) -> dict[str, np.ndarray]:
+          csv: str | None = None, force: bool = False) -> dict[str, np.ndarray]:
     """The parameter study of ``ccfm sweep``: ``vary`` maps each key (any path
     ``--set`` takes, e.g. ``"vehicle.*.alpha"``) to its values, a list or a
     ``"FROM:TO:COUNT"`` string (``log`` names keys to space geometrically). The
     grid is the product, the last key varying fastest. Returns one numpy array
     per column of ``sweep.csv`` (numbers as float with NaN where absent, the
     verdicts as objects True/False/None, texts as str), and writes that CSV to
-    ``csv`` when given. Invalid points have status "invalid" and a message."""
+    ``csv`` when given. Invalid points have status "invalid" and a message; a
+    key no point can take is an ``InputError``, as is a study beyond the
+    machine's estimated time or memory unless ``force``. Ctrl-C stops it
+    within about a second (KeyboardInterrupt)."""
     if not vary:
         raise InputError("vary: name at least one key to vary (e.g. {'kappa': '0.5:1.5:11'})")
     if isinstance(log, str):
@@ -396,7 +404,7 @@ def sweep(s: Scenario, vary: Mapping[str, Any], simulate: bool = False, log: Ite
             specs.append(f"{key}=" + ",".join(_vary_text(v) for v in values))
     if csv is not None and os.path.isdir(csv):
         raise InputError(f"csv = {csv}: is a directory; name the file to write")
-    doc, csv_text = _ccfm.sweep_report(s, specs, log, simulate, threads)
+    doc, csv_text = _ccfm.sweep_report(s, specs, log, simulate, threads, force)
     if csv is not None:
         def w(tmp: str) -> None:
             with open(tmp, "w") as f:
@@ -415,13 +423,15 @@ def sweep(s: Scenario, vary: Mapping[str, Any], simulate: bool = False, log: Ite
 
 
 def robust(s: Scenario, samples: int | None = None, seed: int | None = None, simulate: bool = False,
-           threads: int = 0) -> tuple[dict, dict[str, np.ndarray]]:
+           threads: int = 0, force: bool = False) -> tuple[dict, dict[str, np.ndarray]]:
     """``ccfm robust``: the robust.json document (a dict: worst_case, probability,
     per_vehicle, sensitivity, quantiles, ...) and the per-sample arrays of
     samples.csv (the drawn values under their keys, the three failures as 0/1,
     and with ``simulate`` the status and metrics; NaN where absent). ``samples``
-    and ``seed`` default to the scenario's [uncertainty]."""
-    doc, csv_text = _ccfm.robust_report(s, samples, seed, simulate, threads)
+    and ``seed`` default to the scenario's [uncertainty]. A study beyond the
+    machine's estimated time or memory is refused (``InputError`` with the
+    figures) unless ``force``; Ctrl-C stops it within about a second."""
+    doc, csv_text = _ccfm.robust_report(s, samples, seed, simulate, threads, force)
     lines = csv_text.splitlines()
     header = lines[0].split(",")
     rows = [line.split(",") for line in lines[1:]]

@@ -8,6 +8,7 @@ import threading
 import time
 import warnings
 
+import numpy as np
 import pytest
 
 import ccfm
@@ -171,3 +172,78 @@ def _umask():
     m = os.umask(0)
     os.umask(m)
     return m
+
+
+UNCERTAIN = os.path.join(os.path.dirname(__file__), "..", "..", "examples", "uncertain_platoon.toml")
+
+
+@pytest.mark.parametrize("call", [
+    lambda: ccfm.sweep(ccfm.default(), {"simulation.duration": [1e9, 20]}, simulate=True),
+    lambda: ccfm.sweep(ccfm.default(), {"simulation.step": [1e-9, 0.01]}, simulate=True),
+    lambda: ccfm.robust(ccfm.load(UNCERTAIN, {"simulation.duration": 1e9}), samples=200, simulate=True),
+    lambda: ccfm.bifurcation(ccfm.default({"simulation.duration": 1e9}), [0.9, 1.1]),
+    lambda: ccfm.simulate_ensemble(ccfm.default({"simulation.duration": 1e9}), kappa=[0.5, 0.6]),
+])
+def test_studies_too_long_for_the_machine_are_refused(call):
+    with pytest.raises(ccfm.InputError, match=r"would take about [0-9.e+]+ h .*force=True"):
+        call()
+
+
+def test_an_ensemble_sampled_too_finely_is_refused_for_its_memory():
+    with pytest.raises(ccfm.InputError, match=r"needs about .* of memory.*force=True"):
+        ccfm.simulate_ensemble(ccfm.default({"simulation.duration": 100}), kappa=[0.5, 0.6], sample_every=1e-9)
+
+
+def test_robust_counts_are_checked_with_their_names():
+    s = ccfm.load(UNCERTAIN)
+    with pytest.raises(ccfm.InputError, match=r"samples = -1: must be an integer in \[2, 100000000\]"):
+        ccfm.robust(s, samples=-1)
+    with pytest.raises(ccfm.InputError, match=r"seed = -1: must be an integer in \[0, 9223372036854775807\]"):
+        ccfm.robust(s, seed=-1)
+    doc, _ = ccfm.robust(s, samples=50, seed=7)
+    # The provenance records the samples and seed the run used.
+    assert "samples = 50" in doc["provenance"]["scenario"] and "seed = 7" in doc["provenance"]["scenario"]
+
+
+def _interrupted_after(seconds, call):
+    timer = threading.Timer(seconds, lambda: os.kill(os.getpid(), signal.SIGINT))
+    t0 = time.monotonic()
+    timer.start()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            call()
+    finally:
+        timer.cancel()
+    return time.monotonic() - t0
+
+
+# Each call is tens of seconds of work on this 2-core VM; SIGINT after 0.5 s must surface within ~1 s.
+@pytest.mark.parametrize("call", [
+    lambda: ccfm.sweep(ccfm.default({"simulation.duration": 2000}), {"kappa": "0.5:0.9:40"}, simulate=True),
+    lambda: ccfm.simulate_ensemble(ccfm.default({"simulation.duration": 2000}), kappa=np.linspace(0.5, 0.9, 40)),
+    lambda: ccfm.robust(ccfm.load(UNCERTAIN, {"simulation.duration": 2000}), samples=400, simulate=True),
+    lambda: ccfm.bifurcation(ccfm.default({"simulation.duration": 2000}), np.linspace(0.9, 1.1, 40)),
+], ids=["sweep", "simulate_ensemble", "robust", "bifurcation"])
+def test_keyboard_interrupt_stops_every_long_study_promptly(call):
+    assert _interrupted_after(0.5, call) < 2.0
+
+
+def test_the_simulation_estimate_covers_the_recorded_trajectory():
+    # In a fresh process (its peak RSS is this run's): 1000 followers, 20 s sampled every 0.01 s
+    # is 2.0e6 rows of 24 bytes (the estimate's figure); growing the vectors as the run went
+    # held up to three times that.
+    code = ("import resource, ccfm\n"
+            "s = ccfm.from_dict({'leader': {'speed': 10}, 'vehicle': [{'alpha': 1.0, 'tau': 0.5, 'headway': 20,"
+            " 'count': 1000}], 'simulation': {'duration': 20, 'sample_every': 0.01}})\n"
+            "before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss\n"
+            "t = ccfm.simulate(s)\n"
+            "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - before)\n")
+    import subprocess
+    import sys
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                         env=dict(os.environ))
+    grown_kib = int(out.stdout.split()[-1])
+    rows = (int(20 / 0.01) + 2) * 1001
+    estimate_kib = 24 * rows / 1024
+    # 1.25: the metrics, the history and allocator slack besides the three arrays.
+    assert grown_kib <= 1.25 * estimate_kib, (grown_kib, estimate_kib)

@@ -59,6 +59,8 @@ if(CCFM_BUILD_PYTHON)
   set_tests_properties(cli.reproduce PROPERTIES TIMEOUT 600)
   add_test(NAME cli.reproduce_interrupted COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/reproduce_interrupted.sh
            $<TARGET_FILE:ccfm_cli> ${OUT}/interrupted)
+  add_test(NAME cli.reproduce_killed COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/reproduce_killed.sh
+           $<TARGET_FILE:ccfm_cli> ${OUT}/killed)
   cli_test(reproduce_out_not_directory 2 "exists and is not a directory" reproduce --out /dev/null)
   add_test(NAME cli.netcdf_matches_csv COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/netcdf_matches_csv.py
            $<TARGET_FILE:ccfm_cli> ${OUT}/netcdf)
@@ -136,6 +138,18 @@ cli_test(robust_seed_negative 2 "--seed -1: must be an integer in \\[0, 92233720
 cli_test(robust_seed_too_big 2 "--seed 18446744073709551616: must be an integer" robust --seed 18446744073709551616)
 cli_test(robust_samples_negative 2 "--samples -1: must be an integer in \\[2, 100000000\\]" robust --samples -1)
 cli_test(robust_samples_file 2 "uncertainty.samples = 1: must be an integer in \\[2, 100000000\\]" robust --set uncertainty.samples=1)
+# Every study's estimate (the total of its runs) before it allocates or runs; --force where it applies.
+cli_test(sweep_too_long 2 "the sweep's 2 points with --simulate would take about [0-9.]+ h.*pass --force"
+         sweep --simulate --vary simulation.duration=1e9,20 -q --out ${OUT}/sweep_too_long)
+cli_test(sweep_too_fine 2 "the sweep's 2 points with --simulate would take about" sweep --simulate --vary simulation.step=1e-9,0.01 -q)
+cli_test(robust_simulate_too_long 2 "robust's 200 samples .* with --simulate would take about"
+         robust ${PROJECT_SOURCE_DIR}/examples/uncertain_platoon.toml --simulate --samples 200 --set simulation.duration=1e9 -q)
+cli_test(robust_too_many_samples 2 "robust's 100000000 samples .* needs about [0-9.]+ GiB of memory"
+         robust ${PROJECT_SOURCE_DIR}/examples/uncertain_platoon.toml --samples 100000000 -q)
+cli_test(bifurcation_too_long 2 "the bifurcation diagram's 2 runs .* would take about"
+         bifurcation --kappa 0.9:1.1:2 --set simulation.duration=1e9 -q)
+add_test(NAME cli.refused_study_leaves_no_out COMMAND bash -c
+  "rm -rf '${OUT}/sweep_too_long'; $<TARGET_FILE:ccfm_cli> sweep --simulate --vary simulation.duration=1e9,20 -q --out '${OUT}/sweep_too_long' 2>/dev/null; test $? -eq 2 && test ! -e '${OUT}/sweep_too_long'")
 add_test(NAME cli.temporaries COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/temporaries.sh $<TARGET_FILE:ccfm_cli> ${OUT}/temporaries)
 add_test(NAME cli.simulate_concurrent COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/concurrent.sh $<TARGET_FILE:ccfm_cli> ${B_TOML} ${OUT}/concurrent)
 # --no-trajectory removes an earlier run's trajectory.csv; a summary.json directory changes nothing.
