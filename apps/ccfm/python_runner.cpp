@@ -1,5 +1,6 @@
 #include "python_runner.hpp"
 
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -9,6 +10,7 @@
 #include <cstring>
 #include <filesystem>
 #include <iostream>
+#include <string>
 
 #include "ccfm/error.hpp"
 
@@ -61,11 +63,21 @@ int run_python(const std::vector<std::string>& module_args) {
   g_pending = 0;
   std::signal(SIGINT, forward_signal);
   std::signal(SIGTERM, forward_signal);
+  const pid_t parent = ::getpid();
+  const std::string parent_text = std::to_string(parent);
   const pid_t pid = fork();
   if (pid < 0) throw InputError(std::string("cannot start python3: ") + std::strerror(errno));
   if (pid == 0) {
     std::signal(SIGINT, SIG_DFL);
     std::signal(SIGTERM, SIG_DFL);
+    // The child dies with its parent: a SIGKILLed ccfm sends it SIGTERM, which
+    // its handler turns into "nothing written" (it once went on and published
+    // into the folder 10 s later). The check after it covers a parent that died
+    // before the request was made.
+    ::prctl(PR_SET_PDEATHSIG, SIGTERM);
+    if (::getppid() != parent) _exit(130);
+    // Also told to the child, which checks before it publishes anything.
+    setenv("CCFM_PARENT_PID", parent_text.c_str(), 1);
     setenv("PYTHONPATH", path.c_str(), 1);
     setenv("MPLBACKEND", "Agg", 0);
     execv(argv[0], argv.data());

@@ -45,6 +45,10 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("ccfm: reproduce interrupted; nothing written", file=sys.stderr)
         return 130
+    except OSError as e:  # a full disk, a quota: one line, and the results folder as it was
+        where = f"{e.filename}: " if e.filename else ""
+        print(f"ccfm: error: {where}{e.strerror or e} (nothing was written to the results folder)", file=sys.stderr)
+        return 2
     return 0
 
 

@@ -49,11 +49,20 @@ def reproduce(out: str = "results", progress: bool = True) -> dict:
         result = _make_all(stage, progress)
         if STOP_REQUESTED:  # a signal whose KeyboardInterrupt was swallowed on the way
             raise KeyboardInterrupt
+        _check_parent_alive()
         _move_into(stage, out)
     finally:
         shutil.rmtree(stage, ignore_errors=True)
     _say(progress, f"wrote {os.path.join(out, 'index.html')}")
     return result
+
+
+def _check_parent_alive() -> None:
+    """Started by ``ccfm reproduce`` (CCFM_PARENT_PID set): publish nothing once
+    that process is gone (a SIGKILL it could not forward), whatever the signals did."""
+    parent = os.environ.get("CCFM_PARENT_PID")
+    if parent and parent.isdigit() and os.getppid() != int(parent):
+        raise KeyboardInterrupt
 
 
 def _move_into(stage: str, out: str) -> None:
