@@ -205,7 +205,7 @@ PYBIND11_MODULE(_ccfm, m) {
   m.def(
       "simulate",
       [](const Scenario& s, bool force) {
-        validate_simulation(s);
+        validate_scenario_simulation(s);
         if (!force)
           check_resources(s, estimate_resources(s), {available_memory_bytes(), std::numeric_limits<double>::infinity()},
                           true, false);

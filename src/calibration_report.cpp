@@ -1,5 +1,7 @@
 #include "ccfm/calibration_report.hpp"
 
+#include <optional>
+
 #include <fmt/format.h>
 
 #include "ccfm/error.hpp"
@@ -95,7 +97,19 @@ FittedScenario fitted_scenario(const CalibrationResult& r, const std::vector<Obs
     table.speed.push_back(std::max(0.0, first->leader_speed[k]));
     out.leader_table_csv += fmt::format("{},{}\n", table.time.back(), table.speed.back());
   }
-  Scenario s{{Platoon(r.m, r.l, 1.0, drivers), LeaderProfile(table), SimulationSettings{}}, "ccfm calibrate"};
+  std::optional<LeaderProfile> leader;
+  try {
+    leader.emplace(table);
+  } catch (const ValidationError& e) {
+    // Named by the record, not by the table this function writes (a reversing or stopped car is
+    // clipped to 0 m/s above, and a scenario's leader must end moving).
+    throw InputError(
+        fmt::format("fitted.toml: {}'s leader ends at {} m/s in the record (t = {} s), and a scenario's "
+                    "leader must end at a positive speed ({})",
+                    r.vehicles.front().label, format_number(first->leader_speed.back()),
+                    format_number(first->time.back()), e.allowed()));
+  }
+  Scenario s{{Platoon(r.m, r.l, 1.0, drivers), std::move(*leader), SimulationSettings{}}, "ccfm calibrate"};
   s.simulation.duration = table.time.back();
   s.simulation.duration_given = true;
   out.toml = "# Fitted by ccfm calibrate: each follower's alpha, tau" +

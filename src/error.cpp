@@ -9,8 +9,8 @@
 
 namespace ccfm {
 
-ValidationError::ValidationError(std::string field, std::string value, std::string allowed)
-    : InputError(field + " = " + value + ": " + allowed),
+ValidationError::ValidationError(std::string field, std::string value, std::string allowed, const std::string& where)
+    : InputError(where + field + " = " + value + ": " + allowed),
       field_(std::move(field)),
       value_(std::move(value)),
       allowed_(std::move(allowed)) {}

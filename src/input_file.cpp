@@ -14,6 +14,9 @@ std::string read_input_file(const fs::path& path, const std::string& what, std::
   const std::string name = echo(path.string(), 200) + ": ";
   std::error_code ec;
   const fs::file_status st = fs::status(path, ec);
+  // Only a missing file is "no such file": a loop of links or a refused stat says what it is.
+  if (ec && ec != std::errc::no_such_file_or_directory && ec != std::errc::not_a_directory)
+    throw InputError(name + "cannot open the " + what + " (" + ec.message() + ")");
   if (ec || !fs::exists(st)) throw InputError(name + "no such " + what);
   if (fs::is_directory(st)) throw InputError(name + "is a directory, not a " + what);
   if (!fs::is_regular_file(st)) throw InputError(name + "not a regular file (a " + what + " must be one)");

@@ -208,7 +208,7 @@ SweepResult sweep_point(const Scenario& base, const std::vector<SweepAxis>& axes
   std::optional<Scenario> s;
   try {
     s.emplace(apply_overrides(base, ov, base_dir));
-    if (opt.simulate) validate_simulation(*s);
+    if (opt.simulate) validate_scenario_simulation(*s);
   } catch (const InputError& e) {
     r.status = "invalid";
     r.message = e.what();

@@ -38,7 +38,7 @@ Platoon::Platoon(double m, double l, double kappa, std::vector<Vehicle> follower
     : m_(m), l_(l), kappa_(kappa), followers_(std::move(followers)) {
   require_range("m", m_, kMMin, false, kMMax, false);
   require_range("l", l_, kLMin, false, kLMax, false);
-  require_range("kappa", kappa_, 0.0, true, kKappaMax, false);
+  require_range("kappa", kappa_, kKappaMin, false, kKappaMax, false);
   if (followers_.empty())
     throw ValidationError("vehicle", "[]", "at least one follower ([[vehicle]] table) is required");
 }

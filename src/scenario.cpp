@@ -130,14 +130,21 @@ namespace {
 // and the scenario reader then names such a value by its key, as written
 // (TableReader::maybe_number). The literal's bytes, if this error is one, in
 // `text`: the error points just past it.
-std::optional<std::pair<std::size_t, std::size_t>> underflowing_literal(const std::string& text,
-                                                                        const toml::parse_error& e) {
+// The literal of a "not representable" error, if this error is one.
+std::optional<std::string> unrepresentable_literal(const toml::parse_error& e) {
   const std::string_view d = e.description(), head = "Error while parsing floating-point: '",
                          tail = "' is not representable in 64 bits";
   if (d.size() <= head.size() + tail.size() || d.substr(0, head.size()) != head ||
       d.substr(d.size() - tail.size()) != tail)
     return std::nullopt;
-  const std::string literal(d.substr(head.size(), d.size() - head.size() - tail.size()));
+  return std::string(d.substr(head.size(), d.size() - head.size() - tail.size()));
+}
+
+std::optional<std::pair<std::size_t, std::size_t>> underflowing_literal(const std::string& text,
+                                                                        const toml::parse_error& e) {
+  const std::optional<std::string> found = unrepresentable_literal(e);
+  if (!found) return std::nullopt;
+  const std::string& literal = *found;
   errno = 0;
   const double v = std::strtod(literal.c_str(), nullptr);
   if (errno != ERANGE || std::abs(v) >= 1.0 || literal.size() < 3) return std::nullopt;  // overflow stays an error
@@ -156,7 +163,12 @@ toml::table parse_toml(std::string text, const std::string& source) {
       return toml::parse(text, source);
     } catch (const toml::parse_error& e) {
       const auto at = underflowing_literal(text, e);
-      if (!at) throw InputError(location(e.source()) + "TOML syntax error: " + echo(e.description(), 200));
+      if (!at) {
+        // A number beyond the largest double is out of range, as docs/ranges.md says, not a syntax error.
+        if (const auto literal = unrepresentable_literal(e))
+          throw InputError(location(e.source()) + echo(*literal) + ": out of range: larger than the largest double");
+        throw InputError(location(e.source()) + "TOML syntax error: " + echo(e.description(), 200));
+      }
       text.replace(at->first, at->second, "0." + std::string(at->second - 2, '0'));
     }
   }
@@ -234,7 +246,31 @@ Scenario parse_scenario(const std::string& text, const std::string& source, cons
   }
   std::vector<std::string> applied;
   for (const auto& o : overrides) applied.push_back(o.key + "=" + o.value);
-  return Scenario{{std::move(*platoon), std::move(leader), sim}, source, std::move(applied), std::move(uncertain), unc};
+  std::map<std::string, std::string> origins;
+  if (st)
+    for (auto&& [k, v] : *st) {
+      const std::string key = "simulation." + std::string(k.str());
+      origins[key] = ctx.where_of(key);
+      if (const toml::table* sub = v.as_table())  // simulation.perturbation.*
+        for (auto&& [k2, v2] : *sub)
+          origins[key + "." + std::string(k2.str())] = ctx.where_of(key + "." + std::string(k2.str()));
+    }
+  return Scenario{{std::move(*platoon), std::move(leader), sim},
+                  source,
+                  std::move(applied),
+                  std::move(uncertain),
+                  unc,
+                  std::move(origins)};
+}
+
+void validate_scenario_simulation(const Scenario& s) {
+  try {
+    validate_simulation(s);
+  } catch (const ValidationError& e) {
+    const auto it = s.simulation_origins.find(e.field());
+    if (it == s.simulation_origins.end() || it->second.empty()) throw;
+    throw ValidationError(e.field(), e.value(), e.allowed(), it->second);
+  }
 }
 
 Scenario load_scenario(const fs::path& path, const std::vector<Override>& overrides) {

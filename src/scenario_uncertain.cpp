@@ -73,7 +73,8 @@ void take(toml::table& t, const char* name, Field f, const std::string& key_pref
   toml::node* n = t.get(name);
   if (!n || !n->is_table()) return;
   const std::size_t first = vehicles.empty() ? 0 : vehicles.front();
-  const std::string key = key_prefix.empty() ? name : key_prefix + std::to_string(first) + "." + name;
+  // The key as --set names it: "m", "leader.speed", "vehicle.3.tau".
+  const std::string key = vehicles.empty() ? key_prefix + name : key_prefix + std::to_string(first) + "." + name;
   const std::string where = ctx.overridden.count(key) ? "--set: " : location(n->source());
   const UncertainValue v = read_spec(*n->as_table(), key, ctx, origin);
   check_support(f, v, key, where);
@@ -90,7 +91,7 @@ std::vector<UncertainParameter> extract_uncertain(toml::table& root, ParseContex
   take(root, "m", Field::M, "", {}, ctx, nullptr, out);
   take(root, "l", Field::L, "", {}, ctx, nullptr, out);
   if (toml::table* lt = root.get_as<toml::table>("leader"))
-    take(*lt, "speed", Field::LeaderSpeed, "", {}, ctx, nullptr, out);
+    take(*lt, "speed", Field::LeaderSpeed, "leader.", {}, ctx, nullptr, out);
   // Followers sharing one table (a `count` run) share a spec but draw independently.
   for (std::size_t j = 0; j < ctx.vehicle_src.size();) {
     std::size_t e = j + 1;

@@ -88,7 +88,7 @@ TEST(Scenario, ErrorsNameFieldValueAndRange) {
             "s.toml:5:9: vehicle.1.alpha = 0: must be in [1e-06, 1e+06]");
   EXPECT_EQ(error_of("m = 2.5\n" + kMinimal), "s.toml:1:5: m = 2.5: must be in [-2, 2]");
   EXPECT_EQ(error_of("l = nan\n" + kMinimal), "s.toml:1:5: l = nan: must be finite and in [0, 10]");
-  EXPECT_EQ(error_of("kappa = inf\n" + kMinimal), "s.toml:1:9: kappa = inf: must be finite and in (0, 1e+06]");
+  EXPECT_EQ(error_of("kappa = inf\n" + kMinimal), "s.toml:1:9: kappa = inf: must be finite and in [1e-06, 1e+06]");
   EXPECT_EQ(error_of("m = \"two\"\n" + kMinimal), "s.toml:1:5: m = \"two\": must be a number");
   EXPECT_EQ(error_of(kMinimal + "[simulation]\nstep = 0\n"), "s.toml:8:8: simulation.step = 0: must be in (0, 1e+09]");
   EXPECT_EQ(error_of(kMinimal, {{"vehicle.1.actuator_lag", "-0.1"}}),

@@ -111,8 +111,14 @@ void register_calibrate(CLI::App& app, int& exit_code) {
       out->add(json_file);
       out->add(csv_file);
       std::optional<AtomicFile> toml_file, table_file;
-      if (!r.vehicles.empty()) {
-        const FittedScenario fs = fitted_scenario(r, data.pairs, "leader_speed.csv");
+      std::optional<FittedScenario> fitted;
+      if (!r.vehicles.empty()) try {
+          fitted = fitted_scenario(r, data.pairs, "leader_speed.csv");
+        } catch (const InputError& e) {  // the fit stands; only the scenario cannot be written
+          std::cerr << "ccfm: warning: " << e.what() << "; fitted.toml not written\n";
+        }
+      if (fitted) {
+        const FittedScenario& fs = *fitted;
         toml_file.emplace(out->dir() / "fitted.toml");
         table_file.emplace(out->dir() / "leader_speed.csv");
         toml_file->write(fs.toml);
@@ -130,7 +136,18 @@ void register_calibrate(CLI::App& app, int& exit_code) {
     else
       print_calibration(a->data, r);
     exit_code = r.vehicles.empty() ? kUsage : kOk;
-    if (r.vehicles.empty()) std::cerr << "ccfm: error: no follower could be fitted (see the skipped reasons)\n";
+    if (r.vehicles.empty()) {
+      // The reasons in the message itself (the table above, or the JSON, may not be read).
+      std::string why;
+      for (std::size_t k = 0; k < r.skipped.size() && k < 3; ++k)
+        why += (k ? "; " : ": ") + r.skipped[k].label + ": " + r.skipped[k].reason;
+      if (r.skipped.size() > 3) why += fmt::format("; and {} more", r.skipped.size() - 3);
+      if (r.skipped.empty())
+        why =
+            ": the record holds no leader-follower pair (each follower needs the vehicle ahead of it, in the same "
+            "record and at the same times)";
+      std::cerr << "ccfm: error: no follower could be fitted" << why << "\n";
+    }
     if (out && !r.vehicles.empty())
       if (const int rc = run_python({"plot-calibration", out->dir().string()}); rc != 0)
         std::cerr << "ccfm: warning: calibration.png not drawn (python3 -m ccfm plot-calibration exited " << rc

@@ -115,7 +115,7 @@ void register_simulate(CLI::App& app, int& exit_code) {
       return;
     }
     a->scenario.note_uncertain(s);
-    validate_simulation(s);
+    validate_scenario_simulation(s);
     const auto warnings = simulation_warnings(s);
     // Refused before --out is made: a refused run leaves nothing behind.
     if (!a->force)

@@ -21,11 +21,13 @@ class KeyError : public InputError {
   using InputError::InputError;
 };
 
-/// A value that fails validation: "<field> = <value>: <allowed>".
+/// A value that fails validation: "[where]<field> = <value>: <allowed>".
 class ValidationError : public InputError {
  public:
-  ValidationError(std::string field, std::string value, std::string allowed);
+  /// `where` ("file:line:col: ", "--set: ") leads the message when the value's origin is known.
+  ValidationError(std::string field, std::string value, std::string allowed, const std::string& where = "");
   const std::string& field() const noexcept { return field_; }
+  const std::string& value() const noexcept { return value_; }
   const std::string& allowed() const noexcept { return allowed_; }
   /// The same error with its field placed under a parent ("vehicle.2." + field).
   ValidationError under(const std::string& prefix) const;

@@ -14,7 +14,7 @@ inline constexpr double kLagMinPositive = 1e-6, kLagMax = 1e2;       // s (actua
 inline constexpr double kHeadwayMin = 1e-3, kHeadwayMax = 1e5;       // m
 inline constexpr double kMMin = -2.0, kMMax = 2.0;                   // speed exponent
 inline constexpr double kLMin = 0.0, kLMax = 10.0;                   // headway exponent
-inline constexpr double kKappaMax = 1e6;                             // kappa in (0, kKappaMax]
+inline constexpr double kKappaMin = 1e-6, kKappaMax = 1e6;           // kappa: beta* tau down to 1e-74 stays >= 1e-80
 inline constexpr double kSpeedMin = 1e-6, kSpeedMax = 1e3;           // the leader's final speed U, m/s
 inline constexpr double kAccelerationMax = 1e3;                      // m/s^2: a perturbed initial acceleration
 inline constexpr double kTimeMax = 1e9;                              // s: durations, event times, periods

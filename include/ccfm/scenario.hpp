@@ -2,6 +2,7 @@
 // Scenario files (TOML) <-> the model. Parsing and validation happen here, at
 // the edge; everything downstream takes validated value types.
 #include <filesystem>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -25,7 +26,15 @@ struct Scenario : SimulationCase {
   /// nominal values), and [uncertainty]: what `ccfm robust` samples.
   std::vector<UncertainParameter> uncertain = {};
   UncertaintySettings uncertainty = {};
+  /// Where each [simulation] key was given ("file:line:col: ", "--set: "):
+  /// the checks across keys (the step against the delays and the duration)
+  /// come after the parse and locate their message by it.
+  std::map<std::string, std::string> simulation_origins = {};
 };
+
+/// validate_simulation(s), its message located like the parser's (the file,
+/// line and column, or `--set:`, of the [simulation] key it names).
+void validate_scenario_simulation(const Scenario& s);
 
 /// The scenario as TOML that parse_scenario reads back to the same values
 /// (numbers in shortest round-trip form; runs of identical vehicles as `count`).

@@ -47,13 +47,32 @@ def _overrides(overrides: Mapping[str, Any] | None) -> dict[str, str]:
     return out
 
 
+def _toml_string(v: str) -> str:
+    """A TOML basic string: every character as itself but the quote, the
+    backslash and control characters (escaped), so that characters beyond the
+    BMP stay whole (JSON's surrogate pairs are no TOML)."""
+    try:
+        v.encode("utf-8")
+    except UnicodeEncodeError:
+        raise InputError(f"{v!r}: not valid text (a lone surrogate); TOML strings hold Unicode characters") from None
+    out = []
+    for c in v:
+        if c in '"\\':
+            out.append("\\" + c)
+        elif ord(c) < 0x20 or ord(c) == 0x7F:
+            out.append(f"\\u{ord(c):04X}")
+        else:
+            out.append(c)
+    return '"' + "".join(out) + '"'
+
+
 def _toml_value(v: Any) -> str:
     if isinstance(v, bool):
         return "true" if v else "false"
     if isinstance(v, (int, float, np.integer, np.floating)):
         return repr(float(v)) if isinstance(v, (float, np.floating)) else str(int(v))
     if isinstance(v, str):
-        return json.dumps(v)
+        return _toml_string(v)
     if isinstance(v, Mapping):
         return "{ " + ", ".join(f"{_key(k)} = {_toml_value(x)}" for k, x in v.items()) + " }"
     raise InputError(f"cannot write {v!r} as a TOML value")
@@ -66,7 +85,7 @@ def _key(k: Any) -> str:
     """A dict key as a TOML key: bare when it can be, quoted otherwise, so that
     no key can inject TOML (``"m = 1.5\\nkappa"`` stays one unknown key)."""
     k = str(k)
-    return k if _BARE_KEY.fullmatch(k) else json.dumps(k)
+    return k if _BARE_KEY.fullmatch(k) else _toml_string(k)
 
 
 def _to_toml(d: Mapping[str, Any]) -> str:
@@ -171,7 +190,19 @@ def open_trajectory(path: str):
     import xarray as xr
     if str(path).endswith(".nc"):
         return xr.open_dataset(path)
-    cols = np.genfromtxt(path, delimiter=",", names=True)
+    want = "time_s,vehicle,position_m,speed_mps,acceleration_mps2,headway_m,relative_speed_mps"
+    try:
+        with open(path, encoding="utf-8", errors="replace") as f:
+            header = f.readline().strip()
+            has_rows = bool(f.readline().strip())
+    except OSError as e:
+        raise InputError(f"{path}: cannot read ({e.strerror})") from None
+    if header != want:
+        what = "empty" if not header else f"its header is {header[:80]!r}"
+        raise InputError(f"{path}: not a trajectory.csv ({what}; expected {want!r})")
+    if not has_rows:
+        raise InputError(f"{path}: a trajectory.csv header without rows (a run that wrote no sample?)")
+    cols = np.atleast_1d(np.genfromtxt(path, delimiter=",", names=True))
     time = np.unique(cols["time_s"])
     n = int(cols["vehicle"].max()) + 1
     if len(cols) != len(time) * n:

@@ -247,3 +247,28 @@ def test_the_simulation_estimate_covers_the_recorded_trajectory():
     estimate_kib = 24 * rows / 1024
     # 1.25: the metrics, the history and allocator slack besides the three arrays.
     assert grown_kib <= 1.25 * estimate_kib, (grown_kib, estimate_kib)
+
+
+@pytest.mark.parametrize("text, message", [
+    ("", "not a trajectory.csv \\(empty"),
+    ("time_s,vehicle,position_m,speed_mps,acceleration_mps2,headway_m,relative_speed_mps\n", "header without rows"),
+    ("a,b\n1,2\n", "its header is 'a,b'"),
+])
+def test_open_trajectory_refuses_what_is_no_trajectory(tmp_path, text, message):
+    p = tmp_path / "trajectory.csv"
+    p.write_text(text)
+    with pytest.raises(ccfm.InputError, match=message):
+        ccfm.open_trajectory(str(p))
+
+
+def test_from_dict_keeps_characters_beyond_the_bmp():
+    # A table leader's file name with an emoji: written whole (JSON's surrogate pairs once made it a syntax error).
+    with pytest.raises(ccfm.InputError, match="no_such_\U0001F600.csv"):
+        ccfm.from_dict({"leader": {"speed": 10, "profile": "table", "file": "no_such_\U0001F600.csv"},
+                        "vehicle": [{"alpha": 1, "tau": 0.5, "headway": 20}]})
+    with pytest.raises(ccfm.InputError, match="lone surrogate"):
+        ccfm.from_dict({"leader": {"speed": 10, "profile": "table", "file": "bad\ud800.csv"},
+                        "vehicle": [{"alpha": 1, "tau": 0.5, "headway": 20}]})
+    s = ccfm.from_dict({"m": 2, "leader": {"speed": 10}, "vehicle": [{"alpha": 1, "tau": 0.5, "headway": 20}]},
+                       {"leader.speed": 12})
+    assert ccfm.to_dict(s)["leader"]["speed"] == 12

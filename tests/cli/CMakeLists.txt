@@ -119,7 +119,7 @@ set_tests_properties(cli.full_binary PROPERTIES LABELS cli PASS_REGULAR_EXPRESSI
 # A step whose count does not fit is an error, never a "completed" run of 0 steps (with --force too).
 cli_test(simulate_step_count_overflow 2 "simulation.step = 1e-20: gives 4e\\+22 steps.*more than a step counter holds"
          simulate ${B_TOML} --set simulation.step=1e-20 --set simulation.duration=400 --force --out ${OUT}/overflow)
-cli_test(sweep_step_count_overflow 0 "1e-20,invalid,\"simulation.step = 1e-20: gives"
+cli_test(sweep_step_count_overflow 0 "^1e-20,invalid,\"--set: simulation.step = 1e-20: gives"
          sweep ${B_TOML} --simulate --vary simulation.step=1e-20,0.01 --set simulation.duration=1 -q)
 # Keys no point can take: refused as a whole (with the nearest key), not a table of invalid rows.
 cli_test(sweep_typo_key 2 "--vary kapa: no point of the grid can take this key: .*did you mean \"kappa\"" sweep --vary kapa=1:2:3 -q)
@@ -130,8 +130,8 @@ cli_test(sweep_simulation_key 2 "--vary simulation.bogus: .*unknown key in \\[si
 # A key only a profile the grid visits has: taken.
 cli_test(sweep_profile_key 0 "^leader.profile,leader.depth,status" sweep --vary leader.profile=constant,dip --vary leader.depth=1,2 -q)
 # Grids without overflow, and subnormal ends read as numbers.
-cli_test(sweep_wide_grid 0 "\n0,invalid" sweep --vary kappa=-1e308:1e308:3 -q)
-cli_test(sweep_subnormal_end 0 "\n1e-320,ok" sweep --vary kappa=1e-320:1:2 -q)
+cli_test(sweep_wide_grid 0 "^0,invalid,\"--set: kappa = 0: must be in" sweep --vary kappa=-1e308:1e308:3 -q)
+cli_test(sweep_subnormal_end 0 "^1e-320,invalid,\"--set: kappa = 1e-320: must be in \\[1e-06" sweep --vary kappa=1e-320:1:2 -q)
 add_test(NAME cli.invalid_utf8 COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/invalid_utf8.sh $<TARGET_FILE:ccfm_cli>)
 # robust's counts: one range from the file and the flags, no wrap-around of negatives.
 cli_test(robust_seed_negative 2 "--seed -1: must be an integer in \\[0, 9223372036854775807\\]" robust --seed -1)
@@ -150,6 +150,21 @@ cli_test(bifurcation_too_long 2 "the bifurcation diagram's 2 runs .* would take 
          bifurcation --kappa 0.9:1.1:2 --set simulation.duration=1e9 -q)
 add_test(NAME cli.refused_study_leaves_no_out COMMAND bash -c
   "rm -rf '${OUT}/sweep_too_long'; $<TARGET_FILE:ccfm_cli> sweep --simulate --vary simulation.duration=1e9,20 -q --out '${OUT}/sweep_too_long' 2>/dev/null; test $? -eq 2 && test ! -e '${OUT}/sweep_too_long'")
+# Messages: located, named by the key as written, and saying what is wrong.
+cli_test(file_overflow 2 "overflow.toml:1:14: 1e999: out of range: larger than the largest double" analyze ${BAD}/overflow.toml)
+cli_test(kappa_too_small 2 "kappa = 1e-300: must be in \\[1e-06, 1e\\+06\\]" analyze --set kappa=1e-300)
+cli_test(cross_field_located 2 "lag_step.toml:9:8: simulation.step = 0.01: must be < 2.5 x vehicle 1's actuator_lag"
+         simulate ${BAD}/lag_step.toml --out ${OUT}/lag_step)
+cli_test(cross_field_set 2 "--set: simulation.step = 0.02: must be < 2.5 x" simulate ${BAD}/lag_step.toml --set simulation.step=0.02 --out ${OUT}/lag_step)
+cli_test(cross_field_euler 2 "--set: simulation.step = 0.3: must divide simulation.duration"
+         simulate --set simulation.method=euler --set simulation.step=0.3 --set simulation.duration=1 --out ${OUT}/euler_step)
+cli_test(uncertain_leader_key 2 "uncertain_leader.toml:4:[0-9]+: leader.speed.min = 20: must be <= max = 10" robust ${BAD}/uncertain_leader.toml)
+cli_test(calibrate_one_vehicle 2 "no follower could be fitted: vehicle 1: its leader, vehicle 0, is not in the file"
+         calibrate ${PROJECT_SOURCE_DIR}/tests/data/calibration/one_vehicle.csv -q)
+add_test(NAME cli.calibrate_leader_stops COMMAND bash -c
+  "rm -rf '${OUT}/stops' && $<TARGET_FILE:ccfm_cli> calibrate '${PROJECT_SOURCE_DIR}/tests/data/calibration/leader_stops.csv' -q --json --out '${OUT}/stops' 2>'${OUT}/stops.err' >/dev/null && grep -q \"leader ends at 0 m/s in the record (t = 39.9 s)\" '${OUT}/stops.err' && test -f '${OUT}/stops/calibration.json' && test ! -e '${OUT}/stops/fitted.toml'")
+add_test(NAME cli.symlink_loop COMMAND bash -c
+  "d='${OUT}/loop' && rm -rf \"$d\" && mkdir -p \"$d\" && ln -s a \"$d/b\" && ln -s b \"$d/a\" && out=$($<TARGET_FILE:ccfm_cli> analyze \"$d/a\" 2>&1); test $? -eq 2 && grep -q 'cannot open the scenario file (Too many levels of symbolic links)' <<<\"$out\"")
 add_test(NAME cli.temporaries COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/temporaries.sh $<TARGET_FILE:ccfm_cli> ${OUT}/temporaries)
 add_test(NAME cli.simulate_concurrent COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/concurrent.sh $<TARGET_FILE:ccfm_cli> ${B_TOML} ${OUT}/concurrent)
 # --no-trajectory removes an earlier run's trajectory.csv; a summary.json directory changes nothing.

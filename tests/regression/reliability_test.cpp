@@ -86,7 +86,11 @@ TEST(Reliability, NumbersTheParserCannotHoldAreNamed) {
   file.replace(file.find("tau = 0.1051"), 12, "tau = -2.5e-999");
   file.replace(file.find("m = "), 4, "m = 1e-4000\n#");
   EXPECT_EQ(error_of(file), "B.toml:1:5: m = 1e-4000: too small to represent as a double (it would be read as 0)");
-  EXPECT_TRUE(has(error_of(kB + "\nx = 1e999\n"), "TOML syntax error"));  // too large stays an error of the text
+  // Too large: out of range, as docs/ranges.md says (it once was a "TOML syntax error"), located.
+  const std::string big = error_of(kB + "\nx = 1e999\n");
+  EXPECT_TRUE(has(big, "1e999: out of range: larger than the largest double")) << big;
+  EXPECT_EQ(big.rfind("B.toml:", 0), 0u) << big;
+  EXPECT_FALSE(has(big, "syntax error")) << big;
 }
 
 TEST(Reliability, OverridesAreCheckedWhole) {
