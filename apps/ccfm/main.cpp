@@ -97,7 +97,7 @@ int main(int argc, char** argv) {
     app.exit(e);
     return kUsage;
   } catch (const ccfm::InputError& e) {
-    std::cerr << "ccfm: error: " << e.what() << "\n";
+    if (reporting_rank()) std::cerr << "ccfm: error: " << e.what() << "\n";
     return kUsage;
   } catch (const std::exception& e) {
     std::cerr << "ccfm: internal error: " << e.what() << "\n";

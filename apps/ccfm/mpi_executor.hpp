@@ -10,6 +10,9 @@ namespace ccfm::cli {
 
 /// True when mpirun started this process (Open MPI sets OMPI_COMM_WORLD_SIZE).
 bool started_by_mpirun();
+/// False on an MPI rank other than 0: what every rank would say alike (a bad
+/// input) is said once, by rank 0.
+bool reporting_rank();
 
 /// The executor for this process; `threads` per process (0: every core).
 std::unique_ptr<PointExecutor> make_executor(unsigned threads);
