@@ -385,7 +385,7 @@ PYBIND11_MODULE(_ccfm, m) {
   m.def(
       "calibrate_report",
       [](const std::string& path, const std::string& format, const std::vector<py::tuple>& arrays, double mm, double l,
-         const std::vector<std::string>& fit, double tau_max, unsigned threads) {
+         const std::vector<std::string>& fit, double tau_max, unsigned threads, bool force) {
         CalibrationOptions opt;
         opt.m = mm;
         opt.l = l;
@@ -411,17 +411,18 @@ PYBIND11_MODULE(_ccfm, m) {
           }
           data.format = ObservedFormat::Pairs;
         }
-        CalibrationResult r;
-        {
-          py::gil_scoped_release release;
-          r = calibrate(data.pairs, opt);
-        }
+        check_study_here(
+            "calibrating " + std::to_string(data.pairs.size()) + " followers", estimate_calibration(data.pairs, opt),
+            "cut the record into shorter windows or fewer followers, fit fewer numbers, or lower tau_max", force);
+        std::atomic<bool> cancel{false};
+        opt.cancel = &cancel;
+        CalibrationResult r = interruptible(cancel, [&] { return calibrate(data.pairs, opt); });
         r.skipped.insert(r.skipped.begin(), data.skipped.begin(), data.skipped.end());
         const std::string source = path.empty() ? "<arrays>" : path;
         return py::make_tuple(calibration_json(r, {source, data.format, fit}).dump(), calibration_fit_csv(r));
       },
       py::arg("path"), py::arg("format"), py::arg("arrays"), py::arg("m"), py::arg("l"), py::arg("fit"),
-      py::arg("tau_max"), py::arg("threads"));
+      py::arg("tau_max"), py::arg("threads"), py::arg("force") = false);
   m.def("lambert_w", &lambert_w, py::arg("z"), py::arg("k") = 0, "W_k(z) on any branch.");
   m.def(
       "loop_thresholds",

@@ -133,11 +133,28 @@ ceres::Solver::Options solver_options(bool tight, int threads) {
   return o;
 }
 
-double solve(ceres::Problem& pb, bool tight, int threads = 1) {
+// Ends a solve at its next iteration once the run is cancelled (Ctrl-C in Python).
+class CancelCallback : public ceres::IterationCallback {
+ public:
+  explicit CancelCallback(const std::atomic<bool>* cancel) : cancel_(cancel) {}
+  ceres::CallbackReturnType operator()(const ceres::IterationSummary&) override {
+    return cancel_ && cancel_->load(std::memory_order_relaxed) ? ceres::SOLVER_ABORT : ceres::SOLVER_CONTINUE;
+  }
+
+ private:
+  const std::atomic<bool>* cancel_;
+};
+
+double solve(ceres::Problem& pb, bool tight, const std::atomic<bool>* cancel, int threads = 1) {
   ceres::Solver::Summary summary;
-  ceres::Solve(solver_options(tight, threads), &pb, &summary);
+  ceres::Solver::Options options = solver_options(tight, threads);
+  CancelCallback stop(cancel);
+  if (cancel) options.callbacks.push_back(&stop);
+  ceres::Solve(options, &pb, &summary);
   return summary.IsSolutionUsable() ? summary.final_cost : std::numeric_limits<double>::infinity();
 }
+
+bool cancelled(const CalibrationOptions& o) { return o.cancel && o.cancel->load(std::memory_order_relaxed); }
 
 double white_noise_sd(const std::vector<double>& x) {
   // White noise of sd s gives 4th differences of variance 70 s^2; a smooth path
@@ -209,7 +226,8 @@ Numbers fit_one(const Prepared& p, const CalibrationOptions& o) {
     pb.SetManifold(n.driver.data(), new ceres::SubsetManifold(lagged ? 3 : 2, {1}));
     pb.SetParameterBlockConstant(n.offsets.data());
     pb.SetParameterBlockConstant(n.shared.data());
-    const double cost = solve(pb, false);
+    if (cancelled(o)) return best;
+    const double cost = solve(pb, false, o.cancel);
     if (cost < best_cost) best_cost = cost, best = n;
     if (!std::isfinite(cost)) n.driver[0] = alpha0;  // a failed point must not seed the next
   }
@@ -217,7 +235,7 @@ Numbers fit_one(const Prepared& p, const CalibrationOptions& o) {
   ceres::Problem pb;
   add_follower(pb, p, best, best.shared.data(), b, lagged);
   pb.SetParameterBlockConstant(best.shared.data());
-  solve(pb, true);
+  solve(pb, true, o.cancel);
   return best;
 }
 
@@ -405,6 +423,27 @@ void CalibrationOptions::validate() const {
   require_range("l", l, 0.0, false, 5.0, false);
 }
 
+StudyEstimate estimate_calibration(const std::vector<ObservedPair>& pairs, const CalibrationOptions& o) {
+  StudyEstimate e(study_workers(o.threads));
+  const double points = std::max(2.0, std::ceil((o.tau_max - o.tau_min) / kProfileSpacing) + 1);
+  const double free_numbers = 4.0 + (o.fit_lag ? 1.0 : 0.0);  // alpha, tau, [lag], two offsets a pair
+  double rows = 0, cols = (o.fit_m ? 1.0 : 0.0) + (o.fit_l ? 1.0 : 0.0);
+  for (const ObservedPair& p : pairs) {
+    const double n = static_cast<double>(p.time.size());
+    rows += n;
+    cols += free_numbers;
+    // 29 s for 60000 rows and 30 profile points: 1.6e-5 s a row and point; a lag doubles it.
+    e.cpu_seconds += n * 1.6e-5 * points * (o.fit_lag ? 2.0 : 1.0);
+    e.run_bytes = std::max(e.run_bytes, 64.0 * n);  // one replay's states and duals
+  }
+  e.runs = static_cast<double>(pairs.size());
+  // The shared fit of m or l solves every pair together, on the workers.
+  if (o.fit_m || o.fit_l) e.cpu_seconds += rows * 2e-4 * (o.fit_lag ? 2.0 : 1.0);
+  // The Jacobian of the intervals, dense: every row by every free number.
+  e.kept_bytes = rows * cols * 8.0 + rows * 48.0;
+  return e;
+}
+
 CalibrationResult calibrate(const std::vector<ObservedPair>& pairs, const CalibrationOptions& o,
                             const Progress& progress) {
   o.validate();
@@ -424,6 +463,7 @@ CalibrationResult calibrate(const std::vector<ObservedPair>& pairs, const Calibr
   std::vector<Numbers> fits(ready.size());
   parallel_for(
       ready.size(), o.threads, [&](std::size_t j) { fits[j] = fit_one(ready[j], o); }, progress);
+  if (cancelled(o)) return out;
 
   // Every follower's residuals together: for the shared m, l, and for the intervals.
   std::vector<std::size_t> kept;
@@ -447,7 +487,7 @@ CalibrationResult calibrate(const std::vector<ObservedPair>& pairs, const Calibr
     pb.SetParameterUpperBound(shared.data(), 0, 2.0);
     pb.SetParameterLowerBound(shared.data(), 1, 0.0);
     pb.SetParameterUpperBound(shared.data(), 1, 5.0);
-    solve(pb, true, static_cast<int>(o.threads == 0 ? std::thread::hardware_concurrency() : o.threads));
+    solve(pb, true, o.cancel, static_cast<int>(o.threads == 0 ? std::thread::hardware_concurrency() : o.threads));
   }
   for (std::size_t j : kept) fits[j].shared = shared;
 

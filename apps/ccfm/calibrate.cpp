@@ -1,6 +1,7 @@
 // ccfm calibrate: the model's parameters from observed trajectories.
 #include <chrono>
 #include <iostream>
+#include <limits>
 #include <memory>
 #include <sstream>
 
@@ -10,6 +11,7 @@
 #include "ccfm/calibration_report.hpp"
 #include "ccfm/error.hpp"
 #include "ccfm/output.hpp"
+#include "ccfm/resources.hpp"
 #include "common.hpp"
 #include "python_runner.hpp"
 
@@ -61,7 +63,7 @@ void register_calibrate(CLI::App& app, int& exit_code) {
     std::string data, format = "auto", fit = "alpha,tau", out;
     double m = 2.0, l = 1.0, tau_max = 3.0;
     unsigned threads = 0;
-    bool json = false, quiet = false;
+    bool json = false, quiet = false, force = false;
   };
   auto a = std::make_shared<Args>();
   cmd->add_option("DATA", a->data, "The trajectories (CSV)")->required();
@@ -76,6 +78,7 @@ void register_calibrate(CLI::App& app, int& exit_code) {
   cmd->add_option("--out", a->out, "Directory for calibration.json, fitted.toml, fit.csv and calibration.png");
   cmd->add_flag("--json", a->json, "Print calibration.json to stdout");
   cmd->add_flag("--quiet,-q", a->quiet, "No progress on stderr");
+  cmd->add_flag("--force", a->force, "Run even when the estimated time or memory exceeds this machine's");
   cmd->footer(
       "Each follower is replayed behind its observed leader (the leader's trajectory as the input, the follower's\n"
       "observed past as its history) and its numbers minimise the spacing RMSE, within bounds. Formats and keys:\n"
@@ -91,8 +94,21 @@ void register_calibrate(CLI::App& app, int& exit_code) {
     const ObservedFormat format = parse_trajectory_format(a->format);
     opt.validate();
     const ObservedTrajectories data = read_observed(a->data, format);
+    const StudyEstimate cost = estimate_calibration(data.pairs, opt);
+    if (!a->force)
+      check_study(fmt::format("calibrating {} follower{}", data.pairs.size(), data.pairs.size() == 1 ? "" : "s"), cost,
+                  {available_memory_bytes(), std::numeric_limits<double>::infinity()},
+                  "cut the record into shorter windows or fewer followers, or fit fewer numbers (--fit), or lower "
+                  "--tau-max",
+                  "pass --force");
+    // A long fit says how long up front: a single pair's fit reports no progress until it ends.
+    if (!a->quiet && cost.seconds() > 10)
+      std::cerr << fmt::format("calibrate: about {:.2g} s for {} follower{} (a guide, within ~3x)\n", cost.seconds(),
+                               data.pairs.size(), data.pairs.size() == 1 ? "" : "s");
     std::optional<OutputSet> out;
     if (!a->out.empty()) out.emplace(a->out);
+    const std::atomic<bool>& interrupted = catch_interrupts();
+    opt.cancel = &interrupted;
     const auto start = std::chrono::steady_clock::now();
     auto last = start;
     CalibrationResult r = calibrate(data.pairs, opt, [&](std::size_t done, std::size_t total) {
@@ -102,6 +118,12 @@ void register_calibrate(CLI::App& app, int& exit_code) {
         std::cerr << fmt::format("calibrate: {}/{} followers\n", done, total);
       }
     });
+    release_interrupts();
+    if (interrupted.load()) {
+      std::cerr << "ccfm: calibrate interrupted; nothing written\n";
+      exit_code = 130;
+      return;
+    }
     r.skipped.insert(r.skipped.begin(), data.skipped.begin(), data.skipped.end());
     const nlohmann::json doc = calibration_json(r, {echo(a->data, 200), data.format, fit});
     if (out) {

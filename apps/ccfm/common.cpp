@@ -2,6 +2,7 @@
 
 #include <charconv>
 #include <cmath>
+#include <csignal>
 
 #include "ccfm/error.hpp"
 
@@ -29,6 +30,22 @@ Scenario ScenarioArgs::load() const {
   Scenario s = load_quietly();
   note_uncertain(s);
   return s;
+}
+
+namespace {
+std::atomic<bool> g_interrupted{false};
+extern "C" void on_interrupt_signal(int) { g_interrupted.store(true); }
+}  // namespace
+
+const std::atomic<bool>& catch_interrupts() {
+  std::signal(SIGINT, on_interrupt_signal);
+  std::signal(SIGTERM, on_interrupt_signal);
+  return g_interrupted;
+}
+
+void release_interrupts() {
+  std::signal(SIGINT, SIG_DFL);
+  std::signal(SIGTERM, SIG_DFL);
 }
 
 std::int64_t integer_option(const std::string& flag, const std::string& text, std::int64_t lo, std::int64_t hi) {

@@ -1,6 +1,7 @@
 #pragma once
 // Pieces every subcommand shares: the scenario argument with --set, JSON
 // helpers, and the exit codes.
+#include <atomic>
 #include <complex>
 #include <cstdint>
 #include <iostream>
@@ -44,6 +45,12 @@ struct ScenarioArgs {
   Scenario load_quietly() const;
   void note_uncertain(const Scenario& s) const;
 };
+
+/// SIGINT and SIGTERM set the flag instead of ending the process, so that a
+/// long command stops at its next check and publishes nothing (exit 130);
+/// release_interrupts() restores the default actions.
+const std::atomic<bool>& catch_interrupts();
+void release_interrupts();
 
 /// An integer flag's text, checked whole against [lo, hi]; InputError naming the flag otherwise.
 std::int64_t integer_option(const std::string& flag, const std::string& text, std::int64_t lo, std::int64_t hi);

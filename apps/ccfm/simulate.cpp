@@ -1,6 +1,5 @@
 // ccfm simulate: integrate the nonlinear platoon and write trajectory.csv and summary.json.
 #include <chrono>
-#include <csignal>
 #include <filesystem>
 #include <future>
 #include <iostream>
@@ -23,9 +22,6 @@
 namespace ccfm::cli {
 
 namespace {
-
-std::atomic<bool> g_cancel{false};
-extern "C" void on_signal(int) { g_cancel.store(true); }
 
 // Progress on stderr, at most every 2 s of wall time, only once a run has taken 2 s.
 // The clock is read every `stride` steps, chosen so that a check covers about
@@ -126,8 +122,7 @@ void register_simulate(CLI::App& app, int& exit_code) {
     OutputSet out(a->out);
     for (const auto& w : warnings) std::cerr << "ccfm: warning: " << w << "\n";
 
-    std::signal(SIGINT, on_signal);
-    std::signal(SIGTERM, on_signal);
+    const std::atomic<bool>& interrupted = catch_interrupts();
     MetricsObserver metrics(s.platoon.size(), s.simulation.epsilon, s.simulation.duration, s.simulation.window);
     Progress progress(s.simulation.duration, s.platoon.size(), a->quiet);
     const bool netcdf = s.simulation.output == TrajectoryFormat::NetCdf;
@@ -147,7 +142,7 @@ void register_simulate(CLI::App& app, int& exit_code) {
     ObserverList all(obs);
     // What summary.json says of the scenario alone, on a core the run leaves free.
     auto preamble = std::async(std::launch::async, [&s] { return summary_preamble(s); });
-    const SimulationResult r = simulate(s, all, &g_cancel, Engine::Auto, a->threads);
+    const SimulationResult r = simulate(s, all, &interrupted, Engine::Auto, a->threads);
     if (r.stop.cause == StopCause::Interrupted) {
       std::cerr << "ccfm: interrupted at t = " << r.final_time << " s; nothing written\n";
       exit_code = 130;
@@ -169,15 +164,14 @@ void register_simulate(CLI::App& app, int& exit_code) {
     // The last point a signal is honoured: up to here it publishes nothing (130).
     // The commit itself is a few renames; a signal during it is reported, with
     // the files it published whole (exit 0, see docs/ranges.md).
-    if (g_cancel.load()) {
+    if (interrupted.load()) {
       std::cerr << "ccfm: interrupted before the files were published; nothing written\n";
       exit_code = 130;
       return;
     }
     out.commit();
-    std::signal(SIGINT, SIG_DFL);
-    std::signal(SIGTERM, SIG_DFL);
-    if (g_cancel.load())
+    release_interrupts();
+    if (interrupted.load())
       std::cerr << "ccfm: interrupted while the files were being published; they were written whole\n";
     const std::filesystem::path dir = out.dir();
     if (a->json) {

@@ -3,6 +3,7 @@
 // behind its observed leader (replay.hpp), and the driver's numbers chosen to
 // minimise the spacing error, within bounds (Ceres Solver's bounded
 // Levenberg-Marquardt, after a profile search over tau).
+#include <atomic>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -10,6 +11,7 @@
 
 #include "ccfm/observed.hpp"
 #include "ccfm/parallel.hpp"
+#include "ccfm/resources.hpp"
 
 namespace ccfm {
 
@@ -19,6 +21,9 @@ struct CalibrationOptions {
   double tau_min = 0.1, tau_max = 3.0;  // s: the bounds of tau (and of its profile search)
   double lag_max = 5.0;                 // s: the upper bound of the actuator lag
   unsigned threads = 0;                 // 0: every core
+  /// Set from another thread to stop: every solve aborts at its next iteration
+  /// and calibrate returns at once (its result then is not to be used).
+  const std::atomic<bool>* cancel = nullptr;
   /// Sets fit_lag, fit_m, fit_l from the names to fit (`--fit`): alpha and tau
   /// must be among them, the others are actuator_lag, m, l; InputError otherwise.
   void set_fit(const std::vector<std::string>& names);
@@ -68,5 +73,12 @@ inline constexpr const char* kCalibrationCiMethod = "jacobian_batch_means_plus_l
 /// with the reason. `progress(done, total)` counts pairs.
 CalibrationResult calibrate(const std::vector<ObservedPair>& pairs, const CalibrationOptions& options,
                             const Progress& progress = {});
+
+/// What calibrate will cost (time, memory) before it starts: each pair's
+/// profile over tau (a solve every 0.1 s of [tau_min, tau_max], each replaying
+/// the record about a dozen times), the shared fit of m or l, and the Jacobian
+/// of the intervals (every row by every fitted number). Measured: 60000 rows of
+/// one pair, alpha and tau, 29 s on one core.
+StudyEstimate estimate_calibration(const std::vector<ObservedPair>& pairs, const CalibrationOptions& options);
 
 }  // namespace ccfm

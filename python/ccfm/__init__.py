@@ -481,7 +481,7 @@ _PAIR_KEYS = ("time_s", "leader_position_m", "leader_speed_mps", "follower_posit
 
 def calibrate(data, format: str = "auto", m: float = 2.0, l: float = 1.0,
               fit: Iterable[str] = ("alpha", "tau"), tau_max: float = 3.0,
-              threads: int = 0) -> tuple[dict, dict[str, dict[str, np.ndarray]]]:
+              threads: int = 0, force: bool = False) -> tuple[dict, dict[str, dict[str, np.ndarray]]]:
     """``ccfm calibrate``: fit each follower's alpha and tau (and ``actuator_lag``,
     a shared ``m``, ``l`` when ``fit`` names them) to observed trajectories.
 
@@ -491,10 +491,12 @@ def calibrate(data, format: str = "auto", m: float = 2.0, l: float = 1.0,
     ``leader_speed_mps``, ``follower_position_m``, ``follower_speed_mps`` (pair k
     is "vehicle k+1"). Returns the calibration.json document (a dict) and, per
     fitted follower's label, the arrays of fit.csv (time_s, observed/fitted
-    spacing and speed)."""
+    spacing and speed). A fit beyond the machine's estimated time or memory is
+    refused (``InputError``) unless ``force``; Ctrl-C stops it within about a
+    second (KeyboardInterrupt)."""
     fit = list(fit)
     if isinstance(data, (str, os.PathLike)):
-        doc, csv_text = _ccfm.calibrate_report(os.fspath(data), format, [], m, l, fit, tau_max, threads)
+        doc, csv_text = _ccfm.calibrate_report(os.fspath(data), format, [], m, l, fit, tau_max, threads, force)
     else:
         pairs = [data] if isinstance(data, Mapping) else list(data)
         arrays = []
@@ -503,7 +505,7 @@ def calibrate(data, format: str = "auto", m: float = 2.0, l: float = 1.0,
             if missing:
                 raise InputError(f"calibrate: pair {k} has no {', '.join(missing)} (needs {', '.join(_PAIR_KEYS)})")
             arrays.append(tuple(np.asarray(p[key], dtype=float).ravel() for key in _PAIR_KEYS))
-        doc, csv_text = _ccfm.calibrate_report("", format, arrays, m, l, fit, tau_max, threads)
+        doc, csv_text = _ccfm.calibrate_report("", format, arrays, m, l, fit, tau_max, threads, force)
     doc = json.loads(doc)
     table = np.genfromtxt(csv_text.splitlines(), delimiter=",", names=True, ndmin=1)
     by_label: dict[str, dict[str, np.ndarray]] = {}

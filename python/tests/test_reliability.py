@@ -272,3 +272,23 @@ def test_from_dict_keeps_characters_beyond_the_bmp():
     s = ccfm.from_dict({"m": 2, "leader": {"speed": 10}, "vehicle": [{"alpha": 1, "tau": 0.5, "headway": 20}]},
                        {"leader.speed": 12})
     assert ccfm.to_dict(s)["leader"]["speed"] == 12
+
+
+def _long_pair(rows):
+    t = np.arange(rows) * 0.1
+    vl = 15 + 2 * np.sin(2 * np.pi * t / 20)
+    xl = 30 + np.concatenate([[0], np.cumsum(vl[:-1] * 0.1)])
+    return {"time_s": t, "leader_position_m": xl, "leader_speed_mps": vl,
+            "follower_position_m": xl - 30 - 0.5 * np.sin(t / 7), "follower_speed_mps": vl - 0.07 * np.cos(t / 7)}
+
+
+def test_keyboard_interrupt_stops_a_long_calibration_promptly():
+    # 20000 rows: about 10 s of fitting on one core; SIGINT after 0.5 s must surface within ~1 s.
+    assert _interrupted_after(0.5, lambda: ccfm.calibrate(_long_pair(20000), threads=1)) < 2.0
+
+
+def test_a_calibration_too_large_for_the_machine_is_refused():
+    # 1000 followers of 10^4 rows: the intervals' dense Jacobian alone is 10^7 x 4000 doubles (320 GB).
+    pair = _long_pair(10000)
+    with pytest.raises(ccfm.InputError, match=r"calibrating 1000 followers (would take|needs) about .*force=True"):
+        ccfm.calibrate([pair] * 1000)

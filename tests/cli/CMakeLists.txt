@@ -165,6 +165,8 @@ add_test(NAME cli.calibrate_leader_stops COMMAND bash -c
   "rm -rf '${OUT}/stops' && $<TARGET_FILE:ccfm_cli> calibrate '${PROJECT_SOURCE_DIR}/tests/data/calibration/leader_stops.csv' -q --json --out '${OUT}/stops' 2>'${OUT}/stops.err' >/dev/null && grep -q \"leader ends at 0 m/s in the record (t = 39.9 s)\" '${OUT}/stops.err' && test -f '${OUT}/stops/calibration.json' && test ! -e '${OUT}/stops/fitted.toml'")
 add_test(NAME cli.symlink_loop COMMAND bash -c
   "d='${OUT}/loop' && rm -rf \"$d\" && mkdir -p \"$d\" && ln -s a \"$d/b\" && ln -s b \"$d/a\" && out=$($<TARGET_FILE:ccfm_cli> analyze \"$d/a\" 2>&1); test $? -eq 2 && grep -q 'cannot open the scenario file (Too many levels of symbolic links)' <<<\"$out\"")
+add_test(NAME cli.calibrate_interrupted COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/calibrate_interrupted.sh
+         $<TARGET_FILE:ccfm_cli> ${OUT}/calibrate_interrupted)
 add_test(NAME cli.temporaries COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/temporaries.sh $<TARGET_FILE:ccfm_cli> ${OUT}/temporaries)
 add_test(NAME cli.simulate_concurrent COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/concurrent.sh $<TARGET_FILE:ccfm_cli> ${B_TOML} ${OUT}/concurrent)
 # --no-trajectory removes an earlier run's trajectory.csv; a summary.json directory changes nothing.
