@@ -28,5 +28,9 @@ target_compile_options(ccfm_core PRIVATE -O2 -fexceptions)
 target_link_options(ccfm_core PRIVATE -O2 -fexceptions -lembind -sSINGLE_FILE=1 -sMODULARIZE=1
                     -sEXPORT_NAME=createCcfmCore -sALLOW_MEMORY_GROWTH=1 -sENVIRONMENT=web,node)
 set_target_properties(ccfm_core PROPERTIES SUFFIX ".js" RUNTIME_OUTPUT_DIRECTORY ${CCFM_EXPLORER_OUT})
-add_custom_command(TARGET ccfm_core POST_BUILD
-                   COMMAND ${CMAKE_COMMAND} -E copy ${CCFM_SOURCE_DIR}/explorer/index.html ${CCFM_EXPLORER_OUT}/index.html)
+# The page is copied whenever it changes, not only when the core relinks (an
+# edit of index.html alone once left the old page in place).
+add_custom_command(OUTPUT ${CCFM_EXPLORER_OUT}/index.html
+                   COMMAND ${CMAKE_COMMAND} -E copy ${CCFM_SOURCE_DIR}/explorer/index.html ${CCFM_EXPLORER_OUT}/index.html
+                   DEPENDS ${CCFM_SOURCE_DIR}/explorer/index.html)
+add_custom_target(explorer_page ALL DEPENDS ${CCFM_EXPLORER_OUT}/index.html)

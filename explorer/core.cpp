@@ -80,15 +80,26 @@ std::string thresholds(double tau_max, int points, double lag) {
 }
 
 // The scenario's numbers, for importing a pasted TOML into the controls.
+// The page draws at most this many followers (its N slider's maximum).
+constexpr std::size_t kPageFollowers = 100;
+
 std::string parse(const std::string& toml) {
   try {
     const Scenario s = parse_scenario(toml, "<pasted>");
+    // Refused before their table is built: a million followers' JSON once ran the page out of memory.
+    if (s.platoon.size() > kPageFollowers)
+      return nlohmann::json{{"error", "the scenario has " + std::to_string(s.platoon.size()) +
+                                          " followers; the page draws at most " + std::to_string(kPageFollowers) +
+                                          " (ccfm analyze and ccfm simulate take up to 1e6)"}}
+          .dump();
     nlohmann::json v = nlohmann::json::array();
     for (const Vehicle& f : s.platoon.followers())
       v.push_back({{"alpha", f.alpha}, {"tau", f.tau}, {"headway", f.headway}, {"actuator_lag", f.actuator_lag}});
     nlohmann::json leader{{"profile", s.leader.name()}, {"final_speed", s.leader.final_speed()}};
-    if (const auto* d = std::get_if<SpeedDip>(&s.leader.kind())) leader["depth"] = d->depth;
-    if (const auto* st = std::get_if<SpeedStep>(&s.leader.kind())) leader["depth"] = st->initial_speed - st->speed;
+    if (const auto* d = std::get_if<SpeedDip>(&s.leader.kind()))
+      leader["depth"] = d->depth, leader["time"] = d->time, leader["duration"] = d->duration;
+    if (const auto* st = std::get_if<SpeedStep>(&s.leader.kind()))
+      leader["depth"] = st->initial_speed - st->speed, leader["time"] = st->time;
     return nlohmann::json{{"m", s.platoon.m()}, {"l", s.platoon.l()}, {"kappa", s.platoon.kappa()},
                           {"leader", leader},   {"vehicles", v},      {"duration", s.simulation.duration}}
         .dump();

@@ -188,3 +188,36 @@ def test_update_time_is_measured_and_a_screenshot_written(page):
     with open(os.path.join(out, "explorer-screenshot.png"), "wb") as f:
         f.write(base64.b64decode(shot["data"]))
     assert page.errors == []
+
+
+def _import(page, toml):
+    page.js(f"document.getElementById('toml').value = {json.dumps(toml)}; document.getElementById('import').click()")
+    return page.js("[document.getElementById('import-error').textContent,"
+                   " document.getElementById('import-note').textContent, document.getElementById('alpha').value]")
+
+
+def test_an_import_beyond_the_page_is_refused_not_clamped(page):
+    base = ("m = 2.0\nl = 1.0\n[leader]\nspeed = 10.0\n[[vehicle]]\nalpha = 0.5\ntau = 0.3\nheadway = 20.0\n")
+    before = page.js("document.getElementById('alpha').value")
+    for change, message in (
+            (("alpha = 0.5", "alpha = 5.0"), "alpha (mean) = 5 is outside the page's range [0.05, 2]"),
+            (("tau = 0.3", "tau = 3.0"), "tau (mean) = 3 is outside the page's range"),
+            (("speed = 10.0", "speed = 100.0"), "leader.speed = 100 is outside the page's range [2, 40]"),
+            (("headway = 20.0", "headway = 1000.0"), "headway (mean) = 1000 is outside"),
+            (("l = 1.0", "l = 5.0"), "l = 5 is outside the page's range [0, 3]"),
+            (("speed = 10.0", 'profile = "sine"\nspeed = 10.0\namplitude = 1.0\nperiod = 10.0'),
+             'leader.profile = "sine": the page draws'),
+            (("speed = 10.0", 'profile = "dip"\nspeed = 10.0\ndepth = 1.0\ntime = 20.0\nduration = 4.0'),
+             "the page's dip is at t = 5 s"),
+            (("[[vehicle]]", "[[vehicle]]\ncount = 1000000"), "the page draws at most 100")):
+        error, _, alpha = _import(page, base.replace(*change))
+        assert error.startswith("Not imported: ") or "at most 100" in error, error
+        assert message in error, (message, error)
+        assert alpha == before  # nothing changed
+    error, note, _ = _import(page, base)
+    assert error == "" and note == ""
+    # The paper's platoon: imported, with what the page holds differently said.
+    toml = open(os.path.join(PKG, "..", "..", "..", "examples", "paper_platoon.toml")).read()
+    error, note, _ = _import(page, toml)
+    assert error == "" and "family" in note and "exponential" in note, (error, note)
+    assert page.errors == []
