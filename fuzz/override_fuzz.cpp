@@ -1,16 +1,34 @@
 // `--set` strings on the paper's platoon: the input is split at newlines into
 // KEY=VALUE overrides (a newline inside one value is tested too, as the last
-// line's remainder). Anything but a scenario or an InputError is a bug.
+// line's remainder), and the first line as a --vary axis. Anything but a
+// scenario or an InputError is a bug.
 #include <cstddef>
 #include <cstdint>
 #include <string>
 #include <vector>
 
 #include "ccfm/error.hpp"
+#include "ccfm/parameter_sweep.hpp"
 #include "ccfm/scenario.hpp"
+
+// The first line as a `--vary` axis too (plain and geometric), with the keys'
+// check a sweep makes before it runs.
+void vary_axis(const std::string& line) {
+  for (const bool log : {false, true}) try {
+      const ccfm::SweepAxis axis = ccfm::parse_sweep_axis(line, log);
+      const std::vector<ccfm::SweepAxis> axes{axis};
+      if (ccfm::sweep_size(axes) <= 64) {
+        ccfm::check_sweep_keys(ccfm::default_scenario(), axes);
+        (void)ccfm::sweep_point_values(axes, 0);
+      }
+    } catch (const ccfm::InputError&) {
+    }
+}
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string text(reinterpret_cast<const char*>(data), size);
+  vary_axis(text.substr(0, text.find('\n')));
+  (void)ccfm::valid_utf8(text);
   try {
     std::vector<ccfm::Override> overrides;
     std::size_t from = 0;
