@@ -171,7 +171,8 @@ std::string sweep_result_text(const SweepResult& r) {
                                 opt_json(r.locally_stable), opt_json(r.non_oscillatory), opt_json(r.string_stable),
                                 opt_json(r.convergence_rate), opt_json(r.critical_vehicle), opt_json(r.peak_gain),
                                 opt_json(r.settling_time), opt_json(r.peak_relative_speed), opt_json(r.min_headway),
-                                opt_json(r.final_headway)})
+                                opt_json(r.final_headway), opt_json(r.summary_vehicle),
+                                opt_json(r.platoon_min_headway)})
       .dump();
 }
 
@@ -192,6 +193,8 @@ SweepResult sweep_result_from_text(const std::string& text) {
   r.peak_relative_speed = opt_from<double>(j.at(11));
   r.min_headway = opt_from<double>(j.at(12));
   r.final_headway = opt_from<double>(j.at(13));
+  r.summary_vehicle = opt_from<std::size_t>(j.at(14));
+  r.platoon_min_headway = opt_from<double>(j.at(15));
   return r;
 }
 
@@ -242,7 +245,15 @@ SweepResult sweep_point(const Scenario& base, const std::vector<SweepAxis>& axes
     const SimulationResult res = simulate(*s, m, opt.cancel);
     r.status = to_string(res.stop.cause);
     r.message = res.stop.message;
-    const VehicleMetrics& v = m.result().vehicles[lin.critical_vehicle - 1];
+    // A run that stopped at a vehicle (a collision) is summarised at that vehicle, not at the
+    // linearly critical one, whose headway may never have come near zero.
+    const std::size_t k =
+        res.stop.cause != StopCause::Completed && res.stop.vehicle > 0 ? res.stop.vehicle : lin.critical_vehicle;
+    const VehicleMetrics& v = m.result().vehicles[k - 1];
+    r.summary_vehicle = k;
+    double lowest = v.min_headway;
+    for (const VehicleMetrics& w : m.result().vehicles) lowest = std::min(lowest, w.min_headway);
+    r.platoon_min_headway = lowest;
     r.settling_time = v.settling_time;
     r.peak_relative_speed = v.peak_relative_speed;
     r.min_headway = v.min_headway;

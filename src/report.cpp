@@ -318,10 +318,12 @@ std::vector<std::pair<std::string, nlohmann::json>> sweep_cells(const SweepResul
       {"peak_gain", o(r.peak_gain)},
   };
   if (opt.simulate) {
+    c.emplace_back("summary_vehicle", o(r.summary_vehicle));
     c.emplace_back("settling_time", o(r.settling_time));
     c.emplace_back("peak_relative_speed", o(r.peak_relative_speed));
     c.emplace_back("min_headway", o(r.min_headway));
     c.emplace_back("final_headway", o(r.final_headway));
+    c.emplace_back("platoon_min_headway", o(r.platoon_min_headway));
   }
   return c;
 }

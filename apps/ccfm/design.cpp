@@ -1,5 +1,8 @@
 // ccfm design: the sensitivity ranges of the paper's design guideline.
 #include <iostream>
+#include <optional>
+#include <utility>
+#include <vector>
 
 #include <fmt/format.h>
 
@@ -50,7 +53,7 @@ void register_design(CLI::App& app, int& exit_code) {
             "there)";
       }
     }
-    if (a->speed) basis = "--speed";
+    if (a->speed) basis = "--speed", design_speed = *a->speed;
     std::vector<DesignQuery> queries;
     if (a->tau) {
       queries.push_back({*a->tau, a->speed.value_or(design_speed), a->headway.value_or(s.platoon.follower(1).headway),
@@ -86,12 +89,23 @@ void register_design(CLI::App& app, int& exit_code) {
       }
     }
     if (!a->json) std::cout << fmt::format("\nSpeed U: {} m/s, {}.", design_speed, basis);
-    if (a->json)
-      std::cout << nlohmann::json{{"rows", out}, {"provenance", provenance_json(s)}}.dump(2) << "\n";
-    else
+    if (a->json) {
+      // The flags are part of what was designed: with --tau they replace the scenario's vehicles.
+      nlohmann::json provenance = provenance_json(s), flags = nlohmann::json::object();
+      const std::vector<std::pair<const char*, std::optional<double>>> given{
+          {"tau", a->tau}, {"speed", a->speed}, {"headway", a->headway}, {"m", a->m}, {"l", a->l}, {"lag", a->lag}};
+      for (const auto& [name, v] : given)
+        if (v) flags[name] = *v;
+      if (!flags.empty()) {  // only then: a run from the scenario alone keeps its provenance as it was
+        provenance["flags"] = flags;
+        provenance["flags_replace_vehicles"] = a->tau.has_value();
+      }
+      std::cout << nlohmann::json{{"rows", out}, {"provenance", provenance}}.dump(2) << "\n";
+    } else {
       std::cout << "\nalpha in (0, non-osc]: monotone settling; (non-osc, string]: oscillatory but no amplification "
                    "down the platoon;\n(string, stable): amplifies disturbances; >= stable: unstable. The fastest "
                    "convergence (rate 1/tau) is at g*tau = 1/e.\n";
+    }
     if (!a->json && lagged)
       std::cout << "With an actuator lag T the bounds are on the gain g = kappa alpha U^m / b^l: non-oscillatory up "
                    "to where the two\nreal roots merge, string stable g (tau + T) <= 1/2, stable below the lagged "

@@ -160,6 +160,10 @@ void register_bifurcation(CLI::App& app, int& exit_code) {
     }
     if (a->json)
       std::cout << doc.dump(2) << "\n";
+    else if (out)  // the files hold the table; stdout says where
+      std::cout << fmt::format("Wrote {} and {} ({} run{})\n", (out->dir() / "bifurcation.csv").string(),
+                               (out->dir() / "bifurcation.json").string(), points.size(),
+                               points.size() == 1 ? "" : "s");
     else
       std::cout << csv;
     std::vector<std::string> unsettled;

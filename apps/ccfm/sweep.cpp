@@ -105,12 +105,16 @@ void register_sweep(CLI::App& app, int& exit_code) {
       out->add(json_file);
       out->commit();
     }
-    if (a->json)
-      std::cout << doc;
-    else
-      std::cout << csv;
     std::size_t invalid = 0;
     for (const auto& r : results) invalid += r.status == "invalid";
+    // With --out the files hold the table; stdout says where (it once printed every row again).
+    if (a->json)
+      std::cout << doc;
+    else if (out)
+      std::cout << fmt::format("Wrote {} and {} ({} point{}, {} invalid)\n", (out->dir() / "sweep.csv").string(),
+                               (out->dir() / "sweep.json").string(), n, n == 1 ? "" : "s", invalid);
+    else
+      std::cout << csv;
     if (invalid && !a->quiet)
       std::cerr << fmt::format("ccfm: warning: {} of {} points are invalid (status = invalid; see their message)\n",
                                invalid, n);

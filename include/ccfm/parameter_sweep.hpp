@@ -51,10 +51,13 @@ struct SweepResult {
   std::optional<double> convergence_rate;       // the platoon's, 1/s
   std::optional<std::size_t> critical_vehicle;  // the first to lose stability
   std::optional<double> peak_gain;              // max over followers of sup |H|, none if one is unstable
-  // With simulate: the critical vehicle's summary.
+  // With simulate: the summary of one vehicle, the one the run stopped at (a
+  // collision's) or else the linearly critical one, and the platoon's minimum.
+  std::optional<std::size_t> summary_vehicle;
   std::optional<double> settling_time;               // s; none if it never settled
   std::optional<double> peak_relative_speed;         // m/s
   std::optional<double> min_headway, final_headway;  // m
+  std::optional<double> platoon_min_headway;         // m, over every follower
 };
 
 /// A result as text and back, exactly (shortest round-trip numbers): how a

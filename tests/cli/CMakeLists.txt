@@ -167,6 +167,15 @@ add_test(NAME cli.symlink_loop COMMAND bash -c
   "d='${OUT}/loop' && rm -rf \"$d\" && mkdir -p \"$d\" && ln -s a \"$d/b\" && ln -s b \"$d/a\" && out=$($<TARGET_FILE:ccfm_cli> analyze \"$d/a\" 2>&1); test $? -eq 2 && grep -q 'cannot open the scenario file (Too many levels of symbolic links)' <<<\"$out\"")
 add_test(NAME cli.calibrate_interrupted COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/calibrate_interrupted.sh
          $<TARGET_FILE:ccfm_cli> ${OUT}/calibrate_interrupted)
+# design with flags: the speed it printed was the scenario's, and the provenance did not record the flags.
+cli_test(design_flags_speed 0 "Speed U: 20 m/s, --speed" design --tau 1.2 --speed 20 --headway 30)
+cli_test(design_flags_provenance 0 "\"flags_replace_vehicles\": true" design --tau 1.2 --speed 20 --headway 30 --json)
+# With --out, the table is in the files and stdout says where (it printed every row again).
+cli_test(sweep_out_stdout 0 "^Wrote .*/sweep.csv and .*/sweep.json \\(3 points, 0 invalid\\)$" sweep --vary kappa=0.5:1:3 -q --out ${OUT}/sweep_stdout)
+cli_test(bifurcation_out_stdout 0 "^Wrote .*/bifurcation.csv and .*/bifurcation.json \\(2 runs\\)$" bifurcation --kappa 0.99:1.01:2 -q --out ${OUT}/bif_stdout)
+# A collision at a vehicle other than the critical one: the row summarises the vehicle that stopped.
+cli_test(sweep_stopping_vehicle 0 "^1,collision,\"t = [0-9.]+ s, vehicle 1: headway reached zero.*,2,1.0,1,[^,]*,[^,]*,-0.06[0-9]*,-0.06[0-9]*,-0.06[0-9]*$"
+         sweep ${PROJECT_SOURCE_DIR}/tests/data/collision_not_critical.toml --simulate --vary kappa=1 -q)
 add_test(NAME cli.temporaries COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/temporaries.sh $<TARGET_FILE:ccfm_cli> ${OUT}/temporaries)
 add_test(NAME cli.simulate_concurrent COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/concurrent.sh $<TARGET_FILE:ccfm_cli> ${B_TOML} ${OUT}/concurrent)
 # --no-trajectory removes an earlier run's trajectory.csv; a summary.json directory changes nothing.

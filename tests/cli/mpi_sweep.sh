@@ -19,7 +19,8 @@ args=(sweep --vary 'vehicle.*.alpha=0.2:0.8:7' --vary vehicle.2.tau=0.2:0.6:5 --
 "${mpi[@]}" "$ccfm" "${args[@]}" --out "$out/mpi" > "$out/mpi.stdout"
 cmp "$out/serial/sweep.csv" "$out/mpi/sweep.csv"
 cmp "$out/serial/sweep.json" "$out/mpi/sweep.json"
-cmp "$out/serial.stdout" "$out/mpi.stdout"
+# stdout names the folder it wrote into, the one difference.
+cmp <(sed "s|$out/serial|DIR|g" "$out/serial.stdout") <(sed "s|$out/mpi|DIR|g" "$out/mpi.stdout")
 grep -q ',invalid,' "$out/mpi/sweep.csv"
 # bifurcation is such a study too.
 "$ccfm" bifurcation --kappa 0.99:1.02:6 --threads 1 -q --out "$out/bif1" > /dev/null 2>&1
