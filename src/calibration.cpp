@@ -173,18 +173,17 @@ std::optional<std::string> prepare(const ObservedPair& p, const CalibrationOptio
   const auto& t = p.time;
   const double span = t.back() - t.front();
   if (t.size() < kMinSamples || span < o.tau_max + kMinWindow)
-    return "too short: " + format_number(span) + " s in " + std::to_string(t.size()) +
-           " samples; a fit needs tau_max + " + format_number(kMinWindow) +
-           " s = " + format_number(o.tau_max + kMinWindow) + " s and " + std::to_string(kMinSamples) + " samples";
+    return "too short: " + format_brief(span) + " s in " + std::to_string(t.size()) +
+           " samples; a fit needs tau_max + " + format_brief(kMinWindow) +
+           " s = " + format_brief(o.tau_max + kMinWindow) + " s and " + std::to_string(kMinSamples) + " samples";
   out.pair = &p;
   // A margin past tau_max, for the difference quotients at the bound.
   out.start = t.front() + o.tau_max * (1 + 1e-3) + kMaxStep;
   out.first = static_cast<std::size_t>(std::lower_bound(t.begin(), t.end(), out.start) - t.begin());
   out.count = t.size() - out.first;
   if (out.count < kMinSamples)
-    return "too short: " + std::to_string(out.count) +
-           " samples after the first tau_max = " + format_number(o.tau_max) + " s (the history); a fit needs " +
-           std::to_string(kMinSamples);
+    return "too short: " + std::to_string(out.count) + " samples after the first tau_max = " + format_brief(o.tau_max) +
+           " s (the history); a fit needs " + std::to_string(kMinSamples);
   std::vector<double> dt(t.size() - 1);
   for (std::size_t k = 0; k + 1 < t.size(); ++k) dt[k] = t[k + 1] - t[k];
   std::nth_element(dt.begin(), dt.begin() + static_cast<std::ptrdiff_t>(dt.size() / 2), dt.end());
@@ -198,9 +197,9 @@ std::optional<std::string> prepare(const ObservedPair& p, const CalibrationOptio
   out.mean_speed = su / static_cast<double>(out.count);
   out.mean_spacing = ss / static_cast<double>(out.count);
   if (!(out.mean_spacing > 0))
-    return "the mean spacing " + format_number(out.mean_spacing) + " m is not positive (is the leader behind?)";
+    return "the mean spacing " + format_brief(out.mean_spacing) + " m is not positive (is the leader behind?)";
   if (!(out.mean_speed > 0.1))
-    return "the follower's mean speed " + format_number(out.mean_speed) + " m/s: it hardly moves, nothing to fit";
+    return "the follower's mean speed " + format_brief(out.mean_speed) + " m/s: it hardly moves, nothing to fit";
   out.noise = white_noise_sd(p.follower_position);
   out.alpha0 = 0.5 * std::pow(out.mean_spacing, o.l) / std::pow(out.mean_speed, o.m);
   return std::nullopt;
@@ -360,10 +359,10 @@ void describe(FollowerCalibration& f, const Prepared& p, const Numbers& n, const
   f.beta_tau = v.beta_tau;
   // Residuals far above the record's own noise and smooth in time: the model misses something.
   if (f.rmse_spacing_m > std::max(3.0 * p.noise, 1e-3) && f.residual_autocorrelation > 0.5)
-    f.warnings.push_back("residuals are not noise-like: spacing RMSE " + format_number(f.rmse_spacing_m) +
-                         " m against position noise ~" + format_number(p.noise) +
+    f.warnings.push_back("residuals are not noise-like: spacing RMSE " + format_brief(f.rmse_spacing_m) +
+                         " m against position noise ~" + format_brief(p.noise) +
                          " m estimated from the record, lag-1 autocorrelation " +
-                         format_number(std::round(f.residual_autocorrelation * 1000) / 1000) +
+                         format_brief(std::round(f.residual_autocorrelation * 1000) / 1000) +
                          ": the model may be missing dynamics (an actuator lag?) or the leader is misidentified");
   for (const auto& note : q.notes) f.warnings.push_back(note);
 }
@@ -372,12 +371,12 @@ void check_estimate(std::vector<std::string>& warnings, const std::string& name,
                     double hi) {
   const double half = 0.5 * (e.ci_high - e.ci_low);
   if (!(half <= 0.5 * std::abs(e.value)))
-    warnings.push_back(name + " is poorly identified: its 95% interval [" + format_number(e.ci_low) + ", " +
-                       format_number(e.ci_high) + "] is wider than +-50% of the value");
+    warnings.push_back(name + " is poorly identified: its 95% interval [" + format_brief(e.ci_low) + ", " +
+                       format_brief(e.ci_high) + "] is wider than +-50% of the value");
   const double tol = 1e-6 * (hi - lo);
   if (e.value <= lo + tol || e.value >= hi - tol)
-    warnings.push_back(name + " = " + format_number(e.value) + " is at its bound [" + format_number(lo) + ", " +
-                       format_number(hi) + "]: the best fit may lie outside it");
+    warnings.push_back(name + " = " + format_brief(e.value) + " is at its bound [" + format_brief(lo) + ", " +
+                       format_brief(hi) + "]: the best fit may lie outside it");
 }
 }  // namespace
 
@@ -567,11 +566,11 @@ CalibrationResult calibrate(const std::vector<ObservedPair>& pairs, const Calibr
         if (std::abs(rho) > std::abs(strongest)) {
           strongest = rho;
           f.correlation_note =
-              cols[mine[a]].name + " ~ " + cols[mine[b]].name + ": r = " + format_number(std::round(rho * 1000) / 1000);
+              cols[mine[a]].name + " ~ " + cols[mine[b]].name + ": r = " + format_brief(std::round(rho * 1000) / 1000);
         }
         if (std::abs(rho) > 0.95)
           f.warnings.push_back(cols[mine[a]].name + " and " + cols[mine[b]].name + " are strongly correlated (r = " +
-                               format_number(std::round(rho * 1000) / 1000) + "): the record barely tells them apart");
+                               format_brief(std::round(rho * 1000) / 1000) + "): the record barely tells them apart");
       }
     describe(f, ready[j], n, o);
     out.vehicles.push_back(std::move(f));

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <vector>
 
@@ -96,6 +97,12 @@ std::string echo(std::string_view text, std::size_t max_bytes) {
   }
   if (text.size() > n) out += "... (" + std::to_string(text.size()) + " bytes in all)";
   return out;
+}
+
+std::string format_brief(double x) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.4g", x);
+  return buf;
 }
 
 std::size_t edit_distance(std::string_view a, std::string_view b) {

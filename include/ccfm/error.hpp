@@ -51,6 +51,10 @@ std::size_t edit_distance(std::string_view a, std::string_view b);
 /// Formats a double the way messages and reports show it (shortest round-trip).
 std::string format_number(double x);
 
+/// Four significant digits, for numbers in sentences people read (warnings,
+/// reasons): the JSON documents give the same numbers at full precision.
+std::string format_brief(double x);
+
 /// Throws ValidationError unless x is finite and lo <(=) x <(=) hi.
 /// Bounds may be +-infinity; `lo_open`/`hi_open` select strict inequalities.
 void require_range(const std::string& field, double x, double lo, bool lo_open, double hi, bool hi_open);

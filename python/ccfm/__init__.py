@@ -411,8 +411,9 @@ def sweep(s: Scenario, vary: Mapping[str, Any], simulate: bool = False, log: Ite
     ``--set`` takes, e.g. ``"vehicle.*.alpha"``) to its values, a list or a
     ``"FROM:TO:COUNT"`` string (``log`` names keys to space geometrically). The
     grid is the product, the last key varying fastest. Returns one numpy array
-    per column of ``sweep.csv`` (numbers as float with NaN where absent, the
-    verdicts as objects True/False/None, texts as str), and writes that CSV to
+    per column of ``sweep.csv`` (numbers as float with NaN where absent; the
+    verdicts as bool and the vehicle indices as int, masked (``numpy.ma``) where
+    a point has none; texts as str), and writes that CSV to
     ``csv`` when given. Invalid points have status "invalid" and a message; a
     key no point can take is an ``InputError``, as is a study beyond the
     machine's estimated time or memory unless ``force``. Ctrl-C stops it
@@ -446,7 +447,12 @@ def sweep(s: Scenario, vary: Mapping[str, Any], simulate: bool = False, log: Ite
     for key in pts[0] if pts else []:
         vals = [p[key] for p in pts]
         kinds = {type(v) for v in vals if v is not None}
-        if kinds <= {int, float} and kinds:
+        missing = [v is None for v in vals]
+        if kinds == {bool} or kinds == {int}:
+            # Verdicts and vehicle indices keep their type; a point without one is masked.
+            kind = bool if kinds == {bool} else np.int64
+            cols[key] = np.ma.MaskedArray([kind(0) if v is None else v for v in vals], mask=missing, dtype=kind)
+        elif kinds <= {int, float} and kinds:
             cols[key] = np.array([np.nan if v is None else float(v) for v in vals])
         else:
             cols[key] = np.array(vals, dtype=object)
@@ -529,3 +535,51 @@ def points_columns(pts: list[dict]) -> dict[str, np.ndarray]:
         else:
             cols[key] = np.array([np.nan if v is None else float(v) for v in vals])
     return cols
+
+
+# The public API: what `from ccfm import *` takes and `dir(ccfm)` shows (the
+# module's own imports, np, os, json, ..., are not part of it).
+__all__ = [
+    "HOPF_THRESHOLD",
+    "InputError",
+    "NON_OSCILLATORY_THRESHOLD",
+    "STRING_STABLE_THRESHOLD",
+    "Scenario",
+    "SimulationStopped",
+    "Trajectory",
+    "analyze",
+    "beta_star",
+    "bifurcation",
+    "bifurcation_report",
+    "build",
+    "calibrate",
+    "characteristic_roots",
+    "convergence_rate",
+    "convergence_rate_fb",
+    "default",
+    "design",
+    "fastest_delay",
+    "from_dict",
+    "from_toml",
+    "hopf",
+    "lambert_w",
+    "load",
+    "loop_thresholds",
+    "open_trajectory",
+    "peak_gain",
+    "points_columns",
+    "regime",
+    "regime_code",
+    "rightmost_root",
+    "robust",
+    "simulate",
+    "simulate_ensemble",
+    "spectrum",
+    "sweep",
+    "to_dict",
+    "with_overrides",
+]
+
+
+def __dir__() -> list[str]:
+    return sorted(__all__)

@@ -152,12 +152,16 @@ def test_sweep_columns_equal_single_analyses_and_the_cli_csv(tmp_path):
     s = ccfm.default()
     cols = ccfm.sweep(s, {"vehicle.3.tau": "0.3:0.5:3", "l": [0.9, 1.0, "abc"]}, csv=str(tmp_path / "s.csv"))
     assert list(cols["status"]) == ["ok", "ok", "invalid"] * 3
-    assert np.isnan(cols["convergence_rate"][2]) and cols["locally_stable"][2] is None
+    assert np.isnan(cols["convergence_rate"][2]) and cols["locally_stable"].mask[2]
+    # Verdicts as bool and vehicle indices as int, masked where a point has none.
+    assert cols["locally_stable"].dtype == bool and cols["critical_vehicle"].dtype == np.int64
+    assert cols["critical_vehicle"].mask[2] and not cols["critical_vehicle"].mask[0]
     for j, (tau, l) in enumerate((t, ll) for t in (0.3, 0.4, 0.5) for ll in (0.9, 1.0)):
         k = j + j // 2  # skip the invalid rows
         a = ccfm.analyze(ccfm.default({"vehicle.3.tau": tau, "l": l}))["platoon"]
         assert cols["convergence_rate"][k] == a["convergence_rate"]
         assert cols["locally_stable"][k] == a["locally_stable"]
+        assert cols["critical_vehicle"][k] == a["critical_vehicle"]
     header = open(tmp_path / "s.csv").readline().strip().split(",")
     assert header[:3] == ["vehicle.3.tau", "l", "status"]
     with pytest.raises(ccfm.InputError):
@@ -284,3 +288,11 @@ def test_robust_out_draws_its_figure_from_the_command(tmp_path):
     for name in ("robust.json", "samples.csv", "robust.png", "robust.svg"):
         assert (tmp_path / name).stat().st_size > 0, name
     assert "driven most by" in (tmp_path / "robust.svg").read_text()
+
+
+def test_dir_shows_the_api_not_the_modules_imports():
+    shown = set(dir(ccfm))
+    assert not shown & {"np", "os", "re", "json", "dataclass", "field", "warnings", "tomllib", "Any", "Mapping"}
+    for name in ccfm.__all__:
+        assert hasattr(ccfm, name), name
+    assert {"simulate", "sweep", "robust", "calibrate", "Scenario", "InputError"} <= shown

@@ -193,3 +193,6 @@ cli_test(bifurcation_out_not_directory 2 "--out /dev/null: cannot create the dir
 # Every test of this directory is a test of the binary.
 get_property(cli_tests DIRECTORY PROPERTY TESTS)
 set_tests_properties(${cli_tests} PROPERTIES LABELS cli)
+# Numbers in warnings people read: four significant digits (the JSON has them in full).
+add_test(NAME cli.calibrate_brief_numbers COMMAND bash -c
+  "out=$($<TARGET_FILE:ccfm_cli> calibrate '${PROJECT_SOURCE_DIR}/tests/data/calibration/leader_stops.csv' -q 2>&1); grep -q 'spacing RMSE' <<<\"$out\" && ! grep -Eq 'RMSE [0-9]+\\.[0-9]{5,}' <<<\"$out\"")
