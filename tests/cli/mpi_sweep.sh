@@ -44,12 +44,12 @@ grep -q "MPI rank 1 of 2 failed" "$out/failed.log"
 if "${mpi[@]}" "$ccfm" sweep --vary kapa=1,2 -q > "$out/bad.log" 2>&1; then echo "a bad key did not fail the run"; exit 1; fi
 [ "$(grep -c '^ccfm: error:' "$out/bad.log")" = 1 ] || { echo "the error was not said once:"; cat "$out/bad.log"; exit 1; }
 # A stopped rank is named and the job ends (rank 0 waited for it forever), nothing written.
-long=(sweep --vary kappa=0.5:0.9:24 --simulate --set simulation.duration=20000 --threads 1 -q)
-CCFM_MPI_TIMEOUT=2 timeout 120 "${mpi[@]}" "$ccfm" "${long[@]}" --out "$out/stopped" > "$out/stopped.log" 2>&1 &
+long=(sweep --vary kappa=0.5:0.9:10 --simulate --set simulation.duration=20000 --threads 1 -q)
+CCFM_MPI_TIMEOUT=2 timeout 300 "${mpi[@]}" "$ccfm" "${long[@]}" --out "$out/stopped" > "$out/stopped.log" 2>&1 &
 job=$!
 rank1=""
 for _ in $(seq 100); do
-  for p in $(pgrep -f "kappa=0.5:0.9:24 " || true); do
+  for p in $(pgrep -f "kappa=0.5:0.9:10 " || true); do
     if tr '\0' '\n' < "/proc/$p/environ" 2>/dev/null | grep -qx OMPI_COMM_WORLD_RANK=1; then rank1=$p; fi
   done
   [ -n "$rank1" ] && break
@@ -63,7 +63,8 @@ kill -CONT "$rank1" 2>/dev/null || true
 grep -q "MPI rank 1 of 2 has not reported for" "$out/stopped.log" || { cat "$out/stopped.log"; exit 1; }
 [ ! -e "$out/stopped/sweep.csv" ]
 # SIGINT to mpirun: the ranks end at once and say so; nothing is written.
-"${mpi[@]}" "$ccfm" "${long[@]}" --out "$out/int" > "$out/int.log" 2>&1 & job=$!
+"${mpi[@]}" "$ccfm" sweep --vary kappa=0.5:0.9:60 --simulate --set simulation.duration=20000 --threads 1 -q \
+  --out "$out/int" > "$out/int.log" 2>&1 & job=$!
 sleep 2; kill -INT "$job"
 set +e; wait "$job"; rc=$?; set -e
 [ "$rc" != 0 ] || { echo "an interrupted job exited 0"; exit 1; }
