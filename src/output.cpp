@@ -14,6 +14,7 @@
 #include <sys/file.h>
 #include <unistd.h>
 
+#include <pthread.h>
 #include <signal.h>
 
 #include <cerrno>
@@ -195,8 +196,34 @@ OutputSet::~OutputSet() {
   if (lock_fd_ >= 0) ::close(lock_fd_);  // releases the lock
 }
 
+namespace {
+// SIGINT, SIGTERM and SIGHUP held off while a set's files are renamed into
+// place: a signal between two renames would leave the new run's first file
+// beside the old run's second. One that arrives meanwhile acts once the set is
+// whole (a handler sets its flag; the default action ends the process).
+class SignalsHeld {
+ public:
+  SignalsHeld() {
+    sigset_t held;
+    sigemptyset(&held);
+    for (int s : {SIGINT, SIGTERM, SIGHUP}) sigaddset(&held, s);
+    ok_ = ::pthread_sigmask(SIG_BLOCK, &held, &old_) == 0;
+  }
+  ~SignalsHeld() {
+    if (ok_) ::pthread_sigmask(SIG_SETMASK, &old_, nullptr);
+  }
+  SignalsHeld(const SignalsHeld&) = delete;
+  SignalsHeld& operator=(const SignalsHeld&) = delete;
+
+ private:
+  sigset_t old_{};
+  bool ok_ = false;
+};
+}  // namespace
+
 void OutputSet::commit() {
   for (AtomicFile* f : files_) f->finish();
+  const SignalsHeld held;
   for (AtomicFile* f : files_) {
     std::error_code ec;
     if (fs::is_directory(f->target(), ec))

@@ -118,6 +118,10 @@ void register_bifurcation(CLI::App& app, int& exit_code) {
     } catch (const ValidationError& e) {
       throw InputError(e.under("--").what());
     }
+    if (!a->force)  // the boundary analysis of a long platoon first (10^6 followers: gigabytes, minutes)
+      check_study(
+          "the boundary analysis of " + plural(s.platoon.size(), "follower"), estimate_platoon_report(s.platoon.size()),
+          {available_memory_bytes(), std::numeric_limits<double>::infinity()}, "use fewer followers", "pass --force");
     const BoundaryAnalysis ba = analyze_boundary(s.platoon, s.leader.final_speed());
     if (!a->force)
       check_study(fmt::format("the bifurcation diagram's {} run{} of {} follower{}", kappas.size(),

@@ -292,3 +292,12 @@ def test_a_calibration_too_large_for_the_machine_is_refused():
     pair = _long_pair(10000)
     with pytest.raises(ccfm.InputError, match=r"calibrating 1000 followers (would take|needs) about .*force=True"):
         ccfm.calibrate([pair] * 1000)
+
+
+def test_a_step_count_that_does_not_fit_is_invalid_in_studies_too():
+    out = ccfm.simulate_ensemble(ccfm.default({"simulation.step": 1e-20, "simulation.duration": 400}),
+                                 kappa=[0.5, 0.6], force=True)
+    assert list(out["status"]) == ["invalid", "invalid"]
+    assert all("more than a step counter holds" in e for e in out["error"])
+    cols = ccfm.sweep(ccfm.default({"simulation.duration": 1}), {"simulation.step": [1e-20, 0.01]}, simulate=True)
+    assert list(cols["status"]) == ["invalid", "completed"]

@@ -61,3 +61,17 @@ def test_reproduce_links_the_explorer(results):
     assert os.path.exists(os.path.join(out, "explorer.html")), "the explorer was not built or not copied"
     assert os.path.getsize(os.path.join(out, "ccfm_core.js")) > 100000  # the core, WebAssembly inlined
     assert 'href="explorer.html"' in open(os.path.join(out, "index.html")).read()
+
+
+def test_a_full_disk_is_one_line_and_exit_2(monkeypatch, capsys, tmp_path):
+    # What savefig raises when the disk fills: the staging folder's error, not a traceback.
+    import errno
+    import ccfm.__main__ as M
+
+    def full(out, progress=True):
+        raise OSError(errno.ENOSPC, "No space left on device", str(tmp_path / ".out.partial-x" / "fig.png"))
+    monkeypatch.setattr(M, "reproduce", full)
+    assert M.main(["reproduce", "--out", str(tmp_path / "out"), "-q"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "No space left on device" in err[0] and err[0].startswith("ccfm: error: "), err
+    assert not (tmp_path / "out").exists()
