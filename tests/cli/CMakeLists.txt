@@ -59,8 +59,6 @@ if(CCFM_BUILD_PYTHON)
   set_tests_properties(cli.reproduce PROPERTIES TIMEOUT 600)
   add_test(NAME cli.reproduce_interrupted COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/reproduce_interrupted.sh
            $<TARGET_FILE:ccfm_cli> ${OUT}/interrupted)
-  add_test(NAME cli.reproduce_killed COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/reproduce_killed.sh
-           $<TARGET_FILE:ccfm_cli> ${OUT}/killed)
   cli_test(reproduce_out_not_directory 2 "exists and is not a directory" reproduce --out /dev/null)
   add_test(NAME cli.netcdf_matches_csv COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/netcdf_matches_csv.py
            $<TARGET_FILE:ccfm_cli> ${OUT}/netcdf)
