@@ -60,7 +60,10 @@ LeaderProfile read_leader(TableReader& r, const fs::path& base_dir, const ParseC
     if (p.is_relative()) p = base_dir / p;
     LeaderProfile profile = build(read_speed_table(p));
     const double last = profile.final_speed();
-    if (auto U = r.maybe_number("speed"); U && *U != last)
+    // A speed written with another table (a resolved scenario's, then --set leader.file=...) is
+    // that table's: only a speed given beside this file must agree with it.
+    const bool other_table = ctx.overridden.count("leader.file") && !ctx.overridden.count("leader.speed");
+    if (auto U = r.maybe_number("speed"); U && *U != last && !other_table)
       ctx.fail(ValidationError("leader.speed", format_number(*U),
                                "must equal the table's last speed " + format_number(last) +
                                    " m/s, or be omitted: a table profile's final speed is its last row (edit the "

@@ -90,7 +90,11 @@ std::string to_toml(const Scenario& s) {
             out += "speed = " + speed(k.speed) + "\namplitude = " + num(k.amplitude) + "\nperiod = " + num(k.period) +
                    "\n";
           },
-          [&](const SpeedTable& k) { out += "file = " + quoted(k.file) + "\n"; },
+          // The final speed too (it equals the table's last row): a profile switched by
+          // --set on the written scenario needs it (it was lost, "leader.speed: missing").
+          [&](const SpeedTable& k) {
+            out += "file = " + quoted(k.file) + "\nspeed = " + speed(k.speed.back()) + "\n";
+          },
       },
       s.leader.kind());
   const auto& vs = p.followers();

@@ -301,3 +301,16 @@ def test_a_step_count_that_does_not_fit_is_invalid_in_studies_too():
     assert all("more than a step counter holds" in e for e in out["error"])
     cols = ccfm.sweep(ccfm.default({"simulation.duration": 1}), {"simulation.step": [1e-20, 0.01]}, simulate=True)
     assert list(cols["status"]) == ["invalid", "completed"]
+
+
+def test_a_table_leader_keeps_its_speed_when_resolved_again(tmp_path):
+    s = ccfm.load(os.path.join(DATA, "brake6.toml"))
+    assert ccfm.to_dict(s)["leader"]["speed"] == 12.0  # written with the table (it was dropped)
+    dip = s.with_overrides({"leader.profile": "dip", "leader.depth": 1.0, "leader.time": 5.0, "leader.duration": 2.0})
+    assert ccfm.to_dict(dip)["leader"]["speed"] == 12.0
+    other = tmp_path / "other.csv"
+    other.write_text("time_s,speed_mps\n0,20\n10,15\n")
+    # Another table: its own last speed, not the one written with the first.
+    assert ccfm.to_dict(s.with_overrides({"leader.file": str(other)}))["leader"]["speed"] == 15.0
+    with pytest.raises(ccfm.InputError, match="must equal the table's last speed 15"):
+        s.with_overrides({"leader.file": str(other), "leader.speed": 12.0})

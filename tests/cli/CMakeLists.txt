@@ -174,6 +174,11 @@ cli_test(bifurcation_out_stdout 0 "^Wrote .*/bifurcation.csv and .*/bifurcation.
 # A collision at a vehicle other than the critical one: the row summarises the vehicle that stopped.
 cli_test(sweep_stopping_vehicle 0 "^1,collision,\"t = [0-9.]+ s, vehicle 1: headway reached zero.*,2,1.0,1,[^,]*,[^,]*,-0.06[0-9]*,-0.06[0-9]*,-0.06[0-9]*$"
          sweep ${PROJECT_SOURCE_DIR}/tests/data/collision_not_critical.toml --simulate --vary kappa=1 -q)
+# A table leader's scenario through a sweep's figure (it ended in KeyError: 'speed').
+if(CCFM_BUILD_PYTHON)
+  cli_test(sweep_plot_table_leader 0 "sweep.png" sweep ${PROJECT_SOURCE_DIR}/tests/data/brake6.toml
+           --vary "vehicle.*.alpha=6:20:3" --vary "vehicle.*.tau=0.3:1.5:3" -q --out ${OUT}/brake6 --plot)
+endif()
 add_test(NAME cli.temporaries COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/temporaries.sh $<TARGET_FILE:ccfm_cli> ${OUT}/temporaries)
 add_test(NAME cli.simulate_concurrent COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/concurrent.sh $<TARGET_FILE:ccfm_cli> ${B_TOML} ${OUT}/concurrent)
 # --no-trajectory removes an earlier run's trajectory.csv; a summary.json directory changes nothing.
