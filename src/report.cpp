@@ -348,9 +348,13 @@ nlohmann::json robust_json(const Scenario& s, const RobustResult& r) {
     margin[to_string(kCriteria[c])] = to_json(std::optional<double>(w.margin[c]));
     prob[failure_name(c)] = probability_json(r.failure[c]);
     nlohmann::json byp = nlohmann::json::object();
-    for (std::size_t p = 0; p < r.parameters.size(); ++p)
-      byp[r.parameters[p]] = {{"index", r.sensitivity[static_cast<std::size_t>(c)][p].index},
-                              {"stderr", r.sensitivity[static_cast<std::size_t>(c)][p].standard_error}};
+    for (std::size_t p = 0; p < r.parameters.size(); ++p) {
+      const SobolIndex& si = r.sensitivity[static_cast<std::size_t>(c)][p];
+      byp[r.parameters[p]] = {{"index", si.index},
+                              {"stderr", si.standard_error},
+                              {"estimate", si.estimate},
+                              {"informative", si.informative}};
+    }
     sens[failure_name(c)] = byp;
   }
   prob["collision"] = r.collision ? probability_json(*r.collision) : nlohmann::json(nullptr);

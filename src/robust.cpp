@@ -382,7 +382,9 @@ RobustResult analyze_robust(const Scenario& s, const RobustOptions& opt, const P
       }
       const double n = static_cast<double>(S), my = sum / n;
       const double sd = std::sqrt(std::max(0.0, sum2 / n - my * my) * n / (n - 1));
-      r.sensitivity[cc][p] = {my / var, sd / std::sqrt(n) / var};
+      const double estimate = my / var, se = sd / std::sqrt(n) / var;
+      r.sensitivity[cc][p] = {std::clamp(estimate, 0.0, 1.0), se, estimate,
+                              se <= 0.1 && estimate >= -2 * se && estimate <= 1 + 2 * se};
     }
   }
 

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -206,4 +207,29 @@ TEST(Robust, SimulatedSamplesAgreeWithTheirStatus) {
   EXPECT_GT(collided, 0u);
   EXPECT_LT(collided, r.samples);
   EXPECT_LE(r.quantiles.at("peak_relative_speed").p05, r.quantiles.at("peak_relative_speed").p95);
+}
+
+// A rare failure (P(alpha > alpha_cr) = 1 - Phi(2.98), about 0.0014, a handful
+// of failures in 2000 samples) beside an irrelevant parameter: the estimator's
+// value is noise, so each index is clipped to [0, 1], where indices lie, with
+// the raw value kept, and it is marked as telling nothing (its standard error,
+// about 1 / sqrt(n p) = 0.6, is far above 0.1).
+TEST(Robust, SobolIndicesLieInTheUnitIntervalAndSayWhenTheyTellNothing) {
+  const double alpha_cr = critical_delay(1.0) / (0.45 * 100.0 / 20.0);  // (pi/2) / (tau * beta* per alpha)
+  const Scenario s =
+      make("[[vehicle]]\nalpha = { distribution = \"normal\", mean = " + std::to_string(alpha_cr - 0.298) +
+           ", sd = 0.1 }\ntau = 0.45\nheadway = 20\n[[vehicle]]\nalpha = 0.1\ntau = 0.2\n"
+           "headway = { min = 18, max = 22 }\n");
+  const RobustResult r = analyze_robust(s, {2000, 5, false, 0});
+  ASSERT_LT(r.failure[0].estimate, 0.01);
+  for (const auto& row : r.sensitivity)
+    for (const SobolIndex& si : row) {
+      EXPECT_GE(si.index, 0.0);
+      EXPECT_LE(si.index, 1.0);
+      EXPECT_EQ(si.index, std::clamp(si.estimate, 0.0, 1.0));
+    }
+  EXPECT_FALSE(r.sensitivity[0][0].informative) << r.sensitivity[0][0].standard_error;
+  // The second follower's headway never changes a verdict: its index is 0 exactly, and that is known.
+  EXPECT_EQ(r.sensitivity[0][1].index, 0.0);
+  EXPECT_TRUE(r.sensitivity[0][1].informative);
 }

@@ -50,8 +50,18 @@ void print_robust(const Scenario& s, const RobustResult& r, bool simulated) {
     std::size_t best = 0;
     for (std::size_t p = 1; p < row.size(); ++p)
       if (row[p].index > row[best].index) best = p;
+    const double pf = r.failure[c].estimate;
     if (row.empty() || (row[best].index == 0.0 && row[best].standard_error == 0.0))
       std::cout << fmt::format("  {:<17} - (the criterion never or always fails)\n", names[c]);
+    else if (pf >= 0.99 || pf <= 0.01)
+      // Nearly every sample fails (or almost none does): no parameter's range decides it.
+      std::cout << fmt::format("  {:<17} - (failure is {}: P = {:.4g}; {})\n", names[c],
+                               pf >= 0.99 ? "near-certain" : "rare", pf,
+                               pf >= 0.99 ? "the ranges fail it nearly everywhere, no parameter's range drives it"
+                                          : "too few failures to tell which parameter drives them");
+    else if (!row[best].informative)
+      std::cout << fmt::format("  {:<17} - (not informative: largest {} {:.3f} +- {:.3f}; more samples narrow it)\n",
+                               names[c], r.parameters[best], row[best].estimate, row[best].standard_error);
     else
       std::cout << fmt::format("  {:<17} {} {:.3f} +- {:.3f}\n", names[c], r.parameters[best], row[best].index,
                                row[best].standard_error);

@@ -39,8 +39,15 @@ struct WorstCase {
   bool exact = true;  // false where a lag made the worst case an optimisation over (tau, T)
 };
 
+/// A first-order Sobol index. The estimator's own value can leave [0, 1] (its
+/// noise, large where the criterion rarely or nearly always fails); `index` is
+/// it clipped to [0, 1], where indices lie, and `informative` says whether the
+/// estimate tells anything: its standard error at most 0.1, and the estimator's
+/// value within two standard errors of [0, 1].
 struct SobolIndex {
   double index = 0, standard_error = 0;  // not "stderr": a macro in some C libraries (emscripten's)
+  double estimate = 0;                   // the estimator's value, unclipped
+  bool informative = false;
 };
 
 struct Quantiles {

@@ -179,6 +179,9 @@ if(CCFM_BUILD_PYTHON)
   cli_test(sweep_plot_table_leader 0 "sweep.png" sweep ${PROJECT_SOURCE_DIR}/tests/data/brake6.toml
            --vary "vehicle.*.alpha=6:20:3" --vary "vehicle.*.tau=0.3:1.5:3" -q --out ${OUT}/brake6 --plot)
 endif()
+# robust's text names no driver for a near-certain or rare failure (it named one, 0.5 +- 0.35).
+cli_test(robust_near_certain 0 "oscillatory +- \\(failure is near-certain: P = 0.99" robust ${PROJECT_SOURCE_DIR}/tests/data/rare_failure.toml --samples 2000 -q)
+cli_test(robust_rare 0 "locally unstable +- \\(failure is rare: P = 0.00" robust ${PROJECT_SOURCE_DIR}/tests/data/rare_failure.toml --samples 2000 -q)
 add_test(NAME cli.temporaries COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/temporaries.sh $<TARGET_FILE:ccfm_cli> ${OUT}/temporaries)
 add_test(NAME cli.simulate_concurrent COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/concurrent.sh $<TARGET_FILE:ccfm_cli> ${B_TOML} ${OUT}/concurrent)
 # --no-trajectory removes an earlier run's trajectory.csv; a summary.json directory changes nothing.
