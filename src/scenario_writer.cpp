@@ -92,9 +92,7 @@ std::string to_toml(const Scenario& s) {
           },
           // The final speed too (it equals the table's last row): a profile switched by
           // --set on the written scenario needs it (it was lost, "leader.speed: missing").
-          [&](const SpeedTable& k) {
-            out += "file = " + quoted(k.file) + "\nspeed = " + speed(k.speed.back()) + "\n";
-          },
+          [&](const SpeedTable& k) { out += "file = " + quoted(k.file) + "\nspeed = " + speed(k.speed.back()) + "\n"; },
       },
       s.leader.kind());
   const auto& vs = p.followers();
