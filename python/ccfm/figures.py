@@ -110,11 +110,16 @@ def plot_bifurcation(d: dict, fig):
         ax1.plot(k, r["paper"]["window_amplitude"], "o-", color=col, label=f"l = {l:g}")
         h = r["hopf"]
         kc = h["kappa_cr"]
-        ax2.plot(k, r["accurate"]["peak_relative_speed"], "o", color=col, label=f"l = {l:g} (kappa_cr = {kc:.3g})")
-        ax2.plot(k, r["accurate"]["window_amplitude"], "x", color=col, ms=5)
-        ax3.plot(k, r["accurate"]["headway_shift"], "o", color=col, label=f"l = {l:g}")
         lo, hi = max(kc, k.min()), min(kc * (1 + PREDICTION_RANGE), k.max())
-        if h["peak_amplitude_slope"] and lo < hi:
+        drawn = bool(h["peak_amplitude_slope"]) and lo < hi
+        # Where kappa_cr lies beyond the grid there is no prediction to draw: the legend says so.
+        note = "" if drawn else ", beyond the grid: no prediction"
+        ax2.plot(k, r["accurate"]["peak_relative_speed"], "o", color=col,
+                 label=f"l = {l:g} (kappa_cr = {kc:.3g}{note})")
+        # The final amplitudes on top of the peaks' dots, in black-edged crosses (they hid under them).
+        ax2.plot(k, r["accurate"]["window_amplitude"], "x", color=col, ms=7, mew=2, zorder=5)
+        ax3.plot(k, r["accurate"]["headway_shift"], "o", color=col, label=f"l = {l:g}")
+        if drawn:
             kk = np.linspace(lo, hi, 50)
             ax2.plot(kk, h["peak_amplitude_slope"] * (kk - kc), "-", color=col, lw=1.2)
             ax3.plot(kk, h["headway_shift_slope"] * (kk - kc), "-", color=col, lw=1.2)
@@ -125,7 +130,8 @@ def plot_bifurcation(d: dict, fig):
     ax1.set_title(f"as the paper made it: Euler, Ts = 0.01 s,\namplitude over {window}",
                   fontsize=9)
     ax2.set_title(f"as it is ({d['accurate_time']:g} s runs): peak (o), final (x);\n"
-                  f"lines: prediction within {PREDICTION_RANGE:.0%} of kappa_cr (dotted)", fontsize=9)
+                  f"solid lines: prediction within {PREDICTION_RANGE:.0%} past kappa_cr; dotted: kappa_cr",
+                  fontsize=9)
     ax3.set_title("final headway shift (o);\nlines: prediction, same range", fontsize=9)
     for ax in (ax1, ax2):
         ax.set_xlabel("kappa")

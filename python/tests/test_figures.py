@@ -190,3 +190,30 @@ def test_sweep_plot_curves_agree_with_the_grid(tmp_path):
     matplotlib.use("Agg")
     F.write_figure(str(tmp_path), "sweep", F.plot_sweep, d, size=(9, 5))
     assert (tmp_path / "sweep.png").stat().st_size > 1000
+
+
+def test_bifurcation_figure_says_what_its_lines_are_and_shows_the_final_amplitudes():
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    k = np.linspace(1.0, 1.05, 6)
+    cols = {"window_amplitude": np.full(6, 1e-13), "peak_relative_speed": np.linspace(0, 0.5, 6),
+            "headway_shift": np.linspace(0, 0.1, 6)}
+    d = {"kappa": k, "paper_time": 100.0, "accurate_time": 3000.0, "l": {
+        0.95: {"paper": cols, "accurate": cols,
+               "hopf": {"kappa_cr": 1.2, "peak_amplitude_slope": 3.0, "headway_shift_slope": 1.0}},
+        1.0: {"paper": cols, "accurate": cols,
+              "hopf": {"kappa_cr": 1.0, "peak_amplitude_slope": 3.0, "headway_shift_slope": 1.0}}}}
+    fig = plt.figure()
+    F.plot_bifurcation(d, fig)
+    ax2 = fig.axes[1]
+    assert "solid lines: prediction" in ax2.get_title() and "dotted: kappa_cr" in ax2.get_title()
+    labels = [t.get_text() for t in ax2.get_legend().get_texts()]
+    assert any("l = 0.95" in t and "beyond the grid: no prediction" in t for t in labels), labels
+    assert any(t.startswith("l = 1 ") and "no prediction" not in t for t in labels), labels
+    solid = [ln for ln in ax2.get_lines() if ln.get_linestyle() == "-" and ln.get_marker() in ("None", "", None)]
+    assert len(solid) == 1  # only l = 1's prediction: l = 0.95's kappa_cr lies beyond the grid
+    crosses = [ln for ln in ax2.get_lines() if ln.get_marker() == "x"]
+    dots = [ln for ln in ax2.get_lines() if ln.get_marker() == "o"]
+    assert crosses and all(c.get_zorder() > o.get_zorder() for c in crosses for o in dots)
+    plt.close(fig)
