@@ -322,6 +322,16 @@ Estimate estimate(double value, double variance) {
   return {value, value - half, value + half};
 }
 
+// What a smooth misfit points to: an unfitted actuator lag, or, once one was
+// fitted and did not remove it, something the law has no term for.
+std::string misfit_hint(bool lag_fitted) {
+  if (!lag_fitted)
+    return "the model may be missing dynamics (an actuator lag? --fit alpha,tau,actuator_lag) or the leader is "
+           "misidentified";
+  return "a fitted actuator lag did not remove them: the car may follow another law (a spacing policy, as an "
+         "ACC's constant time headway: this law has none), or the driver changed, or the leader is misidentified";
+}
+
 void describe(FollowerCalibration& f, const Prepared& p, const Numbers& n, const CalibrationOptions& o) {
   const ReplaySettings s{n.shared[0], n.shared[1], p.start, p.step, n.offsets[0], n.offsets[1]};
   const Replay r = replay_follower(*p.pair, {n.driver[0], n.driver[1], o.fit_lag ? n.driver[2] : 0.0}, s);
@@ -359,11 +369,10 @@ void describe(FollowerCalibration& f, const Prepared& p, const Numbers& n, const
   f.beta_tau = v.beta_tau;
   // Residuals far above the record's own noise and smooth in time: the model misses something.
   if (f.rmse_spacing_m > std::max(3.0 * p.noise, 1e-3) && f.residual_autocorrelation > 0.5)
-    f.warnings.push_back("residuals are not noise-like: spacing RMSE " + format_brief(f.rmse_spacing_m) +
-                         " m against position noise ~" + format_brief(p.noise) +
-                         " m estimated from the record, lag-1 autocorrelation " +
-                         format_brief(std::round(f.residual_autocorrelation * 1000) / 1000) +
-                         ": the model may be missing dynamics (an actuator lag?) or the leader is misidentified");
+    f.warnings.push_back(
+        "residuals are not noise-like: spacing RMSE " + format_brief(f.rmse_spacing_m) + " m against position noise ~" +
+        format_brief(p.noise) + " m estimated from the record, lag-1 autocorrelation " +
+        format_brief(std::round(f.residual_autocorrelation * 1000) / 1000) + ": " + misfit_hint(o.fit_lag));
   for (const auto& note : q.notes) f.warnings.push_back(note);
 }
 

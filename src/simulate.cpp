@@ -125,8 +125,30 @@ void validate_simulation(const SimulationCase& s) {
   }
 }
 
-std::vector<std::string> simulation_warnings(const SimulationCase& s) {
+std::vector<std::string> plausibility_warnings(const SimulationCase& s) {
+  // Human drivers react in about 0.5-2.5 s, automated ones faster; no road speed is near 70 m/s.
+  constexpr double kTauPlausible = 5.0, kSpeedPlausible = 70.0;
   std::vector<std::string> w;
+  std::size_t slow = 0, first = 0;
+  for (std::size_t i = 1; i <= s.platoon.size(); ++i)
+    if (s.platoon.follower(i).tau > kTauPlausible) {
+      if (!slow) first = i;
+      ++slow;
+    }
+  if (slow)
+    w.push_back("vehicle " + std::to_string(first) + "'s tau = " + format_number(s.platoon.follower(first).tau) + " s" +
+                (slow > 1 ? " (and " + std::to_string(slow - 1) + " more)" : "") + " is above " +
+                format_number(kTauPlausible) +
+                " s, far beyond drivers' reaction times (about 0.5-2.5 s): milliseconds typed as seconds?");
+  const double top = s.leader.speed_range().second;
+  if (top > kSpeedPlausible)
+    w.push_back("the leader's speed reaches " + format_number(top) + " m/s (" + format_brief(top * 3.6) +
+                " km/h), above " + format_number(kSpeedPlausible) + " m/s: km/h typed as m/s?");
+  return w;
+}
+
+std::vector<std::string> simulation_warnings(const SimulationCase& s) {
+  std::vector<std::string> w = plausibility_warnings(s);
   const SimulationSettings& sim = s.simulation;
   if (sim.window > sim.duration)
     w.push_back("simulation.window = " + format_number(sim.window) + " s is longer than simulation.duration = " +

@@ -77,6 +77,7 @@ void add_report_command(CLI::App& app, const std::string& name, const std::strin
   cmd->add_flag("--force", *force, "Run even when the estimated time or memory exceeds this machine's");
   cmd->callback([name, args, json, all, force, &exit_code, compute, to_json_doc, print] {
     const Scenario s = args->load();
+    for (const std::string& w : plausibility_warnings(s)) std::cerr << "ccfm: warning: " << w << "\n";
     if (!*force)
       check_study(name + " of " + plural(s.platoon.size(), "follower"), estimate_platoon_report(s.platoon.size()),
                   {available_memory_bytes(), std::numeric_limits<double>::infinity()}, "use fewer followers",

@@ -67,8 +67,14 @@ void print_robust(const Scenario& s, const RobustResult& r, bool simulated) {
                                row[best].standard_error);
   }
   if (simulated)
-    for (const auto& [name, q] : r.quantiles)
-      std::cout << fmt::format("  {:<20} p05 {:.4g}  p50 {:.4g}  p95 {:.4g}\n", name, q.p05, q.p50, q.p95);
+    for (const auto& [name, q] : r.quantiles) {
+      const char* unit = name == "settling_time"         ? " s"
+                         : name == "peak_relative_speed" ? " m/s"
+                         : name == "min_headway"         ? " m"
+                                                         : "";  // amplification: a ratio
+      std::cout << fmt::format("  {:<20} p05 {:.4g}{}  p50 {:.4g}{}  p95 {:.4g}{}\n", name, q.p05, unit, q.p50, unit,
+                               q.p95, unit);
+    }
 }
 }  // namespace
 

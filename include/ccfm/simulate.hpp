@@ -162,7 +162,12 @@ InitialState initial_state(const SimulationCase& s);
 
 /// Throws ValidationError for settings the method cannot run (naming the field).
 void validate_simulation(const SimulationCase& s);
-/// Non-fatal remarks, e.g. followers at zero speed that never move when m > 0.
+/// Values accepted by the model but far outside what the field uses, each with
+/// its likely mistake: a reaction delay above 5 s ("milliseconds typed as
+/// seconds?"), a leader faster than 70 m/s ("km/h typed as m/s?").
+std::vector<std::string> plausibility_warnings(const SimulationCase& s);
+/// Non-fatal remarks, e.g. followers at zero speed that never move when m > 0;
+/// the plausibility warnings first.
 std::vector<std::string> simulation_warnings(const SimulationCase& s);
 
 /// Runs the scenario's [simulation]. Stops early at a collision, an undefined

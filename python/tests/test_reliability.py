@@ -314,3 +314,30 @@ def test_a_table_leader_keeps_its_speed_when_resolved_again(tmp_path):
     assert ccfm.to_dict(s.with_overrides({"leader.file": str(other)}))["leader"]["speed"] == 15.0
     with pytest.raises(ccfm.InputError, match="must equal the table's last speed 15"):
         s.with_overrides({"leader.file": str(other), "leader.speed": 12.0})
+
+
+def test_calibrate_names_what_is_left_once_a_lag_was_fitted():
+    # A delayed constant-time-headway car (a = k1 (s - s0 - h v) + k2 dv, tau = 0.3 s) behind a
+    # leader that dips from 24 to 18 m/s and back, 90 s at 10 Hz. The GHR law has no spacing
+    # policy: its fit leaves smooth residuals. Without a fitted lag the warning suggests one;
+    # with one fitted it no longer does, and names what else the residuals may mean.
+    dt, n, lag = 0.1, 900, 3
+    t = np.arange(n) * dt
+    vl = 24 - 6 * np.exp(-((t - 40) / 8) ** 2)
+    xl = np.concatenate([[0.0], np.cumsum(vl[:-1] * dt)]) + 40
+    k1, k2, s0, h = 0.05, 0.2, 5.0, 2.0
+    x, v = np.empty(n), np.empty(n)
+    x[: lag + 1], v[: lag + 1] = xl[: lag + 1] - (s0 + h * 24), 24
+    for k in range(lag, n - 1):
+        j = k - lag
+        a = k1 * (xl[j] - x[j] - s0 - h * v[j]) + k2 * (vl[j] - v[j])
+        v[k + 1] = v[k] + a * dt
+        x[k + 1] = x[k] + v[k] * dt
+    pair = {"time_s": t, "leader_position_m": xl, "leader_speed_mps": vl,
+            "follower_position_m": x, "follower_speed_mps": v}
+    plain = " ".join(w for f in ccfm.calibrate(pair, threads=1)[0]["vehicles"] for w in f["warnings"])
+    assert "an actuator lag? --fit alpha,tau,actuator_lag" in plain, plain
+    doc, _ = ccfm.calibrate(pair, fit=("alpha", "tau", "actuator_lag"), threads=1)
+    lagged = " ".join(w for f in doc["vehicles"] for w in f["warnings"])
+    assert "a fitted actuator lag did not remove them" in lagged and "spacing policy" in lagged, lagged
+    assert "an actuator lag?" not in lagged

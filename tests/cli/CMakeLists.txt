@@ -182,6 +182,10 @@ endif()
 # robust's text names no driver for a near-certain or rare failure (it named one, 0.5 +- 0.35).
 cli_test(robust_near_certain 0 "oscillatory +- \\(failure is near-certain: P = 0.99" robust ${PROJECT_SOURCE_DIR}/tests/data/rare_failure.toml --samples 2000 -q)
 cli_test(robust_rare 0 "locally unstable +- \\(failure is rare: P = 0.00" robust ${PROJECT_SOURCE_DIR}/tests/data/rare_failure.toml --samples 2000 -q)
+# Accepted but implausible values: warned, with the likely mistake.
+cli_test(warn_tau_ms 0 "vehicle 2's tau = 400 s \\(and 1 more\\) is above 5 s.*milliseconds typed as seconds" analyze --set vehicle.2.tau=400 --set vehicle.4.tau=300)
+cli_test(warn_speed_kmh 0 "the leader's speed reaches 100 m/s \\(360 km/h\\).*km/h typed as m/s" analyze --set leader.speed=100)
+cli_test(warn_speed_summary 0 "^ +\"the leader's speed reaches 100 m/s .*km/h typed as m/s\\?\",?$" simulate --set leader.speed=100 --set simulation.duration=1 --set simulation.window=1 --set simulation.start=equilibrium --out ${OUT}/kmh --json -q)
 add_test(NAME cli.temporaries COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/temporaries.sh $<TARGET_FILE:ccfm_cli> ${OUT}/temporaries)
 add_test(NAME cli.simulate_concurrent COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/concurrent.sh $<TARGET_FILE:ccfm_cli> ${B_TOML} ${OUT}/concurrent)
 # --no-trajectory removes an earlier run's trajectory.csv; a summary.json directory changes nothing.
