@@ -111,9 +111,7 @@ auto interruptible(std::atomic<bool>& cancel, Work&& work) -> decltype(work()) {
 
 // A study's estimate against this machine, unless forced (Python's limits: memory; no disk written here).
 void check_study_here(const std::string& what, const StudyEstimate& e, const std::string& shrink, bool force) {
-  if (!force)
-    check_study(what, e, {available_memory_bytes(), std::numeric_limits<double>::infinity()}, shrink,
-                "pass force=True");
+  if (!force) check_study(what, e, shrink, "pass force=True");
 }
 
 // The member's platoon numbers as --set overrides (exact: 17 significant digits).
@@ -375,10 +373,7 @@ PYBIND11_MODULE(_ccfm, m) {
         check_study_here(std::to_string(opt.samples) + " robust samples" + (simulate ? " simulated" : ""),
                          estimate_robust(s, opt), "use fewer samples or fewer uncertain numbers", force);
         const RobustResult r = interruptible(cancel, [&] { return analyze_robust(s, opt); });
-        Scenario run = s;  // the provenance records the samples and seed used
-        run.uncertainty.samples = opt.samples;
-        run.uncertainty.seed = opt.seed;
-        return py::make_tuple(robust_json(run, r).dump(), robust_samples_csv(r, simulate));
+        return py::make_tuple(robust_json(s, r).dump(), robust_samples_csv(r, simulate));
       },
       py::arg("scenario"), py::arg("samples") = py::none(), py::arg("seed") = py::none(), py::arg("simulate") = false,
       py::arg("threads") = 0u, py::arg("force") = false);

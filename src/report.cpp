@@ -341,6 +341,11 @@ const char* failure_name(int c) {
 }  // namespace
 
 nlohmann::json robust_json(const Scenario& s, const RobustResult& r) {
+  // The provenance records the samples and seed the run used (a --samples or
+  // --seed flag, not only the file's [uncertainty]), so that it runs again alike.
+  Scenario ran = s;
+  ran.uncertainty.samples = r.samples;
+  ran.uncertainty.seed = r.seed;
   const WorstCase& w = r.worst;
   nlohmann::json margin = nlohmann::json::object(), prob = nlohmann::json::object(), sens = nlohmann::json::object(),
                  per = nlohmann::json::array();
@@ -384,7 +389,7 @@ nlohmann::json robust_json(const Scenario& s, const RobustResult& r) {
           {"per_vehicle", per},
           {"sensitivity", sens},
           {"quantiles", q},
-          {"provenance", provenance_json(s)}};
+          {"provenance", provenance_json(ran)}};
 }
 
 std::string robust_samples_csv(const RobustResult& r, bool simulated) {

@@ -96,6 +96,10 @@ std::size_t recorded_rows(double duration, double every) {
   return rows < static_cast<double>(kCap) ? static_cast<std::size_t>(rows) : kCap;
 }
 
+void check_study(const std::string& what, const StudyEstimate& e, const std::string& shrink, const std::string& force) {
+  check_study(what, e, {available_memory_bytes(), std::numeric_limits<double>::infinity()}, shrink, force);
+}
+
 double available_memory_bytes() {
   std::ifstream in("/proc/meminfo");
   // Line by line: some lines have no unit, so token triples would drift.

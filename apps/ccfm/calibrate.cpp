@@ -97,7 +97,6 @@ void register_calibrate(CLI::App& app, int& exit_code) {
     const StudyEstimate cost = estimate_calibration(data.pairs, opt);
     if (!a->force)
       check_study(fmt::format("calibrating {} follower{}", data.pairs.size(), data.pairs.size() == 1 ? "" : "s"), cost,
-                  {available_memory_bytes(), std::numeric_limits<double>::infinity()},
                   "cut the record into shorter windows or fewer followers, or fit fewer numbers (--fit), or lower "
                   "--tau-max",
                   "pass --force");

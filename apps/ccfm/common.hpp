@@ -80,8 +80,7 @@ void add_report_command(CLI::App& app, const std::string& name, const std::strin
     for (const std::string& w : plausibility_warnings(s)) std::cerr << "ccfm: warning: " << w << "\n";
     if (!*force)
       check_study(name + " of " + plural(s.platoon.size(), "follower"), estimate_platoon_report(s.platoon.size()),
-                  {available_memory_bytes(), std::numeric_limits<double>::infinity()}, "use fewer followers",
-                  "pass --force");
+                  "use fewer followers", "pass --force");
     const auto r = compute(s);
     if (*json) {
       nlohmann::json doc = to_json_doc(r);

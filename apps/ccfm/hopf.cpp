@@ -119,15 +119,13 @@ void register_bifurcation(CLI::App& app, int& exit_code) {
       throw InputError(e.under("--").what());
     }
     if (!a->force)  // the boundary analysis of a long platoon first (10^6 followers: gigabytes, minutes)
-      check_study(
-          "the boundary analysis of " + plural(s.platoon.size(), "follower"), estimate_platoon_report(s.platoon.size()),
-          {available_memory_bytes(), std::numeric_limits<double>::infinity()}, "use fewer followers", "pass --force");
+      check_study("the boundary analysis of " + plural(s.platoon.size(), "follower"),
+                  estimate_platoon_report(s.platoon.size()), "use fewer followers", "pass --force");
     const BoundaryAnalysis ba = analyze_boundary(s.platoon, s.leader.final_speed());
     if (!a->force)
       check_study(fmt::format("the bifurcation diagram's {} run{} of {} follower{}", kappas.size(),
                               kappas.size() == 1 ? "" : "s", s.platoon.size(), s.platoon.size() == 1 ? "" : "s"),
                   estimate_bifurcation(s, ba, kappas, opt),
-                  {available_memory_bytes(), std::numeric_limits<double>::infinity()},
                   "use fewer --kappa points or followers, or set a shorter simulation.duration", "pass --force");
     // Under mpirun the runs are shared among the ranks, and rank 0 reports.
     const std::unique_ptr<PointExecutor> executor = make_executor(a->threads);

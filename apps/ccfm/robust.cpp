@@ -117,14 +117,10 @@ void register_robust(CLI::App& app, int& exit_code) {
                    : s.uncertainty.seed;
     opt.simulate = a->simulate;
     opt.threads = a->threads;
-    // The run's provenance records the samples and seed it used, not only the file's.
-    Scenario run = s;
-    run.uncertainty.samples = opt.samples;
-    run.uncertainty.seed = opt.seed;
     if (!a->force)
       check_study(fmt::format("robust's {} samples of {} uncertain number{}{}", opt.samples, s.uncertain.size(),
                               s.uncertain.size() == 1 ? "" : "s", opt.simulate ? " with --simulate" : ""),
-                  estimate_robust(s, opt), {available_memory_bytes(), std::numeric_limits<double>::infinity()},
+                  estimate_robust(s, opt),
                   "use fewer --samples (or [uncertainty] samples) or fewer uncertain numbers" +
                       std::string(opt.simulate ? ", or shorten simulation.duration / lengthen simulation.step" : ""),
                   "pass --force");
@@ -146,7 +142,7 @@ void register_robust(CLI::App& app, int& exit_code) {
       exit_code = kOk;
       return;
     }
-    const nlohmann::json doc = robust_json(run, r);
+    const nlohmann::json doc = robust_json(s, r);
     if (out) {
       AtomicFile json_file(out->dir() / "robust.json"), csv_file(out->dir() / "samples.csv");
       json_file.write(doc.dump(2) + "\n");

@@ -72,7 +72,6 @@ void register_sweep(CLI::App& app, int& exit_code) {
     if (!a->force)
       check_study(fmt::format("the sweep's {} point{}{}", n, n == 1 ? "" : "s", a->simulate ? " with --simulate" : ""),
                   estimate_sweep(s, axes, opt, study_workers(a->threads), base_dir),
-                  {available_memory_bytes(), std::numeric_limits<double>::infinity()},
                   "use fewer points, or shorten simulation.duration / lengthen simulation.step", "pass --force");
     std::unique_ptr<PointExecutor> executor = make_executor(a->threads);
     // The output directory is checked and locked before the points run, by the process that writes.

@@ -63,7 +63,7 @@ nlohmann::json bifurcation_json(const Scenario& s, const BoundaryAnalysis& ba, c
 /// bifurcation.csv: one row per point, the columns in the README.
 std::string bifurcation_csv(const std::vector<BifurcationPoint>& points);
 
-/// robust.json of `ccfm robust` (keys in the README).
+/// robust.json of `ccfm robust` (keys in the README); its provenance records r's samples and seed.
 nlohmann::json robust_json(const Scenario& s, const RobustResult& r);
 /// samples.csv: one row per Monte Carlo sample, the drawn values and the outcomes.
 std::string robust_samples_csv(const RobustResult& r, bool simulated);

@@ -69,6 +69,9 @@ unsigned study_workers(unsigned threads);
 /// it anyway (e.g. "pass --force", "pass force=True").
 void check_study(const std::string& what, const StudyEstimate& e, const MachineLimits& limits,
                  const std::string& shrink, const std::string& force);
+/// The same against this machine's memory (half of MemAvailable), for studies
+/// whose files are small: their disk is not checked.
+void check_study(const std::string& what, const StudyEstimate& e, const std::string& shrink, const std::string& force);
 
 /// Half of MemAvailable (from /proc/meminfo; 4 GiB if it cannot be read).
 double available_memory_bytes();
