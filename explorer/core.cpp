@@ -14,6 +14,7 @@
 #include "ccfm/delay_loop.hpp"
 #include "ccfm/error.hpp"
 #include "ccfm/linear.hpp"
+#include "ccfm/operating_range.hpp"
 #include "ccfm/output.hpp"
 #include "ccfm/report.hpp"
 #include "ccfm/scenario.hpp"
@@ -31,7 +32,8 @@ std::string error_json(const std::exception& e) { return nlohmann::json{{"error"
 std::string analyze(const std::string& toml) {
   try {
     const Scenario s = parse_scenario(toml, "<explorer>");
-    return linear_json(analyze_linear(s.platoon, s.leader.final_speed(), LinearOptions{false})).dump();
+    const PlatoonLinear lin = analyze_linear(s.platoon, s.leader.final_speed(), LinearOptions{false});
+    return linear_json(lin, analyze_operating_range(s, {.at_nominal = &lin})).dump();
   } catch (const std::exception& e) {
     return error_json(e);
   }

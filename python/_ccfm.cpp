@@ -190,7 +190,7 @@ PYBIND11_MODULE(_ccfm, m) {
   m.def("analyze_json", [](const Scenario& s) {
     py::gil_scoped_release release;
     const PlatoonLinear lin = analyze_linear(s.platoon, s.leader.final_speed());
-    return linear_json(lin, analyze_operating_range(s.platoon, s.leader, &lin)).dump();
+    return linear_json(lin, analyze_operating_range(s, {.at_nominal = &lin})).dump();
   });
   m.def("hopf_json", [](const Scenario& s) {
     py::gil_scoped_release release;

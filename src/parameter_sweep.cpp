@@ -8,6 +8,7 @@
 #include "ccfm/error.hpp"
 #include "ccfm/linear.hpp"
 #include "ccfm/metrics.hpp"
+#include "ccfm/operating_range.hpp"
 #include "ccfm/resources.hpp"
 #include "ccfm/sweep.hpp"
 #include "json_optional.hpp"
@@ -171,8 +172,8 @@ std::string sweep_result_text(const SweepResult& r) {
                                 opt_json(r.locally_stable), opt_json(r.non_oscillatory), opt_json(r.string_stable),
                                 opt_json(r.convergence_rate), opt_json(r.critical_vehicle), opt_json(r.peak_gain),
                                 opt_json(r.settling_time), opt_json(r.peak_relative_speed), opt_json(r.min_headway),
-                                opt_json(r.final_headway), opt_json(r.summary_vehicle),
-                                opt_json(r.platoon_min_headway)})
+                                opt_json(r.final_headway), opt_json(r.summary_vehicle), opt_json(r.platoon_min_headway),
+                                opt_json(r.worst_speed), opt_json(r.worst_spacing), opt_json(r.needs_simulation)})
       .dump();
 }
 
@@ -195,6 +196,9 @@ SweepResult sweep_result_from_text(const std::string& text) {
   r.final_headway = opt_from<double>(j.at(13));
   r.summary_vehicle = opt_from<std::size_t>(j.at(14));
   r.platoon_min_headway = opt_from<double>(j.at(15));
+  r.worst_speed = opt_from<double>(j.at(16));
+  r.worst_spacing = opt_from<double>(j.at(17));
+  r.needs_simulation = opt_from<bool>(j.at(18));
   return r;
 }
 
@@ -217,12 +221,24 @@ SweepResult sweep_point(const Scenario& base, const std::vector<SweepAxis>& axes
     r.message = e.what();
     return r;
   }
-  // The sweep reports the platoon's verdicts: the leader-amplification scan is not among them.
-  const PlatoonLinear lin = analyze_linear(s->platoon, s->leader.final_speed(), LinearOptions{false});
+  // The sweep reports the platoon's verdicts over the run (at the worst equilibrium
+  // it passes through): the leader-amplification scan is not among them.
+  PlatoonLinear lin;
+  const OperatingRange range = analyze_operating_range(*s, {.linear = LinearOptions{false}, .at_worst = &lin});
   r.status = "ok";
+  r.worst_speed = range.worst_speed;
+  r.needs_simulation = range.needs_simulation;
+  r.locally_stable = range.locally_stable;
+  r.non_oscillatory = range.non_oscillatory;
+  r.string_stable = range.string_stable;
+  r.critical_vehicle = range.critical_vehicle;
+  // No equilibrium on the way (an m = 0 spacing that would close, u^m at rest for m < 0): no numbers there.
+  const bool has_point = !range.spacing_at_worst.empty();
+  if (!has_point) r.regime = "no equilibrium";
+  if (has_point) r.worst_spacing = range.worst_spacing;
   Regime worst = Regime::NonOscillatory;
   double bt = 0, pg = 1;
-  bool all_stable = true;
+  bool all_stable = has_point;
   for (const auto& v : lin.vehicles) {
     worst = std::max(worst, v.regime);
     bt = std::max(bt, v.beta_tau);
@@ -231,13 +247,11 @@ SweepResult sweep_point(const Scenario& base, const std::vector<SweepAxis>& axes
     else
       all_stable = false;
   }
-  r.regime = describe(worst);
-  r.beta_tau_max = bt;
-  r.locally_stable = lin.locally_stable;
-  r.non_oscillatory = lin.non_oscillatory;
-  r.string_stable = lin.string_stable;
-  r.convergence_rate = lin.convergence_rate;
-  r.critical_vehicle = lin.critical_vehicle;
+  if (has_point) {
+    r.regime = describe(worst);
+    r.beta_tau_max = bt;
+    r.convergence_rate = lin.convergence_rate;
+  }
   if (all_stable) r.peak_gain = pg;
   if (opt.simulate) {
     const SimulationSettings& sim = s->simulation;
@@ -248,7 +262,7 @@ SweepResult sweep_point(const Scenario& base, const std::vector<SweepAxis>& axes
     // A run that stopped at a vehicle (a collision) is summarised at that vehicle, not at the
     // linearly critical one, whose headway may never have come near zero.
     const std::size_t k =
-        res.stop.cause != StopCause::Completed && res.stop.vehicle > 0 ? res.stop.vehicle : lin.critical_vehicle;
+        res.stop.cause != StopCause::Completed && res.stop.vehicle > 0 ? res.stop.vehicle : range.critical_vehicle;
     const VehicleMetrics& v = m.result().vehicles[k - 1];
     r.summary_vehicle = k;
     double lowest = v.min_headway;

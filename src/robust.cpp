@@ -6,8 +6,10 @@
 #include <limits>
 
 #include "ccfm/delay_loop.hpp"
+#include "ccfm/equilibrium.hpp"
 #include "ccfm/error.hpp"
 #include "ccfm/metrics.hpp"
+#include "ccfm/operating_range.hpp"
 #include "ccfm/resources.hpp"
 #include "ccfm/simulate.hpp"
 
@@ -21,7 +23,18 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 struct Numbers {
   std::vector<double> alpha, tau, b, lag;  // per follower, 0-based
   double U = 0, m = 0, l = 0, kappa = 1;
-  double gain(std::size_t i) const { return kappa * alpha[i] * std::pow(U, m) / std::pow(b[i], l); }
+  // m = 0 behind a run that leaves its equilibrium: each follower's speed change
+  // from its start to the worst (lowest) speed, and its start headway's offset from
+  // b. The gain is then at the spacing the invariant gives there, from the
+  // sample's own alpha and b (operating_range.hpp); empty otherwise.
+  std::vector<double> dv, dh;
+  double gain(std::size_t i) const {
+    if (!dv.empty() && m == 0.0) {
+      const auto h = settled_spacing(l, kappa * alpha[i], InvariantStart{b[i] + dh[i], 0.0}, dv[i]);
+      return h ? kappa * alpha[i] / std::pow(*h, l) : kInf;  // no equilibrium there: fails everything
+    }
+    return kappa * alpha[i] * std::pow(U, m) / std::pow(b[i], l);
+  }
   double& at(const UncertainParameter& p) {
     switch (p.field) {
       case Field::Alpha: return alpha[p.vehicle - 1];
@@ -48,6 +61,14 @@ Numbers nominal(const Scenario& s) {
   n.m = s.platoon.m();
   n.l = s.platoon.l();
   n.kappa = s.platoon.kappa();
+  if (leaves_equilibrium(s)) {
+    const double lo = s.leader.speed_range().first;
+    const std::vector<InvariantStart> starts = invariant_starts(s);
+    for (std::size_t i = 0; i < starts.size(); ++i) {
+      n.dv.push_back(lo - starts[i].speed);
+      n.dh.push_back(starts[i].delayed_headway - n.b[i]);
+    }
+  }
   return n;
 }
 
@@ -145,15 +166,33 @@ WorstCase worst_case(const Scenario& s) {
   for (std::size_t i = 0; i < N; ++i) {
     // g = kappa alpha U^m b^-l: increasing in alpha; log(U^m b^-l) = m ln U - l ln b is
     // bilinear in (m, ln U) and (l, ln b), so its maximum over the box is at a corner.
-    double gmax = 0;
+    double gmax = 0, worst_alpha = A[i].hi;
     std::array<double, 4> corner{};
-    for (double u : {U.lo, U.hi})
-      for (double m : {M.lo, M.hi})
+    if (!nom.dv.empty() && M.lo == 0.0 && M.hi == 0.0) {
+      // At the spacing the invariant gives, g = kappa alpha / h(alpha, b)^l is not
+      // monotone in alpha (a small alpha lets the spacing close): a 257-point grid
+      // over alpha's range, b and l at their ends (h grows with b).
+      Numbers n = nom;
+      const int K = A[i].lo == A[i].hi ? 1 : 257;
+      w.exact = w.exact && K == 1;
+      for (int k = 0; k < K; ++k) {
+        n.alpha[i] = K == 1 ? A[i].hi : A[i].lo + (A[i].hi - A[i].lo) * k / (K - 1);
         for (double b : {B[i].lo, B[i].hi})
           for (double l : {L.lo, L.hi}) {
-            const double g = s.platoon.kappa() * A[i].hi * std::pow(u, m) / std::pow(b, l);
-            if (g > gmax) gmax = g, corner = {u, m, b, l};
+            n.b[i] = b, n.l = l;
+            const double g = n.gain(i);
+            if (g > gmax) gmax = g, corner = {nom.U, 0.0, b, l}, worst_alpha = n.alpha[i];
           }
+      }
+    } else {
+      for (double u : {U.lo, U.hi})
+        for (double m : {M.lo, M.hi})
+          for (double b : {B[i].lo, B[i].hi})
+            for (double l : {L.lo, L.hi}) {
+              const double g = s.platoon.kappa() * A[i].hi * std::pow(u, m) / std::pow(b, l);
+              if (g > gmax) gmax = g, corner = {u, m, b, l};
+            }
+    }
     w.beta_tau_max = std::max(w.beta_tau_max, gmax * Tau[i].hi);
     double stable_margin = kInf;
     std::array<double, 2> stable_at{Tau[i].hi, Lag[i].hi};
@@ -168,8 +207,8 @@ WorstCase worst_case(const Scenario& s) {
       weakest = stable_margin;
       w.critical_vehicle = i + 1;
       w.parameters = {
-          {"alpha", A[i].hi},   {"tau", stable_at[0]}, {"headway", corner[2]}, {"actuator_lag", stable_at[1]},
-          {"speed", corner[0]}, {"m", corner[1]},      {"l", corner[3]}};
+          {"alpha", worst_alpha}, {"tau", stable_at[0]}, {"headway", corner[2]}, {"actuator_lag", stable_at[1]},
+          {"speed", corner[0]},   {"m", corner[1]},      {"l", corner[3]}};
     }
   }
   // Boundaries as classify() draws them: stable strictly below g_cr, the others up to their threshold.

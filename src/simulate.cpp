@@ -214,6 +214,7 @@ InitialState initial_state(const SimulationCase& s) {
       st.acceleration[i] = s.simulation.perturbation->acceleration;
     }
     st.position[i] = st.position[i - 1] - b;
+    st.headway.push_back(b);
   }
   return st;
 }

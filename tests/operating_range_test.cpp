@@ -36,29 +36,64 @@ TEST(OperatingRange, SpeedRangeOfEachProfileIsWhatItVisits) {
   }
 }
 
-TEST(OperatingRange, VerdictHoldsOnlyIfItHoldsAtEverySpeedOfTheRange) {
+// A platoon behind a leader stepping between 6 and 14 m/s, from the equilibrium at its initial speed.
+SimulationCase stepping(double m, double alpha, double from, double to) {
+  return {Platoon(m, 1.0, 1.0, {Vehicle(alpha, 0.4, 20.0), Vehicle(alpha * 0.8, 0.5, 25.0)}),
+          LeaderProfile(SpeedStep{to, from, 5}), SimulationSettings{}};
+}
+
+TEST(OperatingRange, VerdictHoldsOnlyIfItHoldsAtEveryEquilibriumOfTheRange) {
   // Checked at every speed of a grid over the range, not through the monotonicity the
-  // implementation uses.
+  // implementation uses. For m = 0 (l = 1) at the spacing the invariant gives there,
+  // written here in closed form: u - kappa alpha ln h = const, h(V) = b exp((V - u0) / (kappa alpha));
+  // for m != 0 at the nominal spacings.
   for (double m : {-1.0, 0.0, 1.0, 2.0})
-    for (double alpha : {0.05, 0.2, 0.5, 1.5}) {
-      const Platoon p(m, 1.0, 1.0, {Vehicle(alpha, 0.4, 20.0), Vehicle(alpha * 0.8, 0.5, 25.0)});
-      const LeaderProfile leader(SpeedStep{6, 14, 5});
-      const OperatingRange r = analyze_operating_range(p, leader);
-      bool stable = true, string_stable = true, non_osc = true;
-      for (int k = 0; k <= 100; ++k) {
-        const PlatoonLinear lin = analyze_linear(p, 6.0 + 8.0 * k / 100);
-        stable = stable && lin.locally_stable;
-        string_stable = string_stable && lin.string_stable;
-        non_osc = non_osc && lin.non_oscillatory;
+    for (double alpha : {0.05, 0.2, 0.5, 1.5, 6.0, 12.0})
+      for (const auto& [from, to] : {std::pair{14.0, 6.0}, std::pair{6.0, 14.0}}) {
+        const SimulationCase c = stepping(m, alpha, from, to);
+        const OperatingRange r = analyze_operating_range(c);
+        EXPECT_TRUE(r.transient);
+        bool stable = true, string_stable = true, non_osc = true;
+        double worst_bt = 0;
+        for (int k = 0; k <= 100; ++k) {
+          const double V = 6.0 + 8.0 * k / 100;
+          Platoon p = c.platoon;
+          if (m == 0) {
+            std::vector<Vehicle> vs = p.followers();
+            for (auto& v : vs) v.headway *= std::exp((V - from) / (p.kappa() * v.alpha));
+            p = Platoon(m, p.l(), p.kappa(), vs);
+          }
+          const PlatoonLinear lin = analyze_linear(p, V);
+          stable = stable && lin.locally_stable;
+          string_stable = string_stable && lin.string_stable;
+          non_osc = non_osc && lin.non_oscillatory;
+          worst_bt = std::max(worst_bt, lin.vehicles[lin.critical_vehicle - 1].beta_tau);
+        }
+        const std::string at =
+            "m " + std::to_string(m) + " alpha " + std::to_string(alpha) + " from " + std::to_string(from);
+        EXPECT_EQ(r.locally_stable, stable) << at;
+        EXPECT_EQ(r.string_stable, string_stable) << at;
+        EXPECT_EQ(r.non_oscillatory, non_osc) << at;
+        EXPECT_NEAR(r.worst_beta_tau, worst_bt, 1e-12 * worst_bt) << at;
+        EXPECT_EQ(r.worst_speed, m > 0 ? 14.0 : 6.0) << at;
+        EXPECT_EQ(r.basis, m == 0 ? SpacingBasis::Invariant : SpacingBasis::Nominal);
+        // m != 0: the spacings drift with no invariant to say where: a simulation decides.
+        if (m != 0) EXPECT_TRUE(r.needs_simulation) << at;
+        if (m == 0) {
+          const std::size_t c_i = r.critical_vehicle;
+          const Vehicle& v = c.platoon.follower(c_i);
+          EXPECT_NEAR(r.worst_spacing, v.headway * std::exp((6.0 - from) / v.alpha), 1e-12 * v.headway) << at;
+          EXPECT_EQ(r.needs_simulation, !(stable && string_stable && non_osc)) << at;
+        }
       }
-      EXPECT_EQ(r.locally_stable, stable) << m << " " << alpha;
-      EXPECT_EQ(r.string_stable, string_stable) << m << " " << alpha;
-      EXPECT_EQ(r.non_oscillatory, non_osc) << m << " " << alpha;
-      EXPECT_EQ(r.worst_speed, m > 0 ? 14.0 : m < 0 ? 6.0 : 6.0);
-    }
-  // At rest with m < 0, u^m is infinite: nothing holds.
-  const OperatingRange rest = analyze_operating_range(Platoon(-1.0, 1.0, 1.0, {Vehicle(0.5, 0.4, 20.0)}),
-                                                      LeaderProfile(ExponentialApproach{10, 1}));
+  // Behind a constant leader from its equilibrium nothing moves: the nominal point, nothing to simulate.
+  const OperatingRange still = analyze_operating_range(
+      SimulationCase{Platoon(0.0, 1.0, 1.0, {Vehicle(5, 0.4, 20.0)}), LeaderProfile(ConstantSpeed{10}), {}});
+  EXPECT_FALSE(still.transient);
+  EXPECT_FALSE(still.needs_simulation);
+  EXPECT_EQ(still.worst_spacing, 20.0);
+  const OperatingRange rest = analyze_operating_range(SimulationCase{
+      Platoon(-1.0, 1.0, 1.0, {Vehicle(0.5, 0.4, 20.0)}), LeaderProfile(ExponentialApproach{10, 1}), {}});
   EXPECT_FALSE(rest.locally_stable);
   EXPECT_TRUE(std::isinf(rest.worst_beta_tau));
 }
@@ -81,14 +116,14 @@ TEST(OperatingRange, BrakingPlatoonSafeAtItsFinalSpeedCollides) {
   }
   const Scenario su = parse_scenario(unsafe, "unsafe.toml", {}, CCFM_TEST_DATA_DIR);
   EXPECT_TRUE(analyze_linear(su.platoon, su.leader.final_speed()).string_stable);
-  const OperatingRange ru = analyze_operating_range(su.platoon, su.leader);
+  const OperatingRange ru = analyze_operating_range(su);
   EXPECT_FALSE(ru.locally_stable);
   EXPECT_EQ(ru.worst_speed, 15.0);
   MetricsObserver mu(20, 0.01, 100, 10);
   EXPECT_EQ(simulate(su, mu).stop.cause, StopCause::Collision);
 
   const Scenario ss = parse_scenario(safe, "safe.toml", {}, CCFM_TEST_DATA_DIR);
-  const OperatingRange rs = analyze_operating_range(ss.platoon, ss.leader);
+  const OperatingRange rs = analyze_operating_range(ss);
   EXPECT_TRUE(rs.string_stable);
   MetricsObserver ms(20, 0.01, 100, 10);
   EXPECT_EQ(simulate(ss, ms).stop.cause, StopCause::Completed);
@@ -134,4 +169,86 @@ TEST(ContinuumOfEquilibria, MZeroFinalHeadwaysFollowFromTheInvariant) {
   // m != 0: no invariant, no prediction.
   const auto none = invariant_final_headways(default_scenario());
   for (const auto& h : none) EXPECT_FALSE(h.has_value());
+}
+
+namespace {
+Scenario brake_scenario(double m, const std::vector<std::pair<double, double>>& alpha_tau, double alpha_scale = 1.0) {
+  std::string toml = "m = " + std::to_string(m) +
+                     "\nl = 1.0\n[leader]\nspeed = 12.0\nprofile = \"table\"\nfile = \"tables/brake_22_to_12.csv\"\n";
+  for (const auto& [alpha, tau] : alpha_tau)
+    toml += "[[vehicle]]\nalpha = " + std::to_string(alpha * alpha_scale) + "\ntau = " + std::to_string(tau) +
+            "\nheadway = 28.0\n";
+  toml += "[simulation]\nduration = 120.0\n";
+  return parse_scenario(toml, "brake.toml", {}, CCFM_TEST_DATA_DIR);
+}
+const std::vector<std::pair<double, double>> kBrake6{{13, 0.7}, {15, 0.9}, {14, 1.1}, {16, 0.8}, {14, 1.0}, {15, 0.75}};
+}  // namespace
+
+TEST(OperatingRange, Brake6IsJudgedAtTheSpacingsItReaches) {
+  // Issue 30's platoon (tests/data/brake6.toml): m = 0 behind a leader braking from 22
+  // to 12 m/s. At the nominal 28 m one follower is string unstable; the followers
+  // settle at 28 exp(-10 / alpha) = 12.9-14.4 m, where every one is, and the run collides.
+  const Scenario s = load_scenario(CCFM_TEST_DATA_DIR "/brake6.toml");
+  const PlatoonLinear nominal = analyze_linear(s.platoon, 12.0);
+  EXPECT_TRUE(nominal.locally_stable);
+  const OperatingRange r = analyze_operating_range(s, {.at_nominal = &nominal});
+  EXPECT_EQ(r.worst_speed, 12.0);
+  ASSERT_EQ(r.final_spacing.size(), 6u);
+  for (std::size_t i = 0; i < 6; ++i) {
+    const double h = 28.0 * std::exp(-10.0 / kBrake6[i].first);
+    ASSERT_TRUE(r.final_spacing[i].has_value());
+    EXPECT_NEAR(*r.final_spacing[i], h, 1e-12 * h) << i;
+    EXPECT_NEAR(r.spacing_at_worst[i], h, 1e-12 * h) << i;
+  }
+  // kappa beta* tau there = alpha tau / h: vehicle 3's 14 * 1.1 / 13.74 = 1.121 is the largest.
+  EXPECT_EQ(r.critical_vehicle, 3u);
+  EXPECT_NEAR(r.worst_beta_tau, 14 * 1.1 / (28.0 * std::exp(-10.0 / 14)), 1e-12);
+  EXPECT_TRUE(r.locally_stable);
+  EXPECT_FALSE(r.string_stable);
+  EXPECT_FALSE(r.non_oscillatory);
+  // The verdicts cannot say whether a headway reaches zero: it does.
+  EXPECT_TRUE(r.needs_simulation);
+  MetricsObserver m(6, 0.01, 120, 10);
+  const SimulationResult run = simulate(s, m);
+  EXPECT_EQ(run.stop.cause, StopCause::Collision);
+  EXPECT_EQ(run.stop.vehicle, 5u);
+
+  // The same braking with followers tuned at the spacing they reach (alpha = |dU| = 10
+  // keeps kappa beta* tau = alpha tau / (28 exp(-10/alpha)) at its least, 0.97 tau):
+  // tau = 0.35 s is non-oscillatory and string stable there, and the run settles
+  // at the invariant's spacings with nothing to simulate.
+  const Scenario calm = brake_scenario(0.0, std::vector<std::pair<double, double>>(6, {10.0, 0.35}));
+  const OperatingRange rc = analyze_operating_range(calm);
+  EXPECT_TRUE(rc.string_stable && rc.non_oscillatory && rc.locally_stable);
+  EXPECT_FALSE(rc.needs_simulation);
+  MetricsObserver mc(6, 0.01, 120, 10);
+  ASSERT_EQ(simulate(calm, mc).stop.cause, StopCause::Completed);
+  for (std::size_t i = 0; i < 6; ++i) {
+    // RK4 at 0.01 s after 100 s at rest relative to the leader: to 1e-6 m.
+    EXPECT_NEAR(mc.result().vehicles[i].final_headway, 28.0 * std::exp(-1.0), 1e-6) << i;
+    // Non-oscillatory at every equilibrium on the way: each spacing closes onto its
+    // final value without undershooting it by more than the 1e-6 m of the integration.
+    EXPECT_GE(mc.result().vehicles[i].min_headway, 28.0 * std::exp(-1.0) - 1e-6) << i;
+  }
+}
+
+TEST(OperatingRange, MirroredMTwoBrakeSaysASimulationIsNeeded) {
+  // The same platoon with m = 2, alpha scaled so that beta* at (22 m/s, 28 m) equals
+  // the m = 0 one: the worst speed at the nominal spacings is the initial 22 m/s,
+  // where the spacings are exact; below it they drift with no invariant to say
+  // where, so the verdicts cannot decide what the run does, and the output says so
+  // whatever the run does.
+  const Scenario s = brake_scenario(2.0, kBrake6, 1.0 / (22.0 * 22.0));
+  const OperatingRange r = analyze_operating_range(s);
+  EXPECT_EQ(r.worst_speed, 22.0);
+  EXPECT_EQ(r.worst_spacing, 28.0);
+  EXPECT_EQ(r.basis, SpacingBasis::Nominal);
+  EXPECT_TRUE(r.final_spacing.empty());
+  EXPECT_TRUE(r.needs_simulation);
+  const PlatoonLinear at_start = analyze_linear(s.platoon, 22.0);
+  EXPECT_EQ(r.string_stable, at_start.string_stable);
+  MetricsObserver m(6, 0.01, 120, 10);
+  const SimulationResult run = simulate(s, m);
+  // Where the simulation collides, the range must not have called the run safe.
+  if (run.stop.cause != StopCause::Completed) EXPECT_FALSE(r.string_stable && !r.needs_simulation);
 }

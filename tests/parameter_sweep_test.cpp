@@ -2,6 +2,7 @@
 // scenario parsed with the same --set texts, the fast override path equals the
 // parser (values and errors), thread count and transport change nothing.
 #include "ccfm/parameter_sweep.hpp"
+#include "ccfm/operating_range.hpp"
 
 #include <gtest/gtest.h>
 
@@ -10,6 +11,7 @@
 
 #include "ccfm/error.hpp"
 #include "ccfm/linear.hpp"
+#include "ccfm/operating_range.hpp"
 #include "ccfm/report.hpp"
 #include "ccfm/sweep.hpp"
 
@@ -165,6 +167,9 @@ TEST(ParameterSweep, ResultTextRoundTripsExactly) {
     EXPECT_EQ(d.convergence_rate, r.convergence_rate);
     EXPECT_EQ(d.peak_gain, r.peak_gain);
     EXPECT_EQ(d.final_headway, r.final_headway);
+    EXPECT_EQ(d.worst_speed, r.worst_speed);
+    EXPECT_EQ(d.worst_spacing, r.worst_spacing);
+    EXPECT_EQ(d.needs_simulation, r.needs_simulation);
     EXPECT_EQ(d.message, r.message);
   }
 }
@@ -177,7 +182,7 @@ TEST(ParameterSweep, CsvQuotesAndJsonTypes) {
   const std::string csv = sweep_csv(axes, {}, rs);
   EXPECT_EQ(csv.substr(0, csv.find('\n')),
             "l,status,message,regime,beta_tau_max,locally_stable,non_oscillatory,string_stable,convergence_rate,"
-            "critical_vehicle,peak_gain");
+            "critical_vehicle,peak_gain,worst_speed,worst_spacing,needs_simulation");
   EXPECT_NE(csv.find("\n1,ok,,on the Hopf boundary,"), std::string::npos) << csv;
   EXPECT_NE(csv.find("\n1.2,ok,,\"stable, oscillatory, string unstable\","), std::string::npos) << csv;
   EXPECT_NE(csv.find("\nx,invalid,--set: l = x: must be a number,"), std::string::npos) << csv;
@@ -208,4 +213,30 @@ TEST(ParameterSweep, BifurcationPointTextRoundTripsExactly) {
   EXPECT_EQ(q.stop, p.stop);
   EXPECT_FALSE(q.predicted_amplitude);
   EXPECT_EQ(q.critical_peaks, p.critical_peaks);
+}
+
+TEST(ParameterSweep, VerdictsAreOverTheRunNotAtTheNominalPoint) {
+  // Issue 30: brake6's points were labelled string stable at the nominal 28 m while
+  // their runs collided. Each row's verdicts are the operating range's (the spacings
+  // the m = 0 invariant gives at 12 m/s), and say that a simulation is needed.
+  const Scenario base = load_scenario(CCFM_TEST_DATA_DIR "/brake6.toml");
+  const std::vector<SweepAxis> axes{parse_sweep_axis("vehicle.*.alpha=10,14")};
+  ThreadExecutor ex(1);
+  SweepOptions opt;
+  opt.simulate = true;
+  const auto rs = run_sweep(base, axes, opt, ex);
+  ASSERT_EQ(rs.size(), 2u);
+  for (std::size_t j = 0; j < 2; ++j) {
+    const Scenario s = apply_overrides(base, {{"vehicle.*.alpha", j == 0 ? "10" : "14"}});
+    const OperatingRange r = analyze_operating_range(s);
+    EXPECT_EQ(*rs[j].string_stable, r.string_stable) << j;
+    EXPECT_EQ(*rs[j].locally_stable, r.locally_stable) << j;
+    EXPECT_EQ(*rs[j].needs_simulation, r.needs_simulation) << j;
+    EXPECT_EQ(*rs[j].worst_spacing, r.worst_spacing) << j;
+    EXPECT_NEAR(*rs[j].beta_tau_max, r.worst_beta_tau, 1e-15) << j;
+    // A run that collided is never a row that called itself safe.
+    if (rs[j].status == "collision") EXPECT_TRUE(!*rs[j].string_stable || *rs[j].needs_simulation) << j;
+  }
+  EXPECT_FALSE(*rs[1].string_stable);
+  EXPECT_EQ(rs[1].status, "collision");
 }

@@ -233,3 +233,35 @@ TEST(Robust, SobolIndicesLieInTheUnitIntervalAndSayWhenTheyTellNothing) {
   EXPECT_EQ(r.sensitivity[0][1].index, 0.0);
   EXPECT_TRUE(r.sensitivity[0][1].informative);
 }
+
+#include "ccfm/operating_range.hpp"
+
+TEST(Robust, EachSampleIsJudgedAtTheSpacingsItsRunReaches) {
+  // m = 0 behind a leader braking from 22 to 12 m/s (issue 30's platoon, alpha and
+  // headway uncertain): each sample's verdicts are those of the operating range of
+  // the scenario with that sample's numbers, recomputed here through the whole
+  // analysis; and the worst case bounds them, checked against a 401 x 2 grid.
+  Scenario s = load_scenario(CCFM_TEST_DATA_DIR "/brake6.toml", {{"vehicle.2.alpha", "{ min = 6, max = 30 }"},
+                                                                 {"vehicle.4.headway", "{ min = 24, max = 34 }"}});
+  const RobustResult r = analyze_robust(s, {200, 7, false, 1});
+  for (std::size_t j = 0; j < r.samples; ++j) {
+    const Scenario sj = apply_overrides(
+        s, {{"vehicle.2.alpha", format_number(r.drawn[j][0])}, {"vehicle.4.headway", format_number(r.drawn[j][1])}});
+    const OperatingRange o = analyze_operating_range(sj);
+    EXPECT_EQ(r.fails[j][0], !o.locally_stable) << j;
+    EXPECT_EQ(r.fails[j][1], !o.non_oscillatory) << j;
+    EXPECT_EQ(r.fails[j][2], !o.string_stable) << j;
+  }
+  // Vehicle 2's kappa beta* tau = 0.9 alpha / (28 exp(-10 / alpha)) over alpha in [6, 30].
+  double worst = 0;
+  for (int k = 0; k <= 400; ++k) {
+    const double a = 6 + 24.0 * k / 400;
+    worst = std::max(worst, 0.9 * a / (28 * std::exp(-10 / a)));
+  }
+  const double v4 = 0.8 * 16 / (24 * std::exp(-10.0 / 16));  // vehicle 4 at its shortest headway
+  const double v3 = 1.1 * 14 / (28 * std::exp(-10.0 / 14));
+  EXPECT_FALSE(r.worst.exact);
+  // The 257-point grid against this 401-point one: within 1e-3 relative (here the
+  // maximum sits at alpha = 30, an end of both grids).
+  EXPECT_NEAR(r.worst.beta_tau_max, std::max({worst, v4, v3}), 1e-3 * worst);
+}

@@ -1,6 +1,9 @@
 // ccfm analyze: the linear results of paper Secs. 3-7 for every follower.
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <iostream>
+#include <limits>
 
 #include <fmt/format.h>
 
@@ -24,27 +27,57 @@ struct Analysis {
 
 void print_operating_range(const Scenario& s, const PlatoonLinear& r, const OperatingRange& o) {
   auto yes = [](bool b) { return b ? "yes" : "no"; };
-  if (o.min_speed != o.max_speed)
-    std::cout << fmt::format(
-        "Over the leader's speeds ({} profile) [{:.4g}, {:.4g}] m/s ({}: {:.4g} m/s): locally "
-        "stable: {}; non-oscillatory: {}; string stable: {}.\n",
-        s.leader.name(), o.min_speed, o.max_speed, o.worst_rule, o.worst_speed, yes(o.locally_stable),
-        yes(o.non_oscillatory), yes(o.string_stable));
+  std::cout << fmt::format(
+      "\nThe table is at the nominal equilibrium: the leader's final speed U = {:g} m/s, each follower at its "
+      "headway b.\n",
+      s.leader.final_speed());
+  if (!o.final_spacing.empty() && o.transient) {
+    double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+    std::size_t none = 0;
+    for (const auto& h : o.final_spacing)
+      if (h)
+        lo = std::min(lo, *h), hi = std::max(hi, *h);
+      else
+        ++none;
+    if (none == 0)
+      std::cout << fmt::format(
+          "Final equilibrium (m = 0 invariant, exact if the run settles): the followers settle at {:.4g}-{:.4g} m "
+          "apart, not at b.\n",
+          lo, hi);
+    else
+      std::cout << fmt::format(
+          "Final equilibrium: {} of {} no positive spacing at U (m = 0 invariant): the "
+          "platoon cannot settle.\n",
+          none, plural(o.final_spacing.size(), "follower") + (none == 1 ? " has" : " have"));
+  }
+  if (o.transient || o.min_speed != o.max_speed) {
+    std::cout << fmt::format("Over the run ({} profile, speeds [{:.4g}, {:.4g}] m/s), at the worst equilibrium ",
+                             s.leader.name(), o.min_speed, o.max_speed);
+    if (std::isfinite(o.worst_beta_tau))
+      std::cout << fmt::format("(speed {:.4g} m/s, vehicle {} at spacing {:.4g} m, kappa*beta*tau = {:.4g}):\n",
+                               o.worst_speed, o.critical_vehicle, o.worst_spacing, o.worst_beta_tau);
+    else
+      std::cout << fmt::format("(speed {:.4g} m/s, vehicle {}: none there):\n", o.worst_speed, o.critical_vehicle);
+    std::cout << fmt::format("  locally stable: {}; non-oscillatory: {}; string stable: {}.  ({}.)\n",
+                             yes(o.locally_stable), yes(o.non_oscillatory), yes(o.string_stable), o.worst_rule);
+    std::cout << "  " << o.note << ".\n";
+  }
   const bool worse = (r.locally_stable && !o.locally_stable) || (r.string_stable && !o.string_stable) ||
                      (r.non_oscillatory && !o.non_oscillatory);
-  if (worse)
+  if (worse && !std::isfinite(o.worst_beta_tau))
+    std::cout << "Warning: the verdicts of the table do not hold over the run: there is no equilibrium at "
+              << fmt::format("{:.4g} m/s", o.worst_speed) << ", a speed the leader's profile visits.\n";
+  else if (worse)
     std::cout << fmt::format(
-        "Warning: the verdicts above at U = {:g} m/s do not hold over the run: at {:.4g} m/s, a "
-        "speed the leader's profile visits, vehicle {} has kappa*beta*tau = {:.4g} and the platoon "
-        "is {}.\n",
-        s.leader.final_speed(), o.worst_speed, o.critical_vehicle, o.worst_beta_tau,
+        "Warning: the verdicts of the table do not hold over the run: at the worst equilibrium the platoon is {}.\n",
         !o.locally_stable  ? "not locally stable"
         : !o.string_stable ? "not string stable"
                            : "oscillatory");
-  std::cout << "The analysis linearises about each follower's headway b at the leader's speed; the model has a "
-               "continuum of\nequilibria (any headway with equal speeds), so after a transient the headways settle "
-               "near, not at, b\n(`ccfm hopf` near the boundary; for m = 0 the `simulate` summary predicts them "
-               "exactly).\n";
+  if (o.needs_simulation)
+    std::cout << "A simulation is needed: `ccfm simulate` on the same scenario tells what this run does; the linear "
+                 "verdicts cannot.\n";
+  if (!o.transient)
+    std::cout << "The platoon starts at this equilibrium and the leader holds U: the headways stay at b.\n";
 }
 
 void print_table(const Scenario& s, const Analysis& a, bool all) {
@@ -126,7 +159,7 @@ void register_analyze(CLI::App& app, int& exit_code) {
                                    std::chrono::duration<double>(now - start).count());
         };
         PlatoonLinear lin = analyze_linear(s.platoon, s.leader.final_speed(), progress);
-        OperatingRange range = analyze_operating_range(s.platoon, s.leader, &lin, progress);
+        OperatingRange range = analyze_operating_range(s, {.at_nominal = &lin, .progress = progress});
         return Analysis{std::move(lin), std::move(range)};
       },
       [](const Analysis& a) { return linear_json(a.linear, a.range); }, print_table);

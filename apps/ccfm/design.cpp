@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 
 #include "ccfm/design.hpp"
+#include "ccfm/error.hpp"
 #include "ccfm/operating_range.hpp"
 #include "ccfm/ranges.hpp"
 #include "ccfm/report.hpp"
@@ -37,7 +38,7 @@ void register_design(CLI::App& app, int& exit_code) {
     const Scenario s = a->scenario.load();
     // Without --speed, design for the worst speed the leader's profile visits: a
     // range that is string stable at the final speed may not be at the others.
-    const OperatingRange range = analyze_operating_range(s.platoon, s.leader);
+    const OperatingRange range = analyze_operating_range(s);
     const double m_used = a->m.value_or(s.platoon.m());
     double design_speed = s.leader.final_speed();
     std::string basis = "the leader's final speed";
@@ -54,16 +55,31 @@ void register_design(CLI::App& app, int& exit_code) {
       }
     }
     if (a->speed) basis = "--speed", design_speed = *a->speed;
+    // For m = 0 the speed does not enter beta*, but the spacing does: without
+    // --headway each row is at the spacing its follower settles to at the worst
+    // speed (the invariant's, which itself depends on alpha: the bounds hold for
+    // a spacing near that one).
+    const bool settled = !a->headway && !a->tau && m_used == 0.0 && s.platoon.m() == 0.0 && range.transient &&
+                         range.basis == SpacingBasis::Invariant && !range.spacing_at_worst.empty();
+    const std::string headway_basis = a->headway ? "--headway"
+                                      : settled  ? "the spacing each follower settles to at " +
+                                                      format_brief(range.worst_speed) +
+                                                      " m/s (m = 0 invariant, at its scenario alpha)"
+                                                : "each follower's headway b";
+    auto row_headway = [&](std::size_t i) {
+      return a->headway ? *a->headway : settled ? range.spacing_at_worst[i] : s.platoon.follower(i + 1).headway;
+    };
     std::vector<DesignQuery> queries;
     if (a->tau) {
       queries.push_back({*a->tau, a->speed.value_or(design_speed), a->headway.value_or(s.platoon.follower(1).headway),
                          a->m.value_or(s.platoon.m()), a->l.value_or(s.platoon.l()), s.platoon.kappa(),
                          a->lag.value_or(s.platoon.follower(1).actuator_lag)});
     } else {
-      for (const auto& v : s.platoon.followers())
-        queries.push_back({v.tau, a->speed.value_or(design_speed), a->headway.value_or(v.headway),
-                           a->m.value_or(s.platoon.m()), a->l.value_or(s.platoon.l()), s.platoon.kappa(),
-                           a->lag.value_or(v.actuator_lag)});
+      for (std::size_t i = 0; i < s.platoon.size(); ++i) {
+        const Vehicle& v = s.platoon.followers()[i];
+        queries.push_back({v.tau, a->speed.value_or(design_speed), row_headway(i), a->m.value_or(s.platoon.m()),
+                           a->l.value_or(s.platoon.l()), s.platoon.kappa(), a->lag.value_or(v.actuator_lag)});
+      }
     }
     bool lagged = false;
     for (const auto& q : queries) lagged = lagged || q.lag > 0;
@@ -81,6 +97,7 @@ void register_design(CLI::App& app, int& exit_code) {
       if (a->json) {
         out.push_back(design_json(q, r));
         out.back()["speed_basis"] = basis;
+        out.back()["headway_basis"] = headway_basis;
       } else {
         std::cout << fmt::format(
             "{:>4} {:>8.4g} {:>8.4g} {:>8.4g} {:>8.4g} {:>18.5g} {:>16.5g} {:>12.5g} {:>14.5g} {:>10.4g}\n", j + 1,
@@ -88,7 +105,10 @@ void register_design(CLI::App& app, int& exit_code) {
             r.fastest_rate);
       }
     }
-    if (!a->json) std::cout << fmt::format("\nSpeed U: {} m/s, {}.", design_speed, basis);
+    if (!a->json) std::cout << fmt::format("\nSpeed U: {} m/s, {}. Headway b: {}.", design_speed, basis, headway_basis);
+    if (!a->json && range.needs_simulation && !a->tau)
+      std::cout << "\nThe scenario's run leaves its equilibrium (" << range.note
+                << "): check the design with `ccfm simulate`.";
     if (a->json) {
       // The flags are part of what was designed: with --tau they replace the scenario's vehicles.
       nlohmann::json provenance = provenance_json(s), flags = nlohmann::json::object();

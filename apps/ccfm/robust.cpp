@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 
 #include "ccfm/error.hpp"
+#include "ccfm/operating_range.hpp"
 #include "ccfm/output.hpp"
 #include "ccfm/resources.hpp"
 #include "ccfm/robust.hpp"
@@ -35,7 +36,7 @@ void print_robust(const Scenario& s, const RobustResult& r, bool simulated) {
                                           : w.string_stable),
                              w.margin[c]);
   std::cout << fmt::format("  worst kappa*beta*tau {:.4g}; critical vehicle {}{}\n", w.beta_tau_max, w.critical_vehicle,
-                           w.exact ? "" : " (with lag: by optimisation over tau and T)");
+                           w.exact ? "" : " (not in closed form: a grid search over tau and T with a lag, over alpha for m = 0 on the way)");
   std::cout << "\nProbability of failing (95% Wilson interval):\n";
   const char* names[] = {"locally unstable", "oscillatory", "string unstable"};
   for (int c = 0; c < 3; ++c)
@@ -44,6 +45,29 @@ void print_robust(const Scenario& s, const RobustResult& r, bool simulated) {
   if (r.collision)
     std::cout << fmt::format("  {:<17} {:.4f}  [{:.4f}, {:.4f}]  (simulated)\n", "collision", r.collision->estimate,
                              r.collision->ci_low, r.collision->ci_high);
+  // Which equilibrium the verdicts are at, and how they relate to what the runs did.
+  if (leaves_equilibrium(s))
+    std::cout
+        << (s.platoon.m() == 0.0
+                ? "  (verdicts at each sample's worst equilibrium on the way: the spacings its own numbers settle "
+                  "to, m = 0 invariant)\n"
+                : "  (verdicts at the nominal spacings at the worst speed: for m != 0 only a simulation tells "
+                  "the spacings a run reaches)\n");
+  if (r.collision && !r.status.empty()) {
+    std::size_t crashed = 0, flagged = 0;
+    for (std::size_t j = 0; j < r.status.size(); ++j)
+      if (r.status[j] == "collision") {
+        ++crashed;
+        flagged += r.fails[j][0] || r.fails[j][2];
+      }
+    if (crashed > 0)
+      std::cout << fmt::format(
+          "  Of the {} colliding samples the linear verdicts flag {} (unstable or string unstable){}.\n", crashed,
+          flagged == crashed ? std::string("all") : fmt::format("{}", flagged),
+          flagged == crashed ? ""
+                             : ": a collision is nonlinear, and a platoon stable and string stable for small "
+                               "disturbances can still collide in a large manoeuvre");
+  }
   std::cout << "\nFirst-order Sobol indices (Saltelli 2010 estimator, +- standard error), largest per criterion:\n";
   for (int c = 0; c < 3; ++c) {
     const auto& row = r.sensitivity[static_cast<std::size_t>(c)];

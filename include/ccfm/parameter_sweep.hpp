@@ -44,13 +44,17 @@ struct SweepResult {
   /// ...) with --simulate, or "invalid" (the model refused the point's values).
   std::string status;
   std::string message;  // the error (invalid) or the simulation's stop message
-  // The linear analysis at the leader's final speed (absent when invalid).
+  // The linear analysis at the worst equilibrium the run moves the platoon
+  // through (operating_range.hpp; the nominal one, U and b, when the run does not
+  // leave it), absent when invalid.
   std::optional<std::string> regime;   // the worst follower's, in words
   std::optional<double> beta_tau_max;  // max kappa beta* tau over followers
   std::optional<bool> locally_stable, non_oscillatory, string_stable;
-  std::optional<double> convergence_rate;       // the platoon's, 1/s
-  std::optional<std::size_t> critical_vehicle;  // the first to lose stability
-  std::optional<double> peak_gain;              // max over followers of sup |H|, none if one is unstable
+  std::optional<double> convergence_rate;            // the platoon's, 1/s
+  std::optional<std::size_t> critical_vehicle;       // the first to lose stability
+  std::optional<double> peak_gain;                   // max over followers of sup |H|, none if one is unstable
+  std::optional<double> worst_speed, worst_spacing;  // m/s, m (the critical vehicle's spacing there)
+  std::optional<bool> needs_simulation;              // the verdicts cannot decide what the run does
   // With simulate: the summary of one vehicle, the one the run stopped at (a
   // collision's) or else the linearly critical one, and the platoon's minimum.
   std::optional<std::size_t> summary_vehicle;

@@ -157,6 +157,7 @@ struct SimulationResult {
 struct InitialState {
   std::vector<double> position, speed;  // m, m/s
   std::vector<double> acceleration;     // m/s^2 at t = 0: 0, or a lagged follower's perturbation
+  std::vector<double> headway;          // m, follower i's at t = 0 at [i - 1] (exact, not a difference of positions)
 };
 InitialState initial_state(const SimulationCase& s);
 

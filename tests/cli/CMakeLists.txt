@@ -172,7 +172,7 @@ cli_test(design_flags_provenance 0 "\"flags_replace_vehicles\": true" design --t
 cli_test(sweep_out_stdout 0 "^Wrote .*/sweep.csv and .*/sweep.json \\(3 points, 0 invalid\\)$" sweep --vary kappa=0.5:1:3 -q --out ${OUT}/sweep_stdout)
 cli_test(bifurcation_out_stdout 0 "^Wrote .*/bifurcation.csv and .*/bifurcation.json \\(2 runs\\)$" bifurcation --kappa 0.99:1.01:2 -q --out ${OUT}/bif_stdout)
 # A collision at a vehicle other than the critical one: the row summarises the vehicle that stopped.
-cli_test(sweep_stopping_vehicle 0 "^1,collision,\"t = [0-9.]+ s, vehicle 1: headway reached zero.*,2,1.0,1,[^,]*,[^,]*,-0.06[0-9]*,-0.06[0-9]*,-0.06[0-9]*$"
+cli_test(sweep_stopping_vehicle 0 "^1,collision,\"t = [0-9.]+ s, vehicle 1: headway reached zero[^\"]*\",no equilibrium,,false,false,false,,1,,0.5,,false,1,[^,]*,[^,]*,-0.06[0-9]*,-0.06[0-9]*,-0.06[0-9]*$"
          sweep ${PROJECT_SOURCE_DIR}/tests/data/collision_not_critical.toml --simulate --vary kappa=1 -q)
 # A table leader's scenario through a sweep's figure (it ended in KeyError: 'speed').
 if(CCFM_BUILD_PYTHON)
