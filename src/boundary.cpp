@@ -258,6 +258,15 @@ BoundaryAnalysis analyze_boundary(const Platoon& platoon, double U) {
         "No limit cycle (m l < 0): the oscillation shifts the headway in the direction that makes the "
         "pair less stable, so it runs away, usually until the model breaks down (headway -> 0).";
   }
+  // Where the prediction stops meaning anything: an amplitude comparable with the
+  // speed (the car would stop or reverse) or a spacing excursion comparable with the
+  // headway (a collision) is outside any expansion about the equilibrium.
+  const double a_max = 0.25 * std::min(U > 0 ? U : std::numeric_limits<double>::infinity(), w * b);
+  const double by_order = kPredictionRange * r.kappa_cr;
+  if (r.amplitude_coefficient && *r.amplitude_coefficient > 0)
+    r.prediction_range = std::min(by_order, std::pow(a_max / *r.amplitude_coefficient, 2));
+  else if (r.peak_amplitude_slope && *r.peak_amplitude_slope > 0)
+    r.prediction_range = std::min(by_order, a_max / *r.peak_amplitude_slope);
   if (r.critical_vehicles.size() > 1) {
     r.explanation += " Several followers share this kappa_cr (vehicles " + list_of(r.critical_vehicles) +
                      "): the platoon's critical roots are repeated. The first critical vehicle's subsystem does "

@@ -110,6 +110,7 @@ nlohmann::json boundary_json(const BoundaryAnalysis& r) {
   nlohmann::json forced = nlohmann::json::array();
   for (const auto& f : r.forced_response) forced.push_back(to_json(f));
   return {
+      {"equilibrium", "nominal"},
       {"critical_vehicle", r.critical_vehicle},
       {"kappa_cr", r.kappa_cr},
       {"omega0", r.omega0},
@@ -128,6 +129,7 @@ nlohmann::json boundary_json(const BoundaryAnalysis& r) {
       {"limit_cycle_side", r.limit_cycle_side.empty() ? nlohmann::json(nullptr) : nlohmann::json(r.limit_cycle_side)},
       {"peak_amplitude_slope", to_json(r.peak_amplitude_slope)},
       {"headway_shift_slope", to_json(r.headway_shift_slope)},
+      {"prediction_range", to_json(r.prediction_range)},
       {"critical_vehicles", r.critical_vehicles},
       {"forced_response", forced},
       {"resonant_vehicles", r.resonant_vehicles},

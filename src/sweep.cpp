@@ -176,9 +176,11 @@ std::vector<BifurcationPoint> bifurcation_sweep(const SimulationCase& s, const B
       for (std::size_t c : ba.critical_vehicles)
         p.critical_peaks.emplace_back(c, m.result().vehicles[c - 1].peak_relative_speed);
     const double eps = kappas[j] - ba.kappa_cr;
-    if (ba.amplitude_coefficient && ((ba.limit_cycle_side == "above") == (eps > 0)) && eps != 0)
+    // Beyond its range the normal form predicts nothing meaningful (boundary.hpp): none is given.
+    const bool in_range = ba.prediction_range && std::abs(eps) <= *ba.prediction_range;
+    if (in_range && ba.amplitude_coefficient && ((ba.limit_cycle_side == "above") == (eps > 0)) && eps != 0)
       p.predicted_amplitude = *ba.amplitude_coefficient * std::sqrt(std::abs(eps));
-    if (ba.peak_amplitude_slope && eps > 0) {
+    if (in_range && ba.peak_amplitude_slope && eps > 0) {
       p.predicted_peak = *ba.peak_amplitude_slope * eps;
       p.predicted_shift = *ba.headway_shift_slope * eps;
     }

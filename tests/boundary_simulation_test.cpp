@@ -241,3 +241,30 @@ TEST(BoundarySimulation, BifurcationRunsLastLongEnoughToSettleUnlessTheDurationI
   EXPECT_EQ(fixed[0].duration, 30.0);
   EXPECT_FALSE(fixed[0].settled);
 }
+
+TEST(BoundarySimulation, NoPredictionBeyondTheNormalFormsRange) {
+  // Issue 30: brake6 at its nominal point (kappa_cr = 2.856, a subcritical cycle
+  // with K = 286 m/s per sqrt(kappa)) was given an unstable cycle of 171 m/s at
+  // kappa = 2.5, behind a leader at 12 m/s. The range ends where the predicted
+  // amplitude reaches a quarter of min(U, omega0 b), or at 5% of kappa_cr.
+  const Scenario s = test::make_scenario(
+      "m = 0.0\nl = 1.0\n[leader]\nspeed = 12.0\n[[vehicle]]\nalpha = 14.0\ntau = 1.1\nheadway = 28.0\n"
+      "[simulation]\nduration = 200\n");
+  const BoundaryAnalysis ba = analyze_boundary(s.platoon, 12.0);
+  ASSERT_TRUE(ba.amplitude_coefficient && ba.prediction_range);
+  const double edge = *ba.amplitude_coefficient * std::sqrt(*ba.prediction_range);
+  const double a_max = 0.25 * std::min(12.0, ba.omega0 * 28.0);
+  EXPECT_LE(*ba.prediction_range, kPredictionRange * ba.kappa_cr * (1 + 1e-15));
+  // One of the two limits is the one that binds.
+  EXPECT_TRUE(std::abs(edge - a_max) <= 1e-12 * a_max ||
+              std::abs(*ba.prediction_range - kPredictionRange * ba.kappa_cr) <= 1e-15 * ba.kappa_cr);
+  EXPECT_LE(edge, a_max * (1 + 1e-12));
+  const double inside = ba.kappa_cr - 0.5 * *ba.prediction_range, outside = ba.kappa_cr - 2 * *ba.prediction_range;
+  const auto pts = bifurcation_sweep(s, ba, {outside, inside, 2.5}, {1e-3, false, 1});
+  EXPECT_FALSE(pts[0].predicted_amplitude.has_value());
+  ASSERT_TRUE(pts[1].predicted_amplitude.has_value());
+  // kappa - kappa_cr loses log10(kappa_cr / eps) ~ 4 digits to cancellation: 1e-9 relative.
+  const double want = *ba.amplitude_coefficient * std::sqrt(0.5 * *ba.prediction_range);
+  EXPECT_NEAR(*pts[1].predicted_amplitude, want, 1e-9 * want);
+  EXPECT_FALSE(pts[2].predicted_amplitude.has_value());
+}

@@ -1,6 +1,7 @@
 // ccfm hopf: what happens just past the stability boundary, and why.
 // ccfm bifurcation: the same, measured by simulation over a range of kappa.
 #include <chrono>
+#include <cmath>
 #include <iostream>
 #include <limits>
 #include <memory>
@@ -10,7 +11,9 @@
 #include <fmt/ranges.h>
 
 #include "ccfm/boundary.hpp"
+#include "ccfm/equilibrium.hpp"
 #include "ccfm/error.hpp"
+#include "ccfm/operating_range.hpp"
 #include "ccfm/output.hpp"
 #include "ccfm/report.hpp"
 #include "ccfm/resources.hpp"
@@ -46,6 +49,30 @@ void print_report(const Scenario& s, const BoundaryAnalysis& r, bool all) {
         "Prediction for kappa = kappa_cr + eps: peak amplitude {:.4g} eps m/s, final headway shift "
         "{:.4g} eps m.\n",
         *r.peak_amplitude_slope, *r.headway_shift_slope);
+  if (r.prediction_range)
+    std::cout << fmt::format(
+        "These predictions mean something for |kappa - kappa_cr| <= {:.3g} (within {:g}% of kappa_cr, and while the "
+        "amplitude stays\nbelow a quarter of U and of omega0 b); `bifurcation` gives none beyond.\n",
+        *r.prediction_range, 100 * kPredictionRange);
+  // Which equilibrium all of this is at, and where the run goes instead.
+  const Vehicle& crit = s.platoon.follower(r.critical_vehicle);
+  std::cout << fmt::format("At the nominal equilibrium: U = {:g} m/s, vehicle {} at its headway b = {:g} m.",
+                           s.leader.final_speed(), r.critical_vehicle, crit.headway);
+  if (leaves_equilibrium(s)) {
+    const auto final_h = invariant_final_headways(s)[r.critical_vehicle - 1];
+    if (s.platoon.m() != 0.0)
+      std::cout << " This run leaves it, and for m != 0 only a simulation tells where its headways settle.";
+    else if (!final_h)
+      std::cout << " This run leaves it, and the m = 0 invariant leaves that vehicle no spacing at U: it cannot "
+                   "settle.";
+    else
+      // kappa_cr scales as 1/beta* = b^l / alpha at m = 0.
+      std::cout << fmt::format(
+          " This run settles it at {:.4g} m (m = 0 invariant), where kappa_cr = {:.4g}: `ccfm analyze` judges "
+          "the run there.",
+          *final_h, r.kappa_cr * std::pow(*final_h / crit.headway, s.platoon.l()));
+  }
+  std::cout << "\n";
   if (r.critical_vehicles.size() > 1) {
     std::vector<std::string> shown;
     const std::size_t n = r.critical_vehicles.size();

@@ -42,6 +42,11 @@ struct BoundaryAnalysis {
   std::string limit_cycle_side;                 // "above" / "below" kappa_cr, when a cycle exists
   std::optional<double> peak_amplitude_slope;   // elliptic: A_peak / (kappa - kappa_cr), m/s
   std::optional<double> headway_shift_slope;    // elliptic: final shift / (kappa - kappa_cr), m
+  // How far from kappa_cr the predictions above mean something: |kappa - kappa_cr|
+  // up to the smaller of kPredictionRange kappa_cr (the leading-order expansion) and
+  // where the predicted relative-speed amplitude reaches a quarter of the speed U or
+  // of omega0 b (a spacing excursion A/omega0 of b/4); none without a prediction.
+  std::optional<double> prediction_range;
   bool c1_convention = false;                   // c1 computed with h11 = 0 along the headway (m, l both non-zero)
   /// |v_i| per unit |v_k| for i = k, k+1, ..., N in the linearised platoon at kappa_cr:
   /// |1 - H_i(i w0)| times the product of |H_j(i w0)| for k < j < i. nullopt from the
@@ -56,6 +61,10 @@ struct BoundaryAnalysis {
 /// leader at constant speed U. O(N) in time and memory: the platoon's matrix is
 /// block lower triangular, so vehicle i's response needs vehicles <= i only.
 /// Throws InputError if no vehicle has a delay (there is no boundary).
+/// The relative distance to kappa_cr within which the normal form's leading order
+/// is held to 5-15% by the tests (tests/boundary_test.cpp, tests/sweep_test.cpp).
+inline constexpr double kPredictionRange = 0.05;
+
 BoundaryAnalysis analyze_boundary(const Platoon& platoon, double U);
 
 /// The DDE of the critical vehicle's pair (relative speed v, headway deviation y)

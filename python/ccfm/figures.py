@@ -97,7 +97,8 @@ def bifurcation_data(ls=(0.95, 1.0, 1.05), kappas=np.linspace(1.0, 1.05, 11), pa
 
 
 # The normal-form predictions are leading order in kappa - kappa_cr: drawn only
-# within this relative distance of kappa_cr, where the tests hold them to 5-15%.
+# within hopf's prediction_range (at most this relative distance of kappa_cr, where
+# the tests hold them to 5-15%, and less where the amplitude grows large).
 PREDICTION_RANGE = 0.05
 
 
@@ -110,7 +111,8 @@ def plot_bifurcation(d: dict, fig):
         ax1.plot(k, r["paper"]["window_amplitude"], "o-", color=col, label=f"l = {l:g}")
         h = r["hopf"]
         kc = h["kappa_cr"]
-        lo, hi = max(kc, k.min()), min(kc * (1 + PREDICTION_RANGE), k.max())
+        reach = h.get("prediction_range") or PREDICTION_RANGE * kc
+        lo, hi = max(kc, k.min()), min(kc + reach, k.max())
         drawn = bool(h["peak_amplitude_slope"]) and lo < hi
         # Where kappa_cr lies beyond the grid there is no prediction to draw: the legend says so.
         note = "" if drawn else ", beyond the grid: no prediction"
@@ -130,7 +132,7 @@ def plot_bifurcation(d: dict, fig):
     ax1.set_title(f"as the paper made it: Euler, Ts = 0.01 s,\namplitude over {window}",
                   fontsize=9)
     ax2.set_title(f"as it is ({d['accurate_time']:g} s runs): peak (o), final (x);\n"
-                  f"solid lines: prediction within {PREDICTION_RANGE:.0%} past kappa_cr; dotted: kappa_cr",
+                  "solid lines: prediction, within its range past kappa_cr; dotted: kappa_cr",
                   fontsize=9)
     ax3.set_title("final headway shift (o);\nlines: prediction, same range", fontsize=9)
     for ax in (ax1, ax2):
