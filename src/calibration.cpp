@@ -317,9 +317,20 @@ struct Column {
   bool nuisance;
 };
 
-Estimate estimate(double value, double variance) {
-  const double half = kT95 * std::sqrt(std::max(0.0, variance));
-  return {value, value - half, value + half};
+// The 95% interval on a scale where the number's bounds lie at infinity, the
+// logit of u = (x - lo) / (hi - lo), mapped back: it never leaves [lo, hi], and
+// where the standard error is small against the distance to the bounds it is the
+// symmetric one to first order (the logit is nearly linear over a few standard
+// errors), so its coverage is that of the covariance. Over a range as wide as
+// alpha's (1e-4 to 1e4 times the start) it is in effect a log-scale interval.
+// At a bound itself the logit's slope is infinite: the symmetric interval, clipped.
+Estimate estimate(double value, double variance, double lo, double hi) {
+  const double sd = std::sqrt(std::max(0.0, variance)), half = kT95 * sd;
+  const double w = hi - lo, u = (value - lo) / w;
+  if (sd == 0 || !(u > 1e-9 && u < 1 - 1e-9)) return {value, std::max(lo, value - half), std::min(hi, value + half)};
+  const double phi = std::log(u / (1 - u)), s_phi = sd / (w * u * (1 - u));
+  auto back = [&](double z) { return lo + w / (1 + std::exp(-z)); };
+  return {value, back(phi - kT95 * s_phi), back(phi + kT95 * s_phi)};
 }
 
 // What a smooth misfit points to: an unfitted actuator lag, or, once one was
@@ -555,12 +566,17 @@ CalibrationResult calibrate(const std::vector<ObservedPair>& pairs, const Calibr
     std::vector<std::size_t> mine;
     for (std::size_t c = 0; c < cols.size(); ++c) {
       if (cols[c].follower != j) continue;
-      const Estimate e = estimate(cols[c].block[cols[c].index], var(c));
+      const Bounds& bj = bounds[j];
+      const double x = cols[c].block[cols[c].index];
       if (cols[c].name == "alpha")
-        f.alpha = e, check_estimate(f.warnings, "alpha", e, bounds[j].alpha_lo, bounds[j].alpha_hi);
-      if (cols[c].name == "tau") f.tau = e, check_estimate(f.warnings, "tau", e, bounds[j].tau_lo, bounds[j].tau_hi);
+        f.alpha = estimate(x, var(c), bj.alpha_lo, bj.alpha_hi),
+        check_estimate(f.warnings, "alpha", f.alpha, bj.alpha_lo, bj.alpha_hi);
+      if (cols[c].name == "tau")
+        f.tau = estimate(x, var(c), bj.tau_lo, bj.tau_hi),
+        check_estimate(f.warnings, "tau", f.tau, bj.tau_lo, bj.tau_hi);
       if (cols[c].name == "actuator_lag")
-        f.actuator_lag = e, check_estimate(f.warnings, "actuator_lag", e, bounds[j].lag_lo, bounds[j].lag_hi);
+        f.actuator_lag = estimate(x, var(c), bj.lag_lo, bj.lag_hi),
+        check_estimate(f.warnings, "actuator_lag", *f.actuator_lag, bj.lag_lo, bj.lag_hi);
       if (!cols[c].nuisance) mine.push_back(c);
     }
     for (std::size_t c = 0; c < cols.size(); ++c)
@@ -586,9 +602,10 @@ CalibrationResult calibrate(const std::vector<ObservedPair>& pairs, const Calibr
   }
   for (std::size_t c = 0; c < cols.size(); ++c) {
     if (cols[c].follower != SIZE_MAX) continue;
-    const Estimate e = estimate(cols[c].block[cols[c].index], var(c));
+    const double lo = cols[c].index == 0 ? -2.0 : 0.0, hi = cols[c].index == 0 ? 2.0 : 5.0;
+    const Estimate e = estimate(cols[c].block[cols[c].index], var(c), lo, hi);
     (cols[c].index == 0 ? out.m_fit : out.l_fit) = e;
-    check_estimate(out.warnings, cols[c].name, e, cols[c].index == 0 ? -2.0 : 0.0, cols[c].index == 0 ? 2.0 : 5.0);
+    check_estimate(out.warnings, cols[c].name, e, lo, hi);
   }
   out.m = shared[0];
   out.l = shared[1];

@@ -381,6 +381,18 @@ nlohmann::json robust_json(const Scenario& s, const RobustResult& r) {
     sens[failure_name(c)] = byp;
   }
   prob["collision"] = r.collision ? probability_json(*r.collision) : nlohmann::json(nullptr);
+  if (r.collision) {
+    nlohmann::json byp = nlohmann::json::object();
+    for (std::size_t p = 0; p < r.collision_sensitivity.size(); ++p) {
+      const SobolIndex& si = r.collision_sensitivity[p];
+      byp[r.parameters[p]] = {{"index", si.index},
+                              {"stderr", si.standard_error},
+                              {"estimate", si.estimate},
+                              {"informative", si.informative},
+                              {"estimator", "given data (binned)"}};
+    }
+    sens["collision"] = byp;
+  }
   for (std::size_t i = 0; i < r.per_vehicle.size(); ++i) {
     nlohmann::json v{{"index", i + 1}};
     for (int c = 0; c < 3; ++c) v[failure_name(c)] = probability_json(r.per_vehicle[i][static_cast<std::size_t>(c)]);
@@ -407,6 +419,7 @@ nlohmann::json robust_json(const Scenario& s, const RobustResult& r) {
           {"per_vehicle", per},
           {"sensitivity", sens},
           {"quantiles", q},
+          {"quantile_runs", r.collision ? nlohmann::json(r.quantile_runs) : nlohmann::json(nullptr)},
           {"provenance", provenance_json(ran)}};
 }
 

@@ -267,6 +267,50 @@ Quantiles quantiles_of(std::vector<double> v) {
   };
   return {at(0.05), at(0.5), at(0.95)};
 }
+// The first-order index Var(E[y | x]) / Var(y) from the samples alone (Plischke,
+// Borgonovo and Smith 2013, "Global sensitivity measures from given data", Eur.
+// J. Oper. Res. 226): the samples sorted by x and cut into M equal-count bins,
+// the between-bin variance of y's bin means over y's variance, less what the bin
+// means' own noise adds to it, (sum_m s_m^2 - Var(y)) / (S Var(y)) with s_m^2 the
+// variance within bin m ((M - 1) / S when y does not depend on x; nearly 0 when y is
+// a step in x). Its standard error by the delta
+// method, bin m holding n_m samples with mean offset d_m and within-bin variance
+// s_m^2: sqrt(sum_m 4 n_m d_m^2 s_m^2 + 2 s_m^4) / (S Var(y)) (the bin means' noise
+// through the square; with no dependence it is sqrt(2 M) / S). M = cbrt(S), at
+// least 2: bins wide enough to average, narrow enough to follow E[y | x].
+SobolIndex given_data_index(const std::vector<double>& x, const std::vector<double>& y) {
+  const std::size_t S = x.size();
+  SobolIndex out;
+  double mean = 0;
+  for (double v : y) mean += v;
+  mean /= static_cast<double>(S);
+  double var = 0;
+  for (double v : y) var += (v - mean) * (v - mean);
+  var /= static_cast<double>(S);
+  if (S < 4 || var <= 0) return out;  // y never or always the same: nothing to apportion
+  std::vector<std::size_t> order(S);
+  for (std::size_t j = 0; j < S; ++j) order[j] = j;
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return x[a] < x[b]; });
+  const auto M = std::max<std::size_t>(2, static_cast<std::size_t>(std::cbrt(static_cast<double>(S))));
+  double between = 0, noise = 0, within = 0;
+  for (std::size_t m = 0; m < M; ++m) {
+    const std::size_t lo = S * m / M, hi = S * (m + 1) / M;
+    double sum = 0, sum2 = 0;
+    for (std::size_t k = lo; k < hi; ++k) sum += y[order[k]], sum2 += y[order[k]] * y[order[k]];
+    const double n = static_cast<double>(hi - lo), bin_mean = sum / n, d = bin_mean - mean;
+    const double s2 = std::max(0.0, sum2 / n - bin_mean * bin_mean);
+    between += n * d * d;
+    within += s2;
+    noise += 4 * n * d * d * s2 + 2 * s2 * s2;
+  }
+  const double n = static_cast<double>(S);
+  out.estimate = (between - (within - var)) / (n * var);
+  out.standard_error = std::sqrt(noise) / (n * var);
+  out.index = std::clamp(out.estimate, 0.0, 1.0);
+  out.informative = out.standard_error <= 0.1 && out.estimate >= -2 * out.standard_error &&
+                    out.estimate <= 1 + 2 * out.standard_error;
+  return out;
+}
 }  // namespace
 
 std::string to_string(Criterion c) {
@@ -469,11 +513,21 @@ RobustResult analyze_robust(const Scenario& s, const RobustOptions& opt, const P
     std::size_t collisions = 0;
     for (const auto& st : r.status) collisions += st == "collision";
     r.collision = wilson_interval(collisions, S);
+    // One rule for the quantiles and the figure: the runs that completed.
     const char* names[] = {"settling_time", "peak_relative_speed", "min_headway", "amplification"};
+    for (std::size_t j = 0; j < S; ++j) r.quantile_runs += r.status[j] == "completed";
     for (std::size_t k = 0; k < 4; ++k) {
       std::vector<double> v;
-      for (const auto& m : r.metrics) v.push_back(m[k]);
+      for (std::size_t j = 0; j < S; ++j)
+        if (r.status[j] == "completed") v.push_back(r.metrics[j][k]);
       r.quantiles[names[k]] = quantiles_of(std::move(v));
+    }
+    std::vector<double> crashed(S);
+    for (std::size_t j = 0; j < S; ++j) crashed[j] = r.status[j] == "collision" ? 1.0 : 0.0;
+    for (std::size_t p = 0; p < P; ++p) {
+      std::vector<double> x(S);
+      for (std::size_t j = 0; j < S; ++j) x[j] = r.drawn[j][p];
+      r.collision_sensitivity.push_back(given_data_index(x, crashed));
     }
   }
   return r;

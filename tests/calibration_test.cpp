@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <limits>
 #include <random>
 #include <string>
 
@@ -235,6 +236,34 @@ TEST(CalibrationNumeric, SharedExponentsAreFittedAcrossFollowers) {
     EXPECT_NEAR(r.vehicles[i].alpha.value / drivers[i][0], 1.0, 1e-3);
     EXPECT_NEAR(r.vehicles[i].tau.value / drivers[i][1], 1.0, 1e-4);
   }
+}
+
+TEST(CalibrationNumeric, IntervalsStayInsideTheAllowedRanges) {
+  // Issue 30: a 90 s record of a car following a small speed dip, fitted for alpha,
+  // tau, m and l, gave alpha [-0.099, 0.113] and l [-4.57, 4.57] for l in [0, 5]. The
+  // record barely tells m and l from alpha: the intervals are wide, but on the
+  // logit scale of each range they cannot leave it, and each holds its estimate.
+  const std::vector<std::array<double, 3>> drivers{{0.05, 0.7, 0}};
+  Record rec = simulate_record(
+      platoon_toml(drivers, 1, 1, 90, "profile = \"dip\"\nspeed = 20.0\ndepth = 0.6\ntime = 10.0\nduration = 8.0"));
+  add_noise(rec.pairs, 0.05, 0.05, 3);
+  CalibrationOptions o;
+  o.fit_m = o.fit_l = true;
+  const CalibrationResult r = calibrate(rec.pairs, o);
+  ASSERT_EQ(r.vehicles.size(), 1u);
+  ASSERT_TRUE(r.m_fit && r.l_fit);
+  auto inside = [](const Estimate& e, double lo, double hi, const char* what) {
+    EXPECT_GE(e.ci_low, lo) << what;
+    EXPECT_LE(e.ci_high, hi) << what;
+    EXPECT_LE(e.ci_low, e.value) << what;
+    EXPECT_GE(e.ci_high, e.value) << what;
+    std::cerr << what << " " << e.value << " [" << e.ci_low << ", " << e.ci_high << "]\n";
+  };
+  inside(*r.m_fit, -2, 2, "m");
+  inside(*r.l_fit, 0, 5, "l");
+  inside(r.vehicles[0].alpha, 0, std::numeric_limits<double>::infinity(), "alpha");
+  EXPECT_GT(r.vehicles[0].alpha.ci_low, 0.0);
+  inside(r.vehicles[0].tau, 0, o.tau_max, "tau");
 }
 
 }  // namespace

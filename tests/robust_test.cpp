@@ -265,3 +265,41 @@ TEST(Robust, EachSampleIsJudgedAtTheSpacingsItsRunReaches) {
   // maximum sits at alpha = 30, an end of both grids).
   EXPECT_NEAR(r.worst.beta_tau_max, std::max({worst, v4, v3}), 1e-3 * worst);
 }
+
+TEST(Robust, CollisionSensitivityNamesTheNumberThatDecidesIt) {
+  // m = l = 0 behind a leader braking from 15 to 5 m/s: vehicle 1 (20 m behind) has
+  // no spacing left at 5 m/s by the invariant, 20 + (5 - 15) / alpha_1 <= 0, exactly
+  // when alpha_1 <= 0.5, and with kappa alpha tau < 1/e it approaches any spacing it
+  // has without overshoot. With alpha_1 uniform on [0.25, 1] the collision is a
+  // function of alpha_1 alone: its first-order index is 1, the binned estimator's
+  // 1 - 1/7 here (7 bins of 49 samples; the threshold a third into bin 3, whose mean
+  // 1/3 loses (1/7) f (1 - f) / (p (1 - p)) = 1/7 of the variance at f = p = 1/3),
+  // and vehicle 2's delay, which cannot change it, has 0 within its error.
+  const Scenario s = parse_scenario(
+      "m = 0\nl = 0\n[leader]\nprofile = \"table\"\nfile = \"brake_15_to_5.csv\"\n"
+      "[[vehicle]]\nalpha = { min = 0.25, max = 1.0 }\ntau = 0.3\nheadway = 20\n"
+      "[[vehicle]]\nalpha = 1.0\ntau = { min = 0.1, max = 0.35 }\nheadway = 30\n[simulation]\nduration = 60\n",
+      "c.toml", {}, CCFM_TEST_DATA_DIR);
+  const RobustResult r = analyze_robust(s, {343, 3, true, 1});  // M = 7 bins
+  ASSERT_TRUE(r.collision.has_value());
+  std::size_t crashed = 0;
+  for (std::size_t j = 0; j < r.samples; ++j) {
+    EXPECT_EQ(r.status[j], r.drawn[j][0] <= 0.5 ? "collision" : "completed") << r.drawn[j][0];
+    crashed += r.status[j] == "collision";
+  }
+  std::cerr << "collisions " << crashed << "; indices " << r.collision_sensitivity[0].estimate << " +- "
+            << r.collision_sensitivity[0].standard_error << ", " << r.collision_sensitivity[1].estimate << " +- "
+            << r.collision_sensitivity[1].standard_error << "\n";
+  ASSERT_EQ(r.collision_sensitivity.size(), 2u);
+  EXPECT_NEAR(r.collision_sensitivity[0].index, 1 - 1.0 / 7, 3 * r.collision_sensitivity[0].standard_error);
+  EXPECT_TRUE(r.collision_sensitivity[0].informative);
+  EXPECT_LT(std::abs(r.collision_sensitivity[1].estimate), 3 * r.collision_sensitivity[1].standard_error + 1e-12);
+  // The quantiles are over the completed runs only, as the figure draws them.
+  std::size_t completed = 0;
+  double lowest = 1e300;
+  for (std::size_t j = 0; j < r.samples; ++j)
+    if (r.status[j] == "completed") ++completed, lowest = std::min(lowest, r.metrics[j][2]);
+  EXPECT_EQ(r.quantile_runs, completed);
+  EXPECT_GE(r.quantiles.at("min_headway").p05, lowest);
+  EXPECT_GT(r.quantiles.at("min_headway").p05, 0.0);
+}

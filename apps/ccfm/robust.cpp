@@ -35,8 +35,9 @@ void print_robust(const Scenario& s, const RobustResult& r, bool simulated) {
                                  : c == 1 ? w.non_oscillatory
                                           : w.string_stable),
                              w.margin[c]);
-  std::cout << fmt::format("  worst kappa*beta*tau {:.4g}; critical vehicle {}{}\n", w.beta_tau_max, w.critical_vehicle,
-                           w.exact ? "" : " (not in closed form: a grid search over tau and T with a lag, over alpha for m = 0 on the way)");
+  std::cout << fmt::format(
+      "  worst kappa*beta*tau {:.4g}; critical vehicle {}{}\n", w.beta_tau_max, w.critical_vehicle,
+      w.exact ? "" : " (not in closed form: a grid search over tau and T with a lag, over alpha for m = 0 on the way)");
   std::cout << "\nProbability of failing (95% Wilson interval):\n";
   const char* names[] = {"locally unstable", "oscillatory", "string unstable"};
   for (int c = 0; c < 3; ++c)
@@ -69,29 +70,38 @@ void print_robust(const Scenario& s, const RobustResult& r, bool simulated) {
                                "disturbances can still collide in a large manoeuvre");
   }
   std::cout << "\nFirst-order Sobol indices (Saltelli 2010 estimator, +- standard error), largest per criterion:\n";
-  for (int c = 0; c < 3; ++c) {
-    const auto& row = r.sensitivity[static_cast<std::size_t>(c)];
+  auto driver = [&](const char* name, const std::vector<SobolIndex>& row, double pf, const char* tail) {
     std::size_t best = 0;
     for (std::size_t p = 1; p < row.size(); ++p)
       if (row[p].index > row[best].index) best = p;
-    const double pf = r.failure[c].estimate;
     if (row.empty() || (row[best].index == 0.0 && row[best].standard_error == 0.0))
-      std::cout << fmt::format("  {:<17} - (the criterion never or always fails)\n", names[c]);
+      std::cout << fmt::format("  {:<17} - (the criterion never or always fails)\n", name);
     else if (pf >= 0.99 || pf <= 0.01)
       // Nearly every sample fails (or almost none does): no parameter's range decides it.
-      std::cout << fmt::format("  {:<17} - (failure is {}: P = {:.4g}; {})\n", names[c],
+      std::cout << fmt::format("  {:<17} - (failure is {}: P = {:.4g}; {})\n", name,
                                pf >= 0.99 ? "near-certain" : "rare", pf,
                                pf >= 0.99 ? "the ranges fail it nearly everywhere, no parameter's range drives it"
                                           : "too few failures to tell which parameter drives them");
     else if (!row[best].informative)
       std::cout << fmt::format("  {:<17} - (not informative: largest {} {:.3f} +- {:.3f}; more samples narrow it)\n",
-                               names[c], r.parameters[best], row[best].estimate, row[best].standard_error);
+                               name, r.parameters[best], row[best].estimate, row[best].standard_error);
     else
-      std::cout << fmt::format("  {:<17} {} {:.3f} +- {:.3f}\n", names[c], r.parameters[best], row[best].index,
-                               row[best].standard_error);
-  }
-  if (simulated)
+      std::cout << fmt::format("  {:<17} {} {:.3f} +- {:.3f}{}\n", name, r.parameters[best], row[best].index,
+                               row[best].standard_error, tail);
+  };
+  for (int c = 0; c < 3; ++c) driver(names[c], r.sensitivity[static_cast<std::size_t>(c)], r.failure[c].estimate, "");
+  if (r.collision)
+    driver("collision", r.collision_sensitivity, r.collision->estimate, "  (given-data estimator, simulated samples)");
+  if (simulated) {
+    if (r.quantile_runs == 0)
+      std::cout << "\nNo run completed: no quantiles (a run the model broke down in is not traffic).\n";
+    else
+      std::cout << fmt::format(
+          "\nQuantiles over the {} of {} runs that completed (a run the model broke down in is not traffic; the "
+          "figure draws the same):\n",
+          r.quantile_runs, r.samples);
     for (const auto& [name, q] : r.quantiles) {
+      if (r.quantile_runs == 0) break;
       const char* unit = name == "settling_time"         ? " s"
                          : name == "peak_relative_speed" ? " m/s"
                          : name == "min_headway"         ? " m"
@@ -99,6 +109,7 @@ void print_robust(const Scenario& s, const RobustResult& r, bool simulated) {
       std::cout << fmt::format("  {:<20} p05 {:.4g}{}  p50 {:.4g}{}  p95 {:.4g}{}\n", name, q.p05, unit, q.p50, unit,
                                q.p95, unit);
     }
+  }
 }
 }  // namespace
 

@@ -76,7 +76,15 @@ struct RobustResult {
   std::optional<Probability> collision;  // with simulate
   /// First-order Sobol indices of each criterion's failure indicator: [criterion][parameter].
   std::vector<std::vector<SobolIndex>> sensitivity;
-  std::map<std::string, Quantiles> quantiles;  // with simulate: settling_time, peak_relative_speed, ...
+  /// With simulate: settling_time, peak_relative_speed, ... over the runs that
+  /// completed only (a run the model broke down in is not traffic; the figure
+  /// draws the same runs), `quantile_runs` of them.
+  std::map<std::string, Quantiles> quantiles;
+  std::size_t quantile_runs = 0;
+  /// With simulate: the first-order index of P(collision) per parameter, from
+  /// the simulated samples alone (a given-data estimator: the Sobol estimator's
+  /// A_B matrices would cost a simulation per parameter and sample).
+  std::vector<SobolIndex> collision_sensitivity;
   // Per sample (the Monte Carlo draws, for samples.csv): drawn values, the platoon's three failures,
   // and with simulate the run's status and metrics (NaN where a metric does not apply).
   std::vector<std::vector<double>> drawn;

@@ -543,8 +543,11 @@ def plot_robust(doc: dict, samples: dict, fig):
                              fontsize=8, loc="left")
 
 
+# "no equilibrium": the run passes a speed where a follower has no spacing left
+# (docs/equilibria.md), drawn with the unstable points.
 REGIME_CODES = {"stable, non-oscillatory": 0, "stable, oscillatory, string stable": 1,
-                "stable, oscillatory, string unstable": 2, "on the Hopf boundary": 3, "unstable": 3}
+                "stable, oscillatory, string unstable": 2, "on the Hopf boundary": 3, "unstable": 3,
+                "no equilibrium": 3}
 
 
 def sweep_data(doc: dict) -> dict:
@@ -651,7 +654,8 @@ def plot_sweep(d: dict, fig):
         ax.set_yticks(y, ylabels)
     ax.legend(handles=[Patch(color=c, label=n) for c, n in zip(colors, names)]
               + ax.get_legend_handles_labels()[0], fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
-    ax.set_title("Regimes by the linear analysis" + (" (lines: closed-form boundaries)" if d["curves"] else "")
+    ax.set_title("Regimes by the linear analysis, over the run"
+                 + (" (lines: closed-form boundaries)" if d["curves"] else "")
                  + ("; markers: simulations" if d["simulate"] else ""), fontsize=9)
 
 

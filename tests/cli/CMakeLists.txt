@@ -178,6 +178,9 @@ cli_test(sweep_stopping_vehicle 0 "^1,collision,\"t = [0-9.]+ s, vehicle 1: head
 if(CCFM_BUILD_PYTHON)
   cli_test(sweep_plot_table_leader 0 "sweep.png" sweep ${PROJECT_SOURCE_DIR}/tests/data/brake6.toml
            --vary "vehicle.*.alpha=6:20:3" --vary "vehicle.*.tau=0.3:1.5:3" -q --out ${OUT}/brake6 --plot)
+  # Points with no equilibrium on the way (vehicle 1's spacing closes) are drawn, not a KeyError.
+  cli_test(sweep_plot_no_equilibrium 0 "sweep.png" sweep ${PROJECT_SOURCE_DIR}/tests/data/collision_not_critical.toml
+           --vary "vehicle.1.alpha=0.5:2:4" --vary "vehicle.1.tau=0.3:1:3" -q --out ${OUT}/no_equilibrium --plot)
 endif()
 # robust's text names no driver for a near-certain or rare failure (it named one, 0.5 +- 0.35).
 cli_test(robust_near_certain 0 "oscillatory +- \\(failure is near-certain: P = 0.99" robust ${PROJECT_SOURCE_DIR}/tests/data/rare_failure.toml --samples 2000 -q)
