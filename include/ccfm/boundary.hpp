@@ -47,7 +47,7 @@ struct BoundaryAnalysis {
   // where the predicted relative-speed amplitude reaches a quarter of the speed U or
   // of omega0 b (a spacing excursion A/omega0 of b/4); none without a prediction.
   std::optional<double> prediction_range;
-  bool c1_convention = false;                   // c1 computed with h11 = 0 along the headway (m, l both non-zero)
+  bool c1_convention = false;  // c1 computed with h11 = 0 along the headway (m, l both non-zero)
   /// |v_i| per unit |v_k| for i = k, k+1, ..., N in the linearised platoon at kappa_cr:
   /// |1 - H_i(i w0)| times the product of |H_j(i w0)| for k < j < i. nullopt from the
   /// first vehicle driven at resonance (a critical vehicle with the same frequency)

@@ -36,7 +36,8 @@ struct WorstCase {
   /// Per criterion, the platoon's smallest factor on alpha left at the worst case
   /// (threshold gain / worst gain: > 1 holds, < 1 fails; infinite without a threshold).
   double margin[3] = {0, 0, 0};
-  bool exact = true;  // false where the worst case is a grid search: over (tau, T) with a lag, over alpha at m = 0 settled spacings
+  bool exact = true;  // false where the worst case is a grid search: over (tau, T) with a lag, over alpha at m = 0
+                      // settled spacings
 };
 
 /// A first-order Sobol index. The estimator's own value can leave [0, 1] (its
