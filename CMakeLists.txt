@@ -51,6 +51,7 @@ add_library(ccfm
   src/lambert_w.cpp
   src/linear.cpp
   src/operating_range.cpp
+  src/plausibility.cpp
   src/equilibrium.cpp
   src/string_stability.cpp
   src/delay_loop.cpp

@@ -23,6 +23,7 @@
 #include "ccfm/observed.hpp"
 #include "ccfm/output.hpp"
 #include "ccfm/parameter_sweep.hpp"
+#include "ccfm/plausibility.hpp"
 #include "ccfm/ranges.hpp"
 #include "ccfm/report.hpp"
 #include "ccfm/resources.hpp"
@@ -212,7 +213,8 @@ PYBIND11_MODULE(_ccfm, m) {
         MetricsObserver metrics(s.platoon.size(), s.simulation.epsilon, s.simulation.duration, s.simulation.window);
         std::atomic<bool> cancel{false};
         PythonSignals signals(cancel, s.platoon.size());
-        ObserverList all({&rec, &metrics, &signals});
+        PlausibilityObserver plausible(s.platoon.size());
+        ObserverList all({&rec, &metrics, &signals, &plausible});
         SimulationResult r;
         {
           py::gil_scoped_release release;
@@ -220,7 +222,8 @@ PYBIND11_MODULE(_ccfm, m) {
         }
         if (r.stop.cause == StopCause::Interrupted) throw py::error_already_set();
         const std::size_t T = rec.time.size(), V = rec.vehicles();
-        const std::string summary = summary_json(s, r, metrics.result(), simulation_warnings(s), 0.0).dump();
+        const std::string summary =
+            summary_json(s, r, metrics.result(), simulation_warnings(s), 0.0, plausible.result()).dump();
         py::array_t<double> time(static_cast<py::ssize_t>(T), rec.time.data());
         return py::make_tuple(time, matrix(std::move(rec.position), T, V), matrix(std::move(rec.speed), T, V),
                               matrix(std::move(rec.acceleration), T, V), summary);

@@ -180,7 +180,14 @@ void append_scalar(std::string& out, const nlohmann::json& v) {
 
 // Everything but the vehicles (an empty array here) and the provenance (null).
 nlohmann::json summary_of_run(const Scenario& s, const SimulationResult& r, const RunMetrics& m,
-                              const std::vector<std::string>& warnings, double wall) {
+                              const std::vector<std::string>& warnings, double wall,
+                              const std::vector<PlausibilityFlag>& flags) {
+  std::vector<std::string> all = warnings;
+  nlohmann::json fl = nlohmann::json::array();
+  for (const PlausibilityFlag& f : flags) {
+    all.push_back(f.message);
+    fl.push_back({{"kind", to_string(f.kind)}, {"time", f.time}, {"vehicle", f.vehicle}, {"value", f.value}});
+  }
   const auto& sim = s.simulation;
   nlohmann::json stop = nullptr;
   if (r.stop.cause != StopCause::Completed)
@@ -204,14 +211,16 @@ nlohmann::json summary_of_run(const Scenario& s, const SimulationResult& r, cons
           {"wall_time_s", wall},
           {"vehicles", nlohmann::json::array()},
           {"platoon", {{"settling_time", to_json(m.platoon_settling_time)}}},
-          {"warnings", warnings},
+          {"warnings", all},
+          {"flags", fl},
           {"provenance", nullptr}};
 }
 }  // namespace
 
 nlohmann::json summary_json(const Scenario& s, const SimulationResult& r, const RunMetrics& m,
-                            const std::vector<std::string>& warnings, double wall) {
-  nlohmann::json doc = summary_of_run(s, r, m, warnings, wall);
+                            const std::vector<std::string>& warnings, double wall,
+                            const std::vector<PlausibilityFlag>& flags) {
+  nlohmann::json doc = summary_of_run(s, r, m, warnings, wall, flags);
   doc["provenance"] = provenance_json(s);
   nlohmann::json& vs = doc["vehicles"];
   const auto predicted = invariant_final_headways(s);
@@ -236,8 +245,9 @@ SummaryPreamble summary_preamble(const Scenario& s) {
 }
 
 std::string summary_text(const Scenario& s, const SummaryPreamble& pre, const SimulationResult& r, const RunMetrics& m,
-                         const std::vector<std::string>& warnings, double wall) {
-  const std::string doc = summary_of_run(s, r, m, warnings, wall).dump(2);
+                         const std::vector<std::string>& warnings, double wall,
+                         const std::vector<PlausibilityFlag>& flags) {
+  const std::string doc = summary_of_run(s, r, m, warnings, wall, flags).dump(2);
   // The top level's own keys (nested ones are indented further; strings escape
   // newlines): its null provenance becomes the prepared one, its "[]" the array
   // of vehicles as dump(2) writes it one level in.

@@ -27,6 +27,7 @@ add_executable(ccfm_tests
   boundary_simulation_test.cpp
   regression/reliability_test.cpp
   operating_range_test.cpp
+  plausibility_test.cpp
   model_test.cpp
   history_test.cpp
   metrics_test.cpp

@@ -10,6 +10,7 @@
 #include "ccfm/error.hpp"
 #include "ccfm/metrics.hpp"
 #include "ccfm/output.hpp"
+#include "ccfm/plausibility.hpp"
 #include "ccfm/report.hpp"
 #include "ccfm/resources.hpp"
 #include "ccfm/simulate.hpp"
@@ -137,7 +138,8 @@ void register_simulate(CLI::App& app, int& exit_code) {
       // On one thread the run leaves a core free: the CSV is formatted there, behind the stepping.
       trajectory = std::make_unique<TrajectoryCsvWriter>(out.dir() / "trajectory.csv", s.simulation.sample_every,
                                                          a->threads == 1);
-    std::vector<Observer*> obs{&metrics, &progress};
+    PlausibilityObserver plausible(s.platoon.size());
+    std::vector<Observer*> obs{&metrics, &progress, &plausible};
     if (trajectory) obs.push_back(trajectory.get());
     ObserverList all(obs);
     // What summary.json says of the scenario alone, on a core the run leaves free.
@@ -149,7 +151,10 @@ void register_simulate(CLI::App& app, int& exit_code) {
       return;  // the AtomicFile destructor removes the temporary file
     }
     if (trajectory) trajectory->start_flush();
-    const std::string summary = summary_text(s, preamble.get(), r, metrics.result(), warnings, progress.seconds());
+    const std::vector<PlausibilityFlag> flags = plausible.result();
+    for (const auto& f : flags) std::cerr << "ccfm: warning: " << f.message << "\n";
+    const std::string summary =
+        summary_text(s, preamble.get(), r, metrics.result(), warnings, progress.seconds(), flags);
     AtomicFile summary_file(out.dir() / "summary.json");
     summary_file.write(summary);
     summary_file.finish();  // its sync while the trajectory's goes on, on the writer's thread

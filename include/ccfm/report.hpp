@@ -14,6 +14,7 @@
 #include "ccfm/metrics.hpp"
 #include "ccfm/operating_range.hpp"
 #include "ccfm/parameter_sweep.hpp"
+#include "ccfm/plausibility.hpp"
 #include "ccfm/robust.hpp"
 #include "ccfm/scenario.hpp"
 #include "ccfm/simulate.hpp"
@@ -39,9 +40,11 @@ nlohmann::json linear_json(const PlatoonLinear& r);
 nlohmann::json linear_json(const PlatoonLinear& r, const OperatingRange& range);
 nlohmann::json boundary_json(const BoundaryAnalysis& r);
 nlohmann::json design_json(const DesignQuery& q, const SensitivityRanges& r);
-/// summary.json of `ccfm simulate`.
+/// summary.json of `ccfm simulate`. `flags` (plausibility.hpp) go into `flags`
+/// and, as their messages, after the `warnings`.
 nlohmann::json summary_json(const Scenario& s, const SimulationResult& r, const RunMetrics& m,
-                            const std::vector<std::string>& warnings, double wall_seconds);
+                            const std::vector<std::string>& warnings, double wall_seconds,
+                            const std::vector<PlausibilityFlag>& flags = {});
 /// What summary.json says of the scenario alone: its provenance, as the text
 /// it takes there, and the invariant final headways. It can be prepared while
 /// the run steps (a 10^4-vehicle scenario's text takes milliseconds to escape).
@@ -54,7 +57,8 @@ SummaryPreamble summary_preamble(const Scenario& s);
 /// of the same scenario, without building an object per vehicle (10^4 of them
 /// cost as much as the run's parse).
 std::string summary_text(const Scenario& s, const SummaryPreamble& pre, const SimulationResult& r, const RunMetrics& m,
-                         const std::vector<std::string>& warnings, double wall_seconds);
+                         const std::vector<std::string>& warnings, double wall_seconds,
+                         const std::vector<PlausibilityFlag>& flags = {});
 nlohmann::json bifurcation_point_json(const BifurcationPoint& p);
 /// bifurcation.json of `ccfm bifurcation`: the boundary analysis the runs were
 /// predicted from, the options, every point and the provenance.

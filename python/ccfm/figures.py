@@ -252,15 +252,19 @@ def timespace_from_file(path: str, title: str | None = None) -> dict:
     import json
     ds = ccfm.open_trajectory(path)
     stop = None
+    summary = os.path.join(os.path.dirname(os.path.abspath(path)), "summary.json")
+    doc = {}
+    if os.path.exists(summary):
+        with open(summary) as f:
+            doc = json.load(f)
     if "stop_message" in ds.attrs:
         stop = {"time": float(ds.attrs["stop_time_s"]), "vehicle": int(ds.attrs["stop_vehicle"]),
                 "cause": ds.attrs["status"]}
-    else:
-        summary = os.path.join(os.path.dirname(os.path.abspath(path)), "summary.json")
-        if not str(path).endswith(".nc") and os.path.exists(summary):
-            with open(summary) as f:
-                stop = json.load(f).get("stop")
-    run = {"time": ds.time.values, "position": ds.position.values, "speed": ds.speed.values, "stop": stop}
+    elif not str(path).endswith(".nc"):
+        stop = doc.get("stop")
+    # The run's plausibility flags (a car reversing, braking or accelerating beyond a car's).
+    run = {"time": ds.time.values, "position": ds.position.values, "speed": ds.speed.values, "stop": stop,
+           "flags": doc.get("flags", [])}
     ds.close()
     return {title or os.path.basename(os.path.dirname(os.path.abspath(path))) or "run": run}
 
@@ -281,6 +285,11 @@ def plot_timespace(d: dict, fig):
         lc = LineCollection(segs, array=np.asarray(cols), cmap="RdYlGn", linewidths=0.6)
         lc.set_clim(lo, hi)
         ax.add_collection(lc)
+        for fl in r.get("flags", []):  # where the run left what traffic does, marked
+            k = int(np.clip(np.searchsorted(t, fl["time"]), 0, len(t) - 1))
+            ax.plot(t[k], x[k, fl["vehicle"]], "v", color="darkred", ms=7, mec="k", zorder=5)
+            ax.annotate(f"{fl['kind'].replace('_', ' ')}: vehicle {fl['vehicle']}", (t[k], x[k, fl["vehicle"]]),
+                        xytext=(4, -10), textcoords="offset points", fontsize=7, color="darkred")
         if r.get("stop"):  # a run the model broke in is marked, never drawn as traffic
             st = r["stop"]
             ax.axvline(st["time"], color="k", lw=1.0, ls="--")
