@@ -182,6 +182,7 @@ Scenario parse_scenario(const std::string& text, const std::string& source, cons
                         const fs::path& base_dir) {
   toml::table root = parse_toml(defuse_toml_parser_trap(text), source);
   ParseContext ctx;
+  ctx.source = source;
   for (std::size_t from = 0; from <= text.size();) {
     const std::size_t nl = std::min(text.find('\n', from), text.size());
     std::string_view line(text.data() + from, nl - from);

@@ -61,6 +61,7 @@ struct ParseContext {
     const toml::table* origin;  // where a --set copy came from (copies drop their source)
   };
   std::vector<Read> reads;
+  std::string source;                               // the file's name, "<default>", ...
   std::set<std::string> overridden;                 // full keys set by --set
   std::map<std::string, std::string> override_raw;  // full key -> the value as typed
   std::vector<std::string_view> lines;              // the text as written, for echoing values
@@ -90,7 +91,12 @@ struct ParseContext {
     const Where w = source_of(best->prefix, key, *n, best->origin);
     return w.set ? "--set: " : location(w.region);
   }
-  [[noreturn]] void fail(const ValidationError& e) const { throw InputError(where_of(e.field()) + e.what()); }
+  // A field's error at its place, or (a key the text does not hold, such as a
+  // missing [[vehicle]]) at least under the source's name.
+  [[noreturn]] void fail(const ValidationError& e) const {
+    const std::string w = where_of(e.field());
+    throw InputError((w.empty() && !source.empty() ? echo(source, 200) + ": " : w) + e.what());
+  }
   // The source text of a region on one line, as the user wrote it.
   std::optional<std::string_view> raw(const toml::source_region& src) const {
     if (src.begin.line == 0 || src.begin.line > lines.size() || src.end.line != src.begin.line) return std::nullopt;

@@ -134,7 +134,7 @@ TEST(Scenario, NonAsciiOutsideStringsIsASyntaxErrorNotUndefinedBehaviour) {
 
 TEST(Scenario, MissingPiecesAndFiles) {
   EXPECT_EQ(error_of("[leader]\nspeed = 10.0\n"),
-            "vehicle = []: at least one follower ([[vehicle]] table) is required");
+            "s.toml: vehicle = []: at least one follower ([[vehicle]] table) is required");
   EXPECT_NE(error_of("[[vehicle]]\nalpha = 1\ntau = 1\nheadway = 1\n").find("missing [leader]"), std::string::npos);
   EXPECT_NE(error_of("[leader]\nspeed = 10.0\n[[vehicle]]\nalpha = 1\nheadway = 1\n").find("vehicle.1.tau: missing"),
             std::string::npos);

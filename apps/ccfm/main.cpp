@@ -94,7 +94,9 @@ int main(int argc, char** argv) {
   } catch (const CLI::CallForVersion& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
-    app.exit(e);
+    // Worded as every other error of ccfm's, with CLI11's hint after it.
+    if (reporting_rank())
+      std::cerr << "ccfm: error: " << e.what() << "\nRun with --help for more information.\n";
     return kUsage;
   } catch (const ccfm::InputError& e) {
     if (reporting_rank()) std::cerr << "ccfm: error: " << e.what() << "\n";

@@ -9,6 +9,8 @@ cli_test(help 0 "analyze" --help)
 cli_test(version 0 "^ccfm ${PROJECT_VERSION}" --version)
 cli_test(no_subcommand 2 "subcommand" )
 cli_test(unknown_flag 2 "--bogus" analyze --bogus)
+# Usage errors worded as every other error: the prefix, the message, the hint.
+cli_test(usage_error_prefix 2 "^ccfm: error: The following argument was not expected: --tau" analyze --tau 1)
 cli_test(analyze_help 0 "--json" analyze --help)
 cli_test(design_help 0 "--tau" design --help)
 cli_test(analyze_default 0 "critical vehicle 3" analyze)
@@ -32,7 +34,7 @@ cli_test(negative_speed 2 "negative_speed.toml:2:9: leader.speed = -10: must be 
 cli_test(nan_tau 2 "vehicle.1.tau = nan: must be 0 \\(no delay\\) or in \\[1e-06, 1000\\] s" analyze ${BAD}/nan_tau.toml)
 cli_test(zero_count 2 "zero_count.toml:4:9: vehicle.1.count = 0: must be an integer in \\[1, 1000000\\]" analyze ${BAD}/zero_count.toml)
 cli_test(bad_profile 2 "leader.profile = \"linear\": must be one of" analyze ${BAD}/bad_profile.toml)
-cli_test(no_vehicle 2 "at least one follower" analyze ${BAD}/no_vehicle.toml)
+cli_test(no_vehicle 2 "^ccfm: error: [^ ]*no_vehicle.toml: vehicle = \\[\\]: at least one follower" analyze ${BAD}/no_vehicle.toml)
 cli_test(binary 2 "binary.toml:1:1: TOML syntax error" analyze ${BAD}/binary.toml)
 cli_test(vehicle_not_table 2 "vehicle: must be an array of tables" analyze ${BAD}/vehicle_not_table.toml)
 
