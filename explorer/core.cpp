@@ -19,6 +19,7 @@
 #include "ccfm/report.hpp"
 #include "ccfm/scenario.hpp"
 #include "ccfm/simulate.hpp"
+#include "ccfm/spectrum.hpp"
 #include "ccfm/version.hpp"
 
 using namespace ccfm;

@@ -1,4 +1,5 @@
 #include "ccfm/delay_loop.hpp"
+#include "ccfm/spectrum.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,5 @@
 #include "ccfm/linear.hpp"
+#include "ccfm/small_delay.hpp"
 
 #include <algorithm>
 #include <cmath>

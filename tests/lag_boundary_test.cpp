@@ -9,6 +9,7 @@
 #include "ccfm/boundary.hpp"
 #include "ccfm/delay_loop.hpp"
 #include "ccfm/linear.hpp"
+#include "ccfm/normal_form.hpp"
 #include "ccfm/sweep.hpp"
 #include "sim_helpers.hpp"
 

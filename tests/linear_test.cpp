@@ -1,5 +1,6 @@
 // Linear results (paper Secs. 3-7), each against an independent computation.
 #include "ccfm/linear.hpp"
+#include "ccfm/small_delay.hpp"
 
 #include <gtest/gtest.h>
 

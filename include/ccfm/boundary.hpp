@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "ccfm/normal_form.hpp"
+#include "ccfm/dde_system.hpp"
 #include "ccfm/platoon.hpp"
 
 namespace ccfm {
@@ -57,14 +57,14 @@ struct BoundaryAnalysis {
   std::string explanation;                     // what happens past the boundary, in words
 };
 
+/// The relative distance to kappa_cr within which the normal form's leading order
+/// is held to 5-15% by the tests (tests/boundary_simulation_test.cpp).
+inline constexpr double kPredictionRange = 0.05;
+
 /// The analysis at the critical vehicle's Hopf point, the platoon behind a
 /// leader at constant speed U. O(N) in time and memory: the platoon's matrix is
 /// block lower triangular, so vehicle i's response needs vehicles <= i only.
 /// Throws InputError if no vehicle has a delay (there is no boundary).
-/// The relative distance to kappa_cr within which the normal form's leading order
-/// is held to 5-15% by the tests (tests/boundary_test.cpp, tests/sweep_test.cpp).
-inline constexpr double kPredictionRange = 0.05;
-
 BoundaryAnalysis analyze_boundary(const Platoon& platoon, double U);
 
 /// The DDE of the critical vehicle's pair (relative speed v, headway deviation y)

@@ -9,9 +9,9 @@
 #include <numbers>
 #include <string>
 
-#include "ccfm/spectrum.hpp"
-
 namespace ccfm {
+
+struct LinearDde;  // spectrum.hpp: what needs the loop as a DDE includes it (and Eigen)
 
 /// The follower's loop: relative speed v' = -a, T a' = g v(t - tau) - a.
 struct DelayLoop {

@@ -12,8 +12,6 @@
 #include <string>
 #include <vector>
 
-#include <Eigen/Dense>
-
 #include "ccfm/delay_loop.hpp"
 #include "ccfm/platoon.hpp"
 
@@ -75,14 +73,5 @@ struct LinearOptions {
 };
 PlatoonLinear analyze_linear(const Platoon& platoon, double U, const LinearOptions& options,
                              const std::function<void(std::size_t, std::size_t)>& progress = {});
-
-/// Sec. 4's Taylor-linearised system B V' = A_s V (with kappa beta* as the gain).
-struct SmallDelaySystem {
-  Eigen::MatrixXd A_s, B;
-  Eigen::MatrixXd dynamics() const;  // B^{-1} A_s
-};
-SmallDelaySystem small_delay_system(const Platoon& platoon, double U);
-/// Sec. 3's no-delay dynamics matrix A (lower bidiagonal).
-Eigen::MatrixXd no_delay_matrix(const Platoon& platoon, double U);
 
 }  // namespace ccfm

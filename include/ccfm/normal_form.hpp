@@ -14,17 +14,10 @@
 
 #include <Eigen/Dense>
 
+#include "ccfm/dde_system.hpp"
 #include "ccfm/dual.hpp"
 
 namespace ccfm {
-
-struct DdeSystem {
-  std::size_t n = 0;                // states
-  std::vector<double> delays;       // tau_j >= 0 (tau_0 = 0 for the current state)
-  std::vector<double> equilibrium;  // x*
-  /// out[s] = F_s given x[j][s] = state s at t - tau_j.
-  std::function<void(const std::vector<std::vector<Dual3>>& x, std::vector<Dual3>& out)> rhs;
-};
 
 /// Per-delay complex vectors: the value of a function of theta at theta = -tau_j.
 using DelayedVector = std::vector<Eigen::VectorXcd>;

@@ -370,7 +370,8 @@ def _write_index(out: str, made, claims, explorer: bool = False) -> None:
     explorer_link = ('<p id="explorer"><a href="explorer.html">The explorer</a>: the model in this page\'s folder, '
                      'live: move alpha, tau, the lag, m, l, U, b, N and the leader\'s disturbance and watch the '
                      'regime map, the roots and a simulation follow.</p>' if explorer else
-                     '<p id="explorer">The explorer was not built (it needs emscripten: scripts/setup.sh).</p>')
+                     '<p id="explorer">The explorer was not built (it needs emscripten: bash scripts/setup.sh --tests '
+                     'builds it).</p>')
     page = f"""<!doctype html>
 <html lang="en"><head><meta charset="utf-8"><title>ccfm: the paper, reproduced and corrected</title>
 <style>body{{font-family:sans-serif;max-width:960px;margin:2em auto}}figure{{margin:2em 0}}
