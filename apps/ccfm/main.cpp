@@ -95,8 +95,7 @@ int main(int argc, char** argv) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
     // Worded as every other error of ccfm's, with CLI11's hint after it.
-    if (reporting_rank())
-      std::cerr << "ccfm: error: " << e.what() << "\nRun with --help for more information.\n";
+    if (reporting_rank()) std::cerr << "ccfm: error: " << e.what() << "\nRun with --help for more information.\n";
     return kUsage;
   } catch (const ccfm::InputError& e) {
     if (reporting_rank()) std::cerr << "ccfm: error: " << e.what() << "\n";
