@@ -16,6 +16,7 @@
 #include "ccfm/linear.hpp"
 #include "ccfm/operating_range.hpp"
 #include "ccfm/output.hpp"
+#include "ccfm/plausibility.hpp"
 #include "ccfm/report.hpp"
 #include "ccfm/scenario.hpp"
 #include "ccfm/simulate.hpp"
@@ -118,7 +119,9 @@ val simulate_scenario(const std::string& toml, double every) {
   try {
     const Scenario s = parse_scenario(toml, "<explorer>");
     TrajectoryRecorder rec(every);
-    const SimulationResult r = simulate(s, rec);
+    PlausibilityObserver plausible(s.platoon.size());
+    ObserverList both({&rec, &plausible});
+    const SimulationResult r = simulate(s, both);
     g_time = std::move(rec.time);
     g_position = std::move(rec.position);
     g_speed = std::move(rec.speed);
@@ -130,6 +133,10 @@ val simulate_scenario(const std::string& toml, double every) {
     out.set("stop_time", r.stop.time);
     out.set("stop_vehicle", static_cast<int>(r.stop.vehicle));
     out.set("message", r.stop.message);
+    // Where the run left what traffic does (a car reversing, braking or accelerating beyond a car's).
+    std::string flags;
+    for (const PlausibilityFlag& f : plausible.result()) flags += (flags.empty() ? "" : "; ") + f.message;
+    out.set("flags", flags);
   } catch (const std::exception& e) {
     out.set("error", std::string(e.what()));
   }

@@ -39,7 +39,8 @@ TEST(Plausibility, FlagsAreTheFirstRowsThatLeaveTraffic) {
   for (Engine engine : {Engine::RowByRow, Engine::Wavefront}) {
     TrajectoryRecorder rec(s.simulation.step);
     PlausibilityObserver flags(s.platoon.size());
-    ObserverList both({&rec, &flags});
+    MetricsObserver m(s.platoon.size(), s.simulation.epsilon, s.simulation.duration, s.simulation.window);
+    ObserverList both({&rec, &flags, &m});
     const SimulationResult r = simulate(s, both, nullptr, engine);
     ASSERT_EQ(r.stop.cause, StopCause::Collision);
     const auto got = flags.result();
@@ -59,7 +60,6 @@ TEST(Plausibility, FlagsAreTheFirstRowsThatLeaveTraffic) {
     EXPECT_LT(got[1].value, -9.0);
     EXPECT_GT(got[2].value, 5.0);
     // summary.json carries them, and their messages among the warnings.
-    MetricsObserver m(s.platoon.size(), s.simulation.epsilon, s.simulation.duration, s.simulation.window);
     const nlohmann::json doc = summary_json(s, r, m.result(), {}, 0.0, got);
     ASSERT_EQ(doc["flags"].size(), 3u);
     EXPECT_EQ(doc["flags"][0]["kind"], "negative_speed");

@@ -170,6 +170,27 @@ def test_a_collision_shows_the_banner(page):
     set_control(page, "tau", 0.18)
 
 
+def test_the_banner_lists_the_runs_plausibility_flags_as_the_cli_does(page, tmp_path):
+    # Far past the boundary behind an 8 m/s dip the cars brake harder than a car can
+    # before two of them meet: the page says so with the CLI's own words.
+    set_control(page, "depth", 8)
+    set_control(page, "tau", 1.0)
+    page.js("document.getElementById('export').click()")
+    path = tmp_path / "flagged.toml"
+    path.write_text(page.js("document.getElementById('toml').value"))
+    banner = page.js("document.getElementById('banner').textContent")
+    r = subprocess.run([CLI, "simulate", str(path), "--out", str(tmp_path / "run"), "-q", "--no-trajectory"],
+                       capture_output=True, text=True)
+    doc = json.loads((tmp_path / "run" / "summary.json").read_text())
+    assert doc["flags"], r.stderr
+    messages = [w for w in doc["warnings"] if w.endswith("the run goes on")]
+    assert len(messages) == len(doc["flags"])
+    for message in messages:
+        assert message in banner, (message, banner)
+    set_control(page, "depth", 2)
+    set_control(page, "tau", 0.18)
+
+
 def test_update_time_is_measured_and_a_screenshot_written(page):
     set_control(page, "n", 50)
     totals = []
