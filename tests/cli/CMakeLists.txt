@@ -13,6 +13,8 @@ cli_test(unknown_flag 2 "--bogus" analyze --bogus)
 cli_test(usage_error_prefix 2 "^ccfm: error: The following argument was not expected: --tau" analyze --tau 1)
 cli_test(analyze_help 0 "--json" analyze --help)
 cli_test(design_help 0 "--tau" design --help)
+# brake6 (m = 0): design at the spacing vehicle 1 settles to, 28 exp(-10 / 13) = 12.9743 m, not at b = 28 m.
+cli_test(design_settled_spacing 0 "\"headway\": 12\\.9743" design ${PROJECT_SOURCE_DIR}/tests/data/brake6.toml --json)
 cli_test(analyze_default 0 "critical vehicle 3" analyze)
 cli_test(analyze_json 0 "\"critical_vehicle\": 3" analyze --json)
 cli_test(analyze_example 0 "on the Hopf boundary" analyze ${PROJECT_SOURCE_DIR}/examples/paper_platoon.toml)
