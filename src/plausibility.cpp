@@ -15,35 +15,19 @@ std::string to_string(FlagKind k) {
 
 namespace {
 PlausibilityFlag make_flag(FlagKind k, double t, std::size_t vehicle, double value) {
+  // What each kind measures, its unit, and what it means, by FlagKind.
+  static const char* const what[][3] = {
+      {"speed", "m/s", "below zero: the car reverses, which traffic does not (the law allows it for integer m)"},
+      {"acceleration", "m/s^2", "harder braking than a car can (about -9 m/s^2 on dry asphalt)"},
+      {"acceleration", "m/s^2", "beyond what a car can (about +5 m/s^2)"},
+  };
+  const auto& w = what[static_cast<int>(k)];
   char buf[256];
-  switch (k) {
-    case FlagKind::NegativeSpeed:
-      std::snprintf(buf, sizeof buf,
-                    "t = %.6g s, vehicle %zu: speed %.4g m/s below zero: the car reverses, which traffic does not "
-                    "(the law allows it for integer m); the run goes on",
-                    t, vehicle, value);
-      break;
-    case FlagKind::HardBraking:
-      std::snprintf(buf, sizeof buf,
-                    "t = %.6g s, vehicle %zu: acceleration %.4g m/s^2, harder braking than a car can (about -9 m/s^2 "
-                    "on dry asphalt); the run goes on",
-                    t, vehicle, value);
-      break;
-    case FlagKind::HardAcceleration:
-      std::snprintf(buf, sizeof buf,
-                    "t = %.6g s, vehicle %zu: acceleration %.4g m/s^2, beyond what a car can (about +5 m/s^2); the "
-                    "run goes on",
-                    t, vehicle, value);
-      break;
-  }
+  std::snprintf(buf, sizeof buf, "t = %.6g s, vehicle %zu: %s %.4g %s, %s; the run goes on", t, vehicle, w[0], value,
+                w[1], w[2]);
   return {k, t, vehicle, value, buf};
 }
 }  // namespace
-
-void PlausibilityObserver::note(First& f, std::size_t row, std::size_t vehicle, double time, double value) const {
-  // Vehicles come in order, so the first at the earliest row is kept.
-  if (f.row == 0 || row < f.row) f = {row, vehicle, time, value};
-}
 
 void PlausibilityObserver::step(const StepData& s) {
   for (std::size_t i = 1; i <= followers_; ++i) {
@@ -71,9 +55,9 @@ void PlausibilityObserver::vehicle_block(const VehicleBlock& v) {
   for (std::size_t k = 1; k <= K; ++k) any |= (u[k] < 0) | (a[k] < kPlausibleBraking) | (a[k] > kPlausibleAcceleration);
   if (!any) return;
   for (std::size_t k = 1; k <= K; ++k) {
-    if (u[k] < 0) note(o.first[0], k, v.vehicle, o.t[k], u[k]);
-    if (a[k] < kPlausibleBraking) note(o.first[1], k, v.vehicle, o.t[k], a[k]);
-    if (a[k] > kPlausibleAcceleration) note(o.first[2], k, v.vehicle, o.t[k], a[k]);
+    if (u[k] < 0) o.first[0].keep(k, v.vehicle, o.t[k], u[k]);
+    if (a[k] < kPlausibleBraking) o.first[1].keep(k, v.vehicle, o.t[k], a[k]);
+    if (a[k] > kPlausibleAcceleration) o.first[2].keep(k, v.vehicle, o.t[k], a[k]);
   }
 }
 

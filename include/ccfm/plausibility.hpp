@@ -45,8 +45,11 @@ class PlausibilityObserver : public Observer {
   struct First {
     std::size_t row = 0, vehicle = 0;  // row 0: none yet
     double time = 0, value = 0;
+    // The earliest row is kept; vehicles come in order, so at a tie the first of them.
+    void keep(std::size_t r, std::size_t v, double t, double x) {
+      if (row == 0 || r < row) *this = {r, v, t, x};
+    }
   };
-  void note(First& f, std::size_t row, std::size_t vehicle, double time, double value) const;
   std::size_t followers_;
   std::optional<PlausibilityFlag> found_[3];
   struct Open {
