@@ -19,8 +19,7 @@ std::vector<InvariantStart> invariant_starts(const SimulationCase& s) {
   out.reserve(p.size());
   for (std::size_t i = 1; i <= p.size(); ++i) {
     // The history is linear, so the headway at -tau_i follows from the relative speed.
-    const double du = init.speed[i - 1] - init.speed[i];
-    out.push_back({du == 0 ? init.headway[i - 1] : init.headway[i - 1] - du * p.follower(i).tau, init.speed[i]});
+    out.push_back({init.headway[i - 1] - (init.speed[i - 1] - init.speed[i]) * p.follower(i).tau, init.speed[i]});
   }
   return out;
 }

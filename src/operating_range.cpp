@@ -46,15 +46,18 @@ std::string fmt_num(double x) {
 
 }  // namespace
 
-bool leaves_equilibrium(const SimulationCase& s) {
+namespace {
+bool leaves_equilibrium(const SimulationCase& s, const std::vector<InvariantStart>& starts) {
   const auto [lo, hi] = s.leader.speed_range();
   const double U = s.leader.final_speed();
   if (lo != hi || lo != U) return true;
-  const std::vector<InvariantStart> starts = invariant_starts(s);
   for (std::size_t i = 0; i < starts.size(); ++i)
     if (starts[i].speed != U || starts[i].delayed_headway != s.platoon.followers()[i].headway) return true;
   return false;
 }
+}  // namespace
+
+bool leaves_equilibrium(const SimulationCase& s) { return leaves_equilibrium(s, invariant_starts(s)); }
 
 OperatingRange analyze_operating_range(const SimulationCase& s, const OperatingRangeOptions& options) {
   const Platoon& p = s.platoon;
@@ -64,7 +67,7 @@ OperatingRange analyze_operating_range(const SimulationCase& s, const OperatingR
   r.min_speed = lo;
   r.max_speed = hi;
   const std::vector<InvariantStart> starts = invariant_starts(s);
-  r.transient = leaves_equilibrium(s);
+  r.transient = leaves_equilibrium(s, starts);
 
   std::vector<double> spacing;
   for (const Vehicle& v : p.followers()) spacing.push_back(v.headway);
@@ -73,9 +76,11 @@ OperatingRange analyze_operating_range(const SimulationCase& s, const OperatingR
     r.final_spacing = invariant_final_headways(s);
     // h(V) grows with V: an equilibrium is missing at the low end (the spacing would
     // close) or, for l > 1, at the high end (it would open without bound).
+    std::vector<double> at_lo;
     for (double V : {lo, hi}) {
       std::size_t missing = 0;
-      spacings_at(p, starts, V, missing);
+      std::vector<double> h = spacings_at(p, starts, V, missing);
+      if (V == lo) at_lo = std::move(h);
       if (missing) {
         r.worst_speed = V;
         r.worst_spacing = V == lo ? 0.0 : kInf;
@@ -105,7 +110,7 @@ OperatingRange analyze_operating_range(const SimulationCase& s, const OperatingR
       r.worst_rule = "m = 0, l = 0: beta* = alpha depends on neither the speed nor the spacing";
     }
     std::size_t missing = 0;
-    spacing = spacings_at(p, starts, r.worst_speed, missing);
+    spacing = r.worst_speed == lo ? std::move(at_lo) : spacings_at(p, starts, r.worst_speed, missing);
   } else if (m > 0) {
     r.worst_speed = hi;
     r.worst_rule = "m > 0: at the nominal spacings beta* grows with the speed, so the highest speed is the worst";

@@ -267,6 +267,13 @@ Quantiles quantiles_of(std::vector<double> v) {
   };
   return {at(0.05), at(0.5), at(0.95)};
 }
+// An estimator's value and standard error as reported: the index clipped to [0, 1],
+// where indices lie, and informative when the error is at most 0.1 and the value
+// within two errors of [0, 1] (else it is noise, or the estimator's bias).
+SobolIndex sobol_index(double estimate, double se) {
+  return {std::clamp(estimate, 0.0, 1.0), se, estimate, se <= 0.1 && estimate >= -2 * se && estimate <= 1 + 2 * se};
+}
+
 // The first-order index Var(E[y | x]) / Var(y) from the samples alone (Plischke,
 // Borgonovo and Smith 2013, "Global sensitivity measures from given data", Eur.
 // J. Oper. Res. 226): the samples sorted by x and cut into M equal-count bins,
@@ -280,14 +287,13 @@ Quantiles quantiles_of(std::vector<double> v) {
 // least 2: bins wide enough to average, narrow enough to follow E[y | x].
 SobolIndex given_data_index(const std::vector<double>& x, const std::vector<double>& y) {
   const std::size_t S = x.size();
-  SobolIndex out;
   double mean = 0;
   for (double v : y) mean += v;
   mean /= static_cast<double>(S);
   double var = 0;
   for (double v : y) var += (v - mean) * (v - mean);
   var /= static_cast<double>(S);
-  if (S < 4 || var <= 0) return out;  // y never or always the same: nothing to apportion
+  if (S < 4 || var <= 0) return {};  // y never or always the same: nothing to apportion
   std::vector<std::size_t> order(S);
   for (std::size_t j = 0; j < S; ++j) order[j] = j;
   std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return x[a] < x[b]; });
@@ -304,12 +310,7 @@ SobolIndex given_data_index(const std::vector<double>& x, const std::vector<doub
     noise += 4 * n * d * d * s2 + 2 * s2 * s2;
   }
   const double n = static_cast<double>(S);
-  out.estimate = (between - (within - var)) / (n * var);
-  out.standard_error = std::sqrt(noise) / (n * var);
-  out.index = std::clamp(out.estimate, 0.0, 1.0);
-  out.informative = out.standard_error <= 0.1 && out.estimate >= -2 * out.standard_error &&
-                    out.estimate <= 1 + 2 * out.standard_error;
-  return out;
+  return sobol_index((between - (within - var)) / (n * var), std::sqrt(noise) / (n * var));
 }
 }  // namespace
 
@@ -466,8 +467,7 @@ RobustResult analyze_robust(const Scenario& s, const RobustOptions& opt, const P
       const double n = static_cast<double>(S), my = sum / n;
       const double sd = std::sqrt(std::max(0.0, sum2 / n - my * my) * n / (n - 1));
       const double estimate = my / var, se = sd / std::sqrt(n) / var;
-      r.sensitivity[cc][p] = {std::clamp(estimate, 0.0, 1.0), se, estimate,
-                              se <= 0.1 && estimate >= -2 * se && estimate <= 1 + 2 * se};
+      r.sensitivity[cc][p] = sobol_index(estimate, se);
     }
   }
 

@@ -236,8 +236,7 @@ TEST(OperatingRange, MirroredMTwoBrakeSaysASimulationIsNeeded) {
   // The same platoon with m = 2, alpha scaled so that beta* at (22 m/s, 28 m) equals
   // the m = 0 one: the worst speed at the nominal spacings is the initial 22 m/s,
   // where the spacings are exact; below it they drift with no invariant to say
-  // where, so the verdicts cannot decide what the run does, and the output says so
-  // whatever the run does.
+  // where, so the verdicts cannot decide what the run does, and the output says so.
   const Scenario s = brake_scenario(2.0, kBrake6, 1.0 / (22.0 * 22.0));
   const OperatingRange r = analyze_operating_range(s);
   EXPECT_EQ(r.worst_speed, 22.0);
@@ -247,8 +246,10 @@ TEST(OperatingRange, MirroredMTwoBrakeSaysASimulationIsNeeded) {
   EXPECT_TRUE(r.needs_simulation);
   const PlatoonLinear at_start = analyze_linear(s.platoon, 22.0);
   EXPECT_EQ(r.string_stable, at_start.string_stable);
+  // Why a simulation is needed: the run completes, but its followers end 8-10 m
+  // apart, not at the nominal 28 m where the verdicts are (beta* there is 3-3.5
+  // times the nominal one), so no linear statement at b describes where it ends.
   MetricsObserver m(6, 0.01, 120, 10);
-  const SimulationResult run = simulate(s, m);
-  // Where the simulation collides, the range must not have called the run safe.
-  if (run.stop.cause != StopCause::Completed) EXPECT_FALSE(r.string_stable && !r.needs_simulation);
+  ASSERT_EQ(simulate(s, m).stop.cause, StopCause::Completed);
+  for (const auto& v : m.result().vehicles) EXPECT_LT(v.final_headway, 0.5 * 28.0) << v.index;
 }

@@ -59,7 +59,7 @@ void register_design(CLI::App& app, int& exit_code) {
     // --headway each row is at the spacing its follower settles to at the worst
     // speed (the invariant's, which itself depends on alpha: the bounds hold for
     // a spacing near that one).
-    const bool settled = !a->headway && !a->tau && m_used == 0.0 && s.platoon.m() == 0.0 && range.transient &&
+    const bool settled = !a->headway && !a->tau && m_used == 0.0 && range.transient &&
                          range.basis == SpacingBasis::Invariant && !range.spacing_at_worst.empty();
     const std::string headway_basis = a->headway ? "--headway"
                                       : settled  ? "the spacing each follower settles to at " +
