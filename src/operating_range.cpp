@@ -66,7 +66,11 @@ OperatingRange analyze_operating_range(const SimulationCase& s, const OperatingR
   const double U = s.leader.final_speed(), m = p.m();
   r.min_speed = lo;
   r.max_speed = hi;
-  const std::vector<InvariantStart> starts = invariant_starts(s);
+  // The starts (the initial history, O(N)) only where they are read: for m = 0, and
+  // to tell whether a platoon behind a constant leader starts off its equilibrium.
+  const bool leader_moves = lo != hi || lo != U;
+  const std::vector<InvariantStart> starts =
+      m == 0 || !leader_moves ? invariant_starts(s) : std::vector<InvariantStart>{};
   r.transient = leaves_equilibrium(s, starts);
 
   std::vector<double> spacing;

@@ -50,7 +50,7 @@ void print_operating_range(const Scenario& s, const PlatoonLinear& r, const Oper
           "platoon cannot settle.\n",
           none, plural(o.final_spacing.size(), "follower") + (none == 1 ? " has" : " have"));
   }
-  if (o.transient || o.min_speed != o.max_speed) {
+  if (o.transient) {  // a leader that changes speed is a transient too
     std::cout << fmt::format("Over the run ({} profile, speeds [{:.4g}, {:.4g}] m/s), at the worst equilibrium ",
                              s.leader.name(), o.min_speed, o.max_speed);
     if (std::isfinite(o.worst_beta_tau))
