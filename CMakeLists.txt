@@ -77,6 +77,7 @@ add_library(ccfm
   src/output.cpp
   src/trajectory_netcdf.cpp
   src/spectrum.cpp
+  src/linear/law_linearisation.cpp
   src/normal_form.cpp
   src/boundary.cpp
   src/uncertainty.cpp

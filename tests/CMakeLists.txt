@@ -33,6 +33,7 @@ add_executable(ccfm_tests
   metrics_test.cpp
   report_test.cpp
   trajectory_netcdf_test.cpp
+  linear/law_linearisation_test.cpp
 )
 target_link_libraries(ccfm_tests PRIVATE ccfm::ccfm GTest::gtest_main netCDF::netcdf)
 target_compile_options(ccfm_tests PRIVATE ${CCFM_WARNINGS})

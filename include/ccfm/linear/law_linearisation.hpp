@@ -1,0 +1,63 @@
+#pragma once
+// Any law, linearised about its steady flow. With a = f(s, v, dv, v_now), the
+// inputs at t - tau except v_now, and the deviations y (spacing), w (own
+// speed), w_p (the predecessor's speed) from the equilibrium (s*, v*):
+//   y' = w_p - w,   T a' + a = f_s y(t-tau) + f_v w(t-tau) + f_dv (w_p - w)(t-tau) + f_vnow w
+// (T the actuator lag; T = 0: a is that sum), w' = a. With the predecessor
+// steady (w_p = 0) this is the follower's own loop; its characteristic
+// function, with E = e^{-lambda tau},
+//   D(lambda) = (1 + T lambda) lambda^2 - f_vnow lambda - E ((f_v - f_dv) lambda - f_s),
+// and the speed transfer from the predecessor H(lambda) = E (f_dv lambda + f_s) / D(lambda).
+// A law without a spacing policy (GHR) has f_s = 0 and a continuum of
+// equilibria: lambda = 0 is then a neutral root of the spacing, which carries
+// no dynamics, and the loop reduces to the speed alone (ccfm's DelayLoop for GHR:
+// g = f_dv - f_v). docs/laws.md derives this.
+#include <complex>
+
+#include "ccfm/model/law.hpp"
+
+namespace ccfm {
+
+struct LinearDde;  // spectrum.hpp
+
+/// The exact partial derivatives of a law at one point: f_s in 1/s^2, the others in 1/s.
+struct LawPartials {
+  double s = 0.0, v = 0.0, dv = 0.0, v_now = 0.0;
+};
+
+/// By dual numbers, in two evaluations of the law (directions s, v, dv; then v_now).
+template <Law L>
+LawPartials law_partials(const L& law, const typename L::Params& p, const LawInputs<double>& at) {
+  const LawInputs<Dual3> x{Dual3::variable(at.s, 1, 0, 0), Dual3::variable(at.v, 0, 1, 0),
+                           Dual3::variable(at.dv, 0, 0, 1), Dual3(at.v_now)};
+  const Dual3 a = law.acceleration(p, x);
+  const LawInputs<Dual3> y{Dual3(at.s), Dual3(at.v), Dual3(at.dv), Dual3::variable(at.v_now, 1, 0, 0)};
+  return {a[1], a[2], a[4], law.acceleration(p, y)[1]};
+}
+
+/// One follower's linearised loop behind a steady predecessor.
+struct FollowerLoop {
+  LawPartials d;
+  double tau = 0.0;  // s
+  double lag = 0.0;  // actuator lag T, s
+  /// Whether the spacing is a neutral direction (f_s = 0: a continuum of equilibria).
+  bool neutral_spacing() const { return d.s == 0.0; }
+};
+
+/// The follower's loop at the steady flow (s*, v*): the partials at dv = 0, v_now = v*.
+template <Law L>
+FollowerLoop follower_loop(const L& law, const typename L::Params& p, double spacing, double speed, double tau,
+                           double lag = 0.0) {
+  return {law_partials(law, p, {spacing, speed, 0.0, speed}), tau, lag};
+}
+
+/// The loop as a linear DDE for the spectrum engine: states (y, w) and a with
+/// lag; without y when the spacing is neutral, so that the roots found are the
+/// loop's dynamics and not the continuum's zero.
+LinearDde follower_system(const FollowerLoop& loop);
+/// D(lambda) above; the roots of the loop are its zeros (and 0 when the spacing is neutral).
+std::complex<double> characteristic_function(const FollowerLoop& loop, std::complex<double> lambda);
+/// H(lambda) above: the predecessor-to-follower speed transfer.
+std::complex<double> speed_transfer(const FollowerLoop& loop, std::complex<double> lambda);
+
+}  // namespace ccfm

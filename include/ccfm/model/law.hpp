@@ -1,0 +1,61 @@
+#pragma once
+// What a car-following law is to ccfm. A follower commands an acceleration from
+// what it sees at t - tau: the spacing s = x_{i-1} - x_i (m, the car's length
+// included), its own speed v (m/s) and the relative speed dv = v_{i-1} - v
+// (m/s); `v_now` is its speed at t, for laws with an undelayed damping term.
+// Written once, generic in the number type: the simulator evaluates it on
+// doubles, the linearisation and the normal form on dual numbers, so that every
+// derivative an analysis needs is exact.
+#include <concepts>
+#include <optional>
+#include <span>
+#include <string_view>
+
+#include "ccfm/dual.hpp"
+
+namespace ccfm {
+
+/// A law's inputs, with the meaning above.
+template <class T>
+struct LawInputs {
+  T s, v, dv, v_now;
+};
+
+/// One per-vehicle parameter of a law, as readers, writers, `--set`, uncertain
+/// parameters, calibration bounds and reports see it.
+template <class Params>
+struct LawParameter {
+  std::string_view key;                 // the TOML key in [[vehicle]]
+  std::string_view unit;                // SI, as printed in messages and docs
+  double lo, hi;                        // the allowed range
+  bool lo_open, hi_open;                // whether lo and hi themselves are excluded
+  std::optional<double> default_value;  // none: the key is required
+  double Params::*member;
+  bool admits(double x) const { return x == x && (lo_open ? x > lo : x >= lo) && (hi_open ? x < hi : x <= hi); }
+};
+
+/// The spacing a follower holds in steady flow at speed v. Laws with a spacing
+/// policy have one spacing per speed (or none: v above the law's top speed);
+/// GHR's equilibria are a continuum, every spacing being one.
+struct EquilibriumSpacing {
+  enum class Kind { Spacing, Continuum, None };
+  Kind kind = Kind::None;
+  double spacing = 0.0;  // m, for Kind::Spacing
+  static EquilibriumSpacing at(double s) { return {Kind::Spacing, s}; }
+  static EquilibriumSpacing continuum() { return {Kind::Continuum, 0.0}; }
+  static EquilibriumSpacing none() { return {Kind::None, 0.0}; }
+};
+
+/// A law: a name, its per-vehicle parameter struct `Params` with a table of
+/// them, the acceleration on doubles and on Dual3, and its equilibria.
+template <class L>
+concept Law = requires(const L& law, const typename L::Params& p, const LawInputs<double>& xd,
+                       const LawInputs<Dual3>& xD, double v) {
+  { L::kName } -> std::convertible_to<std::string_view>;
+  { L::parameters() } -> std::convertible_to<std::span<const LawParameter<typename L::Params>>>;
+  { law.acceleration(p, xd) } -> std::same_as<double>;
+  { law.acceleration(p, xD) } -> std::same_as<Dual3>;
+  { law.equilibrium(p, v) } -> std::same_as<EquilibriumSpacing>;
+};
+
+}  // namespace ccfm
