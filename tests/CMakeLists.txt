@@ -1,50 +1,25 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-add_executable(ccfm_tests
-  lambert_w_test.cpp
-  spectrum_test.cpp
-  parameter_sweep_test.cpp
-  robust_test.cpp
-  lag_analysis_test.cpp
-  lag_boundary_test.cpp
-  linear_test.cpp
-  string_stability_test.cpp
-  design_test.cpp
-  leader_test.cpp
-  scenario_test.cpp
-  toml_halves_test.cpp
-  simulate_test.cpp
-  wavefront_test.cpp
-  ensemble_test.cpp
-  calibration_test.cpp
-  observed_test.cpp
-  output_format_test.cpp
-  numeric/order_test.cpp
-  numeric/lag_simulation_test.cpp
-  baseline_checksum_test.cpp
-  boundary_test.cpp
-  boundary_simulation_test.cpp
-  regression/reliability_test.cpp
-  operating_range_test.cpp
-  plausibility_test.cpp
-  model_test.cpp
-  history_test.cpp
-  metrics_test.cpp
-  report_test.cpp
-  trajectory_netcdf_test.cpp
-  linear/law_linearisation_test.cpp
-)
-target_link_libraries(ccfm_tests PRIVATE ccfm::ccfm GTest::gtest_main netCDF::netcdf)
-target_compile_options(ccfm_tests PRIVATE ${CCFM_WARNINGS})
-target_compile_definitions(ccfm_tests PRIVATE CCFM_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples"
-                                              CCFM_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
-                                              CCFM_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
-# Labels: `ctest -L unit` runs in seconds; numeric (orders, simulation against the
-# normal form), cli, python, package and golden are the slower or wider ones.
-set(CCFM_NUMERIC_TESTS "Order.*:CalibrationNumeric.*:LagSimulation.*:LagAnalysis.*:LagBoundary.*:BoundarySimulation.*:Stability.BoundaryMatchesArgumentPrincipleCrossing")
-gtest_discover_tests(ccfm_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "-${CCFM_NUMERIC_TESTS}" PROPERTIES LABELS unit)
-gtest_discover_tests(ccfm_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "${CCFM_NUMERIC_TESTS}" PROPERTIES LABELS numeric)
+# A test's label is its folder: tests/numeric/ holds the slow numerical ones
+# (orders, statistics of fits, simulations against the normal form, root counts),
+# every other GoogleTest file is a unit test (`ctest -L unit` runs in seconds).
+# Each label is one executable, so a new file lands where its folder says.
+file(GLOB CCFM_NUMERIC_TEST_SOURCES CONFIGURE_DEPENDS numeric/*_test.cpp)
+file(GLOB_RECURSE CCFM_UNIT_TEST_SOURCES CONFIGURE_DEPENDS *_test.cpp)
+list(FILTER CCFM_UNIT_TEST_SOURCES EXCLUDE REGEX "/tests/(numeric|cli|package|golden)/")
+foreach(label unit numeric)
+  string(TOUPPER ${label} upper)
+  set(target ccfm_${label}_tests)
+  add_executable(${target} ${CCFM_${upper}_TEST_SOURCES})
+  target_include_directories(${target} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(${target} PRIVATE ccfm::ccfm GTest::gtest_main netCDF::netcdf)
+  target_compile_options(${target} PRIVATE ${CCFM_WARNINGS})
+  target_compile_definitions(${target} PRIVATE CCFM_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples"
+                                               CCFM_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
+                                               CCFM_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
+  gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${label})
+endforeach()
 
 add_subdirectory(cli)
 

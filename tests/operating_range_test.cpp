@@ -78,7 +78,9 @@ TEST(OperatingRange, VerdictHoldsOnlyIfItHoldsAtEveryEquilibriumOfTheRange) {
         EXPECT_EQ(r.worst_speed, m > 0 ? 14.0 : 6.0) << at;
         EXPECT_EQ(r.basis, m == 0 ? SpacingBasis::Invariant : SpacingBasis::Nominal);
         // m != 0: the spacings drift with no invariant to say where: a simulation decides.
-        if (m != 0) EXPECT_TRUE(r.needs_simulation) << at;
+        if (m != 0) {
+          EXPECT_TRUE(r.needs_simulation) << at;
+        }
         if (m == 0) {
           const std::size_t c_i = r.critical_vehicle;
           const Vehicle& v = c.platoon.follower(c_i);

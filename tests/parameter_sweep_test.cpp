@@ -235,7 +235,9 @@ TEST(ParameterSweep, VerdictsAreOverTheRunNotAtTheNominalPoint) {
     EXPECT_EQ(*rs[j].worst_spacing, r.worst_spacing) << j;
     EXPECT_NEAR(*rs[j].beta_tau_max, r.worst_beta_tau, 1e-15) << j;
     // A run that collided is never a row that called itself safe.
-    if (rs[j].status == "collision") EXPECT_TRUE(!*rs[j].string_stable || *rs[j].needs_simulation) << j;
+    if (rs[j].status == "collision") {
+      EXPECT_TRUE(!*rs[j].string_stable || *rs[j].needs_simulation) << j;
+    }
   }
   EXPECT_FALSE(*rs[1].string_stable);
   EXPECT_EQ(rs[1].status, "collision");

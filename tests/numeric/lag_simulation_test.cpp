@@ -6,10 +6,10 @@
 #include <cmath>
 #include <complex>
 
-#include "../sim_helpers.hpp"
 #include "ccfm/error.hpp"
 #include "ccfm/scenario.hpp"
 #include "ccfm/simulate.hpp"
+#include "sim_helpers.hpp"
 
 using namespace ccfm;
 

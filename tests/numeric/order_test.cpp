@@ -6,9 +6,9 @@
 #include <map>
 #include <numbers>
 
-#include "../sim_helpers.hpp"
 #include "ccfm/scenario.hpp"
 #include "ccfm/simulate.hpp"
+#include "sim_helpers.hpp"
 
 using namespace ccfm;
 
