@@ -44,64 +44,35 @@ file(READ ${CMAKE_CURRENT_SOURCE_DIR}/examples/paper_platoon.toml CCFM_DEFAULT_S
 configure_file(cmake/default_scenario.inc.in ${CMAKE_CURRENT_BINARY_DIR}/generated/default_scenario.inc @ONLY)
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS examples/paper_platoon.toml)
 
-add_library(ccfm
-  src/error.cpp
-  src/platoon.cpp
-  src/leader.cpp
-  src/lambert_w.cpp
-  src/linear.cpp
-  src/operating_range.cpp
-  src/plausibility.cpp
-  src/equilibrium.cpp
-  src/string_stability.cpp
-  src/delay_loop.cpp
-  src/design.cpp
-  src/scenario.cpp
-  src/scenario_edits.cpp
-  src/toml_halves.cpp
-  src/toml_defuse.cpp
-  src/simulation_settings.cpp
-  src/speed_table.cpp
-  src/input_file.cpp
-  src/scenario_writer.cpp
-  src/scenario_apply.cpp
-  src/scenario_uncertain.cpp
-  src/history.cpp
-  src/simulate.cpp
-  src/resources.cpp
-  src/integrate.cpp
-  src/stepper_rk.cpp
-  src/wavefront.cpp
-  src/stepper_euler.cpp
-  src/metrics.cpp
-  src/output.cpp
-  src/trajectory_netcdf.cpp
-  src/spectrum.cpp
-  src/linear/law_linearisation.cpp
-  src/normal_form.cpp
-  src/boundary.cpp
-  src/uncertainty.cpp
-  src/robust.cpp
-  src/parallel.cpp
-  src/parameter_sweep.cpp
-  src/sweep.cpp
-  src/ensemble.cpp
-  src/observed.cpp
-  src/replay.cpp
-  src/calibration.cpp
-  src/calibration_report.cpp
-  src/report.cpp
-)
-add_library(ccfm::ccfm ALIAS ccfm)
-target_include_directories(ccfm PUBLIC
+# Three libraries and an umbrella (src/sources.cmake): ccfm::core needs neither
+# NetCDF nor Ceres; ccfm::netcdf and ccfm::calibration add them; ccfm::ccfm is
+# all three. The source folders are the layers (docs/architecture.md).
+include(src/sources.cmake)
+list(TRANSFORM CCFM_CORE_SOURCES PREPEND src/)
+list(TRANSFORM CCFM_NETCDF_SOURCES PREPEND src/)
+list(TRANSFORM CCFM_CALIBRATION_SOURCES PREPEND src/)
+add_library(ccfm_core ${CCFM_CORE_SOURCES})
+add_library(ccfm_netcdf ${CCFM_NETCDF_SOURCES})
+add_library(ccfm_calibration ${CCFM_CALIBRATION_SOURCES})
+target_include_directories(ccfm_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(ccfm PUBLIC Eigen3::Eigen Threads::Threads nlohmann_json::nlohmann_json PRIVATE fmt::fmt-header-only Ceres::ceres
-                                                                                                   netCDF::netcdf)
-# toml++ is used header-only (see src/toml.hpp); the package only provides its headers.
-target_compile_options(ccfm PRIVATE ${CCFM_WARNINGS})
-set_target_properties(ccfm PROPERTIES POSITION_INDEPENDENT_CODE ON)
+target_link_libraries(ccfm_core PUBLIC Eigen3::Eigen Threads::Threads nlohmann_json::nlohmann_json
+                                PRIVATE fmt::fmt-header-only)
+target_link_libraries(ccfm_netcdf PUBLIC ccfm_core PRIVATE netCDF::netcdf)
+target_link_libraries(ccfm_calibration PUBLIC ccfm_core PRIVATE fmt::fmt-header-only Ceres::ceres)
+foreach(lib core netcdf calibration)
+  # The library's private headers are named from src/ by their layer ("sim/integrate.hpp").
+  target_include_directories(ccfm_${lib} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+  # toml++ is used header-only (see src/io/toml.hpp); the package only provides its headers.
+  target_compile_options(ccfm_${lib} PRIVATE ${CCFM_WARNINGS})
+  set_target_properties(ccfm_${lib} PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME ${lib})
+  add_library(ccfm::${lib} ALIAS ccfm_${lib})
+endforeach()
+add_library(ccfm INTERFACE)
+target_link_libraries(ccfm INTERFACE ccfm_core ccfm_netcdf ccfm_calibration)
+add_library(ccfm::ccfm ALIAS ccfm)
 
 if(CCFM_BUILD_TESTS)
   enable_testing()
@@ -149,7 +120,7 @@ if(CCFM_FUZZ)
 endif()
 
 # The CMake package: find_package(ccfm) then link ccfm::ccfm.
-install(TARGETS ccfm EXPORT ccfmTargets
+install(TARGETS ccfm ccfm_core ccfm_netcdf ccfm_calibration EXPORT ccfmTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(DIRECTORY include/ccfm DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/generated/ccfm/version.hpp DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/ccfm)

@@ -8,6 +8,8 @@ set_target_properties(ccfm_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BIN
 find_package(benchmark REQUIRED)
 add_executable(ccfm_microbench microbench.cpp)
 target_link_libraries(ccfm_microbench PRIVATE ccfm::ccfm benchmark::benchmark_main)
+# The private lanes helper it measures is named from src/, as in the library.
+target_include_directories(ccfm_microbench PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_compile_options(ccfm_microbench PRIVATE ${CCFM_WARNINGS})
 set_target_properties(ccfm_microbench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 

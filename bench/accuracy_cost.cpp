@@ -10,7 +10,7 @@
 #include <map>
 
 #include "baseline_platoon.hpp"
-#include "ccfm/simulate.hpp"
+#include "ccfm/sim/simulate.hpp"
 
 namespace {
 // Speeds of every vehicle at whole seconds.

@@ -6,7 +6,7 @@
 #include <cstdio>
 #include <string>
 
-#include "ccfm/scenario.hpp"
+#include "ccfm/io/scenario.hpp"
 
 namespace ccfm::bench {
 

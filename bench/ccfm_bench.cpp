@@ -13,9 +13,9 @@
 #include <vector>
 
 #include "baseline_platoon.hpp"
-#include "ccfm/ensemble.hpp"
-#include "ccfm/metrics.hpp"
-#include "ccfm/simulate.hpp"
+#include "ccfm/sim/metrics.hpp"
+#include "ccfm/sim/simulate.hpp"
+#include "ccfm/studies/ensemble.hpp"
 
 namespace {
 // ccfm_bench ensemble M N T Ts METHOD [repeats] [threads]: M members of the

@@ -2,16 +2,16 @@
 #include <benchmark/benchmark.h>
 
 #include "baseline_platoon.hpp"
-#include "ccfm/calibration.hpp"
-#include "ccfm/delay_loop.hpp"
-#include "ccfm/lambert_w.hpp"
-#include "ccfm/linear.hpp"
-#include "ccfm/output.hpp"
-#include "ccfm/parameter_sweep.hpp"
-#include "ccfm/robust.hpp"
-#include "ccfm/simulate.hpp"
-#include "ccfm/spectrum.hpp"
-#include "ccfm/string_stability.hpp"
+#include "ccfm/linear/delay_loop.hpp"
+#include "ccfm/linear/linear.hpp"
+#include "ccfm/linear/string_stability.hpp"
+#include "ccfm/numerics/lambert_w.hpp"
+#include "ccfm/numerics/spectrum.hpp"
+#include "ccfm/sim/output.hpp"
+#include "ccfm/sim/simulate.hpp"
+#include "ccfm/studies/calibration.hpp"
+#include "ccfm/studies/parameter_sweep.hpp"
+#include "ccfm/studies/robust.hpp"
 
 static void BM_LambertW(benchmark::State& st) {
   double x = -0.5;
@@ -109,7 +109,7 @@ static void BM_Simulate(benchmark::State& st, const char* method) {
 BENCHMARK_CAPTURE(BM_Simulate, euler, "euler")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Simulate, rk4, "rk4")->Unit(benchmark::kMillisecond);
 
-#include "ccfm/boundary.hpp"
+#include "ccfm/nonlinear/boundary.hpp"
 
 static void BM_AnalyzeBoundary(benchmark::State& st) {
   const ccfm::Scenario s = ccfm::bench::baseline_scenario(static_cast<std::size_t>(st.range(0)), 1, 0.01, "rk4");
@@ -136,7 +136,7 @@ BENCHMARK(BM_Calibrate)->Args({1, 1})->Args({10, 1})->Args({10, 2})->Unit(benchm
 
 #include <random>
 
-#include "../src/metrics_lanes.hpp"
+#include "sim/metrics_lanes.hpp"
 
 // The metrics' pass over one vehicle's block (|relative speed| and the headway's
 // extremes, 32 bytes a row) where its rows are: arg 0 the sets of 1024 rows it

@@ -17,13 +17,18 @@ foreach(dir nlohmann fmt toml++ eigen3)
     file(CREATE_LINK /usr/include/${dir} ${inc}/${dir} SYMBOLIC)
   endif()
 endforeach()
-# CONFIGURE_DEPENDS: a source file added to src/ is picked up by an existing build directory too.
-file(GLOB lib_sources CONFIGURE_DEPENDS ${CCFM_SOURCE_DIR}/src/*.cpp)
-list(FILTER lib_sources EXCLUDE REGEX "(trajectory_netcdf|calibration|calibration_report|observed|replay)\\.cpp$")
-add_executable(ccfm_core ${CCFM_SOURCE_DIR}/explorer/core.cpp ${lib_sources})
-target_include_directories(ccfm_core PRIVATE ${CCFM_SOURCE_DIR}/include ${CCFM_GENERATED_DIR})
-target_include_directories(ccfm_core SYSTEM PRIVATE ${inc} ${inc}/eigen3)
-target_compile_definitions(ccfm_core PRIVATE FMT_HEADER_ONLY)
+# The library's core target, from the list the main build uses (no NetCDF, no
+# Ceres: a page reads no files and fits nothing), compiled by em++.
+include(${CCFM_SOURCE_DIR}/src/sources.cmake)
+list(TRANSFORM CCFM_CORE_SOURCES PREPEND ${CCFM_SOURCE_DIR}/src/)
+add_library(ccfm_lib STATIC ${CCFM_CORE_SOURCES})
+target_include_directories(ccfm_lib PUBLIC ${CCFM_SOURCE_DIR}/include ${CCFM_GENERATED_DIR}
+                           PRIVATE ${CCFM_SOURCE_DIR}/src)
+target_include_directories(ccfm_lib SYSTEM PUBLIC ${inc} ${inc}/eigen3)
+target_compile_definitions(ccfm_lib PUBLIC FMT_HEADER_ONLY)
+target_compile_options(ccfm_lib PRIVATE -O2 -fexceptions)
+add_executable(ccfm_core ${CCFM_SOURCE_DIR}/explorer/core.cpp)
+target_link_libraries(ccfm_core PRIVATE ccfm_lib)
 target_compile_options(ccfm_core PRIVATE -O2 -fexceptions)
 target_link_options(ccfm_core PRIVATE -O2 -fexceptions -lembind -sSINGLE_FILE=1 -sMODULARIZE=1
                     -sEXPORT_NAME=createCcfmCore -sALLOW_MEMORY_GROWTH=1 -sENVIRONMENT=web,node)

@@ -11,16 +11,16 @@
 
 #include <nlohmann/json.hpp>
 
-#include "ccfm/delay_loop.hpp"
-#include "ccfm/error.hpp"
-#include "ccfm/linear.hpp"
-#include "ccfm/operating_range.hpp"
-#include "ccfm/output.hpp"
-#include "ccfm/plausibility.hpp"
-#include "ccfm/report.hpp"
-#include "ccfm/scenario.hpp"
-#include "ccfm/simulate.hpp"
-#include "ccfm/spectrum.hpp"
+#include "ccfm/core/error.hpp"
+#include "ccfm/io/report.hpp"
+#include "ccfm/io/scenario.hpp"
+#include "ccfm/linear/delay_loop.hpp"
+#include "ccfm/linear/linear.hpp"
+#include "ccfm/linear/operating_range.hpp"
+#include "ccfm/numerics/spectrum.hpp"
+#include "ccfm/sim/output.hpp"
+#include "ccfm/sim/plausibility.hpp"
+#include "ccfm/sim/simulate.hpp"
 #include "ccfm/version.hpp"
 
 using namespace ccfm;

@@ -7,9 +7,9 @@
 #include <string>
 #include <vector>
 
-#include "ccfm/error.hpp"
-#include "ccfm/parameter_sweep.hpp"
-#include "ccfm/scenario.hpp"
+#include "ccfm/core/error.hpp"
+#include "ccfm/io/scenario.hpp"
+#include "ccfm/studies/parameter_sweep.hpp"
 
 // The first line as a `--vary` axis too (plain and geometric), with the keys'
 // check a sweep makes before it runs.

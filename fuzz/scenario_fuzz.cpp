@@ -4,8 +4,8 @@
 #include <cstdint>
 #include <string>
 
-#include "ccfm/error.hpp"
-#include "ccfm/scenario.hpp"
+#include "ccfm/core/error.hpp"
+#include "ccfm/io/scenario.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string text(reinterpret_cast<const char*>(data), size);

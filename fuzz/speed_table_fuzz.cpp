@@ -8,9 +8,9 @@
 #include <cstdio>
 #include <string>
 
-#include "ccfm/error.hpp"
-#include "ccfm/leader.hpp"
-#include "ccfm/scenario.hpp"
+#include "ccfm/core/error.hpp"
+#include "ccfm/io/scenario.hpp"
+#include "ccfm/model/leader.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   static const std::string path = "/tmp/ccfm_table_fuzz." + std::to_string(::getpid()) + ".csv";

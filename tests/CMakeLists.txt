@@ -12,7 +12,8 @@ foreach(label unit numeric)
   string(TOUPPER ${label} upper)
   set(target ccfm_${label}_tests)
   add_executable(${target} ${CCFM_${upper}_TEST_SOURCES})
-  target_include_directories(${target} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  # Private headers of the library (a few tests reach them) are named from src/.
+  target_include_directories(${target} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/src)
   target_link_libraries(${target} PRIVATE ccfm::ccfm GTest::gtest_main netCDF::netcdf)
   target_compile_options(${target} PRIVATE ${CCFM_WARNINGS})
   target_compile_definitions(${target} PRIVATE CCFM_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples"

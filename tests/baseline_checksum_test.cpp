@@ -9,7 +9,7 @@
 #include <string>
 
 #include "../bench/baseline_platoon.hpp"
-#include "ccfm/simulate.hpp"
+#include "ccfm/sim/simulate.hpp"
 
 namespace {
 

@@ -1,16 +1,16 @@
 // The normal-form engine against closed forms and outside results (Wright's
 // equation, the RCCFM reduction), and the continuum's coefficients.
-#include "ccfm/boundary.hpp"
-#include "ccfm/error.hpp"
+#include "ccfm/nonlinear/boundary.hpp"
+#include "ccfm/core/error.hpp"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <numbers>
 
-#include "ccfm/dual.hpp"
-#include "ccfm/linear.hpp"
-#include "ccfm/normal_form.hpp"
+#include "ccfm/core/dual.hpp"
+#include "ccfm/linear/linear.hpp"
+#include "ccfm/numerics/normal_form.hpp"
 
 using namespace ccfm;
 constexpr double kPi = std::numbers::pi;

@@ -8,8 +8,8 @@
 #include <string>
 #include <vector>
 
-#include "ccfm/observed.hpp"
-#include "ccfm/output.hpp"
+#include "ccfm/io/observed.hpp"
+#include "ccfm/sim/output.hpp"
 #include "sim_helpers.hpp"
 
 namespace ccfm {

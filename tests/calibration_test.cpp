@@ -16,11 +16,11 @@
 #include <fstream>
 
 #include "calibration_records.hpp"
-#include "ccfm/calibration.hpp"
-#include "ccfm/calibration_report.hpp"
-#include "ccfm/error.hpp"
-#include "ccfm/output.hpp"
-#include "ccfm/replay.hpp"
+#include "ccfm/core/error.hpp"
+#include "ccfm/io/calibration_report.hpp"
+#include "ccfm/sim/output.hpp"
+#include "ccfm/studies/calibration.hpp"
+#include "ccfm/studies/replay.hpp"
 #include "sim_helpers.hpp"
 
 namespace ccfm {

@@ -1,12 +1,12 @@
-#include "ccfm/design.hpp"
+#include "ccfm/linear/design.hpp"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <numbers>
 
-#include "ccfm/error.hpp"
-#include "ccfm/linear.hpp"
+#include "ccfm/core/error.hpp"
+#include "ccfm/linear/linear.hpp"
 
 using namespace ccfm;
 

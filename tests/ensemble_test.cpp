@@ -6,10 +6,10 @@
 #include <string>
 #include <vector>
 
-#include "ccfm/ensemble.hpp"
-#include "ccfm/error.hpp"
-#include "ccfm/output.hpp"
-#include "ccfm/scenario.hpp"
+#include "ccfm/core/error.hpp"
+#include "ccfm/io/scenario.hpp"
+#include "ccfm/sim/output.hpp"
+#include "ccfm/studies/ensemble.hpp"
 
 using namespace ccfm;
 

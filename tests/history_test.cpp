@@ -1,14 +1,14 @@
 // The delayed-state store: its interpolant is exact where cubic Hermite must
 // be, a repeated time is a jump read from its later row, and the ring buffer
 // keeps what lookups need while its memory stays bounded.
-#include "ccfm/history.hpp"
+#include "ccfm/sim/history.hpp"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <stdexcept>
 
-#include "ccfm/hermite.hpp"
+#include "ccfm/core/hermite.hpp"
 
 using namespace ccfm;
 

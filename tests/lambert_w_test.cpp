@@ -1,6 +1,6 @@
 // The complex Lambert W against its defining equation, known values, the
 // branch ranges of Corless et al., and near the branch point -1/e.
-#include "ccfm/lambert_w.hpp"
+#include "ccfm/numerics/lambert_w.hpp"
 
 #include <gtest/gtest.h>
 

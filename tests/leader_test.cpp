@@ -1,12 +1,12 @@
 // Leader profiles: position is the integral of speed, acceleration its
 // derivative (checked numerically, independently of the closed forms).
-#include "ccfm/leader.hpp"
+#include "ccfm/model/leader.hpp"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 
-#include "ccfm/error.hpp"
+#include "ccfm/core/error.hpp"
 
 using namespace ccfm;
 

@@ -1,6 +1,6 @@
 // Linear results (paper Secs. 3-7), each against an independent computation.
-#include "ccfm/linear.hpp"
-#include "ccfm/small_delay.hpp"
+#include "ccfm/linear/linear.hpp"
+#include "ccfm/linear/small_delay.hpp"
 
 #include <gtest/gtest.h>
 
@@ -8,7 +8,7 @@
 #include <numbers>
 #include <random>
 
-#include "ccfm/scenario.hpp"
+#include "ccfm/io/scenario.hpp"
 
 using namespace ccfm;
 using cd = std::complex<double>;

@@ -1,6 +1,6 @@
 // MetricsObserver on a trajectory known in closed form: v(t) = 0.5 e^{-t} m/s
 // and headway 20 + t m, sampled every 0.1 s for 10 s.
-#include "ccfm/metrics.hpp"
+#include "ccfm/sim/metrics.hpp"
 
 #include <gtest/gtest.h>
 
@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "../src/metrics_lanes.hpp"
+#include "sim/metrics_lanes.hpp"
 
 using namespace ccfm;
 

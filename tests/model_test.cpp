@@ -5,10 +5,10 @@
 
 #include <cmath>
 
-#include "ccfm/dual.hpp"
-#include "ccfm/equilibrium.hpp"
-#include "ccfm/linear.hpp"
-#include "ccfm/model.hpp"
+#include "ccfm/core/dual.hpp"
+#include "ccfm/linear/linear.hpp"
+#include "ccfm/model/equilibrium.hpp"
+#include "ccfm/model/laws/ghr_kernel.hpp"
 
 using namespace ccfm;
 

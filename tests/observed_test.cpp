@@ -5,8 +5,8 @@
 #include <cmath>
 #include <string>
 
-#include "ccfm/error.hpp"
-#include "ccfm/observed.hpp"
+#include "ccfm/core/error.hpp"
+#include "ccfm/io/observed.hpp"
 
 namespace ccfm {
 namespace {

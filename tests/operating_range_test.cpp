@@ -1,16 +1,16 @@
 // The verdicts over the leader's speeds: the profile's range, the worst end of it,
 // and a braking platoon that the final-speed analysis calls safe and that collides.
-#include "ccfm/operating_range.hpp"
+#include "ccfm/linear/operating_range.hpp"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 
-#include "ccfm/design.hpp"
-#include "ccfm/linear.hpp"
-#include "ccfm/metrics.hpp"
-#include "ccfm/scenario.hpp"
-#include "ccfm/simulate.hpp"
+#include "ccfm/io/scenario.hpp"
+#include "ccfm/linear/design.hpp"
+#include "ccfm/linear/linear.hpp"
+#include "ccfm/sim/metrics.hpp"
+#include "ccfm/sim/simulate.hpp"
 
 using namespace ccfm;
 
@@ -137,7 +137,7 @@ TEST(OperatingRange, BrakingPlatoonSafeAtItsFinalSpeedCollides) {
   for (const auto& v : vs) EXPECT_GT(v.min_headway, 0.0);
 }
 
-#include "ccfm/equilibrium.hpp"
+#include "ccfm/model/equilibrium.hpp"
 
 TEST(ContinuumOfEquilibria, MZeroFinalHeadwaysFollowFromTheInvariant) {
   // m = 0, several l, a leader dipping from 10 to 6 m/s and back (smooth, so that

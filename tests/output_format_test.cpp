@@ -13,8 +13,8 @@
 #include <string>
 #include <vector>
 
-#include "../src/charconv.hpp"
-#include "ccfm/output.hpp"
+#include "ccfm/sim/output.hpp"
+#include "core/charconv.hpp"
 
 using namespace ccfm;
 
@@ -59,7 +59,7 @@ TEST(TrajectoryCsv, NumbersArePrintfsG) {
   std::filesystem::remove_all(dir);
 }
 
-// The fast path of the number formatting (src/charconv.hpp) against printf
+// The fast path of the number formatting (src/core/charconv.hpp) against printf
 // itself, digit for digit, where a wrong rounding would show: random doubles of
 // every magnitude at every precision, the neighbours of powers of ten (the
 // exponent guess), of ties x.5 in the last place (the rounding) and of

@@ -1,19 +1,19 @@
 // The sweep against independent routes: each point equals the analysis of the
 // scenario parsed with the same --set texts, the fast override path equals the
 // parser (values and errors), thread count and transport change nothing.
-#include "ccfm/parameter_sweep.hpp"
-#include "ccfm/operating_range.hpp"
+#include "ccfm/studies/parameter_sweep.hpp"
+#include "ccfm/linear/operating_range.hpp"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <random>
 
-#include "ccfm/error.hpp"
-#include "ccfm/linear.hpp"
-#include "ccfm/operating_range.hpp"
-#include "ccfm/report.hpp"
-#include "ccfm/sweep.hpp"
+#include "ccfm/core/error.hpp"
+#include "ccfm/io/report.hpp"
+#include "ccfm/linear/linear.hpp"
+#include "ccfm/linear/operating_range.hpp"
+#include "ccfm/nonlinear/sweep.hpp"
 
 using namespace ccfm;
 

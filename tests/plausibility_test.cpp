@@ -1,16 +1,16 @@
 // The plausibility flags against the rows of the run itself: a recorder at every
 // step finds the first negative speed and the first acceleration beyond [-9, 5]
 // m/s^2 independently, on both engines.
-#include "ccfm/plausibility.hpp"
+#include "ccfm/sim/plausibility.hpp"
 
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
 
-#include "ccfm/metrics.hpp"
-#include "ccfm/output.hpp"
-#include "ccfm/report.hpp"
-#include "ccfm/scenario.hpp"
+#include "ccfm/io/report.hpp"
+#include "ccfm/io/scenario.hpp"
+#include "ccfm/sim/metrics.hpp"
+#include "ccfm/sim/output.hpp"
 
 using namespace ccfm;
 

@@ -1,6 +1,6 @@
 // The report layer: documents say what the computations found, in the stated
 // forms (null for what does not apply, provenance that recomputes the result).
-#include "ccfm/report.hpp"
+#include "ccfm/io/report.hpp"
 
 #include <gtest/gtest.h>
 
@@ -9,8 +9,8 @@
 #include <random>
 #include <sstream>
 
-#include "ccfm/equilibrium.hpp"
-#include "ccfm/scenario.hpp"
+#include "ccfm/io/scenario.hpp"
+#include "ccfm/model/equilibrium.hpp"
 
 using namespace ccfm;
 

@@ -1,6 +1,6 @@
 // ccfm robust against exact probabilities, brute-force worst cases, and
 // itself under another thread count or seed.
-#include "ccfm/robust.hpp"
+#include "ccfm/studies/robust.hpp"
 
 #include <gtest/gtest.h>
 
@@ -8,9 +8,9 @@
 #include <cmath>
 #include <numbers>
 
-#include "ccfm/delay_loop.hpp"
-#include "ccfm/error.hpp"
-#include "ccfm/linear.hpp"
+#include "ccfm/core/error.hpp"
+#include "ccfm/linear/delay_loop.hpp"
+#include "ccfm/linear/linear.hpp"
 
 using namespace ccfm;
 
@@ -234,7 +234,7 @@ TEST(Robust, SobolIndicesLieInTheUnitIntervalAndSayWhenTheyTellNothing) {
   EXPECT_TRUE(r.sensitivity[0][1].informative);
 }
 
-#include "ccfm/operating_range.hpp"
+#include "ccfm/linear/operating_range.hpp"
 
 TEST(Robust, EachSampleIsJudgedAtTheSpacingsItsRunReaches) {
   // m = 0 behind a leader braking from 22 to 12 m/s (issue 30's platoon, alpha and

@@ -1,6 +1,6 @@
 // Scenario files: the contract's keys, count expansion, --set overrides, and a
 // clear, located error for each kind of bad input.
-#include "ccfm/scenario.hpp"
+#include "ccfm/io/scenario.hpp"
 
 #include <gtest/gtest.h>
 
@@ -8,7 +8,7 @@
 #include <fstream>
 #include <numbers>
 
-#include "ccfm/error.hpp"
+#include "ccfm/core/error.hpp"
 
 using namespace ccfm;
 

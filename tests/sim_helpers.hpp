@@ -4,8 +4,8 @@
 #include <string>
 #include <vector>
 
-#include "ccfm/scenario.hpp"
-#include "ccfm/simulate.hpp"
+#include "ccfm/io/scenario.hpp"
+#include "ccfm/sim/simulate.hpp"
 
 namespace ccfm::test {
 

@@ -1,6 +1,6 @@
 // The simulator against theory: linear decay rates from Lambert W, the 1/e
 // criterion, the stability boundary, string stability, and the stop events.
-#include "ccfm/simulate.hpp"
+#include "ccfm/sim/simulate.hpp"
 
 #include <gtest/gtest.h>
 
@@ -9,10 +9,10 @@
 #include <fstream>
 #include <numbers>
 
-#include "ccfm/error.hpp"
-#include "ccfm/linear.hpp"
-#include "ccfm/metrics.hpp"
-#include "ccfm/output.hpp"
+#include "ccfm/core/error.hpp"
+#include "ccfm/linear/linear.hpp"
+#include "ccfm/sim/metrics.hpp"
+#include "ccfm/sim/output.hpp"
 #include "sim_helpers.hpp"
 
 using namespace ccfm;

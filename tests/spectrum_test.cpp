@@ -1,14 +1,14 @@
 // The numerical spectrum engine against independent routes to the same roots:
 // Lambert W where it applies (no lag), the argument principle on det Delta in
 // boxes, and the exact roots of an ODE (no delay).
-#include "ccfm/spectrum.hpp"
+#include "ccfm/numerics/spectrum.hpp"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <numbers>
 
-#include "ccfm/lambert_w.hpp"
+#include "ccfm/numerics/lambert_w.hpp"
 
 using namespace ccfm;
 using cd = std::complex<double>;

@@ -1,6 +1,6 @@
 // String stability: the peak of |H(jw)| against a dense frequency scan, the
 // classical threshold g tau = 1/2, and the leader-to-vehicle amplification.
-#include "ccfm/string_stability.hpp"
+#include "ccfm/linear/string_stability.hpp"
 
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-// The parse of a long scenario in two halves (src/toml_halves.cpp) against
+// The parse of a long scenario in two halves (src/io/toml_halves.cpp) against
 // toml++'s parse of the whole document: the same tree, value for value and
 // source position for source position (the positions are what error messages
 // name), or no result where the halves cannot be sure of that, in which case
@@ -8,7 +8,7 @@
 #include <random>
 #include <string>
 
-#include "../src/scenario_internal.hpp"
+#include "io/scenario_internal.hpp"
 
 namespace {
 

@@ -1,7 +1,7 @@
 // trajectory.nc read back with the NetCDF library itself: the values are the
 // samples the in-memory recorder saw, to the digits the CSV keeps; units,
 // provenance and the stop event are attributes; an interrupted run leaves no file.
-#include "ccfm/trajectory_netcdf.hpp"
+#include "ccfm/io/trajectory_netcdf.hpp"
 
 #include <gtest/gtest.h>
 #include <netcdf.h>
@@ -13,9 +13,9 @@
 #include <filesystem>
 #include <string>
 
-#include "ccfm/error.hpp"
-#include "ccfm/resources.hpp"
-#include "ccfm/scenario.hpp"
+#include "ccfm/core/error.hpp"
+#include "ccfm/io/scenario.hpp"
+#include "ccfm/sim/resources.hpp"
 
 using namespace ccfm;
 namespace fs = std::filesystem;

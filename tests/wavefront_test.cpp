@@ -16,11 +16,11 @@
 #include <thread>
 #include <vector>
 
-#include "ccfm/error.hpp"
-#include "ccfm/metrics.hpp"
-#include "ccfm/output.hpp"
-#include "ccfm/scenario.hpp"
-#include "ccfm/simulate.hpp"
+#include "ccfm/core/error.hpp"
+#include "ccfm/io/scenario.hpp"
+#include "ccfm/sim/metrics.hpp"
+#include "ccfm/sim/output.hpp"
+#include "ccfm/sim/simulate.hpp"
 #include "sim_helpers.hpp"
 
 using namespace ccfm;

@@ -7,9 +7,9 @@
 
 #include <fmt/format.h>
 
-#include "ccfm/linear.hpp"
-#include "ccfm/operating_range.hpp"
-#include "ccfm/report.hpp"
+#include "ccfm/io/report.hpp"
+#include "ccfm/linear/linear.hpp"
+#include "ccfm/linear/operating_range.hpp"
 #include "common.hpp"
 
 namespace ccfm::cli {

@@ -7,11 +7,11 @@
 
 #include <fmt/format.h>
 
-#include "ccfm/calibration.hpp"
-#include "ccfm/calibration_report.hpp"
-#include "ccfm/error.hpp"
-#include "ccfm/output.hpp"
-#include "ccfm/resources.hpp"
+#include "ccfm/core/error.hpp"
+#include "ccfm/io/calibration_report.hpp"
+#include "ccfm/sim/output.hpp"
+#include "ccfm/sim/resources.hpp"
+#include "ccfm/studies/calibration.hpp"
 #include "common.hpp"
 #include "python_runner.hpp"
 

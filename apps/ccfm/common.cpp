@@ -4,7 +4,7 @@
 #include <cmath>
 #include <csignal>
 
-#include "ccfm/error.hpp"
+#include "ccfm/core/error.hpp"
 
 namespace ccfm::cli {
 

@@ -14,9 +14,9 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
-#include "ccfm/report.hpp"
-#include "ccfm/resources.hpp"
-#include "ccfm/scenario.hpp"
+#include "ccfm/io/report.hpp"
+#include "ccfm/io/scenario.hpp"
+#include "ccfm/sim/resources.hpp"
 
 namespace ccfm::cli {
 

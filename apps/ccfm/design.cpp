@@ -6,11 +6,11 @@
 
 #include <fmt/format.h>
 
-#include "ccfm/design.hpp"
-#include "ccfm/error.hpp"
-#include "ccfm/operating_range.hpp"
-#include "ccfm/ranges.hpp"
-#include "ccfm/report.hpp"
+#include "ccfm/core/error.hpp"
+#include "ccfm/core/ranges.hpp"
+#include "ccfm/io/report.hpp"
+#include "ccfm/linear/design.hpp"
+#include "ccfm/linear/operating_range.hpp"
 #include "common.hpp"
 
 namespace ccfm::cli {

@@ -10,14 +10,14 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
-#include "ccfm/boundary.hpp"
-#include "ccfm/equilibrium.hpp"
-#include "ccfm/error.hpp"
-#include "ccfm/operating_range.hpp"
-#include "ccfm/output.hpp"
-#include "ccfm/report.hpp"
-#include "ccfm/resources.hpp"
-#include "ccfm/sweep.hpp"
+#include "ccfm/core/error.hpp"
+#include "ccfm/io/report.hpp"
+#include "ccfm/linear/operating_range.hpp"
+#include "ccfm/model/equilibrium.hpp"
+#include "ccfm/nonlinear/boundary.hpp"
+#include "ccfm/nonlinear/sweep.hpp"
+#include "ccfm/sim/output.hpp"
+#include "ccfm/sim/resources.hpp"
 #include "common.hpp"
 #include "mpi_executor.hpp"
 

@@ -10,7 +10,7 @@
 #include <malloc.h>
 #endif
 
-#include "ccfm/error.hpp"
+#include "ccfm/core/error.hpp"
 #include "ccfm/version.hpp"
 #include "common.hpp"
 #include "full_binary.hpp"

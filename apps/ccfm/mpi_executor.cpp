@@ -12,7 +12,7 @@
 #include <time.h>
 #include <unistd.h>
 
-#include "ccfm/error.hpp"
+#include "ccfm/core/error.hpp"
 
 #ifdef CCFM_HAVE_MPI
 #include <mpi.h>

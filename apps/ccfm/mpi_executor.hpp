@@ -4,7 +4,7 @@
 // with MPI, every rank of the job. Without mpirun nothing of MPI is touched.
 #include <memory>
 
-#include "ccfm/parallel.hpp"
+#include "ccfm/core/parallel.hpp"
 
 namespace ccfm::cli {
 

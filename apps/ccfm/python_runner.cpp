@@ -12,7 +12,7 @@
 #include <iostream>
 #include <string>
 
-#include "ccfm/error.hpp"
+#include "ccfm/core/error.hpp"
 
 #ifndef CCFM_PYTHON_DIR
 #define CCFM_PYTHON_DIR ""

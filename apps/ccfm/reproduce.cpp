@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "ccfm/error.hpp"
+#include "ccfm/core/error.hpp"
 #include "common.hpp"
 #include "python_runner.hpp"
 

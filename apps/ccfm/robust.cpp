@@ -6,11 +6,11 @@
 
 #include <fmt/format.h>
 
-#include "ccfm/error.hpp"
-#include "ccfm/operating_range.hpp"
-#include "ccfm/output.hpp"
-#include "ccfm/resources.hpp"
-#include "ccfm/robust.hpp"
+#include "ccfm/core/error.hpp"
+#include "ccfm/linear/operating_range.hpp"
+#include "ccfm/sim/output.hpp"
+#include "ccfm/sim/resources.hpp"
+#include "ccfm/studies/robust.hpp"
 #include "common.hpp"
 #include "mpi_executor.hpp"
 #include "python_runner.hpp"

@@ -7,15 +7,15 @@
 
 #include <fmt/format.h>
 
-#include "ccfm/error.hpp"
-#include "ccfm/metrics.hpp"
-#include "ccfm/output.hpp"
-#include "ccfm/plausibility.hpp"
-#include "ccfm/report.hpp"
-#include "ccfm/resources.hpp"
-#include "ccfm/simulate.hpp"
+#include "ccfm/core/error.hpp"
+#include "ccfm/io/report.hpp"
+#include "ccfm/sim/metrics.hpp"
+#include "ccfm/sim/output.hpp"
+#include "ccfm/sim/plausibility.hpp"
+#include "ccfm/sim/resources.hpp"
+#include "ccfm/sim/simulate.hpp"
 #ifndef CCFM_CLI_LIGHT
-#include "ccfm/trajectory_netcdf.hpp"
+#include "ccfm/io/trajectory_netcdf.hpp"
 #endif
 #include "common.hpp"
 #include "full_binary.hpp"

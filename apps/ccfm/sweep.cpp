@@ -8,10 +8,10 @@
 
 #include <fmt/format.h>
 
-#include "ccfm/error.hpp"
-#include "ccfm/output.hpp"
-#include "ccfm/parameter_sweep.hpp"
-#include "ccfm/resources.hpp"
+#include "ccfm/core/error.hpp"
+#include "ccfm/sim/output.hpp"
+#include "ccfm/sim/resources.hpp"
+#include "ccfm/studies/parameter_sweep.hpp"
 #include "common.hpp"
 #include "mpi_executor.hpp"
 #include "python_runner.hpp"

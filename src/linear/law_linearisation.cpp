@@ -1,6 +1,6 @@
 #include "ccfm/linear/law_linearisation.hpp"
 
-#include "ccfm/spectrum.hpp"
+#include "ccfm/numerics/spectrum.hpp"
 
 namespace ccfm {
 

@@ -11,11 +11,11 @@
 #include <numbers>
 #include <random>
 
-#include "ccfm/lambert_w.hpp"
-#include "ccfm/linear.hpp"
+#include "ccfm/linear/linear.hpp"
+#include "ccfm/linear/string_stability.hpp"
 #include "ccfm/model/laws/ghr.hpp"
-#include "ccfm/spectrum.hpp"
-#include "ccfm/string_stability.hpp"
+#include "ccfm/numerics/lambert_w.hpp"
+#include "ccfm/numerics/spectrum.hpp"
 
 using namespace ccfm;
 using cd = std::complex<double>;

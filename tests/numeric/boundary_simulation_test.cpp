@@ -5,10 +5,10 @@
 #include <cmath>
 #include <numbers>
 
-#include "ccfm/boundary.hpp"
-#include "ccfm/linear.hpp"
-#include "ccfm/metrics.hpp"
-#include "ccfm/sweep.hpp"
+#include "ccfm/linear/linear.hpp"
+#include "ccfm/nonlinear/boundary.hpp"
+#include "ccfm/nonlinear/sweep.hpp"
+#include "ccfm/sim/metrics.hpp"
 #include "sim_helpers.hpp"
 
 using namespace ccfm;

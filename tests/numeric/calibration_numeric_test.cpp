@@ -11,8 +11,8 @@
 #include <string>
 
 #include "calibration_records.hpp"
-#include "ccfm/calibration.hpp"
-#include "ccfm/calibration_report.hpp"
+#include "ccfm/io/calibration_report.hpp"
+#include "ccfm/studies/calibration.hpp"
 
 namespace ccfm {
 namespace {

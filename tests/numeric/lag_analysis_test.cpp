@@ -6,11 +6,11 @@
 #include <cmath>
 #include <numbers>
 
-#include "ccfm/delay_loop.hpp"
-#include "ccfm/design.hpp"
-#include "ccfm/linear.hpp"
-#include "ccfm/spectrum.hpp"
-#include "ccfm/string_stability.hpp"
+#include "ccfm/linear/delay_loop.hpp"
+#include "ccfm/linear/design.hpp"
+#include "ccfm/linear/linear.hpp"
+#include "ccfm/linear/string_stability.hpp"
+#include "ccfm/numerics/spectrum.hpp"
 #include "sim_helpers.hpp"
 
 using namespace ccfm;

@@ -6,11 +6,11 @@
 #include <cmath>
 #include <numbers>
 
-#include "ccfm/boundary.hpp"
-#include "ccfm/delay_loop.hpp"
-#include "ccfm/linear.hpp"
-#include "ccfm/normal_form.hpp"
-#include "ccfm/sweep.hpp"
+#include "ccfm/linear/delay_loop.hpp"
+#include "ccfm/linear/linear.hpp"
+#include "ccfm/nonlinear/boundary.hpp"
+#include "ccfm/nonlinear/sweep.hpp"
+#include "ccfm/numerics/normal_form.hpp"
 #include "sim_helpers.hpp"
 
 using namespace ccfm;

@@ -6,9 +6,9 @@
 #include <cmath>
 #include <complex>
 
-#include "ccfm/error.hpp"
-#include "ccfm/scenario.hpp"
-#include "ccfm/simulate.hpp"
+#include "ccfm/core/error.hpp"
+#include "ccfm/io/scenario.hpp"
+#include "ccfm/sim/simulate.hpp"
 #include "sim_helpers.hpp"
 
 using namespace ccfm;

@@ -6,8 +6,8 @@
 #include <map>
 #include <numbers>
 
-#include "ccfm/scenario.hpp"
-#include "ccfm/simulate.hpp"
+#include "ccfm/io/scenario.hpp"
+#include "ccfm/sim/simulate.hpp"
 #include "sim_helpers.hpp"
 
 using namespace ccfm;

@@ -7,7 +7,7 @@
 #include <complex>
 #include <numbers>
 
-#include "ccfm/linear.hpp"
+#include "ccfm/linear/linear.hpp"
 
 using namespace ccfm;
 using cd = std::complex<double>;

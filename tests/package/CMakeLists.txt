@@ -1,7 +1,15 @@
-# A downstream project: find_package(ccfm) and link ccfm::ccfm.
+# A downstream project: find_package(ccfm) and link ccfm::ccfm, or with
+# -DCCFM_COMPONENTS=core only the core library (which needs neither NetCDF nor Ceres).
 cmake_minimum_required(VERSION 3.22)
 project(ccfm_consumer LANGUAGES CXX)
 set(CMAKE_CXX_STANDARD 20)
-find_package(ccfm REQUIRED)
+set(CCFM_COMPONENTS "" CACHE STRING "find_package(ccfm COMPONENTS ...)")
+if(CCFM_COMPONENTS)
+  find_package(ccfm REQUIRED COMPONENTS ${CCFM_COMPONENTS})
+  set(ccfm_target ccfm::core)
+else()
+  find_package(ccfm REQUIRED)
+  set(ccfm_target ccfm::ccfm)
+endif()
 add_executable(consumer consumer.cpp)
-target_link_libraries(consumer PRIVATE ccfm::ccfm)
+target_link_libraries(consumer PRIVATE ${ccfm_target})

@@ -1,5 +1,5 @@
-#include <ccfm/linear.hpp>
-#include <ccfm/scenario.hpp>
+#include <ccfm/io/scenario.hpp>
+#include <ccfm/linear/linear.hpp>
 #include <ccfm/version.hpp>
 
 #include <cstdio>

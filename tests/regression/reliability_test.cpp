@@ -8,12 +8,12 @@
 #include <fstream>
 #include <string>
 
-#include "ccfm/boundary.hpp"
-#include "ccfm/error.hpp"
-#include "ccfm/output.hpp"
-#include "ccfm/resources.hpp"
-#include "ccfm/scenario.hpp"
-#include "ccfm/simulate.hpp"
+#include "ccfm/core/error.hpp"
+#include "ccfm/io/scenario.hpp"
+#include "ccfm/nonlinear/boundary.hpp"
+#include "ccfm/sim/output.hpp"
+#include "ccfm/sim/resources.hpp"
+#include "ccfm/sim/simulate.hpp"
 
 using namespace ccfm;
 namespace fs = std::filesystem;

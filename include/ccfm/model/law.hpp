@@ -11,7 +11,7 @@
 #include <span>
 #include <string_view>
 
-#include "ccfm/dual.hpp"
+#include "ccfm/core/dual.hpp"
 
 namespace ccfm {
 

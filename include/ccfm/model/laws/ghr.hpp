@@ -10,8 +10,8 @@
 #include <limits>
 #include <span>
 
-#include "ccfm/model.hpp"
 #include "ccfm/model/law.hpp"
+#include "ccfm/model/laws/ghr_kernel.hpp"
 
 namespace ccfm::laws {
 

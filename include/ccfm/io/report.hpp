@@ -1,0 +1,88 @@
+#pragma once
+// The machine-readable reports (JSON), shared by the CLI's --json output, the
+// files it writes, and the Python package. Keys are documented in the README.
+#include <complex>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "ccfm/io/scenario.hpp"
+#include "ccfm/linear/design.hpp"
+#include "ccfm/linear/linear.hpp"
+#include "ccfm/linear/operating_range.hpp"
+#include "ccfm/nonlinear/boundary.hpp"
+#include "ccfm/nonlinear/sweep.hpp"
+#include "ccfm/sim/metrics.hpp"
+#include "ccfm/sim/plausibility.hpp"
+#include "ccfm/sim/simulate.hpp"
+#include "ccfm/studies/parameter_sweep.hpp"
+#include "ccfm/studies/robust.hpp"
+
+namespace ccfm {
+
+nlohmann::json to_json(std::optional<double> x);  // null when absent or non-finite
+nlohmann::json to_json(std::complex<double> z);   // {"re": .., "im": ..}
+
+/// {"version", "scenario" (the resolved scenario as TOML: overrides applied, runs
+/// of identical vehicles as `count`), "overrides" (the --set texts)}: what a result
+/// was computed from, so that it can be computed again.
+nlohmann::json provenance_json(const Scenario& s);
+/// The same as (name, text) pairs for a binary file's global attributes
+/// (trajectory.nc): Conventions, title, ccfm_version, source, scenario, overrides.
+std::vector<std::pair<std::string, std::string>> provenance_attributes(const Scenario& s);
+
+nlohmann::json vehicle_json(const VehicleLinear& v);
+/// {"vehicles": [...], "platoon": {...}}: the `ccfm analyze --json` document.
+nlohmann::json linear_json(const PlatoonLinear& r);
+/// The same with `platoon.operating_range` (the verdicts over the leader's speeds).
+nlohmann::json linear_json(const PlatoonLinear& r, const OperatingRange& range);
+nlohmann::json boundary_json(const BoundaryAnalysis& r);
+nlohmann::json design_json(const DesignQuery& q, const SensitivityRanges& r);
+/// summary.json of `ccfm simulate`. `flags` (plausibility.hpp) go into `flags`
+/// and, as their messages, after the `warnings`.
+nlohmann::json summary_json(const Scenario& s, const SimulationResult& r, const RunMetrics& m,
+                            const std::vector<std::string>& warnings, double wall_seconds,
+                            const std::vector<PlausibilityFlag>& flags = {});
+/// What summary.json says of the scenario alone: its provenance, as the text
+/// it takes there, and the invariant final headways. It can be prepared while
+/// the run steps (a 10^4-vehicle scenario's text takes milliseconds to escape).
+struct SummaryPreamble {
+  std::string provenance;
+  std::vector<std::optional<double>> invariant_final_headways;
+};
+SummaryPreamble summary_preamble(const Scenario& s);
+/// summary_json(...).dump(2) and a newline, the file's text, from the preamble
+/// of the same scenario, without building an object per vehicle (10^4 of them
+/// cost as much as the run's parse).
+std::string summary_text(const Scenario& s, const SummaryPreamble& pre, const SimulationResult& r, const RunMetrics& m,
+                         const std::vector<std::string>& warnings, double wall_seconds,
+                         const std::vector<PlausibilityFlag>& flags = {});
+nlohmann::json bifurcation_point_json(const BifurcationPoint& p);
+/// bifurcation.json of `ccfm bifurcation`: the boundary analysis the runs were
+/// predicted from, the options, every point and the provenance.
+nlohmann::json bifurcation_json(const Scenario& s, const BoundaryAnalysis& ba, const BifurcationOptions& opt,
+                                const std::vector<BifurcationPoint>& points);
+/// bifurcation.csv: one row per point, the columns in the README.
+std::string bifurcation_csv(const std::vector<BifurcationPoint>& points);
+
+/// robust.json of `ccfm robust` (keys in the README); its provenance records r's samples and seed.
+nlohmann::json robust_json(const Scenario& s, const RobustResult& r);
+/// samples.csv: one row per Monte Carlo sample, the drawn values and the outcomes.
+std::string robust_samples_csv(const RobustResult& r, bool simulated);
+
+/// The columns of sweep.csv after the varied keys, in order (the simulation's
+/// only with opt.simulate).
+std::vector<std::string> sweep_columns(const SweepOptions& opt);
+/// sweep.csv: one row per point in grid order, the varied keys first under
+/// their own names, then sweep_columns (empty cells for absent values).
+std::string sweep_csv(const std::vector<SweepAxis>& axes, const SweepOptions& opt,
+                      const std::vector<SweepResult>& results);
+/// sweep.json: {"axes", "simulate", "points": [{key: value, ..., column: value}], "provenance"},
+/// as text (two-space indented, one line per point): a study of 1e5 points is
+/// written without building a tree of 1e5 objects.
+std::string sweep_json(const Scenario& base, const std::vector<SweepAxis>& axes, const SweepOptions& opt,
+                       const std::vector<SweepResult>& results);
+
+}  // namespace ccfm

@@ -1,0 +1,96 @@
+// apply_overrides: the sweep's way to a point's scenario. The fast path covers
+// the keys studies vary most (the platoon's numbers); everything else goes
+// through the parser, which is the definition of what an override means.
+#include <charconv>
+#include <cmath>
+#include <optional>
+
+#include "ccfm/core/error.hpp"
+#include "ccfm/io/scenario.hpp"
+#include "core/charconv.hpp"
+
+namespace ccfm {
+
+namespace {
+std::optional<double> plain_number(const std::string& v) {
+  if (v.empty()) return std::nullopt;
+  const char* b = v.data();
+  const char* e = b + v.size();
+  if (*b == '+') ++b;
+  double x = 0;
+  const auto [ptr, ec] = detail::parse_double(b, e, x);
+  if (ptr != e || ec != std::errc() || !std::isfinite(x)) return std::nullopt;
+  return x;
+}
+
+// The vehicle index (0 for "*") and field of "vehicle.K.FIELD", if it is one the fast path sets.
+struct VehicleKey {
+  std::size_t index;
+  double Vehicle::*field;
+};
+std::optional<VehicleKey> vehicle_key(const std::string& key, std::size_t n) {
+  if (key.rfind("vehicle.", 0) != 0) return std::nullopt;
+  const auto dot = key.find('.', 8);
+  if (dot == std::string::npos) return std::nullopt;
+  const std::string idx = key.substr(8, dot - 8), field = key.substr(dot + 1);
+  std::size_t k = 0;
+  if (idx != "*") {
+    const auto [ptr, ec] = std::from_chars(idx.data(), idx.data() + idx.size(), k);
+    if (ec != std::errc() || ptr != idx.data() + idx.size() || k < 1 || k > n || idx[0] == '0') return std::nullopt;
+  }
+  if (field == "alpha") return VehicleKey{k, &Vehicle::alpha};
+  if (field == "tau") return VehicleKey{k, &Vehicle::tau};
+  if (field == "headway") return VehicleKey{k, &Vehicle::headway};
+  if (field == "actuator_lag") return VehicleKey{k, &Vehicle::actuator_lag};
+  return std::nullopt;
+}
+}  // namespace
+
+Scenario apply_overrides(const Scenario& base, const std::vector<Override>& overrides,
+                         const std::filesystem::path& base_dir) {
+  std::vector<Vehicle> vs = base.platoon.followers();
+  double m = base.platoon.m(), l = base.platoon.l(), kappa = base.platoon.kappa();
+  bool fast = true;
+  for (const Override& o : overrides) {
+    const std::optional<double> x = plain_number(o.value);
+    const std::optional<VehicleKey> vk = vehicle_key(o.key, vs.size());
+    if (!x || (!vk && o.key != "m" && o.key != "l" && o.key != "kappa")) {
+      fast = false;
+      break;
+    }
+    if (o.key == "m") m = *x;
+    if (o.key == "l") l = *x;
+    if (o.key == "kappa") kappa = *x;
+    if (vk)
+      for (std::size_t k = vk->index ? vk->index : 1; k <= (vk->index ? vk->index : vs.size()); ++k) {
+        Vehicle v = vs[k - 1];
+        v.*(vk->field) = *x;
+        try {
+          vs[k - 1] = Vehicle(v.alpha, v.tau, v.headway, v.actuator_lag);
+        } catch (const ValidationError& e) {
+          // Worded as the parser words an override's error: the key, the text given, the range.
+          throw InputError("--set: vehicle." + std::to_string(k) + "." + e.field() + " = " + o.value + ": " +
+                           e.allowed());
+        }
+      }
+  }
+  if (!fast) {
+    // The base's own overrides are already in its TOML.
+    Scenario s = parse_scenario(to_toml(base), base.source, overrides, base_dir);
+    s.overrides = base.overrides;
+    for (const Override& o : overrides) s.overrides.push_back(o.key + "=" + o.value);
+    return s;
+  }
+  Scenario s = base;
+  try {
+    s.platoon = Platoon(m, l, kappa, std::move(vs));
+  } catch (const ValidationError& e) {
+    for (const Override& o : overrides)
+      if (o.key == e.field()) throw InputError("--set: " + o.key + " = " + o.value + ": " + e.allowed());
+    throw;
+  }
+  for (const Override& o : overrides) s.overrides.push_back(o.key + "=" + o.value);
+  return s;
+}
+
+}  // namespace ccfm

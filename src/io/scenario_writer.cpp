@@ -1,0 +1,135 @@
+// Scenario -> TOML, the inverse of the parser: what a run's provenance records,
+// so that the resolved scenario (overrides applied) can be run again as it was.
+#include <array>
+#include <variant>
+
+#include <fmt/format.h>
+
+#include "ccfm/core/error.hpp"
+#include "ccfm/io/scenario.hpp"
+
+namespace ccfm {
+
+namespace {
+std::string num(double x) { return format_number(x); }
+std::string quoted(const std::string& s) {
+  std::string out = "\"";
+  for (const char c : s) {
+    if (c == '"' || c == '\\') out += '\\';
+    out += c;
+  }
+  return out + "\"";
+}
+
+// An uncertain number as the inline table the parser reads.
+std::string spec_text(const UncertainValue& v) {
+  switch (v.kind) {
+    case UncertainKind::Interval: return "{ min = " + num(v.p1) + ", max = " + num(v.p2) + " }";
+    case UncertainKind::Uniform:
+      return "{ distribution = \"uniform\", min = " + num(v.p1) + ", max = " + num(v.p2) + " }";
+    case UncertainKind::Normal:
+      return "{ distribution = \"normal\", mean = " + num(v.p1) + ", sd = " + num(v.p2) + " }";
+    case UncertainKind::LogNormal:
+      return "{ distribution = \"lognormal\", median = " + num(v.p1) + ", sigma = " + num(v.p2) + " }";
+    case UncertainKind::TruncatedNormal:
+      return "{ distribution = \"truncated_normal\", mean = " + num(v.p1) + ", sd = " + num(v.p2) +
+             ", min = " + num(v.p3) + ", max = " + num(v.p4) + " }";
+  }
+  return "?";
+}
+
+bool same(const UncertainValue* a, const UncertainValue* b) {
+  if (!a || !b) return a == b;
+  return a->kind == b->kind && a->p1 == b->p1 && a->p2 == b->p2 && a->p3 == b->p3 && a->p4 == b->p4;
+}
+
+template <class... Ts>
+struct overloaded : Ts... {
+  using Ts::operator()...;
+};
+template <class... Ts>
+overloaded(Ts...) -> overloaded<Ts...>;
+}  // namespace
+
+std::string to_toml(const Scenario& s) {
+  std::string out;
+  const Platoon& p = s.platoon;
+  // Uncertain numbers are written as their specs, others as values.
+  using Field = UncertainParameter::Field;
+  // Each number's spec looked up by (vehicle, field), not by a scan of the list:
+  // a platoon of 10^5 uncertain followers took 70 s here, quadratically.
+  constexpr std::size_t kFields = static_cast<std::size_t>(Field::L) + 1;
+  std::vector<std::array<const UncertainValue*, kFields>> specs(p.size() + 1);
+  for (const auto& u : s.uncertain) {
+    const UncertainValue*& slot = specs.at(u.vehicle)[static_cast<std::size_t>(u.field)];
+    if (!slot) slot = &u.value;  // the first, as a scan would find it
+  }
+  auto spec = [&](Field f, std::size_t vehicle) -> const UncertainValue* {
+    return specs[vehicle][static_cast<std::size_t>(f)];
+  };
+  auto val = [&](Field f, std::size_t vehicle, double x) {
+    const UncertainValue* u = spec(f, vehicle);
+    return u ? spec_text(*u) : num(x);
+  };
+  auto speed = [&](double x) { return val(Field::LeaderSpeed, 0, x); };
+  out += fmt::format("m = {}\nl = {}\nkappa = {}\n\n[leader]\nprofile = \"{}\"\n", val(Field::M, 0, p.m()),
+                     val(Field::L, 0, p.l()), num(p.kappa()), s.leader.name());
+  std::visit(
+      overloaded{
+          [&](const ConstantSpeed& k) { out += "speed = " + speed(k.speed) + "\n"; },
+          [&](const ExponentialApproach& k) { out += "speed = " + speed(k.speed) + "\nrate = " + num(k.rate) + "\n"; },
+          [&](const SpeedStep& k) {
+            out += "speed = " + speed(k.speed) + "\ninitial_speed = " + num(k.initial_speed) +
+                   "\ntime = " + num(k.time) + "\n";
+          },
+          [&](const SpeedDip& k) {
+            out += "speed = " + speed(k.speed) + "\ndepth = " + num(k.depth) + "\ntime = " + num(k.time) +
+                   "\nduration = " + num(k.duration) + "\n";
+          },
+          [&](const SineSpeed& k) {
+            out += "speed = " + speed(k.speed) + "\namplitude = " + num(k.amplitude) + "\nperiod = " + num(k.period) +
+                   "\n";
+          },
+          // The final speed too (it equals the table's last row): a profile switched by
+          // --set on the written scenario needs it (it was lost, "leader.speed: missing").
+          [&](const SpeedTable& k) { out += "file = " + quoted(k.file) + "\nspeed = " + speed(k.speed.back()) + "\n"; },
+      },
+      s.leader.kind());
+  const auto& vs = p.followers();
+  for (std::size_t j = 0; j < vs.size();) {
+    std::size_t run = 1;
+    // A run shares the values and the uncertain specs (then each still draws independently).
+    auto same_specs = [&](std::size_t a, std::size_t b) {
+      for (Field f : {Field::Alpha, Field::Tau, Field::Headway, Field::ActuatorLag})
+        if (!same(spec(f, a + 1), spec(f, b + 1))) return false;
+      return true;
+    };
+    while (j + run < vs.size() && vs[j + run] == vs[j] && same_specs(j, j + run)) ++run;
+    out += "\n[[vehicle]]\n";
+    if (run > 1) out += "count = " + std::to_string(run) + "\n";
+    const std::size_t k = j + 1;
+    out += "alpha = " + val(Field::Alpha, k, vs[j].alpha) + "\ntau = " + val(Field::Tau, k, vs[j].tau) +
+           "\nheadway = " + val(Field::Headway, k, vs[j].headway) + "\n";
+    if (vs[j].actuator_lag > 0 || spec(Field::ActuatorLag, k))
+      out += "actuator_lag = " + val(Field::ActuatorLag, k, vs[j].actuator_lag) + "\n";
+    j += run;
+  }
+  const SimulationSettings& sim = s.simulation;
+  out += fmt::format(
+      "\n[simulation]\nduration = {}\nstep = {}\nmethod = \"{}\"\ntolerance = {}\nsample_every = {}\nepsilon = {}\n"
+      "window = {}\nstart = \"{}\"\n",
+      num(sim.duration), num(sim.step), to_string(sim.method), num(sim.tolerance), num(sim.sample_every),
+      num(sim.epsilon), num(sim.window), to_string(sim.start));
+  if (sim.output != TrajectoryFormat::Csv) out += "output = \"" + to_string(sim.output) + "\"\n";
+  if (sim.perturbation) {
+    out += fmt::format("\n[simulation.perturbation]\nvehicle = {}\nspeed = {}\nheadway = {}\n",
+                       sim.perturbation->vehicle, num(sim.perturbation->speed), num(sim.perturbation->headway));
+    if (sim.perturbation->acceleration != 0.0) out += "acceleration = " + num(sim.perturbation->acceleration) + "\n";
+  }
+  if (!s.uncertain.empty() || s.uncertainty.samples != UncertaintySettings{}.samples ||
+      s.uncertainty.seed != UncertaintySettings{}.seed)
+    out += fmt::format("\n[uncertainty]\nsamples = {}\nseed = {}\n", s.uncertainty.samples, s.uncertainty.seed);
+  return out;
+}
+
+}  // namespace ccfm

@@ -1,0 +1,67 @@
+#include "ccfm/model/platoon.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include "ccfm/core/error.hpp"
+#include "ccfm/core/ranges.hpp"
+
+namespace ccfm {
+
+using namespace ranges;
+
+namespace {
+// 0, or within [lo, hi]: the two ways a delay-like time is given.
+void require_zero_or_range(const char* field, double v, double lo, double hi, const char* meaning) {
+  if (v == 0.0) return;
+  try {
+    require_range(field, v, lo, false, hi, false);
+  } catch (const ValidationError&) {
+    throw ValidationError(
+        field, format_number(v),
+        std::string("must be 0 (") + meaning + ") or in [" + format_number(lo) + ", " + format_number(hi) + "] s");
+  }
+}
+}  // namespace
+
+Vehicle::Vehicle(double alpha_, double tau_, double headway_, double lag_)
+    : alpha(alpha_), tau(tau_), headway(headway_), actuator_lag(lag_) {
+  require_range("alpha", alpha, kAlphaMin, false, kAlphaMax, false);
+  require_zero_or_range("tau", tau, kTauMinPositive, kTauMax, "no delay");
+  require_range("headway", headway, kHeadwayMin, false, kHeadwayMax, false);
+  require_zero_or_range("actuator_lag", actuator_lag, kLagMinPositive, kLagMax, "no lag");
+}
+
+Platoon::Platoon(double m, double l, double kappa, std::vector<Vehicle> followers)
+    : m_(m), l_(l), kappa_(kappa), followers_(std::move(followers)) {
+  require_range("m", m_, kMMin, false, kMMax, false);
+  require_range("l", l_, kLMin, false, kLMax, false);
+  require_range("kappa", kappa_, kKappaMin, false, kKappaMax, false);
+  if (followers_.empty())
+    throw ValidationError("vehicle", "[]", "at least one follower ([[vehicle]] table) is required");
+}
+
+const Vehicle& Platoon::follower(std::size_t i) const {
+  if (i < 1 || i > followers_.size())
+    throw ValidationError("vehicle", std::to_string(i), "must be in [1, " + std::to_string(followers_.size()) + "]");
+  return followers_[i - 1];
+}
+
+double Platoon::max_tau() const noexcept {
+  double t = 0.0;
+  for (const auto& v : followers_) t = std::max(t, v.tau);
+  return t;
+}
+
+bool Platoon::has_lag() const noexcept {
+  return std::any_of(followers_.begin(), followers_.end(), [](const Vehicle& v) { return v.actuator_lag > 0; });
+}
+
+double Platoon::beta_star(std::size_t i, double U) const {
+  const Vehicle& v = follower(i);
+  return v.alpha * std::pow(U, m_) / std::pow(v.headway, l_);
+}
+
+}  // namespace ccfm

@@ -1,0 +1,111 @@
+#pragma once
+// The one integration driver, in the way Boost.Odeint separates system,
+// stepper, step-size control and observer. `integrate` owns cancellation,
+// the breakdown checks, accepting a step and the epilogue; a Schedule decides
+// where each step ends (a fixed grid, error control, the paper's Ts); a
+// Stepper computes one step. A new method is a new Stepper or Schedule.
+//
+// Stepper: initial(), attempt(t, h, tol) -> error estimate (0 if none),
+//   new_x/new_u/new_a() (the attempted row), current_x() (the last accepted
+//   row), commit(t1), last_step(), after_accept(t1), history_rows(),
+//   final_state(result).
+// Schedule: more(t), next_end(t) -> end of the next step (nullopt: the step
+//   size underflowed), accept(error, t1) -> false to retry, tolerance().
+#include <optional>
+#include <vector>
+
+#include "sim/sim_internal.hpp"
+
+namespace ccfm::detail {
+
+/// The times where some vehicle's solution is non-smooth: the leader's
+/// breakpoints and the jumps at t = 0, carried down the platoon along the
+/// coupling (vehicle v's jump at t reappears in v at t + tau_v and in v + 1 at
+/// t + tau_{v+1}, one derivative higher), up to a jump in x^(5).
+std::vector<double> discontinuities(const SimContext& c, double T);
+
+/// A fixed step h on the grid k h, each grid step cut where it straddles a
+/// discontinuity: across a kink neither RK4 nor the Hermite history keeps its
+/// order (a delay of pi/7 s on a 0.01 s grid otherwise errs by 3% at the first
+/// peak). With no discontinuities given it is the plain grid (the paper's Ts).
+class FixedGrid {
+ public:
+  FixedGrid(double duration, double step, std::vector<double> cuts = {});
+  bool more(double) const { return k_ <= steps_; }
+  std::optional<double> next_end(double t);
+  bool accept(double, double t1);
+  double tolerance() const { return 0.0; }
+  /// The last cut (-1 without any): past it the steps are the plain grid's.
+  double last_cut() const { return cuts_.empty() ? -1.0 : cuts_.back(); }
+
+ private:
+  double T_, h_;
+  std::size_t steps_, k_ = 1;  // grid points 1..steps_; k_ is the next one
+  std::vector<double> cuts_;
+  std::size_t next_cut_ = 0;
+  double grid_end_ = 0.0;
+};
+
+/// Steps chosen by the embedded error estimate (the classical controller,
+/// factor 0.9 err^-1/5 within [0.2, 5]), never longer than h_max, landing on
+/// every discontinuity and on the duration.
+class ErrorControl {
+ public:
+  ErrorControl(double duration, double h0, double h_max, double tol, std::vector<double> breakpoints);
+  bool more(double t) const { return t < T_; }
+  std::optional<double> next_end(double t);
+  bool accept(double err, double t1);
+  double tolerance() const { return tol_; }
+
+ private:
+  double T_, h_, h_max_, tol_;
+  std::vector<double> bps_;
+  std::size_t next_bp_ = 0;
+};
+
+template <class Stepper, class Schedule>
+SimulationResult integrate(const SimContext& c, Stepper& st, Schedule& sched, Observer& obs) {
+  obs.start(st.initial());
+  SimulationResult res;
+  double t = 0.0;
+  while (sched.more(t)) {
+    if (c.cancelled()) {
+      res.stop = {StopCause::Interrupted, res.final_time, 0, "interrupted"};
+      break;
+    }
+    const std::optional<double> end = sched.next_end(t);
+    if (!end) {
+      res.stop = {StopCause::NonFinite, t, 0, "step size underflow at t = " + std::to_string(t) + " s"};
+      break;
+    }
+    const double t1 = *end;
+    const double* x_prev = st.current_x();
+    const double err = st.attempt(t, t1 - t, sched.tolerance());
+    if (!sched.accept(err, t1)) {
+      ++res.rejected_steps;
+      continue;
+    }
+    // A non-finite row is not shown to the observer; a collision row is, and ends the run.
+    const StopEvent ev = c.check(t, x_prev, t1, st.new_x(), st.new_u(), st.new_a());
+    if (ev.cause == StopCause::NonFinite) {
+      res.stop = ev;
+      break;
+    }
+    st.commit(t1);
+    obs.step(st.last_step());
+    st.after_accept(t1);
+    ++res.steps;
+    res.final_time = t1;
+    t = t1;
+    if (ev.cause != StopCause::Completed) {
+      res.stop = ev;
+      break;
+    }
+  }
+  res.history_rows = st.history_rows();
+  st.final_state(res);
+  obs.finish(res.stop);
+  return res;
+}
+
+}  // namespace ccfm::detail

@@ -1,0 +1,79 @@
+#pragma once
+// Private to the simulator: the model's parameters laid out for the hot loops,
+// the initial state, and the checks that stop a run.
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <vector>
+
+#include "ccfm/model/laws/ghr_kernel.hpp"
+#include "ccfm/sim/history.hpp"
+#include "ccfm/sim/simulate.hpp"
+
+namespace ccfm::detail {
+
+struct SimContext {
+  const SimulationSettings& settings;
+  const LeaderProfile& leader;
+  std::size_t n;                // followers; arrays below have n + 1 entries, [0] = leader
+  std::vector<double> gain;     // kappa * alpha_i
+  std::vector<double> tau;      // s
+  std::vector<double> headway;  // m, the equilibrium spacings (the adaptive method's position scale)
+  std::vector<double> lag;      // s, actuator lags (0: the command acts at once)
+  bool any_lag = false;
+  std::vector<int> group;                        // index into `taus` for tau_i > 0, -1 for tau_i = 0
+  std::vector<double> taus;                      // distinct positive delays
+  double tau_max = 0.0, tau_min_positive = 0.0;  // 0 when there is none
+  Power m, l;
+  bool m_integer;
+  std::vector<double> x_init, u_init;  // state at t = 0; history before is x_init + u_init t
+  std::vector<double> a_init;          // lagged followers' acceleration at t = 0 (0 unless perturbed)
+  double leader_history_speed = 0.0;   // the leader's speed before t = 0 (u_init[0])
+  const std::atomic<bool>* cancel;
+
+  SimContext(const SimulationCase& s, const std::atomic<bool>* cancel);
+  double accel(std::size_t i, double u_self, double u_lead, double x_self, double x_lead) const {
+    return ccfm_acceleration(gain[i], m, l, u_self, u_lead, x_self, x_lead);
+  }
+  /// The first breakdown in a new row (collision, undefined power, non-finite),
+  /// with the collision time interpolated between t0 and t1.
+  StopEvent check(double t0, const double* x0, double t1, const double* x1, const double* u1, const double* a1) const;
+  // The leader: its profile from t = 0, steady at leader_history_speed before.
+  double lead_x(double t) const { return t < 0 ? leader_history_speed * t : leader.position(t); }
+  double lead_u(double t) const { return t < 0 ? leader_history_speed : leader.speed(t); }
+  double lead_a(double t) const { return t < 0 ? 0.0 : leader.acceleration(t); }
+  // The leader's speed as seen from a step that ends (before) or starts (after)
+  // at t: at a jump the two differ, and a delayed time within rounding of a
+  // jump is taken to be on it, so that a step landed on the jump's image
+  // t_jump + tau sees one side only.
+  double lead_u_before(double t) const {
+    const double* j = jump_near(t);
+    return !j ? lead_u(t) : *j <= 0 ? leader_history_speed : leader.speed_before(*j);
+  }
+  double lead_u_after(double t) const {
+    const double* j = jump_near(t);
+    return j ? leader.speed(*j) : lead_u(t);
+  }
+  const double* jump_near(double t) const {
+    for (const double& j : speed_jumps)
+      if (std::abs(t - j) <= 1e-11 * std::max(1.0, std::abs(j))) return &j;
+    return nullptr;
+  }
+  std::vector<double> speed_jumps;  // where the leader's speed jumps, t = 0 included when it does there
+  bool cancelled() const { return cancel && cancel->load(std::memory_order_relaxed); }
+};
+
+/// The rk4 and adaptive steppers' first rows (the linear history before t = 0,
+/// and both limits at t = 0); `cmd` gets lagged followers' initial commands.
+void push_initial_history(const SimContext& c, double h, History& hist, std::vector<double>& cmd);
+
+SimulationResult run_euler(const SimContext& c, Observer& obs);
+SimulationResult run_rk4(const SimContext& c, Observer& obs);
+SimulationResult run_adaptive(const SimContext& c, Observer& obs);
+/// The wavefront engine (wavefront.cpp): euler, or rk4 with every tau > 0.
+bool wavefront_applies(const SimContext& c);
+SimulationResult run_wavefront(const SimContext& c, Observer& obs);
+/// The same on two threads, the platoon's front and rear halves one block apart.
+SimulationResult run_pipelined(const SimContext& c, Observer& obs);
+
+}  // namespace ccfm::detail

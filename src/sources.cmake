@@ -1,0 +1,53 @@
+# The library's sources by target, one list for the main build and the
+# explorer's WebAssembly build (explorer/CMakeLists.txt). Paths are relative
+# to src/; the folders are the layers (docs/architecture.md).
+#   ccfm_core         everything but the two heavy dependencies
+#   ccfm_netcdf       trajectory.nc (libnetcdf)
+#   ccfm_calibration  fitting observed records (Ceres)
+set(CCFM_CORE_SOURCES
+  core/error.cpp
+  core/parallel.cpp
+  numerics/lambert_w.cpp
+  numerics/spectrum.cpp
+  numerics/normal_form.cpp
+  model/platoon.cpp
+  model/leader.cpp
+  model/equilibrium.cpp
+  model/speed_table.cpp
+  linear/delay_loop.cpp
+  linear/linear.cpp
+  linear/string_stability.cpp
+  linear/design.cpp
+  linear/operating_range.cpp
+  linear/law_linearisation.cpp
+  sim/simulation_settings.cpp
+  sim/history.cpp
+  sim/simulate.cpp
+  sim/resources.cpp
+  sim/integrate.cpp
+  sim/stepper_rk.cpp
+  sim/wavefront.cpp
+  sim/stepper_euler.cpp
+  sim/metrics.cpp
+  sim/plausibility.cpp
+  sim/output.cpp
+  nonlinear/boundary.cpp
+  nonlinear/sweep.cpp
+  studies/uncertainty.cpp
+  studies/robust.cpp
+  studies/parameter_sweep.cpp
+  studies/ensemble.cpp
+  studies/replay.cpp
+  io/scenario.cpp
+  io/scenario_edits.cpp
+  io/toml_halves.cpp
+  io/toml_defuse.cpp
+  io/input_file.cpp
+  io/scenario_writer.cpp
+  io/scenario_apply.cpp
+  io/scenario_uncertain.cpp
+  io/observed.cpp
+  io/report.cpp
+)
+set(CCFM_NETCDF_SOURCES io/trajectory_netcdf.cpp)
+set(CCFM_CALIBRATION_SOURCES studies/calibration.cpp io/calibration_report.cpp)
