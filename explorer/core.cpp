@@ -1,5 +1,5 @@
 // The explorer's core: ccfm's own analysis and simulator, compiled to
-// WebAssembly, behind five calls the page makes as a slider moves. Every call
+// WebAssembly, behind the few calls the page makes as a slider moves. Every call
 // takes and returns text (TOML in, JSON out) except the trajectory, whose
 // arrays go to JavaScript as typed views (copied there at once).
 #include <emscripten/bind.h>
@@ -17,6 +17,7 @@
 #include "ccfm/linear/delay_loop.hpp"
 #include "ccfm/linear/linear.hpp"
 #include "ccfm/linear/operating_range.hpp"
+#include "ccfm/model/laws/ghr.hpp"
 #include "ccfm/numerics/spectrum.hpp"
 #include "ccfm/sim/output.hpp"
 #include "ccfm/sim/plausibility.hpp"
@@ -81,6 +82,12 @@ std::string thresholds(double tau_max, int points, double lag) {
   } catch (const std::exception& e) {
     return error_json(e);
   }
+}
+
+// alpha per unit of gain kappa beta* at speed U and headway b: the regime map's
+// axis from the thresholds on the gain (beta* is the library's, not the page's).
+double alpha_per_gain(double m, double l, double kappa, double U, double b) {
+  return 1.0 / (kappa * laws::ghr_beta_star(1.0, m, l, U, b));
 }
 
 // The scenario's numbers, for importing a pasted TOML into the controls.
@@ -151,6 +158,7 @@ EMSCRIPTEN_BINDINGS(ccfm_core) {
   emscripten::function("analyze", &analyze);
   emscripten::function("roots", &roots);
   emscripten::function("thresholds", &thresholds);
+  emscripten::function("alpha_per_gain", &alpha_per_gain);
   emscripten::function("parse", &parse);
   emscripten::function("simulate", &simulate_scenario);
   emscripten::function("version", &core_version);

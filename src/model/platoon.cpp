@@ -7,6 +7,7 @@
 
 #include "ccfm/core/error.hpp"
 #include "ccfm/core/ranges.hpp"
+#include "ccfm/model/laws/ghr.hpp"
 
 namespace ccfm {
 
@@ -61,7 +62,7 @@ bool Platoon::has_lag() const noexcept {
 
 double Platoon::beta_star(std::size_t i, double U) const {
   const Vehicle& v = follower(i);
-  return v.alpha * std::pow(U, m_) / std::pow(v.headway, l_);
+  return laws::ghr_beta_star(v.alpha, m_, l_, U, v.headway);
 }
 
 }  // namespace ccfm

@@ -9,6 +9,7 @@
 #include "ccfm/linear/delay_loop.hpp"
 #include "ccfm/linear/operating_range.hpp"
 #include "ccfm/model/equilibrium.hpp"
+#include "ccfm/model/laws/ghr.hpp"
 #include "ccfm/sim/metrics.hpp"
 #include "ccfm/sim/resources.hpp"
 #include "ccfm/sim/simulate.hpp"
@@ -31,9 +32,9 @@ struct Numbers {
   double gain(std::size_t i) const {
     if (!dv.empty() && m == 0.0) {
       const auto h = settled_spacing(l, kappa * alpha[i], InvariantStart{b[i] + dh[i], 0.0}, dv[i]);
-      return h ? kappa * alpha[i] / std::pow(*h, l) : kInf;  // no equilibrium there: fails everything
+      return h ? kappa * laws::ghr_beta_star(alpha[i], m, l, U, *h) : kInf;  // no equilibrium there: fails everything
     }
-    return kappa * alpha[i] * std::pow(U, m) / std::pow(b[i], l);
+    return kappa * laws::ghr_beta_star(alpha[i], m, l, U, b[i]);
   }
   double& at(const UncertainParameter& p) {
     switch (p.field) {
@@ -189,7 +190,7 @@ WorstCase worst_case(const Scenario& s) {
         for (double m : {M.lo, M.hi})
           for (double b : {B[i].lo, B[i].hi})
             for (double l : {L.lo, L.hi}) {
-              const double g = s.platoon.kappa() * A[i].hi * std::pow(u, m) / std::pow(b, l);
+              const double g = s.platoon.kappa() * laws::ghr_beta_star(A[i].hi, m, l, u, b);
               if (g > gmax) gmax = g, corner = {u, m, b, l};
             }
     }

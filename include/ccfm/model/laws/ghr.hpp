@@ -15,6 +15,12 @@
 
 namespace ccfm::laws {
 
+/// beta* = alpha v^m / s^l, the equilibrium coefficient of a follower at speed v
+/// and spacing s (1/s): the one place it is written.
+inline double ghr_beta_star(double alpha, double m, double l, double v, double s) {
+  return alpha * std::pow(v, m) / std::pow(s, l);
+}
+
 struct Ghr {
   static constexpr std::string_view kName = "ghr";
   struct Params {
@@ -34,9 +40,8 @@ struct Ghr {
 
   /// kappa alpha v^m / s^l: the loop gain g of a follower at speed v and spacing s (1/s).
   double gain(const Params& p, double v, double s) const { return kappa * beta_star(p.alpha, v, s); }
-  /// beta* = alpha v^m / s^l, the equilibrium coefficient (1/s): the one place it is written.
   double beta_star(double alpha, double v, double s) const {
-    return alpha * std::pow(v, m.exponent()) / std::pow(s, l.exponent());
+    return ghr_beta_star(alpha, m.exponent(), l.exponent(), v, s);
   }
 
   /// Evaluated as ((kappa alpha) v^m) dv / s^l, the association of the kernels
