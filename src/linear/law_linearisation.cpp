@@ -1,6 +1,12 @@
 #include "ccfm/linear/law_linearisation.hpp"
 
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <vector>
+
 #include "ccfm/numerics/spectrum.hpp"
+#include "linear/golden_section.hpp"
 
 namespace ccfm {
 
@@ -44,6 +50,71 @@ std::complex<double> characteristic_function(const FollowerLoop& loop, std::comp
 std::complex<double> speed_transfer(const FollowerLoop& loop, std::complex<double> lambda) {
   const std::complex<double> E = std::exp(-lambda * loop.tau);
   return E * (loop.d.dv * lambda + loop.d.s) / characteristic_function(loop, lambda);
+}
+
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// |H(jw)|^2 = gain^2 (1 + curvature w^2 + O(w^4)) near w = 0, from the Taylor
+// coefficients of D (docs/laws.md). With a spacing policy (f_s != 0) H(0) = 1;
+// a neutral spacing divides D and the numerator by lambda first.
+struct LowFrequency {
+  double gain, curvature;  // 1, s^2
+};
+LowFrequency low_frequency(const FollowerLoop& loop) {
+  const LawPartials& d = loop.d;
+  const double p = d.dv - d.v - d.v_now, q = 1.0 - d.v_now * loop.tau;
+  if (!loop.neutral_spacing()) return {1.0, (d.dv * d.dv - p * p + 2.0 * d.s * q) / (d.s * d.s)};
+  if (p == 0.0) return {kInf, 0.0};
+  const double r = loop.lag + loop.tau - 0.5 * d.v_now * loop.tau * loop.tau;
+  return {std::abs(d.dv / p), -(q * q - 2.0 * p * r) / (p * p)};
+}
+
+// Above W, |N| <= |f_dv| w + |f_s| < w^2 - (|f_vnow| + |f_v - f_dv|) w - |f_s| <= |D|: |H| < 1.
+double top_frequency(const LawPartials& d) {
+  const double A = std::abs(d.dv) + std::abs(d.v_now) + std::abs(d.v - d.dv);
+  return 0.5 * (A + std::sqrt(A * A + 8.0 * std::abs(d.s)));
+}
+
+GainPeak sup_gain(const FollowerLoop& loop, const LowFrequency& low) {
+  GainPeak best{low.gain, 0.0};
+  const double W = top_frequency(loop.d);
+  if (!(W > 0.0)) return best;
+  constexpr int kPoints = 4096;
+  const double lo = std::log(1e-6 * W), hi = std::log(W);
+  const auto log_gain = [&](double w) { return std::log(std::abs(speed_transfer(loop, {0.0, w}))); };
+  std::vector<double> grid(kPoints), values(kPoints);
+  for (int k = 0; k < kPoints; ++k) {
+    grid[static_cast<std::size_t>(k)] = std::exp(lo + (hi - lo) * k / (kPoints - 1));
+    values[static_cast<std::size_t>(k)] = log_gain(grid[static_cast<std::size_t>(k)]);
+  }
+  const auto k = static_cast<std::size_t>(std::max_element(values.begin(), values.end()) - values.begin());
+  const double a = k == 0 ? 0.5 * grid[0] : grid[k - 1], b = grid[std::min(k + 1, grid.size() - 1)];
+  const auto [w, v] = detail::golden_section_maximum(log_gain, a, b);
+  if (std::exp(v) > best.gain) best = {std::exp(v), w};
+  return best;
+}
+
+}  // namespace
+
+LoopAnalysis analyze_loop(const FollowerLoop& loop) {
+  LoopAnalysis r;
+  const std::vector<CharacteristicRoot> roots = characteristic_roots(follower_system(loop));
+  r.rightmost_root = roots.front().lambda;
+  r.convergence_rate = -r.rightmost_root.real();
+  r.locally_stable = r.rightmost_root.real() < 0.0;
+  if (!r.locally_stable) return r;
+  r.non_oscillatory =
+      std::abs(r.rightmost_root.imag()) <= kRealRootTolerance * std::max(1.0, std::abs(r.rightmost_root));
+  const LowFrequency low = low_frequency(loop);
+  r.peak = sup_gain(loop, low);
+  // |H| = 1 at w -> 0 and rising: above 1 at frequencies the grid may start above.
+  // The curvature is scaled by W^2 to be dimensionless, with the gain's tolerance.
+  const double W = top_frequency(loop.d);
+  const bool rises_from_one = std::abs(low.gain - 1.0) <= kGainTolerance && low.curvature * W * W > kGainTolerance;
+  r.string_stable = r.peak->gain <= 1.0 + kGainTolerance && !rises_from_one;
+  return r;
 }
 
 }  // namespace ccfm

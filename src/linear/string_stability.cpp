@@ -5,6 +5,8 @@
 #include <functional>
 #include <stdexcept>
 
+#include "linear/golden_section.hpp"
+
 namespace ccfm {
 
 namespace {
@@ -56,29 +58,11 @@ const std::vector<double>& unit_single_loop_grid() {
   return u;
 }
 
-// Golden-section refinement of a maximum bracketed by [a, b].
+// Golden-section refinement of a maximum of log|H| bracketed by [a, b].
 template <class F>
 GainPeak refine(F f, double a, double b) {
-  const double r = 0.5 * (std::sqrt(5.0) - 1.0);
-  double c = b - r * (b - a), d = a + r * (b - a);
-  double fc = f(c), fd = f(d);
-  for (int it = 0; it < 200 && (b - a) > 1e-14 * b; ++it) {
-    if (fc > fd) {
-      b = d;
-      d = c;
-      fd = fc;
-      c = b - r * (b - a);
-      fc = f(c);
-    } else {
-      a = c;
-      c = d;
-      fc = fd;
-      d = a + r * (b - a);
-      fd = f(d);
-    }
-  }
-  const double w = 0.5 * (a + b);
-  return {std::exp(f(w)), w};
+  const auto [w, log_peak] = detail::golden_section_maximum(f, a, b);
+  return {std::exp(log_peak), w};
 }
 
 GainPeak peak_of_product(const DelayLoop* loops, std::size_t n, const std::vector<double>& grid,

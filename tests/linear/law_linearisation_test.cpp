@@ -203,3 +203,135 @@ TEST(LawLinearisation, UndelayedDampingAndLag) {
   EXPECT_LE(std::abs(by_hand), 1e-12 * (std::abs(z * z) * (1 + T * std::abs(z)) + 1));
   EXPECT_EQ(count_roots_in_box(sys, z.real() + 1e-6, z.real() + 5, -30, 30), 0);
 }
+
+// The generic verdicts against GHR's closed forms on random platoons with and
+// without lag: local stability, non-oscillation and string stability, the
+// rate, and sup |H| against peak_gain. Loops whose gain is within 1e-6
+// (relative) of a threshold are skipped: there the verdict is the tolerance's.
+TEST(LoopAnalysis, GhrVerdictsMatchTheClosedForms) {
+  RandomGhr r;
+  int compared = 0, string_unstable = 0, oscillatory = 0, unstable = 0;
+  for (int trial = 0; trial < 80; ++trial) {
+    const double m = std::round(r.uniform(-1.49, 2.49)), l = r.uniform(0, 2.5), kappa = r.uniform(0.2, 2);
+    const double U = r.uniform(2, 35);
+    std::vector<Vehicle> vs;
+    for (int i = 0; i < 4; ++i)
+      vs.emplace_back(r.uniform(0.2, 15), r.uniform(0.05, 2.5), r.uniform(5, 60),
+                      trial % 2 == 0 ? r.uniform(0.05, 1) : 0.0);
+    const Platoon platoon(m, l, kappa, vs);
+    const PlatoonLinear lin = analyze_linear(platoon, U, LinearOptions{false});
+    const laws::Ghr ghr(m, l, kappa);
+    for (std::size_t i = 1; i <= platoon.size(); ++i) {
+      const Vehicle& v = platoon.follower(i);
+      const VehicleLinear& c = lin.vehicles[i - 1];
+      const double T = v.actuator_lag;
+      bool near = false;
+      for (double th : {non_oscillatory_gain(v.tau, T), string_stable_gain(v.tau, T), critical_gain(v.tau, T)})
+        near = near || std::abs(c.gain / th - 1) < 1e-6;
+      if (near) continue;
+      const LoopAnalysis a = analyze_loop(follower_loop(ghr, {v.alpha}, v.headway, U, v.tau, T));
+      EXPECT_EQ(a.locally_stable, c.locally_stable) << trial << " " << i;
+      EXPECT_EQ(a.non_oscillatory, c.non_oscillatory) << trial << " " << i;
+      EXPECT_EQ(a.string_stable, c.string_stable) << trial << " " << i;
+      EXPECT_NEAR(a.convergence_rate, c.convergence_rate, 1e-10 * std::max(1.0, std::abs(c.convergence_rate)));
+      if (c.locally_stable) {
+        ASSERT_TRUE(a.peak);
+        const GainPeak closed = peak_gain({c.gain, v.tau, T});
+        EXPECT_NEAR(a.peak->gain, closed.gain, 1e-9 * closed.gain) << trial << " " << i;
+      } else {
+        EXPECT_FALSE(a.peak);
+      }
+      ++compared;
+      string_unstable += c.locally_stable && !c.string_stable;
+      oscillatory += !c.non_oscillatory;
+      unstable += !c.locally_stable;
+    }
+  }
+  EXPECT_GT(compared, 300);
+  EXPECT_GT(string_unstable, 20);  // every regime is exercised
+  EXPECT_GT(oscillatory, 50);
+  EXPECT_GT(unstable, 20);
+}
+
+// The linear ACC law without delay or lag, where everything is exact:
+// D = lambda^2 + b lambda + k1 with b = k2 + k1 h, so the loop is stable for
+// every positive gain, non-oscillatory iff b^2 >= 4 k1, and
+// |D|^2 - |N|^2 = w^4 + w^2 (b^2 - 2 k1 - k2^2), so string stable iff
+// b^2 - 2 k1 - k2^2 = k1 (k1 h^2 + 2 k2 h - 2) >= 0. The reported peak is a
+// stationary point of |H|^2 = (k1^2 + k2^2 w^2) / ((k1 - w^2)^2 + b^2 w^2).
+TEST(LoopAnalysis, SpacingPolicyVerdictsAreTheExactConditions) {
+  RandomGhr r;
+  int string_unstable = 0, oscillatory = 0;
+  for (int trial = 0; trial < 300; ++trial) {
+    const LinearAcc::Params p{r.uniform(0.02, 2), r.uniform(0.02, 2), 4.0, r.uniform(0.1, 3)};
+    const double b = p.k2 + p.k1 * p.h, margin = p.k1 * p.h * p.h + 2 * p.k2 * p.h - 2, disc = b * b - 4 * p.k1;
+    if (std::abs(margin) < 1e-6 || std::abs(disc) < 1e-6 * b * b) continue;
+    const LoopAnalysis a = analyze_loop(follower_loop(LinearAcc{}, p, p.s0 + p.h * 15, 15.0, 0.0));
+    ASSERT_TRUE(a.locally_stable);
+    EXPECT_EQ(a.non_oscillatory, disc >= 0) << trial;
+    EXPECT_EQ(a.string_stable, margin >= 0) << trial << " margin " << margin;
+    ASSERT_TRUE(a.peak);
+    if (margin < 0) {
+      const double w = a.peak->frequency, k1 = p.k1, k2 = p.k2;
+      const double num = k1 * k1 + k2 * k2 * w * w, den = (k1 - w * w) * (k1 - w * w) + b * b * w * w;
+      EXPECT_NEAR(a.peak->gain, std::sqrt(num / den), 1e-12);
+      // d/dw (num / den) = 0 at the peak: num' den - num den' = 0.
+      const double dnum = 2 * k2 * k2 * w, dden = -4 * w * (k1 - w * w) + 2 * b * b * w;
+      EXPECT_NEAR((dnum * den - num * dden) / (den * den), 0.0, 1e-6 * num / den / w);
+      EXPECT_GT(a.peak->gain, 1.0);
+    } else {
+      EXPECT_NEAR(a.peak->gain, 1.0, 1e-12);
+    }
+    string_unstable += margin < 0;
+    oscillatory += disc < 0;
+  }
+  EXPECT_GT(string_unstable, 30);
+  EXPECT_GT(oscillatory, 30);
+}
+
+// With delay the ACC loop's stability against the argument principle: no root
+// in the right half-plane exactly when analyze_loop says stable.
+TEST(LoopAnalysis, DelayedSpacingPolicyStabilityAgainstTheArgumentPrinciple) {
+  RandomGhr r;
+  int stable = 0, unstable = 0;
+  for (int trial = 0; trial < 40; ++trial) {
+    const LinearAcc::Params p{r.uniform(0.05, 1.5), r.uniform(0.05, 1.5), 4.0, r.uniform(0.3, 2.5)};
+    const FollowerLoop loop = follower_loop(LinearAcc{}, p, p.s0 + p.h * 15, 15.0, r.uniform(0.1, 1.5));
+    const LoopAnalysis a = analyze_loop(loop);
+    if (std::abs(a.rightmost_root.real()) < 1e-3) continue;  // the box edge would pass through a root
+    const int right = count_roots_in_box(follower_system(loop), 0.0, 20.0, -40.0, 40.0);
+    EXPECT_EQ(right == 0, a.locally_stable) << trial;
+    (a.locally_stable ? stable : unstable)++;
+  }
+  EXPECT_GT(stable, 5);
+  EXPECT_GT(unstable, 5);
+}
+
+// With delay, string stability is decided away from w = 0 too: the verdict and
+// sup |H| against a dense linear scan (10^5 points up to 40 rad/s, beyond which
+// |H| < 1 for these gains) of H written out by hand,
+// H = E (k2 jw + k1) / (-w^2 + E ((k2 + k1 h) jw + k1)). Cases where the
+// low-frequency condition k1 h^2 + 2 k2 h >= 2 holds but a resonance above 1
+// appears (the delay's doing) must occur, so that the scan is what decides.
+TEST(LoopAnalysis, DelayedSpacingPolicyStringStabilityAgainstADenseScan) {
+  RandomGhr r;
+  int decided_by_resonance = 0, compared = 0;
+  for (int trial = 0; trial < 200; ++trial) {
+    const LinearAcc::Params p{r.uniform(0.05, 1.0), r.uniform(0.05, 1.5), 4.0, r.uniform(0.8, 3)};
+    const double tau = r.uniform(0.05, 0.8), b = p.k2 + p.k1 * p.h;
+    const LoopAnalysis a = analyze_loop(follower_loop(LinearAcc{}, p, p.s0 + p.h * 15, 15.0, tau));
+    if (!a.locally_stable) continue;
+    double sup = 1.0;
+    for (int k = 1; k <= 100000; ++k) {
+      const cd jw(0, 40.0 * k / 100000), E = std::exp(-jw * tau);
+      sup = std::max(sup, std::abs(E * (p.k2 * jw + p.k1) / (jw * jw + E * (b * jw + p.k1))));
+    }
+    if (std::abs(sup - 1) < 1e-3) continue;  // the dense grid's own resolution decides there
+    EXPECT_EQ(a.string_stable, sup <= 1) << trial << " sup " << sup;
+    EXPECT_NEAR(a.peak->gain, sup, 1e-5 * sup) << trial;
+    decided_by_resonance += sup > 1 && p.k1 * p.h * p.h + 2 * p.k2 * p.h >= 2;
+    ++compared;
+  }
+  EXPECT_GT(compared, 50);
+  EXPECT_GT(decided_by_resonance, 3);
+}

@@ -13,7 +13,9 @@
 // no dynamics, and the loop reduces to the speed alone (ccfm's DelayLoop for GHR:
 // g = f_dv - f_v). docs/laws.md derives this.
 #include <complex>
+#include <optional>
 
+#include "ccfm/linear/string_stability.hpp"
 #include "ccfm/model/law.hpp"
 
 namespace ccfm {
@@ -59,5 +61,29 @@ LinearDde follower_system(const FollowerLoop& loop);
 std::complex<double> characteristic_function(const FollowerLoop& loop, std::complex<double> lambda);
 /// H(lambda) above: the predecessor-to-follower speed transfer.
 std::complex<double> speed_transfer(const FollowerLoop& loop, std::complex<double> lambda);
+
+/// What one follower's loop says, for any law: the spectrum engine for the
+/// roots, a frequency scan for string stability.
+struct LoopAnalysis {
+  std::complex<double> rightmost_root;  // 1/s; a continuum's neutral root excluded
+  double convergence_rate = 0.0;        // -Re(rightmost root), 1/s
+  bool locally_stable = false;          // Re(rightmost root) < 0
+  bool non_oscillatory = false;         // stable, and the rightmost root real (monotone settling)
+  bool string_stable = false;           // stable, and sup_w |H(jw)| <= 1
+  /// sup_w |H(jw)| and where (frequency 0: the w -> 0 limit); none unless locally stable.
+  std::optional<GainPeak> peak;
+};
+
+/// The rightmost root counts as real when |Im| <= kRealRootTolerance max(1, |lambda|):
+/// a double real root is found by any route only to ~sqrt(eps) and may come out as a pair.
+inline constexpr double kRealRootTolerance = 1e-6;
+/// sup |H| <= 1 + kGainTolerance counts as string stable.
+inline constexpr double kGainTolerance = 1e-9;
+
+/// The loop's verdicts. sup |H| is taken over a 4096-point logarithmic grid of
+/// (1e-6 W, W], where W bounds every frequency with |H| >= 1 (docs/laws.md),
+/// its largest sample refined by golden section; the w -> 0 limit and the sign
+/// of |H|'s curvature there are exact (from the partials).
+LoopAnalysis analyze_loop(const FollowerLoop& loop);
 
 }  // namespace ccfm
