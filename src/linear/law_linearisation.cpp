@@ -3,8 +3,12 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <string>
+#include <variant>
 #include <vector>
 
+#include "ccfm/core/error.hpp"
+#include "ccfm/model/laws/ghr.hpp"
 #include "ccfm/numerics/spectrum.hpp"
 #include "linear/golden_section.hpp"
 
@@ -50,6 +54,36 @@ std::complex<double> characteristic_function(const FollowerLoop& loop, std::comp
 std::complex<double> speed_transfer(const FollowerLoop& loop, std::complex<double> lambda) {
   const std::complex<double> E = std::exp(-lambda * loop.tau);
   return E * (loop.d.dv * lambda + loop.d.s) / characteristic_function(loop, lambda);
+}
+
+std::vector<FollowerLoop> follower_loops(const Platoon& platoon, double U) {
+  std::vector<FollowerLoop> loops;
+  const double kappa = platoon.kappa();
+  const auto scaled = [&](FollowerLoop loop) {
+    loop.d = {kappa * loop.d.s, kappa * loop.d.v, kappa * loop.d.dv, kappa * loop.d.v_now};
+    return loop;
+  };
+  for (std::size_t i = 1; i <= platoon.size(); ++i) {
+    const Vehicle& v = platoon.follower(i);
+    if (!platoon.other_law()) {
+      // kappa is GHR's own parameter: the law object holds it.
+      const laws::Ghr ghr(platoon.m(), platoon.l(), kappa);
+      loops.push_back(follower_loop(ghr, {v.alpha}, v.headway, U, v.tau, v.actuator_lag));
+      continue;
+    }
+    std::visit(
+        [&](const auto& lf) {
+          const auto& p = lf.params[i - 1];
+          const EquilibriumSpacing e = lf.law.equilibrium(p, U);
+          if (e.kind != EquilibriumSpacing::Kind::Spacing || !(e.spacing > 0))
+            throw ValidationError("vehicle." + std::to_string(i), format_number(U),
+                                  std::string("the ") + std::string(lf.law.kName) +
+                                      " law has no equilibrium spacing at this leader speed (m/s)");
+          loops.push_back(scaled(follower_loop(lf.law, p, e.spacing, U, v.tau, v.actuator_lag)));
+        },
+        *platoon.other_law());
+  }
+  return loops;
 }
 
 namespace {

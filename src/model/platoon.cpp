@@ -44,6 +44,29 @@ Platoon::Platoon(double m, double l, double kappa, std::vector<Vehicle> follower
     throw ValidationError("vehicle", "[]", "at least one follower ([[vehicle]] table) is required");
 }
 
+Platoon::Platoon(OtherLaw law, double kappa, std::vector<Vehicle> followers)
+    : Platoon(0.0, 0.0, kappa, std::move(followers)) {
+  std::visit(
+      [&](const auto& lf) {
+        if (lf.params.size() != followers_.size())
+          throw ValidationError("vehicle", std::to_string(lf.params.size()),
+                                "the law's parameters are given for " + std::to_string(lf.params.size()) +
+                                    " followers, the platoon has " + std::to_string(followers_.size()));
+        using Table = decltype(lf.law.parameters());
+        const Table table = lf.law.parameters();
+        for (std::size_t i = 0; i < lf.params.size(); ++i)
+          for (const auto& p : table) {
+            const double v = lf.params[i].*p.member;
+            if (!p.admits(v))
+              throw ValidationError("vehicle." + std::to_string(i + 1) + "." + std::string(p.key), format_number(v),
+                                    std::string("must be in ") + (p.lo_open ? "(" : "[") + format_number(p.lo) + ", " +
+                                        format_number(p.hi) + (p.hi_open ? ")" : "]") + " " + std::string(p.unit));
+          }
+      },
+      law);
+  law_ = std::move(law);
+}
+
 const Vehicle& Platoon::follower(std::size_t i) const {
   if (i < 1 || i > followers_.size())
     throw ValidationError("vehicle", std::to_string(i), "must be in [1, " + std::to_string(followers_.size()) + "]");

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <variant>
 #include <vector>
 
 #include "ccfm/model/laws/ghr_kernel.hpp"
@@ -11,6 +12,29 @@
 #include "ccfm/sim/simulate.hpp"
 
 namespace ccfm::detail {
+
+/// GHR's acceleration of follower i, its powers fixed at compile time (with_power).
+template <class PM, class PL>
+struct GhrAccel {
+  const double* gain;  // kappa alpha_i, index 0 unused
+  PM m;
+  PL l;
+  double operator()(std::size_t i, double u_self, double u_lead, double x_self, double x_lead) const {
+    return ccfm_acceleration(gain[i], m, l, u_self, u_lead, x_self, x_lead);
+  }
+};
+
+/// Another law's acceleration of follower i, scaled by kappa (its inputs all delayed).
+template <class L>
+struct LawAccel {
+  const L* law;
+  const typename L::Params* params;  // follower i's at [i - 1]
+  double kappa;
+  double operator()(std::size_t i, double u_self, double u_lead, double x_self, double x_lead) const {
+    return kappa *
+           law->acceleration(params[i - 1], LawInputs<double>{x_lead - x_self, u_self, u_lead - u_self, u_self});
+  }
+};
 
 struct SimContext {
   const SimulationSettings& settings;
@@ -26,6 +50,8 @@ struct SimContext {
   double tau_max = 0.0, tau_min_positive = 0.0;  // 0 when there is none
   Power m, l;
   bool m_integer;
+  const OtherLaw* law = nullptr;  // null: GHR (gain, m, l); else the platoon's law
+  double kappa = 1.0;
   std::vector<double> x_init, u_init;  // state at t = 0; history before is x_init + u_init t
   std::vector<double> a_init;          // lagged followers' acceleration at t = 0 (0 unless perturbed)
   double leader_history_speed = 0.0;   // the leader's speed before t = 0 (u_init[0])
@@ -33,7 +59,27 @@ struct SimContext {
 
   SimContext(const SimulationCase& s, const std::atomic<bool>* cancel);
   double accel(std::size_t i, double u_self, double u_lead, double x_self, double x_lead) const {
-    return ccfm_acceleration(gain[i], m, l, u_self, u_lead, x_self, x_lead);
+    if (!law) return ccfm_acceleration(gain[i], m, l, u_self, u_lead, x_self, x_lead);
+    return std::visit(
+        [&](const auto& lf) {
+          return LawAccel<std::decay_t<decltype(lf.law)>>{&lf.law, lf.params.data(), kappa}(i, u_self, u_lead, x_self,
+                                                                                            x_lead);
+        },
+        *law);
+  }
+  /// Calls f with the law's acceleration functor, dispatched once (at compile
+  /// time inside f): GhrAccel with GHR's powers, or LawAccel of the platoon's law.
+  template <class F>
+  decltype(auto) with_law(F&& f) const {
+    if (!law)
+      return with_power(m, [&](auto pm) {
+        return with_power(l, [&](auto pl) { return f(GhrAccel<decltype(pm), decltype(pl)>{gain.data(), pm, pl}); });
+      });
+    return std::visit(
+        [&](const auto& lf) {
+          return f(LawAccel<std::decay_t<decltype(lf.law)>>{&lf.law, lf.params.data(), kappa});
+        },
+        *law);
   }
   /// The first breakdown in a new row (collision, undefined power, non-finite),
   /// with the collision time interpolated between t0 and t1.

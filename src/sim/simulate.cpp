@@ -241,6 +241,8 @@ bool all_healthy(const double* __restrict x, const double* __restrict u, const d
 SimContext::SimContext(const SimulationCase& s, const std::atomic<bool>* c)
     : settings(s.simulation), leader(s.leader), n(s.platoon.size()), m(s.platoon.m()), l(s.platoon.l()), cancel(c) {
   m_integer = std::floor(s.platoon.m()) == s.platoon.m();
+  law = s.platoon.other_law();
+  kappa = s.platoon.kappa();
   gain.assign(n + 1, 0.0);
   tau.assign(n + 1, 0.0);
   headway.assign(n + 1, 0.0);
@@ -334,8 +336,8 @@ SimulationResult simulate(const SimulationCase& s, Observer& obs, const std::ato
   const detail::SimContext ctx(s, cancel);
   if (engine == Engine::Wavefront && !(detail::wavefront_applies(ctx) && obs.takes_blocks()))
     throw std::invalid_argument(
-        "simulate: the wavefront engine needs method euler, or rk4 with every tau > 0, and an observer that takes "
-        "blocks");
+        "simulate: the wavefront engine needs the GHR law, method euler or rk4 with every tau > 0, and an observer "
+        "that takes blocks");
   if (engine != Engine::RowByRow && obs.takes_blocks() && detail::wavefront_applies(ctx)) {
     // Halves of fewer than 256 vehicles would spend their block waiting on each other.
     if (threads >= 2 && obs.takes_two_open_blocks() && ctx.n + 1 >= 512) return detail::run_pipelined(ctx, obs);

@@ -107,15 +107,13 @@ class EulerStepper {
   void compute_acc(std::size_t at, std::vector<double>& out) {
     for (std::size_t g = 0; g < dval_.size(); ++g) rows_[g] = ((at + D_ - dval_[g]) % D_) * n1_;
     out[0] = 0.0;
-    with_power(c_.m, [&](auto pm) {
-      with_power(c_.l, [&](auto pl) {
-        for (std::size_t i = 1; i < n1_; ++i) {
-          const std::size_t r = rows_[dgroup_[i]];
-          const double* xr = &X_[r];
-          const double* vr = &V_[r];
-          out[i] = ccfm_acceleration(c_.gain[i], pm, pl, vr[i], vr[i - 1], xr[i], xr[i - 1]);
-        }
-      });
+    c_.with_law([&](const auto& acc) {
+      for (std::size_t i = 1; i < n1_; ++i) {
+        const std::size_t r = rows_[dgroup_[i]];
+        const double* xr = &X_[r];
+        const double* vr = &V_[r];
+        out[i] = acc(i, vr[i], vr[i - 1], xr[i], xr[i - 1]);
+      }
     });
   }
 

@@ -97,17 +97,15 @@ class RkStepper {
   // One step from the newest row at time t with size h into (xn_, un_, an_);
   // returns the scaled error estimate (0 without an embedded pair).
   double attempt(double t, double h, double tol) {
-    return with_power(c_.m, [&](auto pm) {
-      return with_power(c_.l, [&](auto pl) {
-        return c_.any_lag ? attempt_with<true>(pm, pl, t, h, tol) : attempt_with<false>(pm, pl, t, h, tol);
-      });
+    return c_.with_law([&](const auto& acc) {
+      return c_.any_lag ? attempt_with<true>(acc, t, h, tol) : attempt_with<false>(acc, t, h, tol);
     });
   }
 
   // Lagged: some follower has an actuator lag (its own branch, so that the
   // paper's model keeps its fast path untouched).
-  template <bool Lagged, class PM, class PL>
-  double attempt_with(const PM& pm, const PL& pl, double t, double h, double tol) {
+  template <bool Lagged, class Accel>
+  double attempt_with(const Accel& acc, double t, double h, double tol) {
     // The new row is written straight into the history's next slot.
     const History::Slot slot = hist_.next_slot();
     xn_ = slot.x;
@@ -160,7 +158,7 @@ class RkStepper {
           const double xs = lk.span.x(hb, i), us = lk.span.u(hb, i);
           const double xl = i == 1 ? lk.x_leader : lk.span.x(hb, i - 1);
           const double ul = i == 1 ? lk.u_leader : lk.span.u(hb, i - 1);
-          ac[cv] = ccfm_acceleration(c_.gain[i], pm, pl, us, ul, xs, xl);
+          ac[cv] = acc(i, us, ul, xs, xl);
         }
       }
       if constexpr (Lagged) {
@@ -176,7 +174,7 @@ class RkStepper {
               continue;
             }
           }
-          err = std::max(err, lagged_vehicle(pm, pl, i, g, ac, prevX, prevU, h, tol, x, u, a, xo, uo, ao));
+          err = std::max(err, lagged_vehicle(acc, i, g, ac, prevX, prevU, h, tol, x, u, a, xo, uo, ao));
           continue;
         }
       }
@@ -220,7 +218,7 @@ class RkStepper {
           }
           Xk[k] = x[i] + h * sx;
           Uk[k] = u[i] + h * su;
-          Ak[k] = ccfm_acceleration(c_.gain[i], pm, pl, Uk[k], prevU[k], Xk[k], prevX[k]);
+          Ak[k] = acc(i, Uk[k], prevU[k], Xk[k], prevX[k]);
         }
       }
       double bx = 0.0, bu = 0.0;
@@ -247,9 +245,7 @@ class RkStepper {
         cx_[i] = h * dx;
         cu_[i] = h * du;
       }
-      an_[i] = (g >= 0 && T::c[S - 1] == 1.0)
-                   ? Ak[S - 1]
-                   : ccfm_acceleration(c_.gain[i], pm, pl, un_[i], un_[i - 1], xn_[i], xn_[i - 1]);
+      an_[i] = (g >= 0 && T::c[S - 1] == 1.0) ? Ak[S - 1] : acc(i, un_[i], un_[i - 1], xn_[i], xn_[i - 1]);
       if (next_zero_[i]) {
         prevX = Xk;
         prevU = Uk;
@@ -259,20 +255,18 @@ class RkStepper {
   }
 
   // One lagged follower's step (actuator_lag.hpp); its command goes to cmd_new_.
-  template <class PM, class PL>
-  double lagged_vehicle(const PM& pm, const PL& pl, std::size_t i, int g, const std::array<double, S>& ac,
+  template <class Accel>
+  double lagged_vehicle(const Accel& acc, std::size_t i, int g, const std::array<double, S>& ac,
                         std::array<double, S>& prevX, std::array<double, S>& prevU, double h, double tol,
                         const double* x, const double* u, const double* a, double* __restrict xo, double* __restrict uo,
                         double* __restrict ao) {
-    const double gain = c_.gain[i];
     const LagStep<T> r = lag_step<T>(h, c_.lag[i], x[i], u[i], a[i], cmd_[i], [&](int k, double Xk, double Uk) {
-      return g >= 0 ? ac[cidx_[k]] : ccfm_acceleration(gain, pm, pl, Uk, prevU[k], Xk, prevX[k]);
+      return g >= 0 ? ac[cidx_[k]] : acc(i, Uk, prevU[k], Xk, prevX[k]);
     });
     xo[i] = r.x;
     uo[i] = r.u;
     ao[i] = r.a;
-    cmd_new_[i] =
-        (g >= 0 && T::c[S - 1] == 1.0) ? r.c_last : ccfm_acceleration(gain, pm, pl, r.u, uo[i - 1], r.x, xo[i - 1]);
+    cmd_new_[i] = (g >= 0 && T::c[S - 1] == 1.0) ? r.c_last : acc(i, r.u, uo[i - 1], r.x, xo[i - 1]);
     if (next_zero_[i]) {
       prevX = r.X;
       prevU = r.U;

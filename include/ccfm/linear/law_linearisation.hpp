@@ -14,9 +14,11 @@
 // g = f_dv - f_v). docs/laws.md derives this.
 #include <complex>
 #include <optional>
+#include <vector>
 
 #include "ccfm/linear/string_stability.hpp"
 #include "ccfm/model/law.hpp"
+#include "ccfm/model/platoon.hpp"
 
 namespace ccfm {
 
@@ -61,6 +63,12 @@ LinearDde follower_system(const FollowerLoop& loop);
 std::complex<double> characteristic_function(const FollowerLoop& loop, std::complex<double> lambda);
 /// H(lambda) above: the predecessor-to-follower speed transfer.
 std::complex<double> speed_transfer(const FollowerLoop& loop, std::complex<double> lambda);
+
+/// Every follower's loop behind a leader steady at U (m/s), kappa scaling the
+/// law: at the law's equilibrium spacing s*(U), or for GHR (a continuum) at
+/// the nominal headway b. ValidationError naming the vehicle when the law has
+/// no equilibrium at U.
+std::vector<FollowerLoop> follower_loops(const Platoon& platoon, double U);
 
 /// What one follower's loop says, for any law: the spectrum engine for the
 /// roots, a frequency scan for string stability.

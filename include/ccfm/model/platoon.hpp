@@ -1,9 +1,14 @@
 #pragma once
-// The platoon of the classical (Gazis-Herman-Rothery) car-following model:
-//   a_i(t) = kappa alpha_i u_i(t-tau_i)^m (u_{i-1} - u_i)(t-tau_i) / (x_{i-1} - x_i)(t-tau_i)^l
+// The platoon behind a leader: by default under the classical
+// (Gazis-Herman-Rothery) law,
+//   a_i(t) = kappa alpha_i u_i(t-tau_i)^m (u_{i-1} - u_i)(t-tau_i) / (x_{i-1} - x_i)(t-tau_i)^l,
+// or under another law of the registry (model/laws/registry.hpp), kappa scaling it.
 // Value types that validate themselves on construction.
 #include <cstddef>
+#include <optional>
 #include <vector>
+
+#include "ccfm/model/laws/registry.hpp"
 
 namespace ccfm {
 
@@ -27,6 +32,13 @@ class Platoon {
   /// m in [-2, 2], l >= 0, kappa > 0, at least one follower. Errors name the
   /// field ("m", "l", "kappa", "vehicle").
   Platoon(double m, double l, double kappa, std::vector<Vehicle> followers);
+  /// A platoon under another law: `law` holds each follower's parameters (one
+  /// per follower, each in its table's range: errors name "vehicle.I.KEY"),
+  /// kappa scales the law's acceleration, and `followers` give the delays, the
+  /// initial spacings (headway) and the lags (their alpha is not read). m = l = 0.
+  Platoon(OtherLaw law, double kappa, std::vector<Vehicle> followers);
+  /// The law when it is not GHR, else null.
+  const OtherLaw* other_law() const noexcept { return law_ ? &*law_ : nullptr; }
 
   double m() const noexcept { return m_; }
   double l() const noexcept { return l_; }
@@ -42,11 +54,14 @@ class Platoon {
   /// beta_i* = alpha_i U^m / b_i^l, the equilibrium coefficient at leader speed U.
   double beta_star(std::size_t i, double U) const;
 
-  Platoon with_kappa(double kappa) const { return Platoon(m_, l_, kappa, followers_); }
+  Platoon with_kappa(double kappa) const {
+    return law_ ? Platoon(*law_, kappa, followers_) : Platoon(m_, l_, kappa, followers_);
+  }
 
  private:
   double m_, l_, kappa_;
   std::vector<Vehicle> followers_;
+  std::optional<OtherLaw> law_;
 };
 
 }  // namespace ccfm
