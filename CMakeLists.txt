@@ -10,11 +10,14 @@ set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
-option(CCFM_BUILD_TESTS "Build the tests" ON)
-option(CCFM_BUILD_BENCH "Build the benchmarks" ON)
+# As another project's subdirectory (add_subdirectory, FetchContent) ccfm builds
+# its libraries and CLI only: the tests, benchmarks, Python package and explorer
+# default to ON only when ccfm is the top-level project.
+option(CCFM_BUILD_TESTS "Build the tests" ${PROJECT_IS_TOP_LEVEL})
+option(CCFM_BUILD_BENCH "Build the benchmarks" ${PROJECT_IS_TOP_LEVEL})
 option(CCFM_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(CCFM_FUZZ "Build the libFuzzer target (needs clang)" OFF)
-option(CCFM_BUILD_PYTHON "Build the Python package (pybind11)" ON)
+option(CCFM_BUILD_PYTHON "Build the Python package (pybind11)" ${PROJECT_IS_TOP_LEVEL})
 
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
@@ -85,7 +88,7 @@ endif()
 # package, which `ccfm reproduce` copies into results/. Built by Debian's
 # emscripten as its own CMake project; its tools run on node and find Debian's
 # node modules (acorn) through NODE_PATH.
-option(CCFM_BUILD_EXPLORER "Build the explorer page (needs emscripten)" ON)
+option(CCFM_BUILD_EXPLORER "Build the explorer page (needs emscripten)" ${PROJECT_IS_TOP_LEVEL})
 if(CCFM_BUILD_EXPLORER AND CCFM_BUILD_PYTHON)
   find_program(CCFM_EMCMAKE emcmake)
   find_path(CCFM_NODE_MODULES acorn PATHS /usr/share/nodejs /usr/lib/nodejs NO_DEFAULT_PATH)

@@ -34,6 +34,10 @@ set_tests_properties(package.find_package PROPERTIES PASS_REGULAR_EXPRESSION "cr
 add_test(NAME golden.outputs COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/golden/golden.py
          $<TARGET_FILE:ccfm_cli> ${PROJECT_SOURCE_DIR})
 set_tests_properties(golden.outputs PROPERTIES TIMEOUT 300 LABELS golden)
+# ccfm as another project's subdirectory: configured only (seconds), its own extras off.
+add_test(NAME package.subproject COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/package/subproject.sh)
+set_tests_properties(package.subproject PROPERTIES LABELS package TIMEOUT 120
+                     PASS_REGULAR_EXPRESSION "TESTS=OFF.*BENCH=OFF.*PYTHON=OFF.*EXPLORER=OFF")
 if(CCFM_BUILD_PYTHON)
   add_test(NAME package.installed_reproduce COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/package/installed_reproduce.sh
            ${PROJECT_BINARY_DIR})
