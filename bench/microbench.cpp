@@ -46,7 +46,7 @@ BENCHMARK(BM_AnalyzeLinearLag)->Arg(100)->Unit(benchmark::kMillisecond);
 // (per point = time / 2000; target < 50 us), and 200 simulated points (200 s,
 // rk4, step 0.01), on 1 and 2 threads (target: 2 threads >= 1.8x).
 static void BM_SweepAnalysis(benchmark::State& st) {
-  const ccfm::Scenario base = ccfm::default_scenario();
+  const ccfm::StudyCase base = ccfm::study_case(ccfm::default_scenario());
   const std::vector<ccfm::SweepAxis> axes{ccfm::parse_sweep_axis("vehicle.3.tau=0.1:0.6:100"),
                                           ccfm::parse_sweep_axis("vehicle.1.alpha=0.1:0.9:20")};
   ccfm::ThreadExecutor ex(static_cast<unsigned>(st.range(0)));
@@ -55,7 +55,7 @@ static void BM_SweepAnalysis(benchmark::State& st) {
 BENCHMARK(BM_SweepAnalysis)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 static void BM_SweepSimulate(benchmark::State& st) {
-  const ccfm::Scenario base = ccfm::default_scenario({{"simulation.duration", "200"}});
+  const ccfm::StudyCase base = ccfm::study_case(ccfm::default_scenario({{"simulation.duration", "200"}}));
   const std::vector<ccfm::SweepAxis> axes{ccfm::parse_sweep_axis("vehicle.*.alpha=0.1:0.6:20"),
                                           ccfm::parse_sweep_axis("vehicle.*.tau=0.1:0.4:10")};
   ccfm::ThreadExecutor ex(static_cast<unsigned>(st.range(0)));
@@ -75,7 +75,7 @@ static ccfm::Scenario robust_platoon(bool lag, bool simulate) {
   return ccfm::parse_scenario(toml, "<bench>");
 }
 static void BM_RobustAnalysis(benchmark::State& st) {
-  const ccfm::Scenario s = robust_platoon(st.range(0) != 0, false);
+  const ccfm::StudyCase s = ccfm::study_case(robust_platoon(st.range(0) != 0, false));
   for (auto _ : st) benchmark::DoNotOptimize(ccfm::analyze_robust(s, {10000, 1, false, 0}));
 }
 BENCHMARK(BM_RobustAnalysis)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
@@ -83,7 +83,7 @@ BENCHMARK(BM_RobustAnalysis)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->Use
 // 200 simulated samples (20 followers, 200 s, rk4, step 0.05): vehicle-steps/s,
 // to compare with one long platoon's rate (ccfm_bench 2000 200 0.05 rk4).
 static void BM_RobustSimulate(benchmark::State& st) {
-  const ccfm::Scenario s = robust_platoon(false, true);
+  const ccfm::StudyCase s = ccfm::study_case(robust_platoon(false, true));
   for (auto _ : st) benchmark::DoNotOptimize(ccfm::analyze_robust(s, {200, 1, true, 0}));
   st.counters["vehicle_steps_per_s"] =
       benchmark::Counter(200.0 * 20 * 4000 * static_cast<double>(st.iterations()), benchmark::Counter::kIsRate);

@@ -336,16 +336,17 @@ PYBIND11_MODULE(_ccfm, m) {
           const std::string key = spec.substr(0, spec.find('='));
           axes.push_back(parse_sweep_axis(spec, std::find(logs.begin(), logs.end(), key) != logs.end()));
         }
-        check_sweep_keys(s, axes);
+        const StudyCase study = study_case(s);
+        check_sweep_keys(study, axes);
         std::atomic<bool> cancel{false};
         const SweepOptions opt{simulate, &cancel};
         const std::size_t n = sweep_size(axes);
         check_study_here(std::to_string(n) + " sweep point" + (n == 1 ? "" : "s") + (simulate ? " simulated" : ""),
-                         estimate_sweep(s, axes, opt, study_workers(threads)),
+                         estimate_sweep(study, axes, opt, study_workers(threads)),
                          "use fewer points, or shorten simulation.duration / lengthen simulation.step", force);
         const std::vector<SweepResult> rs = interruptible(cancel, [&] {
           ThreadExecutor ex(threads);
-          return run_sweep(s, axes, opt, ex);
+          return run_sweep(study, axes, opt, ex);
         });
         // The CLI's two files, from the same report code.
         return py::make_tuple(sweep_json(s, axes, opt, rs), sweep_csv(axes, opt, rs));
@@ -373,9 +374,10 @@ PYBIND11_MODULE(_ccfm, m) {
         opt.simulate = simulate;
         opt.threads = threads;
         opt.cancel = &cancel;
+        const StudyCase study = study_case(s);
         check_study_here(std::to_string(opt.samples) + " robust samples" + (simulate ? " simulated" : ""),
-                         estimate_robust(s, opt), "use fewer samples or fewer uncertain numbers", force);
-        const RobustResult r = interruptible(cancel, [&] { return analyze_robust(s, opt); });
+                         estimate_robust(study, opt), "use fewer samples or fewer uncertain numbers", force);
+        const RobustResult r = interruptible(cancel, [&] { return analyze_robust(study, opt); });
         return py::make_tuple(robust_json(s, r).dump(), robust_samples_csv(r, simulate));
       },
       py::arg("scenario"), py::arg("samples") = py::none(), py::arg("seed") = py::none(), py::arg("simulate") = false,

@@ -12,13 +12,13 @@ set(CCFM_CORE_SOURCES
   numerics/normal_form.cpp
   model/platoon.cpp
   model/leader.cpp
-  model/equilibrium.cpp
-  model/speed_table.cpp
+  sim/equilibrium.cpp
+  io/speed_table.cpp
   linear/delay_loop.cpp
   linear/linear.cpp
   linear/string_stability.cpp
   linear/design.cpp
-  linear/operating_range.cpp
+  nonlinear/operating_range.cpp
   linear/law_linearisation.cpp
   sim/simulation_settings.cpp
   sim/history.cpp
@@ -38,6 +38,7 @@ set(CCFM_CORE_SOURCES
   studies/parameter_sweep.cpp
   studies/ensemble.cpp
   studies/replay.cpp
+  studies/observed_pair.cpp
   io/scenario.cpp
   io/scenario_edits.cpp
   io/toml_halves.cpp

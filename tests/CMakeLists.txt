@@ -34,6 +34,11 @@ set_tests_properties(package.find_package PROPERTIES PASS_REGULAR_EXPRESSION "cr
 add_test(NAME golden.outputs COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/golden/golden.py
          $<TARGET_FILE:ccfm_cli> ${PROJECT_SOURCE_DIR})
 set_tests_properties(golden.outputs PROPERTIES TIMEOUT 300 LABELS golden)
+# Every include of the library points down the layers (docs/architecture.md).
+add_test(NAME layers.includes COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/layers/check_layers.py
+         ${PROJECT_SOURCE_DIR})
+set_tests_properties(layers.includes PROPERTIES LABELS unit)
+
 # ccfm as another project's subdirectory: configured only (seconds), its own extras off.
 add_test(NAME package.subproject COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/package/subproject.sh)
 set_tests_properties(package.subproject PROPERTIES LABELS package TIMEOUT 120

@@ -7,8 +7,8 @@
 
 #include "ccfm/core/dual.hpp"
 #include "ccfm/linear/linear.hpp"
-#include "ccfm/model/equilibrium.hpp"
 #include "ccfm/model/laws/ghr_kernel.hpp"
+#include "ccfm/sim/equilibrium.hpp"
 
 using namespace ccfm;
 

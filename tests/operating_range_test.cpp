@@ -1,6 +1,6 @@
 // The verdicts over the leader's speeds: the profile's range, the worst end of it,
 // and a braking platoon that the final-speed analysis calls safe and that collides.
-#include "ccfm/linear/operating_range.hpp"
+#include "ccfm/nonlinear/operating_range.hpp"
 
 #include <gtest/gtest.h>
 
@@ -137,7 +137,7 @@ TEST(OperatingRange, BrakingPlatoonSafeAtItsFinalSpeedCollides) {
   for (const auto& v : vs) EXPECT_GT(v.min_headway, 0.0);
 }
 
-#include "ccfm/model/equilibrium.hpp"
+#include "ccfm/sim/equilibrium.hpp"
 
 TEST(ContinuumOfEquilibria, MZeroFinalHeadwaysFollowFromTheInvariant) {
   // m = 0, several l, a leader dipping from 10 to 6 m/s and back (smooth, so that

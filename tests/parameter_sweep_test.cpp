@@ -2,7 +2,6 @@
 // scenario parsed with the same --set texts, the fast override path equals the
 // parser (values and errors), thread count and transport change nothing.
 #include "ccfm/studies/parameter_sweep.hpp"
-#include "ccfm/linear/operating_range.hpp"
 
 #include <gtest/gtest.h>
 
@@ -11,8 +10,9 @@
 
 #include "ccfm/core/error.hpp"
 #include "ccfm/io/report.hpp"
+#include "ccfm/io/scenario.hpp"
 #include "ccfm/linear/linear.hpp"
-#include "ccfm/linear/operating_range.hpp"
+#include "ccfm/nonlinear/operating_range.hpp"
 #include "ccfm/nonlinear/sweep.hpp"
 
 using namespace ccfm;
@@ -99,7 +99,7 @@ TEST(ParameterSweep, EachPointIsTheAnalysisOfItsScenario) {
   const std::vector<SweepAxis> axes{parse_sweep_axis("vehicle.3.tau=0.2:0.5:4"), parse_sweep_axis("l=0.8,1,1.3"),
                                     parse_sweep_axis("vehicle.*.actuator_lag=0,0.05")};
   ThreadExecutor ex(2);
-  const auto rs = run_sweep(base, axes, {}, ex);
+  const auto rs = run_sweep(study_case(base), axes, {}, ex);
   ASSERT_EQ(rs.size(), 24u);
   for (std::size_t j = 0; j < rs.size(); ++j) {
     const auto v = sweep_point_values(axes, j);
@@ -126,7 +126,7 @@ TEST(ParameterSweep, InvalidPointsAreRowsAndThreadsChangeNothing) {
   const std::vector<SweepAxis> axes{parse_sweep_axis("vehicle.2.alpha=-1,0.4,0.6"),
                                     parse_sweep_axis("vehicle.1.tau=0.2:0.6:3")};
   ThreadExecutor one(1), two(2);
-  const auto a = run_sweep(base, axes, {true}, one), b = run_sweep(base, axes, {true}, two);
+  const auto a = run_sweep(study_case(base), axes, {true}, one), b = run_sweep(study_case(base), axes, {true}, two);
   ASSERT_EQ(a.size(), 9u);
   for (std::size_t j = 0; j < 3; ++j) {
     EXPECT_EQ(a[j].status, "invalid");
@@ -178,7 +178,7 @@ TEST(ParameterSweep, CsvQuotesAndJsonTypes) {
   const Scenario base = default_scenario();
   const std::vector<SweepAxis> axes{parse_sweep_axis("l=1,x,1.2")};
   ThreadExecutor ex(1);
-  const auto rs = run_sweep(base, axes, {}, ex);
+  const auto rs = run_sweep(study_case(base), axes, {}, ex);
   const std::string csv = sweep_csv(axes, {}, rs);
   EXPECT_EQ(csv.substr(0, csv.find('\n')),
             "l,status,message,regime,beta_tau_max,locally_stable,non_oscillatory,string_stable,convergence_rate,"
@@ -224,7 +224,7 @@ TEST(ParameterSweep, VerdictsAreOverTheRunNotAtTheNominalPoint) {
   ThreadExecutor ex(1);
   SweepOptions opt;
   opt.simulate = true;
-  const auto rs = run_sweep(base, axes, opt, ex);
+  const auto rs = run_sweep(study_case(base), axes, opt, ex);
   ASSERT_EQ(rs.size(), 2u);
   for (std::size_t j = 0; j < 2; ++j) {
     const Scenario s = apply_overrides(base, {{"vehicle.*.alpha", j == 0 ? "10" : "14"}});

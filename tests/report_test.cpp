@@ -10,7 +10,7 @@
 #include <sstream>
 
 #include "ccfm/io/scenario.hpp"
-#include "ccfm/model/equilibrium.hpp"
+#include "ccfm/sim/equilibrium.hpp"
 
 using namespace ccfm;
 

@@ -9,6 +9,7 @@
 #include <numbers>
 
 #include "ccfm/core/error.hpp"
+#include "ccfm/io/scenario.hpp"
 #include "ccfm/linear/delay_loop.hpp"
 #include "ccfm/linear/linear.hpp"
 
@@ -55,7 +56,7 @@ TEST(Robust, MonteCarloMatchesExactProbabilities) {
       "[[vehicle]]\nalpha = { distribution = \"uniform\", min = 0.1, max = 0.9 }\n"
       "tau = 0.45\nheadway = 20\n");
   const double per = 0.45 * 100.0 / 20.0;  // g tau per unit alpha
-  const RobustResult r = analyze_robust(s, {20000, 3, false, 0});
+  const RobustResult r = analyze_robust(study_case(s), {20000, 3, false, 0});
   const double p_unstable = (0.9 - std::numbers::pi / 2 / per) / 0.8;
   const double p_string = (0.9 - 0.5 / per) / 0.8, p_osc = (0.9 - 1 / std::numbers::e / per) / 0.8;
   expect_covers(r.failure[0], p_unstable, "locally unstable");
@@ -71,7 +72,7 @@ TEST(Robust, LognormalDelayAndAnIrrelevantParameter) {
   const Scenario s = make(
       "[[vehicle]]\nalpha = 0.7\ntau = { distribution = \"lognormal\", median = 0.4, sigma = 0.15 }\nheadway = 20\n"
       "[[vehicle]]\nalpha = 0.1\ntau = 0.2\nheadway = { min = 18, max = 22 }\n");
-  const RobustResult r = analyze_robust(s, {20000, 11, false, 0});
+  const RobustResult r = analyze_robust(study_case(s), {20000, 11, false, 0});
   const double tau_cr = critical_delay(0.7 * 100 / 20);
   const double p = 1 - normal_cdf(std::log(tau_cr / 0.4) / 0.15);
   expect_covers(r.failure[0], p, "locally unstable");
@@ -92,7 +93,7 @@ TEST(Robust, WorstCaseAgainstABruteForceGrid) {
       "}\n"
       "[[vehicle]]\nalpha = 0.2\ntau = 0.5\nheadway = 20\n",
       "r.toml");
-  const WorstCase w = analyze_robust(s, {100, 1, false, 1}).worst;
+  const WorstCase w = analyze_robust(study_case(s), {100, 1, false, 1}).worst;
   EXPECT_TRUE(w.exact);
   double worst_gt = 0;
   const int n = 5;
@@ -118,7 +119,7 @@ TEST(Robust, LaggedWorstCaseAgainstABruteForceGrid) {
   const Scenario s = make(
       "[[vehicle]]\nalpha = 0.3\ntau = { min = 0.2, max = 0.6 }\nheadway = 20\nactuator_lag = { min = 0.05, max = 0.4 "
       "}\n");
-  const WorstCase w = analyze_robust(s, {100, 1, false, 1}).worst;
+  const WorstCase w = analyze_robust(study_case(s), {100, 1, false, 1}).worst;
   EXPECT_FALSE(w.exact);
   const double g = 0.3 * 100 / 20;
   double best[3] = {1e300, 1e300, 1e300};
@@ -139,8 +140,9 @@ TEST(Robust, SameSeedSameResultWhateverTheThreads) {
   const Scenario s = make(
       "[[vehicle]]\ncount = 5\nalpha = { distribution = \"normal\", mean = 0.5, sd = 0.05 }\ntau = 0.3\nheadway = "
       "{ distribution = \"truncated_normal\", mean = 20, sd = 2, min = 15, max = 25 }\n");
-  const RobustResult a = analyze_robust(s, {3000, 5, false, 1}), b = analyze_robust(s, {3000, 5, false, 2}),
-                     c = analyze_robust(s, {3000, 6, false, 2});
+  const RobustResult a = analyze_robust(study_case(s), {3000, 5, false, 1}),
+                     b = analyze_robust(study_case(s), {3000, 5, false, 2}),
+                     c = analyze_robust(study_case(s), {3000, 6, false, 2});
   EXPECT_EQ(a.drawn, b.drawn);
   for (int k = 0; k < 3; ++k) EXPECT_EQ(a.failure[k].failures, b.failure[k].failures);
   EXPECT_NE(a.drawn, c.drawn);
@@ -182,7 +184,7 @@ TEST(Robust, BadSpecificationsAreLocatedErrors) {
             std::string::npos);
   EXPECT_NE(error_of(head + "alpha = { distribution = \"uniform\", max = 0.4 }\n").find("min: missing"),
             std::string::npos);
-  EXPECT_THROW(analyze_robust(make("[[vehicle]]\nalpha = 0.5\ntau = 0.3\nheadway = 20\n"), {}), InputError);
+  EXPECT_THROW(analyze_robust(study_case(make("[[vehicle]]\nalpha = 0.5\ntau = 0.3\nheadway = 20\n")), {}), InputError);
 }
 
 TEST(Robust, SimulatedSamplesAgreeWithTheirStatus) {
@@ -191,7 +193,7 @@ TEST(Robust, SimulatedSamplesAgreeWithTheirStatus) {
   const Scenario s = make(
       "[[vehicle]]\nalpha = { min = 0.05, max = 1.2 }\ntau = 0.5\nheadway = 20\n"
       "[simulation]\nduration = 60\nstep = 0.05\nperturbation = { vehicle = 1, speed = 8 }\n");
-  const RobustResult r = analyze_robust(s, {200, 2, true, 0});
+  const RobustResult r = analyze_robust(study_case(s), {200, 2, true, 0});
   ASSERT_TRUE(r.collision);
   std::size_t collided = 0;
   for (std::size_t j = 0; j < r.samples; ++j) {
@@ -220,7 +222,7 @@ TEST(Robust, SobolIndicesLieInTheUnitIntervalAndSayWhenTheyTellNothing) {
       make("[[vehicle]]\nalpha = { distribution = \"normal\", mean = " + std::to_string(alpha_cr - 0.298) +
            ", sd = 0.1 }\ntau = 0.45\nheadway = 20\n[[vehicle]]\nalpha = 0.1\ntau = 0.2\n"
            "headway = { min = 18, max = 22 }\n");
-  const RobustResult r = analyze_robust(s, {2000, 5, false, 0});
+  const RobustResult r = analyze_robust(study_case(s), {2000, 5, false, 0});
   ASSERT_LT(r.failure[0].estimate, 0.01);
   for (const auto& row : r.sensitivity)
     for (const SobolIndex& si : row) {
@@ -234,7 +236,7 @@ TEST(Robust, SobolIndicesLieInTheUnitIntervalAndSayWhenTheyTellNothing) {
   EXPECT_TRUE(r.sensitivity[0][1].informative);
 }
 
-#include "ccfm/linear/operating_range.hpp"
+#include "ccfm/nonlinear/operating_range.hpp"
 
 TEST(Robust, EachSampleIsJudgedAtTheSpacingsItsRunReaches) {
   // m = 0 behind a leader braking from 22 to 12 m/s (issue 30's platoon, alpha and
@@ -243,7 +245,7 @@ TEST(Robust, EachSampleIsJudgedAtTheSpacingsItsRunReaches) {
   // analysis; and the worst case bounds them, checked against a 401 x 2 grid.
   Scenario s = load_scenario(CCFM_TEST_DATA_DIR "/brake6.toml", {{"vehicle.2.alpha", "{ min = 6, max = 30 }"},
                                                                  {"vehicle.4.headway", "{ min = 24, max = 34 }"}});
-  const RobustResult r = analyze_robust(s, {200, 7, false, 1});
+  const RobustResult r = analyze_robust(study_case(s), {200, 7, false, 1});
   for (std::size_t j = 0; j < r.samples; ++j) {
     const Scenario sj = apply_overrides(
         s, {{"vehicle.2.alpha", format_number(r.drawn[j][0])}, {"vehicle.4.headway", format_number(r.drawn[j][1])}});
@@ -280,7 +282,7 @@ TEST(Robust, CollisionSensitivityNamesTheNumberThatDecidesIt) {
       "[[vehicle]]\nalpha = { min = 0.25, max = 1.0 }\ntau = 0.3\nheadway = 20\n"
       "[[vehicle]]\nalpha = 1.0\ntau = { min = 0.1, max = 0.35 }\nheadway = 30\n[simulation]\nduration = 60\n",
       "c.toml", {}, CCFM_TEST_DATA_DIR);
-  const RobustResult r = analyze_robust(s, {343, 3, true, 1});  // M = 7 bins
+  const RobustResult r = analyze_robust(study_case(s), {343, 3, true, 1});  // M = 7 bins
   ASSERT_TRUE(r.collision.has_value());
   std::size_t crashed = 0;
   for (std::size_t j = 0; j < r.samples; ++j) {

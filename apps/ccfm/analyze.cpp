@@ -9,7 +9,7 @@
 
 #include "ccfm/io/report.hpp"
 #include "ccfm/linear/linear.hpp"
-#include "ccfm/linear/operating_range.hpp"
+#include "ccfm/nonlinear/operating_range.hpp"
 #include "common.hpp"
 
 namespace ccfm::cli {

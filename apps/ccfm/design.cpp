@@ -10,7 +10,7 @@
 #include "ccfm/core/ranges.hpp"
 #include "ccfm/io/report.hpp"
 #include "ccfm/linear/design.hpp"
-#include "ccfm/linear/operating_range.hpp"
+#include "ccfm/nonlinear/operating_range.hpp"
 #include "common.hpp"
 
 namespace ccfm::cli {

@@ -12,10 +12,10 @@
 
 #include "ccfm/core/error.hpp"
 #include "ccfm/io/report.hpp"
-#include "ccfm/linear/operating_range.hpp"
-#include "ccfm/model/equilibrium.hpp"
 #include "ccfm/nonlinear/boundary.hpp"
+#include "ccfm/nonlinear/operating_range.hpp"
 #include "ccfm/nonlinear/sweep.hpp"
+#include "ccfm/sim/equilibrium.hpp"
 #include "ccfm/sim/output.hpp"
 #include "ccfm/sim/resources.hpp"
 #include "common.hpp"

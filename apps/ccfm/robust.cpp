@@ -7,7 +7,7 @@
 #include <fmt/format.h>
 
 #include "ccfm/core/error.hpp"
-#include "ccfm/linear/operating_range.hpp"
+#include "ccfm/nonlinear/operating_range.hpp"
 #include "ccfm/sim/output.hpp"
 #include "ccfm/sim/resources.hpp"
 #include "ccfm/studies/robust.hpp"
@@ -152,10 +152,11 @@ void register_robust(CLI::App& app, int& exit_code) {
                    : s.uncertainty.seed;
     opt.simulate = a->simulate;
     opt.threads = a->threads;
+    const StudyCase study = study_case(s);
     if (!a->force)
       check_study(fmt::format("robust's {} samples of {} uncertain number{}{}", opt.samples, s.uncertain.size(),
                               s.uncertain.size() == 1 ? "" : "s", opt.simulate ? " with --simulate" : ""),
-                  estimate_robust(s, opt),
+                  estimate_robust(study, opt),
                   "use fewer --samples (or [uncertainty] samples) or fewer uncertain numbers" +
                       std::string(opt.simulate ? ", or shorten simulation.duration / lengthen simulation.step" : ""),
                   "pass --force");
@@ -166,7 +167,7 @@ void register_robust(CLI::App& app, int& exit_code) {
     if (!a->out.empty() && executor->reports()) out.emplace(a->out);
     const auto start = std::chrono::steady_clock::now();
     auto last = start;
-    const RobustResult r = analyze_robust(s, opt, [&](std::size_t done, std::size_t total) {
+    const RobustResult r = analyze_robust(study, opt, [&](std::size_t done, std::size_t total) {
       const auto now = std::chrono::steady_clock::now();
       if (!a->quiet && now - last > std::chrono::seconds(2)) {
         last = now;

@@ -68,10 +68,11 @@ void register_sweep(CLI::App& app, int& exit_code) {
     std::filesystem::path base_dir =
         a->scenario.path.empty() ? std::filesystem::path(".") : std::filesystem::path(a->scenario.path).parent_path();
     if (base_dir.empty()) base_dir = ".";
-    check_sweep_keys(s, axes, base_dir);
+    const StudyCase study = study_case(s, base_dir);
+    check_sweep_keys(study, axes);
     if (!a->force)
       check_study(fmt::format("the sweep's {} point{}{}", n, n == 1 ? "" : "s", a->simulate ? " with --simulate" : ""),
-                  estimate_sweep(s, axes, opt, study_workers(a->threads), base_dir),
+                  estimate_sweep(study, axes, opt, study_workers(a->threads)),
                   "use fewer points, or shorten simulation.duration / lengthen simulation.step", "pass --force");
     std::unique_ptr<PointExecutor> executor = make_executor(a->threads);
     // The output directory is checked and locked before the points run, by the process that writes.
@@ -79,17 +80,14 @@ void register_sweep(CLI::App& app, int& exit_code) {
     if (!a->out.empty() && executor->reports()) out.emplace(a->out);
     const auto start = std::chrono::steady_clock::now();
     auto last = start;
-    const auto results = run_sweep(
-        s, axes, opt, *executor,
-        [&](std::size_t done, std::size_t total) {
-          const auto now = std::chrono::steady_clock::now();
-          if (a->quiet || !executor->reports()) return;
-          if (done == total ? now - start > std::chrono::seconds(2) : now - last > std::chrono::seconds(2)) {
-            last = now;
-            std::cerr << fmt::format("sweep: {}/{} points\n", done, total);
-          }
-        },
-        base_dir);
+    const auto results = run_sweep(study, axes, opt, *executor, [&](std::size_t done, std::size_t total) {
+      const auto now = std::chrono::steady_clock::now();
+      if (a->quiet || !executor->reports()) return;
+      if (done == total ? now - start > std::chrono::seconds(2) : now - last > std::chrono::seconds(2)) {
+        last = now;
+        std::cerr << fmt::format("sweep: {}/{} points\n", done, total);
+      }
+    });
     if (!executor->reports()) {
       exit_code = kOk;
       return;

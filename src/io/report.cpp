@@ -7,7 +7,7 @@
 #include <fmt/format.h>
 
 #include "ccfm/core/error.hpp"
-#include "ccfm/model/equilibrium.hpp"
+#include "ccfm/sim/equilibrium.hpp"
 #include "ccfm/version.hpp"
 #include "core/charconv.hpp"
 

@@ -3,6 +3,7 @@
 // through the parser, which is the definition of what an override means.
 #include <charconv>
 #include <cmath>
+#include <memory>
 #include <optional>
 
 #include "ccfm/core/error.hpp"
@@ -91,6 +92,21 @@ Scenario apply_overrides(const Scenario& base, const std::vector<Override>& over
   }
   for (const Override& o : overrides) s.overrides.push_back(o.key + "=" + o.value);
   return s;
+}
+
+StudyCase study_case(const Scenario& s, const std::filesystem::path& base_dir) {
+  StudyCase c{SimulationCase(s), s.uncertain, s.source, {}};
+  // One copy of the scenario behind the builder, shared by its copies (a study's threads).
+  auto base = std::make_shared<const Scenario>(s);
+  c.build = [base, base_dir](const std::vector<Assignment>& assignments, bool for_simulation) {
+    std::vector<Override> ov;
+    ov.reserve(assignments.size());
+    for (const Assignment& a : assignments) ov.push_back({a.key, a.value});
+    Scenario point = apply_overrides(*base, ov, base_dir);
+    if (for_simulation) validate_scenario_simulation(point);
+    return SimulationCase(std::move(point));
+  };
+  return c;
 }
 
 }  // namespace ccfm

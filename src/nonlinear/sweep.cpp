@@ -11,10 +11,10 @@
 #include "ccfm/core/error.hpp"
 #include "ccfm/core/parallel.hpp"
 #include "ccfm/core/ranges.hpp"
-#include "ccfm/model/equilibrium.hpp"
+#include "ccfm/sim/equilibrium.hpp"
 #include "ccfm/sim/metrics.hpp"
 #include "ccfm/sim/resources.hpp"
-#include "studies/json_optional.hpp"
+#include "core/json_optional.hpp"
 
 namespace ccfm {
 

@@ -7,11 +7,11 @@
 
 #include "ccfm/core/error.hpp"
 #include "ccfm/linear/linear.hpp"
-#include "ccfm/linear/operating_range.hpp"
+#include "ccfm/nonlinear/operating_range.hpp"
 #include "ccfm/nonlinear/sweep.hpp"
 #include "ccfm/sim/metrics.hpp"
 #include "ccfm/sim/resources.hpp"
-#include "studies/json_optional.hpp"
+#include "core/json_optional.hpp"
 
 namespace ccfm {
 
@@ -71,11 +71,11 @@ std::vector<std::string> sweep_point_values(const std::vector<SweepAxis>& axes, 
   return v;
 }
 
-void check_sweep_keys(const Scenario& base, const std::vector<SweepAxis>& axes, const std::filesystem::path& base_dir) {
+void check_sweep_keys(const StudyCase& base, const std::vector<SweepAxis>& axes) {
   // Which keys a scenario has depends on another key's value only through
   // leader.profile (each profile its own keys): a key is tried under each
   // profile the grid visits, and refused only if none takes it.
-  std::vector<std::vector<Override>> profiles{{}};
+  std::vector<std::vector<Assignment>> profiles{{}};
   for (const SweepAxis& a : axes)
     if (a.key == "leader.profile") {
       profiles.clear();
@@ -84,11 +84,11 @@ void check_sweep_keys(const Scenario& base, const std::vector<SweepAxis>& axes, 
   for (const SweepAxis& a : axes) {
     if (a.key == "leader.profile" || a.values.empty()) continue;
     std::optional<std::string> refused;
-    for (const std::vector<Override>& profile : profiles) {
-      std::vector<Override> ov = profile;
+    for (const std::vector<Assignment>& profile : profiles) {
+      std::vector<Assignment> ov = profile;
       ov.push_back({a.key, a.values.front()});
       try {
-        (void)apply_overrides(base, ov, base_dir);
+        (void)base.build(ov, false);
       } catch (const KeyError& e) {
         refused = e.what();
         continue;
@@ -107,8 +107,8 @@ void check_sweep_keys(const Scenario& base, const std::vector<SweepAxis>& axes, 
   }
 }
 
-StudyEstimate estimate_sweep(const Scenario& base, const std::vector<SweepAxis>& axes, const SweepOptions& opt,
-                             unsigned workers, const std::filesystem::path& base_dir) {
+StudyEstimate estimate_sweep(const StudyCase& base, const std::vector<SweepAxis>& axes, const SweepOptions& opt,
+                             unsigned workers) {
   const double n = static_cast<double>(sweep_size(axes));
   const double followers = static_cast<double>(base.platoon.size());
   StudyEstimate e(workers);
@@ -135,7 +135,7 @@ StudyEstimate estimate_sweep(const Scenario& base, const std::vector<SweepAxis>&
   ResourceEstimate dearest = estimate_resources(base);
   bool any = false;
   for (std::size_t c = 0; c < count; ++c) {
-    std::vector<Override> ov;
+    std::vector<Assignment> ov;
     std::size_t rest = c;
     for (std::size_t k = cost_axes.size(); k-- > 0;) {
       const SweepAxis& axis = axes[cost_axes[k]];
@@ -146,7 +146,7 @@ StudyEstimate estimate_sweep(const Scenario& base, const std::vector<SweepAxis>&
     }
     ResourceEstimate r;
     try {
-      const Scenario point = ov.empty() ? base : apply_overrides(base, ov, base_dir);
+      const SimulationCase point = ov.empty() ? SimulationCase(base) : base.build(ov, false);
       validate_simulation(point);
       r = estimate_resources(point);
     } catch (const InputError&) {
@@ -202,20 +202,19 @@ SweepResult sweep_result_from_text(const std::string& text) {
   return r;
 }
 
-SweepResult sweep_point(const Scenario& base, const std::vector<SweepAxis>& axes, std::size_t j,
-                        const SweepOptions& opt, const std::filesystem::path& base_dir) {
+SweepResult sweep_point(const StudyCase& base, const std::vector<SweepAxis>& axes, std::size_t j,
+                        const SweepOptions& opt) {
   SweepResult r;
   if (opt.cancel && opt.cancel->load(std::memory_order_relaxed)) {
     r.status = to_string(StopCause::Interrupted);
     return r;
   }
-  std::vector<Override> ov;
+  std::vector<Assignment> ov;
   const std::vector<std::string> values = sweep_point_values(axes, j);
   for (std::size_t a = 0; a < axes.size(); ++a) ov.push_back({axes[a].key, values[a]});
-  std::optional<Scenario> s;
+  std::optional<SimulationCase> s;
   try {
-    s.emplace(apply_overrides(base, ov, base_dir));
-    if (opt.simulate) validate_scenario_simulation(*s);
+    s.emplace(base.build(ov, opt.simulate));
   } catch (const InputError& e) {
     r.status = "invalid";
     r.message = e.what();
@@ -276,13 +275,12 @@ SweepResult sweep_point(const Scenario& base, const std::vector<SweepAxis>& axes
   return r;
 }
 
-std::vector<SweepResult> run_sweep(const Scenario& base, const std::vector<SweepAxis>& axes, const SweepOptions& opt,
-                                   PointExecutor& executor, const Progress& progress,
-                                   const std::filesystem::path& base_dir) {
+std::vector<SweepResult> run_sweep(const StudyCase& base, const std::vector<SweepAxis>& axes, const SweepOptions& opt,
+                                   PointExecutor& executor, const Progress& progress) {
   const std::size_t n = sweep_size(axes);
   std::vector<SweepResult> out(n);
   executor.run(
-      n, [&](std::size_t j) { out[j] = sweep_point(base, axes, j, opt, base_dir); },
+      n, [&](std::size_t j) { out[j] = sweep_point(base, axes, j, opt); },
       [&](std::size_t j) { return sweep_result_text(out[j]); },
       [&](std::size_t j, const std::string& text) { out[j] = sweep_result_from_text(text); }, progress);
   return out;

@@ -7,9 +7,9 @@
 
 #include "ccfm/core/error.hpp"
 #include "ccfm/linear/delay_loop.hpp"
-#include "ccfm/linear/operating_range.hpp"
-#include "ccfm/model/equilibrium.hpp"
 #include "ccfm/model/laws/ghr.hpp"
+#include "ccfm/nonlinear/operating_range.hpp"
+#include "ccfm/sim/equilibrium.hpp"
 #include "ccfm/sim/metrics.hpp"
 #include "ccfm/sim/resources.hpp"
 #include "ccfm/sim/simulate.hpp"
@@ -50,7 +50,7 @@ struct Numbers {
   }
 };
 
-Numbers nominal(const Scenario& s) {
+Numbers nominal(const StudyCase& s) {
   Numbers n;
   for (const Vehicle& v : s.platoon.followers()) {
     n.alpha.push_back(v.alpha);
@@ -140,7 +140,7 @@ std::pair<double, std::array<double, 2>> min_threshold(Criterion c, Range tau, R
   return {best, at};
 }
 
-WorstCase worst_case(const Scenario& s) {
+WorstCase worst_case(const StudyCase& s) {
   const std::size_t N = s.platoon.size();
   const Numbers nom = nominal(s);
   // Each number's range: its own when uncertain, else the nominal value.
@@ -339,7 +339,7 @@ Probability wilson_interval(std::size_t k, std::size_t n) {
   return p;
 }
 
-StudyEstimate estimate_robust(const Scenario& s, const RobustOptions& opt) {
+StudyEstimate estimate_robust(const StudyCase& s, const RobustOptions& opt) {
   const double N = static_cast<double>(s.platoon.size()), S = static_cast<double>(opt.samples),
                P = static_cast<double>(s.uncertain.size());
   double platoon_params = 0;
@@ -364,7 +364,7 @@ StudyEstimate estimate_robust(const Scenario& s, const RobustOptions& opt) {
   return e;
 }
 
-RobustResult analyze_robust(const Scenario& s, const RobustOptions& opt, const Progress& progress) {
+RobustResult analyze_robust(const StudyCase& s, const RobustOptions& opt, const Progress& progress) {
   if (s.uncertain.empty())
     throw InputError(s.source +
                      ": no uncertain number (give alpha, tau, headway, actuator_lag, leader.speed, m or l as "
@@ -476,9 +476,9 @@ RobustResult analyze_robust(const Scenario& s, const RobustOptions& opt, const P
     r.status.assign(S, "");
     r.metrics.assign(S, {});
     auto run_sample = [&](std::size_t j) {
-      std::vector<Override> ov;
+      std::vector<Assignment> ov;
       for (std::size_t p = 0; p < P; ++p) ov.push_back({s.uncertain[p].key(), format_number(r.drawn[j][p])});
-      Scenario sj = apply_overrides(s, ov);
+      const SimulationCase sj = s.build(ov, false);
       const SimulationSettings& sim = sj.simulation;
       MetricsObserver m(N, sim.epsilon, sim.duration, sim.window);
       SpeedDeviation dev(N, sj.leader.final_speed());

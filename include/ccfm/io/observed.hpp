@@ -1,29 +1,16 @@
 #pragma once
-// Observed trajectories (a test-track run, NGSIM, ccfm's own output) as the
-// leader-follower pairs a calibration fits: each pair is one follower's
-// position and speed and its leader's, on the same times.
+// Observed trajectories (a test-track run, NGSIM, ccfm's own output) read from
+// CSV files into the leader-follower pairs a calibration fits
+// (studies/observed_pair.hpp).
 #include <cstdint>
 #include <filesystem>
 #include <string>
 #include <string_view>
 #include <vector>
 
+#include "ccfm/studies/observed_pair.hpp"
+
 namespace ccfm {
-
-/// One follower behind one leader over one gap-free stretch of samples.
-struct ObservedPair {
-  std::string label;          // "vehicle 3" (ccfm, pairs) or "vehicle 1234 behind 1230" (NGSIM)
-  std::int64_t follower = 1;  // its vehicle number (ccfm, pairs) or NGSIM Vehicle_ID
-  std::int64_t leader = 0;    // the leader's vehicle number or Vehicle_ID
-  std::vector<double> time;   // s, strictly increasing
-  std::vector<double> leader_position, leader_speed, follower_position, follower_speed;  // m, m/s
-  std::vector<std::string> notes;  // what the reader did to the record (a gap cut off, ...)
-};
-
-/// A record that was not made into a pair, and why.
-struct SkippedPair {
-  std::string label, reason;
-};
 
 enum class ObservedFormat { Auto, Ccfm, Ngsim, Pairs };
 /// "ccfm", "ngsim", "pairs" (InputError naming --format otherwise); "auto" is Auto.
@@ -52,14 +39,5 @@ ObservedTrajectories read_observed(const std::filesystem::path& path, ObservedFo
 /// The same from text already in memory; `source` names it in messages.
 ObservedTrajectories parse_observed(std::string_view text, const std::string& source,
                                     ObservedFormat format = ObservedFormat::Auto);
-
-class TrajectoryRecorder;
-/// A simulated platoon's sampled trajectory as the pairs a record of it would
-/// give (vehicle i behind i - 1): synthetic data for a calibration.
-std::vector<ObservedPair> observed_pairs(const TrajectoryRecorder& recording);
-
-/// Checks a pair built in code (equal lengths, finite values, increasing
-/// times): InputError naming the pair and the field otherwise.
-void validate_pair(const ObservedPair& pair);
 
 }  // namespace ccfm

@@ -7,10 +7,11 @@
 #include <string>
 #include <vector>
 
+#include "ccfm/io/speed_table.hpp"
 #include "ccfm/model/leader.hpp"
 #include "ccfm/model/platoon.hpp"
-#include "ccfm/model/speed_table.hpp"
 #include "ccfm/sim/simulate.hpp"
+#include "ccfm/studies/study_case.hpp"
 #include "ccfm/studies/uncertainty.hpp"
 
 namespace ccfm {
@@ -69,5 +70,11 @@ Scenario default_scenario(const std::vector<Override>& overrides = {});
 /// inside resolving against `base_dir`.
 Scenario apply_overrides(const Scenario& base, const std::vector<Override>& overrides,
                          const std::filesystem::path& base_dir = ".");
+
+/// The scenario as a study's starting point: its case, its uncertain numbers,
+/// its source, and a builder that applies a point's assignments as --set does
+/// (apply_overrides, paths relative to `base_dir`; for a run, errors located by
+/// validate_scenario_simulation).
+StudyCase study_case(const Scenario& s, const std::filesystem::path& base_dir = ".");
 
 }  // namespace ccfm

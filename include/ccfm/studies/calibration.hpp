@@ -10,8 +10,8 @@
 #include <vector>
 
 #include "ccfm/core/parallel.hpp"
-#include "ccfm/io/observed.hpp"
 #include "ccfm/sim/resources.hpp"
+#include "ccfm/studies/observed_pair.hpp"
 
 namespace ccfm {
 

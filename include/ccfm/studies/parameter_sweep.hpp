@@ -5,14 +5,13 @@
 // not an abort. Points run on a PointExecutor (threads, or MPI ranks from the
 // CLI); the results are those of a serial run, in grid order.
 #include <atomic>
-#include <filesystem>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "ccfm/core/parallel.hpp"
-#include "ccfm/io/scenario.hpp"
 #include "ccfm/sim/resources.hpp"
+#include "ccfm/studies/study_case.hpp"
 
 namespace ccfm {
 
@@ -72,21 +71,19 @@ SweepResult sweep_result_from_text(const std::string& text);
 /// InputError when an axis's key has no place in the scenario at any point of
 /// the grid (unknown, with the nearest known key; a vehicle index beyond the
 /// platoon): such a study would only give invalid rows.
-void check_sweep_keys(const Scenario& base, const std::vector<SweepAxis>& axes,
-                      const std::filesystem::path& base_dir = ".");
+void check_sweep_keys(const StudyCase& base, const std::vector<SweepAxis>& axes);
 
 /// What the study will cost (time, memory) on `workers` threads, before it runs:
 /// with `simulate`, every point's run by its [simulation] and delays.
-StudyEstimate estimate_sweep(const Scenario& base, const std::vector<SweepAxis>& axes, const SweepOptions& opt,
-                             unsigned workers, const std::filesystem::path& base_dir = ".");
+StudyEstimate estimate_sweep(const StudyCase& base, const std::vector<SweepAxis>& axes, const SweepOptions& opt,
+                             unsigned workers);
 
-/// One point: the base scenario with the point's overrides, analysed (and simulated).
-SweepResult sweep_point(const Scenario& base, const std::vector<SweepAxis>& axes, std::size_t j,
-                        const SweepOptions& opt, const std::filesystem::path& base_dir = ".");
+/// One point: the base with the point's assignments, analysed (and simulated).
+SweepResult sweep_point(const StudyCase& base, const std::vector<SweepAxis>& axes, std::size_t j,
+                        const SweepOptions& opt);
 
 /// Every point, on `executor` (every result only where executor.reports()).
-std::vector<SweepResult> run_sweep(const Scenario& base, const std::vector<SweepAxis>& axes, const SweepOptions& opt,
-                                   PointExecutor& executor, const Progress& progress = {},
-                                   const std::filesystem::path& base_dir = ".");
+std::vector<SweepResult> run_sweep(const StudyCase& base, const std::vector<SweepAxis>& axes, const SweepOptions& opt,
+                                   PointExecutor& executor, const Progress& progress = {});
 
 }  // namespace ccfm

@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "ccfm/io/observed.hpp"
+#include "ccfm/studies/observed_pair.hpp"
 
 namespace ccfm {
 

@@ -11,8 +11,8 @@
 #include <vector>
 
 #include "ccfm/core/parallel.hpp"
-#include "ccfm/io/scenario.hpp"
 #include "ccfm/sim/resources.hpp"
+#include "ccfm/studies/study_case.hpp"
 
 namespace ccfm {
 
@@ -97,10 +97,10 @@ struct RobustResult {
 /// What analyze_robust will cost (time, memory) before it runs: the samples'
 /// verdicts and, with `simulate`, a run per sample at the nominal parameters
 /// (the draws change a run's cost only through the delays' history).
-StudyEstimate estimate_robust(const Scenario& s, const RobustOptions& opt);
+StudyEstimate estimate_robust(const StudyCase& s, const RobustOptions& opt);
 
 /// InputError if the scenario has no uncertain number (nothing to do).
-RobustResult analyze_robust(const Scenario& s, const RobustOptions& opt, const Progress& progress = {});
+RobustResult analyze_robust(const StudyCase& s, const RobustOptions& opt, const Progress& progress = {});
 
 std::string to_string(Criterion c);  // "locally_stable", ...
 

@@ -1,4 +1,4 @@
-#include "ccfm/model/equilibrium.hpp"
+#include "ccfm/sim/equilibrium.hpp"
 
 #include <cmath>
 

@@ -1,4 +1,4 @@
-#include "ccfm/linear/operating_range.hpp"
+#include "ccfm/nonlinear/operating_range.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -6,7 +6,7 @@
 #include <limits>
 
 #include "ccfm/linear/linear.hpp"
-#include "ccfm/model/equilibrium.hpp"
+#include "ccfm/sim/equilibrium.hpp"
 
 namespace ccfm {
 

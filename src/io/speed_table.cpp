@@ -4,7 +4,7 @@
 #include <sstream>
 
 #include "ccfm/core/error.hpp"
-#include "ccfm/model/speed_table.hpp"
+#include "ccfm/io/speed_table.hpp"
 #include "io/csv_cells.hpp"
 #include "io/input_file.hpp"
 
