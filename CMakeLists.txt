@@ -47,14 +47,16 @@ file(READ ${CMAKE_CURRENT_SOURCE_DIR}/examples/paper_platoon.toml CCFM_DEFAULT_S
 configure_file(cmake/default_scenario.inc.in ${CMAKE_CURRENT_BINARY_DIR}/generated/default_scenario.inc @ONLY)
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS examples/paper_platoon.toml)
 
-# Three libraries and an umbrella (src/sources.cmake): ccfm::core needs neither
-# NetCDF nor Ceres; ccfm::netcdf and ccfm::calibration add them; ccfm::ccfm is
-# all three. The source folders are the layers (docs/architecture.md).
+# Four libraries and an umbrella (src/sources.cmake): ccfm::core computes,
+# ccfm::io reads and writes files (scenarios, records, reports); neither needs
+# NetCDF or Ceres, which ccfm::netcdf and ccfm::calibration add; ccfm::ccfm is
+# all four. The source folders are the layers (docs/architecture.md).
 include(src/sources.cmake)
-list(TRANSFORM CCFM_CORE_SOURCES PREPEND src/)
-list(TRANSFORM CCFM_NETCDF_SOURCES PREPEND src/)
-list(TRANSFORM CCFM_CALIBRATION_SOURCES PREPEND src/)
+foreach(part CORE IO NETCDF CALIBRATION)
+  list(TRANSFORM CCFM_${part}_SOURCES PREPEND src/)
+endforeach()
 add_library(ccfm_core ${CCFM_CORE_SOURCES})
+add_library(ccfm_io ${CCFM_IO_SOURCES})
 add_library(ccfm_netcdf ${CCFM_NETCDF_SOURCES})
 add_library(ccfm_calibration ${CCFM_CALIBRATION_SOURCES})
 target_include_directories(ccfm_core PUBLIC
@@ -63,18 +65,19 @@ target_include_directories(ccfm_core PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(ccfm_core PUBLIC Eigen3::Eigen Threads::Threads nlohmann_json::nlohmann_json
                                 PRIVATE fmt::fmt-header-only)
-target_link_libraries(ccfm_netcdf PUBLIC ccfm_core PRIVATE netCDF::netcdf)
-target_link_libraries(ccfm_calibration PUBLIC ccfm_core PRIVATE fmt::fmt-header-only Ceres::ceres)
-foreach(lib core netcdf calibration)
+# toml++ is used header-only (see src/io/toml.hpp); the package only provides its headers.
+target_link_libraries(ccfm_io PUBLIC ccfm_core PRIVATE fmt::fmt-header-only)
+target_link_libraries(ccfm_netcdf PUBLIC ccfm_io PRIVATE netCDF::netcdf)
+target_link_libraries(ccfm_calibration PUBLIC ccfm_io PRIVATE fmt::fmt-header-only Ceres::ceres)
+foreach(lib core io netcdf calibration)
   # The library's private headers are named from src/ by their layer ("sim/integrate.hpp").
   target_include_directories(ccfm_${lib} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-  # toml++ is used header-only (see src/io/toml.hpp); the package only provides its headers.
   target_compile_options(ccfm_${lib} PRIVATE ${CCFM_WARNINGS})
   set_target_properties(ccfm_${lib} PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME ${lib})
   add_library(ccfm::${lib} ALIAS ccfm_${lib})
 endforeach()
 add_library(ccfm INTERFACE)
-target_link_libraries(ccfm INTERFACE ccfm_core ccfm_netcdf ccfm_calibration)
+target_link_libraries(ccfm INTERFACE ccfm_core ccfm_io ccfm_netcdf ccfm_calibration)
 add_library(ccfm::ccfm ALIAS ccfm)
 
 if(CCFM_BUILD_TESTS)
@@ -123,7 +126,7 @@ if(CCFM_FUZZ)
 endif()
 
 # The CMake package: find_package(ccfm) then link ccfm::ccfm.
-install(TARGETS ccfm ccfm_core ccfm_netcdf ccfm_calibration EXPORT ccfmTargets
+install(TARGETS ccfm ccfm_core ccfm_io ccfm_netcdf ccfm_calibration EXPORT ccfmTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(DIRECTORY include/ccfm DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/generated/ccfm/version.hpp DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/ccfm)

@@ -17,11 +17,12 @@ foreach(dir nlohmann fmt toml++ eigen3)
     file(CREATE_LINK /usr/include/${dir} ${inc}/${dir} SYMBOLIC)
   endif()
 endforeach()
-# The library's core target, from the list the main build uses (no NetCDF, no
-# Ceres: a page reads no files and fits nothing), compiled by em++.
+# The library's core and io targets, from the lists the main build uses (no
+# NetCDF, no Ceres: a page writes no trajectory.nc and fits nothing), compiled by em++.
 include(${CCFM_SOURCE_DIR}/src/sources.cmake)
-list(TRANSFORM CCFM_CORE_SOURCES PREPEND ${CCFM_SOURCE_DIR}/src/)
-add_library(ccfm_lib STATIC ${CCFM_CORE_SOURCES})
+set(lib_sources ${CCFM_CORE_SOURCES} ${CCFM_IO_SOURCES})
+list(TRANSFORM lib_sources PREPEND ${CCFM_SOURCE_DIR}/src/)
+add_library(ccfm_lib STATIC ${lib_sources})
 target_include_directories(ccfm_lib PUBLIC ${CCFM_SOURCE_DIR}/include ${CCFM_GENERATED_DIR}
                            PRIVATE ${CCFM_SOURCE_DIR}/src)
 target_include_directories(ccfm_lib SYSTEM PUBLIC ${inc} ${inc}/eigen3)

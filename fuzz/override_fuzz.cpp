@@ -18,7 +18,8 @@ void vary_axis(const std::string& line) {
       const ccfm::SweepAxis axis = ccfm::parse_sweep_axis(line, log);
       const std::vector<ccfm::SweepAxis> axes{axis};
       if (ccfm::sweep_size(axes) <= 64) {
-        ccfm::check_sweep_keys(ccfm::default_scenario(), axes);
+        static const ccfm::StudyCase base = ccfm::study_case(ccfm::default_scenario());
+        ccfm::check_sweep_keys(base, axes);
         (void)ccfm::sweep_point_values(axes, 0);
       }
     } catch (const ccfm::InputError&) {

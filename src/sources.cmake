@@ -1,7 +1,9 @@
 # The library's sources by target, one list for the main build and the
 # explorer's WebAssembly build (explorer/CMakeLists.txt). Paths are relative
 # to src/; the folders are the layers (docs/architecture.md).
-#   ccfm_core         everything but the two heavy dependencies
+#   ccfm_core         the computations: core, numerics, model, linear, sim,
+#                     nonlinear, studies (no file formats)
+#   ccfm_io           scenario files, observed records, speed tables, reports
 #   ccfm_netcdf       trajectory.nc (libnetcdf)
 #   ccfm_calibration  fitting observed records (Ceres)
 set(CCFM_CORE_SOURCES
@@ -13,7 +15,6 @@ set(CCFM_CORE_SOURCES
   model/platoon.cpp
   model/leader.cpp
   sim/equilibrium.cpp
-  io/speed_table.cpp
   linear/delay_loop.cpp
   linear/linear.cpp
   linear/string_stability.cpp
@@ -39,6 +40,8 @@ set(CCFM_CORE_SOURCES
   studies/ensemble.cpp
   studies/replay.cpp
   studies/observed_pair.cpp
+)
+set(CCFM_IO_SOURCES
   io/scenario.cpp
   io/scenario_edits.cpp
   io/toml_halves.cpp
@@ -47,6 +50,7 @@ set(CCFM_CORE_SOURCES
   io/scenario_writer.cpp
   io/scenario_apply.cpp
   io/scenario_uncertain.cpp
+  io/speed_table.cpp
   io/observed.cpp
   io/report.cpp
 )

@@ -4,7 +4,7 @@
 # and mpirun's runs to ccfm-full. The sources that do not differ are built once.
 add_library(ccfm_cli_shared OBJECT common.cpp analyze.cpp design.cpp hopf.cpp reproduce.cpp sweep.cpp python_runner.cpp
                                    robust.cpp full_binary.cpp)
-target_link_libraries(ccfm_cli_shared PRIVATE ccfm::core CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt-header-only)
+target_link_libraries(ccfm_cli_shared PRIVATE ccfm::io CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt-header-only)
 target_compile_options(ccfm_cli_shared PRIVATE ${CCFM_WARNINGS})
 file(RELATIVE_PATH CCFM_FULL_FROM_BIN /prefix/${CMAKE_INSTALL_BINDIR} /prefix/${CMAKE_INSTALL_LIBEXECDIR}/ccfm/ccfm-full)
 file(RELATIVE_PATH CCFM_BIN_FROM_FULL /prefix/${CMAKE_INSTALL_LIBEXECDIR}/ccfm /prefix/${CMAKE_INSTALL_BINDIR})
@@ -26,8 +26,8 @@ if(MPI_CXX_FOUND)
   target_link_libraries(ccfm_cli_full PRIVATE MPI::MPI_CXX)
   target_compile_definitions(ccfm_cli_full PRIVATE CCFM_HAVE_MPI)
 endif()
-# ccfm links the core library only (no NetCDF, no Ceres); ccfm-full all of it.
-target_link_libraries(ccfm_cli PRIVATE ccfm::core)
+# ccfm links the core and io libraries only (no NetCDF, no Ceres); ccfm-full all of it.
+target_link_libraries(ccfm_cli PRIVATE ccfm::io)
 target_link_libraries(ccfm_cli_full PRIVATE ccfm::ccfm)
 foreach(cli ccfm_cli ccfm_cli_full)
   target_link_libraries(${cli} PRIVATE CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt-header-only)

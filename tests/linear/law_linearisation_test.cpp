@@ -11,8 +11,11 @@
 #include <numbers>
 #include <random>
 
+#include "ccfm/core/error.hpp"
+#include "ccfm/core/ranges.hpp"
 #include "ccfm/linear/linear.hpp"
 #include "ccfm/linear/string_stability.hpp"
+#include "ccfm/model/laws/acc.hpp"
 #include "ccfm/model/laws/ghr.hpp"
 #include "ccfm/numerics/lambert_w.hpp"
 #include "ccfm/numerics/spectrum.hpp"
@@ -334,4 +337,24 @@ TEST(LoopAnalysis, DelayedSpacingPolicyStringStabilityAgainstADenseScan) {
   }
   EXPECT_GT(compared, 50);
   EXPECT_GT(decided_by_resonance, 3);
+}
+
+// A law's table is what validation uses: GHR's alpha range is Vehicle's, and
+// the ACC law's table refuses what Platoon refuses (a negative k1).
+TEST(LawTable, RangesAreTheValidatedOnes) {
+  const auto& alpha = laws::Ghr::parameters()[0];
+  EXPECT_EQ(alpha.key, "alpha");
+  for (double a : {ranges::kAlphaMin, 1.0, ranges::kAlphaMax}) {
+    EXPECT_TRUE(alpha.admits(a)) << a;
+    EXPECT_NO_THROW(Vehicle(a, 0.5, 20.0));
+  }
+  for (double a : {ranges::kAlphaMin / 2, 2 * ranges::kAlphaMax, 0.0, std::nan("")}) {
+    EXPECT_FALSE(alpha.admits(a)) << a;
+    EXPECT_THROW(Vehicle(a, 0.5, 20.0), ValidationError) << a;
+  }
+  const auto acc = laws::Acc::parameters();
+  ASSERT_EQ(acc.size(), 4u);
+  EXPECT_FALSE(acc[0].admits(0.0));  // k1 > 0: without it the spacing has no pull
+  EXPECT_TRUE(acc[1].admits(0.0));   // k2 >= 0
+  EXPECT_EQ(acc[2].default_value, 2.0);
 }

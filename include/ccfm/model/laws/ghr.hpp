@@ -7,9 +7,9 @@
 // continuum and the linearised loop has a neutral root at 0 (headways drift).
 #include <array>
 #include <cmath>
-#include <limits>
 #include <span>
 
+#include "ccfm/core/ranges.hpp"
 #include "ccfm/model/law.hpp"
 #include "ccfm/model/laws/ghr_kernel.hpp"
 
@@ -24,12 +24,11 @@ inline double ghr_beta_star(double alpha, double m, double l, double v, double s
 struct Ghr {
   static constexpr std::string_view kName = "ghr";
   struct Params {
-    double alpha;  // s^-1 m^(l-m) ... (model units)
+    double alpha;  // m^(l-m) s^(m-1), the sensitivity (Vehicle::alpha; the same range)
   };
   static std::span<const LawParameter<Params>> parameters() {
     static constexpr std::array<LawParameter<Params>, 1> table{{
-        {"alpha", "m^(l-m) s^(m-1)", 0.0, std::numeric_limits<double>::infinity(), true, true, std::nullopt,
-         &Params::alpha},
+        {"alpha", "m^(l-m) s^(m-1)", ranges::kAlphaMin, ranges::kAlphaMax, false, false, std::nullopt, &Params::alpha},
     }};
     return table;
   }
