@@ -63,11 +63,11 @@ std::vector<FollowerLoop> follower_loops(const Platoon& platoon, double U) {
     loop.d = {kappa * loop.d.s, kappa * loop.d.v, kappa * loop.d.dv, kappa * loop.d.v_now};
     return loop;
   };
+  // kappa is GHR's own parameter: the law object holds it.
+  const laws::Ghr ghr(platoon.m(), platoon.l(), kappa);
   for (std::size_t i = 1; i <= platoon.size(); ++i) {
     const Vehicle& v = platoon.follower(i);
     if (!platoon.other_law()) {
-      // kappa is GHR's own parameter: the law object holds it.
-      const laws::Ghr ghr(platoon.m(), platoon.l(), kappa);
       loops.push_back(follower_loop(ghr, {v.alpha}, v.headway, U, v.tau, v.actuator_lag));
       continue;
     }
@@ -111,9 +111,8 @@ double top_frequency(const LawPartials& d) {
   return 0.5 * (A + std::sqrt(A * A + 8.0 * std::abs(d.s)));
 }
 
-GainPeak sup_gain(const FollowerLoop& loop, const LowFrequency& low) {
+GainPeak sup_gain(const FollowerLoop& loop, const LowFrequency& low, double W) {
   GainPeak best{low.gain, 0.0};
-  const double W = top_frequency(loop.d);
   if (!(W > 0.0)) return best;
   constexpr int kPoints = 4096;
   const double lo = std::log(1e-6 * W), hi = std::log(W);
@@ -142,10 +141,10 @@ LoopAnalysis analyze_loop(const FollowerLoop& loop) {
   r.non_oscillatory =
       std::abs(r.rightmost_root.imag()) <= kRealRootTolerance * std::max(1.0, std::abs(r.rightmost_root));
   const LowFrequency low = low_frequency(loop);
-  r.peak = sup_gain(loop, low);
+  const double W = top_frequency(loop.d);
+  r.peak = sup_gain(loop, low, W);
   // |H| = 1 at w -> 0 and rising: above 1 at frequencies the grid may start above.
   // The curvature is scaled by W^2 to be dimensionless, with the gain's tolerance.
-  const double W = top_frequency(loop.d);
   const bool rises_from_one = std::abs(low.gain - 1.0) <= kGainTolerance && low.curvature * W * W > kGainTolerance;
   r.string_stable = r.peak->gain <= 1.0 + kGainTolerance && !rises_from_one;
   return r;

@@ -52,16 +52,10 @@ Platoon::Platoon(OtherLaw law, double kappa, std::vector<Vehicle> followers)
           throw ValidationError("vehicle", std::to_string(lf.params.size()),
                                 "the law's parameters are given for " + std::to_string(lf.params.size()) +
                                     " followers, the platoon has " + std::to_string(followers_.size()));
-        using Table = decltype(lf.law.parameters());
-        const Table table = lf.law.parameters();
         for (std::size_t i = 0; i < lf.params.size(); ++i)
-          for (const auto& p : table) {
-            const double v = lf.params[i].*p.member;
-            if (!p.admits(v))
-              throw ValidationError("vehicle." + std::to_string(i + 1) + "." + std::string(p.key), format_number(v),
-                                    std::string("must be in ") + (p.lo_open ? "(" : "[") + format_number(p.lo) + ", " +
-                                        format_number(p.hi) + (p.hi_open ? ")" : "]") + " " + std::string(p.unit));
-          }
+          for (const auto& p : lf.law.parameters())
+            require_range("vehicle." + std::to_string(i + 1) + "." + std::string(p.key), lf.params[i].*p.member, p.lo,
+                          p.lo_open, p.hi, p.hi_open);
       },
       law);
   law_ = std::move(law);

@@ -58,15 +58,6 @@ struct SimContext {
   const std::atomic<bool>* cancel;
 
   SimContext(const SimulationCase& s, const std::atomic<bool>* cancel);
-  double accel(std::size_t i, double u_self, double u_lead, double x_self, double x_lead) const {
-    if (!law) return ccfm_acceleration(gain[i], m, l, u_self, u_lead, x_self, x_lead);
-    return std::visit(
-        [&](const auto& lf) {
-          return LawAccel<std::decay_t<decltype(lf.law)>>{&lf.law, lf.params.data(), kappa}(i, u_self, u_lead, x_self,
-                                                                                            x_lead);
-        },
-        *law);
-  }
   /// Calls f with the law's acceleration functor, dispatched once (at compile
   /// time inside f): GhrAccel with GHR's powers, or LawAccel of the platoon's law.
   template <class F>
@@ -80,7 +71,11 @@ struct SimContext {
           return f(LawAccel<std::decay_t<decltype(lf.law)>>{&lf.law, lf.params.data(), kappa});
         },
         *law);
+  }  /// One follower's acceleration, outside the hot loops (the initial history).
+  double accel(std::size_t i, double u_self, double u_lead, double x_self, double x_lead) const {
+    return with_law([&](const auto& acc) { return acc(i, u_self, u_lead, x_self, x_lead); });
   }
+
   /// The first breakdown in a new row (collision, undefined power, non-finite),
   /// with the collision time interpolated between t0 and t1.
   StopEvent check(double t0, const double* x0, double t1, const double* x1, const double* u1, const double* a1) const;
