@@ -71,7 +71,8 @@ struct SimContext {
           return f(LawAccel<std::decay_t<decltype(lf.law)>>{&lf.law, lf.params.data(), kappa});
         },
         *law);
-  }  /// One follower's acceleration, outside the hot loops (the initial history).
+  }
+  /// One follower's acceleration, outside the hot loops (the initial history).
   double accel(std::size_t i, double u_self, double u_lead, double x_self, double x_lead) const {
     return with_law([&](const auto& acc) { return acc(i, u_self, u_lead, x_self, x_lead); });
   }
