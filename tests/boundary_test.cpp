@@ -37,6 +37,14 @@ TEST(Dual3, ThirdOrderDerivativesAreExact) {
   EXPECT_NEAR(f[3], f2, 1e-13);
   EXPECT_NEAR(f[7], f3, 1e-12);
   EXPECT_NEAR(log(x)[7], 2 / (x0 * x0 * x0), 1e-13);
+  // tanh (OVM's V): against its derivatives as sech^2 and its powers, by hand,
+  // and its third derivative against a central difference of the closed-form second.
+  const double s2 = 1 / (std::cosh(x0) * std::cosh(x0)), t0 = std::tanh(x0);
+  EXPECT_NEAR(tanh(x)[1], s2, 1e-15);
+  EXPECT_NEAR(tanh(x)[3], -2 * s2 * t0, 1e-15);
+  auto second = [](double v) { return -2 * std::tanh(v) / (std::cosh(v) * std::cosh(v)); };
+  const double hstep = 1e-4;
+  EXPECT_NEAR(tanh(x)[7], (second(x0 + hstep) - second(x0 - hstep)) / (2 * hstep), 1e-7);
 }
 
 TEST(NormalForm, WrightEquationMatchesTheClassicalAmplitude) {

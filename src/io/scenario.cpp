@@ -125,6 +125,54 @@ SimulationSettings read_simulation(TableReader& r, ParseContext& ctx, std::size_
   return s;
 }
 
+// A law's parameters from one [[vehicle]] table, as its table lists them: each
+// checked against its range, a missing one taking its default or reported.
+template <Law L>
+typename L::Params read_law_parameters(const L& law, TableReader& vr, const std::string& prefix,
+                                       const ParseContext& ctx) {
+  for (const auto& p : law.parameters()) vr.node(std::string(p.key));
+  vr.allow({"tau", "headway", "actuator_lag", "count"});
+  typename L::Params q{};
+  for (const auto& p : law.parameters()) {
+    const std::string key(p.key);
+    const double x = p.default_value ? vr.number(key, *p.default_value) : vr.required_number(key);
+    try {
+      require_range(prefix + key, x, p.lo, p.lo_open, p.hi, p.hi_open);
+    } catch (const ValidationError& e) {
+      ctx.fail(e);
+    }
+    q.*p.member = x;
+  }
+  return q;
+}
+
+// Followers without a headway start at their law's equilibrium spacing at the
+// platoon's start speed, so that the run starts in steady flow.
+void place_at_equilibrium(const OtherLaw& law, const std::vector<std::size_t>& which, double speed,
+                          std::vector<Vehicle>& followers, const ParseContext& ctx) {
+  std::visit(
+      [&](const auto& lf) {
+        for (const std::size_t j : which) {
+          const EquilibriumSpacing e = lf.law.equilibrium(lf.params[j], speed);
+          const std::string field = "vehicle." + std::to_string(j + 1);
+          const std::string why = std::string("no headway is given, and the ") + std::string(lf.law.kName) +
+                                  " law's equilibrium spacing at the start speed " + format_number(speed) + " m/s ";
+          if (e.kind != EquilibriumSpacing::Kind::Spacing)
+            ctx.fail(ValidationError(field, "(no headway)",
+                                     why + "does not exist (the speed is beyond what its "
+                                           "parameters allow); give a headway"));
+          if (!(e.spacing >= ranges::kHeadwayMin && e.spacing <= ranges::kHeadwayMax))
+            ctx.fail(ValidationError(field, "(no headway)",
+                                     why + "is " + format_number(e.spacing) + " m, not a spacing in [" +
+                                         format_number(ranges::kHeadwayMin) + ", " +
+                                         format_number(ranges::kHeadwayMax) + "] m; give a headway"));
+          Vehicle& v = followers[j];
+          v = Vehicle(v.alpha, v.tau, e.spacing, v.actuator_lag);
+        }
+      },
+      law);
+}
+
 }  // namespace
 
 namespace {
@@ -196,23 +244,56 @@ Scenario parse_scenario(const std::string& text, const std::string& source, cons
   std::vector<UncertainParameter> uncertain = extract_uncertain(root, ctx);
 
   TableReader top(root, "", "the scenario's top level", ctx);
-  top.allow({"m", "l", "kappa", "vehicle", "leader", "simulation", "uncertainty"});
+  top.allow({"m", "l", "kappa", "model", "vehicle", "leader", "simulation", "uncertainty"});
+  std::optional<OtherLaw> law;
+  if (const toml::table* mt = top.subtable("model")) {
+    TableReader mr(*mt, "model.", "[model]", ctx);
+    mr.allow({"law"});
+    law = other_law_named(mr.choice("law", law_names()));
+  }
+  if (law && !uncertain.empty()) {
+    const std::string key = uncertain.front().key();
+    const std::string w = ctx.where_of(key);
+    throw InputError((w.empty() ? echo(source, 200) + ": " : w) + key + " = " + uncertain.front().value.describe() +
+                     ": intervals and distributions (for `ccfm robust`) are for the \"ghr\" law only so far; "
+                     "this scenario's [model] law = \"" +
+                     law_name(*law) + "\": give a number");
+  }
+  if (law)
+    for (const char* k : {"m", "l"})
+      if (top.node(k))
+        throw InputError(top.where_of(k) + k +
+                         ": a parameter of the \"ghr\" law only; this scenario's [model] law = \"" + law_name(*law) +
+                         "\" (remove it, or set law = \"ghr\")");
   const double m = top.number("m", 2.0), l = top.number("l", 1.0), kappa = top.number("kappa", 1.0);
 
   std::vector<Vehicle> followers;
-  top.node("vehicle");  // read through ctx.vehicle_src
+  std::vector<std::size_t> at_equilibrium;  // followers whose headway is the law's s* (their index - 1)
+  top.node("vehicle");                      // read through ctx.vehicle_src
   followers.reserve(ctx.vehicle_src.size());
   const toml::table* last = nullptr;
   for (std::size_t j = 0; j < ctx.vehicle_src.size(); ++j) {
     const toml::table* vt = ctx.vehicle_src[j];
     if (vt == last) {  // a `count` repeat: the same validated vehicle
       followers.push_back(followers.back());
+      if (law) std::visit([](auto& lf) { lf.params.push_back(lf.params.back()); }, *law);
+      if (!at_equilibrium.empty() && at_equilibrium.back() == j - 1) at_equilibrium.push_back(j);
       continue;
     }
     const std::string prefix = "vehicle." + std::to_string(j + 1) + ".";
     TableReader vr(*vt, prefix, "[[vehicle]] " + std::to_string(j + 1), ctx, ctx.vehicle_orig[j]);
-    vr.allow({"alpha", "tau", "headway", "actuator_lag", "count"});
-    const double a = vr.required_number("alpha"), t = vr.required_number("tau"), b = vr.required_number("headway");
+    double a = 1.0;  // GHR's alpha; another law's parameters are its own
+    if (law) {
+      std::visit([&](auto& lf) { lf.params.push_back(read_law_parameters(lf.law, vr, prefix, ctx)); }, *law);
+    } else {
+      vr.allow({"alpha", "tau", "headway", "actuator_lag", "count"});
+      a = vr.required_number("alpha");
+    }
+    const double t = vr.required_number("tau");
+    // Under a law with a spacing policy the headway may be left to the law: set below, at s* of the start speed.
+    const std::optional<double> given = vr.maybe_number("headway");
+    const double b = given ? *given : law ? 1.0 : vr.required_number("headway");
+    if (!given && law) at_equilibrium.push_back(j);
     const double lag = vr.number("actuator_lag", 0.0);
     try {
       followers.emplace_back(a, t, b, lag);
@@ -226,18 +307,30 @@ Scenario parse_scenario(const std::string& text, const std::string& source, cons
   TableReader lr(*lt, "leader.", "[leader]", ctx);
   const toml::table* st = top.subtable("simulation");
 
+  // GHR's platoon is checked before the leader is read, as it always was; another
+  // law's needs the start speed for the headways it sets.
   std::optional<Platoon> platoon;
-  try {
-    platoon.emplace(m, l, kappa, std::move(followers));
-  } catch (const ValidationError& e) {
-    ctx.fail(e);
-  }
+  auto make_platoon = [&] {
+    try {
+      if (law)
+        platoon.emplace(*law, kappa, std::move(followers));
+      else
+        platoon.emplace(m, l, kappa, std::move(followers));
+    } catch (const ValidationError& e) {
+      ctx.fail(e);
+    }
+  };
+  if (!law) make_platoon();
   LeaderProfile leader = read_leader(lr, base_dir, ctx);
 
   SimulationSettings sim;
   if (st) {
     TableReader sr(*st, "simulation.", "[simulation]", ctx);
-    sim = read_simulation(sr, ctx, platoon->size());
+    sim = read_simulation(sr, ctx, ctx.vehicle_src.size());
+  }
+  if (law) {
+    place_at_equilibrium(*law, at_equilibrium, start_speed(sim.start, leader), followers, ctx);
+    make_platoon();
   }
   UncertaintySettings unc;
   if (const toml::table* ut = top.subtable("uncertainty")) {
@@ -259,12 +352,14 @@ Scenario parse_scenario(const std::string& text, const std::string& source, cons
         for (auto&& [k2, v2] : *sub)
           origins[key + "." + std::string(k2.str())] = ctx.where_of(key + "." + std::string(k2.str()));
     }
+  for (std::size_t& j : at_equilibrium) ++j;  // 1-based, as followers are named
   return Scenario{{std::move(*platoon), std::move(leader), sim},
                   source,
                   std::move(applied),
                   std::move(uncertain),
                   unc,
-                  std::move(origins)};
+                  std::move(origins),
+                  std::move(at_equilibrium)};
 }
 
 void validate_scenario_simulation(const Scenario& s) {

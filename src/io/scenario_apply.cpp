@@ -1,5 +1,5 @@
 // apply_overrides: the sweep's way to a point's scenario. The fast path covers
-// the keys studies vary most (the platoon's numbers); everything else goes
+// the keys studies vary most (a GHR platoon's numbers); everything else goes
 // through the parser, which is the definition of what an override means.
 #include <charconv>
 #include <cmath>
@@ -51,8 +51,10 @@ Scenario apply_overrides(const Scenario& base, const std::vector<Override>& over
                          const std::filesystem::path& base_dir) {
   std::vector<Vehicle> vs = base.platoon.followers();
   double m = base.platoon.m(), l = base.platoon.l(), kappa = base.platoon.kappa();
-  bool fast = true;
+  // Another law's keys come from its table, which the parser reads.
+  bool fast = base.platoon.other_law() == nullptr;
   for (const Override& o : overrides) {
+    if (!fast) break;
     const std::optional<double> x = plain_number(o.value);
     const std::optional<VehicleKey> vk = vehicle_key(o.key, vs.size());
     if (!x || (!vk && o.key != "m" && o.key != "l" && o.key != "kappa")) {

@@ -1,6 +1,7 @@
 // Scenario -> TOML, the inverse of the parser: what a run's provenance records,
 // so that the resolved scenario (overrides applied) can be run again as it was.
 #include <array>
+#include <functional>
 #include <variant>
 
 #include <fmt/format.h>
@@ -43,6 +44,64 @@ bool same(const UncertainValue* a, const UncertainValue* b) {
   return a->kind == b->kind && a->p1 == b->p1 && a->p2 == b->p2 && a->p3 == b->p3 && a->p4 == b->p4;
 }
 
+using Field = UncertainParameter::Field;
+using SpecOf = std::function<const UncertainValue*(Field, std::size_t)>;
+
+void write_ghr_vehicles(std::string& out, const std::vector<Vehicle>& vs, const SpecOf& spec) {
+  auto val = [&](Field f, std::size_t vehicle, double x) {
+    const UncertainValue* u = spec(f, vehicle);
+    return u ? spec_text(*u) : num(x);
+  };
+  for (std::size_t j = 0; j < vs.size();) {
+    std::size_t run = 1;
+    // A run shares the values and the uncertain specs (then each still draws independently).
+    auto same_specs = [&](std::size_t a, std::size_t b) {
+      for (Field f : {Field::Alpha, Field::Tau, Field::Headway, Field::ActuatorLag})
+        if (!same(spec(f, a + 1), spec(f, b + 1))) return false;
+      return true;
+    };
+    while (j + run < vs.size() && vs[j + run] == vs[j] && same_specs(j, j + run)) ++run;
+    out += "\n[[vehicle]]\n";
+    if (run > 1) out += "count = " + std::to_string(run) + "\n";
+    const std::size_t k = j + 1;
+    out += "alpha = " + val(Field::Alpha, k, vs[j].alpha) + "\ntau = " + val(Field::Tau, k, vs[j].tau) +
+           "\nheadway = " + val(Field::Headway, k, vs[j].headway) + "\n";
+    if (vs[j].actuator_lag > 0 || spec(Field::ActuatorLag, k))
+      out += "actuator_lag = " + val(Field::ActuatorLag, k, vs[j].actuator_lag) + "\n";
+    j += run;
+  }
+}
+
+// Another law's followers: its parameters by its table, then the delay, the
+// headway (unless the law set it) and the lag. Runs of equal text share a table.
+void write_law_vehicles(std::string& out, const Scenario& s, const OtherLaw& law) {
+  const std::vector<Vehicle>& vs = s.platoon.followers();
+  std::vector<bool> at_equilibrium(vs.size() + 1, false);
+  for (const std::size_t k : s.headway_at_equilibrium) at_equilibrium.at(k) = true;
+  std::visit(
+      [&](const auto& lf) {
+        auto body = [&](std::size_t j) {
+          std::string b;
+          for (const auto& p : lf.law.parameters())
+            b += std::string(p.key) + " = " + num(lf.params[j].*p.member) + "\n";
+          b += "tau = " + num(vs[j].tau) + "\n";
+          if (!at_equilibrium[j + 1]) b += "headway = " + num(vs[j].headway) + "\n";
+          if (vs[j].actuator_lag > 0) b += "actuator_lag = " + num(vs[j].actuator_lag) + "\n";
+          return b;
+        };
+        for (std::size_t j = 0; j < vs.size();) {
+          const std::string text = body(j);
+          std::size_t run = 1;
+          while (j + run < vs.size() && body(j + run) == text) ++run;
+          out += "\n[[vehicle]]\n";
+          if (run > 1) out += "count = " + std::to_string(run) + "\n";
+          out += text;
+          j += run;
+        }
+      },
+      law);
+}
+
 template <class... Ts>
 struct overloaded : Ts... {
   using Ts::operator()...;
@@ -55,7 +114,6 @@ std::string to_toml(const Scenario& s) {
   std::string out;
   const Platoon& p = s.platoon;
   // Uncertain numbers are written as their specs, others as values.
-  using Field = UncertainParameter::Field;
   // Each number's spec looked up by (vehicle, field), not by a scan of the list:
   // a platoon of 10^5 uncertain followers took 70 s here, quadratically.
   constexpr std::size_t kFields = static_cast<std::size_t>(Field::L) + 1;
@@ -72,8 +130,12 @@ std::string to_toml(const Scenario& s) {
     return u ? spec_text(*u) : num(x);
   };
   auto speed = [&](double x) { return val(Field::LeaderSpeed, 0, x); };
-  out += fmt::format("m = {}\nl = {}\nkappa = {}\n\n[leader]\nprofile = \"{}\"\n", val(Field::M, 0, p.m()),
-                     val(Field::L, 0, p.l()), num(p.kappa()), s.leader.name());
+  if (const OtherLaw* law = p.other_law())
+    out += fmt::format("kappa = {}\n\n[model]\nlaw = {}\n", num(p.kappa()), quoted(law_name(*law)));
+  else
+    out +=
+        fmt::format("m = {}\nl = {}\nkappa = {}\n", val(Field::M, 0, p.m()), val(Field::L, 0, p.l()), num(p.kappa()));
+  out += fmt::format("\n[leader]\nprofile = \"{}\"\n", s.leader.name());
   std::visit(
       overloaded{
           [&](const ConstantSpeed& k) { out += "speed = " + speed(k.speed) + "\n"; },
@@ -95,25 +157,10 @@ std::string to_toml(const Scenario& s) {
           [&](const SpeedTable& k) { out += "file = " + quoted(k.file) + "\nspeed = " + speed(k.speed.back()) + "\n"; },
       },
       s.leader.kind());
-  const auto& vs = p.followers();
-  for (std::size_t j = 0; j < vs.size();) {
-    std::size_t run = 1;
-    // A run shares the values and the uncertain specs (then each still draws independently).
-    auto same_specs = [&](std::size_t a, std::size_t b) {
-      for (Field f : {Field::Alpha, Field::Tau, Field::Headway, Field::ActuatorLag})
-        if (!same(spec(f, a + 1), spec(f, b + 1))) return false;
-      return true;
-    };
-    while (j + run < vs.size() && vs[j + run] == vs[j] && same_specs(j, j + run)) ++run;
-    out += "\n[[vehicle]]\n";
-    if (run > 1) out += "count = " + std::to_string(run) + "\n";
-    const std::size_t k = j + 1;
-    out += "alpha = " + val(Field::Alpha, k, vs[j].alpha) + "\ntau = " + val(Field::Tau, k, vs[j].tau) +
-           "\nheadway = " + val(Field::Headway, k, vs[j].headway) + "\n";
-    if (vs[j].actuator_lag > 0 || spec(Field::ActuatorLag, k))
-      out += "actuator_lag = " + val(Field::ActuatorLag, k, vs[j].actuator_lag) + "\n";
-    j += run;
-  }
+  if (const OtherLaw* law = p.other_law())
+    write_law_vehicles(out, s, *law);
+  else
+    write_ghr_vehicles(out, p.followers(), spec);
   const SimulationSettings& sim = s.simulation;
   out += fmt::format(
       "\n[simulation]\nduration = {}\nstep = {}\nmethod = \"{}\"\ntolerance = {}\nsample_every = {}\nepsilon = {}\n"

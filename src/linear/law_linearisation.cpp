@@ -71,15 +71,10 @@ std::vector<FollowerLoop> follower_loops(const Platoon& platoon, double U) {
       loops.push_back(follower_loop(ghr, {v.alpha}, v.headway, U, v.tau, v.actuator_lag));
       continue;
     }
+    const double s = platoon.equilibrium_spacing(i, U);
     std::visit(
         [&](const auto& lf) {
-          const auto& p = lf.params[i - 1];
-          const EquilibriumSpacing e = lf.law.equilibrium(p, U);
-          if (e.kind != EquilibriumSpacing::Kind::Spacing || !(e.spacing > 0))
-            throw ValidationError("vehicle." + std::to_string(i), format_number(U),
-                                  std::string("the ") + std::string(lf.law.kName) +
-                                      " law has no equilibrium spacing at this leader speed (m/s)");
-          loops.push_back(scaled(follower_loop(lf.law, p, e.spacing, U, v.tau, v.actuator_lag)));
+          loops.push_back(scaled(follower_loop(lf.law, lf.params[i - 1], s, U, v.tau, v.actuator_lag)));
         },
         *platoon.other_law());
   }

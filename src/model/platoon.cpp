@@ -77,6 +77,30 @@ bool Platoon::has_lag() const noexcept {
   return std::any_of(followers_.begin(), followers_.end(), [](const Vehicle& v) { return v.actuator_lag > 0; });
 }
 
+double Platoon::equilibrium_spacing(std::size_t i, double U) const {
+  const Vehicle& v = follower(i);
+  if (!law_) return v.headway;
+  return std::visit(
+      [&](const auto& lf) {
+        const EquilibriumSpacing e = lf.law.equilibrium(lf.params[i - 1], U);
+        if (e.kind != EquilibriumSpacing::Kind::Spacing || !(e.spacing > 0))
+          throw ValidationError("leader.speed", format_number(U),
+                                "must be a speed at which vehicle " + std::to_string(i) + "'s " +
+                                    std::string(lf.law.kName) +
+                                    " law has a positive equilibrium spacing (steady flow needs one)");
+        return e.spacing;
+      },
+      *law_);
+}
+
+void Platoon::require_ghr(const std::string& what) const {
+  if (law_)
+    throw ValidationError("model.law", "\"" + law_name() + "\"",
+                          "must be \"ghr\" for " + what +
+                              ", which is written on the GHR law's closed forms and "
+                              "knows no other law yet");
+}
+
 double Platoon::beta_star(std::size_t i, double U) const {
   const Vehicle& v = follower(i);
   return laws::ghr_beta_star(v.alpha, m_, l_, U, v.headway);

@@ -32,15 +32,17 @@ StepData::Point StepData::at(std::size_t i, double t) const {
   return {w(x0[i], u0[i], x1[i], u1[i]), w(u0[i], a0[i], u1[i], a1[i]), (1 - th) * a0[i] + th * a1[i]};
 }
 
-namespace {
-double start_speed(const SimulationCase& s) {
-  switch (s.simulation.start) {
-    case Start::Equilibrium: return s.leader.initial_speed();
-    case Start::Cruise: return s.leader.final_speed();
+double start_speed(Start start, const LeaderProfile& leader) {
+  switch (start) {
+    case Start::Equilibrium: return leader.initial_speed();
+    case Start::Cruise: return leader.final_speed();
     case Start::Rest: return 0.0;
   }
   return 0.0;
 }
+
+namespace {
+double start_speed(const SimulationCase& s) { return start_speed(s.simulation.start, s.leader); }
 
 std::string describe_vehicle_time(double t, std::size_t i) {
   char buf[96];

@@ -31,6 +31,9 @@ struct Scenario : SimulationCase {
   /// the checks across keys (the step against the delays and the duration)
   /// come after the parse and locate their message by it.
   std::map<std::string, std::string> simulation_origins = {};
+  /// Under a law with a spacing policy, the followers (1-based) given no
+  /// headway: they start at the law's equilibrium spacing at the start speed.
+  std::vector<std::size_t> headway_at_equilibrium = {};
 };
 
 /// validate_simulation(s), its message located like the parser's (the file,
@@ -63,7 +66,7 @@ Scenario load_scenario(const std::filesystem::path& path, const std::vector<Over
 Scenario default_scenario(const std::vector<Override>& overrides = {});
 
 /// `base` with more overrides on top of its own, as parse_scenario would give
-/// them (same values, same errors): numbers for a vehicle's alpha, tau, headway
+/// them (same values, same errors): for a GHR platoon, numbers for a vehicle's alpha, tau, headway
 /// or actuator_lag (one vehicle or `vehicle.*`), m, l and kappa are set on the
 /// model directly and validated by its constructors (microseconds, for sweeps);
 /// any other key parses the scenario's TOML again with them, relative paths

@@ -6,6 +6,7 @@
 // Value types that validate themselves on construction.
 #include <cstddef>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "ccfm/model/laws/registry.hpp"
@@ -39,6 +40,11 @@ class Platoon {
   Platoon(OtherLaw law, double kappa, std::vector<Vehicle> followers);
   /// The law when it is not GHR, else null.
   const OtherLaw* other_law() const noexcept { return law_ ? &*law_ : nullptr; }
+  /// "ghr", or the other law's name.
+  std::string law_name() const { return law_ ? ccfm::law_name(*law_) : std::string("ghr"); }
+  /// Throws ValidationError (field "model.law") unless the law is GHR: `what`
+  /// is written on the paper's closed forms and knows no other law yet.
+  void require_ghr(const std::string& what) const;
 
   double m() const noexcept { return m_; }
   double l() const noexcept { return l_; }
@@ -50,6 +56,11 @@ class Platoon {
   double max_tau() const noexcept;
   /// Whether any follower has an actuator lag (T > 0).
   bool has_lag() const noexcept;
+
+  /// The spacing follower i holds in steady flow at speed U (m): its law's
+  /// s*(U), or for GHR (a continuum of equilibria) its headway b. ValidationError
+  /// (field "leader.speed") when the law has no positive one at U.
+  double equilibrium_spacing(std::size_t i, double U) const;
 
   /// beta_i* = alpha_i U^m / b_i^l, the equilibrium coefficient at leader speed U.
   double beta_star(std::size_t i, double U) const;

@@ -152,6 +152,9 @@ struct SimulationResult {
   std::vector<double> final_position, final_speed;  // the last accepted state, index 0 = leader
 };
 
+/// The speed the platoon moves at before t = 0 under `start` (m/s).
+double start_speed(Start start, const LeaderProfile& leader);
+
 /// The state at t = 0 (index 0 = the leader, whose history speed is speed[0]);
 /// before t = 0 every vehicle moves at its speed: x_i(t) = position[i] + speed[i] t.
 struct InitialState {

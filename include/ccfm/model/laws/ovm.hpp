@@ -1,0 +1,56 @@
+#pragma once
+// The optimal velocity model (Bando, Hasebe, Nakayama, Shibata, Sugiyama 1995):
+//   a = alpha (V(s) - v),   V(s) = (v_max / 2) (tanh((s - s_c) / w) + tanh(s_c / w)),
+// every input at t - tau. A follower relaxes at rate alpha to the speed its
+// spacing calls for; V rises from V(0) = 0 to V(inf) = (v_max / 2)(1 + tanh(s_c / w)),
+// steepest at s = s_c. Bando's dimensionless form is v_max = 2, s_c = 2, w = 1.
+#include <array>
+#include <cmath>
+#include <limits>
+#include <span>
+
+#include "ccfm/model/law.hpp"
+
+namespace ccfm::laws {
+
+struct Ovm {
+  static constexpr std::string_view kName = "ovm";
+  struct Params {
+    double alpha;  // 1/s, the sensitivity
+    double v_max;  // m/s
+    double s_c;    // m, where V is steepest
+    double w;      // m, the width of V's rise
+  };
+  static std::span<const LawParameter<Params>> parameters() {
+    constexpr double inf = std::numeric_limits<double>::infinity();
+    static constexpr std::array<LawParameter<Params>, 4> table{{
+        {"alpha", "1/s", 0.0, inf, true, true, std::nullopt, &Params::alpha},
+        {"v_max", "m/s", 0.0, inf, true, true, std::nullopt, &Params::v_max},
+        {"s_c", "m", 0.0, inf, false, true, std::nullopt, &Params::s_c},
+        {"w", "m", 0.0, inf, true, true, 1.0, &Params::w},
+    }};
+    return table;
+  }
+
+  /// The optimal velocity V(s), m/s.
+  template <class T>
+  static T optimal_velocity(const Params& p, const T& s) {
+    using std::tanh;
+    return (p.v_max / 2) * (tanh((s - T(p.s_c)) / T(p.w)) + std::tanh(p.s_c / p.w));
+  }
+  template <class T>
+  T acceleration(const Params& p, const LawInputs<T>& x) const {
+    return p.alpha * (optimal_velocity(p, x.s) - x.v);
+  }
+  /// V(s*) = v: s* = s_c + w atanh(2 v / v_max - tanh(s_c / w)), none once v
+  /// reaches V(inf), the fastest V allows.
+  EquilibriumSpacing equilibrium(const Params& p, double v) const {
+    const double z = 2 * v / p.v_max - std::tanh(p.s_c / p.w);
+    if (!(z > -1 && z < 1)) return EquilibriumSpacing::none();
+    return EquilibriumSpacing::at(p.s_c + p.w * std::atanh(z));
+  }
+};
+
+static_assert(Law<Ovm>);
+
+}  // namespace ccfm::laws
