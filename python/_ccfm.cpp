@@ -190,6 +190,8 @@ PYBIND11_MODULE(_ccfm, m) {
   // Long C++ work runs without the GIL, so that other Python threads go on.
   m.def("analyze_json", [](const Scenario& s) {
     py::gil_scoped_release release;
+    if (s.platoon.other_law())
+      return law_linear_json(s.platoon, analyze_law_linear(s.platoon, s.leader.final_speed())).dump();
     const PlatoonLinear lin = analyze_linear(s.platoon, s.leader.final_speed());
     return linear_json(lin, analyze_operating_range(s, {.at_nominal = &lin})).dump();
   });

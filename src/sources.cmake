@@ -20,6 +20,7 @@ set(CCFM_CORE_SOURCES
   linear/string_stability.cpp
   linear/design.cpp
   nonlinear/operating_range.cpp
+  linear/law_analysis.cpp
   linear/law_linearisation.cpp
   sim/simulation_settings.cpp
   sim/history.cpp

@@ -20,10 +20,58 @@ std::string opt(std::optional<double> x, const char* spec = "{:.4g}") {
   return x && std::isfinite(*x) ? fmt::format(fmt::runtime(spec), *x) : std::string("-");
 }
 
+// GHR's closed forms and operating range, or another law's generic route.
 struct Analysis {
   PlatoonLinear linear;
   OperatingRange range;
+  std::optional<PlatoonLawLinear> law;
+  nlohmann::json law_doc = nullptr;  // its JSON, which names the law's parameters from the platoon
 };
+
+void print_law_table(const Scenario& s, const PlatoonLawLinear& r, bool all) {
+  const Platoon& p = s.platoon;
+  auto yes = [](bool b) { return b ? "yes" : "no"; };
+  std::cout << fmt::format("ccfm analyze: {} ({}; law {}, kappa = {}; leader final speed U = {} m/s)\n\n", s.source,
+                           plural(p.size(), "follower"), r.law, p.kappa(), r.speed);
+  std::cout << fmt::format("{:>4} {:>8} {:>8} {:>9} {:>9} {:>9} {:>9} {:>9} {:>8}  {}\n", "veh", "tau[s]", "s*[m]",
+                           "f_s", "f_v", "f_dv", "f_vnow", "rate[1/s]", "|H|max", "verdict");
+  for (const auto& v : r.vehicles) {
+    if (!row_shown(v.index, p.size(), all)) {
+      if (v.index == 11)
+        std::cout << fmt::format("{:>4}  ... {} rows not shown (--all shows every row)\n", "", p.size() - 13);
+      continue;
+    }
+    const LoopAnalysis& l = v.loop;
+    const std::string verdict = !l.locally_stable ? "unstable"
+                                : !l.string_stable
+                                    ? (l.non_oscillatory ? "string unstable" : "oscillatory, string unstable")
+                                : l.non_oscillatory ? "non-oscillatory, string stable"
+                                                    : "oscillatory, string stable";
+    std::cout << fmt::format("{:>4} {:>8.4g} {:>8.4g} {:>9.4g} {:>9.4g} {:>9.4g} {:>9.4g} {:>9.4f} {:>8}  {}\n",
+                             v.index, v.tau, v.equilibrium_spacing, v.partials.s, v.partials.v, v.partials.dv,
+                             v.partials.v_now, l.convergence_rate,
+                             opt(l.peak ? std::optional(l.peak->gain) : std::nullopt, "{:.4f}"), verdict);
+  }
+  std::cout << fmt::format(
+      "\nEach follower is linearised at its {} law's equilibrium spacing s*(U) behind a predecessor steady at U "
+      "(f_* are kappa times the law's exact partial derivatives: f_s in 1/s^2, the others in 1/s); the verdicts hold "
+      "near that steady flow only.\n",
+      r.law);
+  std::size_t off = 0;
+  for (const auto& v : r.vehicles)
+    if (p.follower(v.index).headway != v.equilibrium_spacing) ++off;
+  if (off)
+    std::cout << fmt::format(
+        "{} start at a spacing other than s*(U) (a given headway, or s* at another start "
+        "speed): the table is about the steady flow at U, not the start.\n",
+        plural(off, "follower"));
+  std::cout << fmt::format("Platoon: slowest vehicle {}, convergence rate {:.4f} 1/s.\n", r.slowest_vehicle,
+                           r.convergence_rate);
+  std::cout << fmt::format("         locally stable: {}; non-oscillatory: {}; string stable: {}.\n",
+                           yes(r.locally_stable), yes(r.non_oscillatory), yes(r.string_stable));
+  std::cout << "(kappa_cr, tau_cr and the leader-to-vehicle amplification come from GHR's closed forms and are not "
+               "computed for this law yet.)\n";
+}
 
 void print_operating_range(const Scenario& s, const PlatoonLinear& r, const OperatingRange& o) {
   auto yes = [](bool b) { return b ? "yes" : "no"; };
@@ -81,6 +129,7 @@ void print_operating_range(const Scenario& s, const PlatoonLinear& r, const Oper
 }
 
 void print_table(const Scenario& s, const Analysis& a, bool all) {
+  if (a.law) return print_law_table(s, *a.law, all);
   const PlatoonLinear& r = a.linear;
   const Platoon& p = s.platoon;
   std::cout << fmt::format("ccfm analyze: {} ({}; m = {}, l = {}, kappa = {}; leader final speed U = {} m/s)\n\n",
@@ -158,11 +207,16 @@ void register_analyze(CLI::App& app, int& exit_code) {
                                    100.0 * static_cast<double>(done) / static_cast<double>(total), done, total,
                                    std::chrono::duration<double>(now - start).count());
         };
+        if (s.platoon.other_law()) {
+          PlatoonLawLinear r = analyze_law_linear(s.platoon, s.leader.final_speed());
+          nlohmann::json doc = law_linear_json(s.platoon, r);
+          return Analysis{{}, {}, std::move(r), std::move(doc)};
+        }
         PlatoonLinear lin = analyze_linear(s.platoon, s.leader.final_speed(), progress);
         OperatingRange range = analyze_operating_range(s, {.at_nominal = &lin, .progress = progress});
-        return Analysis{std::move(lin), std::move(range)};
+        return Analysis{std::move(lin), std::move(range), std::nullopt, nullptr};
       },
-      [](const Analysis& a) { return linear_json(a.linear, a.range); }, print_table);
+      [](const Analysis& a) { return a.law ? a.law_doc : linear_json(a.linear, a.range); }, print_table);
 }
 
 }  // namespace ccfm::cli

@@ -36,6 +36,7 @@ void register_design(CLI::App& app, int& exit_code) {
   cmd->add_flag("--json", a->json, "Print the results as JSON");
   cmd->callback([a, &exit_code] {
     const Scenario s = a->scenario.load();
+    s.platoon.require_ghr("ccfm design");
     // Without --speed, design for the worst speed the leader's profile visits: a
     // range that is string stable at the final speed may not be at the others.
     const OperatingRange range = analyze_operating_range(s);

@@ -142,6 +142,7 @@ void register_robust(CLI::App& app, int& exit_code) {
       "sample and the parameter). Keys: see the README.");
   cmd->callback([a, &exit_code] {
     const Scenario s = a->scenario.load();
+    s.platoon.require_ghr("ccfm robust");
     RobustOptions opt;
     opt.samples =
         a->samples ? static_cast<std::size_t>(integer_option("--samples", *a->samples, UncertaintySettings::kMinSamples,

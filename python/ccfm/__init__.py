@@ -159,7 +159,10 @@ def default(overrides: Mapping[str, Any] | None = None) -> Scenario:
 
 
 def analyze(s: Scenario) -> dict:
-    """The linear analysis (paper Secs. 3-7): ``{"vehicles": [...], "platoon": {...}}``."""
+    """The linear analysis (paper Secs. 3-7): ``{"vehicles": [...], "platoon": {...}}``.
+
+    Under a law other than GHR (``[model] law``), the generic analysis at each
+    follower's equilibrium spacing, with ``"law"`` and the keys of docs/laws.md."""
     return json.loads(_ccfm.analyze_json(s))
 
 

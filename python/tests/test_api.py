@@ -60,6 +60,22 @@ def test_analyze_matches_the_closed_forms():
     assert r["platoon"]["critical_vehicle"] == 3
 
 
+def test_analyze_under_another_law_is_the_laws():
+    # build() takes [model] like any key; the ACC law's partials are kappa (k1, -k1 h, k2) at s0 + h U.
+    s = ccfm.build(kappa=1.5, model={"law": "acc"}, leader={"speed": 20.0},
+                   vehicles=[{"k1": 0.2, "k2": 0.6, "time_headway": 1.2, "tau": 0.0}])
+    r = ccfm.analyze(s)
+    v = r["vehicles"][0]
+    assert r["law"] == "acc"
+    assert v["equilibrium_spacing"] == pytest.approx(2 + 1.2 * 20)
+    assert v["partials"] == pytest.approx({"f_s": 0.3, "f_v": -0.36, "f_dv": 0.9, "f_v_now": 0.0})
+    # No delay: string stable iff kappa (k1 h^2 + 2 k2 h) >= 2: 1.5 x 1.728 is, 1 x 1.728 is not.
+    assert v["string_stable"] is True and v["kappa_cr"] is None
+    assert not ccfm.analyze(ccfm.with_overrides(s, {"kappa": 1}))["platoon"]["string_stable"]
+    with pytest.raises(ccfm.InputError, match='must be "ghr" for the Hopf analysis'):
+        ccfm.hopf(s)
+
+
 def test_simulation_arrays_are_consistent():
     s = ccfm.build(m=2.0, l=1.0, leader={"speed": 10.0},
                    vehicles=[{"alpha": 0.3, "tau": 0.3, "headway": 20, "count": 2}],

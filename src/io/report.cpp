@@ -106,6 +106,54 @@ nlohmann::json linear_json(const PlatoonLinear& r, const OperatingRange& o) {
   return doc;
 }
 
+nlohmann::json law_linear_json(const Platoon& p, const PlatoonLawLinear& r) {
+  nlohmann::json vs = nlohmann::json::array();
+  for (const VehicleLawLinear& v : r.vehicles) {
+    nlohmann::json params = nlohmann::json::object();
+    std::visit(
+        [&](const auto& lf) {
+          for (const auto& k : lf.law.parameters()) params[std::string(k.key)] = lf.params[v.index - 1].*k.member;
+        },
+        *p.other_law());
+    const LoopAnalysis& l = v.loop;
+    vs.push_back({
+        {"index", v.index},
+        {"parameters", params},
+        {"tau", v.tau},
+        {"actuator_lag", v.actuator_lag},
+        {"headway", p.follower(v.index).headway},
+        {"equilibrium_spacing", v.equilibrium_spacing},
+        {"partials",
+         {{"f_s", v.partials.s}, {"f_v", v.partials.v}, {"f_dv", v.partials.dv}, {"f_v_now", v.partials.v_now}}},
+        {"rightmost_root", to_json(l.rightmost_root)},
+        {"convergence_rate", l.convergence_rate},
+        {"locally_stable", l.locally_stable},
+        {"non_oscillatory", l.non_oscillatory},
+        {"string_stable", l.string_stable},
+        {"peak_gain", to_json(l.peak ? std::optional<double>(l.peak->gain) : std::nullopt)},
+        {"peak_frequency", to_json(l.peak ? std::optional<double>(l.peak->frequency) : std::nullopt)},
+        {"leader_amplification", nullptr},
+        {"kappa_cr", nullptr},
+        {"tau_cr", nullptr},
+        {"beta_star", nullptr},
+        {"beta_tau", nullptr},
+    });
+  }
+  return {
+      {"law", r.law},
+      {"vehicles", vs},
+      {"platoon",
+       {{"speed", r.speed},
+        {"equilibrium", "law"},
+        {"slowest_vehicle", r.slowest_vehicle},
+        {"critical_vehicle", nullptr},
+        {"convergence_rate", r.convergence_rate},
+        {"locally_stable", r.locally_stable},
+        {"non_oscillatory", r.non_oscillatory},
+        {"string_stable", r.string_stable}}},
+  };
+}
+
 nlohmann::json boundary_json(const BoundaryAnalysis& r) {
   nlohmann::json forced = nlohmann::json::array();
   for (const auto& f : r.forced_response) forced.push_back(to_json(f));

@@ -71,6 +71,7 @@ PlatoonLinear analyze_linear(const Platoon& platoon, double U,
 
 PlatoonLinear analyze_linear(const Platoon& platoon, double U, const LinearOptions& options,
                              const std::function<void(std::size_t, std::size_t)>& progress) {
+  platoon.require_ghr("the closed-form linear analysis");
   const std::size_t N = platoon.size();
   PlatoonLinear out{};
   const double kappa = platoon.kappa();
@@ -163,6 +164,7 @@ PlatoonLinear analyze_linear(const Platoon& platoon, double U, const LinearOptio
 }
 
 SmallDelaySystem small_delay_system(const Platoon& platoon, double U) {
+  platoon.require_ghr("the small-delay system");
   const auto n = static_cast<Eigen::Index>(platoon.size());
   SmallDelaySystem s{Eigen::MatrixXd::Zero(n, n), Eigen::MatrixXd::Identity(n, n)};
   for (Eigen::Index i = 0; i < n; ++i) {
@@ -184,6 +186,7 @@ SmallDelaySystem small_delay_system(const Platoon& platoon, double U) {
 Eigen::MatrixXd SmallDelaySystem::dynamics() const { return B.triangularView<Eigen::UnitLower>().solve(A_s); }
 
 Eigen::MatrixXd no_delay_matrix(const Platoon& platoon, double U) {
+  platoon.require_ghr("the no-delay matrix");
   const auto n = static_cast<Eigen::Index>(platoon.size());
   Eigen::MatrixXd A = Eigen::MatrixXd::Zero(n, n);
   for (Eigen::Index i = 0; i < n; ++i) {

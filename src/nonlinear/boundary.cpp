@@ -79,6 +79,7 @@ DdeSystem pair_system(const Vehicle& v, double m, double l, double kappa, double
 }
 
 DdeSystem platoon_system(const Platoon& p, double kappa, double U) {
+  p.require_ghr("the platoon's DDE system");
   DdeSystem s;
   const std::size_t N = p.size();
   s.n = 2 * N;
@@ -178,6 +179,7 @@ std::string list_of(const std::vector<std::size_t>& v, std::size_t max_shown = 6
 }  // namespace
 
 BoundaryAnalysis analyze_boundary(const Platoon& platoon, double U) {
+  platoon.require_ghr("the Hopf analysis");
   BoundaryAnalysis r;
   r.critical_vehicles = find_critical_vehicles(platoon, U, r.kappa_cr);
   if (r.critical_vehicles.empty())

@@ -61,6 +61,7 @@ bool leaves_equilibrium(const SimulationCase& s) { return leaves_equilibrium(s, 
 
 OperatingRange analyze_operating_range(const SimulationCase& s, const OperatingRangeOptions& options) {
   const Platoon& p = s.platoon;
+  p.require_ghr("the operating-range analysis");
   OperatingRange r;
   const auto [lo, hi] = s.leader.speed_range();
   const double U = s.leader.final_speed(), m = p.m();

@@ -34,7 +34,7 @@ std::optional<double> settled_spacing(double l, double kappa_alpha, const Invari
 std::vector<std::optional<double>> invariant_final_headways(const SimulationCase& s) {
   const Platoon& p = s.platoon;
   std::vector<std::optional<double>> out(p.size());
-  if (p.m() != 0.0) return out;
+  if (p.m() != 0.0 || p.other_law()) return out;  // the invariant is GHR's with m = 0
   const double U = s.leader.final_speed();
   const std::vector<InvariantStart> starts = invariant_starts(s);
   for (std::size_t i = 1; i <= p.size(); ++i)

@@ -72,6 +72,7 @@ std::vector<std::string> sweep_point_values(const std::vector<SweepAxis>& axes, 
 }
 
 void check_sweep_keys(const StudyCase& base, const std::vector<SweepAxis>& axes) {
+  base.platoon.require_ghr("ccfm sweep");
   // Which keys a scenario has depends on another key's value only through
   // leader.profile (each profile its own keys): a key is tried under each
   // profile the grid visits, and refused only if none takes it.

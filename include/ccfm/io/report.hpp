@@ -10,6 +10,7 @@
 
 #include "ccfm/io/scenario.hpp"
 #include "ccfm/linear/design.hpp"
+#include "ccfm/linear/law_analysis.hpp"
 #include "ccfm/linear/linear.hpp"
 #include "ccfm/nonlinear/boundary.hpp"
 #include "ccfm/nonlinear/operating_range.hpp"
@@ -38,6 +39,10 @@ nlohmann::json vehicle_json(const VehicleLinear& v);
 nlohmann::json linear_json(const PlatoonLinear& r);
 /// The same with `platoon.operating_range` (the verdicts over the leader's speeds).
 nlohmann::json linear_json(const PlatoonLinear& r, const OperatingRange& range);
+/// `ccfm analyze --json` under a law other than GHR: each vehicle's law
+/// parameters, equilibrium spacing, partials and verdicts (law_analysis.hpp);
+/// the keys only GHR's closed forms give (kappa_cr, tau_cr, ...) are null.
+nlohmann::json law_linear_json(const Platoon& p, const PlatoonLawLinear& r);
 nlohmann::json boundary_json(const BoundaryAnalysis& r);
 nlohmann::json design_json(const DesignQuery& q, const SensitivityRanges& r);
 /// summary.json of `ccfm simulate`. `flags` (plausibility.hpp) go into `flags`

@@ -1,0 +1,195 @@
+// A platoon's verdicts under the OVM and ACC laws (law_analysis.hpp) against
+// results derived without ccfm's linearisation:
+// - with no delay, Bando et al. (1995): an OVM platoon is string stable iff
+//   V'(s*) <= alpha / 2; the linear ACC law iff k1 h^2 + 2 k2 h >= 2;
+// - with a delay tau, both loops are lambda^2 + e^{-lambda tau} (a lambda + b) = 0
+//   (OVM: a = alpha, b = alpha V'(s*); ACC: a = k1 h + k2, b = k1), which loses
+//   stability at the one crossing frequency w^2 = (a^2 + sqrt(a^4 + 4 b^2)) / 2,
+//   first at tau_cr = atan2(a w^3, b w^2) / w (written out in docs/laws.md);
+// - and an OVM platoon simulated by ccfm's Euler against one written here.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "ccfm/core/error.hpp"
+#include "ccfm/linear/law_analysis.hpp"
+#include "ccfm/sim/output.hpp"
+#include "ccfm/sim/simulate.hpp"
+
+using namespace ccfm;
+
+namespace {
+
+Platoon ovm_platoon(const laws::Ovm::Params& p, double tau, double U, std::size_t n = 1, double kappa = 1.0) {
+  const double s = laws::Ovm{}.equilibrium(p, U).spacing;
+  return Platoon(OtherLaw{LawFollowers<laws::Ovm>{{}, std::vector(n, p)}}, kappa, std::vector(n, Vehicle(1.0, tau, s)));
+}
+Platoon acc_platoon(const laws::Acc::Params& p, double tau, double U) {
+  return Platoon(OtherLaw{LawFollowers<laws::Acc>{{}, {p}}}, 1.0, {Vehicle(1.0, tau, p.s0 + p.time_headway * U)});
+}
+
+// V'(s) of Bando's function, by hand.
+double ovm_slope(const laws::Ovm::Params& p, double s) {
+  const double c = std::cosh((s - p.s_c) / p.w);
+  return p.v_max / (2 * p.w * c * c);
+}
+
+double hand_critical_delay(double a, double b) {
+  const double w = std::sqrt((a * a + std::sqrt(a * a * a * a + 4 * b * b)) / 2);
+  return std::atan2(a * w * w * w, b * w * w) / w;
+}
+
+}  // namespace
+
+// 300 random OVM drivers and speeds, no delay, away from the criterion's edge
+// by 1%: the verdict is Bando's.
+TEST(LawAnalysis, OvmWithoutDelayIsStringStableIffTheSlopeIsAtMostHalfAlpha) {
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> alpha(0.3, 3), vmax(10, 40), sc(5, 40), w(2, 20), frac(0.05, 0.95);
+  int stable = 0, unstable = 0;
+  for (int k = 0; k < 300; ++k) {
+    const laws::Ovm::Params p{alpha(rng), vmax(rng), sc(rng), w(rng)};
+    const double top = p.v_max / 2 * (1 + std::tanh(p.s_c / p.w));
+    const double U = frac(rng) * top;
+    const Platoon pl = ovm_platoon(p, 0.0, U);
+    const double slope = ovm_slope(p, pl.follower(1).headway);
+    if (std::abs(slope - p.alpha / 2) < 0.01 * p.alpha) continue;
+    const PlatoonLawLinear r = analyze_law_linear(pl, U);
+    ASSERT_TRUE(r.locally_stable);  // alpha (lambda + ...) : every root left of 0 without delay
+    EXPECT_EQ(r.string_stable, slope <= p.alpha / 2) << "alpha " << p.alpha << " V' " << slope;
+    EXPECT_NEAR(r.vehicles[0].partials.s, p.alpha * slope, 1e-12 * p.alpha * slope);
+    (slope <= p.alpha / 2 ? stable : unstable)++;
+  }
+  EXPECT_GT(stable, 30);
+  EXPECT_GT(unstable, 30);
+}
+
+TEST(LawAnalysis, AccWithoutDelayIsStringStableIffK1H2Plus2K2HIsAtLeast2) {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> k1(0.02, 1.5), k2(0.05, 1.5), h(0.3, 3), U(1, 35);
+  int stable = 0, unstable = 0;
+  for (int k = 0; k < 300; ++k) {
+    const laws::Acc::Params p{k1(rng), k2(rng), 3.0, h(rng)};
+    const double crit = p.k1 * p.time_headway * p.time_headway + 2 * p.k2 * p.time_headway;
+    if (std::abs(crit - 2) < 0.02) continue;
+    const PlatoonLawLinear r = analyze_law_linear(acc_platoon(p, 0.0, U(rng)), 20.0);
+    ASSERT_TRUE(r.locally_stable);
+    EXPECT_EQ(r.string_stable, crit >= 2) << "k1 h^2 + 2 k2 h = " << crit;
+    (crit >= 2 ? stable : unstable)++;
+  }
+  EXPECT_GT(stable, 30);
+  EXPECT_GT(unstable, 30);
+}
+
+// 0.1% either side of the closed-form tau_cr the verdict flips; at it the
+// rightmost root is +-j w (to the spectrum engine's 1e-6, ample for a
+// 1e-3 step in tau, which moves Re by ~1e-3 |d lambda / d tau|).
+TEST(LawAnalysis, DelayedLoopsLoseStabilityAtTheClosedFormCriticalDelay) {
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> u(0, 1);
+  for (int k = 0; k < 40; ++k) {
+    double a, b, U;
+    Platoon at = ovm_platoon({1, 1, 1, 1}, 0.0, 0.5);
+    std::function<Platoon(double)> make;
+    if (k % 2 == 0) {
+      const laws::Ovm::Params p{0.5 + 2 * u(rng), 20 + 20 * u(rng), 10 + 20 * u(rng), 3 + 10 * u(rng)};
+      U = (0.2 + 0.6 * u(rng)) * p.v_max / 2 * (1 + std::tanh(p.s_c / p.w));
+      a = p.alpha;
+      b = p.alpha * ovm_slope(p, laws::Ovm{}.equilibrium(p, U).spacing);
+      make = [p, U](double tau) { return ovm_platoon(p, tau, U); };
+    } else {
+      const laws::Acc::Params p{0.05 + u(rng), 0.1 + u(rng), 2.0, 0.5 + 2 * u(rng)};
+      U = 5 + 25 * u(rng);
+      a = p.k1 * p.time_headway + p.k2;
+      b = p.k1;
+      make = [p, U](double tau) { return acc_platoon(p, tau, U); };
+    }
+    const double tc = hand_critical_delay(a, b);
+    if (tc > 50) continue;
+    EXPECT_TRUE(analyze_law_linear(make(tc * 0.999), U).locally_stable) << "case " << k << " tau_cr " << tc;
+    EXPECT_FALSE(analyze_law_linear(make(tc * 1.001), U).locally_stable) << "case " << k << " tau_cr " << tc;
+    const PlatoonLawLinear on = analyze_law_linear(make(tc), U);
+    const double w = std::sqrt((a * a + std::sqrt(a * a * a * a + 4 * b * b)) / 2);
+    EXPECT_NEAR(std::abs(on.vehicles[0].loop.rightmost_root.imag()), w, 1e-6 * w) << "case " << k;
+    EXPECT_NEAR(on.vehicles[0].loop.rightmost_root.real(), 0.0, 1e-6 * w) << "case " << k;
+  }
+}
+
+// The platoon's verdicts are its vehicles'; the slowest vehicle is the one with
+// the smallest rate; a `count` run's copies share one analysis, bit for bit.
+TEST(LawAnalysis, PlatoonVerdictsAreTheVehiclesAndRunsAreAnalysedAlike) {
+  const laws::Acc::Params calm{0.1, 0.6, 4, 1.5}, sharp{0.25, 0.4, 4, 1.2};
+  std::vector<laws::Acc::Params> ps{calm, calm, sharp, calm};
+  std::vector<Vehicle> vs;
+  for (std::size_t i = 0; i < ps.size(); ++i) vs.emplace_back(1.0, i == 2 ? 0.4 : 0.2, 30.0);
+  const Platoon p(OtherLaw{LawFollowers<laws::Acc>{{}, ps}}, 1.0, vs);
+  const PlatoonLawLinear r = analyze_law_linear(p, 24.0);
+  ASSERT_EQ(r.vehicles.size(), 4u);
+  const PlatoonLawLinear alone = analyze_law_linear(acc_platoon(sharp, 0.4, 24.0), 24.0);
+  EXPECT_EQ(r.vehicles[2].loop.rightmost_root, alone.vehicles[0].loop.rightmost_root);
+  EXPECT_EQ(r.vehicles[1].loop.rightmost_root, r.vehicles[0].loop.rightmost_root);
+  bool all_ss = true;
+  std::size_t slowest = 1;
+  for (const auto& v : r.vehicles) {
+    all_ss = all_ss && v.loop.string_stable;
+    if (v.loop.convergence_rate < r.vehicles[slowest - 1].loop.convergence_rate) slowest = v.index;
+    EXPECT_DOUBLE_EQ(v.equilibrium_spacing, ps[v.index - 1].s0 + ps[v.index - 1].time_headway * 24.0);
+  }
+  EXPECT_EQ(r.string_stable, all_ss);
+  EXPECT_EQ(r.slowest_vehicle, slowest);
+  EXPECT_EQ(r.convergence_rate, r.vehicles[slowest - 1].loop.convergence_rate);
+  EXPECT_EQ(r.law, "acc");
+}
+
+TEST(LawAnalysis, NoSteadyFlowAtTheSpeedIsAnErrorNamingIt) {
+  const Platoon p = ovm_platoon({1, 30, 20, 10}, 0.2, 10.0);
+  try {
+    analyze_law_linear(p, 29.9);  // above V(inf) = 15 (1 + tanh 2) = 29.46 m/s
+    FAIL() << "no error";
+  } catch (const ValidationError& e) {
+    EXPECT_EQ(e.field(), "leader.speed");
+    EXPECT_NE(std::string(e.what()).find("vehicle 1's ovm law"), std::string::npos) << e.what();
+  }
+}
+
+// The paper's Euler scheme written again here, with Bando's V by hand, on a
+// 10-car OVM platoon behind a leader's dip: every sample to 1e-9 m and m/s.
+TEST(LawAnalysis, OvmSimulationMatchesAnEulerSchemeWrittenHere) {
+  const laws::Ovm::Params p{1.2, 30, 25, 10};
+  const double tau = 0.2, Ts = 0.01, kappa = 0.9, U = 15;
+  const std::size_t n = 10, d = 20, steps = 4000;
+  SimulationCase c{ovm_platoon(p, tau, U, n, kappa), LeaderProfile(SpeedDip{U, 1.0, 5.0, 3.0}), {}};
+  c.simulation.method = Method::Euler;
+  c.simulation.step = Ts;
+  c.simulation.duration = Ts * static_cast<double>(steps);
+  c.simulation.sample_every = Ts;
+  TrajectoryRecorder rec(Ts);
+  ASSERT_EQ(simulate(c, rec).stop.cause, StopCause::Completed);
+
+  const double s0 = c.platoon.follower(1).headway;
+  std::vector<std::vector<double>> x(steps + 1, std::vector<double>(n + 1)), v = x;
+  for (std::size_t i = 0; i <= n; ++i) x[0][i] = -static_cast<double>(i) * s0, v[0][i] = U;
+  auto V = [&](double s) { return p.v_max / 2 * (std::tanh((s - p.s_c) / p.w) + std::tanh(p.s_c / p.w)); };
+  auto acc = [&](std::size_t k, std::size_t i) {
+    const std::size_t r = k >= d ? k - d : 0;  // the history before t = 0 is the initial state
+    return kappa * p.alpha * (V(x[r][i - 1] - x[r][i]) - v[r][i]);
+  };
+  for (std::size_t k = 0; k < steps; ++k) {
+    for (std::size_t i = 0; i <= n; ++i) x[k + 1][i] = x[k][i] + Ts * v[k][i];
+    v[k + 1][0] = c.leader.speed(Ts * static_cast<double>(k + 1));
+    for (std::size_t i = 1; i <= n; ++i) v[k + 1][i] = v[k][i] + Ts * acc(k, i);
+  }
+  const std::size_t W = rec.vehicles();
+  ASSERT_EQ(rec.time.size(), steps + 1);
+  double worst = 0;
+  for (std::size_t k = 0; k <= steps; ++k)
+    for (std::size_t i = 1; i <= n; ++i) {
+      worst = std::max(worst, std::abs(rec.position[k * W + i] - x[k][i]));
+      worst = std::max(worst, std::abs(rec.speed[k * W + i] - v[k][i]));
+    }
+  EXPECT_LT(worst, 1e-9);
+  // The dip grows down this string-unstable platoon: the test is not of a platoon at rest.
+  EXPECT_FALSE(analyze_law_linear(c.platoon, U).string_stable);
+  EXPECT_GT(std::abs(v[steps / 2][n] - U), 0.5);
+}
