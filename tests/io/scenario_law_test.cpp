@@ -134,7 +134,7 @@ TEST(ScenarioLaw, BadInputIsNamedWithItsPlaceAndItsRange) {
   has(error_of(typo), "(did you mean \"time_headway\"?)");
   has(error_of("m = 1\n" + kAcc), "s.toml:1:5: m: a parameter of the \"ghr\" law only");
   has(error_of(std::string(kAcc).replace(kAcc.find("\"acc\""), 5, "\"idm2\"")),
-      "model.law = \"idm2\": must be one of \"ghr\", \"acc\", \"ovm\"");
+      "model.law = \"idm2\": must be one of \"ghr\", \"acc\", \"ovm\", \"fvdm\", \"idm\"");
   // Intervals are GHR's only so far (ccfm robust samples GHR platoons).
   std::string uncertain = kAcc;
   uncertain.replace(uncertain.find("tau = 0.4"), 9, "tau = { min = 0.3, max = 0.5 }");

@@ -193,3 +193,109 @@ TEST(LawAnalysis, OvmSimulationMatchesAnEulerSchemeWrittenHere) {
   EXPECT_FALSE(analyze_law_linear(c.platoon, U).string_stable);
   EXPECT_GT(std::abs(v[steps / 2][n] - U), 0.5);
 }
+
+namespace {
+template <class L>
+Platoon one_follower(const typename L::Params& p, double tau, double U) {
+  const double s = L{}.equilibrium(p, U).spacing;
+  return Platoon(OtherLaw{LawFollowers<L>{{}, {p}}}, 1.0, {Vehicle(1.0, tau, s)});
+}
+}  // namespace
+
+// FVDM (Jiang, Wu, Zhu 2001) without delay: string stable iff V'(s*) <= alpha / 2 + lambda.
+TEST(LawAnalysis, FvdmWithoutDelayIsStringStableIffTheSlopeIsAtMostHalfAlphaPlusLambda) {
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> alpha(0.2, 2), lambda(0, 1), vmax(10, 40), sc(5, 40), w(2, 20),
+      frac(0.05, 0.95);
+  int stable = 0, unstable = 0;
+  for (int k = 0; k < 300; ++k) {
+    const laws::Fvdm::Params p{alpha(rng), vmax(rng), sc(rng), w(rng), lambda(rng)};
+    const double U = frac(rng) * p.v_max / 2 * (1 + std::tanh(p.s_c / p.w));
+    const Platoon pl = one_follower<laws::Fvdm>(p, 0.0, U);
+    const double slope = ovm_slope({p.alpha, p.v_max, p.s_c, p.w}, pl.follower(1).headway);
+    const double edge = p.alpha / 2 + p.lambda;
+    if (std::abs(slope - edge) < 0.01 * edge) continue;
+    const PlatoonLawLinear r = analyze_law_linear(pl, U);
+    ASSERT_TRUE(r.locally_stable);
+    EXPECT_EQ(r.string_stable, slope <= edge) << "V' " << slope << " alpha/2 + lambda " << edge;
+    EXPECT_NEAR(r.vehicles[0].partials.dv, p.lambda, 1e-15);
+    (slope <= edge ? stable : unstable)++;
+  }
+  EXPECT_GT(stable, 30);
+  EXPECT_GT(unstable, 30);
+}
+
+// IDM (Treiber et al. 2000): the partials against their derivatives by hand,
+// and without delay the long-wavelength condition of Wilson and Ward (2011),
+// f_v^2 / 2 - f_dv f_v - f_s >= 0, decides the verdict at every speed of a
+// standard driver and of random ones.
+TEST(LawAnalysis, IdmPartialsAndTheLongWavelengthStringCondition) {
+  std::mt19937_64 rng(13);
+  std::uniform_real_distribution<double> u(0, 1);
+  int stable = 0, unstable = 0;
+  for (int k = 0; k < 300; ++k) {
+    const laws::Idm::Params p = k == 0 ? laws::Idm::Params{1.0, 1.5, 33.3, 1.5, 2.0, 4.0}
+                                       : laws::Idm::Params{0.3 + 2 * u(rng),   0.5 + 2.5 * u(rng), 15 + 25 * u(rng),
+                                                           0.5 + 1.5 * u(rng), 1 + 4 * u(rng),     1 + 5 * u(rng)};
+    const double U = (0.05 + 0.9 * u(rng)) * p.v0;
+    const Platoon pl = one_follower<laws::Idm>(p, 0.0, U);
+    const double s = pl.follower(1).headway, ss = p.s0 + U * p.time_headway, root_ab = std::sqrt(p.a_max * p.b_comf);
+    // By hand: a = A (1 - (v/v0)^d - (s*/s)^2), s* = s0 + v T - v dv / (2 sqrt(A B)).
+    const double fs = 2 * p.a_max * ss * ss / (s * s * s);
+    const double fv = -p.a_max * (p.delta * std::pow(U / p.v0, p.delta - 1) / p.v0 + 2 * ss * p.time_headway / (s * s));
+    const double fdv = p.a_max * ss * U / (s * s * root_ab);
+    const PlatoonLawLinear r = analyze_law_linear(pl, U);
+    const LawPartials& d = r.vehicles[0].partials;
+    EXPECT_NEAR(d.s, fs, 1e-12 * std::abs(fs));
+    EXPECT_NEAR(d.v, fv, 1e-12 * std::abs(fv));
+    EXPECT_NEAR(d.dv, fdv, 1e-12 * std::abs(fdv));
+    EXPECT_EQ(d.v_now, 0.0);
+    const double lw = fv * fv / 2 - fdv * fv - fs;
+    if (std::abs(lw) < 1e-3 * fs) continue;
+    ASSERT_TRUE(r.locally_stable);
+    EXPECT_EQ(r.string_stable, lw >= 0) << "k " << k << " U " << U << " condition " << lw;
+    (lw >= 0 ? stable : unstable)++;
+  }
+  EXPECT_GT(stable, 30);
+  EXPECT_GT(unstable, 30);
+}
+
+// An IDM platoon through a leader's dip with a reaction delay, simulated by
+// ccfm's Euler scheme, against the same scheme and Treiber's formula written
+// here: every sample to 1e-9 m and m/s.
+TEST(LawAnalysis, IdmSimulationMatchesAnEulerSchemeWrittenHere) {
+  const laws::Idm::Params p{1.2, 1.8, 30, 1.2, 3, 4};
+  const double tau = 0.3, Ts = 0.01, U = 20;
+  const std::size_t n = 8, d = 30, steps = 5000;
+  const double s_eq = laws::Idm{}.equilibrium(p, U).spacing;
+  SimulationCase c{
+      Platoon(OtherLaw{LawFollowers<laws::Idm>{{}, std::vector(n, p)}}, 1.0, std::vector(n, Vehicle(1.0, tau, s_eq))),
+      LeaderProfile(SpeedDip{U, 6.0, 5.0, 4.0}),
+      {}};
+  c.simulation.method = Method::Euler;
+  c.simulation.step = Ts;
+  c.simulation.duration = Ts * static_cast<double>(steps);
+  c.simulation.sample_every = Ts;
+  TrajectoryRecorder rec(Ts);
+  ASSERT_EQ(simulate(c, rec).stop.cause, StopCause::Completed);
+  std::vector<std::vector<double>> x(steps + 1, std::vector<double>(n + 1)), v = x;
+  for (std::size_t i = 0; i <= n; ++i) x[0][i] = -static_cast<double>(i) * s_eq, v[0][i] = U;
+  auto acc = [&](std::size_t k, std::size_t i) {
+    const std::size_t r = k >= d ? k - d : 0;
+    const double s = x[r][i - 1] - x[r][i], vi = v[r][i], dv = v[r][i - 1] - vi;
+    const double star = p.s0 + vi * p.time_headway - vi * dv / (2 * std::sqrt(p.a_max * p.b_comf));
+    return p.a_max * (1 - std::pow(vi / p.v0, p.delta) - (star / s) * (star / s));
+  };
+  for (std::size_t k = 0; k < steps; ++k) {
+    for (std::size_t i = 0; i <= n; ++i) x[k + 1][i] = x[k][i] + Ts * v[k][i];
+    v[k + 1][0] = c.leader.speed(Ts * static_cast<double>(k + 1));
+    for (std::size_t i = 1; i <= n; ++i) v[k + 1][i] = v[k][i] + Ts * acc(k, i);
+  }
+  const std::size_t W = rec.vehicles();
+  double worst = 0;
+  for (std::size_t k = 0; k <= steps; ++k)
+    for (std::size_t i = 1; i <= n; ++i)
+      worst = std::max({worst, std::abs(rec.position[k * W + i] - x[k][i]), std::abs(rec.speed[k * W + i] - v[k][i])});
+  EXPECT_LT(worst, 1e-9);
+  EXPECT_GT(std::abs(v[1500][n] - U), 0.5);  // the dip reached the tail: the test is not of a platoon at rest
+}

@@ -13,6 +13,20 @@
 
 namespace ccfm::laws {
 
+/// Bando's optimal velocity V(s) = (v_max / 2) (tanh((s - s_c) / w) + tanh(s_c / w)), m/s.
+template <class T>
+T bando_velocity(double v_max, double s_c, double w, const T& s) {
+  using std::tanh;
+  return (v_max / 2) * (tanh((s - T(s_c)) / T(w)) + std::tanh(s_c / w));
+}
+/// The spacing with V(s) = v: s_c + w atanh(2 v / v_max - tanh(s_c / w)); none
+/// once v reaches V(inf) = (v_max / 2)(1 + tanh(s_c / w)), the fastest V allows.
+inline EquilibriumSpacing bando_spacing(double v_max, double s_c, double w, double v) {
+  const double z = 2 * v / v_max - std::tanh(s_c / w);
+  if (!(z > -1 && z < 1)) return EquilibriumSpacing::none();
+  return EquilibriumSpacing::at(s_c + w * std::atanh(z));
+}
+
 struct Ovm {
   static constexpr std::string_view kName = "ovm";
   struct Params {
@@ -32,23 +46,11 @@ struct Ovm {
     return table;
   }
 
-  /// The optimal velocity V(s), m/s.
-  template <class T>
-  static T optimal_velocity(const Params& p, const T& s) {
-    using std::tanh;
-    return (p.v_max / 2) * (tanh((s - T(p.s_c)) / T(p.w)) + std::tanh(p.s_c / p.w));
-  }
   template <class T>
   T acceleration(const Params& p, const LawInputs<T>& x) const {
-    return p.alpha * (optimal_velocity(p, x.s) - x.v);
+    return p.alpha * (bando_velocity(p.v_max, p.s_c, p.w, x.s) - x.v);
   }
-  /// V(s*) = v: s* = s_c + w atanh(2 v / v_max - tanh(s_c / w)), none once v
-  /// reaches V(inf), the fastest V allows.
-  EquilibriumSpacing equilibrium(const Params& p, double v) const {
-    const double z = 2 * v / p.v_max - std::tanh(p.s_c / p.w);
-    if (!(z > -1 && z < 1)) return EquilibriumSpacing::none();
-    return EquilibriumSpacing::at(p.s_c + p.w * std::atanh(z));
-  }
+  EquilibriumSpacing equilibrium(const Params& p, double v) const { return bando_spacing(p.v_max, p.s_c, p.w, v); }
 };
 
 static_assert(Law<Ovm>);

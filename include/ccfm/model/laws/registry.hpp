@@ -14,6 +14,8 @@
 
 #include "ccfm/model/law.hpp"
 #include "ccfm/model/laws/acc.hpp"
+#include "ccfm/model/laws/fvdm.hpp"
+#include "ccfm/model/laws/idm.hpp"
 #include "ccfm/model/laws/ovm.hpp"
 
 namespace ccfm {
@@ -26,7 +28,8 @@ struct LawFollowers {
   std::vector<typename L::Params> params;
 };
 
-using OtherLaw = std::variant<LawFollowers<laws::Acc>, LawFollowers<laws::Ovm>>;
+using OtherLaw =
+    std::variant<LawFollowers<laws::Acc>, LawFollowers<laws::Ovm>, LawFollowers<laws::Fvdm>, LawFollowers<laws::Idm>>;
 
 /// Calls f(std::type_identity<L>{}) for each law of OtherLaw, in its order.
 template <class F>

@@ -1,0 +1,57 @@
+#pragma once
+// The intelligent driver model (Treiber, Hennecke, Helbing, Phys. Rev. E 62 (2000) 1805):
+//   a = a_max (1 - (v / v0)^delta - (s_star / s)^2),
+//   s_star = s0 + v time_headway - v dv / (2 sqrt(a_max b_comf)),   every input at t - tau.
+// A free-road term that brings v to the desired speed v0 and an interaction
+// term that keeps the desired gap s_star, which grows when closing in (dv < 0).
+// In steady flow (dv = 0): s*(v) = (s0 + v time_headway) / sqrt(1 - (v / v0)^delta),
+// none at v >= v0.
+#include <array>
+#include <cmath>
+#include <limits>
+#include <span>
+
+#include "ccfm/model/law.hpp"
+
+namespace ccfm::laws {
+
+struct Idm {
+  static constexpr std::string_view kName = "idm";
+  struct Params {
+    double a_max;         // m/s^2, the maximum acceleration
+    double b_comf;        // m/s^2, the comfortable deceleration
+    double v0;            // m/s, the desired speed
+    double time_headway;  // s
+    double s0;            // m, the jam spacing (the car's length included)
+    double delta;         // the free-road exponent
+  };
+  static std::span<const LawParameter<Params>> parameters() {
+    constexpr double inf = std::numeric_limits<double>::infinity();
+    static constexpr std::array<LawParameter<Params>, 6> table{{
+        {"a_max", "m/s^2", 0.0, inf, true, true, std::nullopt, &Params::a_max},
+        {"b_comf", "m/s^2", 0.0, inf, true, true, std::nullopt, &Params::b_comf},
+        {"v0", "m/s", 0.0, inf, true, true, std::nullopt, &Params::v0},
+        {"time_headway", "s", 0.0, inf, false, true, std::nullopt, &Params::time_headway},
+        {"s0", "m", 0.0, inf, false, true, 2.0, &Params::s0},
+        {"delta", "1", 0.0, inf, true, true, 4.0, &Params::delta},
+    }};
+    return table;
+  }
+
+  template <class T>
+  T acceleration(const Params& p, const LawInputs<T>& x) const {
+    using std::pow;
+    const T s_star = T(p.s0) + p.time_headway * x.v - x.v * x.dv / (2 * std::sqrt(p.a_max * p.b_comf));
+    const T r = s_star / x.s;
+    return p.a_max * (T(1.0) - pow(x.v / T(p.v0), p.delta) - r * r);
+  }
+  EquilibriumSpacing equilibrium(const Params& p, double v) const {
+    const double free = 1 - std::pow(v / p.v0, p.delta);
+    if (!(free > 0) || !(v >= 0)) return EquilibriumSpacing::none();
+    return EquilibriumSpacing::at((p.s0 + v * p.time_headway) / std::sqrt(free));
+  }
+};
+
+static_assert(Law<Idm>);
+
+}  // namespace ccfm::laws
