@@ -21,6 +21,7 @@ set(CCFM_CORE_SOURCES
   linear/design.cpp
   nonlinear/operating_range.cpp
   linear/law_analysis.cpp
+  linear/law_critical.cpp
   linear/law_linearisation.cpp
   sim/simulation_settings.cpp
   sim/history.cpp

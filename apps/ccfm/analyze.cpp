@@ -33,8 +33,9 @@ void print_law_table(const Scenario& s, const PlatoonLawLinear& r, bool all) {
   auto yes = [](bool b) { return b ? "yes" : "no"; };
   std::cout << fmt::format("ccfm analyze: {} ({}; law {}, kappa = {}; leader final speed U = {} m/s)\n\n", s.source,
                            plural(p.size(), "follower"), r.law, p.kappa(), r.speed);
-  std::cout << fmt::format("{:>4} {:>8} {:>8} {:>9} {:>9} {:>9} {:>9} {:>9} {:>8}  {}\n", "veh", "tau[s]", "s*[m]",
-                           "f_s", "f_v", "f_dv", "f_vnow", "rate[1/s]", "|H|max", "verdict");
+  std::cout << fmt::format("{:>4} {:>8} {:>8} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>8} {:>8}  {}\n", "veh", "tau[s]",
+                           "s*[m]", "f_s", "f_v", "f_dv", "f_vnow", "rate[1/s]", "tau_cr[s]", "kappa_cr", "|H|max",
+                           "verdict");
   for (const auto& v : r.vehicles) {
     if (!row_shown(v.index, p.size(), all)) {
       if (v.index == 11)
@@ -47,10 +48,11 @@ void print_law_table(const Scenario& s, const PlatoonLawLinear& r, bool all) {
                                     ? (l.non_oscillatory ? "string unstable" : "oscillatory, string unstable")
                                 : l.non_oscillatory ? "non-oscillatory, string stable"
                                                     : "oscillatory, string stable";
-    std::cout << fmt::format("{:>4} {:>8.4g} {:>8.4g} {:>9.4g} {:>9.4g} {:>9.4g} {:>9.4g} {:>9.4f} {:>8}  {}\n",
-                             v.index, v.tau, v.equilibrium_spacing, v.partials.s, v.partials.v, v.partials.dv,
-                             v.partials.v_now, l.convergence_rate,
-                             opt(l.peak ? std::optional(l.peak->gain) : std::nullopt, "{:.4f}"), verdict);
+    std::cout << fmt::format(
+        "{:>4} {:>8.4g} {:>8.4g} {:>9.4g} {:>9.4g} {:>9.4g} {:>9.4g} {:>9.4f} {:>9} {:>8} {:>8}  {}\n", v.index, v.tau,
+        v.equilibrium_spacing, v.partials.s, v.partials.v, v.partials.dv, v.partials.v_now, l.convergence_rate,
+        opt(v.tau_cr), opt(v.kappa_cr, "{:.4f}"), opt(l.peak ? std::optional(l.peak->gain) : std::nullopt, "{:.4f}"),
+        verdict);
   }
   std::cout << fmt::format(
       "\nEach follower is linearised at its {} law's equilibrium spacing s*(U) behind a predecessor steady at U "
@@ -65,12 +67,24 @@ void print_law_table(const Scenario& s, const PlatoonLawLinear& r, bool all) {
         "{} start at a spacing other than s*(U) (a given headway, or s* at another start "
         "speed): the table is about the steady flow at U, not the start.\n",
         plural(off, "follower"));
-  std::cout << fmt::format("Platoon: slowest vehicle {}, convergence rate {:.4f} 1/s.\n", r.slowest_vehicle,
-                           r.convergence_rate);
+  std::cout << fmt::format(
+      "Platoon: critical vehicle {} (first to lose stability as kappa grows), slowest vehicle {}, "
+      "convergence rate {:.4f} 1/s.\n",
+      r.critical_vehicle ? std::to_string(*r.critical_vehicle) : std::string("none"), r.slowest_vehicle,
+      r.convergence_rate);
   std::cout << fmt::format("         locally stable: {}; non-oscillatory: {}; string stable: {}.\n",
                            yes(r.locally_stable), yes(r.non_oscillatory), yes(r.string_stable));
-  std::cout << "(kappa_cr, tau_cr and the leader-to-vehicle amplification come from GHR's closed forms and are not "
-               "computed for this law yet.)\n";
+  const VehicleLawLinear* worst = nullptr;
+  for (const auto& v : r.vehicles)
+    if (v.leader_amplification && (!worst || *v.leader_amplification > *worst->leader_amplification)) worst = &v;
+  if (worst)
+    std::cout << fmt::format("Leader-to-vehicle amplification: largest {:.4g} at vehicle {}; leader to tail {}.\n",
+                             *worst->leader_amplification, worst->index,
+                             r.vehicles.back().leader_amplification
+                                 ? fmt::format("{:.4g}", *r.vehicles.back().leader_amplification)
+                                 : std::string("undefined (a vehicle ahead of the tail is not locally stable)"));
+  std::cout << "(tau_cr, kappa_cr: where the loop loses stability as the delay or kappa grows; '-' where it does "
+               "not: unstable already, or stable at every value.)\n";
 }
 
 void print_operating_range(const Scenario& s, const PlatoonLinear& r, const OperatingRange& o) {

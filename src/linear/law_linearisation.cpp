@@ -56,6 +56,14 @@ std::complex<double> speed_transfer(const FollowerLoop& loop, std::complex<doubl
   return E * (loop.d.dv * lambda + loop.d.s) / characteristic_function(loop, lambda);
 }
 
+double log_speed_gain(const FollowerLoop& loop, double w) {
+  const LawPartials& d = loop.d;
+  const double c = std::cos(w * loop.tau), s = std::sin(w * loop.tau), e = d.v - d.dv;
+  // D(jw) = -w^2 - (s e w - c f_s) + j (-T w^3 - f_vnow w - (c e w + s f_s)); |N|^2 = f_dv^2 w^2 + f_s^2.
+  const double re = -w * w - (s * e * w - c * d.s), im = -loop.lag * w * w * w - d.v_now * w - (c * e * w + s * d.s);
+  return 0.5 * (std::log(d.dv * d.dv * w * w + d.s * d.s) - std::log(re * re + im * im));
+}
+
 std::vector<FollowerLoop> follower_loops(const Platoon& platoon, double U) {
   std::vector<FollowerLoop> loops;
   const double kappa = platoon.kappa();
@@ -100,18 +108,12 @@ LowFrequency low_frequency(const FollowerLoop& loop) {
   return {std::abs(d.dv / p), -(q * q - 2.0 * p * r) / (p * p)};
 }
 
-// Above W, |N| <= |f_dv| w + |f_s| < w^2 - (|f_vnow| + |f_v - f_dv|) w - |f_s| <= |D|: |H| < 1.
-double top_frequency(const LawPartials& d) {
-  const double A = std::abs(d.dv) + std::abs(d.v_now) + std::abs(d.v - d.dv);
-  return 0.5 * (A + std::sqrt(A * A + 8.0 * std::abs(d.s)));
-}
-
 GainPeak sup_gain(const FollowerLoop& loop, const LowFrequency& low, double W) {
   GainPeak best{low.gain, 0.0};
   if (!(W > 0.0)) return best;
   constexpr int kPoints = 4096;
   const double lo = std::log(1e-6 * W), hi = std::log(W);
-  const auto log_gain = [&](double w) { return std::log(std::abs(speed_transfer(loop, {0.0, w}))); };
+  const auto log_gain = [&](double w) { return log_speed_gain(loop, w); };
   std::vector<double> grid(kPoints), values(kPoints);
   for (int k = 0; k < kPoints; ++k) {
     grid[static_cast<std::size_t>(k)] = std::exp(lo + (hi - lo) * k / (kPoints - 1));
@@ -126,6 +128,12 @@ GainPeak sup_gain(const FollowerLoop& loop, const LowFrequency& low, double W) {
 
 }  // namespace
 
+// Above W, |N| <= |f_dv| w + |f_s| < w^2 - (|f_vnow| + |f_v - f_dv|) w - |f_s| <= |D|: |H| < 1.
+double unit_gain_bound(const LawPartials& d) {
+  const double A = std::abs(d.dv) + std::abs(d.v_now) + std::abs(d.v - d.dv);
+  return 0.5 * (A + std::sqrt(A * A + 8.0 * std::abs(d.s)));
+}
+
 LoopAnalysis analyze_loop(const FollowerLoop& loop) {
   LoopAnalysis r;
   const std::vector<CharacteristicRoot> roots = characteristic_roots(follower_system(loop));
@@ -136,7 +144,7 @@ LoopAnalysis analyze_loop(const FollowerLoop& loop) {
   r.non_oscillatory =
       std::abs(r.rightmost_root.imag()) <= kRealRootTolerance * std::max(1.0, std::abs(r.rightmost_root));
   const LowFrequency low = low_frequency(loop);
-  const double W = top_frequency(loop.d);
+  const double W = unit_gain_bound(loop.d);
   r.peak = sup_gain(loop, low, W);
   // |H| = 1 at w -> 0 and rising: above 1 at frequencies the grid may start above.
   // The curvature is scaled by W^2 to be dimensionless, with the gain's tolerance.

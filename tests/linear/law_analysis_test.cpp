@@ -10,10 +10,14 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <functional>
+#include <numbers>
 #include <random>
 
 #include "ccfm/core/error.hpp"
 #include "ccfm/linear/law_analysis.hpp"
+#include "ccfm/linear/law_critical.hpp"
+#include "ccfm/linear/linear.hpp"
 #include "ccfm/sim/output.hpp"
 #include "ccfm/sim/simulate.hpp"
 
@@ -298,4 +302,116 @@ TEST(LawAnalysis, IdmSimulationMatchesAnEulerSchemeWrittenHere) {
       worst = std::max({worst, std::abs(rec.position[k * W + i] - x[k][i]), std::abs(rec.speed[k * W + i] - v[k][i])});
   EXPECT_LT(worst, 1e-9);
   EXPECT_GT(std::abs(v[1500][n] - U), 0.5);  // the dip reached the tail: the test is not of a platoon at rest
+}
+
+// The generic crossings on GHR's loops (neutral spacing, with and without an
+// actuator lag) against GHR's closed forms: kappa_cr and tau_cr to 1e-10.
+TEST(LawCritical, GhrLoopsGiveTheClosedFormCriticalGainAndDelay) {
+  std::mt19937_64 rng(17);
+  std::uniform_real_distribution<double> u(0, 1);
+  for (int k = 0; k < 30; ++k) {
+    std::vector<Vehicle> vs;
+    for (int i = 0; i < 3; ++i)
+      vs.emplace_back(0.2 + u(rng), 0.1 + 0.8 * u(rng), 10 + 30 * u(rng), k % 2 ? 0.05 + 0.5 * u(rng) : 0.0);
+    const Platoon p(u(rng) * 2, u(rng) * 2, 0.5 + u(rng), vs);
+    const double U = 5 + 20 * u(rng);
+    const PlatoonLinear closed = analyze_linear(p, U);
+    const std::vector<FollowerLoop> loops = follower_loops(p, U);
+    for (std::size_t i = 0; i < 3; ++i) {
+      const VehicleLinear& v = closed.vehicles[i];
+      const auto c = critical_gain_scale(loops[i]);
+      ASSERT_TRUE(c && v.kappa_cr) << "case " << k;
+      EXPECT_NEAR(p.kappa() * c->value, *v.kappa_cr, 1e-10 * *v.kappa_cr) << "case " << k << " vehicle " << i + 1;
+      if (v.tau_cr_s) {
+        const auto t = critical_loop_delay(loops[i]);
+        ASSERT_TRUE(t);
+        EXPECT_NEAR(t->value, *v.tau_cr_s, 1e-10 * *v.tau_cr_s) << "case " << k << " vehicle " << i + 1;
+      }
+    }
+  }
+}
+
+// OVM and ACC with a delay: lambda^2 + c e^{-lambda tau} (a lambda + b) (c the
+// gain's scale). tau_cr is the header's formula; for tau < a / b, c_cr solves,
+// by bisection here, the phase condition w tau = atan2(a w, b) (w tau in
+// (0, pi / 2): w tau - atan2 rises from below 0 there), with c = w^2 / |b + j a w|.
+TEST(LawCritical, DelayedOvmAndAccLoopsAgainstTheirScalarEquations) {
+  std::mt19937_64 rng(19);
+  std::uniform_real_distribution<double> u(0, 1);
+  int with_gain = 0, without = 0;
+  for (int k = 0; k < 40; ++k) {
+    double a, b, U, tau = 0.1 + u(rng);
+    Platoon pl = ovm_platoon({1, 1, 1, 1}, 0.0, 0.5);
+    if (k % 2 == 0) {
+      const laws::Ovm::Params p{0.5 + 2 * u(rng), 20 + 20 * u(rng), 10 + 20 * u(rng), 3 + 10 * u(rng)};
+      U = (0.2 + 0.6 * u(rng)) * p.v_max / 2 * (1 + std::tanh(p.s_c / p.w));
+      a = p.alpha;
+      b = p.alpha * ovm_slope(p, laws::Ovm{}.equilibrium(p, U).spacing);
+      pl = ovm_platoon(p, tau, U);
+    } else {
+      const laws::Acc::Params p{0.05 + u(rng), 0.1 + u(rng), 2.0, 0.5 + 2 * u(rng)};
+      U = 5 + 25 * u(rng);
+      a = p.k1 * p.time_headway + p.k2;
+      b = p.k1;
+      pl = acc_platoon(p, tau, U);
+    }
+    const PlatoonLawLinear r = analyze_law_linear(pl, U);
+    ASSERT_TRUE(r.vehicles[0].tau_cr) << "case " << k;
+    const double tc = hand_critical_delay(a, b);
+    EXPECT_NEAR(*r.vehicles[0].tau_cr, tc, 1e-10 * tc) << "case " << k;
+    const auto at = [&](double kappa) {
+      return analyze_law_linear(Platoon(*pl.other_law(), kappa, pl.followers()), U).locally_stable;
+    };
+    // Small gains damp by c (a - b tau): with tau > a / b the loop is unstable
+    // for every small kappa, and there is no critical gain to report.
+    if (std::abs(tau - a / b) < 1e-3 * tau) continue;
+    if (tau > a / b) {
+      EXPECT_FALSE(r.vehicles[0].kappa_cr) << "case " << k;
+      EXPECT_FALSE(at(1e-3)) << "case " << k;
+      ++without;
+      continue;
+    }
+    ++with_gain;
+    ASSERT_TRUE(r.vehicles[0].kappa_cr) << "case " << k;
+    double lo = 0, hi = std::numbers::pi / (2 * tau);
+    for (int it = 0; it < 200; ++it) {
+      const double w = 0.5 * (lo + hi);
+      (w * tau < std::atan2(a * w, b) ? lo : hi) = w;
+    }
+    const double w = 0.5 * (lo + hi), c = w * w / std::hypot(b, a * w);
+    EXPECT_NEAR(*r.vehicles[0].kappa_cr, c, 1e-9 * c) << "case " << k;
+    EXPECT_NEAR(*r.vehicles[0].omega0, w, 1e-9 * w) << "case " << k;
+    // Just below and above it, the spectrum agrees.
+    EXPECT_TRUE(at(c * (1 - 1e-3))) << "case " << k;
+    EXPECT_FALSE(at(c * (1 + 1e-3))) << "case " << k;
+  }
+  EXPECT_GT(with_gain, 8);
+  EXPECT_GT(without, 8);
+}
+
+// A leader's oscillation down the platoon: for a run of equal loops the
+// amplification at vehicle i is the loop's peak to the power i; for a mixed
+// platoon it matches a dense scan of the product written here.
+TEST(LawCritical, LeaderAmplificationIsTheProductOfTheTransfers) {
+  const laws::Ovm::Params p{1.2, 30, 25, 10};
+  const PlatoonLawLinear same = analyze_law_linear(ovm_platoon(p, 0.2, 15, 6), 15);
+  for (const auto& v : same.vehicles)
+    EXPECT_NEAR(*v.leader_amplification, std::pow(v.loop.peak->gain, static_cast<double>(v.index)),
+                1e-9 * std::pow(v.loop.peak->gain, static_cast<double>(v.index)));
+  const std::vector<laws::Acc::Params> ps{{0.1, 0.6, 4, 1.5}, {0.25, 0.4, 4, 1.2}, {0.4, 0.3, 3, 0.9}};
+  std::vector<Vehicle> vs{Vehicle(1, 0.2, 30), Vehicle(1, 0.4, 30), Vehicle(1, 0.3, 30)};
+  const Platoon mixed(OtherLaw{LawFollowers<laws::Acc>{{}, ps}}, 1.0, vs);
+  const PlatoonLawLinear r = analyze_law_linear(mixed, 24);
+  const std::vector<FollowerLoop> loops = follower_loops(mixed, 24);
+  for (std::size_t i = 0; i < 3; ++i) {
+    ASSERT_TRUE(r.vehicles[i].leader_amplification);
+    double best = 1.0;  // the w -> 0 limit
+    for (int k = 1; k <= 400000; ++k) {
+      const double w = 1e-5 * k;
+      double prod = 1;
+      for (std::size_t j = 0; j <= i; ++j) prod *= std::abs(speed_transfer(loops[j], {0, w}));
+      best = std::max(best, prod);
+    }
+    EXPECT_NEAR(*r.vehicles[i].leader_amplification, best, 1e-9 * best) << "vehicle " << i + 1;
+  }
 }

@@ -63,6 +63,9 @@ LinearDde follower_system(const FollowerLoop& loop);
 std::complex<double> characteristic_function(const FollowerLoop& loop, std::complex<double> lambda);
 /// H(lambda) above: the predecessor-to-follower speed transfer.
 std::complex<double> speed_transfer(const FollowerLoop& loop, std::complex<double> lambda);
+/// log |H(jw)|, in real arithmetic (|e^{-jw tau}| = 1: one sincos, no complex
+/// division): the frequency scans' inner loop.
+double log_speed_gain(const FollowerLoop& loop, double w);
 
 /// Every follower's loop behind a leader steady at U (m/s), kappa scaling the
 /// law: at the law's equilibrium spacing s*(U), or for GHR (a continuum) at
@@ -87,6 +90,9 @@ struct LoopAnalysis {
 inline constexpr double kRealRootTolerance = 1e-6;
 /// sup |H| <= 1 + kGainTolerance counts as string stable.
 inline constexpr double kGainTolerance = 1e-9;
+
+/// A frequency W (rad/s) above which |H(jw)| < 1 (docs/laws.md).
+double unit_gain_bound(const LawPartials& d);
 
 /// The loop's verdicts. sup |H| is taken over a 4096-point logarithmic grid of
 /// (1e-6 W, W], where W bounds every frequency with |H| >= 1 (docs/laws.md),
