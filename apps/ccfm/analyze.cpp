@@ -43,11 +43,7 @@ void print_law_table(const Scenario& s, const PlatoonLawLinear& r, bool all) {
       continue;
     }
     const LoopAnalysis& l = v.loop;
-    const std::string verdict = !l.locally_stable ? "unstable"
-                                : !l.string_stable
-                                    ? (l.non_oscillatory ? "string unstable" : "oscillatory, string unstable")
-                                : l.non_oscillatory ? "non-oscillatory, string stable"
-                                                    : "oscillatory, string stable";
+    const std::string verdict = describe(l);
     std::cout << fmt::format(
         "{:>4} {:>8.4g} {:>8.4g} {:>9.4g} {:>9.4g} {:>9.4g} {:>9.4g} {:>9.4f} {:>9} {:>8} {:>8}  {}\n", v.index, v.tau,
         v.equilibrium_spacing, v.partials.s, v.partials.v, v.partials.dv, v.partials.v_now, l.convergence_rate,

@@ -553,10 +553,12 @@ def plot_robust(doc: dict, samples: dict, fig):
 
 
 # "no equilibrium": the run passes a speed where a follower has no spacing left
-# (docs/equilibria.md), drawn with the unstable points.
+# (docs/equilibria.md), drawn with the unstable points. Laws other than GHR can be
+# non-oscillatory and string unstable: drawn with the string-unstable points.
 REGIME_CODES = {"stable, non-oscillatory": 0, "stable, oscillatory, string stable": 1,
                 "stable, oscillatory, string unstable": 2, "on the Hopf boundary": 3, "unstable": 3,
-                "no equilibrium": 3}
+                "no equilibrium": 3, "stable, non-oscillatory, string stable": 0,
+                "stable, non-oscillatory, string unstable": 2}
 
 
 def sweep_data(doc: dict) -> dict:
@@ -572,7 +574,8 @@ def sweep_data(doc: dict) -> dict:
     d = {"keys": [a["key"] for a in axes], "values": [a["values"] for a in axes], "regime": code,
          "rate": np.array([np.nan if p["convergence_rate"] is None else p["convergence_rate"]
                            for p in pts]).reshape(shape),
-         "simulate": doc["simulate"], "status": np.array([p["status"] for p in pts], dtype=object).reshape(shape)}
+         "simulate": doc["simulate"], "status": np.array([p["status"] for p in pts], dtype=object).reshape(shape),
+         "law": ccfm.to_dict(ccfm.from_toml(doc["provenance"]["scenario"])).get("model", {}).get("law", "ghr")}
     if doc["simulate"]:
         d["peak"] = np.array([np.nan if p["peak_relative_speed"] is None else p["peak_relative_speed"]
                               for p in pts]).reshape(shape)
@@ -663,7 +666,9 @@ def plot_sweep(d: dict, fig):
         ax.set_yticks(y, ylabels)
     ax.legend(handles=[Patch(color=c, label=n) for c, n in zip(colors, names)]
               + ax.get_legend_handles_labels()[0], fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
-    ax.set_title("Regimes by the linear analysis, over the run"
+    # GHR's verdicts are over the run (its worst equilibrium); another law's at the steady flow at U.
+    where = "over the run" if d["law"] == "ghr" else f"at the steady flow at the leader's final speed ({d['law']} law)"
+    ax.set_title(f"Regimes by the linear analysis, {where}"
                  + (" (lines: closed-form boundaries)" if d["curves"] else "")
                  + ("; markers: simulations" if d["simulate"] else ""), fontsize=9)
 

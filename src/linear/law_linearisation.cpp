@@ -134,6 +134,17 @@ double unit_gain_bound(const LawPartials& d) {
   return 0.5 * (A + std::sqrt(A * A + 8.0 * std::abs(d.s)));
 }
 
+std::string describe(const LoopAnalysis& r) {
+  if (!r.locally_stable) return "unstable";
+  return std::string("stable, ") + (r.non_oscillatory ? "non-oscillatory" : "oscillatory") + ", string " +
+         (r.string_stable ? "stable" : "unstable");
+}
+
+int verdict_rank(const LoopAnalysis& r) {
+  if (!r.locally_stable) return 4;
+  return (r.non_oscillatory ? 0 : 1) + (r.string_stable ? 0 : 2);
+}
+
 LoopAnalysis analyze_loop(const FollowerLoop& loop) {
   LoopAnalysis r;
   const std::vector<CharacteristicRoot> roots = characteristic_roots(follower_system(loop));

@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "ccfm/core/error.hpp"
+#include "ccfm/linear/law_analysis.hpp"
 #include "ccfm/linear/linear.hpp"
 #include "ccfm/nonlinear/operating_range.hpp"
 #include "ccfm/nonlinear/sweep.hpp"
@@ -72,7 +73,6 @@ std::vector<std::string> sweep_point_values(const std::vector<SweepAxis>& axes, 
 }
 
 void check_sweep_keys(const StudyCase& base, const std::vector<SweepAxis>& axes) {
-  base.platoon.require_ghr("ccfm sweep");
   // Which keys a scenario has depends on another key's value only through
   // leader.profile (each profile its own keys): a key is tried under each
   // profile the grid visits, and refused only if none takes it.
@@ -203,28 +203,13 @@ SweepResult sweep_result_from_text(const std::string& text) {
   return r;
 }
 
-SweepResult sweep_point(const StudyCase& base, const std::vector<SweepAxis>& axes, std::size_t j,
-                        const SweepOptions& opt) {
-  SweepResult r;
-  if (opt.cancel && opt.cancel->load(std::memory_order_relaxed)) {
-    r.status = to_string(StopCause::Interrupted);
-    return r;
-  }
-  std::vector<Assignment> ov;
-  const std::vector<std::string> values = sweep_point_values(axes, j);
-  for (std::size_t a = 0; a < axes.size(); ++a) ov.push_back({axes[a].key, values[a]});
-  std::optional<SimulationCase> s;
-  try {
-    s.emplace(base.build(ov, opt.simulate));
-  } catch (const InputError& e) {
-    r.status = "invalid";
-    r.message = e.what();
-    return r;
-  }
+namespace {
+// GHR: the verdicts over the run, at the worst equilibrium it passes through.
+std::optional<std::size_t> ghr_verdicts(const SimulationCase& s, SweepResult& r) {
   // The sweep reports the platoon's verdicts over the run (at the worst equilibrium
   // it passes through): the leader-amplification scan is not among them.
   PlatoonLinear lin;
-  const OperatingRange range = analyze_operating_range(*s, {.linear = LinearOptions{false}, .at_worst = &lin});
+  const OperatingRange range = analyze_operating_range(s, {.linear = LinearOptions{false}, .at_worst = &lin});
   r.status = "ok";
   r.worst_speed = range.worst_speed;
   r.needs_simulation = range.needs_simulation;
@@ -253,6 +238,70 @@ SweepResult sweep_point(const StudyCase& base, const std::vector<SweepAxis>& axe
     r.convergence_rate = lin.convergence_rate;
   }
   if (all_stable) r.peak_gain = pg;
+  return range.critical_vehicle;
+}
+
+// Another law: the verdicts at the steady flow at the leader's final speed U,
+// each follower at its s*(U). With a leader whose speed varies they are a
+// linearisation at one speed of a run that visits others: needs_simulation.
+std::optional<std::size_t> law_verdicts(const SimulationCase& s, SweepResult& r) {
+  const double U = s.leader.final_speed();
+  const PlatoonLawLinear lin = analyze_law_linear(s.platoon, U);
+  const auto [lo, hi] = s.leader.speed_range();
+  r.status = "ok";
+  r.worst_speed = U;
+  r.needs_simulation = lo != hi;
+  r.locally_stable = lin.locally_stable;
+  r.non_oscillatory = lin.non_oscillatory;
+  r.string_stable = lin.string_stable;
+  r.critical_vehicle = lin.critical_vehicle;
+  r.convergence_rate = lin.convergence_rate;
+  const std::size_t k = lin.critical_vehicle.value_or(lin.slowest_vehicle);
+  r.worst_spacing = lin.vehicles[k - 1].equilibrium_spacing;
+  const VehicleLawLinear* worst = &lin.vehicles.front();
+  double pg = 1;
+  bool all_stable = true;
+  for (const VehicleLawLinear& v : lin.vehicles) {
+    if (verdict_rank(v.loop) > verdict_rank(worst->loop)) worst = &v;
+    if (v.loop.peak)
+      pg = std::max(pg, v.loop.peak->gain);
+    else
+      all_stable = false;
+  }
+  r.regime = describe(worst->loop);
+  if (all_stable) r.peak_gain = pg;
+  return lin.critical_vehicle ? lin.critical_vehicle : std::optional<std::size_t>(lin.slowest_vehicle);
+}
+
+}  // namespace
+
+SweepResult sweep_point(const StudyCase& base, const std::vector<SweepAxis>& axes, std::size_t j,
+                        const SweepOptions& opt) {
+  SweepResult r;
+  if (opt.cancel && opt.cancel->load(std::memory_order_relaxed)) {
+    r.status = to_string(StopCause::Interrupted);
+    return r;
+  }
+  std::vector<Assignment> ov;
+  const std::vector<std::string> values = sweep_point_values(axes, j);
+  for (std::size_t a = 0; a < axes.size(); ++a) ov.push_back({axes[a].key, values[a]});
+  std::optional<SimulationCase> s;
+  try {
+    s.emplace(base.build(ov, opt.simulate));
+  } catch (const InputError& e) {
+    r.status = "invalid";
+    r.message = e.what();
+    return r;
+  }
+  std::optional<std::size_t> critical;
+  try {
+    critical = s->platoon.other_law() ? law_verdicts(*s, r) : ghr_verdicts(*s, r);
+  } catch (const InputError& e) {  // another law without a steady flow at this point's U
+    r = SweepResult{};
+    r.status = "invalid";
+    r.message = e.what();
+    return r;
+  }
   if (opt.simulate) {
     const SimulationSettings& sim = s->simulation;
     MetricsObserver m(s->platoon.size(), sim.epsilon, sim.duration, sim.window);
@@ -262,7 +311,7 @@ SweepResult sweep_point(const StudyCase& base, const std::vector<SweepAxis>& axe
     // A run that stopped at a vehicle (a collision) is summarised at that vehicle, not at the
     // linearly critical one, whose headway may never have come near zero.
     const std::size_t k =
-        res.stop.cause != StopCause::Completed && res.stop.vehicle > 0 ? res.stop.vehicle : range.critical_vehicle;
+        res.stop.cause != StopCause::Completed && res.stop.vehicle > 0 ? res.stop.vehicle : critical.value_or(1);
     const VehicleMetrics& v = m.result().vehicles[k - 1];
     r.summary_vehicle = k;
     double lowest = v.min_headway;

@@ -14,6 +14,7 @@
 // g = f_dv - f_v). docs/laws.md derives this.
 #include <complex>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "ccfm/linear/string_stability.hpp"
@@ -84,6 +85,13 @@ struct LoopAnalysis {
   /// sup_w |H(jw)| and where (frequency 0: the w -> 0 limit); none unless locally stable.
   std::optional<GainPeak> peak;
 };
+
+/// The verdicts in words, as the sweep and analyze print them: "unstable", or
+/// "stable, [non-]oscillatory, string [un]stable".
+std::string describe(const LoopAnalysis& r);
+/// Worse verdicts rank higher: stable non-oscillatory string-stable 0, then
+/// oscillatory 1, string unstable 2, both 3, unstable 4.
+int verdict_rank(const LoopAnalysis& r);
 
 /// The rightmost root counts as real when |Im| <= kRealRootTolerance max(1, |lambda|):
 /// a double real root is found by any route only to ~sqrt(eps) and may come out as a pair.
