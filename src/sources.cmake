@@ -35,6 +35,7 @@ set(CCFM_CORE_SOURCES
   sim/plausibility.cpp
   sim/output.cpp
   nonlinear/boundary.cpp
+  nonlinear/law_boundary.cpp
   nonlinear/sweep.cpp
   studies/uncertainty.cpp
   studies/robust.cpp

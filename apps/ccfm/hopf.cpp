@@ -25,54 +25,8 @@ namespace ccfm::cli {
 
 namespace {
 
-void print_report(const Scenario& s, const BoundaryAnalysis& r, bool all) {
-  std::cout << fmt::format("ccfm hopf: {} (m = {}, l = {}, U = {} m/s)\n\n", s.source, s.platoon.m(), s.platoon.l(),
-                           s.leader.final_speed());
-  std::cout << fmt::format(
-      "Critical vehicle {}: loses stability at kappa_cr = {:.6g} through a pair of roots at "
-      "+-{:.6g}i rad/s (period {:.4g} s),\ncrossing at Re dlambda/dkappa = {:.6g} 1/s.\n",
-      r.critical_vehicle, r.kappa_cr, r.omega0, r.period, r.alpha_prime);
-  std::cout << fmt::format(
-      "First Lyapunov coefficient c1 = {:.6g} {:+.6g}i{}; mu2 = {:.6g}, beta2 = {:.6g}.\n", r.c1.real(), r.c1.imag(),
-      r.c1_convention ? " (at fixed headway: with m, l != 0 it is only the O(A^3) term)" : "", r.mu2, r.beta2);
-  std::cout << fmt::format(
-      "Continuum of equilibria: mean relative speed {:.4g} A^2, headway drift {:.4g} A^2 m/s, "
-      "g = -dRe(lambda)/d(headway) = {:.4g} 1/(s m).\n",
-      r.mean_relative_speed_coefficient, r.headway_drift_coefficient, r.g);
-  std::cout << fmt::format("\nClassification: {}.\n{}\n", to_string(r.classification), r.explanation);
-  if (r.amplitude_coefficient)
-    std::cout << fmt::format(
-        "Limit cycle ({} kappa_cr): relative-speed amplitude A = {:.4g} sqrt(|kappa - kappa_cr|) m/s.\n",
-        r.limit_cycle_side, *r.amplitude_coefficient);
-  if (r.peak_amplitude_slope)
-    std::cout << fmt::format(
-        "Prediction for kappa = kappa_cr + eps: peak amplitude {:.4g} eps m/s, final headway shift "
-        "{:.4g} eps m.\n",
-        *r.peak_amplitude_slope, *r.headway_shift_slope);
-  if (r.prediction_range)
-    std::cout << fmt::format(
-        "These predictions mean something for |kappa - kappa_cr| <= {:.3g} (within {:g}% of kappa_cr, and while the "
-        "amplitude stays\nbelow a quarter of U and of omega0 b); `bifurcation` gives none beyond.\n",
-        *r.prediction_range, 100 * kPredictionRange);
-  // Which equilibrium all of this is at, and where the run goes instead.
-  const Vehicle& crit = s.platoon.follower(r.critical_vehicle);
-  std::cout << fmt::format("At the nominal equilibrium: U = {:g} m/s, vehicle {} at its headway b = {:g} m.",
-                           s.leader.final_speed(), r.critical_vehicle, crit.headway);
-  if (leaves_equilibrium(s)) {
-    const auto final_h = invariant_final_headways(s)[r.critical_vehicle - 1];
-    if (s.platoon.m() != 0.0)
-      std::cout << " This run leaves it, and for m != 0 only a simulation tells where its headways settle.";
-    else if (!final_h)
-      std::cout << " This run leaves it, and the m = 0 invariant leaves that vehicle no spacing at U: it cannot "
-                   "settle.";
-    else
-      // kappa_cr scales as 1/beta* = b^l / alpha at m = 0.
-      std::cout << fmt::format(
-          " This run settles it at {:.4g} m (m = 0 invariant), where kappa_cr = {:.4g}: `ccfm analyze` judges "
-          "the run there.",
-          *final_h, r.kappa_cr * std::pow(*final_h / crit.headway, s.platoon.l()));
-  }
-  std::cout << "\n";
+// The critical vehicles sharing kappa_cr, and the forced response behind the first.
+void print_followers(const BoundaryAnalysis& r, bool all) {
   if (r.critical_vehicles.size() > 1) {
     std::vector<std::string> shown;
     const std::size_t n = r.critical_vehicles.size();
@@ -101,11 +55,77 @@ void print_report(const Scenario& s, const BoundaryAnalysis& r, bool all) {
   }
 }
 
+void print_report(const Scenario& s, const BoundaryAnalysis& r, bool all) {
+  const bool ghr = r.law == "ghr";
+  if (ghr)
+    std::cout << fmt::format("ccfm hopf: {} (m = {}, l = {}, U = {} m/s)\n\n", s.source, s.platoon.m(), s.platoon.l(),
+                             s.leader.final_speed());
+  else
+    std::cout << fmt::format("ccfm hopf: {} (law {}, U = {} m/s)\n\n", s.source, r.law, s.leader.final_speed());
+  std::cout << fmt::format(
+      "Critical vehicle {}: loses stability at kappa_cr = {:.6g} through a pair of roots at "
+      "+-{:.6g}i rad/s (period {:.4g} s),\ncrossing at Re dlambda/dkappa = {:.6g} 1/s.\n",
+      r.critical_vehicle, r.kappa_cr, r.omega0, r.period, r.alpha_prime);
+  std::cout << fmt::format(
+      "First Lyapunov coefficient c1 = {:.6g} {:+.6g}i{}; mu2 = {:.6g}, beta2 = {:.6g}.\n", r.c1.real(), r.c1.imag(),
+      r.c1_convention ? " (at fixed headway: with m, l != 0 it is only the O(A^3) term)" : "", r.mu2, r.beta2);
+  if (ghr)
+    std::cout << fmt::format(
+        "Continuum of equilibria: mean relative speed {:.4g} A^2, headway drift {:.4g} A^2 m/s, "
+        "g = -dRe(lambda)/d(headway) = {:.4g} 1/(s m).\n",
+        r.mean_relative_speed_coefficient, r.headway_drift_coefficient, r.g);
+  else
+    std::cout << fmt::format("Isolated equilibrium: vehicle {} at its law's spacing s*(U) = {:.6g} m.\n",
+                             r.critical_vehicle, r.critical_spacing);
+  std::cout << fmt::format("\nClassification: {}.\n{}\n", to_string(r.classification), r.explanation);
+  if (r.amplitude_coefficient)
+    std::cout << fmt::format(
+        "Limit cycle ({} kappa_cr): relative-speed amplitude A = {:.4g} sqrt(|kappa - kappa_cr|) m/s.\n",
+        r.limit_cycle_side, *r.amplitude_coefficient);
+  if (r.peak_amplitude_slope)
+    std::cout << fmt::format(
+        "Prediction for kappa = kappa_cr + eps: peak amplitude {:.4g} eps m/s, final headway shift "
+        "{:.4g} eps m.\n",
+        *r.peak_amplitude_slope, *r.headway_shift_slope);
+  if (r.prediction_range)
+    std::cout << fmt::format(
+        "These predictions mean something for |kappa - kappa_cr| <= {:.3g} (within {:g}% of kappa_cr, and while the "
+        "amplitude stays\nbelow a quarter of U and of omega0 b); `bifurcation` gives none beyond.\n",
+        *r.prediction_range, 100 * kPredictionRange);
+  // Which equilibrium all of this is at, and where the run goes instead.
+  const Vehicle& crit = s.platoon.follower(r.critical_vehicle);
+  if (!ghr) {
+    std::cout << fmt::format("All of this is at the steady flow at U = {:g} m/s (numerical kappa_cr, docs/laws.md).\n",
+                             s.leader.final_speed());
+    print_followers(r, all);
+    return;
+  }
+  std::cout << fmt::format("At the nominal equilibrium: U = {:g} m/s, vehicle {} at its headway b = {:g} m.",
+                           s.leader.final_speed(), r.critical_vehicle, crit.headway);
+  if (leaves_equilibrium(s)) {
+    const auto final_h = invariant_final_headways(s)[r.critical_vehicle - 1];
+    if (s.platoon.m() != 0.0)
+      std::cout << " This run leaves it, and for m != 0 only a simulation tells where its headways settle.";
+    else if (!final_h)
+      std::cout << " This run leaves it, and the m = 0 invariant leaves that vehicle no spacing at U: it cannot "
+                   "settle.";
+    else
+      // kappa_cr scales as 1/beta* = b^l / alpha at m = 0.
+      std::cout << fmt::format(
+          " This run settles it at {:.4g} m (m = 0 invariant), where kappa_cr = {:.4g}: `ccfm analyze` judges "
+          "the run there.",
+          *final_h, r.kappa_cr * std::pow(*final_h / crit.headway, s.platoon.l()));
+  }
+  std::cout << "\n";
+  print_followers(r, all);
+}
+
 }  // namespace
 
 void register_hopf(CLI::App& app, int& exit_code) {
   add_report_command(
-      app, "hopf", "The nonlinear analysis at the stability boundary (Hopf normal form on the continuum of equilibria)",
+      app, "hopf",
+      "The nonlinear analysis at the stability boundary (the Hopf normal form; GHR's continuum of equilibria)",
       exit_code, [](const Scenario& s) { return analyze_boundary(s.platoon, s.leader.final_speed()); }, boundary_json,
       print_report);
 }

@@ -72,8 +72,11 @@ def test_analyze_under_another_law_is_the_laws():
     # No delay: string stable iff kappa (k1 h^2 + 2 k2 h) >= 2: 1.5 x 1.728 is, 1 x 1.728 is not.
     assert v["string_stable"] is True and v["kappa_cr"] is None
     assert not ccfm.analyze(ccfm.with_overrides(s, {"kappa": 1}))["platoon"]["string_stable"]
-    with pytest.raises(ccfm.InputError, match='must be "ghr" for the Hopf analysis'):
+    # Without a delay the ACC loop is stable at every kappa: no Hopf point to analyse.
+    with pytest.raises(ccfm.InputError, match="loses stability as kappa grows"):
         ccfm.hopf(s)
+    h = ccfm.hopf(ccfm.with_overrides(s, {"vehicle.1.tau": 0.4}))
+    assert h["law"] == "acc" and h["classification"] == "degenerate"
 
 
 def test_simulation_arrays_are_consistent():

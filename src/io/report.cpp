@@ -155,7 +155,8 @@ nlohmann::json law_linear_json(const Platoon& p, const PlatoonLawLinear& r) {
   };
 }
 
-nlohmann::json boundary_json(const BoundaryAnalysis& r) {
+namespace {
+nlohmann::json boundary_keys(const BoundaryAnalysis& r) {
   nlohmann::json forced = nlohmann::json::array();
   for (const auto& f : r.forced_response) forced.push_back(to_json(f));
   return {
@@ -183,6 +184,18 @@ nlohmann::json boundary_json(const BoundaryAnalysis& r) {
       {"forced_response", forced},
       {"resonant_vehicles", r.resonant_vehicles},
       {"explanation", r.explanation}};
+}
+}  // namespace
+
+nlohmann::json boundary_json(const BoundaryAnalysis& r) {
+  nlohmann::json doc = boundary_keys(r);
+  if (r.law != "ghr") {
+    // Another law: its isolated equilibrium, and no continuum to drift along.
+    doc["law"] = r.law;
+    doc["equilibrium"] = "law";
+    doc["critical_spacing"] = r.critical_spacing;
+  }
+  return doc;
 }
 
 nlohmann::json design_json(const DesignQuery& q, const SensitivityRanges& r) {

@@ -179,7 +179,7 @@ std::string list_of(const std::vector<std::size_t>& v, std::size_t max_shown = 6
 }  // namespace
 
 BoundaryAnalysis analyze_boundary(const Platoon& platoon, double U) {
-  platoon.require_ghr("the Hopf analysis");
+  if (platoon.other_law()) return analyze_law_boundary(platoon, U);
   BoundaryAnalysis r;
   r.critical_vehicles = find_critical_vehicles(platoon, U, r.kappa_cr);
   if (r.critical_vehicles.empty())
@@ -188,6 +188,7 @@ BoundaryAnalysis analyze_boundary(const Platoon& platoon, double U) {
         "no Hopf boundary to analyse");
   r.critical_vehicle = r.critical_vehicles.front();
   const Vehicle& veh = platoon.follower(r.critical_vehicle);
+  r.critical_spacing = veh.headway;
   const double m = platoon.m(), l = platoon.l(), tau = veh.tau, b = veh.headway, T = veh.actuator_lag;
   r.omega0 = hopf_frequency(tau, T);
   r.period = 2 * kPi / r.omega0;

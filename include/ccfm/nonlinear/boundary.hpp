@@ -55,6 +55,10 @@ struct BoundaryAnalysis {
   std::vector<std::optional<double>> forced_response;
   std::vector<std::size_t> resonant_vehicles;  // critical vehicles behind k at k's frequency
   std::string explanation;                     // what happens past the boundary, in words
+  /// The law ("ghr", or another: then the equilibrium is isolated, the critical
+  /// vehicle at its law's spacing s*(U), and the continuum's numbers above are 0).
+  std::string law = "ghr";
+  double critical_spacing = 0;  // m: the critical vehicle's equilibrium spacing (GHR: its headway b)
 };
 
 /// The relative distance to kappa_cr within which the normal form's leading order
@@ -65,7 +69,18 @@ inline constexpr double kPredictionRange = 0.05;
 /// leader at constant speed U. O(N) in time and memory: the platoon's matrix is
 /// block lower triangular, so vehicle i's response needs vehicles <= i only.
 /// Throws InputError if no vehicle has a delay (there is no boundary).
+/// Under another law, analyze_law_boundary.
 BoundaryAnalysis analyze_boundary(const Platoon& platoon, double U);
+
+/// The same for a law with a spacing policy (law_boundary.cpp): the critical
+/// vehicle is the one with the smallest numerical kappa_cr (law_critical.hpp);
+/// its pair (relative speed v, spacing deviation y) behind a steady
+/// predecessor, v' = -kappa_cr f(s* + y(t - tau), U - v(t - tau), v(t - tau), U - v(t)),
+/// y' = v, gives the normal form, whose equilibrium is isolated: a
+/// supercritical (stable limit cycle past kappa_cr) or subcritical Hopf, or
+/// degenerate (a law linear in its inputs). InputError when no follower loses
+/// stability as kappa grows.
+BoundaryAnalysis analyze_law_boundary(const Platoon& platoon, double U);
 
 /// The DDE of the critical vehicle's pair (relative speed v, headway deviation y)
 /// behind a constant leader, at gain kappa: delays {0, tau}.
