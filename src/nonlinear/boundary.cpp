@@ -9,6 +9,7 @@
 #include "ccfm/core/error.hpp"
 #include "ccfm/linear/delay_loop.hpp"
 #include "ccfm/model/laws/ghr_kernel.hpp"
+#include "nonlinear/hopf_cycle.hpp"
 #include "sim/actuator_lag.hpp"
 
 namespace ccfm {
@@ -218,8 +219,6 @@ BoundaryAnalysis analyze_boundary(const Platoon& platoon, double U) {
 
   forced_response(platoon, U, r.kappa_cr, r.critical_vehicle, w, r);
 
-  const double tiny = 1e-12 * std::max(1.0, std::abs(r.c1));
-  const bool c1_zero = std::abs(r.c1.real()) <= tiny;
   if (m == 0.0 && l == 0.0) {
     r.classification = BoundaryClass::Degenerate;
     r.explanation =
@@ -227,14 +226,11 @@ BoundaryAnalysis analyze_boundary(const Platoon& platoon, double U) {
         "saturation: past kappa_cr the oscillation grows exponentially without bound.";
   } else if (m == 0.0 || l == 0.0) {
     r.headway_drifts = l == 0.0;
-    if (c1_zero) {
-      r.classification = BoundaryClass::Degenerate;
+    detail::classify_cycle(r);
+    if (r.classification == BoundaryClass::Degenerate) {
       r.explanation = "The first Lyapunov coefficient vanishes: the Hopf point is degenerate at this order.";
     } else {
-      const bool super = r.c1.real() < 0;
-      r.classification = super ? BoundaryClass::Supercritical : BoundaryClass::Subcritical;
-      r.amplitude_coefficient = 2.0 / std::sqrt(std::abs(r.mu2));
-      r.limit_cycle_side = super ? "above" : "below";
+      const bool super = r.classification == BoundaryClass::Supercritical;
       r.explanation = std::string(super ? "Supercritical Hopf: just past kappa_cr a stable limit cycle appears, "
                                           "its relative-speed amplitude growing like K sqrt(kappa - kappa_cr)."
                                         : "Subcritical Hopf: an unstable limit cycle exists below kappa_cr; past it "

@@ -10,6 +10,7 @@
 #include "ccfm/linear/law_analysis.hpp"
 #include "ccfm/nonlinear/boundary.hpp"
 #include "ccfm/numerics/normal_form.hpp"
+#include "nonlinear/hopf_cycle.hpp"
 #include "sim/actuator_lag.hpp"
 
 namespace ccfm {
@@ -109,18 +110,14 @@ BoundaryAnalysis analyze_law_boundary(const Platoon& platoon, double U) {
     u *= std::abs(H);
   }
 
-  const double tiny = 1e-12 * std::max(1.0, std::abs(r.c1));
-  if (std::abs(r.c1.real()) <= tiny) {
-    r.classification = BoundaryClass::Degenerate;
+  detail::classify_cycle(r);
+  if (r.classification == BoundaryClass::Degenerate) {
     r.explanation =
         "The first Lyapunov coefficient vanishes (a law linear in its inputs, such as the linear ACC "
         "law, has no nonlinearity to saturate the oscillation): past kappa_cr it grows without bound "
         "until the model breaks down or a nonlinearity the law does not have would act.";
   } else {
-    const bool super = r.c1.real() < 0;
-    r.classification = super ? BoundaryClass::Supercritical : BoundaryClass::Subcritical;
-    r.amplitude_coefficient = 2.0 / std::sqrt(std::abs(r.mu2));
-    r.limit_cycle_side = super ? "above" : "below";
+    const bool super = r.classification == BoundaryClass::Supercritical;
     r.explanation = std::string(super ? "Supercritical Hopf: just past kappa_cr a stable limit cycle appears around "
                                         "the equilibrium, its relative-speed amplitude growing like "
                                         "K sqrt(kappa - kappa_cr)."
