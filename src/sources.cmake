@@ -22,6 +22,7 @@ set(CCFM_CORE_SOURCES
   nonlinear/operating_range.cpp
   linear/law_analysis.cpp
   linear/law_critical.cpp
+  linear/law_design.cpp
   linear/law_linearisation.cpp
   sim/simulation_settings.cpp
   sim/history.cpp

@@ -10,19 +10,96 @@
 #include "ccfm/core/ranges.hpp"
 #include "ccfm/io/report.hpp"
 #include "ccfm/linear/design.hpp"
+#include "ccfm/linear/law_design.hpp"
 #include "ccfm/nonlinear/operating_range.hpp"
 #include "common.hpp"
 
 namespace ccfm::cli {
 
+namespace {
+std::string intervals_text(const std::vector<std::pair<double, double>>& v) {
+  if (v.empty()) return "none";
+  std::string out;
+  for (const auto& [a, b] : v) out += (out.empty() ? "" : " u ") + fmt::format("[{:.4g}, {:.4g}]", a, b);
+  return out;
+}
+nlohmann::json intervals_json(const std::vector<std::pair<double, double>>& v) {
+  nlohmann::json out = nlohmann::json::array();
+  for (const auto& [a, b] : v) out.push_back({a, b});
+  return out;
+}
+
+// Another law: one parameter's ranges per follower (law_design.hpp), a run of
+// identical followers computed once.
+void design_law(const Scenario& s, const std::string& key, std::optional<double> from, std::optional<double> to,
+                std::optional<double> speed, bool json) {
+  const Platoon& p = s.platoon;
+  const double U = speed.value_or(s.leader.final_speed());
+  const auto same = [&](std::size_t i, std::size_t j) {
+    if (!(p.follower(i) == p.follower(j))) return false;
+    return std::visit(
+        [&](const auto& lf) {
+          for (const auto& k : lf.law.parameters())
+            if (lf.params[i - 1].*k.member != lf.params[j - 1].*k.member) return false;
+          return true;
+        },
+        *p.other_law());
+  };
+  std::vector<ParameterDesign> rows;
+  for (std::size_t i = 1; i <= p.size(); ++i) {
+    if (i > 1 && same(i, i - 1)) {
+      rows.push_back(rows.back());
+      rows.back().vehicle = i;
+      continue;
+    }
+    const auto [lo, hi] = default_design_range(p, i, key);
+    rows.push_back(design_parameter(p, i, key, U, from.value_or(lo), to.value_or(hi)));
+  }
+  if (json) {
+    nlohmann::json out = nlohmann::json::array();
+    for (const ParameterDesign& r : rows)
+      out.push_back({{"vehicle", r.vehicle},
+                     {"value", r.value},
+                     {"from", r.from},
+                     {"to", r.to},
+                     {"locally_stable", intervals_json(r.locally_stable)},
+                     {"non_oscillatory", intervals_json(r.non_oscillatory)},
+                     {"string_stable", intervals_json(r.string_stable)},
+                     {"fastest", to_json(r.fastest)},
+                     {"fastest_rate", to_json(r.fastest_rate)}});
+    std::cout << nlohmann::json{{"law", p.law_name()}, {"parameter", key}, {"unit", rows.front().unit},
+                                {"speed", U},          {"rows", out},      {"provenance", provenance_json(s)}}
+                     .dump(2)
+              << "\n";
+    return;
+  }
+  std::cout << fmt::format("ccfm design: {} (law {}, {} in {}, the others fixed; steady flow at U = {:g} m/s)\n\n",
+                           s.source, p.law_name(), key, rows.front().unit, U);
+  for (const ParameterDesign& r : rows) {
+    if (!row_shown(r.vehicle, p.size(), false)) continue;
+    std::cout << fmt::format("vehicle {} ({} = {:g} now, scanned [{:.4g}, {:.4g}]):\n", r.vehicle, key, r.value, r.from,
+                             r.to);
+    std::cout << fmt::format("  locally stable   {}\n  non-oscillatory  {}\n  string stable    {}\n",
+                             intervals_text(r.locally_stable), intervals_text(r.non_oscillatory),
+                             intervals_text(r.string_stable));
+    if (r.fastest)
+      std::cout << fmt::format("  fastest          {} = {:.5g} (rate {:.4g} 1/s)\n", key, *r.fastest, *r.fastest_rate);
+  }
+  std::cout << "\nEach vehicle is linearised at its law's s*(U) behind a steady predecessor (docs/laws.md); the "
+               "intervals are where each verdict holds within the scanned range (--from, --to).\n";
+}
+}  // namespace
+
 void register_design(CLI::App& app, int& exit_code) {
   auto* cmd = app.add_subcommand(
       "design",
       "Sensitivity (alpha) ranges that are non-oscillatory, string stable and stable, and the fastest one,\n"
-      "for each follower's delay and headway in the scenario (or for the values given by flags)");
+      "for each follower's delay and headway in the scenario (or for the values given by flags); under another\n"
+      "law, the ranges of one of its keys (--parameter)");
   struct Args {
     ScenarioArgs scenario;
-    std::optional<double> tau, speed, headway, m, l, lag;
+    std::optional<double> tau, speed, headway, m, l, lag, from, to;
+    std::optional<std::string> parameter;
     bool json = false;
   };
   auto a = std::make_shared<Args>();
@@ -33,10 +110,32 @@ void register_design(CLI::App& app, int& exit_code) {
   cmd->add_option("--m", a->m, "Speed exponent m");
   cmd->add_option("--l", a->l, "Headway exponent l");
   cmd->add_option("--lag", a->lag, "Actuator lag T (s), for every row (default: each vehicle's actuator_lag)");
+  cmd->add_option("--parameter", a->parameter,
+                  "Another law than GHR: the key whose ranges to find, the others fixed (default: the law's first)");
+  cmd->add_option("--from", a->from, "With --parameter: the start of the scanned range (default: value / 4)");
+  cmd->add_option("--to", a->to, "With --parameter: the end of the scanned range (default: 4 value)");
   cmd->add_flag("--json", a->json, "Print the results as JSON");
   cmd->callback([a, &exit_code] {
     const Scenario s = a->scenario.load();
-    s.platoon.require_ghr("ccfm design");
+    if (const OtherLaw* law = s.platoon.other_law()) {
+      for (const auto& [flag, given] : std::vector<std::pair<const char*, bool>>{{"--tau", a->tau.has_value()},
+                                                                                 {"--headway", a->headway.has_value()},
+                                                                                 {"--m", a->m.has_value()},
+                                                                                 {"--l", a->l.has_value()},
+                                                                                 {"--lag", a->lag.has_value()}})
+        if (given)
+          throw InputError(std::string(flag) + ": GHR's design flag; under the " + s.platoon.law_name() +
+                           " law use --parameter KEY (with --from, --to, --speed)");
+      const std::string key = a->parameter.value_or(
+          std::visit([](const auto& lf) { return std::string(lf.law.parameters().front().key); }, *law));
+      design_law(s, key, a->from, a->to, a->speed, a->json);
+      exit_code = kOk;
+      return;
+    }
+    if (a->parameter || a->from || a->to)
+      throw InputError(
+          "--parameter: for laws other than GHR; GHR's design gives alpha's ranges from the delay, speed "
+          "and headway");
     // Without --speed, design for the worst speed the leader's profile visits: a
     // range that is string stable at the final speed may not be at the others.
     const OperatingRange range = analyze_operating_range(s);

@@ -214,7 +214,7 @@ set_tests_properties(${cli_tests} PROPERTIES LABELS cli)
 add_test(NAME cli.calibrate_brief_numbers COMMAND bash -c
   "out=$($<TARGET_FILE:ccfm_cli> calibrate '${PROJECT_SOURCE_DIR}/tests/data/calibration/leader_stops.csv' -q 2>&1); grep -q 'spacing RMSE' <<<\"$out\" && ! grep -Eq 'RMSE [0-9]+\\.[0-9]{5,}' <<<\"$out\"")
 
-# Laws other than GHR ([model] law): analyze, simulate, sweep, hopf and bifurcation take them; the
+# Laws other than GHR ([model] law): analyze, simulate, sweep, hopf, bifurcation and design take them; the
 # commands written on GHR's closed forms refuse them by name.
 set(LAWS ${PROJECT_SOURCE_DIR}/examples)
 cli_test(analyze_acc 0 "law acc, kappa = 1.*\n.*\n.*\n +1 +0.2 +40 +0.1 +-0.15 +0.6 +0 " analyze ${LAWS}/acc_platoon.toml)
@@ -222,7 +222,11 @@ cli_test(analyze_acc_json 0 "\"equilibrium_spacing\": 32.8" analyze ${LAWS}/acc_
 cli_test(analyze_acc_set 0 "\"time_headway\": 2.0" analyze ${LAWS}/acc_platoon.toml --set vehicle.*.time_headway=2 --json)
 cli_test(simulate_ovm 0 "Platoon settling time" simulate ${LAWS}/ovm_platoon.toml --out ${CMAKE_CURRENT_BINARY_DIR}/out/ovm)
 cli_test(hopf_ovm 0 "Isolated equilibrium: vehicle 1 at its law.s spacing" hopf ${LAWS}/ovm_platoon.toml)
-cli_test(design_other_law 2 "model.law = \"acc\": must be \"ghr\" for ccfm design" design ${LAWS}/acc_platoon.toml)
+cli_test(design_acc 0 "string stable +\\[0.6833, 1.264\\]" design ${LAWS}/acc_platoon.toml --parameter k2)
+cli_test(design_acc_json 0 "\"parameter\": \"tau\"" design ${LAWS}/acc_platoon.toml --parameter tau --from 0 --to 3 --json)
+cli_test(design_acc_bad_key 2 "--parameter = alpha: must be a key of the acc law: tau, k1, k2, s0, time_headway" design ${LAWS}/acc_platoon.toml --parameter alpha)
+cli_test(design_acc_ghr_flag 2 "--tau: GHR's design flag" design ${LAWS}/acc_platoon.toml --tau 1)
+cli_test(design_ghr_parameter 2 "--parameter: for laws other than GHR" design --parameter alpha)
 cli_test(robust_other_law 2 "model.law = \"acc\": must be \"ghr\" for ccfm robust" robust ${LAWS}/acc_platoon.toml --out ${CMAKE_CURRENT_BINARY_DIR}/out/accr)
 cli_test(sweep_acc 0 "wrote .*sweep.png" sweep ${LAWS}/acc_platoon.toml --vary vehicle.*.time_headway=0.8:2:4 --vary vehicle.*.k2=0.2:0.8:3 --plot --out ${CMAKE_CURRENT_BINARY_DIR}/out/accs)
 cli_test(bifurcation_acc 0 "Wrote .*bifurcation.csv" bifurcation ${LAWS}/acc_platoon.toml --kappa 5:5.5:2 --out ${CMAKE_CURRENT_BINARY_DIR}/out/accb)
