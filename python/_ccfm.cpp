@@ -199,6 +199,14 @@ PYBIND11_MODULE(_ccfm, m) {
     py::gil_scoped_release release;
     return boundary_json(analyze_boundary(s.platoon, s.leader.final_speed())).dump();
   });
+  m.def("design_parameter_json", [](const Scenario& s, const std::string& key, std::size_t vehicle,
+                                    std::optional<double> from, std::optional<double> to, std::optional<double> speed) {
+    py::gil_scoped_release release;
+    const auto [lo, hi] = default_design_range(s.platoon, vehicle, key);
+    return parameter_design_json(design_parameter(s.platoon, vehicle, key, speed.value_or(s.leader.final_speed()),
+                                                  from.value_or(lo), to.value_or(hi)))
+        .dump();
+  });
   m.def("design_json", [](double tau, double speed, double headway, double mm, double l, double kappa, double lag) {
     const DesignQuery q{tau, speed, headway, mm, l, kappa, lag};
     return design_json(q, design_sensitivity(q)).dump();

@@ -23,12 +23,6 @@ std::string intervals_text(const std::vector<std::pair<double, double>>& v) {
   for (const auto& [a, b] : v) out += (out.empty() ? "" : " u ") + fmt::format("[{:.4g}, {:.4g}]", a, b);
   return out;
 }
-nlohmann::json intervals_json(const std::vector<std::pair<double, double>>& v) {
-  nlohmann::json out = nlohmann::json::array();
-  for (const auto& [a, b] : v) out.push_back({a, b});
-  return out;
-}
-
 // Another law: one parameter's ranges per follower (law_design.hpp), a run of
 // identical followers computed once.
 void design_law(const Scenario& s, const std::string& key, std::optional<double> from, std::optional<double> to,
@@ -57,16 +51,7 @@ void design_law(const Scenario& s, const std::string& key, std::optional<double>
   }
   if (json) {
     nlohmann::json out = nlohmann::json::array();
-    for (const ParameterDesign& r : rows)
-      out.push_back({{"vehicle", r.vehicle},
-                     {"value", r.value},
-                     {"from", r.from},
-                     {"to", r.to},
-                     {"locally_stable", intervals_json(r.locally_stable)},
-                     {"non_oscillatory", intervals_json(r.non_oscillatory)},
-                     {"string_stable", intervals_json(r.string_stable)},
-                     {"fastest", to_json(r.fastest)},
-                     {"fastest_rate", to_json(r.fastest_rate)}});
+    for (const ParameterDesign& r : rows) out.push_back(parameter_design_json(r));
     std::cout << nlohmann::json{{"law", p.law_name()}, {"parameter", key}, {"unit", rows.front().unit},
                                 {"speed", U},          {"rows", out},      {"provenance", provenance_json(s)}}
                      .dump(2)

@@ -32,7 +32,8 @@ from ._ccfm import InputError, Scenario, lambert_w, characteristic_roots, conver
 __version__ = _ccfm.__version__
 __all__ = ["InputError", "SimulationStopped", "Scenario", "load", "from_toml", "from_dict", "to_dict", "with_overrides",
            "build", "default", "analyze",
-           "hopf", "design", "simulate", "simulate_ensemble", "bifurcation", "bifurcation_report", "points_columns",
+           "hopf", "design", "design_parameter", "simulate", "simulate_ensemble", "bifurcation", "bifurcation_report",
+           "points_columns",
            "sweep", "robust", "calibrate",
            "Trajectory", "open_trajectory",
            "lambert_w", "characteristic_roots", "convergence_rate", "convergence_rate_fb", "regime", "regime_code",
@@ -175,6 +176,15 @@ def design(tau: float, speed: float, headway: float, m: float = 2.0, l: float = 
            lag: float = 0.0) -> dict:
     """Sensitivity ranges: non-oscillatory, string stable, stable, and the fastest alpha (lag: actuator lag T, s)."""
     return json.loads(_ccfm.design_json(tau, speed, headway, m, l, kappa, lag))
+
+
+def design_parameter(s: Scenario, key: str, vehicle: int = 1, lo: float | None = None, hi: float | None = None,
+                     speed: float | None = None) -> dict:
+    """Under a law other than GHR: follower ``vehicle``'s verdicts as ``key`` (one of
+    its law's keys, or ``"tau"``) runs over [lo, hi], the others fixed (``ccfm design
+    --parameter``): ``{"locally_stable": [[a, b], ...], "non_oscillatory": ...,
+    "string_stable": ..., "fastest": ..., "fastest_rate": ...}``."""
+    return json.loads(_ccfm.design_parameter_json(s, key, vehicle, lo, hi, speed))
 
 
 _TRAJECTORY_VARIABLES = (
@@ -561,6 +571,7 @@ __all__ = [
     "convergence_rate_fb",
     "default",
     "design",
+    "design_parameter",
     "fastest_delay",
     "from_dict",
     "from_toml",

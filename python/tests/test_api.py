@@ -77,6 +77,11 @@ def test_analyze_under_another_law_is_the_laws():
         ccfm.hopf(s)
     h = ccfm.hopf(ccfm.with_overrides(s, {"vehicle.1.tau": 0.4}))
     assert h["law"] == "acc" and h["classification"] == "degenerate"
+    # No delay: the time headway is string stable from the root h of kappa (k1 h^2 + 2 k2 h) = 2.
+    d = ccfm.design_parameter(s, "time_headway", lo=0.5, hi=3.0)
+    k1, k2 = 1.5 * 0.2, 1.5 * 0.6
+    edge = (-2 * k2 + math.sqrt(4 * k2 * k2 + 8 * k1)) / (2 * k1)
+    assert d["string_stable"][0] == pytest.approx([edge, 3.0], abs=1e-8)
 
 
 def test_simulation_arrays_are_consistent():

@@ -155,6 +155,23 @@ nlohmann::json law_linear_json(const Platoon& p, const PlatoonLawLinear& r) {
   };
 }
 
+nlohmann::json parameter_design_json(const ParameterDesign& r) {
+  const auto intervals = [](const std::vector<std::pair<double, double>>& v) {
+    nlohmann::json out = nlohmann::json::array();
+    for (const auto& [a, b] : v) out.push_back({a, b});
+    return out;
+  };
+  return {{"vehicle", r.vehicle},
+          {"value", r.value},
+          {"from", r.from},
+          {"to", r.to},
+          {"locally_stable", intervals(r.locally_stable)},
+          {"non_oscillatory", intervals(r.non_oscillatory)},
+          {"string_stable", intervals(r.string_stable)},
+          {"fastest", to_json(r.fastest)},
+          {"fastest_rate", to_json(r.fastest_rate)}};
+}
+
 namespace {
 nlohmann::json boundary_keys(const BoundaryAnalysis& r) {
   nlohmann::json forced = nlohmann::json::array();

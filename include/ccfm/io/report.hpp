@@ -11,6 +11,7 @@
 #include "ccfm/io/scenario.hpp"
 #include "ccfm/linear/design.hpp"
 #include "ccfm/linear/law_analysis.hpp"
+#include "ccfm/linear/law_design.hpp"
 #include "ccfm/linear/linear.hpp"
 #include "ccfm/nonlinear/boundary.hpp"
 #include "ccfm/nonlinear/operating_range.hpp"
@@ -43,6 +44,9 @@ nlohmann::json linear_json(const PlatoonLinear& r, const OperatingRange& range);
 /// parameters, equilibrium spacing, partials and verdicts (law_analysis.hpp);
 /// the keys only GHR's closed forms give (kappa_cr, tau_cr, ...) are null.
 nlohmann::json law_linear_json(const Platoon& p, const PlatoonLawLinear& r);
+/// One row of `ccfm design --parameter` (law_design.hpp): vehicle, value, from,
+/// to, the intervals [[a, b], ...] of each verdict, fastest, fastest_rate.
+nlohmann::json parameter_design_json(const ParameterDesign& r);
 nlohmann::json boundary_json(const BoundaryAnalysis& r);
 nlohmann::json design_json(const DesignQuery& q, const SensitivityRanges& r);
 /// summary.json of `ccfm simulate`. `flags` (plausibility.hpp) go into `flags`
