@@ -346,6 +346,86 @@ def plot_regime_map(d: dict, fig):
                  "o: the paper's platoon (Sec. 9)", fontsize=9)
 
 
+# The five built-in laws on one platoon: each law's driver (tau = 0.3 s for all),
+# the two keys its stability chart spans, and their ranges.
+LAWS = (
+    ("ghr", {}, {"alpha": 0.04}, ("vehicle.*.alpha", "0.005:0.12:21"), ("vehicle.*.tau", "0.05:1:20")),
+    ("acc", {}, {"k1": 0.1, "k2": 0.6, "s0": 4.0, "time_headway": 1.5},
+     ("vehicle.*.time_headway", "0.4:2.4:21"), ("vehicle.*.k2", "0.1:1.2:20")),
+    ("ovm", {}, {"alpha": 1.5, "v_max": 30.0, "s_c": 20.0, "w": 15.0},
+     ("vehicle.*.alpha", "0.5:5:21"), ("vehicle.*.tau", "0.05:1:20")),
+    ("fvdm", {}, {"alpha": 1.2, "v_max": 30.0, "s_c": 20.0, "w": 15.0, "lambda": 0.3},
+     ("vehicle.*.alpha", "0.2:4:21"), ("vehicle.*.lambda", "0:1.5:20")),
+    ("idm", {}, {"a_max": 1.2, "b_comf": 1.8, "v0": 30.0, "time_headway": 1.2, "s0": 3.0},
+     ("vehicle.*.a_max", "0.3:3:21"), ("vehicle.*.time_headway", "0.4:2.4:20")),
+)
+
+
+def laws_data(n: int = 20, U: float = 20.0, duration: float = 80.0) -> dict:
+    """The same platoon of ``n`` drivers (tau = 0.3 s) behind the same 2 m/s dip from
+    U under each built-in law: the simulated trajectories, and the regimes over the
+    law's two main keys at the steady flow at U (``ccfm sweep``)."""
+    out = {}
+    for law, top, keys, ax, ay in LAWS:
+        model = {} if law == "ghr" else {"model": {"law": law}}
+        vehicle = {"count": n, "tau": 0.3, **keys, **({"headway": 30.0} if law == "ghr" else {})}
+        dip = {"speed": U, "profile": "dip", "depth": 2.0, "time": 5.0, "duration": 5.0}
+        s = ccfm.build(leader=dip, vehicles=[vehicle], simulation={"duration": duration, "sample_every": 0.25},
+                       **model, **top)
+        tr = ccfm.simulate(s)
+        steady = ccfm.with_overrides(s, {"leader.profile": "constant"})
+        grid = ccfm.sweep(steady, {ax[0]: ax[1], ay[0]: ay[1]}, threads=0)
+        nx, ny = (int(a[1].split(":")[2]) for a in (ax, ay))
+        code = np.array([np.nan if r == "" else REGIME_CODES[r] for r in grid["regime"]]).reshape(nx, ny)
+        out[law] = {"time": tr.time, "position": tr.position, "speed": tr.speed, "stop": tr.summary.get("stop"),
+                    "keys": (ax[0], ay[0]), "x": np.unique(grid[ax[0]]), "y": np.unique(grid[ay[0]]),
+                    "regime": code, "value": tuple(vehicle[a[0].split(".")[2]] for a in (ax, ay))}
+    return out
+
+
+def plot_laws(d: dict, fig):
+    from matplotlib.collections import LineCollection
+    from matplotlib.colors import ListedColormap
+    from matplotlib.patches import Patch
+    axes = fig.subplots(2, len(d), squeeze=False)
+    lo = min(float(r["speed"].min()) for r in d.values())
+    hi = max(float(r["speed"].max()) for r in d.values())
+    colors = ["#1a9850", "#a6d96a", "#fdae61", "#d73027"]
+    lc = None
+    for j, (law, r) in enumerate(d.items()):
+        ax = axes[0][j]
+        t, x, u = r["time"], r["position"], r["speed"]
+        segs, cols = [], []
+        for i in range(x.shape[1]):
+            pts = np.column_stack([t, x[:, i]])
+            segs.extend(np.stack([pts[:-1], pts[1:]], axis=1))
+            cols.extend(u[:-1, i])
+        lc = LineCollection(segs, array=np.asarray(cols), cmap="RdYlGn", linewidths=0.5)
+        lc.set_clim(lo, hi)
+        ax.add_collection(lc)
+        ax.set_xlim(t.min(), t.max())
+        ax.set_ylim(x.min(), x.max())
+        ax.set_title(law, fontsize=10)
+        ax.set_xlabel("time (s)", fontsize=8)
+        if r["stop"]:  # a run the model broke in is marked, never drawn as traffic
+            ax.axvline(r["stop"]["time"], color="k", lw=1.0, ls="--")
+            ax.text(0.02, 0.98, f"STOPPED t = {r['stop']['time']:.1f} s, vehicle {r['stop']['vehicle']}",
+                    transform=ax.transAxes, va="top", fontsize=7, color="darkred")
+        ax = axes[1][j]
+        ax.pcolormesh(r["x"], r["y"], r["regime"].T, cmap=ListedColormap(colors), vmin=-0.5, vmax=3.5,
+                      shading="nearest")
+        ax.plot(*r["value"], "ko", mfc="white", ms=5)
+        ax.set_xlabel(r["keys"][0].split(".")[2], fontsize=8)
+        ax.set_ylabel(r["keys"][1].split(".")[2], fontsize=8)
+        for a in axes[0][j], ax:
+            a.tick_params(labelsize=7)
+    axes[0][0].set_ylabel("position (m)", fontsize=8)
+    fig.colorbar(lc, ax=list(axes[0]), label="speed (m/s)", fraction=0.02, pad=0.01)
+    axes[1][-1].legend(handles=[Patch(color=c, label=n) for c, n in zip(colors, (
+        "non-oscillatory, string stable", "oscillatory, string stable", "string unstable", "unstable"))],
+        fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0))
+
+
 LAGS = (0.0, 0.1, 0.2, 0.5)
 
 

@@ -4,6 +4,7 @@ what the paper says and what ccfm finds."""
 from __future__ import annotations
 
 import html
+import math
 import os
 import shutil
 import signal
@@ -140,6 +141,12 @@ def _regime_tables(d):
     return {"regime_map.csv": (["alpha", "tau_s", "gain_tau", "region"], rows)}
 
 
+def _laws_tables(d):
+    rows = [(law, r["keys"][0], x, r["keys"][1], y, "" if math.isnan(r["regime"][i, j]) else int(r["regime"][i, j]))
+            for law, r in d.items() for i, x in enumerate(r["x"]) for j, y in enumerate(r["y"])]
+    return {"laws.csv": (["law", "x_key", "x", "y_key", "y", "region"], rows)}
+
+
 def _lag_tables(d):
     rows = [(T, t, *(d["boundary"][T][k][j] for k in ("non_oscillatory", "string_stable", "critical")))
             for T in d["lags"] for j, t in enumerate(d["tau"])]
@@ -198,6 +205,13 @@ FIGURES = [
                      + f"{d['locally_unstable'][d['spread'].index(0.2)]['estimate']:.3f}"
                      + ", and string instability is certain at every spread (the nominal platoon is already "
                      "string unstable)."),
+    Figure("laws", "five car-following laws", F.laws_data, F.plot_laws, (15.0, 6.0), _laws_tables,
+           lambda d: "Beyond the paper: the same 20 drivers (tau = 0.3 s) behind the same 2 m/s dip from 20 m/s "
+                     "under each built-in law ([model] law, docs/laws.md): GHR (m = 2, l = 1), linear ACC, OVM, FVDM "
+                     "and IDM. Top, the time-space diagrams on one speed scale; bottom, each law's regimes over its "
+                     "two main keys at the steady flow at 20 m/s (ccfm sweep, the others fixed; region 0-3 as in "
+                     "the legend), the drivers above marked o. ACC and IDM hold a spacing policy; GHR's spacings "
+                     "are a continuum."),
     Figure("lag_charts", "stability charts with actuator lag", F.lag_charts_data, F.plot_lag_charts, (12.0, 3.6),
            _lag_tables,
            lambda d: "Beyond the paper: the regime map for actuator lags T = "
