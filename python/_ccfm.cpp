@@ -181,6 +181,23 @@ PYBIND11_MODULE(_ccfm, m) {
           "The resolved scenario as TOML (overrides applied): parsed again it gives the same values.")
       .def_property_readonly(
           "overrides", [](const Scenario& s) { return s.overrides; }, "The overrides applied, as KEY=VALUE texts.")
+      .def_property_readonly(
+          "law", [](const Scenario& s) { return s.platoon.law_name(); }, "The car-following law ([model] law).")
+      .def_property_readonly(
+          "law_keys",
+          [](const Scenario& s) {
+            std::vector<std::string> keys;
+            if (const OtherLaw* law = s.platoon.other_law())
+              std::visit(
+                  [&](const auto& lf) {
+                    for (const auto& k : lf.law.parameters()) keys.emplace_back(k.key);
+                  },
+                  *law);
+            else
+              keys.emplace_back("alpha");
+            return keys;
+          },
+          "Each follower's keys of its law (GHR: alpha), as [[vehicle]] and --set name them.")
       .def("__len__", [](const Scenario& s) { return s.platoon.size(); })
       .def("__repr__", [](const Scenario& s) {
         return "<ccfm.Scenario " + s.source + ": " + std::to_string(s.platoon.size()) + " followers>";

@@ -325,10 +325,11 @@ def simulate_ensemble(s: Scenario, *, threads: int = 0, sample_every: float = 0.
     calibration), each with its own parameters, on ``threads`` threads (0: every
     core); each member's numbers equal those of ``simulate`` on that member alone.
 
-    Parameters, as numpy arrays with one row per member: ``alpha``, ``tau``
-    (s), ``headway`` (m), ``actuator_lag`` (s) of shape (M, N) for follower i of
-    member j, or (M,) for every follower of member j; ``kappa``, ``m``, ``l`` of
-    shape (M,). A parameter not given keeps the scenario's values.
+    Parameters, as numpy arrays with one row per member: ``alpha`` (or under
+    another law its keys, ``s.law_keys``), ``tau`` (s), ``headway`` (m),
+    ``actuator_lag`` (s) of shape (M, N) for follower i of member j, or (M,) for
+    every follower of member j; ``kappa`` (and GHR's ``m``, ``l``) of shape (M,).
+    A parameter not given keeps the scenario's values.
 
     Returns a dict of arrays: ``status`` (M,) ("completed", "collision",
     "negative_speed", "non_finite", or "invalid" with the message in ``error``),
@@ -350,10 +351,13 @@ def simulate_ensemble(s: Scenario, *, threads: int = 0, sample_every: float = 0.
     n = len(s)
     arrays: dict[str, np.ndarray] = {}
     members = None
+    # The law's own keys per follower (GHR: alpha), and m, l only for GHR.
+    vehicle_keys = tuple(s.law_keys) + _ENSEMBLE_VEHICLE_KEYS[1:]
+    platoon_keys = _ENSEMBLE_PLATOON_KEYS if s.law == "ghr" else ("kappa",)
     for key, value in params.items():
-        if key not in _ENSEMBLE_VEHICLE_KEYS + _ENSEMBLE_PLATOON_KEYS:
+        if key not in vehicle_keys + platoon_keys:
             raise InputError(f"simulate_ensemble: unknown parameter {key!r} (allowed: "
-                             + ", ".join(_ENSEMBLE_VEHICLE_KEYS + _ENSEMBLE_PLATOON_KEYS) + ")")
+                             + ", ".join(vehicle_keys + platoon_keys) + ")")
         a = np.asarray(value, dtype=float)
         if a.ndim not in (1, 2) or a.shape[0] == 0:
             raise InputError(f"simulate_ensemble: {key} must have shape (M,) or (M, N), got {a.shape}")
@@ -361,7 +365,7 @@ def simulate_ensemble(s: Scenario, *, threads: int = 0, sample_every: float = 0.
             members = a.shape[0]
         if a.shape[0] != members:
             raise InputError(f"simulate_ensemble: {key} has {a.shape[0]} members, another parameter {members}")
-        if key in _ENSEMBLE_VEHICLE_KEYS:
+        if key in vehicle_keys:
             if a.ndim == 1:
                 a = np.repeat(a[:, None], n, axis=1)
             if a.shape[1] != n:

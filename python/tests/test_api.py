@@ -84,6 +84,22 @@ def test_analyze_under_another_law_is_the_laws():
     assert d["string_stable"][0] == pytest.approx([edge, 3.0], abs=1e-8)
 
 
+def test_ensemble_over_a_laws_keys():
+    # Under ACC each member settles at its own policy spacing s0 + h U after the leader's dip.
+    s = ccfm.build(model={"law": "acc"}, leader={"speed": 20.0, "profile": "dip", "depth": 2.0},
+                   vehicles=[{"k1": 0.3, "k2": 0.8, "time_headway": 1.5, "tau": 0.2, "count": 3}],
+                   simulation={"duration": 200.0})
+    assert s.law == "acc" and s.law_keys == ["k1", "k2", "s0", "time_headway"]
+    h = np.array([1.0, 1.5, 2.0])
+    e = ccfm.simulate_ensemble(s, time_headway=h)
+    assert list(e["status"]) == ["completed"] * 3
+    assert e["final_headway"] == pytest.approx(2.0 + h[:, None] * 20.0 * np.ones((3, 3)), abs=1e-6)
+    with pytest.raises(ccfm.InputError, match="unknown parameter 'alpha'"):
+        ccfm.simulate_ensemble(s, alpha=[0.5])
+    with pytest.raises(ccfm.InputError, match="unknown parameter 'm'"):
+        ccfm.simulate_ensemble(s, m=[1.0])
+
+
 def test_simulation_arrays_are_consistent():
     s = ccfm.build(m=2.0, l=1.0, leader={"speed": 10.0},
                    vehicles=[{"alpha": 0.3, "tau": 0.3, "headway": 20, "count": 2}],
