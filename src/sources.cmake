@@ -9,10 +9,12 @@
 set(CCFM_CORE_SOURCES
   core/error.cpp
   core/parallel.cpp
+  core/expression.cpp
   numerics/lambert_w.cpp
   numerics/spectrum.cpp
   numerics/normal_form.cpp
   model/platoon.cpp
+  model/custom_law.cpp
   model/leader.cpp
   sim/equilibrium.cpp
   linear/delay_loop.cpp

@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "ccfm/core/error.hpp"
+#include "ccfm/core/expression.hpp"
 #include "ccfm/core/ranges.hpp"
 #include "io/input_file.hpp"
 #include "io/scenario_internal.hpp"
@@ -146,6 +147,49 @@ typename L::Params read_law_parameters(const L& law, TableReader& vr, const std:
   return q;
 }
 
+// [model] acceleration and [model.parameters] of a custom law; errors in the
+// expression point at their column in the file.
+laws::Custom read_custom_law(TableReader& mr, ParseContext& ctx) {
+  const std::string expected =
+      "an expression in s, v, dv, v_now and the [model.parameters], such as "
+      "\"k1*(s - s0 - th*v) + k2*dv\"";
+  const std::optional<std::string> text = mr.maybe_string("acceleration", expected);
+  if (!text)
+    throw InputError(mr.where_of("law") + "model.acceleration: missing (required for law = \"custom\": " + expected +
+                     ")");
+  std::vector<laws::CustomParameter> declared;
+  if (const toml::table* pt = mr.subtable("parameters")) {
+    TableReader pr(*pt, "model.parameters.", "[model.parameters]", ctx);
+    for (auto&& [k, v] : *pt) {
+      const std::string name(k.str());
+      laws::CustomParameter p{name, 0.0};
+      if (const toml::table* spec = v.as_table()) {
+        pr.node(name);
+        TableReader sr(*spec, "model.parameters." + name + ".", "model.parameters." + name, ctx);
+        sr.allow({"default", "min", "max"});
+        p.default_value = sr.required_number("default");
+        p.min = sr.number("min", p.min);
+        p.max = sr.number("max", p.max);
+      } else {
+        p.default_value = pr.required_number(name);
+      }
+      declared.push_back(p);
+    }
+  }
+  try {
+    return laws::Custom(*text, std::move(declared));
+  } catch (const ExpressionError& e) {
+    // The expression's column in the file: after the opening quote (exact for a string without escapes).
+    const toml::node* n = mr.node("acceleration");
+    toml::source_region at = n->source();
+    if (at.begin.line > 0) at.begin.column += static_cast<toml::source_index>(e.column());
+    throw InputError(location(at) + "model.acceleration = " + echo(*text, 200) + ": " + e.detail() + " (column " +
+                     std::to_string(e.column()) + " of the expression)");
+  } catch (const ValidationError& e) {
+    ctx.fail(e);
+  }
+}
+
 // Followers without a headway start at their law's equilibrium spacing at the
 // platoon's start speed, so that the run starts in steady flow.
 void place_at_equilibrium(const OtherLaw& law, const std::vector<std::size_t>& which, double speed,
@@ -248,8 +292,14 @@ Scenario parse_scenario(const std::string& text, const std::string& source, cons
   std::optional<OtherLaw> law;
   if (const toml::table* mt = top.subtable("model")) {
     TableReader mr(*mt, "model.", "[model]", ctx);
-    mr.allow({"law"});
-    law = other_law_named(mr.choice("law", law_names()));
+    const std::string name = mr.choice("law", law_names());
+    if (name == laws::Custom::kName) {
+      mr.allow({"law", "acceleration", "parameters"});
+      law = LawFollowers<laws::Custom>{read_custom_law(mr, ctx), {}};
+    } else {
+      mr.allow({"law"});
+      law = other_law_named(name);
+    }
   }
   if (law && !uncertain.empty()) {
     const std::string key = uncertain.front().key();

@@ -1,6 +1,7 @@
 // Scenario -> TOML, the inverse of the parser: what a run's provenance records,
 // so that the resolved scenario (overrides applied) can be run again as it was.
 #include <array>
+#include <cmath>
 #include <functional>
 #include <variant>
 
@@ -72,6 +73,19 @@ void write_ghr_vehicles(std::string& out, const std::vector<Vehicle>& vs, const 
   }
 }
 
+// A custom law's expression and declared parameters, as the reader takes them.
+void write_custom_law(std::string& out, const laws::Custom& law) {
+  out += "acceleration = " + quoted(law.acceleration_text()) + "\n";
+  if (law.declared().empty()) return;
+  out += "\n[model.parameters]\n";
+  for (const laws::CustomParameter& p : law.declared()) {
+    out += p.name + " = { default = " + num(p.default_value);
+    if (std::isfinite(p.min)) out += ", min = " + num(p.min);
+    if (std::isfinite(p.max)) out += ", max = " + num(p.max);
+    out += " }\n";
+  }
+}
+
 // Another law's followers: its parameters by its table, then the delay, the
 // headway (unless the law set it) and the lag. Runs of equal text share a table.
 void write_law_vehicles(std::string& out, const Scenario& s, const OtherLaw& law) {
@@ -130,9 +144,10 @@ std::string to_toml(const Scenario& s) {
     return u ? spec_text(*u) : num(x);
   };
   auto speed = [&](double x) { return val(Field::LeaderSpeed, 0, x); };
-  if (const OtherLaw* law = p.other_law())
+  if (const OtherLaw* law = p.other_law()) {
     out += fmt::format("kappa = {}\n\n[model]\nlaw = {}\n", num(p.kappa()), quoted(law_name(*law)));
-  else
+    if (const auto* custom = std::get_if<LawFollowers<laws::Custom>>(law)) write_custom_law(out, custom->law);
+  } else
     out +=
         fmt::format("m = {}\nl = {}\nkappa = {}\n", val(Field::M, 0, p.m()), val(Field::L, 0, p.l()), num(p.kappa()));
   out += fmt::format("\n[leader]\nprofile = \"{}\"\n", s.leader.name());

@@ -76,6 +76,10 @@ inline Dual3 log(const Dual3& x) {
   const double v = x.value();
   return Dual3::apply(x, std::log(v), 1 / v, -1 / (v * v), 2 / (v * v * v));
 }
+inline Dual3 exp(const Dual3& x) {
+  const double e = std::exp(x.value());
+  return Dual3::apply(x, e, e, e, e);
+}
 inline Dual3 tanh(const Dual3& x) {
   const double t = std::tanh(x.value()), d = 1 - t * t;  // tanh' = 1 - tanh^2
   return Dual3::apply(x, t, d, -2 * t * d, -2 * d * (1 - 3 * t * t));

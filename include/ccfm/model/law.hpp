@@ -47,12 +47,14 @@ struct EquilibriumSpacing {
 };
 
 /// A law: a name, its per-vehicle parameter struct `Params` with a table of
-/// them, the acceleration on doubles and on Dual3, and its equilibria.
+/// them (the built-in laws' is static; a `custom` law's is its own), the
+/// acceleration on doubles and on Dual3, and its equilibria.
 template <class L>
 concept Law = requires(const L& law, const typename L::Params& p, const LawInputs<double>& xd,
                        const LawInputs<Dual3>& xD, double v) {
   { L::kName } -> std::convertible_to<std::string_view>;
-  { L::parameters() } -> std::convertible_to<std::span<const LawParameter<typename L::Params>>>;
+  // The law object's, not the type's: a user-written law declares its own.
+  { law.parameters() } -> std::convertible_to<std::span<const LawParameter<typename L::Params>>>;
   { law.acceleration(p, xd) } -> std::same_as<double>;
   { law.acceleration(p, xD) } -> std::same_as<Dual3>;
   { law.equilibrium(p, v) } -> std::same_as<EquilibriumSpacing>;

@@ -14,6 +14,7 @@
 
 #include "ccfm/model/law.hpp"
 #include "ccfm/model/laws/acc.hpp"
+#include "ccfm/model/laws/custom.hpp"
 #include "ccfm/model/laws/fvdm.hpp"
 #include "ccfm/model/laws/idm.hpp"
 #include "ccfm/model/laws/ovm.hpp"
@@ -28,8 +29,8 @@ struct LawFollowers {
   std::vector<typename L::Params> params;
 };
 
-using OtherLaw =
-    std::variant<LawFollowers<laws::Acc>, LawFollowers<laws::Ovm>, LawFollowers<laws::Fvdm>, LawFollowers<laws::Idm>>;
+using OtherLaw = std::variant<LawFollowers<laws::Acc>, LawFollowers<laws::Ovm>, LawFollowers<laws::Fvdm>,
+                              LawFollowers<laws::Idm>, LawFollowers<laws::Custom>>;
 
 /// Calls f(std::type_identity<L>{}) for each law of OtherLaw, in its order.
 template <class F>
