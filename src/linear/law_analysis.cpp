@@ -30,15 +30,17 @@ void leader_amplification(const std::vector<FollowerLoop>& loops, std::vector<Ve
   const auto log_gain = [](const FollowerLoop& l, double w) { return log_speed_gain(l, w); };
   std::vector<std::pair<const FollowerLoop*, double>> runs;  // the prefix: each run's loop and length
   bool policies = true;  // every loop so far has a spacing policy: |H(0)| = 1, the product's w -> 0 limit is 1
+  std::vector<double> row(kPoints);  // log |H| of the latest distinct loop on the grid: a `count` run reuses it
   for (std::size_t i = 0; i < loops.size(); ++i) {
     if (!out[i].loop.locally_stable) return;
     policies = policies && !loops[i].neutral_spacing();
-    if (!runs.empty() && same_loop(*runs.back().first, loops[i]))
+    if (!runs.empty() && same_loop(*runs.back().first, loops[i])) {
       runs.back().second += 1;
-    else
+    } else {
       runs.push_back({&loops[i], 1.0});
-    for (int k = 0; k < kPoints; ++k)
-      sum[static_cast<std::size_t>(k)] += log_gain(loops[i], grid[static_cast<std::size_t>(k)]);
+      for (std::size_t k = 0; k < grid.size(); ++k) row[k] = log_gain(loops[i], grid[k]);
+    }
+    for (std::size_t k = 0; k < grid.size(); ++k) sum[k] += row[k];
     const auto k = static_cast<std::size_t>(std::max_element(sum.begin(), sum.end()) - sum.begin());
     double best = sum[k];
     if (k > 0 && k + 1 < grid.size()) {

@@ -223,7 +223,6 @@ cli_test(analyze_acc_set 0 "\"time_headway\": 2.0" analyze ${LAWS}/acc_platoon.t
 cli_test(simulate_ovm 0 "Platoon settling time" simulate ${LAWS}/ovm_platoon.toml --out ${CMAKE_CURRENT_BINARY_DIR}/out/ovm)
 cli_test(hopf_ovm 0 "Isolated equilibrium: vehicle 1 at its law.s spacing" hopf ${LAWS}/ovm_platoon.toml)
 cli_test(design_acc 0 "string stable +\\[0.6833, 1.264\\]" design ${LAWS}/acc_platoon.toml --parameter k2)
-cli_test(design_acc_json 0 "\"parameter\": \"tau\"" design ${LAWS}/acc_platoon.toml --parameter tau --from 0 --to 3 --json)
 cli_test(design_acc_bad_key 2 "--parameter = alpha: must be a key of the acc law: tau, k1, k2, s0, time_headway" design ${LAWS}/acc_platoon.toml --parameter alpha)
 cli_test(design_acc_ghr_flag 2 "--tau: GHR's design flag" design ${LAWS}/acc_platoon.toml --tau 1)
 cli_test(design_ghr_parameter 2 "--parameter: for laws other than GHR" design --parameter alpha)

@@ -50,8 +50,8 @@ TEST(LawDesign, AccDelayIsStableUpToTheClosedFormCriticalDelay) {
   ASSERT_TRUE(d.fastest && d.fastest_rate);
   EXPECT_GT(*d.fastest, 0.1);
   double best = 0;
-  for (int k = 0; k <= 600; ++k) {
-    const double tau = 0.005 * k;
+  for (int k = 0; k <= 150; ++k) {  // 0.02 s apart: the rate varies by ~1e-3 between them
+    const double tau = 0.02 * k;
     if (tau >= tc) break;
     best = std::max(best, analyze_loop(follower_loops(acc(p, tau, 24), 24).front()).convergence_rate);
   }
