@@ -20,6 +20,21 @@ std::string opt(std::optional<double> x, const char* spec = "{:.4g}") {
   return x && std::isfinite(*x) ? fmt::format(fmt::runtime(spec), *x) : std::string("-");
 }
 
+// Leader-to-vehicle amplification, where the platoon is locally stable up to that
+// vehicle: the largest, and the tail's (GHR's rows and another law's alike).
+template <class Row>
+void print_leader_amplification(const std::vector<Row>& rows) {
+  const Row* worst = nullptr;
+  for (const Row& v : rows)
+    if (v.leader_amplification && (!worst || *v.leader_amplification > *worst->leader_amplification)) worst = &v;
+  if (!worst) return;
+  std::cout << fmt::format("Leader-to-vehicle amplification: largest {:.4g} at vehicle {}; leader to tail {}.\n",
+                           *worst->leader_amplification, worst->index,
+                           rows.back().leader_amplification
+                               ? fmt::format("{:.4g}", *rows.back().leader_amplification)
+                               : std::string("undefined (a vehicle ahead of the tail is not locally stable)"));
+}
+
 // GHR's closed forms and operating range, or another law's generic route.
 struct Analysis {
   PlatoonLinear linear;
@@ -70,15 +85,7 @@ void print_law_table(const Scenario& s, const PlatoonLawLinear& r, bool all) {
       r.convergence_rate);
   std::cout << fmt::format("         locally stable: {}; non-oscillatory: {}; string stable: {}.\n",
                            yes(r.locally_stable), yes(r.non_oscillatory), yes(r.string_stable));
-  const VehicleLawLinear* worst = nullptr;
-  for (const auto& v : r.vehicles)
-    if (v.leader_amplification && (!worst || *v.leader_amplification > *worst->leader_amplification)) worst = &v;
-  if (worst)
-    std::cout << fmt::format("Leader-to-vehicle amplification: largest {:.4g} at vehicle {}; leader to tail {}.\n",
-                             *worst->leader_amplification, worst->index,
-                             r.vehicles.back().leader_amplification
-                                 ? fmt::format("{:.4g}", *r.vehicles.back().leader_amplification)
-                                 : std::string("undefined (a vehicle ahead of the tail is not locally stable)"));
+  print_leader_amplification(r.vehicles);
   std::cout << "(tau_cr, kappa_cr: where the loop loses stability as the delay or kappa grows; '-' where it does "
                "not: unstable already, or stable at every value.)\n";
 }
@@ -179,16 +186,7 @@ void print_table(const Scenario& s, const Analysis& a, bool all) {
   std::cout << fmt::format("         locally stable: {}; non-oscillatory: {}; string stable: {}.\n",
                            yes(r.locally_stable), yes(r.non_oscillatory), yes(r.string_stable));
   std::cout << "(* alpha in the model's units: m^(l-m) s^(m-1), so that alpha U^m / b^l is in 1/s.)\n";
-  // Leader-to-vehicle amplification, where the platoon is locally stable up to that vehicle.
-  const VehicleLinear* worst = nullptr;
-  for (const auto& v : r.vehicles)
-    if (v.leader_amplification && (!worst || *v.leader_amplification > *worst->leader_amplification)) worst = &v;
-  if (worst)
-    std::cout << fmt::format("Leader-to-vehicle amplification: largest {:.4g} at vehicle {}; leader to tail {}.\n",
-                             *worst->leader_amplification, worst->index,
-                             r.vehicles.back().leader_amplification
-                                 ? fmt::format("{:.4g}", *r.vehicles.back().leader_amplification)
-                                 : std::string("undefined (a vehicle ahead of the tail is not locally stable)"));
+  print_leader_amplification(r.vehicles);
   std::size_t on_boundary = 0;
   for (const auto& v : r.vehicles)
     if (v.on_boundary && ++on_boundary <= 3)

@@ -269,22 +269,28 @@ def timespace_from_file(path: str, title: str | None = None) -> dict:
     return {title or os.path.basename(os.path.dirname(os.path.abspath(path))) or "run": run}
 
 
-def plot_timespace(d: dict, fig):
+def _speed_lines(ax, t, x, u, lo, hi, width):
+    """Each vehicle's position against time, coloured by its speed on the scale [lo, hi]."""
     from matplotlib.collections import LineCollection
+    segs, cols = [], []
+    for i in range(x.shape[1]):
+        pts = np.column_stack([t, x[:, i]])
+        segs.extend(np.stack([pts[:-1], pts[1:]], axis=1))
+        cols.extend(u[:-1, i])
+    lc = LineCollection(segs, array=np.asarray(cols), cmap="RdYlGn", linewidths=width)
+    lc.set_clim(lo, hi)
+    ax.add_collection(lc)
+    return lc
+
+
+def plot_timespace(d: dict, fig):
     axes = np.atleast_1d(fig.subplots(1, len(d), sharex=True, sharey=True))
     # One honest colour scale for both panels: the speeds that occur.
     lo = min(float(r["speed"].min()) for r in d.values())
     hi = max(float(r["speed"].max()) for r in d.values())
     for ax, (name, r) in zip(axes, d.items()):
         t, x, u = r["time"], r["position"], r["speed"]
-        segs, cols = [], []
-        for i in range(x.shape[1]):
-            pts = np.column_stack([t, x[:, i]])
-            segs.extend(np.stack([pts[:-1], pts[1:]], axis=1))
-            cols.extend(u[:-1, i])
-        lc = LineCollection(segs, array=np.asarray(cols), cmap="RdYlGn", linewidths=0.6)
-        lc.set_clim(lo, hi)
-        ax.add_collection(lc)
+        lc = _speed_lines(ax, t, x, u, lo, hi, 0.6)
         for fl in r.get("flags", []):  # where the run left what traffic does, marked
             k = int(np.clip(np.searchsorted(t, fl["time"]), 0, len(t) - 1))
             ax.plot(t[k], x[k, fl["vehicle"]], "v", color="darkred", ms=7, mec="k", zorder=5)
@@ -384,7 +390,6 @@ def laws_data(n: int = 20, U: float = 20.0, duration: float = 80.0) -> dict:
 
 
 def plot_laws(d: dict, fig):
-    from matplotlib.collections import LineCollection
     from matplotlib.colors import ListedColormap
     from matplotlib.patches import Patch
     axes = fig.subplots(2, len(d), squeeze=False)
@@ -395,14 +400,7 @@ def plot_laws(d: dict, fig):
     for j, (law, r) in enumerate(d.items()):
         ax = axes[0][j]
         t, x, u = r["time"], r["position"], r["speed"]
-        segs, cols = [], []
-        for i in range(x.shape[1]):
-            pts = np.column_stack([t, x[:, i]])
-            segs.extend(np.stack([pts[:-1], pts[1:]], axis=1))
-            cols.extend(u[:-1, i])
-        lc = LineCollection(segs, array=np.asarray(cols), cmap="RdYlGn", linewidths=0.5)
-        lc.set_clim(lo, hi)
-        ax.add_collection(lc)
+        lc = _speed_lines(ax, t, x, u, lo, hi, 0.5)
         ax.set_xlim(t.min(), t.max())
         ax.set_ylim(x.min(), x.max())
         ax.set_title(law, fontsize=10)

@@ -72,7 +72,7 @@ PlatoonLawLinear analyze_law_linear(const Platoon& platoon, double U) {
     const FollowerLoop& loop = loops[i - 1];
     VehicleLawLinear v;
     v.index = i;
-    v.equilibrium_spacing = platoon.equilibrium_spacing(i, U);
+    v.equilibrium_spacing = loop.spacing;  // follower_loops found it
     v.tau = loop.tau;
     v.actuator_lag = loop.lag;
     v.partials = loop.d;

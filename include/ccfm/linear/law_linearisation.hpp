@@ -43,8 +43,9 @@ LawPartials law_partials(const L& law, const typename L::Params& p, const LawInp
 /// One follower's linearised loop behind a steady predecessor.
 struct FollowerLoop {
   LawPartials d;
-  double tau = 0.0;  // s
-  double lag = 0.0;  // actuator lag T, s
+  double tau = 0.0;      // s
+  double lag = 0.0;      // actuator lag T, s
+  double spacing = 0.0;  // m, the equilibrium spacing it is linearised at
   /// Whether the spacing is a neutral direction (f_s = 0: a continuum of equilibria).
   bool neutral_spacing() const { return d.s == 0.0; }
 };
@@ -53,7 +54,7 @@ struct FollowerLoop {
 template <Law L>
 FollowerLoop follower_loop(const L& law, const typename L::Params& p, double spacing, double speed, double tau,
                            double lag = 0.0) {
-  return {law_partials(law, p, {spacing, speed, 0.0, speed}), tau, lag};
+  return {law_partials(law, p, {spacing, speed, 0.0, speed}), tau, lag, spacing};
 }
 
 /// The loop as a linear DDE for the spectrum engine: states (y, w) and a with
