@@ -14,6 +14,7 @@ set(CCFM_CORE_SOURCES
   numerics/spectrum.cpp
   numerics/normal_form.cpp
   model/platoon.cpp
+  model/ring.cpp
   model/custom_law.cpp
   model/leader.cpp
   sim/equilibrium.cpp
@@ -26,12 +27,14 @@ set(CCFM_CORE_SOURCES
   linear/law_critical.cpp
   linear/law_design.cpp
   linear/law_linearisation.cpp
+  linear/ring_analysis.cpp
   sim/simulation_settings.cpp
   sim/history.cpp
   sim/simulate.cpp
   sim/resources.cpp
   sim/integrate.cpp
   sim/stepper_rk.cpp
+  sim/stepper_ring.cpp
   sim/wavefront.cpp
   sim/stepper_euler.cpp
   sim/metrics.cpp

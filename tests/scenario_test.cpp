@@ -100,7 +100,7 @@ TEST(Scenario, ErrorsNameFieldValueAndRange) {
 TEST(Scenario, UnknownKeysAreNamed) {
   EXPECT_EQ(error_of("lambda = 1\n" + kMinimal),
             "s.toml:1:10: lambda: unknown key in the scenario's top level (allowed here: kappa, l, leader, m, "
-            "model, simulation, uncertainty, vehicle)");
+            "model, road, simulation, uncertainty, vehicle)");
   const std::string e = error_of(kMinimal + "hedway = 3\n");
   EXPECT_NE(e.find("vehicle.1.hedway: unknown key in [[vehicle]] 1"), std::string::npos) << e;
   // A key of another profile is not silently ignored either.

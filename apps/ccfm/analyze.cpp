@@ -41,7 +41,39 @@ struct Analysis {
   OperatingRange range;
   std::optional<PlatoonLawLinear> law;
   nlohmann::json law_doc = nullptr;  // its JSON, which names the law's parameters from the platoon
+  std::optional<RingAnalysis> ring;  // on a ring road: the closed loop's verdict
 };
+
+// On a ring: the closed loop's spectrum, which decides; the table above is each car's own loop.
+void print_ring(const Scenario& s, const RingAnalysis& r) {
+  const std::size_t N = s.platoon.size();
+  double lo = r.spacing.front(), hi = lo;
+  for (double x : r.spacing) lo = std::min(lo, x), hi = std::max(hi, x);
+  std::cout << fmt::format("\nRing: {} on {:g} m. Uniform flow {:.4g} m/s ({:.4g} km/h), spacing {} ({}).\n",
+                           plural(N, "car"), s.road.length, r.speed, r.speed * 3.6,
+                           lo == hi ? fmt::format("{:.4g} m", lo) : fmt::format("{:.4g}-{:.4g} m", lo, hi),
+                           s.platoon.other_law()
+                               ? "the laws' equilibrium spacings summing to the length"
+                               : "length / N at the given road.speed: GHR's equilibria are a continuum");
+  std::cout << fmt::format("  The closed loop ({}): rightmost root {:.6g} +- {:.6g}i 1/s, in mode k = {} ({}).\n",
+                           r.identical ? fmt::format("wave numbers k = 0..{}, identical cars", N / 2)
+                                       : fmt::format("the full loop of {} cars' states, heterogeneous cars", N),
+                           r.rightmost_root.real(), r.omega, r.critical_mode,
+                           r.critical_mode == 0 ? std::string("the ring's common speed")
+                                                : plural(r.critical_mode, "wave") + " round the ring");
+  std::cout << fmt::format("  Locally stable: {}; convergence rate {:.4g} 1/s.\n", r.locally_stable ? "yes" : "no",
+                           r.convergence_rate);
+  if (r.wave_speed)
+    std::cout << fmt::format(
+        "  The critical mode's crests travel at {:.4g} m/s ({:.4g} km/h) in the road frame{} (linear: at onset).\n",
+        *r.wave_speed, *r.wave_speed * 3.6, *r.wave_speed < 0 ? ", backwards" : "");
+  if (r.neutral_roots)
+    std::cout << fmt::format("  {} at 0 excluded: a neutral family of uniform flows{}, not dynamics.\n",
+                             plural(r.neutral_roots, "root"),
+                             s.platoon.other_law() ? " (other ring lengths)" : " (GHR's other speeds)");
+  std::cout << "  The table above is each car's own loop behind a steady predecessor (the open road's view); on the "
+               "ring the closed loop's verdict is the platoon's.\n";
+}
 
 void print_law_table(const Scenario& s, const PlatoonLawLinear& r, bool all) {
   const Platoon& p = s.platoon;
@@ -73,7 +105,7 @@ void print_law_table(const Scenario& s, const PlatoonLawLinear& r, bool all) {
   std::size_t off = 0;
   for (const auto& v : r.vehicles)
     if (p.follower(v.index).headway != v.equilibrium_spacing) ++off;
-  if (off)
+  if (off && !s.road.ring())  // a ring's spacings are its flow's, s*(U) to rounding
     std::cout << fmt::format(
         "{} start at a spacing other than s*(U) (a given headway, or s* at another start "
         "speed): the table is about the steady flow at U, not the start.\n",
@@ -85,12 +117,13 @@ void print_law_table(const Scenario& s, const PlatoonLawLinear& r, bool all) {
       r.convergence_rate);
   std::cout << fmt::format("         locally stable: {}; non-oscillatory: {}; string stable: {}.\n",
                            yes(r.locally_stable), yes(r.non_oscillatory), yes(r.string_stable));
-  print_leader_amplification(r.vehicles);
+  if (!s.road.ring()) print_leader_amplification(r.vehicles);  // a ring has no leader
   std::cout << "(tau_cr, kappa_cr: where the loop loses stability as the delay or kappa grows; '-' where it does "
                "not: unstable already, or stable at every value.)\n";
 }
 
 void print_operating_range(const Scenario& s, const PlatoonLinear& r, const OperatingRange& o) {
+  if (s.road.ring()) return;  // the ring's flow is uniform and its verdict its own (print_ring)
   auto yes = [](bool b) { return b ? "yes" : "no"; };
   std::cout << fmt::format(
       "\nThe table is at the nominal equilibrium: the leader's final speed U = {:g} m/s, each follower at its "
@@ -145,7 +178,7 @@ void print_operating_range(const Scenario& s, const PlatoonLinear& r, const Oper
     std::cout << "The platoon starts at this equilibrium and the leader holds U: the headways stay at b.\n";
 }
 
-void print_table(const Scenario& s, const Analysis& a, bool all) {
+void print_open_table(const Scenario& s, const Analysis& a, bool all) {
   if (a.law) return print_law_table(s, *a.law, all);
   const PlatoonLinear& r = a.linear;
   const Platoon& p = s.platoon;
@@ -186,7 +219,7 @@ void print_table(const Scenario& s, const Analysis& a, bool all) {
   std::cout << fmt::format("         locally stable: {}; non-oscillatory: {}; string stable: {}.\n",
                            yes(r.locally_stable), yes(r.non_oscillatory), yes(r.string_stable));
   std::cout << "(* alpha in the model's units: m^(l-m) s^(m-1), so that alpha U^m / b^l is in 1/s.)\n";
-  print_leader_amplification(r.vehicles);
+  if (!s.road.ring()) print_leader_amplification(r.vehicles);  // a ring has no leader
   std::size_t on_boundary = 0;
   for (const auto& v : r.vehicles)
     if (v.on_boundary && ++on_boundary <= 3)
@@ -196,6 +229,11 @@ void print_table(const Scenario& s, const Analysis& a, bool all) {
           v.index, *v.kappa_cr, *v.omega0_rad_s);
   if (on_boundary > 3) std::cout << fmt::format("... and {} more vehicles on their Hopf boundary.\n", on_boundary - 3);
   print_operating_range(s, r, a.range);
+}
+
+void print_table(const Scenario& s, const Analysis& a, bool all) {
+  print_open_table(s, a, all);
+  if (a.ring) print_ring(s, *a.ring);
 }
 
 }  // namespace
@@ -215,16 +253,27 @@ void register_analyze(CLI::App& app, int& exit_code) {
                                    100.0 * static_cast<double>(done) / static_cast<double>(total), done, total,
                                    std::chrono::duration<double>(now - start).count());
         };
+        // On a ring the leader is a constant profile at the ring's speed: the same U.
+        std::optional<RingAnalysis> ring;
+        if (s.road.ring()) ring = analyze_ring(s.platoon, s.road);
         if (s.platoon.other_law()) {
           PlatoonLawLinear r = analyze_law_linear(s.platoon, s.leader.final_speed());
           nlohmann::json doc = law_linear_json(s.platoon, r);
-          return Analysis{{}, {}, std::move(r), std::move(doc)};
+          return Analysis{{}, {}, std::move(r), std::move(doc), std::move(ring)};
         }
         PlatoonLinear lin = analyze_linear(s.platoon, s.leader.final_speed(), progress);
         OperatingRange range = analyze_operating_range(s, {.at_nominal = &lin, .progress = progress});
-        return Analysis{std::move(lin), std::move(range), std::nullopt, nullptr};
+        return Analysis{std::move(lin), std::move(range), std::nullopt, nullptr, std::move(ring)};
       },
-      [](const Analysis& a) { return a.law ? a.law_doc : linear_json(a.linear, a.range); }, print_table);
+      [](const Analysis& a) {
+        nlohmann::json doc = a.law ? a.law_doc : linear_json(a.linear, a.range);
+        if (a.ring) {
+          doc["ring"] = ring_json(*a.ring);
+          doc["platoon"]["locally_stable"] = a.ring->locally_stable;
+        }
+        return doc;
+      },
+      print_table);
 }
 
 }  // namespace ccfm::cli

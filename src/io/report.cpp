@@ -106,6 +106,19 @@ nlohmann::json linear_json(const PlatoonLinear& r, const OperatingRange& o) {
   return doc;
 }
 
+nlohmann::json ring_json(const RingAnalysis& r) {
+  return {{"speed_mps", r.speed},
+          {"spacing_m", r.spacing},
+          {"locally_stable", r.locally_stable},
+          {"critical_mode", r.critical_mode},
+          {"rightmost_root", to_json(r.rightmost_root)},
+          {"convergence_rate", r.convergence_rate},
+          {"omega", r.omega},
+          {"wave_speed_mps", to_json(r.wave_speed)},
+          {"method", r.identical ? "wave_numbers" : "full_loop"},
+          {"neutral_roots", r.neutral_roots}};
+}
+
 nlohmann::json law_linear_json(const Platoon& p, const PlatoonLawLinear& r) {
   nlohmann::json vs = nlohmann::json::array();
   for (const VehicleLawLinear& v : r.vehicles) {

@@ -217,6 +217,37 @@ void place_at_equilibrium(const OtherLaw& law, const std::vector<std::size_t>& w
       law);
 }
 
+// [road]: kind = "open" (default) or "ring" with its length (m) and, under
+// GHR only, the flow's speed (m/s).
+struct RoadSpec {
+  Road road;
+  std::optional<double> speed;
+};
+RoadSpec read_road(TableReader& top, ParseContext& ctx) {
+  RoadSpec r;
+  const toml::table* t = top.subtable("road");
+  if (!t) return r;
+  TableReader rr(*t, "road.", "[road]", ctx);
+  rr.allow({"kind", "length", "speed"});
+  if (rr.choice("kind", {"open", "ring"}) == "open") {
+    for (const char* k : {"length", "speed"})
+      if (rr.node(k))
+        throw InputError(rr.where_of(k) + "road." + k +
+                         ": a ring's key; this road's kind is \"open\" (set kind = "
+                         "\"ring\", or remove it)");
+    return r;
+  }
+  r.road.kind = RoadKind::Ring;
+  r.road.length = rr.required_number("length");
+  if (!(r.road.length > 0)) ctx.fail(ValidationError("road.length", format_number(r.road.length), "must be > 0"));
+  r.speed = rr.maybe_number("speed");
+  if (r.speed && !(*r.speed >= ranges::kSpeedMin && *r.speed <= ranges::kSpeedMax))
+    ctx.fail(ValidationError(
+        "road.speed", format_number(*r.speed),
+        "must be in [" + format_number(ranges::kSpeedMin) + ", " + format_number(ranges::kSpeedMax) + "]"));
+  return r;
+}
+
 }  // namespace
 
 namespace {
@@ -288,7 +319,8 @@ Scenario parse_scenario(const std::string& text, const std::string& source, cons
   std::vector<UncertainParameter> uncertain = extract_uncertain(root, ctx);
 
   TableReader top(root, "", "the scenario's top level", ctx);
-  top.allow({"m", "l", "kappa", "model", "vehicle", "leader", "simulation", "uncertainty"});
+  top.allow({"m", "l", "kappa", "model", "road", "vehicle", "leader", "simulation", "uncertainty"});
+  const RoadSpec road = read_road(top, ctx);
   std::optional<OtherLaw> law;
   if (const toml::table* mt = top.subtable("model")) {
     TableReader mr(*mt, "model.", "[model]", ctx);
@@ -300,6 +332,13 @@ Scenario parse_scenario(const std::string& text, const std::string& source, cons
       mr.allow({"law"});
       law = other_law_named(name);
     }
+  }
+  if (road.road.ring() && !uncertain.empty()) {
+    const std::string key = uncertain.front().key();
+    const std::string w = ctx.where_of(key);
+    throw InputError((w.empty() ? echo(source, 200) + ": " : w) + key + " = " + uncertain.front().value.describe() +
+                     ": intervals and distributions (for `ccfm robust`) are for open roads only so far; this "
+                     "scenario's [road] kind = \"ring\": give a number");
   }
   if (law && !uncertain.empty()) {
     const std::string key = uncertain.front().key();
@@ -342,7 +381,13 @@ Scenario parse_scenario(const std::string& text, const std::string& source, cons
     const double t = vr.required_number("tau");
     // Under a law with a spacing policy the headway may be left to the law: set below, at s* of the start speed.
     const std::optional<double> given = vr.maybe_number("headway");
-    const double b = given ? *given : law ? 1.0 : vr.required_number("headway");
+    if (given && road.road.ring())
+      throw InputError(
+          vr.where_of("headway") + prefix +
+          "headway: not on a ring, where every car's spacing is the "
+          "uniform flow's (the laws' equilibrium spacings summing to road.length; under GHR, road.length / "
+          "N); remove it, and kick a car with [simulation.perturbation] headway");
+    const double b = given ? *given : (law || road.road.ring()) ? 1.0 : vr.required_number("headway");
     if (!given && law) at_equilibrium.push_back(j);
     const double lag = vr.number("actuator_lag", 0.0);
     try {
@@ -353,8 +398,13 @@ Scenario parse_scenario(const std::string& text, const std::string& source, cons
     last = vt;
   }
   const toml::table* lt = top.subtable("leader");
-  if (!lt) throw InputError(echo(source, 200) + ": missing [leader] table (with at least `speed`)");
-  TableReader lr(*lt, "leader.", "[leader]", ctx);
+  if (road.road.ring() && lt)
+    throw InputError(top.where_of("leader") +
+                     "[leader]: not on a ring, where every car follows the one ahead and car 1 follows car N "
+                     "(there is no leader to prescribe); remove it, and give the flow by [road] length (and, under "
+                     "GHR, speed)");
+  if (!lt && !road.road.ring())
+    throw InputError(echo(source, 200) + ": missing [leader] table (with at least `speed`)");
   const toml::table* st = top.subtable("simulation");
 
   // GHR's platoon is checked before the leader is read, as it always was; another
@@ -371,15 +421,40 @@ Scenario parse_scenario(const std::string& text, const std::string& source, cons
     }
   };
   if (!law) make_platoon();
-  LeaderProfile leader = read_leader(lr, base_dir, ctx);
+  std::optional<LeaderProfile> leader;
+  if (lt) {
+    TableReader lr(*lt, "leader.", "[leader]", ctx);
+    leader.emplace(read_leader(lr, base_dir, ctx));
+  }
 
   SimulationSettings sim;
   if (st) {
     TableReader sr(*st, "simulation.", "[simulation]", ctx);
     sim = read_simulation(sr, ctx, ctx.vehicle_src.size());
   }
-  if (law) {
-    place_at_equilibrium(*law, at_equilibrium, start_speed(sim.start, leader), followers, ctx);
+  Road road_out = road.road;
+  if (road.road.ring()) {
+    if (sim.start != Start::Equilibrium)
+      throw InputError(ctx.where_of("simulation.start") + "simulation.start = \"" + to_string(sim.start) +
+                       "\": a ring starts in its uniform flow (\"equilibrium\"); kick it with "
+                       "[simulation.perturbation]");
+    if (law) make_platoon();
+    // The flow from the laws (or GHR's given speed); then each car at its spacing.
+    try {
+      const RingFlow flow = ring_flow(*platoon, road.road.length, road.speed);
+      std::vector<Vehicle> cars = platoon->followers();
+      for (std::size_t i = 0; i < cars.size(); ++i)
+        cars[i] = Vehicle(cars[i].alpha, cars[i].tau, flow.spacing[i], cars[i].actuator_lag);
+      platoon.emplace(platoon->other_law() ? Platoon(*platoon->other_law(), kappa, std::move(cars))
+                                           : Platoon(m, l, kappa, std::move(cars)));
+      road_out.speed = flow.speed;
+      leader.emplace(ConstantSpeed{flow.speed});
+    } catch (const ValidationError& e) {
+      ctx.fail(e);
+    }
+    at_equilibrium.clear();
+  } else if (law) {
+    place_at_equilibrium(*law, at_equilibrium, start_speed(sim.start, *leader), followers, ctx);
     make_platoon();
   }
   UncertaintySettings unc;
@@ -403,7 +478,7 @@ Scenario parse_scenario(const std::string& text, const std::string& source, cons
           origins[key + "." + std::string(k2.str())] = ctx.where_of(key + "." + std::string(k2.str()));
     }
   for (std::size_t& j : at_equilibrium) ++j;  // 1-based, as followers are named
-  return Scenario{{std::move(*platoon), std::move(leader), sim},
+  return Scenario{{std::move(*platoon), std::move(*leader), sim, road_out},
                   source,
                   std::move(applied),
                   std::move(uncertain),

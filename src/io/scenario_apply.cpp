@@ -52,7 +52,8 @@ Scenario apply_overrides(const Scenario& base, const std::vector<Override>& over
   std::vector<Vehicle> vs = base.platoon.followers();
   double m = base.platoon.m(), l = base.platoon.l(), kappa = base.platoon.kappa();
   // Another law's keys come from its table, which the parser reads.
-  bool fast = base.platoon.other_law() == nullptr;
+  // A ring re-solves its flow from the laws: the parse path.
+  bool fast = base.platoon.other_law() == nullptr && !base.road.ring();
   for (const Override& o : overrides) {
     if (!fast) break;
     const std::optional<double> x = plain_number(o.value);

@@ -48,7 +48,7 @@ bool same(const UncertainValue* a, const UncertainValue* b) {
 using Field = UncertainParameter::Field;
 using SpecOf = std::function<const UncertainValue*(Field, std::size_t)>;
 
-void write_ghr_vehicles(std::string& out, const std::vector<Vehicle>& vs, const SpecOf& spec) {
+void write_ghr_vehicles(std::string& out, const std::vector<Vehicle>& vs, const SpecOf& spec, bool headways) {
   auto val = [&](Field f, std::size_t vehicle, double x) {
     const UncertainValue* u = spec(f, vehicle);
     return u ? spec_text(*u) : num(x);
@@ -65,8 +65,8 @@ void write_ghr_vehicles(std::string& out, const std::vector<Vehicle>& vs, const 
     out += "\n[[vehicle]]\n";
     if (run > 1) out += "count = " + std::to_string(run) + "\n";
     const std::size_t k = j + 1;
-    out += "alpha = " + val(Field::Alpha, k, vs[j].alpha) + "\ntau = " + val(Field::Tau, k, vs[j].tau) +
-           "\nheadway = " + val(Field::Headway, k, vs[j].headway) + "\n";
+    out += "alpha = " + val(Field::Alpha, k, vs[j].alpha) + "\ntau = " + val(Field::Tau, k, vs[j].tau) + "\n";
+    if (headways) out += "headway = " + val(Field::Headway, k, vs[j].headway) + "\n";
     if (vs[j].actuator_lag > 0 || spec(Field::ActuatorLag, k))
       out += "actuator_lag = " + val(Field::ActuatorLag, k, vs[j].actuator_lag) + "\n";
     j += run;
@@ -99,7 +99,7 @@ void write_law_vehicles(std::string& out, const Scenario& s, const OtherLaw& law
           for (const auto& p : lf.law.parameters())
             b += std::string(p.key) + " = " + num(lf.params[j].*p.member) + "\n";
           b += "tau = " + num(vs[j].tau) + "\n";
-          if (!at_equilibrium[j + 1]) b += "headway = " + num(vs[j].headway) + "\n";
+          if (!at_equilibrium[j + 1] && !s.road.ring()) b += "headway = " + num(vs[j].headway) + "\n";
           if (vs[j].actuator_lag > 0) b += "actuator_lag = " + num(vs[j].actuator_lag) + "\n";
           return b;
         };
@@ -150,32 +150,42 @@ std::string to_toml(const Scenario& s) {
   } else
     out +=
         fmt::format("m = {}\nl = {}\nkappa = {}\n", val(Field::M, 0, p.m()), val(Field::L, 0, p.l()), num(p.kappa()));
-  out += fmt::format("\n[leader]\nprofile = \"{}\"\n", s.leader.name());
-  std::visit(
-      overloaded{
-          [&](const ConstantSpeed& k) { out += "speed = " + speed(k.speed) + "\n"; },
-          [&](const ExponentialApproach& k) { out += "speed = " + speed(k.speed) + "\nrate = " + num(k.rate) + "\n"; },
-          [&](const SpeedStep& k) {
-            out += "speed = " + speed(k.speed) + "\ninitial_speed = " + num(k.initial_speed) +
-                   "\ntime = " + num(k.time) + "\n";
-          },
-          [&](const SpeedDip& k) {
-            out += "speed = " + speed(k.speed) + "\ndepth = " + num(k.depth) + "\ntime = " + num(k.time) +
-                   "\nduration = " + num(k.duration) + "\n";
-          },
-          [&](const SineSpeed& k) {
-            out += "speed = " + speed(k.speed) + "\namplitude = " + num(k.amplitude) + "\nperiod = " + num(k.period) +
-                   "\n";
-          },
-          // The final speed too (it equals the table's last row): a profile switched by
-          // --set on the written scenario needs it (it was lost, "leader.speed: missing").
-          [&](const SpeedTable& k) { out += "file = " + quoted(k.file) + "\nspeed = " + speed(k.speed.back()) + "\n"; },
-      },
-      s.leader.kind());
+  if (s.road.ring()) {
+    // The ring's flow is solved again on reading; only GHR's speed is given.
+    out += fmt::format("\n[road]\nkind = \"ring\"\nlength = {}\n", num(s.road.length));
+    if (!p.other_law()) out += "speed = " + num(s.road.speed) + "\n";
+  } else {
+    out += fmt::format("\n[leader]\nprofile = \"{}\"\n", s.leader.name());
+  }
+  if (!s.road.ring())
+    std::visit(overloaded{
+                   [&](const ConstantSpeed& k) { out += "speed = " + speed(k.speed) + "\n"; },
+                   [&](const ExponentialApproach& k) {
+                     out += "speed = " + speed(k.speed) + "\nrate = " + num(k.rate) + "\n";
+                   },
+                   [&](const SpeedStep& k) {
+                     out += "speed = " + speed(k.speed) + "\ninitial_speed = " + num(k.initial_speed) +
+                            "\ntime = " + num(k.time) + "\n";
+                   },
+                   [&](const SpeedDip& k) {
+                     out += "speed = " + speed(k.speed) + "\ndepth = " + num(k.depth) + "\ntime = " + num(k.time) +
+                            "\nduration = " + num(k.duration) + "\n";
+                   },
+                   [&](const SineSpeed& k) {
+                     out += "speed = " + speed(k.speed) + "\namplitude = " + num(k.amplitude) +
+                            "\nperiod = " + num(k.period) + "\n";
+                   },
+                   // The final speed too (it equals the table's last row): a profile switched by
+                   // --set on the written scenario needs it (it was lost, "leader.speed: missing").
+                   [&](const SpeedTable& k) {
+                     out += "file = " + quoted(k.file) + "\nspeed = " + speed(k.speed.back()) + "\n";
+                   },
+               },
+               s.leader.kind());
   if (const OtherLaw* law = p.other_law())
     write_law_vehicles(out, s, *law);
   else
-    write_ghr_vehicles(out, p.followers(), spec);
+    write_ghr_vehicles(out, p.followers(), spec, !s.road.ring());
   const SimulationSettings& sim = s.simulation;
   out += fmt::format(
       "\n[simulation]\nduration = {}\nstep = {}\nmethod = \"{}\"\ntolerance = {}\nsample_every = {}\nepsilon = {}\n"

@@ -9,11 +9,6 @@
 namespace ccfm {
 
 namespace {
-bool same_loop(const FollowerLoop& a, const FollowerLoop& b) {
-  return a.d.s == b.d.s && a.d.v == b.d.v && a.d.dv == b.d.dv && a.d.v_now == b.d.v_now && a.tau == b.tau &&
-         a.lag == b.lag;
-}
-
 // For each vehicle, sup_w sum_{j <= i} log|H_j(jw)| on a grid of 4096 log-spaced
 // frequencies up to the largest W above which every |H_j| < 1, the prefix's
 // largest sample refined by golden section on the prefix written as runs of
@@ -34,7 +29,7 @@ void leader_amplification(const std::vector<FollowerLoop>& loops, std::vector<Ve
   for (std::size_t i = 0; i < loops.size(); ++i) {
     if (!out[i].loop.locally_stable) return;
     policies = policies && !loops[i].neutral_spacing();
-    if (!runs.empty() && same_loop(*runs.back().first, loops[i])) {
+    if (!runs.empty() && same_dynamics(*runs.back().first, loops[i])) {
       runs.back().second += 1;
     } else {
       runs.push_back({&loops[i], 1.0});
@@ -76,7 +71,7 @@ PlatoonLawLinear analyze_law_linear(const Platoon& platoon, double U) {
     v.tau = loop.tau;
     v.actuator_lag = loop.lag;
     v.partials = loop.d;
-    if (i > 1 && same_loop(loop, loops[i - 2])) {
+    if (i > 1 && same_dynamics(loop, loops[i - 2])) {
       // A `count` run repeats one loop: its spectrum, scans and crossings once.
       const VehicleLawLinear& prev = out.vehicles.back();
       v.loop = prev.loop;

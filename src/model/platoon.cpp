@@ -77,20 +77,20 @@ bool Platoon::has_lag() const noexcept {
   return std::any_of(followers_.begin(), followers_.end(), [](const Vehicle& v) { return v.actuator_lag > 0; });
 }
 
+EquilibriumSpacing Platoon::equilibrium(std::size_t i, double U) const {
+  static_cast<void>(follower(i));  // range-checks i
+  if (!law_) return EquilibriumSpacing::continuum();
+  return std::visit([&](const auto& lf) { return lf.law.equilibrium(lf.params[i - 1], U); }, *law_);
+}
+
 double Platoon::equilibrium_spacing(std::size_t i, double U) const {
-  const Vehicle& v = follower(i);
-  if (!law_) return v.headway;
-  return std::visit(
-      [&](const auto& lf) {
-        const EquilibriumSpacing e = lf.law.equilibrium(lf.params[i - 1], U);
-        if (e.kind != EquilibriumSpacing::Kind::Spacing || !(e.spacing > 0))
-          throw ValidationError("leader.speed", format_number(U),
-                                "must be a speed at which vehicle " + std::to_string(i) + "'s " +
-                                    std::string(lf.law.kName) +
-                                    " law has a positive equilibrium spacing (steady flow needs one)");
-        return e.spacing;
-      },
-      *law_);
+  if (!law_) return follower(i).headway;
+  const EquilibriumSpacing e = equilibrium(i, U);
+  if (e.kind != EquilibriumSpacing::Kind::Spacing || !(e.spacing > 0))
+    throw ValidationError("leader.speed", format_number(U),
+                          "must be a speed at which vehicle " + std::to_string(i) + "'s " + law_name() +
+                              " law has a positive equilibrium spacing (steady flow needs one)");
+  return e.spacing;
 }
 
 void Platoon::require_ghr(const std::string& what) const {

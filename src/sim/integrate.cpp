@@ -26,13 +26,16 @@ std::vector<double> discontinuities(const SimContext& c, double T) {
   };
   // The leader: its own breakpoints, and t = 0 where it leaves its steady past
   // with a jump in speed or acceleration.
+  // (On a ring there is no leader: column 0 is car n's image.)
   const int q = c.leader.breakpoint_order();
-  for (double b : c.leader.breakpoints())
-    if (b >= 0) add(0, b, q);
-  if (c.leader.speed(0.0) != c.leader_history_speed)
-    add(0, 0.0, 1);
-  else if (c.leader.acceleration(0.0) != 0.0)
-    add(0, 0.0, 2);
+  if (!c.ring) {
+    for (double b : c.leader.breakpoints())
+      if (b >= 0) add(0, b, q);
+    if (c.leader.speed(0.0) != c.leader_history_speed)
+      add(0, 0.0, 1);
+    else if (c.leader.acceleration(0.0) != 0.0)
+      add(0, 0.0, 2);
+  }
   // A follower's acceleration jumps at t = 0 when its past (constant speeds)
   // had it moving relative to its leader, or when it starts accelerating.
   for (std::size_t v = 1; v <= c.n; ++v)
@@ -52,7 +55,9 @@ std::vector<double> discontinuities(const SimContext& c, double T) {
     if (all.size() >= 20000) break;
     for (const Point& p : level) {
       if (p.vehicle >= 1 && c.tau[p.vehicle] > 0) add(p.vehicle, p.t + c.tau[p.vehicle], order + 1);
-      if (p.vehicle < c.n) add(p.vehicle + 1, p.t + c.tau[p.vehicle + 1], order + 1);
+      // On a ring car 1 follows car n.
+      const std::size_t next = p.vehicle < c.n ? p.vehicle + 1 : c.ring ? 1 : 0;
+      if (next) add(next, p.t + c.tau[next], order + 1);
     }
   }
   std::sort(all.begin(), all.end());

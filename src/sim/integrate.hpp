@@ -19,7 +19,7 @@
 namespace ccfm::detail {
 
 /// The times where some vehicle's solution is non-smooth: the leader's
-/// breakpoints and the jumps at t = 0, carried down the platoon along the
+/// breakpoints and the jumps at t = 0, carried down the platoon (round a ring) along the
 /// coupling (vehicle v's jump at t reappears in v at t + tau_v and in v + 1 at
 /// t + tau_{v+1}, one derivative higher), up to a jump in x^(5).
 std::vector<double> discontinuities(const SimContext& c, double T);

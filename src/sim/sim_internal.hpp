@@ -51,6 +51,8 @@ struct SimContext {
   Power m, l;
   bool m_integer;
   const OtherLaw* law = nullptr;  // null: GHR (gain, m, l); else the platoon's law
+  bool ring = false;              // a ring road: column 0 is car n's image one lap ahead (x_n + L)
+  double ring_length = 0.0;       // m
   double kappa = 1.0;
   std::vector<double> x_init, u_init;  // state at t = 0; history before is x_init + u_init t
   std::vector<double> a_init;          // lagged followers' acceleration at t = 0 (0 unless perturbed)
@@ -109,6 +111,13 @@ struct SimContext {
 /// and both limits at t = 0); `cmd` gets lagged followers' initial commands.
 void push_initial_history(const SimContext& c, double h, History& hist, std::vector<double>& cmd);
 
+/// On a ring, column 0 of a row mirrors car n one lap ahead.
+inline void mirror_ring_image(const SimContext& c, double* x, double* u, double* a) {
+  x[0] = x[c.n] + c.ring_length;
+  u[0] = u[c.n];
+  a[0] = a[c.n];
+}
+
 SimulationResult run_euler(const SimContext& c, Observer& obs);
 SimulationResult run_rk4(const SimContext& c, Observer& obs);
 SimulationResult run_adaptive(const SimContext& c, Observer& obs);
@@ -117,5 +126,8 @@ bool wavefront_applies(const SimContext& c);
 SimulationResult run_wavefront(const SimContext& c, Observer& obs);
 /// The same on two threads, the platoon's front and rear halves one block apart.
 SimulationResult run_pipelined(const SimContext& c, Observer& obs);
+/// A ring's rk4 and adaptive runs (stepper_ring.cpp): stage by stage over all cars.
+SimulationResult run_ring_rk4(const SimContext& c, Observer& obs);
+SimulationResult run_ring_adaptive(const SimContext& c, Observer& obs);
 
 }  // namespace ccfm::detail

@@ -124,6 +124,14 @@ void validate_simulation(const SimulationCase& s) {
       throw ValidationError("simulation.perturbation.headway", format_number(sim.perturbation->headway),
                             "must keep the initial headway > 0 (it is added to headway " +
                                 format_number(p.follower(sim.perturbation->vehicle).headway) + " m)");
+    // On a ring the kick moves one car back: the car behind it (car 1 behind car N) loses that spacing.
+    const std::size_t next = sim.perturbation->vehicle % p.size() + 1;
+    if (s.road.ring() && p.size() > 1 && !(p.follower(next).headway - sim.perturbation->headway > 0))
+      throw ValidationError("simulation.perturbation.headway", format_number(sim.perturbation->headway),
+                            "must be < car " + std::to_string(next) + "'s spacing " +
+                                format_number(p.follower(next).headway) + " m: on a ring the kick moves car " +
+                                std::to_string(sim.perturbation->vehicle) +
+                                " back, and the car behind it loses that spacing");
   }
 }
 
@@ -199,7 +207,33 @@ std::vector<std::string> simulation_warnings(const SimulationCase& s) {
   return w;
 }
 
+namespace {
+// The ring's uniform flow: car 1 at 0, each car its spacing behind the one
+// ahead, index 0 car N's image one lap ahead. A position kick moves one car
+// only: its spacing grows by it and the next car's shrinks by it.
+InitialState ring_initial_state(const SimulationCase& s) {
+  const std::size_t n = s.platoon.size();
+  const double L = s.road.length;
+  InitialState st;
+  st.position.assign(n + 1, 0.0);
+  st.speed.assign(n + 1, s.road.speed);
+  st.acceleration.assign(n + 1, 0.0);
+  for (std::size_t i = 2; i <= n; ++i) st.position[i] = st.position[i - 1] - s.platoon.follower(i).headway;
+  if (const auto& p = s.simulation.perturbation) {
+    st.position[p->vehicle] -= p->headway;
+    st.speed[p->vehicle] += p->speed;
+    st.acceleration[p->vehicle] = p->acceleration;
+  }
+  st.position[0] = st.position[n] + L;
+  st.speed[0] = st.speed[n];
+  st.acceleration[0] = st.acceleration[n];
+  for (std::size_t i = 1; i <= n; ++i) st.headway.push_back(st.position[i - 1] - st.position[i]);
+  return st;
+}
+}  // namespace
+
 InitialState initial_state(const SimulationCase& s) {
+  if (s.road.ring()) return ring_initial_state(s);
   const std::size_t n = s.platoon.size();
   const double u0 = start_speed(s);
   InitialState st;
@@ -243,6 +277,8 @@ bool all_healthy(const double* __restrict x, const double* __restrict u, const d
 SimContext::SimContext(const SimulationCase& s, const std::atomic<bool>* c)
     : settings(s.simulation), leader(s.leader), n(s.platoon.size()), m(s.platoon.m()), l(s.platoon.l()), cancel(c) {
   m_integer = std::floor(s.platoon.m()) == s.platoon.m();
+  ring = s.road.ring();
+  ring_length = s.road.length;
   law = s.platoon.other_law();
   kappa = s.platoon.kappa();
   gain.assign(n + 1, 0.0);
@@ -336,6 +372,10 @@ SimulationResult simulate(const SimulationCase& s, Observer& obs, const std::ato
                           unsigned threads) {
   validate_simulation(s);
   const detail::SimContext ctx(s, cancel);
+  if (engine == Engine::Wavefront && ctx.ring)
+    throw std::invalid_argument(
+        "simulate: the wavefront engine runs open platoons only (it advances each vehicle behind the one ahead "
+        "over a block of steps; on a ring car 1 follows car N within the block); use the row-by-row engine");
   if (engine == Engine::Wavefront && !(detail::wavefront_applies(ctx) && obs.takes_blocks()))
     throw std::invalid_argument(
         "simulate: the wavefront engine needs the GHR law, method euler or rk4 with every tau > 0, and an observer "
@@ -345,6 +385,8 @@ SimulationResult simulate(const SimulationCase& s, Observer& obs, const std::ato
     if (threads >= 2 && obs.takes_two_open_blocks() && ctx.n + 1 >= 512) return detail::run_pipelined(ctx, obs);
     return detail::run_wavefront(ctx, obs);
   }
+  if (ctx.ring && s.simulation.method != Method::Euler)
+    return s.simulation.method == Method::Rk4 ? detail::run_ring_rk4(ctx, obs) : detail::run_ring_adaptive(ctx, obs);
   switch (s.simulation.method) {
     case Method::Euler: return detail::run_euler(ctx, obs);
     case Method::Rk4: return detail::run_rk4(ctx, obs);

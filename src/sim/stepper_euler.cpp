@@ -49,11 +49,12 @@ class EulerStepper {
       for (std::size_t i = 1; i < n1_; ++i)
         if (c_.lag[i] > 0) acc_[i] = c_.a_init[i];
     }
+    if (c_.ring) acc_[0] = acc_[c_.n];
   }
 
   StepData initial() const {
     const double *x = row_x(cur_), *v = row_v(cur_);
-    return {0.0, 0.0, x, v, acc_.data(), x, v, acc_.data(), n1_, &c_.leader};
+    return {0.0, 0.0, x, v, acc_.data(), x, v, acc_.data(), n1_, c_.ring ? nullptr : &c_.leader};
   }
   const double* current_x() const { return row_x(cur_); }
 
@@ -66,6 +67,10 @@ class EulerStepper {
     for (std::size_t i = 0; i < n1_; ++i) xn[i] = x[i] + Ts * v[i];
     for (std::size_t i = 1; i < n1_; ++i) vn[i] = v[i] + Ts * acc_[i];
     vn[0] = c_.leader.speed(t + h);
+    if (c_.ring) {
+      xn[0] = xn[c_.n] + c_.ring_length;
+      vn[0] = vn[c_.n];
+    }
     if (!c_.any_lag) {
       compute_acc(nxt, acc_new_);  // a[n + 1] for the next step, from the delayed rows
     } else {
@@ -73,6 +78,7 @@ class EulerStepper {
       for (std::size_t i = 1; i < n1_; ++i)
         acc_new_[i] = c_.lag[i] > 0 ? lag_euler(Ts, c_.lag[i], acc_[i], cmd_[i]) : cmd_new_[i];
     }
+    if (c_.ring) acc_new_[0] = acc_new_[c_.n];
     t0_ = t;
     t1_ = t + h;
     return 0.0;
@@ -90,7 +96,7 @@ class EulerStepper {
   // Euler's acceleration is constant over each step: the one at its start.
   StepData last_step() const {
     return {t0_,         t1_,         row_x(prev_),    row_v(prev_), acc_new_.data(),
-            row_x(cur_), row_v(cur_), acc_new_.data(), n1_,          &c_.leader};
+            row_x(cur_), row_v(cur_), acc_new_.data(), n1_,          c_.ring ? nullptr : &c_.leader};
   }
   void after_accept(double) {}
   std::size_t history_rows() const { return D_; }

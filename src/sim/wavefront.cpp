@@ -1185,7 +1185,7 @@ SimulationResult run_pipelined(const SimContext& c, Observer& obs) {
 }
 
 bool wavefront_applies(const SimContext& c) {
-  if (c.law) return false;  // its kernels are GHR's: other laws step row by row
+  if (c.law || c.ring) return false;  // its kernels are GHR's on an open road: others step row by row
   if (c.settings.method == Method::Euler) return true;
   if (c.settings.method != Method::Rk4) return false;
   for (std::size_t i = 1; i <= c.n; ++i)

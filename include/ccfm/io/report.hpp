@@ -13,6 +13,7 @@
 #include "ccfm/linear/law_analysis.hpp"
 #include "ccfm/linear/law_design.hpp"
 #include "ccfm/linear/linear.hpp"
+#include "ccfm/linear/ring_analysis.hpp"
 #include "ccfm/nonlinear/boundary.hpp"
 #include "ccfm/nonlinear/operating_range.hpp"
 #include "ccfm/nonlinear/sweep.hpp"
@@ -44,6 +45,10 @@ nlohmann::json linear_json(const PlatoonLinear& r, const OperatingRange& range);
 /// parameters, equilibrium spacing, partials and verdicts (law_analysis.hpp);
 /// the keys only GHR's closed forms give (kappa_cr, tau_cr, ...) are null.
 nlohmann::json law_linear_json(const Platoon& p, const PlatoonLawLinear& r);
+/// `analyze --json`'s "ring" on a ring road (ring_analysis.hpp): speed_mps,
+/// spacing_m (per car), locally_stable, critical_mode, rightmost_root,
+/// convergence_rate, omega, wave_speed_mps, method, neutral_roots.
+nlohmann::json ring_json(const RingAnalysis& r);
 /// One row of `ccfm design --parameter` (law_design.hpp): vehicle, value, from,
 /// to, the intervals [[a, b], ...] of each verdict, fastest, fastest_rate.
 nlohmann::json parameter_design_json(const ParameterDesign& r);

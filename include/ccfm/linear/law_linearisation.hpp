@@ -50,6 +50,12 @@ struct FollowerLoop {
   bool neutral_spacing() const { return d.s == 0.0; }
 };
 
+/// Whether two loops have the same dynamics (partials, delay and lag; the spacing aside).
+inline bool same_dynamics(const FollowerLoop& a, const FollowerLoop& b) {
+  return a.d.s == b.d.s && a.d.v == b.d.v && a.d.dv == b.d.dv && a.d.v_now == b.d.v_now && a.tau == b.tau &&
+         a.lag == b.lag;
+}
+
 /// The follower's loop at the steady flow (s*, v*): the partials at dv = 0, v_now = v*.
 template <Law L>
 FollowerLoop follower_loop(const L& law, const typename L::Params& p, double spacing, double speed, double tau,

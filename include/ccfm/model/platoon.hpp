@@ -61,6 +61,8 @@ class Platoon {
   /// s*(U), or for GHR (a continuum of equilibria) its headway b. ValidationError
   /// (field "leader.speed") when the law has no positive one at U.
   double equilibrium_spacing(std::size_t i, double U) const;
+  /// The same without throwing: the law's answer (Continuum for GHR).
+  EquilibriumSpacing equilibrium(std::size_t i, double U) const;
 
   /// beta_i* = alpha_i U^m / b_i^l, the equilibrium coefficient at leader speed U.
   double beta_star(std::size_t i, double U) const;

@@ -11,15 +11,20 @@
 
 #include "ccfm/model/leader.hpp"
 #include "ccfm/model/platoon.hpp"
+#include "ccfm/model/road.hpp"
 #include "ccfm/sim/simulation_settings.hpp"
 
 namespace ccfm {
 
-/// Everything one run needs: the platoon, the leader's profile and the settings.
+/// Everything one run needs: the platoon, the leader's profile, the settings
+/// and the road. On a ring the platoon's followers are all the cars (car 1
+/// follows car N), each vehicle's headway is its uniform-flow spacing, and the
+/// leader is unused but for a constant profile at the ring's speed.
 struct SimulationCase {
   Platoon platoon;
   LeaderProfile leader;
   SimulationSettings simulation;
+  Road road = {};
 };
 
 enum class StopCause { Completed, Collision, NegativeSpeed, NonFinite, Interrupted };
@@ -155,8 +160,9 @@ struct SimulationResult {
 /// The speed the platoon moves at before t = 0 under `start` (m/s).
 double start_speed(Start start, const LeaderProfile& leader);
 
-/// The state at t = 0 (index 0 = the leader, whose history speed is speed[0]);
-/// before t = 0 every vehicle moves at its speed: x_i(t) = position[i] + speed[i] t.
+/// The state at t = 0 (index 0 = the leader, whose history speed is speed[0];
+/// on a ring, car N's image one lap ahead, x_N + L); before t = 0 every
+/// vehicle moves at its speed: x_i(t) = position[i] + speed[i] t.
 struct InitialState {
   std::vector<double> position, speed;  // m, m/s
   std::vector<double> acceleration;     // m/s^2 at t = 0: 0, or a lagged follower's perturbation
