@@ -38,6 +38,7 @@ set(CCFM_CORE_SOURCES
   sim/wavefront.cpp
   sim/stepper_euler.cpp
   sim/metrics.cpp
+  sim/ring_metrics.cpp
   sim/plausibility.cpp
   sim/output.cpp
   nonlinear/boundary.cpp

@@ -26,6 +26,16 @@ void ScenarioArgs::note_uncertain(const Scenario& s) const {
                  "midpoint, distribution median); `ccfm robust` uses their ranges\n";
 }
 
+Scenario ScenarioArgs::load_open_road(const std::string& command) const {
+  Scenario s = load();
+  if (s.road.ring())
+    throw ValidationError("road.kind", "\"ring\"",
+                          "must be \"open\" for " + command +
+                              ", which knows open platoons only so far; on a ring, `ccfm analyze` gives the closed "
+                              "loop's stability and `ccfm simulate` its jam");
+  return s;
+}
+
 Scenario ScenarioArgs::load() const {
   Scenario s = load_quietly();
   note_uncertain(s);

@@ -41,6 +41,8 @@ struct ScenarioArgs {
   bool uses_ranges = false;  // true for `robust`; other commands say they use nominal values
   void add_to(CLI::App& app);
   Scenario load() const;
+  /// load(), refusing a ring road (ValidationError "road.kind"): `command` knows open platoons only so far.
+  Scenario load_open_road(const std::string& command) const;
   /// load() without the note on uncertain numbers (note_uncertain() prints it).
   Scenario load_quietly() const;
   void note_uncertain(const Scenario& s) const;
@@ -76,7 +78,8 @@ void add_report_command(CLI::App& app, const std::string& name, const std::strin
   cmd->add_flag("--all", *all, "Print every row of a long platoon (default: the first and last ones)");
   cmd->add_flag("--force", *force, "Run even when the estimated time or memory exceeds this machine's");
   cmd->callback([name, args, json, all, force, &exit_code, compute, to_json_doc, print] {
-    const Scenario s = args->load();
+    // analyze knows rings; hopf not yet.
+    const Scenario s = name == "analyze" ? args->load() : args->load_open_road("ccfm " + name);
     for (const std::string& w : plausibility_warnings(s)) std::cerr << "ccfm: warning: " << w << "\n";
     if (!*force)
       check_study(name + " of " + plural(s.platoon.size(), "follower"), estimate_platoon_report(s.platoon.size()),

@@ -101,7 +101,7 @@ void register_design(CLI::App& app, int& exit_code) {
   cmd->add_option("--to", a->to, "With --parameter: the end of the scanned range (default: 4 value)");
   cmd->add_flag("--json", a->json, "Print the results as JSON");
   cmd->callback([a, &exit_code] {
-    const Scenario s = a->scenario.load();
+    const Scenario s = a->scenario.load_open_road("ccfm design");
     if (const OtherLaw* law = s.platoon.other_law()) {
       for (const auto& [flag, given] : std::vector<std::pair<const char*, bool>>{{"--tau", a->tau.has_value()},
                                                                                  {"--headway", a->headway.has_value()},

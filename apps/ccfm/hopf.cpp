@@ -157,7 +157,7 @@ void register_bifurcation(CLI::App& app, int& exit_code) {
       "each run lasts 25 e-folds of the predicted rate alpha' |kappa - kappa_cr| (60 s to 2e4 s, in duration_s).\n"
       "The leader is held at its final speed and the platoon starts at rest relative to it. Columns: see the README.");
   cmd->callback([a, &exit_code] {
-    const Scenario s = a->scenario.load();
+    const Scenario s = a->scenario.load_open_road("ccfm bifurcation");
     const std::vector<double> kappas = parse_range(a->kappa, "--kappa");
     BifurcationOptions opt{a->perturbation, a->paper, a->threads};
     try {

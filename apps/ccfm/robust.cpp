@@ -141,7 +141,7 @@ void register_robust(CLI::App& app, int& exit_code) {
       "results are identical for a seed whatever the thread count (each draw is a function of the seed, the\n"
       "sample and the parameter). Keys: see the README.");
   cmd->callback([a, &exit_code] {
-    const Scenario s = a->scenario.load();
+    const Scenario s = a->scenario.load_open_road("ccfm robust");
     s.platoon.require_ghr("ccfm robust");
     RobustOptions opt;
     opt.samples =

@@ -23,6 +23,31 @@
 namespace ccfm::cli {
 
 namespace {
+// The ring's jam over the final window; nothing about traffic when the model broke down.
+void print_ring_metrics(const RingMetrics& m, const SimulationResult& r) {
+  if (r.stop.cause != StopCause::Completed) {
+    std::cout << "Ring: the run stopped before its end; no jam metrics (see the message below).\n";
+    return;
+  }
+  std::size_t stops = 0, cars_stopping = 0;
+  for (const auto& c : m.cars) {
+    stops += c.stops;
+    cars_stopping += c.stops > 0;
+  }
+  std::cout << fmt::format("Ring, over the final window from t = {:g} s: ", m.window_start);
+  if (!m.jam) {
+    std::cout << fmt::format("no jam (every speed within {:.3g} m/s of the others).\n", 2 * m.speed_amplitude);
+    return;
+  }
+  std::cout << fmt::format(
+      "a jam: speeds swing by +-{:.3g} m/s and spacings by +-{:.3g} m; {} stops by {} of {} cars (speed < {:g} "
+      "m/s); the jam travels at {} (road frame, from the slowest car's position).\n",
+      m.speed_amplitude, m.spacing_amplitude, stops, cars_stopping, m.cars.size(), RingMetrics::kStopSpeed,
+      m.wave_speed ? fmt::format("{:.3g} m/s ({:.3g} km/h)", *m.wave_speed, *m.wave_speed * 3.6) : std::string("-"));
+}
+}  // namespace
+
+namespace {
 
 // Progress on stderr, at most every 2 s of wall time, only once a run has taken 2 s.
 // The clock is read every `stride` steps, chosen so that a check covers about
@@ -140,6 +165,11 @@ void register_simulate(CLI::App& app, int& exit_code) {
                                                          a->threads == 1);
     PlausibilityObserver plausible(s.platoon.size());
     std::vector<Observer*> obs{&metrics, &progress, &plausible};
+    std::optional<RingMetricsObserver> ring;
+    if (s.road.ring()) {
+      ring.emplace(s.platoon.size(), s.road.length, s.simulation.duration, s.simulation.window);
+      obs.push_back(&*ring);
+    }
     if (trajectory) obs.push_back(trajectory.get());
     ObserverList all(obs);
     // What summary.json says of the scenario alone, on a core the run leaves free.
@@ -153,8 +183,8 @@ void register_simulate(CLI::App& app, int& exit_code) {
     if (trajectory) trajectory->start_flush();
     const std::vector<PlausibilityFlag> flags = plausible.result();
     for (const auto& f : flags) std::cerr << "ccfm: warning: " << f.message << "\n";
-    const std::string summary =
-        summary_text(s, preamble.get(), r, metrics.result(), warnings, progress.seconds(), flags);
+    const std::string summary = summary_text(s, preamble.get(), r, metrics.result(), warnings, progress.seconds(),
+                                             flags, ring ? &ring->result() : nullptr);
     AtomicFile summary_file(out.dir() / "summary.json");
     summary_file.write(summary);
     summary_file.finish();  // its sync while the trajectory's goes on, on the writer's thread
@@ -204,6 +234,7 @@ void register_simulate(CLI::App& app, int& exit_code) {
       }
       std::cout
           << "(settle: the last time |relative speed| > epsilon; '-' never left the band, 'never' still outside.)\n";
+      if (ring) print_ring_metrics(ring->result(), r);
       const auto& te = metrics.result().platoon_settling_time;
       std::cout << fmt::format("Platoon settling time T_e (|v_i| <= {} m/s): {}\n", s.simulation.epsilon,
                                te ? fmt::format("{:.4g} s", *te) : "not settled");

@@ -338,8 +338,10 @@ SummaryPreamble summary_preamble(const Scenario& s) {
 
 std::string summary_text(const Scenario& s, const SummaryPreamble& pre, const SimulationResult& r, const RunMetrics& m,
                          const std::vector<std::string>& warnings, double wall,
-                         const std::vector<PlausibilityFlag>& flags) {
-  const std::string doc = summary_of_run(s, r, m, warnings, wall, flags).dump(2);
+                         const std::vector<PlausibilityFlag>& flags, const RingMetrics* ring) {
+  nlohmann::json run = summary_of_run(s, r, m, warnings, wall, flags);
+  if (ring) run["ring"] = ring_metrics_json(*ring);
+  const std::string doc = run.dump(2);
   // The top level's own keys (nested ones are indented further; strings escape
   // newlines): its null provenance becomes the prepared one, its "[]" the array
   // of vehicles as dump(2) writes it one level in.
@@ -365,6 +367,22 @@ std::string summary_text(const Scenario& s, const SummaryPreamble& pre, const Si
   text += "\n  ]";
   text.append(doc, v_at + 2).append("\n");
   return text;
+}
+
+nlohmann::json ring_metrics_json(const RingMetrics& m) {
+  nlohmann::json cars = nlohmann::json::array();
+  for (const RingCarMetrics& c : m.cars)
+    cars.push_back({{"index", c.index},
+                    {"min_speed_mps", to_json(std::optional(c.min_speed))},
+                    {"max_speed_mps", to_json(std::optional(c.max_speed))},
+                    {"stops", c.stops}});
+  return {{"window_start_s", m.window_start},
+          {"samples", m.samples},
+          {"jam", m.jam},
+          {"speed_amplitude_mps", m.speed_amplitude},
+          {"spacing_amplitude_m", m.spacing_amplitude},
+          {"wave_speed_mps", to_json(m.wave_speed)},
+          {"cars", cars}};
 }
 
 nlohmann::json bifurcation_point_json(const BifurcationPoint& p) {

@@ -237,3 +237,10 @@ cli_test(analyze_custom 0 "law custom, kappa = 1" analyze ${LAWS}/custom_platoon
 cli_test(custom_unknown_name 2 "model.acceleration = .*: unknown name \"q\" \\(known: s, v, dv, v_now, alpha, sc, vm, w, tanh" analyze ${LAWS}/custom_platoon.toml --set "model.acceleration=alpha*q")
 cli_test(custom_set_parameter 0 "\"alpha\": 0.9" analyze ${LAWS}/custom_platoon.toml --set vehicle.2.alpha=0.9 --json)
 cli_test(law_ghr_keys 2 "m: a parameter of the \"ghr\" law only" analyze ${LAWS}/acc_platoon.toml --set m=1)
+
+# The ring road (docs/ring.md): the Sugiyama example jams, analyze gives the closed loop's verdict, and the
+# commands that know open platoons only refuse a ring with the reason.
+cli_test(simulate_ring 0 "Ring, over the final window from t = 480 s: a jam" simulate ${LAWS}/sugiyama.toml --out ${CMAKE_CURRENT_BINARY_DIR}/out/ring)
+cli_test(analyze_ring 0 "in mode k = 2 [(]2 waves round the ring[)].\n  Locally stable: no" analyze ${LAWS}/sugiyama.toml)
+cli_test(analyze_ring_json 0 "\"critical_mode\": 2,\n *\"locally_stable\": false" analyze ${LAWS}/sugiyama.toml --json)
+cli_test(hopf_ring 2 "road.kind = \"ring\": must be \"open\" for ccfm hopf" hopf ${LAWS}/sugiyama.toml)

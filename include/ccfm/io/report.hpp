@@ -19,6 +19,7 @@
 #include "ccfm/nonlinear/sweep.hpp"
 #include "ccfm/sim/metrics.hpp"
 #include "ccfm/sim/plausibility.hpp"
+#include "ccfm/sim/ring_metrics.hpp"
 #include "ccfm/sim/simulate.hpp"
 #include "ccfm/studies/parameter_sweep.hpp"
 #include "ccfm/studies/robust.hpp"
@@ -70,9 +71,12 @@ SummaryPreamble summary_preamble(const Scenario& s);
 /// summary_json(...).dump(2) and a newline, the file's text, from the preamble
 /// of the same scenario, without building an object per vehicle (10^4 of them
 /// cost as much as the run's parse).
+/// On a ring, `ring` adds "ring": the jam, its wave speed and amplitudes, and
+/// each car's speeds and stops over the final window (ring_metrics.hpp).
 std::string summary_text(const Scenario& s, const SummaryPreamble& pre, const SimulationResult& r, const RunMetrics& m,
                          const std::vector<std::string>& warnings, double wall_seconds,
-                         const std::vector<PlausibilityFlag>& flags = {});
+                         const std::vector<PlausibilityFlag>& flags = {}, const RingMetrics* ring = nullptr);
+nlohmann::json ring_metrics_json(const RingMetrics& m);
 nlohmann::json bifurcation_point_json(const BifurcationPoint& p);
 /// bifurcation.json of `ccfm bifurcation`: the boundary analysis the runs were
 /// predicted from, the options, every point and the provenance.
