@@ -240,7 +240,7 @@ TEST(RingAnalysis, SimulatedKickFollowsTheRightmostRoot) {
   const laws::Ovm::Params a{2.0, 16.8, 11.0, 10.0}, b{2.2, 15.0, 10.0, 9.0};
   const std::vector<Case> cases{
       {std::vector<laws::Ovm::Params>(10, a), std::vector<double>(10, 0.3), {0.8, 1.2}},
-      {{a, b, a, a, b, a, b, b}, {0.3, 0.2, 0.3, 0.3, 0.25, 0.3, 0.25, 0.2}, {1.2}},
+      {{a, b, a, a, b, a, b, b}, {0.3, 0.25, 0.3, 0.3, 0.25, 0.3, 0.25, 0.25}, {1.2}},
   };
   for (const Case& k : cases) {
     const SimulationCase base = ring_case(ovm_ring(k.p, k.tau), 10.5 * static_cast<double>(k.p.size()), std::nullopt);
@@ -299,4 +299,51 @@ TEST(RingFlow, SolvesForTheSpeedAtWhichSpacingsSumToTheLength) {
   const Platoon acc(OtherLaw{LawFollowers<laws::Acc>{{}, {{0.4, 0.7, 5.0, 1.2}}}}, 1.0, {Vehicle(1.0, 0.3, 10.0)});
   EXPECT_THROW(ring_flow(acc, 1e6, std::nullopt), ValidationError);
   EXPECT_THROW(ring_flow(acc, 1.0, std::nullopt), ValidationError);  // shorter than s0
+}
+
+// Past 128 modes most are followed by Newton from sampled ones: the result is
+// the spectrum engine's on every mode.
+TEST(RingAnalysis, ManyModesFollowedByNewtonMatchEveryModesSpectrum) {
+  const std::size_t N = 300;
+  for (double tau : {0.0, 0.3}) {
+    const laws::Ovm::Params p{1.3, 16.8, 11.0, 5.0};
+    const SimulationCase c = ring_case(ovm_ring(std::vector<laws::Ovm::Params>(N, p), std::vector<double>(N, tau)),
+                                       10.2 * static_cast<double>(N), std::nullopt);
+    const RingAnalysis a = analyze_ring(c.platoon, c.road);
+    const FollowerLoop loop = follower_loops(c.platoon, c.road.speed)[0];
+    double best = -1e300;
+    std::size_t best_k = 0;
+    for (std::size_t k = 0; k <= N / 2; ++k) {
+      for (const auto& r :
+           characteristic_roots(ring_mode_system(loop, 2 * kPi * static_cast<double>(k) / static_cast<double>(N))))
+        if (std::abs(r.lambda) > 1e-8) {
+          if (r.lambda.real() > best) best = r.lambda.real(), best_k = k;
+          break;
+        }
+    }
+    EXPECT_EQ(a.critical_mode, best_k) << tau;
+    EXPECT_NEAR(a.rightmost_root.real(), best, 1e-10) << tau;
+  }
+}
+
+// A long heterogeneous ring is continued from the ring of mean cars: the same
+// root and mode as the full loop's spectrum.
+TEST(RingAnalysis, ContinuationFromTheMeanRingMatchesTheFullLoop) {
+  const laws::Ovm::Params a{1.3, 16.8, 11.0, 5.0}, b{1.5, 15.0, 10.0, 6.0}, c{1.2, 17.5, 11.5, 5.5};
+  for (std::size_t N : {12u, 16u}) {
+    std::vector<laws::Ovm::Params> ps;
+    std::vector<double> taus;
+    for (std::size_t i = 0; i < N; ++i) {
+      ps.push_back(i % 3 == 0 ? a : i % 3 == 1 ? b : c);
+      taus.push_back(i % 2 ? 0.3 : 0.25);
+    }
+    const SimulationCase ring = ring_case(ovm_ring(ps, taus), 10.5 * static_cast<double>(N), std::nullopt);
+    const RingAnalysis full = analyze_ring(ring.platoon, ring.road, {.full_loop_up_to = 1000});
+    const RingAnalysis cont = analyze_ring(ring.platoon, ring.road, {.full_loop_up_to = 0});
+    EXPECT_NEAR(cont.rightmost_root.real(), full.rightmost_root.real(), 1e-9) << N;
+    EXPECT_NEAR(cont.rightmost_root.imag(), full.rightmost_root.imag(), 1e-9) << N;
+    EXPECT_EQ(cont.critical_mode, full.critical_mode) << N;
+    ASSERT_TRUE(cont.wave_speed && full.wave_speed);
+    EXPECT_NEAR(*cont.wave_speed, *full.wave_speed, 1e-6) << N;
+  }
 }

@@ -42,9 +42,16 @@ struct RingAnalysis {
   std::size_t neutral_roots = 0;  // zero roots excluded (the neutral families)
 };
 
+struct RingOptions {
+  /// Heterogeneous rings of up to this many cars take the full loop's spectrum
+  /// (2N or 3N states: the engine's cost grows as their cube); longer ones are
+  /// continued from the ring of mean cars (docs/ring.md).
+  std::size_t full_loop_up_to = 24;
+};
+
 /// The ring's uniform flow (road.speed, each car at its headway, which the
 /// scenario set to its ring spacing) and its linear stability.
-RingAnalysis analyze_ring(const Platoon& platoon, const Road& road);
+RingAnalysis analyze_ring(const Platoon& platoon, const Road& road, const RingOptions& options = {});
 
 /// g_k(lambda) above for theta = 2 pi k / N: zero at mode k's roots.
 std::complex<double> ring_mode_function(const FollowerLoop& loop, double theta, std::complex<double> lambda);
