@@ -184,6 +184,14 @@ PYBIND11_MODULE(_ccfm, m) {
       .def_property_readonly(
           "law", [](const Scenario& s) { return s.platoon.law_name(); }, "The car-following law ([model] law).")
       .def_property_readonly(
+          "road",
+          [](const Scenario& s) {
+            return s.road.ring() ? py::dict(py::arg("kind") = "ring", py::arg("length") = s.road.length,
+                                            py::arg("speed") = s.road.speed)
+                                 : py::dict(py::arg("kind") = "open");
+          },
+          "The road ([road]): {kind: \"open\"}, or {kind: \"ring\", length (m), speed (the uniform flow's, m/s)}.")
+      .def_property_readonly(
           "law_keys",
           [](const Scenario& s) {
             std::vector<std::string> keys;
@@ -207,13 +215,21 @@ PYBIND11_MODULE(_ccfm, m) {
   // Long C++ work runs without the GIL, so that other Python threads go on.
   m.def("analyze_json", [](const Scenario& s) {
     py::gil_scoped_release release;
-    if (s.platoon.other_law())
-      return law_linear_json(s.platoon, analyze_law_linear(s.platoon, s.leader.final_speed())).dump();
-    const PlatoonLinear lin = analyze_linear(s.platoon, s.leader.final_speed());
-    return linear_json(lin, analyze_operating_range(s, {.at_nominal = &lin})).dump();
+    nlohmann::json doc;
+    if (s.platoon.other_law()) {
+      doc = law_linear_json(s.platoon, analyze_law_linear(s.platoon, s.leader.final_speed()));
+    } else {
+      const PlatoonLinear lin = analyze_linear(s.platoon, s.leader.final_speed());
+      doc = linear_json(lin, analyze_operating_range(s, {.at_nominal = &lin}));
+    }
+    if (s.road.ring()) add_ring(doc, analyze_ring(s.platoon, s.road));
+    return doc.dump();
   });
   m.def("hopf_json", [](const Scenario& s) {
     py::gil_scoped_release release;
+    if (s.road.ring())
+      throw ValidationError("road.kind", "\"ring\"",
+                            "must be \"open\" for hopf, which knows open platoons only so far");
     return boundary_json(analyze_boundary(s.platoon, s.leader.final_speed())).dump();
   });
   m.def("design_parameter_json", [](const Scenario& s, const std::string& key, std::size_t vehicle,

@@ -267,10 +267,7 @@ void register_analyze(CLI::App& app, int& exit_code) {
       },
       [](const Analysis& a) {
         nlohmann::json doc = a.law ? a.law_doc : linear_json(a.linear, a.range);
-        if (a.ring) {
-          doc["ring"] = ring_json(*a.ring);
-          doc["platoon"]["locally_stable"] = a.ring->locally_stable;
-        }
+        if (a.ring) add_ring(doc, *a.ring);
         return doc;
       },
       print_table);

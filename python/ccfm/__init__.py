@@ -130,9 +130,12 @@ def from_dict(d: Mapping[str, Any], overrides: Mapping[str, Any] | None = None) 
 def build(*, vehicles: Iterable[Mapping[str, Any]], leader: Mapping[str, Any] | None = None,
           simulation: Mapping[str, Any] | None = None, **top: Any) -> Scenario:
     """A scenario from keyword arguments: ``build(m=2, l=1, leader={"speed": 10},
-    vehicles=[{"alpha": 0.7, "tau": 0.45, "headway": 20}])``."""
+    vehicles=[{"alpha": 0.7, "tau": 0.45, "headway": 20}])``. A ring road
+    (``road={"kind": "ring", "length": 230}``) has no leader."""
     d: dict[str, Any] = dict(top)
-    d["leader"] = dict(leader or {"speed": 10.0})
+    ring = dict(top.get("road") or {}).get("kind") == "ring"
+    if leader is not None or not ring:
+        d["leader"] = dict(leader or {"speed": 10.0})
     if simulation:
         d["simulation"] = dict(simulation)
     d["vehicle"] = [dict(v) for v in vehicles]
@@ -161,6 +164,10 @@ def default(overrides: Mapping[str, Any] | None = None) -> Scenario:
 
 def analyze(s: Scenario) -> dict:
     """The linear analysis (paper Secs. 3-7): ``{"vehicles": [...], "platoon": {...}}``.
+
+    On a ring road (``[road] kind = "ring"``) also ``"ring"``: the closed loop's
+    verdict, critical mode and wave speed (docs/ring.md), which
+    ``platoon.locally_stable`` then is.
 
     Under a law other than GHR (``[model] law``), the generic analysis at each
     follower's equilibrium spacing, with ``"law"`` and the keys of docs/laws.md."""

@@ -84,6 +84,27 @@ def test_analyze_under_another_law_is_the_laws():
     assert d["string_stable"][0] == pytest.approx([edge, 3.0], abs=1e-8)
 
 
+def test_a_ring_road_analyses_and_simulates_as_its_own():
+    # GHR on a ring, m = 0, l = 1: beta* = kappa alpha / (L / N), and mode 1 goes
+    # first at beta* tau = x / (2 sin x), x = pi / N (docs/ring.md).
+    N, L, tau = 6, 120.0, 0.5
+    x = math.pi / N
+    kappa_cr = x / (2 * math.sin(x)) * (L / N) / tau
+    s = ccfm.build(m=0, l=1, kappa=0.98 * kappa_cr, road={"kind": "ring", "length": L, "speed": 10.0},
+                   vehicles=[{"alpha": 1.0, "tau": tau, "count": N}])
+    assert s.road == {"kind": "ring", "length": L, "speed": 10.0}
+    r = ccfm.analyze(s)
+    assert r["ring"]["locally_stable"] and r["platoon"]["locally_stable"]
+    u = ccfm.analyze(ccfm.with_overrides(s, {"kappa": 1.02 * kappa_cr}))
+    assert not u["ring"]["locally_stable"] and u["ring"]["critical_mode"] == 1
+    with pytest.raises(ccfm.InputError, match="road.kind"):
+        ccfm.hopf(s)
+    # The simulated ring keeps its length: car N's image (vehicle 0) is one lap ahead.
+    t = ccfm.simulate(ccfm.with_overrides(s, {"simulation.duration": 5, "simulation.perturbation.speed": 0.5}))
+    x = np.asarray(t.position)
+    assert np.allclose(x[:, 0] - x[:, N], L, rtol=0, atol=1e-9)
+
+
 def test_ensemble_over_a_laws_keys():
     # Under ACC each member settles at its own policy spacing s0 + h U after the leader's dip.
     s = ccfm.build(model={"law": "acc"}, leader={"speed": 20.0, "profile": "dip", "depth": 2.0},

@@ -119,6 +119,11 @@ nlohmann::json ring_json(const RingAnalysis& r) {
           {"neutral_roots", r.neutral_roots}};
 }
 
+void add_ring(nlohmann::json& analysis, const RingAnalysis& r) {
+  analysis["ring"] = ring_json(r);
+  analysis["platoon"]["locally_stable"] = r.locally_stable;
+}
+
 nlohmann::json law_linear_json(const Platoon& p, const PlatoonLawLinear& r) {
   nlohmann::json vs = nlohmann::json::array();
   for (const VehicleLawLinear& v : r.vehicles) {

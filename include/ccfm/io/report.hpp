@@ -50,6 +50,8 @@ nlohmann::json law_linear_json(const Platoon& p, const PlatoonLawLinear& r);
 /// spacing_m (per car), locally_stable, critical_mode, rightmost_root,
 /// convergence_rate, omega, wave_speed_mps, method, neutral_roots.
 nlohmann::json ring_json(const RingAnalysis& r);
+/// `analyze --json` on a ring: adds "ring" and makes platoon.locally_stable the ring's verdict.
+void add_ring(nlohmann::json& analysis, const RingAnalysis& r);
 /// One row of `ccfm design --parameter` (law_design.hpp): vehicle, value, from,
 /// to, the intervals [[a, b], ...] of each verdict, fastest, fastest_rate.
 nlohmann::json parameter_design_json(const ParameterDesign& r);
