@@ -257,7 +257,13 @@ PYBIND11_MODULE(_ccfm, m) {
         std::atomic<bool> cancel{false};
         PythonSignals signals(cancel, s.platoon.size());
         PlausibilityObserver plausible(s.platoon.size());
-        ObserverList all({&rec, &metrics, &signals, &plausible});
+        std::vector<Observer*> list{&rec, &metrics, &signals, &plausible};
+        std::optional<RingMetricsObserver> ring;
+        if (s.road.ring()) {
+          ring.emplace(s.platoon.size(), s.road.length, s.simulation.duration, s.simulation.window);
+          list.push_back(&*ring);
+        }
+        ObserverList all(list);
         SimulationResult r;
         {
           py::gil_scoped_release release;
@@ -265,8 +271,9 @@ PYBIND11_MODULE(_ccfm, m) {
         }
         if (r.stop.cause == StopCause::Interrupted) throw py::error_already_set();
         const std::size_t T = rec.time.size(), V = rec.vehicles();
-        const std::string summary =
-            summary_json(s, r, metrics.result(), simulation_warnings(s), 0.0, plausible.result()).dump();
+        nlohmann::json doc = summary_json(s, r, metrics.result(), simulation_warnings(s), 0.0, plausible.result());
+        if (ring) doc["ring"] = ring_metrics_json(ring->result());
+        const std::string summary = doc.dump();
         py::array_t<double> time(static_cast<py::ssize_t>(T), rec.time.data());
         return py::make_tuple(time, matrix(std::move(rec.position), T, V), matrix(std::move(rec.speed), T, V),
                               matrix(std::move(rec.acceleration), T, V), summary);

@@ -812,3 +812,60 @@ def plot_calibration(doc: dict, fit, fig):
     for ax in axes[-1]:
         ax.set_xlabel("time (s)")
     fig.tight_layout()
+
+
+# examples/sugiyama.toml as build() takes it (python/tests/test_figures.py checks they agree).
+SUGIYAMA = {"kappa": 1.0, "model": {"law": "fvdm"}, "road": {"kind": "ring", "length": 230.0},
+            "vehicles": [{"count": 22, "alpha": 0.8, "v_max": 16.8, "s_c": 10.45, "w": 5.0, "lambda": 0.5,
+                          "tau": 0.0}],
+            "simulation": {"duration": 600.0, "step": 0.05, "window": 120.0,
+                           "perturbation": {"vehicle": 1, "speed": -1.0}}}
+
+
+def ring_data(duration: float = 600.0) -> dict:
+    """The Sugiyama ring (examples/sugiyama.toml) simulated for ``duration`` s:
+    positions round the ring, speeds, the linear verdict (``ccfm analyze``) and
+    the jam measured over the final two minutes (summary.json's ``ring``)."""
+    s = ccfm.with_overrides(ccfm.build(**SUGIYAMA), {"simulation.duration": duration,
+                                                     "simulation.sample_every": 0.25})
+    tr = ccfm.simulate(s)
+    a = ccfm.analyze(s)["ring"]
+    L = s.road["length"]
+    return {"time": tr.time, "position": tr.position[:, 1:], "speed": tr.speed[:, 1:], "length": L,
+            "stop": tr.summary.get("stop"), "linear": a, "jam": tr.summary.get("ring", {}),
+            "sugiyama_wave_kmh": -20.0}
+
+
+def plot_ring(d: dict, fig):
+    ax, ax2 = fig.subplots(1, 2, gridspec_kw={"width_ratios": [2, 1]})
+    t, x, u, L = d["time"], d["position"], d["speed"], d["length"]
+    keep = t >= t.max() - 120.0
+    # Positions round the ring: each wrap starts a new segment (no line across the seam).
+    from matplotlib.collections import LineCollection
+    segs, cols = [], []
+    tk, xk, uk = t[keep], np.mod(x[keep], L), u[keep]
+    for i in range(xk.shape[1]):
+        for j in range(len(tk) - 1):
+            if abs(xk[j + 1, i] - xk[j, i]) < L / 2:
+                segs.append([(tk[j], xk[j, i]), (tk[j + 1], xk[j + 1, i])])
+                cols.append(uk[j, i])
+    lc = LineCollection(segs, array=np.asarray(cols), cmap="RdYlGn", linewidths=1.0)
+    lc.set_clim(float(u.min()), float(u.max()))
+    ax.add_collection(lc)
+    ax.set_xlim(tk.min(), tk.max())
+    ax.set_ylim(0, L)
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("position round the ring (m)")
+    fig.colorbar(lc, ax=ax, label="speed (m/s)")
+    jam, lin = d["jam"], d["linear"]
+    if d["stop"]:  # a run the model broke in is marked, never drawn as traffic
+        ax.text(0.02, 0.98, f"STOPPED t = {d['stop']['time']:.1f} s", transform=ax.transAxes, va="top")
+    ax2.plot(t, u[:, 0], lw=0.8)
+    ax2.axhline(0.5, color="k", lw=0.6, ls=":")
+    ax2.set_xlabel("time (s)")
+    ax2.set_ylabel("car 1's speed (m/s)")
+    wave = jam.get("wave_speed_mps")
+    ax2.set_title(f"jam {wave * 3.6:.1f} km/h (Sugiyama about {d['sugiyama_wave_kmh']:.0f})" if wave is not None
+                  else "no jam", fontsize=9)
+    ax.set_title(f"linear: mode k = {lin['critical_mode']} first, rate {-lin['convergence_rate']:.3f} 1/s, "
+                 f"wave {lin['wave_speed_mps'] * 3.6:.1f} km/h at onset", fontsize=9)

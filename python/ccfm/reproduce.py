@@ -147,6 +147,13 @@ def _laws_tables(d):
     return {"laws.csv": (["law", "x_key", "x", "y_key", "y", "region"], rows)}
 
 
+def _ring_tables(d):
+    j = d["jam"]
+    rows = [(c["index"], c["min_speed_mps"], c["max_speed_mps"], c["stops"], j.get("wave_speed_mps"))
+            for c in j.get("cars", [])]
+    return {"ring.csv": (["car", "min_speed_mps", "max_speed_mps", "stops", "wave_speed_mps"], rows)}
+
+
 def _lag_tables(d):
     rows = [(T, t, *(d["boundary"][T][k][j] for k in ("non_oscillatory", "string_stable", "critical")))
             for T in d["lags"] for j, t in enumerate(d["tau"])]
@@ -212,6 +219,15 @@ FIGURES = [
                      "two main keys at the steady flow at 20 m/s (ccfm sweep, the others fixed; region 0-3 as in "
                      "the legend), the drivers above marked o. ACC and IDM hold a spacing policy; GHR's spacings "
                      "are a continuum."),
+    Figure("ring", "the Sugiyama ring", F.ring_data, F.plot_ring, (12.0, 4.0), _ring_tables,
+           lambda d: "Beyond the paper: examples/sugiyama.toml, 22 FVDM cars on a 230 m ring (docs/ring.md), a 1 m/s "
+                     "kick to car 1. Left, the last two minutes round the ring, coloured by speed; right, car 1's "
+                     "speed (dotted: the 0.5 m/s that counts as a stop). The uniform flow is linearly unstable (mode "
+                     f"k = {d['linear']['critical_mode']} first); the jams travel at "
+                     + (f"{d['jam']['wave_speed_mps'] * 3.6:.1f} km/h" if d["jam"].get("wave_speed_mps") is not None
+                        else "-")
+                     + " in the road frame, against Sugiyama et al.'s reported jam of about 20 km/h backwards: these "
+                     "parameters are ccfm's choice, not a fit to the experiment."),
     Figure("lag_charts", "stability charts with actuator lag", F.lag_charts_data, F.plot_lag_charts, (12.0, 3.6),
            _lag_tables,
            lambda d: "Beyond the paper: the regime map for actuator lags T = "

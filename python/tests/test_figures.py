@@ -217,3 +217,23 @@ def test_bifurcation_figure_says_what_its_lines_are_and_shows_the_final_amplitud
     dots = [ln for ln in ax2.get_lines() if ln.get_marker() == "o"]
     assert crosses and all(c.get_zorder() > o.get_zorder() for c in crosses for o in dots)
     plt.close(fig)
+
+
+def test_sugiyama_figure_is_the_example_and_jams_as_summary_says():
+    import os
+    example = os.path.join(os.path.dirname(__file__), "..", "..", "examples", "sugiyama.toml")
+    built = ccfm.build(**F.SUGIYAMA)
+    assert built.to_toml() == ccfm.load(example).to_toml()
+    d = F.ring_data(duration=300.0)
+    assert d["stop"] is None and d["jam"]["jam"]
+    # The jam's measured speed against the trajectory: the slowest car's place round
+    # the ring moves at it (least squares over the window), backwards.
+    t, x, u, L = d["time"], d["position"], d["speed"], d["length"]
+    keep = t >= t.max() - 120.0
+    slow = np.argmin(u[keep], axis=1)
+    X = np.unwrap(np.mod(x[keep][np.arange(keep.sum()), slow], L) * 2 * np.pi / L) * L / (2 * np.pi)
+    slope = np.polyfit(t[keep], X, 1)[0]
+    # The summary samples every 0.1 s, this trajectory every 0.25 s: the same line to 2%.
+    assert slope == pytest.approx(d["jam"]["wave_speed_mps"], rel=0.02)
+    assert slope < 0
+    assert d["linear"]["locally_stable"] is False
