@@ -48,7 +48,7 @@ void register_sweep(CLI::App& app, int& exit_code) {
       "status = invalid and the message. Under mpirun (Open MPI) the points are shared among the ranks with\n"
       "dynamic load balancing and rank 0 writes files identical to a single process's. Columns: see the README.");
   cmd->callback([a, &exit_code] {
-    const Scenario s = a->scenario.load_open_road("ccfm sweep");
+    const Scenario s = a->scenario.load();
     std::vector<SweepAxis> axes;
     for (const auto& v : a->vary) {
       const std::string key = v.substr(0, v.find('='));

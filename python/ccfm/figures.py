@@ -633,7 +633,7 @@ def plot_robust(doc: dict, samples: dict, fig):
 # "no equilibrium": the run passes a speed where a follower has no spacing left
 # (docs/equilibria.md), drawn with the unstable points. Laws other than GHR can be
 # non-oscillatory and string unstable: drawn with the string-unstable points.
-REGIME_CODES = {"stable, non-oscillatory": 0, "stable, oscillatory, string stable": 1,
+REGIME_CODES = {"stable, non-oscillatory": 0, "stable, oscillatory, string stable": 1, "stable, oscillatory": 1,
                 "stable, oscillatory, string unstable": 2, "on the Hopf boundary": 3, "unstable": 3,
                 "no equilibrium": 3, "stable, non-oscillatory, string stable": 0,
                 "stable, non-oscillatory, string unstable": 2}

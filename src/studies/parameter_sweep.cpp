@@ -8,6 +8,7 @@
 #include "ccfm/core/error.hpp"
 #include "ccfm/linear/law_analysis.hpp"
 #include "ccfm/linear/linear.hpp"
+#include "ccfm/linear/ring_analysis.hpp"
 #include "ccfm/nonlinear/operating_range.hpp"
 #include "ccfm/nonlinear/sweep.hpp"
 #include "ccfm/sim/metrics.hpp"
@@ -273,6 +274,24 @@ std::optional<std::size_t> law_verdicts(const SimulationCase& s, SweepResult& r)
   return lin.critical_vehicle ? lin.critical_vehicle : std::optional<std::size_t>(lin.slowest_vehicle);
 }
 
+// A ring: the closed loop's verdict at its uniform flow (ring_analysis.hpp).
+// A ring has no leader to amplify: string stability and the peak gain stay empty.
+std::optional<std::size_t> ring_verdicts(const SimulationCase& s, SweepResult& r) {
+  const RingAnalysis a = analyze_ring(s.platoon, s.road);
+  r.status = "ok";
+  r.worst_speed = a.speed;
+  double mean = 0.0;
+  for (double x : a.spacing) mean += x / static_cast<double>(a.spacing.size());
+  r.worst_spacing = mean;
+  r.needs_simulation = false;
+  r.locally_stable = a.locally_stable;
+  r.non_oscillatory =
+      a.locally_stable && std::abs(a.omega) <= kRealRootTolerance * std::max(1.0, std::abs(a.rightmost_root));
+  r.convergence_rate = a.convergence_rate;
+  r.regime = !a.locally_stable ? "unstable" : *r.non_oscillatory ? "stable, non-oscillatory" : "stable, oscillatory";
+  return std::nullopt;
+}
+
 }  // namespace
 
 SweepResult sweep_point(const StudyCase& base, const std::vector<SweepAxis>& axes, std::size_t j,
@@ -295,7 +314,9 @@ SweepResult sweep_point(const StudyCase& base, const std::vector<SweepAxis>& axe
   }
   std::optional<std::size_t> critical;
   try {
-    critical = s->platoon.other_law() ? law_verdicts(*s, r) : ghr_verdicts(*s, r);
+    critical = s->road.ring()           ? ring_verdicts(*s, r)
+               : s->platoon.other_law() ? law_verdicts(*s, r)
+                                        : ghr_verdicts(*s, r);
   } catch (const InputError& e) {  // another law without a steady flow at this point's U
     r = SweepResult{};
     r.status = "invalid";
