@@ -162,3 +162,45 @@ static void BM_MetricsPass(benchmark::State& st) {
   st.SetItemsProcessed(static_cast<std::int64_t>(st.iterations() * (kRows - 1)));
 }
 BENCHMARK(BM_MetricsPass)->Args({1, 0})->Args({16, 0})->Args({1, 1})->Args({1, 2});
+
+#include <string>
+
+#include "ccfm/io/scenario.hpp"
+// A ring against the same cars as an open platoon behind a leader at the
+// ring's speed (docs/ring.md's target: the ring at >= 70% of the open road's
+// rate): 1000 FVDM cars, tau = 0.3 s, 10 s at 0.01 s, a 1 m/s kick to car 1.
+static void BM_RoadSimulate(benchmark::State& st, bool ring, const char* method) {
+  const std::string cars = R"(
+[[vehicle]]
+count = 1000
+alpha = 0.8
+v_max = 16.8
+s_c = 10.45
+w = 5
+lambda = 0.5
+tau = 0.3
+[simulation]
+duration = 10
+step = 0.01
+method = ")" + std::string(method) +
+                           R"("
+[simulation.perturbation]
+vehicle = 1
+speed = -1
+)";
+  const std::string road = ring ? "[road]\nkind = \"ring\"\nlength = 10450\n"
+                                : "[leader]\nspeed = 8.1544933690767825\n";  // the ring's flow speed
+  const ccfm::Scenario s = ccfm::parse_scenario("[model]\nlaw = \"fvdm\"\n" + road + cars, "bench.toml");
+  for (auto _ : st) {
+    ccfm::NullObserver o;
+    benchmark::DoNotOptimize(ccfm::simulate(s, o));
+  }
+  st.counters["vehicle_steps_per_s"] =
+      benchmark::Counter(1000.0 * 1000.0, benchmark::Counter::kIsIterationInvariantRate);
+}
+BENCHMARK_CAPTURE(BM_RoadSimulate, open_rk4, false, "rk4")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_RoadSimulate, ring_rk4, true, "rk4")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_RoadSimulate, open_euler, false, "euler")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_RoadSimulate, ring_euler, true, "euler")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_RoadSimulate, open_adaptive, false, "adaptive")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_RoadSimulate, ring_adaptive, true, "adaptive")->Unit(benchmark::kMillisecond);

@@ -9,9 +9,11 @@
 // extension is not kept here), a delayed time never later than the newest row.
 #include <algorithm>
 #include <cmath>
+#include <type_traits>
 #include <vector>
 
 #include "ccfm/sim/history.hpp"
+#include "sim/actuator_lag.hpp"
 #include "sim/integrate.hpp"
 #include "sim/sim_internal.hpp"
 #include "sim/tableaux.hpp"
@@ -55,6 +57,7 @@ class RingStepper {
       if (c.lag[i] > 0) cmd_[i] = std::exchange(a[i], c.a_init[i]);
     a[0] = a[c.n];
     hist_.push(0.0, c.x_init.data(), c.u_init.data(), a.data());
+    all_delayed_ = std::all_of(c.group.begin() + 1, c.group.end(), [](int g) { return g >= 0; });
   }
 
   double attempt(double t, double h, double tol) {
@@ -65,6 +68,21 @@ class RingStepper {
   double attempt_with(const Accel& acc, double t, double h, double tol) {
     const std::size_t L = hist_.size() - 1;
     const double *x = hist_.x(L), *u = hist_.u(L), *a = hist_.a(L);
+    if constexpr (std::is_same_v<T, Rk4Tableau>) {
+      if (all_delayed_ && !c_.any_lag) {
+        // Every acceleration is known from the past (at t + h/2 and t + h): RK4
+        // without its stages, as stepper_rk.cpp takes it for the open road.
+        commands(acc, t + 0.5 * h, x, u, cmd_new_.data());
+        commands(acc, t + h, x, u, an_.data());
+        for (std::size_t i = 1; i < n1_; ++i) {
+          const LagRow r = rk4_known(h, x[i], u[i], a[i], cmd_new_[i], an_[i]);
+          xn_[i] = r.x;
+          un_[i] = r.u;
+        }
+        mirror_ring_image(c_, xn_.data(), un_.data(), an_.data());
+        return 0.0;
+      }
+    }
     // Stage 0 is the newest row: its acceleration, and with a lag its command.
     std::copy(x, x + n1_, X_.begin());
     std::copy(u, u + n1_, U_.begin());
@@ -87,7 +105,9 @@ class RingStepper {
       }
       Xk[0] = Xk[c_.n] + c_.ring_length;
       Uk[0] = Uk[c_.n];
-      commands(acc, t + T::c[k] * h, Xk, Uk, cmd.data());
+      // With every car delayed the commands depend on the time alone: a stage
+      // at the previous one's abscissa (RK4's second c = 1/2) has them already.
+      if (!(all_delayed_ && k > 1 && T::c[k] == T::c[k - 1])) commands(acc, t + T::c[k] * h, Xk, Uk, cmd.data());
       for (std::size_t i = 1; i < n1_; ++i) {
         if (c_.lag[i] > 0)
           Jk[i] = (cmd[i] - Ak[i]) / c_.lag[i];
@@ -123,7 +143,7 @@ class RingStepper {
     un_[0] = un_[c_.n];
     // The new row's acceleration: the command at t + h (from the delayed past,
     // and for a car without delay from the new row itself).
-    commands(acc, t + h, xn_.data(), un_.data(), cmd.data());
+    if (!(all_delayed_ && T::c[S - 1] == 1.0)) commands(acc, t + h, xn_.data(), un_.data(), cmd.data());
     for (std::size_t i = 1; i < n1_; ++i)
       if (!(c_.lag[i] > 0)) an_[i] = cmd[i];
     an_[0] = an_[c_.n];
@@ -185,6 +205,7 @@ class RingStepper {
   std::vector<std::size_t> hints_;     // per delay group, History::locate's
   std::vector<History::Span> spans_;
   double t1_ = 0.0;
+  bool all_delayed_ = false;  // every car has tau > 0
 };
 
 }  // namespace
