@@ -227,10 +227,9 @@ PYBIND11_MODULE(_ccfm, m) {
   });
   m.def("hopf_json", [](const Scenario& s) {
     py::gil_scoped_release release;
-    if (s.road.ring())
-      throw ValidationError("road.kind", "\"ring\"",
-                            "must be \"open\" for hopf, which knows open platoons only so far");
-    return boundary_json(analyze_boundary(s.platoon, s.leader.final_speed())).dump();
+    return boundary_json(s.road.ring() ? analyze_ring_boundary(s.platoon, s.road)
+                                       : analyze_boundary(s.platoon, s.leader.final_speed()))
+        .dump();
   });
   m.def("design_parameter_json", [](const Scenario& s, const std::string& key, std::size_t vehicle,
                                     std::optional<double> from, std::optional<double> to, std::optional<double> speed) {

@@ -43,6 +43,7 @@ set(CCFM_CORE_SOURCES
   sim/output.cpp
   nonlinear/boundary.cpp
   nonlinear/law_boundary.cpp
+  nonlinear/ring_boundary.cpp
   nonlinear/sweep.cpp
   studies/uncertainty.cpp
   studies/robust.cpp

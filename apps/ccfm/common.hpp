@@ -78,8 +78,7 @@ void add_report_command(CLI::App& app, const std::string& name, const std::strin
   cmd->add_flag("--all", *all, "Print every row of a long platoon (default: the first and last ones)");
   cmd->add_flag("--force", *force, "Run even when the estimated time or memory exceeds this machine's");
   cmd->callback([name, args, json, all, force, &exit_code, compute, to_json_doc, print] {
-    // analyze knows rings; hopf not yet.
-    const Scenario s = name == "analyze" ? args->load() : args->load_open_road("ccfm " + name);
+    const Scenario s = args->load();  // analyze and hopf know rings
     for (const std::string& w : plausibility_warnings(s)) std::cerr << "ccfm: warning: " << w << "\n";
     if (!*force)
       check_study(name + " of " + plural(s.platoon.size(), "follower"), estimate_platoon_report(s.platoon.size()),

@@ -55,7 +55,32 @@ void print_followers(const BoundaryAnalysis& r, bool all) {
   }
 }
 
+// On a ring: the critical mode's Hopf point, normalised on car 1's spacing.
+void print_ring_report(const Scenario& s, const BoundaryAnalysis& r) {
+  std::cout << fmt::format("ccfm hopf: {} (law {}, ring of {} on {:g} m, uniform flow {:.4g} m/s)\n\n", s.source, r.law,
+                           plural(s.platoon.size(), "car"), s.road.length, s.road.speed);
+  std::cout << fmt::format(
+      "The uniform flow changes stability at kappa_cr = {:.6g} in mode k = {} through a pair of roots at +-{:.6g}i "
+      "rad/s (period {:.4g} s),\ncrossing at Re dlambda/dkappa = {:.6g} 1/s{}.\n",
+      r.kappa_cr, *r.ring_mode, r.omega0, r.period, r.alpha_prime,
+      r.wave_speed ? fmt::format("; the wave travels at {:.4g} m/s (road frame)", *r.wave_speed) : std::string());
+  std::cout << fmt::format("First Lyapunov coefficient c1 = {:.6g} {:+.6g}i (on car 1's spacing); mu2 = {:.6g}.\n",
+                           r.c1.real(), r.c1.imag(), r.mu2);
+  std::cout << fmt::format("\nClassification: {}.\n{}\n", to_string(r.classification), r.explanation);
+  if (r.amplitude_coefficient)
+    std::cout << fmt::format("Wave ({} kappa_cr): car 1's spacing amplitude A = {:.4g} sqrt(|kappa - kappa_cr|) m.\n",
+                             r.limit_cycle_side, *r.amplitude_coefficient);
+  if (r.prediction_range)
+    std::cout << fmt::format(
+        "These predictions mean something for |kappa - kappa_cr| <= {:.3g} (within {:g}% of kappa_cr, and while the "
+        "amplitude stays below a quarter of the spacing).\n",
+        *r.prediction_range, 100 * kPredictionRange);
+  std::cout << fmt::format("All of this is at the ring's uniform flow (spacing {:.4g} m for car 1; docs/ring.md).\n",
+                           r.critical_spacing);
+}
+
 void print_report(const Scenario& s, const BoundaryAnalysis& r, bool all) {
+  if (r.ring_mode) return print_ring_report(s, r);
   const bool ghr = r.law == "ghr";
   if (ghr)
     std::cout << fmt::format("ccfm hopf: {} (m = {}, l = {}, U = {} m/s)\n\n", s.source, s.platoon.m(), s.platoon.l(),
@@ -126,8 +151,12 @@ void register_hopf(CLI::App& app, int& exit_code) {
   add_report_command(
       app, "hopf",
       "The nonlinear analysis at the stability boundary (the Hopf normal form; GHR's continuum of equilibria)",
-      exit_code, [](const Scenario& s) { return analyze_boundary(s.platoon, s.leader.final_speed()); }, boundary_json,
-      print_report);
+      exit_code,
+      [](const Scenario& s) {
+        return s.road.ring() ? analyze_ring_boundary(s.platoon, s.road)
+                             : analyze_boundary(s.platoon, s.leader.final_speed());
+      },
+      boundary_json, print_report);
 }
 
 void register_bifurcation(CLI::App& app, int& exit_code) {

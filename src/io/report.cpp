@@ -224,6 +224,11 @@ nlohmann::json boundary_keys(const BoundaryAnalysis& r) {
 
 nlohmann::json boundary_json(const BoundaryAnalysis& r) {
   nlohmann::json doc = boundary_keys(r);
+  if (r.ring_mode) {
+    doc["road"] = "ring";
+    doc["ring_mode"] = *r.ring_mode;
+    doc["wave_speed_mps"] = to_json(r.wave_speed);
+  }
   if (r.law != "ghr") {
     // Another law: its isolated equilibrium, and no continuum to drift along.
     doc["law"] = r.law;

@@ -243,4 +243,5 @@ cli_test(law_ghr_keys 2 "m: a parameter of the \"ghr\" law only" analyze ${LAWS}
 cli_test(simulate_ring 0 "Ring, over the final window from t = 480 s: a jam" simulate ${LAWS}/sugiyama.toml --out ${CMAKE_CURRENT_BINARY_DIR}/out/ring)
 cli_test(analyze_ring 0 "in mode k = 2 [(]2 waves round the ring[)].\n  Locally stable: no" analyze ${LAWS}/sugiyama.toml)
 cli_test(analyze_ring_json 0 "\"critical_mode\": 2,\n *\"locally_stable\": false" analyze ${LAWS}/sugiyama.toml --json)
-cli_test(hopf_ring 2 "road.kind = \"ring\": must be \"open\" for ccfm hopf" hopf ${LAWS}/sugiyama.toml)
+cli_test(hopf_ring 0 "in mode k = 1 .*\n.*\n.*\n\nClassification: supercritical" hopf ${LAWS}/sugiyama.toml)
+cli_test(design_ring 2 "road.kind = \"ring\": must be \"open\" for ccfm design" design ${LAWS}/sugiyama.toml --parameter alpha)

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "ccfm/model/platoon.hpp"
+#include "ccfm/model/road.hpp"
 #include "ccfm/numerics/dde_system.hpp"
 
 namespace ccfm {
@@ -59,6 +60,11 @@ struct BoundaryAnalysis {
   /// vehicle at its law's spacing s*(U), and the continuum's numbers above are 0).
   std::string law = "ghr";
   double critical_spacing = 0;  // m: the critical vehicle's equilibrium spacing (GHR: its headway b)
+  /// On a ring (analyze_ring_boundary): the critical mode's wave number and the
+  /// wave's road-frame speed at onset (m/s); c1 and K are then normalised on
+  /// car 1's spacing (m), critical_vehicle is 1 and forced_response is empty.
+  std::optional<std::size_t> ring_mode;
+  std::optional<double> wave_speed;
 };
 
 /// The relative distance to kappa_cr within which the normal form's leading order
@@ -81,6 +87,14 @@ BoundaryAnalysis analyze_boundary(const Platoon& platoon, double U);
 /// degenerate (a law linear in its inputs). InputError when no follower loses
 /// stability as kappa grows.
 BoundaryAnalysis analyze_law_boundary(const Platoon& platoon, double U);
+
+/// The Hopf point of a ring road's uniform flow as kappa grows (ring_boundary.cpp):
+/// kappa_cr by bisection on the ring's rightmost root (ring_analysis.hpp), and
+/// the normal form of the critical mode on the whole ring with its length held
+/// (y_N = -(y_1 + ... + y_{N-1})), normalised on car 1's spacing: super- or
+/// subcritical, K the spacing amplitude coefficient (m). InputError under GHR
+/// (its continuum) or when the flow does not lose stability as kappa grows.
+BoundaryAnalysis analyze_ring_boundary(const Platoon& platoon, const Road& road);
 
 /// The DDE of the critical vehicle's pair (relative speed v, headway deviation y)
 /// behind a constant leader, at gain kappa: delays {0, tau}.

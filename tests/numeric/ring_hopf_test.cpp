@@ -1,0 +1,105 @@
+// The ring's Hopf point (analyze_ring_boundary) against simulation: just on
+// the unstable side of kappa_cr a supercritical ring settles on a wave whose
+// spacing amplitude is K sqrt(|kappa - kappa_cr|), and on the stable side a
+// kick dies out.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <string>
+
+#include "ccfm/core/error.hpp"
+#include "ccfm/io/scenario.hpp"
+#include "ccfm/nonlinear/boundary.hpp"
+#include "ccfm/sim/ring_metrics.hpp"
+
+using namespace ccfm;
+
+namespace {
+// examples/sugiyama.toml without delay, and an OVM ring with one.
+const std::string kFvdm = R"([model]
+law = "fvdm"
+[road]
+kind = "ring"
+length = 230
+[[vehicle]]
+count = 22
+alpha = 0.8
+v_max = 16.8
+s_c = 10.45
+w = 5
+lambda = 0.5
+tau = 0
+[simulation]
+step = 0.05
+[simulation.perturbation]
+vehicle = 1
+speed = -1.5
+)";
+const std::string kOvm = R"([model]
+law = "ovm"
+[road]
+kind = "ring"
+length = 105
+[[vehicle]]
+count = 10
+alpha = 2
+v_max = 16.8
+s_c = 11
+w = 10
+tau = 0.3
+[simulation]
+step = 0.02
+[simulation.perturbation]
+vehicle = 1
+speed = -1
+)";
+
+double settled_amplitude(Scenario s, double kappa, double duration, double window) {
+  s.platoon = s.platoon.with_kappa(kappa);
+  s.simulation.duration = duration;
+  s.simulation.window = window;
+  RingMetricsObserver obs(s.platoon.size(), s.road.length, duration, window);
+  const SimulationResult r = simulate(s, obs);
+  EXPECT_EQ(r.stop.cause, StopCause::Completed) << r.stop.message;
+  return obs.result().spacing_amplitude;
+}
+}  // namespace
+
+TEST(RingHopf, SupercriticalWaveHasThePredictedAmplitude) {
+  struct Case {
+    std::string text;
+    double duration;
+  };
+  for (const Case& c : {Case{kFvdm, 6000.0}, Case{kOvm, 3000.0}}) {
+    const Scenario s = parse_scenario(c.text, "ring.toml");
+    const BoundaryAnalysis b = analyze_ring_boundary(s.platoon, s.road);
+    ASSERT_EQ(b.classification, BoundaryClass::Supercritical) << b.explanation;
+    ASSERT_TRUE(b.amplitude_coefficient && b.ring_mode);
+    const double side = b.limit_cycle_side == "above" ? 1.0 : -1.0;
+    // 2% of kappa_cr into the unstable side. The normal form gives the first
+    // harmonic to leading order; the measure is (max - min) / 2 of every spacing,
+    // which the higher harmonics move by O(A / w) (measured: 0.3% for the FVDM
+    // ring, 3.4% for the delayed OVM ring, saturated: the same at 8000 s). 5%.
+    const double eps = 0.02 * b.kappa_cr, predicted = *b.amplitude_coefficient * std::sqrt(eps);
+    EXPECT_NEAR(settled_amplitude(s, b.kappa_cr + side * eps, c.duration, 300.0), predicted, 0.05 * predicted)
+        << s.platoon.law_name();
+    // On the stable side the kick dies out.
+    EXPECT_LT(settled_amplitude(s, b.kappa_cr - side * eps, c.duration, 300.0), 0.02 * predicted);
+  }
+}
+
+TEST(RingHopf, GhrRingIsRefusedWithTheReason) {
+  const Scenario s = parse_scenario(R"(m = 0
+l = 1
+[road]
+kind = "ring"
+length = 100
+speed = 10
+[[vehicle]]
+count = 4
+alpha = 1
+tau = 0.5
+)",
+                                    "ghr.toml");
+  EXPECT_THROW(analyze_ring_boundary(s.platoon, s.road), InputError);
+}
