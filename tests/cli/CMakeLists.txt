@@ -244,4 +244,7 @@ cli_test(simulate_ring 0 "Ring, over the final window from t = 480 s: a jam" sim
 cli_test(analyze_ring 0 "in mode k = 2 [(]2 waves round the ring[)].\n  Locally stable: no" analyze ${LAWS}/sugiyama.toml)
 cli_test(analyze_ring_json 0 "\"critical_mode\": 2,\n *\"locally_stable\": false" analyze ${LAWS}/sugiyama.toml --json)
 cli_test(hopf_ring 0 "in mode k = 1 .*\n.*\n.*\n\nClassification: supercritical" hopf ${LAWS}/sugiyama.toml)
+# One sluggish controlled car (a custom law with a switch) makes the Sugiyama ring stable and the kick dies.
+cli_test(analyze_stern 0 "Locally stable: yes" analyze ${LAWS}/stern.toml)
+cli_test(simulate_stern 0 "Ring, over the final window from t = 480 s: no jam" simulate ${LAWS}/stern.toml --no-trajectory --out ${CMAKE_CURRENT_BINARY_DIR}/out/stern)
 cli_test(design_ring 2 "road.kind = \"ring\": must be \"open\" for ccfm design" design ${LAWS}/sugiyama.toml --parameter alpha)

@@ -347,3 +347,30 @@ TEST(RingAnalysis, ContinuationFromTheMeanRingMatchesTheFullLoop) {
     EXPECT_NEAR(*cont.wave_speed, *full.wave_speed, 1e-6) << N;
   }
 }
+
+// N = 1: a car following its own image one lap ahead, whose spacing is L for
+// ever: only mode 0, lambda + alpha e^{-lambda tau} = 0 for OVM. N = 2: modes
+// 0 and 1, as the full loop has them.
+TEST(RingAnalysis, OneAndTwoCarRings) {
+  const laws::Ovm::Params p{1.3, 16.8, 11.0, 5.0};
+  SimulationCase one = ring_case(ovm_ring({p}, {0.4}), 10.5, std::nullopt);
+  const RingAnalysis a1 = analyze_ring(one.platoon, one.road);
+  EXPECT_EQ(a1.critical_mode, 0u);
+  EXPECT_FALSE(a1.wave_speed.has_value());
+  const cd l = a1.rightmost_root;
+  EXPECT_LT(std::abs(l + 1.3 * std::exp(-l * 0.4)), 1e-12);
+  one.simulation.duration = 20;
+  one.simulation.perturbation = Perturbation{1, 1.0, 0.0, 0.0};
+  SpacingObserver obs(a1.spacing, 0.0, 0.5);
+  ASSERT_EQ(simulate(one, obs).stop.cause, StopCause::Completed);
+  for (double e : obs.envelope) EXPECT_LT(e, 1e-9);  // the spacing never moves
+
+  const SimulationCase two = ring_case(ovm_ring({p, p}, {0.4, 0.4}), 21.0, std::nullopt);
+  const RingAnalysis a2 = analyze_ring(two.platoon, two.road);
+  const std::vector<FollowerLoop> loops = follower_loops(two.platoon, two.road.speed);
+  for (const auto& r : characteristic_roots(ring_system(loops)))
+    if (std::abs(r.lambda) > 1e-8) {
+      EXPECT_NEAR(a2.rightmost_root.real(), r.lambda.real(), 1e-10);
+      break;
+    }
+}
