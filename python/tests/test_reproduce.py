@@ -10,7 +10,7 @@ import pytest
 from ccfm.reproduce import reproduce
 
 FIGS = ["stability_chart", "rate_of_convergence", "bifurcation_diagram", "simulations", "timespace", "regime_map",
-        "robust_spread", "laws", "lag_charts"]
+        "robust_spread", "laws", "ring", "lag_charts"]
 
 
 @pytest.fixture(scope="module")

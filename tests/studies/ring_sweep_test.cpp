@@ -30,9 +30,9 @@ tau = 0.5
                                        "ring.toml");
   const double x = std::numbers::pi / 5, kappa_cr = x / (2 * std::sin(x)) * 20.0 / 0.5;
   ThreadExecutor ex(2);
-  const auto rs = run_sweep(study_case(base), {parse_sweep_axis("kappa=" + std::to_string(0.98 * kappa_cr) + "," +
-                                                                std::to_string(1.02 * kappa_cr))},
-                            {}, ex);
+  const auto rs = run_sweep(
+      study_case(base),
+      {parse_sweep_axis("kappa=" + std::to_string(0.98 * kappa_cr) + "," + std::to_string(1.02 * kappa_cr))}, {}, ex);
   ASSERT_EQ(rs.size(), 2u);
   EXPECT_TRUE(*rs[0].locally_stable);
   EXPECT_FALSE(*rs[1].locally_stable);
