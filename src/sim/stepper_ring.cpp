@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cmath>
 #include <type_traits>
+#include <utility>
 #include <vector>
 
 #include "ccfm/sim/history.hpp"
@@ -139,15 +140,13 @@ class RingStepper {
         if (c_.lag[i] > 0) err = std::max(err, std::abs(h * ea) / (tol * std::max(1.0, std::abs(a[i]))));
       }
     }
-    xn_[0] = xn_[c_.n] + c_.ring_length;
-    un_[0] = un_[c_.n];
+    mirror_ring_image(c_, xn_.data(), un_.data(), an_.data());
     // The new row's acceleration: the command at t + h (from the delayed past,
     // and for a car without delay from the new row itself).
     if (!(all_delayed_ && T::c[S - 1] == 1.0)) commands(acc, t + h, xn_.data(), un_.data(), cmd.data());
     for (std::size_t i = 1; i < n1_; ++i)
       if (!(c_.lag[i] > 0)) an_[i] = cmd[i];
     an_[0] = an_[c_.n];
-    t1_ = t + h;
     return err;
   }
 
@@ -204,7 +203,6 @@ class RingStepper {
   std::vector<double> cmd_, cmd_new_;  // lagged cars' commands at the newest row; scratch for a stage's
   std::vector<std::size_t> hints_;     // per delay group, History::locate's
   std::vector<History::Span> spans_;
-  double t1_ = 0.0;
   bool all_delayed_ = false;  // every car has tau > 0
 };
 
