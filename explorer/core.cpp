@@ -103,6 +103,15 @@ std::string parse(const std::string& toml) {
                                           " followers; the page draws at most " + std::to_string(kPageFollowers) +
                                           " (ccfm analyze and ccfm simulate take up to 1e6)"}}
           .dump();
+    // The page's sliders are GHR's on an open road: another law's keys or a ring
+    // would be dropped silently (a law's cars read as GHR's with alpha = 1).
+    if (s.platoon.other_law() || s.road.ring())
+      return nlohmann::json{
+          {"error", std::string("Not imported: ") +
+                        (s.road.ring() ? "[road] kind = \"ring\"" : "[model] law = \"" + s.platoon.law_name() + "\"") +
+                        ": the page draws GHR platoons on an open road. ccfm analyze and ccfm "
+                        "simulate take it as it is."}}
+          .dump();
     nlohmann::json v = nlohmann::json::array();
     for (const Vehicle& f : s.platoon.followers())
       v.push_back({{"alpha", f.alpha}, {"tau", f.tau}, {"headway", f.headway}, {"actuator_lag", f.actuator_lag}});

@@ -230,7 +230,12 @@ def test_an_import_beyond_the_page_is_refused_not_clamped(page):
              'leader.profile = "sine": the page draws'),
             (("speed = 10.0", 'profile = "dip"\nspeed = 10.0\ndepth = 1.0\ntime = 20.0\nduration = 4.0'),
              "the page's dip is at t = 5 s"),
-            (("[[vehicle]]", "[[vehicle]]\ncount = 1000000"), "the page draws at most 100")):
+            (("[[vehicle]]", "[[vehicle]]\ncount = 1000000"), "the page draws at most 100"),
+            # Another law or a ring: the page's sliders would drop them.
+            ((base, '[model]\nlaw = "acc"\n[leader]\nspeed = 10.0\n[[vehicle]]\nk1 = 0.2\nk2 = 0.5\n'
+                    'time_headway = 1.0\ntau = 0.3\n'), '[model] law = "acc": the page draws GHR platoons'),
+            ((base, 'm = 2.0\nl = 1.0\n[road]\nkind = "ring"\nlength = 100.0\nspeed = 10.0\n[[vehicle]]\n'
+                    'count = 5\nalpha = 0.5\ntau = 0.3\n'), '[road] kind = "ring": the page draws GHR platoons')):
         error, _, alpha = _import(page, base.replace(*change))
         assert error.startswith("Not imported: ") or "at most 100" in error, error
         assert message in error, (message, error)
