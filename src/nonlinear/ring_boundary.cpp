@@ -137,10 +137,6 @@ BoundaryAnalysis analyze_ring_boundary(const Platoon& platoon, const Road& road)
   r.mu2 = -r.c1.real() / r.alpha_prime;
   r.beta2 = 2 * r.c1.real();
   detail::classify_cycle(r);
-  // The cycle lies where alpha' (kappa - kappa_cr) / (-Re c1) > 0: with alpha' < 0
-  // (the flow turning stable as kappa grows) on the other side than classify_cycle's.
-  if (!r.limit_cycle_side.empty() && r.alpha_prime < 0)
-    r.limit_cycle_side = r.limit_cycle_side == "above" ? "below" : "above";
   const std::string mode = std::to_string(*r.ring_mode);
   const std::string unstable = stable_below ? "above" : "below", stable = stable_below ? "below" : "above";
   if (r.classification == BoundaryClass::Degenerate) {

@@ -11,6 +11,7 @@
 //   final_state(result).
 // Schedule: more(t), next_end(t) -> end of the next step (nullopt: the step
 //   size underflowed), accept(error, t1) -> false to retry, tolerance().
+#include <algorithm>
 #include <optional>
 #include <vector>
 
@@ -106,6 +107,27 @@ SimulationResult integrate(const SimContext& c, Stepper& st, Schedule& sched, Ob
   st.final_state(res);
   obs.finish(res.stop);
   return res;
+}
+
+/// The fixed-step rk4 run and the adaptive (error-controlled) run of a
+/// Runge-Kutta stepper built as Stepper(context, first step): the open road's
+/// and the ring's take the same schedules.
+template <class Stepper>
+SimulationResult run_fixed_grid(const SimContext& c, Observer& obs) {
+  Stepper st(c, c.settings.step);
+  FixedGrid grid(c.settings.duration, c.settings.step, discontinuities(c, c.settings.duration));
+  return integrate(c, st, grid, obs);
+}
+
+template <class Stepper>
+SimulationResult run_error_controlled(const SimContext& c, Observer& obs) {
+  const SimulationSettings& sim = c.settings;
+  // A step no longer than the smallest delay keeps every delayed state in the past.
+  const double h_max = c.tau_min_positive > 0 ? c.tau_min_positive : sim.duration;
+  const double h0 = std::min(sim.step, h_max);
+  Stepper st(c, h0);
+  ErrorControl ctl(sim.duration, h0, h_max, sim.tolerance, discontinuities(c, sim.duration));
+  return integrate(c, st, ctl, obs);
 }
 
 }  // namespace ccfm::detail

@@ -19,11 +19,12 @@ RingMetricsObserver::RingMetricsObserver(std::size_t cars, double length, double
 void RingMetricsObserver::step(const StepData& d) {
   while (next_ <= d.t1 + 1e-12 * std::max(1.0, d.t1)) {
     const double t = std::min(next_, d.t1);
-    std::size_t slowest = 1;
-    double slowest_u = std::numeric_limits<double>::infinity();
+    double slowest_u = std::numeric_limits<double>::infinity(), slowest_x = 0.0;
+    double ahead = d.at(0, t).x;  // column 0 is car N's image: car 1's spacing too
     for (std::size_t i = 1; i <= n_; ++i) {
       const StepData::Point p = d.at(i, t);
-      const double s = d.at(i - 1, t).x - p.x;  // column 0 is car N's image: car 1's spacing too
+      const double s = ahead - p.x;
+      ahead = p.x;
       RingCarMetrics& c = out_.cars[i - 1];
       c.min_speed = std::min(c.min_speed, p.u);
       c.max_speed = std::max(c.max_speed, p.u);
@@ -34,10 +35,10 @@ void RingMetricsObserver::step(const StepData& d) {
       vmax_ = std::max(vmax_, p.u);
       smin_ = std::min(smin_, s);
       smax_ = std::max(smax_, s);
-      if (p.u < slowest_u) slowest_u = p.u, slowest = i;
+      if (p.u < slowest_u) slowest_u = p.u, slowest_x = p.x;
     }
     // The slowest car's place round the ring, unwrapped against the previous sample's.
-    double X = std::fmod(d.at(slowest, t).x, L_);
+    double X = std::fmod(slowest_x, L_);
     if (!X_.empty()) {
       double dX = std::remainder(X - std::fmod(X_.back(), L_), L_);
       X = X_.back() + dX;

@@ -356,20 +356,10 @@ class RkStepper {
 
 }  // namespace
 
-SimulationResult run_rk4(const SimContext& c, Observer& obs) {
-  RkStepper<Rk4Tableau> st(c, c.settings.step);
-  FixedGrid grid(c.settings.duration, c.settings.step, discontinuities(c, c.settings.duration));
-  return integrate(c, st, grid, obs);
-}
+SimulationResult run_rk4(const SimContext& c, Observer& obs) { return run_fixed_grid<RkStepper<Rk4Tableau>>(c, obs); }
 
 SimulationResult run_adaptive(const SimContext& c, Observer& obs) {
-  const SimulationSettings& sim = c.settings;
-  // A step no longer than the smallest delay keeps every delayed state in the past.
-  const double h_max = c.tau_min_positive > 0 ? c.tau_min_positive : sim.duration;
-  const double h0 = std::min(sim.step, h_max);
-  RkStepper<Dp5Tableau> st(c, h0);
-  ErrorControl ctl(sim.duration, h0, h_max, sim.tolerance, discontinuities(c, sim.duration));
-  return integrate(c, st, ctl, obs);
+  return run_error_controlled<RkStepper<Dp5Tableau>>(c, obs);
 }
 
 }  // namespace ccfm::detail
