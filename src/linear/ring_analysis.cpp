@@ -4,6 +4,7 @@
 #include <cmath>
 #include <numbers>
 #include <optional>
+#include <utility>
 
 #include <Eigen/Dense>
 
@@ -69,21 +70,24 @@ Top rightmost_dynamic(const LinearDde& sys, double zero_tol) {
   return t;
 }
 
-// Newton's method on mode theta's g (divided by lambda where the spacing is
-// neutral or theta = 0, as ring_mode_system leaves that root out) from `guess`;
-// none unless it converges.
-std::optional<cd> newton_on_mode(const FollowerLoop& l, double theta, cd guess) {
+// Mode theta's g and dg/dlambda at x; `reduced`: g / lambda (where the spacing
+// is neutral or theta = 0, as ring_mode_system leaves that root out).
+std::pair<cd, cd> mode_value(const FollowerLoop& l, double theta, bool reduced, cd x) {
   const LawPartials& d = l.d;
   const cd c = std::polar(1.0, -theta);
+  const cd B = d.v - d.dv + c * d.dv, C = (c - 1.0) * d.s, E = std::exp(-x * l.tau);
+  if (reduced) return {(1.0 + l.lag * x) * x - d.v_now - E * B, 1.0 + 2.0 * l.lag * x + l.tau * E * B};
+  return {(1.0 + l.lag * x) * x * x - d.v_now * x - E * (B * x + C),
+          2.0 * x + 3.0 * l.lag * x * x - d.v_now + l.tau * E * (B * x + C) - E * B};
+}
+
+// Newton's method on mode theta's g (reduced as ring_mode_system is) from
+// `guess`; none unless it converges.
+std::optional<cd> newton_on_mode(const FollowerLoop& l, double theta, cd guess) {
   const bool reduced = l.neutral_spacing() || theta == 0.0;
-  const cd B = d.v - d.dv + c * d.dv, C = (c - 1.0) * d.s;
   cd x = guess;
   for (int it = 0; it < 40; ++it) {
-    const cd E = std::exp(-x * l.tau);
-    const cd g =
-        reduced ? (1.0 + l.lag * x) * x - d.v_now - E * B : (1.0 + l.lag * x) * x * x - d.v_now * x - E * (B * x + C);
-    const cd dg = reduced ? 1.0 + 2.0 * l.lag * x + l.tau * E * B
-                          : 2.0 * x + 3.0 * l.lag * x * x - d.v_now + l.tau * E * (B * x + C) - E * B;
+    const auto [g, dg] = mode_value(l, theta, reduced, x);
     const cd step = g / dg;
     x -= step;
     if (!std::isfinite(x.real()) || !std::isfinite(x.imag())) return std::nullopt;
@@ -121,10 +125,7 @@ double winding_angle(const LinearDde& sys, cd lambda, const std::vector<Eigen::I
 }  // namespace
 
 cd ring_mode_function(const FollowerLoop& loop, double theta, cd lambda) {
-  const LawPartials& d = loop.d;
-  const cd c = std::polar(1.0, -theta), E = std::exp(-lambda * loop.tau);
-  return (1.0 + loop.lag * lambda) * lambda * lambda - d.v_now * lambda -
-         E * ((d.v - d.dv + c * d.dv) * lambda + (c - 1.0) * d.s);
+  return mode_value(loop, theta, false, lambda).first;
 }
 
 LinearDde ring_mode_system(const FollowerLoop& loop, double theta) {

@@ -61,12 +61,16 @@ tau = 0
   ThreadExecutor ex(2);
   const auto rs = run_sweep(study_case(base), {parse_sweep_axis("road.length=100:200:11")}, {}, ex);
   ASSERT_EQ(rs.size(), 11u);
+  int stable = 0;  // the axis crosses the condition: both verdicts occur
   for (std::size_t j = 0; j < rs.size(); ++j) {
     ASSERT_EQ(rs[j].status, "ok") << rs[j].message;
+    stable += *rs[j].locally_stable;
     const double s = (100.0 + 10.0 * static_cast<double>(j)) / 10.0, c = 1 / std::cosh((s - 10) / 4);
     const double Vp = 16.0 / 8.0 * c * c, bound = 2.0 / (1 + std::cos(2 * std::numbers::pi / 10));
     EXPECT_NEAR(*rs[j].worst_spacing, s, 1e-9);
     EXPECT_NEAR(*rs[j].worst_speed, laws::bando_velocity(16.0, 10.0, 4.0, s), 1e-9);
     if (std::abs(Vp - bound) > 1e-6) EXPECT_EQ(*rs[j].locally_stable, Vp < bound) << "s = " << s;
   }
+  EXPECT_GT(stable, 0);
+  EXPECT_LT(stable, 11);
 }
