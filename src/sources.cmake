@@ -47,6 +47,7 @@ set(CCFM_CORE_SOURCES
   nonlinear/sweep.cpp
   studies/uncertainty.cpp
   studies/robust.cpp
+  studies/robust_sampled.cpp
   studies/parameter_sweep.cpp
   studies/ensemble.cpp
   studies/replay.cpp

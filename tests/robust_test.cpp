@@ -37,6 +37,14 @@ void expect_covers(const Probability& q, double p, const std::string& what) {
   EXPECT_GT(p, 0.0) << what << ": choose an interior probability";
   EXPECT_LT(p, 1.0) << what << ": choose an interior probability";
 }
+
+RobustOptions options(std::size_t samples, std::uint64_t seed, bool sampled = false) {
+  RobustOptions o;
+  o.samples = samples;
+  o.seed = seed;
+  o.sampled = sampled;
+  return o;
+}
 }  // namespace
 
 TEST(Robust, WilsonIntervalTextbookValues) {
@@ -304,4 +312,120 @@ TEST(Robust, CollisionSensitivityNamesTheNumberThatDecidesIt) {
   EXPECT_EQ(r.quantile_runs, completed);
   EXPECT_GE(r.quantiles.at("min_headway").p05, lowest);
   EXPECT_GT(r.quantiles.at("min_headway").p05, 0.0);
+}
+
+// The sampled route (any law, rings): against exact probabilities from the
+// laws' own criteria, and against the closed-form route on GHR platoons, draw by draw.
+
+// Linear ACC without delay, a = k1 (s - s0 - h v) + k2 dv: its loop is
+// lambda^2 + (k1 h + k2) lambda + k1, string stable iff k1 h^2 + 2 k2 h >= 2
+// (docs/laws.md) and non-oscillatory iff (k1 h + k2)^2 >= 4 k1. With h uniform
+// on [0.5, 4] both failures are intervals of h with closed-form ends.
+TEST(RobustSampled, AccProbabilitiesFromTheLawsCriteria) {
+  const double k1 = 0.1, k2 = 0.3, lo = 0.5, hi = 4.0;
+  const Scenario s = parse_scenario(
+      "[model]\nlaw = \"acc\"\n[leader]\nspeed = 20\n[[vehicle]]\nk1 = 0.1\nk2 = 0.3\ns0 = 4\n"
+      "time_headway = { distribution = \"uniform\", min = 0.5, max = 4 }\ntau = 0\n",
+      "acc.toml");
+  ASSERT_EQ(s.uncertain.size(), 1u);
+  EXPECT_EQ(s.uncertain[0].key(), "vehicle.1.time_headway");
+  const RobustResult r = analyze_robust(study_case(s), options(4000, 5));
+  EXPECT_EQ(r.route, "sampled");
+  const double h_string = (-k2 + std::sqrt(k2 * k2 + 2 * k1)) / k1;
+  const double h_real = (2 * std::sqrt(k1) - k2) / k1;
+  EXPECT_EQ(r.failure[0].failures, 0u);  // no delay: stable at every h
+  expect_covers(r.failure[2], (h_string - lo) / (hi - lo), "string unstable");
+  expect_covers(r.failure[1], (h_real - lo) / (hi - lo), "oscillatory");
+  // One uncertain number decides both: its first-order index is near 1 (the
+  // binned estimator loses the bin that straddles the step).
+  EXPECT_GT(r.sensitivity[2][0].index, 0.9);
+  // The search found the failing ends, and says it is a search.
+  EXPECT_FALSE(r.worst.exact);
+  EXPECT_TRUE(r.worst.corners_searched);
+  EXPECT_TRUE(r.worst.locally_stable);
+  EXPECT_FALSE(r.worst.string_stable);
+  EXPECT_FALSE(r.worst.non_oscillatory);
+  EXPECT_TRUE(std::isnan(r.worst.margin[0]));
+}
+
+// An OVM ring without delay, identical cars at spacing L / N: stable iff
+// V'(L / N) < alpha / (1 + cos(2 pi / N)) (docs/ring.md), V' =
+// (v_max / 2w) sech^2((s - s_c) / w); so with s from s_c up, unstable iff
+// s - s_c < d with sech^2(d / w) = 2 w thr / v_max.
+TEST(RobustSampled, OvmRingLengthProbabilityFromTheModeCriterion) {
+  const double N = 10, alpha = 1.0, v_max = 10, s_c = 10, w = 2;
+  const Scenario s = parse_scenario(
+      "[model]\nlaw = \"ovm\"\n[road]\nkind = \"ring\"\nlength = { min = 100, max = 160 }\n"
+      "[[vehicle]]\ncount = 10\nalpha = 1\nv_max = 10\ns_c = 10\nw = 2\ntau = 0\n",
+      "ring.toml");
+  ASSERT_EQ(s.uncertain.size(), 1u);
+  EXPECT_EQ(s.uncertain[0].key(), "road.length");
+  const RobustResult r = analyze_robust(study_case(s), options(3000, 2));
+  const double thr = alpha / (1 + std::cos(2 * std::numbers::pi / N));
+  const double d = w * std::acosh(1 / std::sqrt(2 * w * thr / v_max));
+  expect_covers(r.failure[0], d / (160 / N - s_c), "locally unstable");  // s in [s_c, 16]
+  EXPECT_FALSE(r.string_judged);
+  EXPECT_TRUE(r.per_vehicle.empty());
+  EXPECT_FALSE(r.worst.locally_stable);
+  // The worst draw sits where V' is steepest, at the ring's shortest length (s = s_c).
+  EXPECT_NEAR(r.worst.parameters.at("road.length"), 100.0, 1e-9);
+  EXPECT_GT(*r.worst.rightmost_re, 0.0);
+}
+
+// A GHR platoon judged both ways: the same draws must get the same verdicts
+// (the spectrum engine against the paper's closed-form regime thresholds),
+// with a lag on one follower and uncertain delays, gains and a lag.
+TEST(RobustSampled, SampledRouteAgreesWithTheClosedFormsOnGhr) {
+  const Scenario s = parse_scenario(
+      "m = 1.5\nl = 1.2\n[leader]\nspeed = 15\n"
+      "[[vehicle]]\nalpha = { min = 0.2, max = 1.6 }\ntau = { distribution = \"lognormal\", median = 0.5, sigma = "
+      "0.3 }\nheadway = 25\n"
+      "[[vehicle]]\nalpha = 0.8\ntau = 0.4\nheadway = 30\nactuator_lag = { min = 0.05, max = 0.6 }\n"
+      "[[vehicle]]\nalpha = { distribution = \"normal\", mean = 0.9, sd = 0.2 }\ntau = 0.3\nheadway = 20\n",
+      "ghr.toml");
+  const StudyCase c = study_case(s);
+  const RobustResult closed = analyze_robust(c, options(1500, 9)), sampled = analyze_robust(c, options(1500, 9, true));
+  EXPECT_EQ(closed.route, "closed_form");
+  EXPECT_EQ(sampled.route, "sampled");
+  ASSERT_EQ(closed.drawn, sampled.drawn);
+  std::size_t differ = 0;
+  for (std::size_t j = 0; j < closed.fails.size(); ++j) differ += closed.fails[j] != sampled.fails[j];
+  EXPECT_EQ(differ, 0u);
+  for (int c2 = 0; c2 < 3; ++c2) {
+    EXPECT_EQ(closed.failure[c2].failures, sampled.failure[c2].failures) << c2;
+    EXPECT_GT(closed.failure[c2].failures, 0u) << c2 << ": the test should see both verdicts";
+    EXPECT_LT(closed.failure[c2].failures, 1500u) << c2;
+  }
+  for (std::size_t i = 0; i < 3; ++i)
+    for (std::size_t c2 = 0; c2 < 3; ++c2)
+      EXPECT_EQ(closed.per_vehicle[i][c2].failures, sampled.per_vehicle[i][c2].failures) << i << " " << c2;
+  // Both say the platoon is not guaranteed stable over these ranges.
+  EXPECT_FALSE(closed.worst.locally_stable);
+  EXPECT_FALSE(sampled.worst.locally_stable);
+}
+
+// What may be uncertain under a law: its table's keys (with its ranges), the
+// delay and the lag, a ring's length; not an initial headway the verdicts never see.
+TEST(RobustSampled, LawKeysInTheScenario) {
+  const std::string head = "[model]\nlaw = \"idm\"\n[leader]\nspeed = 20\n[[vehicle]]\n";
+  const Scenario s = parse_scenario(head +
+                                        "a_max = { min = 0.5, max = 2 }\nb_comf = 1.5\nv0 = 30\n"
+                                        "time_headway = 1.2\ns0 = 2\ntau = { min = 0.1, max = 0.5 }\n",
+                                    "idm.toml");
+  ASSERT_EQ(s.uncertain.size(), 2u);
+  EXPECT_EQ(s.uncertain[0].key(), "vehicle.1.a_max");
+  EXPECT_EQ(s.uncertain[1].key(), "vehicle.1.tau");
+  // Written back as specs, and read again alike.
+  const Scenario again = parse_scenario(to_toml(s), "again.toml");
+  ASSERT_EQ(again.uncertain.size(), 2u);
+  EXPECT_EQ(again.uncertain[0].key(), "vehicle.1.a_max");
+  EXPECT_EQ(again.uncertain[0].value.p2, 2.0);
+  // The law's own range, at both ends of the spec's.
+  EXPECT_NE(error_of(head + "a_max = { min = -1, max = 2 }\nb_comf = 1.5\nv0 = 30\ntime_headway = 1.2\ns0 = 2\n")
+                .find("vehicle.1.a_max = interval [-1, 2]: its support [-1, 2] leaves the allowed range (must be"),
+            std::string::npos);
+  EXPECT_NE(error_of(head + "a_max = 1\nb_comf = 1.5\nv0 = 30\ntime_headway = 1.2\ns0 = 2\n"
+                            "headway = { min = 30, max = 40 }\n")
+                .find("the verdicts are at the law's own spacing s*(U)"),
+            std::string::npos);
 }

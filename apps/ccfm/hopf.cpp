@@ -184,20 +184,23 @@ void register_bifurcation(CLI::App& app, int& exit_code) {
   cmd->footer(
       "Runs use the scenario's [simulation] step, method and window, and its duration if it sets one; otherwise\n"
       "each run lasts 25 e-folds of the predicted rate alpha' |kappa - kappa_cr| (60 s to 2e4 s, in duration_s).\n"
-      "The leader is held at its final speed and the platoon starts at rest relative to it. Columns: see the README.");
+      "The leader is held at its final speed and the platoon starts at rest relative to it; on a ring the cars\n"
+      "start in its uniform flow, car 1 perturbed, and the points are car 1's (behind car N). Columns: see the "
+      "README.");
   cmd->callback([a, &exit_code] {
-    const Scenario s = a->scenario.load_open_road("ccfm bifurcation");
+    const Scenario s = a->scenario.load();
     const std::vector<double> kappas = parse_range(a->kappa, "--kappa");
     BifurcationOptions opt{a->perturbation, a->paper, a->threads};
     try {
-      validate_bifurcation_options(opt, s.leader.final_speed());
+      validate_bifurcation_options(opt, flow_speed(s));
     } catch (const ValidationError& e) {
       throw InputError(e.under("--").what());
     }
     if (!a->force)  // the boundary analysis of a long platoon first (10^6 followers: gigabytes, minutes)
       check_study("the boundary analysis of " + plural(s.platoon.size(), "follower"),
                   estimate_platoon_report(s.platoon.size()), "use fewer followers", "pass --force");
-    const BoundaryAnalysis ba = analyze_boundary(s.platoon, s.leader.final_speed());
+    const BoundaryAnalysis ba =
+        s.road.ring() ? analyze_ring_boundary(s.platoon, s.road) : analyze_boundary(s.platoon, s.leader.final_speed());
     if (!a->force)
       check_study(fmt::format("the bifurcation diagram's {} run{} of {} follower{}", kappas.size(),
                               kappas.size() == 1 ? "" : "s", s.platoon.size(), s.platoon.size() == 1 ? "" : "s"),

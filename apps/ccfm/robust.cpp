@@ -24,30 +24,62 @@ void print_robust(const Scenario& s, const RobustResult& r, bool simulated) {
   std::cout << fmt::format("ccfm robust: {} ({} uncertain numbers, {} samples, seed {})\n\n", s.source,
                            r.parameters.size(), r.samples, r.seed);
   for (const auto& p : s.uncertain) std::cout << fmt::format("  {:<24} {}\n", p.key(), p.value.describe());
-  std::cout << fmt::format(
-      "\nGuaranteed over the ranges{} (margin: the factor on alpha left at the worst case):\n",
-      std::any_of(s.uncertain.begin(), s.uncertain.end(), [](auto& p) { return !p.value.bounded(); })
-          ? " (unbounded distributions over their 0.1%-99.9% quantiles)"
-          : "");
-  for (int c = 0; c < 3; ++c)
-    std::cout << fmt::format("  {:<16} {:<4} margin {:.4g}\n", to_string(kCriteria[c]),
-                             yes(c == 0   ? w.locally_stable
-                                 : c == 1 ? w.non_oscillatory
-                                          : w.string_stable),
-                             w.margin[c]);
-  std::cout << fmt::format(
-      "  worst kappa*beta*tau {:.4g}; critical vehicle {}{}\n", w.beta_tau_max, w.critical_vehicle,
-      w.exact ? "" : " (not in closed form: a grid search over tau and T with a lag, over alpha for m = 0 on the way)");
+  const bool unbounded =
+      std::any_of(s.uncertain.begin(), s.uncertain.end(), [](auto& p) { return !p.value.bounded(); });
+  const char* quantile_note = unbounded ? " (unbounded distributions over their 0.1%-99.9% quantiles)" : "";
+  if (r.route == "sampled") {
+    // No closed form: what a search found, which is not a guarantee.
+    std::cout << fmt::format("\nFound over the ranges{} by a search ({} draws{}; not a guarantee):\n", quantile_note,
+                             r.samples, w.corners_searched ? " and every corner of the ranges" : "");
+    for (int c = 0; c < 3; ++c)
+      std::cout << fmt::format("  {:<16} {}\n", to_string(kCriteria[c]),
+                               c == 2 && !r.string_judged ? "- (not judged on a ring)"
+                               : (c == 0   ? w.locally_stable
+                                  : c == 1 ? w.non_oscillatory
+                                           : w.string_stable)
+                                   ? "yes at every point searched"
+                                   : "no");
+    // In draw order, the first few (robust.json has them all).
+    std::string at;
+    constexpr std::size_t kShown = 6;
+    for (std::size_t p = 0; p < std::min(kShown, r.parameters.size()); ++p)
+      at += fmt::format("{}{} = {:.6g}", p ? ", " : "", r.parameters[p], w.parameters.at(r.parameters[p]));
+    if (r.parameters.size() > kShown) at += fmt::format(" and {} more (robust.json)", r.parameters.size() - kShown);
+    std::cout << fmt::format("  slowest point: largest Re of a rightmost root {:.4g} 1/s{} at {}\n",
+                             w.rightmost_re.value_or(0.0),
+                             w.critical_vehicle > 0 ? fmt::format(" (vehicle {})", w.critical_vehicle) : "", at);
+  } else {
+    std::cout << fmt::format("\nGuaranteed over the ranges{} (margin: the factor on alpha left at the worst case):\n",
+                             quantile_note);
+    for (int c = 0; c < 3; ++c)
+      std::cout << fmt::format("  {:<16} {:<4} margin {:.4g}\n", to_string(kCriteria[c]),
+                               yes(c == 0   ? w.locally_stable
+                                   : c == 1 ? w.non_oscillatory
+                                            : w.string_stable),
+                               w.margin[c]);
+    std::cout << fmt::format("  worst kappa*beta*tau {:.4g}; critical vehicle {}{}\n", w.beta_tau_max,
+                             w.critical_vehicle,
+                             w.exact ? ""
+                                     : " (not in closed form: a grid search over tau and T with a lag, over alpha "
+                                       "for m = 0 on the way)");
+  }
   std::cout << "\nProbability of failing (95% Wilson interval):\n";
   const char* names[] = {"locally unstable", "oscillatory", "string unstable"};
   for (int c = 0; c < 3; ++c)
-    std::cout << fmt::format("  {:<17} {:.4f}  [{:.4f}, {:.4f}]\n", names[c], r.failure[c].estimate,
-                             r.failure[c].ci_low, r.failure[c].ci_high);
+    if (c == 2 && !r.string_judged)
+      std::cout << fmt::format("  {:<17} - (a ring's loop closes: its stability is the ring's, above)\n", names[c]);
+    else
+      std::cout << fmt::format("  {:<17} {:.4f}  [{:.4f}, {:.4f}]\n", names[c], r.failure[c].estimate,
+                               r.failure[c].ci_low, r.failure[c].ci_high);
   if (r.collision)
     std::cout << fmt::format("  {:<17} {:.4f}  [{:.4f}, {:.4f}]  (simulated)\n", "collision", r.collision->estimate,
                              r.collision->ci_low, r.collision->ci_high);
   // Which equilibrium the verdicts are at, and how they relate to what the runs did.
-  if (leaves_equilibrium(s))
+  if (s.road.ring())
+    std::cout << "  (verdicts at each draw's uniform flow: the speed at which its cars' spacings fill the ring)\n";
+  else if (s.platoon.other_law())
+    std::cout << "  (verdicts at the steady flow at the leader's final speed U: each follower at its law's s*(U))\n";
+  else if (leaves_equilibrium(s))
     std::cout
         << (s.platoon.m() == 0.0
                 ? "  (verdicts at each sample's worst equilibrium on the way: the spacings its own numbers settle "
@@ -69,7 +101,8 @@ void print_robust(const Scenario& s, const RobustResult& r, bool simulated) {
                              : ": a collision is nonlinear, and a platoon stable and string stable for small "
                                "disturbances can still collide in a large manoeuvre");
   }
-  std::cout << "\nFirst-order Sobol indices (Saltelli 2010 estimator, +- standard error), largest per criterion:\n";
+  std::cout << fmt::format("\nFirst-order Sobol indices ({} estimator, +- standard error), largest per criterion:\n",
+                           r.sensitivity_estimator);
   auto driver = [&](const char* name, const std::vector<SobolIndex>& row, double pf, const char* tail) {
     std::size_t best = 0;
     for (std::size_t p = 1; p < row.size(); ++p)
@@ -89,7 +122,8 @@ void print_robust(const Scenario& s, const RobustResult& r, bool simulated) {
       std::cout << fmt::format("  {:<17} {} {:.3f} +- {:.3f}{}\n", name, r.parameters[best], row[best].index,
                                row[best].standard_error, tail);
   };
-  for (int c = 0; c < 3; ++c) driver(names[c], r.sensitivity[static_cast<std::size_t>(c)], r.failure[c].estimate, "");
+  for (int c = 0; c < (r.string_judged ? 3 : 2); ++c)
+    driver(names[c], r.sensitivity[static_cast<std::size_t>(c)], r.failure[c].estimate, "");
   if (r.collision)
     driver("collision", r.collision_sensitivity, r.collision->estimate, "  (given-data estimator, simulated samples)");
   if (simulated) {
@@ -141,8 +175,7 @@ void register_robust(CLI::App& app, int& exit_code) {
       "results are identical for a seed whatever the thread count (each draw is a function of the seed, the\n"
       "sample and the parameter). Keys: see the README.");
   cmd->callback([a, &exit_code] {
-    const Scenario s = a->scenario.load_open_road("ccfm robust");
-    s.platoon.require_ghr("ccfm robust");
+    const Scenario s = a->scenario.load();
     RobustOptions opt;
     opt.samples =
         a->samples ? static_cast<std::size_t>(integer_option("--samples", *a->samples, UncertaintySettings::kMinSamples,

@@ -585,19 +585,32 @@ def plot_robust(doc: dict, samples: dict, fig):
         top[3].remove()
     ax = top[0]
     names = ("locally_unstable", "oscillatory", "string_unstable")
-    n = len(doc["per_vehicle"])
+    # A ring is judged as one loop (no follower's own verdict, no string stability):
+    # its probabilities are one group of bars.
+    ring = not doc["per_vehicle"]
+    rows = [doc["probability"]] if ring else doc["per_vehicle"]
+    n = len(rows)
     for k, key in enumerate(names):
-        est = np.array([v[key]["estimate"] for v in doc["per_vehicle"]])
-        err = [np.maximum(0, est - np.array([v[key]["ci_low"] for v in doc["per_vehicle"]])),
-               np.maximum(0, np.array([v[key]["ci_high"] for v in doc["per_vehicle"]]) - est)]
+        if rows[0][key] is None:
+            continue
+        est = np.array([v[key]["estimate"] for v in rows])
+        err = [np.maximum(0, est - np.array([v[key]["ci_low"] for v in rows])),
+               np.maximum(0, np.array([v[key]["ci_high"] for v in rows]) - est)]
         ax.bar(np.arange(1, n + 1) + (k - 1) * 0.27, est, 0.27, yerr=err, capsize=2, label=key.replace("_", " "))
-    ax.set_xlabel("follower")
+    if ring:
+        ax.set_xticks([1], ["the ring"])
+    ax.set_xlabel("the ring's closed loop" if ring else "follower")
     ax.set_ylabel("probability of failing (95% interval)")
     ax.set_ylim(0, 1.05)
     ax.legend(fontsize=7)
     cond = robust_conditional_data(doc, samples)
     for ax, (key, label) in zip(top[1:3], ROBUST_CRITERIA):
         d = cond[key]
+        if doc["probability"][key] is None:
+            ax.text(0.5, 0.5, f"{label}:\nnot judged on a ring", ha="center", va="center", transform=ax.transAxes,
+                    fontsize=9)
+            ax.set_axis_off()
+            continue
         p = doc["probability"][key]["estimate"]
         if d is None:
             ax.text(0.5, 0.5, f"platoon {label}:\n{'never' if p == 0 else 'always'} in these samples",

@@ -357,3 +357,31 @@ def test_dir_shows_the_api_not_the_modules_imports():
     for name in ccfm.__all__:
         assert hasattr(ccfm, name), name
     assert {"simulate", "sweep", "robust", "calibrate", "Scenario", "InputError"} <= shown
+
+
+def test_robust_on_a_ring_and_its_figure(tmp_path):
+    # An OVM ring of 10 identical cars without delay is unstable iff
+    # V'(L / N) > alpha / (1 + cos(2 pi / N)) (docs/ring.md): with the ring's
+    # length uniform, that is an interval of spacings around s_c, exactly.
+    from ccfm import figures as F
+    s = ccfm.build(model={"law": "ovm"}, road={"kind": "ring", "length": {"min": 100.0, "max": 160.0}},
+                   vehicles=[{"count": 10, "alpha": 1.0, "v_max": 10.0, "s_c": 10.0, "w": 2.0, "tau": 0.0}])
+    doc, arr = ccfm.robust(s, samples=2000, seed=4)
+    thr = 1.0 / (1 + math.cos(2 * math.pi / 10))
+    d = 2.0 * math.acosh(1 / math.sqrt(2 * 2.0 * thr / 10.0))
+    p = d / 6.0  # spacings from s_c = 10 to 16
+    q = doc["probability"]["locally_unstable"]
+    assert q["ci_low"] <= p <= q["ci_high"]
+    assert doc["route"] == "sampled" and doc["worst_case"]["exact"] is False
+    assert doc["probability"]["string_unstable"] is None and doc["per_vehicle"] == []
+    # A draw is unstable exactly when its spacing lies within d of s_c.
+    spacing = arr["road.length"] / 10
+    inside = np.abs(spacing - 10.0) < d
+    assert np.array_equal(arr["locally_unstable"] > 0.5, inside)
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig = plt.figure(figsize=(9, 3))
+    F.plot_robust(doc, arr, fig)
+    fig.savefig(tmp_path / "robust.svg")
+    assert "not judged on a ring" in (tmp_path / "robust.svg").read_text()

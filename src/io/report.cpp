@@ -499,6 +499,11 @@ nlohmann::json robust_json(const Scenario& s, const RobustResult& r) {
                  per = nlohmann::json::array();
   for (int c = 0; c < 3; ++c) {
     margin[to_string(kCriteria[c])] = to_json(std::optional<double>(w.margin[c]));
+    if (c == 2 && !r.string_judged) {  // a ring's: not judged (robust.hpp)
+      prob[failure_name(c)] = nullptr;
+      sens[failure_name(c)] = nullptr;
+      continue;
+    }
     prob[failure_name(c)] = probability_json(r.failure[c]);
     nlohmann::json byp = nlohmann::json::object();
     for (std::size_t p = 0; p < r.parameters.size(); ++p) {
@@ -528,6 +533,18 @@ nlohmann::json robust_json(const Scenario& s, const RobustResult& r) {
     for (int c = 0; c < 3; ++c) v[failure_name(c)] = probability_json(r.per_vehicle[i][static_cast<std::size_t>(c)]);
     per.push_back(v);
   }
+  nlohmann::json worst{{"locally_stable", w.locally_stable},
+                       {"non_oscillatory", w.non_oscillatory},
+                       {"string_stable", r.string_judged ? nlohmann::json(w.string_stable) : nlohmann::json(nullptr)},
+                       {"beta_tau_max", to_json(std::optional<double>(w.beta_tau_max))},
+                       {"critical_vehicle", w.critical_vehicle > 0 ? nlohmann::json(w.critical_vehicle) : nullptr},
+                       {"parameters", w.parameters},
+                       {"margin", margin},
+                       {"exact", w.exact}};
+  if (r.route == "sampled") {
+    worst["rightmost_re"] = to_json(w.rightmost_re);
+    worst["corners_searched"] = w.corners_searched;
+  }
   nlohmann::json q = nlohmann::json::object();
   for (const auto& [name, x] : r.quantiles)
     q[name] = {{"p05", to_json(std::optional<double>(x.p05))},
@@ -536,15 +553,9 @@ nlohmann::json robust_json(const Scenario& s, const RobustResult& r) {
   return {{"samples", r.samples},
           {"seed", r.seed},
           {"parameters", r.parameters},
-          {"worst_case",
-           {{"locally_stable", w.locally_stable},
-            {"non_oscillatory", w.non_oscillatory},
-            {"string_stable", w.string_stable},
-            {"beta_tau_max", w.beta_tau_max},
-            {"critical_vehicle", w.critical_vehicle},
-            {"parameters", w.parameters},
-            {"margin", margin},
-            {"exact", w.exact}}},
+          {"route", r.route},
+          {"sensitivity_estimator", r.sensitivity_estimator},
+          {"worst_case", worst},
           {"probability", prob},
           {"per_vehicle", per},
           {"sensitivity", sens},

@@ -316,11 +316,10 @@ Scenario parse_scenario(const std::string& text, const std::string& source, cons
   expand_counts(root, ctx);
   for (const auto& o : overrides) apply_override(root, o, ctx);
   drop_replaced_profile_keys(root, ctx);
-  std::vector<UncertainParameter> uncertain = extract_uncertain(root, ctx);
 
   TableReader top(root, "", "the scenario's top level", ctx);
   top.allow({"m", "l", "kappa", "model", "road", "vehicle", "leader", "simulation", "uncertainty"});
-  const RoadSpec road = read_road(top, ctx);
+  // The law first: its table says which of a vehicle's keys may be uncertain.
   std::optional<OtherLaw> law;
   if (const toml::table* mt = top.subtable("model")) {
     TableReader mr(*mt, "model.", "[model]", ctx);
@@ -333,21 +332,18 @@ Scenario parse_scenario(const std::string& text, const std::string& source, cons
       law = other_law_named(name);
     }
   }
-  if (road.road.ring() && !uncertain.empty()) {
-    const std::string key = uncertain.front().key();
-    const std::string w = ctx.where_of(key);
-    throw InputError((w.empty() ? echo(source, 200) + ": " : w) + key + " = " + uncertain.front().value.describe() +
-                     ": intervals and distributions (for `ccfm robust`) are for open roads only so far; this "
-                     "scenario's [road] kind = \"ring\": give a number");
-  }
-  if (law && !uncertain.empty()) {
-    const std::string key = uncertain.front().key();
-    const std::string w = ctx.where_of(key);
-    throw InputError((w.empty() ? echo(source, 200) + ": " : w) + key + " = " + uncertain.front().value.describe() +
-                     ": intervals and distributions (for `ccfm robust`) are for the \"ghr\" law only so far; "
-                     "this scenario's [model] law = \"" +
-                     law_name(*law) + "\": give a number");
-  }
+  std::vector<UncertainParameter> uncertain = extract_uncertain(root, ctx, law ? &*law : nullptr);
+  const RoadSpec road = read_road(top, ctx);
+  for (const UncertainParameter& u : uncertain)
+    if (u.field == UncertainParameter::Field::Headway && (law || road.road.ring())) {
+      const std::string key = u.key(), w = ctx.where_of(key);
+      throw InputError((w.empty() ? echo(source, 200) + ": " : w) + key + " = " + u.value.describe() + ": " +
+                       (road.road.ring() ? "a ring's spacings are its uniform flow's, L / N shared by the law"
+                                         : "under [model] law = \"" + law_name(*law) +
+                                               "\" the verdicts are at the law's own spacing s*(U), which an "
+                                               "uncertain initial headway does not move") +
+                       ": give a number");
+    }
   if (law)
     for (const char* k : {"m", "l"})
       if (top.node(k))

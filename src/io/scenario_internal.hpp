@@ -15,10 +15,11 @@ namespace ccfm::detail {
 void expand_counts(toml::table& root, ParseContext& ctx);
 /// One `--set KEY=VALUE`, written into the document (and recorded in ctx).
 void apply_override(toml::table& root, const Override& o, ParseContext& ctx);
-/// Every `KEY = { ... }` interval or distribution (m, l, leader.speed, and each
-/// follower's alpha, tau, headway, actuator_lag), recorded and replaced in the
-/// document by its nominal value (scenario_uncertain.cpp).
-std::vector<UncertainParameter> extract_uncertain(toml::table& root, ParseContext& ctx);
+/// Every `KEY = { ... }` interval or distribution (m, l, leader.speed,
+/// road.length, and each follower's tau, headway, actuator_lag and law
+/// parameters: GHR's alpha, or `law`'s keys by its table), recorded and
+/// replaced in the document by its nominal value (scenario_uncertain.cpp).
+std::vector<UncertainParameter> extract_uncertain(toml::table& root, ParseContext& ctx, const OtherLaw* law);
 /// After `--set leader.profile=...`, the file's keys of the profile it replaced.
 void drop_replaced_profile_keys(toml::table& root, const ParseContext& ctx);
 /// A long document parsed as two halves at once, when that gives the whole

@@ -53,10 +53,11 @@ UncertainValue read_spec(const toml::table& t, const std::string& key, ParseCont
 }
 
 // The key's own range check, at both ends of the range the analysis covers.
-void check_support(Field f, const UncertainValue& v, const std::string& key, const std::string& where) {
+void check_support(const UncertainParameter& p, const UncertainValue& v, const std::string& key,
+                   const std::string& where) {
   for (const double x : {v.lower(), v.upper()}) {
     try {
-      require_valid(f, x);
+      require_valid(p, x);
     } catch (const ValidationError& e) {
       throw InputError(where + key + " = " + v.describe() + ": its " +
                        (v.bounded() ? "support" : "0.1%-99.9% quantile range") + " [" + format_number(v.lower()) +
@@ -65,9 +66,9 @@ void check_support(Field f, const UncertainValue& v, const std::string& key, con
   }
 }
 
-// If t[name] is an uncertain spec: record it (for each vehicle in `vehicles`,
-// or once with vehicle 0) and put its nominal value in its place.
-void take(toml::table& t, const char* name, Field f, const std::string& key_prefix,
+// If t[name] is an uncertain spec: record it as `proto` (for each vehicle in
+// `vehicles`, or once with vehicle 0) and put its nominal value in its place.
+void take(toml::table& t, const std::string& name, UncertainParameter proto, const std::string& key_prefix,
           const std::vector<std::size_t>& vehicles, ParseContext& ctx, const toml::table* origin,
           std::vector<UncertainParameter>& out) {
   toml::node* n = t.get(name);
@@ -77,21 +78,40 @@ void take(toml::table& t, const char* name, Field f, const std::string& key_pref
   const std::string key = vehicles.empty() ? key_prefix + name : key_prefix + std::to_string(first) + "." + name;
   const std::string where = ctx.overridden.count(key) ? "--set: " : location(n->source());
   const UncertainValue v = read_spec(*n->as_table(), key, ctx, origin);
-  check_support(f, v, key, where);
+  check_support(proto, v, key, where);
+  proto.value = v;
   if (vehicles.empty())
-    out.push_back({f, 0, v});
+    out.push_back(proto);
   else
-    for (std::size_t k : vehicles) out.push_back({f, k, v});
+    for (std::size_t k : vehicles) {
+      proto.vehicle = k;
+      out.push_back(proto);
+    }
   t.insert_or_assign(name, v.nominal());
 }
+
+UncertainParameter field(Field f) { return {f, 0, {}, {}, 0, 0, false, false}; }
 }  // namespace
 
-std::vector<UncertainParameter> extract_uncertain(toml::table& root, ParseContext& ctx) {
+std::vector<UncertainParameter> extract_uncertain(toml::table& root, ParseContext& ctx, const OtherLaw* law) {
   std::vector<UncertainParameter> out;
-  take(root, "m", Field::M, "", {}, ctx, nullptr, out);
-  take(root, "l", Field::L, "", {}, ctx, nullptr, out);
+  take(root, "m", field(Field::M), "", {}, ctx, nullptr, out);
+  take(root, "l", field(Field::L), "", {}, ctx, nullptr, out);
   if (toml::table* lt = root.get_as<toml::table>("leader"))
-    take(*lt, "speed", Field::LeaderSpeed, "leader.", {}, ctx, nullptr, out);
+    take(*lt, "speed", field(Field::LeaderSpeed), "leader.", {}, ctx, nullptr, out);
+  if (toml::table* rt = root.get_as<toml::table>("road"))
+    take(*rt, "length", field(Field::RoadLength), "road.", {}, ctx, nullptr, out);
+  // The law's own keys, by its table (GHR's alpha is a field of its own).
+  std::vector<UncertainParameter> law_keys;
+  if (law)
+    std::visit(
+        [&](const auto& lf) {
+          for (const auto& p : lf.law.parameters())
+            law_keys.push_back({Field::LawKey, 0, {}, std::string(p.key), p.lo, p.hi, p.lo_open, p.hi_open});
+        },
+        *law);
+  else
+    law_keys.push_back(field(Field::Alpha));
   // Followers sharing one table (a `count` run) share a spec but draw independently.
   for (std::size_t j = 0; j < ctx.vehicle_src.size();) {
     std::size_t e = j + 1;
@@ -99,10 +119,11 @@ std::vector<UncertainParameter> extract_uncertain(toml::table& root, ParseContex
     std::vector<std::size_t> ks;
     for (std::size_t k = j; k < e; ++k) ks.push_back(k + 1);
     auto* t = const_cast<toml::table*>(ctx.vehicle_src[j]);  // points into this parse's own document
-    take(*t, "alpha", Field::Alpha, "vehicle.", ks, ctx, ctx.vehicle_orig[j], out);
-    take(*t, "tau", Field::Tau, "vehicle.", ks, ctx, ctx.vehicle_orig[j], out);
-    take(*t, "headway", Field::Headway, "vehicle.", ks, ctx, ctx.vehicle_orig[j], out);
-    take(*t, "actuator_lag", Field::ActuatorLag, "vehicle.", ks, ctx, ctx.vehicle_orig[j], out);
+    for (const UncertainParameter& p : law_keys)
+      take(*t, p.field == Field::LawKey ? p.name : "alpha", p, "vehicle.", ks, ctx, ctx.vehicle_orig[j], out);
+    take(*t, "tau", field(Field::Tau), "vehicle.", ks, ctx, ctx.vehicle_orig[j], out);
+    take(*t, "headway", field(Field::Headway), "vehicle.", ks, ctx, ctx.vehicle_orig[j], out);
+    take(*t, "actuator_lag", field(Field::ActuatorLag), "vehicle.", ks, ctx, ctx.vehicle_orig[j], out);
     j = e;
   }
   // Platoon-wide first, then by vehicle and field: a stable order for the draws.

@@ -3,6 +3,7 @@
 #include <array>
 #include <cmath>
 #include <functional>
+#include <unordered_map>
 #include <variant>
 
 #include <fmt/format.h>
@@ -87,8 +88,10 @@ void write_custom_law(std::string& out, const laws::Custom& law) {
 }
 
 // Another law's followers: its parameters by its table, then the delay, the
-// headway (unless the law set it) and the lag. Runs of equal text share a table.
-void write_law_vehicles(std::string& out, const Scenario& s, const OtherLaw& law) {
+// headway (unless the law set it) and the lag, each as its uncertain spec where
+// it has one. Runs of equal text share a table.
+void write_law_vehicles(std::string& out, const Scenario& s, const OtherLaw& law, const SpecOf& spec,
+                        const std::function<const UncertainValue*(const std::string&)>& key_spec) {
   const std::vector<Vehicle>& vs = s.platoon.followers();
   std::vector<bool> at_equilibrium(vs.size() + 1, false);
   for (const std::size_t k : s.headway_at_equilibrium) at_equilibrium.at(k) = true;
@@ -96,11 +99,16 @@ void write_law_vehicles(std::string& out, const Scenario& s, const OtherLaw& law
       [&](const auto& lf) {
         auto body = [&](std::size_t j) {
           std::string b;
-          for (const auto& p : lf.law.parameters())
-            b += std::string(p.key) + " = " + num(lf.params[j].*p.member) + "\n";
-          b += "tau = " + num(vs[j].tau) + "\n";
+          auto val = [&](const UncertainValue* u, double x) { return u ? spec_text(*u) : num(x); };
+          for (const auto& p : lf.law.parameters()) {
+            const std::string key(p.key);
+            b += key + " = " + val(key_spec("vehicle." + std::to_string(j + 1) + "." + key), lf.params[j].*p.member) +
+                 "\n";
+          }
+          b += "tau = " + val(spec(Field::Tau, j + 1), vs[j].tau) + "\n";
           if (!at_equilibrium[j + 1] && !s.road.ring()) b += "headway = " + num(vs[j].headway) + "\n";
-          if (vs[j].actuator_lag > 0) b += "actuator_lag = " + num(vs[j].actuator_lag) + "\n";
+          if (vs[j].actuator_lag > 0 || spec(Field::ActuatorLag, j + 1))
+            b += "actuator_lag = " + val(spec(Field::ActuatorLag, j + 1), vs[j].actuator_lag) + "\n";
           return b;
         };
         for (std::size_t j = 0; j < vs.size();) {
@@ -130,12 +138,19 @@ std::string to_toml(const Scenario& s) {
   // Uncertain numbers are written as their specs, others as values.
   // Each number's spec looked up by (vehicle, field), not by a scan of the list:
   // a platoon of 10^5 uncertain followers took 70 s here, quadratically.
-  constexpr std::size_t kFields = static_cast<std::size_t>(Field::L) + 1;
+  // A law's keys (by name, not a field) are looked up by their dotted key.
+  constexpr std::size_t kFields = static_cast<std::size_t>(Field::RoadLength) + 1;
   std::vector<std::array<const UncertainValue*, kFields>> specs(p.size() + 1);
+  std::unordered_map<std::string, const UncertainValue*> law_specs;
   for (const auto& u : s.uncertain) {
-    const UncertainValue*& slot = specs.at(u.vehicle)[static_cast<std::size_t>(u.field)];
+    const UncertainValue*& slot =
+        u.field == Field::LawKey ? law_specs[u.key()] : specs.at(u.vehicle)[static_cast<std::size_t>(u.field)];
     if (!slot) slot = &u.value;  // the first, as a scan would find it
   }
+  auto key_spec = [&](const std::string& key) -> const UncertainValue* {
+    const auto it = law_specs.find(key);
+    return it == law_specs.end() ? nullptr : it->second;
+  };
   auto spec = [&](Field f, std::size_t vehicle) -> const UncertainValue* {
     return specs[vehicle][static_cast<std::size_t>(f)];
   };
@@ -152,7 +167,7 @@ std::string to_toml(const Scenario& s) {
         fmt::format("m = {}\nl = {}\nkappa = {}\n", val(Field::M, 0, p.m()), val(Field::L, 0, p.l()), num(p.kappa()));
   if (s.road.ring()) {
     // The ring's flow is solved again on reading; only GHR's speed is given.
-    out += fmt::format("\n[road]\nkind = \"ring\"\nlength = {}\n", num(s.road.length));
+    out += fmt::format("\n[road]\nkind = \"ring\"\nlength = {}\n", val(Field::RoadLength, 0, s.road.length));
     if (!p.other_law()) out += "speed = " + num(s.road.speed) + "\n";
   } else {
     out += fmt::format("\n[leader]\nprofile = \"{}\"\n", s.leader.name());
@@ -183,7 +198,7 @@ std::string to_toml(const Scenario& s) {
                },
                s.leader.kind());
   if (const OtherLaw* law = p.other_law())
-    write_law_vehicles(out, s, *law);
+    write_law_vehicles(out, s, *law, spec, key_spec);
   else
     write_ghr_vehicles(out, p.followers(), spec, !s.road.ring());
   const SimulationSettings& sim = s.simulation;

@@ -71,7 +71,8 @@ std::vector<double> parse_range(const std::string& text, const std::string& fiel
 }
 
 SimulationCase bifurcation_case(const SimulationCase& s, std::size_t critical, double perturbation, bool paper) {
-  SimulationCase r{s.platoon, LeaderProfile(ConstantSpeed{s.leader.final_speed()}), s.simulation};
+  // A ring's cars start in its uniform flow (its leader is not driven).
+  SimulationCase r{s.platoon, LeaderProfile(ConstantSpeed{flow_speed(s)}), s.simulation, s.road};
   r.simulation.start = Start::Equilibrium;
   r.simulation.perturbation = Perturbation{critical, perturbation, 0.0};
   if (paper) {
@@ -88,10 +89,14 @@ double bifurcation_duration(const BoundaryAnalysis& ba, double kappa) {
   return std::clamp(25.0 / rate, floor, 2e4);
 }
 
+double flow_speed(const SimulationCase& s) { return s.road.ring() ? s.road.speed : s.leader.final_speed(); }
+
 std::vector<BifurcationPoint> bifurcation_sweep(const SimulationCase& s, const std::vector<double>& kappas,
                                                 const BifurcationOptions& opt,
                                                 const std::function<void(std::size_t, std::size_t)>& progress) {
-  return bifurcation_sweep(s, analyze_boundary(s.platoon, s.leader.final_speed()), kappas, opt, progress);
+  return bifurcation_sweep(
+      s, s.road.ring() ? analyze_ring_boundary(s.platoon, s.road) : analyze_boundary(s.platoon, s.leader.final_speed()),
+      kappas, opt, progress);
 }
 
 using detail::opt_json;
@@ -140,17 +145,21 @@ std::vector<BifurcationPoint> bifurcation_sweep(const SimulationCase& s, const B
                                                 const std::vector<double>& kappas, const BifurcationOptions& opt,
                                                 const std::function<void(std::size_t, std::size_t)>& progress,
                                                 PointExecutor* executor) {
-  validate_bifurcation_options(opt, s.leader.final_speed());
+  validate_bifurcation_options(opt, flow_speed(s));
   const std::size_t k = ba.critical_vehicle;
+  // On a ring the normal form's amplitude is car 1's spacing's (ring_boundary.cpp);
+  // the points measure its relative speed, the spacing's rate: omega0 times it to
+  // the normal form's order.
+  const double to_relative_speed = s.road.ring() ? ba.omega0 : 1.0;
   const SimulationCase base = bifurcation_case(s, k, opt.perturbation, opt.paper);
   validate_simulation(base);
   const double b = s.platoon.follower(k).headway;
 
   std::vector<BifurcationPoint> out(kappas.size());
   auto run_one = [&](std::size_t j) {
-    SimulationCase sc{base.platoon.with_kappa(kappas[j]), base.leader, base.simulation};
+    SimulationCase sc{base.platoon.with_kappa(kappas[j]), base.leader, base.simulation, base.road};
     if (!s.simulation.duration_given) sc.simulation.duration = bifurcation_duration(ba, kappas[j]);
-    if (s.platoon.m() == 0.0) {
+    if (s.platoon.m() == 0.0 && !s.platoon.other_law()) {
       // With m = 0, v + kappa alpha G(headway(t - tau)) is conserved (G' = h^-l): choose the initial
       // headway so that the perturbed history lies on the level set of headway b exactly, not on
       // that of a nearby spacing with another kappa_cr.
@@ -179,7 +188,7 @@ std::vector<BifurcationPoint> bifurcation_sweep(const SimulationCase& s, const B
     // Beyond its range the normal form predicts nothing meaningful (boundary.hpp): none is given.
     const bool in_range = ba.prediction_range && std::abs(eps) <= *ba.prediction_range;
     if (in_range && ba.amplitude_coefficient && ((ba.limit_cycle_side == "above") == (eps > 0)) && eps != 0)
-      p.predicted_amplitude = *ba.amplitude_coefficient * std::sqrt(std::abs(eps));
+      p.predicted_amplitude = to_relative_speed * *ba.amplitude_coefficient * std::sqrt(std::abs(eps));
     if (in_range && ba.peak_amplitude_slope && eps > 0) {
       p.predicted_peak = *ba.peak_amplitude_slope * eps;
       p.predicted_shift = *ba.headway_shift_slope * eps;

@@ -13,6 +13,7 @@
 #include "ccfm/sim/metrics.hpp"
 #include "ccfm/sim/resources.hpp"
 #include "ccfm/sim/simulate.hpp"
+#include "studies/robust_internal.hpp"
 
 namespace ccfm {
 
@@ -45,6 +46,8 @@ struct Numbers {
       case Field::LeaderSpeed: return U;
       case Field::M: return m;
       case Field::L: return l;
+      case Field::RoadLength:
+      case Field::LawKey: break;  // the sampled route's only
     }
     return U;
   }
@@ -71,27 +74,6 @@ Numbers nominal(const StudyCase& s) {
     }
   }
   return n;
-}
-
-// Whether a drawn value is one the model accepts (an unbounded distribution's
-// rare draws beyond the key's range are drawn again).
-bool acceptable(Field f, double x) {
-  try {
-    require_valid(f, x);
-  } catch (const ValidationError&) {
-    return false;
-  }
-  return true;
-}
-
-// Parameter p's value in sample j of stream `stream` (0: the Monte Carlo
-// draws; 1: the independent second matrix of the Sobol estimator).
-double draw(const UncertainParameter& p, std::uint64_t seed, std::size_t j, std::size_t param, int stream) {
-  for (std::uint64_t attempt = 0;; ++attempt) {
-    const std::uint64_t key = (static_cast<std::uint64_t>(stream) << 62) ^ (attempt << 40) ^ param;
-    const double x = p.value.quantile(uniform_draw(seed, j, key));
-    if (p.value.bounded() || acceptable(p.field, x) || attempt > 1000) return x;
-  }
 }
 
 // Follower i's three failures: [not locally stable, oscillatory, string unstable].
@@ -159,6 +141,8 @@ WorstCase worst_case(const StudyCase& s) {
       case Field::LeaderSpeed: U = r; break;
       case Field::M: M = r; break;
       case Field::L: L = r; break;
+      case Field::RoadLength:
+      case Field::LawKey: break;  // the sampled route's only
     }
   }
   WorstCase w;
@@ -275,6 +259,27 @@ SobolIndex sobol_index(double estimate, double se) {
   return {std::clamp(estimate, 0.0, 1.0), se, estimate, se <= 0.1 && estimate >= -2 * se && estimate <= 1 + 2 * se};
 }
 
+}  // namespace
+
+namespace detail {
+// Whether a drawn value is one the model accepts.
+bool acceptable(const UncertainParameter& p, double x) {
+  try {
+    require_valid(p, x);
+  } catch (const ValidationError&) {
+    return false;
+  }
+  return true;
+}
+
+double draw(const UncertainParameter& p, std::uint64_t seed, std::size_t j, std::size_t param, int stream) {
+  for (std::uint64_t attempt = 0;; ++attempt) {
+    const std::uint64_t key = (static_cast<std::uint64_t>(stream) << 62) ^ (attempt << 40) ^ param;
+    const double x = p.value.quantile(uniform_draw(seed, j, key));
+    if (p.value.bounded() || acceptable(p, x) || attempt > 1000) return x;
+  }
+}
+
 // The first-order index Var(E[y | x]) / Var(y) from the samples alone (Plischke,
 // Borgonovo and Smith 2013, "Global sensitivity measures from given data", Eur.
 // J. Oper. Res. 226): the samples sorted by x and cut into M equal-count bins,
@@ -313,7 +318,7 @@ SobolIndex given_data_index(const std::vector<double>& x, const std::vector<doub
   const double n = static_cast<double>(S);
   return sobol_index((between - (within - var)) / (n * var), std::sqrt(noise) / (n * var));
 }
-}  // namespace
+}  // namespace detail
 
 std::string to_string(Criterion c) {
   switch (c) {
@@ -353,6 +358,13 @@ StudyEstimate estimate_robust(const StudyCase& s, const RobustOptions& opt) {
   // judges the platoon under A and B, each follower's own parameters once
   // more, and the whole platoon again for each platoon-wide parameter.
   e.cpu_seconds = S * 3e-7 * (2 * N + (P - platoon_params) + platoon_params * N);
+  if (s.platoon.other_law() || s.road.ring() || opt.sampled) {
+    // The sampled route judges each draw (and up to 2^8 corners) once, by a
+    // spectrum: 5e-4 s per follower's loop, a ring's closed loop ~6e-6 N^3 s (a
+    // heterogeneous 22-car ring: 65 ms).
+    const double judgements = S + (P <= 8 ? std::pow(2.0, P) : 0.0);
+    e.cpu_seconds = judgements * (s.road.ring() ? std::max(1e-4, 6e-6 * N * N * N) : 5e-4 * N);
+  }
   // Kept per sample: the draws of A and B (P doubles each) and the failures
   // (3 per follower under A, 3 per parameter under A_B), plus vector headers;
   // per worker two copies of the platoon's numbers.
@@ -364,17 +376,11 @@ StudyEstimate estimate_robust(const StudyCase& s, const RobustOptions& opt) {
   return e;
 }
 
-RobustResult analyze_robust(const StudyCase& s, const RobustOptions& opt, const Progress& progress) {
-  if (s.uncertain.empty())
-    throw InputError(s.source +
-                     ": no uncertain number (give alpha, tau, headway, actuator_lag, leader.speed, m or l as "
-                     "{ min = ..., max = ... } or a distribution)");
-  if (opt.samples < 2) throw ValidationError("samples", std::to_string(opt.samples), "must be >= 2");
+namespace {
+// The closed-form route: the regime thresholds at each draw, the exact worst
+// case over the ranges, and Saltelli's first-order indices from A, B and A_B.
+void closed_form_verdicts(const StudyCase& s, const RobustOptions& opt, RobustResult& r, const Progress& progress) {
   const std::size_t N = s.platoon.size(), S = opt.samples, P = s.uncertain.size();
-  RobustResult r;
-  r.samples = S;
-  r.seed = opt.seed;
-  for (const auto& p : s.uncertain) r.parameters.push_back(p.key());
   r.worst = worst_case(s);
 
   const Numbers nom = nominal(s);
@@ -403,8 +409,8 @@ RobustResult analyze_robust(const StudyCase& s, const RobustOptions& opt, const 
         if (opt.cancel && opt.cancel->load(std::memory_order_relaxed)) return;
         Numbers a = nom, b = nom;
         for (std::size_t p = 0; p < P; ++p) {
-          a.at(s.uncertain[p]) = r.drawn[j][p] = draw(s.uncertain[p], opt.seed, j, p, 0);
-          b.at(s.uncertain[p]) = drawnB[j][p] = draw(s.uncertain[p], opt.seed, j, p, 1);
+          a.at(s.uncertain[p]) = r.drawn[j][p] = detail::draw(s.uncertain[p], opt.seed, j, p, 0);
+          b.at(s.uncertain[p]) = drawnB[j][p] = detail::draw(s.uncertain[p], opt.seed, j, p, 1);
         }
         r.fails[j] = platoon_fails(a, &vfails[j]);
         failsB[j] = platoon_fails(b, nullptr);
@@ -471,6 +477,26 @@ RobustResult analyze_robust(const StudyCase& s, const RobustOptions& opt, const 
       r.sensitivity[cc][p] = sobol_index(estimate, se);
     }
   }
+}
+}  // namespace
+
+RobustResult analyze_robust(const StudyCase& s, const RobustOptions& opt, const Progress& progress) {
+  if (s.uncertain.empty())
+    throw InputError(s.source +
+                     ": no uncertain number (give alpha, tau, headway, actuator_lag, leader.speed, m or l as "
+                     "{ min = ..., max = ... } or a distribution)");
+  if (opt.samples < 2) throw ValidationError("samples", std::to_string(opt.samples), "must be >= 2");
+  const std::size_t N = s.platoon.size(), S = opt.samples, P = s.uncertain.size();
+  RobustResult r;
+  r.samples = S;
+  r.seed = opt.seed;
+  for (const auto& p : s.uncertain) r.parameters.push_back(p.key());
+  if (s.platoon.other_law() || s.road.ring() || opt.sampled) {
+    r.route = "sampled";
+    detail::sample_verdicts(s, opt, r, progress);
+  } else {
+    closed_form_verdicts(s, opt, r, progress);
+  }
 
   if (opt.simulate) {
     r.status.assign(S, "");
@@ -481,7 +507,7 @@ RobustResult analyze_robust(const StudyCase& s, const RobustOptions& opt, const 
       const SimulationCase sj = s.build(ov, false);
       const SimulationSettings& sim = sj.simulation;
       MetricsObserver m(N, sim.epsilon, sim.duration, sim.window);
-      SpeedDeviation dev(N, sj.leader.final_speed());
+      SpeedDeviation dev(N, sj.road.ring() ? sj.road.speed : sj.leader.final_speed());
       ObserverList both({&m, &dev});
       const SimulationResult res = simulate(sj, both, opt.cancel);
       r.status[j] = to_string(res.stop.cause);
@@ -491,7 +517,8 @@ RobustResult analyze_robust(const StudyCase& s, const RobustOptions& opt, const 
         peak = std::max(peak, v.peak_relative_speed), minh = std::min(minh, v.min_headway);
       const double nan = std::numeric_limits<double>::quiet_NaN();
       r.metrics[j] = {rm.platoon_settling_time.value_or(nan), peak, minh,
-                      res.stop.cause == StopCause::Completed ? dev.amplification() : nan};
+                      // A ring has no leader to amplify.
+                      res.stop.cause == StopCause::Completed && !sj.road.ring() ? dev.amplification() : nan};
     };
     // A sample's outcome as text and back, exactly (shortest round-trip numbers).
     auto encode = [&](std::size_t j) {
@@ -528,7 +555,7 @@ RobustResult analyze_robust(const StudyCase& s, const RobustOptions& opt, const 
     for (std::size_t p = 0; p < P; ++p) {
       std::vector<double> x(S);
       for (std::size_t j = 0; j < S; ++j) x[j] = r.drawn[j][p];
-      r.collision_sensitivity.push_back(given_data_index(x, crashed));
+      r.collision_sensitivity.push_back(detail::given_data_index(x, crashed));
     }
   }
   return r;

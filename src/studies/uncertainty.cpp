@@ -149,7 +149,16 @@ void require_valid(UncertainParameter::Field f, double x) {
     case Field::M: Platoon(x, 1.0, 1.0, {Vehicle(1.0, 0.0, 1.0)}); break;
     case Field::L: Platoon(2.0, x, 1.0, {Vehicle(1.0, 0.0, 1.0)}); break;
     case Field::LeaderSpeed: require_range("speed", x, ranges::kSpeedMin, false, ranges::kSpeedMax, false); break;
+    case Field::RoadLength:
+      if (!(x > 0 && std::isfinite(x))) throw ValidationError("length", format_number(x), "must be > 0 and finite");
+      break;
+    case Field::LawKey: break;  // its range is the parameter's: the overload below
   }
+}
+
+void require_valid(const UncertainParameter& p, double x) {
+  if (p.field != UncertainParameter::Field::LawKey) return require_valid(p.field, x);
+  require_range(p.name, x, p.lo, p.lo_open, p.hi, p.hi_open);
 }
 
 std::string UncertainParameter::key() const {
@@ -161,6 +170,8 @@ std::string UncertainParameter::key() const {
     case Field::LeaderSpeed: return "leader.speed";
     case Field::M: return "m";
     case Field::L: return "l";
+    case Field::RoadLength: return "road.length";
+    case Field::LawKey: return "vehicle." + std::to_string(vehicle) + "." + name;
   }
   return "?";
 }

@@ -135,10 +135,12 @@ TEST(ScenarioLaw, BadInputIsNamedWithItsPlaceAndItsRange) {
   has(error_of("m = 1\n" + kAcc), "s.toml:1:5: m: a parameter of the \"ghr\" law only");
   has(error_of(std::string(kAcc).replace(kAcc.find("\"acc\""), 5, "\"idm2\"")),
       "model.law = \"idm2\": must be one of \"ghr\", \"acc\", \"ovm\", \"fvdm\", \"idm\"");
-  // Intervals are GHR's only so far (ccfm robust samples GHR platoons).
+  // An uncertain law key is checked against its table's range, located in the file.
   std::string uncertain = kAcc;
-  uncertain.replace(uncertain.find("tau = 0.4"), 9, "tau = { min = 0.3, max = 0.5 }");
-  has(error_of(uncertain), "intervals and distributions (for `ccfm robust`) are for the \"ghr\" law only");
+  uncertain.replace(uncertain.find("k2 = 0.5"), 8, "k2 = { min = -0.5, max = 1 }");
+  has(error_of(uncertain),
+      "s.toml:17:6: vehicle.3.k2 = interval [-0.5, 1]: its support [-0.5, 1] leaves the allowed "
+      "range (must be >= 0)");
 }
 
 TEST(ScenarioLaw, NoEquilibriumAtTheStartSpeedIsAnErrorThatSaysWhy) {

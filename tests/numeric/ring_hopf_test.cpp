@@ -10,6 +10,7 @@
 #include "ccfm/core/error.hpp"
 #include "ccfm/io/scenario.hpp"
 #include "ccfm/nonlinear/boundary.hpp"
+#include "ccfm/nonlinear/sweep.hpp"
 #include "ccfm/sim/ring_metrics.hpp"
 
 using namespace ccfm;
@@ -102,4 +103,40 @@ tau = 0.5
 )",
                                     "ghr.toml");
   EXPECT_THROW(analyze_ring_boundary(s.platoon, s.road), InputError);
+}
+
+// `bifurcation` on a ring: its points are car 1's relative speed (behind car
+// N), whose amplitude is omega0 times the spacing's to the normal form's order.
+// The measured amplitude's error against the prediction is O(eps) (the next
+// order of the normal form, and the harmonics' weight in a derivative):
+// measured 6.1% at eps = 2% of kappa_cr, 3.1% at 1%, 1.55% at 0.5%, 0.78% at
+// 0.25%. The test asserts that order: the error halves with eps (to 15%), and
+// is under 4% at 1%.
+TEST(RingHopf, BifurcationPointsOnARingConvergeToTheNormalForm) {
+  Scenario s = parse_scenario(kFvdm, "ring.toml");
+  s.simulation.duration_given = true;
+  s.simulation.window = 300;
+  const BoundaryAnalysis b = analyze_ring_boundary(s.platoon, s.road);
+  const double side = b.limit_cycle_side == "above" ? 1.0 : -1.0;
+  BifurcationOptions opt;
+  opt.perturbation = -0.5;
+  std::vector<double> error;
+  for (const double fraction : {0.02, 0.01}) {
+    const double eps = fraction * b.kappa_cr;
+    s.simulation.duration = 120.0 / fraction;  // 25 e-folds of alpha' eps, and more
+    const auto points = bifurcation_sweep(s, b, {b.kappa_cr - side * eps, b.kappa_cr + side * eps}, opt);
+    ASSERT_EQ(points.size(), 2u);
+    const BifurcationPoint &dies = points[0], &cycle = points[1];
+    ASSERT_EQ(cycle.stop, StopCause::Completed);
+    ASSERT_TRUE(cycle.predicted_amplitude && cycle.window_amplitude);
+    EXPECT_NEAR(*cycle.predicted_amplitude, b.omega0 * *b.amplitude_coefficient * std::sqrt(eps), 1e-12);
+    error.push_back(std::abs(*cycle.window_amplitude / *cycle.predicted_amplitude - 1));
+    // On the stable side no cycle is predicted and the kick dies.
+    EXPECT_FALSE(dies.predicted_amplitude);
+    EXPECT_LT(*dies.window_amplitude, 0.02 * *cycle.predicted_amplitude);
+    // Car 1 ends somewhere on its cycle about the ring spacing L / N.
+    EXPECT_NEAR(cycle.final_headway, 230.0 / 22, 1.1 * *b.amplitude_coefficient * std::sqrt(eps));
+  }
+  EXPECT_NEAR(error[0] / error[1], 2.0, 0.3);
+  EXPECT_LT(error[1], 0.04);
 }

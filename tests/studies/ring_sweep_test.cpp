@@ -69,7 +69,9 @@ tau = 0
     const double Vp = 16.0 / 8.0 * c * c, bound = 2.0 / (1 + std::cos(2 * std::numbers::pi / 10));
     EXPECT_NEAR(*rs[j].worst_spacing, s, 1e-9);
     EXPECT_NEAR(*rs[j].worst_speed, laws::bando_velocity(16.0, 10.0, 4.0, s), 1e-9);
-    if (std::abs(Vp - bound) > 1e-6) EXPECT_EQ(*rs[j].locally_stable, Vp < bound) << "s = " << s;
+    if (std::abs(Vp - bound) > 1e-6) {
+      EXPECT_EQ(*rs[j].locally_stable, Vp < bound) << "s = " << s;
+    }
   }
   EXPECT_GT(stable, 0);
   EXPECT_LT(stable, 11);

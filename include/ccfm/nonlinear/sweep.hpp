@@ -46,9 +46,14 @@ void validate_bifurcation_options(const BifurcationOptions& opt, double U);
 /// `from:to:count` -> count evenly spaced values (ValidationError naming --kappa otherwise).
 std::vector<double> parse_range(const std::string& text, const std::string& field);
 
+/// The steady speed the runs hold: the leader's final speed, or a ring's uniform flow's.
+double flow_speed(const SimulationCase& s);
+
 /// The case as each run uses it: constant leader at U, the platoon at rest
 /// relative to it, the critical vehicle perturbed; kappa set per point (and,
 /// with m = 0, the initial headway adjusted to stay on the level set of b).
+/// On a ring: its uniform flow, car 1 perturbed (every car is alike to the
+/// critical mode), and the points are car 1's, whose predecessor is car N.
 SimulationCase bifurcation_case(const SimulationCase& s, std::size_t critical_vehicle, double perturbation, bool paper);
 
 /// The run length at one kappa when the scenario does not set it: 25 e-folds of

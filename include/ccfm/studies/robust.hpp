@@ -37,7 +37,14 @@ struct WorstCase {
   /// (threshold gain / worst gain: > 1 holds, < 1 fails; infinite without a threshold).
   double margin[3] = {0, 0, 0};
   bool exact = true;  // false where the worst case is a grid search: over (tau, T) with a lag, over alpha at m = 0
-                      // settled spacings
+                      // settled spacings, and always on the sampled route
+  /// The sampled route (any law but GHR, and rings): the largest real part of
+  /// a rightmost root found (1/s; > 0: unstable there), and whether the 2^P
+  /// corners of the ranges were searched besides the draws (P <= 8). Its
+  /// `parameters` are then the uncertain keys' values there, and beta_tau_max
+  /// and `margin` (GHR's closed forms) are NaN.
+  std::optional<double> rightmost_re;
+  bool corners_searched = false;
 };
 
 /// A first-order Sobol index. The estimator's own value can leave [0, 1] (its
@@ -60,6 +67,9 @@ struct RobustOptions {
   std::uint64_t seed = 1;
   bool simulate = false;
   unsigned threads = 0;
+  /// Judge a GHR platoon on an open road by the sampled route too (its
+  /// closed-form route's check); other laws and rings always take it.
+  bool sampled = false;
   /// Where the simulated samples run (the CLI's MPI ranks); null: on `threads`
   /// threads here. The analysis is cheap and runs wholly in every process.
   PointExecutor* executor = nullptr;
@@ -71,6 +81,15 @@ struct RobustResult {
   std::size_t samples = 0;
   std::uint64_t seed = 0;
   std::vector<std::string> parameters;  // the uncertain keys, in draw order
+  /// Which route judged the draws: "closed_form" (GHR's regime thresholds) or
+  /// "sampled" (the spectrum engine at each draw, as `analyze`).
+  std::string route = "closed_form";
+  /// String stability is a platoon's (a disturbance down an open road): on a
+  /// ring it is not judged, and its probability and indices are not reported.
+  bool string_judged = true;
+  /// "Saltelli 2010" (the closed-form route's A/B matrices) or "given data
+  /// (binned)" (the sampled route's, from the draws alone: a judgement there costs a spectrum).
+  std::string sensitivity_estimator = "Saltelli 2010";
   WorstCase worst;
   Probability failure[3];  // the platoon fails the criterion (any follower)
   std::vector<std::array<Probability, 3>> per_vehicle;
@@ -100,6 +119,10 @@ struct RobustResult {
 StudyEstimate estimate_robust(const StudyCase& s, const RobustOptions& opt);
 
 /// InputError if the scenario has no uncertain number (nothing to do).
+/// A GHR platoon on an open road takes the closed-form route (the paper's
+/// regime thresholds: exact worst case, Saltelli indices); any other law, and
+/// any ring, the sampled route (robust_sampled.cpp), whose worst case is a
+/// search (exact = false) and whose draws cost a spectrum each.
 RobustResult analyze_robust(const StudyCase& s, const RobustOptions& opt, const Progress& progress = {});
 
 std::string to_string(Criterion c);  // "locally_stable", ...

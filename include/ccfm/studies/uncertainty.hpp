@@ -35,20 +35,28 @@ struct UncertainValue {
 };
 
 /// Which number of the scenario is uncertain: a follower's (1-based index) or
-/// a platoon-wide one (vehicle = 0: the leader's speed, m, l).
+/// a platoon-wide one (vehicle = 0: the leader's speed, m, l, a ring's length).
+/// Under a law other than GHR a follower's law parameter is a `LawKey`, named
+/// by its table's key and carrying the table's allowed range.
 struct UncertainParameter {
-  enum class Field { Alpha, Tau, Headway, ActuatorLag, LeaderSpeed, M, L };
+  enum class Field { Alpha, Tau, Headway, ActuatorLag, LeaderSpeed, M, L, RoadLength, LawKey };
   Field field;
   std::size_t vehicle = 0;
   UncertainValue value;
-  /// The dotted key, as --set names it: "vehicle.3.alpha", "leader.speed", "m".
+  /// For a LawKey: the law's key and its allowed range (the table's).
+  std::string name;
+  double lo = 0, hi = 0;
+  bool lo_open = false, hi_open = false;
+  /// The dotted key, as --set names it: "vehicle.3.alpha", "leader.speed", "m", "road.length".
   std::string key() const;
 };
 
 /// Throws ValidationError unless x is a value the model accepts for the field
 /// (the checks of Vehicle, Platoon and the leader's speed, one place for both
-/// the parser's range check and the sampler's).
+/// the parser's range check and the sampler's). A LawKey is checked against
+/// its own range, by the overload that takes the parameter.
 void require_valid(UncertainParameter::Field f, double x);
+void require_valid(const UncertainParameter& p, double x);
 
 /// [uncertainty]: how many Monte Carlo samples and from which seed.
 struct UncertaintySettings {
