@@ -313,8 +313,11 @@ Scenario parse_scenario(const std::string& text, const std::string& source, cons
     ctx.lines.push_back(line);
     from = nl + 1;
   }
+  for (const auto& o : overrides)
+    if (o.key == "count") apply_count_override(root, o, ctx);
   expand_counts(root, ctx);
-  for (const auto& o : overrides) apply_override(root, o, ctx);
+  for (const auto& o : overrides)
+    if (o.key != "count") apply_override(root, o, ctx);
   drop_replaced_profile_keys(root, ctx);
 
   TableReader top(root, "", "the scenario's top level", ctx);

@@ -48,6 +48,26 @@ void expand_counts(toml::table& root, ParseContext& ctx) {
   }
 }
 
+void apply_count_override(toml::table& root, const Override& o, ParseContext& ctx) {
+  toml::node* n = root.get("vehicle");
+  toml::array* arr = n ? n->as_array() : nullptr;
+  const std::size_t tables = arr ? arr->size() : 0;
+  if (tables != 1 || !(*arr)[0].is_table())
+    throw InputError("--set count = " + echo(o.value) +
+                     ": sets the number of followers (a ring's cars) of a scenario whose followers come from one "
+                     "[[vehicle]] table; this one has " +
+                     std::to_string(tables) + " (give each table its count in the file)");
+  std::int64_t count = 0;
+  const char* b = o.value.data();
+  const auto [ptr, ec] = std::from_chars(b, b + o.value.size(), count);
+  if (ec != std::errc() || ptr != b + o.value.size() || count < 1 || count > kMaxFollowers)
+    throw InputError("--set: count = " + echo(o.value) + ": must be an integer in [1, " +
+                     std::to_string(kMaxFollowers) + "]");
+  (*arr)[0].as_table()->insert_or_assign("count", count);
+  ctx.overridden.insert(o.key);
+  ctx.override_raw[o.key] = o.value;
+}
+
 namespace {
 
 std::size_t override_index(const std::string& p, std::size_t size, const std::string& key) {

@@ -13,6 +13,10 @@ namespace ccfm::detail {
 
 /// [[vehicle]] tables with `count = n` become n entries of ctx.vehicle_src.
 void expand_counts(toml::table& root, ParseContext& ctx);
+/// `--set count=N` (and a study's `count` axis), before the counts expand: the
+/// count of the scenario's one [[vehicle]] table (InputError when it has
+/// several: which one would it be?).
+void apply_count_override(toml::table& root, const Override& o, ParseContext& ctx);
 /// One `--set KEY=VALUE`, written into the document (and recorded in ctx).
 void apply_override(toml::table& root, const Override& o, ParseContext& ctx);
 /// Every `KEY = { ... }` interval or distribution (m, l, leader.speed,

@@ -76,3 +76,58 @@ tau = 0
   EXPECT_GT(stable, 0);
   EXPECT_LT(stable, 11);
 }
+
+// `count` is a study's key too: the number of cars of a ring whose cars come
+// from one [[vehicle]] table. GHR with m = l = 0 has beta* = kappa alpha at any
+// spacing, and mode 1 of N cars loses stability at beta* tau = x / (2 sin x),
+// x = pi / N, which falls with N: at beta* tau = 0.52 rings of up to 6 cars are
+// stable (N = 6: 0.5236) and from 7 on unstable (N = 7: 0.5172).
+TEST(RingSweep, CountAxisFlipsWhereTheModeOneThresholdFallsBelowTheGain) {
+  const Scenario base = parse_scenario(R"(m = 0
+l = 0
+[road]
+kind = "ring"
+length = 100
+speed = 10
+[[vehicle]]
+count = 5
+alpha = 1.04
+tau = 0.5
+)",
+                                       "ring.toml");
+  ThreadExecutor ex(2);
+  const auto rs = run_sweep(study_case(base), {parse_sweep_axis("count=3:12:10")}, {}, ex);
+  ASSERT_EQ(rs.size(), 10u);
+  for (std::size_t j = 0; j < rs.size(); ++j) {
+    const std::size_t N = 3 + j;
+    const double x = std::numbers::pi / static_cast<double>(N);
+    ASSERT_EQ(rs[j].status, "ok") << rs[j].message;
+    EXPECT_EQ(*rs[j].locally_stable, 0.52 < x / (2 * std::sin(x))) << "N = " << N;
+    EXPECT_NEAR(*rs[j].worst_spacing, 100.0 / static_cast<double>(N), 1e-12);
+  }
+  // The scenario's one table's count; with two tables it would not say which.
+  EXPECT_EQ(apply_overrides(base, {{"count", "30"}}).platoon.size(), 30u);
+  const Scenario two = parse_scenario(R"(m = 0
+l = 0
+[road]
+kind = "ring"
+length = 100
+speed = 10
+[[vehicle]]
+count = 5
+alpha = 1
+tau = 0.5
+[[vehicle]]
+alpha = 2
+tau = 0.5
+)",
+                                      "two.toml");
+  try {
+    apply_overrides(two, {{"count", "30"}});
+    ADD_FAILURE() << "count on two tables";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("this one has 2 (give each table its count in the file)"), std::string::npos)
+        << e.what();
+  }
+  EXPECT_THROW(apply_overrides(base, {{"count", "2.5"}}), InputError);
+}
