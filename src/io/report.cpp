@@ -115,7 +115,7 @@ nlohmann::json ring_json(const RingAnalysis& r) {
           {"convergence_rate", r.convergence_rate},
           {"omega", r.omega},
           {"wave_speed_mps", to_json(r.wave_speed)},
-          {"method", r.identical ? "wave_numbers" : "full_loop"},
+          {"method", r.method},
           {"neutral_roots", r.neutral_roots}};
 }
 

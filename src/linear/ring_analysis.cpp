@@ -332,6 +332,7 @@ RingAnalysis analyze_ring(const Platoon& platoon, const Road& road, const RingOp
     const double th = mode_angle(k, N);
     return std::abs(ring_mode_function(l, -th, x)) < std::abs(ring_mode_function(l, th, x)) ? -th : th;
   };
+  r.method = r.identical ? "wave_numbers" : N <= options.full_loop_up_to ? "full_loop" : "continuation";
   if (r.identical) {
     const ModeScan scan = scan_modes(loops[0], N, zero_tol);
     r.neutral_roots = scan.neutral;
@@ -401,6 +402,12 @@ RingAnalysis analyze_ring(const Platoon& platoon, const Road& road, const RingOp
   r.locally_stable = r.rightmost_root.real() < 0;
   if (r.critical_mode > 0 && c.theta != 0.0) r.wave_speed = road.speed + mean_spacing * r.omega / c.theta;
   return r;
+}
+
+double ghr_ring_boundary_beta_tau(std::size_t N) {
+  if (N < 2) return std::numeric_limits<double>::infinity();
+  const double x = std::numbers::pi / static_cast<double>(N);
+  return x / (2 * std::sin(x));
 }
 
 }  // namespace ccfm

@@ -79,8 +79,21 @@ TEST(RingAnalysis, GhrModesLoseStabilityWhereTheClosedFormSays) {
       const cd root = characteristic_roots(ring_mode_system(at, theta)).front().lambda;
       EXPECT_NEAR(std::abs(root.imag()) * tau, x, 1e-7) << "N = " << N << ", k = " << k;
     }
-    // The whole ring's verdict flips at mode 1's threshold.
+    // The whole ring's verdict flips at mode 1's threshold (the library's, which
+    // the explorer draws, checked here against the bisection above).
     const double x1 = kPi / static_cast<double>(N), k1 = x1 / (2 * std::sin(x1)) * b / tau;
+    EXPECT_NEAR(ghr_ring_boundary_beta_tau(N),
+                bisect(
+                    [&](double kappa) {
+                      const FollowerLoop loop = follower_loops(ghr_ring(N, kappa, tau), 10.0)[0];
+                      return characteristic_roots(ring_mode_system(loop, 2 * kPi / static_cast<double>(N)))
+                          .front()
+                          .lambda.real();
+                    },
+                    1e-3 / tau, 10 / tau) *
+                    tau,
+                1e-9)
+        << N;
     const RingAnalysis below = analyze_ring(ring_case(ghr_ring(N, 0.99 * k1, tau), L, 10.0).platoon,
                                             ring_case(ghr_ring(N, 0.99 * k1, tau), L, 10.0).road);
     const SimulationCase above = ring_case(ghr_ring(N, 1.01 * k1, tau), L, 10.0);
@@ -89,6 +102,7 @@ TEST(RingAnalysis, GhrModesLoseStabilityWhereTheClosedFormSays) {
     EXPECT_FALSE(a.locally_stable) << N;
     EXPECT_EQ(a.critical_mode, 1u) << N;
     EXPECT_TRUE(a.identical);
+    EXPECT_EQ(a.method, "wave_numbers");
     // The mode systems carry no spacing (GHR's continuum makes it neutral): the
     // one neutral root left is mode 0's, the ring's common speed.
     EXPECT_EQ(a.neutral_roots, 1u) << N;
@@ -340,6 +354,8 @@ TEST(RingAnalysis, ContinuationFromTheMeanRingMatchesTheFullLoop) {
     const SimulationCase ring = ring_case(ovm_ring(ps, taus), 10.5 * static_cast<double>(N), std::nullopt);
     const RingAnalysis full = analyze_ring(ring.platoon, ring.road, {.full_loop_up_to = 1000});
     const RingAnalysis cont = analyze_ring(ring.platoon, ring.road, {.full_loop_up_to = 0});
+    EXPECT_EQ(full.method, "full_loop");
+    EXPECT_EQ(cont.method, "continuation");
     EXPECT_NEAR(cont.rightmost_root.real(), full.rightmost_root.real(), 1e-9) << N;
     EXPECT_NEAR(cont.rightmost_root.imag(), full.rightmost_root.imag(), 1e-9) << N;
     EXPECT_EQ(cont.critical_mode, full.critical_mode) << N;

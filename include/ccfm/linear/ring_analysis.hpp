@@ -15,6 +15,7 @@
 #include <complex>
 #include <cstddef>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "ccfm/linear/law_linearisation.hpp"
@@ -29,6 +30,9 @@ struct RingAnalysis {
   double speed = 0.0;           // m/s, the uniform flow's
   std::vector<double> spacing;  // m, car i's at [i - 1]
   bool identical = false;       // every car's loop alike: the wave numbers; else the full loop
+  /// How the roots were found: "wave_numbers" (identical cars), "full_loop"
+  /// (the closed loop's spectrum) or "continuation" (from the ring of mean cars).
+  std::string method;
   bool locally_stable = false;  // every non-neutral root in the open left half-plane
   /// The wave number k in [0, N / 2] of the rightmost root: 0 the ring's common
   /// speed, 1 one wave round the ring, ...
@@ -62,5 +66,10 @@ LinearDde ring_mode_system(const FollowerLoop& loop, double theta);
 /// The full loop of a ring of these cars (car n at [n - 1]): states y_n, w_n [, a_n]
 /// per car, without y when every spacing is neutral.
 LinearDde ring_system(const std::vector<FollowerLoop>& loops);
+
+/// kappa beta* tau at which the uniform flow of N identical GHR cars without
+/// lag loses stability: mode 1's x / (2 sin x), x = pi / N (docs/ring.md; pi / 4
+/// at N = 2, tending to 1/2). Every N >= 2; N = 1 has no such boundary (infinity).
+double ghr_ring_boundary_beta_tau(std::size_t N);
 
 }  // namespace ccfm
