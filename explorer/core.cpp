@@ -6,6 +6,7 @@
 #include <emscripten/val.h>
 
 #include <cmath>
+#include <numbers>
 #include <string>
 #include <vector>
 
@@ -16,6 +17,7 @@
 #include "ccfm/io/scenario.hpp"
 #include "ccfm/linear/delay_loop.hpp"
 #include "ccfm/linear/linear.hpp"
+#include "ccfm/linear/ring_analysis.hpp"
 #include "ccfm/model/laws/ghr.hpp"
 #include "ccfm/nonlinear/operating_range.hpp"
 #include "ccfm/numerics/spectrum.hpp"
@@ -31,10 +33,22 @@ namespace {
 
 std::string error_json(const std::exception& e) { return nlohmann::json{{"error", e.what()}}.dump(); }
 
-// `ccfm analyze --json`'s per-vehicle and platoon numbers (the same report code).
+// The page's ring analysis: a heterogeneous ring of any size continued from its
+// mean cars (docs/ring.md), as ccfm analyze does beyond 24 cars: the full loop of
+// 22 distinct cars takes 0.7 s, too long for a slider.
+RingAnalysis page_ring(const Scenario& s) { return analyze_ring(s.platoon, s.road, {.full_loop_up_to = 0}); }
+
+// `ccfm analyze --json`'s per-vehicle and platoon numbers (the same report code);
+// on a ring each car's own loop behind a steady predecessor, and the closed
+// loop's verdict (`ring`), which is the platoon's.
 std::string analyze(const std::string& toml) {
   try {
     const Scenario s = parse_scenario(toml, "<explorer>");
+    if (s.road.ring()) {
+      nlohmann::json doc = linear_json(analyze_linear(s.platoon, s.road.speed, LinearOptions{false}));
+      add_ring(doc, page_ring(s));
+      return doc.dump();
+    }
     const PlatoonLinear lin = analyze_linear(s.platoon, s.leader.final_speed(), LinearOptions{false});
     return linear_json(lin, analyze_operating_range(s, {.at_nominal = &lin})).dump();
   } catch (const std::exception& e) {
@@ -64,6 +78,38 @@ std::string roots(double gain, double tau, double lag) {
     return error_json(e);
   }
 }
+
+// A ring's rightmost roots: for identical cars the rightmost of each mode k =
+// 0..N/2 ([re, im, k]), for others the closed loop's rightmost ([re, im, mode]).
+std::string ring_roots(const std::string& toml) {
+  try {
+    const Scenario s = parse_scenario(toml, "<explorer>");
+    const RingAnalysis r = page_ring(s);
+    nlohmann::json out = nlohmann::json::array();
+    if (r.identical) {
+      const FollowerLoop loop = follower_loops(s.platoon, s.road.speed)[0];
+      const std::size_t N = s.platoon.size();
+      for (std::size_t k = 0; k <= N / 2; ++k) {
+        // Mode 0's zero root is the continuum's (GHR: the ring's other speeds), not dynamics.
+        for (const auto& root : characteristic_roots(
+                 ring_mode_system(loop, 2 * std::numbers::pi * static_cast<double>(k) / static_cast<double>(N)))) {
+          if (std::abs(root.lambda) < 1e-9) continue;
+          out.push_back({root.lambda.real(), root.lambda.imag(), k});
+          break;
+        }
+      }
+    } else {
+      out.push_back({r.rightmost_root.real(), r.rightmost_root.imag(), r.critical_mode});
+    }
+    return out.dump();
+  } catch (const std::exception& e) {
+    return error_json(e);
+  }
+}
+
+// kappa beta* tau where N identical cars' ring loses stability without lag
+// (mode 1), for the regime map's ring boundary.
+double ring_boundary(int N) { return ghr_ring_boundary_beta_tau(static_cast<std::size_t>(N)); }
 
 // The three thresholds on the gain kappa beta* over a grid of tau (s), for
 // the regime map: non-oscillatory, string stable, locally stable.
@@ -105,12 +151,10 @@ std::string parse(const std::string& toml) {
           .dump();
     // The page's sliders are GHR's on an open road: another law's keys or a ring
     // would be dropped silently (a law's cars read as GHR's with alpha = 1).
-    if (s.platoon.other_law() || s.road.ring())
-      return nlohmann::json{
-          {"error", std::string("Not imported: ") +
-                        (s.road.ring() ? "[road] kind = \"ring\"" : "[model] law = \"" + s.platoon.law_name() + "\"") +
-                        ": the page draws GHR platoons on an open road. ccfm analyze and ccfm "
-                        "simulate take it as it is."}}
+    if (s.platoon.other_law())
+      return nlohmann::json{{"error", "Not imported: [model] law = \"" + s.platoon.law_name() +
+                                          "\": the page draws GHR platoons. ccfm analyze and ccfm "
+                                          "simulate take it as it is."}}
           .dump();
     nlohmann::json v = nlohmann::json::array();
     for (const Vehicle& f : s.platoon.followers())
@@ -120,9 +164,22 @@ std::string parse(const std::string& toml) {
       leader["depth"] = d->depth, leader["time"] = d->time, leader["duration"] = d->duration;
     if (const auto* st = std::get_if<SpeedStep>(&s.leader.kind()))
       leader["depth"] = st->initial_speed - st->speed, leader["time"] = st->time;
-    return nlohmann::json{{"m", s.platoon.m()}, {"l", s.platoon.l()}, {"kappa", s.platoon.kappa()},
-                          {"leader", leader},   {"vehicles", v},      {"duration", s.simulation.duration}}
-        .dump();
+    nlohmann::json out{{"m", s.platoon.m()},
+                       {"l", s.platoon.l()},
+                       {"kappa", s.platoon.kappa()},
+                       {"leader", leader},
+                       {"vehicles", v},
+                       {"duration", s.simulation.duration},
+                       {"road", s.road.ring() ? "ring" : "open"}};
+    if (s.road.ring()) {
+      // The page's ring: its speed, and its kick (car 1's speed over the history).
+      out["ring_speed"] = s.road.speed;
+      out["ring_length"] = s.road.length;
+      const auto& k = s.simulation.perturbation;
+      out["kick"] = k ? nlohmann::json{{"vehicle", k->vehicle}, {"speed", k->speed}, {"headway", k->headway}}
+                      : nlohmann::json(nullptr);
+    }
+    return out.dump();
   } catch (const std::exception& e) {
     return error_json(e);
   }
@@ -167,6 +224,8 @@ EMSCRIPTEN_BINDINGS(ccfm_core) {
   emscripten::function("analyze", &analyze);
   emscripten::function("roots", &roots);
   emscripten::function("thresholds", &thresholds);
+  emscripten::function("ring_roots", &ring_roots);
+  emscripten::function("ring_boundary", &ring_boundary);
   emscripten::function("alpha_per_gain", &alpha_per_gain);
   emscripten::function("parse", &parse);
   emscripten::function("simulate", &simulate_scenario);

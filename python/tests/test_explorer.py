@@ -231,11 +231,12 @@ def test_an_import_beyond_the_page_is_refused_not_clamped(page):
             (("speed = 10.0", 'profile = "dip"\nspeed = 10.0\ndepth = 1.0\ntime = 20.0\nduration = 4.0'),
              "the page's dip is at t = 5 s"),
             (("[[vehicle]]", "[[vehicle]]\ncount = 1000000"), "the page draws at most 100"),
-            # Another law or a ring: the page's sliders would drop them.
+            # Another law: the page's sliders would drop it; a ring's kick the page cannot give.
             ((base, '[model]\nlaw = "acc"\n[leader]\nspeed = 10.0\n[[vehicle]]\nk1 = 0.2\nk2 = 0.5\n'
                     'time_headway = 1.0\ntau = 0.3\n'), '[model] law = "acc": the page draws GHR platoons'),
             ((base, 'm = 2.0\nl = 1.0\n[road]\nkind = "ring"\nlength = 100.0\nspeed = 10.0\n[[vehicle]]\n'
-                    'count = 5\nalpha = 0.5\ntau = 0.3\n'), '[road] kind = "ring": the page draws GHR platoons')):
+                    'count = 5\nalpha = 0.5\ntau = 0.3\n[simulation.perturbation]\nvehicle = 2\nheadway = 1.0\n'),
+             "the ring's perturbation: the page slows car 1")):
         error, _, alpha = _import(page, base.replace(*change))
         assert error.startswith("Not imported: ") or "at most 100" in error, error
         assert message in error, (message, error)
@@ -246,4 +247,46 @@ def test_an_import_beyond_the_page_is_refused_not_clamped(page):
     toml = open(os.path.join(PKG, "..", "..", "..", "examples", "paper_platoon.toml")).read()
     error, note, _ = _import(page, toml)
     assert error == "" and "family" in note and "exponential" in note, (error, note)
+    assert page.errors == []
+
+
+def test_a_ring_road_gives_the_cli_the_ring_verdict(page, tmp_path):
+    # 10 identical cars spaced 20 m at 10 m/s (m 2, l 1: kappa beta* = 2.5 /s): the ring
+    # loses stability at beta* tau = (pi/10) / (2 sin(pi/10)) = 0.5083, tau = 0.2033 s,
+    # well before each car's own loop (tau = pi/5).
+    for name, v in (("n", 10), ("alpha", 0.5), ("speed", 10), ("headway", 20), ("m", 2), ("l", 1), ("lag", 0),
+                    ("spread_alpha", 0), ("spread_tau", 0), ("depth", 1)):
+        set_control(page, name, v)
+    set_control(page, "road", "ring")
+    verdicts = []
+    for tau in (0.19, 0.21):  # 0.21: beta* tau = 0.525, past mode 1 (0.508), short of mode 2 (0.535)
+        set_control(page, "tau", tau)
+        verdicts.append(page.js("[document.getElementById('r_verdict').textContent, explorerState.analysis.ring,"
+                                " explorerState.rightmost[0], document.getElementById('regime').textContent]"))
+    assert verdicts[0][0] == "locally stable" and verdicts[1][0] == "unstable", verdicts
+    assert verdicts[0][2] < 0 < verdicts[1][2]  # the roots panel shows the ring's modes
+    assert verdicts[1][1]["critical_mode"] == 1
+    assert verdicts[1][3].startswith("stable")  # each car's own loop is still stable
+    page.js("document.getElementById('export').click()")
+    toml = page.js("document.getElementById('toml').value")
+    assert 'kind = "ring"' in toml and "length = 200" in toml and "[leader]" not in toml
+    path = tmp_path / "ring.toml"
+    path.write_text(toml)
+    r = subprocess.run([CLI, "analyze", str(path), "--json"], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    ring = json.loads(r.stdout)["ring"]
+    shown = verdicts[1][1]
+    for key in ("locally_stable", "critical_mode", "method"):
+        assert ring[key] == shown[key], key
+    assert ring["rightmost_root"]["re"] == pytest.approx(shown["rightmost_root"]["re"], rel=1e-9)
+    assert ring["wave_speed_mps"] == pytest.approx(shown["wave_speed_mps"], rel=1e-9)
+    # The simulation ran on the ring (positions round it) without a breakdown.
+    assert page.js("explorerState.run.cause") == "completed"
+    # And the exported ring comes back in.
+    set_control(page, "road", "open")
+    error, _, _ = _import(page, toml)
+    assert error == "" and page.js("document.getElementById('road').value") == "ring"
+    set_control(page, "road", "open")
+    for name, v in (("n", 20), ("tau", 0.18), ("depth", 2)):
+        set_control(page, name, v)
     assert page.errors == []
