@@ -204,3 +204,22 @@ BENCHMARK_CAPTURE(BM_RoadSimulate, open_euler, false, "euler")->Unit(benchmark::
 BENCHMARK_CAPTURE(BM_RoadSimulate, ring_euler, true, "euler")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_RoadSimulate, open_adaptive, false, "adaptive")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_RoadSimulate, ring_adaptive, true, "adaptive")->Unit(benchmark::kMillisecond);
+
+#include "ccfm/linear/ring_analysis.hpp"
+// docs/ring.md's targets for the ring's linear analysis: an identical 10^4-car
+// ring under 0.1 s (wave numbers), a heterogeneous 200-car ring under 5 s
+// (continuation from the ring of mean cars). OVM cars, tau = 0.3 s.
+static void BM_RingAnalysis(benchmark::State& st, bool identical) {
+  const std::size_t N = identical ? 10000 : 200;
+  std::string text = "[model]\nlaw = \"ovm\"\n[road]\nkind = \"ring\"\nlength = " + std::to_string(10.45 * N) + "\n";
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(0.8, 1.2);
+  for (std::size_t i = 0; i < (identical ? 1 : N); ++i)
+    text += (identical ? "[[vehicle]]\ncount = " + std::to_string(N) + "\n" : std::string("[[vehicle]]\n")) +
+            "alpha = " + std::to_string(identical ? 0.8 : 0.8 * u(rng)) +
+            "\nv_max = 16.8\ns_c = 10.45\nw = 5\ntau = " + std::to_string(identical ? 0.3 : 0.3 * u(rng)) + "\n";
+  const ccfm::Scenario s = ccfm::parse_scenario(text, "bench.toml");
+  for (auto _ : st) benchmark::DoNotOptimize(ccfm::analyze_ring(s.platoon, s.road));
+}
+BENCHMARK_CAPTURE(BM_RingAnalysis, identical_1e4, true)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_RingAnalysis, heterogeneous_200, false)->Unit(benchmark::kMillisecond);
