@@ -829,13 +829,13 @@ def plot_calibration(doc: dict, fit, fig):
 
 # examples/sugiyama.toml as build() takes it (python/tests/test_figures.py checks they agree).
 SUGIYAMA = {"kappa": 1.0, "model": {"law": "fvdm"}, "road": {"kind": "ring", "length": 230.0},
-            "vehicles": [{"count": 22, "alpha": 0.8, "v_max": 16.8, "s_c": 10.45, "w": 5.0, "lambda": 0.5,
+            "vehicles": [{"count": 22, "alpha": 1.4, "v_max": 16.8, "s_c": 10.45, "w": 5.0, "lambda": 0.6,
                           "tau": 0.0}],
-            "simulation": {"duration": 600.0, "step": 0.05, "window": 120.0,
+            "simulation": {"duration": 1500.0, "step": 0.05, "window": 120.0,
                            "perturbation": {"vehicle": 1, "speed": -1.0}}}
 
 
-def ring_data(duration: float = 600.0) -> dict:
+def ring_data(duration: float = 1500.0) -> dict:
     """The Sugiyama ring (examples/sugiyama.toml) simulated for ``duration`` s:
     positions round the ring, speeds, the linear verdict (``ccfm analyze``) and
     the jam measured over the final two minutes (summary.json's ``ring``)."""

@@ -242,7 +242,7 @@ cli_test(law_ghr_keys 2 "m: a parameter of the \"ghr\" law only" analyze ${LAWS}
 
 # The ring road (docs/ring.md): the Sugiyama example jams, analyze gives the closed loop's verdict, and the
 # commands that know open platoons only refuse a ring with the reason.
-cli_test(simulate_ring 0 "Ring, over the final window from t = 480 s: a jam" simulate ${LAWS}/sugiyama.toml --out ${CMAKE_CURRENT_BINARY_DIR}/out/ring)
+cli_test(simulate_ring 0 "Ring, over the final window from t = 1380 s: a jam" simulate ${LAWS}/sugiyama.toml --out ${CMAKE_CURRENT_BINARY_DIR}/out/ring)
 cli_test(analyze_ring 0 "in mode k = 2 [(]2 waves round the ring[)].\n  Locally stable: no" analyze ${LAWS}/sugiyama.toml)
 cli_test(analyze_ring_json 0 "\"critical_mode\": 2,\n *\"locally_stable\": false" analyze ${LAWS}/sugiyama.toml --json)
 cli_test(hopf_ring 0 "in mode k = 1 .*\n.*\n.*\n\nClassification: supercritical" hopf ${LAWS}/sugiyama.toml)

@@ -16,7 +16,8 @@
 using namespace ccfm;
 
 namespace {
-// examples/sugiyama.toml without delay, and an OVM ring with one.
+// A delay-free FVDM ring of the Sugiyama size (an earlier examples/sugiyama.toml),
+// and an OVM ring with a delay.
 const std::string kFvdm = R"([model]
 law = "fvdm"
 [road]
