@@ -221,8 +221,9 @@ FIGURES = [
                      "are a continuum."),
     Figure("ring", "the Sugiyama ring", F.ring_data, F.plot_ring, (12.0, 4.0), _ring_tables,
            lambda d: "Beyond the paper: examples/sugiyama.toml, 22 FVDM cars on a 230 m ring (docs/ring.md), a 1 m/s "
-                     "kick to car 1, 1500 s. Left, the last two minutes round the ring, coloured by speed; right, car 1's "
-                     "speed (dotted: the 0.5 m/s that counts as a stop). The uniform flow is linearly unstable (mode "
+                     "kick to car 1, 1500 s. Left, the last two minutes round the ring, coloured by speed; right, car "
+                     "1's speed (dotted: the 0.5 m/s that counts as a stop). The uniform flow is linearly unstable "
+                     "(mode "
                      f"k = {d['linear']['critical_mode']} first); the jams travel at "
                      + (f"{d['jam']['wave_speed_mps'] * 3.6:.1f} km/h" if d["jam"].get("wave_speed_mps") is not None
                         else "-")
