@@ -97,8 +97,12 @@ def test_a_ring_road_analyses_and_simulates_as_its_own():
     assert r["ring"]["locally_stable"] and r["platoon"]["locally_stable"]
     u = ccfm.analyze(ccfm.with_overrides(s, {"kappa": 1.02 * kappa_cr}))
     assert not u["ring"]["locally_stable"] and u["ring"]["critical_mode"] == 1
-    with pytest.raises(ccfm.InputError, match="needs a law with a spacing policy"):
-        ccfm.hopf(s)  # GHR's continuum
+    # With m = 0 GHR's invariants reduce the ring to its spacings: hopf finds the
+    # same kappa_cr, in mode 1; with m != 0 it says why it cannot.
+    h = ccfm.hopf(s)
+    assert h["kappa_cr"] == pytest.approx(kappa_cr, rel=1e-9) and h["ring_mode"] == 1
+    with pytest.raises(ccfm.InputError, match="m != 0"):
+        ccfm.hopf(ccfm.with_overrides(s, {"m": 1}))
     # The simulated ring keeps its length: car N's image (vehicle 0) is one lap ahead.
     t = ccfm.simulate(ccfm.with_overrides(s, {"simulation.duration": 5, "simulation.perturbation.speed": 0.5}))
     x = np.asarray(t.position)

@@ -217,12 +217,13 @@ def _interrupted_after(seconds, call):
     return time.monotonic() - t0
 
 
-# Each call is tens of seconds of work on this 2-core VM; SIGINT after 0.5 s must surface within ~1 s.
+# Each call is seconds of work on this 2-core VM (40 runs of the default were 0.4-0.55 s, which
+# finished before the signal: 200 are about 2.5 s); SIGINT after 0.5 s must surface within ~1 s.
 @pytest.mark.parametrize("call", [
-    lambda: ccfm.sweep(ccfm.default({"simulation.duration": 2000}), {"kappa": "0.5:0.9:40"}, simulate=True),
-    lambda: ccfm.simulate_ensemble(ccfm.default({"simulation.duration": 2000}), kappa=np.linspace(0.5, 0.9, 40)),
-    lambda: ccfm.robust(ccfm.load(UNCERTAIN, {"simulation.duration": 2000}), samples=400, simulate=True),
-    lambda: ccfm.bifurcation(ccfm.default({"simulation.duration": 2000}), np.linspace(0.9, 1.1, 40)),
+    lambda: ccfm.sweep(ccfm.default({"simulation.duration": 2000}), {"kappa": "0.5:0.9:200"}, simulate=True),
+    lambda: ccfm.simulate_ensemble(ccfm.default({"simulation.duration": 2000}), kappa=np.linspace(0.5, 0.9, 200)),
+    lambda: ccfm.robust(ccfm.load(UNCERTAIN, {"simulation.duration": 2000}), samples=2000, simulate=True),
+    lambda: ccfm.bifurcation(ccfm.default({"simulation.duration": 2000}), np.linspace(0.9, 1.1, 200)),
 ], ids=["sweep", "simulate_ensemble", "robust", "bifurcation"])
 def test_keyboard_interrupt_stops_every_long_study_promptly(call):
     assert _interrupted_after(0.5, call) < 2.0

@@ -10,6 +10,7 @@
 
 #include "ccfm/core/error.hpp"
 #include "ccfm/linear/ring_analysis.hpp"
+#include "ccfm/model/laws/ghr_kernel.hpp"
 #include "ccfm/nonlinear/boundary.hpp"
 #include "ccfm/numerics/normal_form.hpp"
 #include "nonlinear/hopf_cycle.hpp"
@@ -81,14 +82,64 @@ DdeSystem ring_dde(const L& law, const std::vector<typename L::Params>& params, 
   return s;
 }
 
+// A GHR ring with m = 0 and no lag. Each car keeps v_n - kappa alpha_n G(s_n(t - tau_n))
+// (G' = s^-l: the law is kappa alpha_n d/dt G(s_n(t - tau_n))), so the speeds follow
+// from the spacings and the constants; at the uniform flow (U, b_n) the constants are
+// U - kappa alpha_n G(b_n), and the spacings' deviations y_n obey
+//   y_n' = kappa alpha_{n-1} [G(b_{n-1} + y_{n-1}) - G(b_{n-1})](t - tau_{n-1})
+//        - kappa alpha_n [G(b_n + y_n) - G(b_n)](t - tau_n),
+// y_N = -(y_1 + ... + y_{N-1}) (the length held). This removes GHR's continuum (every
+// common speed, every spacing) by its invariants, and the equilibrium is isolated.
+DdeSystem ghr_m0_ring_dde(const Platoon& p, double kappa) {
+  const std::size_t N = p.size();
+  DdeSystem s;
+  s.delays = {0.0};
+  std::vector<std::size_t> delay_of(N, 0);
+  std::vector<double> gain(N), b(N);
+  for (std::size_t n = 0; n < N; ++n) {
+    const Vehicle& v = p.follower(n + 1);
+    auto it = std::find(s.delays.begin(), s.delays.end(), v.tau);
+    delay_of[n] = static_cast<std::size_t>(it - s.delays.begin());
+    if (it == s.delays.end()) s.delays.push_back(v.tau);
+    gain[n] = kappa * v.alpha;
+    b[n] = v.headway;
+  }
+  s.n = N - 1;
+  s.equilibrium.assign(s.n, 0.0);
+  const double l = p.l();
+  s.rhs = [=](const std::vector<std::vector<Dual3>>& x, std::vector<Dual3>& out) {
+    const auto y = [&](std::size_t j, std::size_t n) {
+      if (n + 1 < N) return x[j][n];
+      Dual3 sum(0.0);
+      for (std::size_t m = 0; m + 1 < N; ++m) sum = sum + x[j][m];
+      return -sum;
+    };
+    // Car n's speed deviation kappa alpha_n [G(b_n + y_n) - G(b_n)], at its delay.
+    const auto w = [&](std::size_t n) {
+      const Dual3 g = headway_potential(l, Dual3(b[n]) + y(delay_of[n], n)) - Dual3(headway_potential(l, b[n]));
+      return Dual3(gain[n]) * g;
+    };
+    for (std::size_t n = 0; n + 1 < N; ++n) out[n] = w((n + N - 1) % N) - w(n);
+  };
+  return s;
+}
+
 }  // namespace
 
 BoundaryAnalysis analyze_ring_boundary(const Platoon& platoon, const Road& road) {
-  if (!platoon.other_law())
-    throw InputError(
-        "hopf on a ring needs a law with a spacing policy: under GHR every spacing and every common speed is an "
-        "equilibrium, a continuum the ring's normal form is not written for yet (`ccfm analyze` gives its linear "
-        "verdict)");
+  if (!platoon.other_law()) {
+    // GHR's equilibria are a continuum (every common speed, every spacing): with
+    // m = 0 and no lag its invariants reduce the ring to the spacings, else not.
+    const char* why = platoon.m() != 0.0   ? "m != 0 (the speed's power ties the cycle to the continuum of speeds)"
+                      : platoon.has_lag()  ? "an actuator lag"
+                      : platoon.size() < 2 ? "a single car (its spacing is the ring's length for ever)"
+                                           : nullptr;
+    if (why)
+      throw InputError(std::string("hopf on a GHR ring is written for m = 0 without lag, where each car's "
+                                   "v - kappa alpha G(s(t - tau)) is conserved and the ring reduces to its "
+                                   "spacings; this ring has ") +
+                       why + " (`ccfm analyze` gives its linear verdict)");
+  }
   BoundaryAnalysis r;
   r.law = platoon.law_name();
   // kappa_cr: the first crossing from stable to unstable on a geometric grid of
@@ -130,8 +181,11 @@ BoundaryAnalysis analyze_ring_boundary(const Platoon& platoon, const Road& road)
   const double h = 1e-6 * r.kappa_cr;
   r.alpha_prime = (rightmost_re(platoon, road, r.kappa_cr + h) - rightmost_re(platoon, road, r.kappa_cr - h)) / (2 * h);
 
-  const DdeSystem sys = std::visit(
-      [&](const auto& lf) { return ring_dde(lf.law, lf.params, platoon, road, r.kappa_cr); }, *platoon.other_law());
+  const DdeSystem sys =
+      platoon.other_law()
+          ? std::visit([&](const auto& lf) { return ring_dde(lf.law, lf.params, platoon, road, r.kappa_cr); },
+                       *platoon.other_law())
+          : ghr_m0_ring_dde(platoon, r.kappa_cr);
   // Normalised on car 1's spacing (its speed on a one-car ring, whose spacing is L for ever).
   r.c1 = hopf_normal_form(DdeForms(sys), r.omega0, platoon.size() > 1 ? 0 : sys.n - 1).c1;
   r.mu2 = -r.c1.real() / r.alpha_prime;
@@ -153,6 +207,11 @@ BoundaryAnalysis analyze_ring_boundary(const Platoon& platoon, const Road& road)
                     "separates kicks that die out from kicks that grow into a large jam; " +
                     unstable + " it any kick grows into one.";
   }
+  if (!platoon.other_law())
+    r.explanation +=
+        " (GHR, m = 0: each car keeps v - kappa alpha G(s(t - tau)), which reduces the ring to its "
+        "spacings; a speed kick moves it to a nearby uniform flow of GHR's continuum, about which the "
+        "wave forms: docs/ring.md)";
   const double a_max = 0.25 * r.critical_spacing;  // a spacing excursion of a quarter of the spacing
   if (r.amplitude_coefficient && *r.amplitude_coefficient > 0)
     r.prediction_range = std::min(kPredictionRange * r.kappa_cr, std::pow(a_max / *r.amplitude_coefficient, 2));

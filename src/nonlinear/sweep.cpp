@@ -159,7 +159,7 @@ std::vector<BifurcationPoint> bifurcation_sweep(const SimulationCase& s, const B
   auto run_one = [&](std::size_t j) {
     SimulationCase sc{base.platoon.with_kappa(kappas[j]), base.leader, base.simulation, base.road};
     if (!s.simulation.duration_given) sc.simulation.duration = bifurcation_duration(ba, kappas[j]);
-    if (s.platoon.m() == 0.0 && !s.platoon.other_law()) {
+    if (s.platoon.m() == 0.0 && !s.platoon.other_law() && !s.road.ring()) {
       // With m = 0, v + kappa alpha G(headway(t - tau)) is conserved (G' = h^-l): choose the initial
       // headway so that the perturbed history lies on the level set of headway b exactly, not on
       // that of a nearby spacing with another kappa_cr.

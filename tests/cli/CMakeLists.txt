@@ -253,4 +253,6 @@ cli_test(robust_ring 0 "string unstable +- [(]a ring's loop closes" robust ${LAW
 cli_test(bifurcation_ring 0 "\"classification\": \"supercritical\"" bifurcation ${LAWS}/sugiyama.toml --kappa 1.2:1.3:2 --set simulation.duration=200 --json)
 cli_test(sweep_ring_count 0 "count,status.*\n18,ok.*\n20,ok" sweep ${LAWS}/sugiyama.toml --vary count=18:26:5)
 cli_test(set_count_two_tables 2 "--set count = 3: sets the number of followers .* this one has [0-9]+ [(]give each table" analyze --set count=3)
+cli_test(hopf_ghr_ring 0 "kappa_cr = 1.01664 in mode k = 1 .*\n.*\n.*\n\nClassification: subcritical" hopf ${LAWS}/ghr_ring.toml)
+cli_test(hopf_ghr_ring_m1 2 "this ring has m != 0" hopf ${LAWS}/ghr_ring.toml --set m=1)
 cli_test(design_ring 2 "road.kind = \"ring\": must be \"open\" for ccfm design" design ${LAWS}/sugiyama.toml --parameter alpha)

@@ -5,7 +5,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <numbers>
 #include <string>
+#include <utility>
 
 #include "ccfm/core/error.hpp"
 #include "ccfm/io/scenario.hpp"
@@ -90,20 +92,48 @@ TEST(RingHopf, SupercriticalWaveHasThePredictedAmplitude) {
   }
 }
 
-TEST(RingHopf, GhrRingIsRefusedWithTheReason) {
-  const Scenario s = parse_scenario(R"(m = 0
-l = 1
-[road]
-kind = "ring"
-length = 100
-speed = 10
-[[vehicle]]
-count = 4
-alpha = 1
-tau = 0.5
-)",
-                                    "ghr.toml");
-  EXPECT_THROW(analyze_ring_boundary(s.platoon, s.road), InputError);
+// GHR with m = 0 on a ring of two cars: with y car 1's spacing deviation (car 2's
+// is -y) the invariants v - kappa alpha G(s(t - tau)) leave the scalar equation
+//   y' = -F(y(t - tau)),  F(y) = kappa alpha [G(b + y) - G(b - y)]
+//      = a (y + c y^3 + O(y^5)),  a = 2 kappa alpha b^-l,  c = l (l + 1) / (6 b^2),
+// whose Hopf point is a tau = pi / 2 (omega = pi / (2 tau)). F is odd, so the first
+// harmonic balances exactly to leading order: x = A cos(omega t) gives the gain
+// a (1 + 3 c A^2 / 4), and the cycle A^2 = (4 / 3c)(kappa_cr - kappa) / kappa_cr lies
+// below kappa_cr (subcritical for every l > 0): K = sqrt(4 / (3 c kappa_cr)).
+TEST(RingHopf, GhrTwoCarRingAgainstTheScalarEquationsClosedForm) {
+  const double b = 20, alpha = 10, tau = 0.5;
+  for (const double l : {0.5, 1.0, 2.0}) {
+    const Scenario s = parse_scenario("m = 0\nl = " + std::to_string(l) +
+                                          "\n[road]\nkind = \"ring\"\nlength = 40\nspeed = 10\n[[vehicle]]\ncount = 2\n"
+                                          "alpha = 10\ntau = 0.5\n",
+                                      "ghr.toml");
+    const BoundaryAnalysis r = analyze_ring_boundary(s.platoon, s.road);
+    const double kappa_cr = std::numbers::pi * std::pow(b, l) / (4 * alpha * tau), c = l * (l + 1) / (6 * b * b);
+    EXPECT_NEAR(r.kappa_cr, kappa_cr, 1e-9 * kappa_cr) << l;
+    EXPECT_NEAR(r.omega0, std::numbers::pi / (2 * tau), 1e-9) << l;
+    EXPECT_EQ(r.classification, BoundaryClass::Subcritical) << l;
+    EXPECT_EQ(r.limit_cycle_side, "below") << l;
+    ASSERT_TRUE(r.amplitude_coefficient);
+    EXPECT_NEAR(*r.amplitude_coefficient, std::sqrt(4 / (3 * c * kappa_cr)), 1e-7 * *r.amplitude_coefficient) << l;
+    EXPECT_EQ(*r.ring_mode, 1u);
+  }
+}
+
+// Where the invariants do not reduce a GHR ring (m != 0, a lag), hopf says why.
+TEST(RingHopf, GhrRingBeyondTheInvariantsIsRefusedWithTheReason) {
+  const std::string ring =
+      "[road]\nkind = \"ring\"\nlength = 100\nspeed = 10\n[[vehicle]]\ncount = 4\nalpha = 1\n"
+      "tau = 0.5\n";
+  for (const auto& [text, why] : {std::pair<std::string, std::string>{"m = 1\nl = 1\n" + ring, "m != 0"},
+                                  {"m = 0\nl = 1\n" + ring + "actuator_lag = 0.2\n", "an actuator lag"}}) {
+    const Scenario s = parse_scenario(text, "ghr.toml");
+    try {
+      analyze_ring_boundary(s.platoon, s.road);
+      ADD_FAILURE() << why;
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(why), std::string::npos) << e.what();
+    }
+  }
 }
 
 // `bifurcation` on a ring: its points are car 1's relative speed (behind car
