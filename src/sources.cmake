@@ -23,6 +23,7 @@ set(CCFM_CORE_SOURCES
   linear/string_stability.cpp
   linear/design.cpp
   nonlinear/operating_range.cpp
+  nonlinear/law_operating_range.cpp
   linear/law_analysis.cpp
   linear/law_critical.cpp
   linear/law_design.cpp

@@ -44,6 +44,20 @@ struct Analysis {
   std::optional<RingAnalysis> ring;  // on a ring road: the closed loop's verdict
 };
 
+// Another law's verdicts over the run: at each steady flow the leader's profile visits.
+void print_law_operating_range(const OperatingRange& o) {
+  auto yes = [](bool b) { return b ? "yes" : "no"; };
+  if (o.min_speed == o.max_speed) return;  // one speed: the table above is the run's
+  std::cout << fmt::format("\nOver the run (the leader's speeds {:.4g} to {:.4g} m/s; {}):\n", o.min_speed, o.max_speed,
+                           o.worst_rule);
+  std::cout << fmt::format("  locally stable: {}; non-oscillatory: {}; string stable: {}.\n", yes(o.locally_stable),
+                           yes(o.non_oscillatory), yes(o.string_stable));
+  if (o.critical_vehicle > 0)
+    std::cout << fmt::format("  Slowest at {:.4g} m/s: vehicle {} at its s* = {:.4g} m.\n", o.worst_speed,
+                             o.critical_vehicle, o.worst_spacing);
+  std::cout << fmt::format("  ({}.)\n", o.note);
+}
+
 // On a ring: the closed loop's spectrum, which decides; the table above is each car's own loop.
 void print_ring(const Scenario& s, const RingAnalysis& r) {
   const std::size_t N = s.platoon.size();
@@ -179,7 +193,11 @@ void print_operating_range(const Scenario& s, const PlatoonLinear& r, const Oper
 }
 
 void print_open_table(const Scenario& s, const Analysis& a, bool all) {
-  if (a.law) return print_law_table(s, *a.law, all);
+  if (a.law) {
+    print_law_table(s, *a.law, all);
+    if (!s.road.ring()) print_law_operating_range(a.range);
+    return;
+  }
   const PlatoonLinear& r = a.linear;
   const Platoon& p = s.platoon;
   std::cout << fmt::format("ccfm analyze: {} ({}; m = {}, l = {}, kappa = {}; leader final speed U = {} m/s)\n\n",
@@ -259,7 +277,13 @@ void register_analyze(CLI::App& app, int& exit_code) {
         if (s.platoon.other_law()) {
           PlatoonLawLinear r = analyze_law_linear(s.platoon, s.leader.final_speed());
           nlohmann::json doc = law_linear_json(s.platoon, r);
-          return Analysis{{}, {}, std::move(r), std::move(doc), std::move(ring)};
+          // A ring runs at its uniform flow; an open road over the leader's speeds.
+          OperatingRange range;
+          if (!s.road.ring()) {
+            range = analyze_law_operating_range(s);
+            doc["platoon"]["operating_range"] = operating_range_json(range);
+          }
+          return Analysis{{}, std::move(range), std::move(r), std::move(doc), std::move(ring)};
         }
         PlatoonLinear lin = analyze_linear(s.platoon, s.leader.final_speed(), progress);
         OperatingRange range = analyze_operating_range(s, {.at_nominal = &lin, .progress = progress});

@@ -83,27 +83,30 @@ nlohmann::json linear_json(const PlatoonLinear& r, const OperatingRange& o) {
   nlohmann::json doc = linear_json(r);
   // The per-vehicle table is at the nominal equilibrium; the range at the ones the run visits.
   doc["platoon"]["equilibrium"] = "nominal";
+  doc["platoon"]["operating_range"] = operating_range_json(o);
+  return doc;
+}
+
+nlohmann::json operating_range_json(const OperatingRange& o) {
   nlohmann::json final_spacing = nullptr;
   if (!o.final_spacing.empty()) {
     final_spacing = nlohmann::json::array();
     for (const auto& h : o.final_spacing) final_spacing.push_back(to_json(h));
   }
-  doc["platoon"]["operating_range"] = {
-      {"min_speed", o.min_speed},
-      {"max_speed", o.max_speed},
-      {"worst_point", {{"speed", o.worst_speed}, {"spacing", to_json(std::optional<double>(o.worst_spacing))}}},
-      {"worst_rule", o.worst_rule},
-      {"spacing_basis", to_string(o.basis)},
-      {"final_spacing", final_spacing},
-      {"critical_vehicle", o.critical_vehicle},
-      {"worst_beta_tau", to_json(std::optional<double>(o.worst_beta_tau))},
-      {"locally_stable", o.locally_stable},
-      {"non_oscillatory", o.non_oscillatory},
-      {"string_stable", o.string_stable},
-      {"transient", o.transient},
-      {"needs_simulation", o.needs_simulation},
-      {"note", o.note}};
-  return doc;
+  return {{"min_speed", o.min_speed},
+          {"max_speed", o.max_speed},
+          {"worst_point", {{"speed", o.worst_speed}, {"spacing", to_json(std::optional<double>(o.worst_spacing))}}},
+          {"worst_rule", o.worst_rule},
+          {"spacing_basis", to_string(o.basis)},
+          {"final_spacing", final_spacing},
+          {"critical_vehicle", o.critical_vehicle},
+          {"worst_beta_tau", to_json(std::optional<double>(o.worst_beta_tau))},
+          {"locally_stable", o.locally_stable},
+          {"non_oscillatory", o.non_oscillatory},
+          {"string_stable", o.string_stable},
+          {"transient", o.transient},
+          {"needs_simulation", o.needs_simulation},
+          {"note", o.note}};
 }
 
 nlohmann::json ring_json(const RingAnalysis& r) {

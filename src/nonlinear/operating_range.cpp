@@ -10,7 +10,9 @@
 
 namespace ccfm {
 
-std::string to_string(SpacingBasis b) { return b == SpacingBasis::Invariant ? "invariant" : "nominal"; }
+std::string to_string(SpacingBasis b) {
+  return b == SpacingBasis::Invariant ? "invariant" : b == SpacingBasis::Law ? "law" : "nominal";
+}
 
 Platoon at_spacings(const Platoon& p, const std::vector<double>& spacing) {
   std::vector<Vehicle> vs = p.followers();

@@ -242,34 +242,36 @@ std::optional<std::size_t> ghr_verdicts(const SimulationCase& s, SweepResult& r)
   return range.critical_vehicle;
 }
 
-// Another law: the verdicts at the steady flow at the leader's final speed U,
-// each follower at its s*(U). With a leader whose speed varies they are a
-// linearisation at one speed of a run that visits others: needs_simulation.
+// Another law: the verdicts over the run (analyze_law_operating_range: every
+// steady flow the leader's profile visits, each follower at its s*(v)), the
+// regime and rates at the leader's final speed U.
 std::optional<std::size_t> law_verdicts(const SimulationCase& s, SweepResult& r) {
   const double U = s.leader.final_speed();
   const PlatoonLawLinear lin = analyze_law_linear(s.platoon, U);
-  const auto [lo, hi] = s.leader.speed_range();
+  const OperatingRange range = analyze_law_operating_range(s);
   r.status = "ok";
-  r.worst_speed = U;
-  r.needs_simulation = lo != hi;
-  r.locally_stable = lin.locally_stable;
-  r.non_oscillatory = lin.non_oscillatory;
-  r.string_stable = lin.string_stable;
+  r.worst_speed = range.worst_speed;
+  r.needs_simulation = range.needs_simulation;
+  r.locally_stable = range.locally_stable;
+  r.non_oscillatory = range.non_oscillatory;
+  r.string_stable = range.string_stable;
   r.critical_vehicle = lin.critical_vehicle;
   r.convergence_rate = lin.convergence_rate;
-  const std::size_t k = lin.critical_vehicle.value_or(lin.slowest_vehicle);
-  r.worst_spacing = lin.vehicles[k - 1].equilibrium_spacing;
-  const VehicleLawLinear* worst = &lin.vehicles.front();
+  if (std::isfinite(range.worst_spacing)) r.worst_spacing = range.worst_spacing;
+  // The regime in words is the run's, as the verdicts; the peak gain the steady flow's at U.
+  LoopAnalysis over_run;
+  over_run.locally_stable = range.locally_stable;
+  over_run.non_oscillatory = range.non_oscillatory;
+  over_run.string_stable = range.string_stable;
+  r.regime = range.spacing_at_worst.empty() ? std::string("no equilibrium") : describe(over_run);
   double pg = 1;
   bool all_stable = true;
   for (const VehicleLawLinear& v : lin.vehicles) {
-    if (verdict_rank(v.loop) > verdict_rank(worst->loop)) worst = &v;
     if (v.loop.peak)
       pg = std::max(pg, v.loop.peak->gain);
     else
       all_stable = false;
   }
-  r.regime = describe(worst->loop);
   if (all_stable) r.peak_gain = pg;
   return lin.critical_vehicle ? lin.critical_vehicle : std::optional<std::size_t>(lin.slowest_vehicle);
 }

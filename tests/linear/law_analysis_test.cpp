@@ -13,11 +13,14 @@
 #include <functional>
 #include <numbers>
 #include <random>
+#include <utility>
 
 #include "ccfm/core/error.hpp"
+#include "ccfm/io/scenario.hpp"
 #include "ccfm/linear/law_analysis.hpp"
 #include "ccfm/linear/law_critical.hpp"
 #include "ccfm/linear/linear.hpp"
+#include "ccfm/nonlinear/operating_range.hpp"
 #include "ccfm/sim/output.hpp"
 #include "ccfm/sim/simulate.hpp"
 
@@ -413,5 +416,43 @@ TEST(LawCritical, LeaderAmplificationIsTheProductOfTheTransfers) {
       best = std::max(best, prod);
     }
     EXPECT_NEAR(*r.vehicles[i].leader_amplification, best, 1e-9 * best) << "vehicle " << i + 1;
+  }
+}
+
+// The operating range under a law: the verdicts at every steady flow of the
+// leader's profile, each follower at its s*(v). IDM's string stability is the
+// Wilson-Ward condition above, which for the standard driver fails below
+// about 18.6 m/s and holds above: a dip from 24 to 16 m/s crosses it, one
+// from 28 to 21 m/s does not. The range's verdict must be the condition's on
+// its 33-speed grid (by hand), while the steady flow at U = 24 alone passes.
+TEST(LawAnalysis, IdmOperatingRangeFollowsTheConditionAtEverySpeedOnTheWay) {
+  const laws::Idm::Params p{1.0, 1.5, 33.3, 1.5, 2.0, 4.0};
+  const auto condition = [&](double U) {
+    const double ss = p.s0 + U * p.time_headway, s = ss / std::sqrt(1 - std::pow(U / p.v0, p.delta));
+    const double fs = 2 * p.a_max * ss * ss / (s * s * s);
+    const double fv = -p.a_max * (p.delta * std::pow(U / p.v0, p.delta - 1) / p.v0 + 2 * ss * p.time_headway / (s * s));
+    const double fdv = p.a_max * ss * U / (s * s * std::sqrt(p.a_max * p.b_comf));
+    return fv * fv / 2 - fdv * fv - fs;
+  };
+  for (const auto& [top, depth] : {std::pair{24.0, 8.0}, std::pair{28.0, 7.0}}) {
+    const Scenario s =
+        parse_scenario("[model]\nlaw = \"idm\"\n[leader]\nprofile = \"dip\"\nspeed = " + std::to_string(top) +
+                           "\ndepth = " + std::to_string(depth) +
+                           "\n[[vehicle]]\ncount = 2\na_max = 1\nb_comf = 1.5\nv0 = 33.3\n"
+                           "time_headway = 1.5\ns0 = 2\ndelta = 4\ntau = 0\n",
+                       "idm.toml");
+    const OperatingRange r = analyze_law_operating_range(s);
+    bool holds = true;
+    for (int k = 0; k < 33; ++k) holds = holds && condition(top - depth + depth * k / 32.0) >= 0;
+    EXPECT_EQ(r.string_stable, holds) << top;
+    EXPECT_EQ(r.min_speed, top - depth);
+    EXPECT_EQ(r.max_speed, top);
+    EXPECT_TRUE(r.transient);  // a dip
+    EXPECT_EQ(r.needs_simulation, !(r.locally_stable && r.non_oscillatory && r.string_stable));
+    EXPECT_EQ(r.basis, SpacingBasis::Law);
+    // The steady flow at the final speed alone is string stable in both.
+    EXPECT_TRUE(analyze_law_linear(s.platoon, top).string_stable) << top;
+    // The worst point's spacing is the law's s* at the worst speed.
+    EXPECT_NEAR(r.worst_spacing, laws::Idm{}.equilibrium(p, r.worst_speed).spacing, 1e-9);
   }
 }

@@ -42,8 +42,13 @@ TEST(LawSweep, TimeHeadwayAxisFollowsTheNoDelayCriterion) {
     ASSERT_EQ(rs[j].status, "ok") << rs[j].message;
     if (std::abs(crit - 2) < 1e-3) continue;
     EXPECT_EQ(*rs[j].string_stable, crit >= 2) << "h = " << h;
-    EXPECT_NEAR(*rs[j].worst_spacing, 2 + h * 20, 1e-12);
-    EXPECT_TRUE(*rs[j].needs_simulation);  // a dip: the verdicts are at U only
+    // The verdicts are over the dip's speeds 18..20 m/s (a linear law's loop is the same
+    // at each), the worst point's spacing the law's s* = s0 + h v there.
+    EXPECT_GE(*rs[j].worst_speed, 18.0);
+    EXPECT_LE(*rs[j].worst_speed, 20.0);
+    EXPECT_NEAR(*rs[j].worst_spacing, 2 + h * *rs[j].worst_speed, 1e-12);
+    // A dip leaves the equilibrium: a simulation is needed where a verdict fails on the way.
+    EXPECT_EQ(*rs[j].needs_simulation, !(*rs[j].locally_stable && *rs[j].non_oscillatory && *rs[j].string_stable));
     stable += *rs[j].string_stable;
   }
   EXPECT_GT(stable, 3);

@@ -42,6 +42,8 @@ nlohmann::json vehicle_json(const VehicleLinear& v);
 nlohmann::json linear_json(const PlatoonLinear& r);
 /// The same with `platoon.operating_range` (the verdicts over the leader's speeds).
 nlohmann::json linear_json(const PlatoonLinear& r, const OperatingRange& range);
+/// `platoon.operating_range` (its keys and units: README, analyze).
+nlohmann::json operating_range_json(const OperatingRange& range);
 /// `ccfm analyze --json` under a law other than GHR: each vehicle's law
 /// parameters, equilibrium spacing, partials and verdicts (law_analysis.hpp);
 /// the keys only GHR's closed forms give (kappa_cr, tau_cr, ...) are null.

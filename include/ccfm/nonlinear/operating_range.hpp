@@ -26,6 +26,7 @@ namespace ccfm {
 enum class SpacingBasis {
   Invariant,  // m = 0: the settled spacings, exact
   Nominal,    // m != 0: each follower's headway b
+  Law,        // another law: each follower at its law's s*(v)
 };
 std::string to_string(SpacingBasis b);
 
@@ -60,6 +61,16 @@ struct OperatingRangeOptions {
   std::function<void(std::size_t, std::size_t)> progress = {};
 };
 OperatingRange analyze_operating_range(const SimulationCase& s, const OperatingRangeOptions& options = {});
+
+/// Under a law other than GHR: the verdicts at every steady flow on a grid of
+/// `speeds` speeds over the leader's profile (both ends included; one point for a
+/// constant leader), each follower at its law's s*(v). The worst point is the
+/// slowest loop's (the largest real part of a rightmost root); where a follower
+/// has no equilibrium at a grid speed nothing holds, and the note says why.
+/// worst_beta_tau is GHR's and NaN here; needs_simulation where the run leaves
+/// its equilibrium (the leader's speed changes, a follower starts off s*(U), a
+/// perturbation) and a verdict fails on the way.
+OperatingRange analyze_law_operating_range(const SimulationCase& s, std::size_t speeds = 33);
 
 /// Whether the run leaves its initial equilibrium: the leader's speed changes or is
 /// not where the followers start, or a follower starts off its headway b.
