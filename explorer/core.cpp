@@ -5,9 +5,11 @@
 #include <emscripten/bind.h>
 #include <emscripten/val.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -16,6 +18,7 @@
 #include "ccfm/io/report.hpp"
 #include "ccfm/io/scenario.hpp"
 #include "ccfm/linear/delay_loop.hpp"
+#include "ccfm/linear/law_analysis.hpp"
 #include "ccfm/linear/linear.hpp"
 #include "ccfm/linear/ring_analysis.hpp"
 #include "ccfm/model/laws/ghr.hpp"
@@ -45,8 +48,16 @@ std::string analyze(const std::string& toml) {
   try {
     const Scenario s = parse_scenario(toml, "<explorer>");
     if (s.road.ring()) {
-      nlohmann::json doc = linear_json(analyze_linear(s.platoon, s.road.speed, LinearOptions{false}));
+      nlohmann::json doc = s.platoon.other_law()
+                               ? law_linear_json(s.platoon, analyze_law_linear(s.platoon, s.road.speed))
+                               : linear_json(analyze_linear(s.platoon, s.road.speed, LinearOptions{false}));
       add_ring(doc, page_ring(s));
+      return doc.dump();
+    }
+    if (s.platoon.other_law()) {
+      // Another law: each follower at its s*(U), and over the run (as ccfm analyze --json).
+      nlohmann::json doc = law_linear_json(s.platoon, analyze_law_linear(s.platoon, s.leader.final_speed()));
+      doc["platoon"]["operating_range"] = operating_range_json(analyze_law_operating_range(s));
       return doc.dump();
     }
     const PlatoonLinear lin = analyze_linear(s.platoon, s.leader.final_speed(), LinearOptions{false});
@@ -107,6 +118,83 @@ std::string ring_roots(const std::string& toml) {
   }
 }
 
+// The laws besides GHR and their parameter tables (key, unit, allowed range,
+// default), for the page's law selector: its sliders are checked against these.
+std::string laws_table() {
+  nlohmann::json out = nlohmann::json::array();
+  for_each_other_law([&](auto law) {
+    using L = typename decltype(law)::type;
+    if constexpr (!std::is_same_v<L, laws::Custom>) {
+      nlohmann::json keys = nlohmann::json::array();
+      for (const auto& k : L{}.parameters())
+        keys.push_back({{"key", std::string(k.key)},
+                        {"unit", std::string(k.unit)},
+                        {"lo", k.lo},
+                        {"hi", std::isfinite(k.hi) ? nlohmann::json(k.hi) : nlohmann::json(nullptr)},
+                        {"default", k.default_value ? nlohmann::json(*k.default_value) : nlohmann::json(nullptr)}});
+      out.push_back({{"name", std::string(L::kName)}, {"keys", keys}});
+    }
+  });
+  return out.dump();
+}
+
+// Follower i's rightmost roots under another law (its loop at s*(U), the spectrum engine).
+std::string law_roots(const std::string& toml, int vehicle) {
+  try {
+    const Scenario s = parse_scenario(toml, "<explorer>");
+    const double U = s.road.ring() ? s.road.speed : s.leader.final_speed();
+    const FollowerLoop loop = follower_loops(s.platoon, U).at(static_cast<std::size_t>(vehicle - 1));
+    nlohmann::json out = nlohmann::json::array();
+    for (const auto& r : characteristic_roots(follower_system(loop))) out.push_back({r.lambda.real(), r.lambda.imag()});
+    return out.dump();
+  } catch (const std::exception& e) {
+    return error_json(e);
+  }
+}
+
+// Another law's regime map for follower i: its loop's verdict rank (law_linearisation.hpp:
+// 0 stable, non-oscillatory, string stable .. 4 unstable) at the centres of a grid of its
+// delay over (0, tau_max] and of one of its keys over [lo, hi] (row r: the key's r-th
+// cell), the rest as in the scenario, at U (a ring's: its flow's speed).
+std::string law_map(const std::string& toml, int vehicle, const std::string& key, double lo, double hi, double tau_max,
+                    int points) {
+  try {
+    const Scenario s = parse_scenario(toml, "<explorer>");
+    const auto i = static_cast<std::size_t>(vehicle - 1);
+    const double U = s.road.ring() ? s.road.speed : s.leader.final_speed();
+    nlohmann::json rank = nlohmann::json::array();
+    std::visit(
+        [&](const auto& lf) {
+          const auto& table = lf.law.parameters();
+          const auto it = std::find_if(table.begin(), table.end(), [&](const auto& k) { return k.key == key; });
+          if (it == table.end()) throw InputError("law_map: " + key + " is not a key of " + std::string(lf.law.kName));
+          const Vehicle& v = s.platoon.follower(vehicle);
+          for (int a = 0; a < points; ++a) {
+            nlohmann::json row = nlohmann::json::array();
+            auto p = lf.params.at(i);
+            p.*(it->member) = lo + (hi - lo) * (a + 0.5) / points;
+            const EquilibriumSpacing e = lf.law.equilibrium(p, U);
+            for (int t = 0; t < points; ++t) {
+              const double tau = tau_max * (t + 0.5) / points;
+              if (e.kind != EquilibriumSpacing::Kind::Spacing) {
+                row.push_back(nullptr);  // no steady flow at U there
+                continue;
+              }
+              FollowerLoop loop = follower_loop(lf.law, p, e.spacing, U, tau, v.actuator_lag);
+              const double k = s.platoon.kappa();
+              loop.d = {k * loop.d.s, k * loop.d.v, k * loop.d.dv, k * loop.d.v_now};
+              row.push_back(verdict_rank(analyze_loop(loop)));
+            }
+            rank.push_back(row);
+          }
+        },
+        *s.platoon.other_law());
+    return nlohmann::json{{"rank", rank}}.dump();
+  } catch (const std::exception& e) {
+    return error_json(e);
+  }
+}
+
 // kappa beta* tau where N identical cars' ring loses stability without lag
 // (mode 1), for the regime map's ring boundary.
 double ring_boundary(int N) { return ghr_ring_boundary_beta_tau(static_cast<std::size_t>(N)); }
@@ -151,14 +239,26 @@ std::string parse(const std::string& toml) {
           .dump();
     // The page's sliders are GHR's on an open road: another law's keys or a ring
     // would be dropped silently (a law's cars read as GHR's with alpha = 1).
-    if (s.platoon.other_law())
-      return nlohmann::json{{"error", "Not imported: [model] law = \"" + s.platoon.law_name() +
-                                          "\": the page draws GHR platoons. ccfm analyze and ccfm "
-                                          "simulate take it as it is."}}
+    if (std::get_if<LawFollowers<laws::Custom>>(s.platoon.other_law()))
+      return nlohmann::json{{"error",
+                             "Not imported: [model] law = \"custom\": the page has no field for an "
+                             "expression. ccfm analyze and ccfm simulate take it as it is."}}
           .dump();
     nlohmann::json v = nlohmann::json::array();
-    for (const Vehicle& f : s.platoon.followers())
-      v.push_back({{"alpha", f.alpha}, {"tau", f.tau}, {"headway", f.headway}, {"actuator_lag", f.actuator_lag}});
+    for (std::size_t i = 1; i <= s.platoon.size(); ++i) {
+      const Vehicle& f = s.platoon.follower(i);
+      nlohmann::json row{{"alpha", f.alpha}, {"tau", f.tau}, {"headway", f.headway}, {"actuator_lag", f.actuator_lag}};
+      // Another law: its keys (GHR's alpha then means nothing).
+      if (const OtherLaw* law = s.platoon.other_law())
+        std::visit(
+            [&](const auto& lf) {
+              nlohmann::json keys = nlohmann::json::object();
+              for (const auto& k : lf.law.parameters()) keys[std::string(k.key)] = lf.params[i - 1].*k.member;
+              row["law"] = keys;
+            },
+            *law);
+      v.push_back(row);
+    }
     nlohmann::json leader{{"profile", s.leader.name()}, {"final_speed", s.leader.final_speed()}};
     if (const auto* d = std::get_if<SpeedDip>(&s.leader.kind()))
       leader["depth"] = d->depth, leader["time"] = d->time, leader["duration"] = d->duration;
@@ -170,7 +270,8 @@ std::string parse(const std::string& toml) {
                        {"leader", leader},
                        {"vehicles", v},
                        {"duration", s.simulation.duration},
-                       {"road", s.road.ring() ? "ring" : "open"}};
+                       {"road", s.road.ring() ? "ring" : "open"},
+                       {"law", s.platoon.law_name()}};
     if (s.road.ring()) {
       // The page's ring: its speed, and its kick (car 1's speed over the history).
       out["ring_speed"] = s.road.speed;
@@ -226,6 +327,9 @@ EMSCRIPTEN_BINDINGS(ccfm_core) {
   emscripten::function("thresholds", &thresholds);
   emscripten::function("ring_roots", &ring_roots);
   emscripten::function("ring_boundary", &ring_boundary);
+  emscripten::function("laws", &laws_table);
+  emscripten::function("law_roots", &law_roots);
+  emscripten::function("law_map", &law_map);
   emscripten::function("alpha_per_gain", &alpha_per_gain);
   emscripten::function("parse", &parse);
   emscripten::function("simulate", &simulate_scenario);

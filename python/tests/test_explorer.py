@@ -231,9 +231,12 @@ def test_an_import_beyond_the_page_is_refused_not_clamped(page):
             (("speed = 10.0", 'profile = "dip"\nspeed = 10.0\ndepth = 1.0\ntime = 20.0\nduration = 4.0'),
              "the page's dip is at t = 5 s"),
             (("[[vehicle]]", "[[vehicle]]\ncount = 1000000"), "the page draws at most 100"),
-            # Another law: the page's sliders would drop it; a ring's kick the page cannot give.
+            # A law the page has no sliders for, or followers it cannot give one value; a ring's kick.
+            ((base, '[model]\nlaw = "custom"\nacceleration = "k*dv"\n[model.parameters]\nk = 1\n[leader]\n'
+                    'speed = 10.0\n[[vehicle]]\ntau = 0.3\n'), '[model] law = "custom": the page has no field'),
             ((base, '[model]\nlaw = "acc"\n[leader]\nspeed = 10.0\n[[vehicle]]\nk1 = 0.2\nk2 = 0.5\n'
-                    'time_headway = 1.0\ntau = 0.3\n'), '[model] law = "acc": the page draws GHR platoons'),
+                    'time_headway = 1.0\ntau = 0.3\n[[vehicle]]\nk1 = 0.3\nk2 = 0.5\ntime_headway = 1.0\ntau = 0.3\n'),
+             "the followers' k1 differ: the page gives them one value"),
             ((base, 'm = 2.0\nl = 1.0\n[road]\nkind = "ring"\nlength = 100.0\nspeed = 10.0\n[[vehicle]]\n'
                     'count = 5\nalpha = 0.5\ntau = 0.3\n[simulation.perturbation]\nvehicle = 2\nheadway = 1.0\n'),
              "the ring's perturbation: the page slows car 1")):
@@ -288,5 +291,55 @@ def test_a_ring_road_gives_the_cli_the_ring_verdict(page, tmp_path):
     assert error == "" and page.js("document.getElementById('road').value") == "ring"
     set_control(page, "road", "open")
     for name, v in (("n", 20), ("tau", 0.18), ("depth", 2)):
+        set_control(page, name, v)
+    assert page.errors == []
+
+
+def test_a_law_selector_gives_the_cli_the_same_numbers(page, tmp_path):
+    # The page's law sliders are the core's table, key for key.
+    assert page.js("explorerState.lawTableMismatch") == []
+    for name, v in (("n", 6), ("speed", 20), ("depth", 1), ("lag", 0), ("spread_tau", 0.2), ("tau", 0.3)):
+        set_control(page, name, v)
+    set_control(page, "law", "acc")
+    set_control(page, "p_time_headway", 1.1)
+    set_control(page, "p_k2", 0.3)
+    page.js("document.getElementById('export').click()")
+    toml = page.js("document.getElementById('toml').value")
+    assert 'law = "acc"' in toml and "alpha" not in toml and "headway =" not in toml.replace("time_headway", "")
+    shown = page.js("[explorerState.analysis, document.getElementById('regime').textContent, explorerState.rightmost]")
+    path = tmp_path / "acc.toml"
+    path.write_text(toml)
+    r = subprocess.run([CLI, "analyze", str(path), "--json"], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    doc = json.loads(r.stdout)
+    a = shown[0]
+    assert a["platoon"]["critical_vehicle"] == doc["platoon"]["critical_vehicle"]
+    for mine, cli in zip(a["vehicles"], doc["vehicles"]):
+        assert mine["rightmost_root"]["re"] == pytest.approx(cli["rightmost_root"]["re"], rel=1e-12)
+        for key in ("locally_stable", "non_oscillatory", "string_stable", "equilibrium_spacing"):
+            assert mine[key] == cli[key], key
+    assert a["platoon"]["operating_range"]["string_stable"] == doc["platoon"]["operating_range"]["string_stable"]
+    crit = a["platoon"]["critical_vehicle"] or a["platoon"]["slowest_vehicle"]
+    c = doc["vehicles"][crit - 1]
+    words = "unstable" if not c["locally_stable"] else "stable, " + (
+        "non-oscillatory" if c["non_oscillatory"] else "oscillatory") + ", string " + (
+        "stable" if c["string_stable"] else "unstable")
+    assert shown[1] == words
+    # The roots panel is that vehicle's loop: its rightmost root is the CLI's.
+    assert shown[2][0] == pytest.approx(c["rightmost_root"]["re"], rel=1e-9)
+    # The map's verdict at a cell centred on that vehicle's (tau, time_headway) is its verdict.
+    h = c["parameters"]["time_headway"]
+    cell = page.js(f"JSON.parse(ccfm.law_map(explorerState.toml, {crit}, 'time_headway', {h}, {h}, {2 * c['tau']}, 1))")
+    rank = 4 if not c["locally_stable"] else (0 if c["non_oscillatory"] else 1) + (0 if c["string_stable"] else 2)
+    assert cell["rank"] == [[rank]]
+    # The exported scenario comes back in, law and keys.
+    set_control(page, "law", "ghr")
+    error, _, _ = _import(page, toml)
+    assert error == "", error
+    assert page.js("[document.getElementById('law').value, +document.getElementById('p_time_headway').value]") == [
+        "acc", 1.1]
+    assert page.js("explorerState.run.cause") == "completed"
+    set_control(page, "law", "ghr")
+    for name, v in (("n", 20), ("speed", 10), ("depth", 2), ("spread_tau", 0), ("tau", 0.18)):
         set_control(page, name, v)
     assert page.errors == []

@@ -54,8 +54,10 @@ OperatingRange analyze_law_operating_range(const SimulationCase& s, std::size_t 
       }
       continue;
     }
+    LoopAnalysis a;
     for (std::size_t i = 0; i < loops.size(); ++i) {
-      const LoopAnalysis a = analyze_loop(loops[i]);
+      // Runs of identical followers (a `count` table) are judged once per speed.
+      if (i == 0 || !same_dynamics(loops[i], loops[i - 1])) a = analyze_loop(loops[i]);
       r.locally_stable = r.locally_stable && a.locally_stable;
       r.non_oscillatory = r.non_oscillatory && a.non_oscillatory;
       r.string_stable = r.string_stable && a.string_stable;
