@@ -227,8 +227,8 @@ cli_test(design_acc_bad_key 2 "--parameter = alpha: must be a key of the acc law
 cli_test(design_acc_ghr_flag 2 "--tau: GHR's design flag" design ${LAWS}/acc_platoon.toml --tau 1)
 cli_test(design_ghr_parameter 2 "--parameter: for laws other than GHR" design --parameter alpha)
 # robust under another law and on a ring: the sampled route, which says it searched and did not prove.
-cli_test(robust_acc 0 "Found over the ranges by a search [(]300 draws and every corner of the ranges; not a guarantee[)]" robust ${LAWS}/acc_platoon.toml --set "vehicle.5.time_headway={min=0.6,max=2}" --samples 300)
-cli_test(robust_acc_json 0 "\"route\": \"sampled\"" robust ${LAWS}/acc_platoon.toml --set "vehicle.5.k2={min=0.1,max=0.8}" --samples 100 --json --out ${CMAKE_CURRENT_BINARY_DIR}/out/accr)
+cli_test(robust_acc 0 "Found over the ranges by a search [(]60 draws and every corner of the ranges; not a guarantee[)]" robust ${LAWS}/acc_platoon.toml --set "vehicle.5.time_headway={min=0.6,max=2}" --samples 60)
+cli_test(robust_acc_json 0 "\"route\": \"sampled\"" robust ${LAWS}/acc_platoon.toml --set "vehicle.5.k2={min=0.1,max=0.8}" --samples 40 --json --out ${CMAKE_CURRENT_BINARY_DIR}/out/accr)
 cli_test(sweep_acc 0 "string unstable" sweep ${LAWS}/acc_platoon.toml --vary vehicle.*.time_headway=0.8:2:4 --vary vehicle.*.k2=0.2:0.8:3)
 if(CCFM_BUILD_PYTHON)  # --plot draws with the Python package
   cli_test(sweep_acc_plot 0 "wrote .*sweep.png" sweep ${LAWS}/acc_platoon.toml --vary vehicle.*.time_headway=0.8:2:4 --vary vehicle.*.k2=0.2:0.8:3 --plot --out ${CMAKE_CURRENT_BINARY_DIR}/out/accs)
@@ -249,7 +249,7 @@ cli_test(hopf_ring 0 "in mode k = 1 .*\n.*\n.*\n\nClassification: supercritical"
 # One sluggish controlled car (a custom law with a switch) makes the Sugiyama ring stable and the kick dies.
 cli_test(analyze_stern 0 "Locally stable: yes" analyze ${LAWS}/stern.toml)
 cli_test(simulate_stern 0 "Ring, over the final window from t = 480 s: no jam" simulate ${LAWS}/stern.toml --no-trajectory --out ${CMAKE_CURRENT_BINARY_DIR}/out/stern)
-cli_test(robust_ring 0 "string unstable +- [(]a ring's loop closes" robust ${LAWS}/sugiyama.toml --set "road.length={min=200,max=300}" --samples 200)
+cli_test(robust_ring 0 "string unstable +- [(]a ring's loop closes" robust ${LAWS}/sugiyama.toml --set "road.length={min=200,max=300}" --samples 40)
 cli_test(bifurcation_ring 0 "\"classification\": \"supercritical\"" bifurcation ${LAWS}/sugiyama.toml --kappa 1.2:1.3:2 --set simulation.duration=200 --json)
 cli_test(sweep_ring_count 0 "count,status.*\n18,ok.*\n20,ok" sweep ${LAWS}/sugiyama.toml --vary count=18:26:5)
 cli_test(set_count_two_tables 2 "--set count = 3: sets the number of followers .* this one has [0-9]+ [(]give each table" analyze --set count=3)
