@@ -15,12 +15,14 @@
 #include "ccfm/core/ranges.hpp"
 #include "ccfm/io/calibration_report.hpp"
 #include "ccfm/io/observed.hpp"
+#include "ccfm/io/orbits_report.hpp"
 #include "ccfm/io/report.hpp"
 #include "ccfm/io/scenario.hpp"
 #include "ccfm/linear/design.hpp"
 #include "ccfm/linear/linear.hpp"
 #include "ccfm/linear/string_stability.hpp"
 #include "ccfm/nonlinear/boundary.hpp"
+#include "ccfm/nonlinear/orbits.hpp"
 #include "ccfm/nonlinear/sweep.hpp"
 #include "ccfm/numerics/lambert_w.hpp"
 #include "ccfm/numerics/spectrum.hpp"
@@ -230,6 +232,15 @@ PYBIND11_MODULE(_ccfm, m) {
     return boundary_json(s.road.ring() ? analyze_ring_boundary(s.platoon, s.road)
                                        : analyze_boundary(s.platoon, s.leader.final_speed()))
         .dump();
+  });
+  m.def("orbits_json", [](const Scenario& s, std::size_t steps, std::optional<double> to) {
+    py::gil_scoped_release release;
+    OrbitOptions opt;
+    opt.steps = steps;
+    opt.kappa_to = to;
+    if (s.road.ring())
+      throw InputError("road.kind = \"ring\": periodic orbits know open platoons only so far (docs/orbits.md)");
+    return orbits_json(s, continue_hopf_branch(s.platoon, s.leader.final_speed(), opt)).dump();
   });
   m.def("design_parameter_json", [](const Scenario& s, const std::string& key, std::size_t vehicle,
                                     std::optional<double> from, std::optional<double> to, std::optional<double> speed) {

@@ -45,6 +45,8 @@ set(CCFM_CORE_SOURCES
   nonlinear/boundary.cpp
   nonlinear/law_boundary.cpp
   nonlinear/ring_boundary.cpp
+  nonlinear/periodic_orbit.cpp
+  nonlinear/orbits.cpp
   nonlinear/sweep.cpp
   studies/uncertainty.cpp
   studies/robust.cpp
@@ -66,6 +68,7 @@ set(CCFM_IO_SOURCES
   io/speed_table.cpp
   io/observed.cpp
   io/report.cpp
+  io/orbits_report.cpp
 )
 set(CCFM_NETCDF_SOURCES io/trajectory_netcdf.cpp)
 set(CCFM_CALIBRATION_SOURCES studies/calibration.cpp io/calibration_report.cpp)

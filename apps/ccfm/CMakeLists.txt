@@ -2,7 +2,7 @@
 # with everything, and ccfm without NetCDF, Ceres and Open MPI, whose shared
 # libraries dominated a short run's time; ccfm hands calibrate, NetCDF output
 # and mpirun's runs to ccfm-full. The sources that do not differ are built once.
-add_library(ccfm_cli_shared OBJECT common.cpp analyze.cpp design.cpp hopf.cpp reproduce.cpp sweep.cpp python_runner.cpp
+add_library(ccfm_cli_shared OBJECT common.cpp analyze.cpp design.cpp hopf.cpp orbits.cpp reproduce.cpp sweep.cpp python_runner.cpp
                                    robust.cpp full_binary.cpp)
 target_link_libraries(ccfm_cli_shared PRIVATE ccfm::io CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt-header-only)
 target_compile_options(ccfm_cli_shared PRIVATE ${CCFM_WARNINGS})

@@ -22,6 +22,7 @@ void register_design(CLI::App& app, int& exit_code);
 void register_simulate(CLI::App& app, int& exit_code);
 void register_hopf(CLI::App& app, int& exit_code);
 void register_bifurcation(CLI::App& app, int& exit_code);
+void register_orbits(CLI::App& app, int& exit_code);
 void register_reproduce(CLI::App& app, int& exit_code);
 void register_sweep(CLI::App& app, int& exit_code);
 void register_robust(CLI::App& app, int& exit_code);
@@ -62,6 +63,7 @@ int main(int argc, char** argv) {
   register_simulate(app, exit_code);
   register_hopf(app, exit_code);
   register_bifurcation(app, exit_code);
+  register_orbits(app, exit_code);
   register_reproduce(app, exit_code);
   register_sweep(app, exit_code);
   register_robust(app, exit_code);

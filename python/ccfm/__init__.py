@@ -32,7 +32,8 @@ from ._ccfm import InputError, Scenario, lambert_w, characteristic_roots, conver
 __version__ = _ccfm.__version__
 __all__ = ["InputError", "SimulationStopped", "Scenario", "load", "from_toml", "from_dict", "to_dict", "with_overrides",
            "build", "default", "analyze",
-           "hopf", "design", "design_parameter", "simulate", "simulate_ensemble", "bifurcation", "bifurcation_report",
+           "hopf", "orbits", "design", "design_parameter", "simulate", "simulate_ensemble", "bifurcation",
+           "bifurcation_report",
            "points_columns",
            "sweep", "robust", "calibrate",
            "Trajectory", "open_trajectory",
@@ -177,6 +178,13 @@ def analyze(s: Scenario) -> dict:
 def hopf(s: Scenario) -> dict:
     """The nonlinear analysis at the stability boundary (see ``ccfm hopf``)."""
     return json.loads(_ccfm.hopf_json(s))
+
+
+def orbits(s: Scenario, steps: int = 40, to: float | None = None) -> dict:
+    """The branch of periodic orbits born at the Hopf point, continued in kappa
+    (see ``ccfm orbits``): orbits.json as a dict; ``points`` holds the Hopf point
+    first, then each orbit with its period, stability and Floquet multipliers."""
+    return json.loads(_ccfm.orbits_json(s, steps, to))
 
 
 def design(tau: float, speed: float, headway: float, m: float = 2.0, l: float = 1.0, kappa: float = 1.0,
@@ -591,6 +599,7 @@ __all__ = [
     "load",
     "loop_thresholds",
     "open_trajectory",
+    "orbits",
     "peak_gain",
     "points_columns",
     "regime",

@@ -389,3 +389,16 @@ def test_robust_on_a_ring_and_its_figure(tmp_path):
     F.plot_robust(doc, arr, fig)
     fig.savefig(tmp_path / "robust.svg")
     assert "not judged on a ring" in (tmp_path / "robust.svg").read_text()
+
+
+def test_orbits_from_python_match_the_normal_form_near_the_hopf_point():
+    s = ccfm.load(os.path.join(EXAMPLES, "idm_follower.toml"))
+    doc = ccfm.orbits(s, steps=4)
+    h = doc["hopf"]
+    assert doc["points"][0]["special"] == "hopf" and doc["points"][0]["parameter"] == h["kappa_cr"]
+    first = doc["points"][1]
+    eps = first["parameter"] - h["kappa_cr"]
+    # K sqrt(eps) to the normal form's order (0.11% measured at eps = 0.5% of kappa_cr).
+    assert first["relative_speed_amplitude_mps"] == pytest.approx(h["amplitude_coefficient"] * math.sqrt(eps), rel=0.01)
+    assert all(p["stable"] for p in doc["points"][1:])
+    assert len(doc["points"]) == 1 + 2 + 4

@@ -11,30 +11,12 @@
 #include "ccfm/nonlinear/boundary.hpp"
 #include "ccfm/numerics/normal_form.hpp"
 #include "nonlinear/hopf_cycle.hpp"
-#include "sim/actuator_lag.hpp"
+#include "nonlinear/law_pair.hpp"
 
 namespace ccfm {
 
 namespace {
 using cd = std::complex<double>;
-
-// (v, y) of a follower behind a steady predecessor: v' = -a, y' = v, with
-// a = kappa f(s* + y(t - tau), U - v(t - tau), v(t - tau), U - v(t)), through the lag.
-template <Law L>
-DdeSystem law_pair_system(const L& law, const typename L::Params& p, double kappa, double spacing, double U, double tau,
-                          double lag) {
-  DdeSystem s;
-  s.n = 2;
-  s.delays = {0.0, tau};
-  s.equilibrium = {0.0, 0.0};
-  s.rhs = [=](const std::vector<std::vector<Dual3>>& x, std::vector<Dual3>& out) {
-    const Dual3 &vd = x[1][0], &yd = x[1][1];
-    const LawInputs<Dual3> in{Dual3(spacing) + yd, Dual3(U) - vd, vd, Dual3(U) - x[0][0]};
-    out[0] = Dual3(-kappa) * law.acceleration(p, in);
-    out[1] = x[0][0];
-  };
-  return detail::with_actuator_lag(std::move(s), lag, 0);
-}
 
 // d lambda / d kappa at a root of D(lambda; kappa) = P(lambda) - kappa Q(lambda)
 // (law_critical.hpp), Q from the loop's partials per unit kappa.
@@ -79,8 +61,8 @@ BoundaryAnalysis analyze_law_boundary(const Platoon& platoon, double U) {
 
   const DdeSystem sys = std::visit(
       [&](const auto& lf) {
-        return law_pair_system(lf.law, lf.params[r.critical_vehicle - 1], r.kappa_cr, crit.equilibrium_spacing, U,
-                               crit.tau, crit.actuator_lag);
+        return detail::law_pair_system(lf.law, lf.params[r.critical_vehicle - 1], r.kappa_cr, crit.equilibrium_spacing,
+                                       U, crit.tau, crit.actuator_lag);
       },
       *platoon.other_law());
   r.c1 = hopf_normal_form(DdeForms(sys), w, 0).c1;

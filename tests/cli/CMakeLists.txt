@@ -255,4 +255,11 @@ cli_test(sweep_ring_count 0 "count,status.*\n18,ok.*\n20,ok" sweep ${LAWS}/sugiy
 cli_test(set_count_two_tables 2 "--set count = 3: sets the number of followers .* this one has [0-9]+ [(]give each table" analyze --set count=3)
 cli_test(hopf_ghr_ring 0 "kappa_cr = 1.01664 in mode k = 1 .*\n.*\n.*\n\nClassification: subcritical" hopf ${LAWS}/ghr_ring.toml)
 cli_test(hopf_ghr_ring_m1 2 "this ring has m != 0" hopf ${LAWS}/ghr_ring.toml --set m=1)
+# Periodic orbits (docs/orbits.md): the IDM follower's stable branch, the OVM example's cut where its car
+# would reverse, and what is not continued yet refused with the reason.
+cli_test(orbits_idm 0 "kappa_cr = 8.3583.*supercritical.*\n.*\nparameter,period_s,stable,max_multiplier.*\n.*hopf\n.*true" orbits ${LAWS}/idm_follower.toml --steps 6)
+cli_test(orbits_idm_out 0 "\"special_points_located\": false" orbits ${LAWS}/idm_follower.toml --steps 4 --json --out ${CMAKE_CURRENT_BINARY_DIR}/out/orbits)
+cli_test(orbits_ovm_cut 0 "The branch ends: the orbit at kappa = .* has the car reversing" orbits ${LAWS}/ovm_platoon.toml)
+cli_test(orbits_ghr 2 "GHR's equilibria are a continuum" orbits)
+cli_test(orbits_parameter 2 "--parameter = tau: must be \"kappa\"" orbits ${LAWS}/idm_follower.toml --parameter tau)
 cli_test(design_ring 2 "road.kind = \"ring\": must be \"open\" for ccfm design" design ${LAWS}/sugiyama.toml --parameter alpha)

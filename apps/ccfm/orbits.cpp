@@ -1,0 +1,97 @@
+// ccfm orbits: the branch of periodic orbits born at the Hopf point, continued
+// in kappa, with its stability (docs/orbits.md).
+#include <iostream>
+#include <memory>
+
+#include <fmt/format.h>
+
+#include "ccfm/core/error.hpp"
+#include "ccfm/io/orbits_report.hpp"
+#include "ccfm/nonlinear/orbits.hpp"
+#include "ccfm/sim/output.hpp"
+#include "common.hpp"
+
+namespace ccfm::cli {
+
+namespace {
+void print_orbits(const Scenario& s, const OrbitBranch& b, const std::string& csv) {
+  const BoundaryAnalysis& h = b.boundary;
+  std::cout << fmt::format(
+      "ccfm orbits: {} (law {}, vehicle {} behind a predecessor steady at {:.4g} m/s, its s* = {:.4g} m)\n\n", s.source,
+      h.law, b.critical_vehicle, b.speed, b.spacing);
+  std::cout << fmt::format(
+      "Born at the Hopf point kappa_cr = {:.6g} ({}; period {:.4g} s), continued in kappa by collocation on {} "
+      "intervals of degree {}:\n\n",
+      h.kappa_cr, to_string(h.classification), 2 * 3.141592653589793 / h.omega0, b.mesh.intervals, b.mesh.degree);
+  std::cout << csv;
+  if (!b.ended.empty()) std::cout << fmt::format("\nThe branch ends: {}.\n", b.ended);
+  if (b.orbits.empty()) return;
+  std::size_t unstable = 0;
+  for (const PeriodicOrbit& o : b.orbits) unstable += !o.stable;
+  std::cout << fmt::format(
+      "\n{} orbits, kappa {:.6g} to {:.6g}; {} (the nontrivial Floquet multipliers {} the unit circle).\n",
+      b.orbits.size(), b.orbits.front().kappa, b.orbits.back().kappa,
+      unstable == 0                 ? "every one stable"
+      : unstable == b.orbits.size() ? "every one unstable"
+                                    : fmt::format("{} unstable", unstable),
+      unstable == 0 ? "inside" : "not all inside");
+  std::cout << "The orbits are the critical vehicle's, behind a steady predecessor: the vehicles behind it (forced by "
+               "its cycle) are not continued yet; special points are detected between orbits, not located.\n";
+}
+}  // namespace
+
+void register_orbits(CLI::App& app, int& exit_code) {
+  auto* cmd = app.add_subcommand(
+      "orbits", "The branch of periodic orbits from the Hopf point, continued in kappa, with Floquet multipliers");
+  struct Args {
+    ScenarioArgs scenario;
+    std::string parameter = "kappa", out;
+    std::optional<double> to;
+    std::size_t steps = 40, intervals = 40, degree = 4;
+    bool json = false;
+  };
+  auto a = std::make_shared<Args>();
+  a->scenario.add_to(*cmd);
+  cmd->add_option("--parameter", a->parameter, "The continuation parameter (kappa only so far)")->capture_default_str();
+  cmd->add_option("--to", a->to, "Stop when the parameter passes this value");
+  cmd->add_option("--steps", a->steps, "Points after the first two")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 10000));
+  cmd->add_option("--intervals", a->intervals, "Collocation intervals per period")
+      ->capture_default_str()
+      ->check(CLI::Range(4, 400));
+  cmd->add_option("--degree", a->degree, "Collocation polynomials' degree")
+      ->capture_default_str()
+      ->check(CLI::Range(2, 8));
+  cmd->add_option("--out", a->out, "Directory for orbits.csv and orbits.json");
+  cmd->add_flag("--json", a->json, "Print orbits.json");
+  cmd->footer("Columns and method: docs/orbits.md. Open roads under a law with a spacing policy so far.");
+  cmd->callback([a, &exit_code] {
+    const Scenario s = a->scenario.load_open_road("ccfm orbits");
+    if (a->parameter != "kappa")
+      throw ValidationError("--parameter", echo(a->parameter), "must be \"kappa\" (other keys are not continued yet)");
+    OrbitOptions opt;
+    opt.steps = a->steps;
+    opt.kappa_to = a->to;
+    opt.mesh = {a->intervals, a->degree};
+    const OrbitBranch b = continue_hopf_branch(s.platoon, s.leader.final_speed(), opt);
+    const std::string csv = orbits_csv(b);
+    const nlohmann::json doc = orbits_json(s, b);
+    if (!a->out.empty()) {
+      OutputSet out(a->out);
+      AtomicFile csv_file(out.dir() / "orbits.csv"), json_file(out.dir() / "orbits.json");
+      csv_file.write(csv);
+      json_file.write(doc.dump(2) + "\n");
+      out.add(csv_file);
+      out.add(json_file);
+      out.commit();
+    }
+    if (a->json)
+      std::cout << doc.dump(2) << "\n";
+    else
+      print_orbits(s, b, csv);
+    exit_code = kOk;
+  });
+}
+
+}  // namespace ccfm::cli

@@ -1,0 +1,66 @@
+#pragma once
+// The branch of periodic orbits born at a platoon's Hopf point (docs/orbits.md):
+// the critical vehicle's pair behind a predecessor steady at U, at its law's
+// isolated equilibrium (the system `hopf` takes the normal form of), switched
+// onto from the Hopf eigenvector with the normal form's amplitude and continued
+// in kappa (periodic_orbit.hpp). Laws with a spacing policy; GHR's continuum of
+// equilibria is not handled yet.
+#include <cstddef>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "ccfm/model/platoon.hpp"
+#include "ccfm/nonlinear/boundary.hpp"
+#include "ccfm/nonlinear/periodic_orbit.hpp"
+
+namespace ccfm {
+
+struct OrbitOptions {
+  CollocationMesh mesh;
+  std::size_t steps = 40;
+  std::optional<double> kappa_to;
+  /// The first two orbits at kappa_cr (1 +- f) and (1 +- 2 f) on the cycle's side.
+  double start_fraction = 0.005;
+};
+
+/// What an orbit means for the critical vehicle: its relative speed v and
+/// spacing s* + y over one period.
+struct OrbitSummary {
+  double relative_speed_amplitude = 0.0;        // (max v - min v) / 2, m/s
+  double min_headway = 0.0, max_headway = 0.0;  // m
+  double min_speed = 0.0;                       // the critical vehicle's, U - max v, m/s
+};
+OrbitSummary summarize(const PeriodicOrbit& o, const CollocationMesh& mesh, double spacing, double U);
+
+struct OrbitBranch {
+  BoundaryAnalysis boundary;  // where it starts (analyze_law_boundary)
+  std::size_t critical_vehicle = 0;
+  double speed = 0.0, spacing = 0.0;  // U and the critical vehicle's s*(U)
+  CollocationMesh mesh;
+  std::vector<PeriodicOrbit> orbits;
+  std::vector<OrbitSummary> summaries;
+  std::vector<std::string> special;  // per orbit: "", or what was crossed since the one before
+  /// Why the branch ends before `steps`, when it does: the next orbit leaves the
+  /// model's domain (a headway at or below zero, a negative speed), where it
+  /// describes no traffic; empty otherwise.
+  std::string ended;
+};
+
+/// Special points along a branch, detected between consecutive orbits (not yet
+/// located more finely): "fold" where kappa turns back, "period_doubling" where
+/// a real multiplier crossed -1, "torus" where a complex pair crossed the unit
+/// circle; at the later orbit of the two.
+std::vector<std::string> special_points(const std::vector<PeriodicOrbit>& orbits);
+
+/// The branch from the Hopf point of `platoon` behind a leader steady at U, cut
+/// where an orbit leaves the model's domain (`ended` says where and why; the
+/// branch may then be empty).
+/// InputError for GHR (its continuum), and where the boundary analysis finds
+/// no Hopf point or a degenerate one (a law linear in its inputs: no cycle).
+OrbitBranch continue_hopf_branch(const Platoon& platoon, double U, const OrbitOptions& options = {});
+
+/// The critical vehicle's pair as the orbits' family in kappa (periodic_orbit.hpp).
+OrbitFamily pair_family(const Platoon& platoon, std::size_t vehicle, double U);
+
+}  // namespace ccfm

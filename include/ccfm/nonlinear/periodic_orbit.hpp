@@ -1,0 +1,81 @@
+#pragma once
+// Periodic orbits of a delay equation x'(t) = F(x(t - tau_0), ..., x(t - tau_{J-1}); kappa)
+// (dde_system.hpp) by orthogonal collocation, the method of DDE-BIFTOOL
+// (K. Engelborghs, T. Luzyanina, K. J. in 't Hout, D. Roose, SIAM J. Sci. Comput.
+// 22 (2000) 1593): in the scaled time s = t / T the orbit is a periodic
+// piecewise polynomial of degree d on L equal intervals, which satisfies the
+// equation at the d Gauss-Legendre points of each interval; an integral phase
+// condition fixes its phase. Newton's method takes the exact Jacobian (F's
+// derivatives on dual numbers); the branch is continued in kappa by
+// pseudo-arclength; the Floquet multipliers are the eigenvalues of the
+// collocation system's monodromy matrix. docs/orbits.md.
+#include <complex>
+#include <cstddef>
+#include <functional>
+#include <vector>
+
+#include <Eigen/Dense>
+
+#include "ccfm/numerics/dde_system.hpp"
+
+namespace ccfm {
+
+/// The system at each value of the continuation parameter kappa. Every system
+/// ccfm continues is affine in kappa (kappa scales each car's command), so F's
+/// derivative in kappa is exactly F(kappa + 1) - F(kappa).
+using OrbitFamily = std::function<DdeSystem(double kappa)>;
+
+struct CollocationMesh {
+  std::size_t intervals = 40;  // L, equal in s
+  std::size_t degree = 4;      // d: Lagrange polynomials on d + 1 equispaced nodes per interval
+};
+
+/// One periodic orbit: the state at the L d mesh nodes s_k = k / (L d) (periodic:
+/// node L d is node 0), its period and parameter, and its Floquet multipliers.
+struct PeriodicOrbit {
+  double kappa = 0.0, period = 0.0;    // -, s
+  std::vector<Eigen::VectorXd> nodes;  // deviations from the system's equilibrium
+  /// Sorted by modulus, largest first, the trivial one (the phase shift, 1) among them.
+  std::vector<std::complex<double>> multipliers;
+  double trivial_distance = 0.0;  // |mu - 1| of the one taken as trivial
+  double max_nontrivial = 0.0;    // the largest modulus of the others
+  bool stable = false;            // every nontrivial multiplier inside the unit circle
+  int iterations = 0;             // Newton's, at this point
+  double residual = 0.0;          // the collocation equations' largest residual at the solution
+};
+
+/// The orbit's state at scaled time s (any real: periodic), and d/ds of it.
+Eigen::VectorXd orbit_state(const PeriodicOrbit& o, const CollocationMesh& mesh, double s);
+Eigen::VectorXd orbit_derivative(const PeriodicOrbit& o, const CollocationMesh& mesh, double s);
+
+/// Newton's method on the collocation equations and the phase condition (relative
+/// to `reference`'s derivative), at fixed kappa; nullopt-like: iterations < 0 when it
+/// did not converge in `max_iterations`.
+PeriodicOrbit correct_orbit(const OrbitFamily& family, const CollocationMesh& mesh, PeriodicOrbit guess,
+                            const PeriodicOrbit& reference, int max_iterations = 30);
+
+/// The Floquet multipliers of a converged orbit, from the collocation system's
+/// monodromy matrix (K periods of history when the longest delay exceeds K - 1
+/// periods): sets multipliers, trivial_distance, max_nontrivial and stable.
+void floquet_multipliers(const OrbitFamily& family, const CollocationMesh& mesh, PeriodicOrbit& orbit);
+
+struct ContinuationOptions {
+  std::size_t steps = 40;   // points after the first two
+  double kappa_to = 0.0;    // stop when kappa passes it (0: only `steps`)
+  double step = 0.0;        // initial arclength step (0: from the first two points)
+  double max_step = 0.0;    // 0: 8 times the first
+  double min_step = 1e-8;   // give up below it
+  bool multipliers = true;  // compute them at every point
+  /// Where the branch ends early: an orbit it returns false for is not kept (null: every one is).
+  std::function<bool(const PeriodicOrbit&)> keep;
+};
+
+/// Pseudo-arclength continuation from two converged orbits `a`, `b` (b following a),
+/// in the norm |z|^2 = mean |x|^2 + T^2 + kappa^2 over the nodes. Each step
+/// predicts along the secant and corrects under the arclength condition;
+/// a failed correction halves the step. Returns a, b and the points after.
+std::vector<PeriodicOrbit> continue_orbits(const OrbitFamily& family, const CollocationMesh& mesh,
+                                           const PeriodicOrbit& a, const PeriodicOrbit& b,
+                                           const ContinuationOptions& options);
+
+}  // namespace ccfm

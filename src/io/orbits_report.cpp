@@ -1,0 +1,99 @@
+#include "ccfm/io/orbits_report.hpp"
+
+#include <cmath>
+#include <numbers>
+
+#include <fmt/format.h>
+
+#include "ccfm/core/error.hpp"
+#include "ccfm/io/report.hpp"
+
+namespace ccfm {
+
+namespace {
+// One point's columns, in orbits.csv's order (the Hopf point: no orbit yet).
+struct Row {
+  double parameter, period;
+  std::optional<bool> stable;
+  std::optional<double> max_multiplier;
+  double amplitude, min_headway, max_headway, min_speed;
+  std::string special;
+};
+
+std::vector<Row> rows(const OrbitBranch& b) {
+  std::vector<Row> out;
+  const BoundaryAnalysis& h = b.boundary;
+  out.push_back({h.kappa_cr, 2 * std::numbers::pi / h.omega0, std::nullopt, std::nullopt, 0.0, b.spacing, b.spacing,
+                 b.speed, "hopf"});
+  for (std::size_t k = 0; k < b.orbits.size(); ++k) {
+    const PeriodicOrbit& o = b.orbits[k];
+    const OrbitSummary& m = b.summaries[k];
+    out.push_back({o.kappa, o.period, o.multipliers.empty() ? std::nullopt : std::optional(o.stable),
+                   o.multipliers.empty() ? std::nullopt : std::optional(o.max_nontrivial), m.relative_speed_amplitude,
+                   m.min_headway, m.max_headway, m.min_speed, b.special[k]});
+  }
+  return out;
+}
+}  // namespace
+
+std::string orbits_csv(const OrbitBranch& b) {
+  std::string csv =
+      "parameter,period_s,stable,max_multiplier,critical_vehicle,relative_speed_amplitude_mps,min_headway_m,"
+      "max_headway_m,min_speed_mps,special\n";
+  for (const Row& r : rows(b))
+    csv += fmt::format("{},{},{},{},{},{},{},{},{},{}\n", format_number(r.parameter), format_number(r.period),
+                       r.stable ? (*r.stable ? "true" : "false") : "",
+                       r.max_multiplier ? format_number(*r.max_multiplier) : "", b.critical_vehicle,
+                       format_number(r.amplitude), format_number(r.min_headway), format_number(r.max_headway),
+                       format_number(r.min_speed), r.special);
+  return csv;
+}
+
+nlohmann::json orbits_json(const Scenario& s, const OrbitBranch& b) {
+  nlohmann::json points = nlohmann::json::array();
+  const std::vector<Row> rs = rows(b);
+  for (std::size_t k = 0; k < rs.size(); ++k) {
+    const Row& r = rs[k];
+    nlohmann::json mu = nlohmann::json::array();
+    int iterations = 0;
+    double residual = 0;
+    if (k > 0) {
+      const PeriodicOrbit& o = b.orbits[k - 1];
+      for (const auto& m : o.multipliers) mu.push_back(to_json(m));
+      iterations = o.iterations;
+      residual = o.residual;
+    }
+    points.push_back({{"parameter", r.parameter},
+                      {"period_s", r.period},
+                      {"stable", r.stable ? nlohmann::json(*r.stable) : nlohmann::json(nullptr)},
+                      {"max_multiplier", to_json(r.max_multiplier)},
+                      {"relative_speed_amplitude_mps", r.amplitude},
+                      {"min_headway_m", r.min_headway},
+                      {"max_headway_m", r.max_headway},
+                      {"min_speed_mps", r.min_speed},
+                      {"special", r.special.empty() ? nlohmann::json(nullptr) : nlohmann::json(r.special)},
+                      {"multipliers", mu},
+                      {"newton_iterations", iterations},
+                      {"residual", residual}});
+  }
+  const BoundaryAnalysis& h = b.boundary;
+  return {{"scenario", s.source},
+          {"parameter", "kappa"},
+          {"law", h.law},
+          {"critical_vehicle", b.critical_vehicle},
+          {"speed_mps", b.speed},
+          {"spacing_m", b.spacing},
+          {"hopf",
+           {{"kappa_cr", h.kappa_cr},
+            {"omega0", h.omega0},
+            {"classification", to_string(h.classification)},
+            {"amplitude_coefficient", to_json(h.amplitude_coefficient)},
+            {"limit_cycle_side", h.limit_cycle_side}}},
+          {"mesh", {{"intervals", b.mesh.intervals}, {"degree", b.mesh.degree}}},
+          {"special_points_located", false},
+          {"ended", b.ended.empty() ? nlohmann::json(nullptr) : nlohmann::json(b.ended)},
+          {"points", points},
+          {"provenance", provenance_json(s)}};
+}
+
+}  // namespace ccfm

@@ -1,0 +1,149 @@
+#include "ccfm/nonlinear/orbits.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <complex>
+#include <numbers>
+#include <variant>
+
+#include "ccfm/core/error.hpp"
+#include "ccfm/numerics/normal_form.hpp"
+#include "nonlinear/law_pair.hpp"
+
+namespace ccfm {
+
+OrbitFamily pair_family(const Platoon& platoon, std::size_t vehicle, double U) {
+  if (!platoon.other_law())
+    throw InputError(
+        "periodic orbits are written for laws with a spacing policy so far: GHR's equilibria are a "
+        "continuum (every spacing), which the orbits' system does not reduce yet");
+  const Vehicle& v = platoon.follower(vehicle);
+  const double spacing = platoon.equilibrium_spacing(vehicle, U);
+  return std::visit(
+      [&](const auto& lf) -> OrbitFamily {
+        const auto law = lf.law;
+        const auto p = lf.params[vehicle - 1];
+        return [=](double kappa) { return detail::law_pair_system(law, p, kappa, spacing, U, v.tau, v.actuator_lag); };
+      },
+      *platoon.other_law());
+}
+
+OrbitSummary summarize(const PeriodicOrbit& o, const CollocationMesh& mesh, double spacing, double U) {
+  // Sampled finely between the nodes: the interpolant's extremes to its own accuracy.
+  const std::size_t samples = 16 * o.nodes.size();
+  double vmin = 1e300, vmax = -1e300, ymin = 1e300, ymax = -1e300;
+  for (std::size_t k = 0; k < samples; ++k) {
+    const Eigen::VectorXd x = orbit_state(o, mesh, static_cast<double>(k) / static_cast<double>(samples));
+    vmin = std::min(vmin, x(0));
+    vmax = std::max(vmax, x(0));
+    ymin = std::min(ymin, x(1));
+    ymax = std::max(ymax, x(1));
+  }
+  return {0.5 * (vmax - vmin), spacing + ymin, spacing + ymax, U - vmax};
+}
+
+OrbitBranch continue_hopf_branch(const Platoon& platoon, double U, const OrbitOptions& options) {
+  OrbitBranch r;
+  r.mesh = options.mesh;
+  if (!platoon.other_law()) pair_family(platoon, 1, U);  // says why
+  r.boundary = analyze_boundary(platoon, U);
+  const BoundaryAnalysis& b = r.boundary;
+  if (b.classification == BoundaryClass::Degenerate || !b.amplitude_coefficient)
+    throw InputError("no branch of periodic orbits is born at kappa_cr = " + format_number(b.kappa_cr) +
+                     ": the Hopf point is degenerate (the first Lyapunov coefficient vanishes: " + b.explanation + ")");
+  r.critical_vehicle = b.critical_vehicle;
+  r.speed = U;
+  r.spacing = platoon.equilibrium_spacing(b.critical_vehicle, U);
+  const OrbitFamily family = pair_family(platoon, b.critical_vehicle, U);
+  // The Hopf eigenvector, normalised on the relative speed (the normal form's coordinate).
+  const HopfNormalForm nf = hopf_normal_form(DdeForms(family(b.kappa_cr)), b.omega0, 0);
+  const std::size_t N = r.mesh.intervals * r.mesh.degree;
+  const double side = b.limit_cycle_side == "above" ? 1.0 : -1.0;
+  auto start = [&](double fraction) {
+    const double eps = fraction * b.kappa_cr;
+    const double A = *b.amplitude_coefficient * std::sqrt(eps);
+    PeriodicOrbit g;
+    g.kappa = b.kappa_cr + side * eps;
+    g.period = 2 * std::numbers::pi / b.omega0;
+    for (std::size_t k = 0; k < N; ++k) {
+      const std::complex<double> e =
+          std::polar(1.0, 2 * std::numbers::pi * static_cast<double>(k) / static_cast<double>(N));
+      g.nodes.push_back(A * (nf.q * e).real());
+    }
+    PeriodicOrbit o = correct_orbit(family, r.mesh, g, g);
+    if (o.iterations < 0)
+      throw InputError("the periodic orbit near the Hopf point (kappa = " + format_number(g.kappa) +
+                       ") did not converge: try a finer mesh or a smaller start");
+    return o;
+  };
+  // An orbit whose car reverses or meets its predecessor is outside the model: not traffic.
+  auto outside_domain = [&](const PeriodicOrbit& o) -> std::string {
+    const OrbitSummary m = summarize(o, r.mesh, r.spacing, U);
+    std::string why;
+    if (m.min_headway <= 0)
+      why = "the orbit at kappa = " + format_number(o.kappa) + " closes the spacing to " +
+            format_number(m.min_headway) + " m (a collision)";
+    else if (m.min_speed < 0)
+      why = "the orbit at kappa = " + format_number(o.kappa) + " has the car reversing (speed down to " +
+            format_number(m.min_speed) + " m/s)";
+    return why.empty() ? why : why + ": the model describes no traffic there, and the branch is cut before it";
+  };
+  const PeriodicOrbit a = start(options.start_fraction);
+  if (r.ended = outside_domain(a); !r.ended.empty()) return r;
+  const PeriodicOrbit c = start(2 * options.start_fraction);
+  if (r.ended = outside_domain(c); !r.ended.empty()) {
+    r.orbits = {a};
+    floquet_multipliers(family, r.mesh, r.orbits[0]);
+  } else {
+    ContinuationOptions co;
+    co.steps = options.steps;
+    co.kappa_to = options.kappa_to.value_or(0.0);
+    co.keep = [&](const PeriodicOrbit& o) { return (r.ended = outside_domain(o)).empty(); };
+    r.orbits = continue_orbits(family, r.mesh, a, c, co);
+  }
+  for (const PeriodicOrbit& o : r.orbits) r.summaries.push_back(summarize(o, r.mesh, r.spacing, U));
+  r.special = special_points(r.orbits);
+  return r;
+}
+
+namespace {
+// The nontrivial multipliers outside the unit circle: real positive, real
+// negative, complex (counting a pair once).
+struct Outside {
+  int positive = 0, negative = 0, complex = 0;
+};
+Outside outside(const PeriodicOrbit& o) {
+  Outside r;
+  std::size_t trivial = 0;
+  for (std::size_t k = 1; k < o.multipliers.size(); ++k)
+    if (std::abs(o.multipliers[k] - 1.0) < std::abs(o.multipliers[trivial] - 1.0)) trivial = k;
+  for (std::size_t k = 0; k < o.multipliers.size(); ++k) {
+    const std::complex<double> mu = o.multipliers[k];
+    if (k == trivial || std::abs(mu) <= 1.0) continue;
+    if (std::abs(mu.imag()) > 1e-9 * std::abs(mu)) {
+      r.complex += mu.imag() > 0;
+    } else {
+      (mu.real() > 0 ? r.positive : r.negative)++;
+    }
+  }
+  return r;
+}
+}  // namespace
+
+std::vector<std::string> special_points(const std::vector<PeriodicOrbit>& orbits) {
+  std::vector<std::string> out(orbits.size());
+  for (std::size_t k = 1; k < orbits.size(); ++k) {
+    const double before = orbits[k].kappa - orbits[k - 1].kappa;
+    const double after = k + 1 < orbits.size() ? orbits[k + 1].kappa - orbits[k].kappa : before;
+    const Outside a = outside(orbits[k - 1]), b = outside(orbits[k]);
+    if (before * after < 0)
+      out[k] = "fold";  // kappa turns back: a multiplier through +1 there
+    else if (a.negative != b.negative)
+      out[k] = "period_doubling";
+    else if (a.complex != b.complex)
+      out[k] = "torus";
+  }
+  return out;
+}
+
+}  // namespace ccfm

@@ -1,0 +1,404 @@
+#include "ccfm/nonlinear/periodic_orbit.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <stdexcept>
+
+#include <Eigen/Eigenvalues>
+
+#include "ccfm/core/dual.hpp"
+
+namespace ccfm {
+
+namespace {
+
+// Lagrange polynomials on the d + 1 equispaced nodes m / d of [0, 1], and the
+// d Gauss-Legendre points of [0, 1] (with weights), where the equation holds.
+struct Basis {
+  std::size_t d;
+  std::vector<double> gauss, weight;
+  explicit Basis(std::size_t degree) : d(degree) {
+    // Newton on the Legendre polynomial P_d from Chebyshev-like starts.
+    for (std::size_t i = 1; i <= d; ++i) {
+      double x = std::cos(std::numbers::pi * (static_cast<double>(i) - 0.25) / (static_cast<double>(d) + 0.5));
+      double dp = 1.0;
+      for (int it = 0; it < 100; ++it) {
+        double p0 = 1.0, p1 = x;
+        for (std::size_t k = 2; k <= d; ++k) {
+          const double pk = ((2.0 * static_cast<double>(k) - 1.0) * x * p1 - (static_cast<double>(k) - 1.0) * p0) /
+                            static_cast<double>(k);
+          p0 = p1;
+          p1 = pk;
+        }
+        dp = static_cast<double>(d) * (x * p1 - p0) / (x * x - 1.0);
+        const double dx = p1 / dp;
+        x -= dx;
+        if (std::abs(dx) < 1e-16) break;
+      }
+      // Ascending in i: x falls from near 1. Weight 2 / ((1 - x^2) P'^2), halved for [0, 1].
+      gauss.push_back(0.5 * (1.0 - x));
+      weight.push_back(1.0 / ((1.0 - x * x) * dp * dp));
+    }
+  }
+  double node(std::size_t m) const { return static_cast<double>(m) / static_cast<double>(d); }
+  double value(std::size_t m, double xi) const {
+    double r = 1.0;
+    for (std::size_t k = 0; k <= d; ++k)
+      if (k != m) r *= (xi - node(k)) / (node(m) - node(k));
+    return r;
+  }
+  double slope(std::size_t m, double xi) const {  // d/dxi
+    double sum = 0.0;
+    for (std::size_t j = 0; j <= d; ++j) {
+      if (j == m) continue;
+      double r = 1.0 / (node(m) - node(j));
+      for (std::size_t k = 0; k <= d; ++k)
+        if (k != m && k != j) r *= (xi - node(k)) / (node(m) - node(k));
+      sum += r;
+    }
+    return sum;
+  }
+};
+
+// Where scaled time s falls: its period (floor), interval and local coordinate.
+struct Place {
+  long period;
+  std::size_t interval;
+  double xi;
+};
+Place locate(double s, std::size_t L) {
+  const double f = std::floor(s);
+  double r = s - f;
+  long period = static_cast<long>(f);
+  if (r >= 1.0) r = 0.0, ++period;  // rounding
+  const double t = r * static_cast<double>(L);
+  const std::size_t i = std::min(static_cast<std::size_t>(t), L - 1);
+  return {period, i, t - static_cast<double>(i)};
+}
+
+// F and its Jacobians A_j (n x n, one per delay) at the inputs x[j] (absolute states).
+struct Linearised {
+  Eigen::VectorXd f;
+  std::vector<Eigen::MatrixXd> A;
+};
+Linearised linearise(const DdeSystem& sys, const std::vector<Eigen::VectorXd>& x) {
+  const std::size_t J = sys.delays.size(), n = sys.n;
+  Linearised out{Eigen::VectorXd(n), std::vector<Eigen::MatrixXd>(J, Eigen::MatrixXd(n, n))};
+  std::vector<std::vector<Dual3>> in(J, std::vector<Dual3>(n));
+  std::vector<Dual3> r(n);
+  const std::size_t columns = J * n;
+  for (std::size_t first = 0; first < columns; first += 3) {
+    for (std::size_t j = 0; j < J; ++j)
+      for (std::size_t s = 0; s < n; ++s) in[j][s] = Dual3(x[j](static_cast<Eigen::Index>(s)));
+    for (std::size_t c = first; c < std::min(columns, first + 3); ++c) {
+      const std::size_t j = c / n, s = c % n;
+      in[j][s] = Dual3::variable(x[j](static_cast<Eigen::Index>(s)), c == first, c == first + 1, c == first + 2);
+    }
+    sys.rhs(in, r);
+    for (std::size_t row = 0; row < n; ++row) {
+      const auto ri = static_cast<Eigen::Index>(row);
+      if (first == 0) out.f(ri) = r[row].value();
+      for (std::size_t c = first; c < std::min(columns, first + 3); ++c) {
+        static constexpr int kBit[] = {1, 2, 4};
+        out.A[c / n](ri, static_cast<Eigen::Index>(c % n)) = r[row][kBit[c - first]];
+      }
+    }
+  }
+  return out;
+}
+
+Eigen::VectorXd equilibrium(const DdeSystem& sys) {
+  Eigen::VectorXd e(static_cast<Eigen::Index>(sys.n));
+  for (std::size_t s = 0; s < sys.n; ++s) e(static_cast<Eigen::Index>(s)) = sys.equilibrium[s];
+  return e;
+}
+
+// The state (deviation) at a place: sum_m l_m(xi) u[node(i, m)], and its d/ds.
+template <class NodeAt>
+Eigen::VectorXd value_at(const Basis& b, std::size_t L, const Place& p, const NodeAt& node) {
+  Eigen::VectorXd v = node(p.interval * b.d) * b.value(0, p.xi);
+  for (std::size_t m = 1; m <= b.d; ++m) v += node(p.interval * b.d + m) * b.value(m, p.xi);
+  (void)L;
+  return v;
+}
+template <class NodeAt>
+Eigen::VectorXd slope_at(const Basis& b, std::size_t L, const Place& p, const NodeAt& node) {
+  Eigen::VectorXd v = node(p.interval * b.d) * b.slope(0, p.xi);
+  for (std::size_t m = 1; m <= b.d; ++m) v += node(p.interval * b.d + m) * b.slope(m, p.xi);
+  return v * static_cast<double>(L);
+}
+
+// The Newton system of the collocation equations, the phase condition and
+// (with `tangent`) the arclength condition, in the unknowns z = [nodes, T, kappa].
+struct Assembly {
+  Eigen::VectorXd residual;
+  Eigen::MatrixXd jacobian;
+};
+
+struct Unknowns {
+  std::vector<Eigen::VectorXd> u;
+  double T, kappa;
+};
+
+Assembly assemble(const OrbitFamily& family, const CollocationMesh& mesh, const Basis& b, const Unknowns& z,
+                  const PeriodicOrbit& reference, bool free_kappa, const Eigen::VectorXd* tangent,
+                  const Eigen::VectorXd* predicted) {
+  const std::size_t L = mesh.intervals, d = mesh.degree, N = L * d;
+  const DdeSystem sys = family(z.kappa), next = family(z.kappa + 1.0);
+  const std::size_t n = sys.n, J = sys.delays.size();
+  const Eigen::VectorXd xstar = equilibrium(sys);
+  const auto size = static_cast<Eigen::Index>(n * N + 1 + (free_kappa ? 1 : 0));
+  Assembly a{Eigen::VectorXd::Zero(size), Eigen::MatrixXd::Zero(size, size)};
+  const Eigen::Index col_T = static_cast<Eigen::Index>(n * N), col_k = col_T + 1;
+  const auto node = [&](std::size_t k) -> const Eigen::VectorXd& { return z.u[k % N]; };
+  const auto ref_node = [&](std::size_t k) -> const Eigen::VectorXd& { return reference.nodes[k % N]; };
+  std::vector<Eigen::VectorXd> x(J);
+  std::vector<Place> at(J);
+  std::vector<Eigen::VectorXd> dxds(J);
+  std::vector<std::vector<Dual3>> in(J, std::vector<Dual3>(n));
+  std::vector<Dual3> out(n);
+  for (std::size_t i = 0; i < L; ++i)
+    for (std::size_t c = 0; c < d; ++c) {
+      const double s = (static_cast<double>(i) + b.gauss[c]) / static_cast<double>(L);
+      const Place here{0, i, b.gauss[c]};
+      for (std::size_t j = 0; j < J; ++j) {
+        at[j] = j == 0 ? here : locate(s - sys.delays[j] / z.T, L);
+        x[j] = xstar + value_at(b, L, at[j], node);
+        dxds[j] = slope_at(b, L, at[j], node);
+      }
+      const Linearised lin = linearise(sys, x);
+      const auto row = static_cast<Eigen::Index>((i * d + c) * n);
+      const auto rows = static_cast<Eigen::Index>(n);
+      a.residual.segment(row, rows) = dxds[0] - z.T * lin.f;
+      // d/d nodes: the derivative's own, and every delayed argument's through F.
+      for (std::size_t m = 0; m <= d; ++m) {
+        const auto col = static_cast<Eigen::Index>(((i * d + m) % N) * n);
+        a.jacobian.block(row, col, rows, rows).diagonal().array() += static_cast<double>(L) * b.slope(m, b.gauss[c]);
+      }
+      for (std::size_t j = 0; j < J; ++j)
+        for (std::size_t m = 0; m <= d; ++m) {
+          const auto col = static_cast<Eigen::Index>(((at[j].interval * d + m) % N) * n);
+          a.jacobian.block(row, col, rows, rows) -= z.T * b.value(m, at[j].xi) * lin.A[j];
+        }
+      // d/dT: -F, and each delayed argument moving by tau_j / T^2 in s.
+      Eigen::VectorXd dT = -lin.f;
+      for (std::size_t j = 1; j < J; ++j) dT -= lin.A[j] * dxds[j] * (sys.delays[j] / z.T);
+      a.jacobian.block(row, col_T, rows, 1) = dT;
+      if (free_kappa) {
+        // F is affine in kappa: its derivative is F(kappa + 1) - F(kappa), exactly.
+        for (std::size_t j = 0; j < J; ++j)
+          for (std::size_t q = 0; q < n; ++q) in[j][q] = Dual3(x[j](static_cast<Eigen::Index>(q)));
+        next.rhs(in, out);
+        Eigen::VectorXd f1(rows);
+        for (std::size_t q = 0; q < n; ++q) f1(static_cast<Eigen::Index>(q)) = out[q].value();
+        a.jacobian.block(row, col_k, rows, 1) = -z.T * (f1 - lin.f);
+      }
+      // The phase condition: integral of <u, u_ref'> ds = 0, by the same quadrature.
+      const Eigen::VectorXd ref_slope = slope_at(b, L, here, ref_node);
+      const double w = b.weight[c] / static_cast<double>(L);
+      const Eigen::VectorXd u_here = value_at(b, L, here, node);
+      a.residual(col_T) += w * u_here.dot(ref_slope);
+      for (std::size_t m = 0; m <= d; ++m) {
+        const auto col = static_cast<Eigen::Index>(((i * d + m) % N) * n);
+        a.jacobian.block(col_T, col, 1, rows) += w * b.value(m, b.gauss[c]) * ref_slope.transpose();
+      }
+    }
+  if (free_kappa) {
+    // The arclength condition <z - z_pred, t> = 0, the nodes weighted by 1 / N.
+    Eigen::VectorXd zz(size);
+    for (std::size_t k = 0; k < N; ++k)
+      zz.segment(static_cast<Eigen::Index>(k * n), static_cast<Eigen::Index>(n)) = z.u[k];
+    zz(col_T) = z.T;
+    zz(col_k) = z.kappa;
+    Eigen::VectorXd w = Eigen::VectorXd::Constant(size, 1.0 / static_cast<double>(N));
+    w(col_T) = w(col_k) = 1.0;
+    a.residual(col_k) = (w.array() * (zz - *predicted).array() * tangent->array()).sum();
+    a.jacobian.row(col_k) = (w.array() * tangent->array()).matrix().transpose();
+  }
+  return a;
+}
+
+Unknowns unknowns(const PeriodicOrbit& o) { return {o.nodes, o.period, o.kappa}; }
+
+Eigen::VectorXd pack(const PeriodicOrbit& o) {
+  const std::size_t N = o.nodes.size(), n = static_cast<std::size_t>(o.nodes[0].size());
+  Eigen::VectorXd z(static_cast<Eigen::Index>(n * N + 2));
+  for (std::size_t k = 0; k < N; ++k)
+    z.segment(static_cast<Eigen::Index>(k * n), static_cast<Eigen::Index>(n)) = o.nodes[k];
+  z(static_cast<Eigen::Index>(n * N)) = o.period;
+  z(static_cast<Eigen::Index>(n * N + 1)) = o.kappa;
+  return z;
+}
+
+PeriodicOrbit unpack(const Eigen::VectorXd& z, std::size_t n) {
+  const std::size_t N = (static_cast<std::size_t>(z.size()) - 2) / n;
+  PeriodicOrbit o;
+  for (std::size_t k = 0; k < N; ++k)
+    o.nodes.push_back(z.segment(static_cast<Eigen::Index>(k * n), static_cast<Eigen::Index>(n)));
+  o.period = z(static_cast<Eigen::Index>(n * N));
+  o.kappa = z(static_cast<Eigen::Index>(n * N + 1));
+  return o;
+}
+
+double weighted_norm(const Eigen::VectorXd& v, std::size_t N) {
+  const Eigen::Index tail = v.size() - 2;
+  return std::sqrt(v.head(tail).squaredNorm() / static_cast<double>(N) + v.tail(2).squaredNorm());
+}
+
+// Newton from `z`, kappa fixed or (with tangent) free under the arclength condition.
+PeriodicOrbit newton(const OrbitFamily& family, const CollocationMesh& mesh, PeriodicOrbit z,
+                     const PeriodicOrbit& reference, const Eigen::VectorXd* tangent, const Eigen::VectorXd* predicted,
+                     int max_iterations) {
+  const Basis b(mesh.degree);
+  const std::size_t n = static_cast<std::size_t>(z.nodes[0].size()), N = z.nodes.size();
+  const bool free_kappa = tangent != nullptr;
+  for (int it = 1; it <= max_iterations; ++it) {
+    const Assembly a = assemble(family, mesh, b, unknowns(z), reference, free_kappa, tangent, predicted);
+    const Eigen::VectorXd step = a.jacobian.partialPivLu().solve(a.residual);
+    if (!step.allFinite()) break;
+    for (std::size_t k = 0; k < N; ++k)
+      z.nodes[k] -= step.segment(static_cast<Eigen::Index>(k * n), static_cast<Eigen::Index>(n));
+    z.period -= step(static_cast<Eigen::Index>(n * N));
+    if (free_kappa) z.kappa -= step(static_cast<Eigen::Index>(n * N + 1));
+    if (!(z.period > 0)) break;
+    double scale = 1.0;
+    for (const auto& u : z.nodes) scale = std::max(scale, u.lpNorm<Eigen::Infinity>());
+    if (step.lpNorm<Eigen::Infinity>() <= 1e-11 * std::max({scale, z.period, std::abs(z.kappa)})) {
+      z.iterations = it;
+      z.residual = assemble(family, mesh, b, unknowns(z), reference, false, nullptr, nullptr)
+                       .residual.head(static_cast<Eigen::Index>(n * N))
+                       .lpNorm<Eigen::Infinity>();
+      return z;
+    }
+  }
+  z.iterations = -1;
+  return z;
+}
+
+}  // namespace
+
+Eigen::VectorXd orbit_state(const PeriodicOrbit& o, const CollocationMesh& mesh, double s) {
+  const Basis b(mesh.degree);
+  const std::size_t N = o.nodes.size();
+  return value_at(b, mesh.intervals, locate(s, mesh.intervals),
+                  [&](std::size_t k) -> const Eigen::VectorXd& { return o.nodes[k % N]; });
+}
+
+Eigen::VectorXd orbit_derivative(const PeriodicOrbit& o, const CollocationMesh& mesh, double s) {
+  const Basis b(mesh.degree);
+  const std::size_t N = o.nodes.size();
+  return slope_at(b, mesh.intervals, locate(s, mesh.intervals),
+                  [&](std::size_t k) -> const Eigen::VectorXd& { return o.nodes[k % N]; });
+}
+
+PeriodicOrbit correct_orbit(const OrbitFamily& family, const CollocationMesh& mesh, PeriodicOrbit guess,
+                            const PeriodicOrbit& reference, int max_iterations) {
+  if (guess.nodes.size() != mesh.intervals * mesh.degree)
+    throw std::invalid_argument("correct_orbit: the guess has " + std::to_string(guess.nodes.size()) +
+                                " nodes, the mesh L d = " + std::to_string(mesh.intervals * mesh.degree));
+  return newton(family, mesh, std::move(guess), reference, nullptr, nullptr, max_iterations);
+}
+
+void floquet_multipliers(const OrbitFamily& family, const CollocationMesh& mesh, PeriodicOrbit& o) {
+  const Basis b(mesh.degree);
+  const std::size_t L = mesh.intervals, d = mesh.degree, N = L * d;
+  const DdeSystem sys = family(o.kappa);
+  const std::size_t n = sys.n, J = sys.delays.size();
+  const Eigen::VectorXd xstar = equilibrium(sys);
+  double tau_max = 0.0;
+  for (double t : sys.delays) tau_max = std::max(tau_max, t);
+  // Periods of history: the delayed arguments reach back to s = -tau_max / T, and
+  // the interval there may start at s = -K exactly (the node before period -K):
+  // one period more is allocated, and the companion matrix takes the ones used.
+  const auto K = static_cast<std::size_t>(std::floor(tau_max / o.period)) + 2;
+  // The new period's nodes k = 1..N (s = k / N; its node 0 is the last one before),
+  // and K periods before it: column (p, k) at (p N + k - 1) n for p = 0..K.
+  const auto width = static_cast<Eigen::Index>((K + 1) * N * n);
+  Eigen::MatrixXd W = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(N * n), width);
+  const auto column = [&](long period, std::size_t k) {
+    if (k == 0) --period, k = N;  // a period's node 0 is the one before's node N
+    return static_cast<Eigen::Index>((static_cast<std::size_t>(-period) * N + k - 1) * n);
+  };
+  const auto node = [&](std::size_t k) -> const Eigen::VectorXd& { return o.nodes[k % N]; };
+  std::vector<Eigen::VectorXd> x(J);
+  std::vector<Place> at(J);
+  for (std::size_t i = 0; i < L; ++i)
+    for (std::size_t c = 0; c < d; ++c) {
+      const double s = (static_cast<double>(i) + b.gauss[c]) / static_cast<double>(L);
+      for (std::size_t j = 0; j < J; ++j) {
+        at[j] = j == 0 ? Place{0, i, b.gauss[c]} : locate(s - sys.delays[j] / o.period, L);
+        x[j] = xstar + value_at(b, L, at[j], node);
+      }
+      const Linearised lin = linearise(sys, x);
+      const auto row = static_cast<Eigen::Index>((i * d + c) * n), rows = static_cast<Eigen::Index>(n);
+      for (std::size_t m = 0; m <= d; ++m)
+        W.block(row, column(0, i * d + m), rows, rows).diagonal().array() +=
+            static_cast<double>(L) * b.slope(m, b.gauss[c]);
+      for (std::size_t j = 0; j < J; ++j)
+        for (std::size_t m = 0; m <= d; ++m)
+          W.block(row, column(at[j].period, at[j].interval * d + m), rows, rows) -=
+              o.period * b.value(m, at[j].xi) * lin.A[j];
+    }
+  // W [Y_0; Y_-1; ...; Y_-K] = 0: Y_0 = -A^-1 [B_1 .. B_K] [Y_-1; ..], a companion
+  // matrix of the periods of history actually referenced.
+  const auto Nn = static_cast<Eigen::Index>(N * n);
+  std::size_t used = 1;
+  for (std::size_t p = 1; p <= K; ++p)
+    if (W.middleCols(static_cast<Eigen::Index>(p) * Nn, Nn).lpNorm<Eigen::Infinity>() > 0) used = p;
+  const Eigen::MatrixXd S =
+      -W.leftCols(Nn).partialPivLu().solve(W.middleCols(Nn, static_cast<Eigen::Index>(used) * Nn));
+  const auto dim = static_cast<Eigen::Index>(used * N * n);
+  Eigen::MatrixXd C = Eigen::MatrixXd::Zero(dim, dim);
+  C.topRows(Nn) = S;
+  if (used > 1) C.bottomLeftCorner(dim - Nn, dim - Nn).setIdentity();
+  const Eigen::VectorXcd mu = Eigen::EigenSolver<Eigen::MatrixXd>(C, false).eigenvalues();
+  o.multipliers.assign(mu.data(), mu.data() + mu.size());
+  std::sort(o.multipliers.begin(), o.multipliers.end(), [](auto p, auto q) { return std::abs(p) > std::abs(q); });
+  std::size_t trivial = 0;
+  for (std::size_t k = 1; k < o.multipliers.size(); ++k)
+    if (std::abs(o.multipliers[k] - 1.0) < std::abs(o.multipliers[trivial] - 1.0)) trivial = k;
+  o.trivial_distance = std::abs(o.multipliers[trivial] - 1.0);
+  o.max_nontrivial = 0.0;
+  for (std::size_t k = 0; k < o.multipliers.size(); ++k)
+    if (k != trivial) o.max_nontrivial = std::max(o.max_nontrivial, std::abs(o.multipliers[k]));
+  o.stable = o.max_nontrivial < 1.0;
+}
+
+std::vector<PeriodicOrbit> continue_orbits(const OrbitFamily& family, const CollocationMesh& mesh,
+                                           const PeriodicOrbit& a, const PeriodicOrbit& b,
+                                           const ContinuationOptions& options) {
+  const std::size_t N = mesh.intervals * mesh.degree, n = static_cast<std::size_t>(a.nodes[0].size());
+  std::vector<PeriodicOrbit> out{a, b};
+  if (options.multipliers)
+    for (PeriodicOrbit& o : out) floquet_multipliers(family, mesh, o);
+  Eigen::VectorXd prev = pack(a), last = pack(b);
+  double h = options.step > 0 ? options.step : weighted_norm(last - prev, N);
+  const double h_max = options.max_step > 0 ? options.max_step : 8 * h;
+  const double direction = b.kappa >= a.kappa ? 1.0 : -1.0;
+  for (std::size_t step = 0; step < options.steps;) {
+    Eigen::VectorXd t = last - prev;
+    t /= weighted_norm(t, N);
+    const Eigen::VectorXd predicted = last + h * t;
+    PeriodicOrbit guess = unpack(predicted, n);
+    const PeriodicOrbit reference = unpack(last, n);
+    PeriodicOrbit next = newton(family, mesh, guess, reference, &t, &predicted, 12);
+    if (next.iterations < 0) {
+      h /= 2;
+      if (h < options.min_step) break;
+      continue;
+    }
+    if (options.keep && !options.keep(next)) break;
+    if (options.multipliers) floquet_multipliers(family, mesh, next);
+    out.push_back(next);
+    prev = last;
+    last = pack(next);
+    ++step;
+    if (next.iterations <= 4) h = std::min(h_max, 1.3 * h);
+    if (options.kappa_to != 0.0 && direction * (next.kappa - options.kappa_to) >= 0) break;
+  }
+  return out;
+}
+
+}  // namespace ccfm

@@ -1,0 +1,171 @@
+// The periodic orbits born at a Hopf point (nonlinear/orbits.hpp) against
+// independent results: the normal form near the Hopf point, a long simulation
+// far from it, the delay equation itself between the collocation points, and
+// the Floquet multipliers' trivial one.
+#include "ccfm/nonlinear/orbits.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+#include <random>
+
+#include "ccfm/core/error.hpp"
+#include "ccfm/io/scenario.hpp"
+#include "ccfm/nonlinear/sweep.hpp"
+
+using namespace ccfm;
+
+namespace {
+// examples/idm_follower.toml: one IDM driver with a supercritical Hopf point.
+Scenario idm() { return load_scenario(CCFM_EXAMPLES_DIR "/idm_follower.toml"); }
+
+// |u'(s) - T F(u(s), u(s - tau_j / T))| over many s between the collocation points,
+// relative to max |u'|: the collocation polynomial satisfies the equation to O(h^d).
+double equation_residual(const OrbitFamily& family, const CollocationMesh& mesh, const PeriodicOrbit& o) {
+  const DdeSystem sys = family(o.kappa);
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> u(0, 1);
+  double worst = 0, scale = 0;
+  std::vector<std::vector<Dual3>> in(sys.delays.size(), std::vector<Dual3>(sys.n));
+  std::vector<Dual3> out(sys.n);
+  for (int k = 0; k < 2000; ++k) {
+    const double s = u(rng);
+    for (std::size_t j = 0; j < sys.delays.size(); ++j) {
+      const Eigen::VectorXd x = orbit_state(o, mesh, s - sys.delays[j] / o.period);
+      for (std::size_t q = 0; q < sys.n; ++q) in[j][q] = Dual3(sys.equilibrium[q] + x(static_cast<Eigen::Index>(q)));
+    }
+    sys.rhs(in, out);
+    const Eigen::VectorXd du = orbit_derivative(o, mesh, s);
+    for (std::size_t q = 0; q < sys.n; ++q) {
+      worst = std::max(worst, std::abs(du(static_cast<Eigen::Index>(q)) - o.period * out[q].value()));
+      scale = std::max(scale, std::abs(du(static_cast<Eigen::Index>(q))));
+    }
+  }
+  return worst / scale;
+}
+}  // namespace
+
+// Near kappa_cr the amplitude of the relative speed is K sqrt(eps) and the period
+// 2 pi / omega0, each up to O(eps): measured 0.11% and 0.22% off at eps = 0.5% and 1%
+// of kappa_cr (the error halves with eps), the period 0.05% and 0.10%. The trivial
+// multiplier (the phase shift) is 1 to rounding. Between the
+// collocation points the polynomial satisfies the delay equation to O(h^4):
+// measured 1.6e-6 of max |u'| on 40 intervals of degree 4.
+TEST(Orbits, NearTheHopfPointTheBranchIsTheNormalFormsToItsOrder) {
+  const Scenario s = idm();
+  OrbitOptions opt;
+  opt.steps = 10;
+  const OrbitBranch br = continue_hopf_branch(s.platoon, 20, opt);
+  const BoundaryAnalysis& b = br.boundary;
+  ASSERT_EQ(b.classification, BoundaryClass::Supercritical);
+  ASSERT_EQ(br.orbits.size(), 12u);
+  std::vector<double> error;
+  for (std::size_t k = 0; k < 2; ++k) {
+    const PeriodicOrbit& o = br.orbits[k];
+    const double eps = std::abs(o.kappa - b.kappa_cr);
+    const double predicted = *b.amplitude_coefficient * std::sqrt(eps);
+    error.push_back(std::abs(br.summaries[k].relative_speed_amplitude / predicted - 1));
+    EXPECT_NEAR(o.period, 2 * std::numbers::pi / b.omega0, 0.1 * eps / b.kappa_cr * o.period) << k;
+  }
+  EXPECT_LT(error[1], 0.01);
+  EXPECT_NEAR(error[1] / error[0], 2.0, 0.3);
+  const OrbitFamily f = pair_family(s.platoon, br.critical_vehicle, 20);
+  for (const PeriodicOrbit& o : br.orbits) {
+    EXPECT_LT(o.trivial_distance, 1e-9) << o.kappa;
+    EXPECT_TRUE(o.stable) << o.kappa;  // supercritical: the branch above kappa_cr is stable
+    EXPECT_LT(o.residual, 1e-10) << o.kappa;
+    EXPECT_GT(o.kappa, b.kappa_cr);
+  }
+  EXPECT_LT(equation_residual(f, br.mesh, br.orbits.back()), 1e-5);
+}
+
+// The multiplier of the cycle's own radial direction is exp(-2 alpha' eps T) near
+// kappa_cr (the normal form r' = alpha' eps r + Re c1 r^3 linearised at its cycle),
+// up to O(eps): log mu over the prediction measured 1.023, 1.065 and 1.171 at eps =
+// 0.1%, 0.25% and 0.5% of kappa_cr, the same on 20, 40 and 80 intervals (the
+// multipliers are converged in the mesh). The test asserts the approach: within 5%
+// at 0.1%, and the deviation at least halving from 0.25% to 0.1%.
+TEST(Orbits, TheRadialMultiplierApproachesTheNormalFormsRate) {
+  const Scenario s = idm();
+  std::vector<double> deviation;
+  for (const double f : {0.0025, 0.001}) {
+    OrbitOptions opt;
+    opt.steps = 0;
+    opt.mesh.intervals = 20;
+    opt.start_fraction = f;
+    const OrbitBranch br = continue_hopf_branch(s.platoon, 20, opt);
+    const PeriodicOrbit& o = br.orbits[0];
+    const double eps = o.kappa - br.boundary.kappa_cr;
+    deviation.push_back(std::log(o.max_nontrivial) / (-2 * br.boundary.alpha_prime * eps * o.period) - 1);
+  }
+  EXPECT_LT(std::abs(deviation[1]), 0.05);
+  EXPECT_LT(std::abs(deviation[1]), 0.5 * std::abs(deviation[0]));
+}
+
+// Far from kappa_cr (here 26% past it, where the normal form's amplitude is 9%
+// off) the orbit is the cycle a long simulation settles on: the simulated
+// relative speed's half peak-to-peak over its last 20 s against the orbit's, to
+// 0.1% (the simulation's RK4 step 0.01 s and its settling; the orbit's own
+// error is ~1e-6).
+TEST(Orbits, FarFromTheHopfPointTheOrbitIsTheCycleASimulationSettlesOn) {
+  const Scenario s = idm();
+  OrbitOptions opt;
+  opt.steps = 10;
+  const OrbitBranch br = continue_hopf_branch(s.platoon, 20, opt);
+  const PeriodicOrbit& o = br.orbits.back();
+  ASSERT_GT(o.kappa, 1.2 * br.boundary.kappa_cr);
+  BifurcationOptions bo;
+  bo.perturbation = -0.3;
+  bo.threads = 1;
+  const auto pts = bifurcation_sweep(s, br.boundary, {o.kappa}, bo);
+  ASSERT_TRUE(pts[0].window_amplitude);
+  EXPECT_NEAR(*pts[0].window_amplitude, br.summaries.back().relative_speed_amplitude,
+              1e-3 * br.summaries.back().relative_speed_amplitude);
+}
+
+// Where there is no branch to continue, the reason.
+TEST(Orbits, NoBranchIsAnErrorThatSaysWhy) {
+  const Scenario ghr =
+      parse_scenario("[leader]\nspeed = 10\n[[vehicle]]\nalpha = 1\ntau = 0.5\nheadway = 20\n", "g.toml");
+  EXPECT_THROW(continue_hopf_branch(ghr.platoon, 10), InputError);
+  // A linear law: the Hopf point is degenerate and no cycle is born.
+  const Scenario acc = parse_scenario(
+      "[model]\nlaw = \"acc\"\n[leader]\nspeed = 24\n[[vehicle]]\nk1 = 0.25\nk2 = 0.4\ns0 = 4\n"
+      "time_headway = 1.2\ntau = 0.4\n",
+      "a.toml");
+  try {
+    continue_hopf_branch(acc.platoon, 24);
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("degenerate"), std::string::npos) << e.what();
+  }
+}
+
+// An orbit whose car would reverse (or meet its predecessor) is outside the
+// model: the branch is cut before it, and says where. The OVM example's cycle
+// is already 20 m/s in amplitude at 0.5% past kappa_cr, at U = 15 m/s.
+TEST(Orbits, TheBranchEndsWhereTheModelDescribesNoTraffic) {
+  const Scenario s = parse_scenario(R"([model]
+law = "ovm"
+[leader]
+speed = 15
+[[vehicle]]
+alpha = 1.2
+v_max = 30
+s_c = 25
+w = 10
+tau = 0.2
+)",
+                                    "ovm.toml");
+  const OrbitBranch br = continue_hopf_branch(s.platoon, 15);
+  EXPECT_TRUE(br.orbits.empty());
+  EXPECT_NE(br.ended.find("has the car reversing"), std::string::npos) << br.ended;
+  // The IDM follower's branch stays in the domain for 10 steps, and says nothing.
+  OrbitOptions opt;
+  opt.steps = 10;
+  const OrbitBranch ok = continue_hopf_branch(idm().platoon, 20, opt);
+  EXPECT_EQ(ok.orbits.size(), 12u);
+  EXPECT_TRUE(ok.ended.empty()) << ok.ended;
+  for (const OrbitSummary& m : ok.summaries) EXPECT_GT(m.min_speed, 0.0);
+}
