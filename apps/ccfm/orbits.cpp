@@ -65,7 +65,9 @@ void register_orbits(CLI::App& app, int& exit_code) {
       ->check(CLI::Range(2, 8));
   cmd->add_option("--out", a->out, "Directory for orbits.csv and orbits.json");
   cmd->add_flag("--json", a->json, "Print orbits.json");
-  cmd->footer("Columns and method: docs/orbits.md. Open roads under a law with a spacing policy so far.");
+  cmd->footer(
+      "Columns and method: docs/orbits.md. Open roads so far: any law with a spacing policy, and GHR with m = 0\n"
+      "or l = 0 (with m l != 0 its oscillation moves along the continuum of headways instead of settling).");
   cmd->callback([a, &exit_code] {
     const Scenario s = a->scenario.load_open_road("ccfm orbits");
     if (a->parameter != "kappa")

@@ -1,6 +1,7 @@
 #include "ccfm/io/orbits_report.hpp"
 
 #include <cmath>
+#include <limits>
 #include <numbers>
 
 #include <fmt/format.h>
@@ -23,7 +24,8 @@ struct Row {
 std::vector<Row> rows(const OrbitBranch& b) {
   std::vector<Row> out;
   const BoundaryAnalysis& h = b.boundary;
-  out.push_back({h.kappa_cr, 2 * std::numbers::pi / h.omega0, std::nullopt, std::nullopt, 0.0, b.spacing, b.spacing,
+  const double at_rest = b.layout.headway ? b.spacing : std::numeric_limits<double>::quiet_NaN();
+  out.push_back({h.kappa_cr, 2 * std::numbers::pi / h.omega0, std::nullopt, std::nullopt, 0.0, at_rest, at_rest,
                  b.speed, "hopf"});
   for (std::size_t k = 0; k < b.orbits.size(); ++k) {
     const PeriodicOrbit& o = b.orbits[k];
@@ -36,6 +38,9 @@ std::vector<Row> rows(const OrbitBranch& b) {
 }
 }  // namespace
 
+// A number's cell: empty where it does not apply (NaN: GHR with l = 0 has no headway).
+std::string cell(double x) { return std::isfinite(x) ? format_number(x) : std::string(); }
+
 std::string orbits_csv(const OrbitBranch& b) {
   std::string csv =
       "parameter,period_s,stable,max_multiplier,critical_vehicle,relative_speed_amplitude_mps,min_headway_m,"
@@ -44,8 +49,8 @@ std::string orbits_csv(const OrbitBranch& b) {
     csv += fmt::format("{},{},{},{},{},{},{},{},{},{}\n", format_number(r.parameter), format_number(r.period),
                        r.stable ? (*r.stable ? "true" : "false") : "",
                        r.max_multiplier ? format_number(*r.max_multiplier) : "", b.critical_vehicle,
-                       format_number(r.amplitude), format_number(r.min_headway), format_number(r.max_headway),
-                       format_number(r.min_speed), r.special);
+                       format_number(r.amplitude), cell(r.min_headway), cell(r.max_headway), format_number(r.min_speed),
+                       r.special);
   return csv;
 }
 
@@ -68,8 +73,8 @@ nlohmann::json orbits_json(const Scenario& s, const OrbitBranch& b) {
                       {"stable", r.stable ? nlohmann::json(*r.stable) : nlohmann::json(nullptr)},
                       {"max_multiplier", to_json(r.max_multiplier)},
                       {"relative_speed_amplitude_mps", r.amplitude},
-                      {"min_headway_m", r.min_headway},
-                      {"max_headway_m", r.max_headway},
+                      {"min_headway_m", to_json(std::optional<double>(r.min_headway))},
+                      {"max_headway_m", to_json(std::optional<double>(r.max_headway))},
                       {"min_speed_mps", r.min_speed},
                       {"special", r.special.empty() ? nlohmann::json(nullptr) : nlohmann::json(r.special)},
                       {"multipliers", mu},

@@ -3,49 +3,86 @@
 #include <algorithm>
 #include <cmath>
 #include <complex>
+#include <limits>
 #include <numbers>
 #include <variant>
 
 #include "ccfm/core/error.hpp"
 #include "ccfm/numerics/normal_form.hpp"
+#include "nonlinear/ghr_pair.hpp"
 #include "nonlinear/law_pair.hpp"
 
 namespace ccfm {
 
-OrbitFamily pair_family(const Platoon& platoon, std::size_t vehicle, double U) {
-  if (!platoon.other_law())
-    throw InputError(
-        "periodic orbits are written for laws with a spacing policy so far: GHR's equilibria are a "
-        "continuum (every spacing), which the orbits' system does not reduce yet");
+PairModel pair_model(const Platoon& platoon, std::size_t vehicle, double U) {
   const Vehicle& v = platoon.follower(vehicle);
-  const double spacing = platoon.equilibrium_spacing(vehicle, U);
-  return std::visit(
-      [&](const auto& lf) -> OrbitFamily {
-        const auto law = lf.law;
-        const auto p = lf.params[vehicle - 1];
-        return [=](double kappa) { return detail::law_pair_system(law, p, kappa, spacing, U, v.tau, v.actuator_lag); };
-      },
-      *platoon.other_law());
+  PairModel r;
+  r.spacing = platoon.equilibrium_spacing(vehicle, U);
+  if (const OtherLaw* law = platoon.other_law()) {
+    r.layout = {0, 1};
+    const double spacing = r.spacing;
+    r.family = std::visit(
+        [&](const auto& lf) -> OrbitFamily {
+          const auto l = lf.law;
+          const auto p = lf.params[vehicle - 1];
+          return [=](double kappa) { return detail::law_pair_system(l, p, kappa, spacing, U, v.tau, v.actuator_lag); };
+        },
+        *law);
+    return r;
+  }
+  const double m = platoon.m(), l = platoon.l();
+  if (m == 0.0 && l == 0.0)
+    throw InputError(
+        "GHR with m = l = 0 is linear: no periodic orbit is born at its Hopf point (the oscillation "
+        "grows without bound past kappa_cr)");
+  if (m != 0.0 && l != 0.0)
+    throw InputError(
+        "GHR with m and l both non-zero has no limit cycle at its Hopf point: every spacing is an "
+        "equilibrium, and the oscillation moves the headway along that continuum instead "
+        "(`ccfm hopf` says which way; docs/nonlinear-boundary.md)");
+  if (m == 0.0) {
+    // The headway on its invariant's level set: v is its rate.
+    r.layout = {std::nullopt, 0};
+    r.family = [=](double kappa) { return detail::headway_system(v, l, kappa); };
+  } else {
+    // l = 0: the relative speed alone; the headway drifts while the cycle lasts.
+    r.layout = {0, std::nullopt};
+    r.family = [=](double kappa) { return detail::speed_system(v, m, kappa, U); };
+  }
+  return r;
 }
 
-OrbitSummary summarize(const PeriodicOrbit& o, const CollocationMesh& mesh, double spacing, double U) {
+OrbitFamily pair_family(const Platoon& platoon, std::size_t vehicle, double U) {
+  return pair_model(platoon, vehicle, U).family;
+}
+
+OrbitSummary summarize(const PeriodicOrbit& o, const CollocationMesh& mesh, const PairModel& model, double U) {
   // Sampled finely between the nodes: the interpolant's extremes to its own accuracy.
   const std::size_t samples = 16 * o.nodes.size();
   double vmin = 1e300, vmax = -1e300, ymin = 1e300, ymax = -1e300;
   for (std::size_t k = 0; k < samples; ++k) {
-    const Eigen::VectorXd x = orbit_state(o, mesh, static_cast<double>(k) / static_cast<double>(samples));
-    vmin = std::min(vmin, x(0));
-    vmax = std::max(vmax, x(0));
-    ymin = std::min(ymin, x(1));
-    ymax = std::max(ymax, x(1));
+    const double s = static_cast<double>(k) / static_cast<double>(samples);
+    const Eigen::VectorXd x = orbit_state(o, mesh, s);
+    const double v = model.layout.relative_speed
+                         ? x(static_cast<Eigen::Index>(*model.layout.relative_speed))
+                         : orbit_derivative(o, mesh, s)(static_cast<Eigen::Index>(*model.layout.headway)) / o.period;
+    vmin = std::min(vmin, v);
+    vmax = std::max(vmax, v);
+    if (model.layout.headway) {
+      const double y = x(static_cast<Eigen::Index>(*model.layout.headway));
+      ymin = std::min(ymin, y);
+      ymax = std::max(ymax, y);
+    }
   }
-  return {0.5 * (vmax - vmin), spacing + ymin, spacing + ymax, U - vmax};
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  return {0.5 * (vmax - vmin), model.layout.headway ? model.spacing + ymin : nan,
+          model.layout.headway ? model.spacing + ymax : nan, U - vmax};
 }
 
 OrbitBranch continue_hopf_branch(const Platoon& platoon, double U, const OrbitOptions& options) {
   OrbitBranch r;
   r.mesh = options.mesh;
-  if (!platoon.other_law()) pair_family(platoon, 1, U);  // says why
+  if (!platoon.other_law()) pair_model(platoon, 1, U);  // GHR: whether a cycle is born at all, with the reason
   r.boundary = analyze_boundary(platoon, U);
   const BoundaryAnalysis& b = r.boundary;
   if (b.classification == BoundaryClass::Degenerate || !b.amplitude_coefficient)
@@ -53,15 +90,19 @@ OrbitBranch continue_hopf_branch(const Platoon& platoon, double U, const OrbitOp
                      ": the Hopf point is degenerate (the first Lyapunov coefficient vanishes: " + b.explanation + ")");
   r.critical_vehicle = b.critical_vehicle;
   r.speed = U;
-  r.spacing = platoon.equilibrium_spacing(b.critical_vehicle, U);
-  const OrbitFamily family = pair_family(platoon, b.critical_vehicle, U);
-  // The Hopf eigenvector, normalised on the relative speed (the normal form's coordinate).
+  const PairModel model = pair_model(platoon, b.critical_vehicle, U);
+  r.spacing = model.spacing;
+  r.layout = model.layout;
+  const OrbitFamily& family = model.family;
+  // The Hopf eigenvector normalised on state 0. The normal form's K is the relative
+  // speed's amplitude: state 0 is v, or the headway whose rate v is (amplitude K / omega0).
   const HopfNormalForm nf = hopf_normal_form(DdeForms(family(b.kappa_cr)), b.omega0, 0);
+  const double per_speed = model.layout.relative_speed ? 1.0 : 1.0 / b.omega0;
   const std::size_t N = r.mesh.intervals * r.mesh.degree;
   const double side = b.limit_cycle_side == "above" ? 1.0 : -1.0;
   auto start = [&](double fraction) {
     const double eps = fraction * b.kappa_cr;
-    const double A = *b.amplitude_coefficient * std::sqrt(eps);
+    const double A = per_speed * *b.amplitude_coefficient * std::sqrt(eps);
     PeriodicOrbit g;
     g.kappa = b.kappa_cr + side * eps;
     g.period = 2 * std::numbers::pi / b.omega0;
@@ -78,7 +119,7 @@ OrbitBranch continue_hopf_branch(const Platoon& platoon, double U, const OrbitOp
   };
   // An orbit whose car reverses or meets its predecessor is outside the model: not traffic.
   auto outside_domain = [&](const PeriodicOrbit& o) -> std::string {
-    const OrbitSummary m = summarize(o, r.mesh, r.spacing, U);
+    const OrbitSummary m = summarize(o, r.mesh, model, U);
     std::string why;
     if (m.min_headway <= 0)
       why = "the orbit at kappa = " + format_number(o.kappa) + " closes the spacing to " +
@@ -88,9 +129,13 @@ OrbitBranch continue_hopf_branch(const Platoon& platoon, double U, const OrbitOp
             format_number(m.min_speed) + " m/s)";
     return why.empty() ? why : why + ": the model describes no traffic there, and the branch is cut before it";
   };
-  const PeriodicOrbit a = start(options.start_fraction);
-  if (r.ended = outside_domain(a); !r.ended.empty()) return r;
-  const PeriodicOrbit c = start(2 * options.start_fraction);
+  // Nearer kappa_cr while the first orbit leaves the domain (a large K: the cycle is
+  // already too big at the default start), down to 1e-6 of kappa_cr.
+  double fraction = options.start_fraction;
+  PeriodicOrbit a = start(fraction);
+  while (!(r.ended = outside_domain(a)).empty() && fraction > 4e-6) a = start(fraction /= 4);
+  if (!r.ended.empty()) return r;
+  const PeriodicOrbit c = start(2 * fraction);
   if (r.ended = outside_domain(c); !r.ended.empty()) {
     r.orbits = {a};
     floquet_multipliers(family, r.mesh, r.orbits[0]);
@@ -101,7 +146,7 @@ OrbitBranch continue_hopf_branch(const Platoon& platoon, double U, const OrbitOp
     co.keep = [&](const PeriodicOrbit& o) { return (r.ended = outside_domain(o)).empty(); };
     r.orbits = continue_orbits(family, r.mesh, a, c, co);
   }
-  for (const PeriodicOrbit& o : r.orbits) r.summaries.push_back(summarize(o, r.mesh, r.spacing, U));
+  for (const PeriodicOrbit& o : r.orbits) r.summaries.push_back(summarize(o, r.mesh, model, U));
   r.special = special_points(r.orbits);
   return r;
 }

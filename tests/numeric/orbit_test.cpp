@@ -44,6 +44,16 @@ double equation_residual(const OrbitFamily& family, const CollocationMesh& mesh,
   }
   return worst / scale;
 }
+// The half peak-to-peak relative speed a bifurcation run settles on at the
+// branch's last kappa, from a -0.3 m/s kick.
+double simulated_amplitude(const Scenario& s, const OrbitBranch& br) {
+  BifurcationOptions bo;
+  bo.perturbation = -0.3;
+  bo.threads = 1;
+  const auto pts = bifurcation_sweep(s, br.boundary, {br.orbits.back().kappa}, bo);
+  EXPECT_TRUE(pts[0].window_amplitude);
+  return pts[0].window_amplitude.value_or(0.0);
+}
 }  // namespace
 
 // Near kappa_cr the amplitude of the relative speed is K sqrt(eps) and the period
@@ -113,15 +123,9 @@ TEST(Orbits, FarFromTheHopfPointTheOrbitIsTheCycleASimulationSettlesOn) {
   OrbitOptions opt;
   opt.steps = 10;
   const OrbitBranch br = continue_hopf_branch(s.platoon, 20, opt);
-  const PeriodicOrbit& o = br.orbits.back();
-  ASSERT_GT(o.kappa, 1.2 * br.boundary.kappa_cr);
-  BifurcationOptions bo;
-  bo.perturbation = -0.3;
-  bo.threads = 1;
-  const auto pts = bifurcation_sweep(s, br.boundary, {o.kappa}, bo);
-  ASSERT_TRUE(pts[0].window_amplitude);
-  EXPECT_NEAR(*pts[0].window_amplitude, br.summaries.back().relative_speed_amplitude,
-              1e-3 * br.summaries.back().relative_speed_amplitude);
+  ASSERT_GT(br.orbits.back().kappa, 1.2 * br.boundary.kappa_cr);
+  const double orbit = br.summaries.back().relative_speed_amplitude;
+  EXPECT_NEAR(simulated_amplitude(s, br), orbit, 1e-3 * orbit);
 }
 
 // Where there is no branch to continue, the reason.
@@ -144,7 +148,8 @@ TEST(Orbits, NoBranchIsAnErrorThatSaysWhy) {
 
 // An orbit whose car would reverse (or meet its predecessor) is outside the
 // model: the branch is cut before it, and says where. The OVM example's cycle
-// is already 20 m/s in amplitude at 0.5% past kappa_cr, at U = 15 m/s.
+// is already 20 m/s in amplitude at 0.5% past kappa_cr, at U = 15 m/s: the start
+// moves nearer kappa_cr, and the branch ends soon after.
 TEST(Orbits, TheBranchEndsWhereTheModelDescribesNoTraffic) {
   const Scenario s = parse_scenario(R"([model]
 law = "ovm"
@@ -159,8 +164,11 @@ tau = 0.2
 )",
                                     "ovm.toml");
   const OrbitBranch br = continue_hopf_branch(s.platoon, 15);
-  EXPECT_TRUE(br.orbits.empty());
   EXPECT_NE(br.ended.find("has the car reversing"), std::string::npos) << br.ended;
+  // The start moved nearer kappa_cr until its first orbit was traffic; every one kept is.
+  ASSERT_FALSE(br.orbits.empty());
+  EXPECT_LT(br.orbits[0].kappa - br.boundary.kappa_cr, 0.005 * br.boundary.kappa_cr);
+  for (const OrbitSummary& m : br.summaries) EXPECT_GE(m.min_speed, 0.0);
   // The IDM follower's branch stays in the domain for 10 steps, and says nothing.
   OrbitOptions opt;
   opt.steps = 10;
@@ -168,4 +176,75 @@ tau = 0.2
   EXPECT_EQ(ok.orbits.size(), 12u);
   EXPECT_TRUE(ok.ended.empty()) << ok.ended;
   for (const OrbitSummary& m : ok.summaries) EXPECT_GT(m.min_speed, 0.0);
+}
+
+namespace {
+// One GHR follower (b = 20 m, tau = 0.5 s) behind a leader at 30 m/s.
+Scenario ghr(double m, double l, double alpha) {
+  return parse_scenario("m = " + std::to_string(m) + "\nl = " + std::to_string(l) +
+                            "\n[leader]\nspeed = 30\n[[vehicle]]\nalpha = " + std::to_string(alpha) +
+                            "\ntau = 0.5\nheadway = 20\n[simulation]\nduration = 600\nstep = 0.01\nwindow = 20\n",
+                        "ghr.toml");
+}
+}  // namespace
+
+// GHR with m = 0 (the headway on its invariant's level set, a scalar delay
+// equation; l = 2: supercritical, kappa_cr = pi b^2 / (2 alpha tau) = 1.2566) and
+// with l = 0 (the relative speed alone; m = 1: supercritical): near kappa_cr the
+// relative speed's amplitude is the normal form's K sqrt(eps) to O(eps) (measured
+// 0.084%, 0.042% at eps = 0.05%, 0.025% of kappa_cr for l = 2; 0.030%, 0.015% for
+// l = 0), the branch above it stable; with m = 0 and l = 1 (subcritical: 0.43%,
+// 0.21%) the branch lies below kappa_cr and is unstable, its radial multiplier
+// 1.002893 against the normal form's exp(-2 alpha' eps T) = 1.002857.
+TEST(Orbits, GhrBranchesWhereTheCycleIsNotTiedToTheContinuum) {
+  struct Case {
+    double m, l, alpha;
+    bool super;
+  };
+  for (const Case& c : {Case{0, 2, 1000, true}, Case{1, 0, 0.3, true}, Case{0, 1, 20, false}}) {
+    std::vector<double> error;
+    for (const double f : {0.0005, 0.00025}) {
+      OrbitOptions opt;
+      opt.steps = 0;
+      opt.start_fraction = f;
+      const OrbitBranch br = continue_hopf_branch(ghr(c.m, c.l, c.alpha).platoon, 30, opt);
+      ASSERT_TRUE(br.ended.empty()) << br.ended;
+      const BoundaryAnalysis& b = br.boundary;
+      EXPECT_EQ(b.classification == BoundaryClass::Supercritical, c.super);
+      const PeriodicOrbit& o = br.orbits[0];
+      const double eps = o.kappa - b.kappa_cr;
+      EXPECT_EQ(eps > 0, c.super);
+      EXPECT_EQ(o.stable, c.super) << c.m << " " << c.l;
+      error.push_back(std::abs(
+          br.summaries[0].relative_speed_amplitude / (*b.amplitude_coefficient * std::sqrt(std::abs(eps))) - 1));
+      EXPECT_EQ(std::isnan(br.summaries[0].min_headway), c.l == 0) << "l = 0: the headway drifts";
+      if (!c.super) {
+        const double radial = std::exp(-2 * b.alpha_prime * eps * o.period);
+        EXPECT_GT(radial, 1.0);
+        EXPECT_NEAR(o.max_nontrivial, radial, 0.1 * (radial - 1));
+      }
+    }
+    EXPECT_LT(error[1], 0.01) << c.m << " " << c.l;
+    EXPECT_NEAR(error[0] / error[1], 2.0, 0.4) << c.m << " " << c.l;
+  }
+  // m l != 0: no cycle, the continuum carries the oscillation.
+  try {
+    continue_hopf_branch(ghr(2, 1, 0.7).platoon, 30);
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("no limit cycle"), std::string::npos) << e.what();
+  }
+}
+
+// The GHR m = 0 branch away from kappa_cr against a simulation on the same level
+// set (bifurcation runs start there): the amplitude measured 3e-6 apart at 2% past
+// kappa_cr (19.5846 m/s); 1e-4 allowed (the simulation's RK4 step and window).
+TEST(Orbits, GhrOrbitIsTheCycleASimulationSettlesOn) {
+  const Scenario s = ghr(0, 2, 1000);
+  OrbitOptions opt;
+  opt.steps = 6;
+  opt.start_fraction = 0.0005;
+  const OrbitBranch br = continue_hopf_branch(s.platoon, 30, opt);
+  const double orbit = br.summaries.back().relative_speed_amplitude;
+  EXPECT_NEAR(simulated_amplitude(s, br), orbit, 1e-4 * orbit);
 }

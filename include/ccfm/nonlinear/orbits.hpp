@@ -1,10 +1,10 @@
 #pragma once
 // The branch of periodic orbits born at a platoon's Hopf point (docs/orbits.md):
-// the critical vehicle's pair behind a predecessor steady at U, at its law's
-// isolated equilibrium (the system `hopf` takes the normal form of), switched
-// onto from the Hopf eigenvector with the normal form's amplitude and continued
-// in kappa (periodic_orbit.hpp). Laws with a spacing policy; GHR's continuum of
-// equilibria is not handled yet.
+// the critical vehicle behind a predecessor steady at U, as the system `hopf`
+// takes the normal form of (another law: its pair at the isolated equilibrium
+// s*(U); GHR with m = 0: the headway on its invariant's level set; GHR with
+// l = 0: the relative speed alone), switched onto from the Hopf eigenvector
+// with the normal form's amplitude and continued in kappa (periodic_orbit.hpp).
 #include <cstddef>
 #include <optional>
 #include <string>
@@ -28,15 +28,33 @@ struct OrbitOptions {
 /// spacing s* + y over one period.
 struct OrbitSummary {
   double relative_speed_amplitude = 0.0;        // (max v - min v) / 2, m/s
-  double min_headway = 0.0, max_headway = 0.0;  // m
+  double min_headway = 0.0, max_headway = 0.0;  // m; NaN where the system has no headway (GHR, l = 0: it drifts)
   double min_speed = 0.0;                       // the critical vehicle's, U - max v, m/s
 };
-OrbitSummary summarize(const PeriodicOrbit& o, const CollocationMesh& mesh, double spacing, double U);
+
+/// Which states are what: the relative speed v (or, when none, v is the
+/// headway's rate) and the spacing deviation y (none: the headway drifts).
+struct OrbitLayout {
+  std::optional<std::size_t> relative_speed, headway;
+};
+
+/// The critical vehicle's system as an orbit family in kappa, and what its states are.
+struct PairModel {
+  OrbitFamily family;
+  OrbitLayout layout;
+  double spacing = 0.0;  // m: s*(U), or GHR's headway b
+};
+/// InputError where no cycle is born (GHR with m = l = 0: linear; with m l != 0:
+/// the continuum of headways carries the oscillation, docs/nonlinear-boundary.md).
+PairModel pair_model(const Platoon& platoon, std::size_t vehicle, double U);
+
+OrbitSummary summarize(const PeriodicOrbit& o, const CollocationMesh& mesh, const PairModel& model, double U);
 
 struct OrbitBranch {
   BoundaryAnalysis boundary;  // where it starts (analyze_law_boundary)
   std::size_t critical_vehicle = 0;
-  double speed = 0.0, spacing = 0.0;  // U and the critical vehicle's s*(U)
+  double speed = 0.0, spacing = 0.0;  // U and the critical vehicle's s*(U) (GHR: its headway b)
+  OrbitLayout layout;
   CollocationMesh mesh;
   std::vector<PeriodicOrbit> orbits;
   std::vector<OrbitSummary> summaries;
@@ -56,11 +74,11 @@ std::vector<std::string> special_points(const std::vector<PeriodicOrbit>& orbits
 /// The branch from the Hopf point of `platoon` behind a leader steady at U, cut
 /// where an orbit leaves the model's domain (`ended` says where and why; the
 /// branch may then be empty).
-/// InputError for GHR (its continuum), and where the boundary analysis finds
-/// no Hopf point or a degenerate one (a law linear in its inputs: no cycle).
+/// InputError where the boundary analysis finds no Hopf point, a degenerate one
+/// (a law linear in its inputs), or none with a cycle (pair_model).
 OrbitBranch continue_hopf_branch(const Platoon& platoon, double U, const OrbitOptions& options = {});
 
-/// The critical vehicle's pair as the orbits' family in kappa (periodic_orbit.hpp).
+/// pair_model(...).family.
 OrbitFamily pair_family(const Platoon& platoon, std::size_t vehicle, double U);
 
 }  // namespace ccfm
