@@ -10,6 +10,7 @@
 #include "ccfm/nonlinear/orbits.hpp"
 #include "ccfm/sim/output.hpp"
 #include "common.hpp"
+#include "python_runner.hpp"
 
 namespace ccfm::cli {
 
@@ -63,7 +64,7 @@ void register_orbits(CLI::App& app, int& exit_code) {
   cmd->add_option("--degree", a->degree, "Collocation polynomials' degree")
       ->capture_default_str()
       ->check(CLI::Range(2, 8));
-  cmd->add_option("--out", a->out, "Directory for orbits.csv and orbits.json");
+  cmd->add_option("--out", a->out, "Directory for orbits.csv, orbits.json and the figure orbits.png/.svg");
   cmd->add_flag("--json", a->json, "Print orbits.json");
   cmd->footer(
       "Columns and method: docs/orbits.md. Open roads so far: any law with a spacing policy, and GHR with m = 0\n"
@@ -93,6 +94,12 @@ void register_orbits(CLI::App& app, int& exit_code) {
     else
       print_orbits(s, b, csv);
     exit_code = kOk;
+    // The figure (orbits.png/.svg) from the files just written, by the Python package;
+    // the two files are the results, and a figure that cannot be drawn is a warning.
+    if (!a->out.empty() && !b.orbits.empty())
+      if (const int rc = run_python({"plot-orbits", a->out}); rc != 0)
+        std::cerr << "ccfm: warning: orbits.png not drawn (python3 -m ccfm plot-orbits exited " << rc
+                  << "); orbits.csv and orbits.json are complete\n";
   });
 }
 

@@ -16,6 +16,9 @@ def main(argv=None) -> int:
     ps.add_argument("dir")
     pr = sub.add_parser("plot-robust", help="draw DIR/robust.json and samples.csv (from ccfm robust) into robust.png")
     pr.add_argument("dir")
+    po = sub.add_parser("plot-orbits", help="draw DIR/orbits.json (from ccfm orbits) into DIR/orbits.png and .svg, "
+                        "with DIR/bifurcation.csv's simulated points when there")
+    po.add_argument("dir")
     pc = sub.add_parser("plot-calibration",
                         help="draw DIR/calibration.json and fit.csv (from ccfm calibrate) into calibration.png")
     pc.add_argument("dir")
@@ -38,6 +41,8 @@ def main(argv=None) -> int:
             return _plot_robust(args.dir)
         if args.command == "plot-calibration":
             return _plot_calibration(args.dir)
+        if args.command == "plot-orbits":
+            return _plot_orbits(args.dir)
         reproduce(args.out, progress=not args.quiet)
     except InputError as e:  # a clear message, not a traceback, for the user
         print(f"ccfm: error: {e}", file=sys.stderr)
@@ -97,6 +102,22 @@ def _plot_calibration(d: str) -> int:
     F.write_figure(d, "calibration", lambda data, fig: F.plot_calibration(doc, fit, fig), None,
                    size=(11.0, 2.6 * rows + 0.6))
     print(f"wrote {os.path.join(d, 'calibration.png')}", file=sys.stderr)
+    return 0
+
+
+def _plot_orbits(d: str) -> int:
+    import json
+    import os
+    import numpy as np
+    from . import figures as F
+    doc = json.load(open(os.path.join(d, "orbits.json")))
+    simulated = None
+    path = os.path.join(d, "bifurcation.csv")
+    if os.path.exists(path):  # a bifurcation run's points in the same folder: drawn beside the branch
+        t = np.genfromtxt(path, delimiter=",", names=True)
+        simulated = {"kappa": np.atleast_1d(t["kappa"]), "amplitude": np.atleast_1d(t["window_amplitude_mps"])}
+    F.write_figure(d, "orbits", lambda data, fig: F.plot_orbits(doc, fig, simulated), None, size=(11.0, 4.0))
+    print(f"wrote {os.path.join(d, 'orbits.png')}", file=sys.stderr)
     return 0
 
 

@@ -882,3 +882,54 @@ def plot_ring(d: dict, fig):
                   else "no jam", fontsize=9)
     ax.set_title(f"linear: mode k = {lin['critical_mode']} first, rate {-lin['convergence_rate']:.3f} 1/s, "
                  f"wave {lin['wave_speed_mps'] * 3.6:.1f} km/h at onset", fontsize=9)
+
+
+# ---------------------------------------------------------------- orbits
+def plot_orbits(doc: dict, fig, simulated=None):
+    """ccfm orbits --out's figure: the branch's amplitude against kappa (stable
+    orbits solid, unstable dashed, special points marked), the normal form's
+    K sqrt(|kappa - kappa_cr|) on its side and within its range, and the points a
+    bifurcation run simulated when given ({kappa: [...], amplitude: [...]});
+    beside it the period and the largest nontrivial Floquet multiplier."""
+    ax, ax2 = fig.subplots(1, 2)
+    h, pts = doc["hopf"], doc["points"]
+    k = np.array([p["parameter"] for p in pts])
+    a = np.array([p["relative_speed_amplitude_mps"] for p in pts])
+    stable = [p["stable"] for p in pts]
+    # Consecutive orbits of one stability as one line (the Hopf point joins the first).
+    for j in range(1, len(pts)):
+        st = stable[j]
+        ax.plot(k[j - 1:j + 1], a[j - 1:j + 1], color="#1a9850" if st else "#d73027",
+                ls="-" if st else "--", lw=1.8)
+    ax.plot([], [], color="#1a9850", ls="-", label="stable orbits")
+    ax.plot([], [], color="#d73027", ls="--", label="unstable orbits")
+    ax.plot([h["kappa_cr"]], [0.0], "ko", ms=5, label="Hopf point")
+    marks = {"fold": ("s", "fold"), "period_doubling": ("D", "period doubling"), "torus": ("^", "torus")}
+    for name, (m, label) in marks.items():
+        sel = [j for j, p in enumerate(pts) if p["special"] == name]
+        if sel:
+            ax.plot(k[sel], a[sel], m, color="#5e3c99", ms=6, label=f"{label} (detected)")
+    if h.get("amplitude_coefficient") and h.get("prediction_range"):
+        side = 1.0 if h["limit_cycle_side"] == "above" else -1.0
+        e = np.linspace(0, h["prediction_range"], 60)
+        ax.plot(h["kappa_cr"] + side * e, h["amplitude_coefficient"] * np.sqrt(e), color="0.4", lw=1, ls=":",
+                label="normal form K sqrt(|kappa - kappa_cr|)")
+    if simulated is not None and len(simulated["kappa"]):
+        ax.plot(simulated["kappa"], simulated["amplitude"], "x", color="#2166ac", ms=5,
+                label="simulated (bifurcation)")
+    ax.set_xlabel("kappa")
+    ax.set_ylabel("relative-speed amplitude (m/s)")
+    ax.set_title(f"vehicle {doc['critical_vehicle']} ({doc['law']}): {h['classification']} at "
+                 f"kappa_cr = {h['kappa_cr']:.4g}", fontsize=9)
+    ax.legend(fontsize=7)
+    orbits = pts[1:]
+    ko = k[1:]
+    ax2.plot(ko, [p["period_s"] for p in orbits], color="#4575b4", lw=1.5)
+    ax2.set_xlabel("kappa")
+    ax2.set_ylabel("period (s)", color="#4575b4")
+    ax3 = ax2.twinx()
+    ax3.plot(ko, [p["max_multiplier"] for p in orbits], color="#d73027", lw=1.2)
+    ax3.axhline(1.0, color="#d73027", lw=0.8, ls=":")
+    ax3.set_ylabel("largest nontrivial |Floquet multiplier|", color="#d73027")
+    if doc.get("ended"):
+        ax.text(0.02, 0.98, "branch cut: the next orbit is not traffic", transform=ax.transAxes, va="top", fontsize=7)

@@ -402,3 +402,18 @@ def test_orbits_from_python_match_the_normal_form_near_the_hopf_point():
     assert first["relative_speed_amplitude_mps"] == pytest.approx(h["amplitude_coefficient"] * math.sqrt(eps), rel=0.01)
     assert all(p["stable"] for p in doc["points"][1:])
     assert len(doc["points"]) == 1 + 2 + 4
+
+
+def test_orbits_out_draws_the_branch_beside_the_simulated_points(tmp_path):
+    # ccfm bifurcation and ccfm orbits into one folder: the figure draws both.
+    import subprocess
+    cli = os.path.normpath(os.path.join(os.path.dirname(ccfm.__file__), "..", "..", "ccfm"))
+    example = os.path.join(EXAMPLES, "idm_follower.toml")
+    for args in (["bifurcation", example, "--kappa", "9:10:2"], ["orbits", example, "--to", "10"]):
+        r = subprocess.run([cli, *args, "--out", str(tmp_path), "-q"] if args[0] == "bifurcation"
+                           else [cli, *args, "--out", str(tmp_path)], capture_output=True, text=True, timeout=300)
+        assert r.returncode == 0, r.stderr
+    for name in ("orbits.csv", "orbits.json", "orbits.png", "orbits.svg"):
+        assert (tmp_path / name).stat().st_size > 0, name
+    svg = (tmp_path / "orbits.svg").read_text()
+    assert "stable orbits" in svg and "simulated (bifurcation)" in svg and "Floquet" in svg
