@@ -27,17 +27,30 @@ void print_orbits(const Scenario& s, const OrbitBranch& b, const std::string& cs
   std::cout << csv;
   if (!b.ended.empty()) std::cout << fmt::format("\nThe branch ends: {}.\n", b.ended);
   if (b.orbits.empty()) return;
-  std::size_t unstable = 0;
-  for (const PeriodicOrbit& o : b.orbits) unstable += !o.stable;
+  std::size_t unstable = 0, behind = 0;
+  for (std::size_t k = 0; k < b.orbits.size(); ++k) {
+    unstable += !platoon_stable(b, k);
+    behind = std::max(behind, b.responses[k].size());
+  }
   std::cout << fmt::format(
-      "\n{} orbits, kappa {:.6g} to {:.6g}; {} (the nontrivial Floquet multipliers {} the unit circle).\n",
+      "\n{} orbits, kappa {:.6g} to {:.6g}; {} (every nontrivial Floquet multiplier {} the unit circle).\n",
       b.orbits.size(), b.orbits.front().kappa, b.orbits.back().kappa,
       unstable == 0                 ? "every one stable"
       : unstable == b.orbits.size() ? "every one unstable"
                                     : fmt::format("{} unstable", unstable),
       unstable == 0 ? "inside" : "not all inside");
-  std::cout << "The orbits are the critical vehicle's, behind a steady predecessor: the vehicles behind it (forced by "
-               "its cycle) are not continued yet; special points are detected between orbits, not located.\n";
+  std::cout << fmt::format(
+      "Stability, the largest multiplier and the lowest speed are the platoon's: the critical vehicle's cycle{}; "
+      "the amplitude and headways are the critical vehicle's. Special points are detected between orbits, not "
+      "located.\n",
+      behind > 0 ? fmt::format(" and the periodic responses of the {} vehicle{} behind it (orbits.json: responses)",
+                               behind, behind == 1 ? "" : "s")
+                 : " (no vehicle behind it computed)");
+  for (std::size_t k = 0; k < b.orbits.size(); ++k)
+    if (!b.responses_note[k].empty()) {
+      std::cout << fmt::format("At kappa = {:.6g} and on: {}.\n", b.orbits[k].kappa, b.responses_note[k]);
+      break;
+    }
 }
 }  // namespace
 
@@ -48,7 +61,7 @@ void register_orbits(CLI::App& app, int& exit_code) {
     ScenarioArgs scenario;
     std::string parameter = "kappa", out;
     std::optional<double> to;
-    std::size_t steps = 40, intervals = 40, degree = 4;
+    std::size_t steps = 40, intervals = 40, degree = 4, responses = 1000;
     bool json = false;
   };
   auto a = std::make_shared<Args>();
@@ -64,6 +77,9 @@ void register_orbits(CLI::App& app, int& exit_code) {
   cmd->add_option("--degree", a->degree, "Collocation polynomials' degree")
       ->capture_default_str()
       ->check(CLI::Range(2, 8));
+  cmd->add_option("--responses", a->responses, "Vehicles behind the critical one whose periodic responses are computed")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 1000000));
   cmd->add_option("--out", a->out, "Directory for orbits.csv, orbits.json and the figure orbits.png/.svg");
   cmd->add_flag("--json", a->json, "Print orbits.json");
   cmd->footer(
@@ -77,6 +93,7 @@ void register_orbits(CLI::App& app, int& exit_code) {
     opt.steps = a->steps;
     opt.kappa_to = a->to;
     opt.mesh = {a->intervals, a->degree};
+    opt.responses = a->responses;
     const OrbitBranch b = continue_hopf_branch(s.platoon, s.leader.final_speed(), opt);
     const std::string csv = orbits_csv(b);
     const nlohmann::json doc = orbits_json(s, b);

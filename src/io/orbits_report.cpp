@@ -30,9 +30,12 @@ std::vector<Row> rows(const OrbitBranch& b) {
   for (std::size_t k = 0; k < b.orbits.size(); ++k) {
     const PeriodicOrbit& o = b.orbits[k];
     const OrbitSummary& m = b.summaries[k];
-    out.push_back({o.kappa, o.period, o.multipliers.empty() ? std::nullopt : std::optional(o.stable),
-                   o.multipliers.empty() ? std::nullopt : std::optional(o.max_nontrivial), m.relative_speed_amplitude,
-                   m.min_headway, m.max_headway, m.min_speed, b.special[k]});
+    // Stability, the largest multiplier and the lowest speed are the platoon's: the
+    // critical vehicle's cycle and every response behind it.
+    const bool have = !o.multipliers.empty();
+    out.push_back({o.kappa, o.period, have ? std::optional(platoon_stable(b, k)) : std::nullopt,
+                   have ? std::optional(platoon_max_multiplier(b, k)) : std::nullopt, m.relative_speed_amplitude,
+                   m.min_headway, m.max_headway, platoon_min_speed(b, k), b.special[k]});
   }
   return out;
 }
@@ -59,14 +62,28 @@ nlohmann::json orbits_json(const Scenario& s, const OrbitBranch& b) {
   const std::vector<Row> rs = rows(b);
   for (std::size_t k = 0; k < rs.size(); ++k) {
     const Row& r = rs[k];
-    nlohmann::json mu = nlohmann::json::array();
+    nlohmann::json mu = nlohmann::json::array(), responses = nlohmann::json::array();
     int iterations = 0;
     double residual = 0;
+    std::optional<bool> critical_stable;
+    std::string note;
     if (k > 0) {
       const PeriodicOrbit& o = b.orbits[k - 1];
       for (const auto& m : o.multipliers) mu.push_back(to_json(m));
       iterations = o.iterations;
       residual = o.residual;
+      critical_stable = o.stable;
+      note = b.responses_note[k - 1];
+      for (const VehicleResponse& v : b.responses[k - 1])
+        responses.push_back(
+            {{"vehicle", v.vehicle},
+             {"converged", v.converged},
+             {"stable", v.converged ? nlohmann::json(v.stable) : nlohmann::json(nullptr)},
+             {"max_multiplier", v.converged ? nlohmann::json(v.max_multiplier) : nlohmann::json(nullptr)},
+             {"relative_speed_amplitude_mps", v.relative_speed_amplitude},
+             {"min_headway_m", v.min_headway},
+             {"max_headway_m", v.max_headway},
+             {"min_speed_mps", v.min_speed}});
     }
     points.push_back({{"parameter", r.parameter},
                       {"period_s", r.period},
@@ -77,7 +94,10 @@ nlohmann::json orbits_json(const Scenario& s, const OrbitBranch& b) {
                       {"max_headway_m", to_json(std::optional<double>(r.max_headway))},
                       {"min_speed_mps", r.min_speed},
                       {"special", r.special.empty() ? nlohmann::json(nullptr) : nlohmann::json(r.special)},
+                      {"critical_stable", critical_stable ? nlohmann::json(*critical_stable) : nlohmann::json(nullptr)},
                       {"multipliers", mu},
+                      {"responses", responses},
+                      {"responses_note", note.empty() ? nlohmann::json(nullptr) : nlohmann::json(note)},
                       {"newton_iterations", iterations},
                       {"residual", residual}});
   }

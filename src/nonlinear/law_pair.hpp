@@ -26,4 +26,33 @@ DdeSystem law_pair_system(const L& law, const typename L::Params& p, double kapp
   return detail::with_actuator_lag(std::move(s), lag, 0);
 }
 
+// A follower behind a predecessor whose speed is a given periodic input: states
+// [du, du', v, y (, a)] with du = u_p - U and du' its rate the inputs (their
+// equations unused: periodic_orbit.hpp's forced_response), then the follower's
+// relative speed v = u_p - u, spacing deviation y and, with a lag T, its
+// acceleration: v' = du' - a, y' = v, a = kappa f(s* + y(t - tau),
+// U + du(t - tau) - v(t - tau), v(t - tau), U + du - v) (T a' = that - a with a lag).
+template <Law L>
+DdeSystem law_forced_system(const L& law, const typename L::Params& p, double kappa, double spacing, double U,
+                            double tau, double lag) {
+  DdeSystem s;
+  s.n = lag > 0 ? 5 : 4;
+  s.delays = {0.0, tau};
+  s.equilibrium.assign(s.n, 0.0);
+  s.rhs = [=](const std::vector<std::vector<Dual3>>& x, std::vector<Dual3>& out) {
+    const LawInputs<Dual3> in{Dual3(spacing) + x[1][3], Dual3(U) + x[1][0] - x[1][2], x[1][2],
+                              Dual3(U) + x[0][0] - x[0][2]};
+    const Dual3 command = Dual3(kappa) * law.acceleration(p, in);
+    out[0] = out[1] = Dual3(0.0);
+    if (lag > 0) {
+      out[2] = x[0][1] - x[0][4];
+      out[4] = (command - x[0][4]) * Dual3(1.0 / lag);
+    } else {
+      out[2] = x[0][1] - command;
+    }
+    out[3] = x[0][2];
+  };
+  return s;
+}
+
 }  // namespace ccfm::detail

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <complex>
+#include <functional>
 #include <limits>
 #include <numbers>
 #include <variant>
@@ -79,6 +80,109 @@ OrbitSummary summarize(const PeriodicOrbit& o, const CollocationMesh& mesh, cons
           model.layout.headway ? model.spacing + ymax : nan, U - vmax};
 }
 
+namespace {
+// The vehicles behind the critical one at each orbit of the branch, each driven by
+// its predecessor's periodic speed (law_forced_system), from the previous orbit's
+// response (zero at the first): the chain stops at a response that does not converge
+// or leaves the model's domain.
+void forced_responses(const Platoon& platoon, double U, std::size_t count, OrbitBranch& r) {
+  r.responses.assign(r.orbits.size(), {});
+  r.responses_note.assign(r.orbits.size(), "");
+  const OtherLaw* law = platoon.other_law();
+  const std::size_t k = r.critical_vehicle, last = std::min(platoon.size(), k + count);
+  if (!law || last <= k) return;
+  const std::size_t N = r.mesh.intervals * r.mesh.degree;
+  std::vector<std::vector<Eigen::VectorXd>> previous(last - k);  // each vehicle's nodes at the orbit before
+  for (std::size_t oi = 0; oi < r.orbits.size(); ++oi) {
+    const PeriodicOrbit& o = r.orbits[oi];
+    const double T = o.period;
+    // The predecessor's speed deviation and its rate at scaled time s.
+    std::function<Eigen::VectorXd(double)> input = [&o, T, &r](double s) {
+      Eigen::VectorXd in(2);
+      in << -orbit_state(o, r.mesh, s)(0), -orbit_derivative(o, r.mesh, s)(0) / T;
+      return in;
+    };
+    std::vector<PeriodicOrbit> kept;  // the responses, whose speeds drive the next
+    kept.reserve(last - k);
+    for (std::size_t j = k + 1; j <= last; ++j) {
+      const Vehicle& v = platoon.follower(j);
+      const double spacing = platoon.equilibrium_spacing(j, U);
+      const DdeSystem sys = std::visit(
+          [&](const auto& lf) {
+            return detail::law_forced_system(lf.law, lf.params[j - 1], o.kappa, spacing, U, v.tau, v.actuator_lag);
+          },
+          *law);
+      std::vector<Eigen::VectorXd>& guess = previous[j - k - 1];
+      if (guess.empty()) guess.assign(N, Eigen::VectorXd::Zero(static_cast<Eigen::Index>(sys.n - 2)));
+      PeriodicOrbit resp = forced_response(sys, 2, input, T, r.mesh, guess);
+      VehicleResponse vr;
+      vr.vehicle = j;
+      vr.converged = resp.iterations >= 0;
+      if (!vr.converged) {
+        r.responses[oi].push_back(vr);
+        r.responses_note[oi] = "the response of vehicle " + std::to_string(j) +
+                               " did not converge: the vehicles behind it are not computed at this orbit";
+        break;
+      }
+      guess = resp.nodes;
+      vr.stable = resp.stable;
+      vr.max_multiplier = resp.max_nontrivial;
+      double vmin = 1e300, vmax = -1e300, ymin = 1e300, ymax = -1e300, umin = 1e300;
+      const std::size_t samples = 16 * N;
+      for (std::size_t q = 0; q < samples; ++q) {
+        const double s = static_cast<double>(q) / static_cast<double>(samples);
+        const Eigen::VectorXd x = orbit_state(resp, r.mesh, s);
+        vmin = std::min(vmin, x(0));
+        vmax = std::max(vmax, x(0));
+        ymin = std::min(ymin, x(1));
+        ymax = std::max(ymax, x(1));
+        umin = std::min(umin, U + input(s)(0) - x(0));
+      }
+      vr.relative_speed_amplitude = 0.5 * (vmax - vmin);
+      vr.min_headway = spacing + ymin;
+      vr.max_headway = spacing + ymax;
+      vr.min_speed = umin;
+      r.responses[oi].push_back(vr);
+      if (vr.min_headway <= 0 || vr.min_speed < 0) {
+        r.responses_note[oi] = "vehicle " + std::to_string(j) + "'s response leaves the model's domain (" +
+                               (vr.min_headway <= 0 ? "its spacing closes" : "it reverses") +
+                               "): the vehicles behind it are not computed at this orbit";
+        break;
+      }
+      kept.push_back(std::move(resp));
+      // The next vehicle's predecessor is this one: its speed deviation du - v.
+      const PeriodicOrbit* me = &kept.back();
+      input = [prev = input, me, T, &r](double s) {
+        Eigen::VectorXd in = prev(s);
+        in(0) -= orbit_state(*me, r.mesh, s)(0);
+        in(1) -= orbit_derivative(*me, r.mesh, s)(0) / T;
+        return in;
+      };
+    }
+  }
+}
+}  // namespace
+
+bool platoon_stable(const OrbitBranch& b, std::size_t i) {
+  bool ok = b.orbits[i].stable;
+  for (const VehicleResponse& v : b.responses[i]) ok = ok && v.converged && v.stable;
+  return ok;
+}
+
+double platoon_min_speed(const OrbitBranch& b, std::size_t i) {
+  double u = b.summaries[i].min_speed;
+  for (const VehicleResponse& v : b.responses[i])
+    if (v.converged) u = std::min(u, v.min_speed);
+  return u;
+}
+
+double platoon_max_multiplier(const OrbitBranch& b, std::size_t i) {
+  double m = b.orbits[i].max_nontrivial;
+  for (const VehicleResponse& v : b.responses[i])
+    if (v.converged) m = std::max(m, v.max_multiplier);
+  return m;
+}
+
 OrbitBranch continue_hopf_branch(const Platoon& platoon, double U, const OrbitOptions& options) {
   OrbitBranch r;
   r.mesh = options.mesh;
@@ -134,7 +238,7 @@ OrbitBranch continue_hopf_branch(const Platoon& platoon, double U, const OrbitOp
   double fraction = options.start_fraction;
   PeriodicOrbit a = start(fraction);
   while (!(r.ended = outside_domain(a)).empty() && fraction > 4e-6) a = start(fraction /= 4);
-  if (!r.ended.empty()) return r;
+  if (!r.ended.empty()) return r;  // no orbit: no responses either
   const PeriodicOrbit c = start(2 * fraction);
   if (r.ended = outside_domain(c); !r.ended.empty()) {
     r.orbits = {a};
@@ -148,6 +252,7 @@ OrbitBranch continue_hopf_branch(const Platoon& platoon, double U, const OrbitOp
   }
   for (const PeriodicOrbit& o : r.orbits) r.summaries.push_back(summarize(o, r.mesh, model, U));
   r.special = special_points(r.orbits);
+  forced_responses(platoon, U, options.responses, r);
   return r;
 }
 

@@ -301,18 +301,47 @@ PeriodicOrbit correct_orbit(const OrbitFamily& family, const CollocationMesh& me
   return newton(family, mesh, std::move(guess), reference, nullptr, nullptr, max_iterations);
 }
 
-void floquet_multipliers(const OrbitFamily& family, const CollocationMesh& mesh, PeriodicOrbit& o) {
+namespace {
+// The full state (deviations) at a place and its scaled time: the orbit's own
+// states interpolated, after the inputs of a forced system at that time.
+using StateAt = std::function<Eigen::VectorXd(const Place&, double s)>;
+
+// Each collocation point (interval i, Gauss point c) with the places of its
+// delayed arguments and F's linearisation at the states there.
+template <class Visit>
+void for_each_collocation_point(const DdeSystem& sys, const Basis& b, std::size_t L, double T, const StateAt& state,
+                                Visit&& visit) {
+  const std::size_t J = sys.delays.size();
+  const Eigen::VectorXd xstar = equilibrium(sys);
+  std::vector<Eigen::VectorXd> x(J);
+  std::vector<Place> at(J);
+  for (std::size_t i = 0; i < L; ++i)
+    for (std::size_t c = 0; c < b.d; ++c) {
+      const double s = (static_cast<double>(i) + b.gauss[c]) / static_cast<double>(L);
+      for (std::size_t j = 0; j < J; ++j) {
+        at[j] = j == 0 ? Place{0, i, b.gauss[c]} : locate(s - sys.delays[j] / T, L);
+        x[j] = xstar + state(at[j], s - sys.delays[j] / T);
+      }
+      visit(i, c, at, linearise(sys, x));
+    }
+}
+
+// The multipliers (sorted by modulus, largest first) of the variational equation
+// of states first..n-1 along a periodic solution of period T (the inputs, states
+// 0..first-1, given): the collocated equation on one period, its delayed arguments
+// reaching K periods back, gives W [Y_0; Y_-1; ...; Y_-K] = 0, so that
+// Y_0 = -A^-1 [B_1 .. B_K] [Y_-1; ..]: a companion matrix of the periods referenced.
+std::vector<std::complex<double>> monodromy_multipliers(const DdeSystem& sys, std::size_t first, double T,
+                                                        const CollocationMesh& mesh, const StateAt& state) {
   const Basis b(mesh.degree);
   const std::size_t L = mesh.intervals, d = mesh.degree, N = L * d;
-  const DdeSystem sys = family(o.kappa);
-  const std::size_t n = sys.n, J = sys.delays.size();
+  const std::size_t n = sys.n - first, J = sys.delays.size();
   const Eigen::VectorXd xstar = equilibrium(sys);
   double tau_max = 0.0;
   for (double t : sys.delays) tau_max = std::max(tau_max, t);
-  // Periods of history: the delayed arguments reach back to s = -tau_max / T, and
-  // the interval there may start at s = -K exactly (the node before period -K):
-  // one period more is allocated, and the companion matrix takes the ones used.
-  const auto K = static_cast<std::size_t>(std::floor(tau_max / o.period)) + 2;
+  // The interval at s = -tau_max / T may start at s = -K exactly (the node before
+  // period -K): one period more is allocated, and the companion takes the ones used.
+  const auto K = static_cast<std::size_t>(std::floor(tau_max / T)) + 2;
   // The new period's nodes k = 1..N (s = k / N; its node 0 is the last one before),
   // and K periods before it: column (p, k) at (p N + k - 1) n for p = 0..K.
   const auto width = static_cast<Eigen::Index>((K + 1) * N * n);
@@ -321,28 +350,20 @@ void floquet_multipliers(const OrbitFamily& family, const CollocationMesh& mesh,
     if (k == 0) --period, k = N;  // a period's node 0 is the one before's node N
     return static_cast<Eigen::Index>((static_cast<std::size_t>(-period) * N + k - 1) * n);
   };
-  const auto node = [&](std::size_t k) -> const Eigen::VectorXd& { return o.nodes[k % N]; };
-  std::vector<Eigen::VectorXd> x(J);
-  std::vector<Place> at(J);
-  for (std::size_t i = 0; i < L; ++i)
-    for (std::size_t c = 0; c < d; ++c) {
-      const double s = (static_cast<double>(i) + b.gauss[c]) / static_cast<double>(L);
-      for (std::size_t j = 0; j < J; ++j) {
-        at[j] = j == 0 ? Place{0, i, b.gauss[c]} : locate(s - sys.delays[j] / o.period, L);
-        x[j] = xstar + value_at(b, L, at[j], node);
-      }
-      const Linearised lin = linearise(sys, x);
-      const auto row = static_cast<Eigen::Index>((i * d + c) * n), rows = static_cast<Eigen::Index>(n);
-      for (std::size_t m = 0; m <= d; ++m)
-        W.block(row, column(0, i * d + m), rows, rows).diagonal().array() +=
-            static_cast<double>(L) * b.slope(m, b.gauss[c]);
-      for (std::size_t j = 0; j < J; ++j)
+  const auto own = [&](const Eigen::MatrixXd& A) {
+    return A.bottomRightCorner(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(n));
+  };
+  for_each_collocation_point(
+      sys, b, L, T, state, [&](std::size_t i, std::size_t c, const std::vector<Place>& at, const Linearised& lin) {
+        const auto row = static_cast<Eigen::Index>((i * d + c) * n), rows = static_cast<Eigen::Index>(n);
         for (std::size_t m = 0; m <= d; ++m)
-          W.block(row, column(at[j].period, at[j].interval * d + m), rows, rows) -=
-              o.period * b.value(m, at[j].xi) * lin.A[j];
-    }
-  // W [Y_0; Y_-1; ...; Y_-K] = 0: Y_0 = -A^-1 [B_1 .. B_K] [Y_-1; ..], a companion
-  // matrix of the periods of history actually referenced.
+          W.block(row, column(0, i * d + m), rows, rows).diagonal().array() +=
+              static_cast<double>(L) * b.slope(m, b.gauss[c]);
+        for (std::size_t j = 0; j < J; ++j)
+          for (std::size_t m = 0; m <= d; ++m)
+            W.block(row, column(at[j].period, at[j].interval * d + m), rows, rows) -=
+                T * b.value(m, at[j].xi) * own(lin.A[j]);
+      });
   const auto Nn = static_cast<Eigen::Index>(N * n);
   std::size_t used = 1;
   for (std::size_t p = 1; p <= K; ++p)
@@ -354,8 +375,18 @@ void floquet_multipliers(const OrbitFamily& family, const CollocationMesh& mesh,
   C.topRows(Nn) = S;
   if (used > 1) C.bottomLeftCorner(dim - Nn, dim - Nn).setIdentity();
   const Eigen::VectorXcd mu = Eigen::EigenSolver<Eigen::MatrixXd>(C, false).eigenvalues();
-  o.multipliers.assign(mu.data(), mu.data() + mu.size());
-  std::sort(o.multipliers.begin(), o.multipliers.end(), [](auto p, auto q) { return std::abs(p) > std::abs(q); });
+  std::vector<std::complex<double>> out(mu.data(), mu.data() + mu.size());
+  std::sort(out.begin(), out.end(), [](auto p, auto q) { return std::abs(p) > std::abs(q); });
+  return out;
+}
+}  // namespace
+
+void floquet_multipliers(const OrbitFamily& family, const CollocationMesh& mesh, PeriodicOrbit& o) {
+  const Basis b(mesh.degree);
+  const std::size_t N = o.nodes.size();
+  const auto node = [&](std::size_t k) -> const Eigen::VectorXd& { return o.nodes[k % N]; };
+  o.multipliers = monodromy_multipliers(family(o.kappa), 0, o.period, mesh,
+                                        [&](const Place& p, double) { return value_at(b, mesh.intervals, p, node); });
   std::size_t trivial = 0;
   for (std::size_t k = 1; k < o.multipliers.size(); ++k)
     if (std::abs(o.multipliers[k] - 1.0) < std::abs(o.multipliers[trivial] - 1.0)) trivial = k;
@@ -364,6 +395,62 @@ void floquet_multipliers(const OrbitFamily& family, const CollocationMesh& mesh,
   for (std::size_t k = 0; k < o.multipliers.size(); ++k)
     if (k != trivial) o.max_nontrivial = std::max(o.max_nontrivial, std::abs(o.multipliers[k]));
   o.stable = o.max_nontrivial < 1.0;
+}
+
+PeriodicOrbit forced_response(const DdeSystem& sys, std::size_t inputs, const OrbitInput& input, double period,
+                              const CollocationMesh& mesh, std::vector<Eigen::VectorXd> guess, int max_iterations) {
+  const Basis b(mesh.degree);
+  const std::size_t L = mesh.intervals, d = mesh.degree, N = L * d;
+  const std::size_t n = sys.n - inputs, J = sys.delays.size();
+  if (guess.size() != N) throw std::invalid_argument("forced_response: the guess has the wrong number of nodes");
+  const Eigen::VectorXd xstar = equilibrium(sys);
+  PeriodicOrbit r;
+  r.period = period;
+  r.nodes = std::move(guess);
+  const auto node = [&](std::size_t k) -> const Eigen::VectorXd& { return r.nodes[k % N]; };
+  const StateAt state = [&](const Place& p, double s) {
+    Eigen::VectorXd x(static_cast<Eigen::Index>(sys.n));
+    x << input(s), value_at(b, L, p, node);
+    return x;
+  };
+  const auto size = static_cast<Eigen::Index>(n * N), rows = static_cast<Eigen::Index>(n);
+  // Newton on the collocation equations of the own states; the period is the input's.
+  for (int it = 1; it <= max_iterations; ++it) {
+    Eigen::VectorXd residual(size);
+    Eigen::MatrixXd jacobian = Eigen::MatrixXd::Zero(size, size);
+    for_each_collocation_point(sys, b, L, period, state,
+                               [&](std::size_t i, std::size_t c, const std::vector<Place>& at, const Linearised& lin) {
+                                 const auto row = static_cast<Eigen::Index>((i * d + c) * n);
+                                 residual.segment(row, rows) = slope_at(b, L, at[0], node) - period * lin.f.tail(rows);
+                                 for (std::size_t m = 0; m <= d; ++m) {
+                                   const auto col = static_cast<Eigen::Index>(((i * d + m) % N) * n);
+                                   jacobian.block(row, col, rows, rows).diagonal().array() +=
+                                       static_cast<double>(L) * b.slope(m, b.gauss[c]);
+                                 }
+                                 for (std::size_t j = 0; j < J; ++j)
+                                   for (std::size_t m = 0; m <= d; ++m) {
+                                     const auto col = static_cast<Eigen::Index>(((at[j].interval * d + m) % N) * n);
+                                     jacobian.block(row, col, rows, rows) -=
+                                         period * b.value(m, at[j].xi) * lin.A[j].bottomRightCorner(rows, rows);
+                                   }
+                               });
+    const Eigen::VectorXd step = jacobian.partialPivLu().solve(residual);
+    if (!step.allFinite()) break;
+    for (std::size_t k = 0; k < N; ++k) r.nodes[k] -= step.segment(static_cast<Eigen::Index>(k * n), rows);
+    double scale = 1.0;
+    for (const auto& u : r.nodes) scale = std::max(scale, u.lpNorm<Eigen::Infinity>());
+    if (step.lpNorm<Eigen::Infinity>() <= 1e-11 * scale) {
+      r.iterations = it;
+      r.residual = residual.lpNorm<Eigen::Infinity>();
+      r.multipliers = monodromy_multipliers(sys, inputs, period, mesh, state);
+      r.trivial_distance = std::numeric_limits<double>::quiet_NaN();  // a forced response has none
+      r.max_nontrivial = r.multipliers.empty() ? 0.0 : std::abs(r.multipliers.front());
+      r.stable = r.max_nontrivial < 1.0;
+      return r;
+    }
+  }
+  r.iterations = -1;
+  return r;
 }
 
 std::vector<PeriodicOrbit> continue_orbits(const OrbitFamily& family, const CollocationMesh& mesh,

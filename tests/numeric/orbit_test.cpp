@@ -12,7 +12,9 @@
 
 #include "ccfm/core/error.hpp"
 #include "ccfm/io/scenario.hpp"
+#include "ccfm/linear/law_analysis.hpp"
 #include "ccfm/nonlinear/sweep.hpp"
+#include "ccfm/sim/metrics.hpp"
 
 using namespace ccfm;
 
@@ -247,4 +249,63 @@ TEST(Orbits, GhrOrbitIsTheCycleASimulationSettlesOn) {
   const OrbitBranch br = continue_hopf_branch(s.platoon, 30, opt);
   const double orbit = br.summaries.back().relative_speed_amplitude;
   EXPECT_NEAR(simulated_amplitude(s, br), orbit, 1e-4 * orbit);
+}
+
+// The vehicles behind the critical one, each driven by its predecessor's periodic
+// speed. Near kappa_cr, where the forcing is small, a response's largest multiplier
+// is its own loop's e^{T Re lambda} (its rightmost root at the equilibrium, from
+// the linear analysis); along the branch its amplitude is the one a simulation of
+// the whole platoon settles on. Four IDM drivers, the first critical (tau = 0.3 s),
+// three behind it with tau = 0.1 s.
+TEST(Orbits, ResponsesBehindTheCriticalVehicle) {
+  const Scenario s = parse_scenario(R"([model]
+law = "idm"
+[leader]
+speed = 20
+[[vehicle]]
+a_max = 1.2
+b_comf = 1.8
+v0 = 30
+time_headway = 1.2
+s0 = 3
+tau = 0.3
+[[vehicle]]
+count = 3
+a_max = 1.2
+b_comf = 1.8
+v0 = 30
+time_headway = 1.2
+s0 = 3
+tau = 0.1
+[simulation]
+duration = 600
+step = 0.01
+window = 20
+)",
+                                    "idm4.toml");
+  OrbitOptions opt;
+  opt.steps = 6;
+  const OrbitBranch br = continue_hopf_branch(s.platoon, 20, opt);
+  ASSERT_EQ(br.critical_vehicle, 1u);
+  const PeriodicOrbit& first = br.orbits[0];
+  ASSERT_EQ(br.responses[0].size(), 3u);
+  const PlatoonLawLinear lin = analyze_law_linear(s.platoon.with_kappa(first.kappa), 20);
+  for (const VehicleResponse& v : br.responses[0]) {
+    ASSERT_TRUE(v.converged) << v.vehicle;
+    const double own = std::exp(first.period * lin.vehicles[v.vehicle - 1].loop.rightmost_root.real());
+    EXPECT_NEAR(v.max_multiplier, own, 2e-3 * own) << v.vehicle;
+    EXPECT_TRUE(v.stable);
+  }
+  // The last orbit against a simulation of the platoon from a kick to the critical vehicle.
+  const std::size_t last = br.orbits.size() - 1;
+  SimulationCase sc = bifurcation_case(s, 1, -0.3, false);
+  sc.platoon = sc.platoon.with_kappa(br.orbits[last].kappa);
+  MetricsObserver m(sc.platoon.size(), sc.simulation.epsilon, sc.simulation.duration, sc.simulation.window);
+  ASSERT_EQ(simulate(sc, m).stop.cause, StopCause::Completed);
+  for (const VehicleResponse& v : br.responses[last]) {
+    const double simulated = *m.result().vehicles[v.vehicle - 1].window_amplitude;
+    EXPECT_NEAR(simulated, v.relative_speed_amplitude, 2e-3 * v.relative_speed_amplitude) << v.vehicle;
+  }
+  EXPECT_TRUE(platoon_stable(br, last));
+  EXPECT_LE(platoon_min_speed(br, last), br.summaries[last].min_speed);
 }

@@ -22,6 +22,22 @@ struct OrbitOptions {
   std::optional<double> kappa_to;
   /// The first two orbits at kappa_cr (1 +- f) and (1 +- 2 f) on the cycle's side.
   double start_fraction = 0.005;
+  /// How many vehicles behind the critical one get their forced periodic
+  /// response computed at each orbit (laws with a spacing policy).
+  std::size_t responses = 1000;
+};
+
+/// A vehicle behind the critical one, driven by its predecessor's periodic
+/// speed: its periodic response (of the same period) and that response's
+/// Floquet multipliers with the predecessor's motion given.
+struct VehicleResponse {
+  std::size_t vehicle = 0;
+  bool converged = false;
+  bool stable = false;
+  double max_multiplier = 0.0;
+  double relative_speed_amplitude = 0.0;        // m/s
+  double min_headway = 0.0, max_headway = 0.0;  // m
+  double min_speed = 0.0;                       // m/s
 };
 
 /// What an orbit means for the critical vehicle: its relative speed v and
@@ -59,6 +75,11 @@ struct OrbitBranch {
   std::vector<PeriodicOrbit> orbits;
   std::vector<OrbitSummary> summaries;
   std::vector<std::string> special;  // per orbit: "", or what was crossed since the one before
+  /// Per orbit: the vehicles behind the critical one (empty for GHR, or with responses = 0).
+  std::vector<std::vector<VehicleResponse>> responses;
+  /// Where the responses stop early, when they do (a response that does not
+  /// converge or leaves the model's domain), per orbit; empty otherwise.
+  std::vector<std::string> responses_note;
   /// Why the branch ends before `steps`, when it does: the next orbit leaves the
   /// model's domain (a headway at or below zero, a negative speed), where it
   /// describes no traffic; empty otherwise.
@@ -77,6 +98,13 @@ std::vector<std::string> special_points(const std::vector<PeriodicOrbit>& orbits
 /// InputError where the boundary analysis finds no Hopf point, a degenerate one
 /// (a law linear in its inputs), or none with a cycle (pair_model).
 OrbitBranch continue_hopf_branch(const Platoon& platoon, double U, const OrbitOptions& options = {});
+
+/// Every vehicle's stability at an orbit: the critical one's and each response's.
+bool platoon_stable(const OrbitBranch& b, std::size_t orbit);
+/// The lowest speed of any vehicle computed at an orbit (m/s).
+double platoon_min_speed(const OrbitBranch& b, std::size_t orbit);
+/// The largest multiplier modulus over the critical orbit and the responses.
+double platoon_max_multiplier(const OrbitBranch& b, std::size_t orbit);
 
 /// pair_model(...).family.
 OrbitFamily pair_family(const Platoon& platoon, std::size_t vehicle, double U);

@@ -59,6 +59,19 @@ PeriodicOrbit correct_orbit(const OrbitFamily& family, const CollocationMesh& me
 /// periods): sets multipliers, trivial_distance, max_nontrivial and stable.
 void floquet_multipliers(const OrbitFamily& family, const CollocationMesh& mesh, PeriodicOrbit& orbit);
 
+/// A periodic input: the values of a forced system's leading input states at
+/// scaled time s (any real: periodic in it).
+using OrbitInput = std::function<Eigen::VectorXd(double s)>;
+
+/// The periodic response, of the input's period, of a system whose first
+/// `inputs` states are given by `input` (their equations unused) and whose
+/// others follow their equations: Newton on the collocation equations of those
+/// from `guess` (their values at the L d nodes; iterations < 0 when it did not
+/// converge), and their Floquet multipliers with the input held (no trivial
+/// one: max_nontrivial is the largest modulus, trivial_distance NaN).
+PeriodicOrbit forced_response(const DdeSystem& sys, std::size_t inputs, const OrbitInput& input, double period,
+                              const CollocationMesh& mesh, std::vector<Eigen::VectorXd> guess, int max_iterations = 30);
+
 struct ContinuationOptions {
   std::size_t steps = 40;   // points after the first two
   double kappa_to = 0.0;    // stop when kappa passes it (0: only `steps`)
