@@ -11,15 +11,18 @@
 #include <fmt/ranges.h>
 
 #include "ccfm/core/error.hpp"
+#include "ccfm/io/orbits_report.hpp"
 #include "ccfm/io/report.hpp"
 #include "ccfm/nonlinear/boundary.hpp"
 #include "ccfm/nonlinear/operating_range.hpp"
+#include "ccfm/nonlinear/orbits.hpp"
 #include "ccfm/nonlinear/sweep.hpp"
 #include "ccfm/sim/equilibrium.hpp"
 #include "ccfm/sim/output.hpp"
 #include "ccfm/sim/resources.hpp"
 #include "common.hpp"
 #include "mpi_executor.hpp"
+#include "python_runner.hpp"
 
 namespace ccfm::cli {
 
@@ -167,12 +170,15 @@ void register_bifurcation(CLI::App& app, int& exit_code) {
     ScenarioArgs scenario;
     std::string kappa, out;
     double perturbation = -1e-3;
-    bool paper = false, json = false, quiet = false, force = false;
+    bool paper = false, json = false, quiet = false, force = false, orbits = false;
     unsigned threads = 0;
   };
   auto a = std::make_shared<Args>();
   a->scenario.add_to(*cmd);
   cmd->add_flag("--force", a->force, "Run even when the estimated time or memory of the runs exceeds this machine's");
+  cmd->add_flag("--orbits", a->orbits,
+                "Also continue the branch of periodic orbits over the --kappa range (ccfm orbits) into --out, and "
+                "draw it beside the runs (orbits.png)");
   cmd->add_option("--kappa", a->kappa, "FROM:TO:COUNT")->required();
   cmd->add_option("--out", a->out, "Directory for bifurcation.csv and bifurcation.json");
   cmd->add_option("--perturbation", a->perturbation, "m/s added to the critical vehicle's speed over the history")
@@ -190,6 +196,10 @@ void register_bifurcation(CLI::App& app, int& exit_code) {
   cmd->callback([a, &exit_code] {
     const Scenario s = a->scenario.load();
     const std::vector<double> kappas = parse_range(a->kappa, "--kappa");
+    if (a->orbits && a->out.empty())
+      throw InputError("--orbits writes orbits.csv, orbits.json and the figure beside bifurcation's files: give --out");
+    if (a->orbits && s.road.ring())
+      throw InputError("--orbits: periodic orbits know open platoons only so far (docs/orbits.md)");
     BifurcationOptions opt{a->perturbation, a->paper, a->threads};
     try {
       validate_bifurcation_options(opt, flow_speed(s));
@@ -237,7 +247,26 @@ void register_bifurcation(CLI::App& app, int& exit_code) {
       json_file.write(doc.dump(2) + "\n");
       out->add(csv_file);
       out->add(json_file);
+      // The branch over the same range, into the same set of files.
+      std::optional<AtomicFile> orbits_csv_file, orbits_json_file;
+      if (a->orbits) {
+        OrbitOptions oo;
+        oo.steps = 400;  // the range decides where it stops
+        const double side = ba.limit_cycle_side == "below" ? -1.0 : 1.0;
+        oo.kappa_to = side > 0 ? kappas.back() : kappas.front();
+        const OrbitBranch branch = continue_hopf_branch(s.platoon, s.leader.final_speed(), oo);
+        orbits_csv_file.emplace(out->dir() / "orbits.csv");
+        orbits_json_file.emplace(out->dir() / "orbits.json");
+        orbits_csv_file->write(orbits_csv(branch));
+        orbits_json_file->write(orbits_json(s, branch).dump(2) + "\n");
+        out->add(*orbits_csv_file);
+        out->add(*orbits_json_file);
+      }
       out->commit();
+      if (a->orbits)
+        if (const int rc = run_python({"plot-orbits", out->dir().string()}); rc != 0)
+          std::cerr << "ccfm: warning: orbits.png not drawn (python3 -m ccfm plot-orbits exited " << rc
+                    << "); the csv and json files are complete\n";
     }
     if (a->json)
       std::cout << doc.dump(2) << "\n";

@@ -260,6 +260,8 @@ cli_test(hopf_ghr_ring_m1 2 "this ring has m != 0" hopf ${LAWS}/ghr_ring.toml --
 cli_test(orbits_idm 0 "kappa_cr = 8.3583.*supercritical.*\n.*\nparameter,period_s,stable,max_multiplier.*\n.*hopf\n.*true" orbits ${LAWS}/idm_follower.toml --steps 6)
 cli_test(orbits_idm_out 0 "\"special_points_located\": false" orbits ${LAWS}/idm_follower.toml --steps 4 --json --out ${CMAKE_CURRENT_BINARY_DIR}/out/orbits)
 cli_test(orbits_ovm_cut 0 "The branch ends: the orbit at kappa = .* has the car reversing" orbits ${LAWS}/ovm_platoon.toml)
+cli_test(bifurcation_orbits 0 "Wrote .*bifurcation.csv" bifurcation ${LAWS}/idm_follower.toml --kappa 8.5:9.5:3 --orbits --out ${CMAKE_CURRENT_BINARY_DIR}/out/bifo)
+cli_test(bifurcation_orbits_no_out 2 "--orbits writes orbits.csv, orbits.json and the figure beside bifurcation's files: give --out" bifurcation ${LAWS}/idm_follower.toml --kappa 8.5:9.5:3 --orbits)
 cli_test(orbits_ghr 2 "GHR with m and l both non-zero has no limit cycle at its Hopf point" orbits)
 cli_test(orbits_ghr_m0 0 "supercritical.*\n.*\nparameter.*\n.*hopf\n.*true" orbits ${LAWS}/single_follower.toml --set m=0 --set l=2 --set vehicle.1.alpha=1000 --set vehicle.1.tau=0.5 --set leader.speed=30 --steps 3)
 cli_test(orbits_parameter 2 "--parameter = tau: must be \"kappa\"" orbits ${LAWS}/idm_follower.toml --parameter tau)
