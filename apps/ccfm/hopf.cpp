@@ -276,9 +276,23 @@ void register_bifurcation(CLI::App& app, int& exit_code) {
                                points.size() == 1 ? "" : "s");
     else
       std::cout << csv;
-    std::vector<std::string> unsettled;
+    // Past a supercritical point a run ends on an oscillation by design: the stable
+    // cycle. "Settled" (below 1% of the peak) is about dying out, so those points are
+    // said apart; elsewhere an oscillation left at the end is a transient.
+    const bool super = ba.classification == BoundaryClass::Supercritical;
+    const auto on_cycle_side = [&](double kappa) {
+      return super && (ba.limit_cycle_side == "above") == (kappa > ba.kappa_cr) && kappa != ba.kappa_cr;
+    };
+    std::vector<std::string> unsettled, cycling;
     for (const auto& p : points)
-      if (!p.settled && p.stop == StopCause::Completed) unsettled.push_back(fmt::format("{:.6g}", p.kappa));
+      if (!p.settled && p.stop == StopCause::Completed)
+        (on_cycle_side(p.kappa) ? cycling : unsettled).push_back(fmt::format("{:.6g}", p.kappa));
+    if (!cycling.empty())
+      std::cerr << fmt::format(
+          "ccfm: note: {} of {} runs end on an oscillation, on the side of kappa_cr = {:.6g} where the supercritical "
+          "Hopf point's stable cycle lies (kappa = {}): their window amplitude is that cycle's if the run was long "
+          "enough to reach it (`ccfm orbits` computes the cycle itself)\n",
+          cycling.size(), points.size(), ba.kappa_cr, fmt::join(cycling, ", "));
     if (!unsettled.empty())
       std::cerr << fmt::format(
           "ccfm: warning: {} of {} runs did not settle (final-window amplitude above 1% of the "

@@ -80,7 +80,8 @@ void register_orbits(CLI::App& app, int& exit_code) {
   cmd->add_option("--responses", a->responses, "Vehicles behind the critical one whose periodic responses are computed")
       ->capture_default_str()
       ->check(CLI::Range(0, 1000000));
-  cmd->add_option("--out", a->out, "Directory for orbits.csv, orbits.json and the figure orbits.png/.svg");
+  cmd->add_option("--out", a->out,
+                  "Directory for orbits.csv, orbits.json, orbit_profiles.csv and the figure orbits.png/.svg");
   cmd->add_flag("--json", a->json, "Print orbits.json");
   cmd->footer(
       "Columns and method: docs/orbits.md. Open roads so far: any law with a spacing policy, and GHR with m = 0\n"
@@ -99,11 +100,14 @@ void register_orbits(CLI::App& app, int& exit_code) {
     const nlohmann::json doc = orbits_json(s, b);
     if (!a->out.empty()) {
       OutputSet out(a->out);
-      AtomicFile csv_file(out.dir() / "orbits.csv"), json_file(out.dir() / "orbits.json");
+      AtomicFile csv_file(out.dir() / "orbits.csv"), json_file(out.dir() / "orbits.json"),
+          profiles(out.dir() / "orbit_profiles.csv");
       csv_file.write(csv);
       json_file.write(doc.dump(2) + "\n");
+      profiles.write(orbit_profiles_csv(b));
       out.add(csv_file);
       out.add(json_file);
+      out.add(profiles);
       out.commit();
     }
     if (a->json)

@@ -41,8 +41,10 @@ std::vector<Row> rows(const OrbitBranch& b) {
 }
 }  // namespace
 
+namespace {
 // A number's cell: empty where it does not apply (NaN: GHR with l = 0 has no headway).
 std::string cell(double x) { return std::isfinite(x) ? format_number(x) : std::string(); }
+}  // namespace
 
 std::string orbits_csv(const OrbitBranch& b) {
   std::string csv =
@@ -54,6 +56,20 @@ std::string orbits_csv(const OrbitBranch& b) {
                        r.max_multiplier ? format_number(*r.max_multiplier) : "", b.critical_vehicle,
                        format_number(r.amplitude), cell(r.min_headway), cell(r.max_headway), format_number(r.min_speed),
                        r.special);
+  return csv;
+}
+
+std::string orbit_profiles_csv(const OrbitBranch& b, std::size_t samples) {
+  std::string csv = "point,parameter,s,time_s,relative_speed_mps,headway_m\n";
+  for (std::size_t k = 0; k < b.orbits.size(); ++k) {
+    const PeriodicOrbit& o = b.orbits[k];
+    for (std::size_t q = 0; q < samples; ++q) {
+      const double s = static_cast<double>(q) / static_cast<double>(samples);
+      const OrbitSample x = sample_orbit(o, b.mesh, b.layout, b.spacing, s);
+      csv += fmt::format("{},{},{},{},{},{}\n", k + 1, format_number(o.kappa), format_number(s),
+                         format_number(s * o.period), format_number(x.relative_speed), cell(x.headway));
+    }
+  }
   return csv;
 }
 

@@ -57,27 +57,32 @@ OrbitFamily pair_family(const Platoon& platoon, std::size_t vehicle, double U) {
   return pair_model(platoon, vehicle, U).family;
 }
 
+OrbitSample sample_orbit(const PeriodicOrbit& o, const CollocationMesh& mesh, const OrbitLayout& layout, double spacing,
+                         double s) {
+  const Eigen::VectorXd x = orbit_state(o, mesh, s);
+  OrbitSample r;
+  r.relative_speed = layout.relative_speed
+                         ? x(static_cast<Eigen::Index>(*layout.relative_speed))
+                         : orbit_derivative(o, mesh, s)(static_cast<Eigen::Index>(*layout.headway)) / o.period;
+  r.headway = layout.headway ? spacing + x(static_cast<Eigen::Index>(*layout.headway))
+                             : std::numeric_limits<double>::quiet_NaN();
+  return r;
+}
+
 OrbitSummary summarize(const PeriodicOrbit& o, const CollocationMesh& mesh, const PairModel& model, double U) {
   // Sampled finely between the nodes: the interpolant's extremes to its own accuracy.
   const std::size_t samples = 16 * o.nodes.size();
-  double vmin = 1e300, vmax = -1e300, ymin = 1e300, ymax = -1e300;
+  double vmin = 1e300, vmax = -1e300, hmin = 1e300, hmax = -1e300;
   for (std::size_t k = 0; k < samples; ++k) {
-    const double s = static_cast<double>(k) / static_cast<double>(samples);
-    const Eigen::VectorXd x = orbit_state(o, mesh, s);
-    const double v = model.layout.relative_speed
-                         ? x(static_cast<Eigen::Index>(*model.layout.relative_speed))
-                         : orbit_derivative(o, mesh, s)(static_cast<Eigen::Index>(*model.layout.headway)) / o.period;
-    vmin = std::min(vmin, v);
-    vmax = std::max(vmax, v);
-    if (model.layout.headway) {
-      const double y = x(static_cast<Eigen::Index>(*model.layout.headway));
-      ymin = std::min(ymin, y);
-      ymax = std::max(ymax, y);
-    }
+    const OrbitSample x =
+        sample_orbit(o, mesh, model.layout, model.spacing, static_cast<double>(k) / static_cast<double>(samples));
+    vmin = std::min(vmin, x.relative_speed);
+    vmax = std::max(vmax, x.relative_speed);
+    hmin = std::min(hmin, x.headway);
+    hmax = std::max(hmax, x.headway);
   }
   const double nan = std::numeric_limits<double>::quiet_NaN();
-  return {0.5 * (vmax - vmin), model.layout.headway ? model.spacing + ymin : nan,
-          model.layout.headway ? model.spacing + ymax : nan, U - vmax};
+  return {0.5 * (vmax - vmin), model.layout.headway ? hmin : nan, model.layout.headway ? hmax : nan, U - vmax};
 }
 
 namespace {

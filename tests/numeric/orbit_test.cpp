@@ -9,8 +9,10 @@
 #include <cmath>
 #include <numbers>
 #include <random>
+#include <sstream>
 
 #include "ccfm/core/error.hpp"
+#include "ccfm/io/orbits_report.hpp"
 #include "ccfm/io/scenario.hpp"
 #include "ccfm/linear/law_analysis.hpp"
 #include "ccfm/nonlinear/sweep.hpp"
@@ -308,4 +310,39 @@ window = 20
   }
   EXPECT_TRUE(platoon_stable(br, last));
   EXPECT_LE(platoon_min_speed(br, last), br.summaries[last].min_speed);
+}
+
+// orbit_profiles.csv samples each orbit from the same interpolant: its extremes
+// over the period bracket the summary's, and its rows are the orbits'.
+TEST(Orbits, ProfilesAreTheOrbitsOverOnePeriod) {
+  OrbitOptions opt;
+  opt.steps = 2;
+  const OrbitBranch br = continue_hopf_branch(idm().platoon, 20, opt);
+  const std::string csv = orbit_profiles_csv(br, 50);
+  std::istringstream in(csv);
+  std::string line;
+  std::getline(in, line);
+  EXPECT_EQ(line, "point,parameter,s,time_s,relative_speed_mps,headway_m");
+  std::vector<double> vmax(br.orbits.size(), -1e300), vmin(br.orbits.size(), 1e300);
+  std::size_t rows = 0;
+  while (std::getline(in, line)) {
+    std::istringstream row(line);
+    std::string cellv;
+    std::vector<double> x;
+    while (std::getline(row, cellv, ',')) x.push_back(std::stod(cellv));
+    ASSERT_EQ(x.size(), 6u);
+    const auto k = static_cast<std::size_t>(x[0]) - 1;
+    EXPECT_EQ(x[1], br.orbits[k].kappa);
+    EXPECT_NEAR(x[3], x[2] * br.orbits[k].period, 1e-12);
+    vmax[k] = std::max(vmax[k], x[4]);
+    vmin[k] = std::min(vmin[k], x[4]);
+    ++rows;
+  }
+  EXPECT_EQ(rows, 50 * br.orbits.size());
+  // 50 samples see the extremes to within the curvature over 1/50 period (cos(pi/50) ~ 0.998).
+  for (std::size_t k = 0; k < br.orbits.size(); ++k) {
+    const double a = br.summaries[k].relative_speed_amplitude;
+    EXPECT_NEAR(0.5 * (vmax[k] - vmin[k]), a, 0.005 * a);
+    EXPECT_LE(0.5 * (vmax[k] - vmin[k]), a * (1 + 1e-12));
+  }
 }

@@ -14,5 +14,9 @@ namespace ccfm {
 /// The rows: the Hopf point first (amplitude 0, special "hopf"), then each orbit.
 std::string orbits_csv(const OrbitBranch& b);
 nlohmann::json orbits_json(const Scenario& s, const OrbitBranch& b);
+/// orbit_profiles.csv: each orbit over one period, `samples` points of it: the
+/// point's row in orbits.csv (1 = the first orbit), kappa, the scaled time s in
+/// [0, 1), t = s T (s), and the critical vehicle's relative speed (m/s) and headway (m).
+std::string orbit_profiles_csv(const OrbitBranch& b, std::size_t samples = 100);
 
 }  // namespace ccfm

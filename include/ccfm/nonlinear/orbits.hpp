@@ -66,6 +66,14 @@ PairModel pair_model(const Platoon& platoon, std::size_t vehicle, double U);
 
 OrbitSummary summarize(const PeriodicOrbit& o, const CollocationMesh& mesh, const PairModel& model, double U);
 
+/// The critical vehicle's relative speed (m/s) and headway (m; NaN without one)
+/// on an orbit at scaled time s.
+struct OrbitSample {
+  double relative_speed = 0.0, headway = 0.0;
+};
+OrbitSample sample_orbit(const PeriodicOrbit& o, const CollocationMesh& mesh, const OrbitLayout& layout, double spacing,
+                         double s);
+
 struct OrbitBranch {
   BoundaryAnalysis boundary;  // where it starts (analyze_law_boundary)
   std::size_t critical_vehicle = 0;
