@@ -19,6 +19,7 @@
 #endif
 #include "common.hpp"
 #include "full_binary.hpp"
+#include "python_runner.hpp"
 
 namespace ccfm::cli {
 
@@ -106,7 +107,7 @@ void register_simulate(CLI::App& app, int& exit_code) {
   struct Args {
     ScenarioArgs scenario;
     std::string out, format;
-    bool json = false, quiet = false, no_trajectory = false, force = false, all = false;
+    bool json = false, quiet = false, no_trajectory = false, force = false, all = false, plot = false;
     unsigned threads = 1;
   };
   auto a = std::make_shared<Args>();
@@ -120,6 +121,9 @@ void register_simulate(CLI::App& app, int& exit_code) {
   cmd->add_flag("--quiet,-q", a->quiet, "No progress on stderr");
   cmd->add_flag("--no-trajectory", a->no_trajectory, "Write only summary.json (an earlier trajectory file is removed)");
   cmd->add_flag("--all", a->all, "Print every row of a long platoon (default: the first and last ones)");
+  cmd->add_flag("--plot", a->plot,
+                "Also draw simulation.png/.svg into --out: the time-space diagram, speeds, headways and the relative "
+                "speeds of the first and the critical vehicle (a stop marked)");
   cmd->add_flag("--force", a->force, "Run even when the estimated time, memory or disk exceeds this machine's");
   cmd->add_option("--threads", a->threads,
                   "Threads on the one platoon: 2 runs its front and rear halves in a pipeline (euler, or rk4 with "
@@ -131,6 +135,8 @@ void register_simulate(CLI::App& app, int& exit_code) {
       "(nothing written).");
   cmd->callback([a, &exit_code] {
     if (!a->format.empty()) a->scenario.sets.push_back("simulation.output=" + a->format);  // recorded as an override
+    if (a->plot && a->no_trajectory)
+      throw InputError("--plot draws the trajectory: it cannot be drawn with --no-trajectory");
     const Scenario s = a->scenario.load_quietly();
     if (kLight && !a->no_trajectory && s.simulation.output == TrajectoryFormat::NetCdf) {
       exit_code = run_full(remembered_argv(), "a NetCDF trajectory");  // which reads the scenario again
@@ -243,6 +249,12 @@ void register_simulate(CLI::App& app, int& exit_code) {
     }
     if (r.stop.cause != StopCause::Completed) std::cerr << "ccfm: simulation stopped: " << r.stop.message << "\n";
     exit_code = exit_code_for(r.stop.cause);
+    // The figure from the files just written, by the Python package: the files are
+    // the results, and a figure that cannot be drawn is a warning.
+    if (a->plot)
+      if (const int rc = run_python({"plot-simulation", dir.string()}); rc != 0)
+        std::cerr << "ccfm: warning: simulation.png not drawn (python3 -m ccfm plot-simulation exited " << rc
+                  << "); the trajectory and summary.json are complete\n";
   });
 }
 

@@ -16,6 +16,9 @@ def main(argv=None) -> int:
     ps.add_argument("dir")
     pr = sub.add_parser("plot-robust", help="draw DIR/robust.json and samples.csv (from ccfm robust) into robust.png")
     pr.add_argument("dir")
+    pm = sub.add_parser("plot-simulation", help="draw DIR/trajectory.csv or .nc and summary.json (from ccfm "
+                        "simulate) into DIR/simulation.png and .svg")
+    pm.add_argument("dir")
     po = sub.add_parser("plot-orbits", help="draw DIR/orbits.json (from ccfm orbits) into DIR/orbits.png and .svg, "
                         "with DIR/bifurcation.csv's simulated points when there")
     po.add_argument("dir")
@@ -43,6 +46,8 @@ def main(argv=None) -> int:
             return _plot_calibration(args.dir)
         if args.command == "plot-orbits":
             return _plot_orbits(args.dir)
+        if args.command == "plot-simulation":
+            return _plot_simulation(args.dir)
         reproduce(args.out, progress=not args.quiet)
     except InputError as e:  # a clear message, not a traceback, for the user
         print(f"ccfm: error: {e}", file=sys.stderr)
@@ -118,6 +123,22 @@ def _plot_orbits(d: str) -> int:
         simulated = {"kappa": np.atleast_1d(t["kappa"]), "amplitude": np.atleast_1d(t["window_amplitude_mps"])}
     F.write_figure(d, "orbits", lambda data, fig: F.plot_orbits(doc, fig, simulated), None, size=(11.0, 4.0))
     print(f"wrote {os.path.join(d, 'orbits.png')}", file=sys.stderr)
+    return 0
+
+
+def _plot_simulation(d: str) -> int:
+    import json
+    import os
+    from . import figures as F
+    path = next((os.path.join(d, f) for f in ("trajectory.nc", "trajectory.csv") if os.path.exists(os.path.join(d, f))),
+                None)
+    if path is None:
+        from . import InputError
+        raise InputError(f"{d}: no trajectory.csv or trajectory.nc to draw")
+    summary = json.load(open(os.path.join(d, "summary.json")))
+    F.write_figure(d, "simulation", lambda data, fig: F.plot_simulation(F.simulation_from_file(path, summary), fig),
+                   None, size=(12.0, 7.0))
+    print(f"wrote {os.path.join(d, 'simulation.png')}", file=sys.stderr)
     return 0
 
 

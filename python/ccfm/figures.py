@@ -933,3 +933,89 @@ def plot_orbits(doc: dict, fig, simulated=None):
     ax3.set_ylabel("largest nontrivial |Floquet multiplier|", color="#d73027")
     if doc.get("ended"):
         ax.text(0.02, 0.98, "branch cut: the next orbit is not traffic", transform=ax.transAxes, va="top", fontsize=7)
+
+
+# ---------------------------------------------------------------- simulate --plot
+def simulation_from_file(path: str, summary: dict) -> dict:
+    """A run ``ccfm simulate`` wrote, as ``plot_simulation`` draws it: the
+    trajectory (column 0 the leader, or on a ring car N's image), the ring's
+    length when it is one, the stop and flags from summary.json, and the
+    critical vehicle: the follower with the largest peak |relative speed|."""
+    ds = ccfm.open_trajectory(path)
+    ring = summary.get("ring") is not None
+    length = None
+    if ring:
+        import tomllib
+        length = tomllib.loads(summary["provenance"]["scenario"])["road"]["length"]
+    vehicles = summary.get("vehicles", [])
+    critical = max(vehicles, key=lambda v: v.get("peak_relative_speed") or 0.0)["index"] if vehicles else 1
+    out = {"time": ds.time.values, "position": ds.position.values, "speed": ds.speed.values,
+           "ring_length": length, "stop": summary.get("stop") if summary.get("status") != "completed" else None,
+           "flags": summary.get("flags", []), "critical": critical}
+    ds.close()
+    return out
+
+
+def plot_simulation(d: dict, fig):
+    """simulate --plot's figure: the time-space diagram (positions round a ring
+    modulo its length), every vehicle's speed, every follower's headway, and
+    the relative speeds of the first and the critical follower; where the run
+    stopped, a dashed line and the cause, nothing past it drawn as traffic."""
+    t, x, u = d["time"], d["position"], d["speed"]
+    L = d["ring_length"]
+    axes = fig.subplots(2, 2)
+    first = 1 if x.shape[1] > 1 else 0
+    ax = axes[0, 0]
+    lo, hi = float(np.nanmin(u)), float(np.nanmax(u))
+    if L:
+        # Round the ring: each wrap starts a new segment (no line across the seam).
+        from matplotlib.collections import LineCollection
+        segs, cols = [], []
+        xm = np.mod(x[:, first:], L)
+        for i in range(xm.shape[1]):
+            for k in range(len(t) - 1):
+                if abs(xm[k + 1, i] - xm[k, i]) < 0.5 * L:
+                    segs.append([(t[k], xm[k, i]), (t[k + 1], xm[k + 1, i])])
+                    cols.append(u[k, first + i])
+        lc = LineCollection(segs, array=np.asarray(cols), cmap="RdYlGn", linewidths=0.6)
+        lc.set_clim(lo, hi)
+        ax.add_collection(lc)
+        ax.set_ylim(0, L)
+        ax.set_ylabel("position round the ring (m)")
+    else:
+        lc = _speed_lines(ax, t, x, u, lo, hi, 0.6)
+        ax.set_ylim(np.nanmin(x), np.nanmax(x))
+        ax.set_ylabel("position (m)")
+    ax.set_xlim(t.min(), t.max())
+    ax.set_xlabel("time (s)")
+    fig.colorbar(lc, ax=ax, label="speed (m/s)")
+    ax = axes[0, 1]
+    ax.plot(t, u[:, first:], lw=0.6)
+    if not L:
+        ax.plot(t, u[:, 0], color="k", lw=1.2, label="leader")
+        ax.legend(fontsize=7)
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("speed (m/s)")
+    ax = axes[1, 0]
+    headway = x[:, :-1] - x[:, 1:]
+    ax.plot(t, headway, lw=0.6)
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("headway (m)" + (" (car 1's across the seam first)" if L else ""))
+    ax = axes[1, 1]
+    c = d["critical"]
+    for i, label in ((1, "vehicle 1"), (c, f"vehicle {c} (largest peak)")):
+        if i < x.shape[1]:
+            ax.plot(t, u[:, i - 1] - u[:, i], lw=1.0, label=label)
+        if c == 1:
+            break
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("relative speed u(i-1) - u(i) (m/s)")
+    ax.legend(fontsize=7)
+    for a in axes.flat:
+        if d.get("stop"):  # a run the model broke in is marked, and nothing past it drawn as traffic
+            a.axvline(d["stop"]["time"], color="k", lw=1.0, ls="--")
+    if d.get("stop"):
+        st = d["stop"]
+        axes[0, 0].text(0.02, 0.98, f"STOPPED at t = {st['time']:.1f} s, vehicle {st['vehicle']}: {st['cause']}",
+                        transform=axes[0, 0].transAxes, va="top", fontsize=8, color="darkred",
+                        bbox={"facecolor": "white", "alpha": 0.8, "edgecolor": "darkred"})

@@ -417,3 +417,22 @@ def test_orbits_out_draws_the_branch_beside_the_simulated_points(tmp_path):
         assert (tmp_path / name).stat().st_size > 0, name
     svg = (tmp_path / "orbits.svg").read_text()
     assert "stable orbits" in svg and "simulated (bifurcation)" in svg and "Floquet" in svg
+
+
+def test_simulate_plot_draws_the_run_and_marks_a_stop(tmp_path):
+    # The CLI's --plot: a ring is drawn round itself; a run that collides is marked.
+    import subprocess
+    cli = os.path.normpath(os.path.join(os.path.dirname(ccfm.__file__), "..", "..", "ccfm"))
+    ring = tmp_path / "ring"
+    r = subprocess.run([cli, "simulate", os.path.join(EXAMPLES, "sugiyama.toml"), "--set", "simulation.duration=120",
+                        "--out", str(ring), "--plot", "-q"], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert (ring / "simulation.png").stat().st_size > 0
+    assert "position round the ring" in (ring / "simulation.svg").read_text()
+    crash = tmp_path / "crash"
+    collision = os.path.join(os.path.dirname(__file__), "..", "..", "tests", "data", "collision.toml")
+    r = subprocess.run([cli, "simulate", collision, "--out", str(crash), "--plot", "-q"], capture_output=True,
+                       text=True, timeout=300)
+    assert r.returncode == 3, r.stderr  # a collision
+    svg = (crash / "simulation.svg").read_text()
+    assert "STOPPED at t =" in svg and "collision" in svg
