@@ -19,6 +19,7 @@
 #include "ccfm/io/report.hpp"
 #include "ccfm/io/scenario.hpp"
 #include "ccfm/linear/design.hpp"
+#include "ccfm/linear/law_linearisation.hpp"
 #include "ccfm/linear/linear.hpp"
 #include "ccfm/linear/string_stability.hpp"
 #include "ccfm/nonlinear/boundary.hpp"
@@ -523,6 +524,22 @@ PYBIND11_MODULE(_ccfm, m) {
       },
       py::arg("gain"), py::arg("tau"), py::arg("lag") = 0.0, py::arg("min_real") = -1e300,
       "Every root the spectrum engine finds with Re >= min_real, rightmost first, as (root, residual).");
+  m.def(
+      "law_spectrum",
+      [](double f_s, double f_v, double f_dv, double f_v_now, double tau, double lag, double min_real) {
+        require_range("tau", tau, 0.0, false, ranges::kTauMax, false);
+        require_range("lag", lag, 0.0, false, ranges::kLagMax, false);
+        const FollowerLoop loop{{f_s, f_v, f_dv, f_v_now}, tau, lag, 1.0};
+        SpectrumOptions opt;
+        opt.min_real = min_real;
+        std::vector<std::pair<std::complex<double>, double>> out;
+        for (const auto& r : characteristic_roots(follower_system(loop), opt)) out.emplace_back(r.lambda, r.residual);
+        return out;
+      },
+      py::arg("f_s"), py::arg("f_v"), py::arg("f_dv"), py::arg("f_v_now"), py::arg("tau"), py::arg("lag") = 0.0,
+      py::arg("min_real") = -1e300,
+      "A follower's loop under any law from its partials (analyze --json's `partials`): every root the spectrum "
+      "engine finds with Re >= min_real, rightmost first, as (root, residual).");
   m.def(
       "characteristic_roots",
       [](double gain, double tau, const std::vector<int>& branches) {

@@ -5,6 +5,8 @@
 #include <csignal>
 
 #include "ccfm/core/error.hpp"
+#include "ccfm/sim/output.hpp"
+#include "python_runner.hpp"
 
 namespace ccfm::cli {
 
@@ -65,6 +67,18 @@ std::int64_t integer_option(const std::string& flag, const std::string& text, st
     throw InputError(flag + " " + echo(text) + ": must be an integer in [" + std::to_string(lo) + ", " +
                      std::to_string(hi) + "]");
   return v;
+}
+
+void write_report(const std::string& dir, const std::string& name, const nlohmann::json& doc, bool plot) {
+  OutputSet out(dir);
+  AtomicFile file(out.dir() / (name + ".json"));
+  file.write(doc.dump(2) + "\n");
+  out.add(file);
+  out.commit();
+  if (plot)
+    if (const int rc = run_python({"plot-" + name, out.dir().string()}); rc != 0)
+      std::cerr << "ccfm: warning: " << name << ".png not drawn (python3 -m ccfm plot-" << name << " exited " << rc
+                << "); " << name << ".json is complete\n";
 }
 
 }  // namespace ccfm::cli

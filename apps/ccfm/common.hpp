@@ -30,6 +30,11 @@ enum Exit : int {
   kNonFinite = 5,      // simulation stopped: a value stopped being finite
 };
 
+/// NAME.json into DIR atomically, and with `plot` the figure NAME.png/.svg drawn
+/// from it by the Python package (python3 -m ccfm plot-NAME DIR; a figure that
+/// cannot be drawn is a warning, the JSON being the result).
+void write_report(const std::string& dir, const std::string& name, const nlohmann::json& doc, bool plot);
+
 /// calibrate's line in `ccfm --help` (ccfm lists it; ccfm-full runs it).
 inline constexpr const char* kCalibrateSummary =
     "Fit each follower's alpha and tau (and optionally its actuator lag, a shared m and l) to observed trajectories";
@@ -72,23 +77,32 @@ void add_report_command(CLI::App& app, const std::string& name, const std::strin
                         Compute compute, ToJson to_json_doc, Print print) {
   auto* cmd = app.add_subcommand(name, help);
   auto args = std::make_shared<ScenarioArgs>();
-  auto json = std::make_shared<bool>(false), all = std::make_shared<bool>(false), force = std::make_shared<bool>(false);
+  auto json = std::make_shared<bool>(false), all = std::make_shared<bool>(false), force = std::make_shared<bool>(false),
+       plot = std::make_shared<bool>(false);
+  auto out = std::make_shared<std::string>();
   args->add_to(*cmd);
   cmd->add_flag("--json", *json, "Print the results as JSON");
   cmd->add_flag("--all", *all, "Print every row of a long platoon (default: the first and last ones)");
   cmd->add_flag("--force", *force, "Run even when the estimated time or memory exceeds this machine's");
-  cmd->callback([name, args, json, all, force, &exit_code, compute, to_json_doc, print] {
+  cmd->add_option("--out", *out, "Directory for " + name + ".json (and, with --plot, " + name + ".png/.svg)");
+  cmd->add_flag("--plot", *plot, "Also draw " + name + ".png/.svg into --out (an open road)");
+  cmd->callback([name, args, json, all, force, plot, out, &exit_code, compute, to_json_doc, print] {
     const Scenario s = args->load();  // analyze and hopf know rings
+    if (*plot && out->empty()) throw InputError("--plot draws " + name + ".png into --out DIR: give --out");
+    if (*plot && s.road.ring())
+      throw InputError("--plot: " + name +
+                       "'s figure is drawn for open roads so far (a ring's: `ccfm simulate --plot`)");
     for (const std::string& w : plausibility_warnings(s)) std::cerr << "ccfm: warning: " << w << "\n";
     if (!*force)
       check_study(name + " of " + plural(s.platoon.size(), "follower"), estimate_platoon_report(s.platoon.size()),
                   "use fewer followers", "pass --force");
     const auto r = compute(s);
-    if (*json) {
-      nlohmann::json doc = to_json_doc(r);
-      doc["provenance"] = provenance_json(s);
+    nlohmann::json doc = to_json_doc(r);
+    doc["provenance"] = provenance_json(s);
+    if (!out->empty()) write_report(*out, name, doc, *plot);
+    if (*json)
       std::cout << doc.dump(2) << "\n";
-    } else
+    else
       print(s, r, *all);
     exit_code = kOk;
   });

@@ -27,7 +27,7 @@ from . import _ccfm, _files
 from ._ccfm import InputError, Scenario, lambert_w, characteristic_roots, convergence_rate, \
     convergence_rate_fb, regime, regime_code, peak_gain, beta_star, fastest_delay, NON_OSCILLATORY_THRESHOLD, \
     STRING_STABLE_THRESHOLD, \
-    HOPF_THRESHOLD, loop_thresholds, rightmost_root, spectrum
+    HOPF_THRESHOLD, loop_thresholds, rightmost_root, spectrum, law_spectrum
 
 __version__ = _ccfm.__version__
 __all__ = ["InputError", "SimulationStopped", "Scenario", "load", "from_toml", "from_dict", "to_dict", "with_overrides",
@@ -38,7 +38,7 @@ __all__ = ["InputError", "SimulationStopped", "Scenario", "load", "from_toml", "
            "sweep", "robust", "calibrate",
            "Trajectory", "open_trajectory",
            "lambert_w", "characteristic_roots", "convergence_rate", "convergence_rate_fb", "regime", "regime_code",
-           "peak_gain", "beta_star", "fastest_delay", "loop_thresholds", "rightmost_root", "spectrum",
+           "peak_gain", "beta_star", "fastest_delay", "loop_thresholds", "rightmost_root", "spectrum", "law_spectrum",
            "NON_OSCILLATORY_THRESHOLD", "STRING_STABLE_THRESHOLD", "HOPF_THRESHOLD"]
 
 
@@ -596,6 +596,7 @@ __all__ = [
     "from_toml",
     "hopf",
     "lambert_w",
+    "law_spectrum",
     "load",
     "loop_thresholds",
     "open_trajectory",

@@ -19,6 +19,9 @@ def main(argv=None) -> int:
     pm = sub.add_parser("plot-simulation", help="draw DIR/trajectory.csv or .nc and summary.json (from ccfm "
                         "simulate) into DIR/simulation.png and .svg")
     pm.add_argument("dir")
+    for name in ("analyze", "hopf"):
+        pa = sub.add_parser(f"plot-{name}", help=f"draw DIR/{name}.json (from ccfm {name} --out) into DIR/{name}.png")
+        pa.add_argument("dir")
     po = sub.add_parser("plot-orbits", help="draw DIR/orbits.json (from ccfm orbits) into DIR/orbits.png and .svg, "
                         "with DIR/bifurcation.csv's simulated points when there")
     po.add_argument("dir")
@@ -48,6 +51,8 @@ def main(argv=None) -> int:
             return _plot_orbits(args.dir)
         if args.command == "plot-simulation":
             return _plot_simulation(args.dir)
+        if args.command in ("plot-analyze", "plot-hopf"):
+            return _plot_report(args.dir, args.command[5:])
         reproduce(args.out, progress=not args.quiet)
     except InputError as e:  # a clear message, not a traceback, for the user
         print(f"ccfm: error: {e}", file=sys.stderr)
@@ -139,6 +144,17 @@ def _plot_simulation(d: str) -> int:
     F.write_figure(d, "simulation", lambda data, fig: F.plot_simulation(F.simulation_from_file(path, summary), fig),
                    None, size=(12.0, 7.0))
     print(f"wrote {os.path.join(d, 'simulation.png')}", file=sys.stderr)
+    return 0
+
+
+def _plot_report(d: str, name: str) -> int:
+    import json
+    import os
+    from . import figures as F
+    doc = json.load(open(os.path.join(d, f"{name}.json")))
+    draw = F.plot_analyze if name == "analyze" else F.plot_hopf
+    F.write_figure(d, name, lambda data, fig: draw(doc, fig), None, size=(11.0, 4.2))
+    print(f"wrote {os.path.join(d, name + '.png')}", file=sys.stderr)
     return 0
 
 

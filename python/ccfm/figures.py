@@ -1019,3 +1019,110 @@ def plot_simulation(d: dict, fig):
         axes[0, 0].text(0.02, 0.98, f"STOPPED at t = {st['time']:.1f} s, vehicle {st['vehicle']}: {st['cause']}",
                         transform=axes[0, 0].transAxes, va="top", fontsize=8, color="darkred",
                         bbox={"facecolor": "white", "alpha": 0.8, "edgecolor": "darkred"})
+
+
+# ---------------------------------------------------------------- analyze --plot, hopf --plot
+REGIME_COLOURS = ("#1a9850", "#a6d96a", "#fdae61", "#d73027")  # regime_map.png's, its order
+
+
+def _law_rank(v: dict) -> int:
+    """A follower's verdict (analyze --json's, any law) as regime_map.png's colour
+    index (0 non-oscillatory, 1 oscillatory string stable, 2 string unstable, 3 unstable)."""
+    if not v["locally_stable"]:
+        return 3
+    return 2 if not v["string_stable"] else (0 if v["non_oscillatory"] else 1)
+
+
+def _critical_roots(s, v: dict, ghr: bool):
+    """The rightmost roots of follower v's loop (spectrum engine), as an array."""
+    tau, lag = v["tau"], v.get("actuator_lag", 0.0) or 0.0
+    floor = -6.0 / max(tau, 0.05)
+    if ghr:
+        roots = ccfm.spectrum(v["beta_tau"] / tau if tau > 0 else 0.0, tau, lag, floor)
+    else:
+        p = v["partials"]
+        roots = ccfm.law_spectrum(p["f_s"], p["f_v"], p["f_dv"], p["f_v_now"], tau, lag, floor)
+    return np.array([r for r, _ in roots])
+
+
+def _draw_roots(ax, roots, title):
+    ax.axvline(0.0, color="0.4", ls="--", lw=0.8)
+    ax.scatter(roots.real, roots.imag, s=18, c=["#d73027" if r.real > 0 else "#4575b4" for r in roots])
+    ax.set_xlabel("Re (1/s)")
+    ax.set_ylabel("Im (rad/s)")
+    ax.set_title(title, fontsize=9)
+
+
+def plot_analyze(doc: dict, fig):
+    """analyze --plot's figure: the followers on the stability chart and the critical
+    (or slowest) follower's rightmost roots. GHR: regime_map.png's (alpha, tau) map at
+    that follower's speed, headway and lag, every follower a dot in its own verdict's
+    colour; another law: each follower at (tau, kappa / kappa_cr), the boundary at 1."""
+    ax, ax2 = fig.subplots(1, 2)
+    vs, pl = doc["vehicles"], doc["platoon"]
+    ghr = "beta_star" in vs[0] and vs[0]["beta_star"] is not None
+    k = pl.get("critical_vehicle") or pl["slowest_vehicle"]
+    c = vs[k - 1]
+    if ghr:
+        from matplotlib.colors import ListedColormap
+        per_alpha = c["beta_tau"] / (c["tau"] * c["alpha"])  # kappa beta* per unit alpha at its U, b
+        tau = np.linspace(0.005, max(1.0, 1.3 * max(v["tau"] for v in vs)), 200)
+        alpha = np.linspace(0.0, max(1.2, 1.3 * max(v["alpha"] for v in vs)), 200)
+        lag = c.get("actuator_lag", 0.0) or 0.0
+        th = [ccfm.loop_thresholds(float(t), lag) for t in tau]
+        A, T = np.meshgrid(alpha, tau)
+        g = A * per_alpha
+        cut = lambda key: np.array([x[key] for x in th])[:, None]  # noqa: E731
+        region = np.where(g <= cut("non_oscillatory"), 0, np.where(g <= cut("string_stable"), 1,
+                          np.where(g < cut("critical"), 2, 3)))
+        ax.pcolormesh(alpha, tau, region, cmap=ListedColormap(REGIME_COLOURS), vmin=-0.5, vmax=3.5, shading="auto")
+        for v in vs:
+            ax.plot(v["alpha"], v["tau"], "o", color=REGIME_COLOURS[_law_rank(v)], mec="k", ms=6)
+        ax.plot(c["alpha"], c["tau"], "o", mfc="none", mec="k", ms=12, mew=2)
+        ax.set_xlabel("alpha")
+        ax.set_ylabel("tau (s)")
+        ax.set_title(f"the map at vehicle {k}'s speed, headway and lag; dots: every follower", fontsize=9)
+    else:
+        kappa = ccfm.from_toml(doc["provenance"]["scenario"]).to_dict().get("kappa", 1.0)
+        for v in vs:
+            y = kappa / v["kappa_cr"] if v.get("kappa_cr") else np.nan
+            ax.plot(v["tau"], y, "o", color=REGIME_COLOURS[_law_rank(v)], mec="k", ms=6)
+        ax.axhline(1.0, color="#d73027", lw=1, ls="--", label="kappa = kappa_cr (the Hopf boundary)")
+        ax.set_xlabel("tau (s)")
+        ax.set_ylabel("kappa / kappa_cr")
+        ax.set_title(f"law {doc.get('law', '')}: each follower (colour: its verdict)", fontsize=9)
+        ax.legend(fontsize=7)
+    s = ccfm.from_toml(doc["provenance"]["scenario"])
+    _draw_roots(ax2, _critical_roots(s, c, ghr), f"vehicle {k}'s rightmost roots")
+
+
+def plot_hopf(doc: dict, fig):
+    """hopf --plot's figure: the critical vehicle's roots at kappa_cr (a pair on the
+    imaginary axis) and the normal form's prediction against kappa within its range."""
+    ax, ax2 = fig.subplots(1, 2)
+    s = ccfm.from_toml(doc["provenance"]["scenario"])
+    at = ccfm.analyze(ccfm.with_overrides(s, {"kappa": doc["kappa_cr"]}))
+    v = at["vehicles"][doc["critical_vehicle"] - 1]
+    ghr = "beta_star" in v and v["beta_star"] is not None
+    _draw_roots(ax, _critical_roots(s, v, ghr),
+                f"vehicle {doc['critical_vehicle']} at kappa_cr = {doc['kappa_cr']:.5g}")
+    kc, rng = doc["kappa_cr"], doc.get("prediction_range") or 0.05 * doc["kappa_cr"]
+    ax2.axvline(kc, color="0.4", ls=":", lw=0.8)
+    if doc.get("amplitude_coefficient"):
+        side = 1.0 if doc["limit_cycle_side"] == "above" else -1.0
+        e = np.linspace(0.0, rng, 80)
+        ax2.plot(kc + side * e, doc["amplitude_coefficient"] * np.sqrt(e),
+                 color="#1a9850" if doc["classification"] == "supercritical" else "#d73027",
+                 ls="-" if doc["classification"] == "supercritical" else "--",
+                 label=f"{doc['classification']}: K sqrt(|kappa - kappa_cr|)")
+    elif doc.get("peak_amplitude_slope"):
+        e = np.linspace(0.0, rng, 80)
+        ax2.plot(kc + e, doc["peak_amplitude_slope"] * e, color="#fdae61", label="elliptic: peak amplitude")
+    else:
+        ax2.text(0.5, 0.5, doc["classification"] + ": no amplitude predicted", transform=ax2.transAxes,
+                 ha="center", fontsize=9)
+    ax2.set_xlabel("kappa")
+    ax2.set_ylabel("relative-speed amplitude (m/s)")
+    ax2.set_title("the normal form within its range", fontsize=9)
+    if ax2.get_legend_handles_labels()[0]:
+        ax2.legend(fontsize=7)

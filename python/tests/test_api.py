@@ -2,6 +2,7 @@
 errors with the core's messages, and results checked against independent
 computations (numpy, the characteristic equation, the trajectory itself)."""
 import cmath
+import json
 import math
 import os
 import warnings
@@ -436,3 +437,23 @@ def test_simulate_plot_draws_the_run_and_marks_a_stop(tmp_path):
     assert r.returncode == 3, r.stderr  # a collision
     svg = (crash / "simulation.svg").read_text()
     assert "STOPPED at t =" in svg and "collision" in svg
+
+
+def test_analyze_and_hopf_plot_their_figures(tmp_path):
+    # --plot draws NAME.png/.svg beside NAME.json in --out, for GHR and for another law.
+    import subprocess
+    cli = os.path.normpath(os.path.join(os.path.dirname(ccfm.__file__), "..", "..", "ccfm"))
+    for cmd, label in (("analyze", "rightmost roots"), ("hopf", "the normal form within its range")):
+        for scenario in ([], [os.path.join(EXAMPLES, "idm_follower.toml")]):
+            out = tmp_path / f"{cmd}{len(scenario)}"
+            r = subprocess.run([cli, cmd, *scenario, "--out", str(out), "--plot"], capture_output=True, text=True,
+                               timeout=300)
+            assert r.returncode == 0, r.stderr
+            assert json.loads((out / f"{cmd}.json").read_text())["provenance"]
+            assert label in (out / f"{cmd}.svg").read_text(), (cmd, scenario)
+    # The law's roots are its loop's: the rightmost one is analyze's.
+    doc = ccfm.analyze(ccfm.load(os.path.join(EXAMPLES, "idm_follower.toml")))
+    v = doc["vehicles"][0]
+    p = v["partials"]
+    roots = ccfm.law_spectrum(p["f_s"], p["f_v"], p["f_dv"], p["f_v_now"], v["tau"])
+    assert roots[0][0].real == pytest.approx(v["rightmost_root"]["re"], rel=1e-9)

@@ -266,4 +266,6 @@ cli_test(orbits_ghr 2 "GHR with m and l both non-zero has no limit cycle at its 
 cli_test(orbits_ghr_m0 0 "supercritical.*\n.*\nparameter.*\n.*hopf\n.*true" orbits ${LAWS}/single_follower.toml --set m=0 --set l=2 --set vehicle.1.alpha=1000 --set vehicle.1.tau=0.5 --set leader.speed=30 --steps 3)
 cli_test(orbits_parameter 2 "--parameter = tau: must be \"kappa\"" orbits ${LAWS}/idm_follower.toml --parameter tau)
 cli_test(simulate_plot_no_trajectory 2 "--plot draws the trajectory: it cannot be drawn with --no-trajectory" simulate --plot --no-trajectory --out ${CMAKE_CURRENT_BINARY_DIR}/out/nop)
+cli_test(analyze_plot_needs_out 2 "--plot draws analyze.png into --out DIR: give --out" analyze --plot)
+cli_test(hopf_plot_ring 2 "--plot: hopf's figure is drawn for open roads so far" hopf ${LAWS}/sugiyama.toml --plot --out ${CMAKE_CURRENT_BINARY_DIR}/out/hr)
 cli_test(design_ring 2 "road.kind = \"ring\": must be \"open\" for ccfm design" design ${LAWS}/sugiyama.toml --parameter alpha)
