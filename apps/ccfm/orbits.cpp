@@ -32,20 +32,24 @@ void print_orbits(const Scenario& s, const OrbitBranch& b, const std::string& cs
     unstable += !platoon_stable(b, k);
     behind = std::max(behind, b.responses[k].size());
   }
-  std::cout << fmt::format(
-      "\n{} orbits, kappa {:.6g} to {:.6g}; {} (every nontrivial Floquet multiplier {} the unit circle).\n",
-      b.orbits.size(), b.orbits.front().kappa, b.orbits.back().kappa,
-      unstable == 0                 ? "every one stable"
-      : unstable == b.orbits.size() ? "every one unstable"
-                                    : fmt::format("{} unstable", unstable),
-      unstable == 0 ? "inside" : "not all inside");
+  std::cout << fmt::format("\n{} orbits, kappa {:.6g} to {:.6g}; {} ({}).\n", b.orbits.size(), b.orbits.front().kappa,
+                           b.orbits.back().kappa,
+                           unstable == 0                 ? "every one stable"
+                           : unstable == b.orbits.size() ? "every one unstable"
+                                                         : fmt::format("{} unstable", unstable),
+                           unstable == 0 ? "every nontrivial Floquet multiplier inside the unit circle"
+                                         : "a nontrivial Floquet multiplier outside the unit circle");
   std::cout << fmt::format(
       "Stability, the largest multiplier and the lowest speed are the platoon's: the critical vehicle's cycle{}; "
-      "the amplitude and headways are the critical vehicle's. Special points are detected between orbits, not "
-      "located.\n",
+      "the amplitude and headways are the critical vehicle's.\n",
       behind > 0 ? fmt::format(" and the periodic responses of the {} vehicle{} behind it (orbits.json: responses)",
                                behind, behind == 1 ? "" : "s")
                  : " (no vehicle behind it computed)");
+  for (const SpecialPoint& p : locate_special_points(b))
+    std::cout << fmt::format(
+        "A {} at kappa = {:.6g} (amplitude {:.4g} m/s, period {:.4g} s), located between orbits {} "
+        "and {}.\n",
+        p.kind == "period_doubling" ? "period doubling" : p.kind, p.kappa, p.amplitude, p.period, p.after, p.after + 1);
   for (std::size_t k = 0; k < b.orbits.size(); ++k)
     if (!b.responses_note[k].empty()) {
       std::cout << fmt::format("At kappa = {:.6g} and on: {}.\n", b.orbits[k].kappa, b.responses_note[k]);

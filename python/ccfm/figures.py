@@ -906,9 +906,10 @@ def plot_orbits(doc: dict, fig, simulated=None):
     ax.plot([h["kappa_cr"]], [0.0], "ko", ms=5, label="Hopf point")
     marks = {"fold": ("s", "fold"), "period_doubling": ("D", "period doubling"), "torus": ("^", "torus")}
     for name, (m, label) in marks.items():
-        sel = [j for j, p in enumerate(pts) if p["special"] == name]
-        if sel:
-            ax.plot(k[sel], a[sel], m, color="#5e3c99", ms=6, label=f"{label} (detected)")
+        sel = [p for p in doc.get("special_points", []) if p["kind"] == name]
+        if sel:  # where they were located, between the orbits that bracket them
+            ax.plot([p["parameter"] for p in sel], [p["relative_speed_amplitude_mps"] for p in sel], m,
+                    color="#5e3c99", ms=7, label=label)
     if h.get("amplitude_coefficient") and h.get("prediction_range"):
         side = 1.0 if h["limit_cycle_side"] == "above" else -1.0
         e = np.linspace(0, h["prediction_range"], 60)

@@ -117,6 +117,16 @@ nlohmann::json orbits_json(const Scenario& s, const OrbitBranch& b) {
                       {"newton_iterations", iterations},
                       {"residual", residual}});
   }
+  nlohmann::json special = nlohmann::json::array();
+  for (const SpecialPoint& p : locate_special_points(b))
+    special.push_back({{"kind", p.kind},
+                       {"parameter", p.kappa},
+                       {"relative_speed_amplitude_mps", p.amplitude},
+                       {"period_s", p.period},
+                       {"after_point", p.after + 1},
+                       {"crossing_amplitude_mps", to_json(std::optional<double>(p.crossing_amplitude))},
+                       {"located_by", p.kind == "fold" ? "the vertex of kappa(amplitude) through three orbits"
+                                                       : "the multiplier's modulus interpolated to 1"}});
   const BoundaryAnalysis& h = b.boundary;
   return {{"scenario", s.source},
           {"parameter", "kappa"},
@@ -133,7 +143,8 @@ nlohmann::json orbits_json(const Scenario& s, const OrbitBranch& b) {
             {"alpha_prime", h.alpha_prime},
             {"prediction_range", to_json(h.prediction_range)}}},
           {"mesh", {{"intervals", b.mesh.intervals}, {"degree", b.mesh.degree}}},
-          {"special_points_located", false},
+          {"special_points_located", true},
+          {"special_points", special},
           {"ended", b.ended.empty() ? nlohmann::json(nullptr) : nlohmann::json(b.ended)},
           {"points", points},
           {"provenance", provenance_json(s)}};

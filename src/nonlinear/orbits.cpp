@@ -1,6 +1,7 @@
 #include "ccfm/nonlinear/orbits.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <complex>
 #include <functional>
@@ -297,6 +298,76 @@ std::vector<std::string> special_points(const std::vector<PeriodicOrbit>& orbits
       out[k] = "period_doubling";
     else if (a.complex != b.complex)
       out[k] = "torus";
+  }
+  return out;
+}
+
+namespace {
+// The largest modulus among an orbit's nontrivial multipliers of one kind: real
+// negative ("period_doubling"), complex ("torus"), or, for "fold", the real
+// positive one nearest 1 (its signed distance mu - 1).
+double crossing_measure(const PeriodicOrbit& o, const std::string& kind) {
+  std::size_t trivial = 0;
+  for (std::size_t k = 1; k < o.multipliers.size(); ++k)
+    if (std::abs(o.multipliers[k] - 1.0) < std::abs(o.multipliers[trivial] - 1.0)) trivial = k;
+  // No multiplier of the kind: modulus 0, far inside (-1).
+  double best = std::numeric_limits<double>::infinity(), value = kind == "fold" ? 0.0 : -1.0;
+  for (std::size_t k = 0; k < o.multipliers.size(); ++k) {
+    const std::complex<double> mu = o.multipliers[k];
+    if (k == trivial) continue;
+    const bool real = std::abs(mu.imag()) <= 1e-9 * std::abs(mu);
+    if (kind == "period_doubling" && real && mu.real() < 0) value = std::max(value, std::abs(mu) - 1.0);
+    if (kind == "torus" && !real) value = std::max(value, std::abs(mu) - 1.0);
+    if (kind == "fold" && real && mu.real() > 0 && std::abs(mu.real() - 1.0) < best) {
+      best = std::abs(mu.real() - 1.0);
+      value = mu.real() - 1.0;
+    }
+  }
+  return value;
+}
+}  // namespace
+
+std::vector<SpecialPoint> locate_special_points(const OrbitBranch& b) {
+  std::vector<SpecialPoint> out;
+  for (std::size_t k = 1; k < b.orbits.size(); ++k) {
+    if (b.special[k].empty()) continue;
+    SpecialPoint p;
+    p.kind = b.special[k];
+    p.after = k;
+    p.crossing_amplitude = std::numeric_limits<double>::quiet_NaN();
+    const auto A = [&](std::size_t i) { return b.summaries[i].relative_speed_amplitude; };
+    if (p.kind == "fold" && k + 1 < b.orbits.size()) {
+      // kappa(A) and T(A) through the three orbits about the turn; the vertex of kappa(A).
+      const double a0 = A(k - 1), a1 = A(k), a2 = A(k + 1);
+      const auto fit = [&](double y0, double y1, double y2) {
+        // Newton's divided differences: y = y0 + d1 (a - a0) + d2 (a - a0)(a - a1).
+        const double d01 = (y1 - y0) / (a1 - a0), d12 = (y2 - y1) / (a2 - a1), d2 = (d12 - d01) / (a2 - a0);
+        return std::array<double, 3>{y0, d01, d2};
+      };
+      const auto kc = fit(b.orbits[k - 1].kappa, b.orbits[k].kappa, b.orbits[k + 1].kappa);
+      const auto tc = fit(b.orbits[k - 1].period, b.orbits[k].period, b.orbits[k + 1].period);
+      // d kappa / dA = d01 + d2 (2 a - a0 - a1) = 0.
+      const double av = 0.5 * (a0 + a1) - kc[1] / (2 * kc[2]);
+      const auto at = [&](const std::array<double, 3>& c, double a) {
+        return c[0] + c[1] * (a - a0) + c[2] * (a - a0) * (a - a1);
+      };
+      p.amplitude = av;
+      p.kappa = at(kc, av);
+      p.period = at(tc, av);
+      // Where the multiplier nearest +1 crosses it, linearly between the two orbits that bracket it.
+      for (std::size_t i : {k - 1, k}) {
+        const double m0 = crossing_measure(b.orbits[i], "fold"), m1 = crossing_measure(b.orbits[i + 1], "fold");
+        if (m0 * m1 <= 0 && m0 != m1) p.crossing_amplitude = A(i) + (A(i + 1) - A(i)) * m0 / (m0 - m1);
+      }
+    } else {
+      const double m0 = crossing_measure(b.orbits[k - 1], p.kind), m1 = crossing_measure(b.orbits[k], p.kind);
+      const double t = m0 != m1 ? std::clamp(m0 / (m0 - m1), 0.0, 1.0) : 0.5;
+      const PeriodicOrbit &o0 = b.orbits[k - 1], &o1 = b.orbits[k];
+      p.kappa = o0.kappa + t * (o1.kappa - o0.kappa);
+      p.period = o0.period + t * (o1.period - o0.period);
+      p.amplitude = A(k - 1) + t * (A(k) - A(k - 1));
+    }
+    out.push_back(p);
   }
   return out;
 }

@@ -258,7 +258,7 @@ cli_test(hopf_ghr_ring_m1 2 "this ring has m != 0" hopf ${LAWS}/ghr_ring.toml --
 # Periodic orbits (docs/orbits.md): the IDM follower's stable branch, the OVM example's cut where its car
 # would reverse, and what is not continued yet refused with the reason.
 cli_test(orbits_idm 0 "kappa_cr = 8.3583.*supercritical.*\n.*\nparameter,period_s,stable,max_multiplier.*\n.*hopf\n.*true" orbits ${LAWS}/idm_follower.toml --steps 6)
-cli_test(orbits_idm_out 0 "\"special_points_located\": false" orbits ${LAWS}/idm_follower.toml --steps 4 --json --out ${CMAKE_CURRENT_BINARY_DIR}/out/orbits)
+cli_test(orbits_idm_out 0 "\"special_points_located\": true" orbits ${LAWS}/idm_follower.toml --steps 4 --json --out ${CMAKE_CURRENT_BINARY_DIR}/out/orbits)
 cli_test(orbits_ovm_cut 0 "The branch ends: the orbit at kappa = .* has the car reversing" orbits ${LAWS}/ovm_platoon.toml)
 cli_test(bifurcation_orbits 0 "Wrote .*bifurcation.csv" bifurcation ${LAWS}/idm_follower.toml --kappa 8.5:9.5:3 --orbits --out ${CMAKE_CURRENT_BINARY_DIR}/out/bifo)
 cli_test(bifurcation_orbits_no_out 2 "--orbits writes orbits.csv, orbits.json and the figure beside bifurcation's files: give --out" bifurcation ${LAWS}/idm_follower.toml --kappa 8.5:9.5:3 --orbits)

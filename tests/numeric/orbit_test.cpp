@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <random>
@@ -48,6 +49,13 @@ double equation_residual(const OrbitFamily& family, const CollocationMesh& mesh,
   }
   return worst / scale;
 }
+// The branch from a scenario's Hopf point, `steps` points after the first two.
+OrbitBranch branch(const Scenario& s, double U, std::size_t steps) {
+  OrbitOptions opt;
+  opt.steps = steps;
+  return continue_hopf_branch(s.platoon, U, opt);
+}
+
 // The half peak-to-peak relative speed a bifurcation run settles on at the
 // branch's last kappa, from a -0.3 m/s kick.
 double simulated_amplitude(const Scenario& s, const OrbitBranch& br) {
@@ -285,9 +293,7 @@ step = 0.01
 window = 20
 )",
                                     "idm4.toml");
-  OrbitOptions opt;
-  opt.steps = 6;
-  const OrbitBranch br = continue_hopf_branch(s.platoon, 20, opt);
+  const OrbitBranch br = branch(s, 20, 6);
   ASSERT_EQ(br.critical_vehicle, 1u);
   const PeriodicOrbit& first = br.orbits[0];
   ASSERT_EQ(br.responses[0].size(), 3u);
@@ -345,4 +351,41 @@ TEST(Orbits, ProfilesAreTheOrbitsOverOnePeriod) {
     EXPECT_NEAR(0.5 * (vmax[k] - vmin[k]), a, 0.005 * a);
     EXPECT_LE(0.5 * (vmax[k] - vmin[k]), a * (1 + 1e-12));
   }
+}
+
+// A fold of cycles: an ACC law with a destabilising cubic and a stabilising
+// quintic term in dv, a = k1 (s - s0 - h v) + k2 dv + c3 dv^3 - c5 dv^5 (tau = 0.4 s),
+// has a subcritical Hopf point whose unstable branch turns back at a fold and
+// comes back stable (a Bautin-like picture). The fold is located two ways, as the
+// vertex of kappa(A) and where the real multiplier nearest +1 crosses it; the two
+// agree to the continuation's step (measured 0.6%), and the stability changes there.
+TEST(Orbits, AFoldOfCyclesIsLocatedWhereItsMultiplierCrossesOne) {
+  const Scenario s = parse_scenario(R"(kappa = 1
+[model]
+law = "custom"
+acceleration = "k1*(s - s0 - h*v) + k2*dv + c3*dv^3 - c5*dv^5"
+[model.parameters]
+k1 = 0.25
+k2 = 0.4
+s0 = 4
+h = 1.2
+c3 = 0.2
+c5 = 0.05
+[leader]
+speed = 24
+[[vehicle]]
+tau = 0.4
+)",
+                                    "fold.toml");
+  const OrbitBranch br = branch(s, 24, 14);
+  ASSERT_EQ(br.boundary.classification, BoundaryClass::Subcritical);
+  const std::vector<SpecialPoint> sp = locate_special_points(br);
+  const auto fold = std::find_if(sp.begin(), sp.end(), [](const SpecialPoint& p) { return p.kind == "fold"; });
+  ASSERT_NE(fold, sp.end());
+  const std::size_t k = fold->after;
+  EXPECT_NEAR(fold->crossing_amplitude, fold->amplitude, 0.02 * fold->amplitude);
+  for (std::size_t i : {k - 1, k, k + 1}) EXPECT_LE(fold->kappa, br.orbits[i].kappa + 1e-12);
+  // Unstable on the way down from the Hopf point, stable past the fold.
+  EXPECT_FALSE(br.orbits[k - 1].stable);
+  EXPECT_TRUE(br.orbits[k + 1].stable);
 }

@@ -100,6 +100,22 @@ struct OrbitBranch {
 /// circle; at the later orbit of the two.
 std::vector<std::string> special_points(const std::vector<PeriodicOrbit>& orbits);
 
+/// A special point located between the orbits that bracket it, by interpolation
+/// along the branch (not by an extended system): a fold at the vertex of the
+/// parabola kappa(A) through the three orbits about the turn (A the relative
+/// speed's amplitude), and there too where the nontrivial real multiplier
+/// nearest +1 crosses it; a period doubling or torus where the crossing
+/// multiplier's modulus, interpolated linearly in the arclength, reaches 1.
+struct SpecialPoint {
+  std::string kind;       // "fold", "period_doubling", "torus"
+  std::size_t after = 0;  // the orbit (index) the crossing is detected at
+  double kappa = 0, amplitude = 0, period = 0;
+  /// A fold's amplitude where the multiplier crosses +1 (the same point, by another
+  /// route: their agreement measures the location's accuracy); NaN otherwise.
+  double crossing_amplitude = 0;
+};
+std::vector<SpecialPoint> locate_special_points(const OrbitBranch& b);
+
 /// The branch from the Hopf point of `platoon` behind a leader steady at U, cut
 /// where an orbit leaves the model's domain (`ended` says where and why; the
 /// branch may then be empty).
