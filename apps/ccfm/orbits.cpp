@@ -2,6 +2,7 @@
 // in kappa, with its stability (docs/orbits.md).
 #include <iostream>
 #include <memory>
+#include <numbers>
 
 #include <fmt/format.h>
 
@@ -23,7 +24,7 @@ void print_orbits(const Scenario& s, const OrbitBranch& b, const std::string& cs
   std::cout << fmt::format(
       "Born at the Hopf point kappa_cr = {:.6g} ({}; period {:.4g} s), continued in kappa by collocation on {} "
       "intervals of degree {}:\n\n",
-      h.kappa_cr, to_string(h.classification), 2 * 3.141592653589793 / h.omega0, b.mesh.intervals, b.mesh.degree);
+      h.kappa_cr, to_string(h.classification), 2 * std::numbers::pi / h.omega0, b.mesh.intervals, b.mesh.degree);
   std::cout << csv;
   if (!b.ended.empty()) std::cout << fmt::format("\nThe branch ends: {}.\n", b.ended);
   if (b.orbits.empty()) return;
