@@ -270,9 +270,7 @@ struct Outside {
 };
 Outside outside(const PeriodicOrbit& o) {
   Outside r;
-  std::size_t trivial = 0;
-  for (std::size_t k = 1; k < o.multipliers.size(); ++k)
-    if (std::abs(o.multipliers[k] - 1.0) < std::abs(o.multipliers[trivial] - 1.0)) trivial = k;
+  const std::size_t trivial = trivial_multiplier(o);
   for (std::size_t k = 0; k < o.multipliers.size(); ++k) {
     const std::complex<double> mu = o.multipliers[k];
     if (k == trivial || std::abs(mu) <= 1.0) continue;
@@ -307,9 +305,7 @@ namespace {
 // negative ("period_doubling"), complex ("torus"), or, for "fold", the real
 // positive one nearest 1 (its signed distance mu - 1).
 double crossing_measure(const PeriodicOrbit& o, const std::string& kind) {
-  std::size_t trivial = 0;
-  for (std::size_t k = 1; k < o.multipliers.size(); ++k)
-    if (std::abs(o.multipliers[k] - 1.0) < std::abs(o.multipliers[trivial] - 1.0)) trivial = k;
+  const std::size_t trivial = trivial_multiplier(o);
   // No multiplier of the kind: modulus 0, far inside (-1).
   double best = std::numeric_limits<double>::infinity(), value = kind == "fold" ? 0.0 : -1.0;
   for (std::size_t k = 0; k < o.multipliers.size(); ++k) {

@@ -381,15 +381,20 @@ std::vector<std::complex<double>> monodromy_multipliers(const DdeSystem& sys, st
 }
 }  // namespace
 
+std::size_t trivial_multiplier(const PeriodicOrbit& o) {
+  std::size_t trivial = 0;
+  for (std::size_t k = 1; k < o.multipliers.size(); ++k)
+    if (std::abs(o.multipliers[k] - 1.0) < std::abs(o.multipliers[trivial] - 1.0)) trivial = k;
+  return trivial;
+}
+
 void floquet_multipliers(const OrbitFamily& family, const CollocationMesh& mesh, PeriodicOrbit& o) {
   const Basis b(mesh.degree);
   const std::size_t N = o.nodes.size();
   const auto node = [&](std::size_t k) -> const Eigen::VectorXd& { return o.nodes[k % N]; };
   o.multipliers = monodromy_multipliers(family(o.kappa), 0, o.period, mesh,
                                         [&](const Place& p, double) { return value_at(b, mesh.intervals, p, node); });
-  std::size_t trivial = 0;
-  for (std::size_t k = 1; k < o.multipliers.size(); ++k)
-    if (std::abs(o.multipliers[k] - 1.0) < std::abs(o.multipliers[trivial] - 1.0)) trivial = k;
+  const std::size_t trivial = trivial_multiplier(o);
   o.trivial_distance = std::abs(o.multipliers[trivial] - 1.0);
   o.max_nontrivial = 0.0;
   for (std::size_t k = 0; k < o.multipliers.size(); ++k)

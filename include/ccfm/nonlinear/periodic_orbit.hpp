@@ -54,6 +54,9 @@ Eigen::VectorXd orbit_derivative(const PeriodicOrbit& o, const CollocationMesh& 
 PeriodicOrbit correct_orbit(const OrbitFamily& family, const CollocationMesh& mesh, PeriodicOrbit guess,
                             const PeriodicOrbit& reference, int max_iterations = 30);
 
+/// The index in o.multipliers of the one taken as trivial (the phase shift): the nearest to 1.
+std::size_t trivial_multiplier(const PeriodicOrbit& o);
+
 /// The Floquet multipliers of a converged orbit, from the collocation system's
 /// monodromy matrix (K periods of history when the longest delay exceeds K - 1
 /// periods): sets multipliers, trivial_distance, max_nontrivial and stable.
