@@ -102,14 +102,17 @@ void forced_responses(const Platoon& platoon, double U, std::size_t count, Orbit
   for (std::size_t oi = 0; oi < r.orbits.size(); ++oi) {
     const PeriodicOrbit& o = r.orbits[oi];
     const double T = o.period;
-    // The predecessor's speed deviation and its rate at scaled time s.
-    std::function<Eigen::VectorXd(double)> input = [&o, T, &r](double s) {
+    // The predecessor's speed deviation du, a piecewise polynomial on the orbits' mesh
+    // held by its node values (-v of the critical vehicle; each response then takes
+    // its own v off: du - v is on the same mesh, exactly), and its rate du'.
+    PeriodicOrbit predecessor;
+    predecessor.period = T;
+    for (const Eigen::VectorXd& x : o.nodes) predecessor.nodes.push_back(Eigen::VectorXd::Constant(1, -x(0)));
+    const OrbitInput input = [&predecessor, T, &r](double s) {
       Eigen::VectorXd in(2);
-      in << -orbit_state(o, r.mesh, s)(0), -orbit_derivative(o, r.mesh, s)(0) / T;
+      in << orbit_state(predecessor, r.mesh, s)(0), orbit_derivative(predecessor, r.mesh, s)(0) / T;
       return in;
     };
-    std::vector<PeriodicOrbit> kept;  // the responses, whose speeds drive the next
-    kept.reserve(last - k);
     for (std::size_t j = k + 1; j <= last; ++j) {
       const Vehicle& v = platoon.follower(j);
       const double spacing = platoon.equilibrium_spacing(j, U);
@@ -155,15 +158,8 @@ void forced_responses(const Platoon& platoon, double U, std::size_t count, Orbit
                                "): the vehicles behind it are not computed at this orbit";
         break;
       }
-      kept.push_back(std::move(resp));
       // The next vehicle's predecessor is this one: its speed deviation du - v.
-      const PeriodicOrbit* me = &kept.back();
-      input = [prev = input, me, T, &r](double s) {
-        Eigen::VectorXd in = prev(s);
-        in(0) -= orbit_state(*me, r.mesh, s)(0);
-        in(1) -= orbit_derivative(*me, r.mesh, s)(0) / T;
-        return in;
-      };
+      for (std::size_t q = 0; q < N; ++q) predecessor.nodes[q](0) -= resp.nodes[q](0);
     }
   }
 }
