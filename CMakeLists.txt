@@ -115,6 +115,12 @@ if(CCFM_BUILD_EXPLORER AND CCFM_BUILD_PYTHON)
 endif()
 add_subdirectory(apps/ccfm)
 
+# The documentation site (cmake/docs.cmake): `cmake --build build --target docs`.
+option(CCFM_BUILD_DOCS "Build the documentation site (Sphinx, Doxygen; executes the tutorials)" OFF)
+if(CCFM_BUILD_DOCS AND CCFM_BUILD_PYTHON)
+  include(cmake/docs.cmake)
+endif()
+
 if(CCFM_BUILD_TESTS)
   add_subdirectory(tests)
 endif()

@@ -888,7 +888,7 @@ def plot_ring(d: dict, fig):
 def plot_orbits(doc: dict, fig, simulated=None):
     """ccfm orbits --out's figure: the branch's amplitude against kappa (stable
     orbits solid, unstable dashed, special points marked), the normal form's
-    K sqrt(|kappa - kappa_cr|) on its side and within its range, and the points a
+    K sqrt(abs(kappa - kappa_cr)) on its side and within its range, and the points a
     bifurcation run simulated when given ({kappa: [...], amplitude: [...]});
     beside it the period and the largest nontrivial Floquet multiplier."""
     ax, ax2 = fig.subplots(1, 2)
@@ -941,7 +941,7 @@ def simulation_from_file(path: str, summary: dict) -> dict:
     """A run ``ccfm simulate`` wrote, as ``plot_simulation`` draws it: the
     trajectory (column 0 the leader, or on a ring car N's image), the ring's
     length when it is one, the stop and flags from summary.json, and the
-    critical vehicle: the follower with the largest peak |relative speed|."""
+    critical vehicle: the follower with the largest peak absolute relative speed."""
     ds = ccfm.open_trajectory(path)
     ring = summary.get("ring") is not None
     length = None
