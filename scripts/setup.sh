@@ -4,7 +4,8 @@
 #   (default)  what the main job needs, `ccfm reproduce`: the CLI and the Python
 #              package, nothing else (no tests, benchmarks or explorer)
 #   --tests    everything: the test suite and its tools, the benchmarks, the
-#              explorer (emscripten) and the second CLI binary (NetCDF, Ceres, MPI)
+#              explorer (emscripten), the second CLI binary (NetCDF, Ceres, MPI)
+#              and the documentation site (Doxygen, Sphinx; built by its test)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 mode=main
@@ -15,7 +16,7 @@ fi
 build_dir=${1:-build}
 shift || true
 
-# Chosen for the job; see README "Dependencies".
+# Chosen for the job; see docs/getting-started.md, "Dependencies".
 packages=(
   build-essential cmake
   libeigen3-dev libtomlplusplus-dev libcli11-dev nlohmann-json3-dev libfmt-dev libnetcdf-dev libceres-dev
@@ -26,6 +27,7 @@ if [ "$mode" = tests ]; then
     libgtest-dev libgmock-dev libbenchmark-dev libopenmpi-dev openmpi-bin
     clang libclang-rt-14-dev clang-format flake8 python3-pytest
     chromium emscripten python3-websocket
+    doxygen python3-sphinx python3-myst-parser python3-breathe python3-sphinx-gallery furo
   )
 fi
 missing=()
@@ -42,7 +44,7 @@ fi
 
 options=()
 if [ "$mode" = tests ]; then
-  options=(-DCCFM_BUILD_TESTS=ON -DCCFM_BUILD_BENCH=ON -DCCFM_BUILD_EXPLORER=ON)
+  options=(-DCCFM_BUILD_TESTS=ON -DCCFM_BUILD_BENCH=ON -DCCFM_BUILD_EXPLORER=ON -DCCFM_BUILD_DOCS=ON)
 elif [ ! -f "$build_dir/CMakeCache.txt" ]; then
   # A new build directory for the main job only; one the tests were configured in keeps them.
   options=(-DCCFM_BUILD_TESTS=OFF -DCCFM_BUILD_BENCH=OFF -DCCFM_BUILD_EXPLORER=OFF)

@@ -49,3 +49,14 @@ if(CCFM_BUILD_PYTHON)
   set_tests_properties(package.installed_reproduce PROPERTIES PASS_REGULAR_EXPRESSION "installed reproduce: ok"
                        TIMEOUT 600 LABELS package)
 endif()
+
+# The documentation: the site's build (warnings as errors, its command outputs
+# run, its tutorials executed: cmake/docs.cmake), and what that build cannot
+# see (the README's length and links, a page per subcommand).
+add_test(NAME docs.readme COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/docs/check_docs.py
+         ${PROJECT_SOURCE_DIR} $<TARGET_FILE:ccfm_cli>)
+set_tests_properties(docs.readme PROPERTIES LABELS docs)
+if(TARGET docs)
+  add_test(NAME docs.site COMMAND ${CMAKE_COMMAND} --build ${PROJECT_BINARY_DIR} --target docs)
+  set_tests_properties(docs.site PROPERTIES LABELS docs TIMEOUT 900)
+endif()

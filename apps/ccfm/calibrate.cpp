@@ -82,7 +82,7 @@ void register_calibrate(CLI::App& app, int& exit_code) {
   cmd->footer(
       "Each follower is replayed behind its observed leader (the leader's trajectory as the input, the follower's\n"
       "observed past as its history) and its numbers minimise the spacing RMSE, within bounds. Formats and keys:\n"
-      "see the README.");
+      "docs/commands/calibrate.md.");
   cmd->callback([a, &exit_code] {
     CalibrationOptions opt;
     opt.m = a->m;

@@ -20,7 +20,7 @@
 
 namespace ccfm::cli {
 
-/// Exit codes (documented in the README).
+/// Exit codes (documented in the README and docs/commands/index.md).
 enum Exit : int {
   kOk = 0,
   kInternal = 1,

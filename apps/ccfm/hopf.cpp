@@ -191,8 +191,8 @@ void register_bifurcation(CLI::App& app, int& exit_code) {
       "Runs use the scenario's [simulation] step, method and window, and its duration if it sets one; otherwise\n"
       "each run lasts 25 e-folds of the predicted rate alpha' |kappa - kappa_cr| (60 s to 2e4 s, in duration_s).\n"
       "The leader is held at its final speed and the platoon starts at rest relative to it; on a ring the cars\n"
-      "start in its uniform flow, car 1 perturbed, and the points are car 1's (behind car N). Columns: see the "
-      "README.");
+      "start in its uniform flow, car 1 perturbed, and the points are car 1's (behind car N). Columns: "
+      "docs/commands/bifurcation.md.");
   cmd->callback([a, &exit_code] {
     const Scenario s = a->scenario.load();
     const std::vector<double> kappas = parse_range(a->kappa, "--kappa");

@@ -173,7 +173,7 @@ void register_robust(CLI::App& app, int& exit_code) {
   cmd->footer(
       "Numbers of the scenario given as { min = , max = } or { distribution = ..., ... } are uncertain; the\n"
       "results are identical for a seed whatever the thread count (each draw is a function of the seed, the\n"
-      "sample and the parameter). Keys: see the README.");
+      "sample and the parameter). Keys: docs/commands/robust.md.");
   cmd->callback([a, &exit_code] {
     const Scenario s = a->scenario.load();
     RobustOptions opt;

@@ -6,6 +6,7 @@ from __future__ import annotations
 import html
 import math
 import os
+import pathlib
 import shutil
 import signal
 import sys
@@ -259,7 +260,7 @@ def _make_all(out: str, progress: bool) -> dict:
     d2, d3, d4 = data["rate_of_convergence"], data["bifurcation_diagram"], data["simulations"]
     claims = _claims(d2, d3, d4) + [_lag_claim(data["lag_charts"])]
     explorer = _copy_explorer(out)
-    _write_index(out, made, claims, explorer)
+    _write_index(out, made, claims, explorer, _docs_site())
     _say(progress, f"done in {time.time() - t0:.1f} s: {os.path.join(out, 'index.html')}")
     return {"figures": [m[0] for m in made], "claims": claims}
 
@@ -393,7 +394,16 @@ def _copy_explorer(out: str) -> bool:
     return True
 
 
-def _write_index(out: str, made, claims, explorer: bool = False) -> None:
+def _docs_site() -> str | None:
+    """The documentation site's front page when it was built in this package's
+    build tree (build/python/ccfm -> build/docs/html), as a file:// URI: the
+    results folder may be anywhere, so the link is absolute."""
+    here = os.path.dirname(os.path.abspath(__file__))
+    index = os.path.normpath(os.path.join(here, "..", "..", "docs", "html", "index.html"))
+    return pathlib.Path(index).as_uri() if os.path.exists(index) else None
+
+
+def _write_index(out: str, made, claims, explorer: bool = False, docs: str | None = None) -> None:
     e = html.escape
     figs = "\n".join(
         f'<figure id="{n}"><img src="{n}.png" alt="{e(n)}"><figcaption>{e(c)} '
@@ -404,6 +414,10 @@ def _write_index(out: str, made, claims, explorer: bool = False) -> None:
                      'regime map, the roots and a simulation follow.</p>' if explorer else
                      '<p id="explorer">The explorer was not built (it needs emscripten: bash scripts/setup.sh --tests '
                      'builds it).</p>')
+    docs_link = (f'<p id="docs"><a href="{e(docs)}">The documentation</a>: tutorials, every command\'s options '
+                 'and outputs, the mathematics and the references.</p>' if docs else
+                 '<p id="docs">The documentation site was not built here (bash scripts/setup.sh --tests, then '
+                 'cmake --build build --target docs, builds it into build/docs/html).</p>')
     page = f"""<!doctype html>
 <html lang="en"><head><meta charset="utf-8"><title>ccfm: the paper, reproduced and corrected</title>
 <style>body{{font-family:sans-serif;max-width:960px;margin:2em auto}}figure{{margin:2em 0}}
@@ -413,6 +427,7 @@ td,th{{border:1px solid #bbb;padding:.4em;vertical-align:top}}</style>
 <h1>The paper, reproduced and corrected</h1>
 <p>Made by <code>ccfm reproduce</code> (ccfm {e(ccfm.__version__)}). Each figure has its data beside it.</p>
 {explorer_link}
+{docs_link}
 <h2>The paper says / ccfm finds</h2>
 <table><tr><th>the paper says</th><th>ccfm finds</th></tr>
 {rows}

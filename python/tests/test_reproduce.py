@@ -63,6 +63,25 @@ def test_reproduce_links_the_explorer(results):
     assert 'href="explorer.html"' in open(os.path.join(out, "index.html")).read()
 
 
+def test_reproduce_links_the_docs_site_when_built(tmp_path, monkeypatch):
+    """The page links build/docs/html when the site was built beside the package
+    (found from the package's own path), and says how to build it otherwise."""
+    from ccfm import reproduce as R
+    pkg = tmp_path / "build" / "python" / "ccfm"
+    pkg.mkdir(parents=True)
+    monkeypatch.setattr(R, "__file__", str(pkg / "reproduce.py"))
+    assert R._docs_site() is None
+    R._write_index(str(tmp_path), [], [], False, R._docs_site())
+    assert "target docs" in (tmp_path / "index.html").read_text()
+    site = tmp_path / "build" / "docs" / "html"
+    site.mkdir(parents=True)
+    (site / "index.html").write_text("<html></html>")
+    uri = R._docs_site()
+    assert uri == (site / "index.html").as_uri()
+    R._write_index(str(tmp_path), [], [], False, uri)
+    assert f'href="{uri}"' in (tmp_path / "index.html").read_text()
+
+
 def test_a_full_disk_is_one_line_and_exit_2(monkeypatch, capsys, tmp_path):
     # What savefig raises when the disk fills: the staging folder's error, not a traceback.
     import errno

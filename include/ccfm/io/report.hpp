@@ -1,6 +1,6 @@
 #pragma once
 // The machine-readable reports (JSON), shared by the CLI's --json output, the
-// files it writes, and the Python package. Keys are documented in the README.
+// files it writes, and the Python package. Keys are documented in docs/commands/.
 #include <complex>
 #include <optional>
 #include <string>
@@ -42,7 +42,7 @@ nlohmann::json vehicle_json(const VehicleLinear& v);
 nlohmann::json linear_json(const PlatoonLinear& r);
 /// The same with `platoon.operating_range` (the verdicts over the leader's speeds).
 nlohmann::json linear_json(const PlatoonLinear& r, const OperatingRange& range);
-/// `platoon.operating_range` (its keys and units: README, analyze).
+/// `platoon.operating_range` (its keys and units: docs/commands/analyze.md).
 nlohmann::json operating_range_json(const OperatingRange& range);
 /// `ccfm analyze --json` under a law other than GHR: each vehicle's law
 /// parameters, equilibrium spacing, partials and verdicts (law_analysis.hpp);
@@ -86,10 +86,10 @@ nlohmann::json bifurcation_point_json(const BifurcationPoint& p);
 /// predicted from, the options, every point and the provenance.
 nlohmann::json bifurcation_json(const Scenario& s, const BoundaryAnalysis& ba, const BifurcationOptions& opt,
                                 const std::vector<BifurcationPoint>& points);
-/// bifurcation.csv: one row per point, the columns in the README.
+/// bifurcation.csv: one row per point, the columns in docs/commands/bifurcation.md.
 std::string bifurcation_csv(const std::vector<BifurcationPoint>& points);
 
-/// robust.json of `ccfm robust` (keys in the README); its provenance records r's samples and seed.
+/// robust.json of `ccfm robust` (keys in docs/commands/robust.md); its provenance records r's samples and seed.
 nlohmann::json robust_json(const Scenario& s, const RobustResult& r);
 /// samples.csv: one row per Monte Carlo sample, the drawn values and the outcomes.
 std::string robust_samples_csv(const RobustResult& r, bool simulated);
