@@ -446,13 +446,15 @@ PYBIND11_MODULE(_ccfm, m) {
   m.def(
       "calibrate_report",
       [](const std::string& path, const std::string& format, const std::vector<py::tuple>& arrays, double mm, double l,
-         const std::vector<std::string>& fit, double tau_max, unsigned threads, bool force) {
+         const std::vector<std::string>& fit, double tau_max, unsigned threads, bool force,
+         const std::vector<std::string>& laws) {
         CalibrationOptions opt;
         opt.m = mm;
         opt.l = l;
         opt.tau_max = tau_max;
         opt.threads = threads;
         opt.set_fit(fit);
+        if (!laws.empty()) opt.set_laws(laws);
         ObservedTrajectories data;
         if (!path.empty()) {
           data = read_observed(path, parse_trajectory_format(format));
@@ -483,7 +485,7 @@ PYBIND11_MODULE(_ccfm, m) {
         return py::make_tuple(calibration_json(r, {source, data.format, fit}).dump(), calibration_fit_csv(r));
       },
       py::arg("path"), py::arg("format"), py::arg("arrays"), py::arg("m"), py::arg("l"), py::arg("fit"),
-      py::arg("tau_max"), py::arg("threads"), py::arg("force") = false);
+      py::arg("tau_max"), py::arg("threads"), py::arg("force") = false, py::arg("laws") = std::vector<std::string>{});
   m.def("lambert_w", &lambert_w, py::arg("z"), py::arg("k") = 0, "W_k(z) on any branch.");
   m.def(
       "loop_thresholds",

@@ -54,6 +54,7 @@ set(CCFM_CORE_SOURCES
   studies/parameter_sweep.cpp
   studies/ensemble.cpp
   studies/replay.cpp
+  studies/law_replay.cpp
   studies/observed_pair.cpp
 )
 set(CCFM_IO_SOURCES
@@ -71,4 +72,5 @@ set(CCFM_IO_SOURCES
   io/orbits_report.cpp
 )
 set(CCFM_NETCDF_SOURCES io/trajectory_netcdf.cpp)
-set(CCFM_CALIBRATION_SOURCES studies/calibration.cpp io/calibration_report.cpp)
+set(CCFM_CALIBRATION_SOURCES studies/calibration.cpp studies/calibration_fit.cpp studies/law_calibration.cpp
+    io/calibration_report.cpp)

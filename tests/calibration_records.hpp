@@ -4,7 +4,9 @@
 #include <gtest/gtest.h>
 
 #include <array>
+#include <cstdint>
 #include <cstdio>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -40,6 +42,30 @@ inline Record simulate_record(const std::string& toml, double sample = 0.1) {
   const SimulationResult r = simulate(s, rec);
   EXPECT_EQ(r.stop.cause, StopCause::Completed) << r.stop.message;
   return {observed_pairs(rec)};
+}
+
+// White noise on every sampled position and speed; a vehicle's noise is drawn
+// once and shared by the two pairs it is in (leader of one, follower of the
+// next), as a sensor's would be.
+inline void add_noise(std::vector<ObservedPair>& pairs, double sd_x, double sd_u, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> nx(0.0, sd_x), nu(0.0, sd_u);
+  // Leader and follower samples are one vehicle's in the next pair: each
+  // vehicle's noise is drawn once, as a sensor's would be.
+  std::vector<double> lx, lu;
+  for (auto& p : pairs) {
+    if (lx.empty())
+      for (std::size_t k = 0; k < p.time.size(); ++k) lx.push_back(nx(rng)), lu.push_back(nu(rng));
+    std::vector<double> fx, fu;
+    for (std::size_t k = 0; k < p.time.size(); ++k) fx.push_back(nx(rng)), fu.push_back(nu(rng));
+    for (std::size_t k = 0; k < p.time.size(); ++k) {
+      p.leader_position[k] += lx[k];
+      p.leader_speed[k] += lu[k];
+      p.follower_position[k] += fx[k];
+      p.follower_speed[k] += fu[k];
+    }
+    lx = fx, lu = fu;
+  }
 }
 
 constexpr const char* kDipLeader = "profile = \"dip\"\nspeed = 15.0\ndepth = 4.0\ntime = 10.0\nduration = 6.0";

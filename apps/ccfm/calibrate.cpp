@@ -1,4 +1,5 @@
 // ccfm calibrate: the model's parameters from observed trajectories.
+#include <algorithm>
 #include <chrono>
 #include <iostream>
 #include <limits>
@@ -18,6 +19,8 @@
 namespace ccfm::cli {
 
 namespace {
+void print_law_comparison(const CalibrationResult& r);
+
 void print_calibration(const std::string& data, const CalibrationResult& r) {
   auto yes = [](bool b) { return b ? "yes" : "no"; };
   std::cout << fmt::format("ccfm calibrate: {} ({} fitted, {} skipped)\n", data, r.vehicles.size(), r.skipped.size());
@@ -25,6 +28,15 @@ void print_calibration(const std::string& data, const CalibrationResult& r) {
                            r.m_fit ? fmt::format(" [{:.4g}, {:.4g}]", r.m_fit->ci_low, r.m_fit->ci_high) : " (fixed)",
                            r.l,
                            r.l_fit ? fmt::format(" [{:.4g}, {:.4g}]", r.l_fit->ci_low, r.l_fit->ci_high) : " (fixed)");
+  const bool ghr_fitted = r.vehicles.empty() || r.vehicles.front().laws.empty() ||
+                          std::any_of(r.vehicles.front().laws.begin(), r.vehicles.front().laws.end(),
+                                      [](const LawCalibration& c) { return c.law == "ghr"; });
+  if (!ghr_fitted) {
+    print_law_comparison(r);
+    for (const auto& f : r.vehicles)
+      for (const auto& w : f.warnings) std::cout << f.label << " warning: " << w << "\n";
+    return;
+  }
   const bool lag = !r.vehicles.empty() && r.vehicles.front().actuator_lag;
   std::cout << fmt::format("{:<32} {:>24} {:>22}{} {:>9} {:>9}  {:<6} {:<6} {:<6}\n", "follower", "alpha [95% CI]",
                            "tau s [95% CI]", lag ? fmt::format(" {:>22}", "lag s [95% CI]") : "", "RMSE s m", "RMSE u",
@@ -37,6 +49,7 @@ void print_calibration(const std::string& data, const CalibrationResult& r) {
     for (const auto& w : f.warnings) std::cout << "    warning: " << w << "\n";
   }
   for (const auto& w : r.warnings) std::cout << "warning: " << w << "\n";
+  print_law_comparison(r);
   std::cout
       << "\nIntervals: the Jacobian's sandwich covariance (batch means) plus the observed leader's noise, Student t ("
       << kCalibrationCiMethod
@@ -46,6 +59,28 @@ void print_calibration(const std::string& data, const CalibrationResult& r) {
   for (std::size_t k = 0; k < shown; ++k)
     std::cout << "skipped " << r.skipped[k].label << ": " << r.skipped[k].reason << "\n";
   if (r.skipped.size() > shown) std::cout << "(and " << r.skipped.size() - shown << " more skipped: see --json)\n";
+}
+
+// calibrate --law: each follower's laws side by side, the best (least BIC) marked.
+void print_law_comparison(const CalibrationResult& r) {
+  if (r.vehicles.empty() || r.vehicles.front().laws.empty()) return;
+  std::cout << fmt::format(
+      "\nLaws compared (AIC and BIC: n log(RSS/n) + 2k and + k log n; k counts tau and the "
+      "two offsets of the initial state):\n");
+  std::cout << fmt::format("{:<24} {:<6} {:>10} {:>8} {:>12} {:>12} {:>3}  {}\n", "follower", "law", "RMSE s m",
+                           "NRMSE", "AIC", "BIC", "k", "parameters [95% CI]");
+  for (const auto& f : r.vehicles)
+    for (const auto& c : f.laws) {
+      std::string ps;
+      for (std::size_t k = 0; k < c.keys.size(); ++k)
+        ps += fmt::format("{}{} = {:.4g} [{:.3g}, {:.3g}]", k ? ", " : "", c.keys[k], c.values[k].value,
+                          c.values[k].ci_low, c.values[k].ci_high);
+      std::cout << fmt::format("{:<24} {:<6} {:>10.4f} {:>8.4f} {:>12.1f} {:>12.1f} {:>3}  {}{}\n", f.label, c.law,
+                               c.rmse_spacing_m, c.nrmse_spacing, c.aic, c.bic, c.fitted_numbers, ps,
+                               c.law == f.best_law ? "  <- best" : "");
+      for (const auto& w : c.warnings)
+        if (c.law != "ghr") std::cout << "    " << c.law << " warning: " << w << "\n";
+    }
 }
 
 std::vector<std::string> split_list(const std::string& s) {
@@ -60,7 +95,7 @@ std::vector<std::string> split_list(const std::string& s) {
 void register_calibrate(CLI::App& app, int& exit_code) {
   auto* cmd = app.add_subcommand("calibrate", kCalibrateSummary);
   struct Args {
-    std::string data, format = "auto", fit = "alpha,tau", out;
+    std::string data, format = "auto", fit = "alpha,tau", law, out;
     double m = 2.0, l = 1.0, tau_max = 3.0;
     unsigned threads = 0;
     bool json = false, quiet = false, force = false;
@@ -71,6 +106,9 @@ void register_calibrate(CLI::App& app, int& exit_code) {
   cmd->add_option("--m", a->m, "The speed exponent m (default 2; the starting value if --fit names m)");
   cmd->add_option("--l", a->l, "The spacing exponent l (default 1; the starting value if --fit names l)");
   cmd->add_option("--fit", a->fit, "What to fit: alpha,tau[,actuator_lag][,m][,l] (default alpha,tau)");
+  cmd->add_option("--law", a->law,
+                  "Fit and compare these laws, e.g. ghr,idm,acc (ghr, acc, ovm, fvdm, idm): each one's parameters, "
+                  "RMSE, AIC and BIC, the best by BIC");
   cmd->add_option("--tau-max", a->tau_max,
                   "The largest tau considered, s (default 3; the record's first tau-max s "
                   "serve as history)");
@@ -91,6 +129,7 @@ void register_calibrate(CLI::App& app, int& exit_code) {
     opt.threads = a->threads;
     const std::vector<std::string> fit = split_list(a->fit);
     opt.set_fit(fit);
+    if (!a->law.empty()) opt.set_laws(split_list(a->law));
     const ObservedFormat format = parse_trajectory_format(a->format);
     opt.validate();
     const ObservedTrajectories data = read_observed(a->data, format);

@@ -46,7 +46,8 @@ void register_sweep(CLI::App& app, int& exit_code) {
   cmd->footer(
       "Points run in grid order, the last --vary varying fastest; a point the model refuses is a row with\n"
       "status = invalid and the message. Under mpirun (Open MPI) the points are shared among the ranks with\n"
-      "dynamic load balancing and rank 0 writes files identical to a single process's. Columns: docs/commands/sweep.md.");
+      "dynamic load balancing and rank 0 writes files identical to a single process's. Columns: "
+      "docs/commands/sweep.md.");
   cmd->callback([a, &exit_code] {
     const Scenario s = a->scenario.load();
     std::vector<SweepAxis> axes;

@@ -519,7 +519,8 @@ _PAIR_KEYS = ("time_s", "leader_position_m", "leader_speed_mps", "follower_posit
 
 def calibrate(data, format: str = "auto", m: float = 2.0, l: float = 1.0,
               fit: Iterable[str] = ("alpha", "tau"), tau_max: float = 3.0,
-              threads: int = 0, force: bool = False) -> tuple[dict, dict[str, dict[str, np.ndarray]]]:
+              threads: int = 0, force: bool = False,
+              law: Iterable[str] | None = None) -> tuple[dict, dict[str, dict[str, np.ndarray]]]:
     """``ccfm calibrate``: fit each follower's alpha and tau (and ``actuator_lag``,
     a shared ``m``, ``l`` when ``fit`` names them) to observed trajectories.
 
@@ -527,14 +528,20 @@ def calibrate(data, format: str = "auto", m: float = 2.0, l: float = 1.0,
     ``format`` as ``--format``), or one pair or a list of pairs, each a mapping
     with numpy arrays under ``time_s``, ``leader_position_m``,
     ``leader_speed_mps``, ``follower_position_m``, ``follower_speed_mps`` (pair k
-    is "vehicle k+1"). Returns the calibration.json document (a dict) and, per
+    is "vehicle k+1"). ``law`` (as ``--law``) names the laws to fit and compare,
+    e.g. ``("ghr", "idm", "acc")``: each vehicle then has ``laws`` (each law's
+    fit, AIC and BIC) and ``best_law`` (the least BIC), and its top-level keys
+    are the best law's. Returns the calibration.json document (a dict) and, per
     fitted follower's label, the arrays of fit.csv (time_s, observed/fitted
     spacing and speed). A fit beyond the machine's estimated time or memory is
     refused (``InputError``) unless ``force``; Ctrl-C stops it within about a
     second (KeyboardInterrupt)."""
     fit = list(fit)
+    if isinstance(law, str):
+        raise InputError(f"law = {law!r}: must be a list of law names (e.g. [{law!r}]), not a string")
+    laws = list(law or [])
     if isinstance(data, (str, os.PathLike)):
-        doc, csv_text = _ccfm.calibrate_report(os.fspath(data), format, [], m, l, fit, tau_max, threads, force)
+        doc, csv_text = _ccfm.calibrate_report(os.fspath(data), format, [], m, l, fit, tau_max, threads, force, laws)
     else:
         pairs = [data] if isinstance(data, Mapping) else list(data)
         arrays = []
@@ -543,7 +550,7 @@ def calibrate(data, format: str = "auto", m: float = 2.0, l: float = 1.0,
             if missing:
                 raise InputError(f"calibrate: pair {k} has no {', '.join(missing)} (needs {', '.join(_PAIR_KEYS)})")
             arrays.append(tuple(np.asarray(p[key], dtype=float).ravel() for key in _PAIR_KEYS))
-        doc, csv_text = _ccfm.calibrate_report("", format, arrays, m, l, fit, tau_max, threads, force)
+        doc, csv_text = _ccfm.calibrate_report("", format, arrays, m, l, fit, tau_max, threads, force, laws)
     doc = json.loads(doc)
     table = np.genfromtxt(csv_text.splitlines(), delimiter=",", names=True, ndmin=1)
     by_label: dict[str, dict[str, np.ndarray]] = {}

@@ -796,7 +796,8 @@ def write_figure(out: str, name: str, draw: Callable, data: dict, size=(7.0, 3.6
 
 def plot_calibration(doc: dict, fit, fig):
     """calibrate --out's figure: per follower (the first 12), the observed and
-    replayed spacing and speed over time, and the spacing residual."""
+    replayed spacing and speed over time, and the spacing residual. With
+    ``--law`` every law's replay is overlaid (thin), the best law's dashed."""
     vehicles = doc["vehicles"][:12]
     axes = fig.subplots(len(vehicles), 3, squeeze=False)
     ids = fit["vehicle"].astype(np.int64)
@@ -806,11 +807,23 @@ def plot_calibration(doc: dict, fit, fig):
         if "leader_id" in v:  # NGSIM: a vehicle may have several pairs; draw the first one's window
             sel &= (fit["time_s"] >= v["fit_window_s"][0]) & (fit["time_s"] <= v["fit_window_s"][1])
         t = fit["time_s"][sel]
-        title = f'{v["label"]}: alpha {v["alpha"]:.4g}, tau {v["tau"]:.3g} s'
+        laws = v.get("laws", {})
+        if v.get("law", "ghr") == "ghr":
+            title = f'{v["label"]}: alpha {v["alpha"]:.4g}, tau {v["tau"]:.3g} s'
+        else:
+            title = f'{v["label"]}: {v["law"]}, tau {v["tau"]:.3g} s'
         if "actuator_lag" in v:
             title += f', lag {v["actuator_lag"]:.3g} s'
+        if laws:
+            title += f' (best of {len(laws)} by BIC)'
+        for k, name in enumerate(n for n in laws if n != v["law"]):
+            column = f"fitted_spacing_m_{name}"
+            if column in fit.dtype.names:
+                row[0].plot(t, fit[column][sel], lw=0.7, color=f"C{k + 2}", alpha=0.8,
+                            label=f'{name} (BIC {laws[name]["bic"]:.0f})')
         row[0].plot(t, fit["observed_spacing_m"][sel], color="0.3", lw=1.0, label="observed")
-        row[0].plot(t, fit["fitted_spacing_m"][sel], color="#d73027", lw=1.0, ls="--", label="fitted (replay)")
+        best = f'{v["law"]} (BIC {laws[v["law"]]["bic"]:.0f})' if laws else "fitted (replay)"
+        row[0].plot(t, fit["fitted_spacing_m"][sel], color="#d73027", lw=1.0, ls="--", label=best)
         row[0].set_ylabel("spacing (m)")
         row[0].set_title(title, fontsize=9, loc="left")
         row[0].legend(fontsize=7)

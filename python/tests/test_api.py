@@ -342,6 +342,26 @@ def test_calibrate_from_a_path_and_from_arrays_agree():
         ccfm.calibrate(path, fit=("alpha", "tau", "beta"))
 
 
+def test_calibrate_compares_laws_and_reports_the_best_ones_keys(tmp_path):
+    # The pair was simulated under GHR (alpha 0.06, tau 0.5 s, noise-free): GHR
+    # leaves no residual, the linear ACC law must leave one, so GHR is selected.
+    path = os.path.join(os.path.dirname(__file__), "..", "..", "tests", "data", "calibration", "pair.csv")
+    doc, fits = ccfm.calibrate(path, tau_max=2.0, law=["acc", "ghr"])
+    (v,) = doc["vehicles"]
+    assert set(v["laws"]) == {"acc", "ghr"} and v["best_law"] == v["law"] == "ghr"
+    acc = v["laws"]["acc"]
+    assert set(acc["parameters"]) == {"k1", "k2", "s0", "time_headway", "tau"}
+    assert acc["fitted_numbers"] == 7 and acc["bic"] > v["laws"]["ghr"]["bic"]
+    n = v["samples"]
+    assert acc["bic"] == pytest.approx(n * np.log(acc["rmse_spacing_m"] ** 2) + 7 * np.log(n), rel=1e-12)
+    assert acc["aic"] == pytest.approx(n * np.log(acc["rmse_spacing_m"] ** 2) + 14, rel=1e-12)
+    assert "fitted_spacing_m_acc" in fits["vehicle 1"]
+    with pytest.raises(ccfm.InputError, match="must be a list"):
+        ccfm.calibrate(path, law="idm")
+    with pytest.raises(ccfm.InputError, match="unknown law"):
+        ccfm.calibrate(path, law=["kdm"])
+
+
 def test_robust_out_draws_its_figure_from_the_command(tmp_path):
     # The CLI path: ccfm robust --simulate --out calls python -m ccfm plot-robust
     # (the binary next to the package, as in the build tree).

@@ -12,41 +12,29 @@
 #include <cmath>
 #include <limits>
 #include <memory>
-#include <mutex>
-#include <random>
 #include <thread>
 
 #include <ceres/ceres.h>
-#include <glog/logging.h>
 #include <Eigen/Dense>
 
 #include "ccfm/core/error.hpp"
 #include "ccfm/linear/linear.hpp"
 #include "ccfm/model/platoon.hpp"
 #include "ccfm/studies/replay.hpp"
+#include "studies/calibration_fit.hpp"
 
 namespace ccfm {
 
 namespace {
-constexpr double kMinWindow = 10.0;      // s of residuals a fit needs
-constexpr std::size_t kMinSamples = 50;  // and samples
-constexpr double kMaxStep = 0.05;        // s: the replay's step at most (RK4; see docs/calibration.md for its error)
-constexpr double kProfileSpacing = 0.1;  // s between the profile's tau values
-// Batch means: blocks per follower, and Student's t quantile (97.5%) for their
-// kBatches - 1 degrees of freedom.
-constexpr std::size_t kBatches = 10;
-constexpr std::size_t kLeaderNoiseDraws = 40;  // replays for the leader-noise term of the covariance
-constexpr double kT95 = 2.2621571627982053;
+using namespace detail;
 
-// A pair made ready: its window and what the fit compares.
-struct Prepared {
-  const ObservedPair* pair = nullptr;
-  double start = 0, step = 0;
-  std::size_t first = 0, count = 0;  // the residual samples: [first, first + count)
-  double mean_speed = 0, mean_spacing = 0, noise = 0;
-  double alpha0 = 0;  // the alpha of a gain of 0.5 /s at the mean speed and spacing: the search's start
-};
-
+// The names joined by `sep`, `skip` left out.
+std::string join(const std::vector<std::string>& names, const std::string& sep, const std::string& skip) {
+  std::string out;
+  for (const auto& n : names)
+    if (n != skip) out += (out.empty() ? "" : sep) + n;
+  return out;
+}
 // The numbers of one follower's fit, laid out as Ceres' parameter blocks.
 struct Numbers {
   std::array<double, 3> driver{};   // alpha, tau, T
@@ -120,91 +108,6 @@ void add_follower(ceres::Problem& pb, const Prepared& p, Numbers& n, double* sha
   }
 }
 
-ceres::Solver::Options solver_options(bool tight, int threads) {
-  ceres::Solver::Options o;
-  o.linear_solver_type = ceres::DENSE_QR;
-  o.logging_type = ceres::SILENT;
-  o.minimizer_progress_to_stdout = false;
-  o.num_threads = std::max(1, threads);
-  o.max_num_iterations = tight ? 200 : 40;
-  o.function_tolerance = tight ? 1e-16 : 1e-9;
-  o.gradient_tolerance = tight ? 1e-18 : 1e-12;
-  o.parameter_tolerance = tight ? 1e-13 : 1e-8;
-  return o;
-}
-
-// Ends a solve at its next iteration once the run is cancelled (Ctrl-C in Python).
-class CancelCallback : public ceres::IterationCallback {
- public:
-  explicit CancelCallback(const std::atomic<bool>* cancel) : cancel_(cancel) {}
-  ceres::CallbackReturnType operator()(const ceres::IterationSummary&) override {
-    return cancel_ && cancel_->load(std::memory_order_relaxed) ? ceres::SOLVER_ABORT : ceres::SOLVER_CONTINUE;
-  }
-
- private:
-  const std::atomic<bool>* cancel_;
-};
-
-double solve(ceres::Problem& pb, bool tight, const std::atomic<bool>* cancel, int threads = 1) {
-  ceres::Solver::Summary summary;
-  ceres::Solver::Options options = solver_options(tight, threads);
-  CancelCallback stop(cancel);
-  if (cancel) options.callbacks.push_back(&stop);
-  ceres::Solve(options, &pb, &summary);
-  return summary.IsSolutionUsable() ? summary.final_cost : std::numeric_limits<double>::infinity();
-}
-
-bool cancelled(const CalibrationOptions& o) { return o.cancel && o.cancel->load(std::memory_order_relaxed); }
-
-double white_noise_sd(const std::vector<double>& x) {
-  // White noise of sd s gives 4th differences of variance 70 s^2; a smooth path
-  // sampled at 10 Hz gives almost none (x'''' dt^4).
-  if (x.size() < 6) return 0.0;
-  double sum = 0;
-  for (std::size_t k = 4; k < x.size(); ++k) {
-    const double d4 = x[k] - 4 * x[k - 1] + 6 * x[k - 2] - 4 * x[k - 3] + x[k - 4];
-    sum += d4 * d4;
-  }
-  return std::sqrt(sum / static_cast<double>(x.size() - 4) / 70.0);
-}
-
-std::optional<std::string> prepare(const ObservedPair& p, const CalibrationOptions& o, Prepared& out) {
-  validate_pair(p);
-  const auto& t = p.time;
-  const double span = t.back() - t.front();
-  if (t.size() < kMinSamples || span < o.tau_max + kMinWindow)
-    return "too short: " + format_brief(span) + " s in " + std::to_string(t.size()) +
-           " samples; a fit needs tau_max + " + format_brief(kMinWindow) +
-           " s = " + format_brief(o.tau_max + kMinWindow) + " s and " + std::to_string(kMinSamples) + " samples";
-  out.pair = &p;
-  // A margin past tau_max, for the difference quotients at the bound.
-  out.start = t.front() + o.tau_max * (1 + 1e-3) + kMaxStep;
-  out.first = static_cast<std::size_t>(std::lower_bound(t.begin(), t.end(), out.start) - t.begin());
-  out.count = t.size() - out.first;
-  if (out.count < kMinSamples)
-    return "too short: " + std::to_string(out.count) + " samples after the first tau_max = " + format_brief(o.tau_max) +
-           " s (the history); a fit needs " + std::to_string(kMinSamples);
-  std::vector<double> dt(t.size() - 1);
-  for (std::size_t k = 0; k + 1 < t.size(); ++k) dt[k] = t[k + 1] - t[k];
-  std::nth_element(dt.begin(), dt.begin() + static_cast<std::ptrdiff_t>(dt.size() / 2), dt.end());
-  const double median = dt[dt.size() / 2];
-  out.step = median / std::ceil(median / kMaxStep - 1e-9);
-  double su = 0, ss = 0;
-  for (std::size_t k = out.first; k < t.size(); ++k) {
-    su += p.follower_speed[k];
-    ss += p.leader_position[k] - p.follower_position[k];
-  }
-  out.mean_speed = su / static_cast<double>(out.count);
-  out.mean_spacing = ss / static_cast<double>(out.count);
-  if (!(out.mean_spacing > 0))
-    return "the mean spacing " + format_brief(out.mean_spacing) + " m is not positive (is the leader behind?)";
-  if (!(out.mean_speed > 0.1))
-    return "the follower's mean speed " + format_brief(out.mean_speed) + " m/s: it hardly moves, nothing to fit";
-  out.noise = white_noise_sd(p.follower_position);
-  out.alpha0 = 0.5 * std::pow(out.mean_spacing, o.l) / std::pow(out.mean_speed, o.m);
-  return std::nullopt;
-}
-
 // The profile over tau, then the fit of every number of one follower from its best point.
 Numbers fit_one(const Prepared& p, const CalibrationOptions& o) {
   const bool lagged = o.fit_lag;
@@ -238,77 +141,6 @@ Numbers fit_one(const Prepared& p, const CalibrationOptions& o) {
   return best;
 }
 
-// One follower's rows of the residual vector.
-struct ResidualGroup {
-  std::size_t begin, count;
-};
-
-// The sandwich covariance B (sum over followers of their scores' covariance)
-// B, B = (J'J)^-1, the scores' covariance by batch means: each follower's
-// window cut into kBatches contiguous blocks, whose score sums are (nearly)
-// independent when a block outlasts the residuals' correlation, which a
-// kernel estimate (Newey-West) missed here: the replay's response to the noise
-// in the observed leader decays over tens of seconds.
-Eigen::MatrixXd batch_means_covariance(const Eigen::MatrixXd& J, const Eigen::VectorXd& r,
-                                       const std::vector<ResidualGroup>& groups) {
-  const auto p = J.cols();
-  Eigen::MatrixXd omega = Eigen::MatrixXd::Zero(p, p);
-  for (const auto& [b, n] : groups) {
-    for (std::size_t k = 0; k < kBatches; ++k) {
-      const std::size_t lo = b + n * k / kBatches, hi = b + n * (k + 1) / kBatches;
-      const auto rows = static_cast<Eigen::Index>(hi - lo);
-      const Eigen::VectorXd S = J.middleRows(static_cast<Eigen::Index>(lo), rows).transpose() *
-                                r.segment(static_cast<Eigen::Index>(lo), rows);
-      omega += S * S.transpose();
-    }
-  }
-  omega *= static_cast<double>(kBatches) / static_cast<double>(kBatches - 1);
-  const Eigen::MatrixXd bread = (J.transpose() * J).completeOrthogonalDecomposition().pseudoInverse();
-  return bread * omega * bread;
-}
-
-// What the residuals cannot show: the estimate's response to the noise in the
-// observed leader, which the fit partly absorbs (the residuals are orthogonal to
-// J). Each draw perturbs every leader record by white noise of the record's own
-// level (positions and speeds, from their 4th differences), replays at the
-// estimate, and maps the change through the least-squares step
-// (J'J)^-1 J' dx; the draws' covariance is added to the sandwich's.
-Eigen::MatrixXd leader_noise_covariance(const Eigen::MatrixXd& J, const std::vector<Prepared>& ready,
-                                        const std::vector<std::size_t>& kept, const std::vector<Numbers>& fits,
-                                        const std::vector<ResidualGroup>& groups, bool lagged, unsigned threads) {
-  const auto p = J.cols();
-  const Eigen::MatrixXd step = (J.transpose() * J).completeOrthogonalDecomposition().pseudoInverse() * J.transpose();
-  std::vector<std::vector<double>> base(kept.size());
-  for (std::size_t g = 0; g < kept.size(); ++g) base[g] = replayed_positions(ready[kept[g]], fits[kept[g]], lagged);
-  std::vector<Eigen::VectorXd> draws(kLeaderNoiseDraws);
-  parallel_for(kLeaderNoiseDraws, threads, [&](std::size_t b) {
-    Eigen::VectorXd dx = Eigen::VectorXd::Zero(J.rows());
-    for (std::size_t g = 0; g < kept.size(); ++g) {
-      const Prepared& prep = ready[kept[g]];
-      const ObservedPair& q = *prep.pair;
-      std::mt19937_64 rng(0x9E3779B97F4A7C15ull * (b + 1) + g);  // fixed: the same intervals every run
-      std::normal_distribution<double> unit(0.0, 1.0);
-      const double sx = white_noise_sd(q.leader_position), su = white_noise_sd(q.leader_speed);
-      ObservedPair noisy = q;
-      for (std::size_t k = 0; k < q.time.size(); ++k) {
-        noisy.leader_position[k] += sx * unit(rng);
-        noisy.leader_speed[k] += su * unit(rng);
-      }
-      Prepared moved = prep;
-      moved.pair = &noisy;
-      const std::vector<double>& a = base[g];
-      const std::vector<double> c = replayed_positions(moved, fits[kept[g]], lagged);
-      for (std::size_t k = 0; k < prep.count; ++k)
-        if (std::isfinite(a[k]) && std::isfinite(c[k]))
-          dx[static_cast<Eigen::Index>(groups[g].begin + k)] = c[k] - a[k];
-    }
-    draws[b] = step * dx;
-  });
-  Eigen::MatrixXd cov = Eigen::MatrixXd::Zero(p, p);
-  for (const auto& d : draws) cov += d * d.transpose();
-  return cov / static_cast<double>(kLeaderNoiseDraws);
-}
-
 struct Column {
   double* block;
   int index;
@@ -316,22 +148,6 @@ struct Column {
   std::size_t follower;  // SIZE_MAX for the shared numbers
   bool nuisance;
 };
-
-// The 95% interval on a scale where the number's bounds lie at infinity, the
-// logit of u = (x - lo) / (hi - lo), mapped back: it never leaves [lo, hi], and
-// where the standard error is small against the distance to the bounds it is the
-// symmetric one to first order (the logit is nearly linear over a few standard
-// errors), so its coverage is that of the covariance. Over a range as wide as
-// alpha's (1e-4 to 1e4 times the start) it is in effect a log-scale interval.
-// At a bound itself the logit's slope is infinite: the symmetric interval, clipped.
-Estimate estimate(double value, double variance, double lo, double hi) {
-  const double sd = std::sqrt(std::max(0.0, variance)), half = kT95 * sd;
-  const double w = hi - lo, u = (value - lo) / w;
-  if (sd == 0 || !(u > 1e-9 && u < 1 - 1e-9)) return {value, std::max(lo, value - half), std::min(hi, value + half)};
-  const double phi = std::log(u / (1 - u)), s_phi = sd / (w * u * (1 - u));
-  auto back = [&](double z) { return lo + w / (1 + std::exp(-z)); };
-  return {value, back(phi - kT95 * s_phi), back(phi + kT95 * s_phi)};
-}
 
 // What a smooth misfit points to: an unfitted actuator lag, or, once one was
 // fitted and did not remove it, something the law has no term for.
@@ -343,34 +159,30 @@ std::string misfit_hint(bool lag_fitted) {
          "ACC's constant time headway: this law has none), or the driver changed, or the leader is misidentified";
 }
 
-void describe(FollowerCalibration& f, const Prepared& p, const Numbers& n, const CalibrationOptions& o) {
-  const ReplaySettings s{n.shared[0], n.shared[1], p.start, p.step, n.offsets[0], n.offsets[1]};
-  const Replay r = replay_follower(*p.pair, {n.driver[0], n.driver[1], o.fit_lag ? n.driver[2] : 0.0}, s);
-  const ObservedPair& q = *p.pair;
-  double ss = 0, su = 0, lag1 = 0;
-  std::vector<double> res(r.position.size());
-  for (std::size_t k = 0; k < r.position.size(); ++k) {
-    const std::size_t i = p.first + k;
-    res[k] = r.position[k] - q.follower_position[i];
-    ss += res[k] * res[k];
-    su += (r.speed[k] - q.follower_speed[i]) * (r.speed[k] - q.follower_speed[i]);
-    if (k > 0) lag1 += res[k] * res[k - 1];
-    f.time.push_back(q.time[i]);
-    f.observed_spacing.push_back(q.leader_position[i] - q.follower_position[i]);
-    f.fitted_spacing.push_back(q.leader_position[i] - r.position[k]);
-    f.observed_speed.push_back(q.follower_speed[i]);
-    f.fitted_speed.push_back(r.speed[k]);
-  }
-  const double count = static_cast<double>(std::max<std::size_t>(1, res.size()));
-  f.rmse_spacing_m = std::sqrt(ss / count);
-  f.rmse_speed_mps = std::sqrt(su / count);
-  f.residual_autocorrelation = ss > 0 ? lag1 / ss : 0.0;
-  f.fit_start_s = q.time[p.first];
-  f.fit_end_s = q.time.back();
+// The fit window and what the record says over it.
+void describe_window(FollowerCalibration& f, const Prepared& p) {
+  f.fit_start_s = p.pair->time[p.first];
+  f.fit_end_s = p.pair->time.back();
   f.samples = p.count;
   f.mean_speed_mps = p.mean_speed;
   f.mean_spacing_m = p.mean_spacing;
   f.measurement_noise_m = p.noise;
+}
+
+void describe(FollowerCalibration& f, const Prepared& p, const Numbers& n, const CalibrationOptions& o) {
+  const ReplaySettings s{n.shared[0], n.shared[1], p.start, p.step, n.offsets[0], n.offsets[1]};
+  const Replay r = replay_follower(*p.pair, {n.driver[0], n.driver[1], o.fit_lag ? n.driver[2] : 0.0}, s);
+  const ObservedPair& q = *p.pair;
+  ResidualSummary sum = summarize(p, r);
+  f.time = std::move(sum.time);
+  f.observed_spacing = std::move(sum.observed_spacing);
+  f.fitted_spacing = std::move(sum.fitted_spacing);
+  f.observed_speed = std::move(sum.observed_speed);
+  f.fitted_speed = std::move(sum.fitted_speed);
+  f.rmse_spacing_m = sum.rmse_spacing_m;
+  f.rmse_speed_mps = sum.rmse_speed_mps;
+  f.residual_autocorrelation = sum.residual_autocorrelation;
+  describe_window(f, p);
   const Platoon one(n.shared[0], n.shared[1], 1.0,
                     {Vehicle(n.driver[0], n.driver[1], p.mean_spacing, o.fit_lag ? n.driver[2] : 0.0)});
   const VehicleLinear v = analyze_linear(one, p.mean_speed, LinearOptions{false}).vehicles.front();
@@ -387,29 +199,6 @@ void describe(FollowerCalibration& f, const Prepared& p, const Numbers& n, const
   for (const auto& note : q.notes) f.warnings.push_back(note);
 }
 
-void check_estimate(std::vector<std::string>& warnings, const std::string& name, const Estimate& e, double lo,
-                    double hi) {
-  const double half = 0.5 * (e.ci_high - e.ci_low);
-  if (!(half <= 0.5 * std::abs(e.value)))
-    warnings.push_back(name + " is poorly identified: its 95% interval [" + format_brief(e.ci_low) + ", " +
-                       format_brief(e.ci_high) + "] is wider than +-50% of the value");
-  const double tol = 1e-6 * (hi - lo);
-  if (e.value <= lo + tol || e.value >= hi - tol)
-    warnings.push_back(name + " = " + format_brief(e.value) + " is at its bound [" + format_brief(lo) + ", " +
-                       format_brief(hi) + "]: the best fit may lie outside it");
-}
-}  // namespace
-
-namespace {
-// Ceres reports through glog, to stderr: a failed trial point (a replay that
-// collides) is an expected event of the search here, not an error to print.
-void quiet_ceres_logging() {
-  static std::once_flag once;
-  std::call_once(once, [] {
-    if (!google::IsGoogleLoggingInitialized()) google::InitGoogleLogging("ccfm");
-    FLAGS_minloglevel = google::GLOG_FATAL;
-  });
-}
 }  // namespace
 
 void CalibrationOptions::set_fit(const std::vector<std::string>& names) {
@@ -434,6 +223,27 @@ void CalibrationOptions::set_fit(const std::vector<std::string>& names) {
   if (!alpha || !tau) throw InputError("fit = \"" + echo(given) + "\": must include alpha and tau");
 }
 
+void CalibrationOptions::set_laws(const std::vector<std::string>& names) {
+  laws.clear();
+  const std::vector<std::string> known = law_names();
+  for (const auto& n : names) {
+    if (n == "custom")
+      throw InputError(
+          "law: \"custom\" cannot be calibrated from the command line (its expression is a "
+          "scenario's); the built-in laws are " +
+          join(known, ", ", "custom"));
+    if (std::find(known.begin(), known.end(), n) == known.end())
+      throw InputError("law: unknown law \"" + echo(n) + "\" (known: " + join(known, ", ", "custom") + ")");
+    if (std::find(laws.begin(), laws.end(), n) != laws.end()) throw InputError("law: \"" + n + "\" is named twice");
+    if (n != "ghr" && (fit_lag || fit_m || fit_l))
+      throw InputError("law: " + n +
+                       " is fitted in its own keys and tau; --fit actuator_lag, m and l are GHR's: "
+                       "with another law named, fit alpha,tau");
+    laws.push_back(n);
+  }
+  if (laws.empty()) throw InputError("law: name at least one law (e.g. ghr,idm,acc)");
+}
+
 void CalibrationOptions::validate() const {
   require_range("tau_min", tau_min, 0.0, true, 30.0, false);
   require_range("tau_max", tau_max, tau_min, true, 30.0, false);
@@ -455,6 +265,14 @@ StudyEstimate estimate_calibration(const std::vector<ObservedPair>& pairs, const
     e.cpu_seconds += n * 1.6e-5 * points * (o.fit_lag ? 2.0 : 1.0);
     e.run_bytes = std::max(e.run_bytes, 64.0 * n);  // one replay's states and duals
   }
+  // Each other law compared: a fit as GHR's, its forward differences over its keys and tau.
+  double law_factor = 0;
+  for (const auto& name : o.laws)
+    if (auto law = other_law_named(name))
+      law_factor +=
+          std::visit([](const auto& lf) { return 0.5 * (static_cast<double>(lf.law.parameters().size()) + 1); }, *law);
+  const bool ghr = o.laws.empty() || std::find(o.laws.begin(), o.laws.end(), "ghr") != o.laws.end();
+  e.cpu_seconds *= (ghr ? 1.0 : 0.0) + law_factor;
   e.runs = static_cast<double>(pairs.size());
   // The shared fit of m or l solves every pair together, on the workers.
   if (o.fit_m || o.fit_l) e.cpu_seconds += rows * 2e-4 * (o.fit_lag ? 2.0 : 1.0);
@@ -463,26 +281,15 @@ StudyEstimate estimate_calibration(const std::vector<ObservedPair>& pairs, const
   return e;
 }
 
-CalibrationResult calibrate(const std::vector<ObservedPair>& pairs, const CalibrationOptions& o,
-                            const Progress& progress) {
-  o.validate();
-  quiet_ceres_logging();
-  CalibrationResult out;
-  out.m = o.m;
-  out.l = o.l;
-  std::vector<Prepared> ready;
-  for (std::size_t i = 0; i < pairs.size(); ++i) {
-    Prepared p;
-    if (auto why = prepare(pairs[i], o, p)) {
-      out.skipped.push_back({pairs[i].label, *why});
-      continue;
-    }
-    ready.push_back(p);
-  }
+namespace {
+// GHR's fit of every ready pair into out: the profile and fit per follower,
+// the shared m, l, and the intervals.
+void fit_ghr(const std::vector<Prepared>& ready, const CalibrationOptions& o, CalibrationResult& out,
+             const Progress& progress) {
   std::vector<Numbers> fits(ready.size());
   parallel_for(
       ready.size(), o.threads, [&](std::size_t j) { fits[j] = fit_one(ready[j], o); }, progress);
-  if (cancelled(o)) return out;
+  if (cancelled(o)) return;
 
   // Every follower's residuals together: for the shared m, l, and for the intervals.
   std::vector<std::size_t> kept;
@@ -494,7 +301,7 @@ CalibrationResult calibrate(const std::vector<ObservedPair>& pairs, const Calibr
       out.skipped.push_back(
           {ready[j].pair->label, "the replay broke down (collision or non-finite) at every tau tried"});
   }
-  if (kept.empty()) return out;
+  if (kept.empty()) return;
   std::array<double, 2> shared{o.m, o.l};
   std::vector<Bounds> bounds(ready.size());
   for (std::size_t j : kept) bounds[j] = bounds_for(ready[j], o);
@@ -552,8 +359,13 @@ CalibrationResult calibrate(const std::vector<ObservedPair>& pairs, const Calibr
             (side[1][k] - side[0][k]) / (2 * dx);
     }
   });
-  const Eigen::MatrixXd cov = batch_means_covariance(J, r, groups) +
-                              leader_noise_covariance(J, ready, kept, fits, groups, o.fit_lag, o.threads);
+  std::vector<const Prepared*> kept_ready;
+  for (std::size_t j : kept) kept_ready.push_back(&ready[j]);
+  const ReplayAt replay_kept = [&](std::size_t g, const Prepared& p) {
+    return replayed_positions(p, fits[kept[g]], o.fit_lag);
+  };
+  const Eigen::MatrixXd cov =
+      batch_means_covariance(J, r, groups) + leader_noise_covariance(J, kept_ready, groups, replay_kept, o.threads);
   auto var = [&](std::size_t c) { return cov(static_cast<Eigen::Index>(c), static_cast<Eigen::Index>(c)); };
 
   for (std::size_t g = 0; g < kept.size(); ++g) {
@@ -582,21 +394,9 @@ CalibrationResult calibrate(const std::vector<ObservedPair>& pairs, const Calibr
     for (std::size_t c = 0; c < cols.size(); ++c)
       if (cols[c].follower == SIZE_MAX) mine.push_back(c);
     // The strongest correlation among the fitted numbers (the nuisance offsets aside).
-    double strongest = 0;
-    for (std::size_t a = 0; a < mine.size(); ++a)
-      for (std::size_t b = a + 1; b < mine.size(); ++b) {
-        const double rho = cov(static_cast<Eigen::Index>(mine[a]), static_cast<Eigen::Index>(mine[b])) /
-                           std::sqrt(var(mine[a]) * var(mine[b]));
-        if (!std::isfinite(rho)) continue;
-        if (std::abs(rho) > std::abs(strongest)) {
-          strongest = rho;
-          f.correlation_note =
-              cols[mine[a]].name + " ~ " + cols[mine[b]].name + ": r = " + format_brief(std::round(rho * 1000) / 1000);
-        }
-        if (std::abs(rho) > 0.95)
-          f.warnings.push_back(cols[mine[a]].name + " and " + cols[mine[b]].name + " are strongly correlated (r = " +
-                               format_brief(std::round(rho * 1000) / 1000) + "): the record barely tells them apart");
-      }
+    std::vector<std::string> names;
+    for (std::size_t c : mine) names.push_back(cols[c].name);
+    f.correlation_note = correlation_warnings(cov, mine, names, f.warnings);
     describe(f, ready[j], n, o);
     out.vehicles.push_back(std::move(f));
   }
@@ -609,6 +409,118 @@ CalibrationResult calibrate(const std::vector<ObservedPair>& pairs, const Calibr
   }
   out.m = shared[0];
   out.l = shared[1];
+}
+
+// GHR's fit of f as one of the laws compared.
+LawCalibration ghr_as_law(const FollowerCalibration& f, const CalibrationResult& r) {
+  LawCalibration c;
+  c.law = "ghr";
+  c.keys = {"alpha"};
+  c.values = {f.alpha};
+  if (f.actuator_lag) c.keys.emplace_back("actuator_lag"), c.values.push_back(*f.actuator_lag);
+  c.keys.emplace_back("tau");
+  c.values.push_back(f.tau);
+  c.fixed = {{"m", r.m}, {"l", r.l}};
+  c.rmse_spacing_m = f.rmse_spacing_m;
+  c.rmse_speed_mps = f.rmse_speed_mps;
+  double so = 0;
+  for (double s : f.observed_spacing) so += s * s;
+  const double rms = std::sqrt(so / static_cast<double>(std::max<std::size_t>(1, f.observed_spacing.size())));
+  c.nrmse_spacing = rms > 0 ? f.rmse_spacing_m / rms : 0.0;
+  c.residual_autocorrelation = f.residual_autocorrelation;
+  c.fitted_numbers = c.keys.size() + 2;  // and the two offsets of the initial state
+  information_criteria(c, f.samples);
+  c.locally_stable = f.locally_stable;
+  c.non_oscillatory = f.non_oscillatory;
+  c.string_stable = f.string_stable;
+  c.equilibrium_spacing_m = f.mean_spacing_m;
+  c.regime_basis = "the linear analysis at the follower's observed mean speed and spacing, taken as an equilibrium";
+  c.warnings = f.warnings;
+  c.fitted_spacing = f.fitted_spacing;
+  c.fitted_speed = f.fitted_speed;
+  return c;
+}
+
+// A follower's record over its fit window, for a follower GHR did not fit.
+FollowerCalibration observed_only(const Prepared& p) {
+  const ObservedPair& q = *p.pair;
+  FollowerCalibration f;
+  f.label = q.label;
+  f.follower = q.follower;
+  f.leader = q.leader;
+  describe_window(f, p);
+  for (std::size_t i = p.first; i < q.time.size(); ++i) {
+    f.time.push_back(q.time[i]);
+    f.observed_spacing.push_back(q.leader_position[i] - q.follower_position[i]);
+    f.observed_speed.push_back(q.follower_speed[i]);
+  }
+  for (const auto& note : q.notes) f.warnings.push_back(note);
+  return f;
+}
+
+// calibrate --law: every other law fitted to every ready pair, beside GHR's
+// fits when it is among the laws; each follower's best law by BIC.
+void compare_laws(const std::vector<Prepared>& ready, const CalibrationOptions& o, CalibrationResult& out, bool ghr,
+                  const Progress& progress) {
+  std::vector<OtherLaw> others;
+  for (const auto& name : o.laws)
+    if (name != "ghr") others.push_back(*other_law_named(name));
+  const std::size_t L = others.size();
+  std::vector<std::optional<LawCalibration>> fits(ready.size() * L);
+  CalibrationOptions inner = o;
+  inner.threads = 1;  // the pairs and laws run in parallel; each fit's own loops do not
+  parallel_for(
+      fits.size(), o.threads, [&](std::size_t k) { fits[k] = fit_law(ready[k / L], others[k % L], inner); }, progress);
+  if (cancelled(o)) return;
+  std::vector<FollowerCalibration> merged;
+  for (std::size_t j = 0; j < ready.size(); ++j) {
+    const std::string& label = ready[j].pair->label;
+    auto made = std::find_if(out.vehicles.begin(), out.vehicles.end(),
+                             [&](const FollowerCalibration& f) { return f.label == label; });
+    FollowerCalibration f = made != out.vehicles.end() ? std::move(*made) : observed_only(ready[j]);
+    if (made != out.vehicles.end()) f.laws.push_back(ghr_as_law(f, out));
+    for (std::size_t k = 0; k < L; ++k)
+      if (fits[j * L + k]) f.laws.push_back(std::move(*fits[j * L + k]));
+    if (f.laws.empty()) {
+      if (!ghr) out.skipped.push_back({label, "the replay broke down at every tau tried, under every law"});
+      continue;
+    }
+    if (ghr && made == out.vehicles.end()) {
+      // GHR could not fit it (its reason is among the skipped), the other laws could.
+      for (auto s = out.skipped.begin(); s != out.skipped.end(); ++s)
+        if (s->label == label) {
+          f.warnings.push_back("ghr: " + s->reason);
+          out.skipped.erase(s);
+          break;
+        }
+    }
+    f.best_law =
+        std::min_element(f.laws.begin(), f.laws.end(), [](const auto& a, const auto& b) { return a.bic < b.bic; })->law;
+    merged.push_back(std::move(f));
+  }
+  out.vehicles = std::move(merged);
+}
+}  // namespace
+
+CalibrationResult calibrate(const std::vector<ObservedPair>& pairs, const CalibrationOptions& o,
+                            const Progress& progress) {
+  o.validate();
+  quiet_ceres_logging();
+  CalibrationResult out;
+  out.m = o.m;
+  out.l = o.l;
+  std::vector<Prepared> ready;
+  for (std::size_t i = 0; i < pairs.size(); ++i) {
+    Prepared p;
+    if (auto why = prepare(pairs[i], o, p)) {
+      out.skipped.push_back({pairs[i].label, *why});
+      continue;
+    }
+    ready.push_back(p);
+  }
+  const bool ghr = o.laws.empty() || std::find(o.laws.begin(), o.laws.end(), "ghr") != o.laws.end();
+  if (ghr) fit_ghr(ready, o, out, progress);
+  if (!o.laws.empty() && !cancelled(o)) compare_laws(ready, o, out, ghr, progress);
   return out;
 }
 

@@ -17,27 +17,6 @@
 namespace ccfm {
 namespace {
 
-void add_noise(std::vector<ObservedPair>& pairs, double sd_x, double sd_u, std::uint64_t seed) {
-  std::mt19937_64 rng(seed);
-  std::normal_distribution<double> nx(0.0, sd_x), nu(0.0, sd_u);
-  // Leader and follower samples are one vehicle's in the next pair: each
-  // vehicle's noise is drawn once, as a sensor's would be.
-  std::vector<double> lx, lu;
-  for (auto& p : pairs) {
-    if (lx.empty())
-      for (std::size_t k = 0; k < p.time.size(); ++k) lx.push_back(nx(rng)), lu.push_back(nu(rng));
-    std::vector<double> fx, fu;
-    for (std::size_t k = 0; k < p.time.size(); ++k) fx.push_back(nx(rng)), fu.push_back(nu(rng));
-    for (std::size_t k = 0; k < p.time.size(); ++k) {
-      p.leader_position[k] += lx[k];
-      p.leader_speed[k] += lu[k];
-      p.follower_position[k] += fx[k];
-      p.follower_speed[k] += fu[k];
-    }
-    lx = fx, lu = fu;
-  }
-}
-
 TEST(CalibrationNumeric, NoisyRecordsFallInsideTheirIntervals) {
   const std::vector<std::array<double, 3>> drivers{{0.06, 0.5, 0}, {0.08, 0.9, 0}};
   const Record clean = simulate_record(platoon_toml(drivers, 2, 1, 300, kSineLeader));

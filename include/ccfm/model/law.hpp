@@ -7,6 +7,7 @@
 // doubles, the linearisation and the normal form on dual numbers, so that every
 // derivative an analysis needs is exact.
 #include <concepts>
+#include <limits>
 #include <optional>
 #include <span>
 #include <string_view>
@@ -31,6 +32,9 @@ struct LawParameter {
   bool lo_open, hi_open;                // whether lo and hi themselves are excluded
   std::optional<double> default_value;  // none: the key is required
   double Params::*member;
+  /// Where a calibration starts when the key has no default, or a better start
+  /// than its default (NaN: the default). A value from the law's literature.
+  double typical = std::numeric_limits<double>::quiet_NaN();
   bool admits(double x) const { return x == x && (lo_open ? x > lo : x >= lo) && (hi_open ? x < hi : x <= hi); }
 };
 

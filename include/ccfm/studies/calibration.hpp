@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "ccfm/core/parallel.hpp"
@@ -21,12 +22,20 @@ struct CalibrationOptions {
   double tau_min = 0.1, tau_max = 3.0;  // s: the bounds of tau (and of its profile search)
   double lag_max = 5.0;                 // s: the upper bound of the actuator lag
   unsigned threads = 0;                 // 0: every core
+  /// The laws to fit and compare (`--law`): "ghr" and the registry's other
+  /// laws but "custom". Empty: GHR alone, no comparison (what calibrate did
+  /// before there were laws).
+  std::vector<std::string> laws;
   /// Set from another thread to stop: every solve aborts at its next iteration
   /// and calibrate returns at once (its result then is not to be used).
   const std::atomic<bool>* cancel = nullptr;
   /// Sets fit_lag, fit_m, fit_l from the names to fit (`--fit`): alpha and tau
   /// must be among them, the others are actuator_lag, m, l; InputError otherwise.
   void set_fit(const std::vector<std::string>& names);
+  /// Sets `laws` (`--law`): InputError for an unknown law, "custom" (its
+  /// expression is a scenario's), a law named twice, or another law than GHR
+  /// with fit_lag, fit_m or fit_l set (those are GHR's; call set_fit first).
+  void set_laws(const std::vector<std::string>& names);
   /// Throws ValidationError naming the field unless 0 < tau_min < tau_max <= 30,
   /// 0 < lag_max <= 100 and m, l are valid model exponents.
   void validate() const;
@@ -35,6 +44,30 @@ struct CalibrationOptions {
 /// A fitted number with its 95% interval.
 struct Estimate {
   double value = 0, ci_low = 0, ci_high = 0;
+};
+
+/// One law's fit to one follower (`calibrate --law`).
+struct LawCalibration {
+  std::string law;
+  std::vector<std::string> keys;  // the fitted numbers: the law's keys (GHR: alpha[, actuator_lag]), then "tau"
+  std::vector<Estimate> values;   // with their 95% intervals, in the order of `keys`
+  std::vector<std::pair<std::string, double>> fixed;  // keys held at their defaults (IDM's exponent delta)
+  double rmse_spacing_m = 0, rmse_speed_mps = 0;
+  double nrmse_spacing = 0;  // the spacing RMSE over the root mean square of the observed spacing
+  double residual_autocorrelation = 0;
+  std::string correlation_note;  // the strongest correlation among the fitted numbers
+  /// n log(RSS / n) + 2 k and + k log n: n residuals, k fitted numbers (the two
+  /// nuisance offsets of the initial state included). The residuals are
+  /// correlated in time, so their evidence is overstated; they rank laws on one record.
+  double aic = 0, bic = 0;
+  std::size_t fitted_numbers = 0;
+  // The fitted law's verdicts at the observed mean speed, linearised at its own
+  // equilibrium spacing there (GHR: at the observed mean spacing).
+  bool locally_stable = false, non_oscillatory = false, string_stable = false;
+  double equilibrium_spacing_m = 0;
+  std::string regime_basis;
+  std::vector<std::string> warnings;
+  std::vector<double> fitted_spacing, fitted_speed;  // at the follower's window samples
 };
 
 struct FollowerCalibration {
@@ -53,6 +86,10 @@ struct FollowerCalibration {
   bool locally_stable = false, non_oscillatory = false, string_stable = false;
   double beta_tau = 0;
   std::vector<std::string> warnings;
+  /// With `CalibrationOptions::laws`: each law's fit, and the one of least BIC.
+  /// The fields above are GHR's when it was among them; the report shows the best law's.
+  std::vector<LawCalibration> laws;
+  std::string best_law;
   // The window's samples, for figures: observed and replayed spacing and speed.
   std::vector<double> time, observed_spacing, fitted_spacing, observed_speed, fitted_speed;
 };

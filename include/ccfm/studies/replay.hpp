@@ -4,9 +4,11 @@
 // history, and the model (with the driver's numbers) says what the follower
 // does from then on. What a calibration compares with the observation.
 #include <cstddef>
+#include <span>
 #include <string>
 #include <vector>
 
+#include "ccfm/model/laws/registry.hpp"
 #include "ccfm/studies/observed_pair.hpp"
 
 namespace ccfm {
@@ -43,5 +45,15 @@ struct Replay {
 /// Throws InputError if tau < step, start is outside the record, or start - tau
 /// is before its first sample.
 Replay replay_follower(const ObservedPair& pair, const DriverParameters& driver, const ReplaySettings& settings);
+
+/// The same replay under another law of the registry (its followers' own
+/// parameters unused): `values` are the follower's parameters in the order of
+/// the law's table (`parameters()`), every input delayed by `tau` but v_now,
+/// which each RK4 stage takes from its own stage speed. No actuator lag (m and
+/// l of `settings` unused). A breakdown ends it as above: a spacing <= 0 or a
+/// non-finite acceleration. Throws InputError as above, and for a `values` of
+/// the wrong length.
+Replay replay_follower(const ObservedPair& pair, const OtherLaw& law, std::span<const double> values, double tau,
+                       const ReplaySettings& settings);
 
 }  // namespace ccfm

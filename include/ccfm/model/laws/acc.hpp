@@ -22,10 +22,11 @@ struct Acc {
   static std::span<const LawParameter<Params>> parameters() {
     constexpr double inf = std::numeric_limits<double>::infinity();
     static constexpr std::array<LawParameter<Params>, 4> table{{
-        {"k1", "1/s^2", 0.0, inf, true, true, std::nullopt, &Params::k1},
-        {"k2", "1/s", 0.0, inf, false, true, std::nullopt, &Params::k2},
+        // Typical: SUMO's ACC gains after Milanes and Shladover (2014), a common time headway.
+        {"k1", "1/s^2", 0.0, inf, true, true, std::nullopt, &Params::k1, 0.23},
+        {"k2", "1/s", 0.0, inf, false, true, std::nullopt, &Params::k2, 0.07},
         {"s0", "m", 0.0, inf, false, true, 2.0, &Params::s0},
-        {"time_headway", "s", 0.0, inf, false, true, std::nullopt, &Params::time_headway},
+        {"time_headway", "s", 0.0, inf, false, true, std::nullopt, &Params::time_headway, 1.5},
     }};
     return table;
   }

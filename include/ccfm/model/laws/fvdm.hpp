@@ -25,11 +25,13 @@ struct Fvdm {
   static std::span<const LawParameter<Params>> parameters() {
     constexpr double inf = std::numeric_limits<double>::infinity();
     static constexpr std::array<LawParameter<Params>, 5> table{{
-        {"alpha", "1/s", 0.0, inf, true, true, std::nullopt, &Params::alpha},
-        {"v_max", "m/s", 0.0, inf, true, true, std::nullopt, &Params::v_max},
-        {"s_c", "m", 0.0, inf, false, true, std::nullopt, &Params::s_c},
-        {"w", "m", 0.0, inf, true, true, 1.0, &Params::w},
-        {"lambda", "1/s", 0.0, inf, false, true, std::nullopt, &Params::lambda},
+        // Typical: a sensitivity of 1/s, a top speed of 33 m/s, and a transition
+        // width of 10 m (Bando's dimensionless w = 1 is too sharp for a road in metres).
+        {"alpha", "1/s", 0.0, inf, true, true, std::nullopt, &Params::alpha, 1.0},
+        {"v_max", "m/s", 0.0, inf, true, true, std::nullopt, &Params::v_max, 33.0},
+        {"s_c", "m", 0.0, inf, false, true, std::nullopt, &Params::s_c, 25.0},
+        {"w", "m", 0.0, inf, true, true, 1.0, &Params::w, 10.0},
+        {"lambda", "1/s", 0.0, inf, false, true, std::nullopt, &Params::lambda, 0.4},
     }};
     return table;
   }

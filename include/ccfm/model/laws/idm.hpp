@@ -28,10 +28,11 @@ struct Idm {
   static std::span<const LawParameter<Params>> parameters() {
     constexpr double inf = std::numeric_limits<double>::infinity();
     static constexpr std::array<LawParameter<Params>, 6> table{{
-        {"a_max", "m/s^2", 0.0, inf, true, true, std::nullopt, &Params::a_max},
-        {"b_comf", "m/s^2", 0.0, inf, true, true, std::nullopt, &Params::b_comf},
-        {"v0", "m/s", 0.0, inf, true, true, std::nullopt, &Params::v0},
-        {"time_headway", "s", 0.0, inf, false, true, std::nullopt, &Params::time_headway},
+        // Typical: Treiber and Kesting's (2013) motorway values.
+        {"a_max", "m/s^2", 0.0, inf, true, true, std::nullopt, &Params::a_max, 1.0},
+        {"b_comf", "m/s^2", 0.0, inf, true, true, std::nullopt, &Params::b_comf, 1.5},
+        {"v0", "m/s", 0.0, inf, true, true, std::nullopt, &Params::v0, 33.0},
+        {"time_headway", "s", 0.0, inf, false, true, std::nullopt, &Params::time_headway, 1.5},
         {"s0", "m", 0.0, inf, false, true, 2.0, &Params::s0},
         {"delta", "1", 0.0, inf, true, true, 4.0, &Params::delta},
     }};
