@@ -211,7 +211,9 @@ BENCHMARK_CAPTURE(BM_RoadSimulate, ring_adaptive, true, "adaptive")->Unit(benchm
 // (continuation from the ring of mean cars). OVM cars, tau = 0.3 s.
 static void BM_RingAnalysis(benchmark::State& st, bool identical) {
   const std::size_t N = identical ? 10000 : 200;
-  std::string text = "[model]\nlaw = \"ovm\"\n[road]\nkind = \"ring\"\nlength = " + std::to_string(10.45 * N) + "\n";
+  std::string text =
+      "[model]\nlaw = \"ovm\"\n[road]\nkind = \"ring\"\nlength = " + std::to_string(10.45 * static_cast<double>(N)) +
+      "\n";
   std::mt19937_64 rng(7);
   std::uniform_real_distribution<double> u(0.8, 1.2);
   for (std::size_t i = 0; i < (identical ? 1 : N); ++i)

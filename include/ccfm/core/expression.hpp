@@ -38,6 +38,12 @@ class Expression {
   Expression(std::string_view text, const std::vector<std::string>& variables);
 
   const std::string& text() const noexcept { return text_; }
+  /// Whether the expression reads variable i.
+  bool uses(std::size_t i) const noexcept {
+    for (const Instr& c : code_)
+      if (c.op == Op::Var && c.index == i) return true;
+    return false;
+  }
 
   /// Its value with variable i = x[i].
   template <class T>

@@ -42,6 +42,8 @@ class Custom {
   std::span<const LawParameter<Params>> parameters() const { return shared_->table; }
   const std::vector<CustomParameter>& declared() const { return shared_->declared; }
   const std::string& acceleration_text() const { return shared_->expression.text(); }
+  /// Whether the expression reads v_now (the own speed at t, undelayed).
+  bool uses_v_now() const { return shared_->expression.uses(3); }
 
   template <class T>
   T acceleration(const Params& p, const LawInputs<T>& x) const {
