@@ -1,5 +1,6 @@
 // ccfm orbits: the branch of periodic orbits born at the Hopf point, continued
 // in kappa, with its stability (docs/orbits.md).
+#include <chrono>
 #include <iostream>
 #include <memory>
 #include <numbers>
@@ -67,7 +68,7 @@ void register_orbits(CLI::App& app, int& exit_code) {
     std::string parameter = "kappa", out;
     std::optional<double> to;
     std::size_t steps = 40, intervals = 40, degree = 4, responses = 1000;
-    bool json = false;
+    bool json = false, quiet = false;
   };
   auto a = std::make_shared<Args>();
   a->scenario.add_to(*cmd);
@@ -88,6 +89,7 @@ void register_orbits(CLI::App& app, int& exit_code) {
   cmd->add_option("--out", a->out,
                   "Directory for orbits.csv, orbits.json, orbit_profiles.csv and the figure orbits.png/.svg");
   cmd->add_flag("--json", a->json, "Print orbits.json");
+  cmd->add_flag("--quiet,-q", a->quiet, "No progress on stderr");
   cmd->footer(
       "Columns and method: docs/orbits.md. Open roads so far: any law with a spacing policy, and GHR with m = 0\n"
       "or l = 0 (with m l != 0 its oscillation moves along the continuum of headways instead of settling).");
@@ -100,6 +102,17 @@ void register_orbits(CLI::App& app, int& exit_code) {
     opt.kappa_to = a->to;
     opt.mesh = {a->intervals, a->degree};
     opt.responses = a->responses;
+    // A long branch (many points, many vehicles behind) says where it is every 2 s.
+    auto last = std::chrono::steady_clock::now();
+    if (!a->quiet)
+      opt.progress = [&last](const std::string& stage, std::size_t done, std::size_t total) {
+        const auto now = std::chrono::steady_clock::now();
+        if (now - last < std::chrono::seconds(2)) return;
+        last = now;
+        std::cerr << (stage == "orbits"
+                          ? fmt::format("orbits: {} of at most {} orbits continued\n", done, total)
+                          : fmt::format("orbits: the responses behind, {}/{} orbits done\n", done, total));
+      };
     const OrbitBranch b = continue_hopf_branch(s.platoon, s.leader.final_speed(), opt);
     const std::string csv = orbits_csv(b);
     const nlohmann::json doc = orbits_json(s, b);

@@ -91,7 +91,8 @@ namespace {
 // its predecessor's periodic speed (law_forced_system), from the previous orbit's
 // response (zero at the first): the chain stops at a response that does not converge
 // or leaves the model's domain.
-void forced_responses(const Platoon& platoon, double U, std::size_t count, OrbitBranch& r) {
+void forced_responses(const Platoon& platoon, double U, std::size_t count, OrbitBranch& r,
+                      const std::function<void(const std::string&, std::size_t, std::size_t)>& progress) {
   r.responses.assign(r.orbits.size(), {});
   r.responses_note.assign(r.orbits.size(), "");
   const OtherLaw* law = platoon.other_law();
@@ -100,6 +101,7 @@ void forced_responses(const Platoon& platoon, double U, std::size_t count, Orbit
   const std::size_t N = r.mesh.intervals * r.mesh.degree;
   std::vector<std::vector<Eigen::VectorXd>> previous(last - k);  // each vehicle's nodes at the orbit before
   for (std::size_t oi = 0; oi < r.orbits.size(); ++oi) {
+    if (progress) progress("responses", oi, r.orbits.size());
     const PeriodicOrbit& o = r.orbits[oi];
     const double T = o.period;
     // The predecessor's speed deviation du, a piecewise polynomial on the orbits' mesh
@@ -250,11 +252,12 @@ OrbitBranch continue_hopf_branch(const Platoon& platoon, double U, const OrbitOp
     co.steps = options.steps;
     co.kappa_to = options.kappa_to.value_or(0.0);
     co.keep = [&](const PeriodicOrbit& o) { return (r.ended = outside_domain(o)).empty(); };
+    if (options.progress) co.progress = [&](std::size_t done) { options.progress("orbits", done, options.steps + 2); };
     r.orbits = continue_orbits(family, r.mesh, a, c, co);
   }
   for (const PeriodicOrbit& o : r.orbits) r.summaries.push_back(summarize(o, r.mesh, model, U));
   r.special = special_points(r.orbits);
-  forced_responses(platoon, U, options.responses, r);
+  forced_responses(platoon, U, options.responses, r, options.progress);
   return r;
 }
 

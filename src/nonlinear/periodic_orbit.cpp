@@ -484,6 +484,7 @@ std::vector<PeriodicOrbit> continue_orbits(const OrbitFamily& family, const Coll
     if (options.keep && !options.keep(next)) break;
     if (options.multipliers) floquet_multipliers(family, mesh, next);
     out.push_back(next);
+    if (options.progress) options.progress(out.size());
     prev = last;
     last = pack(next);
     ++step;

@@ -35,6 +35,7 @@ std::string join(const std::vector<std::string>& names, const std::string& sep, 
     if (n != skip) out += (out.empty() ? "" : sep) + n;
   return out;
 }
+
 // The numbers of one follower's fit, laid out as Ceres' parameter blocks.
 struct Numbers {
   std::array<double, 3> driver{};   // alpha, tau, T

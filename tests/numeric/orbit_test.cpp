@@ -389,3 +389,21 @@ tau = 0.4
   EXPECT_FALSE(br.orbits[k - 1].stable);
   EXPECT_TRUE(br.orbits[k + 1].stable);
 }
+
+TEST(Orbits, ProgressCountsEveryOrbitContinued) {
+  // What `ccfm orbits` prints on stderr every 2 s: the orbits continued so far
+  // (the first two come from the Hopf point), then the responses' passes.
+  const Scenario s = idm();
+  OrbitOptions opt;
+  opt.steps = 6;
+  std::vector<std::size_t> orbits, responses;
+  opt.progress = [&](const std::string& stage, std::size_t done, std::size_t total) {
+    EXPECT_LE(done, total) << stage;
+    (stage == "orbits" ? orbits : responses).push_back(done);
+  };
+  const OrbitBranch br = continue_hopf_branch(s.platoon, 20, opt);
+  ASSERT_EQ(br.orbits.size(), 8u);
+  ASSERT_EQ(orbits.size(), 6u);  // one call per continued orbit, after the two starting ones
+  for (std::size_t k = 0; k < orbits.size(); ++k) EXPECT_EQ(orbits[k], k + 3);
+  EXPECT_TRUE(responses.empty());  // one vehicle: no response to compute, no pass reported
+}

@@ -6,6 +6,7 @@
 // l = 0: the relative speed alone), switched onto from the Hopf eigenvector
 // with the normal form's amplitude and continued in kappa (periodic_orbit.hpp).
 #include <cstddef>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -25,6 +26,10 @@ struct OrbitOptions {
   /// How many vehicles behind the critical one get their forced periodic
   /// response computed at each orbit (laws with a spacing policy).
   std::size_t responses = 1000;
+  /// Progress of a long branch: (stage, done, total), stage "orbits" (the
+  /// continuation; total is its most points) or "responses" (orbits whose
+  /// vehicles behind are done). Null: not called.
+  std::function<void(const std::string&, std::size_t, std::size_t)> progress;
 };
 
 /// A vehicle behind the critical one, driven by its predecessor's periodic

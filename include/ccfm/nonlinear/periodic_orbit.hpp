@@ -84,6 +84,8 @@ struct ContinuationOptions {
   bool multipliers = true;  // compute them at every point
   /// Where the branch ends early: an orbit it returns false for is not kept (null: every one is).
   std::function<bool(const PeriodicOrbit&)> keep;
+  /// Called with the number of orbits kept so far, after each one (null: not called).
+  std::function<void(std::size_t)> progress;
 };
 
 /// Pseudo-arclength continuation from two converged orbits `a`, `b` (b following a),

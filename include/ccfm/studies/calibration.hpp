@@ -2,7 +2,9 @@
 // The model's parameters from observed trajectories: each follower replayed
 // behind its observed leader (replay.hpp), and the driver's numbers chosen to
 // minimise the spacing error, within bounds (Ceres Solver's bounded
-// Levenberg-Marquardt, after a profile search over tau).
+// Levenberg-Marquardt, after a profile search over tau): GHR's alpha and tau
+// (and a lag, a shared m and l), or with `laws` any built-in law's keys and
+// tau, the laws then compared by AIC and BIC.
 #include <atomic>
 #include <cstdint>
 #include <optional>
