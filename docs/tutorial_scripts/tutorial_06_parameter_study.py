@@ -49,9 +49,9 @@ shape = (40, 40)  # the last key (tau) varies fastest
 mesh = ax.pcolormesh(alpha.reshape(shape)[:, 0], tau.reshape(shape)[0], regime.reshape(shape).T,
                      cmap=plt.get_cmap("RdYlGn_r", 4), vmin=-0.5, vmax=3.5, shading="nearest")
 a_line = np.linspace(0.05, 1.0, 200)
-for c_, name in ((1 / math.e, "1/e"), (0.5, "1/2"), (math.pi / 2, "pi/2")):
+for c_, name, at in ((1 / math.e, "1/e", 0.12), (0.5, "1/2", 0.3), (math.pi / 2, "pi/2", 0.8)):
     ax.plot(a_line, c_ * 20.0 / (a_line * 100.0), "k-", lw=0.8)
-    ax.annotate(f"g tau = {name}", (0.9, c_ * 20.0 / 90.0), fontsize=8, ha="right", va="bottom")
+    ax.annotate(f"g tau = {name}", (at, c_ * 20.0 / (at * 100.0)), fontsize=8, ha="left", va="bottom")
 ax.set(xlabel="alpha (model units)", ylabel="tau (s)", ylim=(0.05, 1.0))
 bar = fig.colorbar(mesh, ticks=[0, 1, 2, 3])
 bar.ax.set_yticklabels(["non-oscillatory", "string stable", "string unstable", "unstable"], fontsize=8)
