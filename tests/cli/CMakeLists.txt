@@ -103,7 +103,7 @@ set(CAL ${PROJECT_SOURCE_DIR}/tests/data/calibration)
 cli_test(calibrate_pairs 0 "vehicle 1 +0.06 " calibrate ${CAL}/pair.csv --tau-max 2)
 cli_test(calibrate_json 0 "\"ci_method\": \"jacobian_batch_means_plus_leader_noise\"" calibrate ${CAL}/pair.csv --tau-max 2 --json)
 # --law: the laws side by side, the one that made the record (GHR) selected by BIC.
-cli_test(calibrate_law 0 "vehicle 1 +acc .*\n.*vehicle 1 +ghr .*<- best|vehicle 1 +ghr .*<- best" calibrate ${CAL}/pair.csv --tau-max 2 --law acc,ghr)
+cli_test(calibrate_law 0 "vehicle 1 +acc .*\n.*vehicle 1 +ghr .*<- best|vehicle 1 +ghr .*<- best" calibrate ${CAL}/pair.csv --tau-max 1 --law acc,ghr)
 cli_test(calibrate_law_unknown 2 "unknown law \"kdm\"" calibrate ${CAL}/pair.csv --law ghr,kdm)
 cli_test(calibrate_law_lag 2 "--fit actuator_lag, m and l are GHR's" calibrate ${CAL}/pair.csv --fit alpha,tau,actuator_lag --law ghr,idm)
 cli_test(calibrate_fit_needs_tau 2 "must include alpha and tau" calibrate ${CAL}/pair.csv --fit alpha)

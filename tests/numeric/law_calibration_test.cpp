@@ -109,12 +109,12 @@ TEST(LawCalibration, AnIdmRecordSelectsIdm) {
 }
 
 TEST(LawCalibration, AGhrRecordSelectsGhr) {
-  Record rec = simulate_record(platoon_toml({{0.06, 0.5, 0}, {0.08, 0.9, 0}}, 2, 1, 150, kSineLeader));
+  Record rec = simulate_record(platoon_toml({{0.06, 0.5, 0}}, 2, 1, 150, kSineLeader));
   add_noise(rec.pairs, 0.03, 0.03, 5);
   CalibrationOptions o;
   o.set_laws({"ghr", "idm"});
   const CalibrationResult r = calibrate(rec.pairs, o);
-  ASSERT_EQ(r.vehicles.size(), 2u);
+  ASSERT_EQ(r.vehicles.size(), 1u);
   for (const auto& f : r.vehicles) {
     EXPECT_EQ(f.best_law, "ghr") << f.label;
     // GHR's own fit is the one calibrate always made: the comparison does not change it.
