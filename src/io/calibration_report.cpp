@@ -66,7 +66,9 @@ std::string platoon_law(const CalibrationResult& r) {
     }
     if (everyone && (best.empty() || total < best_bic)) best = c.law, best_bic = total;
   }
-  return best.empty() ? "ghr" : best;
+  if (best.empty())
+    throw InputError("no one law of those compared fitted every follower, and a scenario holds one law");
+  return best;
 }
 }  // namespace
 
