@@ -76,6 +76,13 @@ foreach(lib core io netcdf calibration)
   set_target_properties(ccfm_${lib} PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME ${lib})
   add_library(ccfm::${lib} ALIAS ccfm_${lib})
 endforeach()
+# The wavefront engine's loops vectorise a comparison (the clamp in
+# tanh_vectorisable, core/vector_math.hpp) only where comparisons may be assumed
+# not to trap (no value changes: ccfm never enables floating-point traps). Its
+# AVX-512 copies (target_clones) must not contract a * b + c into an FMA, which
+# rounds once instead of twice: the copies and the row-by-row steppers then
+# give the same bits.
+set_source_files_properties(src/sim/wavefront.cpp PROPERTIES COMPILE_OPTIONS "-fno-trapping-math;-ffp-contract=off")
 add_library(ccfm INTERFACE)
 target_link_libraries(ccfm INTERFACE ccfm_core ccfm_io ccfm_netcdf ccfm_calibration)
 add_library(ccfm::ccfm ALIAS ccfm)

@@ -1,6 +1,8 @@
 // Google Benchmark: the analyses' costs (run `build/ccfm_microbench`).
 #include <benchmark/benchmark.h>
 
+#include <map>
+
 #include "baseline_platoon.hpp"
 #include "ccfm/linear/delay_loop.hpp"
 #include "ccfm/linear/linear.hpp"
@@ -225,3 +227,45 @@ static void BM_RingAnalysis(benchmark::State& st, bool identical) {
 }
 BENCHMARK_CAPTURE(BM_RingAnalysis, identical_1e4, true)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_RingAnalysis, heterogeneous_200, false)->Unit(benchmark::kMillisecond);
+
+// The laws' vehicle-step rates against GHR's (issue: every built-in law at >= 50%
+// of GHR's rate, `custom` at >= 10%, euler and rk4, N = 10^4): 10^4 identical
+// followers, tau = 0.3 s, behind a leader dipping from 20 to 18 m/s, 1000 steps
+// of 0.01 s, one thread. Each law sits at its equilibrium spacing at 20 m/s
+// (GHR at 30 m, with g tau = 0.36, so nothing collides in the 10 s).
+static void BM_LawSimulate(benchmark::State& st, const char* law, const char* method) {
+  const std::map<std::string, std::string> keys{
+      {"ghr", "m = 2\nl = 1\n[model]\nlaw = \"ghr\"\n|alpha = 0.09\nheadway = 30\n"},
+      {"acc", "[model]\nlaw = \"acc\"\n|k1 = 0.2\nk2 = 0.6\ns0 = 4\ntime_headway = 1.4\n"},
+      {"ovm", "[model]\nlaw = \"ovm\"\n|alpha = 2\nv_max = 33\ns_c = 25\nw = 10\n"},
+      {"fvdm", "[model]\nlaw = \"fvdm\"\n|alpha = 1\nlambda = 0.5\nv_max = 33\ns_c = 25\nw = 10\n"},
+      {"idm", "[model]\nlaw = \"idm\"\n|a_max = 1.2\nb_comf = 1.8\nv0 = 30\ntime_headway = 1.2\ns0 = 3\n"},
+      {"custom",
+       "[model]\nlaw = \"custom\"\nacceleration = \"k1*(s - s0 - th*v) + k2*dv\"\n"
+       "[model.parameters]\nk1 = 0.2\nk2 = 0.6\ns0 = 4\nth = 1.4\n|"},
+  };
+  const std::string& k = keys.at(law);
+  const std::size_t bar = k.find('|');
+  const std::string text = k.substr(0, bar) +
+                           "[leader]\nspeed = 20\nprofile = \"dip\"\ndepth = 2\ntime = 1\nduration = 3\n"
+                           "[[vehicle]]\ncount = 10000\ntau = 0.3\n" +
+                           k.substr(bar + 1) + "[simulation]\nduration = 10\nstep = 0.01\nmethod = \"" + method +
+                           "\"\n";
+  const ccfm::Scenario s = ccfm::parse_scenario(text, "bench.toml");
+  for (auto _ : st) {
+    ccfm::NullObserver o;
+    const ccfm::SimulationResult r = ccfm::simulate(s, o);
+    if (r.stop.cause != ccfm::StopCause::Completed) st.SkipWithError(r.stop.message.c_str());
+    benchmark::DoNotOptimize(r);
+  }
+  st.counters["vehicle_steps_per_s"] = benchmark::Counter(1e4 * 1000.0, benchmark::Counter::kIsIterationInvariantRate);
+}
+#define CCFM_LAW_BENCH(law)                                                                     \
+  BENCHMARK_CAPTURE(BM_LawSimulate, law##_euler, #law, "euler")->Unit(benchmark::kMillisecond); \
+  BENCHMARK_CAPTURE(BM_LawSimulate, law##_rk4, #law, "rk4")->Unit(benchmark::kMillisecond)
+CCFM_LAW_BENCH(ghr);
+CCFM_LAW_BENCH(acc);
+CCFM_LAW_BENCH(ovm);
+CCFM_LAW_BENCH(fvdm);
+CCFM_LAW_BENCH(idm);
+CCFM_LAW_BENCH(custom);

@@ -4,6 +4,8 @@
 // including runs the model breaks down in (the block is then replayed).
 #include <gtest/gtest.h>
 
+#include <map>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -164,6 +166,66 @@ TEST(Wavefront, HeterogeneousPlatoonsAgreeBitForBit) {
                 method + " sine, delays on the grid");
     expect_same(platoon(9, method, 0.01, 20, {0.3, 0.45}, {0.4488, 0.3137, 0.52}, kDip), method + " dip, off-grid");
   }
+}
+
+namespace {
+// n followers under `law`, each with the parameters of one of the `drivers`
+// (TOML lines) in turn, the delays cycling through `taus`.
+std::string law_platoon(const std::string& law, std::size_t n, const std::string& method, double step, double duration,
+                        const std::vector<std::string>& drivers, const std::vector<double>& taus,
+                        const std::vector<double>& lags = {}) {
+  std::string t = "[model]\nlaw = \"" + law + "\"\n";
+  if (law == "custom")
+    t += "acceleration = \"k1*(s - s0 - th*v) + k2*dv + c*tanh((s - 30)/8)\"\n"
+         "[model.parameters]\nk1 = 0.2\nk2 = 0.6\ns0 = 4\nth = 1.4\nc = 0.1\n";
+  t += "[leader]\nspeed = 20\nprofile = \"dip\"\ndepth = 3\nduration = 4\ntime = 1\n";
+  for (std::size_t k = 0; k < n; ++k) {
+    char buf[100];
+    std::snprintf(buf, sizeof buf, "[[vehicle]]\ntau = %.17g\n", taus[k % taus.size()]);
+    t += buf + drivers[k % drivers.size()] + "\n";
+    if (!lags.empty()) {
+      std::snprintf(buf, sizeof buf, "actuator_lag = %.17g\n", lags[k % lags.size()]);
+      t += buf;
+    }
+  }
+  char sim[200];
+  std::snprintf(sim, sizeof sim, "[simulation]\nmethod = \"%s\"\nstep = %.17g\nduration = %.17g\n", method.c_str(),
+                step, duration);
+  return t + sim;
+}
+}  // namespace
+
+// Every law runs on the wavefront engine through its kernel (law.hpp), the
+// same function the row-by-row steppers call: the two engines agree bit for
+// bit, in the kernels' vectorised loops too (wavefront.cpp is built without FMA
+// contraction). IDM with delta = 4 (multiplications) and 3.5 (pow); a custom
+// law; delays on and off the grid; lags; and a string-unstable OVM platoon
+// that collides.
+TEST(Wavefront, EveryLawAgreesBitForBitWithTheRowByRowEngine) {
+  const std::map<std::string, std::vector<std::string>> drivers{
+      {"acc", {"k1 = 0.2\nk2 = 0.6\ns0 = 4\ntime_headway = 1.4", "k1 = 0.3\nk2 = 0.4\ns0 = 5\ntime_headway = 1.1"}},
+      {"ovm", {"alpha = 2\nv_max = 33\ns_c = 25\nw = 10", "alpha = 1.5\nv_max = 30\ns_c = 20\nw = 8"}},
+      {"fvdm",
+       {"alpha = 1\nlambda = 0.5\nv_max = 33\ns_c = 25\nw = 10",
+        "alpha = 0.8\nlambda = 0.3\nv_max = 30\ns_c = 22\nw = 9"}},
+      {"idm",
+       {"a_max = 1.2\nb_comf = 1.8\nv0 = 30\ntime_headway = 1.2\ns0 = 3",
+        "a_max = 1.0\nb_comf = 1.5\nv0 = 33\ntime_headway = 1.5\ns0 = 2\ndelta = 3.5"}},
+      {"custom", {"k1 = 0.2", "k1 = 0.25\nk2 = 0.5"}},
+  };
+  for (const auto& [law, d] : drivers)
+    for (const std::string method : {"rk4", "euler"}) {
+      EXPECT_EQ(expect_same(law_platoon(law, 9, method, 0.01, 14, d, {0.3, 0.45}), law + " " + method),
+                StopCause::Completed);
+      expect_same(law_platoon(law, 7, method, 0.01, 10, d, {0.4488, 0.3137}, {0.1, 0.0, 0.2}),
+                  law + " " + method + ", off-grid delays and lags");
+    }
+  // Bando's V steepest at the equilibrium (V' = 1.65 > alpha / 2) and a long
+  // delay: the dip grows down the platoon until a headway closes.
+  for (const std::string method : {"rk4", "euler"})
+    EXPECT_EQ(expect_same(law_platoon("ovm", 12, method, 0.01, 80, {"alpha = 1\nv_max = 33\ns_c = 20\nw = 10"}, {0.9}),
+                          "ovm collision " + method),
+              StopCause::Collision);
 }
 
 TEST(Wavefront, ManyDistinctDelaysAndActuatorLags) {

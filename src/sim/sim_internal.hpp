@@ -14,27 +14,57 @@
 namespace ccfm::detail {
 
 /// GHR's acceleration of follower i, its powers fixed at compile time (with_power).
+/// `vehicle(i)` is follower i's alone, with its gain in a register (the loops of
+/// the wavefront engine call that).
 template <class PM, class PL>
 struct GhrAccel {
   const double* gain;  // kappa alpha_i, index 0 unused
   PM m;
   PL l;
+  struct Vehicle {
+    double gain;
+    PM m;
+    PL l;
+    double operator()(double u_self, double u_lead, double x_self, double x_lead) const {
+      return ccfm_acceleration(gain, m, l, u_self, u_lead, x_self, x_lead);
+    }
+  };
+  Vehicle vehicle(std::size_t i) const { return {gain[i], m, l}; }
   double operator()(std::size_t i, double u_self, double u_lead, double x_self, double x_lead) const {
-    return ccfm_acceleration(gain[i], m, l, u_self, u_lead, x_self, x_lead);
+    return vehicle(i)(u_self, u_lead, x_self, x_lead);
   }
 };
 
-/// Another law's acceleration of follower i, scaled by kappa (its inputs all delayed).
-template <class L>
+/// Another law's acceleration of follower i, scaled by kappa (its inputs all
+/// delayed), through the law's kernel (law.hpp), one per follower.
+template <class K>
 struct LawAccel {
-  const L* law;
-  const typename L::Params* params;  // follower i's at [i - 1]
+  const K* kernels;  // follower i's at [i - 1]
   double kappa;
+  static double at(const K& k, double kappa, double u_self, double u_lead, double x_self, double x_lead) {
+    return kappa * k(LawInputs<double>{x_lead - x_self, u_self, u_lead - u_self, u_self});
+  }
+  struct Vehicle {
+    K k;
+    double kappa;
+    double operator()(double u_self, double u_lead, double x_self, double x_lead) const {
+      return at(k, kappa, u_self, u_lead, x_self, x_lead);
+    }
+  };
+  Vehicle vehicle(std::size_t i) const { return {kernels[i - 1], kappa}; }
   double operator()(std::size_t i, double u_self, double u_lead, double x_self, double x_lead) const {
-    return kappa *
-           law->acceleration(params[i - 1], LawInputs<double>{x_lead - x_self, u_self, u_lead - u_self, u_self});
+    return at(kernels[i - 1], kappa, u_self, u_lead, x_self, x_lead);
   }
 };
+
+/// Each follower's kernel of the platoon's law, one vector per law of OtherLaw.
+template <class V>
+struct KernelsOf;
+template <class... F>
+struct KernelsOf<std::variant<F...>> {
+  using type = std::variant<std::vector<LawKernel<typename F::law_type>>...>;
+};
+using LawKernels = KernelsOf<OtherLaw>::type;
 
 struct SimContext {
   const SimulationSettings& settings;
@@ -51,6 +81,7 @@ struct SimContext {
   Power m, l;
   bool m_integer;
   const OtherLaw* law = nullptr;  // null: GHR (gain, m, l); else the platoon's law
+  LawKernels kernels;             // with `law`: each follower's kernel of it
   bool ring = false;              // a ring road: column 0 is car n's image one lap ahead (x_n + L)
   double ring_length = 0.0;       // m
   double kappa = 1.0;
@@ -69,10 +100,10 @@ struct SimContext {
         return with_power(l, [&](auto pl) { return f(GhrAccel<decltype(pm), decltype(pl)>{gain.data(), pm, pl}); });
       });
     return std::visit(
-        [&](const auto& lf) {
-          return f(LawAccel<std::decay_t<decltype(lf.law)>>{&lf.law, lf.params.data(), kappa});
+        [&](const auto& ks) {
+          return f(LawAccel<typename std::decay_t<decltype(ks)>::value_type>{ks.data(), kappa});
         },
-        *law);
+        kernels);
   }
   /// One follower's acceleration, outside the hot loops (the initial history).
   double accel(std::size_t i, double u_self, double u_lead, double x_self, double x_lead) const {

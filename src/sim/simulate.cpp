@@ -281,6 +281,16 @@ SimContext::SimContext(const SimulationCase& s, const std::atomic<bool>* c)
   ring_length = s.road.length;
   law = s.platoon.other_law();
   kappa = s.platoon.kappa();
+  if (law)
+    kernels = std::visit(
+        [](const auto& lf) {
+          using L = std::decay_t<decltype(lf.law)>;
+          std::vector<LawKernel<L>> ks;
+          ks.reserve(lf.params.size());
+          for (const auto& p : lf.params) ks.emplace_back(lf.law, p);
+          return LawKernels{std::move(ks)};
+        },
+        *law);
   // The steppers take every input of a law at t - tau, v_now too: right for
   // the built-in laws (none reads v_now) and for tau = 0, wrong for a custom
   // law that damps the speed now. Refused until the steppers take v_now per stage.
@@ -390,7 +400,7 @@ SimulationResult simulate(const SimulationCase& s, Observer& obs, const std::ato
         "over a block of steps; on a ring car 1 follows car N within the block); use the row-by-row engine");
   if (engine == Engine::Wavefront && !(detail::wavefront_applies(ctx) && obs.takes_blocks()))
     throw std::invalid_argument(
-        "simulate: the wavefront engine needs the GHR law, method euler or rk4 with every tau > 0, and an observer "
+        "simulate: the wavefront engine needs method euler or rk4 with every tau > 0, and an observer "
         "that takes blocks");
   if (engine != Engine::RowByRow && obs.takes_blocks() && detail::wavefront_applies(ctx)) {
     // Halves of fewer than 256 vehicles would spend their block waiting on each other.

@@ -140,6 +140,25 @@ struct Column {
   return s.w00 * x[s.lo] + s.w10 * u[s.lo] + s.w01 * x[s.hi] + s.w11 * u[s.hi];
 }
 
+// The commands of n consecutive steps that read only rows before them all:
+// out[j SO] = f(us[j], ul[j SL], xs[j], xl[j SL]) (the stage accelerations of
+// rk4 interleave, and follower 1's leader interleaves its two lookups). One
+// loop that vectorises; g++ also builds AVX-512 and AVX2 copies, the machine's
+// best chosen when the program loads. This file is built without contraction
+// into FMA (CMakeLists.txt), so every copy gives the same bits as the others
+// and as the row-by-row loops.
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
+#define CCFM_VECTOR_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))
+#else
+#define CCFM_VECTOR_CLONES
+#endif
+template <std::size_t SO, std::size_t SL, class F>
+CCFM_VECTOR_CLONES void evaluate(const F& f, std::size_t n, double* __restrict out, const double* __restrict us,
+                                 const double* __restrict ul, const double* __restrict xs,
+                                 const double* __restrict xl) {
+  for (std::size_t j = 0; j < n; ++j) out[j * SO] = f(us[j], ul[j * SL], xs[j], xl[j * SL]);
+}
+
 // The row-by-row check's fast test on one row (every gap positive, every value
 // finite, no negative speed where u^m is undefined); comparisons with NaN are
 // false, so a NaN anywhere fails it.
@@ -364,10 +383,10 @@ class WavefrontEngine {
   // Computes rows 1..K of vehicle i into self_ (its tail already loaded); returns the first bad row, or K + 1.
   std::size_t compute_vehicle(std::size_t i, std::size_t K);
   // The follower kernels; each returns whether every row passed the check's fast test.
-  template <bool Lagged, class PM, class PL>
-  bool euler_vehicle(std::size_t i, std::size_t K, const PM& pm, const PL& pl);
-  template <bool Lagged, class PM, class PL>
-  bool rk4_vehicle(std::size_t i, std::size_t K, const PM& pm, const PL& pl);
+  template <bool Lagged, class Accel>
+  bool euler_vehicle(std::size_t i, std::size_t K, const Accel& acc);
+  template <bool Lagged, class Accel>
+  bool rk4_vehicle(std::size_t i, std::size_t K, const Accel& acc);
   std::size_t first_bad_row(std::size_t i, std::size_t K) const;
   // One pass over the block's vehicles; returns the first row where the model broke down (K + 1: none).
   std::size_t pass(std::size_t K, Pass mode);
@@ -434,15 +453,12 @@ void WavefrontEngine::init_euler() {
     std::fill_n(t.u(i), w_, c_.u_init[i]);
   }
   // Every state at steps n <= 0 equals the initial state: the acceleration at row 0 reads it.
-  with_power(c_.m, [&](auto pm) {
-    with_power(c_.l, [&](auto pl) {
-      for (std::size_t i = 1; i < n1_; ++i) {
-        const double cmd =
-            ccfm_acceleration(c_.gain[i], pm, pl, c_.u_init[i], c_.u_init[i - 1], c_.x_init[i], c_.x_init[i - 1]);
-        t.cmd[i] = cmd;
-        t.a_last[i] = c_.lag[i] > 0 ? c_.a_init[i] : cmd;
-      }
-    });
+  c_.with_law([&](const auto& acc) {
+    for (std::size_t i = 1; i < n1_; ++i) {
+      const double cmd = acc(i, c_.u_init[i], c_.u_init[i - 1], c_.x_init[i], c_.x_init[i - 1]);
+      t.cmd[i] = cmd;
+      t.a_last[i] = c_.lag[i] > 0 ? c_.a_init[i] : cmd;
+    }
   });
   tt_.assign(w_, 0.0);
 }
@@ -592,8 +608,8 @@ const History::Span* WavefrontEngine::group_spans(int g) {
   return span_one_.data();
 }
 
-template <bool Lagged, class PM, class PL>
-bool WavefrontEngine::euler_vehicle(std::size_t i, std::size_t K, const PM& pm, const PL& pl) {
+template <bool Lagged, class Accel>
+bool WavefrontEngine::euler_vehicle(std::size_t i, std::size_t K, const Accel& acc) {
   const double Ts = c_.settings.step;
   double* __restrict X = self_.x.data();
   double* __restrict U = self_.u.data();
@@ -601,7 +617,8 @@ bool WavefrontEngine::euler_vehicle(std::size_t i, std::size_t K, const PM& pm, 
   const double* __restrict Xp = prev_.x.data();
   const double* __restrict Up = prev_.u.data();
   const std::size_t d = d_[i], w = w_;
-  const double gain = c_.gain[i], T = c_.lag[i];
+  const auto f = acc.vehicle(i);
+  const double T = c_.lag[i];
   double x = X[w - 1], u = U[w - 1], a = A[w - 1];
   double cmd = tails_.cmd[i];
   // The commands of d consecutive rows read rows before them all: evaluated
@@ -613,18 +630,14 @@ bool WavefrontEngine::euler_vehicle(std::size_t i, std::size_t K, const PM& pm, 
   double* __restrict C = cmd_buf_.data();
   for (std::size_t k0 = 1; k0 <= K; k0 += chunk) {
     const std::size_t len = std::min(chunk, K - k0 + 1), p0 = w - 1 + k0;
-    if (d > 0)
-      for (std::size_t j = 0; j < len; ++j) {
-        const std::size_t q = p0 + j - d;
-        C[j] = ccfm_acceleration(gain, pm, pl, U[q], Up[q], X[q], Xp[q]);
-      }
+    if (d > 0) evaluate<1, 1>(f, len, C, U + p0 - d, Up + p0 - d, X + p0 - d, Xp + p0 - d);
     for (std::size_t j = 0; j < len; ++j) {
       const std::size_t p = p0 + j;
       x = x + Ts * u;
       u = u + Ts * a;
       X[p] = x;
       U[p] = u;
-      const double c = d > 0 ? C[j] : ccfm_acceleration(gain, pm, pl, u, Up[p], x, Xp[p]);
+      const double c = d > 0 ? C[j] : f(u, Up[p], x, Xp[p]);
       if constexpr (Lagged) {
         a = lag_euler(Ts, T, a, cmd);
         cmd = c;
@@ -639,8 +652,8 @@ bool WavefrontEngine::euler_vehicle(std::size_t i, std::size_t K, const PM& pm, 
   return health.ok(u_floor_);
 }
 
-template <bool Lagged, class PM, class PL>
-bool WavefrontEngine::rk4_vehicle(std::size_t i, std::size_t K, const PM& pm, const PL& pl) {
+template <bool Lagged, class Accel>
+bool WavefrontEngine::rk4_vehicle(std::size_t i, std::size_t K, const Accel& acc) {
   // The table's stride is the block's length, which K (shortened by a breakdown ahead) may be less than.
   const History::Span* __restrict sp =
       table_ ? &span_table_[static_cast<std::size_t>(c_.group[i]) * 2 * (tt_.size() - w_)] : group_spans(c_.group[i]);
@@ -658,7 +671,7 @@ bool WavefrontEngine::rk4_vehicle(std::size_t i, std::size_t K, const PM& pm, co
   const double* __restrict LX = lead_x_.data();
   const double* __restrict LU = lead_u_.data();
   const bool first = i == 1;
-  const double gain = c_.gain[i];
+  const auto f = acc.vehicle(i);
   const double inv_T = c_.lag[i] > 0 ? 1.0 / c_.lag[i] : 0.0;
   double cmd = tails_.cmd[i];
   const std::size_t w = w_;
@@ -678,15 +691,11 @@ bool WavefrontEngine::rk4_vehicle(std::size_t i, std::size_t K, const PM& pm, co
       const std::size_t qm0 = p0 - plan.back[0], q10 = p0 - plan.back[1];
       if (first) {
         const double *lx = LX + 2 * (k0 - 1), *lu = LU + 2 * (k0 - 1);
-        for (std::size_t j = 0; j < len; ++j) {
-          AC[2 * j] = ccfm_acceleration(gain, pm, pl, UM[qm0 + j], lu[2 * j], XM[qm0 + j], lx[2 * j]);
-          AC[2 * j + 1] = ccfm_acceleration(gain, pm, pl, U[q10 + j], lu[2 * j + 1], X[q10 + j], lx[2 * j + 1]);
-        }
+        evaluate<2, 2>(f, len, AC, UM + qm0, lu, XM + qm0, lx);
+        evaluate<2, 2>(f, len, AC + 1, U + q10, lu + 1, X + q10, lx + 1);
       } else {
-        for (std::size_t j = 0; j < len; ++j) {
-          AC[2 * j] = ccfm_acceleration(gain, pm, pl, UM[qm0 + j], UMp[qm0 + j], XM[qm0 + j], XMp[qm0 + j]);
-          AC[2 * j + 1] = ccfm_acceleration(gain, pm, pl, U[q10 + j], Up[q10 + j], X[q10 + j], Xp[q10 + j]);
-        }
+        evaluate<2, 1>(f, len, AC, UM + qm0, UMp + qm0, XM + qm0, XMp + qm0);
+        evaluate<2, 1>(f, len, AC + 1, U + q10, Up + q10, X + q10, Xp + q10);
       }
     } else if (fast && plan.between) {
       // After the cuts, a delay the step does not divide: two rows at fixed
@@ -700,8 +709,8 @@ bool WavefrontEngine::rk4_vehicle(std::size_t i, std::size_t K, const PM& pm, co
         const std::size_t qm = qm0 + j, q1 = q10 + j, n = 2 * (k0 - 1 + j);
         const double xl0 = first ? LX[n] : at(wm, Xp, Up, qm), ul0 = first ? LU[n] : at(wm, Up, Ap, qm);
         const double xl1 = first ? LX[n + 1] : at(w1, Xp, Up, q1), ul1 = first ? LU[n + 1] : at(w1, Up, Ap, q1);
-        AC[2 * j] = ccfm_acceleration(gain, pm, pl, at(wm, U, A, qm), ul0, at(wm, X, U, qm), xl0);
-        AC[2 * j + 1] = ccfm_acceleration(gain, pm, pl, at(w1, U, A, q1), ul1, at(w1, X, U, q1), xl1);
+        AC[2 * j] = f(at(wm, U, A, qm), ul0, at(wm, X, U, qm), xl0);
+        AC[2 * j + 1] = f(at(w1, U, A, q1), ul1, at(w1, X, U, q1), xl1);
       }
     } else {
       for (std::size_t j = 0; j < len; ++j)
@@ -711,7 +720,7 @@ bool WavefrontEngine::rk4_vehicle(std::size_t i, std::size_t K, const PM& pm, co
           const double xs = span_x(s, X, U, XM), us = span_x(s, U, A, UM);
           const double xl = first ? LX[n] : span_x(s, Xp, Up, XMp);
           const double ul = first ? LU[n] : span_x(s, Up, Ap, UMp);
-          AC[2 * j + static_cast<std::size_t>(cv)] = ccfm_acceleration(gain, pm, pl, us, ul, xs, xl);
+          AC[2 * j + static_cast<std::size_t>(cv)] = f(us, ul, xs, xl);
         }
     }
     // The state carried in registers (through memory, each step would wait on the last one's stores).
@@ -768,11 +777,9 @@ std::size_t WavefrontEngine::compute_vehicle(std::size_t i, std::size_t K) {
     }
     return first_bad_row(i, K);
   }
-  const bool healthy = with_power(c_.m, [&](auto pm) {
-    return with_power(c_.l, [&](auto pl) {
-      if (rk4_) return c_.any_lag ? rk4_vehicle<true>(i, K, pm, pl) : rk4_vehicle<false>(i, K, pm, pl);
-      return c_.lag[i] > 0 ? euler_vehicle<true>(i, K, pm, pl) : euler_vehicle<false>(i, K, pm, pl);
-    });
+  const bool healthy = c_.with_law([&](const auto& acc) {
+    if (rk4_) return c_.any_lag ? rk4_vehicle<true>(i, K, acc) : rk4_vehicle<false>(i, K, acc);
+    return c_.lag[i] > 0 ? euler_vehicle<true>(i, K, acc) : euler_vehicle<false>(i, K, acc);
   });
   return healthy ? K + 1 : first_bad_row(i, K);
 }
@@ -1185,7 +1192,7 @@ SimulationResult run_pipelined(const SimContext& c, Observer& obs) {
 }
 
 bool wavefront_applies(const SimContext& c) {
-  if (c.law || c.ring) return false;  // its kernels are GHR's on an open road: others step row by row
+  if (c.ring) return false;  // on a ring car 1 follows car N within the block
   if (c.settings.method == Method::Euler) return true;
   if (c.settings.method != Method::Rk4) return false;
   for (std::size_t i = 1; i <= c.n; ++i)

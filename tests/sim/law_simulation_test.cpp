@@ -120,12 +120,11 @@ TEST(LawPlatoon, SpeedStepSettlesAtThePolicySpacing) {
   }
 }
 
-// The wavefront engine is GHR's: asked for it, another law gets a clear error;
-// Auto steps it row by row.
-TEST(LawPlatoon, TheWavefrontEngineIsRefusedNotMisused) {
+// The wavefront engine runs every law (tests/wavefront_test.cpp checks it
+// against the row-by-row engine); Auto picks it for this platoon.
+TEST(LawPlatoon, AutoStepsALawOnTheWavefrontEngine) {
   const SimulationCase c = acc_case(LeaderProfile(ConstantSpeed{20.0}), 20.0, 1.0, Method::Rk4, 0.01, 5);
-  EXPECT_FALSE(wavefront_applies(c));
+  EXPECT_TRUE(wavefront_applies(c));
   NullObserver obs;
-  EXPECT_THROW(simulate(c, obs, nullptr, Engine::Wavefront), std::invalid_argument);
-  EXPECT_EQ(simulate(c, obs).stop.cause, StopCause::Completed);
+  EXPECT_EQ(simulate(c, obs, nullptr, Engine::Wavefront).stop.cause, StopCause::Completed);
 }

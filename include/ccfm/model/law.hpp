@@ -64,4 +64,30 @@ concept Law = requires(const L& law, const typename L::Params& p, const LawInput
   { law.equilibrium(p, v) } -> std::same_as<EquilibriumSpacing>;
 };
 
+/// A law's acceleration on doubles for one follower, as the simulator's loops
+/// call it. A law may define `Kernel`, built once per follower as
+/// `Kernel(law, params)`, to compute there what depends on the parameters
+/// alone (Bando's tanh(s_c / w), IDM's 2 sqrt(a_max b_comf)) and to use
+/// functions a loop can vectorise; it must agree with `acceleration` to a few
+/// ulp (tests/model/law_kernel_test.cpp checks every built-in law). Without
+/// one, the kernel holds the law and the parameters and calls `acceleration`.
+template <Law L>
+struct GenericKernel {
+  const L* law;
+  typename L::Params params;
+  GenericKernel(const L& l, const typename L::Params& p) : law(&l), params(p) {}
+  double operator()(const LawInputs<double>& x) const { return law->acceleration(params, x); }
+};
+template <Law L>
+struct KernelOf {
+  using type = GenericKernel<L>;
+};
+template <Law L>
+requires requires { typename L::Kernel; }
+struct KernelOf<L> {
+  using type = typename L::Kernel;
+};
+template <Law L>
+using LawKernel = typename KernelOf<L>::type;
+
 }  // namespace ccfm

@@ -41,6 +41,12 @@ struct Fvdm {
     return p.alpha * (bando_velocity(p.v_max, p.s_c, p.w, x.s) - x.v) + p.lambda * x.dv;
   }
   EquilibriumSpacing equilibrium(const Params& p, double v) const { return bando_spacing(p.v_max, p.s_c, p.w, v); }
+  struct Kernel {
+    double alpha, lambda;
+    BandoVelocity V;
+    Kernel(const Fvdm&, const Params& p) : alpha(p.alpha), lambda(p.lambda), V(p.v_max, p.s_c, p.w) {}
+    double operator()(const LawInputs<double>& x) const { return alpha * (V(x.s) - x.v) + lambda * x.dv; }
+  };
 };
 
 static_assert(Law<Fvdm>);

@@ -51,6 +51,27 @@ struct Idm {
     if (!(free > 0) || !(v >= 0)) return EquilibriumSpacing::none();
     return EquilibriumSpacing::at((p.s0 + v * p.time_headway) / std::sqrt(free));
   }
+  /// 2 sqrt(a_max b_comf) computed once; (v / v0)^delta by multiplications
+  /// for delta = 1, 2, 4 (the literature's values; within 2 ulp of pow), by pow otherwise.
+  struct Kernel {
+    double a_max, s0, time_headway, v0, delta, two_sqrt_ab;
+    int power;  // delta when it is 1, 2 or 4; else 0 (pow)
+    Kernel(const Idm&, const Params& p)
+        : a_max(p.a_max),
+          s0(p.s0),
+          time_headway(p.time_headway),
+          v0(p.v0),
+          delta(p.delta),
+          two_sqrt_ab(2 * std::sqrt(p.a_max * p.b_comf)),
+          power(p.delta == 1 || p.delta == 2 || p.delta == 4 ? static_cast<int>(p.delta) : 0) {}
+    double operator()(const LawInputs<double>& x) const {
+      const double s_star = s0 + time_headway * x.v - x.v * x.dv / two_sqrt_ab;
+      const double r = s_star / x.s;
+      const double q = x.v / v0, q2 = q * q;
+      const double free = power == 4 ? q2 * q2 : power == 2 ? q2 : power == 1 ? q : std::pow(q, delta);
+      return a_max * (1.0 - free - r * r);
+    }
+  };
 };
 
 static_assert(Law<Idm>);

@@ -9,6 +9,7 @@
 #include <limits>
 #include <span>
 
+#include "ccfm/core/vector_math.hpp"
 #include "ccfm/model/law.hpp"
 
 namespace ccfm::laws {
@@ -26,6 +27,16 @@ inline EquilibriumSpacing bando_spacing(double v_max, double s_c, double w, doub
   if (!(z > -1 && z < 1)) return EquilibriumSpacing::none();
   return EquilibriumSpacing::at(s_c + w * std::atanh(z));
 }
+
+/// Bando's V(s) on doubles for the simulator's loops: tanh(s_c / w) computed
+/// once, the other tanh one that vectorises (within 4e-16 of std::tanh, so V
+/// within 4e-16 v_max of bando_velocity's).
+struct BandoVelocity {
+  double half_v_max, s_c, inv_w, tanh_c;
+  BandoVelocity(double v_max, double s_c_, double w)
+      : half_v_max(v_max / 2), s_c(s_c_), inv_w(1 / w), tanh_c(std::tanh(s_c_ / w)) {}
+  double operator()(double s) const { return half_v_max * (tanh_vectorisable((s - s_c) * inv_w) + tanh_c); }
+};
 
 struct Ovm {
   static constexpr std::string_view kName = "ovm";
@@ -53,6 +64,12 @@ struct Ovm {
     return p.alpha * (bando_velocity(p.v_max, p.s_c, p.w, x.s) - x.v);
   }
   EquilibriumSpacing equilibrium(const Params& p, double v) const { return bando_spacing(p.v_max, p.s_c, p.w, v); }
+  struct Kernel {
+    double alpha;
+    BandoVelocity V;
+    Kernel(const Ovm&, const Params& p) : alpha(p.alpha), V(p.v_max, p.s_c, p.w) {}
+    double operator()(const LawInputs<double>& x) const { return alpha * (V(x.s) - x.v); }
+  };
 };
 
 static_assert(Law<Ovm>);
