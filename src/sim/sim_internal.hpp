@@ -33,16 +33,29 @@ struct GhrAccel {
   double operator()(std::size_t i, double u_self, double u_lead, double x_self, double x_lead) const {
     return vehicle(i)(u_self, u_lead, x_self, x_lead);
   }
+  // GHR reads no undelayed speed.
+  double operator()(std::size_t i, double u_self, double u_lead, double x_self, double x_lead, double) const {
+    return vehicle(i)(u_self, u_lead, x_self, x_lead);
+  }
 };
 
-/// Another law's acceleration of follower i, scaled by kappa (its inputs all
-/// delayed), through the law's kernel (law.hpp), one per follower.
+/// Another law's acceleration of follower i, scaled by kappa, through the
+/// law's kernel (law.hpp), one per follower. The five-argument call takes
+/// v_now to be u_self: right where every input is at the same time (tau = 0,
+/// or a law that reads no v_now); the six-argument one takes the own speed
+/// at the stage's time (SimContext::reads_v_now).
 template <class K>
 struct LawAccel {
   const K* kernels;  // follower i's at [i - 1]
   double kappa;
+  static double at(const K& k, double kappa, double u_self, double u_lead, double x_self, double x_lead, double u_now) {
+    return kappa * k(LawInputs<double>{x_lead - x_self, u_self, u_lead - u_self, u_now});
+  }
   static double at(const K& k, double kappa, double u_self, double u_lead, double x_self, double x_lead) {
-    return kappa * k(LawInputs<double>{x_lead - x_self, u_self, u_lead - u_self, u_self});
+    return at(k, kappa, u_self, u_lead, x_self, x_lead, u_self);
+  }
+  double operator()(std::size_t i, double u_self, double u_lead, double x_self, double x_lead, double u_now) const {
+    return at(kernels[i - 1], kappa, u_self, u_lead, x_self, x_lead, u_now);
   }
   struct Vehicle {
     K k;
@@ -82,6 +95,7 @@ struct SimContext {
   bool m_integer;
   const OtherLaw* law = nullptr;  // null: GHR (gain, m, l); else the platoon's law
   LawKernels kernels;             // with `law`: each follower's kernel of it
+  bool reads_v_now = false;       // the law reads the own speed at t (a custom law's v_now)
   bool ring = false;              // a ring road: column 0 is car n's image one lap ahead (x_n + L)
   double ring_length = 0.0;       // m
   double kappa = 1.0;

@@ -291,18 +291,11 @@ SimContext::SimContext(const SimulationCase& s, const std::atomic<bool>* c)
           return LawKernels{std::move(ks)};
         },
         *law);
-  // The steppers take every input of a law at t - tau, v_now too: right for
-  // the built-in laws (none reads v_now) and for tau = 0, wrong for a custom
-  // law that damps the speed now. Refused until the steppers take v_now per stage.
+  // v_now is the own speed at the stage's time, not delayed: the row-by-row
+  // steppers evaluate such a law stage by stage (the wavefront engine, which
+  // evaluates a chunk of steps ahead from delayed rows, does not take it).
   if (law)
-    if (const auto* custom = std::get_if<LawFollowers<laws::Custom>>(law); custom && custom->law.uses_v_now())
-      for (std::size_t i = 1; i <= s.platoon.size(); ++i)
-        if (s.platoon.follower(i).tau > 0)
-          throw InputError("model.acceleration reads v_now (the own speed at t) and vehicle " + std::to_string(i) +
-                           " has tau = " + format_number(s.platoon.follower(i).tau) +
-                           " s > 0: the simulator cannot integrate an undelayed input behind a delay yet (the "
-                           "analyses can: analyze, hopf, design); simulate it with tau = 0, or write the law on "
-                           "the delayed v");
+    if (const auto* custom = std::get_if<LawFollowers<laws::Custom>>(law)) reads_v_now = custom->law.uses_v_now();
   gain.assign(n + 1, 0.0);
   tau.assign(n + 1, 0.0);
   headway.assign(n + 1, 0.0);

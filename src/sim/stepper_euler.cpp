@@ -118,7 +118,7 @@ class EulerStepper {
         const std::size_t r = rows_[dgroup_[i]];
         const double* xr = &X_[r];
         const double* vr = &V_[r];
-        out[i] = acc(i, vr[i], vr[i - 1], xr[i], xr[i - 1]);
+        out[i] = acc(i, vr[i], vr[i - 1], xr[i], xr[i - 1], V_[at * n1_ + i]);
       }
     });
   }

@@ -58,7 +58,8 @@ class RingStepper {
       if (c.lag[i] > 0) cmd_[i] = std::exchange(a[i], c.a_init[i]);
     a[0] = a[c.n];
     hist_.push(0.0, c.x_init.data(), c.u_init.data(), a.data());
-    all_delayed_ = std::all_of(c.group.begin() + 1, c.group.end(), [](int g) { return g >= 0; });
+    // A law that reads v_now depends on the stage's own speed too, delayed or not.
+    all_delayed_ = !c.reads_v_now && std::all_of(c.group.begin() + 1, c.group.end(), [](int g) { return g >= 0; });
   }
 
   double attempt(double t, double h, double tol) {
@@ -190,7 +191,7 @@ class RingStepper {
         out[i] = acc(i, us[i], us[i - 1], xs[i], xs[i - 1]);
       } else {
         const History::Span& sp = spans_[static_cast<std::size_t>(g)];
-        out[i] = acc(i, sp.u(hb, i), sp.u(hb, i - 1), sp.x(hb, i), sp.x(hb, i - 1));
+        out[i] = acc(i, sp.u(hb, i), sp.u(hb, i - 1), sp.x(hb, i), sp.x(hb, i - 1), us[i]);
       }
     }
   }
@@ -203,7 +204,7 @@ class RingStepper {
   std::vector<double> cmd_, cmd_new_;  // lagged cars' commands at the newest row; scratch for a stage's
   std::vector<std::size_t> hints_;     // per delay group, History::locate's
   std::vector<History::Span> spans_;
-  bool all_delayed_ = false;  // every car has tau > 0
+  bool all_delayed_ = false;  // every car's command depends on the delayed past alone
 };
 
 }  // namespace

@@ -63,6 +63,9 @@ class RkStepper {
     History::Span span;
     double x_leader, u_leader;
   };
+  struct Delayed {  // one follower's inputs at a delayed time: its own and its leader's state
+    double xs, us, xl, ul;
+  };
 
   explicit RkStepper(const SimContext& ctx, double first_step) : c_(ctx), hist_(ctx.n + 1, T::embedded) {
     // Distinct nonzero abscissae: stages with equal c share one evaluation.
@@ -149,22 +152,33 @@ class RkStepper {
     double* __restrict ao = an_;
     const Lookup* __restrict lks = lookups_.data();
     const History::Base hb = hist_.base();
+    const bool now = c_.reads_v_now;
     for (std::size_t i = 1; i <= c_.n; ++i) {
       const int g = c_.group[i];
+      // The delayed inputs at each distinct abscissa; with them, unless the law
+      // reads v_now, the stage accelerations (which then need no stage state).
+      std::array<Delayed, S> dl{};
       std::array<double, S> ac{};
       if (g >= 0) {
         for (int cv = 0; cv < ncv_; ++cv) {
           const Lookup& lk = lks[cv * ng + static_cast<std::size_t>(g)];
-          const double xs = lk.span.x(hb, i), us = lk.span.u(hb, i);
-          const double xl = i == 1 ? lk.x_leader : lk.span.x(hb, i - 1);
-          const double ul = i == 1 ? lk.u_leader : lk.span.u(hb, i - 1);
-          ac[cv] = acc(i, us, ul, xs, xl);
+          Delayed& d = dl[cv];
+          d.xs = lk.span.x(hb, i);
+          d.us = lk.span.u(hb, i);
+          d.xl = i == 1 ? lk.x_leader : lk.span.x(hb, i - 1);
+          d.ul = i == 1 ? lk.u_leader : lk.span.u(hb, i - 1);
+          if (!now) ac[cv] = acc(i, d.us, d.ul, d.xs, d.xl);
         }
       }
+      // Stage k's acceleration when the own speed at its time is u_now.
+      auto stage = [&](int k, double u_now) {
+        const Delayed& d = dl[cidx_[k]];
+        return now ? acc(i, d.us, d.ul, d.xs, d.xl, u_now) : ac[cidx_[k]];
+      };
       if constexpr (Lagged) {
         if (c_.lag[i] > 0) {
           if constexpr (std::is_same_v<T, Rk4Tableau>) {
-            if (g >= 0 && !next_zero_[i]) {
+            if (g >= 0 && !next_zero_[i] && !now) {
               const double c1 = ac[cidx_[3]];
               const LagRow r = lag_rk4_known(h, inv_lag_[i], x[i], u[i], a[i], cmd_[i], ac[cidx_[1]], c1);
               xo[i] = r.x;
@@ -174,13 +188,13 @@ class RkStepper {
               continue;
             }
           }
-          err = std::max(err, lagged_vehicle(acc, i, g, ac, prevX, prevU, h, tol, x, u, a, xo, uo, ao));
+          err = std::max(err, lagged_vehicle(acc, stage, i, g, prevX, prevU, h, tol, x, u, a, xo, uo, ao));
           continue;
         }
       }
       if (g >= 0) {
         if constexpr (std::is_same_v<T, Rk4Tableau>) {
-          if (!next_zero_[i]) {
+          if (!next_zero_[i] && !now) {
             // RK4 with accelerations known in advance (a0, a_half twice, a1): Simpson for u,
             // and x gains h u + h^2/6 (a0 + 2 a_half). Same result, a quarter of the work.
             const LagRow r = rk4_known(h, x[i], u[i], a[i], ac[cidx_[1]], ac[cidx_[3]]);
@@ -197,10 +211,10 @@ class RkStepper {
       Xk[0] = x[i];
       if (g >= 0) {
         for (int k = 1; k < S; ++k) {
-          Ak[k] = ac[cidx_[k]];
           double su = 0.0;
           for (int j = 0; j < k; ++j) su += T::A[k][j] * Ak[j];
           Uk[k] = u[i] + h * su;
+          Ak[k] = stage(k, Uk[k]);
         }
         if (next_zero_[i])
           for (int k = 1; k < S; ++k) {
@@ -245,7 +259,12 @@ class RkStepper {
         cx_[i] = h * dx;
         cu_[i] = h * du;
       }
-      an_[i] = (g >= 0 && T::c[S - 1] == 1.0) ? Ak[S - 1] : acc(i, un_[i], un_[i - 1], xn_[i], xn_[i - 1]);
+      // The new row's acceleration: the last stage's when it is at t + h and
+      // reads the past alone; with v_now, at the new row's own speed.
+      if (g >= 0 && T::c[S - 1] == 1.0)
+        an_[i] = now ? stage(S - 1, un_[i]) : Ak[S - 1];
+      else
+        an_[i] = acc(i, un_[i], un_[i - 1], xn_[i], xn_[i - 1]);
       if (next_zero_[i]) {
         prevX = Xk;
         prevU = Uk;
@@ -255,18 +274,21 @@ class RkStepper {
   }
 
   // One lagged follower's step (actuator_lag.hpp); its command goes to cmd_new_.
-  template <class Accel>
-  double lagged_vehicle(const Accel& acc, std::size_t i, int g, const std::array<double, S>& ac,
-                        std::array<double, S>& prevX, std::array<double, S>& prevU, double h, double tol,
-                        const double* x, const double* u, const double* a, double* __restrict xo, double* __restrict uo,
-                        double* __restrict ao) {
+  // `stage(k, u_now)` is a delayed follower's stage-k command (attempt_with's).
+  template <class Accel, class Stage>
+  double lagged_vehicle(const Accel& acc, const Stage& stage, std::size_t i, int g, std::array<double, S>& prevX,
+                        std::array<double, S>& prevU, double h, double tol, const double* x, const double* u,
+                        const double* a, double* __restrict xo, double* __restrict uo, double* __restrict ao) {
     const LagStep<T> r = lag_step<T>(h, c_.lag[i], x[i], u[i], a[i], cmd_[i], [&](int k, double Xk, double Uk) {
-      return g >= 0 ? ac[cidx_[k]] : acc(i, Uk, prevU[k], Xk, prevX[k]);
+      return g >= 0 ? stage(k, Uk) : acc(i, Uk, prevU[k], Xk, prevX[k]);
     });
     xo[i] = r.x;
     uo[i] = r.u;
     ao[i] = r.a;
-    cmd_new_[i] = (g >= 0 && T::c[S - 1] == 1.0) ? r.c_last : acc(i, r.u, uo[i - 1], r.x, xo[i - 1]);
+    if (g >= 0 && T::c[S - 1] == 1.0)
+      cmd_new_[i] = c_.reads_v_now ? stage(S - 1, r.u) : r.c_last;
+    else
+      cmd_new_[i] = acc(i, r.u, uo[i - 1], r.x, xo[i - 1]);
     if (next_zero_[i]) {
       prevX = r.X;
       prevU = r.U;

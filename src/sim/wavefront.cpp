@@ -156,7 +156,15 @@ template <std::size_t SO, std::size_t SL, class F>
 CCFM_VECTOR_CLONES void evaluate(const F& f, std::size_t n, double* __restrict out, const double* __restrict us,
                                  const double* __restrict ul, const double* __restrict xs,
                                  const double* __restrict xl) {
-  for (std::size_t j = 0; j < n; ++j) out[j * SO] = f(us[j], ul[j * SL], xs[j], xl[j * SL]);
+  // In blocks of 8 (one AVX-512 vector), the last one overlapping the one
+  // before: the compiler's scalar remainder would cost as much as the rest of a
+  // chunk of 30 steps (tau = 0.3 s at 0.01 s). The overlap writes the same values again.
+  constexpr std::size_t B = 8;
+  auto block = [&](std::size_t j, std::size_t len) {
+    for (std::size_t k = j; k < j + len; ++k) out[k * SO] = f(us[k], ul[k * SL], xs[k], xl[k * SL]);
+  };
+  if (n < B) return block(0, n);
+  for (std::size_t j = 0; j < n; j += B) block(std::min(j, n - B), B);
 }
 
 // The row-by-row check's fast test on one row (every gap positive, every value
@@ -1192,7 +1200,8 @@ SimulationResult run_pipelined(const SimContext& c, Observer& obs) {
 }
 
 bool wavefront_applies(const SimContext& c) {
-  if (c.ring) return false;  // on a ring car 1 follows car N within the block
+  if (c.ring) return false;         // on a ring car 1 follows car N within the block
+  if (c.reads_v_now) return false;  // its chunks evaluate steps ahead, from delayed rows only
   if (c.settings.method == Method::Euler) return true;
   if (c.settings.method != Method::Rk4) return false;
   for (std::size_t i = 1; i <= c.n; ++i)

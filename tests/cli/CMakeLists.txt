@@ -46,9 +46,9 @@ cli_test(simulate_default 0 "Platoon settling time" simulate --out ${OUT}/defaul
 cli_test(simulate_json 0 "\"status\": \"completed\"" simulate ${PROJECT_SOURCE_DIR}/examples/single_follower.toml --out ${OUT}/one --json -q)
 cli_test(simulate_needs_out 2 "--out is required" simulate)
 cli_test(simulate_bad_step 2 "simulation.step = 0.5: must be <= the smallest positive delay" simulate --set simulation.step=0.5 --out ${OUT}/bad)
-# v_now behind a delay: analysed, refused by the simulator (it would take v_now delayed).
+# v_now behind a delay: analysed, and simulated with v_now undelayed (CustomLaw.VNow... checks the numbers).
 cli_test(analyze_custom_v_now 0 "locally stable" analyze ${PROJECT_SOURCE_DIR}/tests/data/custom_v_now.toml)
-cli_test(simulate_custom_v_now 2 "reads v_now .* vehicle 1 has tau = 0.5 s > 0" simulate ${PROJECT_SOURCE_DIR}/tests/data/custom_v_now.toml --out ${OUT}/v_now -q)
+cli_test(simulate_custom_v_now 0 "\"status\": \"completed\"" simulate ${PROJECT_SOURCE_DIR}/tests/data/custom_v_now.toml --out ${OUT}/v_now -q --json)
 cli_test(simulate_collision 3 "t = [0-9.]+ s, vehicle 1: headway reached zero" simulate ${PROJECT_SOURCE_DIR}/tests/data/collision.toml --out ${OUT}/collision -q)
 cli_test(simulate_warns_zero_speed 0 "never accelerates" simulate --set simulation.start=equilibrium --set simulation.duration=1 --out ${OUT}/zero -q)
 cli_test(hopf_default 0 "Classification: elliptic" hopf)

@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <complex>
 #include <numbers>
 
 #include "ccfm/core/error.hpp"
@@ -182,6 +183,58 @@ TEST(CustomLaw, BandosDelayedOvmHasItsClosedFormHopfBoundary) {
   EXPECT_FALSE(at(cstar * (1 - 1e-3)).loop.locally_stable);
   EXPECT_TRUE(at(cstar * (1 + 1e-3)).loop.locally_stable);
   EXPECT_FALSE(at(1.0).kappa_cr);
+}
+
+// The same law simulated: v_now is the speed at the stage's own time, not
+// delayed. Linearised at s*, a follower's speed deviation obeys
+//   lambda^2 + alpha lambda + alpha V' e^{-lambda tau} = 0,
+// solved here by Newton from the undelayed pair (the root the delay moves
+// continuously from: the rightmost at tau = 0.3 s). Taking v_now delayed would
+// put e^{-lambda tau} on alpha lambda too: another root (measured: Re 0.20
+// apart). A 1 cm/s kick leaves the linear regime's rate and frequency in the
+// first two peaks of the speed deviation after 4 s (the kick's quadratic
+// terms, 1e-2 of the amplitude, decay twice as fast): measured 1.2e-6 of
+// |lambda| with rk4, 3.2e-6 adaptive, 3.8e-4 euler at 0.001 s (first order);
+// tolerances 2e-5 and 2e-3.
+TEST(CustomLaw, VNowIsTheUndelayedSpeedInEverySimulation) {
+  const double alpha = 1.2, vm = 30, sc = 20, w = 15, U = 18, tau = 0.3;
+  const double z = 2 * U / vm - std::tanh(sc / w), c = std::cosh(std::atanh(z));
+  const double V1 = vm / (2 * w * c * c);
+  using cd = std::complex<double>;
+  cd lam = cd(-alpha, std::sqrt(4 * alpha * V1 - alpha * alpha)) / 2.0;
+  for (int it = 0; it < 50; ++it) {
+    const cd E = std::exp(-lam * tau);
+    const cd f = lam * lam + alpha * lam + alpha * V1 * E, df = 2.0 * lam + alpha - tau * alpha * V1 * E;
+    lam -= f / df;
+  }
+  ASSERT_LT(std::abs(lam * lam + alpha * lam + alpha * V1 * std::exp(-lam * tau)), 1e-13);
+  for (const std::string method : {"rk4", "adaptive", "euler"}) {
+    SCOPED_TRACE(method);
+    const std::string text =
+        "[model]\nlaw = \"custom\"\nacceleration = \"alpha*(vm/2*(tanh((s - sc)/w) + tanh(sc/w)) - v_now)\"\n"
+        "[model.parameters]\nalpha = 1.2\nvm = 30\nsc = 20\nw = 15\n[leader]\nspeed = 18\n[[vehicle]]\ntau = 0.3\n"
+        "[simulation]\nduration = 30\ntolerance = 1e-11\nmethod = \"" +
+        method + "\"\nstep = " + (method == "euler" ? "0.001" : "0.01") +
+        "\nperturbation = { vehicle = 1, speed = -0.01 }\n";
+    const Scenario s = parse_scenario(text, "v_now.toml");
+    TrajectoryRecorder rec(method == "euler" ? 0.001 : 0.01);
+    ASSERT_EQ(simulate(s, rec).stop.cause, StopCause::Completed);
+    // The maxima of the deviation |e| after the first 4 s, each refined by a parabola through its samples.
+    const std::size_t V = rec.vehicles();
+    std::vector<double> t_peak, e_peak;
+    for (std::size_t k = 1; k + 1 < rec.time.size(); ++k) {
+      const double a = rec.speed[(k - 1) * V + 1] - U, b = rec.speed[k * V + 1] - U, d = rec.speed[(k + 1) * V + 1] - U;
+      if (rec.time[k] < 4 || !(b > a && b >= d)) continue;
+      const double h = rec.time[k + 1] - rec.time[k], off = 0.5 * (a - d) / (a - 2 * b + d);
+      t_peak.push_back(rec.time[k] + off * h);
+      e_peak.push_back(b - 0.25 * (a - d) * off);
+    }
+    ASSERT_GE(t_peak.size(), 2u);
+    const double period = t_peak[1] - t_peak[0], rate = std::log(e_peak[1] / e_peak[0]) / period;
+    const double tol = method == "euler" ? 2e-3 : 2e-5;
+    EXPECT_NEAR(rate, lam.real(), tol * std::abs(lam));
+    EXPECT_NEAR(2 * std::numbers::pi / period, lam.imag(), tol * std::abs(lam));
+  }
 }
 
 TEST(CustomLaw, ScenarioErrorsAndTheWrittenFormReadBack) {
