@@ -138,4 +138,51 @@ Expression::Expression(std::string_view text, const std::vector<std::string>& va
   if (p.i != text.size()) p.fail(p.i, std::string("unexpected '") + text[p.i] + "' after a complete expression");
 }
 
+void Expression::evaluate_many(std::size_t n, std::span<const double* const> columns, const double* scalars,
+                               double* out) const {
+  constexpr std::size_t B = 32;  // points per block: the stack of blocks stays in L1
+  double stack[64][B];
+  for (std::size_t j0 = 0; j0 < n; j0 += B) {
+    const std::size_t m = std::min(B, n - j0);
+    std::size_t top = 0;
+    for (const Instr& in : code_) {
+      double* a = top ? stack[top - 1] : nullptr;
+      auto unary = [&](auto f) {
+        for (std::size_t k = 0; k < m; ++k) a[k] = f(a[k]);
+      };
+      auto binary = [&](auto f) {
+        const double* b = stack[--top];
+        a = stack[top - 1];
+        for (std::size_t k = 0; k < m; ++k) a[k] = f(a[k], b[k]);
+      };
+      switch (in.op) {
+        case Op::Const: std::fill_n(stack[top++], m, in.value); break;
+        case Op::Var:
+          if (in.index < columns.size())
+            std::copy_n(columns[in.index] + j0, m, stack[top++]);
+          else
+            std::fill_n(stack[top++], m, scalars[in.index - columns.size()]);
+          break;
+        case Op::Neg: unary([](double x) { return -x; }); break;
+        case Op::Tanh: unary([](double x) { return std::tanh(x); }); break;
+        case Op::Exp: unary([](double x) { return std::exp(x); }); break;
+        case Op::Log: unary([](double x) { return std::log(x); }); break;
+        case Op::Sqrt: unary([](double x) { return detail::sqrt_of(x); }); break;
+        case Op::Abs: unary([](double x) { return detail::abs_of(x); }); break;
+        case Op::Add: binary([](double x, double y) { return x + y; }); break;
+        case Op::Sub: binary([](double x, double y) { return x - y; }); break;
+        case Op::Mul: binary([](double x, double y) { return x * y; }); break;
+        case Op::Div: binary([](double x, double y) { return x / y; }); break;
+        case Op::Pow: binary([](double x, double y) { return detail::pow_of(x, y); }); break;
+        case Op::Min: binary([](double x, double y) { return y < x ? y : x; }); break;
+        case Op::Max: binary([](double x, double y) { return y > x ? y : x; }); break;
+      }
+    }
+    if (top)
+      std::copy_n(stack[0], m, out + j0);
+    else
+      std::fill_n(out + j0, m, 0.0);
+  }
+}
+
 }  // namespace ccfm

@@ -63,6 +63,25 @@ struct LawAccel {
     double operator()(double u_self, double u_lead, double x_self, double x_lead) const {
       return at(k, kappa, u_self, u_lead, x_self, x_lead);
     }
+    static constexpr bool kBlocks = true;  // the wavefront's chunks in whole vectors (wavefront.cpp)
+    /// A kernel that evaluates many points at once (a custom law's): the
+    /// wavefront's chunk, out[j SO] from (us[j], ul[j SL], xs[j], xl[j SL]), as at().
+    static constexpr bool kMany = requires(const K& k, const double* p, double* o) { k.many(1, p, p, p, p, o); };
+    template <std::size_t SO, std::size_t SL>
+    void many(std::size_t n, double* out, const double* us, const double* ul, const double* xs,
+              const double* xl) const {
+      constexpr std::size_t B = 64;
+      double s[B], dv[B], a[B];
+      for (std::size_t j0 = 0; j0 < n; j0 += B) {
+        const std::size_t m = std::min(B, n - j0);
+        for (std::size_t j = 0; j < m; ++j) {
+          s[j] = xl[(j0 + j) * SL] - xs[j0 + j];
+          dv[j] = ul[(j0 + j) * SL] - us[j0 + j];
+        }
+        k.many(m, s, us + j0, dv, us + j0, a);
+        for (std::size_t j = 0; j < m; ++j) out[(j0 + j) * SO] = kappa * a[j];
+      }
+    }
   };
   Vehicle vehicle(std::size_t i) const { return {kernels[i - 1], kappa}; }
   double operator()(std::size_t i, double u_self, double u_lead, double x_self, double x_lead) const {

@@ -101,13 +101,15 @@ class RkStepper {
   // returns the scaled error estimate (0 without an embedded pair).
   double attempt(double t, double h, double tol) {
     return c_.with_law([&](const auto& acc) {
-      return c_.any_lag ? attempt_with<true>(acc, t, h, tol) : attempt_with<false>(acc, t, h, tol);
+      if (c_.reads_v_now)
+        return c_.any_lag ? attempt_with<true, true>(acc, t, h, tol) : attempt_with<false, true>(acc, t, h, tol);
+      return c_.any_lag ? attempt_with<true, false>(acc, t, h, tol) : attempt_with<false, false>(acc, t, h, tol);
     });
   }
 
-  // Lagged: some follower has an actuator lag (its own branch, so that the
-  // paper's model keeps its fast path untouched).
-  template <bool Lagged, class Accel>
+  // Lagged: some follower has an actuator lag; Now: the law reads v_now (each
+  // its own instantiation, so that the paper's model keeps its fast path untouched).
+  template <bool Lagged, bool Now, class Accel>
   double attempt_with(const Accel& acc, double t, double h, double tol) {
     // The new row is written straight into the history's next slot.
     const History::Slot slot = hist_.next_slot();
@@ -152,28 +154,33 @@ class RkStepper {
     double* __restrict ao = an_;
     const Lookup* __restrict lks = lookups_.data();
     const History::Base hb = hist_.base();
-    const bool now = c_.reads_v_now;
+    constexpr bool now = Now;
     for (std::size_t i = 1; i <= c_.n; ++i) {
       const int g = c_.group[i];
       // The delayed inputs at each distinct abscissa; with them, unless the law
       // reads v_now, the stage accelerations (which then need no stage state).
-      std::array<Delayed, S> dl{};
+      [[maybe_unused]] std::array<Delayed, Now ? S : 1> dl;
       std::array<double, S> ac{};
       if (g >= 0) {
         for (int cv = 0; cv < ncv_; ++cv) {
           const Lookup& lk = lks[cv * ng + static_cast<std::size_t>(g)];
-          Delayed& d = dl[cv];
-          d.xs = lk.span.x(hb, i);
-          d.us = lk.span.u(hb, i);
-          d.xl = i == 1 ? lk.x_leader : lk.span.x(hb, i - 1);
-          d.ul = i == 1 ? lk.u_leader : lk.span.u(hb, i - 1);
-          if (!now) ac[cv] = acc(i, d.us, d.ul, d.xs, d.xl);
+          const double xs = lk.span.x(hb, i), us = lk.span.u(hb, i);
+          const double xl = i == 1 ? lk.x_leader : lk.span.x(hb, i - 1);
+          const double ul = i == 1 ? lk.u_leader : lk.span.u(hb, i - 1);
+          if constexpr (Now)
+            dl[cv] = {xs, us, xl, ul};
+          else
+            ac[cv] = acc(i, us, ul, xs, xl);
         }
       }
       // Stage k's acceleration when the own speed at its time is u_now.
-      auto stage = [&](int k, double u_now) {
-        const Delayed& d = dl[cidx_[k]];
-        return now ? acc(i, d.us, d.ul, d.xs, d.xl, u_now) : ac[cidx_[k]];
+      auto stage = [&](int k, [[maybe_unused]] double u_now) {
+        if constexpr (Now) {
+          const Delayed& d = dl[cidx_[k]];
+          return acc(i, d.us, d.ul, d.xs, d.xl, u_now);
+        } else {
+          return ac[cidx_[k]];
+        }
       };
       if constexpr (Lagged) {
         if (c_.lag[i] > 0) {

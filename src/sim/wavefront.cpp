@@ -153,18 +153,38 @@ struct Column {
 #define CCFM_VECTOR_CLONES
 #endif
 template <std::size_t SO, std::size_t SL, class F>
-CCFM_VECTOR_CLONES void evaluate(const F& f, std::size_t n, double* __restrict out, const double* __restrict us,
-                                 const double* __restrict ul, const double* __restrict xs,
-                                 const double* __restrict xl) {
-  // In blocks of 8 (one AVX-512 vector), the last one overlapping the one
-  // before: the compiler's scalar remainder would cost as much as the rest of a
-  // chunk of 30 steps (tau = 0.3 s at 0.01 s). The overlap writes the same values again.
+CCFM_VECTOR_CLONES void evaluate_vector(const F& f, std::size_t n, double* __restrict out, const double* __restrict us,
+                                        const double* __restrict ul, const double* __restrict xs,
+                                        const double* __restrict xl) {
+  // A law's kernel (a tanh, a pow) in blocks of 8 (one AVX-512 vector), the
+  // last one overlapping the one before, which writes the same values again:
+  // the compiler's scalar remainder would cost as much as the rest of a chunk
+  // of 30 steps (tau = 0.3 s at 0.01 s). GHR's few operations keep the plain
+  // loop, which measured faster for them.
   constexpr std::size_t B = 8;
-  auto block = [&](std::size_t j, std::size_t len) {
-    for (std::size_t k = j; k < j + len; ++k) out[k * SO] = f(us[k], ul[k * SL], xs[k], xl[k * SL]);
-  };
-  if (n < B) return block(0, n);
-  for (std::size_t j = 0; j < n; j += B) block(std::min(j, n - B), B);
+  if constexpr (requires { requires F::kBlocks; }) {
+    if (n >= B) {
+      for (std::size_t j = 0; j < n; j += B) {
+        const std::size_t j0 = std::min(j, n - B);
+        for (std::size_t k = j0; k < j0 + B; ++k) out[k * SO] = f(us[k], ul[k * SL], xs[k], xl[k * SL]);
+      }
+      return;
+    }
+  }
+  for (std::size_t k = 0; k < n; ++k) out[k * SO] = f(us[k], ul[k * SL], xs[k], xl[k * SL]);
+}
+// A law whose kernel evaluates many points itself (an interpreted custom law) takes the chunk whole.
+template <class F>
+constexpr bool kEvaluatesMany = requires {
+  requires F::kMany;
+};
+template <std::size_t SO, std::size_t SL, class F>
+void evaluate(const F& f, std::size_t n, double* out, const double* us, const double* ul, const double* xs,
+              const double* xl) {
+  if constexpr (kEvaluatesMany<F>)
+    f.template many<SO, SL>(n, out, us, ul, xs, xl);
+  else
+    evaluate_vector<SO, SL>(f, n, out, us, ul, xs, xl);
 }
 
 // The row-by-row check's fast test on one row (every gap positive, every value

@@ -91,3 +91,31 @@ TEST(LawKernel, EveryBuiltInLawsKernelIsItsAcceleration) {
   p.p4 = 0.1;
   expect_kernel_matches(custom, {p}, 0.0);
 }
+
+// The custom law's kernel at many points at once (the wavefront's chunks)
+// against one point at a time: every operation of the language, block
+// boundaries crossed (n = 100 over blocks of 32), the same bits.
+TEST(LawKernel, ACustomLawAtManyPointsIsItsValueAtEach) {
+  const laws::Custom law(
+      "-k1*(s - s0)^2/s + k2*dv*exp(-abs(dv)) + tanh(v_now/v) - log(s)*sqrt(v) + min(dv, 0.5) "
+      "- max(v, v_now)/k3 + pow(s, 0.3)",
+      {{"k1", 0.2}, {"k2", 0.6}, {"s0", 4.0}, {"k3", 7.0}});
+  laws::Custom::Params p{};
+  p.p0 = 0.2;
+  p.p1 = 0.6;
+  p.p2 = 4.0;
+  p.p3 = 7.0;
+  const laws::Custom::Kernel k(law, p);
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> s(2.0, 80.0), v(0.5, 32.0), dv(-5.0, 5.0);
+  constexpr std::size_t n = 100;
+  std::vector<double> S(n), Vv(n), DV(n), VN(n), out(n);
+  for (std::size_t j = 0; j < n; ++j) S[j] = s(rng), Vv[j] = v(rng), DV[j] = dv(rng), VN[j] = v(rng);
+  k.many(n, S.data(), Vv.data(), DV.data(), VN.data(), out.data());
+  for (std::size_t j = 0; j < n; ++j) {
+    const double one = k(LawInputs<double>{S[j], Vv[j], DV[j], VN[j]});
+    ASSERT_TRUE(std::isfinite(one));
+    EXPECT_EQ(out[j], one) << j;
+    EXPECT_EQ(one, law.acceleration(p, LawInputs<double>{S[j], Vv[j], DV[j], VN[j]}));
+  }
+}

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstddef>
 #include <memory>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -48,6 +49,13 @@ class Expression {
   /// Its value with variable i = x[i].
   template <class T>
   T evaluate(const T* x) const;
+
+  /// Its values at n points: variable i < columns.size() is columns[i][j] at
+  /// point j, variable i >= columns.size() is scalars[i - columns.size()] at
+  /// every point. Each instruction runs over a block of points at a time, so
+  /// its dispatch is paid once per block; every point's operations are
+  /// evaluate's, so the values are its bits.
+  void evaluate_many(std::size_t n, std::span<const double* const> columns, const double* scalars, double* out) const;
 
  private:
   enum class Op : unsigned char { Const, Var, Add, Sub, Mul, Div, Pow, Neg, Tanh, Exp, Log, Sqrt, Abs, Min, Max };

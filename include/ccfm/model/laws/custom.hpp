@@ -54,6 +54,24 @@ class Custom {
     return shared_->expression.evaluate(in.data());
   }
   EquilibriumSpacing equilibrium(const Params& p, double v) const;
+  /// The simulator's: one follower's acceleration, and at many points at once
+  /// (Expression::evaluate_many, for the wavefront engine's chunks of steps: the
+  /// interpreter's dispatch paid once per block). Both give acceleration's bits.
+  struct Kernel {
+    const Custom* law;
+    Params params;
+    std::array<double, kMaxParameters> values{};  // the parameters in the expression's order
+    Kernel(const Custom& l, const Params& p) : law(&l), params(p) {
+      const auto& table = l.shared_->table;
+      for (std::size_t k = 0; k < table.size(); ++k) values[k] = p.*(table[k].member);
+    }
+    double operator()(const LawInputs<double>& x) const { return law->acceleration(params, x); }
+    void many(std::size_t n, const double* s, const double* v, const double* dv, const double* v_now,
+              double* out) const {
+      const double* columns[4] = {s, v, dv, v_now};
+      law->shared_->expression.evaluate_many(n, columns, values.data(), out);
+    }
+  };
 
  private:
   struct Shared {
