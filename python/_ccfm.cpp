@@ -239,9 +239,9 @@ PYBIND11_MODULE(_ccfm, m) {
     OrbitOptions opt;
     opt.steps = steps;
     opt.kappa_to = to;
-    if (s.road.ring())
-      throw InputError("road.kind = \"ring\": periodic orbits know open platoons only so far (docs/orbits.md)");
-    return orbits_json(s, continue_hopf_branch(s.platoon, s.leader.final_speed(), opt)).dump();
+    return orbits_json(s, s.road.ring() ? continue_ring_branch(s.platoon, s.road, opt)
+                                        : continue_hopf_branch(s.platoon, s.leader.final_speed(), opt))
+        .dump();
   });
   m.def("design_parameter_json", [](const Scenario& s, const std::string& key, std::size_t vehicle,
                                     std::optional<double> from, std::optional<double> to, std::optional<double> speed) {

@@ -45,6 +45,7 @@ set(CCFM_CORE_SOURCES
   nonlinear/boundary.cpp
   nonlinear/law_boundary.cpp
   nonlinear/ring_boundary.cpp
+  nonlinear/ring_system.cpp
   nonlinear/periodic_orbit.cpp
   nonlinear/orbits.cpp
   nonlinear/sweep.cpp

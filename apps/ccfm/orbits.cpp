@@ -19,13 +19,19 @@ namespace ccfm::cli {
 namespace {
 void print_orbits(const Scenario& s, const OrbitBranch& b, const std::string& csv) {
   const BoundaryAnalysis& h = b.boundary;
+  if (b.ring)
+    std::cout << fmt::format(
+        "ccfm orbits: {} (law {}, ring of {} on {:g} m, uniform flow {:.4g} m/s; car 1's spacing there {:.4g} m)\n\n",
+        s.source, h.law, s.platoon.size(), s.road.length, b.speed, b.spacing);
+  else
+    std::cout << fmt::format(
+        "ccfm orbits: {} (law {}, vehicle {} behind a predecessor steady at {:.4g} m/s, its s* = {:.4g} m)\n\n",
+        s.source, h.law, b.critical_vehicle, b.speed, b.spacing);
   std::cout << fmt::format(
-      "ccfm orbits: {} (law {}, vehicle {} behind a predecessor steady at {:.4g} m/s, its s* = {:.4g} m)\n\n", s.source,
-      h.law, b.critical_vehicle, b.speed, b.spacing);
-  std::cout << fmt::format(
-      "Born at the Hopf point kappa_cr = {:.6g} ({}; period {:.4g} s), continued in kappa by collocation on {} "
+      "Born at the Hopf point kappa_cr = {:.6g} ({}{}; period {:.4g} s), continued in kappa by collocation on {} "
       "intervals of degree {}:\n\n",
-      h.kappa_cr, to_string(h.classification), 2 * std::numbers::pi / h.omega0, b.mesh.intervals, b.mesh.degree);
+      h.kappa_cr, to_string(h.classification), h.ring_mode ? fmt::format(", the mode-{} wave", *h.ring_mode) : "",
+      2 * std::numbers::pi / h.omega0, b.mesh.intervals, b.mesh.degree);
   std::cout << csv;
   if (!b.ended.empty()) std::cout << fmt::format("\nThe branch ends: {}.\n", b.ended);
   if (b.orbits.empty()) return;
@@ -41,12 +47,17 @@ void print_orbits(const Scenario& s, const OrbitBranch& b, const std::string& cs
                                                          : fmt::format("{} unstable", unstable),
                            unstable == 0 ? "every nontrivial Floquet multiplier inside the unit circle"
                                          : "a nontrivial Floquet multiplier outside the unit circle");
-  std::cout << fmt::format(
-      "Stability, the largest multiplier and the lowest speed are the platoon's: the critical vehicle's cycle{}; "
-      "the amplitude and headways are the critical vehicle's.\n",
-      behind > 0 ? fmt::format(" and the periodic responses of the {} vehicle{} behind it (orbits.json: responses)",
-                               behind, behind == 1 ? "" : "s")
-                 : " (no vehicle behind it computed)");
+  if (b.ring)
+    std::cout << "Each orbit is the whole ring's (its stability, largest multiplier and lowest speed every car's); "
+                 "the amplitude and headways are car 1's, its relative speed behind car "
+              << s.platoon.size() << ".\n";
+  else
+    std::cout << fmt::format(
+        "Stability, the largest multiplier and the lowest speed are the platoon's: the critical vehicle's cycle{}; "
+        "the amplitude and headways are the critical vehicle's.\n",
+        behind > 0 ? fmt::format(" and the periodic responses of the {} vehicle{} behind it (orbits.json: responses)",
+                                 behind, behind == 1 ? "" : "s")
+                   : " (no vehicle behind it computed)");
   for (const SpecialPoint& p : locate_special_points(b))
     std::cout << fmt::format(
         "A {} at kappa = {:.6g} (amplitude {:.4g} m/s, period {:.4g} s), located between orbits {} "
@@ -91,10 +102,12 @@ void register_orbits(CLI::App& app, int& exit_code) {
   cmd->add_flag("--json", a->json, "Print orbits.json");
   cmd->add_flag("--quiet,-q", a->quiet, "No progress on stderr");
   cmd->footer(
-      "Columns and method: docs/orbits.md. Open roads so far: any law with a spacing policy, and GHR with m = 0\n"
-      "or l = 0 (with m l != 0 its oscillation moves along the continuum of headways instead of settling).");
+      "Columns and method: docs/orbits.md. Open roads: any law with a spacing policy, and GHR with m = 0 or\n"
+      "l = 0 (with m l != 0 its oscillation moves along the continuum of headways instead of settling). Rings:\n"
+      "the whole ring's orbit (the critical mode's travelling wave), any law with a spacing policy, and GHR\n"
+      "with m = 0 and no lag.");
   cmd->callback([a, &exit_code] {
-    const Scenario s = a->scenario.load_open_road("ccfm orbits");
+    const Scenario s = a->scenario.load();
     if (a->parameter != "kappa")
       throw ValidationError("--parameter", echo(a->parameter), "must be \"kappa\" (other keys are not continued yet)");
     OrbitOptions opt;
@@ -113,7 +126,8 @@ void register_orbits(CLI::App& app, int& exit_code) {
                           ? fmt::format("orbits: {} of at most {} orbits continued\n", done, total)
                           : fmt::format("orbits: the responses behind, {}/{} orbits done\n", done, total));
       };
-    const OrbitBranch b = continue_hopf_branch(s.platoon, s.leader.final_speed(), opt);
+    const OrbitBranch b = s.road.ring() ? continue_ring_branch(s.platoon, s.road, opt)
+                                        : continue_hopf_branch(s.platoon, s.leader.final_speed(), opt);
     const std::string csv = orbits_csv(b);
     const nlohmann::json doc = orbits_json(s, b);
     if (!a->out.empty()) {

@@ -128,8 +128,16 @@ nlohmann::json orbits_json(const Scenario& s, const OrbitBranch& b) {
                        {"located_by", p.kind == "fold" ? "the vertex of kappa(amplitude) through three orbits"
                                                        : "the multiplier's modulus interpolated to 1"}});
   const BoundaryAnalysis& h = b.boundary;
+  nlohmann::json road = {{"kind", b.ring ? "ring" : "open"}};
+  if (b.ring) {
+    road["length_m"] = s.road.length;
+    road["cars"] = s.platoon.size();
+    road["mode"] = h.ring_mode ? nlohmann::json(*h.ring_mode) : nlohmann::json(nullptr);
+    road["wave_speed_mps"] = to_json(h.wave_speed);
+  }
   return {{"scenario", s.source},
           {"parameter", "kappa"},
+          {"road", road},
           {"law", h.law},
           {"critical_vehicle", b.critical_vehicle},
           {"speed_mps", b.speed},

@@ -16,12 +16,15 @@
 
 namespace ccfm {
 
-PairModel pair_model(const Platoon& platoon, std::size_t vehicle, double U) {
+OrbitModel pair_model(const Platoon& platoon, std::size_t vehicle, double U) {
   const Vehicle& v = platoon.follower(vehicle);
-  PairModel r;
+  OrbitModel r;
   r.spacing = platoon.equilibrium_spacing(vehicle, U);
+  // Unit coefficients on state k of the system's n.
+  const auto unit = [&](std::size_t k) {
+    return Eigen::VectorXd::Unit(static_cast<Eigen::Index>(r.family(1.0).n), static_cast<Eigen::Index>(k));
+  };
   if (const OtherLaw* law = platoon.other_law()) {
-    r.layout = {0, 1};
     const double spacing = r.spacing;
     r.family = std::visit(
         [&](const auto& lf) -> OrbitFamily {
@@ -30,6 +33,8 @@ PairModel pair_model(const Platoon& platoon, std::size_t vehicle, double U) {
           return [=](double kappa) { return detail::law_pair_system(l, p, kappa, spacing, U, v.tau, v.actuator_lag); };
         },
         *law);
+    r.layout.relative_speed = unit(0);
+    r.layout.headway = unit(1);
     return r;
   }
   const double m = platoon.m(), l = platoon.l();
@@ -44,12 +49,14 @@ PairModel pair_model(const Platoon& platoon, std::size_t vehicle, double U) {
         "(`ccfm hopf` says which way; docs/nonlinear-boundary.md)");
   if (m == 0.0) {
     // The headway on its invariant's level set: v is its rate.
-    r.layout = {std::nullopt, 0};
     r.family = [=](double kappa) { return detail::headway_system(v, l, kappa); };
+    r.layout.relative_speed = unit(0);
+    r.layout.speed_from_rate = true;
+    r.layout.headway = unit(0);
   } else {
     // l = 0: the relative speed alone; the headway drifts while the cycle lasts.
-    r.layout = {0, std::nullopt};
     r.family = [=](double kappa) { return detail::speed_system(v, m, kappa, U); };
+    r.layout.relative_speed = unit(0);
   }
   return r;
 }
@@ -62,28 +69,37 @@ OrbitSample sample_orbit(const PeriodicOrbit& o, const CollocationMesh& mesh, co
                          double s) {
   const Eigen::VectorXd x = orbit_state(o, mesh, s);
   OrbitSample r;
-  r.relative_speed = layout.relative_speed
-                         ? x(static_cast<Eigen::Index>(*layout.relative_speed))
-                         : orbit_derivative(o, mesh, s)(static_cast<Eigen::Index>(*layout.headway)) / o.period;
-  r.headway = layout.headway ? spacing + x(static_cast<Eigen::Index>(*layout.headway))
-                             : std::numeric_limits<double>::quiet_NaN();
+  r.relative_speed = layout.speed_from_rate ? layout.relative_speed.dot(orbit_derivative(o, mesh, s)) / o.period
+                                            : layout.relative_speed.dot(x);
+  r.headway = layout.headway ? spacing + layout.headway->dot(x) : std::numeric_limits<double>::quiet_NaN();
   return r;
 }
 
-OrbitSummary summarize(const PeriodicOrbit& o, const CollocationMesh& mesh, const PairModel& model, double U) {
+OrbitSummary summarize(const PeriodicOrbit& o, const CollocationMesh& mesh, const OrbitModel& model, double U) {
   // Sampled finely between the nodes: the interpolant's extremes to its own accuracy.
   const std::size_t samples = 16 * o.nodes.size();
   double vmin = 1e300, vmax = -1e300, hmin = 1e300, hmax = -1e300;
+  std::array<double, 2> low{1e300, 1e300};  // every car's lowest speed and spacing (a ring)
   for (std::size_t k = 0; k < samples; ++k) {
-    const OrbitSample x =
-        sample_orbit(o, mesh, model.layout, model.spacing, static_cast<double>(k) / static_cast<double>(samples));
+    const double s = static_cast<double>(k) / static_cast<double>(samples);
+    const OrbitSample x = sample_orbit(o, mesh, model.layout, model.spacing, s);
     vmin = std::min(vmin, x.relative_speed);
     vmax = std::max(vmax, x.relative_speed);
     hmin = std::min(hmin, x.headway);
     hmax = std::max(hmax, x.headway);
+    if (model.layout.every_car) {
+      const std::array<double, 2> at = model.layout.every_car(orbit_state(o, mesh, s), o.kappa);
+      low = {std::min(low[0], at[0]), std::min(low[1], at[1])};
+    }
   }
   const double nan = std::numeric_limits<double>::quiet_NaN();
-  return {0.5 * (vmax - vmin), model.layout.headway ? hmin : nan, model.layout.headway ? hmax : nan, U - vmax};
+  OrbitSummary r{0.5 * (vmax - vmin), model.layout.headway ? hmin : nan, model.layout.headway ? hmax : nan, U - vmax,
+                 model.layout.headway ? hmin : nan};
+  if (model.layout.every_car) {
+    r.min_speed = low[0];
+    r.closest_spacing = low[1];
+  }
+  return r;
 }
 
 namespace {
@@ -187,30 +203,27 @@ double platoon_max_multiplier(const OrbitBranch& b, std::size_t i) {
   return m;
 }
 
-OrbitBranch continue_hopf_branch(const Platoon& platoon, double U, const OrbitOptions& options) {
-  OrbitBranch r;
-  r.mesh = options.mesh;
-  if (!platoon.other_law()) pair_model(platoon, 1, U);  // GHR: whether a cycle is born at all, with the reason
-  r.boundary = analyze_boundary(platoon, U);
+namespace {
+// The branch from the Hopf point r.boundary of `model`'s system (its normal form's
+// amplitude K that of state 0, `per_state0` the state's amplitude per unit K),
+// cut where an orbit leaves the model's domain.
+void continue_from_hopf(const OrbitModel& model, double per_state0, double U, const OrbitOptions& options,
+                        OrbitBranch& r) {
   const BoundaryAnalysis& b = r.boundary;
   if (b.classification == BoundaryClass::Degenerate || !b.amplitude_coefficient)
     throw InputError("no branch of periodic orbits is born at kappa_cr = " + format_number(b.kappa_cr) +
                      ": the Hopf point is degenerate (the first Lyapunov coefficient vanishes: " + b.explanation + ")");
-  r.critical_vehicle = b.critical_vehicle;
   r.speed = U;
-  const PairModel model = pair_model(platoon, b.critical_vehicle, U);
   r.spacing = model.spacing;
   r.layout = model.layout;
   const OrbitFamily& family = model.family;
-  // The Hopf eigenvector normalised on state 0. The normal form's K is the relative
-  // speed's amplitude: state 0 is v, or the headway whose rate v is (amplitude K / omega0).
+  // The Hopf eigenvector normalised on state 0.
   const HopfNormalForm nf = hopf_normal_form(DdeForms(family(b.kappa_cr)), b.omega0, 0);
-  const double per_speed = model.layout.relative_speed ? 1.0 : 1.0 / b.omega0;
   const std::size_t N = r.mesh.intervals * r.mesh.degree;
   const double side = b.limit_cycle_side == "above" ? 1.0 : -1.0;
   auto start = [&](double fraction) {
     const double eps = fraction * b.kappa_cr;
-    const double A = per_speed * *b.amplitude_coefficient * std::sqrt(eps);
+    const double A = per_state0 * *b.amplitude_coefficient * std::sqrt(eps);
     PeriodicOrbit g;
     g.kappa = b.kappa_cr + side * eps;
     g.period = 2 * std::numbers::pi / b.omega0;
@@ -219,31 +232,42 @@ OrbitBranch continue_hopf_branch(const Platoon& platoon, double U, const OrbitOp
           std::polar(1.0, 2 * std::numbers::pi * static_cast<double>(k) / static_cast<double>(N));
       g.nodes.push_back(A * (nf.q * e).real());
     }
-    PeriodicOrbit o = correct_orbit(family, r.mesh, g, g);
+    return correct_orbit(family, r.mesh, g, g);
+  };
+  // Nearer kappa_cr while Newton fails from the normal form's guess (it holds to
+  // O(eps), and a large K makes even 0.5% of kappa_cr far), down to 1e-6 of kappa_cr.
+  constexpr double kNearest = 4e-6;
+  auto first = [&](double& fraction) {
+    PeriodicOrbit o = start(fraction);
+    while (o.iterations < 0 && fraction > kNearest) o = start(fraction /= 4);
     if (o.iterations < 0)
-      throw InputError("the periodic orbit near the Hopf point (kappa = " + format_number(g.kappa) +
+      throw InputError("the periodic orbit near the Hopf point (kappa = " + format_number(o.kappa) +
                        ") did not converge: try a finer mesh or a smaller start");
     return o;
   };
-  // An orbit whose car reverses or meets its predecessor is outside the model: not traffic.
+  // An orbit where a car reverses or meets its predecessor is outside the model: not traffic.
   auto outside_domain = [&](const PeriodicOrbit& o) -> std::string {
     const OrbitSummary m = summarize(o, r.mesh, model, U);
     std::string why;
-    if (m.min_headway <= 0)
-      why = "the orbit at kappa = " + format_number(o.kappa) + " closes the spacing to " +
-            format_number(m.min_headway) + " m (a collision)";
+    if (m.closest_spacing <= 0)
+      why = "the orbit at kappa = " + format_number(o.kappa) +
+            (r.ring ? " closes a spacing to " : " closes the spacing to ") + format_number(m.closest_spacing) +
+            " m (a collision)";
     else if (m.min_speed < 0)
-      why = "the orbit at kappa = " + format_number(o.kappa) + " has the car reversing (speed down to " +
+      why = "the orbit at kappa = " + format_number(o.kappa) +
+            (r.ring ? " has a car reversing (speed down to " : " has the car reversing (speed down to ") +
             format_number(m.min_speed) + " m/s)";
     return why.empty() ? why : why + ": the model describes no traffic there, and the branch is cut before it";
   };
-  // Nearer kappa_cr while the first orbit leaves the domain (a large K: the cycle is
-  // already too big at the default start), down to 1e-6 of kappa_cr.
+  // Nearer still while the first orbit leaves the domain (the cycle already too big).
   double fraction = options.start_fraction;
-  PeriodicOrbit a = start(fraction);
-  while (!(r.ended = outside_domain(a)).empty() && fraction > 4e-6) a = start(fraction /= 4);
-  if (!r.ended.empty()) return r;  // no orbit: no responses either
-  const PeriodicOrbit c = start(2 * fraction);
+  PeriodicOrbit a = first(fraction);
+  while (!(r.ended = outside_domain(a)).empty() && fraction > kNearest) a = first(fraction /= 4);
+  if (!r.ended.empty()) return;  // no orbit: no responses either
+  PeriodicOrbit c = start(2 * fraction);
+  if (c.iterations < 0)
+    throw InputError("the second periodic orbit near the Hopf point (kappa = " + format_number(c.kappa) +
+                     ") did not converge: try a finer mesh or a smaller start");
   if (r.ended = outside_domain(c); !r.ended.empty()) {
     r.orbits = {a};
     floquet_multipliers(family, r.mesh, r.orbits[0]);
@@ -257,7 +281,34 @@ OrbitBranch continue_hopf_branch(const Platoon& platoon, double U, const OrbitOp
   }
   for (const PeriodicOrbit& o : r.orbits) r.summaries.push_back(summarize(o, r.mesh, model, U));
   r.special = special_points(r.orbits);
+}
+}  // namespace
+
+OrbitBranch continue_hopf_branch(const Platoon& platoon, double U, const OrbitOptions& options) {
+  OrbitBranch r;
+  r.mesh = options.mesh;
+  if (!platoon.other_law()) pair_model(platoon, 1, U);  // GHR: whether a cycle is born at all, with the reason
+  r.boundary = analyze_boundary(platoon, U);
+  r.critical_vehicle = r.boundary.critical_vehicle;
+  const OrbitModel model = pair_model(platoon, r.critical_vehicle, U);
+  // The normal form's K is the relative speed's amplitude: state 0 is v, or the
+  // headway whose rate v is (amplitude K / omega0).
+  continue_from_hopf(model, model.layout.speed_from_rate ? 1.0 / r.boundary.omega0 : 1.0, U, options, r);
   forced_responses(platoon, U, options.responses, r, options.progress);
+  return r;
+}
+
+OrbitBranch continue_ring_branch(const Platoon& platoon, const Road& road, const OrbitOptions& options) {
+  OrbitBranch r;
+  r.mesh = options.mesh;
+  r.ring = true;
+  const OrbitModel model = ring_orbit_model(platoon, road);
+  r.boundary = analyze_ring_boundary(platoon, road);
+  r.critical_vehicle = 1;
+  // The ring's K is car 1's spacing amplitude, and state 0 is that spacing.
+  continue_from_hopf(model, 1.0, road.speed, options, r);
+  r.responses.assign(r.orbits.size(), {});  // every car is in the orbit: none behind
+  r.responses_note.assign(r.orbits.size(), "");
   return r;
 }
 

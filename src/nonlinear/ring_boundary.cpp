@@ -10,10 +10,10 @@
 
 #include "ccfm/core/error.hpp"
 #include "ccfm/linear/ring_analysis.hpp"
-#include "ccfm/model/laws/ghr_kernel.hpp"
 #include "ccfm/nonlinear/boundary.hpp"
 #include "ccfm/numerics/normal_form.hpp"
 #include "nonlinear/hopf_cycle.hpp"
+#include "nonlinear/ring_system.hpp"
 
 namespace ccfm {
 
@@ -23,123 +23,10 @@ double rightmost_re(const Platoon& p, const Road& road, double kappa) {
   return analyze_ring(p.with_kappa(kappa), road).rightmost_root.real();
 }
 
-// The ring as a DDE in the deviations from its uniform flow: spacings y_1..y_{N-1}
-// (y_N = -(y_1 + ... + y_{N-1}): the length is held, which removes the neutral
-// family of other lengths), speeds w_1..w_N and, with a lag, accelerations a_n:
-//   y_n' = w_{n-1} - w_n,  a_n = kappa f(s_n + y_n, U + w_n, w_{n-1} - w_n, U + w_n(t))
-// (all but the last at t - tau_n), w_n' = a_n, or T a_n' = cmd - a_n with a lag.
-template <Law L>
-DdeSystem ring_dde(const L& law, const std::vector<typename L::Params>& params, const Platoon& p, const Road& road,
-                   double kappa) {
-  const std::size_t N = p.size();
-  DdeSystem s;
-  s.delays = {0.0};
-  std::vector<std::size_t> delay_of(N, 0), w(N), a(N, 0);
-  std::vector<bool> lagged(N);
-  for (std::size_t n = 0; n < N; ++n) {
-    const double tau = p.follower(n + 1).tau;
-    if (tau > 0) {
-      auto it = std::find(s.delays.begin(), s.delays.end(), tau);
-      delay_of[n] = static_cast<std::size_t>(it - s.delays.begin());
-      if (it == s.delays.end()) s.delays.push_back(tau);
-    }
-  }
-  std::size_t idx = N - 1;  // y_1..y_{N-1} first
-  for (std::size_t n = 0; n < N; ++n) w[n] = idx++;
-  for (std::size_t n = 0; n < N; ++n) {
-    lagged[n] = p.follower(n + 1).actuator_lag > 0;
-    if (lagged[n]) a[n] = idx++;
-  }
-  s.n = idx;
-  s.equilibrium.assign(s.n, 0.0);
-  std::vector<double> spacing(N), lag(N);
-  for (std::size_t n = 0; n < N; ++n) {
-    spacing[n] = p.follower(n + 1).headway;
-    lag[n] = p.follower(n + 1).actuator_lag;
-  }
-  const double U = road.speed;
-  s.rhs = [=, &law](const std::vector<std::vector<Dual3>>& x, std::vector<Dual3>& out) {
-    const auto y = [&](std::size_t j, std::size_t n) {
-      if (n + 1 < N) return x[j][n];
-      Dual3 sum(0.0);
-      for (std::size_t m = 0; m + 1 < N; ++m) sum = sum + x[j][m];
-      return -sum;
-    };
-    for (std::size_t n = 0; n < N; ++n) {
-      const std::size_t prev = (n + N - 1) % N, j = delay_of[n];
-      if (n + 1 < N) out[n] = x[0][w[prev]] - x[0][w[n]];
-      const LawInputs<Dual3> in{Dual3(spacing[n]) + y(j, n), Dual3(U) + x[j][w[n]], x[j][w[prev]] - x[j][w[n]],
-                                Dual3(U) + x[0][w[n]]};
-      const Dual3 cmd = Dual3(kappa) * law.acceleration(params[n], in);
-      if (lagged[n]) {
-        out[w[n]] = x[0][a[n]];
-        out[a[n]] = (cmd - x[0][a[n]]) * Dual3(1.0 / lag[n]);
-      } else {
-        out[w[n]] = cmd;
-      }
-    }
-  };
-  return s;
-}
-
-// A GHR ring with m = 0 and no lag. Each car keeps v_n - kappa alpha_n G(s_n(t - tau_n))
-// (G' = s^-l: the law is kappa alpha_n d/dt G(s_n(t - tau_n))), so the speeds follow
-// from the spacings and the constants; at the uniform flow (U, b_n) the constants are
-// U - kappa alpha_n G(b_n), and the spacings' deviations y_n obey
-//   y_n' = kappa alpha_{n-1} [G(b_{n-1} + y_{n-1}) - G(b_{n-1})](t - tau_{n-1})
-//        - kappa alpha_n [G(b_n + y_n) - G(b_n)](t - tau_n),
-// y_N = -(y_1 + ... + y_{N-1}) (the length held). This removes GHR's continuum (every
-// common speed, every spacing) by its invariants, and the equilibrium is isolated.
-DdeSystem ghr_m0_ring_dde(const Platoon& p, double kappa) {
-  const std::size_t N = p.size();
-  DdeSystem s;
-  s.delays = {0.0};
-  std::vector<std::size_t> delay_of(N, 0);
-  std::vector<double> gain(N), b(N);
-  for (std::size_t n = 0; n < N; ++n) {
-    const Vehicle& v = p.follower(n + 1);
-    auto it = std::find(s.delays.begin(), s.delays.end(), v.tau);
-    delay_of[n] = static_cast<std::size_t>(it - s.delays.begin());
-    if (it == s.delays.end()) s.delays.push_back(v.tau);
-    gain[n] = kappa * v.alpha;
-    b[n] = v.headway;
-  }
-  s.n = N - 1;
-  s.equilibrium.assign(s.n, 0.0);
-  const double l = p.l();
-  s.rhs = [=](const std::vector<std::vector<Dual3>>& x, std::vector<Dual3>& out) {
-    const auto y = [&](std::size_t j, std::size_t n) {
-      if (n + 1 < N) return x[j][n];
-      Dual3 sum(0.0);
-      for (std::size_t m = 0; m + 1 < N; ++m) sum = sum + x[j][m];
-      return -sum;
-    };
-    // Car n's speed deviation kappa alpha_n [G(b_n + y_n) - G(b_n)], at its delay.
-    const auto w = [&](std::size_t n) {
-      const Dual3 g = headway_potential(l, Dual3(b[n]) + y(delay_of[n], n)) - Dual3(headway_potential(l, b[n]));
-      return Dual3(gain[n]) * g;
-    };
-    for (std::size_t n = 0; n + 1 < N; ++n) out[n] = w((n + N - 1) % N) - w(n);
-  };
-  return s;
-}
-
 }  // namespace
 
 BoundaryAnalysis analyze_ring_boundary(const Platoon& platoon, const Road& road) {
-  if (!platoon.other_law()) {
-    // GHR's equilibria are a continuum (every common speed, every spacing): with
-    // m = 0 and no lag its invariants reduce the ring to the spacings, else not.
-    const char* why = platoon.m() != 0.0   ? "m != 0 (the speed's power ties the cycle to the continuum of speeds)"
-                      : platoon.has_lag()  ? "an actuator lag"
-                      : platoon.size() < 2 ? "a single car (its spacing is the ring's length for ever)"
-                                           : nullptr;
-    if (why)
-      throw InputError(std::string("hopf on a GHR ring is written for m = 0 without lag, where each car's "
-                                   "v - kappa alpha G(s(t - tau)) is conserved and the ring reduces to its "
-                                   "spacings; this ring has ") +
-                       why + " (`ccfm analyze` gives its linear verdict)");
-  }
+  detail::require_reducible_ring(platoon);
   BoundaryAnalysis r;
   r.law = platoon.law_name();
   // kappa_cr: the first crossing from stable to unstable on a geometric grid of
@@ -181,11 +68,7 @@ BoundaryAnalysis analyze_ring_boundary(const Platoon& platoon, const Road& road)
   const double h = 1e-6 * r.kappa_cr;
   r.alpha_prime = (rightmost_re(platoon, road, r.kappa_cr + h) - rightmost_re(platoon, road, r.kappa_cr - h)) / (2 * h);
 
-  const DdeSystem sys =
-      platoon.other_law()
-          ? std::visit([&](const auto& lf) { return ring_dde(lf.law, lf.params, platoon, road, r.kappa_cr); },
-                       *platoon.other_law())
-          : ghr_m0_ring_dde(platoon, r.kappa_cr);
+  const DdeSystem sys = detail::ring_system(platoon, road, r.kappa_cr);
   // Normalised on car 1's spacing (its speed on a one-car ring, whose spacing is L for ever).
   r.c1 = hopf_normal_form(DdeForms(sys), r.omega0, platoon.size() > 1 ? 0 : sys.n - 1).c1;
   r.mu2 = -r.c1.real() / r.alpha_prime;

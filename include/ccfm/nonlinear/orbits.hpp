@@ -1,10 +1,13 @@
 #pragma once
 // The branch of periodic orbits born at a platoon's Hopf point (docs/orbits.md):
-// the critical vehicle behind a predecessor steady at U, as the system `hopf`
-// takes the normal form of (another law: its pair at the isolated equilibrium
-// s*(U); GHR with m = 0: the headway on its invariant's level set; GHR with
-// l = 0: the relative speed alone), switched onto from the Hopf eigenvector
-// with the normal form's amplitude and continued in kappa (periodic_orbit.hpp).
+// on an open road the critical vehicle behind a predecessor steady at U, as the
+// system `hopf` takes the normal form of (another law: its pair at the isolated
+// equilibrium s*(U); GHR with m = 0: the headway on its invariant's level set;
+// GHR with l = 0: the relative speed alone); on a ring the whole ring with its
+// length held (the critical mode's travelling wave). Switched onto from the Hopf
+// eigenvector with the normal form's amplitude and continued in kappa
+// (periodic_orbit.hpp).
+#include <array>
 #include <cstddef>
 #include <functional>
 #include <optional>
@@ -12,6 +15,7 @@
 #include <vector>
 
 #include "ccfm/model/platoon.hpp"
+#include "ccfm/model/road.hpp"
 #include "ccfm/nonlinear/boundary.hpp"
 #include "ccfm/nonlinear/periodic_orbit.hpp"
 
@@ -46,30 +50,44 @@ struct VehicleResponse {
 };
 
 /// What an orbit means for the critical vehicle: its relative speed v and
-/// spacing s* + y over one period.
+/// spacing s* + y over one period, and the extremes over every car the orbit holds.
 struct OrbitSummary {
   double relative_speed_amplitude = 0.0;        // (max v - min v) / 2, m/s
   double min_headway = 0.0, max_headway = 0.0;  // m; NaN where the system has no headway (GHR, l = 0: it drifts)
-  double min_speed = 0.0;                       // the critical vehicle's, U - max v, m/s
+  /// The lowest speed (m/s) and spacing (m; NaN without one) of the cars the orbit
+  /// holds: the critical vehicle's on an open road (U - max v), every car's on a ring.
+  double min_speed = 0.0, closest_spacing = 0.0;
 };
 
-/// Which states are what: the relative speed v (or, when none, v is the
-/// headway's rate) and the spacing deviation y (none: the headway drifts).
+/// What the critical vehicle's relative speed and headway are in the system's
+/// states x (deviations from the equilibrium): its relative speed c . x or, where
+/// the headway is the state and the speed is not (GHR, m = 0), c . dx/dt; its
+/// headway spacing + h . x, or none (GHR, l = 0: the headway drifts).
 struct OrbitLayout {
-  std::optional<std::size_t> relative_speed, headway;
+  Eigen::VectorXd relative_speed;
+  bool speed_from_rate = false;
+  std::optional<Eigen::VectorXd> headway;
+  /// A ring holds every car: their lowest speed and spacing at a state x and kappa.
+  /// Null on an open road, where the orbit holds the critical vehicle alone.
+  std::function<std::array<double, 2>(const Eigen::VectorXd& x, double kappa)> every_car;
 };
 
-/// The critical vehicle's system as an orbit family in kappa, and what its states are.
-struct PairModel {
+/// The system an orbit is of, as a family in kappa, and what its states are.
+struct OrbitModel {
   OrbitFamily family;
   OrbitLayout layout;
-  double spacing = 0.0;  // m: s*(U), or GHR's headway b
+  double spacing = 0.0;  // m: the critical vehicle's s*(U), or GHR's headway b
 };
 /// InputError where no cycle is born (GHR with m = l = 0: linear; with m l != 0:
 /// the continuum of headways carries the oscillation, docs/nonlinear-boundary.md).
-PairModel pair_model(const Platoon& platoon, std::size_t vehicle, double U);
+OrbitModel pair_model(const Platoon& platoon, std::size_t vehicle, double U);
 
-OrbitSummary summarize(const PeriodicOrbit& o, const CollocationMesh& mesh, const PairModel& model, double U);
+/// The ring of `platoon` on `road` (the cars' deviations from the uniform flow,
+/// the length held), car 1 the critical vehicle. InputError where the ring has
+/// one car, or is GHR with m != 0 or a lag (analyze_ring_boundary's refusals).
+OrbitModel ring_orbit_model(const Platoon& platoon, const Road& road);
+
+OrbitSummary summarize(const PeriodicOrbit& o, const CollocationMesh& mesh, const OrbitModel& model, double U);
 
 /// The critical vehicle's relative speed (m/s) and headway (m; NaN without one)
 /// on an orbit at scaled time s.
@@ -80,9 +98,10 @@ OrbitSample sample_orbit(const PeriodicOrbit& o, const CollocationMesh& mesh, co
                          double s);
 
 struct OrbitBranch {
-  BoundaryAnalysis boundary;  // where it starts (analyze_law_boundary)
+  BoundaryAnalysis boundary;  // where it starts (analyze_law_boundary, or analyze_ring_boundary)
+  bool ring = false;          // the whole ring's orbit (critical_vehicle 1: car 1's relative speed, behind car N)
   std::size_t critical_vehicle = 0;
-  double speed = 0.0, spacing = 0.0;  // U and the critical vehicle's s*(U) (GHR: its headway b)
+  double speed = 0.0, spacing = 0.0;  // U and the critical vehicle's s*(U) (GHR: its headway b; ring: car 1's)
   OrbitLayout layout;
   CollocationMesh mesh;
   std::vector<PeriodicOrbit> orbits;
@@ -127,6 +146,12 @@ std::vector<SpecialPoint> locate_special_points(const OrbitBranch& b);
 /// InputError where the boundary analysis finds no Hopf point, a degenerate one
 /// (a law linear in its inputs), or none with a cycle (pair_model).
 OrbitBranch continue_hopf_branch(const Platoon& platoon, double U, const OrbitOptions& options = {});
+
+/// The branch from the Hopf point of a ring's uniform flow (analyze_ring_boundary),
+/// the orbits the whole ring's: a travelling wave of the critical mode, the
+/// summaries car 1's, `min_speed` every car's. InputError as ring_orbit_model,
+/// and where the Hopf point is degenerate.
+OrbitBranch continue_ring_branch(const Platoon& platoon, const Road& road, const OrbitOptions& options = {});
 
 /// Every vehicle's stability at an orbit: the critical one's and each response's.
 bool platoon_stable(const OrbitBranch& b, std::size_t orbit);
