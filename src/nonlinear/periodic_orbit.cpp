@@ -7,6 +7,8 @@
 #include <stdexcept>
 
 #include <Eigen/Eigenvalues>
+#include <Eigen/SparseCore>
+#include <Eigen/SparseLU>
 
 #include "ccfm/core/dual.hpp"
 
@@ -130,11 +132,36 @@ Eigen::VectorXd slope_at(const Basis& b, std::size_t L, const Place& p, const No
   return v * static_cast<double>(L);
 }
 
+// A sparse matrix by its entries (repeats add up). The collocation systems are
+// sparse: each point couples the d + 1 nodes of its interval and of each delayed
+// argument's, so the LU of the whole works in about the nodes' number, where a
+// dense one grows with its cube.
+struct Entries {
+  std::vector<Eigen::Triplet<double>> t;
+  void diagonal(Eigen::Index row, Eigen::Index col, Eigen::Index n, double v) {
+    for (Eigen::Index q = 0; q < n; ++q) t.emplace_back(row + q, col + q, v);
+  }
+  // Adds `scale` times M at (row, col), skipping M's structural zeros.
+  template <class M>
+  void block(Eigen::Index row, Eigen::Index col, const M& m, double scale) {
+    for (Eigen::Index q = 0; q < m.rows(); ++q)
+      for (Eigen::Index r = 0; r < m.cols(); ++r)
+        if (m(q, r) != 0.0) t.emplace_back(row + q, col + r, scale * m(q, r));
+  }
+  Eigen::SparseMatrix<double> matrix(Eigen::Index rows, Eigen::Index cols) const {
+    Eigen::SparseMatrix<double> a(rows, cols);
+    a.setFromTriplets(t.begin(), t.end());
+    return a;
+  }
+};
+
+using SparseLu = Eigen::SparseLU<Eigen::SparseMatrix<double>, Eigen::COLAMDOrdering<int>>;
+
 // The Newton system of the collocation equations, the phase condition and
 // (with `tangent`) the arclength condition, in the unknowns z = [nodes, T, kappa].
 struct Assembly {
   Eigen::VectorXd residual;
-  Eigen::MatrixXd jacobian;
+  Eigen::SparseMatrix<double> jacobian;
 };
 
 struct Unknowns {
@@ -150,7 +177,9 @@ Assembly assemble(const OrbitFamily& family, const CollocationMesh& mesh, const 
   const std::size_t n = sys.n, J = sys.delays.size();
   const Eigen::VectorXd xstar = equilibrium(sys);
   const auto size = static_cast<Eigen::Index>(n * N + 1 + (free_kappa ? 1 : 0));
-  Assembly a{Eigen::VectorXd::Zero(size), Eigen::MatrixXd::Zero(size, size)};
+  Assembly a{Eigen::VectorXd::Zero(size), {}};
+  Entries jac;
+  jac.t.reserve(N * d * n * (d + 1) * (n * J + 1) + 2 * n * N);
   const Eigen::Index col_T = static_cast<Eigen::Index>(n * N), col_k = col_T + 1;
   const auto node = [&](std::size_t k) -> const Eigen::VectorXd& { return z.u[k % N]; };
   const auto ref_node = [&](std::size_t k) -> const Eigen::VectorXd& { return reference.nodes[k % N]; };
@@ -175,17 +204,17 @@ Assembly assemble(const OrbitFamily& family, const CollocationMesh& mesh, const 
       // d/d nodes: the derivative's own, and every delayed argument's through F.
       for (std::size_t m = 0; m <= d; ++m) {
         const auto col = static_cast<Eigen::Index>(((i * d + m) % N) * n);
-        a.jacobian.block(row, col, rows, rows).diagonal().array() += static_cast<double>(L) * b.slope(m, b.gauss[c]);
+        jac.diagonal(row, col, rows, static_cast<double>(L) * b.slope(m, b.gauss[c]));
       }
       for (std::size_t j = 0; j < J; ++j)
         for (std::size_t m = 0; m <= d; ++m) {
           const auto col = static_cast<Eigen::Index>(((at[j].interval * d + m) % N) * n);
-          a.jacobian.block(row, col, rows, rows) -= z.T * b.value(m, at[j].xi) * lin.A[j];
+          jac.block(row, col, lin.A[j], -z.T * b.value(m, at[j].xi));
         }
       // d/dT: -F, and each delayed argument moving by tau_j / T^2 in s.
       Eigen::VectorXd dT = -lin.f;
       for (std::size_t j = 1; j < J; ++j) dT -= lin.A[j] * dxds[j] * (sys.delays[j] / z.T);
-      a.jacobian.block(row, col_T, rows, 1) = dT;
+      jac.block(row, col_T, dT, 1.0);
       if (free_kappa) {
         // F is affine in kappa: its derivative is F(kappa + 1) - F(kappa), exactly.
         for (std::size_t j = 0; j < J; ++j)
@@ -193,7 +222,7 @@ Assembly assemble(const OrbitFamily& family, const CollocationMesh& mesh, const 
         next.rhs(in, out);
         Eigen::VectorXd f1(rows);
         for (std::size_t q = 0; q < n; ++q) f1(static_cast<Eigen::Index>(q)) = out[q].value();
-        a.jacobian.block(row, col_k, rows, 1) = -z.T * (f1 - lin.f);
+        jac.block(row, col_k, Eigen::VectorXd(f1 - lin.f), -z.T);
       }
       // The phase condition: integral of <u, u_ref'> ds = 0, by the same quadrature.
       const Eigen::VectorXd ref_slope = slope_at(b, L, here, ref_node);
@@ -202,7 +231,7 @@ Assembly assemble(const OrbitFamily& family, const CollocationMesh& mesh, const 
       a.residual(col_T) += w * u_here.dot(ref_slope);
       for (std::size_t m = 0; m <= d; ++m) {
         const auto col = static_cast<Eigen::Index>(((i * d + m) % N) * n);
-        a.jacobian.block(col_T, col, 1, rows) += w * b.value(m, b.gauss[c]) * ref_slope.transpose();
+        jac.block(col_T, col, ref_slope.transpose(), w * b.value(m, b.gauss[c]));
       }
     }
   if (free_kappa) {
@@ -215,8 +244,9 @@ Assembly assemble(const OrbitFamily& family, const CollocationMesh& mesh, const 
     Eigen::VectorXd w = Eigen::VectorXd::Constant(size, 1.0 / static_cast<double>(N));
     w(col_T) = w(col_k) = 1.0;
     a.residual(col_k) = (w.array() * (zz - *predicted).array() * tangent->array()).sum();
-    a.jacobian.row(col_k) = (w.array() * tangent->array()).matrix().transpose();
+    jac.block(col_k, 0, (w.array() * tangent->array()).matrix().transpose(), 1.0);
   }
+  a.jacobian = jac.matrix(size, size);
   return a;
 }
 
@@ -256,7 +286,9 @@ PeriodicOrbit newton(const OrbitFamily& family, const CollocationMesh& mesh, Per
   const bool free_kappa = tangent != nullptr;
   for (int it = 1; it <= max_iterations; ++it) {
     const Assembly a = assemble(family, mesh, b, unknowns(z), reference, free_kappa, tangent, predicted);
-    const Eigen::VectorXd step = a.jacobian.partialPivLu().solve(a.residual);
+    SparseLu lu(a.jacobian);
+    if (lu.info() != Eigen::Success) break;
+    const Eigen::VectorXd step = lu.solve(a.residual);
     if (!step.allFinite()) break;
     for (std::size_t k = 0; k < N; ++k)
       z.nodes[k] -= step.segment(static_cast<Eigen::Index>(k * n), static_cast<Eigen::Index>(n));
@@ -326,11 +358,13 @@ void for_each_collocation_point(const DdeSystem& sys, const Basis& b, std::size_
     }
 }
 
-// The multipliers (sorted by modulus, largest first) of the variational equation
-// of states first..n-1 along a periodic solution of period T (the inputs, states
-// 0..first-1, given): the collocated equation on one period, its delayed arguments
-// reaching K periods back, gives W [Y_0; Y_-1; ...; Y_-K] = 0, so that
-// Y_0 = -A^-1 [B_1 .. B_K] [Y_-1; ..]: a companion matrix of the periods referenced.
+// The nonzero multipliers (sorted by modulus, largest first) of the variational
+// equation of states first..n-1 along a periodic solution of period T (the inputs,
+// states 0..first-1, given): the collocated equation on one period, its delayed
+// arguments reaching K periods back, gives W [Y_0; Y_-1; ...; Y_-K] = 0, so that
+// Y_0 = -A^-1 [B_1 .. B_K] [Y_-1; ..]: a companion matrix of the periods referenced,
+// taken on the past entries it reads (its other columns are zero, and so are the
+// eigenvalues they add: a delay shorter than the period reads only its last tau / T).
 std::vector<std::complex<double>> monodromy_multipliers(const DdeSystem& sys, std::size_t first, double T,
                                                         const CollocationMesh& mesh, const StateAt& state) {
   const Basis b(mesh.degree);
@@ -344,8 +378,7 @@ std::vector<std::complex<double>> monodromy_multipliers(const DdeSystem& sys, st
   const auto K = static_cast<std::size_t>(std::floor(tau_max / T)) + 2;
   // The new period's nodes k = 1..N (s = k / N; its node 0 is the last one before),
   // and K periods before it: column (p, k) at (p N + k - 1) n for p = 0..K.
-  const auto width = static_cast<Eigen::Index>((K + 1) * N * n);
-  Eigen::MatrixXd W = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(N * n), width);
+  const auto Nn = static_cast<Eigen::Index>(N * n);
   const auto column = [&](long period, std::size_t k) {
     if (k == 0) --period, k = N;  // a period's node 0 is the one before's node N
     return static_cast<Eigen::Index>((static_cast<std::size_t>(-period) * N + k - 1) * n);
@@ -353,27 +386,58 @@ std::vector<std::complex<double>> monodromy_multipliers(const DdeSystem& sys, st
   const auto own = [&](const Eigen::MatrixXd& A) {
     return A.bottomRightCorner(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(n));
   };
+  Entries W;
   for_each_collocation_point(
       sys, b, L, T, state, [&](std::size_t i, std::size_t c, const std::vector<Place>& at, const Linearised& lin) {
         const auto row = static_cast<Eigen::Index>((i * d + c) * n), rows = static_cast<Eigen::Index>(n);
         for (std::size_t m = 0; m <= d; ++m)
-          W.block(row, column(0, i * d + m), rows, rows).diagonal().array() +=
-              static_cast<double>(L) * b.slope(m, b.gauss[c]);
+          W.diagonal(row, column(0, i * d + m), rows, static_cast<double>(L) * b.slope(m, b.gauss[c]));
         for (std::size_t j = 0; j < J; ++j)
           for (std::size_t m = 0; m <= d; ++m)
-            W.block(row, column(at[j].period, at[j].interval * d + m), rows, rows) -=
-                T * b.value(m, at[j].xi) * own(lin.A[j]);
+            W.block(row, column(at[j].period, at[j].interval * d + m), Eigen::MatrixXd(own(lin.A[j])),
+                    -T * b.value(m, at[j].xi));
       });
-  const auto Nn = static_cast<Eigen::Index>(N * n);
-  std::size_t used = 1;
-  for (std::size_t p = 1; p <= K; ++p)
-    if (W.middleCols(static_cast<Eigen::Index>(p) * Nn, Nn).lpNorm<Eigen::Infinity>() > 0) used = p;
-  const Eigen::MatrixXd S =
-      -W.leftCols(Nn).partialPivLu().solve(W.middleCols(Nn, static_cast<Eigen::Index>(used) * Nn));
-  const auto dim = static_cast<Eigen::Index>(used * N * n);
-  Eigen::MatrixXd C = Eigen::MatrixXd::Zero(dim, dim);
-  C.topRows(Nn) = S;
-  if (used > 1) C.bottomLeftCorner(dim - Nn, dim - Nn).setIdentity();
+  // The past the map needs: the periods before the new one down to the last the
+  // equations reference, whole but for that last, of which only the entries
+  // referenced (the nodes within the longest delay of its end).
+  std::vector<bool> referenced(static_cast<std::size_t>((K + 1) * Nn), false);
+  Eigen::Index last = 1;
+  for (const auto& e : W.t)
+    if (e.col() >= Nn) {
+      referenced[static_cast<std::size_t>(e.col())] = true;
+      last = std::max(last, e.col() / Nn);
+    }
+  std::vector<Eigen::Index> past;
+  for (Eigen::Index c = Nn; c < (last + 1) * Nn; ++c)
+    if (c < last * Nn || referenced[static_cast<std::size_t>(c)]) past.push_back(c);
+  // Y_0 = -A^-1 B Y_past, A the new period's columns and B those referenced before it.
+  Entries A, B;
+  for (const auto& e : W.t) {
+    if (e.col() < Nn) {
+      A.t.push_back(e);
+    } else {
+      const auto at = std::lower_bound(past.begin(), past.end(), e.col()) - past.begin();
+      B.t.emplace_back(e.row(), at, e.value());
+    }
+  }
+  const auto P = static_cast<Eigen::Index>(past.size());
+  SparseLu lu(A.matrix(Nn, Nn));
+  if (lu.info() != Eigen::Success) throw std::runtime_error("monodromy: the collocation system is singular");
+  const Eigen::MatrixXd S = -lu.solve(Eigen::MatrixXd(B.matrix(Nn, P)));
+  // Y_past' holds the referenced entries of [Y_0, Y_-1, ...] after the step: those
+  // in the new period are rows of S, those before it the old ones moved back one
+  // period (Nn columns on). The map on them has the monodromy operator's nonzero
+  // eigenvalues: the rest are zero (the states no equation looks back at).
+  Eigen::MatrixXd C = Eigen::MatrixXd::Zero(P, P);
+  for (Eigen::Index q = 0; q < P; ++q) {
+    // Entry c of the new past is entry c - Nn of the old one (a period nearer), or,
+    // from the new period, a row of S.
+    const Eigen::Index was = past[static_cast<std::size_t>(q)] - Nn;
+    if (was < Nn)
+      C.row(q) = S.row(was);
+    else
+      C(q, std::lower_bound(past.begin(), past.end(), was) - past.begin()) = 1.0;
+  }
   const Eigen::VectorXcd mu = Eigen::EigenSolver<Eigen::MatrixXd>(C, false).eigenvalues();
   std::vector<std::complex<double>> out(mu.data(), mu.data() + mu.size());
   std::sort(out.begin(), out.end(), [](auto p, auto q) { return std::abs(p) > std::abs(q); });
@@ -422,24 +486,25 @@ PeriodicOrbit forced_response(const DdeSystem& sys, std::size_t inputs, const Or
   // Newton on the collocation equations of the own states; the period is the input's.
   for (int it = 1; it <= max_iterations; ++it) {
     Eigen::VectorXd residual(size);
-    Eigen::MatrixXd jacobian = Eigen::MatrixXd::Zero(size, size);
+    Entries jacobian;
     for_each_collocation_point(sys, b, L, period, state,
                                [&](std::size_t i, std::size_t c, const std::vector<Place>& at, const Linearised& lin) {
                                  const auto row = static_cast<Eigen::Index>((i * d + c) * n);
                                  residual.segment(row, rows) = slope_at(b, L, at[0], node) - period * lin.f.tail(rows);
                                  for (std::size_t m = 0; m <= d; ++m) {
                                    const auto col = static_cast<Eigen::Index>(((i * d + m) % N) * n);
-                                   jacobian.block(row, col, rows, rows).diagonal().array() +=
-                                       static_cast<double>(L) * b.slope(m, b.gauss[c]);
+                                   jacobian.diagonal(row, col, rows, static_cast<double>(L) * b.slope(m, b.gauss[c]));
                                  }
                                  for (std::size_t j = 0; j < J; ++j)
                                    for (std::size_t m = 0; m <= d; ++m) {
                                      const auto col = static_cast<Eigen::Index>(((at[j].interval * d + m) % N) * n);
-                                     jacobian.block(row, col, rows, rows) -=
-                                         period * b.value(m, at[j].xi) * lin.A[j].bottomRightCorner(rows, rows);
+                                     jacobian.block(row, col, Eigen::MatrixXd(lin.A[j].bottomRightCorner(rows, rows)),
+                                                    -period * b.value(m, at[j].xi));
                                    }
                                });
-    const Eigen::VectorXd step = jacobian.partialPivLu().solve(residual);
+    SparseLu lu(jacobian.matrix(size, size));
+    if (lu.info() != Eigen::Success) break;
+    const Eigen::VectorXd step = lu.solve(residual);
     if (!step.allFinite()) break;
     for (std::size_t k = 0; k < N; ++k) r.nodes[k] -= step.segment(static_cast<Eigen::Index>(k * n), rows);
     double scale = 1.0;
