@@ -269,3 +269,48 @@ CCFM_LAW_BENCH(ovm);
 CCFM_LAW_BENCH(fvdm);
 CCFM_LAW_BENCH(idm);
 CCFM_LAW_BENCH(custom);
+
+#include "ccfm/nonlinear/orbits.hpp"
+// The periodic orbits' targets (docs/orbits.md): a ring of 3 delayed-OVM cars,
+// 250 continuation steps with Floquet multipliers, under 3 s on one core; an
+// open platoon's critical subsystem (one IDM follower), 100 steps under 1 s.
+// The branch is continued past the model's domain (no cut), so that every step
+// is taken; `orbits` counts those continued.
+static void BM_OrbitBranch(benchmark::State& st, const char* which) {
+  const std::map<std::string, std::string> texts{
+      // The delayed optimal velocity with the own speed undelayed (Orosz et al.): a custom law.
+      {"ring3_custom",
+       "[model]\nlaw = \"custom\"\nacceleration = \"alpha*(vm/2*(tanh((s - sc)/w) + tanh(sc/w)) - v_now)\"\n"
+       "[model.parameters]\nalpha = 2.28\nvm = 16.8\nsc = 11\nw = 8\n"
+       "[road]\nkind = \"ring\"\nlength = 54\n[[vehicle]]\ncount = 3\ntau = 0.8\n"},
+      // Bando's OVM with every input delayed: the built-in law.
+      {"ring3_ovm",
+       "[model]\nlaw = \"ovm\"\n[road]\nkind = \"ring\"\nlength = 31.5\n"
+       "[[vehicle]]\ncount = 3\nalpha = 2\nv_max = 16.8\ns_c = 11\nw = 10\ntau = 0.3\n"},
+      {"open_idm",
+       "[model]\nlaw = \"idm\"\n[leader]\nspeed = 20\n[[vehicle]]\na_max = 1.2\nb_comf = 1.8\nv0 = 30\n"
+       "time_headway = 1.2\ns0 = 3\ntau = 0.3\n"},
+  };
+  const std::string& text = texts.at(which);
+  const bool ring = std::string(which).starts_with("ring");
+  const ccfm::Scenario s = ccfm::parse_scenario(text, "bench.toml");
+  const std::size_t steps = ring ? 250 : 100;
+  ccfm::OrbitOptions opt;
+  opt.steps = 0;
+  const ccfm::OrbitBranch start = ring ? ccfm::continue_ring_branch(s.platoon, s.road, opt)
+                                       : ccfm::continue_hopf_branch(s.platoon, 20, opt);
+  const ccfm::OrbitFamily family = ring ? ccfm::ring_orbit_model(s.platoon, s.road).family
+                                        : ccfm::pair_family(s.platoon, start.critical_vehicle, 20);
+  std::size_t orbits = 0;
+  for (auto _ : st) {
+    ccfm::ContinuationOptions co;
+    co.steps = steps;
+    const auto branch = ccfm::continue_orbits(family, start.mesh, start.orbits[0], start.orbits[1], co);
+    orbits = branch.size();
+    benchmark::DoNotOptimize(branch);
+  }
+  st.counters["orbits"] = static_cast<double>(orbits);
+}
+BENCHMARK_CAPTURE(BM_OrbitBranch, ring3_custom_250, "ring3_custom")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_OrbitBranch, ring3_ovm_250, "ring3_ovm")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_OrbitBranch, open_idm_100, "open_idm")->Unit(benchmark::kMillisecond);

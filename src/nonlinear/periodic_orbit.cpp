@@ -250,6 +250,34 @@ Assembly assemble(const OrbitFamily& family, const CollocationMesh& mesh, const 
   return a;
 }
 
+// The collocation equations' largest residual |u' - T F| at an orbit: F's values
+// only, where assemble() also takes every derivative.
+double collocation_residual(const OrbitFamily& family, const CollocationMesh& mesh, const Basis& b,
+                            const PeriodicOrbit& o) {
+  const std::size_t L = mesh.intervals, d = mesh.degree, N = L * d;
+  const DdeSystem sys = family(o.kappa);
+  const std::size_t n = sys.n, J = sys.delays.size();
+  const Eigen::VectorXd xstar = equilibrium(sys);
+  const auto node = [&](std::size_t k) -> const Eigen::VectorXd& { return o.nodes[k % N]; };
+  std::vector<std::vector<Dual3>> in(J, std::vector<Dual3>(n));
+  std::vector<Dual3> out(n);
+  double worst = 0.0;
+  for (std::size_t i = 0; i < L; ++i)
+    for (std::size_t c = 0; c < d; ++c) {
+      const double s = (static_cast<double>(i) + b.gauss[c]) / static_cast<double>(L);
+      const Place here{0, i, b.gauss[c]};
+      for (std::size_t j = 0; j < J; ++j) {
+        const Eigen::VectorXd x = xstar + value_at(b, L, j == 0 ? here : locate(s - sys.delays[j] / o.period, L), node);
+        for (std::size_t q = 0; q < n; ++q) in[j][q] = Dual3(x(static_cast<Eigen::Index>(q)));
+      }
+      sys.rhs(in, out);
+      const Eigen::VectorXd du = slope_at(b, L, here, node);
+      for (std::size_t q = 0; q < n; ++q)
+        worst = std::max(worst, std::abs(du(static_cast<Eigen::Index>(q)) - o.period * out[q].value()));
+    }
+  return worst;
+}
+
 Unknowns unknowns(const PeriodicOrbit& o) { return {o.nodes, o.period, o.kappa}; }
 
 Eigen::VectorXd pack(const PeriodicOrbit& o) {
@@ -299,9 +327,7 @@ PeriodicOrbit newton(const OrbitFamily& family, const CollocationMesh& mesh, Per
     for (const auto& u : z.nodes) scale = std::max(scale, u.lpNorm<Eigen::Infinity>());
     if (step.lpNorm<Eigen::Infinity>() <= 1e-11 * std::max({scale, z.period, std::abs(z.kappa)})) {
       z.iterations = it;
-      z.residual = assemble(family, mesh, b, unknowns(z), reference, false, nullptr, nullptr)
-                       .residual.head(static_cast<Eigen::Index>(n * N))
-                       .lpNorm<Eigen::Infinity>();
+      z.residual = collocation_residual(family, mesh, b, z);
       return z;
     }
   }
