@@ -297,8 +297,8 @@ static void BM_OrbitBranch(benchmark::State& st, const char* which) {
   const std::size_t steps = ring ? 250 : 100;
   ccfm::OrbitOptions opt;
   opt.steps = 0;
-  const ccfm::OrbitBranch start = ring ? ccfm::continue_ring_branch(s.platoon, s.road, opt)
-                                       : ccfm::continue_hopf_branch(s.platoon, 20, opt);
+  const ccfm::OrbitBranch start =
+      ring ? ccfm::continue_ring_branch(s.platoon, s.road, opt) : ccfm::continue_hopf_branch(s.platoon, 20, opt);
   const ccfm::OrbitFamily family = ring ? ccfm::ring_orbit_model(s.platoon, s.road).family
                                         : ccfm::pair_family(s.platoon, start.critical_vehicle, 20);
   std::size_t orbits = 0;

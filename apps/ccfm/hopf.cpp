@@ -198,8 +198,6 @@ void register_bifurcation(CLI::App& app, int& exit_code) {
     const std::vector<double> kappas = parse_range(a->kappa, "--kappa");
     if (a->orbits && a->out.empty())
       throw InputError("--orbits writes orbits.csv, orbits.json and the figure beside bifurcation's files: give --out");
-    if (a->orbits && s.road.ring())
-      throw InputError("--orbits: periodic orbits know open platoons only so far (docs/orbits.md)");
     BifurcationOptions opt{a->perturbation, a->paper, a->threads};
     try {
       validate_bifurcation_options(opt, flow_speed(s));
@@ -254,7 +252,8 @@ void register_bifurcation(CLI::App& app, int& exit_code) {
         oo.steps = 400;  // the range decides where it stops
         const double side = ba.limit_cycle_side == "below" ? -1.0 : 1.0;
         oo.kappa_to = side > 0 ? kappas.back() : kappas.front();
-        const OrbitBranch branch = continue_hopf_branch(s.platoon, s.leader.final_speed(), oo);
+        const OrbitBranch branch = s.road.ring() ? continue_ring_branch(s.platoon, s.road, oo)
+                                                 : continue_hopf_branch(s.platoon, s.leader.final_speed(), oo);
         orbits_csv_file.emplace(out->dir() / "orbits.csv");
         orbits_json_file.emplace(out->dir() / "orbits.json");
         orbits_csv_file->write(orbits_csv(branch));

@@ -923,18 +923,21 @@ def plot_orbits(doc: dict, fig, simulated=None):
         if sel:  # where they were located, between the orbits that bracket them
             ax.plot([p["parameter"] for p in sel], [p["relative_speed_amplitude_mps"] for p in sel], m,
                     color="#5e3c99", ms=7, label=label)
+    ring = doc.get("road", {}).get("kind") == "ring"
     if h.get("amplitude_coefficient") and h.get("prediction_range"):
         side = 1.0 if h["limit_cycle_side"] == "above" else -1.0
         e = np.linspace(0, h["prediction_range"], 60)
-        ax.plot(h["kappa_cr"] + side * e, h["amplitude_coefficient"] * np.sqrt(e), color="0.4", lw=1, ls=":",
-                label="normal form K sqrt(|kappa - kappa_cr|)")
+        # A ring's K is car 1's spacing amplitude: its relative speed's is omega0 K.
+        scale, name = (h["omega0"], "omega0 K") if ring else (1.0, "K")
+        ax.plot(h["kappa_cr"] + side * e, scale * h["amplitude_coefficient"] * np.sqrt(e), color="0.4", lw=1,
+                ls=":", label=f"normal form {name} sqrt(|kappa - kappa_cr|)")
     if simulated is not None and len(simulated["kappa"]):
         ax.plot(simulated["kappa"], simulated["amplitude"], "x", color="#2166ac", ms=5,
                 label="simulated (bifurcation)")
     ax.set_xlabel("kappa")
     ax.set_ylabel("relative-speed amplitude (m/s)")
-    ax.set_title(f"vehicle {doc['critical_vehicle']} ({doc['law']}): {h['classification']} at "
-                 f"kappa_cr = {h['kappa_cr']:.4g}", fontsize=9)
+    who = (f"car 1 of a ring of {doc['road']['cars']}" if ring else f"vehicle {doc['critical_vehicle']}")
+    ax.set_title(f"{who} ({doc['law']}): {h['classification']} at kappa_cr = {h['kappa_cr']:.4g}", fontsize=9)
     ax.legend(fontsize=7)
     orbits = pts[1:]
     ko = k[1:]

@@ -425,6 +425,22 @@ def test_orbits_from_python_match_the_normal_form_near_the_hopf_point():
     assert len(doc["points"]) == 1 + 2 + 4
 
 
+def test_orbits_on_a_ring_follow_its_normal_form_and_fold():
+    s = ccfm.load(os.path.join(EXAMPLES, "delayed_ovm_ring.toml"))
+    doc = ccfm.orbits(s, steps=40)
+    assert doc["road"]["kind"] == "ring" and doc["road"]["cars"] == 3 and doc["road"]["mode"] == 1
+    h = doc["hopf"]
+    first = doc["points"][1]
+    eps = abs(first["parameter"] - h["kappa_cr"])
+    # Car 1's relative speed behind car 3: omega0 times the spacing's K sqrt(eps), to O(eps).
+    assert first["relative_speed_amplitude_mps"] == pytest.approx(
+        h["omega0"] * h["amplitude_coefficient"] * math.sqrt(eps), rel=0.02)
+    assert first["stable"] is False  # subcritical: the wave near the Hopf point is the unstable threshold
+    folds = [p for p in doc["special_points"] if p["kind"] == "fold"]
+    assert len(folds) == 1 and folds[0]["parameter"] > 1.5 * h["kappa_cr"]
+    assert doc["points"][-1]["stable"] is True  # past the fold, the stop-and-go wave
+
+
 def test_orbits_out_draws_the_branch_beside_the_simulated_points(tmp_path):
     # ccfm bifurcation and ccfm orbits into one folder: the figure draws both.
     import subprocess

@@ -271,6 +271,9 @@ cli_test(bifurcation_orbits 0 "Wrote .*bifurcation.csv" bifurcation ${LAWS}/idm_
 cli_test(bifurcation_orbits_no_out 2 "--orbits writes orbits.csv, orbits.json and the figure beside bifurcation's files: give --out" bifurcation ${LAWS}/idm_follower.toml --kappa 8.5:9.5:3 --orbits)
 cli_test(orbits_ghr 2 "GHR with m and l both non-zero has no limit cycle at its Hopf point" orbits)
 cli_test(orbits_ghr_m0 0 "supercritical.*\n.*\nparameter.*\n.*hopf\n.*true" orbits ${LAWS}/single_follower.toml --set m=0 --set l=2 --set vehicle.1.alpha=1000 --set vehicle.1.tau=0.5 --set leader.speed=30 --steps 3)
+# A ring's whole orbit: the delayed-OVM ring's subcritical wave folds back stable; bifurcation --orbits on it.
+cli_test(orbits_ring 0 "ring of 3 on 54 m.*subcritical, the mode-1 wave(.|\n)*A fold at kappa = 1.88" orbits ${LAWS}/delayed_ovm_ring.toml --steps 40)
+cli_test(bifurcation_orbits_ring 0 "Wrote .*bifurcation.csv" bifurcation ${LAWS}/delayed_ovm_ring.toml --kappa 1.1:1.5:2 --set simulation.duration=300 --orbits -q --out ${CMAKE_CURRENT_BINARY_DIR}/out/bifo_ring)
 cli_test(orbits_parameter 2 "--parameter = tau: must be \"kappa\"" orbits ${LAWS}/idm_follower.toml --parameter tau)
 cli_test(simulate_plot_no_trajectory 2 "--plot draws the trajectory: it cannot be drawn with --no-trajectory" simulate --plot --no-trajectory --out ${CMAKE_CURRENT_BINARY_DIR}/out/nop)
 cli_test(analyze_plot_needs_out 2 "--plot draws analyze.png into --out DIR: give --out" analyze --plot)
