@@ -252,8 +252,7 @@ void register_bifurcation(CLI::App& app, int& exit_code) {
         oo.steps = 400;  // the range decides where it stops
         const double side = ba.limit_cycle_side == "below" ? -1.0 : 1.0;
         oo.kappa_to = side > 0 ? kappas.back() : kappas.front();
-        const OrbitBranch branch = s.road.ring() ? continue_ring_branch(s.platoon, s.road, oo)
-                                                 : continue_hopf_branch(s.platoon, s.leader.final_speed(), oo);
+        const OrbitBranch branch = scenario_branch(s, "kappa", oo);
         orbits_csv_file.emplace(out->dir() / "orbits.csv");
         orbits_json_file.emplace(out->dir() / "orbits.json");
         orbits_csv_file->write(orbits_csv(branch));

@@ -28,10 +28,11 @@ void print_orbits(const Scenario& s, const OrbitBranch& b, const std::string& cs
         "ccfm orbits: {} (law {}, vehicle {} behind a predecessor steady at {:.4g} m/s, its s* = {:.4g} m)\n\n",
         s.source, h.law, b.critical_vehicle, b.speed, b.spacing);
   std::cout << fmt::format(
-      "Born at the Hopf point kappa_cr = {:.6g} ({}{}; period {:.4g} s), continued in kappa by collocation on {} "
+      "Born at the Hopf point {} = {:.6g} ({}{}; period {:.4g} s), continued in {} by collocation on {} "
       "intervals of degree {}:\n\n",
-      h.kappa_cr, to_string(h.classification), h.ring_mode ? fmt::format(", the mode-{} wave", *h.ring_mode) : "",
-      2 * std::numbers::pi / h.omega0, b.mesh.intervals, b.mesh.degree);
+      b.parameter == "kappa" ? "kappa_cr" : b.parameter, b.hopf_value, to_string(h.classification),
+      h.ring_mode ? fmt::format(", the mode-{} wave", *h.ring_mode) : "", 2 * std::numbers::pi / h.omega0,
+      b.parameter == "kappa" ? "kappa" : b.parameter + " (kappa held)", b.mesh.intervals, b.mesh.degree);
   std::cout << csv;
   if (!b.ended.empty()) std::cout << fmt::format("\nThe branch ends: {}.\n", b.ended);
   if (b.orbits.empty()) return;
@@ -40,8 +41,8 @@ void print_orbits(const Scenario& s, const OrbitBranch& b, const std::string& cs
     unstable += !platoon_stable(b, k);
     behind = std::max(behind, b.responses[k].size());
   }
-  std::cout << fmt::format("\n{} orbits, kappa {:.6g} to {:.6g}; {} ({}).\n", b.orbits.size(), b.orbits.front().kappa,
-                           b.orbits.back().kappa,
+  std::cout << fmt::format("\n{} orbits, {} {:.6g} to {:.6g}; {} ({}).\n", b.orbits.size(), b.parameter,
+                           b.orbits.front().kappa, b.orbits.back().kappa,
                            unstable == 0                 ? "every one stable"
                            : unstable == b.orbits.size() ? "every one unstable"
                                                          : fmt::format("{} unstable", unstable),
@@ -60,12 +61,13 @@ void print_orbits(const Scenario& s, const OrbitBranch& b, const std::string& cs
                    : " (no vehicle behind it computed)");
   for (const SpecialPoint& p : locate_special_points(b))
     std::cout << fmt::format(
-        "A {} at kappa = {:.6g} (amplitude {:.4g} m/s, period {:.4g} s), located between orbits {} "
+        "A {} at {} = {:.6g} (amplitude {:.4g} m/s, period {:.4g} s), located between orbits {} "
         "and {}.\n",
-        p.kind == "period_doubling" ? "period doubling" : p.kind, p.kappa, p.amplitude, p.period, p.after, p.after + 1);
+        p.kind == "period_doubling" ? "period doubling" : p.kind, b.parameter, p.kappa, p.amplitude, p.period, p.after,
+        p.after + 1);
   for (std::size_t k = 0; k < b.orbits.size(); ++k)
     if (!b.responses_note[k].empty()) {
-      std::cout << fmt::format("At kappa = {:.6g} and on: {}.\n", b.orbits[k].kappa, b.responses_note[k]);
+      std::cout << fmt::format("At {} = {:.6g} and on: {}.\n", b.parameter, b.orbits[k].kappa, b.responses_note[k]);
       break;
     }
 }
@@ -83,8 +85,13 @@ void register_orbits(CLI::App& app, int& exit_code) {
   };
   auto a = std::make_shared<Args>();
   a->scenario.add_to(*cmd);
-  cmd->add_option("--parameter", a->parameter, "The continuation parameter (kappa only so far)")->capture_default_str();
-  cmd->add_option("--to", a->to, "Stop when the parameter passes this value");
+  cmd->add_option("--parameter", a->parameter,
+                  "The continuation parameter: kappa, or a --set key (vehicle.K.tau, a law's vehicle.K.KEY, "
+                  "road.length on a ring), kappa then held")
+      ->capture_default_str();
+  cmd->add_option("--to", a->to,
+                  "Stop when the parameter passes this value (another parameter than kappa: the Hopf point is "
+                  "sought between the scenario's value and it)");
   cmd->add_option("--steps", a->steps, "Points after the first two")
       ->capture_default_str()
       ->check(CLI::Range(0, 10000));
@@ -108,8 +115,6 @@ void register_orbits(CLI::App& app, int& exit_code) {
       "with m = 0 and no lag.");
   cmd->callback([a, &exit_code] {
     const Scenario s = a->scenario.load();
-    if (a->parameter != "kappa")
-      throw ValidationError("--parameter", echo(a->parameter), "must be \"kappa\" (other keys are not continued yet)");
     OrbitOptions opt;
     opt.steps = a->steps;
     opt.kappa_to = a->to;
@@ -126,8 +131,7 @@ void register_orbits(CLI::App& app, int& exit_code) {
                           ? fmt::format("orbits: {} of at most {} orbits continued\n", done, total)
                           : fmt::format("orbits: the responses behind, {}/{} orbits done\n", done, total));
       };
-    const OrbitBranch b = s.road.ring() ? continue_ring_branch(s.platoon, s.road, opt)
-                                        : continue_hopf_branch(s.platoon, s.leader.final_speed(), opt);
+    const OrbitBranch b = scenario_branch(s, a->parameter, opt);
     const std::string csv = orbits_csv(b);
     const nlohmann::json doc = orbits_json(s, b);
     if (!a->out.empty()) {

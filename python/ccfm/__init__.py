@@ -180,11 +180,14 @@ def hopf(s: Scenario) -> dict:
     return json.loads(_ccfm.hopf_json(s))
 
 
-def orbits(s: Scenario, steps: int = 40, to: float | None = None) -> dict:
-    """The branch of periodic orbits born at the Hopf point, continued in kappa
-    (see ``ccfm orbits``): orbits.json as a dict; ``points`` holds the Hopf point
-    first, then each orbit with its period, stability and Floquet multipliers."""
-    return json.loads(_ccfm.orbits_json(s, steps, to))
+def orbits(s: Scenario, steps: int = 40, to: float | None = None, parameter: str = "kappa") -> dict:
+    """The branch of periodic orbits born at the Hopf point, continued in
+    ``parameter`` (kappa, or a --set key such as ``"vehicle.1.tau"`` with kappa
+    held; then ``to`` is required: the Hopf point is sought between the
+    scenario's value and it; see ``ccfm orbits``): orbits.json as a dict;
+    ``points`` holds the Hopf point first, then each orbit with its period,
+    stability and Floquet multipliers."""
+    return json.loads(_ccfm.orbits_json(s, steps, to, parameter))
 
 
 def design(tau: float, speed: float, headway: float, m: float = 2.0, l: float = 1.0, kappa: float = 1.0,

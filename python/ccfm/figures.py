@@ -916,7 +916,7 @@ def plot_orbits(doc: dict, fig, simulated=None):
                 ls="-" if st else "--", lw=1.8)
     ax.plot([], [], color="#1a9850", ls="-", label="stable orbits")
     ax.plot([], [], color="#d73027", ls="--", label="unstable orbits")
-    ax.plot([h["kappa_cr"]], [0.0], "ko", ms=5, label="Hopf point")
+    ax.plot([pts[0]["parameter"]], [0.0], "ko", ms=5, label="Hopf point")
     marks = {"fold": ("s", "fold"), "period_doubling": ("D", "period doubling"), "torus": ("^", "torus")}
     for name, (m, label) in marks.items():
         sel = [p for p in doc.get("special_points", []) if p["kind"] == name]
@@ -924,7 +924,9 @@ def plot_orbits(doc: dict, fig, simulated=None):
             ax.plot([p["parameter"] for p in sel], [p["relative_speed_amplitude_mps"] for p in sel], m,
                     color="#5e3c99", ms=7, label=label)
     ring = doc.get("road", {}).get("kind") == "ring"
-    if h.get("amplitude_coefficient") and h.get("prediction_range"):
+    param = doc.get("parameter", "kappa")
+    # The normal form is in kappa: drawn beside a kappa branch only.
+    if param == "kappa" and h.get("amplitude_coefficient") and h.get("prediction_range"):
         side = 1.0 if h["limit_cycle_side"] == "above" else -1.0
         e = np.linspace(0, h["prediction_range"], 60)
         # A ring's K is car 1's spacing amplitude: its relative speed's is omega0 K.
@@ -934,10 +936,11 @@ def plot_orbits(doc: dict, fig, simulated=None):
     if simulated is not None and len(simulated["kappa"]):
         ax.plot(simulated["kappa"], simulated["amplitude"], "x", color="#2166ac", ms=5,
                 label="simulated (bifurcation)")
-    ax.set_xlabel("kappa")
+    ax.set_xlabel(param if param == "kappa" else f"{param} (kappa = {h['kappa_cr']:.4g} held)")
     ax.set_ylabel("relative-speed amplitude (m/s)")
     who = (f"car 1 of a ring of {doc['road']['cars']}" if ring else f"vehicle {doc['critical_vehicle']}")
-    ax.set_title(f"{who} ({doc['law']}): {h['classification']} at kappa_cr = {h['kappa_cr']:.4g}", fontsize=9)
+    ax.set_title(f"{who} ({doc['law']}): {h['classification']} at {param} = {pts[0]['parameter']:.4g}",
+                 fontsize=9)
     ax.legend(fontsize=7)
     orbits = pts[1:]
     ko = k[1:]

@@ -25,7 +25,7 @@ std::vector<Row> rows(const OrbitBranch& b) {
   std::vector<Row> out;
   const BoundaryAnalysis& h = b.boundary;
   const double at_rest = b.layout.headway ? b.spacing : std::numeric_limits<double>::quiet_NaN();
-  out.push_back({h.kappa_cr, 2 * std::numbers::pi / h.omega0, std::nullopt, std::nullopt, 0.0, at_rest, at_rest,
+  out.push_back({b.hopf_value, 2 * std::numbers::pi / h.omega0, std::nullopt, std::nullopt, 0.0, at_rest, at_rest,
                  b.speed, "hopf"});
   for (std::size_t k = 0; k < b.orbits.size(); ++k) {
     const PeriodicOrbit& o = b.orbits[k];
@@ -71,6 +71,23 @@ std::string orbit_profiles_csv(const OrbitBranch& b, std::size_t samples) {
     }
   }
   return csv;
+}
+
+OrbitBranch scenario_branch(const Scenario& s, const std::string& parameter, const OrbitOptions& options) {
+  if (parameter == "kappa")
+    return s.road.ring() ? continue_ring_branch(s.platoon, s.road, options)
+                         : continue_hopf_branch(s.platoon, s.leader.final_speed(), options);
+  const std::optional<double> value = scenario_number(s, parameter);
+  if (!value)
+    throw ValidationError("--parameter", "\"" + parameter + "\"",
+                          "must be kappa or a number the scenario holds: m, l, road.length (a ring), "
+                          "vehicle.K.alpha, vehicle.K.tau, vehicle.K.headway, or a law's vehicle.K.KEY");
+  const CaseBuilder build = study_case(s).build;
+  return continue_parameter_branch({parameter, *value,
+                                    [build, parameter](double x) {
+                                      return build({{parameter, format_number(x)}}, false);
+                                    }},
+                                   options);
 }
 
 nlohmann::json orbits_json(const Scenario& s, const OrbitBranch& b) {
@@ -136,14 +153,15 @@ nlohmann::json orbits_json(const Scenario& s, const OrbitBranch& b) {
     road["wave_speed_mps"] = to_json(h.wave_speed);
   }
   return {{"scenario", s.source},
-          {"parameter", "kappa"},
+          {"parameter", b.parameter},
           {"road", road},
           {"law", h.law},
           {"critical_vehicle", b.critical_vehicle},
           {"speed_mps", b.speed},
           {"spacing_m", b.spacing},
           {"hopf",
-           {{"kappa_cr", h.kappa_cr},
+           {{"parameter_value", b.hopf_value},
+            {"kappa_cr", h.kappa_cr},
             {"omega0", h.omega0},
             {"classification", to_string(h.classification)},
             {"amplitude_coefficient", to_json(h.amplitude_coefficient)},

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <memory>
 #include <optional>
+#include <variant>
 
 #include "ccfm/core/error.hpp"
 #include "ccfm/io/scenario.hpp"
@@ -95,6 +96,32 @@ Scenario apply_overrides(const Scenario& base, const std::vector<Override>& over
   }
   for (const Override& o : overrides) s.overrides.push_back(o.key + "=" + o.value);
   return s;
+}
+
+std::optional<double> scenario_number(const Scenario& s, const std::string& key) {
+  const Platoon& p = s.platoon;
+  if (key == "kappa") return p.kappa();
+  if (key == "m") return p.m();
+  if (key == "l") return p.l();
+  if (key == "road.length" && s.road.ring()) return s.road.length;
+  if (key.rfind("vehicle.", 0) != 0 || key.rfind("vehicle.*", 0) == 0) return std::nullopt;
+  if (const std::optional<VehicleKey> vk = vehicle_key(key, p.size())) return p.follower(vk->index).*(vk->field);
+  // A law's key: vehicle.K.KEY from the law's table.
+  const auto dot = key.find('.', 8);
+  std::size_t k = 0;
+  const std::string idx = key.substr(8, dot == std::string::npos ? 0 : dot - 8);
+  const auto [ptr, ec] = std::from_chars(idx.data(), idx.data() + idx.size(), k);
+  const OtherLaw* law = p.other_law();
+  if (!law || dot == std::string::npos || ec != std::errc() || ptr != idx.data() + idx.size() || k < 1 || k > p.size())
+    return std::nullopt;
+  const std::string field = key.substr(dot + 1);
+  return std::visit(
+      [&](const auto& lf) -> std::optional<double> {
+        for (const auto& entry : lf.law.parameters())
+          if (entry.key == field) return lf.params[k - 1].*(entry.member);
+        return std::nullopt;
+      },
+      *law);
 }
 
 StudyCase study_case(const Scenario& s, const std::filesystem::path& base_dir) {

@@ -10,6 +10,9 @@
 #include <variant>
 
 #include "ccfm/core/error.hpp"
+#include "ccfm/linear/law_analysis.hpp"
+#include "ccfm/linear/linear.hpp"
+#include "ccfm/linear/ring_analysis.hpp"
 #include "ccfm/numerics/normal_form.hpp"
 #include "nonlinear/ghr_pair.hpp"
 #include "nonlinear/law_pair.hpp"
@@ -204,57 +207,77 @@ double platoon_max_multiplier(const OrbitBranch& b, std::size_t i) {
 }
 
 namespace {
-// The branch from the Hopf point r.boundary of `model`'s system (its normal form's
-// amplitude K that of state 0, `per_state0` the state's amplitude per unit K),
-// cut where an orbit leaves the model's domain.
-void continue_from_hopf(const OrbitModel& model, double per_state0, double U, const OrbitOptions& options,
-                        OrbitBranch& r) {
-  const BoundaryAnalysis& b = r.boundary;
+// The orbit `fraction` of kappa_cr past the Hopf point b of the model's system, on
+// the cycles' side, as the normal form has it (the Hopf eigenvector normalised on
+// state 0, whose amplitude per unit K is `per_state0`).
+PeriodicOrbit hopf_guess(const OrbitModel& model, const BoundaryAnalysis& b, const CollocationMesh& mesh,
+                         double per_state0, double fraction) {
+  const HopfNormalForm nf = hopf_normal_form(DdeForms(model.family(b.kappa_cr)), b.omega0, 0);
+  const std::size_t N = mesh.intervals * mesh.degree;
+  const double side = b.limit_cycle_side == "above" ? 1.0 : -1.0, eps = fraction * b.kappa_cr;
+  const double A = per_state0 * *b.amplitude_coefficient * std::sqrt(eps);
+  PeriodicOrbit g;
+  g.kappa = b.kappa_cr + side * eps;
+  g.period = 2 * std::numbers::pi / b.omega0;
+  for (std::size_t k = 0; k < N; ++k) {
+    const std::complex<double> e =
+        std::polar(1.0, 2 * std::numbers::pi * static_cast<double>(k) / static_cast<double>(N));
+    g.nodes.push_back(A * (nf.q * e).real());
+  }
+  return g;
+}
+
+// That orbit corrected at its kappa (iterations < 0 where Newton failed).
+PeriodicOrbit kappa_start(const OrbitModel& model, const BoundaryAnalysis& b, const CollocationMesh& mesh,
+                          double per_state0, double fraction) {
+  const PeriodicOrbit g = hopf_guess(model, b, mesh, per_state0, fraction);
+  return correct_orbit(model.family, mesh, g, g);
+}
+
+void require_cycle(const BoundaryAnalysis& b) {
   if (b.classification == BoundaryClass::Degenerate || !b.amplitude_coefficient)
     throw InputError("no branch of periodic orbits is born at kappa_cr = " + format_number(b.kappa_cr) +
                      ": the Hopf point is degenerate (the first Lyapunov coefficient vanishes: " + b.explanation + ")");
-  r.speed = U;
-  r.spacing = model.spacing;
-  r.layout = model.layout;
-  const OrbitFamily& family = model.family;
-  // The Hopf eigenvector normalised on state 0.
-  const HopfNormalForm nf = hopf_normal_form(DdeForms(family(b.kappa_cr)), b.omega0, 0);
-  const std::size_t N = r.mesh.intervals * r.mesh.degree;
-  const double side = b.limit_cycle_side == "above" ? 1.0 : -1.0;
-  auto start = [&](double fraction) {
-    const double eps = fraction * b.kappa_cr;
-    const double A = per_state0 * *b.amplitude_coefficient * std::sqrt(eps);
-    PeriodicOrbit g;
-    g.kappa = b.kappa_cr + side * eps;
-    g.period = 2 * std::numbers::pi / b.omega0;
-    for (std::size_t k = 0; k < N; ++k) {
-      const std::complex<double> e =
-          std::polar(1.0, 2 * std::numbers::pi * static_cast<double>(k) / static_cast<double>(N));
-      g.nodes.push_back(A * (nf.q * e).real());
-    }
-    return correct_orbit(family, r.mesh, g, g);
-  };
-  // Nearer kappa_cr while Newton fails from the normal form's guess (it holds to
-  // O(eps), and a large K makes even 0.5% of kappa_cr far), down to 1e-6 of kappa_cr.
+}
+
+// A branch in its continuation parameter p: the family in p, what the states mean
+// at each p (the layout stays, the equilibrium spacing and speed may move), and the
+// corrected orbit `fraction` past the Hopf point (iterations < 0 where it failed).
+struct BranchSetup {
+  OrbitFamily family;
+  bool affine = true;
+  std::function<OrbitModel(double p)> model_at;
+  std::function<double(double p)> speed_at;
+  std::function<PeriodicOrbit(double fraction)> start;
+};
+
+// The branch from its Hopf point, cut where an orbit leaves the model's domain.
+void continue_from_hopf(const BranchSetup& setup, const OrbitOptions& options, OrbitBranch& r) {
+  const std::string& name = r.parameter;
+  // Nearer the Hopf point while Newton fails from the normal form's guess (it holds
+  // to O(eps), and a large K makes even 0.5% of kappa_cr far), down to 1e-6 of it.
   constexpr double kNearest = 4e-6;
   auto first = [&](double& fraction) {
-    PeriodicOrbit o = start(fraction);
-    while (o.iterations < 0 && fraction > kNearest) o = start(fraction /= 4);
+    PeriodicOrbit o = setup.start(fraction);
+    while (o.iterations < 0 && fraction > kNearest) o = setup.start(fraction /= 4);
     if (o.iterations < 0)
-      throw InputError("the periodic orbit near the Hopf point (kappa = " + format_number(o.kappa) +
+      throw InputError("the periodic orbit near the Hopf point (" + name + " = " + format_number(o.kappa) +
                        ") did not converge: try a finer mesh or a smaller start");
     return o;
   };
+  const auto summary = [&](const PeriodicOrbit& o) {
+    return summarize(o, r.mesh, setup.model_at(o.kappa), setup.speed_at(o.kappa));
+  };
   // An orbit where a car reverses or meets its predecessor is outside the model: not traffic.
   auto outside_domain = [&](const PeriodicOrbit& o) -> std::string {
-    const OrbitSummary m = summarize(o, r.mesh, model, U);
+    const OrbitSummary m = summary(o);
     std::string why;
     if (m.closest_spacing <= 0)
-      why = "the orbit at kappa = " + format_number(o.kappa) +
+      why = "the orbit at " + name + " = " + format_number(o.kappa) +
             (r.ring ? " closes a spacing to " : " closes the spacing to ") + format_number(m.closest_spacing) +
             " m (a collision)";
     else if (m.min_speed < 0)
-      why = "the orbit at kappa = " + format_number(o.kappa) +
+      why = "the orbit at " + name + " = " + format_number(o.kappa) +
             (r.ring ? " has a car reversing (speed down to " : " has the car reversing (speed down to ") +
             format_number(m.min_speed) + " m/s)";
     return why.empty() ? why : why + ": the model describes no traffic there, and the branch is cut before it";
@@ -264,23 +287,40 @@ void continue_from_hopf(const OrbitModel& model, double per_state0, double U, co
   PeriodicOrbit a = first(fraction);
   while (!(r.ended = outside_domain(a)).empty() && fraction > kNearest) a = first(fraction /= 4);
   if (!r.ended.empty()) return;  // no orbit: no responses either
-  PeriodicOrbit c = start(2 * fraction);
+  PeriodicOrbit c = setup.start(2 * fraction);
   if (c.iterations < 0)
-    throw InputError("the second periodic orbit near the Hopf point (kappa = " + format_number(c.kappa) +
+    throw InputError("the second periodic orbit near the Hopf point (" + name + " = " + format_number(c.kappa) +
                      ") did not converge: try a finer mesh or a smaller start");
   if (r.ended = outside_domain(c); !r.ended.empty()) {
     r.orbits = {a};
-    floquet_multipliers(family, r.mesh, r.orbits[0]);
+    floquet_multipliers(setup.family, r.mesh, r.orbits[0]);
   } else {
     ContinuationOptions co;
     co.steps = options.steps;
     co.kappa_to = options.kappa_to.value_or(0.0);
+    co.affine = setup.affine;
     co.keep = [&](const PeriodicOrbit& o) { return (r.ended = outside_domain(o)).empty(); };
     if (options.progress) co.progress = [&](std::size_t done) { options.progress("orbits", done, options.steps + 2); };
-    r.orbits = continue_orbits(family, r.mesh, a, c, co);
+    r.orbits = continue_orbits(setup.family, r.mesh, a, c, co);
   }
-  for (const PeriodicOrbit& o : r.orbits) r.summaries.push_back(summarize(o, r.mesh, model, U));
+  for (const PeriodicOrbit& o : r.orbits) r.summaries.push_back(summary(o));
   r.special = special_points(r.orbits);
+}
+
+// The branch in kappa of one model at one speed.
+void continue_in_kappa(const OrbitModel& model, double per_state0, double U, const OrbitOptions& options,
+                       OrbitBranch& r) {
+  require_cycle(r.boundary);
+  r.speed = U;
+  r.spacing = model.spacing;
+  r.layout = model.layout;
+  r.hopf_value = r.boundary.kappa_cr;
+  BranchSetup setup;
+  setup.family = model.family;
+  setup.model_at = [&](double) { return model; };
+  setup.speed_at = [U](double) { return U; };
+  setup.start = [&](double fraction) { return kappa_start(model, r.boundary, r.mesh, per_state0, fraction); };
+  continue_from_hopf(setup, options, r);
 }
 }  // namespace
 
@@ -293,7 +333,7 @@ OrbitBranch continue_hopf_branch(const Platoon& platoon, double U, const OrbitOp
   const OrbitModel model = pair_model(platoon, r.critical_vehicle, U);
   // The normal form's K is the relative speed's amplitude: state 0 is v, or the
   // headway whose rate v is (amplitude K / omega0).
-  continue_from_hopf(model, model.layout.speed_from_rate ? 1.0 / r.boundary.omega0 : 1.0, U, options, r);
+  continue_in_kappa(model, model.layout.speed_from_rate ? 1.0 / r.boundary.omega0 : 1.0, U, options, r);
   forced_responses(platoon, U, options.responses, r, options.progress);
   return r;
 }
@@ -306,9 +346,124 @@ OrbitBranch continue_ring_branch(const Platoon& platoon, const Road& road, const
   r.boundary = analyze_ring_boundary(platoon, road);
   r.critical_vehicle = 1;
   // The ring's K is car 1's spacing amplitude, and state 0 is that spacing.
-  continue_from_hopf(model, 1.0, road.speed, options, r);
+  continue_in_kappa(model, 1.0, road.speed, options, r);
   r.responses.assign(r.orbits.size(), {});  // every car is in the orbit: none behind
   r.responses_note.assign(r.orbits.size(), "");
+  return r;
+}
+
+namespace {
+// A root of f in [a, b] (f(a), f(b) of opposite signs) by the Illinois variant of
+// regula falsi: superlinear on a smooth f, and never leaving the bracket.
+template <class F>
+double bracketed_root(const F& f, double a, double b, double fa, double fb) {
+  int side = 0;
+  for (int it = 0; it < 100 && std::abs(b - a) > 1e-13 * std::max(std::abs(a), std::abs(b)); ++it) {
+    const double c = (fa * b - fb * a) / (fa - fb), fc = f(c);
+    if (fc == 0) return c;
+    if ((fc < 0) == (fb < 0)) {
+      b = c, fb = fc;
+      if (side == -1) fa /= 2;
+      side = -1;
+    } else {
+      a = c, fa = fc;
+      if (side == 1) fb /= 2;
+      side = 1;
+    }
+  }
+  return std::abs(fa) < std::abs(fb) ? a : b;
+}
+}  // namespace
+
+OrbitBranch continue_parameter_branch(const ParameterFamily& pf, const OrbitOptions& options) {
+  if (!options.kappa_to)
+    throw InputError("--parameter " + pf.key + ": give --to, the other end of the range the Hopf point is sought in");
+  const SimulationCase base = pf.at(pf.value);
+  const bool ring = base.road.ring();
+  const double kappa = base.platoon.kappa(), to = *options.kappa_to;
+  const auto speed_at = [&](double p) {
+    const SimulationCase c = pf.at(p);
+    return c.road.ring() ? c.road.speed : c.leader.final_speed();
+  };
+  const auto boundary_at = [&](double p) {
+    const SimulationCase c = pf.at(p);
+    return ring ? analyze_ring_boundary(c.platoon, c.road) : analyze_boundary(c.platoon, c.leader.final_speed());
+  };
+  // The Hopf point in p: where the rightmost root at the scenario's kappa crosses
+  // the imaginary axis, first between its value and --to on a grid of 32, then to
+  // rounding (the linear analysis alone: the normal form is taken once, there).
+  const auto growth = [&](double p) {
+    const SimulationCase c = pf.at(p);
+    if (ring) return -analyze_ring(c.platoon, c.road).convergence_rate;
+    const double U = c.leader.final_speed();
+    return c.platoon.other_law() ? -analyze_law_linear(c.platoon, U).convergence_rate
+                                 : -analyze_linear(c.platoon, U).convergence_rate;
+  };
+  constexpr int kGrid = 32;
+  double lo = pf.value, glo = growth(lo), hi = lo, ghi = glo;
+  bool found = false;
+  for (int j = 1; j <= kGrid && !found; ++j) {
+    hi = pf.value + (to - pf.value) * j / kGrid;
+    ghi = growth(hi);
+    if ((glo < 0) != (ghi < 0)) {
+      found = true;
+    } else {
+      lo = hi, glo = ghi;
+    }
+  }
+  if (!found)
+    throw InputError("--parameter " + pf.key + ": the platoon " + (glo < 0 ? "stays stable" : "stays unstable") +
+                     " at kappa = " + format_number(kappa) + " as " + pf.key + " runs from " + format_number(pf.value) +
+                     " to " + format_number(to) + ": there is no Hopf point to start from in that range");
+  const double p_cr = bracketed_root(growth, lo, hi, glo, ghi);
+  OrbitBranch r;
+  r.mesh = options.mesh;
+  r.ring = ring;
+  r.parameter = pf.key;
+  r.hopf_value = p_cr;
+  r.boundary = boundary_at(p_cr);  // in kappa: kappa_cr = the scenario's kappa, to rounding
+  require_cycle(r.boundary);
+  r.critical_vehicle = ring ? 1 : r.boundary.critical_vehicle;
+  const std::size_t critical = r.critical_vehicle;
+  const auto model_at = [&pf, ring, critical, speed_at](double p) {
+    const SimulationCase c = pf.at(p);
+    return ring ? ring_orbit_model(c.platoon, c.road) : pair_model(c.platoon, critical, speed_at(p));
+  };
+  const OrbitModel at_cr = model_at(p_cr);
+  r.speed = speed_at(p_cr);
+  r.spacing = at_cr.spacing;
+  r.layout = at_cr.layout;
+  const auto n = static_cast<Eigen::Index>(at_cr.family(kappa).n);
+  BranchSetup setup;
+  setup.affine = false;
+  setup.model_at = model_at;
+  setup.speed_at = speed_at;
+  setup.family = [=, &pf](double p) {
+    DdeSystem sys = model_at(p).family(kappa);
+    if (static_cast<Eigen::Index>(sys.n) != n)
+      throw InputError("--parameter " + pf.key + " = " + format_number(p) +
+                       " changes the system's states (an actuator lag set or cleared): continue within one kind");
+    return sys;
+  };
+  // The cycle's amplitude squared grows with the distance kappa - kappa_cr(p) from
+  // the Hopf curve, K^2 |kappa - kappa_cr(p)|: at p_cr + d that distance is
+  // -kappa_cr'(p_cr) d. The orbit `fraction` of kappa past it is the normal form's
+  // at p_cr (its amplitude at that distance), put at that p and corrected there.
+  const double side = r.boundary.limit_cycle_side == "above" ? 1.0 : -1.0;
+  const double dp = 1e-4 * std::max(std::abs(p_cr), 1e-3);
+  const double slope = (boundary_at(p_cr + dp).kappa_cr - boundary_at(p_cr - dp).kappa_cr) / (2 * dp);
+  if (!(std::abs(slope) > 0))
+    throw InputError("--parameter " + pf.key + ": kappa_cr does not move with it at the Hopf point " +
+                     format_number(p_cr) + " (a degenerate crossing): no branch starts there in it");
+  const double per_state0 = !ring && at_cr.layout.speed_from_rate ? 1.0 / r.boundary.omega0 : 1.0;
+  setup.start = [&](double fraction) {
+    PeriodicOrbit g = hopf_guess(at_cr, r.boundary, r.mesh, per_state0, fraction);
+    g.kappa = p_cr - side * fraction * r.boundary.kappa_cr / slope;
+    return correct_orbit(setup.family, r.mesh, g, g);
+  };
+  continue_from_hopf(setup, options, r);
+  r.responses.assign(r.orbits.size(), {});
+  r.responses_note.assign(r.orbits.size(), ring ? "" : "the vehicles behind are computed in kappa continuations only");
   return r;
 }
 

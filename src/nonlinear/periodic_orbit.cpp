@@ -157,6 +157,35 @@ struct Entries {
 
 using SparseLu = Eigen::SparseLU<Eigen::SparseMatrix<double>, Eigen::COLAMDOrdering<int>>;
 
+// The collocation equations' residuals u' - T F at each point (n per point, in
+// assemble()'s order) for nodes u, period T and parameter p: F's values only,
+// where assemble() also takes every derivative.
+Eigen::VectorXd collocation_residuals(const OrbitFamily& family, const CollocationMesh& mesh, const Basis& b,
+                                      const std::vector<Eigen::VectorXd>& u, double T, double p) {
+  const std::size_t L = mesh.intervals, d = mesh.degree, N = L * d;
+  const DdeSystem sys = family(p);
+  const std::size_t n = sys.n, J = sys.delays.size();
+  const Eigen::VectorXd xstar = equilibrium(sys);
+  const auto node = [&](std::size_t k) -> const Eigen::VectorXd& { return u[k % N]; };
+  std::vector<std::vector<Dual3>> in(J, std::vector<Dual3>(n));
+  std::vector<Dual3> out(n);
+  Eigen::VectorXd r(static_cast<Eigen::Index>(n * N));
+  for (std::size_t i = 0; i < L; ++i)
+    for (std::size_t c = 0; c < d; ++c) {
+      const double s = (static_cast<double>(i) + b.gauss[c]) / static_cast<double>(L);
+      const Place here{0, i, b.gauss[c]};
+      for (std::size_t j = 0; j < J; ++j) {
+        const Eigen::VectorXd x = xstar + value_at(b, L, j == 0 ? here : locate(s - sys.delays[j] / T, L), node);
+        for (std::size_t q = 0; q < n; ++q) in[j][q] = Dual3(x(static_cast<Eigen::Index>(q)));
+      }
+      sys.rhs(in, out);
+      const Eigen::VectorXd du = slope_at(b, L, here, node);
+      for (std::size_t q = 0; q < n; ++q)
+        r(static_cast<Eigen::Index>((i * d + c) * n + q)) = du(static_cast<Eigen::Index>(q)) - T * out[q].value();
+    }
+  return r;
+}
+
 // The Newton system of the collocation equations, the phase condition and
 // (with `tangent`) the arclength condition, in the unknowns z = [nodes, T, kappa].
 struct Assembly {
@@ -170,7 +199,7 @@ struct Unknowns {
 };
 
 Assembly assemble(const OrbitFamily& family, const CollocationMesh& mesh, const Basis& b, const Unknowns& z,
-                  const PeriodicOrbit& reference, bool free_kappa, const Eigen::VectorXd* tangent,
+                  const PeriodicOrbit& reference, bool free_kappa, bool affine, const Eigen::VectorXd* tangent,
                   const Eigen::VectorXd* predicted) {
   const std::size_t L = mesh.intervals, d = mesh.degree, N = L * d;
   const DdeSystem sys = family(z.kappa), next = family(z.kappa + 1.0);
@@ -215,7 +244,7 @@ Assembly assemble(const OrbitFamily& family, const CollocationMesh& mesh, const 
       Eigen::VectorXd dT = -lin.f;
       for (std::size_t j = 1; j < J; ++j) dT -= lin.A[j] * dxds[j] * (sys.delays[j] / z.T);
       jac.block(row, col_T, dT, 1.0);
-      if (free_kappa) {
+      if (free_kappa && affine) {
         // F is affine in kappa: its derivative is F(kappa + 1) - F(kappa), exactly.
         for (std::size_t j = 0; j < J; ++j)
           for (std::size_t q = 0; q < n; ++q) in[j][q] = Dual3(x[j](static_cast<Eigen::Index>(q)));
@@ -234,6 +263,18 @@ Assembly assemble(const OrbitFamily& family, const CollocationMesh& mesh, const 
         jac.block(col_T, col, ref_slope.transpose(), w * b.value(m, b.gauss[c]));
       }
     }
+  if (free_kappa && !affine) {
+    // Another parameter (a delay, a law's key, the ring's length) moves F, its
+    // equilibrium and its delayed arguments' places: dR/dp by central differences
+    // of the residuals, h = 1e-6 of |p| (truncation ~h^2, rounding ~1e-16 / h:
+    // both ~1e-10 of the column, an inexact Jacobian that slows Newton, not its
+    // solution, whose residual is exact).
+    const double h = 1e-6 * std::max(1.0, std::abs(z.kappa));
+    const Eigen::VectorXd dR = (collocation_residuals(family, mesh, b, z.u, z.T, z.kappa + h) -
+                                collocation_residuals(family, mesh, b, z.u, z.T, z.kappa - h)) /
+                               (2 * h);
+    jac.block(0, col_k, dR, 1.0);
+  }
   if (free_kappa) {
     // The arclength condition <z - z_pred, t> = 0, the nodes weighted by 1 / N.
     Eigen::VectorXd zz(size);
@@ -248,34 +289,6 @@ Assembly assemble(const OrbitFamily& family, const CollocationMesh& mesh, const 
   }
   a.jacobian = jac.matrix(size, size);
   return a;
-}
-
-// The collocation equations' largest residual |u' - T F| at an orbit: F's values
-// only, where assemble() also takes every derivative.
-double collocation_residual(const OrbitFamily& family, const CollocationMesh& mesh, const Basis& b,
-                            const PeriodicOrbit& o) {
-  const std::size_t L = mesh.intervals, d = mesh.degree, N = L * d;
-  const DdeSystem sys = family(o.kappa);
-  const std::size_t n = sys.n, J = sys.delays.size();
-  const Eigen::VectorXd xstar = equilibrium(sys);
-  const auto node = [&](std::size_t k) -> const Eigen::VectorXd& { return o.nodes[k % N]; };
-  std::vector<std::vector<Dual3>> in(J, std::vector<Dual3>(n));
-  std::vector<Dual3> out(n);
-  double worst = 0.0;
-  for (std::size_t i = 0; i < L; ++i)
-    for (std::size_t c = 0; c < d; ++c) {
-      const double s = (static_cast<double>(i) + b.gauss[c]) / static_cast<double>(L);
-      const Place here{0, i, b.gauss[c]};
-      for (std::size_t j = 0; j < J; ++j) {
-        const Eigen::VectorXd x = xstar + value_at(b, L, j == 0 ? here : locate(s - sys.delays[j] / o.period, L), node);
-        for (std::size_t q = 0; q < n; ++q) in[j][q] = Dual3(x(static_cast<Eigen::Index>(q)));
-      }
-      sys.rhs(in, out);
-      const Eigen::VectorXd du = slope_at(b, L, here, node);
-      for (std::size_t q = 0; q < n; ++q)
-        worst = std::max(worst, std::abs(du(static_cast<Eigen::Index>(q)) - o.period * out[q].value()));
-    }
-  return worst;
 }
 
 Unknowns unknowns(const PeriodicOrbit& o) { return {o.nodes, o.period, o.kappa}; }
@@ -308,12 +321,12 @@ double weighted_norm(const Eigen::VectorXd& v, std::size_t N) {
 // Newton from `z`, kappa fixed or (with tangent) free under the arclength condition.
 PeriodicOrbit newton(const OrbitFamily& family, const CollocationMesh& mesh, PeriodicOrbit z,
                      const PeriodicOrbit& reference, const Eigen::VectorXd* tangent, const Eigen::VectorXd* predicted,
-                     int max_iterations) {
+                     int max_iterations, bool affine = true) {
   const Basis b(mesh.degree);
   const std::size_t n = static_cast<std::size_t>(z.nodes[0].size()), N = z.nodes.size();
   const bool free_kappa = tangent != nullptr;
   for (int it = 1; it <= max_iterations; ++it) {
-    const Assembly a = assemble(family, mesh, b, unknowns(z), reference, free_kappa, tangent, predicted);
+    const Assembly a = assemble(family, mesh, b, unknowns(z), reference, free_kappa, affine, tangent, predicted);
     SparseLu lu(a.jacobian);
     if (lu.info() != Eigen::Success) break;
     const Eigen::VectorXd step = lu.solve(a.residual);
@@ -327,7 +340,7 @@ PeriodicOrbit newton(const OrbitFamily& family, const CollocationMesh& mesh, Per
     for (const auto& u : z.nodes) scale = std::max(scale, u.lpNorm<Eigen::Infinity>());
     if (step.lpNorm<Eigen::Infinity>() <= 1e-11 * std::max({scale, z.period, std::abs(z.kappa)})) {
       z.iterations = it;
-      z.residual = collocation_residual(family, mesh, b, z);
+      z.residual = collocation_residuals(family, mesh, b, z.nodes, z.period, z.kappa).lpNorm<Eigen::Infinity>();
       return z;
     }
   }
@@ -559,14 +572,13 @@ std::vector<PeriodicOrbit> continue_orbits(const OrbitFamily& family, const Coll
   Eigen::VectorXd prev = pack(a), last = pack(b);
   double h = options.step > 0 ? options.step : weighted_norm(last - prev, N);
   const double h_max = options.max_step > 0 ? options.max_step : 8 * h;
-  const double direction = b.kappa >= a.kappa ? 1.0 : -1.0;
   for (std::size_t step = 0; step < options.steps;) {
     Eigen::VectorXd t = last - prev;
     t /= weighted_norm(t, N);
     const Eigen::VectorXd predicted = last + h * t;
     PeriodicOrbit guess = unpack(predicted, n);
     const PeriodicOrbit reference = unpack(last, n);
-    PeriodicOrbit next = newton(family, mesh, guess, reference, &t, &predicted, 12);
+    PeriodicOrbit next = newton(family, mesh, guess, reference, &t, &predicted, 12, options.affine);
     if (next.iterations < 0) {
       h /= 2;
       if (h < options.min_step) break;
@@ -580,7 +592,9 @@ std::vector<PeriodicOrbit> continue_orbits(const OrbitFamily& family, const Coll
     last = pack(next);
     ++step;
     if (next.iterations <= 4) h = std::min(h_max, 1.3 * h);
-    if (options.kappa_to != 0.0 && direction * (next.kappa - options.kappa_to) >= 0) break;
+    // Stop once the parameter has passed kappa_to, whichever way the branch goes.
+    const double before = out[out.size() - 2].kappa - options.kappa_to, now = next.kappa - options.kappa_to;
+    if (options.kappa_to != 0.0 && (now == 0 || (before < 0) != (now < 0))) break;
   }
   return out;
 }

@@ -48,7 +48,8 @@ DdeSystem ring_dde(const L& law, const std::vector<typename L::Params>& params, 
     lag[n] = p.follower(n + 1).actuator_lag;
   }
   const double U = road.speed;
-  s.rhs = [=, &law](const std::vector<std::vector<Dual3>>& x, std::vector<Dual3>& out) {
+  s.rhs = [=](const std::vector<std::vector<Dual3>>& x,
+              std::vector<Dual3>& out) {  // the law copied: the system outlives its platoon
     const auto y = [&](std::size_t j, std::size_t n) {
       if (n + 1 < N) return x[j][n];
       Dual3 sum(0.0);

@@ -274,7 +274,10 @@ cli_test(orbits_ghr_m0 0 "supercritical.*\n.*\nparameter.*\n.*hopf\n.*true" orbi
 # A ring's whole orbit: the delayed-OVM ring's subcritical wave folds back stable; bifurcation --orbits on it.
 cli_test(orbits_ring 0 "ring of 3 on 54 m.*subcritical, the mode-1 wave(.|\n)*A fold at kappa = 1.88" orbits ${LAWS}/delayed_ovm_ring.toml --steps 40)
 cli_test(bifurcation_orbits_ring 0 "Wrote .*bifurcation.csv" bifurcation ${LAWS}/delayed_ovm_ring.toml --kappa 1.1:1.5:2 --set simulation.duration=300 --orbits -q --out ${CMAKE_CURRENT_BINARY_DIR}/out/bifo_ring)
-cli_test(orbits_parameter 2 "--parameter = tau: must be \"kappa\"" orbits ${LAWS}/idm_follower.toml --parameter tau)
+# Another continuation parameter: one car's delay on the ring, kappa held; a key the scenario holds no number under.
+cli_test(orbits_parameter 0 "Born at the Hopf point vehicle.1.tau = 0.80029.*continued in vehicle.1.tau [(]kappa held[)](.|\n)*A fold at vehicle.1.tau = 0.48" orbits ${LAWS}/delayed_ovm_ring.toml --parameter vehicle.1.tau --to 1.2 --steps 40)
+cli_test(orbits_parameter_unknown 2 "--parameter = \"tau\": must be kappa or a number the scenario holds" orbits ${LAWS}/idm_follower.toml --parameter tau --to 1)
+cli_test(orbits_parameter_no_to 2 "--parameter vehicle.1.tau: give --to" orbits ${LAWS}/idm_follower.toml --parameter vehicle.1.tau)
 cli_test(simulate_plot_no_trajectory 2 "--plot draws the trajectory: it cannot be drawn with --no-trajectory" simulate --plot --no-trajectory --out ${CMAKE_CURRENT_BINARY_DIR}/out/nop)
 cli_test(analyze_plot_needs_out 2 "--plot draws analyze.png into --out DIR: give --out" analyze --plot)
 cli_test(hopf_plot_ring 2 "--plot: hopf's figure is drawn for open roads so far" hopf ${LAWS}/sugiyama.toml --plot --out ${CMAKE_CURRENT_BINARY_DIR}/out/hr)

@@ -10,8 +10,11 @@
 #include <string>
 
 #include "ccfm/core/error.hpp"
+#include "ccfm/io/orbits_report.hpp"
 #include "ccfm/io/scenario.hpp"
+#include "ccfm/linear/law_analysis.hpp"
 #include "ccfm/nonlinear/orbits.hpp"
+#include "ccfm/nonlinear/sweep.hpp"
 #include "ccfm/sim/ring_metrics.hpp"
 #include "ccfm/sim/simulate.hpp"
 
@@ -244,5 +247,106 @@ TEST(RingOrbits, AGhrRingWithMNonZeroIsRefusedWithTheReason) {
     FAIL() << "no error";
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("m != 0"), std::string::npos) << e.what();
+  }
+}
+
+namespace {
+// The scenario's branch in `key` (kappa held), the Hopf point sought up to `to`.
+OrbitBranch key_branch(const Scenario& s, const std::string& key, double to, std::size_t steps) {
+  OrbitOptions opt;
+  opt.steps = steps;
+  opt.kappa_to = to;
+  return scenario_branch(s, key, opt);
+}
+Scenario with(const Scenario& s, const std::string& key, double value) {
+  return apply_overrides(s, {Override{key, format_number(value)}});
+}
+}  // namespace
+
+// A branch in one car's delay crosses the kappa branches of the rings it passes
+// through. Its Hopf point is where that ring's kappa_cr is the scenario's kappa
+// (the ring's own boundary analysis, to 1e-9); its fold of cycles, at tau_f, is
+// where the kappa branch of the ring with that delay folds, at kappa = 1 (the
+// two folds located independently: within 1%, the continuation steps'
+// resolution); a stable wave past the fold is what a simulation of the ring with
+// that delay settles on (1e-3, as above).
+TEST(RingOrbits, ABranchInADelayCrossesTheKappaBranchesOfTheRingsItPasses) {
+  const Scenario s = parse_scenario(kDelayedOvm, "ring.toml");
+  const OrbitBranch br = key_branch(s, "vehicle.1.tau", 1.2, 40);
+  ASSERT_EQ(br.parameter, "vehicle.1.tau");
+  const Scenario at_hopf = with(s, "vehicle.1.tau", br.hopf_value);
+  EXPECT_NEAR(analyze_ring_boundary(at_hopf.platoon, at_hopf.road).kappa_cr, 1.0, 1e-9);
+  for (const PeriodicOrbit& o : br.orbits) {
+    EXPECT_LT(o.trivial_distance, 1e-8) << o.kappa;
+    EXPECT_LT(o.residual, 1e-10) << o.kappa;
+  }
+  const std::vector<SpecialPoint> special = locate_special_points(br);
+  const auto fold =
+      std::find_if(special.begin(), special.end(), [](const SpecialPoint& p) { return p.kind == "fold"; });
+  ASSERT_NE(fold, special.end());
+  const Scenario at_fold = with(s, "vehicle.1.tau", fold->kappa);
+  const OrbitBranch in_kappa = ring_branch(at_fold, 40);
+  const std::vector<SpecialPoint> kappa_special = locate_special_points(in_kappa);
+  const auto kappa_fold =
+      std::find_if(kappa_special.begin(), kappa_special.end(), [](const SpecialPoint& p) { return p.kind == "fold"; });
+  ASSERT_NE(kappa_fold, kappa_special.end());
+  EXPECT_NEAR(kappa_fold->kappa, 1.0, 0.01);
+  // Each fold is a parabola's vertex through three orbits about 1 m/s apart
+  // (not an extended system): measured 1.9% apart in amplitude.
+  EXPECT_NEAR(kappa_fold->amplitude, fold->amplitude, 0.03 * fold->amplitude);
+
+  const std::size_t k = fold->after + 2;
+  ASSERT_LT(k, br.orbits.size());
+  ASSERT_TRUE(br.orbits[k].stable);
+  const Settled sim = simulate_ring(with(s, "vehicle.1.tau", br.orbits[k].kappa), 1.0, -8.0, -8.0, 1500, 100);
+  ASSERT_EQ(sim.stop, StopCause::Completed);
+  // Car 1's delay differs from the others': the cars' spacings span different
+  // ranges, and the simulation's measure is over every car.
+  double lo = 1e300, hi = -1e300;
+  for (std::size_t car = 0; car < 3; ++car)
+    for (int q = 0; q < 2000; ++q) {
+      const double y = spacing_deviation(br, br.orbits[k], 3, car, q / 2000.0);
+      lo = std::min(lo, y);
+      hi = std::max(hi, y);
+    }
+  const double A = 0.5 * (hi - lo);
+  EXPECT_NEAR(sim.spacing_amplitude, A, 1e-3 * A);
+  EXPECT_NEAR(sim.min_speed, br.summaries[k].min_speed, 1e-3 * A);
+}
+
+// On an open road: the IDM follower's branch in its delay starts at the delay
+// the linear analysis finds critical (tau_cr, law_critical.hpp, another route to
+// the same crossing) and its orbits are the cycles a simulation with that delay
+// settles on.
+TEST(RingOrbits, AnOpenRoadBranchInTheDelayStartsAtTheCriticalDelay) {
+  const Scenario s = load_scenario(CCFM_EXAMPLES_DIR "/idm_follower.toml");
+  const OrbitBranch br = key_branch(s, "vehicle.1.tau", 3.0, 8);
+  const PlatoonLawLinear lin = analyze_law_linear(s.platoon, 20);
+  ASSERT_TRUE(lin.vehicles[0].tau_cr);
+  EXPECT_NEAR(br.hopf_value, *lin.vehicles[0].tau_cr, 1e-8 * *lin.vehicles[0].tau_cr);
+  ASSERT_GE(br.orbits.size(), 4u);
+  const PeriodicOrbit& o = br.orbits.back();
+  ASSERT_TRUE(o.stable);
+  Scenario at = with(s, "vehicle.1.tau", o.kappa);
+  BifurcationOptions bo;
+  bo.perturbation = -0.3;
+  bo.threads = 1;
+  const BoundaryAnalysis b = analyze_boundary(at.platoon, 20);
+  const auto pts = bifurcation_sweep(at, b, {1.0}, bo);
+  ASSERT_TRUE(pts[0].window_amplitude);
+  const double A = br.summaries.back().relative_speed_amplitude;
+  EXPECT_NEAR(*pts[0].window_amplitude, A, 1e-3 * A);
+}
+
+// A key the scenario holds no number under, and a range without a Hopf point,
+// are refused with why.
+TEST(RingOrbits, AParameterBranchWithoutAStartSaysWhy) {
+  const Scenario s = parse_scenario(kDelayedOvm, "ring.toml");
+  EXPECT_THROW(key_branch(s, "leader.bogus", 1.0, 1), ValidationError);
+  try {
+    key_branch(s, "vehicle.1.tau", 0.3, 1);  // tau lower only steadies the ring at kappa = 1
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("stays stable"), std::string::npos) << e.what();
   }
 }

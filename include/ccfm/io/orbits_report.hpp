@@ -1,7 +1,7 @@
 #pragma once
-// `ccfm orbits`'s files: orbits.csv (one row per point) and orbits.json (the
-// same with every multiplier and where the branch starts). Columns and units:
-// docs/orbits.md.
+// `ccfm orbits` from a scenario: the branch it asks for, and its files,
+// orbits.csv (one row per point) and orbits.json (the same with every multiplier
+// and where the branch starts). Columns and units: docs/orbits.md.
 #include <string>
 
 #include <nlohmann/json.hpp>
@@ -10,6 +10,12 @@
 #include "ccfm/nonlinear/orbits.hpp"
 
 namespace ccfm {
+
+/// The scenario's branch in `parameter`: kappa on its road (continue_ring_branch
+/// or continue_hopf_branch), or a --set key it holds (continue_parameter_branch,
+/// each value's case built as --set does). ValidationError ("--parameter") for a
+/// key the scenario holds no number under.
+OrbitBranch scenario_branch(const Scenario& s, const std::string& parameter, const OrbitOptions& options);
 
 /// The rows: the Hopf point first (amplitude 0, special "hopf"), then each orbit.
 std::string orbits_csv(const OrbitBranch& b);

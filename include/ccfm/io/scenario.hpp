@@ -74,6 +74,11 @@ Scenario default_scenario(const std::vector<Override>& overrides = {});
 Scenario apply_overrides(const Scenario& base, const std::vector<Override>& overrides,
                          const std::filesystem::path& base_dir = ".");
 
+/// The number a --set key holds in the scenario ("kappa", "m", "l", "road.length"
+/// on a ring, "vehicle.K.alpha", "vehicle.K.tau", a law's "vehicle.K.KEY"), if
+/// it is one of those.
+std::optional<double> scenario_number(const Scenario& s, const std::string& key);
+
 /// The scenario as a study's starting point: its case, its uncertain numbers,
 /// its source, and a builder that applies a point's assignments as --set does
 /// (apply_overrides, paths relative to `base_dir`; for a run, errors located by

@@ -18,6 +18,7 @@
 #include "ccfm/model/road.hpp"
 #include "ccfm/nonlinear/boundary.hpp"
 #include "ccfm/nonlinear/periodic_orbit.hpp"
+#include "ccfm/sim/simulate.hpp"
 
 namespace ccfm {
 
@@ -98,6 +99,10 @@ OrbitSample sample_orbit(const PeriodicOrbit& o, const CollocationMesh& mesh, co
                          double s);
 
 struct OrbitBranch {
+  /// The continuation parameter: "kappa", or a scenario key (continue_parameter_branch);
+  /// PeriodicOrbit::kappa holds its value at each orbit, hopf_value at the Hopf point.
+  std::string parameter = "kappa";
+  double hopf_value = 0.0;
   BoundaryAnalysis boundary;  // where it starts (analyze_law_boundary, or analyze_ring_boundary)
   bool ring = false;          // the whole ring's orbit (critical_vehicle 1: car 1's relative speed, behind car N)
   std::size_t critical_vehicle = 0;
@@ -152,6 +157,25 @@ OrbitBranch continue_hopf_branch(const Platoon& platoon, double U, const OrbitOp
 /// summaries car 1's, `min_speed` every car's. InputError as ring_orbit_model,
 /// and where the Hopf point is degenerate.
 OrbitBranch continue_ring_branch(const Platoon& platoon, const Road& road, const OrbitOptions& options = {});
+
+/// A scenario key as the continuation parameter: the case at each of its values
+/// (io's study_case builder applies KEY = value as --set does) and its value in
+/// the scenario.
+struct ParameterFamily {
+  std::string key;
+  double value = 0.0;
+  std::function<SimulationCase(double value)> at;
+};
+
+/// The branch in another parameter than kappa (a delay, a law's key, the ring's
+/// length), kappa held at the scenario's: the Hopf point is where kappa_cr(p)
+/// passes it between the scenario's value and options.kappa_to (required), found
+/// on a grid of 32 and refined to rounding; the first orbits are those at that
+/// kappa from the normal form at the p where kappa_cr(p) (1 +- f) is it. The
+/// Jacobian's parameter column is central differences (ContinuationOptions::affine).
+/// On an open road the vehicles behind are not computed. InputError where there
+/// is no Hopf point in the range, and as continue_hopf_branch or continue_ring_branch.
+OrbitBranch continue_parameter_branch(const ParameterFamily& family, const OrbitOptions& options);
 
 /// Every vehicle's stability at an orbit: the critical one's and each response's.
 bool platoon_stable(const OrbitBranch& b, std::size_t orbit);

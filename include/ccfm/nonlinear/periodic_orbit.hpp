@@ -20,9 +20,10 @@
 
 namespace ccfm {
 
-/// The system at each value of the continuation parameter kappa. Every system
-/// ccfm continues is affine in kappa (kappa scales each car's command), so F's
-/// derivative in kappa is exactly F(kappa + 1) - F(kappa).
+/// The system at each value of the continuation parameter: kappa (every system
+/// is affine in it, since kappa scales each car's command, so F's derivative in
+/// it is exactly F(kappa + 1) - F(kappa)), or another (ContinuationOptions::affine).
+/// PeriodicOrbit::kappa holds the parameter's value either way.
 using OrbitFamily = std::function<DdeSystem(double kappa)>;
 
 struct CollocationMesh {
@@ -77,11 +78,15 @@ PeriodicOrbit forced_response(const DdeSystem& sys, std::size_t inputs, const Or
 
 struct ContinuationOptions {
   std::size_t steps = 40;   // points after the first two
-  double kappa_to = 0.0;    // stop when kappa passes it (0: only `steps`)
+  double kappa_to = 0.0;    // stop when the parameter passes it, either way (0: only `steps`)
   double step = 0.0;        // initial arclength step (0: from the first two points)
   double max_step = 0.0;    // 0: 8 times the first
   double min_step = 1e-8;   // give up below it
   bool multipliers = true;  // compute them at every point
+  /// The family is affine in its parameter (kappa, which scales the command):
+  /// F's derivative in it is F(p + 1) - F(p), exactly. Otherwise (a delay, a
+  /// law's key) the Jacobian's column is central differences of the residuals.
+  bool affine = true;
   /// Where the branch ends early: an orbit it returns false for is not kept (null: every one is).
   std::function<bool(const PeriodicOrbit&)> keep;
   /// Called with the number of orbits kept so far, after each one (null: not called).
