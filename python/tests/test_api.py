@@ -441,6 +441,16 @@ def test_orbits_on_a_ring_follow_its_normal_form_and_fold():
     assert doc["points"][-1]["stable"] is True  # past the fold, the stop-and-go wave
 
 
+def test_orbits_in_a_delay_start_at_the_critical_delay():
+    s = ccfm.load(os.path.join(EXAMPLES, "idm_follower.toml"))
+    doc = ccfm.orbits(s, steps=3, to=3.0, parameter="vehicle.1.tau")
+    assert doc["parameter"] == "vehicle.1.tau"
+    tau_cr = ccfm.analyze(s)["vehicles"][0]["tau_cr"]
+    assert doc["hopf"]["parameter_value"] == pytest.approx(tau_cr, rel=1e-8)
+    assert doc["points"][0]["parameter"] == doc["hopf"]["parameter_value"]
+    assert all(p["parameter"] > tau_cr for p in doc["points"][1:])  # the cycles lie past the critical delay
+
+
 def test_orbits_out_draws_the_branch_beside_the_simulated_points(tmp_path):
     # ccfm bifurcation and ccfm orbits into one folder: the figure draws both.
     import subprocess
