@@ -59,12 +59,14 @@ void print_orbits(const Scenario& s, const OrbitBranch& b, const std::string& cs
         behind > 0 ? fmt::format(" and the periodic responses of the {} vehicle{} behind it (orbits.json: responses)",
                                  behind, behind == 1 ? "" : "s")
                    : " (no vehicle behind it computed)");
-  for (const SpecialPoint& p : locate_special_points(b))
+  for (const SpecialPoint& p : b.special_points)
     std::cout << fmt::format(
-        "A {} at {} = {:.6g} (amplitude {:.4g} m/s, period {:.4g} s), located between orbits {} "
-        "and {}.\n",
+        "A {} at {} = {:.8g} (amplitude {:.6g} m/s, period {:.6g} s), between orbits {} and {}, {}.\n",
         p.kind == "period_doubling" ? "period doubling" : p.kind, b.parameter, p.kappa, p.amplitude, p.period, p.after,
-        p.after + 1);
+        p.after + 1,
+        p.refined ? fmt::format("located to Newton's tolerance (the crossing multiplier there {:.6g}{:+.2g}i)",
+                                p.multiplier.real(), p.multiplier.imag())
+                  : std::string("estimated by interpolation (its refinement did not converge)"));
   for (std::size_t k = 0; k < b.orbits.size(); ++k)
     if (!b.responses_note[k].empty()) {
       std::cout << fmt::format("At {} = {:.6g} and on: {}.\n", b.parameter, b.orbits[k].kappa, b.responses_note[k]);

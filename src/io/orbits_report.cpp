@@ -135,15 +135,21 @@ nlohmann::json orbits_json(const Scenario& s, const OrbitBranch& b) {
                       {"residual", residual}});
   }
   nlohmann::json special = nlohmann::json::array();
-  for (const SpecialPoint& p : locate_special_points(b))
-    special.push_back({{"kind", p.kind},
-                       {"parameter", p.kappa},
-                       {"relative_speed_amplitude_mps", p.amplitude},
-                       {"period_s", p.period},
-                       {"after_point", p.after + 1},
-                       {"crossing_amplitude_mps", to_json(std::optional<double>(p.crossing_amplitude))},
-                       {"located_by", p.kind == "fold" ? "the vertex of kappa(amplitude) through three orbits"
-                                                       : "the multiplier's modulus interpolated to 1"}});
+  for (const SpecialPoint& p : b.special_points)
+    special.push_back(
+        {{"kind", p.kind},
+         {"parameter", p.kappa},
+         {"relative_speed_amplitude_mps", p.amplitude},
+         {"period_s", p.period},
+         {"after_point", p.after + 1},
+         {"refined", p.refined},
+         {"multiplier", p.refined ? to_json(p.multiplier) : nlohmann::json(nullptr)},
+         {"crossing_amplitude_mps", to_json(std::optional<double>(p.crossing_amplitude))},
+         {"located_by", p.refined
+                            ? (p.kind == "fold" ? "the zero of the parameter's rate along the branch"
+                                                : "the zero of the crossing multiplier's |mu| - 1 along the branch")
+                        : p.kind == "fold" ? "the vertex of kappa(amplitude) through three orbits"
+                                           : "the multiplier's modulus interpolated to 1"}});
   const BoundaryAnalysis& h = b.boundary;
   nlohmann::json road = {{"kind", b.ring ? "ring" : "open"}};
   if (b.ring) {
@@ -169,7 +175,7 @@ nlohmann::json orbits_json(const Scenario& s, const OrbitBranch& b) {
             {"alpha_prime", h.alpha_prime},
             {"prediction_range", to_json(h.prediction_range)}}},
           {"mesh", {{"intervals", b.mesh.intervals}, {"degree", b.mesh.degree}}},
-          {"special_points_located", true},
+          {"special_points_located", true},  // every one refined unless its "refined" says not
           {"special_points", special},
           {"ended", b.ended.empty() ? nlohmann::json(nullptr) : nlohmann::json(b.ended)},
           {"points", points},

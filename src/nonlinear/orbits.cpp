@@ -251,6 +251,8 @@ struct BranchSetup {
   std::function<PeriodicOrbit(double fraction)> start;
 };
 
+std::vector<SpecialPoint> refine_special_points(const OrbitBranch& r, const BranchSetup& setup);
+
 // The branch from its Hopf point, cut where an orbit leaves the model's domain.
 void continue_from_hopf(const BranchSetup& setup, const OrbitOptions& options, OrbitBranch& r) {
   const std::string& name = r.parameter;
@@ -305,6 +307,7 @@ void continue_from_hopf(const BranchSetup& setup, const OrbitOptions& options, O
   }
   for (const PeriodicOrbit& o : r.orbits) r.summaries.push_back(summary(o));
   r.special = special_points(r.orbits);
+  r.special_points = refine_special_points(r, setup);
 }
 
 // The branch in kappa of one model at one speed.
@@ -572,5 +575,62 @@ std::vector<SpecialPoint> locate_special_points(const OrbitBranch& b) {
   }
   return out;
 }
+
+namespace {
+// The multiplier a special point's kind crosses with, at an orbit with its
+// multipliers: a fold's nontrivial one nearest +1, a period doubling's real one
+// nearest -1, a torus's complex one nearest the unit circle.
+std::complex<double> crossing_multiplier(const PeriodicOrbit& o, const std::string& kind) {
+  const std::size_t trivial = trivial_multiplier(o);
+  std::complex<double> best(std::numeric_limits<double>::quiet_NaN(), 0.0);
+  double distance = std::numeric_limits<double>::infinity();
+  for (std::size_t k = 0; k < o.multipliers.size(); ++k) {
+    const std::complex<double> mu = o.multipliers[k];
+    const bool real = std::abs(mu.imag()) <= 1e-9 * std::abs(mu);
+    const double d = kind == "fold"              ? std::abs(mu - 1.0)
+                     : kind == "period_doubling" ? (real ? std::abs(mu + 1.0) : distance)
+                                                 : (real ? distance : std::abs(std::abs(mu) - 1.0));
+    if (k != trivial && d < distance) distance = d, best = mu;
+  }
+  return best;
+}
+
+// Each estimate made exact: the zero of the kind's test function between the
+// orbits that bracket it (the parameter's rate across a fold's turn, |mu| - 1 of
+// the crossing multiplier otherwise), by locate_on_branch.
+std::vector<SpecialPoint> refine_special_points(const OrbitBranch& r, const BranchSetup& setup) {
+  std::vector<SpecialPoint> out = locate_special_points(r);
+  for (SpecialPoint& p : out) {
+    const std::size_t k = p.after;
+    PeriodicOrbit o;
+    if (p.kind == "fold") {
+      if (k + 1 >= r.orbits.size()) continue;
+      const PeriodicOrbit &a = r.orbits[k - 1], &b = r.orbits[k + 1];
+      o = locate_on_branch(
+          setup.family, r.mesh, a, b,
+          [&](const PeriodicOrbit& x) { return parameter_rate(setup.family, r.mesh, x, a, b, setup.affine); },
+          setup.affine);
+    } else {
+      o = locate_on_branch(
+          setup.family, r.mesh, r.orbits[k - 1], r.orbits[k],
+          [&](const PeriodicOrbit& x) {
+            if (!x.multipliers.empty()) return crossing_measure(x, p.kind);
+            PeriodicOrbit y = x;
+            floquet_multipliers(setup.family, r.mesh, y);
+            return crossing_measure(y, p.kind);
+          },
+          setup.affine);
+    }
+    if (o.iterations < 0) continue;  // the estimate stands
+    floquet_multipliers(setup.family, r.mesh, o);
+    p.refined = true;
+    p.kappa = o.kappa;
+    p.period = o.period;
+    p.amplitude = summarize(o, r.mesh, setup.model_at(o.kappa), setup.speed_at(o.kappa)).relative_speed_amplitude;
+    p.multiplier = crossing_multiplier(o, p.kind);
+  }
+  return out;
+}
+}  // namespace
 
 }  // namespace ccfm

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <numbers>
 #include <stdexcept>
@@ -560,6 +561,63 @@ PeriodicOrbit forced_response(const DdeSystem& sys, std::size_t inputs, const Or
   }
   r.iterations = -1;
   return r;
+}
+
+double parameter_rate(const OrbitFamily& family, const CollocationMesh& mesh, const PeriodicOrbit& o,
+                      const PeriodicOrbit& from, const PeriodicOrbit& to, bool affine) {
+  const Basis b(mesh.degree);
+  const std::size_t N = o.nodes.size();
+  const Eigen::VectorXd direction = pack(to) - pack(from);
+  const Eigen::VectorXd t = direction / weighted_norm(direction, N), z = pack(o);
+  // The Jacobian of the collocation and phase equations in [nodes, T, p], bordered
+  // by <., t>: its solution x for the right-hand side e_last spans their null
+  // space (the branch's tangent), oriented by <x, t> = 1.
+  const Assembly a = assemble(family, mesh, b, unknowns(o), o, true, affine, &t, &z);
+  SparseLu lu(a.jacobian);
+  if (lu.info() != Eigen::Success) return std::numeric_limits<double>::quiet_NaN();
+  Eigen::VectorXd e = Eigen::VectorXd::Zero(a.residual.size());
+  e(e.size() - 1) = 1.0;
+  const Eigen::VectorXd x = lu.solve(e);
+  return x(x.size() - 1) / weighted_norm(x, N);
+}
+
+PeriodicOrbit locate_on_branch(const OrbitFamily& family, const CollocationMesh& mesh, const PeriodicOrbit& a,
+                               const PeriodicOrbit& b, const std::function<double(const PeriodicOrbit&)>& test,
+                               bool affine) {
+  const std::size_t N = mesh.intervals * mesh.degree, n = static_cast<std::size_t>(a.nodes[0].size());
+  const Eigen::VectorXd za = pack(a), chord = pack(b) - za;
+  const double length = weighted_norm(chord, N);
+  const Eigen::VectorXd t = chord / length;
+  PeriodicOrbit failed;
+  failed.iterations = -1;
+  // The orbit on the branch where the hyperplane <z - (za + sigma t), t> = 0 cuts it.
+  const auto at = [&](double sigma) {
+    const Eigen::VectorXd predicted = za + sigma * t;
+    return newton(family, mesh, unpack(predicted, n), a, &t, &predicted, 20, affine);
+  };
+  double s0 = 0, s1 = length, f0 = test(a), f1 = test(b);
+  if (!(f0 * f1 < 0)) return failed;
+  PeriodicOrbit best = std::abs(f0) < std::abs(f1) ? a : b;
+  int side = 0;
+  for (int it = 0; it < 60 && s1 - s0 > 1e-12 * length; ++it) {
+    const double s = (f0 * s1 - f1 * s0) / (f0 - f1);
+    PeriodicOrbit o = at(s);
+    if (o.iterations < 0) return failed;
+    const double f = test(o);
+    best = std::move(o);
+    if (f == 0) break;
+    // Illinois: halve the stale end's value when the same end moves twice.
+    if ((f < 0) == (f1 < 0)) {
+      s1 = s, f1 = f;
+      if (side == -1) f0 /= 2;
+      side = -1;
+    } else {
+      s0 = s, f0 = f;
+      if (side == 1) f1 /= 2;
+      side = 1;
+    }
+  }
+  return best;
 }
 
 std::vector<PeriodicOrbit> continue_orbits(const OrbitFamily& family, const CollocationMesh& mesh,

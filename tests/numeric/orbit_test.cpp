@@ -388,6 +388,18 @@ tau = 0.4
   // Unstable on the way down from the Hopf point, stable past the fold.
   EXPECT_FALSE(br.orbits[k - 1].stable);
   EXPECT_TRUE(br.orbits[k + 1].stable);
+  // Refined as the zero of the parameter's rate along the branch: there a second
+  // multiplier is 1 (Floquet theory at a fold; a Jordan block, so computed to
+  // ~sqrt(rounding)), the parameter's rate vanishes, and kappa is the branch's
+  // turning value: at or below every orbit continued near it. The estimates lie
+  // within their interpolation's error of it.
+  ASSERT_EQ(br.special_points.size(), sp.size());
+  const SpecialPoint& exact = br.special_points[static_cast<std::size_t>(fold - sp.begin())];
+  ASSERT_TRUE(exact.refined);
+  EXPECT_LT(std::abs(exact.multiplier - 1.0), 1e-6) << exact.multiplier;
+  for (const PeriodicOrbit& o : br.orbits) EXPECT_LE(exact.kappa, o.kappa + 1e-12);
+  EXPECT_NEAR(exact.amplitude, fold->amplitude, 0.02 * exact.amplitude);
+  EXPECT_NEAR(exact.kappa, fold->kappa, 1e-3 * exact.kappa);
 }
 
 TEST(Orbits, ProgressCountsEveryOrbitContinued) {

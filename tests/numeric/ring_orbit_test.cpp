@@ -184,12 +184,16 @@ TEST(RingOrbits, AFoldOfCyclesBoundsTheBistableWindowASimulationShows) {
   const Scenario s = parse_scenario(kDelayedOvm, "ring.toml");
   const OrbitBranch br = ring_branch(s, 40);
   ASSERT_EQ(br.boundary.classification, BoundaryClass::Subcritical);
-  const std::vector<SpecialPoint> special = locate_special_points(br);
+  const std::vector<SpecialPoint>& special = br.special_points;
   const auto fold =
       std::find_if(special.begin(), special.end(), [](const SpecialPoint& p) { return p.kind == "fold"; });
   ASSERT_NE(fold, special.end());
   EXPECT_GT(fold->kappa, 1.5 * br.boundary.kappa_cr);
-  EXPECT_NEAR(fold->crossing_amplitude, fold->amplitude, 0.02 * fold->amplitude);
+  // Refined along the branch: a second multiplier is 1 there, and kappa is the
+  // branch's turning value.
+  ASSERT_TRUE(fold->refined);
+  EXPECT_LT(std::abs(fold->multiplier - 1.0), 1e-6) << fold->multiplier;
+  for (const PeriodicOrbit& o : br.orbits) EXPECT_LE(o.kappa, fold->kappa + 1e-12);
   EXPECT_FALSE(br.orbits[fold->after - 1].stable);
   EXPECT_TRUE(br.orbits[fold->after + 1].stable);
 
@@ -267,9 +271,9 @@ Scenario with(const Scenario& s, const std::string& key, double value) {
 // through. Its Hopf point is where that ring's kappa_cr is the scenario's kappa
 // (the ring's own boundary analysis, to 1e-9); its fold of cycles, at tau_f, is
 // where the kappa branch of the ring with that delay folds, at kappa = 1 (the
-// two folds located independently: within 1%, the continuation steps'
-// resolution); a stable wave past the fold is what a simulation of the ring with
-// that delay settles on (1e-3, as above).
+// two folds located independently, each along its own branch); a stable wave
+// past the fold is what a simulation of the ring with that delay settles on
+// (1e-3, as above).
 TEST(RingOrbits, ABranchInADelayCrossesTheKappaBranchesOfTheRingsItPasses) {
   const Scenario s = parse_scenario(kDelayedOvm, "ring.toml");
   const OrbitBranch br = key_branch(s, "vehicle.1.tau", 1.2, 40);
@@ -280,20 +284,24 @@ TEST(RingOrbits, ABranchInADelayCrossesTheKappaBranchesOfTheRingsItPasses) {
     EXPECT_LT(o.trivial_distance, 1e-8) << o.kappa;
     EXPECT_LT(o.residual, 1e-10) << o.kappa;
   }
-  const std::vector<SpecialPoint> special = locate_special_points(br);
+  const std::vector<SpecialPoint>& special = br.special_points;
   const auto fold =
       std::find_if(special.begin(), special.end(), [](const SpecialPoint& p) { return p.kind == "fold"; });
   ASSERT_NE(fold, special.end());
+  ASSERT_TRUE(fold->refined);
   const Scenario at_fold = with(s, "vehicle.1.tau", fold->kappa);
   const OrbitBranch in_kappa = ring_branch(at_fold, 40);
-  const std::vector<SpecialPoint> kappa_special = locate_special_points(in_kappa);
+  const std::vector<SpecialPoint>& kappa_special = in_kappa.special_points;
   const auto kappa_fold =
       std::find_if(kappa_special.begin(), kappa_special.end(), [](const SpecialPoint& p) { return p.kind == "fold"; });
   ASSERT_NE(kappa_fold, kappa_special.end());
-  EXPECT_NEAR(kappa_fold->kappa, 1.0, 0.01);
-  // Each fold is a parabola's vertex through three orbits about 1 m/s apart
-  // (not an extended system): measured 1.9% apart in amplitude.
-  EXPECT_NEAR(kappa_fold->amplitude, fold->amplitude, 0.03 * fold->amplitude);
+  ASSERT_TRUE(kappa_fold->refined);
+  // Both folds located to Newton's tolerance, by different branches through the
+  // fold curve: measured kappa = 1 to 12 digits, the periods equal to 12 and the
+  // amplitudes (each the extreme of 16 samples per node) 1.3e-8 apart.
+  EXPECT_NEAR(kappa_fold->kappa, 1.0, 1e-9);
+  EXPECT_NEAR(kappa_fold->amplitude, fold->amplitude, 1e-7 * fold->amplitude);
+  EXPECT_NEAR(kappa_fold->period, fold->period, 1e-9 * fold->period);
 
   const std::size_t k = fold->after + 2;
   ASSERT_LT(k, br.orbits.size());

@@ -8,8 +8,10 @@
 // eigenvector with the normal form's amplitude and continued in kappa
 // (periodic_orbit.hpp).
 #include <array>
+#include <complex>
 #include <cstddef>
 #include <functional>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -98,6 +100,24 @@ struct OrbitSample {
 OrbitSample sample_orbit(const PeriodicOrbit& o, const CollocationMesh& mesh, const OrbitLayout& layout, double spacing,
                          double s);
 
+/// A special point located between the orbits that bracket it.
+struct SpecialPoint {
+  std::string kind;                             // "fold", "period_doubling", "torus"
+  std::size_t after = 0;                        // the orbit (index) the crossing is detected at
+  double kappa = 0, amplitude = 0, period = 0;  // the parameter's value, m/s, s
+  /// Located as the zero of its test function along the branch (locate_on_branch:
+  /// the parameter's rate for a fold, the crossing multiplier's |mu| - 1 for the
+  /// others), to Newton's tolerance; false where that failed and the estimate
+  /// below stands.
+  bool refined = false;
+  /// At the refined point, the multiplier that crosses: a fold's second one at +1
+  /// (beside the trivial one), a period doubling's at -1, a torus's complex one.
+  std::complex<double> multiplier{std::numeric_limits<double>::quiet_NaN(), 0.0};
+  /// The estimate by interpolation: a fold's amplitude where the multiplier crosses
+  /// +1, linearly between the two orbits about it (NaN otherwise).
+  double crossing_amplitude = 0;
+};
+
 struct OrbitBranch {
   /// The continuation parameter: "kappa", or a scenario key (continue_parameter_branch);
   /// PeriodicOrbit::kappa holds its value at each orbit, hopf_value at the Hopf point.
@@ -111,7 +131,8 @@ struct OrbitBranch {
   CollocationMesh mesh;
   std::vector<PeriodicOrbit> orbits;
   std::vector<OrbitSummary> summaries;
-  std::vector<std::string> special;  // per orbit: "", or what was crossed since the one before
+  std::vector<std::string> special;          // per orbit: "", or what was crossed since the one before
+  std::vector<SpecialPoint> special_points;  // those located (SpecialPoint::refined)
   /// Per orbit: the vehicles behind the critical one (empty for GHR, or with responses = 0).
   std::vector<std::vector<VehicleResponse>> responses;
   /// Where the responses stop early, when they do (a response that does not
@@ -123,26 +144,16 @@ struct OrbitBranch {
   std::string ended;
 };
 
-/// Special points along a branch, detected between consecutive orbits (not yet
-/// located more finely): "fold" where kappa turns back, "period_doubling" where
-/// a real multiplier crossed -1, "torus" where a complex pair crossed the unit
-/// circle; at the later orbit of the two.
+/// Special points along a branch, detected between consecutive orbits: "fold"
+/// where kappa turns back, "period_doubling" where a real multiplier crossed -1,
+/// "torus" where a complex pair crossed the unit circle; at the later orbit of the two.
 std::vector<std::string> special_points(const std::vector<PeriodicOrbit>& orbits);
 
-/// A special point located between the orbits that bracket it, by interpolation
-/// along the branch (not by an extended system): a fold at the vertex of the
+/// The estimates by interpolation along the branch: a fold at the vertex of the
 /// parabola kappa(A) through the three orbits about the turn (A the relative
-/// speed's amplitude), and there too where the nontrivial real multiplier
-/// nearest +1 crosses it; a period doubling or torus where the crossing
-/// multiplier's modulus, interpolated linearly in the arclength, reaches 1.
-struct SpecialPoint {
-  std::string kind;       // "fold", "period_doubling", "torus"
-  std::size_t after = 0;  // the orbit (index) the crossing is detected at
-  double kappa = 0, amplitude = 0, period = 0;
-  /// A fold's amplitude where the multiplier crosses +1 (the same point, by another
-  /// route: their agreement measures the location's accuracy); NaN otherwise.
-  double crossing_amplitude = 0;
-};
+/// speed's amplitude), a period doubling or torus where the crossing multiplier's
+/// modulus, interpolated linearly in the arclength, reaches 1. The branch's own
+/// `special_points` are these refined (continue_*_branch).
 std::vector<SpecialPoint> locate_special_points(const OrbitBranch& b);
 
 /// The branch from the Hopf point of `platoon` behind a leader steady at U, cut

@@ -101,4 +101,21 @@ std::vector<PeriodicOrbit> continue_orbits(const OrbitFamily& family, const Coll
                                            const PeriodicOrbit& a, const PeriodicOrbit& b,
                                            const ContinuationOptions& options);
 
+/// The parameter's rate d p / d sigma along the branch at a converged orbit, the
+/// tangent (the null vector of the collocation and phase equations' Jacobian in
+/// [nodes, T, p]) oriented along the chord from `from` to `to` and of unit length
+/// in continue_orbits' norm: zero at a fold of cycles.
+double parameter_rate(const OrbitFamily& family, const CollocationMesh& mesh, const PeriodicOrbit& o,
+                      const PeriodicOrbit& from, const PeriodicOrbit& to, bool affine = true);
+
+/// The orbit between a and b, two orbits of one branch, where `test` vanishes
+/// (test(a), test(b) of opposite signs): the Illinois method on the distance
+/// sigma along the chord from a to b, each point the branch's crossing of the
+/// hyperplane through a + sigma (b - a)/|b - a| normal to the chord, corrected by
+/// Newton; to 1e-12 of the chord. iterations < 0 when the signs do not bracket or
+/// a correction fails.
+PeriodicOrbit locate_on_branch(const OrbitFamily& family, const CollocationMesh& mesh, const PeriodicOrbit& a,
+                               const PeriodicOrbit& b, const std::function<double(const PeriodicOrbit&)>& test,
+                               bool affine = true);
+
 }  // namespace ccfm
