@@ -45,4 +45,39 @@ inline DdeSystem headway_system(const Vehicle& v, double l, double kappa) {
   return detail::with_actuator_lag(std::move(s), v.actuator_lag, 0);
 }
 
+// The vehicles behind a GHR critical vehicle, each driven by its predecessor's
+// periodic speed deviation du (forced_response: the inputs' equations unused),
+// without lag. m = 0: on the invariant's level set through (b, U) its speed is
+// U + kappa alpha (G(b + z(t - tau)) - G(b)), so with z its headway deviation,
+// states [du, du', z] (du' unused): z' = du - kappa alpha (G(b + z(t - tau)) - G(b)).
+inline DdeSystem forced_headway_system(const Vehicle& v, double l, double kappa) {
+  DdeSystem s;
+  s.n = 3;
+  s.delays = {0.0, v.tau};
+  s.equilibrium = {0.0, 0.0, 0.0};
+  const double gain = kappa * v.alpha, b = v.headway;
+  s.rhs = [=](const std::vector<std::vector<Dual3>>& x, std::vector<Dual3>& out) {
+    out[0] = out[1] = Dual3(0.0);
+    out[2] = x[0][0] - Dual3(gain) * (headway_potential(l, Dual3(b) + x[1][2]) - headway_potential(l, Dual3(b)));
+  };
+  return s;
+}
+
+// l = 0: states [du, du', v], v its relative speed: v' = du' - kappa alpha (U + du - v)^m v, all at t - tau.
+inline DdeSystem forced_speed_system(const Vehicle& v, double m, double kappa, double U) {
+  DdeSystem s;
+  s.n = 3;
+  s.delays = {0.0, v.tau};
+  s.equilibrium = {0.0, 0.0, 0.0};
+  const double gain = kappa * v.alpha;
+  const Power pm(m), pl(0.0);
+  s.rhs = [=](const std::vector<std::vector<Dual3>>& x, std::vector<Dual3>& out) {
+    const Dual3 &du = x[1][0], &vd = x[1][2];
+    out[0] = out[1] = Dual3(0.0);
+    out[2] =
+        x[0][1] - ccfm_acceleration<Dual3>(gain, pm, pl, Dual3(U) + du - vd, Dual3(U) + du, Dual3(0.0), Dual3(1.0));
+  };
+  return s;
+}
+
 }  // namespace ccfm::detail

@@ -13,6 +13,7 @@
 #include "ccfm/linear/law_analysis.hpp"
 #include "ccfm/linear/linear.hpp"
 #include "ccfm/linear/ring_analysis.hpp"
+#include "ccfm/model/laws/ghr_kernel.hpp"
 #include "ccfm/numerics/normal_form.hpp"
 #include "nonlinear/ghr_pair.hpp"
 #include "nonlinear/law_pair.hpp"
@@ -106,29 +107,52 @@ OrbitSummary summarize(const PeriodicOrbit& o, const CollocationMesh& mesh, cons
 }
 
 namespace {
+// What a vehicle behind is, as a forced system with inputs [du, du'] (its
+// predecessor's speed deviation and rate): under a law its [v, y (, a)]
+// (law_forced_system); under GHR with l = 0 its relative speed v alone, the
+// headway drifting; under GHR with m = 0 its headway deviation z on its
+// invariant's level set, whose speed deviation is kappa alpha (G(b + z(t - tau)) - G(b)).
+enum class Behind { Law, GhrSpeed, GhrHeadway };
+
 // The vehicles behind the critical one at each orbit of the branch, each driven by
-// its predecessor's periodic speed (law_forced_system), from the previous orbit's
-// response (zero at the first): the chain stops at a response that does not converge
-// or leaves the model's domain.
+// its predecessor's periodic speed, from the previous orbit's response (zero at the
+// first): the chain stops at a response that does not converge or leaves the
+// model's domain, and, under GHR, at a car with an actuator lag.
 void forced_responses(const Platoon& platoon, double U, std::size_t count, OrbitBranch& r,
                       const std::function<void(const std::string&, std::size_t, std::size_t)>& progress) {
   r.responses.assign(r.orbits.size(), {});
   r.responses_note.assign(r.orbits.size(), "");
   const OtherLaw* law = platoon.other_law();
   const std::size_t k = r.critical_vehicle, last = std::min(platoon.size(), k + count);
-  if (!law || last <= k) return;
+  if (last <= k) return;
+  const Behind kind = law ? Behind::Law : platoon.m() == 0.0 ? Behind::GhrHeadway : Behind::GhrSpeed;
+  const double m = platoon.m(), l = platoon.l();
   const std::size_t N = r.mesh.intervals * r.mesh.degree;
+  const auto node_s = [N](std::size_t q) { return static_cast<double>(q) / static_cast<double>(N); };
+  // A GHR m = 0 car's speed deviation at scaled time s, from its headway's orbit.
+  const auto invariant_speed = [&](const PeriodicOrbit& z, const Vehicle& v, double kappa, double s) {
+    const double b = v.headway;
+    return kappa * v.alpha *
+           (headway_potential(l, b + orbit_state(z, r.mesh, s - v.tau / z.period)(0)) - headway_potential(l, b));
+  };
   std::vector<std::vector<Eigen::VectorXd>> previous(last - k);  // each vehicle's nodes at the orbit before
   for (std::size_t oi = 0; oi < r.orbits.size(); ++oi) {
     if (progress) progress("responses", oi, r.orbits.size());
     const PeriodicOrbit& o = r.orbits[oi];
     const double T = o.period;
     // The predecessor's speed deviation du, a piecewise polynomial on the orbits' mesh
-    // held by its node values (-v of the critical vehicle; each response then takes
-    // its own v off: du - v is on the same mesh, exactly), and its rate du'.
+    // held by its node values, and its rate du'. The critical vehicle's is -v (GHR
+    // with m = 0: its invariant's, or -z' with a lag); each response's then follows
+    // from it.
     PeriodicOrbit predecessor;
     predecessor.period = T;
-    for (const Eigen::VectorXd& x : o.nodes) predecessor.nodes.push_back(Eigen::VectorXd::Constant(1, -x(0)));
+    const Vehicle& critical = platoon.follower(k);
+    for (std::size_t q = 0; q < N; ++q) {
+      const double du = kind != Behind::GhrHeadway  ? -o.nodes[q](0)
+                        : critical.actuator_lag > 0 ? -orbit_derivative(o, r.mesh, node_s(q))(0) / T
+                                                    : invariant_speed(o, critical, o.kappa, node_s(q));
+      predecessor.nodes.push_back(Eigen::VectorXd::Constant(1, du));
+    }
     const OrbitInput input = [&predecessor, T, &r](double s) {
       Eigen::VectorXd in(2);
       in << orbit_state(predecessor, r.mesh, s)(0), orbit_derivative(predecessor, r.mesh, s)(0) / T;
@@ -136,12 +160,21 @@ void forced_responses(const Platoon& platoon, double U, std::size_t count, Orbit
     };
     for (std::size_t j = k + 1; j <= last; ++j) {
       const Vehicle& v = platoon.follower(j);
-      const double spacing = platoon.equilibrium_spacing(j, U);
-      const DdeSystem sys = std::visit(
-          [&](const auto& lf) {
-            return detail::law_forced_system(lf.law, lf.params[j - 1], o.kappa, spacing, U, v.tau, v.actuator_lag);
-          },
-          *law);
+      if (kind != Behind::Law && v.actuator_lag > 0) {
+        r.responses_note[oi] = "vehicle " + std::to_string(j) +
+                               " has an actuator lag: under GHR the responses behind are computed without lag only";
+        break;
+      }
+      const double spacing = kind == Behind::Law ? platoon.equilibrium_spacing(j, U) : v.headway;
+      const DdeSystem sys = kind == Behind::GhrHeadway ? detail::forced_headway_system(v, l, o.kappa)
+                            : kind == Behind::GhrSpeed
+                                ? detail::forced_speed_system(v, m, o.kappa, U)
+                                : std::visit(
+                                      [&](const auto& lf) {
+                                        return detail::law_forced_system(lf.law, lf.params[j - 1], o.kappa, spacing, U,
+                                                                         v.tau, v.actuator_lag);
+                                      },
+                                      *law);
       std::vector<Eigen::VectorXd>& guess = previous[j - k - 1];
       if (guess.empty()) guess.assign(N, Eigen::VectorXd::Zero(static_cast<Eigen::Index>(sys.n - 2)));
       PeriodicOrbit resp = forced_response(sys, 2, input, T, r.mesh, guess);
@@ -162,15 +195,21 @@ void forced_responses(const Platoon& platoon, double U, std::size_t count, Orbit
       for (std::size_t q = 0; q < samples; ++q) {
         const double s = static_cast<double>(q) / static_cast<double>(samples);
         const Eigen::VectorXd x = orbit_state(resp, r.mesh, s);
-        vmin = std::min(vmin, x(0));
-        vmax = std::max(vmax, x(0));
-        ymin = std::min(ymin, x(1));
-        ymax = std::max(ymax, x(1));
-        umin = std::min(umin, U + input(s)(0) - x(0));
+        const double rel = kind == Behind::GhrHeadway ? orbit_derivative(resp, r.mesh, s)(0) / T : x(0);
+        const double y = kind == Behind::Law ? x(1) : kind == Behind::GhrHeadway ? x(0) : 0.0;
+        // Its speed over the period (the range a delay does not change).
+        const double u =
+            kind == Behind::GhrHeadway ? U + invariant_speed(resp, v, o.kappa, s + v.tau / T) : U + input(s)(0) - x(0);
+        vmin = std::min(vmin, rel);
+        vmax = std::max(vmax, rel);
+        ymin = std::min(ymin, y);
+        ymax = std::max(ymax, y);
+        umin = std::min(umin, u);
       }
+      const double nan = std::numeric_limits<double>::quiet_NaN();
       vr.relative_speed_amplitude = 0.5 * (vmax - vmin);
-      vr.min_headway = spacing + ymin;
-      vr.max_headway = spacing + ymax;
+      vr.min_headway = kind == Behind::GhrSpeed ? nan : spacing + ymin;  // GHR, l = 0: the headway drifts
+      vr.max_headway = kind == Behind::GhrSpeed ? nan : spacing + ymax;
       vr.min_speed = umin;
       r.responses[oi].push_back(vr);
       if (vr.min_headway <= 0 || vr.min_speed < 0) {
@@ -179,8 +218,11 @@ void forced_responses(const Platoon& platoon, double U, std::size_t count, Orbit
                                "): the vehicles behind it are not computed at this orbit";
         break;
       }
-      // The next vehicle's predecessor is this one: its speed deviation du - v.
-      for (std::size_t q = 0; q < N; ++q) predecessor.nodes[q](0) -= resp.nodes[q](0);
+      // The next vehicle's predecessor is this one: its speed deviation du - v, or
+      // (GHR, m = 0) its invariant's.
+      for (std::size_t q = 0; q < N; ++q)
+        predecessor.nodes[q](0) = kind == Behind::GhrHeadway ? invariant_speed(resp, v, o.kappa, node_s(q))
+                                                             : predecessor.nodes[q](0) - resp.nodes[q](0);
     }
   }
 }

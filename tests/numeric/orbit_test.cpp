@@ -16,7 +16,10 @@
 #include "ccfm/io/orbits_report.hpp"
 #include "ccfm/io/scenario.hpp"
 #include "ccfm/linear/law_analysis.hpp"
+#include "ccfm/linear/linear.hpp"
+#include "ccfm/model/laws/ghr_kernel.hpp"
 #include "ccfm/nonlinear/sweep.hpp"
+#include "ccfm/sim/equilibrium.hpp"
 #include "ccfm/sim/metrics.hpp"
 
 using namespace ccfm;
@@ -418,4 +421,71 @@ TEST(Orbits, ProgressCountsEveryOrbitContinued) {
   ASSERT_EQ(orbits.size(), 6u);  // one call per continued orbit, after the two starting ones
   for (std::size_t k = 0; k < orbits.size(); ++k) EXPECT_EQ(orbits[k], k + 3);
   EXPECT_TRUE(responses.empty());  // one vehicle: no response to compute, no pass reported
+}
+
+// GHR's vehicles behind its critical one (m = 0: each on its invariant's level
+// set through (b, U), its speed U + kappa alpha (G(b + z(t - tau)) - G(b)); l = 0:
+// the relative speed alone, the headway drifting). Near kappa_cr a response's
+// largest multiplier is its own loop's e^{T Re lambda} (the linear analysis's
+// rightmost root): their rates log(mu) / T within 0.3% at 5e-5 of kappa_cr (1.4%
+// at 5e-4: the forcing's nonlinear share, mesh-independent from 40 to 80
+// intervals). Along the branch each response's amplitude is the one a 2000 s
+// simulation of the whole platoon settles on (0.2%; after 600 s the third car
+// was still 0.3% off), kicked on the critical vehicle's level set (m = 0: its
+// headway moved with its speed, so that v - kappa alpha G(h(t - tau)) keeps its
+// value).
+// The critical follower first (tau = 0.5 s), two behind it with tau = 0.1 s.
+TEST(Orbits, GhrResponsesBehindTheCriticalVehicle) {
+  struct Case {
+    double m, l, alpha;
+  };
+  for (const Case& c : {Case{0, 2, 1000}, Case{1, 0, 0.3}}) {
+    const Scenario s =
+        parse_scenario("m = " + std::to_string(c.m) + "\nl = " + std::to_string(c.l) +
+                           "\n[leader]\nspeed = 30\n[[vehicle]]\nalpha = " + std::to_string(c.alpha) +
+                           "\ntau = 0.5\nheadway = 20\n[[vehicle]]\ncount = 2\nalpha = " + std::to_string(c.alpha) +
+                           "\ntau = 0.1\nheadway = 20\n[simulation]\nduration = 600\nstep = 0.01\nwindow = 20\n",
+                       "ghr3.toml");
+    // Near kappa_cr (5e-5 of it: the forcing small) for the multipliers.
+    OrbitOptions opt;
+    opt.steps = 0;
+    opt.start_fraction = 0.00005;
+    const OrbitBranch near = continue_hopf_branch(s.platoon, 30, opt);
+    ASSERT_EQ(near.critical_vehicle, 1u);
+    const PeriodicOrbit& first = near.orbits[0];
+    ASSERT_EQ(near.responses[0].size(), 2u) << near.responses_note[0];
+    const PlatoonLinear lin = analyze_linear(s.platoon.with_kappa(first.kappa), 30);
+    for (const VehicleResponse& v : near.responses[0]) {
+      ASSERT_TRUE(v.converged) << v.vehicle;
+      const double own = lin.vehicles[v.vehicle - 1].rightmost_root.real();
+      EXPECT_NEAR(std::log(v.max_multiplier) / first.period, own, 3e-3 * std::abs(own)) << c.m << " " << v.vehicle;
+      EXPECT_TRUE(v.stable);
+      EXPECT_EQ(std::isnan(v.min_headway), c.m != 0);  // l = 0: the headway drifts
+    }
+    // Further out (where a simulation settles sooner) against the whole platoon.
+    opt.steps = 4;
+    opt.start_fraction = 0.0005;
+    const OrbitBranch br = continue_hopf_branch(s.platoon, 30, opt);
+    const std::size_t last = br.orbits.size() - 1;
+    const double kappa = br.orbits[last].kappa;
+    SimulationCase sc = bifurcation_case(s, 1, -0.3, false);
+    sc.platoon = sc.platoon.with_kappa(kappa);
+    if (c.m == 0) {
+      // The history's relative speed v0 = 0.3 m/s moves the headway by v0 tau over
+      // it: the one at -tau on the level set of b, as bifurcation_sweep starts it.
+      const double v0 = 0.3, b = 20, tau = 0.5;
+      const auto h = headway_from_potential(c.l, headway_potential(c.l, b) - v0 / (kappa * c.alpha));
+      ASSERT_TRUE(h);
+      sc.simulation.perturbation->headway = *h + v0 * tau - b;
+    }
+    sc.simulation.duration = 2000;
+    MetricsObserver mo(sc.platoon.size(), sc.simulation.epsilon, sc.simulation.duration, sc.simulation.window);
+    const SimulationResult run = simulate(sc, mo);
+    ASSERT_EQ(run.stop.cause, StopCause::Completed) << run.stop.message;
+    ASSERT_EQ(br.responses[last].size(), 2u) << br.responses_note[last];
+    for (const VehicleResponse& v : br.responses[last]) {
+      const double simulated = *mo.result().vehicles[v.vehicle - 1].window_amplitude;
+      EXPECT_NEAR(simulated, v.relative_speed_amplitude, 2e-3 * v.relative_speed_amplitude) << c.m << " " << v.vehicle;
+    }
+  }
 }

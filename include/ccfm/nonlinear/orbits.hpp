@@ -31,7 +31,7 @@ struct OrbitOptions {
   /// The first two orbits at kappa_cr (1 +- f) and (1 +- 2 f) on the cycle's side.
   double start_fraction = 0.005;
   /// How many vehicles behind the critical one get their forced periodic
-  /// response computed at each orbit (laws with a spacing policy).
+  /// response computed at each orbit (under GHR: lag-free cars behind).
   std::size_t responses = 1000;
   /// Progress of a long branch: (stage, done, total), stage "orbits" (the
   /// continuation; total is its most points) or "responses" (orbits whose
@@ -133,7 +133,8 @@ struct OrbitBranch {
   std::vector<OrbitSummary> summaries;
   std::vector<std::string> special;          // per orbit: "", or what was crossed since the one before
   std::vector<SpecialPoint> special_points;  // those located (SpecialPoint::refined)
-  /// Per orbit: the vehicles behind the critical one (empty for GHR, or with responses = 0).
+  /// Per orbit: the vehicles behind the critical one (empty on a ring, in a branch in another
+  /// parameter than kappa, or with responses = 0).
   std::vector<std::vector<VehicleResponse>> responses;
   /// Where the responses stop early, when they do (a response that does not
   /// converge or leaves the model's domain), per orbit; empty otherwise.
