@@ -61,9 +61,10 @@ void print_orbits(const Scenario& s, const OrbitBranch& b, const std::string& cs
                    : " (no vehicle behind it computed)");
   for (const SpecialPoint& p : b.special_points)
     std::cout << fmt::format(
-        "A {} at {} = {:.8g} (amplitude {:.6g} m/s, period {:.6g} s), between orbits {} and {}, {}.\n",
-        p.kind == "period_doubling" ? "period doubling" : p.kind, b.parameter, p.kappa, p.amplitude, p.period, p.after,
-        p.after + 1,
+        "A {}{} at {} = {:.8g} (amplitude {:.6g} m/s, period {:.6g} s), between orbits {} and {}, {}.\n",
+        p.kind == "period_doubling" ? "period doubling" : p.kind,
+        p.vehicle ? fmt::format(" of vehicle {}'s periodic response", p.vehicle) : std::string(), b.parameter, p.kappa,
+        p.amplitude, p.period, p.after, p.after + 1,
         p.refined ? fmt::format("located to Newton's tolerance (the crossing multiplier there {:.6g}{:+.2g}i)",
                                 p.multiplier.real(), p.multiplier.imag())
                   : std::string("estimated by interpolation (its refinement did not converge)"));

@@ -113,6 +113,7 @@ nlohmann::json orbits_json(const Scenario& s, const OrbitBranch& b) {
              {"converged", v.converged},
              {"stable", v.converged ? nlohmann::json(v.stable) : nlohmann::json(nullptr)},
              {"max_multiplier", v.converged ? nlohmann::json(v.max_multiplier) : nlohmann::json(nullptr)},
+             {"dominant_multiplier", v.converged ? to_json(v.dominant) : nlohmann::json(nullptr)},
              {"relative_speed_amplitude_mps", v.relative_speed_amplitude},
              {"min_headway_m", v.min_headway},
              {"max_headway_m", v.max_headway},
@@ -138,6 +139,8 @@ nlohmann::json orbits_json(const Scenario& s, const OrbitBranch& b) {
   for (const SpecialPoint& p : b.special_points)
     special.push_back(
         {{"kind", p.kind},
+         {"vehicle", p.vehicle == 0 ? nlohmann::json(b.critical_vehicle) : nlohmann::json(p.vehicle)},
+         {"of", p.vehicle == 0 ? "the critical vehicle's cycle" : "the periodic response of a vehicle behind"},
          {"parameter", p.kappa},
          {"relative_speed_amplitude_mps", p.amplitude},
          {"period_s", p.period},

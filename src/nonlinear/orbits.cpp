@@ -114,117 +114,177 @@ namespace {
 // invariant's level set, whose speed deviation is kappa alpha (G(b + z(t - tau)) - G(b)).
 enum class Behind { Law, GhrSpeed, GhrHeadway };
 
-// The vehicles behind the critical one at each orbit of the branch, each driven by
-// its predecessor's periodic speed, from the previous orbit's response (zero at the
-// first): the chain stops at a response that does not converge or leaves the
-// model's domain, and, under GHR, at a car with an actuator lag.
-void forced_responses(const Platoon& platoon, double U, std::size_t count, OrbitBranch& r,
-                      const std::function<void(const std::string&, std::size_t, std::size_t)>& progress) {
-  r.responses.assign(r.orbits.size(), {});
-  r.responses_note.assign(r.orbits.size(), "");
+// The vehicles k + 1 .. last behind the critical vehicle k at one orbit o, each
+// driven by its predecessor's periodic speed, Newton from `guesses` (each vehicle's
+// nodes; zero where empty), which it updates; the chain stops at a response that
+// does not converge or leaves the model's domain, and, under GHR, at a car with an
+// actuator lag, `note` saying why.
+std::vector<VehicleResponse> responses_at(const Platoon& platoon, double U, const PeriodicOrbit& o, std::size_t k,
+                                          std::size_t last, const CollocationMesh& mesh,
+                                          std::vector<std::vector<Eigen::VectorXd>>& guesses, std::string& note) {
+  std::vector<VehicleResponse> out;
   const OtherLaw* law = platoon.other_law();
-  const std::size_t k = r.critical_vehicle, last = std::min(platoon.size(), k + count);
-  if (last <= k) return;
   const Behind kind = law ? Behind::Law : platoon.m() == 0.0 ? Behind::GhrHeadway : Behind::GhrSpeed;
   const double m = platoon.m(), l = platoon.l();
-  const std::size_t N = r.mesh.intervals * r.mesh.degree;
+  const std::size_t N = mesh.intervals * mesh.degree;
   const auto node_s = [N](std::size_t q) { return static_cast<double>(q) / static_cast<double>(N); };
   // A GHR m = 0 car's speed deviation at scaled time s, from its headway's orbit.
   const auto invariant_speed = [&](const PeriodicOrbit& z, const Vehicle& v, double kappa, double s) {
     const double b = v.headway;
     return kappa * v.alpha *
-           (headway_potential(l, b + orbit_state(z, r.mesh, s - v.tau / z.period)(0)) - headway_potential(l, b));
+           (headway_potential(l, b + orbit_state(z, mesh, s - v.tau / z.period)(0)) - headway_potential(l, b));
   };
+  const double T = o.period;
+  // The predecessor's speed deviation du, a piecewise polynomial on the orbits' mesh
+  // held by its node values, and its rate du'. The critical vehicle's is -v (GHR
+  // with m = 0: its invariant's, or -z' with a lag); each response's then follows
+  // from it.
+  PeriodicOrbit predecessor;
+  predecessor.period = T;
+  const Vehicle& critical = platoon.follower(k);
+  for (std::size_t q = 0; q < N; ++q) {
+    const double du = kind != Behind::GhrHeadway  ? -o.nodes[q](0)
+                      : critical.actuator_lag > 0 ? -orbit_derivative(o, mesh, node_s(q))(0) / T
+                                                  : invariant_speed(o, critical, o.kappa, node_s(q));
+    predecessor.nodes.push_back(Eigen::VectorXd::Constant(1, du));
+  }
+  const OrbitInput input = [&predecessor, T, &mesh](double s) {
+    Eigen::VectorXd in(2);
+    in << orbit_state(predecessor, mesh, s)(0), orbit_derivative(predecessor, mesh, s)(0) / T;
+    return in;
+  };
+  for (std::size_t j = k + 1; j <= last; ++j) {
+    const Vehicle& v = platoon.follower(j);
+    if (kind != Behind::Law && v.actuator_lag > 0) {
+      note = "vehicle " + std::to_string(j) +
+             " has an actuator lag: under GHR the responses behind are computed without lag only";
+      break;
+    }
+    const double spacing = kind == Behind::Law ? platoon.equilibrium_spacing(j, U) : v.headway;
+    const DdeSystem sys = kind == Behind::GhrHeadway ? detail::forced_headway_system(v, l, o.kappa)
+                          : kind == Behind::GhrSpeed
+                              ? detail::forced_speed_system(v, m, o.kappa, U)
+                              : std::visit(
+                                    [&](const auto& lf) {
+                                      return detail::law_forced_system(lf.law, lf.params[j - 1], o.kappa, spacing, U,
+                                                                       v.tau, v.actuator_lag);
+                                    },
+                                    *law);
+    std::vector<Eigen::VectorXd>& guess = guesses[j - k - 1];
+    if (guess.empty()) guess.assign(N, Eigen::VectorXd::Zero(static_cast<Eigen::Index>(sys.n - 2)));
+    PeriodicOrbit resp = forced_response(sys, 2, input, T, mesh, guess);
+    VehicleResponse vr;
+    vr.vehicle = j;
+    vr.converged = resp.iterations >= 0;
+    if (!vr.converged) {
+      out.push_back(vr);
+      note = "the response of vehicle " + std::to_string(j) +
+             " did not converge: the vehicles behind it are not computed at this orbit";
+      break;
+    }
+    guess = resp.nodes;
+    vr.stable = resp.stable;
+    vr.max_multiplier = resp.max_nontrivial;
+    if (!resp.multipliers.empty()) vr.dominant = resp.multipliers.front();
+    double vmin = 1e300, vmax = -1e300, ymin = 1e300, ymax = -1e300, umin = 1e300;
+    const std::size_t samples = 16 * N;
+    for (std::size_t q = 0; q < samples; ++q) {
+      const double s = static_cast<double>(q) / static_cast<double>(samples);
+      const Eigen::VectorXd x = orbit_state(resp, mesh, s);
+      const double rel = kind == Behind::GhrHeadway ? orbit_derivative(resp, mesh, s)(0) / T : x(0);
+      const double y = kind == Behind::Law ? x(1) : kind == Behind::GhrHeadway ? x(0) : 0.0;
+      // Its speed over the period (the range a delay does not change).
+      const double u =
+          kind == Behind::GhrHeadway ? U + invariant_speed(resp, v, o.kappa, s + v.tau / T) : U + input(s)(0) - x(0);
+      vmin = std::min(vmin, rel);
+      vmax = std::max(vmax, rel);
+      ymin = std::min(ymin, y);
+      ymax = std::max(ymax, y);
+      umin = std::min(umin, u);
+    }
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    vr.relative_speed_amplitude = 0.5 * (vmax - vmin);
+    vr.min_headway = kind == Behind::GhrSpeed ? nan : spacing + ymin;  // GHR, l = 0: the headway drifts
+    vr.max_headway = kind == Behind::GhrSpeed ? nan : spacing + ymax;
+    vr.min_speed = umin;
+    out.push_back(vr);
+    if (vr.min_headway <= 0 || vr.min_speed < 0) {
+      note = "vehicle " + std::to_string(j) + "'s response leaves the model's domain (" +
+             (vr.min_headway <= 0 ? "its spacing closes" : "it reverses") +
+             "): the vehicles behind it are not computed at this orbit";
+      break;
+    }
+    // The next vehicle's predecessor is this one: its speed deviation du - v, or
+    // (GHR, m = 0) its invariant's.
+    for (std::size_t q = 0; q < N; ++q)
+      predecessor.nodes[q](0) = kind == Behind::GhrHeadway ? invariant_speed(resp, v, o.kappa, node_s(q))
+                                                           : predecessor.nodes[q](0) - resp.nodes[q](0);
+  }
+  return out;
+}
+
+// What a response's dominant multiplier leaving the unit circle means: through -1
+// a period doubling, through +1 a fold, a complex pair a torus.
+std::string crossing_kind(std::complex<double> mu) {
+  if (std::abs(mu.imag()) > 1e-9 * std::abs(mu)) return "torus";
+  return mu.real() < 0 ? "period_doubling" : "fold";
+}
+
+// The vehicles behind the critical one at each orbit of the branch (responses_at),
+// each from its response at the orbit before (zero at the first). Where a
+// response's stability changes between two orbits, the crossing is located along
+// the critical vehicle's branch (locate_on_branch, its test |mu| - 1 of that
+// response's dominant multiplier) and added to the branch's special points with
+// the vehicle's number.
+void forced_responses(const Platoon& platoon, double U, std::size_t count, const OrbitFamily& family, OrbitBranch& r,
+                      const std::function<void(const std::string&, std::size_t, std::size_t)>& progress) {
+  r.responses.assign(r.orbits.size(), {});
+  r.responses_note.assign(r.orbits.size(), "");
+  const std::size_t k = r.critical_vehicle, last = std::min(platoon.size(), k + count);
+  if (last <= k) return;
   std::vector<std::vector<Eigen::VectorXd>> previous(last - k);  // each vehicle's nodes at the orbit before
   for (std::size_t oi = 0; oi < r.orbits.size(); ++oi) {
     if (progress) progress("responses", oi, r.orbits.size());
-    const PeriodicOrbit& o = r.orbits[oi];
-    const double T = o.period;
-    // The predecessor's speed deviation du, a piecewise polynomial on the orbits' mesh
-    // held by its node values, and its rate du'. The critical vehicle's is -v (GHR
-    // with m = 0: its invariant's, or -z' with a lag); each response's then follows
-    // from it.
-    PeriodicOrbit predecessor;
-    predecessor.period = T;
-    const Vehicle& critical = platoon.follower(k);
-    for (std::size_t q = 0; q < N; ++q) {
-      const double du = kind != Behind::GhrHeadway  ? -o.nodes[q](0)
-                        : critical.actuator_lag > 0 ? -orbit_derivative(o, r.mesh, node_s(q))(0) / T
-                                                    : invariant_speed(o, critical, o.kappa, node_s(q));
-      predecessor.nodes.push_back(Eigen::VectorXd::Constant(1, du));
-    }
-    const OrbitInput input = [&predecessor, T, &r](double s) {
-      Eigen::VectorXd in(2);
-      in << orbit_state(predecessor, r.mesh, s)(0), orbit_derivative(predecessor, r.mesh, s)(0) / T;
-      return in;
-    };
-    for (std::size_t j = k + 1; j <= last; ++j) {
-      const Vehicle& v = platoon.follower(j);
-      if (kind != Behind::Law && v.actuator_lag > 0) {
-        r.responses_note[oi] = "vehicle " + std::to_string(j) +
-                               " has an actuator lag: under GHR the responses behind are computed without lag only";
-        break;
+    r.responses[oi] = responses_at(platoon, U, r.orbits[oi], k, last, r.mesh, previous, r.responses_note[oi]);
+    if (oi == 0) continue;
+    for (std::size_t p = 0; p < std::min(r.responses[oi].size(), r.responses[oi - 1].size()); ++p) {
+      const VehicleResponse &before = r.responses[oi - 1][p], &now = r.responses[oi][p];
+      if (!before.converged || !now.converged || before.stable == now.stable) continue;
+      SpecialPoint sp;
+      sp.kind = crossing_kind(before.stable ? now.dominant : before.dominant);
+      sp.after = oi;
+      sp.vehicle = now.vehicle;
+      sp.crossing_amplitude = std::numeric_limits<double>::quiet_NaN();
+      // The estimate: linear in |mu| between the two orbits.
+      const double m0 = before.max_multiplier - 1, m1 = now.max_multiplier - 1, t = m0 / (m0 - m1);
+      const PeriodicOrbit &o0 = r.orbits[oi - 1], &o1 = r.orbits[oi];
+      sp.kappa = o0.kappa + t * (o1.kappa - o0.kappa);
+      sp.period = o0.period + t * (o1.period - o0.period);
+      sp.amplitude = r.summaries[oi - 1].relative_speed_amplitude +
+                     t * (r.summaries[oi].relative_speed_amplitude - r.summaries[oi - 1].relative_speed_amplitude);
+      // Refined: the chain up to this vehicle at each trial orbit, from this orbit's responses.
+      VehicleResponse at;
+      const PeriodicOrbit located = locate_on_branch(family, r.mesh, o0, o1, [&](const PeriodicOrbit& x) {
+        std::vector<std::vector<Eigen::VectorXd>> guesses = previous;
+        std::string unused;
+        const std::vector<VehicleResponse> chain = responses_at(platoon, U, x, k, now.vehicle, r.mesh, guesses, unused);
+        if (chain.size() <= p || !chain[p].converged) return std::numeric_limits<double>::quiet_NaN();
+        at = chain[p];
+        return std::abs(at.dominant) - 1;
+      });
+      if (located.iterations >= 0 && at.converged) {
+        sp.refined = true;
+        sp.kappa = located.kappa;
+        sp.period = located.period;
+        sp.amplitude = summarize(located, r.mesh, pair_model(platoon, k, U), U).relative_speed_amplitude;
+        sp.multiplier = at.dominant;
       }
-      const double spacing = kind == Behind::Law ? platoon.equilibrium_spacing(j, U) : v.headway;
-      const DdeSystem sys = kind == Behind::GhrHeadway ? detail::forced_headway_system(v, l, o.kappa)
-                            : kind == Behind::GhrSpeed
-                                ? detail::forced_speed_system(v, m, o.kappa, U)
-                                : std::visit(
-                                      [&](const auto& lf) {
-                                        return detail::law_forced_system(lf.law, lf.params[j - 1], o.kappa, spacing, U,
-                                                                         v.tau, v.actuator_lag);
-                                      },
-                                      *law);
-      std::vector<Eigen::VectorXd>& guess = previous[j - k - 1];
-      if (guess.empty()) guess.assign(N, Eigen::VectorXd::Zero(static_cast<Eigen::Index>(sys.n - 2)));
-      PeriodicOrbit resp = forced_response(sys, 2, input, T, r.mesh, guess);
-      VehicleResponse vr;
-      vr.vehicle = j;
-      vr.converged = resp.iterations >= 0;
-      if (!vr.converged) {
-        r.responses[oi].push_back(vr);
-        r.responses_note[oi] = "the response of vehicle " + std::to_string(j) +
-                               " did not converge: the vehicles behind it are not computed at this orbit";
-        break;
-      }
-      guess = resp.nodes;
-      vr.stable = resp.stable;
-      vr.max_multiplier = resp.max_nontrivial;
-      double vmin = 1e300, vmax = -1e300, ymin = 1e300, ymax = -1e300, umin = 1e300;
-      const std::size_t samples = 16 * N;
-      for (std::size_t q = 0; q < samples; ++q) {
-        const double s = static_cast<double>(q) / static_cast<double>(samples);
-        const Eigen::VectorXd x = orbit_state(resp, r.mesh, s);
-        const double rel = kind == Behind::GhrHeadway ? orbit_derivative(resp, r.mesh, s)(0) / T : x(0);
-        const double y = kind == Behind::Law ? x(1) : kind == Behind::GhrHeadway ? x(0) : 0.0;
-        // Its speed over the period (the range a delay does not change).
-        const double u =
-            kind == Behind::GhrHeadway ? U + invariant_speed(resp, v, o.kappa, s + v.tau / T) : U + input(s)(0) - x(0);
-        vmin = std::min(vmin, rel);
-        vmax = std::max(vmax, rel);
-        ymin = std::min(ymin, y);
-        ymax = std::max(ymax, y);
-        umin = std::min(umin, u);
-      }
-      const double nan = std::numeric_limits<double>::quiet_NaN();
-      vr.relative_speed_amplitude = 0.5 * (vmax - vmin);
-      vr.min_headway = kind == Behind::GhrSpeed ? nan : spacing + ymin;  // GHR, l = 0: the headway drifts
-      vr.max_headway = kind == Behind::GhrSpeed ? nan : spacing + ymax;
-      vr.min_speed = umin;
-      r.responses[oi].push_back(vr);
-      if (vr.min_headway <= 0 || vr.min_speed < 0) {
-        r.responses_note[oi] = "vehicle " + std::to_string(j) + "'s response leaves the model's domain (" +
-                               (vr.min_headway <= 0 ? "its spacing closes" : "it reverses") +
-                               "): the vehicles behind it are not computed at this orbit";
-        break;
-      }
-      // The next vehicle's predecessor is this one: its speed deviation du - v, or
-      // (GHR, m = 0) its invariant's.
-      for (std::size_t q = 0; q < N; ++q)
-        predecessor.nodes[q](0) = kind == Behind::GhrHeadway ? invariant_speed(resp, v, o.kappa, node_s(q))
-                                                             : predecessor.nodes[q](0) - resp.nodes[q](0);
+      r.special_points.push_back(sp);
+      if (r.special[oi].empty()) r.special[oi] = sp.kind;
     }
   }
+  std::stable_sort(r.special_points.begin(), r.special_points.end(),
+                   [](const SpecialPoint& a, const SpecialPoint& b) { return a.after < b.after; });
 }
 }  // namespace
 
@@ -379,7 +439,7 @@ OrbitBranch continue_hopf_branch(const Platoon& platoon, double U, const OrbitOp
   // The normal form's K is the relative speed's amplitude: state 0 is v, or the
   // headway whose rate v is (amplitude K / omega0).
   continue_in_kappa(model, model.layout.speed_from_rate ? 1.0 / r.boundary.omega0 : 1.0, U, options, r);
-  forced_responses(platoon, U, options.responses, r, options.progress);
+  forced_responses(platoon, U, options.responses, model.family, r, options.progress);
   return r;
 }
 

@@ -596,7 +596,7 @@ PeriodicOrbit locate_on_branch(const OrbitFamily& family, const CollocationMesh&
     return newton(family, mesh, unpack(predicted, n), a, &t, &predicted, 20, affine);
   };
   double s0 = 0, s1 = length, f0 = test(a), f1 = test(b);
-  if (!(f0 * f1 < 0)) return failed;
+  if (!(f0 * f1 < 0)) return failed;  // NaN too
   PeriodicOrbit best = std::abs(f0) < std::abs(f1) ? a : b;
   int side = 0;
   for (int it = 0; it < 60 && s1 - s0 > 1e-12 * length; ++it) {
@@ -604,6 +604,7 @@ PeriodicOrbit locate_on_branch(const OrbitFamily& family, const CollocationMesh&
     PeriodicOrbit o = at(s);
     if (o.iterations < 0) return failed;
     const double f = test(o);
+    if (!std::isfinite(f)) return failed;
     best = std::move(o);
     if (f == 0) break;
     // Illinois: halve the stale end's value when the same end moves twice.

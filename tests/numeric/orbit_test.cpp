@@ -21,6 +21,7 @@
 #include "ccfm/nonlinear/sweep.hpp"
 #include "ccfm/sim/equilibrium.hpp"
 #include "ccfm/sim/metrics.hpp"
+#include "ccfm/sim/output.hpp"
 
 using namespace ccfm;
 
@@ -488,4 +489,79 @@ TEST(Orbits, GhrResponsesBehindTheCriticalVehicle) {
       EXPECT_NEAR(simulated, v.relative_speed_amplitude, 2e-3 * v.relative_speed_amplitude) << c.m << " " << v.vehicle;
     }
   }
+}
+
+// A vehicle behind can lose its response's stability while the critical cycle
+// keeps its own (docs/orbits.md): two GHR (m = 0) followers, the second slower
+// (tau = 1 s: its own loop stable but lightly damped near half the critical
+// cycle's frequency), whose response period-doubles as the forcing grows. The
+// crossing is located along the branch (its multiplier -1 there), and a
+// simulation of the platoon shows it: at the orbit before it vehicle 2's relative
+// speed repeats every period T, at the orbit after it only every 2 T, while the
+// critical vehicle's repeats every T at both. The kick (the critical vehicle 0.3
+// m/s slower over its history, on its level set as bifurcation_sweep starts it)
+// closes vehicle 2's headway at -tau_2 to 20 + 0.3 tau_2 m: the level set the
+// orbits take for it (headway 20.3).
+TEST(Orbits, AResponseBehindPeriodDoublesWhereASimulationShowsIt) {
+  const std::string text =
+      "m = 0\nl = 2\n[leader]\nspeed = 30\n[[vehicle]]\nalpha = 1000\ntau = 0.5\nheadway = 20\n"
+      "[[vehicle]]\nalpha = 450\ntau = 1.0\nheadway = ";
+  const Scenario s = parse_scenario(text + "20.3\n", "pd.toml"), sim = parse_scenario(text + "20\n", "pd.toml");
+  OrbitOptions opt;
+  opt.steps = 12;
+  opt.start_fraction = 1e-5;
+  const OrbitBranch br = continue_hopf_branch(s.platoon, 30, opt);
+  for (const PeriodicOrbit& o : br.orbits) EXPECT_TRUE(o.stable) << o.kappa;  // the critical cycle
+  ASSERT_EQ(br.special_points.size(), 1u);
+  const SpecialPoint& pd = br.special_points[0];
+  EXPECT_EQ(pd.kind, "period_doubling");
+  EXPECT_EQ(pd.vehicle, 2u);
+  ASSERT_TRUE(pd.refined);
+  EXPECT_LT(std::abs(pd.multiplier + 1.0), 1e-6) << pd.multiplier;
+  const std::size_t after = pd.after, before = after - 1;
+  ASSERT_TRUE(br.responses[before][0].stable);
+  ASSERT_FALSE(br.responses[after][0].stable);
+  ASSERT_LT(br.orbits[before].kappa, pd.kappa);
+  ASSERT_GT(br.orbits[after].kappa, pd.kappa);
+  // max over the last ten periods of |v(t) - v(t - lag)| for vehicles 1 and 2, and
+  // of |v_2|; the run 4000 s at 0.005 s, sampled every 0.005 s (linear between).
+  struct Repeat {
+    double critical_T, T, twice_T, amplitude;
+  };
+  const auto simulated = [&](const PeriodicOrbit& o) {
+    SimulationCase sc = bifurcation_case(sim, 1, -0.3, false);
+    sc.platoon = sc.platoon.with_kappa(o.kappa);
+    const double v0 = 0.3, b = 20, tau = 0.5;
+    const auto h = headway_from_potential(2, headway_potential(2.0, b) - v0 / (o.kappa * 1000));
+    sc.simulation.perturbation->headway = *h + v0 * tau - b;
+    sc.simulation.duration = 4000;
+    sc.simulation.step = 0.005;
+    TrajectoryRecorder rec(0.005);
+    EXPECT_EQ(simulate(sc, rec).stop.cause, StopCause::Completed);
+    const std::size_t V = rec.vehicles();
+    const auto rel = [&](std::size_t veh, double t) {
+      const double x = t / 0.005;
+      const auto r0 = static_cast<std::size_t>(x);
+      const double f = x - static_cast<double>(r0);
+      const auto at = [&](std::size_t r) { return rec.speed[r * V + veh - 1] - rec.speed[r * V + veh]; };
+      return at(r0) * (1 - f) + at(r0 + 1) * f;
+    };
+    Repeat out{0, 0, 0, 0};
+    const double T = o.period, end = rec.time[rec.time.size() - 2];
+    for (double t = end - 10 * T; t < end; t += 0.01) {
+      out.critical_T = std::max(out.critical_T, std::abs(rel(1, t) - rel(1, t - T)));
+      out.T = std::max(out.T, std::abs(rel(2, t) - rel(2, t - T)));
+      out.twice_T = std::max(out.twice_T, std::abs(rel(2, t) - rel(2, t - 2 * T)));
+      out.amplitude = std::max(out.amplitude, std::abs(rel(2, t)));
+    }
+    return out;
+  };
+  // Measured: before, 1.2e-5 and 2.3e-5 m/s of an amplitude 8.9; after, 13.0 and
+  // 2.5e-4 of 14.2 (the critical vehicle's T-difference 1.2e-5 and 1.0e-4).
+  const Repeat b = simulated(br.orbits[before]), a = simulated(br.orbits[after]);
+  EXPECT_LT(b.critical_T, 1e-3 * b.amplitude);
+  EXPECT_LT(b.T, 1e-3 * b.amplitude);
+  EXPECT_LT(a.critical_T, 1e-3 * a.amplitude);
+  EXPECT_GT(a.T, 0.1 * a.amplitude);
+  EXPECT_LT(a.twice_T, 1e-3 * a.amplitude);
 }

@@ -50,6 +50,9 @@ struct VehicleResponse {
   double relative_speed_amplitude = 0.0;        // m/s
   double min_headway = 0.0, max_headway = 0.0;  // m
   double min_speed = 0.0;                       // m/s
+  /// The multiplier of largest modulus (the one that leaves the unit circle when
+  /// the response loses stability); NaN where none was computed.
+  std::complex<double> dominant{std::numeric_limits<double>::quiet_NaN(), 0.0};
 };
 
 /// What an orbit means for the critical vehicle: its relative speed v and
@@ -102,8 +105,9 @@ OrbitSample sample_orbit(const PeriodicOrbit& o, const CollocationMesh& mesh, co
 
 /// A special point located between the orbits that bracket it.
 struct SpecialPoint {
-  std::string kind;                             // "fold", "period_doubling", "torus"
-  std::size_t after = 0;                        // the orbit (index) the crossing is detected at
+  std::string kind;         // "fold", "period_doubling", "torus"
+  std::size_t after = 0;    // the orbit (index) the crossing is detected at
+  std::size_t vehicle = 0;  // 0: the critical cycle's own; else the vehicle behind whose response crosses
   double kappa = 0, amplitude = 0, period = 0;  // the parameter's value, m/s, s
   /// Located as the zero of its test function along the branch (locate_on_branch:
   /// the parameter's rate for a fold, the crossing multiplier's |mu| - 1 for the
