@@ -565,3 +565,30 @@ TEST(Orbits, AResponseBehindPeriodDoublesWhereASimulationShowsIt) {
   EXPECT_GT(a.T, 0.1 * a.amplitude);
   EXPECT_LT(a.twice_T, 1e-3 * a.amplitude);
 }
+
+// Mesh refinement on a smooth case (the IDM follower 10% past kappa_cr): the
+// orbit at one kappa on 20, 40 and 80 intervals of degree 4. The period's
+// change from 40 to 80 is below 1e-8 of it and smaller than from 20 to 40:
+// measured 2.8e-9 and 1.8e-10, a factor 16 (fourth order, the degree's).
+TEST(Orbits, DoublingTheMeshChangesThePeriodByLessThan1e8) {
+  const Scenario s = idm();
+  const BoundaryAnalysis b = analyze_boundary(s.platoon, 20);
+  const double kappa = 1.1 * b.kappa_cr;
+  std::vector<double> period;
+  for (const std::size_t L : {20u, 40u, 80u}) {
+    OrbitOptions opt;
+    opt.mesh.intervals = L;
+    opt.steps = 40;
+    opt.kappa_to = kappa;
+    const OrbitBranch br = continue_hopf_branch(s.platoon, 20, opt);
+    PeriodicOrbit guess = br.orbits.back();
+    ASSERT_GE(guess.kappa, kappa);
+    guess.kappa = kappa;
+    const PeriodicOrbit o = correct_orbit(pair_family(s.platoon, br.critical_vehicle, 20), br.mesh, guess, guess);
+    ASSERT_GE(o.iterations, 0) << L;
+    period.push_back(o.period);
+  }
+  const double d40 = std::abs(period[1] - period[0]) / period[1], d80 = std::abs(period[2] - period[1]) / period[2];
+  EXPECT_LT(d80, 1e-8);
+  EXPECT_LT(d80, d40);
+}
