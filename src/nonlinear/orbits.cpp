@@ -16,6 +16,7 @@
 #include "ccfm/model/laws/ghr_kernel.hpp"
 #include "ccfm/numerics/normal_form.hpp"
 #include "nonlinear/ghr_pair.hpp"
+#include "nonlinear/illinois.hpp"
 #include "nonlinear/law_pair.hpp"
 
 namespace ccfm {
@@ -348,8 +349,8 @@ void require_cycle(const BoundaryAnalysis& b) {
 struct BranchSetup {
   OrbitFamily family;
   bool affine = true;
-  std::function<OrbitModel(double p)> model_at;
-  std::function<double(double p)> speed_at;
+  /// The model and the steady speed U at p: one case built for both.
+  std::function<std::pair<OrbitModel, double>(double p)> at;
   std::function<PeriodicOrbit(double fraction)> start;
 };
 
@@ -370,7 +371,8 @@ void continue_from_hopf(const BranchSetup& setup, const OrbitOptions& options, O
     return o;
   };
   const auto summary = [&](const PeriodicOrbit& o) {
-    return summarize(o, r.mesh, setup.model_at(o.kappa), setup.speed_at(o.kappa));
+    const auto [model, U] = setup.at(o.kappa);
+    return summarize(o, r.mesh, model, U);
   };
   // An orbit where a car reverses or meets its predecessor is outside the model: not traffic.
   auto outside_domain = [&](const PeriodicOrbit& o) -> std::string {
@@ -422,8 +424,7 @@ void continue_in_kappa(const OrbitModel& model, double per_state0, double U, con
   r.hopf_value = r.boundary.kappa_cr;
   BranchSetup setup;
   setup.family = model.family;
-  setup.model_at = [&](double) { return model; };
-  setup.speed_at = [U](double) { return U; };
+  setup.at = [&model, U](double) { return std::pair{model, U}; };
   setup.start = [&](double fraction) { return kappa_start(model, r.boundary, r.mesh, per_state0, fraction); };
   continue_from_hopf(setup, options, r);
 }
@@ -457,39 +458,14 @@ OrbitBranch continue_ring_branch(const Platoon& platoon, const Road& road, const
   return r;
 }
 
-namespace {
-// A root of f in [a, b] (f(a), f(b) of opposite signs) by the Illinois variant of
-// regula falsi: superlinear on a smooth f, and never leaving the bracket.
-template <class F>
-double bracketed_root(const F& f, double a, double b, double fa, double fb) {
-  int side = 0;
-  for (int it = 0; it < 100 && std::abs(b - a) > 1e-13 * std::max(std::abs(a), std::abs(b)); ++it) {
-    const double c = (fa * b - fb * a) / (fa - fb), fc = f(c);
-    if (fc == 0) return c;
-    if ((fc < 0) == (fb < 0)) {
-      b = c, fb = fc;
-      if (side == -1) fa /= 2;
-      side = -1;
-    } else {
-      a = c, fa = fc;
-      if (side == 1) fb /= 2;
-      side = 1;
-    }
-  }
-  return std::abs(fa) < std::abs(fb) ? a : b;
-}
-}  // namespace
-
 OrbitBranch continue_parameter_branch(const ParameterFamily& pf, const OrbitOptions& options) {
   if (!options.kappa_to)
     throw InputError("--parameter " + pf.key + ": give --to, the other end of the range the Hopf point is sought in");
   const SimulationCase base = pf.at(pf.value);
   const bool ring = base.road.ring();
   const double kappa = base.platoon.kappa(), to = *options.kappa_to;
-  const auto speed_at = [&](double p) {
-    const SimulationCase c = pf.at(p);
-    return c.road.ring() ? c.road.speed : c.leader.final_speed();
-  };
+  // The steady speed U of a case: its leader's final one, or the ring's flow.
+  const auto flow = [](const SimulationCase& c) { return c.road.ring() ? c.road.speed : c.leader.final_speed(); };
   const auto boundary_at = [&](double p) {
     const SimulationCase c = pf.at(p);
     return ring ? analyze_ring_boundary(c.platoon, c.road) : analyze_boundary(c.platoon, c.leader.final_speed());
@@ -520,7 +496,8 @@ OrbitBranch continue_parameter_branch(const ParameterFamily& pf, const OrbitOpti
     throw InputError("--parameter " + pf.key + ": the platoon " + (glo < 0 ? "stays stable" : "stays unstable") +
                      " at kappa = " + format_number(kappa) + " as " + pf.key + " runs from " + format_number(pf.value) +
                      " to " + format_number(to) + ": there is no Hopf point to start from in that range");
-  const double p_cr = bracketed_root(growth, lo, hi, glo, ghi);
+  const double p_cr =
+      *detail::illinois_root(growth, lo, hi, glo, ghi, 1e-13 * std::max(std::abs(lo), std::abs(hi)), 100);
   OrbitBranch r;
   r.mesh = options.mesh;
   r.ring = ring;
@@ -530,21 +507,22 @@ OrbitBranch continue_parameter_branch(const ParameterFamily& pf, const OrbitOpti
   require_cycle(r.boundary);
   r.critical_vehicle = ring ? 1 : r.boundary.critical_vehicle;
   const std::size_t critical = r.critical_vehicle;
-  const auto model_at = [&pf, ring, critical, speed_at](double p) {
+  const auto model_at = [&pf, ring, critical, flow](double p) {
     const SimulationCase c = pf.at(p);
-    return ring ? ring_orbit_model(c.platoon, c.road) : pair_model(c.platoon, critical, speed_at(p));
+    const double U = flow(c);
+    return std::pair{ring ? ring_orbit_model(c.platoon, c.road) : pair_model(c.platoon, critical, U), U};
   };
-  const OrbitModel at_cr = model_at(p_cr);
-  r.speed = speed_at(p_cr);
+  const std::pair<OrbitModel, double> at_hopf = model_at(p_cr);
+  const OrbitModel& at_cr = at_hopf.first;
+  r.speed = at_hopf.second;
   r.spacing = at_cr.spacing;
   r.layout = at_cr.layout;
   const auto n = static_cast<Eigen::Index>(at_cr.family(kappa).n);
   BranchSetup setup;
   setup.affine = false;
-  setup.model_at = model_at;
-  setup.speed_at = speed_at;
+  setup.at = model_at;
   setup.family = [=, &pf](double p) {
-    DdeSystem sys = model_at(p).family(kappa);
+    DdeSystem sys = model_at(p).first.family(kappa);
     if (static_cast<Eigen::Index>(sys.n) != n)
       throw InputError("--parameter " + pf.key + " = " + format_number(p) +
                        " changes the system's states (an actuator lag set or cleared): continue within one kind");
@@ -728,7 +706,8 @@ std::vector<SpecialPoint> refine_special_points(const OrbitBranch& r, const Bran
     p.refined = true;
     p.kappa = o.kappa;
     p.period = o.period;
-    p.amplitude = summarize(o, r.mesh, setup.model_at(o.kappa), setup.speed_at(o.kappa)).relative_speed_amplitude;
+    const auto [model, U] = setup.at(o.kappa);
+    p.amplitude = summarize(o, r.mesh, model, U).relative_speed_amplitude;
     p.multiplier = crossing_multiplier(o, p.kind);
   }
   return out;

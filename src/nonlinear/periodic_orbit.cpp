@@ -12,6 +12,7 @@
 #include <Eigen/SparseLU>
 
 #include "ccfm/core/dual.hpp"
+#include "nonlinear/illinois.hpp"
 
 namespace ccfm {
 
@@ -203,7 +204,9 @@ Assembly assemble(const OrbitFamily& family, const CollocationMesh& mesh, const 
                   const PeriodicOrbit& reference, bool free_kappa, bool affine, const Eigen::VectorXd* tangent,
                   const Eigen::VectorXd* predicted) {
   const std::size_t L = mesh.intervals, d = mesh.degree, N = L * d;
-  const DdeSystem sys = family(z.kappa), next = family(z.kappa + 1.0);
+  const DdeSystem sys = family(z.kappa);
+  // Only an affine family's parameter column takes it (another may not be defined at p + 1).
+  const DdeSystem next = free_kappa && affine ? family(z.kappa + 1.0) : DdeSystem{};
   const std::size_t n = sys.n, J = sys.delays.size();
   const Eigen::VectorXd xstar = equilibrium(sys);
   const auto size = static_cast<Eigen::Index>(n * N + 1 + (free_kappa ? 1 : 0));
@@ -595,30 +598,17 @@ PeriodicOrbit locate_on_branch(const OrbitFamily& family, const CollocationMesh&
     const Eigen::VectorXd predicted = za + sigma * t;
     return newton(family, mesh, unpack(predicted, n), a, &t, &predicted, 20, affine);
   };
-  double s0 = 0, s1 = length, f0 = test(a), f1 = test(b);
-  if (!(f0 * f1 < 0)) return failed;  // NaN too
-  PeriodicOrbit best = std::abs(f0) < std::abs(f1) ? a : b;
-  int side = 0;
-  for (int it = 0; it < 60 && s1 - s0 > 1e-12 * length; ++it) {
-    const double s = (f0 * s1 - f1 * s0) / (f0 - f1);
-    PeriodicOrbit o = at(s);
-    if (o.iterations < 0) return failed;
-    const double f = test(o);
-    if (!std::isfinite(f)) return failed;
+  const double f0 = test(a), f1 = test(b);
+  if (!(f0 * f1 < 0)) return failed;                         // NaN too
+  PeriodicOrbit best = std::abs(f0) < std::abs(f1) ? a : b;  // the last evaluated, at the end
+  const auto f = [&](double sigma) {
+    PeriodicOrbit o = at(sigma);
+    if (o.iterations < 0) return std::numeric_limits<double>::quiet_NaN();
+    const double v = test(o);
     best = std::move(o);
-    if (f == 0) break;
-    // Illinois: halve the stale end's value when the same end moves twice.
-    if ((f < 0) == (f1 < 0)) {
-      s1 = s, f1 = f;
-      if (side == -1) f0 /= 2;
-      side = -1;
-    } else {
-      s0 = s, f0 = f;
-      if (side == 1) f1 /= 2;
-      side = 1;
-    }
-  }
-  return best;
+    return v;
+  };
+  return detail::illinois_root(f, 0.0, length, f0, f1, 1e-12 * length, 60) ? best : failed;
 }
 
 std::vector<PeriodicOrbit> continue_orbits(const OrbitFamily& family, const CollocationMesh& mesh,
