@@ -955,6 +955,130 @@ def plot_orbits(doc: dict, fig, simulated=None):
         ax.text(0.02, 0.98, "branch cut: the next orbit is not traffic", transform=ax.transAxes, va="top", fontsize=7)
 
 
+# ---------------------------------------------------------------- Sec. 8 with continued branches
+# examples/delayed_ovm_ring.toml: three cars on a 54 m ring, a delayed optimal
+# velocity with the own speed undelayed (Orosz, Wilson, Krauskopf 2004), whose
+# subcritical wave folds back stable.
+DELAYED_OVM_RING = {
+    "kappa": 1.0, "road": {"kind": "ring", "length": 54.0},
+    "model": {"law": "custom", "acceleration": "alpha*(vm/2*(tanh((s - sc)/w) + tanh(sc/w)) - v_now)",
+              "parameters": {"alpha": 2.28, "vm": 16.8, "sc": 11.0, "w": 8.0}},
+    "vehicles": [{"count": 3, "tau": 0.8}],
+    "simulation": {"duration": 1500.0, "step": 0.01, "window": 100.0,
+                   "perturbation": {"vehicle": 1, "speed": -8.0, "headway": -8.0}}}
+# The kicks the ring's runs start from: car 1's speed and headway, m/s and m (the
+# example's is the large one).
+RING_KICKS = {"small": (-0.3, 0.0), "large": (-8.0, -8.0)}
+
+
+def sec8_follower() -> "ccfm.Scenario":
+    """Sec. 8's follower (alpha = 0.7, tau = 0.45 s, b = 20 m, U = 10 m/s, the
+    paper's m = 2) with l = 0, where the relative speed has a true limit cycle
+    (with l = 1, as the paper has it, none exists: the diagram above)."""
+    return ccfm.build(m=2.0, l=0.0, leader={"speed": 10.0},
+                      vehicles=[{"alpha": 0.7, "tau": 0.45, "headway": 20.0}],
+                      simulation={"step": 0.45 / 16, "window": 50.0})
+
+
+def _ring_amplitude(kappa: float, kick: tuple[float, float]) -> tuple[float, str]:
+    """Car 1's relative speed (behind car 3) over a ring run's last window, half
+    peak-to-peak (m/s), and the run's status (NaN unless it completed)."""
+    p = DELAYED_OVM_RING["simulation"]
+    s = ccfm.with_overrides(ccfm.build(**DELAYED_OVM_RING), {
+        "kappa": kappa, "simulation.sample_every": 0.05,
+        "simulation.perturbation.speed": kick[0], "simulation.perturbation.headway": kick[1]})
+    tr = ccfm.simulate(s)
+    if tr.status != "completed":
+        return float("nan"), tr.status
+    last = tr.time >= tr.time[-1] - p["window"]
+    v = tr.speed[last, -1] - tr.speed[last, 1]
+    return 0.5 * float(v.max() - v.min()), tr.status
+
+
+def _stable_orbits(doc: dict) -> list[dict]:
+    return [p for p in doc["points"][1:] if p["stable"]]
+
+
+def _agreement(orbits: list[dict], amplitudes) -> float:
+    """The largest relative difference between a run at a stable orbit's kappa that
+    settled on a cycle and that orbit's amplitude (NaN where none did). A run that
+    died out (below 1e-3 m/s) went to the other attractor, the steady flow."""
+    rel = [abs(a / p["relative_speed_amplitude_mps"] - 1) for p, a in zip(orbits, amplitudes) if a > 1e-3]
+    return max(rel) if rel else float("nan")
+
+
+def sec8_orbits_data() -> dict:
+    """The branches `ccfm orbits` continues and the runs that test them: Sec. 8's
+    follower with l = 0 (its cycle supercritical) beside `bifurcation`'s runs;
+    the delayed-OVM ring (subcritical, folding back stable) beside runs from a
+    small and a large kick. Runs are made at each stable orbit's kappa (for the
+    ring from the large kick, which reaches the wave) and at a few kappas around
+    them; ``agreement`` is the largest relative difference between those runs'
+    settled amplitude and their orbits'."""
+    follower = sec8_follower()
+    fo = ccfm.orbits(follower, steps=40)
+    kc = fo["hopf"]["kappa_cr"]
+    f_orbits = _stable_orbits(fo)
+    f_k = [p["parameter"] for p in f_orbits]
+    kappas = np.array([0.9 * kc, 0.95 * kc] + f_k)
+    fb = ccfm.bifurcation(follower, kappas, perturbation=-0.5)
+    ring = ccfm.build(**DELAYED_OVM_RING)
+    ro = ccfm.orbits(ring, steps=60)
+    r_orbits = _stable_orbits(ro)
+    rk = np.array(sorted([p["parameter"] for p in r_orbits] + [1.1, 1.3, 1.5, 1.7, 1.95, 2.05]))
+    runs = {name: [_ring_amplitude(float(k), kick) for k in rk] for name, kick in RING_KICKS.items()}
+    at = {float(k): a for k, (a, _) in zip(rk, runs["large"])}
+    return {"follower": {"orbits": fo, "kappa": kappas, "amplitude": fb["window_amplitude"],
+                         "status": list(fb["status"]),
+                         "agreement": _agreement(f_orbits, fb["window_amplitude"][2:])},
+            "ring": {"orbits": ro, "kappa": rk, "runs": runs,
+                     "agreement": _agreement(r_orbits, [at[p["parameter"]] for p in r_orbits])}}
+
+
+def _draw_branch(ax, doc: dict):
+    """The branch as ccfm orbits draws it: stable orbits solid, unstable dashed, folds marked."""
+    pts = doc["points"]
+    k = [p["parameter"] for p in pts]
+    a = [p["relative_speed_amplitude_mps"] for p in pts]
+    for j in range(1, len(pts)):
+        st = pts[j]["stable"]
+        ax.plot(k[j - 1:j + 1], a[j - 1:j + 1], color="#1a9850" if st else "#d73027", ls="-" if st else "--",
+                lw=1.8)
+    ax.plot([k[0]], [0.0], "ko", ms=5, label="Hopf point")
+    folds = [p for p in doc.get("special_points", []) if p["kind"] == "fold"]
+    if folds:
+        ax.plot([p["parameter"] for p in folds], [p["relative_speed_amplitude_mps"] for p in folds], "s",
+                color="#5e3c99", ms=7, label="fold of cycles")
+    ax.plot([], [], color="#1a9850", label="stable orbits")
+    ax.plot([], [], color="#d73027", ls="--", label="unstable orbits")
+
+
+def plot_sec8_orbits(d: dict, fig):
+    (a1, a2), (m1, m2) = fig.subplots(2, 2, sharex="col", gridspec_kw={"height_ratios": [2.2, 1]})
+    f, r = d["follower"], d["ring"]
+    _draw_branch(a1, f["orbits"])
+    a1.plot(f["kappa"], f["amplitude"], "x", color="#2166ac", ms=6, mew=1.5, label="settled runs (bifurcation)")
+    a1.set_title("Sec. 8's follower with l = 0 (m = 2): a supercritical cycle in the relative speed;\n"
+                 "the headway drifts while it lasts", fontsize=9)
+    _draw_branch(a2, r["orbits"])
+    for (name, runs), mark, col in zip(r["runs"].items(), ("o", "x"), ("#878787", "#2166ac")):
+        kick = RING_KICKS[name]
+        a2.plot(r["kappa"], [a for a, _ in runs], mark, color=col, ms=6, mfc="none" if mark == "o" else None,
+                label=f"runs from a {name} kick ({kick[0]:g} m/s, {kick[1]:g} m)")
+    a2.set_title("the delayed-OVM ring (3 cars, 54 m): an unstable wave from the Hopf point folds back\n"
+                 "stable; between the two a small kick dies out and a large one settles on the wave", fontsize=9)
+    for ax in (a1, a2):
+        ax.set_ylabel("relative-speed amplitude (m/s)")
+        ax.legend(fontsize=7)
+    for ax, doc in ((m1, f["orbits"]), (m2, r["orbits"])):
+        pts = doc["points"][1:]
+        ax.semilogy([p["parameter"] for p in pts], [p["max_multiplier"] for p in pts], ".-", color="#d73027",
+                    lw=1)
+        ax.axhline(1.0, color="0.3", lw=0.8, ls=":")
+        ax.set_ylabel("largest nontrivial |mu|")
+        ax.set_xlabel("kappa")
+
+
 # ---------------------------------------------------------------- simulate --plot
 def simulation_from_file(path: str, summary: dict) -> dict:
     """A run ``ccfm simulate`` wrote, as ``plot_simulation`` draws it: the

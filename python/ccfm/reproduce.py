@@ -155,6 +155,36 @@ def _ring_tables(d):
     return {"ring.csv": (["car", "min_speed_mps", "max_speed_mps", "stops", "wave_speed_mps"], rows)}
 
 
+def _sec8_orbits_tables(d):
+    branches = [(case, p["parameter"], p["relative_speed_amplitude_mps"], p.get("period_s"), p.get("stable"),
+                 p.get("max_multiplier"), p.get("special") or "")
+                for case in ("follower", "ring") for p in d[case]["orbits"]["points"]]
+    f = d["follower"]
+    runs = [("follower", "bifurcation", k, a, st) for k, a, st in zip(f["kappa"], f["amplitude"], f["status"])]
+    runs += [("ring", kick, k, a, st) for kick, rs in d["ring"]["runs"].items()
+             for k, (a, st) in zip(d["ring"]["kappa"], rs)]
+    return {"bifurcation_orbits.csv": (["case", "kappa", "relative_speed_amplitude_mps", "period_s", "stable",
+                                        "max_multiplier", "special"], branches),
+            "bifurcation_orbits_runs.csv": (["case", "kick", "kappa", "relative_speed_amplitude_mps", "status"], runs)}
+
+
+def _sec8_orbits_caption(d) -> str:
+    f, r = d["follower"], d["ring"]
+    fold = next((p for p in r["orbits"].get("special_points", []) if p["kind"] == "fold"), None)
+    return ("Sec. 8 redone with continued branches (ccfm orbits: collocation, Floquet multipliers below; stable "
+            "orbits solid, unstable dashed). With the paper's m = 2, l = 1 no cycle exists (the diagram above); left, "
+            "the same follower with l = 0, where the relative speed has a supercritical cycle at kappa_cr = "
+            f"{f['orbits']['hopf']['kappa_cr']:.4g} (the headway drifting while it lasts), beside bifurcation's runs "
+            f"at the orbits' kappas: equal to {f['agreement']:.1e} relative. Right, three cars on a ring under the "
+            "delayed optimal velocity (examples/delayed_ovm_ring.toml): the wave born at kappa_cr = "
+            f"{r['orbits']['hopf']['kappa_cr']:.4g} is unstable (|mu| > 1), the disturbance that triggers a jam, "
+            + (f"and folds back stable at kappa = {fold['parameter']:.5g}. " if fold else ". ")
+            + "Between the two the steady flow and the stop-and-go wave are both stable: a small kick (o) dies out, a "
+            "large one (x) settles on the stable wave (equal to "
+            f"{r['agreement']:.1e} relative where it does) or, near the fold where the unstable wave closes in on the "
+            "stable one, dies out too; past the fold every run dies out.")
+
+
 def _lag_tables(d):
     rows = [(T, t, *(d["boundary"][T][k][j] for k in ("non_oscillatory", "string_stable", "critical")))
             for T in d["lags"] for j, t in enumerate(d["tau"])]
@@ -181,6 +211,8 @@ FIGURES = [
                      "headway; the lines are the continuum-of-equilibria predictions, linear in kappa - kappa_cr. The "
                      "accurate sweeps are also in ccfm bifurcation's own format, "
                      + ", ".join(f"bifurcation_l{l:g}.csv" for l in d["l"]) + "."),
+    Figure("bifurcation_orbits", "Sec. 8 with continued branches", F.sec8_orbits_data, F.plot_sec8_orbits,
+           (12.0, 6.5), _sec8_orbits_tables, _sec8_orbits_caption),
     Figure("simulations", "simulations of Sec. 9", F.sims_data, F.plot_sims, (9.0, 6.0), _sims_tables,
            lambda d: "Sec. 9. Black: the paper's four-vehicle platoon (vehicle 3 at its critical delay pi/7 s), "
                      f"initially {F.PAPER_INITIAL}. Blue and orange: all delays tau*/3 (non-oscillatory) or 3 tau* "

@@ -237,3 +237,35 @@ def test_sugiyama_figure_is_the_example_and_jams_as_summary_says():
     assert slope == pytest.approx(d["jam"]["wave_speed_mps"], rel=0.02)
     assert slope < 0
     assert d["linear"]["locally_stable"] is False
+
+
+def test_sec8_branches_are_the_cycles_simulations_settle_on():
+    import os
+    example = os.path.join(os.path.dirname(__file__), "..", "..", "examples", "delayed_ovm_ring.toml")
+    assert ccfm.build(**F.DELAYED_OVM_RING).to_toml() == ccfm.load(example).to_toml()
+    d = F.sec8_orbits_data()
+    f, r = d["follower"], d["ring"]
+    # Collocation (40 intervals of degree 4) against RK4 runs at tau/16 over 25
+    # e-folds of their settling (follower) and 1500 s at 0.01 s (ring): measured
+    # 1.5e-5 and 3e-6, the runs' sampling of the extremes and their settling.
+    assert f["agreement"] < 1e-4 and r["agreement"] < 1e-4
+    kc = f["orbits"]["hopf"]["kappa_cr"]
+    # Below kappa_cr the follower's oscillation dies out; every orbit above is stable.
+    assert all(a < 1e-6 for k, a in zip(f["kappa"], f["amplitude"]) if k < kc)
+    assert all(p["stable"] for p in f["orbits"]["points"][1:])
+    # The ring: unstable from the Hopf point to a fold, where a multiplier is 1.
+    pts = r["orbits"]["points"][1:]
+    fold = [p for p in r["orbits"]["special_points"] if p["kind"] == "fold"]
+    mu = fold[0]["multiplier"] if fold else {}
+    assert len(fold) == 1 and fold[0]["refined"] and abs(complex(mu["re"], mu["im"]) - 1) < 1e-6
+    kf, kr = fold[0]["parameter"], r["orbits"]["hopf"]["kappa_cr"]
+    assert not pts[0]["stable"] and pts[0]["max_multiplier"] > 1
+    # Bistable between kappa_cr and the fold: the small kick dies out there, and
+    # past the fold both kicks do.
+    for k, (small, _), (large, _) in zip(r["kappa"], r["runs"]["small"], r["runs"]["large"]):
+        if kr < k < kf:
+            assert small < 1e-6, k
+        if k > kf:
+            assert small < 1e-6 and large < 1e-6, k
+    # Somewhere inside the window the large kick settles on the stable wave.
+    assert any(kr < k < kf and large > 1 for k, (large, _) in zip(r["kappa"], r["runs"]["large"]))

@@ -9,8 +9,8 @@ import pytest
 
 from ccfm.reproduce import reproduce
 
-FIGS = ["stability_chart", "rate_of_convergence", "bifurcation_diagram", "simulations", "timespace", "regime_map",
-        "robust_spread", "laws", "ring", "lag_charts"]
+FIGS = ["stability_chart", "rate_of_convergence", "bifurcation_diagram", "bifurcation_orbits", "simulations",
+        "timespace", "regime_map", "robust_spread", "laws", "ring", "lag_charts"]
 
 
 @pytest.fixture(scope="module")
