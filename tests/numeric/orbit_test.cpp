@@ -8,6 +8,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <complex>
+#include <map>
 #include <numbers>
 #include <random>
 #include <sstream>
@@ -591,4 +593,147 @@ TEST(Orbits, DoublingTheMeshChangesThePeriodByLessThan1e8) {
   const double d40 = std::abs(period[1] - period[0]) / period[1], d80 = std::abs(period[2] - period[1]) / period[2];
   EXPECT_LT(d80, 1e-8);
   EXPECT_LT(d80, d40);
+}
+
+namespace {
+// The IDM follower's run at one kappa from a kick of its relative speed, RK4 at
+// `step` and recorded at every step: vehicle 1's relative speed v = u_0 - u_1.
+struct SimulatedCycles {
+  std::vector<double> up;    // v's upward zero crossings (linear between samples), s
+  std::vector<double> peak;  // each cycle's largest v, the parabola through the three samples about it, m/s
+  std::vector<double> low;   // and its smallest
+};
+SimulatedCycles simulated_cycles(const Scenario& s, double kappa, double kick, double duration, double step) {
+  SimulationCase sc = bifurcation_case(s, 1, kick, false);
+  sc.platoon = sc.platoon.with_kappa(kappa);
+  sc.simulation.duration = duration;
+  sc.simulation.step = step;
+  TrajectoryRecorder rec(step);
+  EXPECT_EQ(simulate(sc, rec).stop.cause, StopCause::Completed);
+  const std::size_t V = rec.vehicles(), n = rec.time.size();
+  std::vector<double> v(n);
+  for (std::size_t r = 0; r < n; ++r) v[r] = rec.speed[r * V] - rec.speed[r * V + 1];
+  SimulatedCycles c;
+  const auto vertex = [&](std::size_t r) {  // the extreme of the parabola through r - 1, r, r + 1
+    const double a = v[r - 1], b = v[r], d = v[r + 1], den = a - 2 * b + d;
+    return b - 0.125 * (d - a) * (d - a) / den;
+  };
+  for (std::size_t r = 1; r + 1 < n; ++r) {
+    if (v[r - 1] < 0 && v[r] >= 0) c.up.push_back(rec.time[r - 1] + step * v[r - 1] / (v[r - 1] - v[r]));
+    if (v[r] > v[r - 1] && v[r] >= v[r + 1] && v[r] > 0) c.peak.push_back(vertex(r));
+    if (v[r] < v[r - 1] && v[r] <= v[r + 1] && v[r] < 0) c.low.push_back(vertex(r));
+  }
+  return c;
+}
+
+// The IDM follower's orbit at kappa = f kappa_cr (80 intervals of degree 4, its
+// multipliers) beside a 600 s run from a kick of its amplitude, RK4 at 2.5 ms.
+struct OrbitAndRun {
+  PeriodicOrbit orbit;
+  OrbitSummary summary;
+  SimulatedCycles run;
+  std::complex<double> dominant{0.0, 0.0};  // the nontrivial multiplier of largest modulus
+};
+const OrbitAndRun& orbit_and_run(double f) {
+  static std::map<double, OrbitAndRun> done;
+  if (const auto it = done.find(f); it != done.end()) return it->second;
+  const Scenario s = idm();
+  const double kappa = f * analyze_boundary(s.platoon, 20).kappa_cr;
+  OrbitOptions opt;
+  opt.mesh.intervals = 80;
+  opt.steps = 60;
+  opt.kappa_to = kappa;
+  const OrbitBranch br = continue_hopf_branch(s.platoon, 20, opt);
+  PeriodicOrbit guess = br.orbits.back();
+  guess.kappa = kappa;
+  const OrbitModel model = pair_model(s.platoon, br.critical_vehicle, 20);
+  OrbitAndRun r;
+  r.orbit = correct_orbit(model.family, br.mesh, guess, guess);
+  EXPECT_GE(r.orbit.iterations, 0);
+  floquet_multipliers(model.family, br.mesh, r.orbit);
+  r.summary = summarize(r.orbit, br.mesh, model, 20);
+  // The nontrivial multiplier of largest modulus: every one but the nearest to 1.
+  const auto& mus = r.orbit.multipliers;
+  const auto trivial =
+      std::min_element(mus.begin(), mus.end(), [](auto a, auto b) { return std::abs(a - 1.0) < std::abs(b - 1.0); });
+  for (auto it = mus.begin(); it != mus.end(); ++it)
+    if (it != trivial && std::abs(*it) > std::abs(r.dominant)) r.dominant = *it;
+  r.run = simulated_cycles(s, kappa, -r.summary.relative_speed_amplitude, 600, 0.0025);
+  return done.emplace(f, std::move(r)).first->second;
+}
+
+// The successive differences d_k = A_{k+1} - A_k of the run's cycle peaks (the
+// peak, v' = 0, is a Poincare section) from where the run is within 1e-3 of its
+// cycle (the map linear to that order) to the last above 1e-6 (beyond it the
+// peaks' sampling error, ~1e-8, shows; the last, not the first, as a complex
+// pair's d_k passes through zero on the way).
+std::vector<double> linear_tail(const OrbitAndRun& r) {
+  const double A = r.summary.relative_speed_amplitude;
+  std::vector<double> d;
+  for (std::size_t k = 0; k + 1 < r.run.peak.size(); ++k) d.push_back(r.run.peak[k + 1] - r.run.peak[k]);
+  const auto first = std::find_if(d.begin(), d.end(), [&](double x) { return std::abs(x) < 1e-3 * A; });
+  const auto last = std::find_if(d.rbegin(), d.rend(), [&](double x) { return std::abs(x) > 1e-6 * A; }).base();
+  return first < last ? std::vector<double>(first, last) : std::vector<double>{};
+}
+}  // namespace
+
+// A stable orbit against the cycle a long simulation settles on, to the
+// issue's tolerances: the period (the mean over the run's last 100 cycles,
+// between upward zero crossings of v) to 1e-6 relative and the amplitude (half
+// peak-to-peak over the last cycle, each extreme the parabola through the
+// samples about it) to 1e-5. Measured 3.5e-10 and 1.2e-7 at 1.05 kappa_cr,
+// 4.7e-9 and 1.1e-7 at 1.5 (the orbit's own error ~1e-10; the rest the run's
+// step and sampling).
+TEST(Orbits, AStableOrbitIsTheSimulatedCycleToItsPeriodAndAmplitude) {
+  for (const double f : {1.05, 1.5}) {
+    const OrbitAndRun& r = orbit_and_run(f);
+    ASSERT_TRUE(r.orbit.stable) << f;
+    const SimulatedCycles& c = r.run;
+    ASSERT_GT(c.up.size(), 200u);
+    const double T = (c.up.back() - c.up[c.up.size() - 101]) / 100;
+    const double A = 0.5 * (c.peak[c.peak.size() - 2] - c.low[c.low.size() - 2]);
+    EXPECT_NEAR(T, r.orbit.period, 1e-6 * r.orbit.period) << f;
+    EXPECT_NEAR(A, r.summary.relative_speed_amplitude, 1e-5 * r.summary.relative_speed_amplitude) << f;
+  }
+}
+
+// The dominant nontrivial Floquet multiplier against the rate at which the run
+// approaches its cycle. Peaks after the transient's nonlinear part give
+// d_k = sum_j c_j mu_j^k over the return map's eigenvalues. At 1.5 kappa_cr the
+// dominant one is real (0.78917; the next 0.116): the geometric mean of
+// d_{k+1} / d_k over the tail, measured 0.78904. At 1.05 it is a complex pair
+// (0.86029 +- 0.11381 i; the next 1e-3): the roots of d_{k+2} = p d_{k+1} +
+// q d_k fitted to the tail, measured 0.86057 +- 0.11280 i, 1.0e-3 away.
+// Allowed: 1e-3 and 5e-3 (the tail starts where the deviation is 1e-3 of the
+// amplitude, so second-order terms are that share of d there; the peaks'
+// sampling error grows relative to d towards its end).
+TEST(Orbits, TheDominantMultiplierIsTheRateASimulationApproachesItsCycleAt) {
+  {
+    const OrbitAndRun& r = orbit_and_run(1.5);
+    const std::complex<double> mu = r.dominant;
+    ASSERT_LT(std::abs(mu.imag()), 1e-12);
+    ASSERT_NEAR(std::abs(mu), r.orbit.max_nontrivial, 1e-12);
+    const std::vector<double> d = linear_tail(r);
+    ASSERT_GT(d.size(), 20u);
+    const double ratio = std::pow(d.back() / d.front(), 1.0 / static_cast<double>(d.size() - 1));
+    EXPECT_NEAR(ratio, mu.real(), 1e-3);
+  }
+  {
+    const OrbitAndRun& r = orbit_and_run(1.05);
+    const std::complex<double> mu = r.dominant;
+    ASSERT_GT(std::abs(mu.imag()), 0.05);
+    const std::vector<double> d = linear_tail(r);
+    ASSERT_GT(d.size(), 30u);
+    Eigen::MatrixXd M(static_cast<Eigen::Index>(d.size() - 2), 2);
+    Eigen::VectorXd y(M.rows());
+    for (Eigen::Index k = 0; k < M.rows(); ++k) {
+      const auto j = static_cast<std::size_t>(k);
+      M(k, 0) = d[j + 1];
+      M(k, 1) = d[j];
+      y(k) = d[j + 2];
+    }
+    const Eigen::Vector2d pq = M.colPivHouseholderQr().solve(y);
+    const std::complex<double> root = 0.5 * (pq(0) + std::sqrt(std::complex<double>(pq(0) * pq(0) + 4 * pq(1))));
+    EXPECT_LT(std::min(std::abs(root - mu), std::abs(root - std::conj(mu))), 5e-3) << root << " " << mu;
+  }
 }
