@@ -66,6 +66,17 @@ OrbitModel pair_model(const Platoon& platoon, std::size_t vehicle, double U) {
   return r;
 }
 
+namespace {
+// The mesh's sizes within what the collocation is built and tested for.
+CollocationMesh checked(const CollocationMesh& m) {
+  if (m.intervals < 4 || m.intervals > 400)
+    throw InputError("mesh intervals = " + std::to_string(m.intervals) + ": must be in [4, 400]");
+  if (m.degree < 2 || m.degree > 8)
+    throw InputError("mesh degree = " + std::to_string(m.degree) + ": must be in [2, 8]");
+  return m;
+}
+}  // namespace
+
 OrbitFamily pair_family(const Platoon& platoon, std::size_t vehicle, double U) {
   return pair_model(platoon, vehicle, U).family;
 }
@@ -117,18 +128,18 @@ enum class Behind { Law, GhrSpeed, GhrHeadway };
 
 // The vehicles k + 1 .. last behind the critical vehicle k at one orbit o, each
 // driven by its predecessor's periodic speed, Newton from `guesses` (each vehicle's
-// nodes; zero where empty), which it updates; the chain stops at a response that
-// does not converge or leaves the model's domain, and, under GHR, at a car with an
-// actuator lag, `note` saying why.
+// response at the orbit before, moved onto o's breaks; zero where empty), which it updates; the chain stops at a
+// response that does not converge or leaves the model's domain, and, under GHR, at a car with an actuator lag, `note`
+// saying why.
 std::vector<VehicleResponse> responses_at(const Platoon& platoon, double U, const PeriodicOrbit& o, std::size_t k,
                                           std::size_t last, const CollocationMesh& mesh,
-                                          std::vector<std::vector<Eigen::VectorXd>>& guesses, std::string& note) {
+                                          std::vector<PeriodicOrbit>& guesses, std::string& note) {
   std::vector<VehicleResponse> out;
   const OtherLaw* law = platoon.other_law();
   const Behind kind = law ? Behind::Law : platoon.m() == 0.0 ? Behind::GhrHeadway : Behind::GhrSpeed;
   const double m = platoon.m(), l = platoon.l();
   const std::size_t N = mesh.intervals * mesh.degree;
-  const auto node_s = [N](std::size_t q) { return static_cast<double>(q) / static_cast<double>(N); };
+  const auto node_s = [&](std::size_t q) { return node_time(o, mesh, q); };
   // A GHR m = 0 car's speed deviation at scaled time s, from its headway's orbit.
   const auto invariant_speed = [&](const PeriodicOrbit& z, const Vehicle& v, double kappa, double s) {
     const double b = v.headway;
@@ -142,6 +153,7 @@ std::vector<VehicleResponse> responses_at(const Platoon& platoon, double U, cons
   // from it.
   PeriodicOrbit predecessor;
   predecessor.period = T;
+  predecessor.breaks = o.breaks;
   const Vehicle& critical = platoon.follower(k);
   for (std::size_t q = 0; q < N; ++q) {
     const double du = kind != Behind::GhrHeadway  ? -o.nodes[q](0)
@@ -171,9 +183,14 @@ std::vector<VehicleResponse> responses_at(const Platoon& platoon, double U, cons
                                                                        v.tau, v.actuator_lag);
                                     },
                                     *law);
-    std::vector<Eigen::VectorXd>& guess = guesses[j - k - 1];
-    if (guess.empty()) guess.assign(N, Eigen::VectorXd::Zero(static_cast<Eigen::Index>(sys.n - 2)));
-    PeriodicOrbit resp = forced_response(sys, 2, input, T, mesh, guess);
+    PeriodicOrbit& guess = guesses[j - k - 1];
+    if (guess.nodes.empty()) {
+      guess.nodes.assign(N, Eigen::VectorXd::Zero(static_cast<Eigen::Index>(sys.n - 2)));
+      guess.breaks = o.breaks;
+    } else if (guess.breaks != o.breaks) {
+      guess = on_breaks(guess, mesh, o.breaks);  // the mesh moved since the orbit before
+    }
+    PeriodicOrbit resp = forced_response(sys, 2, input, T, mesh, guess.nodes, o.breaks);
     VehicleResponse vr;
     vr.vehicle = j;
     vr.converged = resp.iterations >= 0;
@@ -183,7 +200,7 @@ std::vector<VehicleResponse> responses_at(const Platoon& platoon, double U, cons
              " did not converge: the vehicles behind it are not computed at this orbit";
       break;
     }
-    guess = resp.nodes;
+    guess = resp;
     vr.stable = resp.stable;
     vr.max_multiplier = resp.max_nontrivial;
     if (!resp.multipliers.empty()) vr.dominant = resp.multipliers.front();
@@ -243,7 +260,7 @@ void forced_responses(const Platoon& platoon, double U, std::size_t count, const
   r.responses_note.assign(r.orbits.size(), "");
   const std::size_t k = r.critical_vehicle, last = std::min(platoon.size(), k + count);
   if (last <= k) return;
-  std::vector<std::vector<Eigen::VectorXd>> previous(last - k);  // each vehicle's nodes at the orbit before
+  std::vector<PeriodicOrbit> previous(last - k);  // each vehicle's response at the orbit before
   for (std::size_t oi = 0; oi < r.orbits.size(); ++oi) {
     if (progress) progress("responses", oi, r.orbits.size());
     r.responses[oi] = responses_at(platoon, U, r.orbits[oi], k, last, r.mesh, previous, r.responses_note[oi]);
@@ -266,7 +283,7 @@ void forced_responses(const Platoon& platoon, double U, std::size_t count, const
       // Refined: the chain up to this vehicle at each trial orbit, from this orbit's responses.
       VehicleResponse at;
       const PeriodicOrbit located = locate_on_branch(family, r.mesh, o0, o1, [&](const PeriodicOrbit& x) {
-        std::vector<std::vector<Eigen::VectorXd>> guesses = previous;
+        std::vector<PeriodicOrbit> guesses = previous;
         std::string unused;
         const std::vector<VehicleResponse> chain = responses_at(platoon, U, x, k, now.vehicle, r.mesh, guesses, unused);
         if (chain.size() <= p || !chain[p].converged) return std::numeric_limits<double>::quiet_NaN();
@@ -432,7 +449,7 @@ void continue_in_kappa(const OrbitModel& model, double per_state0, double U, con
 
 OrbitBranch continue_hopf_branch(const Platoon& platoon, double U, const OrbitOptions& options) {
   OrbitBranch r;
-  r.mesh = options.mesh;
+  r.mesh = checked(options.mesh);
   if (!platoon.other_law()) pair_model(platoon, 1, U);  // GHR: whether a cycle is born at all, with the reason
   r.boundary = analyze_boundary(platoon, U);
   r.critical_vehicle = r.boundary.critical_vehicle;
@@ -446,7 +463,7 @@ OrbitBranch continue_hopf_branch(const Platoon& platoon, double U, const OrbitOp
 
 OrbitBranch continue_ring_branch(const Platoon& platoon, const Road& road, const OrbitOptions& options) {
   OrbitBranch r;
-  r.mesh = options.mesh;
+  r.mesh = checked(options.mesh);
   r.ring = true;
   const OrbitModel model = ring_orbit_model(platoon, road);
   r.boundary = analyze_ring_boundary(platoon, road);
@@ -499,7 +516,7 @@ OrbitBranch continue_parameter_branch(const ParameterFamily& pf, const OrbitOpti
   const double p_cr =
       *detail::illinois_root(growth, lo, hi, glo, ghi, 1e-13 * std::max(std::abs(lo), std::abs(hi)), 100);
   OrbitBranch r;
-  r.mesh = options.mesh;
+  r.mesh = checked(options.mesh);
   r.ring = ring;
   r.parameter = pf.key;
   r.hopf_value = p_cr;

@@ -72,15 +72,45 @@ struct Place {
   std::size_t interval;
   double xi;
 };
-Place locate(double s, std::size_t L) {
-  const double f = std::floor(s);
-  double r = s - f;
-  long period = static_cast<long>(f);
-  if (r >= 1.0) r = 0.0, ++period;  // rounding
-  const double t = r * static_cast<double>(L);
-  const std::size_t i = std::min(static_cast<std::size_t>(t), L - 1);
-  return {period, i, t - static_cast<double>(i)};
-}
+
+// The L intervals of one period in s: equal (an orbit without breaks, in the
+// arithmetic the uniform mesh always had) or ending at an orbit's breaks.
+class Grid {
+ public:
+  Grid(std::size_t L, const std::vector<double>& breaks) : L_(L), t_(breaks.empty() ? nullptr : &breaks) {
+    if (t_ && t_->size() != L + 1)
+      throw std::invalid_argument("periodic orbit: " + std::to_string(t_->size()) + " breaks for " + std::to_string(L) +
+                                  " intervals");
+  }
+  std::size_t intervals() const { return L_; }
+  // s at local coordinate xi of interval i.
+  double at(std::size_t i, double xi) const {
+    return t_ ? (*t_)[i] + ((*t_)[i + 1] - (*t_)[i]) * xi : (static_cast<double>(i) + xi) / static_cast<double>(L_);
+  }
+  // d xi / d s on interval i, and a quadrature weight on [0, 1] scaled to it.
+  double scale(std::size_t i) const { return t_ ? 1.0 / ((*t_)[i + 1] - (*t_)[i]) : static_cast<double>(L_); }
+  double weigh(double w, std::size_t i) const {
+    return t_ ? w * ((*t_)[i + 1] - (*t_)[i]) : w / static_cast<double>(L_);
+  }
+  Place locate(double s) const {
+    const double f = std::floor(s);
+    double r = s - f;
+    long period = static_cast<long>(f);
+    if (r >= 1.0) r = 0.0, ++period;  // rounding
+    if (!t_) {
+      const double t = r * static_cast<double>(L_);
+      const std::size_t i = std::min(static_cast<std::size_t>(t), L_ - 1);
+      return {period, i, t - static_cast<double>(i)};
+    }
+    const auto up = std::upper_bound(t_->begin() + 1, t_->end() - 1, r);
+    const auto i = static_cast<std::size_t>(up - t_->begin()) - 1;
+    return {period, i, std::clamp((r - (*t_)[i]) / ((*t_)[i + 1] - (*t_)[i]), 0.0, 1.0)};
+  }
+
+ private:
+  std::size_t L_;
+  const std::vector<double>* t_;
+};
 
 // F and its Jacobians A_j (n x n, one per delay) at the inputs x[j] (absolute states).
 struct Linearised {
@@ -121,17 +151,16 @@ Eigen::VectorXd equilibrium(const DdeSystem& sys) {
 
 // The state (deviation) at a place: sum_m l_m(xi) u[node(i, m)], and its d/ds.
 template <class NodeAt>
-Eigen::VectorXd value_at(const Basis& b, std::size_t L, const Place& p, const NodeAt& node) {
+Eigen::VectorXd value_at(const Basis& b, const Place& p, const NodeAt& node) {
   Eigen::VectorXd v = node(p.interval * b.d) * b.value(0, p.xi);
   for (std::size_t m = 1; m <= b.d; ++m) v += node(p.interval * b.d + m) * b.value(m, p.xi);
-  (void)L;
   return v;
 }
 template <class NodeAt>
-Eigen::VectorXd slope_at(const Basis& b, std::size_t L, const Place& p, const NodeAt& node) {
+Eigen::VectorXd slope_at(const Basis& b, const Grid& g, const Place& p, const NodeAt& node) {
   Eigen::VectorXd v = node(p.interval * b.d) * b.slope(0, p.xi);
   for (std::size_t m = 1; m <= b.d; ++m) v += node(p.interval * b.d + m) * b.slope(m, p.xi);
-  return v * static_cast<double>(L);
+  return v * g.scale(p.interval);
 }
 
 // A sparse matrix by its entries (repeats add up). The collocation systems are
@@ -163,7 +192,7 @@ using SparseLu = Eigen::SparseLU<Eigen::SparseMatrix<double>, Eigen::COLAMDOrder
 // assemble()'s order) for nodes u, period T and parameter p: F's values only,
 // where assemble() also takes every derivative.
 Eigen::VectorXd collocation_residuals(const OrbitFamily& family, const CollocationMesh& mesh, const Basis& b,
-                                      const std::vector<Eigen::VectorXd>& u, double T, double p) {
+                                      const Grid& g, const std::vector<Eigen::VectorXd>& u, double T, double p) {
   const std::size_t L = mesh.intervals, d = mesh.degree, N = L * d;
   const DdeSystem sys = family(p);
   const std::size_t n = sys.n, J = sys.delays.size();
@@ -174,14 +203,14 @@ Eigen::VectorXd collocation_residuals(const OrbitFamily& family, const Collocati
   Eigen::VectorXd r(static_cast<Eigen::Index>(n * N));
   for (std::size_t i = 0; i < L; ++i)
     for (std::size_t c = 0; c < d; ++c) {
-      const double s = (static_cast<double>(i) + b.gauss[c]) / static_cast<double>(L);
+      const double s = g.at(i, b.gauss[c]);
       const Place here{0, i, b.gauss[c]};
       for (std::size_t j = 0; j < J; ++j) {
-        const Eigen::VectorXd x = xstar + value_at(b, L, j == 0 ? here : locate(s - sys.delays[j] / T, L), node);
+        const Eigen::VectorXd x = xstar + value_at(b, j == 0 ? here : g.locate(s - sys.delays[j] / T), node);
         for (std::size_t q = 0; q < n; ++q) in[j][q] = Dual3(x(static_cast<Eigen::Index>(q)));
       }
       sys.rhs(in, out);
-      const Eigen::VectorXd du = slope_at(b, L, here, node);
+      const Eigen::VectorXd du = slope_at(b, g, here, node);
       for (std::size_t q = 0; q < n; ++q)
         r(static_cast<Eigen::Index>((i * d + c) * n + q)) = du(static_cast<Eigen::Index>(q)) - T * out[q].value();
     }
@@ -198,12 +227,14 @@ struct Assembly {
 struct Unknowns {
   std::vector<Eigen::VectorXd> u;
   double T, kappa;
+  const std::vector<double>& breaks;  // the orbit's (the reference's too)
 };
 
 Assembly assemble(const OrbitFamily& family, const CollocationMesh& mesh, const Basis& b, const Unknowns& z,
                   const PeriodicOrbit& reference, bool free_kappa, bool affine, const Eigen::VectorXd* tangent,
                   const Eigen::VectorXd* predicted) {
   const std::size_t L = mesh.intervals, d = mesh.degree, N = L * d;
+  const Grid g(L, z.breaks);
   const DdeSystem sys = family(z.kappa);
   // Only an affine family's parameter column takes it (another may not be defined at p + 1).
   const DdeSystem next = free_kappa && affine ? family(z.kappa + 1.0) : DdeSystem{};
@@ -223,12 +254,12 @@ Assembly assemble(const OrbitFamily& family, const CollocationMesh& mesh, const 
   std::vector<Dual3> out(n);
   for (std::size_t i = 0; i < L; ++i)
     for (std::size_t c = 0; c < d; ++c) {
-      const double s = (static_cast<double>(i) + b.gauss[c]) / static_cast<double>(L);
+      const double s = g.at(i, b.gauss[c]);
       const Place here{0, i, b.gauss[c]};
       for (std::size_t j = 0; j < J; ++j) {
-        at[j] = j == 0 ? here : locate(s - sys.delays[j] / z.T, L);
-        x[j] = xstar + value_at(b, L, at[j], node);
-        dxds[j] = slope_at(b, L, at[j], node);
+        at[j] = j == 0 ? here : g.locate(s - sys.delays[j] / z.T);
+        x[j] = xstar + value_at(b, at[j], node);
+        dxds[j] = slope_at(b, g, at[j], node);
       }
       const Linearised lin = linearise(sys, x);
       const auto row = static_cast<Eigen::Index>((i * d + c) * n);
@@ -237,7 +268,7 @@ Assembly assemble(const OrbitFamily& family, const CollocationMesh& mesh, const 
       // d/d nodes: the derivative's own, and every delayed argument's through F.
       for (std::size_t m = 0; m <= d; ++m) {
         const auto col = static_cast<Eigen::Index>(((i * d + m) % N) * n);
-        jac.diagonal(row, col, rows, static_cast<double>(L) * b.slope(m, b.gauss[c]));
+        jac.diagonal(row, col, rows, g.scale(i) * b.slope(m, b.gauss[c]));
       }
       for (std::size_t j = 0; j < J; ++j)
         for (std::size_t m = 0; m <= d; ++m) {
@@ -258,9 +289,9 @@ Assembly assemble(const OrbitFamily& family, const CollocationMesh& mesh, const 
         jac.block(row, col_k, Eigen::VectorXd(f1 - lin.f), -z.T);
       }
       // The phase condition: integral of <u, u_ref'> ds = 0, by the same quadrature.
-      const Eigen::VectorXd ref_slope = slope_at(b, L, here, ref_node);
-      const double w = b.weight[c] / static_cast<double>(L);
-      const Eigen::VectorXd u_here = value_at(b, L, here, node);
+      const Eigen::VectorXd ref_slope = slope_at(b, g, here, ref_node);
+      const double w = g.weigh(b.weight[c], i);
+      const Eigen::VectorXd u_here = value_at(b, here, node);
       a.residual(col_T) += w * u_here.dot(ref_slope);
       for (std::size_t m = 0; m <= d; ++m) {
         const auto col = static_cast<Eigen::Index>(((i * d + m) % N) * n);
@@ -274,8 +305,8 @@ Assembly assemble(const OrbitFamily& family, const CollocationMesh& mesh, const 
     // both ~1e-10 of the column, an inexact Jacobian that slows Newton, not its
     // solution, whose residual is exact).
     const double h = 1e-6 * std::max(1.0, std::abs(z.kappa));
-    const Eigen::VectorXd dR = (collocation_residuals(family, mesh, b, z.u, z.T, z.kappa + h) -
-                                collocation_residuals(family, mesh, b, z.u, z.T, z.kappa - h)) /
+    const Eigen::VectorXd dR = (collocation_residuals(family, mesh, b, g, z.u, z.T, z.kappa + h) -
+                                collocation_residuals(family, mesh, b, g, z.u, z.T, z.kappa - h)) /
                                (2 * h);
     jac.block(0, col_k, dR, 1.0);
   }
@@ -295,7 +326,7 @@ Assembly assemble(const OrbitFamily& family, const CollocationMesh& mesh, const 
   return a;
 }
 
-Unknowns unknowns(const PeriodicOrbit& o) { return {o.nodes, o.period, o.kappa}; }
+Unknowns unknowns(const PeriodicOrbit& o) { return {o.nodes, o.period, o.kappa, o.breaks}; }
 
 Eigen::VectorXd pack(const PeriodicOrbit& o) {
   const std::size_t N = o.nodes.size(), n = static_cast<std::size_t>(o.nodes[0].size());
@@ -344,7 +375,8 @@ PeriodicOrbit newton(const OrbitFamily& family, const CollocationMesh& mesh, Per
     for (const auto& u : z.nodes) scale = std::max(scale, u.lpNorm<Eigen::Infinity>());
     if (step.lpNorm<Eigen::Infinity>() <= 1e-11 * std::max({scale, z.period, std::abs(z.kappa)})) {
       z.iterations = it;
-      z.residual = collocation_residuals(family, mesh, b, z.nodes, z.period, z.kappa).lpNorm<Eigen::Infinity>();
+      z.residual = collocation_residuals(family, mesh, b, Grid(mesh.intervals, z.breaks), z.nodes, z.period, z.kappa)
+                       .lpNorm<Eigen::Infinity>();
       return z;
     }
   }
@@ -357,15 +389,15 @@ PeriodicOrbit newton(const OrbitFamily& family, const CollocationMesh& mesh, Per
 Eigen::VectorXd orbit_state(const PeriodicOrbit& o, const CollocationMesh& mesh, double s) {
   const Basis b(mesh.degree);
   const std::size_t N = o.nodes.size();
-  return value_at(b, mesh.intervals, locate(s, mesh.intervals),
+  return value_at(b, Grid(mesh.intervals, o.breaks).locate(s),
                   [&](std::size_t k) -> const Eigen::VectorXd& { return o.nodes[k % N]; });
 }
 
 Eigen::VectorXd orbit_derivative(const PeriodicOrbit& o, const CollocationMesh& mesh, double s) {
   const Basis b(mesh.degree);
   const std::size_t N = o.nodes.size();
-  return slope_at(b, mesh.intervals, locate(s, mesh.intervals),
-                  [&](std::size_t k) -> const Eigen::VectorXd& { return o.nodes[k % N]; });
+  const Grid g(mesh.intervals, o.breaks);
+  return slope_at(b, g, g.locate(s), [&](std::size_t k) -> const Eigen::VectorXd& { return o.nodes[k % N]; });
 }
 
 PeriodicOrbit correct_orbit(const OrbitFamily& family, const CollocationMesh& mesh, PeriodicOrbit guess,
@@ -376,6 +408,86 @@ PeriodicOrbit correct_orbit(const OrbitFamily& family, const CollocationMesh& me
   return newton(family, mesh, std::move(guess), reference, nullptr, nullptr, max_iterations);
 }
 
+double node_time(const PeriodicOrbit& o, const CollocationMesh& mesh, std::size_t k) {
+  const std::size_t d = mesh.degree, N = mesh.intervals * d;
+  k %= N;
+  return Grid(mesh.intervals, o.breaks).at(k / d, static_cast<double>(k % d) / static_cast<double>(d));
+}
+
+PeriodicOrbit on_breaks(const PeriodicOrbit& o, const CollocationMesh& mesh, std::vector<double> breaks) {
+  PeriodicOrbit r = o;
+  r.breaks = std::move(breaks);
+  for (std::size_t k = 0; k < r.nodes.size(); ++k) r.nodes[k] = orbit_state(o, mesh, node_time(r, mesh, k));
+  return r;
+}
+
+std::vector<double> equidistributed_breaks(const PeriodicOrbit& o, const CollocationMesh& mesh, double* unevenness) {
+  const std::size_t L = mesh.intervals, d = mesh.degree;
+  const Grid g(L, o.breaks);
+  const Basis b(d);
+  // On each interval the polynomial's d-th derivative in s is constant:
+  // sum_m u_m l_m^(d) h^-d, with l_m^(d) = d! / prod_{k != m} (node(m) - node(k)).
+  std::vector<double> weight(d + 1), h(L);
+  for (std::size_t m = 0; m <= d; ++m) {
+    double w = 1.0;
+    for (std::size_t k = 1; k <= d; ++k) w *= static_cast<double>(k);
+    for (std::size_t k = 0; k <= d; ++k)
+      if (k != m) w /= b.node(m) - b.node(k);
+    weight[m] = w;
+  }
+  std::vector<Eigen::VectorXd> D(L);
+  for (std::size_t i = 0; i < L; ++i) {
+    h[i] = 1.0 / g.scale(i);
+    D[i] = Eigen::VectorXd::Zero(o.nodes[0].size());
+    for (std::size_t m = 0; m <= d; ++m) D[i] += weight[m] * o.nodes[(i * d + m) % o.nodes.size()];
+    D[i] /= std::pow(h[i], static_cast<double>(d));
+  }
+  // u^(d+1) at break i from the jump of u^(d) across it, each interval the mean of
+  // its two ends; the monitor is its (d+1)-th root, floored at a tenth of its mean so
+  // that no interval grows without bound where the orbit is nearly polynomial.
+  std::vector<double> at_break(L), rho(L);
+  for (std::size_t i = 0; i < L; ++i) {
+    const std::size_t before = (i + L - 1) % L;
+    at_break[i] = (D[i] - D[before]).norm() / (0.5 * (h[i] + h[before]));
+  }
+  double mean = 0.0;
+  for (std::size_t i = 0; i < L; ++i) {
+    rho[i] = std::pow(0.5 * (at_break[i] + at_break[(i + 1) % L]), 1.0 / static_cast<double>(d + 1));
+    mean += rho[i] * h[i];
+  }
+  double share = 0.0;
+  for (std::size_t i = 0; i < L; ++i) {
+    rho[i] = std::max(rho[i], 0.1 * mean);
+    share = std::max(share, rho[i] * h[i]);
+  }
+  double total = 0.0;
+  for (std::size_t i = 0; i < L; ++i) total += rho[i] * h[i];
+  if (unevenness) *unevenness = total > 0 ? share * static_cast<double>(L) / total : 1.0;
+  // Invert the cumulative monitor (piecewise linear in s) at equal steps.
+  std::vector<double> t(L + 1, 0.0);
+  double below = 0.0;
+  std::size_t i = 0;
+  for (std::size_t k = 1; k < L; ++k) {
+    const double target = total * static_cast<double>(k) / static_cast<double>(L);
+    while (i + 1 < L && below + rho[i] * h[i] < target) {
+      below += rho[i] * h[i];
+      ++i;
+    }
+    t[k] = g.at(i, std::clamp((target - below) / (rho[i] * h[i]), 0.0, 1.0));
+  }
+  t[L] = 1.0;
+  return t;
+}
+
+PeriodicOrbit adapt_mesh(const OrbitFamily& family, const CollocationMesh& mesh, const PeriodicOrbit& o) {
+  double unevenness = 1.0;
+  std::vector<double> t = equidistributed_breaks(o, mesh, &unevenness);
+  if (unevenness <= 2.0) return o;
+  const PeriodicOrbit moved = on_breaks(o, mesh, std::move(t));
+  PeriodicOrbit r = newton(family, mesh, moved, moved, nullptr, nullptr, 12);
+  return r.iterations < 0 ? o : r;
+}
+
 namespace {
 // The full state (deviations) at a place and its scaled time: the orbit's own
 // states interpolated, after the inputs of a forced system at that time.
@@ -384,17 +496,18 @@ using StateAt = std::function<Eigen::VectorXd(const Place&, double s)>;
 // Each collocation point (interval i, Gauss point c) with the places of its
 // delayed arguments and F's linearisation at the states there.
 template <class Visit>
-void for_each_collocation_point(const DdeSystem& sys, const Basis& b, std::size_t L, double T, const StateAt& state,
+void for_each_collocation_point(const DdeSystem& sys, const Basis& b, const Grid& g, double T, const StateAt& state,
                                 Visit&& visit) {
+  const std::size_t L = g.intervals();
   const std::size_t J = sys.delays.size();
   const Eigen::VectorXd xstar = equilibrium(sys);
   std::vector<Eigen::VectorXd> x(J);
   std::vector<Place> at(J);
   for (std::size_t i = 0; i < L; ++i)
     for (std::size_t c = 0; c < b.d; ++c) {
-      const double s = (static_cast<double>(i) + b.gauss[c]) / static_cast<double>(L);
+      const double s = g.at(i, b.gauss[c]);
       for (std::size_t j = 0; j < J; ++j) {
-        at[j] = j == 0 ? Place{0, i, b.gauss[c]} : locate(s - sys.delays[j] / T, L);
+        at[j] = j == 0 ? Place{0, i, b.gauss[c]} : g.locate(s - sys.delays[j] / T);
         x[j] = xstar + state(at[j], s - sys.delays[j] / T);
       }
       visit(i, c, at, linearise(sys, x));
@@ -409,7 +522,8 @@ void for_each_collocation_point(const DdeSystem& sys, const Basis& b, std::size_
 // taken on the past entries it reads (its other columns are zero, and so are the
 // eigenvalues they add: a delay shorter than the period reads only its last tau / T).
 std::vector<std::complex<double>> monodromy_multipliers(const DdeSystem& sys, std::size_t first, double T,
-                                                        const CollocationMesh& mesh, const StateAt& state) {
+                                                        const CollocationMesh& mesh, const Grid& g,
+                                                        const StateAt& state) {
   const Basis b(mesh.degree);
   const std::size_t L = mesh.intervals, d = mesh.degree, N = L * d;
   const std::size_t n = sys.n - first, J = sys.delays.size();
@@ -431,10 +545,10 @@ std::vector<std::complex<double>> monodromy_multipliers(const DdeSystem& sys, st
   };
   Entries W;
   for_each_collocation_point(
-      sys, b, L, T, state, [&](std::size_t i, std::size_t c, const std::vector<Place>& at, const Linearised& lin) {
+      sys, b, g, T, state, [&](std::size_t i, std::size_t c, const std::vector<Place>& at, const Linearised& lin) {
         const auto row = static_cast<Eigen::Index>((i * d + c) * n), rows = static_cast<Eigen::Index>(n);
         for (std::size_t m = 0; m <= d; ++m)
-          W.diagonal(row, column(0, i * d + m), rows, static_cast<double>(L) * b.slope(m, b.gauss[c]));
+          W.diagonal(row, column(0, i * d + m), rows, g.scale(i) * b.slope(m, b.gauss[c]));
         for (std::size_t j = 0; j < J; ++j)
           for (std::size_t m = 0; m <= d; ++m)
             W.block(row, column(at[j].period, at[j].interval * d + m), Eigen::MatrixXd(own(lin.A[j])),
@@ -499,8 +613,8 @@ void floquet_multipliers(const OrbitFamily& family, const CollocationMesh& mesh,
   const Basis b(mesh.degree);
   const std::size_t N = o.nodes.size();
   const auto node = [&](std::size_t k) -> const Eigen::VectorXd& { return o.nodes[k % N]; };
-  o.multipliers = monodromy_multipliers(family(o.kappa), 0, o.period, mesh,
-                                        [&](const Place& p, double) { return value_at(b, mesh.intervals, p, node); });
+  o.multipliers = monodromy_multipliers(family(o.kappa), 0, o.period, mesh, Grid(mesh.intervals, o.breaks),
+                                        [&](const Place& p, double) { return value_at(b, p, node); });
   const std::size_t trivial = trivial_multiplier(o);
   o.trivial_distance = std::abs(o.multipliers[trivial] - 1.0);
   o.max_nontrivial = 0.0;
@@ -510,7 +624,8 @@ void floquet_multipliers(const OrbitFamily& family, const CollocationMesh& mesh,
 }
 
 PeriodicOrbit forced_response(const DdeSystem& sys, std::size_t inputs, const OrbitInput& input, double period,
-                              const CollocationMesh& mesh, std::vector<Eigen::VectorXd> guess, int max_iterations) {
+                              const CollocationMesh& mesh, std::vector<Eigen::VectorXd> guess,
+                              const std::vector<double>& breaks, int max_iterations) {
   const Basis b(mesh.degree);
   const std::size_t L = mesh.intervals, d = mesh.degree, N = L * d;
   const std::size_t n = sys.n - inputs, J = sys.delays.size();
@@ -519,10 +634,12 @@ PeriodicOrbit forced_response(const DdeSystem& sys, std::size_t inputs, const Or
   PeriodicOrbit r;
   r.period = period;
   r.nodes = std::move(guess);
+  r.breaks = breaks;
+  const Grid g(L, r.breaks);
   const auto node = [&](std::size_t k) -> const Eigen::VectorXd& { return r.nodes[k % N]; };
   const StateAt state = [&](const Place& p, double s) {
     Eigen::VectorXd x(static_cast<Eigen::Index>(sys.n));
-    x << input(s), value_at(b, L, p, node);
+    x << input(s), value_at(b, p, node);
     return x;
   };
   const auto size = static_cast<Eigen::Index>(n * N), rows = static_cast<Eigen::Index>(n);
@@ -530,13 +647,13 @@ PeriodicOrbit forced_response(const DdeSystem& sys, std::size_t inputs, const Or
   for (int it = 1; it <= max_iterations; ++it) {
     Eigen::VectorXd residual(size);
     Entries jacobian;
-    for_each_collocation_point(sys, b, L, period, state,
+    for_each_collocation_point(sys, b, g, period, state,
                                [&](std::size_t i, std::size_t c, const std::vector<Place>& at, const Linearised& lin) {
                                  const auto row = static_cast<Eigen::Index>((i * d + c) * n);
-                                 residual.segment(row, rows) = slope_at(b, L, at[0], node) - period * lin.f.tail(rows);
+                                 residual.segment(row, rows) = slope_at(b, g, at[0], node) - period * lin.f.tail(rows);
                                  for (std::size_t m = 0; m <= d; ++m) {
                                    const auto col = static_cast<Eigen::Index>(((i * d + m) % N) * n);
-                                   jacobian.diagonal(row, col, rows, static_cast<double>(L) * b.slope(m, b.gauss[c]));
+                                   jacobian.diagonal(row, col, rows, g.scale(i) * b.slope(m, b.gauss[c]));
                                  }
                                  for (std::size_t j = 0; j < J; ++j)
                                    for (std::size_t m = 0; m <= d; ++m) {
@@ -555,7 +672,7 @@ PeriodicOrbit forced_response(const DdeSystem& sys, std::size_t inputs, const Or
     if (step.lpNorm<Eigen::Infinity>() <= 1e-11 * scale) {
       r.iterations = it;
       r.residual = residual.lpNorm<Eigen::Infinity>();
-      r.multipliers = monodromy_multipliers(sys, inputs, period, mesh, state);
+      r.multipliers = monodromy_multipliers(sys, inputs, period, mesh, g, state);
       r.trivial_distance = std::numeric_limits<double>::quiet_NaN();  // a forced response has none
       r.max_nontrivial = r.multipliers.empty() ? 0.0 : std::abs(r.multipliers.front());
       r.stable = r.max_nontrivial < 1.0;
@@ -570,7 +687,8 @@ double parameter_rate(const OrbitFamily& family, const CollocationMesh& mesh, co
                       const PeriodicOrbit& from, const PeriodicOrbit& to, bool affine) {
   const Basis b(mesh.degree);
   const std::size_t N = o.nodes.size();
-  const Eigen::VectorXd direction = pack(to) - pack(from);
+  const auto here = [&](const PeriodicOrbit& x) { return x.breaks == o.breaks ? x : on_breaks(x, mesh, o.breaks); };
+  const Eigen::VectorXd direction = pack(here(to)) - pack(here(from));
   const Eigen::VectorXd t = direction / weighted_norm(direction, N), z = pack(o);
   // The Jacobian of the collocation and phase equations in [nodes, T, p], bordered
   // by <., t>: its solution x for the right-hand side e_last spans their null
@@ -584,10 +702,12 @@ double parameter_rate(const OrbitFamily& family, const CollocationMesh& mesh, co
   return x(x.size() - 1) / weighted_norm(x, N);
 }
 
-PeriodicOrbit locate_on_branch(const OrbitFamily& family, const CollocationMesh& mesh, const PeriodicOrbit& a,
+PeriodicOrbit locate_on_branch(const OrbitFamily& family, const CollocationMesh& mesh, const PeriodicOrbit& a_own,
                                const PeriodicOrbit& b, const std::function<double(const PeriodicOrbit&)>& test,
                                bool affine) {
-  const std::size_t N = mesh.intervals * mesh.degree, n = static_cast<std::size_t>(a.nodes[0].size());
+  const std::size_t N = mesh.intervals * mesh.degree, n = static_cast<std::size_t>(b.nodes[0].size());
+  // Both ends on b's breaks (the mesh may have moved between them).
+  const PeriodicOrbit a = a_own.breaks == b.breaks ? a_own : on_breaks(a_own, mesh, b.breaks);
   const Eigen::VectorXd za = pack(a), chord = pack(b) - za;
   const double length = weighted_norm(chord, N);
   const Eigen::VectorXd t = chord / length;
@@ -596,7 +716,9 @@ PeriodicOrbit locate_on_branch(const OrbitFamily& family, const CollocationMesh&
   // The orbit on the branch where the hyperplane <z - (za + sigma t), t> = 0 cuts it.
   const auto at = [&](double sigma) {
     const Eigen::VectorXd predicted = za + sigma * t;
-    return newton(family, mesh, unpack(predicted, n), a, &t, &predicted, 20, affine);
+    PeriodicOrbit guess = unpack(predicted, n);
+    guess.breaks = b.breaks;
+    return newton(family, mesh, guess, a, &t, &predicted, 20, affine);
   };
   const double f0 = test(a), f1 = test(b);
   if (!(f0 * f1 < 0)) return failed;                         // NaN too
@@ -608,7 +730,12 @@ PeriodicOrbit locate_on_branch(const OrbitFamily& family, const CollocationMesh&
     best = std::move(o);
     return v;
   };
-  return detail::illinois_root(f, 0.0, length, f0, f1, 1e-12 * length, 60) ? best : failed;
+  if (!detail::illinois_root(f, 0.0, length, f0, f1, 1e-12 * length, 60)) return failed;
+  // Newton from the chord may have left for another part of the branch: the
+  // point located must lie about the chord (a fold's beyond both ends, but near).
+  const Eigen::VectorXd z = pack(best);
+  if (!(weighted_norm(z - za, N) <= 2 * length && weighted_norm(z - pack(b), N) <= 2 * length)) return failed;
+  return best;
 }
 
 std::vector<PeriodicOrbit> continue_orbits(const OrbitFamily& family, const CollocationMesh& mesh,
@@ -618,20 +745,32 @@ std::vector<PeriodicOrbit> continue_orbits(const OrbitFamily& family, const Coll
   std::vector<PeriodicOrbit> out{a, b};
   if (options.multipliers)
     for (PeriodicOrbit& o : out) floquet_multipliers(family, mesh, o);
-  Eigen::VectorXd prev = pack(a), last = pack(b);
+  // The last two orbits on the current breaks (b's, then each new orbit's).
+  std::vector<double> breaks = b.breaks;
+  Eigen::VectorXd prev = pack(a.breaks == breaks ? a : on_breaks(a, mesh, breaks)), last = pack(b);
   double h = options.step > 0 ? options.step : weighted_norm(last - prev, N);
   const double h_max = options.max_step > 0 ? options.max_step : 8 * h;
   for (std::size_t step = 0; step < options.steps;) {
     Eigen::VectorXd t = last - prev;
     t /= weighted_norm(t, N);
     const Eigen::VectorXd predicted = last + h * t;
-    PeriodicOrbit guess = unpack(predicted, n);
-    const PeriodicOrbit reference = unpack(last, n);
+    PeriodicOrbit guess = unpack(predicted, n), reference = unpack(last, n);
+    guess.breaks = reference.breaks = breaks;
     PeriodicOrbit next = newton(family, mesh, guess, reference, &t, &predicted, 12, options.affine);
     if (next.iterations < 0) {
       h /= 2;
       if (h < options.min_step) break;
       continue;
+    }
+    if (mesh.adaptive) {
+      next = adapt_mesh(family, mesh, next);
+      if (next.breaks != breaks) {
+        // The secant's other end onto the new breaks as well.
+        PeriodicOrbit before = unpack(last, n);
+        before.breaks = breaks;
+        breaks = next.breaks;
+        last = pack(on_breaks(before, mesh, breaks));
+      }
     }
     if (options.keep && !options.keep(next)) break;
     if (options.multipliers) floquet_multipliers(family, mesh, next);

@@ -737,3 +737,80 @@ TEST(Orbits, TheDominantMultiplierIsTheRateASimulationApproachesItsCycleAt) {
     EXPECT_LT(std::min(std::abs(root - mu), std::abs(root - std::conj(mu))), 5e-3) << root << " " << mu;
   }
 }
+
+namespace {
+// The orbit of `s` (GHR, U = 30 m/s) at kappa on L intervals, equal or adapted
+// along the branch and once more at kappa.
+struct MeshedOrbit {
+  PeriodicOrbit orbit;
+  CollocationMesh mesh;
+  OrbitModel model;
+};
+MeshedOrbit meshed_orbit(const Scenario& s, double kappa, std::size_t L, bool adaptive) {
+  OrbitOptions opt;
+  opt.mesh.intervals = L;
+  opt.mesh.adaptive = adaptive;
+  opt.steps = 200;
+  opt.kappa_to = kappa;
+  const OrbitBranch br = continue_hopf_branch(s.platoon, 30, opt);
+  PeriodicOrbit guess = br.orbits.back();
+  guess.kappa = kappa;
+  MeshedOrbit r{{}, br.mesh, pair_model(s.platoon, br.critical_vehicle, 30)};
+  r.orbit = correct_orbit(r.model.family, r.mesh, guess, guess);
+  EXPECT_GE(r.orbit.iterations, 0) << L;
+  if (adaptive) r.orbit = adapt_mesh(r.model.family, r.mesh, r.orbit);
+  floquet_multipliers(r.model.family, r.mesh, r.orbit);
+  return r;
+}
+}  // namespace
+
+// A steep orbit: GHR with l = 0 and m = -2 (the relative speed's equation
+// v' = -kappa alpha v / (U - v)^2 at t - tau, alpha = 0.7, tau = 0.5 s) at 2.3
+// kappa_cr, where the cycle's period is 31 delays and its relative speed swings
+// 193 m/s about a speed of 30. On 40 equal intervals the period is 1.1e-3 off
+// the 320-interval value, the equation between the collocation points 13% off
+// (equation_residual), and a spurious multiplier 2.19 calls the orbit unstable.
+// No multiplier is near the trivial one, 1: the nearest is 1 away (on 320: 3e-10).
+// On 40 intervals moved to equidistribute the error estimate (their longest
+// ~100 times the shortest): the period 6.6e-7 off, the residual 1.3e-4, the
+// orbit stable as on 320, the trivial multiplier 1.7e-4 from 1 (3.2e-7 on 80,
+// 7.5e-9 on 160; equal intervals: 1, 0.03, 7.6e-5). Asked: 1e-5, 1e-3, the fine
+// mesh's verdict, and the trivial multiplier within 1e-3.
+TEST(Orbits, AnAdaptiveMeshResolvesASteepOrbitThatEqualIntervalsMiss) {
+  const Scenario s = ghr(-2, 0, 0.7);
+  const double kappa = 2.3 * analyze_boundary(s.platoon, 30).kappa_cr;
+  const MeshedOrbit fine = meshed_orbit(s, kappa, 320, false), equal = meshed_orbit(s, kappa, 40, false),
+                    adapted = meshed_orbit(s, kappa, 40, true);
+  const double T = fine.orbit.period;
+  ASSERT_GT(T, 30 * 0.5);
+  EXPECT_GT(std::abs(equal.orbit.period / T - 1), 1e-4);  // what the adaptation is for
+  EXPECT_LT(std::abs(adapted.orbit.period / T - 1), 1e-5);
+  EXPECT_GT(equation_residual(equal.model.family, equal.mesh, equal.orbit), 1e-2);
+  EXPECT_LT(equation_residual(adapted.model.family, adapted.mesh, adapted.orbit), 1e-3);
+  ASSERT_EQ(adapted.orbit.breaks.size(), 41u);
+  const auto& t = adapted.orbit.breaks;
+  double lo = 1, hi = 0;
+  for (std::size_t i = 0; i < 40; ++i) lo = std::min(lo, t[i + 1] - t[i]), hi = std::max(hi, t[i + 1] - t[i]);
+  EXPECT_GT(hi / lo, 10.0);
+  EXPECT_TRUE(fine.orbit.stable);
+  EXPECT_EQ(adapted.orbit.stable, fine.orbit.stable);
+  EXPECT_LT(adapted.orbit.trivial_distance, 1e-3);
+  EXPECT_GT(equal.orbit.trivial_distance, 1e-2);
+}
+
+// Where the error estimate is even (a near-sinusoidal orbit, as along the IDM
+// follower's branch) the mesh does not move, and the branch is the one on
+// equal intervals bit for bit.
+TEST(Orbits, AnEvenErrorLeavesTheMeshAsItIs) {
+  const Scenario s = idm();
+  OrbitOptions opt;
+  opt.steps = 30;
+  const OrbitBranch adaptive = continue_hopf_branch(s.platoon, 20, opt);
+  opt.mesh.adaptive = false;
+  const OrbitBranch equal = continue_hopf_branch(s.platoon, 20, opt);
+  ASSERT_EQ(adaptive.orbits.size(), equal.orbits.size());
+  for (std::size_t k = 0; k < equal.orbits.size(); ++k) {
+    EXPECT_TRUE(adaptive.orbits[k].breaks.empty()) << k;
+    EXPECT_EQ(adaptive.orbits[k].period, equal.orbits[k].period) << k;
+  }
+}

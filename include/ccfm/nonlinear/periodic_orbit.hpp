@@ -3,12 +3,14 @@
 // (dde_system.hpp) by orthogonal collocation, the method of DDE-BIFTOOL
 // (K. Engelborghs, T. Luzyanina, K. J. in 't Hout, D. Roose, SIAM J. Sci. Comput.
 // 22 (2000) 1593): in the scaled time s = t / T the orbit is a periodic
-// piecewise polynomial of degree d on L equal intervals, which satisfies the
+// piecewise polynomial of degree d on L intervals, which satisfies the
 // equation at the d Gauss-Legendre points of each interval; an integral phase
 // condition fixes its phase. Newton's method takes the exact Jacobian (F's
 // derivatives on dual numbers); the branch is continued in kappa by
-// pseudo-arclength; the Floquet multipliers are the eigenvalues of the
-// collocation system's monodromy matrix. docs/orbits.md.
+// pseudo-arclength, the intervals moved along the branch to equidistribute the
+// collocation error (de Boor's criterion, as AUTO and DDE-BIFTOOL adapt theirs);
+// the Floquet multipliers are the eigenvalues of the collocation system's
+// monodromy matrix. docs/orbits.md.
 #include <complex>
 #include <cstddef>
 #include <functional>
@@ -27,15 +29,22 @@ namespace ccfm {
 using OrbitFamily = std::function<DdeSystem(double kappa)>;
 
 struct CollocationMesh {
-  std::size_t intervals = 40;  // L, equal in s
+  std::size_t intervals = 40;  // L per period
   std::size_t degree = 4;      // d: Lagrange polynomials on d + 1 equispaced nodes per interval
+  /// Move the intervals' ends along a branch (continue_orbits) where the error
+  /// estimate is uneven (adapt_mesh): shorter intervals where the orbit is steep.
+  /// Off: L equal intervals throughout.
+  bool adaptive = true;
 };
 
-/// One periodic orbit: the state at the L d mesh nodes s_k = k / (L d) (periodic:
-/// node L d is node 0), its period and parameter, and its Floquet multipliers.
+/// One periodic orbit: the state at the L d mesh nodes (node i d + m at s = t_i +
+/// (t_{i+1} - t_i) m / d on interval i; periodic: node L d is node 0), its period and
+/// parameter, and its Floquet multipliers.
 struct PeriodicOrbit {
   double kappa = 0.0, period = 0.0;    // -, s
   std::vector<Eigen::VectorXd> nodes;  // deviations from the system's equilibrium
+  /// The intervals' ends t_0 = 0 < t_1 < ... < t_L = 1 in s; empty: t_i = i / L.
+  std::vector<double> breaks;
   /// Sorted by modulus, largest first, the trivial one (the phase shift, 1) among them.
   std::vector<std::complex<double>> multipliers;
   double trivial_distance = 0.0;  // |mu - 1| of the one taken as trivial
@@ -48,6 +57,25 @@ struct PeriodicOrbit {
 /// The orbit's state at scaled time s (any real: periodic), and d/ds of it.
 Eigen::VectorXd orbit_state(const PeriodicOrbit& o, const CollocationMesh& mesh, double s);
 Eigen::VectorXd orbit_derivative(const PeriodicOrbit& o, const CollocationMesh& mesh, double s);
+/// Node k's scaled time s in [0, 1).
+double node_time(const PeriodicOrbit& o, const CollocationMesh& mesh, std::size_t k);
+
+/// The same orbit on other breaks (its piecewise polynomial evaluated at their
+/// nodes; empty: equal intervals).
+PeriodicOrbit on_breaks(const PeriodicOrbit& o, const CollocationMesh& mesh, std::vector<double> breaks);
+
+/// The breaks that equidistribute the collocation error estimate of o: on each
+/// interval |u^(d+1)|^(1 / (d + 1)) h, u^(d+1) estimated from the jumps of the
+/// polynomials' constant d-th derivative between neighbours (de Boor; AUTO and
+/// DDE-BIFTOOL use this monitor). `unevenness` receives the estimate's largest
+/// share over its mean on o's own breaks (1: already even).
+std::vector<double> equidistributed_breaks(const PeriodicOrbit& o, const CollocationMesh& mesh,
+                                           double* unevenness = nullptr);
+
+/// o corrected on equidistributed breaks at its parameter, when its error
+/// estimate is uneven by more than a factor 2 (otherwise, or when Newton fails
+/// there, o itself; multipliers not computed).
+PeriodicOrbit adapt_mesh(const OrbitFamily& family, const CollocationMesh& mesh, const PeriodicOrbit& o);
 
 /// Newton's method on the collocation equations and the phase condition (relative
 /// to `reference`'s derivative), at fixed kappa; nullopt-like: iterations < 0 when it
@@ -70,11 +98,12 @@ using OrbitInput = std::function<Eigen::VectorXd(double s)>;
 /// The periodic response, of the input's period, of a system whose first
 /// `inputs` states are given by `input` (their equations unused) and whose
 /// others follow their equations: Newton on the collocation equations of those
-/// from `guess` (their values at the L d nodes; iterations < 0 when it did not
-/// converge), and their Floquet multipliers with the input held (no trivial
-/// one: max_nontrivial is the largest modulus, trivial_distance NaN).
+/// from `guess` (their values at the L d nodes of `breaks`; iterations < 0 when
+/// it did not converge), and their Floquet multipliers with the input held (no
+/// trivial one: max_nontrivial is the largest modulus, trivial_distance NaN).
 PeriodicOrbit forced_response(const DdeSystem& sys, std::size_t inputs, const OrbitInput& input, double period,
-                              const CollocationMesh& mesh, std::vector<Eigen::VectorXd> guess, int max_iterations = 30);
+                              const CollocationMesh& mesh, std::vector<Eigen::VectorXd> guess,
+                              const std::vector<double>& breaks = {}, int max_iterations = 30);
 
 struct ContinuationOptions {
   std::size_t steps = 40;   // points after the first two
@@ -96,7 +125,9 @@ struct ContinuationOptions {
 /// Pseudo-arclength continuation from two converged orbits `a`, `b` (b following a),
 /// in the norm |z|^2 = mean |x|^2 + T^2 + kappa^2 over the nodes. Each step
 /// predicts along the secant and corrects under the arclength condition;
-/// a failed correction halves the step. Returns a, b and the points after.
+/// a failed correction halves the step. With mesh.adaptive each new orbit is
+/// moved onto equidistributed breaks where its error estimate is uneven
+/// (adapt_mesh), and the secant taken on them. Returns a, b and the points after.
 std::vector<PeriodicOrbit> continue_orbits(const OrbitFamily& family, const CollocationMesh& mesh,
                                            const PeriodicOrbit& a, const PeriodicOrbit& b,
                                            const ContinuationOptions& options);
