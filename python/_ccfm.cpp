@@ -234,14 +234,15 @@ PYBIND11_MODULE(_ccfm, m) {
                                        : analyze_boundary(s.platoon, s.leader.final_speed()))
         .dump();
   });
-  m.def("orbits_json",
-        [](const Scenario& s, std::size_t steps, std::optional<double> to, const std::string& parameter) {
-          py::gil_scoped_release release;
-          OrbitOptions opt;
-          opt.steps = steps;
-          opt.kappa_to = to;
-          return orbits_json(s, scenario_branch(s, parameter, opt)).dump();
-        });
+  m.def("orbits_json", [](const Scenario& s, std::size_t steps, std::optional<double> to, const std::string& parameter,
+                          std::size_t intervals, std::size_t degree, bool adaptive) {
+    py::gil_scoped_release release;
+    OrbitOptions opt;
+    opt.steps = steps;
+    opt.kappa_to = to;
+    opt.mesh = {intervals, degree, adaptive};
+    return orbits_json(s, scenario_branch(s, parameter, opt)).dump();
+  });
   m.def("design_parameter_json", [](const Scenario& s, const std::string& key, std::size_t vehicle,
                                     std::optional<double> from, std::optional<double> to, std::optional<double> speed) {
     py::gil_scoped_release release;

@@ -29,10 +29,11 @@ void print_orbits(const Scenario& s, const OrbitBranch& b, const std::string& cs
         s.source, h.law, b.critical_vehicle, b.speed, b.spacing);
   std::cout << fmt::format(
       "Born at the Hopf point {} = {:.6g} ({}{}; period {:.4g} s), continued in {} by collocation on {} "
-      "intervals of degree {}:\n\n",
+      "{}intervals of degree {}:\n\n",
       b.parameter == "kappa" ? "kappa_cr" : b.parameter, b.hopf_value, to_string(h.classification),
       h.ring_mode ? fmt::format(", the mode-{} wave", *h.ring_mode) : "", 2 * std::numbers::pi / h.omega0,
-      b.parameter == "kappa" ? "kappa" : b.parameter + " (kappa held)", b.mesh.intervals, b.mesh.degree);
+      b.parameter == "kappa" ? "kappa" : b.parameter + " (kappa held)", b.mesh.intervals,
+      b.mesh.adaptive ? "adaptive " : "", b.mesh.degree);
   std::cout << csv;
   if (!b.ended.empty()) std::cout << fmt::format("\nThe branch ends: {}.\n", b.ended);
   if (b.orbits.empty()) return;
@@ -68,6 +69,20 @@ void print_orbits(const Scenario& s, const OrbitBranch& b, const std::string& cs
         p.refined ? fmt::format("located to Newton's tolerance (the crossing multiplier there {:.6g}{:+.2g}i)",
                                 p.multiplier.real(), p.multiplier.imag())
                   : std::string("estimated by interpolation (its refinement did not converge)"));
+  // The trivial multiplier is 1 exactly for the delay equation; how far the
+  // collocation's is from 1 says how well the mesh resolves the orbit.
+  std::size_t unresolved = 0, worst = 0;
+  for (std::size_t k = 0; k < b.orbits.size(); ++k)
+    if (b.orbits[k].trivial_distance > 1e-6) {
+      ++unresolved;
+      if (b.orbits[k].trivial_distance > b.orbits[worst].trivial_distance || unresolved == 1) worst = k;
+    }
+  if (unresolved > 0)
+    std::cerr << fmt::format(
+        "ccfm: warning: at {} orbit{} the trivial Floquet multiplier is more than 1e-6 from 1 (at most {:.2g}, at "
+        "{} = {:.6g}): the mesh does not resolve {}, and {} stability is uncertain; try more --intervals\n",
+        unresolved, unresolved == 1 ? "" : "s", b.orbits[worst].trivial_distance, b.parameter, b.orbits[worst].kappa,
+        unresolved == 1 ? "it" : "them", unresolved == 1 ? "its" : "their");
   for (std::size_t k = 0; k < b.orbits.size(); ++k)
     if (!b.responses_note[k].empty()) {
       std::cout << fmt::format("At {} = {:.6g} and on: {}.\n", b.parameter, b.orbits[k].kappa, b.responses_note[k]);
@@ -81,7 +96,7 @@ void register_orbits(CLI::App& app, int& exit_code) {
       "orbits", "The branch of periodic orbits from the Hopf point, continued in kappa, with Floquet multipliers");
   struct Args {
     ScenarioArgs scenario;
-    std::string parameter = "kappa", out;
+    std::string parameter = "kappa", out, mesh = "adaptive";
     std::optional<double> to;
     std::size_t steps = 40, intervals = 40, degree = 4, responses = 1000;
     bool json = false, quiet = false;
@@ -104,6 +119,11 @@ void register_orbits(CLI::App& app, int& exit_code) {
   cmd->add_option("--degree", a->degree, "Collocation polynomials' degree")
       ->capture_default_str()
       ->check(CLI::Range(2, 8));
+  cmd->add_option("--mesh", a->mesh,
+                  "adaptive: the intervals move along the branch to even out the collocation error; uniform: "
+                  "equal intervals throughout")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"adaptive", "uniform"}));
   cmd->add_option("--responses", a->responses, "Vehicles behind the critical one whose periodic responses are computed")
       ->capture_default_str()
       ->check(CLI::Range(0, 1000000));
@@ -121,7 +141,7 @@ void register_orbits(CLI::App& app, int& exit_code) {
     OrbitOptions opt;
     opt.steps = a->steps;
     opt.kappa_to = a->to;
-    opt.mesh = {a->intervals, a->degree};
+    opt.mesh = {a->intervals, a->degree, a->mesh == "adaptive"};
     opt.responses = a->responses;
     // A long branch (many points, many vehicles behind) says where it is every 2 s.
     auto last = std::chrono::steady_clock::now();

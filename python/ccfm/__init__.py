@@ -180,14 +180,19 @@ def hopf(s: Scenario) -> dict:
     return json.loads(_ccfm.hopf_json(s))
 
 
-def orbits(s: Scenario, steps: int = 40, to: float | None = None, parameter: str = "kappa") -> dict:
+def orbits(s: Scenario, steps: int = 40, to: float | None = None, parameter: str = "kappa", intervals: int = 40,
+           degree: int = 4, mesh: str = "adaptive") -> dict:
     """The branch of periodic orbits born at the Hopf point, continued in
     ``parameter`` (kappa, or a --set key such as ``"vehicle.1.tau"`` with kappa
     held; then ``to`` is required: the Hopf point is sought between the
     scenario's value and it; see ``ccfm orbits``): orbits.json as a dict;
     ``points`` holds the Hopf point first, then each orbit with its period,
-    stability and Floquet multipliers."""
-    return json.loads(_ccfm.orbits_json(s, steps, to, parameter))
+    stability and Floquet multipliers. The collocation mesh: ``intervals`` per
+    period (4 to 400) of ``degree`` (2 to 8), ``mesh`` "adaptive" (the
+    intervals move to even out the error) or "uniform"."""
+    if mesh not in ("adaptive", "uniform"):
+        raise InputError(f"mesh = {mesh!r}: must be 'adaptive' or 'uniform'")
+    return json.loads(_ccfm.orbits_json(s, steps, to, parameter, intervals, degree, mesh == "adaptive"))
 
 
 def design(tau: float, speed: float, headway: float, m: float = 2.0, l: float = 1.0, kappa: float = 1.0,

@@ -441,6 +441,26 @@ def test_orbits_on_a_ring_follow_its_normal_form_and_fold():
     assert doc["points"][-1]["stable"] is True  # past the fold, the stop-and-go wave
 
 
+def test_orbits_adaptive_mesh_resolves_a_steep_branch_the_uniform_one_does_not():
+    # GHR with l = 0 and m = -2 (tests/numeric/orbit_test.cpp has the reference on 320 intervals):
+    # the adapted mesh's trivial multiplier stays within 1e-6 of 1 on 80 intervals, moving its
+    # intervals up to tens of times apart; 40 equal intervals lose it.
+    s = ccfm.load(os.path.join(EXAMPLES, "single_follower.toml"), {
+        "m": -2, "l": 0, "vehicle.1.alpha": 0.7, "vehicle.1.tau": 0.5, "leader.speed": 30})
+    kc = ccfm.hopf(s)["kappa_cr"]
+    adapted = ccfm.orbits(s, steps=200, to=2.3 * kc, intervals=80)
+    uniform = ccfm.orbits(s, steps=200, to=2.3 * kc, intervals=40, mesh="uniform")
+    assert adapted["mesh"]["adaptive"] is True and uniform["mesh"]["adaptive"] is False
+    assert max(p["trivial_multiplier_error"] for p in adapted["points"]) < 1e-6
+    assert max(p["mesh_ratio"] for p in adapted["points"]) > 10
+    assert max(p["trivial_multiplier_error"] for p in uniform["points"]) > 1e-2
+    assert all(p["mesh_ratio"] == 1 for p in uniform["points"])
+    with pytest.raises(ccfm.InputError, match="mesh = 'fine'"):
+        ccfm.orbits(s, mesh="fine")
+    with pytest.raises(ccfm.InputError, match=r"mesh intervals = 2: must be in \[4, 400\]"):
+        ccfm.orbits(s, intervals=2)
+
+
 def test_orbits_in_a_delay_start_at_the_critical_delay():
     s = ccfm.load(os.path.join(EXAMPLES, "idm_follower.toml"))
     doc = ccfm.orbits(s, steps=3, to=3.0, parameter="vehicle.1.tau")

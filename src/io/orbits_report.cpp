@@ -1,5 +1,6 @@
 #include "ccfm/io/orbits_report.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -97,7 +98,7 @@ nlohmann::json orbits_json(const Scenario& s, const OrbitBranch& b) {
     const Row& r = rs[k];
     nlohmann::json mu = nlohmann::json::array(), responses = nlohmann::json::array();
     int iterations = 0;
-    double residual = 0;
+    double residual = 0, mesh_ratio = 1, trivial = 0;
     std::optional<bool> critical_stable;
     std::string note;
     if (k > 0) {
@@ -105,7 +106,15 @@ nlohmann::json orbits_json(const Scenario& s, const OrbitBranch& b) {
       for (const auto& m : o.multipliers) mu.push_back(to_json(m));
       iterations = o.iterations;
       residual = o.residual;
+      trivial = o.trivial_distance;
       critical_stable = o.stable;
+      // The longest interval over the shortest (1 on equal intervals).
+      double lo = 1, hi = 0;
+      for (std::size_t i = 0; i + 1 < o.breaks.size(); ++i) {
+        lo = std::min(lo, o.breaks[i + 1] - o.breaks[i]);
+        hi = std::max(hi, o.breaks[i + 1] - o.breaks[i]);
+      }
+      if (hi > 0) mesh_ratio = hi / lo;
       note = b.responses_note[k - 1];
       for (const VehicleResponse& v : b.responses[k - 1])
         responses.push_back(
@@ -133,7 +142,9 @@ nlohmann::json orbits_json(const Scenario& s, const OrbitBranch& b) {
                       {"responses", responses},
                       {"responses_note", note.empty() ? nlohmann::json(nullptr) : nlohmann::json(note)},
                       {"newton_iterations", iterations},
-                      {"residual", residual}});
+                      {"residual", residual},
+                      {"trivial_multiplier_error", trivial},
+                      {"mesh_ratio", mesh_ratio}});
   }
   nlohmann::json special = nlohmann::json::array();
   for (const SpecialPoint& p : b.special_points)
@@ -177,7 +188,7 @@ nlohmann::json orbits_json(const Scenario& s, const OrbitBranch& b) {
             {"limit_cycle_side", h.limit_cycle_side},
             {"alpha_prime", h.alpha_prime},
             {"prediction_range", to_json(h.prediction_range)}}},
-          {"mesh", {{"intervals", b.mesh.intervals}, {"degree", b.mesh.degree}}},
+          {"mesh", {{"intervals", b.mesh.intervals}, {"degree", b.mesh.degree}, {"adaptive", b.mesh.adaptive}}},
           {"special_points_located", true},  // every one refined unless its "refined" says not
           {"special_points", special},
           {"ended", b.ended.empty() ? nlohmann::json(nullptr) : nlohmann::json(b.ended)},

@@ -276,6 +276,11 @@ cli_test(orbits_ring 0 "ring of 3 on 54 m.*subcritical, the mode-1 wave(.|\n)*A 
 cli_test(bifurcation_orbits_ring 0 "Wrote .*bifurcation.csv" bifurcation ${LAWS}/delayed_ovm_ring.toml --kappa 1.1:1.5:2 --set simulation.duration=300 --orbits -q --out ${CMAKE_CURRENT_BINARY_DIR}/out/bifo_ring)
 # Another continuation parameter: one car's delay on the ring, kappa held; a key the scenario holds no number under.
 cli_test(orbits_parameter 0 "Born at the Hopf point vehicle.1.tau = 0.80029.*continued in vehicle.1.tau [(]kappa held[)](.|\n)*A fold at vehicle.1.tau = 0.48" orbits ${LAWS}/delayed_ovm_ring.toml --parameter vehicle.1.tau --to 1.2 --steps 40)
+# A steep orbit (GHR, l = 0, m = -2, to 2.3 kappa_cr): on 40 equal intervals the trivial multiplier
+# strays from 1 and the command says the mesh does not resolve those orbits; --mesh takes two values.
+set(STEEP --set m=-2 --set l=0 --set vehicle.1.alpha=0.7 --set vehicle.1.tau=0.5 --set leader.speed=30 --to 9300 --steps 200)
+cli_test(orbits_unresolved 0 "warning: at [0-9]+ orbits the trivial Floquet multiplier is more than 1e-6 from 1 .*try more --intervals" orbits ${LAWS}/single_follower.toml ${STEEP} --mesh uniform)
+cli_test(orbits_mesh_bad 2 "--mesh: fine not in .adaptive,uniform." orbits ${LAWS}/idm_follower.toml --mesh fine)
 cli_test(orbits_parameter_unknown 2 "--parameter = \"tau\": must be kappa or a number the scenario holds" orbits ${LAWS}/idm_follower.toml --parameter tau --to 1)
 cli_test(orbits_parameter_no_to 2 "--parameter vehicle.1.tau: give --to" orbits ${LAWS}/idm_follower.toml --parameter vehicle.1.tau)
 cli_test(simulate_plot_no_trajectory 2 "--plot draws the trajectory: it cannot be drawn with --no-trajectory" simulate --plot --no-trajectory --out ${CMAKE_CURRENT_BINARY_DIR}/out/nop)
