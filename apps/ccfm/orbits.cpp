@@ -96,7 +96,7 @@ void register_orbits(CLI::App& app, int& exit_code) {
       "orbits", "The branch of periodic orbits from the Hopf point, continued in kappa, with Floquet multipliers");
   struct Args {
     ScenarioArgs scenario;
-    std::string parameter = "kappa", out, mesh = "adaptive";
+    std::string parameter = "kappa", out, mesh = "adaptive", switch_to;
     std::optional<double> to;
     std::size_t steps = 40, intervals = 40, degree = 4, responses = 1000;
     bool json = false, quiet = false;
@@ -124,6 +124,10 @@ void register_orbits(CLI::App& app, int& exit_code) {
                   "equal intervals throughout")
       ->capture_default_str()
       ->check(CLI::IsMember({"adaptive", "uniform"}));
+  cmd->add_option("--switch", a->switch_to,
+                  "pd: past a vehicle's period doubling, follow its response of twice the period (and drive the "
+                  "vehicles behind with it)")
+      ->check(CLI::IsMember({"pd"}));
   cmd->add_option("--responses", a->responses, "Vehicles behind the critical one whose periodic responses are computed")
       ->capture_default_str()
       ->check(CLI::Range(0, 1000000));
@@ -143,6 +147,7 @@ void register_orbits(CLI::App& app, int& exit_code) {
     opt.kappa_to = a->to;
     opt.mesh = {a->intervals, a->degree, a->mesh == "adaptive"};
     opt.responses = a->responses;
+    opt.switch_pd = a->switch_to == "pd";
     // A long branch (many points, many vehicles behind) says where it is every 2 s.
     auto last = std::chrono::steady_clock::now();
     if (!a->quiet)

@@ -181,7 +181,7 @@ def hopf(s: Scenario) -> dict:
 
 
 def orbits(s: Scenario, steps: int = 40, to: float | None = None, parameter: str = "kappa", intervals: int = 40,
-           degree: int = 4, mesh: str = "adaptive") -> dict:
+           degree: int = 4, mesh: str = "adaptive", switch: str | None = None) -> dict:
     """The branch of periodic orbits born at the Hopf point, continued in
     ``parameter`` (kappa, or a --set key such as ``"vehicle.1.tau"`` with kappa
     held; then ``to`` is required: the Hopf point is sought between the
@@ -189,10 +189,15 @@ def orbits(s: Scenario, steps: int = 40, to: float | None = None, parameter: str
     ``points`` holds the Hopf point first, then each orbit with its period,
     stability and Floquet multipliers. The collocation mesh: ``intervals`` per
     period (4 to 400) of ``degree`` (2 to 8), ``mesh`` "adaptive" (the
-    intervals move to even out the error) or "uniform"."""
+    intervals move to even out the error) or "uniform". ``switch="pd"``: past a
+    vehicle's period doubling, its response of twice the period (``ccfm orbits
+    --switch pd``)."""
     if mesh not in ("adaptive", "uniform"):
         raise InputError(f"mesh = {mesh!r}: must be 'adaptive' or 'uniform'")
-    return json.loads(_ccfm.orbits_json(s, steps, to, parameter, intervals, degree, mesh == "adaptive"))
+    if switch not in (None, "pd"):
+        raise InputError(f"switch = {switch!r}: must be None or 'pd'")
+    return json.loads(_ccfm.orbits_json(s, steps, to, parameter, intervals, degree, mesh == "adaptive",
+                                        switch == "pd"))
 
 
 def design(tau: float, speed: float, headway: float, m: float = 2.0, l: float = 1.0, kappa: float = 1.0,

@@ -461,6 +461,20 @@ def test_orbits_adaptive_mesh_resolves_a_steep_branch_the_uniform_one_does_not()
         ccfm.orbits(s, intervals=2)
 
 
+def test_orbits_switch_pd_reports_the_doubled_response():
+    # examples/period_doubling.toml: vehicle 2's response period-doubles before the
+    # first orbit; switched, it has twice the period and is stable where the
+    # T-periodic one is not (orbit_test.cpp checks it against a run).
+    s = ccfm.load(os.path.join(EXAMPLES, "period_doubling.toml"))
+    plain, switched = ccfm.orbits(s, steps=1), ccfm.orbits(s, steps=1, switch="pd")
+    r0, r1 = plain["points"][1]["responses"][0], switched["points"][1]["responses"][0]
+    assert r0["period_multiple"] == 1 and r0["stable"] is False and r0["switched"] is False
+    assert r1["period_multiple"] == 2 and r1["stable"] is True and r1["switched"] is True
+    assert r1["single_stable"] is False and r1["single_dominant_multiplier"]["re"] < -1
+    with pytest.raises(ccfm.InputError, match="switch = 'fold'"):
+        ccfm.orbits(s, switch="fold")
+
+
 def test_orbits_in_a_delay_start_at_the_critical_delay():
     s = ccfm.load(os.path.join(EXAMPLES, "idm_follower.toml"))
     doc = ccfm.orbits(s, steps=3, to=3.0, parameter="vehicle.1.tau")

@@ -126,7 +126,11 @@ nlohmann::json orbits_json(const Scenario& s, const OrbitBranch& b) {
              {"relative_speed_amplitude_mps", v.relative_speed_amplitude},
              {"min_headway_m", v.min_headway},
              {"max_headway_m", v.max_headway},
-             {"min_speed_mps", v.min_speed}});
+             {"min_speed_mps", v.min_speed},
+             {"period_multiple", v.period_multiple},
+             {"switched", v.switched},
+             {"single_stable", v.switched ? nlohmann::json(v.single_stable) : nlohmann::json(nullptr)},
+             {"single_dominant_multiplier", v.switched ? to_json(v.single_dominant) : nlohmann::json(nullptr)}});
     }
     points.push_back({{"parameter", r.parameter},
                       {"period_s", r.period},

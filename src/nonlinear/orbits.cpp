@@ -128,26 +128,34 @@ enum class Behind { Law, GhrSpeed, GhrHeadway };
 
 // The vehicles k + 1 .. last behind the critical vehicle k at one orbit o, each
 // driven by its predecessor's periodic speed, Newton from `guesses` (each vehicle's
-// response at the orbit before, moved onto o's breaks; zero where empty), which it updates; the chain stops at a
-// response that does not converge or leaves the model's domain, and, under GHR, at a car with an actuator lag, `note`
-// saying why.
+// response at the orbit before, moved onto o's breaks; zero where empty), which it
+// updates; the chain stops at a response that does not converge or leaves the
+// model's domain, and, under GHR, at a car with an actuator lag, `note` saying why.
+// With `switch_pd`, a response whose T-periodic one is unstable through -1 is the
+// response of period 2 T born at its period doubling (period_doubled_response, or
+// Newton from its doubled response at the orbit before), and the vehicles behind
+// it are driven by that one.
 std::vector<VehicleResponse> responses_at(const Platoon& platoon, double U, const PeriodicOrbit& o, std::size_t k,
                                           std::size_t last, const CollocationMesh& mesh,
-                                          std::vector<PeriodicOrbit>& guesses, std::string& note) {
+                                          std::vector<PeriodicOrbit>& guesses, std::string& note,
+                                          bool switch_pd = false) {
   std::vector<VehicleResponse> out;
   const OtherLaw* law = platoon.other_law();
   const Behind kind = law ? Behind::Law : platoon.m() == 0.0 ? Behind::GhrHeadway : Behind::GhrSpeed;
   const double m = platoon.m(), l = platoon.l();
-  const std::size_t N = mesh.intervals * mesh.degree;
-  const auto node_s = [&](std::size_t q) { return node_time(o, mesh, q); };
+  // The chain's period, T or (past a switch) 2 T, and the mesh its responses are on.
+  std::size_t multiple = 1;
+  CollocationMesh here = mesh;
+  const double T = o.period;
+  double period = T;
+  std::size_t N = mesh.intervals * mesh.degree;
   // A GHR m = 0 car's speed deviation at scaled time s, from its headway's orbit.
   const auto invariant_speed = [&](const PeriodicOrbit& z, const Vehicle& v, double kappa, double s) {
     const double b = v.headway;
     return kappa * v.alpha *
-           (headway_potential(l, b + orbit_state(z, mesh, s - v.tau / z.period)(0)) - headway_potential(l, b));
+           (headway_potential(l, b + orbit_state(z, here, s - v.tau / z.period)(0)) - headway_potential(l, b));
   };
-  const double T = o.period;
-  // The predecessor's speed deviation du, a piecewise polynomial on the orbits' mesh
+  // The predecessor's speed deviation du, a piecewise polynomial on the chain's mesh
   // held by its node values, and its rate du'. The critical vehicle's is -v (GHR
   // with m = 0: its invariant's, or -z' with a lag); each response's then follows
   // from it.
@@ -156,14 +164,15 @@ std::vector<VehicleResponse> responses_at(const Platoon& platoon, double U, cons
   predecessor.breaks = o.breaks;
   const Vehicle& critical = platoon.follower(k);
   for (std::size_t q = 0; q < N; ++q) {
+    const double sq = node_time(o, mesh, q);
     const double du = kind != Behind::GhrHeadway  ? -o.nodes[q](0)
-                      : critical.actuator_lag > 0 ? -orbit_derivative(o, mesh, node_s(q))(0) / T
-                                                  : invariant_speed(o, critical, o.kappa, node_s(q));
+                      : critical.actuator_lag > 0 ? -orbit_derivative(o, mesh, sq)(0) / T
+                                                  : invariant_speed(o, critical, o.kappa, sq);
     predecessor.nodes.push_back(Eigen::VectorXd::Constant(1, du));
   }
-  const OrbitInput input = [&predecessor, T, &mesh](double s) {
+  const OrbitInput input = [&predecessor, &period, &here](double s) {
     Eigen::VectorXd in(2);
-    in << orbit_state(predecessor, mesh, s)(0), orbit_derivative(predecessor, mesh, s)(0) / T;
+    in << orbit_state(predecessor, here, s)(0), orbit_derivative(predecessor, here, s)(0) / period;
     return in;
   };
   for (std::size_t j = k + 1; j <= last; ++j) {
@@ -184,16 +193,71 @@ std::vector<VehicleResponse> responses_at(const Platoon& platoon, double U, cons
                                     },
                                     *law);
     PeriodicOrbit& guess = guesses[j - k - 1];
-    if (guess.nodes.empty()) {
+    const std::vector<double> breaks = predecessor.breaks;
+    // A guess of the doubled period where the chain is not (yet) doubled: this
+    // vehicle's own doubled response at the orbit before, tried once the T-periodic
+    // one has lost its stability.
+    const bool doubled_guess = guess.nodes.size() == 2 * N && multiple == 1;
+    if (guess.nodes.empty() || (guess.nodes.size() != N && !doubled_guess)) {
       guess.nodes.assign(N, Eigen::VectorXd::Zero(static_cast<Eigen::Index>(sys.n - 2)));
-      guess.breaks = o.breaks;
-    } else if (guess.breaks != o.breaks) {
-      guess = on_breaks(guess, mesh, o.breaks);  // the mesh moved since the orbit before
+      guess.breaks = breaks;
+    } else if (!doubled_guess && guess.breaks != breaks) {
+      guess = on_breaks(guess, here, breaks);  // the mesh moved since the orbit before
     }
-    PeriodicOrbit resp = forced_response(sys, 2, input, T, mesh, guess.nodes, o.breaks);
+    PeriodicOrbit single;
+    if (doubled_guess) {
+      // The T-periodic response first (for its multipliers), from the T-periodic
+      // part of the doubled guess's first half.
+      std::vector<Eigen::VectorXd> half(guess.nodes.begin(), guess.nodes.begin() + static_cast<long>(N));
+      for (std::size_t q = 0; q < N; ++q) half[q] = 0.5 * (guess.nodes[q] + guess.nodes[q + N]);
+      single = forced_response(sys, 2, input, period, here, half, breaks);
+    } else {
+      single = forced_response(sys, 2, input, period, here, guess.nodes, breaks);
+    }
+    PeriodicOrbit resp = single;
+    bool switched = false;
+    if (switch_pd && multiple == 1 && single.iterations >= 0 && !single.stable && !single.multipliers.empty() &&
+        single.multipliers.front().real() < 0 && std::abs(single.multipliers.front().imag()) < 1e-9) {
+      const CollocationMesh mesh2 = doubled(here);
+      PeriodicOrbit twice;
+      if (doubled_guess) {
+        const OrbitInput input2 = [&input](double s) { return input(2.0 * s); };
+        std::vector<Eigen::VectorXd> g2 = guess.nodes;
+        if (guess.breaks != doubled_breaks(breaks)) {
+          PeriodicOrbit moved = on_breaks(guess, mesh2, doubled_breaks(breaks));
+          g2 = moved.nodes;
+        }
+        twice = forced_response(sys, 2, input2, 2 * period, mesh2, g2, doubled_breaks(breaks));
+      }
+      if (twice.iterations < 0 || !doubled_guess) twice = period_doubled_response(sys, 2, input, period, here, single);
+      // Followed while stable: this follows the doubled response from orbit to
+      // orbit without continuing it round its own folds, so an unstable one may
+      // not be the one a run settles on, and is not reported as the motion.
+      if (twice.iterations < 0 || !twice.stable) {
+        if (note.empty())
+          note = "past the period doubling of vehicle " + std::to_string(j) +
+                 "'s response no stable response of twice the period was found next to it: its T-periodic response "
+                 "is reported";
+      } else {
+        resp = twice;
+        switched = true;
+        multiple = 2;
+        here = mesh2;
+        period = 2 * T;
+        N *= 2;
+        // The predecessor's T-periodic speed on the doubled mesh: its nodes twice.
+        std::vector<Eigen::VectorXd> nodes = predecessor.nodes;
+        nodes.insert(nodes.end(), predecessor.nodes.begin(), predecessor.nodes.end());
+        predecessor.nodes = std::move(nodes);
+        predecessor.breaks = doubled_breaks(breaks);
+        predecessor.period = period;
+      }
+    }
     VehicleResponse vr;
     vr.vehicle = j;
     vr.converged = resp.iterations >= 0;
+    vr.period_multiple = multiple;
+    vr.switched = switched;
     if (!vr.converged) {
       out.push_back(vr);
       note = "the response of vehicle " + std::to_string(j) +
@@ -204,16 +268,21 @@ std::vector<VehicleResponse> responses_at(const Platoon& platoon, double U, cons
     vr.stable = resp.stable;
     vr.max_multiplier = resp.max_nontrivial;
     if (!resp.multipliers.empty()) vr.dominant = resp.multipliers.front();
+    if (switched) {
+      // What the switch left: the T-periodic response's own verdict.
+      vr.single_stable = single.stable;
+      vr.single_dominant = single.multipliers.front();
+    }
     double vmin = 1e300, vmax = -1e300, ymin = 1e300, ymax = -1e300, umin = 1e300;
     const std::size_t samples = 16 * N;
     for (std::size_t q = 0; q < samples; ++q) {
       const double s = static_cast<double>(q) / static_cast<double>(samples);
-      const Eigen::VectorXd x = orbit_state(resp, mesh, s);
-      const double rel = kind == Behind::GhrHeadway ? orbit_derivative(resp, mesh, s)(0) / T : x(0);
+      const Eigen::VectorXd x = orbit_state(resp, here, s);
+      const double rel = kind == Behind::GhrHeadway ? orbit_derivative(resp, here, s)(0) / period : x(0);
       const double y = kind == Behind::Law ? x(1) : kind == Behind::GhrHeadway ? x(0) : 0.0;
       // Its speed over the period (the range a delay does not change).
-      const double u =
-          kind == Behind::GhrHeadway ? U + invariant_speed(resp, v, o.kappa, s + v.tau / T) : U + input(s)(0) - x(0);
+      const double u = kind == Behind::GhrHeadway ? U + invariant_speed(resp, v, o.kappa, s + v.tau / period)
+                                                  : U + input(s)(0) - x(0);
       vmin = std::min(vmin, rel);
       vmax = std::max(vmax, rel);
       ymin = std::min(ymin, y);
@@ -235,8 +304,9 @@ std::vector<VehicleResponse> responses_at(const Platoon& platoon, double U, cons
     // The next vehicle's predecessor is this one: its speed deviation du - v, or
     // (GHR, m = 0) its invariant's.
     for (std::size_t q = 0; q < N; ++q)
-      predecessor.nodes[q](0) = kind == Behind::GhrHeadway ? invariant_speed(resp, v, o.kappa, node_s(q))
-                                                           : predecessor.nodes[q](0) - resp.nodes[q](0);
+      predecessor.nodes[q](0) = kind == Behind::GhrHeadway
+                                    ? invariant_speed(resp, v, o.kappa, node_time(predecessor, here, q))
+                                    : predecessor.nodes[q](0) - resp.nodes[q](0);
   }
   return out;
 }
@@ -254,7 +324,8 @@ std::string crossing_kind(std::complex<double> mu) {
 // the critical vehicle's branch (locate_on_branch, its test |mu| - 1 of that
 // response's dominant multiplier) and added to the branch's special points with
 // the vehicle's number.
-void forced_responses(const Platoon& platoon, double U, std::size_t count, const OrbitFamily& family, OrbitBranch& r,
+void forced_responses(const Platoon& platoon, double U, std::size_t count, bool switch_pd, const OrbitFamily& family,
+                      OrbitBranch& r,
                       const std::function<void(const std::string&, std::size_t, std::size_t)>& progress) {
   r.responses.assign(r.orbits.size(), {});
   r.responses_note.assign(r.orbits.size(), "");
@@ -263,13 +334,48 @@ void forced_responses(const Platoon& platoon, double U, std::size_t count, const
   std::vector<PeriodicOrbit> previous(last - k);  // each vehicle's response at the orbit before
   for (std::size_t oi = 0; oi < r.orbits.size(); ++oi) {
     if (progress) progress("responses", oi, r.orbits.size());
-    r.responses[oi] = responses_at(platoon, U, r.orbits[oi], k, last, r.mesh, previous, r.responses_note[oi]);
+    const std::vector<PeriodicOrbit> guesses_before = previous;
+    r.responses[oi] =
+        responses_at(platoon, U, r.orbits[oi], k, last, r.mesh, previous, r.responses_note[oi], switch_pd);
+    // A doubled response lost between two orbits (its T-periodic one still
+    // unstable): Newton from the orbit before could not follow it that far. Walk
+    // there again through orbits between the two, in 4 and then 16 steps.
+    const auto lost = [&](const std::vector<VehicleResponse>& now) {
+      for (std::size_t p = 0; oi > 0 && p < std::min(now.size(), r.responses[oi - 1].size()); ++p)
+        if (r.responses[oi - 1][p].switched && now[p].converged && !now[p].switched && !now[p].stable) return true;
+      return false;
+    };
+    for (const int parts : {4, 16}) {
+      if (!switch_pd || !lost(r.responses[oi])) break;
+      std::vector<PeriodicOrbit> guesses = guesses_before;
+      std::string note;
+      bool through = true;
+      for (int q = 1; q < parts && through; ++q) {
+        const PeriodicOrbit mid = orbit_between(family, r.mesh, r.orbits[oi - 1], r.orbits[oi],
+                                                static_cast<double>(q) / parts, r.parameter == "kappa");
+        through = mid.iterations >= 0;
+        if (through) responses_at(platoon, U, mid, k, last, r.mesh, guesses, note, true);
+      }
+      if (!through) break;
+      std::vector<VehicleResponse> again = responses_at(platoon, U, r.orbits[oi], k, last, r.mesh, guesses, note, true);
+      if (!lost(again)) {
+        r.responses[oi] = std::move(again);
+        r.responses_note[oi] = note;
+        previous = std::move(guesses);
+      }
+    }
     if (oi == 0) continue;
     for (std::size_t p = 0; p < std::min(r.responses[oi].size(), r.responses[oi - 1].size()); ++p) {
       const VehicleResponse &before = r.responses[oi - 1][p], &now = r.responses[oi][p];
-      if (!before.converged || !now.converged || before.stable == now.stable) continue;
+      // A vehicle's T-periodic response's verdict (where it switched onto its
+      // doubled response, the one it left); behind a switch the chain's period
+      // differs between the two orbits, and so its responses do not compare.
+      const auto t_stable = [](const VehicleResponse& v) { return v.switched ? v.single_stable : v.stable; };
+      const auto t_dominant = [](const VehicleResponse& v) { return v.switched ? v.single_dominant : v.dominant; };
+      if (!before.converged || !now.converged || t_stable(before) == t_stable(now)) continue;
+      if (before.period_multiple != now.period_multiple && !before.switched && !now.switched) continue;
       SpecialPoint sp;
-      sp.kind = crossing_kind(before.stable ? now.dominant : before.dominant);
+      sp.kind = crossing_kind(t_stable(before) ? t_dominant(now) : t_dominant(before));
       sp.after = oi;
       sp.vehicle = now.vehicle;
       sp.crossing_amplitude = std::numeric_limits<double>::quiet_NaN();
@@ -457,7 +563,7 @@ OrbitBranch continue_hopf_branch(const Platoon& platoon, double U, const OrbitOp
   // The normal form's K is the relative speed's amplitude: state 0 is v, or the
   // headway whose rate v is (amplitude K / omega0).
   continue_in_kappa(model, model.layout.speed_from_rate ? 1.0 / r.boundary.omega0 : 1.0, U, options, r);
-  forced_responses(platoon, U, options.responses, model.family, r, options.progress);
+  forced_responses(platoon, U, options.responses, options.switch_pd, model.family, r, options.progress);
   return r;
 }
 

@@ -521,9 +521,13 @@ void for_each_collocation_point(const DdeSystem& sys, const Basis& b, const Grid
 // Y_0 = -A^-1 [B_1 .. B_K] [Y_-1; ..]: a companion matrix of the periods referenced,
 // taken on the past entries it reads (its other columns are zero, and so are the
 // eigenvalues they add: a delay shorter than the period reads only its last tau / T).
+// With `mode`, also the Floquet solution of the multiplier nearest `target` over
+// one period, at nodes 0..N-1 (real: its phase turned so that its largest entry is).
 std::vector<std::complex<double>> monodromy_multipliers(const DdeSystem& sys, std::size_t first, double T,
                                                         const CollocationMesh& mesh, const Grid& g,
-                                                        const StateAt& state) {
+                                                        const StateAt& state,
+                                                        std::vector<Eigen::VectorXd>* mode = nullptr,
+                                                        std::complex<double> target = 0.0) {
   const Basis b(mesh.degree);
   const std::size_t L = mesh.intervals, d = mesh.degree, N = L * d;
   const std::size_t n = sys.n - first, J = sys.delays.size();
@@ -595,7 +599,22 @@ std::vector<std::complex<double>> monodromy_multipliers(const DdeSystem& sys, st
     else
       C(q, std::lower_bound(past.begin(), past.end(), was) - past.begin()) = 1.0;
   }
-  const Eigen::VectorXcd mu = Eigen::EigenSolver<Eigen::MatrixXd>(C, false).eigenvalues();
+  const Eigen::EigenSolver<Eigen::MatrixXd> eig(C, mode != nullptr);
+  const Eigen::VectorXcd mu = eig.eigenvalues();
+  if (mode) {
+    Eigen::Index best = 0;
+    for (Eigen::Index q = 1; q < mu.size(); ++q)
+      if (std::abs(mu(q) - target) < std::abs(mu(best) - target)) best = q;
+    // The new period's nodes 1..N are S times the past's; node 0 is node N over mu.
+    Eigen::VectorXcd y0 = S.cast<std::complex<double>>() * eig.eigenvectors().col(best);
+    Eigen::Index big = 0;
+    y0.cwiseAbs().maxCoeff(&big);
+    y0 *= std::abs(y0(big)) / y0(big);
+    const auto rows = static_cast<Eigen::Index>(n);
+    mode->assign(N, Eigen::VectorXd(rows));
+    for (std::size_t k = 1; k < N; ++k) (*mode)[k] = y0.segment(static_cast<Eigen::Index>((k - 1) * n), rows).real();
+    (*mode)[0] = (y0.segment(static_cast<Eigen::Index>((N - 1) * n), rows) / mu(best)).real();
+  }
   std::vector<std::complex<double>> out(mu.data(), mu.data() + mu.size());
   std::sort(out.begin(), out.end(), [](auto p, auto q) { return std::abs(p) > std::abs(q); });
   return out;
@@ -683,6 +702,69 @@ PeriodicOrbit forced_response(const DdeSystem& sys, std::size_t inputs, const Or
   return r;
 }
 
+CollocationMesh doubled(const CollocationMesh& mesh) {
+  CollocationMesh m = mesh;
+  m.intervals *= 2;
+  return m;
+}
+
+std::vector<double> doubled_breaks(const std::vector<double>& breaks) {
+  if (breaks.empty()) return {};
+  std::vector<double> t;
+  for (double x : breaks) t.push_back(0.5 * x);
+  for (std::size_t i = 1; i < breaks.size(); ++i) t.push_back(0.5 + 0.5 * breaks[i]);
+  return t;
+}
+
+PeriodicOrbit period_doubled_response(const DdeSystem& sys, std::size_t inputs, const OrbitInput& input, double period,
+                                      const CollocationMesh& mesh, const PeriodicOrbit& response) {
+  const Basis b(mesh.degree);
+  const std::size_t N = mesh.intervals * mesh.degree;
+  PeriodicOrbit failed;
+  failed.iterations = -1;
+  if (response.nodes.size() != N) return failed;
+  const Grid g(mesh.intervals, response.breaks);
+  const auto node = [&](std::size_t k) -> const Eigen::VectorXd& { return response.nodes[k % N]; };
+  const StateAt state = [&](const Place& p, double s) {
+    Eigen::VectorXd x(static_cast<Eigen::Index>(sys.n));
+    x << input(s), value_at(b, p, node);
+    return x;
+  };
+  std::vector<Eigen::VectorXd> mode;
+  const std::vector<std::complex<double>> mu = monodromy_multipliers(sys, inputs, period, mesh, g, state, &mode, -1.0);
+  if (mu.empty()) return failed;
+  double scale = 0.0, size = 0.0;
+  for (std::size_t k = 0; k < N; ++k) {
+    scale = std::max(scale, response.nodes[k].lpNorm<Eigen::Infinity>());
+    size = std::max(size, mode[k].lpNorm<Eigen::Infinity>());
+  }
+  if (!(size > 0)) return failed;
+  // The doubled period's input is the same input, read twice as fast in its scaled time.
+  const OrbitInput twice = [&input](double s) { return input(2.0 * s); };
+  const CollocationMesh mesh2 = doubled(mesh);
+  const std::vector<double> breaks2 = doubled_breaks(response.breaks);
+  // The branch born at the period doubling is u + h p on the first period and
+  // u - h p on the second (p(t + T) = -p(t)), h of the order of sqrt of the
+  // distance past it: from small to large, the first h whose Newton converges to
+  // a solution that is not the T-periodic one (the doubled solution nearest it;
+  // a larger h may reach another, far from the period doubling).
+  for (const double f : {0.01, 0.02, 0.05, 0.1, 0.25, 0.5, 1.0}) {
+    const double h = f * std::max(scale, 1e-3) / size;
+    std::vector<Eigen::VectorXd> guess(2 * N);
+    for (std::size_t k = 0; k < N; ++k) {
+      guess[k] = response.nodes[k] + h * mode[k];
+      guess[N + k] = response.nodes[k] - h * mode[k];
+    }
+    PeriodicOrbit r = forced_response(sys, inputs, twice, 2 * period, mesh2, guess, breaks2);
+    if (r.iterations < 0) continue;
+    double apart = 0.0;
+    for (std::size_t k = 0; k < N; ++k)
+      apart = std::max(apart, (r.nodes[k] - r.nodes[N + k]).lpNorm<Eigen::Infinity>());
+    if (apart > 1e-6 * std::max(scale, 1e-3)) return r;
+  }
+  return failed;
+}
+
 double parameter_rate(const OrbitFamily& family, const CollocationMesh& mesh, const PeriodicOrbit& o,
                       const PeriodicOrbit& from, const PeriodicOrbit& to, bool affine) {
   const Basis b(mesh.degree);
@@ -702,24 +784,28 @@ double parameter_rate(const OrbitFamily& family, const CollocationMesh& mesh, co
   return x(x.size() - 1) / weighted_norm(x, N);
 }
 
+PeriodicOrbit orbit_between(const OrbitFamily& family, const CollocationMesh& mesh, const PeriodicOrbit& a_own,
+                            const PeriodicOrbit& b, double fraction, bool affine) {
+  const std::size_t N = mesh.intervals * mesh.degree, n = static_cast<std::size_t>(b.nodes[0].size());
+  const PeriodicOrbit a = a_own.breaks == b.breaks ? a_own : on_breaks(a_own, mesh, b.breaks);
+  const Eigen::VectorXd za = pack(a), chord = pack(b) - za;
+  const Eigen::VectorXd t = chord / weighted_norm(chord, N), predicted = za + fraction * chord;
+  PeriodicOrbit guess = unpack(predicted, n);
+  guess.breaks = b.breaks;
+  return newton(family, mesh, guess, a, &t, &predicted, 20, affine);
+}
+
 PeriodicOrbit locate_on_branch(const OrbitFamily& family, const CollocationMesh& mesh, const PeriodicOrbit& a_own,
                                const PeriodicOrbit& b, const std::function<double(const PeriodicOrbit&)>& test,
                                bool affine) {
-  const std::size_t N = mesh.intervals * mesh.degree, n = static_cast<std::size_t>(b.nodes[0].size());
+  const std::size_t N = mesh.intervals * mesh.degree;
   // Both ends on b's breaks (the mesh may have moved between them).
   const PeriodicOrbit a = a_own.breaks == b.breaks ? a_own : on_breaks(a_own, mesh, b.breaks);
   const Eigen::VectorXd za = pack(a), chord = pack(b) - za;
   const double length = weighted_norm(chord, N);
-  const Eigen::VectorXd t = chord / length;
   PeriodicOrbit failed;
   failed.iterations = -1;
-  // The orbit on the branch where the hyperplane <z - (za + sigma t), t> = 0 cuts it.
-  const auto at = [&](double sigma) {
-    const Eigen::VectorXd predicted = za + sigma * t;
-    PeriodicOrbit guess = unpack(predicted, n);
-    guess.breaks = b.breaks;
-    return newton(family, mesh, guess, a, &t, &predicted, 20, affine);
-  };
+  const auto at = [&](double sigma) { return orbit_between(family, mesh, a, b, sigma / length, affine); };
   const double f0 = test(a), f1 = test(b);
   if (!(f0 * f1 < 0)) return failed;                         // NaN too
   PeriodicOrbit best = std::abs(f0) < std::abs(f1) ? a : b;  // the last evaluated, at the end

@@ -280,6 +280,8 @@ cli_test(orbits_parameter 0 "Born at the Hopf point vehicle.1.tau = 0.80029.*con
 # strays from 1 and the command says the mesh does not resolve those orbits; --mesh takes two values.
 set(STEEP --set m=-2 --set l=0 --set vehicle.1.alpha=0.7 --set vehicle.1.tau=0.5 --set leader.speed=30 --to 9300 --steps 200)
 cli_test(orbits_unresolved 0 "warning: at [0-9]+ orbits the trivial Floquet multiplier is more than 1e-6 from 1 .*try more --intervals" orbits ${LAWS}/single_follower.toml ${STEEP} --mesh uniform)
+# --switch pd: past vehicle 2's period doubling its response of twice the period, stable (orbit_test.cpp has the pair).
+cli_test(orbits_switch_pd 0 "\"period_multiple\": 2,\n *\"relative_speed_amplitude_mps\": [0-9.e+-]+,\n *\"single_dominant_multiplier\"" orbits ${LAWS}/period_doubling.toml --steps 1 --switch pd --json)
 cli_test(orbits_mesh_bad 2 "--mesh: fine not in .adaptive,uniform." orbits ${LAWS}/idm_follower.toml --mesh fine)
 cli_test(orbits_parameter_unknown 2 "--parameter = \"tau\": must be kappa or a number the scenario holds" orbits ${LAWS}/idm_follower.toml --parameter tau --to 1)
 cli_test(orbits_parameter_no_to 2 "--parameter vehicle.1.tau: give --to" orbits ${LAWS}/idm_follower.toml --parameter vehicle.1.tau)

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <complex>
 #include <map>
+#include <memory>
 #include <numbers>
 #include <random>
 #include <sstream>
@@ -493,26 +494,60 @@ TEST(Orbits, GhrResponsesBehindTheCriticalVehicle) {
   }
 }
 
-// A vehicle behind can lose its response's stability while the critical cycle
-// keeps its own (docs/orbits.md): two GHR (m = 0) followers, the second slower
-// (tau = 1 s: its own loop stable but lightly damped near half the critical
-// cycle's frequency), whose response period-doubles as the forcing grows. The
-// crossing is located along the branch (its multiplier -1 there), and a
-// simulation of the platoon shows it: at the orbit before it vehicle 2's relative
-// speed repeats every period T, at the orbit after it only every 2 T, while the
-// critical vehicle's repeats every T at both. The kick (the critical vehicle 0.3
-// m/s slower over its history, on its level set as bifurcation_sweep starts it)
-// closes vehicle 2's headway at -tau_2 to 20 + 0.3 tau_2 m: the level set the
-// orbits take for it (headway 20.3).
-TEST(Orbits, AResponseBehindPeriodDoublesWhereASimulationShowsIt) {
-  const std::string text =
-      "m = 0\nl = 2\n[leader]\nspeed = 30\n[[vehicle]]\nalpha = 1000\ntau = 0.5\nheadway = 20\n"
-      "[[vehicle]]\nalpha = 450\ntau = 1.0\nheadway = ";
-  const Scenario s = parse_scenario(text + "20.3\n", "pd.toml"), sim = parse_scenario(text + "20\n", "pd.toml");
+namespace {
+// Two GHR (m = 0) followers, the second slower (tau = 1 s: its own loop stable but
+// lightly damped near half the critical cycle's frequency), whose response
+// period-doubles as the forcing grows. The orbits take vehicle 2's level set at
+// headway 20.3 m: the one a run from the critical vehicle's kick reaches (below).
+const std::string kPd =
+    "m = 0\nl = 2\n[leader]\nspeed = 30\n[[vehicle]]\nalpha = 1000\ntau = 0.5\nheadway = 20\n"
+    "[[vehicle]]\nalpha = 450\ntau = 1.0\nheadway = ";
+OrbitBranch pd_branch(bool switch_pd, std::size_t steps = 12, double start = 1e-5) {
   OrbitOptions opt;
-  opt.steps = 12;
-  opt.start_fraction = 1e-5;
-  const OrbitBranch br = continue_hopf_branch(s.platoon, 30, opt);
+  opt.steps = steps;
+  opt.start_fraction = start;
+  opt.switch_pd = switch_pd;
+  return continue_hopf_branch(parse_scenario(kPd + "20.3\n", "pd.toml").platoon, 30, opt);
+}
+// A 4000 s run of that platoon at kappa (RK4 at 0.005 s, sampled at every step),
+// from the critical vehicle 0.3 m/s slower over its history, on its level set as
+// bifurcation_sweep starts it: that closes vehicle 2's headway at -tau_2 to 20 +
+// 0.3 tau_2 m. Returned: vehicle veh's relative speed at t (linear between samples).
+struct PdRun {
+  TrajectoryRecorder rec{0.005};
+  double end = 0;
+  double relative_speed(std::size_t veh, double t) const {
+    const std::size_t V = rec.vehicles();
+    const double x = t / 0.005;
+    const auto r0 = static_cast<std::size_t>(x);
+    const double f = x - static_cast<double>(r0);
+    const auto at = [&](std::size_t r) { return rec.speed[r * V + veh - 1] - rec.speed[r * V + veh]; };
+    return at(r0) * (1 - f) + at(r0 + 1) * f;
+  }
+};
+std::unique_ptr<PdRun> pd_run(double kappa) {
+  SimulationCase sc = bifurcation_case(parse_scenario(kPd + "20\n", "pd.toml"), 1, -0.3, false);
+  sc.platoon = sc.platoon.with_kappa(kappa);
+  const double v0 = 0.3, b = 20, tau = 0.5;
+  const auto h = headway_from_potential(2, headway_potential(2.0, b) - v0 / (kappa * 1000));
+  sc.simulation.perturbation->headway = *h + v0 * tau - b;
+  sc.simulation.duration = 4000;
+  sc.simulation.step = 0.005;
+  auto run = std::make_unique<PdRun>();
+  EXPECT_EQ(simulate(sc, run->rec).stop.cause, StopCause::Completed);
+  run->end = run->rec.time[run->rec.time.size() - 2];
+  return run;
+}
+}  // namespace
+
+// A vehicle behind can lose the stability of its response while the critical
+// cycle keeps its own (docs/orbits.md): the pair above. The crossing is located
+// along the branch (its multiplier -1 there), and a run of the platoon shows it:
+// at the orbit before it vehicle 2's relative speed repeats every period T, at
+// the orbit after it only every 2 T, while the critical vehicle's repeats every T
+// at both.
+TEST(Orbits, AResponseBehindPeriodDoublesWhereASimulationShowsIt) {
+  const OrbitBranch br = pd_branch(false);
   for (const PeriodicOrbit& o : br.orbits) EXPECT_TRUE(o.stable) << o.kappa;  // the critical cycle
   ASSERT_EQ(br.special_points.size(), 1u);
   const SpecialPoint& pd = br.special_points[0];
@@ -525,36 +560,20 @@ TEST(Orbits, AResponseBehindPeriodDoublesWhereASimulationShowsIt) {
   ASSERT_FALSE(br.responses[after][0].stable);
   ASSERT_LT(br.orbits[before].kappa, pd.kappa);
   ASSERT_GT(br.orbits[after].kappa, pd.kappa);
-  // max over the last ten periods of |v(t) - v(t - lag)| for vehicles 1 and 2, and
-  // of |v_2|; the run 4000 s at 0.005 s, sampled every 0.005 s (linear between).
+  // max over the last ten periods of |v(t) - v(t - lag)| for vehicles 1 and 2, and of |v_2|.
   struct Repeat {
     double critical_T, T, twice_T, amplitude;
   };
   const auto simulated = [&](const PeriodicOrbit& o) {
-    SimulationCase sc = bifurcation_case(sim, 1, -0.3, false);
-    sc.platoon = sc.platoon.with_kappa(o.kappa);
-    const double v0 = 0.3, b = 20, tau = 0.5;
-    const auto h = headway_from_potential(2, headway_potential(2.0, b) - v0 / (o.kappa * 1000));
-    sc.simulation.perturbation->headway = *h + v0 * tau - b;
-    sc.simulation.duration = 4000;
-    sc.simulation.step = 0.005;
-    TrajectoryRecorder rec(0.005);
-    EXPECT_EQ(simulate(sc, rec).stop.cause, StopCause::Completed);
-    const std::size_t V = rec.vehicles();
-    const auto rel = [&](std::size_t veh, double t) {
-      const double x = t / 0.005;
-      const auto r0 = static_cast<std::size_t>(x);
-      const double f = x - static_cast<double>(r0);
-      const auto at = [&](std::size_t r) { return rec.speed[r * V + veh - 1] - rec.speed[r * V + veh]; };
-      return at(r0) * (1 - f) + at(r0 + 1) * f;
-    };
+    const auto run = pd_run(o.kappa);
     Repeat out{0, 0, 0, 0};
-    const double T = o.period, end = rec.time[rec.time.size() - 2];
-    for (double t = end - 10 * T; t < end; t += 0.01) {
-      out.critical_T = std::max(out.critical_T, std::abs(rel(1, t) - rel(1, t - T)));
-      out.T = std::max(out.T, std::abs(rel(2, t) - rel(2, t - T)));
-      out.twice_T = std::max(out.twice_T, std::abs(rel(2, t) - rel(2, t - 2 * T)));
-      out.amplitude = std::max(out.amplitude, std::abs(rel(2, t)));
+    const double T = o.period;
+    for (double t = run->end - 10 * T; t < run->end; t += 0.01) {
+      const auto v = [&](std::size_t veh, double at) { return run->relative_speed(veh, at); };
+      out.critical_T = std::max(out.critical_T, std::abs(v(1, t) - v(1, t - T)));
+      out.T = std::max(out.T, std::abs(v(2, t) - v(2, t - T)));
+      out.twice_T = std::max(out.twice_T, std::abs(v(2, t) - v(2, t - 2 * T)));
+      out.amplitude = std::max(out.amplitude, std::abs(v(2, t)));
     }
     return out;
   };
@@ -566,6 +585,53 @@ TEST(Orbits, AResponseBehindPeriodDoublesWhereASimulationShowsIt) {
   EXPECT_LT(a.critical_T, 1e-3 * a.amplitude);
   EXPECT_GT(a.T, 0.1 * a.amplitude);
   EXPECT_LT(a.twice_T, 1e-3 * a.amplitude);
+}
+
+// Switching at that period doubling (--switch pd): past it, vehicle 2's response
+// is the one of period 2 T born there, stable where its T-periodic one is not, and
+// it is the motion a run settles on: its relative speed's half peak-to-peak over
+// the run's last ten periods against the doubled response's. On the branch in
+// small steps (from 1e-5 of kappa_cr), at the first orbit past the period
+// doubling: 13.67661 and 13.67666 m/s (3.4e-6). In the default steps, whose
+// second orbit lies 0.5% past it (the doubled response twice as large as at the
+// first; found again there from the T-periodic one, or through orbits between
+// the two): 21.4925 and 21.4931 (3e-5). Allowed 1e-3 (the run's step and its linear
+// sampling at 0.005 s: ~(omega dt)^2 / 8 ~ 1e-5 of it).
+TEST(Orbits, SwitchingAtAPeriodDoublingFollowsTheResponseARunSettlesOn) {
+  const OrbitBranch br = pd_branch(true);
+  ASSERT_EQ(br.special_points.size(), 1u);
+  const SpecialPoint& pd = br.special_points[0];
+  EXPECT_EQ(pd.kind, "period_doubling");
+  ASSERT_TRUE(pd.refined);
+  EXPECT_LT(std::abs(pd.multiplier + 1.0), 1e-6) << pd.multiplier;
+  for (std::size_t oi = 0; oi < br.orbits.size(); ++oi) {
+    ASSERT_FALSE(br.responses[oi].empty());
+    const VehicleResponse& v2 = br.responses[oi][0];
+    ASSERT_TRUE(v2.converged) << oi;
+    EXPECT_EQ(v2.switched, oi >= pd.after) << oi;
+    EXPECT_EQ(v2.period_multiple, oi >= pd.after ? 2u : 1u) << oi;
+    EXPECT_TRUE(v2.stable) << oi;
+    if (v2.switched) EXPECT_FALSE(v2.single_stable) << oi;
+    EXPECT_TRUE(platoon_stable(br, oi)) << oi;
+  }
+  const auto settled = [](const OrbitBranch& b, std::size_t oi) {
+    const auto run = pd_run(b.orbits[oi].kappa);
+    const double T = b.orbits[oi].period;
+    double lo = 1e300, hi = -1e300;
+    for (double t = run->end - 10 * T; t < run->end; t += 0.001) {
+      lo = std::min(lo, run->relative_speed(2, t));
+      hi = std::max(hi, run->relative_speed(2, t));
+    }
+    return 0.5 * (hi - lo);
+  };
+  const double A = br.responses[pd.after][0].relative_speed_amplitude;
+  EXPECT_NEAR(settled(br, pd.after), A, 1e-3 * A);
+  const OrbitBranch coarse = pd_branch(true, 1, 0.005);
+  ASSERT_EQ(coarse.orbits.size(), 3u);
+  const VehicleResponse& v = coarse.responses[1][0];
+  ASSERT_GT(coarse.orbits[1].kappa, 1.005 * pd.kappa);
+  ASSERT_TRUE(v.switched && v.stable);
+  EXPECT_NEAR(settled(coarse, 1), v.relative_speed_amplitude, 1e-3 * v.relative_speed_amplitude);
 }
 
 // Mesh refinement on a smooth case (the IDM follower 10% past kappa_cr): the

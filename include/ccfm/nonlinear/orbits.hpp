@@ -33,6 +33,10 @@ struct OrbitOptions {
   /// How many vehicles behind the critical one get their forced periodic
   /// response computed at each orbit (under GHR: lag-free cars behind).
   std::size_t responses = 1000;
+  /// Past a vehicle's period doubling, follow its response of period 2 T (and
+  /// drive the vehicles behind it with that one) instead of the T-periodic
+  /// response it has left (`ccfm orbits --switch pd`).
+  bool switch_pd = false;
   /// Progress of a long branch: (stage, done, total), stage "orbits" (the
   /// continuation; total is its most points) or "responses" (orbits whose
   /// vehicles behind are done). Null: not called.
@@ -53,6 +57,15 @@ struct VehicleResponse {
   /// The multiplier of largest modulus (the one that leaves the unit circle when
   /// the response loses stability); NaN where none was computed.
   std::complex<double> dominant{std::numeric_limits<double>::quiet_NaN(), 0.0};
+  /// The response's period in the critical cycle's: 2 once it, or a vehicle ahead
+  /// of it, has switched onto a period-doubled response (OrbitOptions::switch_pd).
+  std::size_t period_multiple = 1;
+  /// This vehicle's T-periodic response is unstable through -1 and the one
+  /// reported is the period-2T response born at its period doubling; the
+  /// T-periodic one's verdict and dominant multiplier are kept.
+  bool switched = false;
+  bool single_stable = false;
+  std::complex<double> single_dominant{std::numeric_limits<double>::quiet_NaN(), 0.0};
 };
 
 /// What an orbit means for the critical vehicle: its relative speed v and

@@ -105,6 +105,20 @@ PeriodicOrbit forced_response(const DdeSystem& sys, std::size_t inputs, const Or
                               const CollocationMesh& mesh, std::vector<Eigen::VectorXd> guess,
                               const std::vector<double>& breaks = {}, int max_iterations = 30);
 
+/// The mesh and breaks of a doubled period (2 L intervals; each half the original's).
+CollocationMesh doubled(const CollocationMesh& mesh);
+std::vector<double> doubled_breaks(const std::vector<double>& breaks);
+
+/// The response of period 2 T born where a forced response of period T (a
+/// converged `response` of forced_response) period-doubles, its multiplier
+/// through -1: from the Floquet solution p of the multiplier nearest -1
+/// (p(t + T) = -p(t)), u + h p then u - h p as the guess, Newton on the doubled
+/// mesh (doubled(mesh), doubled_breaks) for the first h, from small to large, that
+/// converges to a solution other than the T-periodic one; iterations < 0 when none
+/// does (before the period doubling, or too far past it).
+PeriodicOrbit period_doubled_response(const DdeSystem& sys, std::size_t inputs, const OrbitInput& input, double period,
+                                      const CollocationMesh& mesh, const PeriodicOrbit& response);
+
 struct ContinuationOptions {
   std::size_t steps = 40;   // points after the first two
   double kappa_to = 0.0;    // stop when the parameter passes it, either way (0: only `steps`)
@@ -138,6 +152,12 @@ std::vector<PeriodicOrbit> continue_orbits(const OrbitFamily& family, const Coll
 /// in continue_orbits' norm: zero at a fold of cycles.
 double parameter_rate(const OrbitFamily& family, const CollocationMesh& mesh, const PeriodicOrbit& o,
                       const PeriodicOrbit& from, const PeriodicOrbit& to, bool affine = true);
+
+/// The branch's crossing of the hyperplane normal to the chord from a to b
+/// (two orbits of one branch) at `fraction` of it, corrected by Newton from the
+/// chord's point there (on b's breaks; iterations < 0 when it does not converge).
+PeriodicOrbit orbit_between(const OrbitFamily& family, const CollocationMesh& mesh, const PeriodicOrbit& a,
+                            const PeriodicOrbit& b, double fraction, bool affine = true);
 
 /// The orbit between a and b, two orbits of one branch, where `test` vanishes
 /// (test(a), test(b) of opposite signs): the Illinois method on the distance
