@@ -495,19 +495,21 @@ TEST(Orbits, GhrResponsesBehindTheCriticalVehicle) {
 }
 
 namespace {
-// Two GHR (m = 0) followers, the second slower (tau = 1 s: its own loop stable but
-// lightly damped near half the critical cycle's frequency), whose response
-// period-doubles as the forcing grows. The orbits take vehicle 2's level set at
-// headway 20.3 m: the one a run from the critical vehicle's kick reaches (below).
-const std::string kPd =
-    "m = 0\nl = 2\n[leader]\nspeed = 30\n[[vehicle]]\nalpha = 1000\ntau = 0.5\nheadway = 20\n"
-    "[[vehicle]]\nalpha = 450\ntau = 1.0\nheadway = ";
+// examples/period_doubling.toml: two GHR (m = 0) followers, the second slower
+// (tau = 1 s: its own loop stable but lightly damped near half the critical
+// cycle's frequency), whose response period-doubles as the forcing grows. The
+// orbits take vehicle 2's level set at headway 20.3 m: the one a run from the
+// critical vehicle's kick reaches from 20 m (below).
+Scenario pd_pair(double headway_2 = 20.3) {
+  return load_scenario(CCFM_EXAMPLES_DIR "/period_doubling.toml",
+                       {Override{"vehicle.2.headway", format_number(headway_2)}});
+}
 OrbitBranch pd_branch(bool switch_pd, std::size_t steps = 12, double start = 1e-5) {
   OrbitOptions opt;
   opt.steps = steps;
   opt.start_fraction = start;
   opt.switch_pd = switch_pd;
-  return continue_hopf_branch(parse_scenario(kPd + "20.3\n", "pd.toml").platoon, 30, opt);
+  return continue_hopf_branch(pd_pair().platoon, 30, opt);
 }
 // A 4000 s run of that platoon at kappa (RK4 at 0.005 s, sampled at every step),
 // from the critical vehicle 0.3 m/s slower over its history, on its level set as
@@ -526,7 +528,7 @@ struct PdRun {
   }
 };
 std::unique_ptr<PdRun> pd_run(double kappa) {
-  SimulationCase sc = bifurcation_case(parse_scenario(kPd + "20\n", "pd.toml"), 1, -0.3, false);
+  SimulationCase sc = bifurcation_case(pd_pair(20), 1, -0.3, false);
   sc.platoon = sc.platoon.with_kappa(kappa);
   const double v0 = 0.3, b = 20, tau = 0.5;
   const auto h = headway_from_potential(2, headway_potential(2.0, b) - v0 / (kappa * 1000));
