@@ -66,7 +66,9 @@ struct LawAccel {
     static constexpr bool kBlocks = true;  // the wavefront's chunks in whole vectors (wavefront.cpp)
     /// A kernel that evaluates many points at once (a custom law's): the
     /// wavefront's chunk, out[j SO] from (us[j], ul[j SL], xs[j], xl[j SL]), as at().
-    static constexpr bool kMany = requires(const K& k, const double* p, double* o) { k.many(1, p, p, p, p, o); };
+    static constexpr bool kMany = requires(const K& kernel, const double* p, double* o) {
+      kernel.many(1, p, p, p, p, o);
+    };
     template <std::size_t SO, std::size_t SL>
     void many(std::size_t n, double* out, const double* us, const double* ul, const double* xs,
               const double* xl) const {

@@ -613,7 +613,9 @@ TEST(Orbits, SwitchingAtAPeriodDoublingFollowsTheResponseARunSettlesOn) {
     EXPECT_EQ(v2.switched, oi >= pd.after) << oi;
     EXPECT_EQ(v2.period_multiple, oi >= pd.after ? 2u : 1u) << oi;
     EXPECT_TRUE(v2.stable) << oi;
-    if (v2.switched) EXPECT_FALSE(v2.single_stable) << oi;
+    if (v2.switched) {
+      EXPECT_FALSE(v2.single_stable) << oi;
+    }
     EXPECT_TRUE(platoon_stable(br, oi)) << oi;
   }
   const auto settled = [](const OrbitBranch& b, std::size_t oi) {
