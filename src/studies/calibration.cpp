@@ -19,6 +19,7 @@
 
 #include "ccfm/core/error.hpp"
 #include "ccfm/linear/linear.hpp"
+#include "ccfm/model/laws/ghr.hpp"
 #include "ccfm/model/platoon.hpp"
 #include "ccfm/studies/replay.hpp"
 #include "studies/calibration_fit.hpp"
@@ -91,8 +92,17 @@ struct Bounds {
   double alpha_lo, alpha_hi, tau_lo, tau_hi, lag_lo, lag_hi;
 };
 
+// alpha within four decades of its start, and within the law's own range (GHR's
+// parameter table, as every other law's calibration takes it).
 Bounds bounds_for(const Prepared& p, const CalibrationOptions& o) {
-  return {p.alpha0 * 1e-4, p.alpha0 * 1e4, std::max(o.tau_min, p.step), o.tau_max, p.step, o.lag_max};
+  const auto table = laws::Ghr::parameters();
+  const auto alpha = *std::find_if(table.begin(), table.end(), [](const auto& q) { return q.key == "alpha"; });
+  return {std::max(alpha.lo, p.alpha0 * 1e-4),
+          std::min(alpha.hi, p.alpha0 * 1e4),
+          std::max(o.tau_min, p.step),
+          o.tau_max,
+          p.step,
+          o.lag_max};
 }
 
 // Adds one follower's residuals; which numbers are free is the caller's.
