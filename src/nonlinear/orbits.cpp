@@ -357,6 +357,7 @@ void forced_responses(const Platoon& platoon, double U, std::size_t count, bool 
         if (through) responses_at(platoon, U, mid, k, last, r.mesh, guesses, note, true);
       }
       if (!through) break;
+      note.clear();  // the orbits between's notes are not this orbit's
       std::vector<VehicleResponse> again = responses_at(platoon, U, r.orbits[oi], k, last, r.mesh, guesses, note, true);
       if (!lost(again)) {
         r.responses[oi] = std::move(again);
