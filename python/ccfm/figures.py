@@ -898,6 +898,28 @@ def plot_ring(d: dict, fig):
 
 
 # ---------------------------------------------------------------- orbits
+def _draw_branch(ax, doc: dict):
+    """A branch's amplitudes against its parameter: stable orbits solid, unstable
+    dashed, the Hopf point and each located special point marked."""
+    pts = doc["points"]
+    k = [p["parameter"] for p in pts]
+    a = [p["relative_speed_amplitude_mps"] for p in pts]
+    # Consecutive orbits of one stability as one line (the Hopf point joins the first).
+    for j in range(1, len(pts)):
+        st = pts[j]["stable"]
+        ax.plot(k[j - 1:j + 1], a[j - 1:j + 1], color="#1a9850" if st else "#d73027",
+                ls="-" if st else "--", lw=1.8)
+    ax.plot([], [], color="#1a9850", ls="-", label="stable orbits")
+    ax.plot([], [], color="#d73027", ls="--", label="unstable orbits")
+    ax.plot([k[0]], [0.0], "ko", ms=5, label="Hopf point")
+    marks = {"fold": ("s", "fold"), "period_doubling": ("D", "period doubling"), "torus": ("^", "torus")}
+    for name, (m, label) in marks.items():
+        sel = [p for p in doc.get("special_points", []) if p["kind"] == name]
+        if sel:  # where they were located, between the orbits that bracket them
+            ax.plot([p["parameter"] for p in sel], [p["relative_speed_amplitude_mps"] for p in sel], m,
+                    color="#5e3c99", ms=7, label=label)
+
+
 def plot_orbits(doc: dict, fig, simulated=None):
     """ccfm orbits --out's figure: the branch's amplitude against kappa (stable
     orbits solid, unstable dashed, special points marked), the normal form's
@@ -907,22 +929,7 @@ def plot_orbits(doc: dict, fig, simulated=None):
     ax, ax2 = fig.subplots(1, 2)
     h, pts = doc["hopf"], doc["points"]
     k = np.array([p["parameter"] for p in pts])
-    a = np.array([p["relative_speed_amplitude_mps"] for p in pts])
-    stable = [p["stable"] for p in pts]
-    # Consecutive orbits of one stability as one line (the Hopf point joins the first).
-    for j in range(1, len(pts)):
-        st = stable[j]
-        ax.plot(k[j - 1:j + 1], a[j - 1:j + 1], color="#1a9850" if st else "#d73027",
-                ls="-" if st else "--", lw=1.8)
-    ax.plot([], [], color="#1a9850", ls="-", label="stable orbits")
-    ax.plot([], [], color="#d73027", ls="--", label="unstable orbits")
-    ax.plot([pts[0]["parameter"]], [0.0], "ko", ms=5, label="Hopf point")
-    marks = {"fold": ("s", "fold"), "period_doubling": ("D", "period doubling"), "torus": ("^", "torus")}
-    for name, (m, label) in marks.items():
-        sel = [p for p in doc.get("special_points", []) if p["kind"] == name]
-        if sel:  # where they were located, between the orbits that bracket them
-            ax.plot([p["parameter"] for p in sel], [p["relative_speed_amplitude_mps"] for p in sel], m,
-                    color="#5e3c99", ms=7, label=label)
+    _draw_branch(ax, doc)
     ring = doc.get("road", {}).get("kind") == "ring"
     param = doc.get("parameter", "kappa")
     # The normal form is in kappa: drawn beside a kappa branch only.
@@ -1033,24 +1040,6 @@ def sec8_orbits_data() -> dict:
                          "agreement": _agreement(f_orbits, fb["window_amplitude"][2:])},
             "ring": {"orbits": ro, "kappa": rk, "runs": runs,
                      "agreement": _agreement(r_orbits, [at[p["parameter"]] for p in r_orbits])}}
-
-
-def _draw_branch(ax, doc: dict):
-    """The branch as ccfm orbits draws it: stable orbits solid, unstable dashed, folds marked."""
-    pts = doc["points"]
-    k = [p["parameter"] for p in pts]
-    a = [p["relative_speed_amplitude_mps"] for p in pts]
-    for j in range(1, len(pts)):
-        st = pts[j]["stable"]
-        ax.plot(k[j - 1:j + 1], a[j - 1:j + 1], color="#1a9850" if st else "#d73027", ls="-" if st else "--",
-                lw=1.8)
-    ax.plot([k[0]], [0.0], "ko", ms=5, label="Hopf point")
-    folds = [p for p in doc.get("special_points", []) if p["kind"] == "fold"]
-    if folds:
-        ax.plot([p["parameter"] for p in folds], [p["relative_speed_amplitude_mps"] for p in folds], "s",
-                color="#5e3c99", ms=7, label="fold of cycles")
-    ax.plot([], [], color="#1a9850", label="stable orbits")
-    ax.plot([], [], color="#d73027", ls="--", label="unstable orbits")
 
 
 def plot_sec8_orbits(d: dict, fig):

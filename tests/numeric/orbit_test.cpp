@@ -638,6 +638,34 @@ TEST(Orbits, SwitchingAtAPeriodDoublingFollowsTheResponseARunSettlesOn) {
   EXPECT_NEAR(settled(coarse, 1), v.relative_speed_amplitude, 1e-3 * v.relative_speed_amplitude);
 }
 
+namespace {
+// The orbit of `s` (behind a leader at U) at exactly kappa on `mesh`: the branch
+// continued past kappa in `steps` steps, its last orbit corrected at kappa (and,
+// on an adaptive mesh, once more on its breaks there), with its multipliers.
+// `reached` is the branch's last kappa.
+struct MeshedOrbit {
+  PeriodicOrbit orbit;
+  CollocationMesh mesh;
+  OrbitModel model;
+  double reached = 0;
+};
+MeshedOrbit meshed_orbit(const Scenario& s, double U, double kappa, const CollocationMesh& mesh, std::size_t steps) {
+  OrbitOptions opt;
+  opt.mesh = mesh;
+  opt.steps = steps;
+  opt.kappa_to = kappa;
+  const OrbitBranch br = continue_hopf_branch(s.platoon, U, opt);
+  PeriodicOrbit guess = br.orbits.back();
+  guess.kappa = kappa;
+  MeshedOrbit r{{}, br.mesh, pair_model(s.platoon, br.critical_vehicle, U), br.orbits.back().kappa};
+  r.orbit = correct_orbit(r.model.family, r.mesh, guess, guess);
+  EXPECT_GE(r.orbit.iterations, 0) << mesh.intervals;
+  if (mesh.adaptive) r.orbit = adapt_mesh(r.model.family, r.mesh, r.orbit);
+  floquet_multipliers(r.model.family, r.mesh, r.orbit);
+  return r;
+}
+}  // namespace
+
 // Mesh refinement on a smooth case (the IDM follower 10% past kappa_cr): the
 // orbit at one kappa on 20, 40 and 80 intervals of degree 4. The period's
 // change from 40 to 80 is below 1e-8 of it and smaller than from 20 to 40:
@@ -648,17 +676,12 @@ TEST(Orbits, DoublingTheMeshChangesThePeriodByLessThan1e8) {
   const double kappa = 1.1 * b.kappa_cr;
   std::vector<double> period;
   for (const std::size_t L : {20u, 40u, 80u}) {
-    OrbitOptions opt;
-    opt.mesh.intervals = L;
-    opt.steps = 40;
-    opt.kappa_to = kappa;
-    const OrbitBranch br = continue_hopf_branch(s.platoon, 20, opt);
-    PeriodicOrbit guess = br.orbits.back();
-    ASSERT_GE(guess.kappa, kappa);
-    guess.kappa = kappa;
-    const PeriodicOrbit o = correct_orbit(pair_family(s.platoon, br.critical_vehicle, 20), br.mesh, guess, guess);
-    ASSERT_GE(o.iterations, 0) << L;
-    period.push_back(o.period);
+    CollocationMesh mesh;
+    mesh.intervals = L;
+    const MeshedOrbit m = meshed_orbit(s, 20, kappa, mesh, 40);
+    ASSERT_GE(m.reached, kappa);
+    ASSERT_GE(m.orbit.iterations, 0) << L;
+    period.push_back(m.orbit.period);
   }
   const double d40 = std::abs(period[1] - period[0]) / period[1], d80 = std::abs(period[2] - period[1]) / period[2];
   EXPECT_LT(d80, 1e-8);
@@ -709,25 +732,16 @@ const OrbitAndRun& orbit_and_run(double f) {
   if (const auto it = done.find(f); it != done.end()) return it->second;
   const Scenario s = idm();
   const double kappa = f * analyze_boundary(s.platoon, 20).kappa_cr;
-  OrbitOptions opt;
-  opt.mesh.intervals = 80;
-  opt.steps = 60;
-  opt.kappa_to = kappa;
-  const OrbitBranch br = continue_hopf_branch(s.platoon, 20, opt);
-  PeriodicOrbit guess = br.orbits.back();
-  guess.kappa = kappa;
-  const OrbitModel model = pair_model(s.platoon, br.critical_vehicle, 20);
+  CollocationMesh mesh;
+  mesh.intervals = 80;
+  const MeshedOrbit m = meshed_orbit(s, 20, kappa, mesh, 60);
   OrbitAndRun r;
-  r.orbit = correct_orbit(model.family, br.mesh, guess, guess);
-  EXPECT_GE(r.orbit.iterations, 0);
-  floquet_multipliers(model.family, br.mesh, r.orbit);
-  r.summary = summarize(r.orbit, br.mesh, model, 20);
-  // The nontrivial multiplier of largest modulus: every one but the nearest to 1.
-  const auto& mus = r.orbit.multipliers;
-  const auto trivial =
-      std::min_element(mus.begin(), mus.end(), [](auto a, auto b) { return std::abs(a - 1.0) < std::abs(b - 1.0); });
-  for (auto it = mus.begin(); it != mus.end(); ++it)
-    if (it != trivial && std::abs(*it) > std::abs(r.dominant)) r.dominant = *it;
+  r.orbit = m.orbit;
+  r.summary = summarize(r.orbit, m.mesh, m.model, 20);
+  // The nontrivial multiplier of largest modulus: every one but the trivial one.
+  const std::size_t trivial = trivial_multiplier(r.orbit);
+  for (std::size_t q = 0; q < r.orbit.multipliers.size(); ++q)
+    if (q != trivial && std::abs(r.orbit.multipliers[q]) > std::abs(r.dominant)) r.dominant = r.orbit.multipliers[q];
   r.run = simulated_cycles(s, kappa, -r.summary.relative_speed_amplitude, 600, 0.0025);
   return done.emplace(f, std::move(r)).first->second;
 }
@@ -808,32 +822,6 @@ TEST(Orbits, TheDominantMultiplierIsTheRateASimulationApproachesItsCycleAt) {
   }
 }
 
-namespace {
-// The orbit of `s` (GHR, U = 30 m/s) at kappa on L intervals, equal or adapted
-// along the branch and once more at kappa.
-struct MeshedOrbit {
-  PeriodicOrbit orbit;
-  CollocationMesh mesh;
-  OrbitModel model;
-};
-MeshedOrbit meshed_orbit(const Scenario& s, double kappa, std::size_t L, bool adaptive) {
-  OrbitOptions opt;
-  opt.mesh.intervals = L;
-  opt.mesh.adaptive = adaptive;
-  opt.steps = 200;
-  opt.kappa_to = kappa;
-  const OrbitBranch br = continue_hopf_branch(s.platoon, 30, opt);
-  PeriodicOrbit guess = br.orbits.back();
-  guess.kappa = kappa;
-  MeshedOrbit r{{}, br.mesh, pair_model(s.platoon, br.critical_vehicle, 30)};
-  r.orbit = correct_orbit(r.model.family, r.mesh, guess, guess);
-  EXPECT_GE(r.orbit.iterations, 0) << L;
-  if (adaptive) r.orbit = adapt_mesh(r.model.family, r.mesh, r.orbit);
-  floquet_multipliers(r.model.family, r.mesh, r.orbit);
-  return r;
-}
-}  // namespace
-
 // A steep orbit: GHR with l = 0 and m = -2 (the relative speed's equation
 // v' = -kappa alpha v / (U - v)^2 at t - tau, alpha = 0.7, tau = 0.5 s) at 2.3
 // kappa_cr, where the cycle's period is 31 delays and its relative speed swings
@@ -849,8 +837,15 @@ MeshedOrbit meshed_orbit(const Scenario& s, double kappa, std::size_t L, bool ad
 TEST(Orbits, AnAdaptiveMeshResolvesASteepOrbitThatEqualIntervalsMiss) {
   const Scenario s = ghr(-2, 0, 0.7);
   const double kappa = 2.3 * analyze_boundary(s.platoon, 30).kappa_cr;
-  const MeshedOrbit fine = meshed_orbit(s, kappa, 320, false), equal = meshed_orbit(s, kappa, 40, false),
-                    adapted = meshed_orbit(s, kappa, 40, true);
+  const auto on = [](std::size_t L, bool adaptive) {
+    CollocationMesh mesh;
+    mesh.intervals = L;
+    mesh.adaptive = adaptive;
+    return mesh;
+  };
+  const MeshedOrbit fine = meshed_orbit(s, 30, kappa, on(320, false), 200),
+                    equal = meshed_orbit(s, 30, kappa, on(40, false), 200),
+                    adapted = meshed_orbit(s, 30, kappa, on(40, true), 200);
   const double T = fine.orbit.period;
   ASSERT_GT(T, 30 * 0.5);
   EXPECT_GT(std::abs(equal.orbit.period / T - 1), 1e-4);  // what the adaptation is for
