@@ -12,8 +12,8 @@
 using namespace ccfm;
 
 // e^y on [-40, 0] within 4 ulp of glibc's (both within 2 of the truth: the
-// polynomial's remainder is below 2e-17 and each of its 14 steps rounds
-// once, on values near 1, where an ulp is 2.2e-16).
+// Pade approximant's error is below 2e-19 and its two parts, each near 1, are
+// rounded a few times on the way, then divided once).
 TEST(VectorMath, ExpMatchesGlibcToAFewUlp) {
   double worst = 0;
   for (int k = 0; k <= 400000; ++k) {
@@ -25,9 +25,9 @@ TEST(VectorMath, ExpMatchesGlibcToAFewUlp) {
   EXPECT_EQ(exp_nonpositive(0.0), 1.0);
 }
 
-// tanh within 6e-16 absolute: e^{-2|x|} within 4 ulp (4.4e-16 t), through
-// (1 - t) / (1 + t), whose slope in t is at most 2 in magnitude, plus the
-// quotient's own rounding. Odd exactly; +-1 at and past 20; NaN stays NaN.
+// tanh within 6e-16 absolute: e^{-2|x|} = n / d with n and d within a few
+// ulp, through 1 - 2n / (d + n), whose slope in t = n / d is at most 2 in
+// magnitude, plus the quotient's and the difference's own rounding. Odd exactly; +-1 at and past 20; NaN stays NaN.
 TEST(VectorMath, TanhMatchesGlibcInAbsoluteTerms) {
   double worst = 0;
   for (int k = -500000; k <= 500000; ++k) {
