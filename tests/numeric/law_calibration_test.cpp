@@ -40,17 +40,17 @@ const std::vector<std::map<std::string, double>> kIdmTruth{
     {{"a_max", 1.2}, {"b_comf", 1.8}, {"v0", 30}, {"time_headway", 1.2}, {"s0", 2}, {"tau", 0.4}},
     {{"a_max", 0.9}, {"b_comf", 1.5}, {"v0", 28}, {"time_headway", 1.6}, {"s0", 2}, {"tau", 0.7}}};
 
+const std::string kAcc = std::string("[model]\nlaw = \"acc\"\n[leader]\n") + kSineLeader +
+                         "\n[[vehicle]]\nk1 = 0.2\nk2 = 0.5\ns0 = 4\ntime_headway = 1.4\ntau = 0.3\n" + kSim;
+const std::map<std::string, double> kAccTruth{{"k1", 0.2}, {"k2", 0.5}, {"s0", 4}, {"time_headway", 1.4}, {"tau", 0.3}};
+
 TEST(LawCalibration, NoiseFreeRecordsGiveBackEveryKey) {
   // The machinery's exactness: a record of the law itself, without noise, gives
   // back every fitted key and tau to 1e-4 relative, inside its interval (the
   // replay's own error is 1e-5 m: law_replay_test), for a linear law and a
   // nonlinear one with a poorly identified key (IDM's v0 at speeds far below it).
-  const std::string acc = std::string("[model]\nlaw = \"acc\"\n[leader]\n") + kSineLeader +
-                          "\n[[vehicle]]\nk1 = 0.2\nk2 = 0.5\ns0 = 4\ntime_headway = 1.4\ntau = 0.3\n" + kSim;
-  const std::map<std::string, double> acc_truth{
-      {"k1", 0.2}, {"k2", 0.5}, {"s0", 4}, {"time_headway", 1.4}, {"tau", 0.3}};
   for (const auto& [toml, truth, law] :
-       {std::tuple{acc, acc_truth, std::string("acc")}, std::tuple{kIdm, kIdmTruth[0], std::string("idm")}}) {
+       {std::tuple{kAcc, kAccTruth, std::string("acc")}, std::tuple{kIdm, kIdmTruth[0], std::string("idm")}}) {
     Record rec = simulate_record(toml);
     rec.pairs.resize(1);
     CalibrationOptions o;
@@ -67,6 +67,77 @@ TEST(LawCalibration, NoiseFreeRecordsGiveBackEveryKey) {
     }
     EXPECT_LT(c.rmse_spacing_m, 1e-4) << law;
   }
+}
+
+// Each law's 95% intervals against the truth over noisy records of that law
+// (5 cm and 5 cm/s of sensor noise, as GHR's coverage test), and whether an
+// interval that misses the truth comes with a warning (a number at a bound of
+// its box, or poorly identified). CCFM_COVERAGE_SEEDS=N runs a longer study by hand.
+struct Coverage {
+  int inside = 0, total = 0;                          // every interval
+  int clean_inside = 0, clean_total = 0;              // those of fits without a warning
+  int silent_misses = 0;                              // misses in fits without a warning
+  std::map<std::string, std::pair<int, int>> by_key;  // inside, total
+};
+
+Coverage measure_coverage(const std::string& toml, const std::map<std::string, double>& truth, const std::string& law,
+                          std::uint64_t seeds) {
+  const Record clean = simulate_record(toml);
+  Coverage c;
+  for (std::uint64_t seed = 1; seed <= seeds; ++seed) {
+    Record rec = clean;
+    rec.pairs.resize(1);
+    add_noise(rec.pairs, 0.05, 0.05, seed);
+    CalibrationOptions o;
+    o.set_laws({law});
+    const CalibrationResult r = calibrate(rec.pairs, o);
+    if (r.vehicles.size() != 1) {
+      ADD_FAILURE() << law << " seed " << seed << ": no fit";
+      continue;
+    }
+    const LawCalibration& f = fit_of(r.vehicles[0], law);
+    const bool warned = std::any_of(f.warnings.begin(), f.warnings.end(), [](const std::string& w) {
+      return w.find("at its bound") != std::string::npos || w.find("poorly identified") != std::string::npos;
+    });
+    for (std::size_t k = 0; k < f.keys.size(); ++k) {
+      const double t = truth.at(f.keys[k]);
+      const bool in = f.values[k].ci_low <= t && t <= f.values[k].ci_high;
+      c.inside += in, ++c.total;
+      if (!warned) c.clean_inside += in, ++c.clean_total, c.silent_misses += !in;
+      auto& [i, n] = c.by_key[f.keys[k]];
+      i += in, ++n;
+    }
+  }
+  std::cerr << law << ": " << c.inside << " of " << c.total << " intervals hold the truth, " << c.clean_inside << " of "
+            << c.clean_total << " in fits without a warning;";
+  for (const auto& [key, in_n] : c.by_key) std::cerr << " " << key << " " << in_n.first << "/" << in_n.second;
+  std::cerr << "\n";
+  return c;
+}
+
+TEST(LawCalibration, NoisyRecordsFallInsideTheirIntervals) {
+  // Measured (CCFM_COVERAGE_SEEDS=12 for ACC, 4 for OVM): OVM's fits carry no
+  // warning and their intervals held the truth 20 of 20 times. ACC's tau went to
+  // its lower bound 0.1 s in all 12 (true 0.3 s; with a true 0.8 s too): the
+  // relative speed of a noisy leader misleads a law that reads it (FVDM's tau
+  // does the same), the fit warns "at its bound", and its intervals held the
+  // truth 45 of 60 times (k1 and k2 12/12, s0 3/12, tau 8/12, time_headway
+  // 10/12). What is checked: no interval misses the truth without its fit's
+  // warning, and where there is none the coverage is at least 80% (a
+  // binomial(15, 0.95) falls below 12 of 15 with probability 0.5%; the seeds are fixed).
+  const char* env = std::getenv("CCFM_COVERAGE_SEEDS");
+  const std::uint64_t seeds = env ? std::strtoull(env, nullptr, 10) : 3;
+  const std::string ovm = std::string("[model]\nlaw = \"ovm\"\n[leader]\n") + kSineLeader +
+                          "\n[[vehicle]]\nalpha = 1.0\nv_max = 33\ns_c = 25\nw = 10\ntau = 0.5\n" + kSim;
+  const Coverage o =
+      measure_coverage(ovm, {{"alpha", 1.0}, {"v_max", 33}, {"s_c", 25}, {"w", 10}, {"tau", 0.5}}, "ovm", seeds);
+  EXPECT_EQ(o.silent_misses, 0);
+  EXPECT_GE(o.clean_total, o.total / 2);  // the check below is not vacuous
+  EXPECT_GE(o.clean_inside, 0.8 * o.clean_total);
+  const Coverage a = measure_coverage(kAcc, kAccTruth, "acc", 2 * seeds);
+  EXPECT_EQ(a.silent_misses, 0);
+  EXPECT_GE(a.by_key.at("k1").first, 0.8 * a.by_key.at("k1").second);
+  EXPECT_GE(a.by_key.at("k2").first, 0.8 * a.by_key.at("k2").second);
 }
 
 TEST(LawCalibration, AnIdmRecordSelectsIdm) {
