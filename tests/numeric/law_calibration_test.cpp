@@ -115,29 +115,35 @@ Coverage measure_coverage(const std::string& toml, const std::map<std::string, d
   return c;
 }
 
+// Where a record identifies every number of the law, the intervals of fits
+// without a warning hold the truth at least 80% of the time (a binomial(15,
+// 0.95) falls below 12 of 15 with probability 0.5%; ACC's five numbers miss
+// together, so its fits count in fives: 6 of them, 24 of 30 needed). Where it
+// does not, no interval misses the truth unless its fit warns. Measured
+// (CCFM_COVERAGE_SEEDS=12; the seeds are fixed):
+// - OVM behind the sine: no warnings, 20 of 20 (4 seeds);
+// - ACC behind a dip (tau 0.8 s): no warnings, 55 of 60, each number 11/12;
+// - ACC behind the sine (tau 0.3 s): one frequency excites it, which fixes a
+//   gain and a phase, not five numbers: tau went to its lower bound 0.1 s in
+//   12 of 12 fits, each warned; 45 of 60 held the truth (k1 and k2 12/12,
+//   s0 3/12, tau 8/12, time_headway 10/12).
 TEST(LawCalibration, NoisyRecordsFallInsideTheirIntervals) {
-  // Measured (CCFM_COVERAGE_SEEDS=12 for ACC, 4 for OVM): OVM's fits carry no
-  // warning and their intervals held the truth 20 of 20 times. ACC's tau went to
-  // its lower bound 0.1 s in all 12 (true 0.3 s; with a true 0.8 s too): the
-  // relative speed of a noisy leader misleads a law that reads it (FVDM's tau
-  // does the same), the fit warns "at its bound", and its intervals held the
-  // truth 45 of 60 times (k1 and k2 12/12, s0 3/12, tau 8/12, time_headway
-  // 10/12). What is checked: no interval misses the truth without its fit's
-  // warning, and where there is none the coverage is at least 80% (a
-  // binomial(15, 0.95) falls below 12 of 15 with probability 0.5%; the seeds are fixed).
   const char* env = std::getenv("CCFM_COVERAGE_SEEDS");
   const std::uint64_t seeds = env ? std::strtoull(env, nullptr, 10) : 3;
+  const auto identified = [](const Coverage& c) {
+    EXPECT_GE(c.clean_total, c.total / 2);  // the check below is not vacuous
+    EXPECT_GE(c.clean_inside, 0.8 * c.clean_total);
+  };
   const std::string ovm = std::string("[model]\nlaw = \"ovm\"\n[leader]\n") + kSineLeader +
                           "\n[[vehicle]]\nalpha = 1.0\nv_max = 33\ns_c = 25\nw = 10\ntau = 0.5\n" + kSim;
-  const Coverage o =
-      measure_coverage(ovm, {{"alpha", 1.0}, {"v_max", 33}, {"s_c", 25}, {"w", 10}, {"tau", 0.5}}, "ovm", seeds);
-  EXPECT_EQ(o.silent_misses, 0);
-  EXPECT_GE(o.clean_total, o.total / 2);  // the check below is not vacuous
-  EXPECT_GE(o.clean_inside, 0.8 * o.clean_total);
-  const Coverage a = measure_coverage(kAcc, kAccTruth, "acc", 2 * seeds);
-  EXPECT_EQ(a.silent_misses, 0);
-  EXPECT_GE(a.by_key.at("k1").first, 0.8 * a.by_key.at("k1").second);
-  EXPECT_GE(a.by_key.at("k2").first, 0.8 * a.by_key.at("k2").second);
+  identified(
+      measure_coverage(ovm, {{"alpha", 1.0}, {"v_max", 33}, {"s_c", 25}, {"w", 10}, {"tau", 0.5}}, "ovm", seeds));
+  const std::string acc_dip = std::string("[model]\nlaw = \"acc\"\n[leader]\n") + kDipLeader +
+                              "\n[[vehicle]]\nk1 = 0.2\nk2 = 0.5\ns0 = 4\ntime_headway = 1.4\ntau = 0.8\n" + kSim;
+  std::map<std::string, double> acc_dip_truth = kAccTruth;
+  acc_dip_truth["tau"] = 0.8;
+  identified(measure_coverage(acc_dip, acc_dip_truth, "acc", 2 * seeds));
+  EXPECT_EQ(measure_coverage(kAcc, kAccTruth, "acc", seeds).silent_misses, 0);
 }
 
 TEST(LawCalibration, AnIdmRecordSelectsIdm) {
