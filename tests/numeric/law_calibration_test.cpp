@@ -146,6 +146,34 @@ TEST(LawCalibration, NoisyRecordsFallInsideTheirIntervals) {
   EXPECT_EQ(measure_coverage(kAcc, kAccTruth, "acc", seeds).silent_misses, 0);
 }
 
+// BIC picks the law that made the record among laws that can mimic it: FVDM
+// linearised is ACC's structure (alpha V' and alpha for k1 and k1 h, lambda for
+// k2), and FVDM with lambda = 0 is OVM, so only the nonlinear part tells them
+// apart. Behind a dip from 15 to 5 m/s (measured margins: ACC 17 below FVDM on
+// ACC's record, OVM 119 below FVDM, FVDM 1197 below OVM). Behind a 4 m/s dip the
+// spacing stays where V is nearly linear: FVDM's record then chose ACC (9
+// lower) and OVM's chose FVDM (13 lower), so small excursions cannot settle it.
+TEST(LawCalibration, EachLawsRecordSelectsThatLaw) {
+  const std::string tail = std::string(
+      "[leader]\nprofile = \"dip\"\nspeed = 15.0\ndepth = 10.0\ntime = 10.0\nduration = 10.0\n[[vehicle]]\n");
+  const std::vector<std::pair<std::string, std::string>> records{
+      {"acc", "k1 = 0.2\nk2 = 0.5\ns0 = 4\ntime_headway = 1.4\ntau = 0.8\n"},
+      {"ovm", "alpha = 1.0\nv_max = 33\ns_c = 25\nw = 10\ntau = 0.5\n"},
+      {"fvdm", "alpha = 0.6\nv_max = 33\ns_c = 25\nw = 10\nlambda = 0.4\ntau = 0.5\n"}};
+  for (const auto& [law, keys] : records) {
+    Record rec = simulate_record("[model]\nlaw = \"" + law + "\"\n" + tail + keys + kSim);
+    add_noise(rec.pairs, 0.05, 0.05, 7);
+    rec.pairs.resize(1);
+    CalibrationOptions o;
+    o.set_laws({"acc", "ovm", "fvdm"});
+    const CalibrationResult r = calibrate(rec.pairs, o);
+    ASSERT_EQ(r.vehicles.size(), 1u) << law;
+    const FollowerCalibration& f = r.vehicles[0];
+    EXPECT_EQ(f.best_law, law);
+    for (const auto& c : f.laws) std::cerr << law << " record, " << c.law << " fit: BIC " << c.bic << "\n";
+  }
+}
+
 TEST(LawCalibration, AnIdmRecordSelectsIdm) {
   Record rec = simulate_record(kIdm);
   add_noise(rec.pairs, 0.03, 0.03, 11);
