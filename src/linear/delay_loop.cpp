@@ -1,4 +1,5 @@
 #include "ccfm/linear/delay_loop.hpp"
+#include "ccfm/core/ranges.hpp"
 #include "ccfm/numerics/spectrum.hpp"
 
 #include <algorithm>
@@ -8,7 +9,6 @@
 namespace ccfm {
 
 namespace {
-constexpr double kInf = std::numeric_limits<double>::infinity();
 
 // Bisection for the root of an increasing f on [lo, hi].
 template <class F>

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "ccfm/core/error.hpp"
+#include "ccfm/core/ranges.hpp"
 #include "ccfm/model/laws/ghr.hpp"
 #include "ccfm/numerics/spectrum.hpp"
 #include "linear/golden_section.hpp"
@@ -90,8 +91,6 @@ std::vector<FollowerLoop> follower_loops(const Platoon& platoon, double U) {
 }
 
 namespace {
-
-constexpr double kInf = std::numeric_limits<double>::infinity();
 
 // |H(jw)|^2 = gain^2 (1 + curvature w^2 + O(w^4)) near w = 0, from the Taylor
 // coefficients of D (docs/laws.md). With a spacing policy (f_s != 0) H(0) = 1;

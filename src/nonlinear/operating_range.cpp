@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <limits>
 
+#include "ccfm/core/ranges.hpp"
 #include "ccfm/linear/linear.hpp"
 #include "ccfm/sim/equilibrium.hpp"
 
@@ -21,8 +22,6 @@ Platoon at_spacings(const Platoon& p, const std::vector<double>& spacing) {
 }
 
 namespace {
-
-constexpr double kInf = std::numeric_limits<double>::infinity();
 
 // m = 0: the spacings at V, or the first follower (1-based) that has none there.
 std::vector<double> spacings_at(const Platoon& p, const std::vector<InvariantStart>& starts, double V,

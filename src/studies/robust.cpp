@@ -6,6 +6,7 @@
 #include <limits>
 
 #include "ccfm/core/error.hpp"
+#include "ccfm/core/ranges.hpp"
 #include "ccfm/linear/delay_loop.hpp"
 #include "ccfm/model/laws/ghr.hpp"
 #include "ccfm/nonlinear/operating_range.hpp"
@@ -19,7 +20,6 @@ namespace ccfm {
 
 namespace {
 using Field = UncertainParameter::Field;
-constexpr double kInf = std::numeric_limits<double>::infinity();
 
 // One platoon's numbers (nominal, or with a sample's draws in place).
 struct Numbers {

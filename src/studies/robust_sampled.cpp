@@ -10,6 +10,7 @@
 #include <variant>
 
 #include "ccfm/core/error.hpp"
+#include "ccfm/core/ranges.hpp"
 #include "ccfm/linear/law_linearisation.hpp"
 #include "ccfm/linear/ring_analysis.hpp"
 #include "ccfm/model/road.hpp"
@@ -19,7 +20,6 @@ namespace ccfm::detail {
 
 namespace {
 using Field = UncertainParameter::Field;
-constexpr double kInf = std::numeric_limits<double>::infinity();
 // The corners of the ranges are searched up to this many uncertain numbers (2^8 = 256 judgements).
 constexpr std::size_t kMaxCornerParameters = 8;
 

@@ -5,6 +5,13 @@
 // state) stays a finite double for every accepted input: with the bounds below
 // beta* lies in [1e-68, 1e42] 1/s and kappa beta* tau in [1e-80, 1e51].
 // docs/ranges.md lists them for users.
+#include <limits>
+
+namespace ccfm {
+/// The open end of an unbounded range (the library's one name for it: a
+/// unity build sees every file's definitions at once).
+inline constexpr double kInf = std::numeric_limits<double>::infinity();
+}  // namespace ccfm
 
 namespace ccfm::ranges {
 
