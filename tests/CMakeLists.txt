@@ -16,6 +16,10 @@ foreach(label unit numeric)
   target_include_directories(${target} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/src)
   target_link_libraries(${target} PRIVATE ccfm::ccfm GTest::gtest_main netCDF::netcdf)
   target_compile_options(${target} PRIVATE ${CCFM_WARNINGS})
+  # Every test file parses GoogleTest and most parse the scenario and report
+  # headers (nlohmann/json, Eigen through the analyses): parsed once per target.
+  target_precompile_headers(${target} PRIVATE <gtest/gtest.h> <cmath> <numbers> <random> <string> <vector>
+                            <nlohmann/json.hpp> <Eigen/Dense> <ccfm/io/scenario.hpp> <ccfm/linear/linear.hpp>)
   target_compile_definitions(${target} PRIVATE CCFM_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples"
                                                CCFM_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
                                                CCFM_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")

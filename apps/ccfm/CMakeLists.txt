@@ -6,6 +6,7 @@ add_library(ccfm_cli_shared OBJECT common.cpp analyze.cpp design.cpp hopf.cpp or
                                    robust.cpp full_binary.cpp)
 target_link_libraries(ccfm_cli_shared PRIVATE ccfm::io CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt-header-only)
 target_compile_options(ccfm_cli_shared PRIVATE ${CCFM_WARNINGS})
+set_target_properties(ccfm_cli_shared PROPERTIES UNITY_BUILD ${CCFM_UNITY_BUILD})
 file(RELATIVE_PATH CCFM_FULL_FROM_BIN /prefix/${CMAKE_INSTALL_BINDIR} /prefix/${CMAKE_INSTALL_LIBEXECDIR}/ccfm/ccfm-full)
 file(RELATIVE_PATH CCFM_BIN_FROM_FULL /prefix/${CMAKE_INSTALL_LIBEXECDIR}/ccfm /prefix/${CMAKE_INSTALL_BINDIR})
 target_compile_definitions(ccfm_cli_shared PRIVATE CCFM_FULL_FROM_BIN="${CCFM_FULL_FROM_BIN}"
