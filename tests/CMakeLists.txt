@@ -16,10 +16,16 @@ foreach(label unit numeric)
   target_include_directories(${target} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/src)
   target_link_libraries(${target} PRIVATE ccfm::ccfm GTest::gtest_main netCDF::netcdf)
   target_compile_options(${target} PRIVATE ${CCFM_WARNINGS})
-  # Every test file parses GoogleTest and most parse the scenario and report
-  # headers (nlohmann/json, Eigen through the analyses): parsed once per target.
-  target_precompile_headers(${target} PRIVATE <gtest/gtest.h> <cmath> <numbers> <random> <string> <vector>
-                            <nlohmann/json.hpp> <Eigen/Dense> <ccfm/io/scenario.hpp> <ccfm/linear/linear.hpp>)
+  # The tests' own code compiled at -O1: the library they exercise keeps the
+  # build's optimisation, and the tests' checks take little time of their own.
+  target_compile_options(${target} PRIVATE $<$<CONFIG:Release>:-O1>)
+  # Under clang every test file parses GoogleTest and most the scenario and
+  # report headers (nlohmann/json, Eigen through the analyses): parsed once per
+  # target (CI's sanitized tests: 131 s -> 99 s; under g++ no faster, 126 s against 122 s).
+  if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    target_precompile_headers(${target} PRIVATE <gtest/gtest.h> <cmath> <numbers> <random> <string> <vector>
+                              <nlohmann/json.hpp> <Eigen/Dense> <ccfm/io/scenario.hpp> <ccfm/linear/linear.hpp>)
+  endif()
   target_compile_definitions(${target} PRIVATE CCFM_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples"
                                                CCFM_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
                                                CCFM_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
