@@ -82,16 +82,18 @@ endforeach()
 # AVX-512 copies (target_clones) must not contract a * b + c into an FMA, which
 # rounds once instead of twice: the copies and the row-by-row steppers then
 # give the same bits.
-set_source_files_properties(src/sim/wavefront.cpp PROPERTIES COMPILE_OPTIONS "-fno-trapping-math;-ffp-contract=off")
+set(CCFM_WAVEFRONT_SOURCES ${CCFM_CORE_SOURCES})
+list(FILTER CCFM_WAVEFRONT_SOURCES INCLUDE REGEX "^src/sim/wavefront/")
+set_source_files_properties(${CCFM_WAVEFRONT_SOURCES} PROPERTIES COMPILE_OPTIONS "-fno-trapping-math;-ffp-contract=off")
 # A unity build (several sources compiled as one) parses the heavy headers
 # (Eigen, nlohmann/json, fmt, Ceres) once per batch instead of once per file:
 # for the sanitized CI build. Off by default: the release build's objects stay
-# one per file, as measured and benchmarked. wavefront.cpp keeps its own
-# options, so it stays out.
+# one per file, as measured and benchmarked. The wavefront engine's sources
+# keep their own options, so they stay out.
 option(CCFM_UNITY_BUILD "Compile the libraries as unity builds (faster to build)" OFF)
 if(CCFM_UNITY_BUILD)
   set_target_properties(ccfm_core ccfm_io ccfm_netcdf ccfm_calibration PROPERTIES UNITY_BUILD ON)
-  set_source_files_properties(src/sim/wavefront.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
+  set_source_files_properties(${CCFM_WAVEFRONT_SOURCES} PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
 endif()
 add_library(ccfm INTERFACE)
 target_link_libraries(ccfm INTERFACE ccfm_core ccfm_io ccfm_netcdf ccfm_calibration)

@@ -58,14 +58,13 @@ DelayLoop loop_of(double gain, double tau) {
 // Lets Ctrl-C reach a long simulation: every ~0.1 s of wall time (the clock read
 // every `stride` steps) it takes the GIL briefly and asks Python for pending
 // signals; a KeyboardInterrupt cancels the run, which then re-raises it.
-class PythonSignals : public Observer {
+class PythonSignals : public BlockObserver {
  public:
   PythonSignals(std::atomic<bool>& cancel, std::size_t vehicles)
       : cancel_(cancel), stride_(std::max<std::size_t>(1, 20000 / std::max<std::size_t>(1, vehicles))) {}
   void step(const StepData&) override {
     if (++calls_ % stride_ == 0) check();
   }
-  bool takes_blocks() const override { return true; }
   void commit_block() override { check(); }
 
  private:

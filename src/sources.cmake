@@ -36,7 +36,10 @@ set(CCFM_CORE_SOURCES
   sim/integrate.cpp
   sim/stepper_rk.cpp
   sim/stepper_ring.cpp
-  sim/wavefront.cpp
+  sim/wavefront/engine.cpp
+  sim/wavefront/plan.cpp
+  sim/wavefront/kernels.cpp
+  sim/wavefront/pipeline.cpp
   sim/stepper_euler.cpp
   sim/metrics.cpp
   sim/ring_metrics.cpp

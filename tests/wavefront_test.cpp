@@ -30,7 +30,7 @@ using namespace ccfm;
 namespace {
 
 // Every row (t, x, u, a) of every vehicle, from either engine.
-struct AllRows : Observer {
+struct AllRows : BlockObserver {
   std::vector<double> t;
   std::vector<std::vector<double>> x, u, a;  // [vehicle][row]
   BlockInfo info{};
@@ -47,7 +47,6 @@ struct AllRows : Observer {
       a[i].push_back(as[i]);
     }
   }
-  bool takes_blocks() const override { return true; }
   void begin_block(const BlockInfo& b) override { info = b; }
   void vehicle_block(const VehicleBlock& v) override {
     bx[v.vehicle].assign(v.x + 1, v.x + 1 + info.steps);
@@ -316,11 +315,10 @@ TEST(Wavefront, ACancelledRunStopsBeforeItsFirstBlock) {
 namespace {
 // The threads the vehicles' rows came from: two show that the pipeline ran
 // (the rear half always runs on its own thread, whatever the timing).
-struct Threads : Observer {
+struct Threads : BlockObserver {
   std::mutex mutex;
   std::set<std::thread::id> ids;
   void step(const StepData&) override {}
-  bool takes_blocks() const override { return true; }
   bool takes_two_open_blocks() const override { return true; }
   void vehicle_block(const VehicleBlock&) override {
     std::lock_guard<std::mutex> lock(mutex);
@@ -384,6 +382,41 @@ TEST(Wavefront, TwoThreadsGiveTheOneThreadRunBitForBit) {
   }
   const std::string step = "[leader]\nspeed = 10\nprofile = \"step\"\ninitial_speed = 9\ntime = 6.5\n";
   expect_pipeline_same(platoon(600, "rk4", 0.01, 12, {0.3, 0.5}, {0.4, 0.3}, step), "rk4 step leader");
+}
+
+namespace {
+// Asks the run to stop once its first block is committed (by the pipeline's rear thread).
+struct CancelAtFirstCommit : BlockObserver {
+  explicit CancelAtFirstCommit(std::atomic<bool>& c) : cancel(c) {}
+  std::atomic<bool>& cancel;
+  void step(const StepData&) override {}
+  bool takes_two_open_blocks() const override { return true; }
+  void commit_block() override { cancel = true; }
+};
+}  // namespace
+
+// An interrupted pipeline lets its rear half catch up with the front before it
+// stops: the run ends on a whole block, with every vehicle's final state at the
+// final time, the state a run of exactly that duration ends in (bit for bit).
+TEST(Wavefront, AnInterruptedPipelineEndsWithTheWholePlatoonAtItsFinalTime) {
+  for (const std::string method : {"euler", "rk4"}) {
+    SCOPED_TRACE(method);
+    Scenario s = parse_scenario(platoon(600, method, 0.01, 40, {0.15, 0.2}, {0.3, 0.4}, kSine), "<t>");
+    std::atomic<bool> cancel{false};
+    CancelAtFirstCommit obs(cancel);
+    const SimulationResult cut = simulate(s, obs, &cancel, Engine::Auto, 2);
+    EXPECT_EQ(cut.stop.cause, StopCause::Interrupted);
+    EXPECT_EQ(cut.stop.time, cut.final_time);
+    ASSERT_GT(cut.final_time, 0.0);
+    ASSERT_LT(cut.final_time, s.simulation.duration);
+    s.simulation.duration = cut.final_time;
+    NullObserver none;
+    const SimulationResult whole = simulate(s, none, nullptr, Engine::RowByRow);
+    EXPECT_EQ(whole.stop.cause, StopCause::Completed);
+    EXPECT_EQ(cut.steps, whole.steps);
+    EXPECT_EQ(cut.final_position, whole.final_position);
+    EXPECT_EQ(cut.final_speed, whole.final_speed);
+  }
 }
 
 namespace {

@@ -53,7 +53,7 @@ namespace {
 // Progress on stderr, at most every 2 s of wall time, only once a run has taken 2 s.
 // The clock is read every `stride` steps, chosen so that a check covers about
 // 1e5 vehicle-steps: often enough for a million followers, cheap for one.
-class Progress : public Observer {
+class Progress : public BlockObserver {
  public:
   Progress(double duration, std::size_t vehicles, bool quiet)
       : duration_(duration),
@@ -64,7 +64,6 @@ class Progress : public Observer {
   void step(const StepData& s) override {
     if (++calls_ % stride_ == 0) report(s.t1);
   }
-  bool takes_blocks() const override { return true; }
   bool takes_two_open_blocks() const override { return true; }  // a block's end kept by its parity
   void begin_block(const BlockInfo& b) override { block_end_[b.block % 2] = b.t[b.steps]; }
   void commit_block() override { report(block_end_[committed_++ % 2]); }  // the committing thread only

@@ -1,9 +1,10 @@
 #pragma once
-// The one integration driver, in the way Boost.Odeint separates system,
-// stepper, step-size control and observer. `integrate` owns cancellation,
-// the breakdown checks, accepting a step and the epilogue; a Schedule decides
-// where each step ends (a fixed grid, error control, the paper's Ts); a
-// Stepper computes one step. A new method is a new Stepper or Schedule.
+// The row-by-row steppers under the one run loop (drive.hpp), in the way
+// Boost.Odeint separates system, stepper, step-size control and observer:
+// `integrate` runs one attempted step per unit of drive(), which owns
+// cancellation and the end of the run; a Schedule decides where each step ends
+// (a fixed grid, error control, the paper's Ts); a Stepper computes one step.
+// A new method is a new Stepper or Schedule.
 //
 // Stepper: initial(), attempt(t, h, tol) -> error estimate (0 if none),
 //   new_x/new_u/new_a() (the attempted row), current_x() (the last accepted
@@ -13,8 +14,10 @@
 //   size underflowed), accept(error, t1) -> false to retry, tolerance().
 #include <algorithm>
 #include <optional>
+#include <string>
 #include <vector>
 
+#include "sim/drive.hpp"
 #include "sim/sim_internal.hpp"
 
 namespace ccfm::detail {
@@ -64,49 +67,61 @@ class ErrorControl {
   std::size_t next_bp_ = 0;
 };
 
+/// drive()'s unit for the row-by-row steppers: one attempted step. The
+/// Schedule says where it ends and whether it is accepted; an accepted row is
+/// checked, then shown, a non-finite one not shown, a collision's shown and last.
 template <class Stepper, class Schedule>
-SimulationResult integrate(const SimContext& c, Stepper& st, Schedule& sched, Observer& obs) {
-  obs.start(st.initial());
-  SimulationResult res;
-  double t = 0.0;
-  while (sched.more(t)) {
-    if (c.cancelled()) {
-      res.stop = {StopCause::Interrupted, res.final_time, 0, "interrupted"};
-      break;
-    }
-    const std::optional<double> end = sched.next_end(t);
+class StepByStep {
+ public:
+  StepByStep(const SimContext& c, Stepper& st, Schedule& sched, Observer& obs)
+      : c_(c), st_(st), sched_(sched), obs_(obs) {}
+  void start() { obs_.start(st_.initial()); }
+  bool more() const { return sched_.more(t_); }
+  bool advance(SimulationResult& res) {
+    const std::optional<double> end = sched_.next_end(t_);
     if (!end) {
-      res.stop = {StopCause::NonFinite, t, 0, "step size underflow at t = " + std::to_string(t) + " s"};
-      break;
+      res.stop = {StopCause::NonFinite, t_, 0, "step size underflow at t = " + std::to_string(t_) + " s"};
+      return false;
     }
     const double t1 = *end;
-    const double* x_prev = st.current_x();
-    const double err = st.attempt(t, t1 - t, sched.tolerance());
-    if (!sched.accept(err, t1)) {
+    const double* x_prev = st_.current_x();
+    const double err = st_.attempt(t_, t1 - t_, sched_.tolerance());
+    if (!sched_.accept(err, t1)) {
       ++res.rejected_steps;
-      continue;
+      return true;
     }
-    // A non-finite row is not shown to the observer; a collision row is, and ends the run.
-    const StopEvent ev = c.check(t, x_prev, t1, st.new_x(), st.new_u(), st.new_a());
+    const StopEvent ev = c_.check(t_, x_prev, t1, st_.new_x(), st_.new_u(), st_.new_a());
     if (ev.cause == StopCause::NonFinite) {
       res.stop = ev;
-      break;
+      return false;
     }
-    st.commit(t1);
-    obs.step(st.last_step());
-    st.after_accept(t1);
+    st_.commit(t1);
+    obs_.step(st_.last_step());
+    st_.after_accept(t1);
     ++res.steps;
-    res.final_time = t1;
-    t = t1;
-    if (ev.cause != StopCause::Completed) {
-      res.stop = ev;
-      break;
-    }
+    res.final_time = t_ = t1;
+    if (ev.cause == StopCause::Completed) return true;
+    res.stop = ev;
+    return false;
   }
-  res.history_rows = st.history_rows();
-  st.final_state(res);
-  obs.finish(res.stop);
-  return res;
+  void interrupt(SimulationResult&) {}
+  void finish(SimulationResult& res) {
+    res.history_rows = st_.history_rows();
+    st_.final_state(res);
+  }
+
+ private:
+  const SimContext& c_;
+  Stepper& st_;
+  Schedule& sched_;
+  Observer& obs_;
+  double t_ = 0.0;
+};
+
+template <class Stepper, class Schedule>
+SimulationResult integrate(const SimContext& c, Stepper& st, Schedule& sched, Observer& obs) {
+  StepByStep<Stepper, Schedule> steps(c, st, sched, obs);
+  return drive(c, steps, obs);
 }
 
 /// The fixed-step rk4 run and the adaptive (error-controlled) run of a

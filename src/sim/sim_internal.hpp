@@ -187,11 +187,11 @@ inline void mirror_ring_image(const SimContext& c, double* x, double* u, double*
 SimulationResult run_euler(const SimContext& c, Observer& obs);
 SimulationResult run_rk4(const SimContext& c, Observer& obs);
 SimulationResult run_adaptive(const SimContext& c, Observer& obs);
-/// The wavefront engine (wavefront.cpp): euler, or rk4 with every tau > 0.
+/// The wavefront engine (wavefront/): euler, or rk4 with every tau > 0.
 bool wavefront_applies(const SimContext& c);
-SimulationResult run_wavefront(const SimContext& c, Observer& obs);
+SimulationResult run_wavefront(const SimContext& c, BlockObserver& obs);
 /// The same on two threads, the platoon's front and rear halves one block apart.
-SimulationResult run_pipelined(const SimContext& c, Observer& obs);
+SimulationResult run_pipelined(const SimContext& c, BlockObserver& obs);
 /// A ring's rk4 and adaptive runs (stepper_ring.cpp): stage by stage over all cars.
 SimulationResult run_ring_rk4(const SimContext& c, Observer& obs);
 SimulationResult run_ring_adaptive(const SimContext& c, Observer& obs);

@@ -391,14 +391,15 @@ SimulationResult simulate(const SimulationCase& s, Observer& obs, const std::ato
     throw std::invalid_argument(
         "simulate: the wavefront engine runs open platoons only (it advances each vehicle behind the one ahead "
         "over a block of steps; on a ring car 1 follows car N within the block); use the row-by-row engine");
-  if (engine == Engine::Wavefront && !(detail::wavefront_applies(ctx) && obs.takes_blocks()))
+  BlockObserver* blocks = taking_blocks(obs);
+  if (engine == Engine::Wavefront && !(detail::wavefront_applies(ctx) && blocks))
     throw std::invalid_argument(
         "simulate: the wavefront engine needs method euler or rk4 with every tau > 0, and an observer "
         "that takes blocks");
-  if (engine != Engine::RowByRow && obs.takes_blocks() && detail::wavefront_applies(ctx)) {
+  if (engine != Engine::RowByRow && blocks && detail::wavefront_applies(ctx)) {
     // Halves of fewer than 256 vehicles would spend their block waiting on each other.
-    if (threads >= 2 && obs.takes_two_open_blocks() && ctx.n + 1 >= 512) return detail::run_pipelined(ctx, obs);
-    return detail::run_wavefront(ctx, obs);
+    if (threads >= 2 && blocks->takes_two_open_blocks() && ctx.n + 1 >= 512) return detail::run_pipelined(ctx, *blocks);
+    return detail::run_wavefront(ctx, *blocks);
   }
   if (ctx.ring && s.simulation.method != Method::Euler)
     return s.simulation.method == Method::Rk4 ? detail::run_ring_rk4(ctx, obs) : detail::run_ring_adaptive(ctx, obs);

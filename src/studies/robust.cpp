@@ -204,7 +204,7 @@ WorstCase worst_case(const StudyCase& s) {
 }
 
 // The leader's and the tail's largest speed deviation from the final speed U.
-class SpeedDeviation : public Observer {
+class SpeedDeviation : public BlockObserver {
  public:
   SpeedDeviation(std::size_t tail, double U) : tail_(tail), U_(U) {}
   void start(const StepData& s) override { step(s); }
@@ -213,7 +213,6 @@ class SpeedDeviation : public Observer {
     tail_dev_ = std::max(tail_dev_, std::abs(s.u1[tail_] - U_));
   }
   // Under the block protocol: each block's peaks, kept once it commits.
-  bool takes_blocks() const override { return true; }
   void begin_block(const BlockInfo& b) override {
     steps_ = b.steps;
     block_lead_ = block_tail_ = 0.0;

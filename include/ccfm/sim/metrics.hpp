@@ -4,6 +4,7 @@
 #include <optional>
 #include <vector>
 
+#include "ccfm/sim/block_observer.hpp"
 #include "ccfm/sim/simulate.hpp"
 
 namespace ccfm {
@@ -26,14 +27,13 @@ struct RunMetrics {
 
 /// An Observer that accumulates RunMetrics at every accepted step (or, under
 /// the block protocol, over each vehicle's rows of a block, merged on commit).
-class MetricsObserver : public Observer {
+class MetricsObserver : public BlockObserver {
  public:
   /// epsilon in m/s; the window is [duration - window, duration].
   MetricsObserver(std::size_t followers, double epsilon, double duration, double window);
   void start(const StepData& s) override;
   void step(const StepData& s) override;
   void finish(const StopEvent& e) override;
-  bool takes_blocks() const override { return true; }
   bool takes_two_open_blocks() const override { return true; }
   void begin_block(const BlockInfo& b) override;
   void vehicle_block(const VehicleBlock& v) override;

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "ccfm/sim/block_observer.hpp"
 #include "ccfm/sim/simulate.hpp"
 
 namespace ccfm {
@@ -108,11 +109,10 @@ class SampleClock {
 /// trajectory writers). Under the block protocol it keeps, of each vehicle's
 /// rows, the two ends of those steps, and on commit passes them to step() as
 /// whole-platoon StepData, exactly as the row-by-row engine would.
-class SampledObserver : public Observer {
+class SampledObserver : public BlockObserver {
  public:
   explicit SampledObserver(double sample_every);
   ~SampledObserver() override;
-  bool takes_blocks() const override { return true; }
   /// Two open blocks (simulate on two threads): each keeps its own picks, and
   /// the commit, from one thread, writes the oldest.
   bool takes_two_open_blocks() const override { return true; }

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "ccfm/sim/block_observer.hpp"
 #include "ccfm/sim/simulate.hpp"
 
 namespace ccfm {
@@ -27,12 +28,11 @@ struct PlausibilityFlag {
   std::string message;  // "t = 12.3 s, vehicle 4: speed -0.52 m/s: the car reverses, which traffic does not"
 };
 
-class PlausibilityObserver : public Observer {
+class PlausibilityObserver : public BlockObserver {
  public:
   explicit PlausibilityObserver(std::size_t followers) : followers_(followers) {}
   void start(const StepData& s) override { step(s); }
   void step(const StepData& s) override;
-  bool takes_blocks() const override { return true; }
   bool takes_two_open_blocks() const override { return true; }
   void begin_block(const BlockInfo& b) override;
   void vehicle_block(const VehicleBlock& v) override;
