@@ -11,18 +11,23 @@
 
 using namespace ccfm;
 
-// e^y on [-40, 0] within 4 ulp of glibc's (both within 2 of the truth: the
-// Pade approximant's error is below 2e-19 and its two parts, each near 1, are
-// rounded a few times on the way, then divided once).
-TEST(VectorMath, ExpMatchesGlibcToAFewUlp) {
+// e^y = num / den on [-40, 0] within 4 ulp of glibc's (both within 2 of the
+// truth: the Pade approximant's error is below 2e-19 and its two parts, each
+// near 1, are rounded a few times on the way, then divided once here). tanh
+// folds the quotient into its own division; this checks the quotient itself.
+TEST(VectorMath, ExpQuotientMatchesGlibcToAFewUlp) {
+  const auto exp_of = [](double y) {
+    const auto e = detail::exp_quotient(y);
+    return e.num / e.den;
+  };
   double worst = 0;
   for (int k = 0; k <= 400000; ++k) {
     const double y = -40.0 * k / 400000;
     const double e = std::exp(y);
-    worst = std::max(worst, std::abs(exp_nonpositive(y) - e) / (e * std::numeric_limits<double>::epsilon()));
+    worst = std::max(worst, std::abs(exp_of(y) - e) / (e * std::numeric_limits<double>::epsilon()));
   }
   EXPECT_LE(worst, 4.0);
-  EXPECT_EQ(exp_nonpositive(0.0), 1.0);
+  EXPECT_EQ(exp_of(0.0), 1.0);
 }
 
 // tanh within 6e-16 absolute: e^{-2|x|} = n / d with n and d within a few

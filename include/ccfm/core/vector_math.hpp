@@ -48,12 +48,6 @@ inline ExpQuotient exp_quotient(double y) {
 }
 }  // namespace detail
 
-/// e^y for y in [-40, 0] (no range check: the caller clamps), within a few ulp of glibc's.
-inline double exp_nonpositive(double y) {
-  const auto e = detail::exp_quotient(y);
-  return e.num / e.den;
-}
-
 /// tanh(x) to within 4e-16 absolute (relative accuracy is lost near 0, where
 /// 1 - e^{-2|x|} cancels: right for sums such as Bando's V(s), not as a general
 /// tanh). Odd exactly, +-1 beyond |x| = 20 (where tanh rounds to 1), NaN for NaN.
