@@ -41,7 +41,7 @@ void WavefrontEngine::init_euler() {
       t.a_last[i] = c_.lag[i] > 0 ? c_.a_init[i] : cmd;
     }
   });
-  tt_.assign(w_, 0.0);
+  plan_.tt.assign(w_, 0.0);
 }
 
 void WavefrontEngine::init_rk4() {
@@ -53,9 +53,9 @@ void WavefrontEngine::init_rk4() {
   Tails& t = tails_;
   t.reserve(last_ - first_, w_ + 8);
   t.cmd = cmd;
-  tt_.resize(w_);
+  plan_.tt.resize(w_);
   for (std::size_t r = 0; r < w_; ++r) {
-    tt_[r] = h.time(r);
+    plan_.tt[r] = h.time(r);
     for (std::size_t i = first_; i < last_; ++i) {
       t.x(i)[r] = h.x(r)[i];
       t.u(i)[r] = h.u(r)[i];
@@ -69,7 +69,7 @@ void WavefrontEngine::init_rk4() {
 std::size_t WavefrontEngine::pass(std::size_t K, Pass mode) {
   const bool deliver = mode == Pass::Optimistic || mode == Pass::Deliver;
   const bool advance = mode == Pass::Optimistic || mode == Pass::Silent;
-  if (deliver && announce_) obs_.begin_block({&tt_[w_ - 1], K, n1_, !rk4_, &c_.leader, block_});
+  if (deliver && announce_) obs_.begin_block({&plan_.tt[w_ - 1], K, n1_, !rk4_, &c_.leader, block_});
   prev_.reserve(w_ + K);
   self_.reserve(w_ + K);
   const std::size_t w_out = tail_rows_out();
@@ -86,7 +86,7 @@ std::size_t WavefrontEngine::pass(std::size_t K, Pass mode) {
     else
       self_.a[o] = tails_.a_last[i];
     if (rk4_)
-      for (std::size_t r = 1; r < w_; ++r) self_.store_midpoint(r, tt_[r] - tt_[r - 1]);
+      for (std::size_t r = 1; r < w_; ++r) self_.store_midpoint(r, plan_.tt[r] - plan_.tt[r - 1]);
     // Rows past a breakdown ahead are never used: the vehicles behind stop there too.
     const std::size_t bad = compute_vehicle(i, limit);
     if (bad <= limit) limit = first_bad = bad;
@@ -129,18 +129,18 @@ void WavefrontEngine::begin_run() {
 
 std::size_t WavefrontEngine::next_block(double t, std::size_t b) {
   // The block's times, from the same schedule the row-by-row driver asks.
-  tt_.resize(w_);
-  tt_[w_ - 1] = t;
+  plan_.tt.resize(w_);
+  plan_.tt[w_ - 1] = t;
   jump_at_end_ = false;
   // rk4: the block that holds the last cut ends once lookups no longer reach
   // it, so that the next one is on the plain grid throughout (group_spans' one
   // Span per delay) instead of after one more full block.
   const double plain_from =
       rk4_ && grid_->last_cut() >= t ? grid_->last_cut() + c_.tau_max + 2 * c_.settings.step : -1.0;
-  for (double tk = t; tt_.size() - w_ < block_steps_ && grid_->more(tk);) {
+  for (double tk = t; plan_.tt.size() - w_ < block_steps_ && grid_->more(tk);) {
     const double t1 = *grid_->next_end(tk);
     grid_->accept(0.0, t1);
-    tt_.push_back(t1);
+    plan_.tt.push_back(t1);
     tk = t1;
     if (t1 >= plain_from && plain_from > 0) break;
     // A step that ends where follower 1 sees the leader's speed jump ends the block:
@@ -150,17 +150,17 @@ std::size_t WavefrontEngine::next_block(double t, std::size_t b) {
       break;
     }
   }
-  const std::size_t K = tt_.size() - w_;
-  last_block_ = rk4_ && !grid_->more(tt_.back()) && !jump_at_end_;
+  const std::size_t K = plan_.tt.size() - w_;
+  last_block_ = rk4_ && !grid_->more(plan_.tt.back()) && !jump_at_end_;
   if (rk4_) {
-    tk_.resize(tt_.size());
-    for (std::size_t p = 0; p < tt_.size(); ++p) tk_[p] = History::grid_index(tt_[p], c_.settings.step);
-    first_plain_ = tt_.size() - 1;
+    tk_.resize(plan_.tt.size());
+    for (std::size_t p = 0; p < plan_.tt.size(); ++p) tk_[p] = History::grid_index(plan_.tt[p], c_.settings.step);
+    first_plain_ = plan_.tt.size() - 1;
     while (first_plain_ > 0 && tk_[first_plain_] >= 0 && tk_[first_plain_ - 1] == tk_[first_plain_] - 1) --first_plain_;
-    if (tk_[first_plain_] < 0) first_plain_ = tt_.size();
+    if (tk_[first_plain_] < 0) first_plain_ = plan_.tt.size();
   }
-  if (memo_ && b < memo_->blocks.size() && memo_->blocks[b].tt == tt_) {
-    restore(memo_->blocks[b]);
+  if (memo_ && b < memo_->blocks.size() && memo_->blocks[b].tt == plan_.tt) {
+    plan_ = memo_->blocks[b];  // its times too, the same
     return K;
   }
   if (rk4_) plan_rk4_block();
@@ -169,22 +169,8 @@ std::size_t WavefrontEngine::next_block(double t, std::size_t b) {
   return K;
 }
 
-void WavefrontEngine::restore(const BlockMemo& m) {
-  span_table_ = m.spans;
-  plans_ = m.plans;
-  lead_x_ = m.lead_x;
-  lead_u_ = m.lead_u;
-  leader_x_ = m.leader_x;
-  leader_u_ = m.leader_u;
-  leader_a_ = m.leader_a;
-  hist_first_ = m.hist_first;
-  w_out_ = m.w_out;
-  block_peak_ = m.block_peak;
-}
-
 void WavefrontEngine::keep(std::size_t b) {
-  BlockMemo m{tt_,       span_table_, plans_,      lead_x_, lead_u_,    leader_x_,
-              leader_u_, leader_a_,   hist_first_, w_out_,  block_peak_};
+  BlockPlan m = plan_;
   const std::size_t bytes = m.bytes();
   if (b < memo_->blocks.size()) {
     memo_->bytes -= memo_->blocks[b].bytes();
@@ -198,17 +184,17 @@ void WavefrontEngine::keep(std::size_t b) {
 }
 
 void WavefrontEngine::leader_rows() {
-  const std::size_t K = tt_.size() - w_;
-  for (auto* v : {&leader_x_, &leader_u_, &leader_a_}) v->resize(K);
+  const std::size_t K = plan_.tt.size() - w_;
+  for (auto* v : {&plan_.leader_x, &plan_.leader_u, &plan_.leader_a}) v->resize(K);
   for (std::size_t k = 1; k <= K; ++k) {
     // At t + h as the row-by-row steppers form it.
-    const double t = tt_[w_ - 2 + k], te = t + (tt_[w_ - 1 + k] - t);
+    const double t = plan_.tt[w_ - 2 + k], te = t + (plan_.tt[w_ - 1 + k] - t);
     if (rk4_) {
-      leader_x_[k - 1] = c_.lead_x(te);
-      leader_u_[k - 1] = c_.lead_u_before(te);
-      leader_a_[k - 1] = c_.lead_a(te);
+      plan_.leader_x[k - 1] = c_.lead_x(te);
+      plan_.leader_u[k - 1] = c_.lead_u_before(te);
+      plan_.leader_a[k - 1] = c_.lead_a(te);
     } else {
-      leader_u_[k - 1] = c_.leader.speed(te);
+      plan_.leader_u[k - 1] = c_.leader.speed(te);
     }
   }
 }
@@ -220,10 +206,10 @@ bool WavefrontEngine::sees_jump(double t1) const {
 }
 
 void WavefrontEngine::end_block() {
-  hist_peak_ = std::max(hist_peak_, block_peak_);
+  hist_peak_ = std::max(hist_peak_, plan_.block_peak);
   // The next block's tail: the History's rows, from its oldest one on (euler: the last w rows).
   const std::size_t w_next = tail_rows_out();
-  tt_.erase(tt_.begin(), tt_.end() - static_cast<long>(w_next));
+  plan_.tt.erase(plan_.tt.begin(), plan_.tt.end() - static_cast<long>(w_next));
   w_ = w_next;
   if (jump_at_end_) add_right_limits();
 }
@@ -233,22 +219,22 @@ void WavefrontEngine::end_block() {
 // limits, and a second row at the same time the right limits, from which the
 // next block starts (lookups at t1 read the later of two equal times).
 void WavefrontEngine::add_right_limits() {
-  const double t1 = tt_.back(), s = t1 - c_.tau[1];
+  const double t1 = plan_.tt.back(), s = t1 - c_.tau[1];
   tails_.grow(last_ - first_, w_, w_ + 1);
   for (std::size_t i = first_; i < last_; ++i) {
     tails_.x(i)[w_] = tails_.x(i)[w_ - 1];
     tails_.u(i)[w_] = tails_.u(i)[w_ - 1];
     tails_.a(i)[w_] = tails_.a(i)[w_ - 1];
   }
-  tt_.push_back(t1);
+  plan_.tt.push_back(t1);
   ++w_;
   if (first_ > 0) return;        // the leader and follower 1 belong to the engine ahead
   const std::size_t w = w_ - 1;  // the new row; the rows before it are 0..w - 1
   // Follower 1's command from the right limit (History::locate's row and Span, on its column).
   std::size_t r = 0;
-  while (r + 1 < w && tt_[r + 1] <= s) ++r;
+  while (r + 1 < w && plan_.tt[r + 1] <= s) ++r;
   if (r + 1 >= w) r = w - 2;
-  const History::Span sp = History::span_between(tt_[r], tt_[r + 1], s, r, r + 1, false);
+  const History::Span sp = History::span_between(plan_.tt[r], plan_.tt[r + 1], s, r, r + 1, false);
   const double *X = tails_.x(1), *U = tails_.u(1), *A = tails_.a(1);
   // A midpoint read is the Hermite value the History stores for it.
   const auto value = [&](const double* y, const double* dy) {
@@ -284,7 +270,7 @@ bool WavefrontEngine::advance(SimulationResult& res) {
   }
   obs_.commit_block();
   res.steps += K;
-  t_ = res.final_time = tt_.back();
+  t_ = res.final_time = plan_.tt.back();
   end_block();
   ++blocks_;
   return true;
@@ -300,22 +286,23 @@ void WavefrontEngine::stop_in_block(std::size_t bad, SimulationResult& res) {
   const double t = advance_silently(blocks_, replayed, replayed_steps);
   next_block(t, blocks_);
   // Shortened, the block keeps its leader rows (a prefix) and plans its Spans again.
-  tt_.resize(w_ + bad);
+  plan_.tt.resize(w_ + bad);
   if (rk4_) plan_rk4_block();
   pass(bad, Pass::Probe);
   const double* pr = probe_.data();
-  const StopEvent ev = c_.check(tt_[w_ + bad - 2], pr, tt_[w_ + bad - 1], pr + n1_, pr + 2 * n1_, pr + 3 * n1_);
+  const StopEvent ev =
+      c_.check(plan_.tt[w_ + bad - 2], pr, plan_.tt[w_ + bad - 1], pr + n1_, pr + 2 * n1_, pr + 3 * n1_);
   const std::size_t shown = ev.cause == StopCause::NonFinite ? bad - 1 : bad;
   if (shown > 0) {
-    tt_.resize(w_ + shown);
+    plan_.tt.resize(w_ + shown);
     if (rk4_) plan_rk4_block();
     block_ = blocks_;
     pass(shown, Pass::Deliver);
     obs_.commit_block();
-    hist_peak_ = std::max(hist_peak_, block_peak_);
+    hist_peak_ = std::max(hist_peak_, plan_.block_peak);
   }
   res.steps += shown;
-  res.final_time = tt_[w_ - 1 + shown];
+  res.final_time = plan_.tt[w_ - 1 + shown];
   res.stop = ev;
   // The last accepted row: row `bad` itself, or for a non-finite row the one before it.
   const bool last = shown == bad;
@@ -339,7 +326,7 @@ double WavefrontEngine::advance_silently(std::size_t count, std::size_t& blocks,
     const std::size_t K = next_block(t, blocks);
     pass(K, Pass::Silent);
     steps += K;
-    t = tt_.back();
+    t = plan_.tt.back();
     end_block();
   }
   return t;

@@ -99,7 +99,7 @@ class WavefrontEngine {
     return pass(K, Pass::Optimistic);
   }
   void end_block();  // the block's end becomes the next block's tail
-  double block_end() const { return tt_.back(); }
+  double block_end() const { return plan_.tt.back(); }
   void set_handoff(const Column* in, Column* out) {
     handoff_in_ = in;
     handoff_out_ = out;
@@ -121,8 +121,7 @@ class WavefrontEngine {
   // advance's route when the model broke down at row `bad` of block blocks_.
   void stop_in_block(std::size_t bad, SimulationResult& res);
   void leader_rows();
-  void restore(const BlockMemo& m);
-  void keep(std::size_t b);
+  void keep(std::size_t b);         // plan_ into the memo, as block b
   bool sees_jump(double t1) const;  // a step ending at t1 is where follower 1 sees a jump in the leader's speed
   void add_right_limits();
   void init_euler();
@@ -140,7 +139,7 @@ class WavefrontEngine {
   // One pass over the block's vehicles; returns the first row where the model broke down (K + 1: none).
   std::size_t pass(std::size_t K, Pass mode);
   // rk4's last block leaves only its last row (the final state): no block reads its tail.
-  std::size_t tail_rows_out() const { return rk4_ ? (last_block_ ? 1 : w_out_) : w_; }
+  std::size_t tail_rows_out() const { return rk4_ ? (last_block_ ? 1 : plan_.w_out) : w_; }
 
   const SimContext& c_;
   BlockObserver& obs_;
@@ -156,31 +155,26 @@ class WavefrontEngine {
   bool rk4_;
   std::size_t block_steps_;
   std::optional<FixedGrid> grid_;
-  Tails tails_;                    // the rows at the block's start, then (vehicle by vehicle) at its end
-  std::size_t w_ = 0, w_out_ = 0;  // tail rows at the block's start and at its end
-  bool last_block_ = false;        // rk4: the run's last block (and no jump's second row at its end)
-  std::vector<double> tt_;         // times of the scratch positions: tail, then the block's rows
-  std::vector<long long> tk_;      // rk4: their grid indices (History::grid_index; -1 off the grid)
-  std::size_t first_plain_ = 0;    // rk4: positions first_plain_.. are consecutive grid points
+  BlockPlan plan_;               // the block's times, Spans and leader rows
+  Tails tails_;                  // the rows at the block's start, then (vehicle by vehicle) at its end
+  std::size_t w_ = 0;            // tail rows at the block's start
+  bool last_block_ = false;      // rk4: the run's last block (and no jump's second row at its end)
+  std::vector<long long> tk_;    // rk4: plan_.tt's grid indices (History::grid_index; -1 off the grid)
+  std::size_t first_plain_ = 0;  // rk4: positions first_plain_.. are consecutive grid points
   Column prev_, self_;
   std::vector<std::size_t> d_;   // euler: each follower's delay in steps
   std::vector<double> cmd_buf_;  // euler: the commands of one chunk of rows
   double u_floor_;               // the lowest speed where u^m is defined
   std::size_t history_rows_ = 0;
-  // rk4: per group and step the Spans of the two stage abscissae (1/2 and 1).
-  std::vector<History::Span> span_table_, span_one_;
-  std::vector<SpanPlan> plans_;  // per group, with the table
+  std::vector<History::Span> span_one_;  // rk4: one group's Spans, as plan_.spans holds them per group
   SpanPlan plan_one_{};
   std::vector<double> ac_buf_;  // rk4: the stage accelerations of one chunk of steps
   int span_one_group_ = -1;
   bool table_ = true;
   int lead_group_ = -1;
-  std::vector<double> lead_x_, lead_u_;         // follower 1's exact leader at its two lookups per step
-  std::size_t hist_first_ = 0;                  // rk4: the row-by-row History's oldest row, as a scratch position
-  std::size_t hist_peak_ = 0, block_peak_ = 0;  // the History's most rows: so far, and in this block
-  std::vector<double> leader_x_, leader_u_, leader_a_;  // the leader's rows 1..K of the block
-  bool jump_at_end_ = false;  // the block ends where follower 1 sees a jump in the leader's speed
-  RunMemo* memo_ = nullptr;   // null when the spans are computed vehicle by vehicle (no table)
+  std::size_t hist_peak_ = 0;  // the History's most rows so far
+  bool jump_at_end_ = false;   // the block ends where follower 1 sees a jump in the leader's speed
+  RunMemo* memo_ = nullptr;    // null when the spans are computed vehicle by vehicle (no table)
   // Probe: the rows K - 1 and K of every vehicle, row-major, for the stop event.
   std::vector<double> probe_;
 };

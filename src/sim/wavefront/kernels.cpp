@@ -59,8 +59,9 @@ template <bool Lagged, class Accel>
 bool WavefrontEngine::rk4_vehicle(std::size_t i, std::size_t K, const Accel& acc) {
   // The table's stride is the block's length, which K (shortened by a breakdown ahead) may be less than.
   const History::Span* __restrict sp =
-      table_ ? &span_table_[static_cast<std::size_t>(c_.group[i]) * 2 * (tt_.size() - w_)] : group_spans(c_.group[i]);
-  const SpanPlan plan = table_ ? plans_[static_cast<std::size_t>(c_.group[i])] : plan_one_;
+      table_ ? &plan_.spans[static_cast<std::size_t>(c_.group[i]) * 2 * (plan_.tt.size() - w_)]
+             : group_spans(c_.group[i]);
+  const SpanPlan plan = table_ ? plan_.plans[static_cast<std::size_t>(c_.group[i])] : plan_one_;
   double* __restrict X = self_.x.data();
   double* __restrict U = self_.u.data();
   double* __restrict A = self_.a.data();
@@ -71,15 +72,15 @@ bool WavefrontEngine::rk4_vehicle(std::size_t i, std::size_t K, const Accel& acc
   const double* __restrict UMp = prev_.um.data();
   double* __restrict XM = self_.xm.data();
   double* __restrict UM = self_.um.data();
-  const double* __restrict LX = lead_x_.data();
-  const double* __restrict LU = lead_u_.data();
+  const double* __restrict LX = plan_.lead_x.data();
+  const double* __restrict LU = plan_.lead_u.data();
   const bool first = i == 1;
   const auto f = acc.vehicle(i);
   const double inv_T = c_.lag[i] > 0 ? 1.0 / c_.lag[i] : 0.0;
   double cmd = tails_.cmd[i];
   const std::size_t w = w_;
   Health health;
-  const double* __restrict T_ = tt_.data();
+  const double* __restrict T_ = plan_.tt.data();
   ac_buf_.resize(2 * std::max(plan.lag, plan.lag_fast));
   double* __restrict AC = ac_buf_.data();
   // The stage accelerations of `lag` consecutive steps read only rows before
@@ -166,15 +167,15 @@ std::size_t WavefrontEngine::compute_vehicle(std::size_t i, std::size_t K) {
     // profile; rk4 takes its exact state (leader_rows).
     for (std::size_t k = 1; k <= K; ++k) {
       const std::size_t p = w - 1 + k;
-      const double t = tt_[p - 1];
+      const double t = plan_.tt[p - 1];
       if (rk4_) {
-        self_.x[p] = leader_x_[k - 1];
-        self_.u[p] = leader_u_[k - 1];
-        self_.a[p] = leader_a_[k - 1];
-        self_.store_midpoint(p, tt_[p] - t);
+        self_.x[p] = plan_.leader_x[k - 1];
+        self_.u[p] = plan_.leader_u[k - 1];
+        self_.a[p] = plan_.leader_a[k - 1];
+        self_.store_midpoint(p, plan_.tt[p] - t);
       } else {
         self_.x[p] = self_.x[p - 1] + c_.settings.step * self_.u[p - 1];
-        self_.u[p] = leader_u_[k - 1];
+        self_.u[p] = plan_.leader_u[k - 1];
         self_.a[p] = 0.0;
       }
     }

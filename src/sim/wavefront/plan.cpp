@@ -84,29 +84,29 @@ RunMemo* RunMemo::for_run(const SimContext& c, const std::vector<double>& taus, 
 // The block's Spans, and the rows the History would drop: its oldest row
 // after each step (the last row at or before t - tau_max, keeping two).
 void WavefrontEngine::plan_rk4_block() {
-  const std::size_t K = tt_.size() - w_;
-  hist_first_ = 0;
-  block_peak_ = 0;
+  const std::size_t K = plan_.tt.size() - w_;
+  plan_.hist_first = 0;
+  plan_.block_peak = 0;
   for (std::size_t k = 1; k <= K; ++k) {
-    const std::size_t p = w_ - 1 + k;  // the new row's position; the History then holds hist_first_..p
-    block_peak_ = std::max(block_peak_, p - hist_first_ + 1);
-    const double t_min = tt_[p] - c_.tau_max;
-    while (p - hist_first_ + 1 > 2 && tt_[hist_first_ + 1] <= t_min) ++hist_first_;
+    const std::size_t p = w_ - 1 + k;  // the new row's position; the History then holds plan_.hist_first..p
+    plan_.block_peak = std::max(plan_.block_peak, p - plan_.hist_first + 1);
+    const double t_min = plan_.tt[p] - c_.tau_max;
+    while (p - plan_.hist_first + 1 > 2 && plan_.tt[plan_.hist_first + 1] <= t_min) ++plan_.hist_first;
   }
-  w_out_ = tt_.size() - hist_first_;
+  plan_.w_out = plan_.tt.size() - plan_.hist_first;
   span_one_group_ = -1;
   if (table_) {
-    span_table_.resize(c_.taus.size() * 2 * K);
-    plans_.resize(c_.taus.size());
+    plan_.spans.resize(c_.taus.size() * 2 * K);
+    plan_.plans.resize(c_.taus.size());
     for (std::size_t g = 0; g < c_.taus.size(); ++g) {
       span_one_group_ = -1;
       const History::Span* s = group_spans(static_cast<int>(g));
       if (!(plan_one_.between && plan_one_.from == 1))
-        std::copy(s, s + 2 * K, span_table_.begin() + static_cast<long>(g * 2 * K));
-      plans_[g] = plan_one_;
+        std::copy(s, s + 2 * K, plan_.spans.begin() + static_cast<long>(g * 2 * K));
+      plan_.plans[g] = plan_one_;
     }
   }
-  // Without the table, the lead group's spans are computed here for the leader's values (lead_x_, lead_u_).
+  // Without the table, the lead group's spans are computed here for the leader's values (plan_.lead_x, plan_.lead_u).
   if (!table_ && lead_group_ >= 0) group_spans(lead_group_);
 }
 
@@ -114,13 +114,13 @@ void WavefrontEngine::plan_rk4_block() {
 // step of the block, found as History::locate finds them: the last row at or
 // before s among the rows held when the step starts.
 const History::Span* WavefrontEngine::group_spans(int g) {
-  const std::size_t K = tt_.size() - w_;
+  const std::size_t K = plan_.tt.size() - w_;
   if (span_one_group_ == g) return span_one_.data();
   span_one_.resize(2 * K);
   const bool lead = g == lead_group_;
   if (lead) {
-    lead_x_.resize(2 * K);
-    lead_u_.resize(2 * K);
+    plan_.lead_x.resize(2 * K);
+    plan_.lead_u.resize(2 * K);
   }
   const double tau = c_.taus[static_cast<std::size_t>(g)];
   const double H = c_.settings.step, tau_over_H = tau / H;  // as RkStepper forms them
@@ -132,20 +132,20 @@ const History::Span* WavefrontEngine::group_spans(int g) {
   std::size_t last_r[2] = {0, 0};
   auto lead_values = [&](std::size_t k, int cv, double s) {
     // The stage at the step's end sees the leader's speed from inside the step.
-    lead_x_[2 * (k - 1) + static_cast<std::size_t>(cv)] = c_.lead_x(s);
-    lead_u_[2 * (k - 1) + static_cast<std::size_t>(cv)] = cv == 1 ? c_.lead_u_before(s) : c_.lead_u(s);
+    plan_.lead_x[2 * (k - 1) + static_cast<std::size_t>(cv)] = c_.lead_x(s);
+    plan_.lead_u[2 * (k - 1) + static_cast<std::size_t>(cv)] = cv == 1 ? c_.lead_u_before(s) : c_.lead_u(s);
   };
   auto step_spans = [&](std::size_t k) {
     const std::size_t size = w_ - 1 + k;  // rows held: positions 0..size - 1
-    const double t = tt_[size - 1], h = tt_[size] - t;
+    const double t = plan_.tt[size - 1], h = plan_.tt[size] - t;
     long long k_step = tk_[size - 1];
     if (k_step >= 0 && static_cast<double>(k_step + 1) * H - t != h) k_step = -1;  // a cut step (RkStepper's test)
     for (int cv = 0; cv < 2; ++cv) {
       const double c = cv == 0 ? 0.5 : 1.0;
       const double s = t + c * h - tau;
       std::size_t r = std::min(hint[cv], size - 1);
-      while (r > 0 && tt_[r] > s) --r;
-      while (r + 1 < size && tt_[r + 1] <= s) ++r;
+      while (r > 0 && plan_.tt[r] > s) --r;
+      while (r + 1 < size && plan_.tt[r + 1] <= s) ++r;
       hint[cv] = r;
       if (r + 1 >= size) r = size - 2;
       History::Span& out = span_one_[2 * (k - 1) + static_cast<std::size_t>(cv)];
@@ -162,7 +162,7 @@ const History::Span* WavefrontEngine::group_spans(int g) {
         last_j[cv] = j;
         last_r[cv] = r;
       } else {
-        out = History::span_between(tt_[r], tt_[r + 1], s, r, r + 1, false);
+        out = History::span_between(plan_.tt[r], plan_.tt[r + 1], s, r, r + 1, false);
         last_j[cv] = -1;
       }
       if (lead) lead_values(k, cv, s);
@@ -175,7 +175,7 @@ const History::Span* WavefrontEngine::group_spans(int g) {
   // ulps of t and tau): every later step's search finds the next row, with the
   // same j, so the same Span one row on; the plan says so and the Spans are
   // not written (the kernel reads only the plan).
-  const double margin = 16 * std::numeric_limits<double>::epsilon() * std::max(tt_.back() + H, tau);
+  const double margin = 16 * std::numeric_limits<double>::epsilon() * std::max(plan_.tt.back() + H, tau);
   bool uniform = first_plain_ + 1 <= w_;
   for (int cv = 0; cv < 2 && uniform; ++cv) {
     const History::Span& sp = span_one_[static_cast<std::size_t>(cv)];
@@ -194,7 +194,7 @@ const History::Span* WavefrontEngine::group_spans(int g) {
     plan_one_.lag_fast = std::max<std::size_t>(1, w_ - 1 - std::max(span_one_[0].lo, span_one_[1].lo));
     if (lead)
       for (std::size_t k = 2; k <= K; ++k) {
-        const double t = tt_[w_ - 2 + k], h = tt_[w_ - 1 + k] - t;
+        const double t = plan_.tt[w_ - 2 + k], h = plan_.tt[w_ - 1 + k] - t;
         for (int cv = 0; cv < 2; ++cv) lead_values(k, cv, t + (cv == 0 ? 0.5 : 1.0) * h - tau);
       }
     return span_one_.data();

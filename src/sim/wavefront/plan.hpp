@@ -35,18 +35,17 @@ struct SpanPlan {
 SpanPlan plan_of(const History::Span* sp, std::size_t K, std::size_t w);
 
 // What a block computes that depends only on its times, the delays and the
-// leader (rk4's Spans and plans, the leader's exact values), kept per thread
-// for the next run: the members of an ensemble, a sweep or a Monte Carlo study
-// mostly share them, and for a short platoon they cost more than its vehicles.
-// A block's entry is used only if its times are bit for bit the same, in a run
-// with the same delays, leader and method: its values are then exactly those
-// the block would compute.
-struct BlockMemo {
-  std::vector<double> tt;
-  std::vector<History::Span> spans;
-  std::vector<SpanPlan> plans;
-  std::vector<double> lead_x, lead_u, leader_x, leader_u, leader_a;
-  std::size_t hist_first = 0, w_out = 0, block_peak = 0;
+// leader: rk4's Spans and plans, the leader's exact values, and how many rows
+// the row-by-row History would hold. Kept per thread for the next run (RunMemo).
+struct BlockPlan {
+  std::vector<double> tt;              // times of the scratch positions: the tail, then the block's rows
+  std::vector<History::Span> spans;    // rk4 with the table: per group and step the Spans of c = 1/2 and 1
+  std::vector<SpanPlan> plans;         // per group, with the table
+  std::vector<double> lead_x, lead_u;  // follower 1's exact leader at its two lookups per step
+  std::vector<double> leader_x, leader_u, leader_a;  // the leader's rows 1..K
+  std::size_t hist_first = 0;  // rk4: the History's oldest row after the block, as a scratch position
+  std::size_t w_out = 0;       // rk4: tail rows at the block's end
+  std::size_t block_peak = 0;  // the History's most rows within the block
   std::size_t bytes() const {
     return sizeof(double) *
                (tt.size() + lead_x.size() + lead_u.size() + leader_x.size() + leader_u.size() + leader_a.size()) +
@@ -54,6 +53,11 @@ struct BlockMemo {
   }
 };
 
+// The blocks of the last run on this thread, for the next: the members of an
+// ensemble, a sweep or a Monte Carlo study mostly share them, and for a short
+// platoon they cost more than its vehicles. A block's entry is used only if
+// its times are bit for bit the same, in a run with the same delays, leader
+// and method: its values are then exactly those the block would compute.
 struct RunMemo {
   // What the blocks were computed for.
   std::optional<LeaderProfile> leader;
@@ -61,7 +65,7 @@ struct RunMemo {
   std::vector<double> taus;
   int lead_group = -1;
   bool rk4 = false, table = false;
-  std::vector<BlockMemo> blocks;
+  std::vector<BlockPlan> blocks;
   std::size_t bytes = 0;
   static constexpr std::size_t kMaxBytes = std::size_t{32} << 20;  // per thread
 
