@@ -188,6 +188,42 @@ struct Entries {
 
 using SparseLu = Eigen::SparseLU<Eigen::SparseMatrix<double>, Eigen::COLAMDOrdering<int>>;
 
+// A sparse LU that keeps its symbolic analysis (the COLAMD column ordering and
+// the elimination tree) while the matrices it factorises keep one sparsity
+// pattern. Along a branch the collocation Jacobian's pattern changes only when
+// a delayed point moves into another mesh interval or the mesh moves, and
+// Newton's iterations at one point share it. The analysis depends on the
+// pattern alone, and the numeric factorisation starts from scratch, so the
+// factors are those a fresh SparseLU computes: no number changes.
+class PatternLu {
+ public:
+  bool factorize(const Eigen::SparseMatrix<double>& a) {
+    if (!same_pattern(a)) {
+      lu_.analyzePattern(a);
+      rows_ = a.rows();
+      outer_.assign(a.outerIndexPtr(), a.outerIndexPtr() + a.outerSize() + 1);
+      inner_.assign(a.innerIndexPtr(), a.innerIndexPtr() + a.nonZeros());
+    }
+    lu_.factorize(a);
+    return lu_.info() == Eigen::Success;
+  }
+  template <class Rhs>
+  auto solve(const Rhs& b) const {
+    return lu_.solve(b);
+  }
+
+ private:
+  bool same_pattern(const Eigen::SparseMatrix<double>& a) const {
+    return a.isCompressed() && a.rows() == rows_ && static_cast<std::size_t>(a.outerSize()) + 1 == outer_.size() &&
+           static_cast<std::size_t>(a.nonZeros()) == inner_.size() &&
+           std::equal(outer_.begin(), outer_.end(), a.outerIndexPtr()) &&
+           std::equal(inner_.begin(), inner_.end(), a.innerIndexPtr());
+  }
+  SparseLu lu_;
+  Eigen::Index rows_ = -1;
+  std::vector<int> outer_, inner_;
+};
+
 // The collocation equations' residuals u' - T F at each point (n per point, in
 // assemble()'s order) for nodes u, period T and parameter p: F's values only,
 // where assemble() also takes every derivative.
@@ -360,10 +396,10 @@ PeriodicOrbit newton(const OrbitFamily& family, const CollocationMesh& mesh, Per
   const Basis b(mesh.degree);
   const std::size_t n = static_cast<std::size_t>(z.nodes[0].size()), N = z.nodes.size();
   const bool free_kappa = tangent != nullptr;
+  thread_local PatternLu lu;  // the pattern mostly carries over from the branch's last point
   for (int it = 1; it <= max_iterations; ++it) {
     const Assembly a = assemble(family, mesh, b, unknowns(z), reference, free_kappa, affine, tangent, predicted);
-    SparseLu lu(a.jacobian);
-    if (lu.info() != Eigen::Success) break;
+    if (!lu.factorize(a.jacobian)) break;
     const Eigen::VectorXd step = lu.solve(a.residual);
     if (!step.allFinite()) break;
     for (std::size_t k = 0; k < N; ++k)
@@ -582,8 +618,8 @@ std::vector<std::complex<double>> monodromy_multipliers(const DdeSystem& sys, st
     }
   }
   const auto P = static_cast<Eigen::Index>(past.size());
-  SparseLu lu(A.matrix(Nn, Nn));
-  if (lu.info() != Eigen::Success) throw std::runtime_error("monodromy: the collocation system is singular");
+  thread_local PatternLu lu;
+  if (!lu.factorize(A.matrix(Nn, Nn))) throw std::runtime_error("monodromy: the collocation system is singular");
   const Eigen::MatrixXd S = -lu.solve(Eigen::MatrixXd(B.matrix(Nn, P)));
   // Y_past' holds the referenced entries of [Y_0, Y_-1, ...] after the step: those
   // in the new period are rows of S, those before it the old ones moved back one
@@ -662,6 +698,7 @@ PeriodicOrbit forced_response(const DdeSystem& sys, std::size_t inputs, const Or
     return x;
   };
   const auto size = static_cast<Eigen::Index>(n * N), rows = static_cast<Eigen::Index>(n);
+  thread_local PatternLu lu;
   // Newton on the collocation equations of the own states; the period is the input's.
   for (int it = 1; it <= max_iterations; ++it) {
     Eigen::VectorXd residual(size);
@@ -681,8 +718,7 @@ PeriodicOrbit forced_response(const DdeSystem& sys, std::size_t inputs, const Or
                                                     -period * b.value(m, at[j].xi));
                                    }
                                });
-    SparseLu lu(jacobian.matrix(size, size));
-    if (lu.info() != Eigen::Success) break;
+    if (!lu.factorize(jacobian.matrix(size, size))) break;
     const Eigen::VectorXd step = lu.solve(residual);
     if (!step.allFinite()) break;
     for (std::size_t k = 0; k < N; ++k) r.nodes[k] -= step.segment(static_cast<Eigen::Index>(k * n), rows);
