@@ -40,7 +40,15 @@ class Dual3 {
     for (int k = 0; k < 8; ++k) r.c[k] = -a.c[k];
     return r;
   }
+  bool is_constant() const {
+    return c[1] == 0.0 && c[2] == 0.0 && c[3] == 0.0 && c[4] == 0.0 && c[5] == 0.0 && c[6] == 0.0 && c[7] == 0.0;
+  }
   friend Dual3 operator*(const Dual3& a, const Dual3& b) {
+    // A constant factor (a number promoted, as an expression's constants and a
+    // law's parameters are) only scales the other: the sums below less their
+    // zero terms, so the same numbers for a fraction of the work.
+    if (b.is_constant()) return a.scaled(b.c[0]);
+    if (a.is_constant()) return b.scaled(a.c[0]);
     Dual3 r;
     for (int s = 0; s < 8; ++s)
       for (int t = s;; t = (t - 1) & s) {  // every subset t of s
@@ -49,13 +57,19 @@ class Dual3 {
       }
     return r;
   }
-  /// g(x) from g and its first three derivatives at x's value.
+  /// g(x) from g and its first three derivatives at x's value: g0 + g1 n +
+  /// g2 n^2 / 2 + g3 n^3 / 6 with n = x - x's value. n^2 has only the
+  /// coefficients of two or three directions and n^3 only that of all three;
+  /// written out, these are the products' nonzero terms in their order.
   static Dual3 apply(const Dual3& x, double g0, double g1, double g2, double g3) {
-    Dual3 n = x;
-    n.c[0] = 0.0;
-    const Dual3 n2 = n * n, n3 = n2 * n;
-    Dual3 r = g1 * n + (g2 / 2.0) * n2 + (g3 / 6.0) * n3;
-    r.c[0] = g0;
+    const auto& n = x.c;
+    const double s3 = n[2] * n[1] + n[1] * n[2], s5 = n[4] * n[1] + n[1] * n[4], s6 = n[4] * n[2] + n[2] * n[4];
+    const double s7 = n[6] * n[1] + n[5] * n[2] + n[4] * n[3] + n[3] * n[4] + n[2] * n[5] + n[1] * n[6];
+    const double t7 = s6 * n[1] + s5 * n[2] + s3 * n[4];  // n^3's one coefficient
+    const double h2 = g2 / 2.0, h3 = g3 / 6.0;
+    Dual3 r;
+    r.c = {g0, g1 * n[1], g1 * n[2], g1 * n[3] + h2 * s3, g1 * n[4], g1 * n[5] + h2 * s5, g1 * n[6] + h2 * s6,
+           (g1 * n[7] + h2 * s7) + h3 * t7};
     return r;
   }
   friend Dual3 operator/(const Dual3& a, const Dual3& b) {
@@ -65,6 +79,13 @@ class Dual3 {
   Dual3& operator+=(const Dual3& b) { return *this = *this + b; }
   Dual3& operator-=(const Dual3& b) { return *this = *this - b; }
   Dual3& operator*=(const Dual3& b) { return *this = *this * b; }
+
+ private:
+  Dual3 scaled(double k) const {
+    Dual3 r;
+    for (int i = 0; i < 8; ++i) r.c[i] = c[i] * k;
+    return r;
+  }
 };
 
 inline Dual3 pow(const Dual3& x, double e) {
