@@ -68,8 +68,8 @@ class Dual3 {
     const double t7 = s6 * n[1] + s5 * n[2] + s3 * n[4];  // n^3's one coefficient
     const double h2 = g2 / 2.0, h3 = g3 / 6.0;
     Dual3 r;
-    r.c = {g0, g1 * n[1], g1 * n[2], g1 * n[3] + h2 * s3, g1 * n[4], g1 * n[5] + h2 * s5, g1 * n[6] + h2 * s6,
-           (g1 * n[7] + h2 * s7) + h3 * t7};
+    r.c = {g0,        g1 * n[1],           g1 * n[2],           g1 * n[3] + h2 * s3,
+           g1 * n[4], g1 * n[5] + h2 * s5, g1 * n[6] + h2 * s6, (g1 * n[7] + h2 * s7) + h3 * t7};
     return r;
   }
   friend Dual3 operator/(const Dual3& a, const Dual3& b) {
