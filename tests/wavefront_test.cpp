@@ -196,7 +196,7 @@ std::string law_platoon(const std::string& law, std::size_t n, const std::string
 
 // Every law runs on the wavefront engine through its kernel (law.hpp), the
 // same function the row-by-row steppers call: the two engines agree bit for
-// bit, in the kernels' vectorised loops too (wavefront.cpp is built without FMA
+// bit, in the kernels' vectorised loops too (src/sim/wavefront/ is built without FMA
 // contraction). IDM with delta = 4 (multiplications) and 3.5 (pow); a custom
 // law; delays on and off the grid; lags; and a string-unstable OVM platoon
 // that collides.

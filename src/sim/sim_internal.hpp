@@ -63,7 +63,7 @@ struct LawAccel {
     double operator()(double u_self, double u_lead, double x_self, double x_lead) const {
       return at(k, kappa, u_self, u_lead, x_self, x_lead);
     }
-    static constexpr bool kBlocks = true;  // the wavefront's chunks in whole vectors (wavefront.cpp)
+    static constexpr bool kBlocks = true;  // the wavefront's chunks in whole vectors (wavefront/evaluate.hpp)
     /// A kernel that evaluates many points at once (a custom law's): the
     /// wavefront's chunk, out[j SO] from (us[j], ul[j SL], xs[j], xl[j SL]), as at().
     static constexpr bool kMany = requires(const K& kernel, const double* p, double* o) {

@@ -252,7 +252,7 @@ void WavefrontEngine::add_right_limits() {
 void WavefrontEngine::start() {
   std::vector<double> x(n1_), u(n1_), a(n1_);
   initial_state(x, u, a);
-  obs_.start({0.0, 0.0, x.data(), u.data(), a.data(), x.data(), u.data(), a.data(), n1_, &c_.leader});
+  show_start(obs_, c_, x, u, a);
 }
 
 void WavefrontEngine::skip(std::size_t count, SimulationResult& res) {

@@ -49,6 +49,12 @@ constexpr std::size_t kSpanTableGroups = 32;  // more distinct delays: each vehi
 // for the stop event; Deliver: shown, up to the stop.
 enum class Pass { Optimistic, Silent, Probe, Deliver };
 
+// The run's start shown to the observers: the state at t = 0 as both ends of a step.
+inline void show_start(BlockObserver& obs, const SimContext& c, const std::vector<double>& x,
+                       const std::vector<double>& u, const std::vector<double>& a) {
+  obs.start({0.0, 0.0, x.data(), u.data(), a.data(), x.data(), u.data(), a.data(), x.size(), &c.leader});
+}
+
 class WavefrontEngine {
  public:
   // Vehicles [first, last) of the platoon (a pipeline's engines each take a
@@ -81,12 +87,10 @@ class WavefrontEngine {
   // The first `count` blocks from t = 0 computed without the observers (a
   // pipeline that stopped showed them), their steps counted in `res`.
   void skip(std::size_t count, SimulationResult& res);
+  // This engine's vehicles' state at t = 0 into x, u, a (all the platoon's, index 0 the leader).
   void initial_state(std::vector<double>& x, std::vector<double>& u, std::vector<double>& a) {
-    for (std::size_t i = first_; i < last_; ++i) {
-      x[i] = tails_.x(i)[w_ - 1];
-      u[i] = tails_.u(i)[w_ - 1];
-      a[i] = rk4_ ? tails_.a(i)[w_ - 1] : tails_.a_last[i];
-    }
+    state_at_end(x, u);
+    for (std::size_t i = first_; i < last_; ++i) a[i] = rk4_ ? tails_.a(i)[w_ - 1] : tails_.a_last[i];
   }
 
   // The pipeline's interface (run_pipelined), one block at a time.

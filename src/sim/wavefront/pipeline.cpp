@@ -48,7 +48,7 @@ class Pipeline {
     std::vector<double> x(n1_), u(n1_), a(n1_);
     front_.initial_state(x, u, a);
     rear_.initial_state(x, u, a);
-    obs_.start({0.0, 0.0, x.data(), u.data(), a.data(), x.data(), u.data(), a.data(), n1_, &c_.leader});
+    show_start(obs_, c_, x, u, a);
     rear_thread_ = std::thread([this] { rear_loop(); });
   }
   bool more() const { return one_ ? one_->more() : !joined_; }
@@ -62,8 +62,10 @@ class Pipeline {
   void interrupt(SimulationResult& res) {
     if (one_) return;  // between its blocks none is open
     join();
-    if (broke_) go_on_alone(res);
-    res.final_time = one_ ? res.final_time : t_committed_;
+    if (broke_)
+      go_on_alone(res);  // which sets the final time, the committed blocks'
+    else
+      res.final_time = t_committed_;
   }
   void finish(SimulationResult& res) {
     if (one_) {
